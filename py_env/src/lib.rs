@@ -1,0 +1,166 @@
+//! Python bindings of deepsea_core: argument conversion, error mapping and GIL release only.
+//! No physics lives here.
+
+use std::path::{Path, PathBuf};
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use deepsea_core::config::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
+use deepsea_core::scenario::{prepare, prepare_file, ScenarioSpec};
+use deepsea_core::{bench, Error};
+
+create_exception!(_core, ConfigError, PyValueError, "A configuration or scenario value that cannot be used; the message names the file, the key, the value and what is allowed.");
+create_exception!(_core, SimulationError, PyRuntimeError, "A simulation that blew up (non-finite or runaway state); the message says when.");
+
+fn to_py_err(e: Error) -> PyErr {
+    match e {
+        Error::Config(c) => ConfigError::new_err(c.to_string()),
+        Error::Simulation(s) => SimulationError::new_err(s),
+    }
+}
+
+/// Runs `body` without the GIL and turns a Rust panic into a Python exception rather than an abort.
+fn detached<T: Send>(py: Python<'_>, body: impl FnOnce() -> Result<T, Error> + Send) -> PyResult<T> {
+    let outcome = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)));
+    match outcome {
+        Ok(result) => result.map_err(to_py_err),
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".to_string());
+            Err(PyRuntimeError::new_err(format!("internal error in deepsea_core (please report): {message}")))
+        }
+    }
+}
+
+fn column_array<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
+    let flat = PyArray1::from_vec(py, values);
+    Ok(flat.reshape(shape.to_vec())?.into_any())
+}
+
+/// Runs a scenario (a TOML file path, or JSON text with `is_json=True`) and returns its columns.
+#[pyfunction]
+#[pyo3(signature = (source, *, is_json = false, base_dir = None, config_dir = None, record_elements = false))]
+fn run_scenario<'py>(
+    py: Python<'py>,
+    source: String,
+    is_json: bool,
+    base_dir: Option<PathBuf>,
+    config_dir: Option<PathBuf>,
+    record_elements: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let output = detached(py, move || {
+        let prepared = if is_json {
+            let spec = ScenarioSpec::from_json_str(&source, "<scenario>")?;
+            let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
+            prepare(spec, "<scenario>", &base, config_dir.as_deref())?
+        } else {
+            prepare_file(Path::new(&source), config_dir.as_deref())?
+        };
+        prepared.run(record_elements)
+    })?;
+    let dict = PyDict::new(py);
+    let ncol = output.columns.len();
+    dict.set_item("columns", output.columns.clone())?;
+    dict.set_item("data", column_array(py, output.data, &[output.rows, ncol])?)?;
+    dict.set_item("resolved", output.resolved_json)?;
+    let elements = PyDict::new(py);
+    if let Some(rec) = output.elements {
+        let shape = [output.rows, 2, rec.elements_per_track];
+        for (name, values) in [
+            ("s_m", rec.s_m),
+            ("sinkage_m", rec.sinkage_m),
+            ("normal_n", rec.normal_n),
+            ("longitudinal_n", rec.longitudinal_n),
+            ("lateral_n", rec.lateral_n),
+            ("grouser_n", rec.grouser_n),
+            ("side_bulldozing_n", rec.side_bulldozing_n),
+        ] {
+            elements.set_item(name, column_array(py, values, &shape)?)?;
+        }
+    }
+    dict.set_item("elements", elements)?;
+    Ok(dict)
+}
+
+fn parse_overrides(overrides_json: Option<&str>) -> Result<Vec<Override>, Error> {
+    let Some(text) = overrides_json else { return Ok(Vec::new()) };
+    let table: toml::Table = serde_json::from_str(text).map_err(|e| {
+        deepsea_core::ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}"))
+    })?;
+    let spec_like = ScenarioSpec {
+        system: String::new(),
+        components: Vec::new(),
+        duration_s: 0.0,
+        sample_interval_s: 0.0,
+        overrides: table,
+        initial: Default::default(),
+        controls: Vec::new(),
+    };
+    Ok(spec_like.dotted_overrides())
+}
+
+fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {
+    let cwd = PathBuf::from(".");
+    let dir = find_config_dir(config_dir, &cwd);
+    resolve_system_path(system, &cwd, dir.as_deref())
+        .map_err(|allowed| deepsea_core::ConfigError::single("<arguments>", "system", format!("\"{system}\""), allowed).into())
+}
+
+/// The resolved, validated system configuration as JSON text.
+#[pyfunction]
+#[pyo3(signature = (system, *, overrides_json = None, config_dir = None))]
+fn load_system(py: Python<'_>, system: String, overrides_json: Option<String>, config_dir: Option<PathBuf>) -> PyResult<String> {
+    detached(py, move || {
+        let path = resolve(&system, config_dir.as_deref())?;
+        let overrides = parse_overrides(overrides_json.as_deref())?;
+        let config = core_load_system(&path, &overrides, "<overrides>")?;
+        Ok(serde_json::to_string(&config).expect("a config always serialises"))
+    })
+}
+
+/// Simulated seconds per wall-clock second of the miner alone, one thread.
+#[pyfunction]
+#[pyo3(signature = (*, sim_duration_s = 600.0, system = "paper".to_string(), config_dir = None))]
+fn bench_miner<'py>(
+    py: Python<'py>,
+    sim_duration_s: f64,
+    system: String,
+    config_dir: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !(sim_duration_s > 0.0 && sim_duration_s.is_finite()) {
+        return Err(PyValueError::new_err(format!("sim_duration_s = {sim_duration_s}: must be a finite number > 0")));
+    }
+    let report = detached(py, move || {
+        let path = resolve(&system, config_dir.as_deref())?;
+        let config = core_load_system(&path, &[], "")?;
+        bench::bench_miner(&config, sim_duration_s)
+    })?;
+    let dict = PyDict::new(py);
+    dict.set_item("target", report.target)?;
+    dict.set_item("sim_s_per_wall_s", report.sim_s_per_wall_s)?;
+    dict.set_item("threads", report.threads)?;
+    dict.set_item("dt_s", report.dt_s)?;
+    dict.set_item("elements_per_track", report.elements_per_track)?;
+    dict.set_item("sim_duration_s", report.sim_duration_s)?;
+    dict.set_item("wall_s", report.wall_s)?;
+    dict.set_item("steps", report.steps)?;
+    Ok(dict)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ConfigError", m.py().get_type::<ConfigError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(load_system, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

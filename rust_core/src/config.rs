@@ -1,0 +1,373 @@
+//! The system configuration: typed, range-checked, loaded from TOML with dotted-key overrides.
+//!
+//! Loading goes file -> TOML table -> overrides applied by dotted path -> typed structs (unknown keys
+//! rejected, the key path kept on every error) -> range checks, so an override is checked exactly like
+//! a value written in the file.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ConfigError, Problem};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemConfig {
+    pub water: WaterConfig,
+    pub solver: SolverConfig,
+    pub miner: MinerConfig,
+    pub sediment: SedimentConfig,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterConfig {
+    pub density_kg_m3: f64,
+    pub depth_m: f64,
+    pub gravity_m_s2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverConfig {
+    pub dt_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MinerConfig {
+    pub elements_per_track: u32,
+    pub mass_air_kg: f64,
+    pub mass_water_kg: f64,
+    pub length_m: f64,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub track_width_m: f64,
+    pub contact_length_m: f64,
+    pub track_spacing_m: f64,
+    pub grouser_height_m: f64,
+    pub cg_from_contact_rear_m: f64,
+    pub cg_from_side_m: f64,
+    pub cg_above_track_bottom_m: f64,
+    pub road_wheels_per_track: u32,
+    pub track_pitch_m: f64,
+    pub road_wheel_diameter_m: f64,
+    pub internal_resistance_coefficient: f64,
+    pub drag_coefficient: f64,
+    pub added_mass_coefficient: f64,
+    pub drive: DriveConfig,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveConfig {
+    pub time_constant_s: f64,
+    pub max_speed_m_s: f64,
+    pub max_acceleration_m_s2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SedimentConfig {
+    pub density_kg_m3: f64,
+    pub k_c: f64,
+    pub k_phi: f64,
+    pub n: f64,
+    pub cohesion_pa: f64,
+    pub phi_deg: f64,
+    pub k_omega_m: f64,
+    pub k_r: f64,
+    pub n_c: f64,
+    pub n_gamma: f64,
+    pub damping_pa_s_per_m: f64,
+    pub shear_speed_floor_m_s: f64,
+    pub resistance_speed_scale_m_s: f64,
+}
+
+/// Largest element count per track that is accepted: far past convergence, small enough to stay fast.
+pub const MAX_ELEMENTS_PER_TRACK: u32 = 10_000;
+/// Largest miner step accepted; the soil's heave/pitch modes (about 12 rad/s) are not resolved beyond it.
+pub const MAX_DT_S: f64 = 0.05;
+
+/// Collects range problems with their dotted keys so one error can report them all.
+struct Checker {
+    problems: Vec<Problem>,
+}
+
+impl Checker {
+    fn fail(&mut self, key: &str, value: impl ToString, allowed: impl Into<String>) {
+        self.problems.push(Problem { key: key.to_string(), value: value.to_string(), allowed: allowed.into() });
+    }
+    // Comparisons are written so that NaN fails every check.
+    fn positive(&mut self, key: &str, v: f64) {
+        if !(v > 0.0 && v.is_finite()) {
+            self.fail(key, v, "must be a finite number > 0");
+        }
+    }
+    fn non_negative(&mut self, key: &str, v: f64) {
+        if !(v >= 0.0 && v.is_finite()) {
+            self.fail(key, v, "must be a finite number >= 0");
+        }
+    }
+    fn within(&mut self, key: &str, v: f64, lo: f64, lo_inclusive: bool, hi: f64, hi_inclusive: bool) {
+        let above = if lo_inclusive { v >= lo } else { v > lo };
+        let below = if hi_inclusive { v <= hi } else { v < hi };
+        if !(above && below) {
+            let open = if lo_inclusive { "[" } else { "(" };
+            let close = if hi_inclusive { "]" } else { ")" };
+            self.fail(key, v, format!("must be in {open}{lo}, {hi}{close}"));
+        }
+    }
+}
+
+impl SystemConfig {
+    /// Range checks of every value, and of the relations between values that geometry needs.
+    pub fn validate(&self) -> Vec<Problem> {
+        let mut c = Checker { problems: Vec::new() };
+        let w = &self.water;
+        c.positive("water.density_kg_m3", w.density_kg_m3);
+        c.positive("water.depth_m", w.depth_m);
+        c.positive("water.gravity_m_s2", w.gravity_m_s2);
+        c.within("solver.dt_s", self.solver.dt_s, 0.0, false, MAX_DT_S, true);
+
+        let m = &self.miner;
+        if !(1..=MAX_ELEMENTS_PER_TRACK).contains(&m.elements_per_track) {
+            c.fail(
+                "miner.elements_per_track",
+                m.elements_per_track,
+                format!("must be an integer in [1, {MAX_ELEMENTS_PER_TRACK}]"),
+            );
+        }
+        c.positive("miner.mass_air_kg", m.mass_air_kg);
+        c.positive("miner.mass_water_kg", m.mass_water_kg);
+        if m.mass_water_kg > m.mass_air_kg {
+            c.fail(
+                "miner.mass_water_kg",
+                m.mass_water_kg,
+                format!("must not exceed miner.mass_air_kg = {} (the displaced volume would be negative)", m.mass_air_kg),
+            );
+        }
+        for (key, v) in [
+            ("miner.length_m", m.length_m),
+            ("miner.width_m", m.width_m),
+            ("miner.height_m", m.height_m),
+            ("miner.track_width_m", m.track_width_m),
+            ("miner.contact_length_m", m.contact_length_m),
+            ("miner.track_spacing_m", m.track_spacing_m),
+            ("miner.cg_above_track_bottom_m", m.cg_above_track_bottom_m),
+            ("miner.track_pitch_m", m.track_pitch_m),
+            ("miner.road_wheel_diameter_m", m.road_wheel_diameter_m),
+        ] {
+            c.positive(key, v);
+        }
+        c.non_negative("miner.grouser_height_m", m.grouser_height_m);
+        if m.contact_length_m > m.length_m {
+            c.fail("miner.contact_length_m", m.contact_length_m, format!("must not exceed miner.length_m = {}", m.length_m));
+        }
+        if m.track_spacing_m < m.track_width_m {
+            c.fail(
+                "miner.track_spacing_m",
+                m.track_spacing_m,
+                format!("must be at least miner.track_width_m = {} (the tracks would overlap)", m.track_width_m),
+            );
+        }
+        if m.track_spacing_m + m.track_width_m > m.width_m * (1.0 + 1e-9) {
+            c.fail(
+                "miner.track_spacing_m",
+                m.track_spacing_m,
+                format!(
+                    "plus miner.track_width_m = {} must not exceed miner.width_m = {}",
+                    m.track_width_m, m.width_m
+                ),
+            );
+        }
+        c.within("miner.cg_from_contact_rear_m", m.cg_from_contact_rear_m, 0.0, false, m.contact_length_m, false);
+        c.within("miner.cg_from_side_m", m.cg_from_side_m, 0.0, false, m.width_m, false);
+        if m.road_wheels_per_track == 0 {
+            c.fail("miner.road_wheels_per_track", 0, "must be an integer >= 1");
+        }
+        c.within("miner.internal_resistance_coefficient", m.internal_resistance_coefficient, 0.0, true, 1.0, true);
+        c.non_negative("miner.drag_coefficient", m.drag_coefficient);
+        c.non_negative("miner.added_mass_coefficient", m.added_mass_coefficient);
+        c.non_negative("miner.drive.time_constant_s", m.drive.time_constant_s);
+        c.positive("miner.drive.max_speed_m_s", m.drive.max_speed_m_s);
+        c.positive("miner.drive.max_acceleration_m_s2", m.drive.max_acceleration_m_s2);
+
+        let s = &self.sediment;
+        c.positive("sediment.density_kg_m3", s.density_kg_m3);
+        if s.density_kg_m3 < w.density_kg_m3 {
+            c.fail(
+                "sediment.density_kg_m3",
+                s.density_kg_m3,
+                format!("must be at least water.density_kg_m3 = {} (negative buoyant unit weight)", w.density_kg_m3),
+            );
+        }
+        c.non_negative("sediment.k_c", s.k_c);
+        c.non_negative("sediment.k_phi", s.k_phi);
+        if s.k_c.is_finite() && s.k_phi.is_finite() && s.k_c + s.k_phi <= 0.0 {
+            c.fail("sediment.k_phi", s.k_phi, "sediment.k_c and sediment.k_phi must not both be 0 (no bearing)");
+        }
+        c.within("sediment.n", s.n, 0.0, false, 2.0, true);
+        c.non_negative("sediment.cohesion_pa", s.cohesion_pa);
+        c.within("sediment.phi_deg", s.phi_deg, 0.0, true, 45.0, false);
+        c.positive("sediment.k_omega_m", s.k_omega_m);
+        c.within("sediment.k_r", s.k_r, 0.0, false, 1.0, false);
+        c.positive("sediment.n_c", s.n_c);
+        c.non_negative("sediment.n_gamma", s.n_gamma);
+        if s.phi_deg == 0.0 && s.n_gamma > 0.0 {
+            c.fail(
+                "sediment.n_gamma",
+                s.n_gamma,
+                "must be 0 when sediment.phi_deg = 0 (K_gamma = (2 N_gamma / tan(phi) + 1) cos^2(phi) diverges)",
+            );
+        }
+        c.non_negative("sediment.damping_pa_s_per_m", s.damping_pa_s_per_m);
+        c.positive("sediment.shear_speed_floor_m_s", s.shear_speed_floor_m_s);
+        c.positive("sediment.resistance_speed_scale_m_s", s.resistance_speed_scale_m_s);
+        c.problems
+    }
+
+    /// Parses and checks a system file with no overrides.
+    pub fn from_file(path: &Path) -> Result<SystemConfig, ConfigError> {
+        load_system(path, &[], "")
+    }
+
+    /// Parses and checks TOML text; `source_name` names it in errors.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<SystemConfig, ConfigError> {
+        let table = parse_toml(text, source_name)?;
+        from_table(table, &[], source_name, "")
+    }
+}
+
+/// A dotted-key override, e.g. (`sediment.phi_deg`, 4.0).
+pub type Override = (String, toml::Value);
+
+/// Loads `path`, applies `overrides` and checks the result. `overrides_source` names where the overrides
+/// came from (a scenario file), so an error in one points there.
+pub fn load_system(path: &Path, overrides: &[Override], overrides_source: &str) -> Result<SystemConfig, ConfigError> {
+    let source_name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ConfigError::single(source_name.clone(), "system", source_name.clone(), format!("cannot read the system file: {e}"))
+    })?;
+    let table = parse_toml(&text, &source_name)?;
+    from_table(table, overrides, &source_name, overrides_source)
+}
+
+fn parse_toml(text: &str, source_name: &str) -> Result<toml::Table, ConfigError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        ConfigError::single(source_name, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim()))
+    })
+}
+
+fn from_table(
+    mut table: toml::Table,
+    overrides: &[Override],
+    source_name: &str,
+    overrides_source: &str,
+) -> Result<SystemConfig, ConfigError> {
+    for (key, value) in overrides {
+        apply_override(&mut table, key, value.clone()).map_err(|allowed| {
+            let src = if overrides_source.is_empty() { source_name } else { overrides_source };
+            ConfigError::single(src, format!("overrides.\"{key}\""), value.to_string(), allowed)
+        })?;
+    }
+    let config: SystemConfig = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let key = e.path().to_string();
+        // The TOML deserializer appends "in `section`"; the key path already says where.
+        let message = e.inner().to_string();
+        let first_line = message.lines().next().unwrap_or("").trim().to_string();
+        ConfigError::single(source_name, key, "", first_line)
+    })?;
+    let mut problems = config.validate();
+    if !problems.is_empty() {
+        let overridden: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
+        for p in &mut problems {
+            if overridden.contains(&p.key.as_str()) {
+                p.allowed.push_str(&format!(" (set by [overrides] in {overrides_source})"));
+            }
+        }
+        return Err(ConfigError { source_name: source_name.to_string(), problems });
+    }
+    Ok(config)
+}
+
+/// Sets `dotted_key` in `table`. The key must already exist (every schema key is required in a system
+/// file, so this is the schema), and an integer may stand for a float.
+fn apply_override(table: &mut toml::Table, dotted_key: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = dotted_key.split('.').collect();
+    let (last, parents) = parts.split_last().ok_or_else(|| "an empty key is not a system key".to_string())?;
+    let mut current = table;
+    for (depth, part) in parents.iter().enumerate() {
+        current = match current.get_mut(*part) {
+            Some(toml::Value::Table(t)) => t,
+            _ => {
+                return Err(format!(
+                    "no such key in the system configuration (`{}` is not a section)",
+                    parts[..=depth].join(".")
+                ))
+            }
+        };
+    }
+    if !current.contains_key(*last) {
+        let mut known: Vec<&str> = current.keys().map(String::as_str).collect();
+        known.sort();
+        return Err(format!("no such key in the system configuration; keys here are: {}", known.join(", ")));
+    }
+    let slot = current.get_mut(*last).expect("checked above");
+    if let toml::Value::Table(_) = slot {
+        return Err("is a section, not a value; override its keys one by one".to_string());
+    }
+    *slot = match (&*slot, value) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (_, v) => v,
+    };
+    Ok(())
+}
+
+/// Where `configs/` is: the one given, else an ancestor named `configs` of `start`, else one beside an
+/// ancestor, else `$DEEPSEA_CONFIG_DIR`.
+pub fn find_config_dir(explicit: Option<&Path>, start: &Path) -> Option<PathBuf> {
+    if let Some(dir) = explicit {
+        return Some(dir.to_path_buf());
+    }
+    let start = start.canonicalize().unwrap_or_else(|_| start.to_path_buf());
+    for ancestor in start.ancestors() {
+        if ancestor.file_name().is_some_and(|n| n == "configs") && ancestor.join("system").is_dir() {
+            return Some(ancestor.to_path_buf());
+        }
+        let beside = ancestor.join("configs");
+        if beside.join("system").is_dir() {
+            return Some(beside);
+        }
+    }
+    std::env::var_os("DEEPSEA_CONFIG_DIR").map(PathBuf::from)
+}
+
+/// Resolves a `system` value: a path (anything with a `/` or ending in `.toml`, relative to `base_dir`)
+/// or a name in `config_dir/system/`.
+pub fn resolve_system_path(system: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<PathBuf, String> {
+    if system.contains('/') || system.ends_with(".toml") {
+        let p = Path::new(system);
+        let p = if p.is_absolute() { p.to_path_buf() } else { base_dir.join(p) };
+        return if p.is_file() { Ok(p) } else { Err(format!("no system file at {}", p.display())) };
+    }
+    let dir = config_dir.ok_or_else(|| {
+        format!(
+            "cannot find a configs/ folder to look up system \"{system}\" (searched the ancestors of {}; set DEEPSEA_CONFIG_DIR or give a path)",
+            base_dir.display()
+        )
+    })?;
+    let p = dir.join("system").join(format!("{system}.toml"));
+    if p.is_file() {
+        return Ok(p);
+    }
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("system"))
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter_map(|e| e.path().file_stem().map(|s| s.to_string_lossy().into_owned()))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    Err(format!("no system named \"{system}\" in {}; known: {}", dir.join("system").display(), names.join(", ")))
+}

@@ -1,0 +1,34 @@
+//! deepsea_core: physics, configuration and scenario running of the deepsea-gym deep-ocean mining
+//! simulator. Pure Rust; the Python bindings live in the `py_env` crate and hold no physics.
+//!
+//! One module per physical part: [`terrain`] (seafloor and sediment mechanics), [`miner`] (the tracked
+//! vehicle). [`config`] loads and checks the system, [`scenario`] runs scripted scenarios, [`bench`]
+//! measures speed.
+
+pub mod bench;
+pub mod config;
+pub mod error;
+pub mod miner;
+pub mod scenario;
+pub mod terrain;
+
+pub use config::SystemConfig;
+pub use error::{ConfigError, Error, Problem, Result};
+
+/// Helpers shared by the unit and integration tests.
+#[doc(hidden)]
+pub mod test_support {
+    use std::path::PathBuf;
+
+    use crate::config::SystemConfig;
+
+    /// The repository's `configs/` folder.
+    pub fn configs_dir() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("configs")
+    }
+
+    /// `configs/system/paper.toml`, loaded and checked.
+    pub fn paper_config() -> SystemConfig {
+        SystemConfig::from_file(&configs_dir().join("system").join("paper.toml")).expect("paper.toml loads")
+    }
+}

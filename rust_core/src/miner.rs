@@ -1,0 +1,564 @@
+//! The seafloor tracked miner (MODEL.md §1, the paper's §2): one 6-DOF rigid body on two tracks whose
+//! ground contact is cut into mesh elements, each carrying normal (7), shear (8)–(10) and side
+//! bulldozing (12) forces, plus per-track compaction (11), front bulldozing (12) and internal resistance,
+//! and hydrodynamic drag with added mass (13).
+//!
+//! Integration is linearly implicit in the velocities: the soil's shear forces depend on slip velocity
+//! so steeply (about 2e7 N/(m/s) near the traction peak, a 3 ms time constant on a 52 t body) that an
+//! explicit step would need ~1 ms. Each step assembles the analytic Jacobian of the generalized force
+//! with respect to the generalized velocity and solves (M - dt K) du = dt F, then moves the pose with
+//! the new velocity (semi-implicit Euler). Steady states are those of the force balance exactly.
+
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+
+use crate::config::SystemConfig;
+use crate::error::{Error, Result};
+use crate::terrain::{Seafloor, Sediment};
+
+/// Track index 0 is the left track (body +y), 1 the right.
+pub const LEFT: usize = 0;
+pub const RIGHT: usize = 1;
+
+/// Constants of the miner derived once from the configuration.
+#[derive(Debug, Clone)]
+pub struct MinerParams {
+    pub mass_air_kg: f64,
+    /// Mass in air plus added mass: the translational inertia.
+    pub inertial_mass_kg: f64,
+    /// Weight in water (mass in water times g), N.
+    pub submerged_weight_n: f64,
+    /// Principal moments of inertia about body x, y, z at the mass centre, kg m².
+    pub inertia_kg_m2: Vector3<f64>,
+    pub track_width_m: f64,
+    pub contact_length_m: f64,
+    pub grouser_height_m: f64,
+    pub elements_per_track: usize,
+    pub element_length_m: f64,
+    pub element_area_m2: f64,
+    /// Element centres along body x, from rear to front, m.
+    pub element_s_m: Vec<f64>,
+    pub contact_rear_s_m: f64,
+    pub contact_front_s_m: f64,
+    /// Track centre-lines along body y (left, right), m.
+    pub track_y_m: [f64; 2],
+    /// Track bottom along body z, m (negative: below the mass centre).
+    pub track_bottom_z_m: f64,
+    pub road_wheels_per_track: u32,
+    pub track_pitch_m: f64,
+    pub road_wheel_diameter_m: f64,
+    pub internal_resistance_coefficient: f64,
+    /// ½ C_d ρ_w A for the body x, y, z axes, kg/m.
+    pub drag_factor_kg_m: Vector3<f64>,
+    pub drive_time_constant_s: f64,
+    pub drive_max_speed_m_s: f64,
+    pub drive_max_acceleration_m_s2: f64,
+    pub sediment: Sediment,
+}
+
+impl MinerParams {
+    pub fn new(config: &SystemConfig) -> Self {
+        let m = &config.miner;
+        let w = &config.water;
+        let displaced_volume_m3 = (m.mass_air_kg - m.mass_water_kg) / w.density_kg_m3;
+        let added_mass_kg = m.added_mass_coefficient * w.density_kg_m3 * displaced_volume_m3;
+        let inertial_mass_kg = m.mass_air_kg + added_mass_kg;
+        let (l, b, h) = (m.length_m, m.width_m, m.height_m);
+        let box_inertia = Vector3::new(b * b + h * h, l * l + h * h, l * l + b * b) * (inertial_mass_kg / 12.0);
+        let n = m.elements_per_track as usize;
+        let dx = m.contact_length_m / n as f64;
+        let rear = -m.cg_from_contact_rear_m;
+        let element_s_m = (0..n).map(|i| rear + (i as f64 + 0.5) * dx).collect();
+        // cg_from_side is measured from the right side, so the mass centre sits this far left of the middle.
+        let cg_left_of_middle = m.cg_from_side_m - 0.5 * m.width_m;
+        let half = 0.5 * m.track_spacing_m;
+        let drag_area = Vector3::new(b * h, l * h, l * b);
+        MinerParams {
+            mass_air_kg: m.mass_air_kg,
+            inertial_mass_kg,
+            submerged_weight_n: m.mass_water_kg * w.gravity_m_s2,
+            inertia_kg_m2: box_inertia,
+            track_width_m: m.track_width_m,
+            contact_length_m: m.contact_length_m,
+            grouser_height_m: m.grouser_height_m,
+            elements_per_track: n,
+            element_length_m: dx,
+            element_area_m2: dx * m.track_width_m,
+            element_s_m,
+            contact_rear_s_m: rear,
+            contact_front_s_m: rear + m.contact_length_m,
+            track_y_m: [half - cg_left_of_middle, -half - cg_left_of_middle],
+            track_bottom_z_m: -m.cg_above_track_bottom_m,
+            road_wheels_per_track: m.road_wheels_per_track,
+            track_pitch_m: m.track_pitch_m,
+            road_wheel_diameter_m: m.road_wheel_diameter_m,
+            internal_resistance_coefficient: m.internal_resistance_coefficient,
+            drag_factor_kg_m: drag_area * (0.5 * m.drag_coefficient * w.density_kg_m3),
+            drive_time_constant_s: m.drive.time_constant_s,
+            drive_max_speed_m_s: m.drive.max_speed_m_s,
+            drive_max_acceleration_m_s2: m.drive.max_acceleration_m_s2,
+            sediment: Sediment::new(&config.sediment, w),
+        }
+    }
+
+    /// Closed-form sinkage of a level miner on flat ground with uniform pressure:
+    /// z₀ = (W / (2 D L₁ (k_c/D + k_φ)))^(1/n).
+    pub fn static_sinkage_m(&self) -> f64 {
+        let pressure = self.submerged_weight_n / (2.0 * self.track_width_m * self.contact_length_m);
+        self.sediment.sinkage_for_pressure(pressure, self.track_width_m)
+    }
+}
+
+/// The miner's dynamic state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinerState {
+    /// Mass centre in the world frame, m.
+    pub position_m: Vector3<f64>,
+    /// Body-to-world rotation.
+    pub orientation: UnitQuaternion<f64>,
+    /// Mass-centre velocity in the world frame, m/s.
+    pub velocity_m_s: Vector3<f64>,
+    /// Angular velocity in the body frame, rad/s.
+    pub angular_velocity_rad_s: Vector3<f64>,
+    /// Sprocket-driven track speeds (left, right) after the drive's lag, m/s.
+    pub track_speed_m_s: [f64; 2],
+}
+
+/// Loads on one mesh element, in the element's ground frame (longitudinal along the track's heading
+/// projected on the ground, lateral to its left, normal along the terrain normal), N.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ElementLoad {
+    pub s_m: f64,
+    /// Seafloor height minus element bottom height; negative when out of contact, m.
+    pub sinkage_m: f64,
+    pub normal_n: f64,
+    /// Shear (8) along the track, grouser term excluded.
+    pub longitudinal_n: f64,
+    /// Shear (9) across the track.
+    pub lateral_n: f64,
+    /// Grouser side shear (10), along the track.
+    pub grouser_n: f64,
+    /// Side bulldozing (12) across the track.
+    pub side_bulldozing_n: f64,
+}
+
+/// What one track does, summed over its elements.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrackLoad {
+    /// Whole longitudinal traction: shear plus grouser side shear, N.
+    pub thrust_n: f64,
+    /// Sum of element normal forces, N.
+    pub load_n: f64,
+    pub compaction_n: f64,
+    pub front_bulldozing_n: f64,
+    pub internal_n: f64,
+    /// Ground speed of the track's contact centre along the track, m/s.
+    pub ground_speed_m_s: f64,
+    /// 1 - ground speed / track speed (0 while the track stands).
+    pub slip: f64,
+}
+
+/// A force breakdown of one evaluation, for outputs, tests and plots.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MinerLoads {
+    pub tracks: [TrackLoad; 2],
+    /// Elements of the left track then the right, each from rear to front.
+    pub elements: Vec<ElementLoad>,
+    /// Hydrodynamic drag in the body frame, N.
+    pub drag_body_n: Vector3<f64>,
+    /// Compaction + bulldozing + internal resistance + longitudinal drag, as a positive number when it
+    /// opposes forward travel, N.
+    pub resistance_total_n: f64,
+    /// Mean sinkage of the elements in contact, m (0 with none).
+    pub mean_sinkage_m: f64,
+    pub elements_in_contact: usize,
+}
+
+/// An external load (e.g. from the hose) at a body point, world-frame force.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PointLoad {
+    pub force_world_n: Vector3<f64>,
+    pub point_body_m: Vector3<f64>,
+}
+
+/// Generalized force on u = [v_world; ω_body] and its Jacobian ∂F/∂u.
+struct Assembly {
+    force: Vector6<f64>,
+    jacobian: Matrix6<f64>,
+}
+
+impl Assembly {
+    fn zero() -> Self {
+        Assembly { force: Vector6::zeros(), jacobian: Matrix6::zeros() }
+    }
+
+    /// Adds a world force acting at body point `r` and its velocity Jacobian `k_world` (∂f/∂v_point).
+    fn add_point(&mut self, rotation: &Matrix3<f64>, r: &Vector3<f64>, f_world: &Vector3<f64>, k_world: &Matrix3<f64>) {
+        let f_body = rotation.transpose() * f_world;
+        let torque = r.cross(&f_body);
+        self.force[0] += f_world.x;
+        self.force[1] += f_world.y;
+        self.force[2] += f_world.z;
+        self.force[3] += torque.x;
+        self.force[4] += torque.y;
+        self.force[5] += torque.z;
+        // v_point = v + R (ω × r) = [I, -R [r]×] u; its transpose maps the force to [f; r × Rᵀ f].
+        let b_rot = -rotation * r.cross_matrix();
+        let k_v = k_world;
+        let k_w = k_world * b_rot;
+        let top_left = k_v;
+        let top_right = k_w;
+        let bottom_left = b_rot.transpose() * k_v;
+        let bottom_right = b_rot.transpose() * k_w;
+        self.jacobian.fixed_view_mut::<3, 3>(0, 0).add_assign(top_left);
+        self.jacobian.fixed_view_mut::<3, 3>(0, 3).add_assign(&top_right);
+        self.jacobian.fixed_view_mut::<3, 3>(3, 0).add_assign(&bottom_left);
+        self.jacobian.fixed_view_mut::<3, 3>(3, 3).add_assign(&bottom_right);
+    }
+}
+
+use std::ops::AddAssign;
+
+/// Result of one step, for flags in outputs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepInfo {
+    /// A commanded track speed was beyond the drive's limit and was clipped.
+    pub command_clipped: bool,
+}
+
+/// The miner: parameters, state, and the loads of its last evaluation.
+#[derive(Debug, Clone)]
+pub struct Miner {
+    pub params: MinerParams,
+    pub state: MinerState,
+    pub current_m_s: Vector3<f64>,
+    pub external: Option<PointLoad>,
+    loads: MinerLoads,
+}
+
+impl Miner {
+    pub fn new(config: &SystemConfig) -> Self {
+        let params = MinerParams::new(config);
+        let state = MinerState {
+            position_m: Vector3::zeros(),
+            orientation: UnitQuaternion::identity(),
+            velocity_m_s: Vector3::zeros(),
+            angular_velocity_rad_s: Vector3::zeros(),
+            track_speed_m_s: [0.0; 2],
+        };
+        let mut miner = Miner { params, state, current_m_s: Vector3::zeros(), external: None, loads: MinerLoads::default() };
+        miner.place_at_rest(&Seafloor::flat_at_depth(config.water.depth_m), 0.0, 0.0, 0.0);
+        miner
+    }
+
+    /// Puts the miner level at (x, y) with heading `yaw_rad`, at the closed-form static sinkage, at rest.
+    pub fn place_at_rest(&mut self, floor: &Seafloor, x_m: f64, y_m: f64, yaw_rad: f64) {
+        let z = floor.height_at(x_m, y_m) - self.params.track_bottom_z_m - self.params.static_sinkage_m();
+        self.state = MinerState {
+            position_m: Vector3::new(x_m, y_m, z),
+            orientation: UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad),
+            velocity_m_s: Vector3::zeros(),
+            angular_velocity_rad_s: Vector3::zeros(),
+            track_speed_m_s: [0.0; 2],
+        };
+        self.loads = self.evaluate(floor);
+    }
+
+    /// The loads of the last step (or placement).
+    pub fn loads(&self) -> &MinerLoads {
+        &self.loads
+    }
+
+    /// Loads at the current state, without stepping.
+    pub fn evaluate(&self, floor: &Seafloor) -> MinerLoads {
+        let mut loads = MinerLoads::default();
+        self.assemble(floor, &mut loads);
+        loads
+    }
+
+    /// Advances by `dt_s` with the commanded track speeds (left, right).
+    pub fn step(&mut self, floor: &Seafloor, command_m_s: [f64; 2], dt_s: f64) -> Result<StepInfo> {
+        let info = self.advance_drive(command_m_s, dt_s);
+        let mut loads = std::mem::take(&mut self.loads);
+        let assembly = self.assemble(floor, &mut loads);
+        let p = &self.params;
+        let s = &mut self.state;
+
+        let omega = s.angular_velocity_rad_s;
+        let inertia_omega = p.inertia_kg_m2.component_mul(&omega);
+        let gyroscopic = -omega.cross(&inertia_omega);
+        let mut rhs = assembly.force;
+        rhs[3] += gyroscopic.x;
+        rhs[4] += gyroscopic.y;
+        rhs[5] += gyroscopic.z;
+        rhs *= dt_s;
+
+        let mass = Vector6::new(
+            p.inertial_mass_kg,
+            p.inertial_mass_kg,
+            p.inertial_mass_kg,
+            p.inertia_kg_m2.x,
+            p.inertia_kg_m2.y,
+            p.inertia_kg_m2.z,
+        );
+        let mut system = -assembly.jacobian * dt_s;
+        for i in 0..6 {
+            system[(i, i)] += mass[i];
+        }
+        let du = system.lu().solve(&rhs).ok_or_else(|| {
+            Error::Simulation(format!("miner: the implicit step matrix is singular at {:?}", s.position_m))
+        })?;
+        s.velocity_m_s += du.fixed_rows::<3>(0);
+        s.angular_velocity_rad_s += du.fixed_rows::<3>(3);
+        s.position_m += s.velocity_m_s * dt_s;
+        let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s * dt_s);
+        s.orientation = UnitQuaternion::new_normalize(s.orientation.into_inner() * turn.into_inner());
+        self.loads = loads;
+        self.check_finite()?;
+        Ok(info)
+    }
+
+    fn check_finite(&self) -> Result<()> {
+        let s = &self.state;
+        let finite = s.position_m.iter().all(|v| v.is_finite())
+            && s.velocity_m_s.iter().all(|v| v.is_finite())
+            && s.angular_velocity_rad_s.iter().all(|v| v.is_finite())
+            && s.orientation.coords.iter().all(|v| v.is_finite());
+        // A tracked vehicle doing 50 m/s or spinning at 10 rad/s has left the model's domain.
+        let runaway = s.velocity_m_s.norm() > 50.0 || s.angular_velocity_rad_s.norm() > 10.0;
+        if !finite || runaway {
+            return Err(Error::Simulation(format!(
+                "miner state blew up (position {:?} m, velocity {:?} m/s, angular velocity {:?} rad/s)",
+                s.position_m.as_slice(),
+                s.velocity_m_s.as_slice(),
+                s.angular_velocity_rad_s.as_slice()
+            )));
+        }
+        Ok(())
+    }
+
+    /// First-order lag towards the clipped command, then the acceleration limit; exact for the lag.
+    fn advance_drive(&mut self, command_m_s: [f64; 2], dt_s: f64) -> StepInfo {
+        let p = &self.params;
+        let mut info = StepInfo::default();
+        let blend = if p.drive_time_constant_s > 0.0 { 1.0 - (-dt_s / p.drive_time_constant_s).exp() } else { 1.0 };
+        let max_change = p.drive_max_acceleration_m_s2 * dt_s;
+        for (speed, &command) in self.state.track_speed_m_s.iter_mut().zip(command_m_s.iter()) {
+            let target = command.clamp(-p.drive_max_speed_m_s, p.drive_max_speed_m_s);
+            info.command_clipped |= target != command;
+            let change = ((target - *speed) * blend).clamp(-max_change, max_change);
+            *speed += change;
+        }
+        info
+    }
+
+    /// Every load at the current state: fills `loads` and returns the generalized force and Jacobian.
+    fn assemble(&self, floor: &Seafloor, loads: &mut MinerLoads) -> Assembly {
+        let p = &self.params;
+        let sed = &p.sediment;
+        let s = &self.state;
+        let rotation = *s.orientation.to_rotation_matrix().matrix();
+        let mut total = Assembly::zero();
+        // Reuse the element buffer across steps; every other field is recomputed from zero.
+        let mut elements = std::mem::take(&mut loads.elements);
+        elements.clear();
+        elements.reserve(2 * p.elements_per_track);
+        *loads = MinerLoads { elements, ..Default::default() };
+
+        let mut contact_count = 0usize;
+        let mut sinkage_sum = 0.0;
+        let body_forward = rotation.column(0).into_owned();
+        // Each track is summed on its own and the two are added last, so swapping the tracks' commands
+        // mirrors the motion to round-off.
+        let mut per_track = [Assembly::zero(), Assembly::zero()];
+        for track in [LEFT, RIGHT] {
+            let acc = &mut per_track[track];
+            let y = p.track_y_m[track];
+            let track_speed = s.track_speed_m_s[track];
+            let mut track_load = TrackLoad::default();
+            let mut lead_sinkage = 0.0;
+            let mut forward_travel = true;
+            for &s_m in &p.element_s_m {
+                let r = Vector3::new(s_m, y, p.track_bottom_z_m);
+                let world_point = s.position_m + rotation * r;
+                let point_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r);
+                let normal = floor.normal_at(world_point.x, world_point.y);
+                let sinkage = floor.height_at(world_point.x, world_point.y) - world_point.z;
+                let mut element = ElementLoad { s_m, sinkage_m: sinkage, ..Default::default() };
+                if sinkage > 0.0 {
+                    contact_count += 1;
+                    sinkage_sum += sinkage;
+                    let frame = ground_frame(&body_forward, &normal);
+                    let (v_long, v_lat, v_norm) =
+                        (point_velocity.dot(&frame[0]), point_velocity.dot(&frame[1]), point_velocity.dot(&frame[2]));
+                    let mut k_local = Matrix3::zeros();
+                    element_loads(p, track_speed, v_long, v_lat, v_norm, sinkage, &mut element, &mut k_local);
+                    forward_travel = travel_is_forward(track_speed, v_long);
+                    let force_local = Vector3::new(
+                        element.longitudinal_n + element.grouser_n,
+                        element.lateral_n + element.side_bulldozing_n,
+                        element.normal_n,
+                    );
+                    let basis = Matrix3::from_columns(&frame);
+                    let f_world = basis * force_local;
+                    let k_world = basis * k_local * basis.transpose();
+                    acc.add_point(&rotation, &r, &f_world, &k_world);
+                    track_load.thrust_n += element.longitudinal_n + element.grouser_n;
+                    track_load.load_n += element.normal_n;
+                }
+                loads.elements.push(element);
+            }
+            // Leading element: the front one when travelling forward.
+            let first = loads.elements.len() - p.elements_per_track;
+            let lead = if forward_travel { loads.elements.last() } else { loads.elements.get(first) };
+            if let Some(e) = lead {
+                lead_sinkage = e.sinkage_m.max(0.0);
+            }
+
+            // Per-track resistances act along the track at its contact centre.
+            let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
+            let r_mid = Vector3::new(s_mid, y, p.track_bottom_z_m);
+            let mid_world = s.position_m + rotation * r_mid;
+            let mid_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r_mid);
+            let frame = ground_frame(&body_forward, &floor.normal_at(mid_world.x, mid_world.y));
+            let ground_speed = mid_velocity.dot(&frame[0]);
+            track_load.ground_speed_m_s = ground_speed;
+            track_load.slip = if track_speed.abs() > 1e-9 { 1.0 - ground_speed / track_speed } else { 0.0 };
+            if track_load.load_n > 0.0 {
+                track_load.compaction_n = sed.compaction_resistance_n(
+                    p.track_width_m,
+                    track_load.load_n,
+                    p.road_wheels_per_track,
+                    p.track_pitch_m,
+                    p.road_wheel_diameter_m,
+                );
+                track_load.front_bulldozing_n = p.track_width_m * sed.bulldozing_per_width_n_m(lead_sinkage);
+                track_load.internal_n = p.internal_resistance_coefficient * track_load.load_n;
+            }
+            let (ground_sign, ground_sign_slope) = sed.smooth_sign(ground_speed);
+            let (drive_sign, _) = sed.smooth_sign(track_speed);
+            let soil = track_load.compaction_n + track_load.front_bulldozing_n;
+            let along = -(soil * ground_sign + track_load.internal_n * drive_sign);
+            let f_world = frame[0] * along;
+            let k_world = frame[0] * frame[0].transpose() * (-soil * ground_sign_slope);
+            acc.add_point(&rotation, &r_mid, &f_world, &k_world);
+            loads.resistance_total_n += soil * ground_sign + track_load.internal_n * drive_sign;
+            loads.tracks[track] = track_load;
+        }
+        total.force = per_track[LEFT].force + per_track[RIGHT].force;
+        total.jacobian = per_track[LEFT].jacobian + per_track[RIGHT].jacobian;
+
+        // Drag (13) per body axis on its projected area, at the mass centre; added mass is in the inertia.
+        let relative_body = rotation.transpose() * (self.current_m_s - s.velocity_m_s);
+        let drag_body = p.drag_factor_kg_m.component_mul(&relative_body.component_mul(&relative_body.abs()));
+        let drag_slope_body = Matrix3::from_diagonal(&(-2.0 * p.drag_factor_kg_m.component_mul(&relative_body.abs())));
+        let centre = Vector3::zeros();
+        total.add_point(&rotation, &centre, &(rotation * drag_body), &(rotation * drag_slope_body * rotation.transpose()));
+        loads.drag_body_n = drag_body;
+        loads.resistance_total_n -= drag_body.x;
+
+        // Weight in water at the mass centre (buoyancy centre assumed at the mass centre).
+        total.force[2] -= p.submerged_weight_n;
+
+        if let Some(ext) = &self.external {
+            total.add_point(&rotation, &ext.point_body_m, &ext.force_world_n, &Matrix3::zeros());
+        }
+
+        loads.elements_in_contact = contact_count;
+        loads.mean_sinkage_m = if contact_count > 0 { sinkage_sum / contact_count as f64 } else { 0.0 };
+        total
+    }
+}
+
+/// Ground frame of an element: longitudinal = body forward projected on the terrain plane, lateral to
+/// its left, normal.
+fn ground_frame(body_forward: &Vector3<f64>, normal: &Vector3<f64>) -> [Vector3<f64>; 3] {
+    let along = (body_forward - normal * body_forward.dot(normal)).normalize();
+    let left = normal.cross(&along);
+    [along, left, *normal]
+}
+
+/// Direction of travel for contact time: the faster of belt and ground sets it.
+fn travel_is_forward(track_speed: f64, ground_speed: f64) -> bool {
+    if track_speed.abs() >= ground_speed.abs() {
+        track_speed >= 0.0
+    } else {
+        ground_speed >= 0.0
+    }
+}
+
+/// Loads on one element in contact, in its ground frame, and their Jacobian with respect to the
+/// element's ground-frame velocity (longitudinal, lateral, normal).
+///
+/// Shear uses the resultant slip: the belt's slip displacement j = (x/D)(v_t - v_x, -v_y) with
+/// D = max(|v_t|, |v_x|, ε) and x the distance from the patch's leading edge; the hump stress τ(|j|) acts
+/// along j. With pure longitudinal slip this is (8) exactly, with pure lateral slip (9); with both, the
+/// soil's strength is shared between them rather than counted twice.
+fn element_loads(
+    p: &MinerParams,
+    track_speed: f64,
+    v_long: f64,
+    v_lat: f64,
+    v_norm: f64,
+    sinkage: f64,
+    element: &mut ElementLoad,
+    k_local: &mut Matrix3<f64>,
+) {
+    let sed = &p.sediment;
+    let area = p.element_area_m2;
+    let dx = p.element_length_m;
+
+    // Normal (7) with soil damping; the soil cannot pull.
+    let static_normal = sed.pressure_pa(sinkage, p.track_width_m) * area;
+    let damping = sed.damping_pa_s_per_m * area;
+    let normal = static_normal - damping * v_norm;
+    if normal <= 0.0 {
+        return;
+    }
+    element.normal_n = normal;
+    k_local[(2, 2)] = -damping;
+
+    // Shear displacement from the contact time.
+    let forward = travel_is_forward(track_speed, v_long);
+    let contact_distance = if forward { p.contact_front_s_m - element.s_m } else { element.s_m - p.contact_rear_s_m };
+    let speed_scale = track_speed.abs().max(v_long.abs()).max(sed.shear_speed_floor_m_s);
+    let lever = contact_distance / speed_scale;
+    let j = nalgebra::Vector2::new((track_speed - v_long) * lever, -v_lat * lever);
+    let j_norm = j.norm();
+    let strength = sed.shear_strength_pa(normal / area) * area;
+    let grouser = sed.grouser_bracket_n(dx, p.grouser_height_m, p.track_width_m, normal);
+    let (curve, curve_slope) = sed.shear_curve(j_norm);
+    // curve/|j| and the direction, with their small-|j| limits.
+    let (curve_over_j, dir) = if j_norm > 1e-12 {
+        (curve / j_norm, j / j_norm)
+    } else {
+        (sed.shear_curve_initial_slope(), nalgebra::Vector2::new(1.0, 0.0))
+    };
+    element.longitudinal_n = strength * curve_over_j * j.x;
+    element.lateral_n = strength * curve_over_j * j.y;
+    element.grouser_n = grouser * curve_over_j * j.x;
+
+    // ∂f/∂j for f = g(|j|) ĵ: g' ĵĵᵀ + (g/|j|)(I - ĵĵᵀ). The falling branch of the hump (g' < 0) is left
+    // out of the Jacobian so the implicit matrix stays positive definite; it only sets the step's damping.
+    let outer = dir * dir.transpose();
+    let identity = nalgebra::Matrix2::identity();
+    let radial = curve_slope.max(0.0);
+    let d_shear = (outer * radial + (identity - outer) * curve_over_j) * strength;
+    // Grouser: f_x = G curve(|j|) j_x/|j|.
+    let ex = nalgebra::Vector2::new(1.0, 0.0);
+    let d_grouser_row = (dir * (radial * dir.x) + (ex - dir * dir.x) * curve_over_j) * grouser;
+    let mut d_force_d_j = d_shear;
+    d_force_d_j[(0, 0)] += d_grouser_row.x;
+    d_force_d_j[(0, 1)] += d_grouser_row.y;
+    // j depends on the velocity through -(lever) I (the speed scale's own change is neglected here).
+    let d_force_d_v = d_force_d_j * (-lever);
+    k_local[(0, 0)] = d_force_d_v[(0, 0)];
+    k_local[(0, 1)] = d_force_d_v[(0, 1)];
+    k_local[(1, 0)] = d_force_d_v[(1, 0)];
+    k_local[(1, 1)] = d_force_d_v[(1, 1)];
+
+    // Side bulldozing (12) with Δx as the blade, on the side facing a lateral slide.
+    let (lat_sign, lat_sign_slope) = sed.smooth_sign(v_lat);
+    let blade = dx * sed.bulldozing_per_width_n_m(sinkage);
+    element.side_bulldozing_n = -blade * lat_sign;
+    k_local[(1, 1)] += -blade * lat_sign_slope;
+}

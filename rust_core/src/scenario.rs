@@ -1,0 +1,397 @@
+//! Scripted scenarios: a system, the components to simulate, piecewise-constant commands, and the
+//! time series they produce. `deepsea simulate` and `deepsea_gym.simulate` are thin fronts of this.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{find_config_dir, load_system, resolve_system_path, Override, SystemConfig};
+use crate::error::{ConfigError, Error, Problem, Result};
+use crate::miner::{Miner, LEFT, RIGHT};
+use crate::terrain::Seafloor;
+
+/// Components a scenario may name, and those this version simulates.
+pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
+pub const IMPLEMENTED_COMPONENTS: [&str; 1] = ["miner"];
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// A name in `configs/system/` or a path to a system file.
+    pub system: String,
+    pub components: Vec<String>,
+    pub duration_s: f64,
+    /// Time between output rows, s.
+    pub sample_interval_s: f64,
+    /// System keys by dotted path (nested tables are flattened to dotted paths).
+    #[serde(default)]
+    pub overrides: toml::Table,
+    #[serde(default)]
+    pub initial: InitialPose,
+    #[serde(default)]
+    pub controls: Vec<Control>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialPose {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub yaw_deg: f64,
+}
+
+/// Commands from `t_s` on; a command left out keeps its previous value (0 before the first).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Control {
+    pub t_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left_track_m_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right_track_m_s: Option<f64>,
+}
+
+/// A scenario checked and bound to its system, ready to run.
+#[derive(Debug, Clone)]
+pub struct PreparedScenario {
+    pub spec: ScenarioSpec,
+    pub source_name: String,
+    pub system_path: PathBuf,
+    pub system: SystemConfig,
+    /// Step actually used: the configured step shrunk so a whole number of steps fills a sample interval.
+    pub dt_s: f64,
+    pub steps_per_sample: usize,
+    pub samples: usize,
+    /// Track commands (left, right) in force from each control's time on.
+    pub schedule: Vec<(f64, [f64; 2])>,
+}
+
+/// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
+#[derive(Debug, Clone, Default)]
+pub struct ElementRecord {
+    pub elements_per_track: usize,
+    pub s_m: Vec<f64>,
+    pub sinkage_m: Vec<f64>,
+    pub normal_n: Vec<f64>,
+    pub longitudinal_n: Vec<f64>,
+    pub lateral_n: Vec<f64>,
+    pub grouser_n: Vec<f64>,
+    pub side_bulldozing_n: Vec<f64>,
+}
+
+/// A run's output: named columns, one row per sample.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub columns: Vec<&'static str>,
+    pub rows: usize,
+    /// Row-major, rows × columns.
+    pub data: Vec<f64>,
+    pub elements: Option<ElementRecord>,
+    /// {"scenario": …, "system": …, "system_file": …, "dt_s": …} as JSON text.
+    pub resolved_json: String,
+}
+
+impl RunOutput {
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.columns.iter().position(|n| *n == name)?;
+        Some((0..self.rows).map(|r| self.data[r * self.columns.len() + c]).collect())
+    }
+}
+
+pub const COLUMNS: [&str; 26] = [
+    "t",
+    "miner_x",
+    "miner_y",
+    "miner_z",
+    "miner_roll_deg",
+    "miner_pitch_deg",
+    "miner_yaw_deg",
+    "miner_u",
+    "miner_v",
+    "miner_w",
+    "miner_yaw_rate_deg_s",
+    "miner_sinkage",
+    "slip_left",
+    "slip_right",
+    "track_speed_left",
+    "track_speed_right",
+    "track_command_left",
+    "track_command_right",
+    "thrust_left",
+    "thrust_right",
+    "resistance_total",
+    "load_left",
+    "load_right",
+    "drag_long",
+    "elements_in_contact",
+    "command_clipped",
+];
+
+impl ScenarioSpec {
+    pub fn from_toml_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            ConfigError::single(source_name, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim()))
+        })?;
+        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| serde_problem(source_name, &e))
+    }
+
+    pub fn from_json_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(&mut de).map_err(|e| serde_problem(source_name, &e))
+    }
+
+    /// The overrides as dotted keys, nested tables flattened.
+    pub fn dotted_overrides(&self) -> Vec<Override> {
+        fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<Override>) {
+            for (k, v) in table {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                match v {
+                    toml::Value::Table(t) => walk(&key, t, out),
+                    other => out.push((key, other.clone())),
+                }
+            }
+        }
+        let mut out = Vec::new();
+        walk("", &self.overrides, &mut out);
+        out
+    }
+}
+
+fn serde_problem<E: std::fmt::Display>(source_name: &str, e: &serde_path_to_error::Error<E>) -> ConfigError {
+    let message = e.inner().to_string();
+    let first_line = message.lines().next().unwrap_or("").trim().to_string();
+    ConfigError::single(source_name, e.path().to_string(), "", first_line)
+}
+
+/// Reads, checks and binds a scenario file.
+pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
+    let source_name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ConfigError::single(source_name.clone(), "(file)", "", format!("cannot read the scenario file: {e}"))
+    })?;
+    let spec = ScenarioSpec::from_toml_str(&text, &source_name)?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+    prepare(spec, &source_name, &base, config_dir)
+}
+
+/// Checks a scenario and binds it to its system; `base_dir` resolves relative system paths.
+pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
+    let mut problems = Vec::new();
+    let mut fail = |key: String, value: String, allowed: String| problems.push(Problem { key, value, allowed });
+
+    if !(spec.duration_s > 0.0 && spec.duration_s.is_finite()) {
+        fail("duration_s".into(), spec.duration_s.to_string(), "must be a finite number > 0".into());
+    }
+    if !(spec.sample_interval_s > 0.0 && spec.sample_interval_s.is_finite()) {
+        fail("sample_interval_s".into(), spec.sample_interval_s.to_string(), "must be a finite number > 0".into());
+    } else if spec.duration_s.is_finite() && spec.sample_interval_s > spec.duration_s {
+        fail(
+            "sample_interval_s".into(),
+            spec.sample_interval_s.to_string(),
+            format!("must not exceed duration_s = {}", spec.duration_s),
+        );
+    }
+    if spec.components.is_empty() {
+        fail("components".into(), "[]".into(), format!("must name at least one of {:?}", IMPLEMENTED_COMPONENTS));
+    }
+    for (i, c) in spec.components.iter().enumerate() {
+        let key = format!("components[{i}]");
+        if !KNOWN_COMPONENTS.contains(&c.as_str()) {
+            fail(key, format!("\"{c}\""), format!("is not a component; known: {:?}", KNOWN_COMPONENTS));
+        } else if !IMPLEMENTED_COMPONENTS.contains(&c.as_str()) {
+            fail(key, format!("\"{c}\""), format!("is not simulated by this version yet; available: {:?}", IMPLEMENTED_COMPONENTS));
+        } else if spec.components[..i].contains(c) {
+            fail(key, format!("\"{c}\""), "is listed twice".into());
+        }
+    }
+    for (name, v) in [("initial.x_m", spec.initial.x_m), ("initial.y_m", spec.initial.y_m), ("initial.yaw_deg", spec.initial.yaw_deg)] {
+        if !v.is_finite() {
+            fail(name.into(), v.to_string(), "must be a finite number".into());
+        }
+    }
+    let mut previous_t = f64::NEG_INFINITY;
+    for (i, c) in spec.controls.iter().enumerate() {
+        let key = format!("controls[{i}].t_s");
+        if !(c.t_s >= 0.0 && c.t_s.is_finite()) {
+            fail(key, c.t_s.to_string(), "must be a finite time >= 0".into());
+        } else if c.t_s <= previous_t {
+            fail(
+                key,
+                c.t_s.to_string(),
+                format!("controls must be in increasing time order, but controls[{}].t_s = {previous_t}", i - 1),
+            );
+        } else if spec.duration_s.is_finite() && c.t_s > spec.duration_s {
+            fail(key, c.t_s.to_string(), format!("must not be after duration_s = {}", spec.duration_s));
+        }
+        if c.t_s.is_finite() {
+            previous_t = previous_t.max(c.t_s);
+        }
+        for (side, v) in [("left_track_m_s", c.left_track_m_s), ("right_track_m_s", c.right_track_m_s)] {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    fail(format!("controls[{i}].{side}"), v.to_string(), "must be a finite speed".into());
+                }
+            }
+        }
+    }
+    if !problems.is_empty() {
+        return Err(ConfigError { source_name: source_name.to_string(), problems }.into());
+    }
+
+    let config_dir = find_config_dir(config_dir, base_dir);
+    let system_path = resolve_system_path(&spec.system, base_dir, config_dir.as_deref())
+        .map_err(|allowed| ConfigError::single(source_name, "system", format!("\"{}\"", spec.system), allowed))?;
+    let system = load_system(&system_path, &spec.dotted_overrides(), source_name)?;
+
+    // Commands beyond the drive's limit would be clipped; a scenario says what it means, so refuse them.
+    let max_speed = system.miner.drive.max_speed_m_s;
+    let mut problems = Vec::new();
+    let mut schedule = Vec::with_capacity(spec.controls.len());
+    let mut command = [0.0, 0.0];
+    for (i, c) in spec.controls.iter().enumerate() {
+        for (k, (side, v)) in [("left_track_m_s", c.left_track_m_s), ("right_track_m_s", c.right_track_m_s)].into_iter().enumerate() {
+            if let Some(v) = v {
+                if v.abs() > max_speed {
+                    problems.push(Problem {
+                        key: format!("controls[{i}].{side}"),
+                        value: v.to_string(),
+                        allowed: format!("must be within ±miner.drive.max_speed_m_s = {max_speed}"),
+                    });
+                }
+                command[k] = v;
+            }
+        }
+        schedule.push((c.t_s, command));
+    }
+    if !problems.is_empty() {
+        return Err(ConfigError { source_name: source_name.to_string(), problems }.into());
+    }
+
+    let steps_per_sample = (spec.sample_interval_s / system.solver.dt_s - 1e-9).ceil().max(1.0) as usize;
+    let dt_s = spec.sample_interval_s / steps_per_sample as f64;
+    let samples = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() as usize + 1;
+    Ok(PreparedScenario {
+        spec,
+        source_name: source_name.to_string(),
+        system_path,
+        system,
+        dt_s,
+        steps_per_sample,
+        samples,
+        schedule,
+    })
+}
+
+impl PreparedScenario {
+    /// Track commands in force at time `t_s`.
+    pub fn command_at(&self, t_s: f64) -> [f64; 2] {
+        // A control takes effect from the first step that starts at or after its time.
+        let tolerance = 1e-9 * self.dt_s;
+        self.schedule.iter().take_while(|(t, _)| *t <= t_s + tolerance).last().map(|(_, c)| *c).unwrap_or([0.0, 0.0])
+    }
+
+    pub fn resolved_json(&self) -> String {
+        serde_json::json!({
+            "scenario": self.spec,
+            "scenario_source": self.source_name,
+            "system_file": self.system_path.display().to_string(),
+            "system": self.system,
+            "dt_s": self.dt_s,
+        })
+        .to_string()
+    }
+
+    /// Runs the scenario; `record_elements` keeps every element's loads at every sample.
+    pub fn run(&self, record_elements: bool) -> Result<RunOutput> {
+        let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
+        let mut miner = Miner::new(&self.system);
+        miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
+        let ncol = COLUMNS.len();
+        let mut data = Vec::with_capacity(self.samples * ncol);
+        let mut elements = record_elements.then(|| ElementRecord {
+            elements_per_track: miner.params.elements_per_track,
+            ..Default::default()
+        });
+        let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
+        let mut clipped_since_last_row = false;
+        let mut t = 0.0;
+        for sample in 0..self.samples {
+            let command = self.command_at(t);
+            let (_, _, yaw) = miner.state.orientation.euler_angles();
+            yaw_unwrapped += wrap_angle(yaw - yaw_unwrapped);
+            record_row(&miner, t, command, yaw_unwrapped, clipped_since_last_row, &mut data);
+            clipped_since_last_row = false;
+            if let Some(rec) = elements.as_mut() {
+                record_elements_row(&miner, rec);
+            }
+            if sample + 1 == self.samples {
+                break;
+            }
+            for k in 0..self.steps_per_sample {
+                let step_start = (sample * self.steps_per_sample + k) as f64 * self.dt_s;
+                let info = miner
+                    .step(&floor, self.command_at(step_start), self.dt_s)
+                    .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
+                clipped_since_last_row |= info.command_clipped;
+            }
+            t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
+        }
+        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, resolved_json: self.resolved_json() })
+    }
+}
+
+fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor()
+}
+
+fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, clipped: bool, data: &mut Vec<f64>) {
+    let s = &miner.state;
+    let loads = miner.loads();
+    let rotation = s.orientation.to_rotation_matrix();
+    let body_velocity = rotation.inverse() * s.velocity_m_s;
+    let world_rate = rotation * s.angular_velocity_rad_s;
+    let (roll, pitch, _) = s.orientation.euler_angles();
+    let row = [
+        t,
+        s.position_m.x,
+        s.position_m.y,
+        s.position_m.z,
+        roll.to_degrees(),
+        pitch.to_degrees(),
+        yaw_unwrapped.to_degrees(),
+        body_velocity.x,
+        body_velocity.y,
+        body_velocity.z,
+        world_rate.z.to_degrees(),
+        loads.mean_sinkage_m,
+        loads.tracks[LEFT].slip,
+        loads.tracks[RIGHT].slip,
+        s.track_speed_m_s[LEFT],
+        s.track_speed_m_s[RIGHT],
+        command[LEFT],
+        command[RIGHT],
+        loads.tracks[LEFT].thrust_n,
+        loads.tracks[RIGHT].thrust_n,
+        loads.resistance_total_n,
+        loads.tracks[LEFT].load_n,
+        loads.tracks[RIGHT].load_n,
+        loads.drag_body_n.x,
+        loads.elements_in_contact as f64,
+        if clipped { 1.0 } else { 0.0 },
+    ];
+    debug_assert_eq!(row.len(), COLUMNS.len());
+    data.extend_from_slice(&row);
+}
+
+fn record_elements_row(miner: &Miner, rec: &mut ElementRecord) {
+    for e in &miner.loads().elements {
+        rec.s_m.push(e.s_m);
+        rec.sinkage_m.push(e.sinkage_m);
+        rec.normal_n.push(e.normal_n);
+        rec.longitudinal_n.push(e.longitudinal_n);
+        rec.lateral_n.push(e.lateral_n);
+        rec.grouser_n.push(e.grouser_n);
+        rec.side_bulldozing_n.push(e.side_bulldozing_n);
+    }
+}
