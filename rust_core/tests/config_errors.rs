@@ -1,0 +1,163 @@
+//! Every kind of bad system file and bad scenario gives one clear error naming the source, the dotted
+//! key, the value and what is allowed.
+
+use std::path::{Path, PathBuf};
+
+use deepsea_core::config::{load_system, SystemConfig};
+use deepsea_core::scenario::{prepare, prepare_file, ScenarioSpec};
+use deepsea_core::test_support::configs_dir;
+use deepsea_core::Error;
+
+fn paper_text() -> String {
+    std::fs::read_to_string(configs_dir().join("system").join("paper.toml")).unwrap()
+}
+
+fn system_error(text: &str) -> String {
+    SystemConfig::from_toml_str(text, "bad.toml").expect_err("must be rejected").to_string()
+}
+
+fn assert_mentions(message: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(message.contains(p), "message {message:?} should mention {p:?}");
+    }
+}
+
+#[test]
+fn paper_config_is_valid() {
+    let c = SystemConfig::from_toml_str(&paper_text(), "paper.toml").unwrap();
+    assert_eq!(c.miner.elements_per_track, 8);
+    assert_eq!(c.sediment.phi_deg, 5.0);
+}
+
+#[test]
+fn unknown_key_names_file_and_path() {
+    let text = paper_text().replace("grouser_height_m = 0.13", "grouser_height_m = 0.13\nwings = 2");
+    assert_mentions(&system_error(&text), &["bad.toml", "miner.wings", "unknown field"]);
+}
+
+#[test]
+fn wrong_type_and_missing_key() {
+    let text = paper_text().replace("n = 0.56", "n = \"soft\"");
+    assert_mentions(&system_error(&text), &["bad.toml", "sediment.n", "invalid type"]);
+    let text = paper_text().replace("k_r = 0.28", "");
+    assert_mentions(&system_error(&text), &["sediment", "missing field `k_r`"]);
+}
+
+#[test]
+fn out_of_range_values_are_all_reported() {
+    let text = paper_text()
+        .replace("n = 0.56", "n = 2.5")
+        .replace("k_r = 0.28", "k_r = 1.0")
+        .replace("phi_deg = 5.0", "phi_deg = 45.0")
+        .replace("mass_air_kg = 32000.0", "mass_air_kg = -1.0")
+        .replace("depth_m = 1000.0", "depth_m = nan");
+    let message = system_error(&text);
+    assert_mentions(
+        &message,
+        &[
+            "bad.toml",
+            "sediment.n = 2.5: must be in (0, 2]",
+            "sediment.k_r = 1: must be in (0, 1)",
+            "sediment.phi_deg = 45: must be in [0, 45)",
+            "miner.mass_air_kg = -1: must be a finite number > 0",
+            "water.depth_m = NaN",
+        ],
+    );
+}
+
+#[test]
+fn relations_between_values_are_checked() {
+    let text = paper_text().replace("phi_deg = 5.0", "phi_deg = 0.0");
+    assert_mentions(&system_error(&text), &["sediment.n_gamma = 0.51", "phi_deg = 0"]);
+    let text = paper_text().replace("mass_water_kg = 11700.0", "mass_water_kg = 40000.0");
+    assert_mentions(&system_error(&text), &["miner.mass_water_kg = 40000", "must not exceed miner.mass_air_kg"]);
+    let text = paper_text().replace("elements_per_track = 8", "elements_per_track = 0");
+    assert_mentions(&system_error(&text), &["miner.elements_per_track = 0", "[1, 10000]"]);
+}
+
+#[test]
+fn not_toml_at_all() {
+    assert_mentions(&system_error("[miner\nmass = "), &["bad.toml", "not valid TOML"]);
+}
+
+#[test]
+fn overrides_are_checked_like_file_values() {
+    let path = configs_dir().join("system").join("paper.toml");
+    let ok = load_system(&path, &[("sediment.phi_deg".into(), toml::Value::Integer(4))], "s.toml").unwrap();
+    assert_eq!(ok.sediment.phi_deg, 4.0);
+    let err = load_system(&path, &[("miner.wings".into(), toml::Value::Float(1.0))], "s.toml").unwrap_err().to_string();
+    assert_mentions(&err, &["s.toml", "miner.wings", "no such key"]);
+    let err = load_system(&path, &[("sediment.n".into(), toml::Value::Float(3.0))], "s.toml").unwrap_err().to_string();
+    assert_mentions(&err, &["paper.toml", "sediment.n = 3", "(0, 2]", "set by [overrides] in s.toml"]);
+    let err = load_system(&path, &[("miner".into(), toml::Value::Float(3.0))], "s.toml").unwrap_err().to_string();
+    assert_mentions(&err, &["is a section"]);
+}
+
+const GOOD_SCENARIO: &str = r#"
+system = "paper"
+components = ["miner"]
+duration_s = 2.0
+sample_interval_s = 0.5
+[[controls]]
+t_s = 0.0
+left_track_m_s = 0.5
+right_track_m_s = 0.5
+"#;
+
+fn scenario_error(text: &str) -> String {
+    let base: PathBuf = configs_dir().join("scenarios");
+    let result = ScenarioSpec::from_toml_str(text, "s.toml")
+        .map_err(Error::from)
+        .and_then(|spec| prepare(spec, "s.toml", &base, None));
+    match result {
+        Err(Error::Config(e)) => e.to_string(),
+        Err(other) => panic!("expected a config error, got {other}"),
+        Ok(_) => panic!("scenario should be rejected:\n{text}"),
+    }
+}
+
+#[test]
+fn good_scenario_runs_and_samples_on_time() {
+    let spec = ScenarioSpec::from_toml_str(GOOD_SCENARIO, "s.toml").unwrap();
+    let prepared = prepare(spec, "s.toml", &configs_dir().join("scenarios"), None).unwrap();
+    let out = prepared.run(false).unwrap();
+    assert_eq!(out.rows, 5);
+    assert_eq!(out.column("t").unwrap(), vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+}
+
+#[test]
+fn bad_scenarios_name_their_key() {
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (GOOD_SCENARIO.replace("duration_s", "duraton_s"), vec!["s.toml", "duraton_s", "unknown field"]),
+        (GOOD_SCENARIO.replace("duration_s = 2.0", "duration_s = -2.0"), vec!["duration_s = -2", "> 0"]),
+        (GOOD_SCENARIO.replace("[\"miner\"]", "[\"miner\", \"submarine\"]"), vec!["components[1]", "submarine", "lift_pipe"]),
+        (GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\"]"), vec!["components[0]", "ship", "not simulated by this version"]),
+        (
+            format!("{GOOD_SCENARIO}\n[[controls]]\nt_s = 1.5\n[[controls]]\nt_s = 1.0\n"),
+            vec!["controls[2].t_s = 1", "increasing time order", "controls[1].t_s = 1.5"],
+        ),
+        (GOOD_SCENARIO.replace("left_track_m_s = 0.5", "left_track_m_s = 1.5"), vec!["controls[0].left_track_m_s = 1.5", "max_speed_m_s = 1"]),
+        (GOOD_SCENARIO.replace("left_track_m_s = 0.5", "left_track_m_s = nan"), vec!["controls[0].left_track_m_s = NaN"]),
+        (GOOD_SCENARIO.replace("t_s = 0.0", "t_s = 0.0\nspeed = 1"), vec!["controls[0].speed", "unknown field"]),
+        (GOOD_SCENARIO.replace("\"paper\"", "\"nonexistent\""), vec!["system = \"nonexistent\"", "known: paper"]),
+        (GOOD_SCENARIO.replace("\"paper\"", "\"missing/file.toml\""), vec!["system", "no system file"]),
+        (format!("{GOOD_SCENARIO}\n[overrides]\n\"sediment.k_r\" = 1.5\n"), vec!["sediment.k_r = 1.5", "(0, 1)", "set by [overrides] in s.toml"]),
+        (format!("{GOOD_SCENARIO}\n[overrides]\n\"miner.wings\" = 1\n"), vec!["s.toml", "overrides.\"miner.wings\"", "no such key"]),
+        (GOOD_SCENARIO.replace("sample_interval_s = 0.5", "sample_interval_s = 5.0"), vec!["sample_interval_s = 5", "duration_s"]),
+    ];
+    for (text, parts) in cases {
+        let message = scenario_error(&text);
+        assert_mentions(&message, &parts);
+    }
+}
+
+#[test]
+fn scenario_files_in_configs_are_valid() {
+    let dir = configs_dir().join("scenarios");
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            prepare_file(Path::new(&path), None).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        }
+    }
+}
