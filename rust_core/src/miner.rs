@@ -100,6 +100,12 @@ impl MinerParams {
         }
     }
 
+    /// Diagonal of the generalized mass for u = [v_world; ω_body].
+    pub fn generalized_mass(&self) -> Vector6<f64> {
+        let (m, i) = (self.inertial_mass_kg, self.inertia_kg_m2);
+        Vector6::new(m, m, m, i.x, i.y, i.z)
+    }
+
     /// Closed-form sinkage of a level miner on flat ground with uniform pressure:
     /// z₀ = (W / (2 D L₁ (k_c/D + k_φ)))^(1/n).
     pub fn static_sinkage_m(&self) -> f64 {
@@ -223,6 +229,30 @@ use std::ops::AddAssign;
 pub struct StepInfo {
     /// A commanded track speed was beyond the drive's limit and was clipped.
     pub command_clipped: bool,
+    /// Newton iterations the implicit velocity update took.
+    pub newton_iterations: usize,
+    /// The update met its residual tolerance (a step that did not is still taken, and flagged).
+    pub converged: bool,
+    /// Implicit solves the step was split into (1 unless a solve needed halving).
+    pub substeps: usize,
+}
+
+/// Newton stops when the velocity correction is below this, m/s (or rad/s).
+const NEWTON_TOLERANCE_M_S: f64 = 1e-7;
+/// A step whose residual is above this after the last iteration is flagged as not converged.
+const NEWTON_RESIDUAL_ACCEPT_M_S: f64 = 1e-5;
+const MAX_NEWTON_ITERATIONS: usize = 12;
+const MIN_LINE_SEARCH_FRACTION: f64 = 1.0 / 64.0;
+const MAX_STEP_HALVINGS: u32 = 4;
+
+fn generalized_velocity(s: &MinerState) -> Vector6<f64> {
+    let (v, w) = (s.velocity_m_s, s.angular_velocity_rad_s);
+    Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+}
+
+fn set_generalized_velocity(s: &mut MinerState, u: &Vector6<f64>) {
+    s.velocity_m_s = u.fixed_rows::<3>(0).into_owned();
+    s.angular_velocity_rad_s = u.fixed_rows::<3>(3).into_owned();
 }
 
 /// The miner: parameters, state, and the loads of its last evaluation.
@@ -276,44 +306,126 @@ impl Miner {
     }
 
     /// Advances by `dt_s` with the commanded track speeds (left, right).
+    ///
+    /// Backward Euler in the velocities at the current pose, solved by Newton's method with a
+    /// backtracking line search, then the pose moved with the new velocities. One linearised step is not
+    /// enough: the traction saturates within a 1 % change of slip, so a single step from a steep slope
+    /// lands past the peak and the next one swings back (seen as ±45 kN step-to-step chatter when braking).
+    /// At crawling speeds the traction's slope grows as 1/speed; a step whose Newton solve does not
+    /// converge is redone as two half steps (down to 1/16 of `dt_s`), so the result never rests on an
+    /// unconverged solve unless even that fails, which `StepInfo::converged` reports.
     pub fn step(&mut self, floor: &Seafloor, command_m_s: [f64; 2], dt_s: f64) -> Result<StepInfo> {
-        let info = self.advance_drive(command_m_s, dt_s);
-        let mut loads = std::mem::take(&mut self.loads);
-        let assembly = self.assemble(floor, &mut loads);
-        let p = &self.params;
-        let s = &mut self.state;
+        let mut info = StepInfo::default();
+        self.step_with_halving(floor, command_m_s, dt_s, 0, &mut info)?;
+        self.check_finite()?;
+        Ok(info)
+    }
 
-        let omega = s.angular_velocity_rad_s;
-        let inertia_omega = p.inertia_kg_m2.component_mul(&omega);
-        let gyroscopic = -omega.cross(&inertia_omega);
-        let mut rhs = assembly.force;
-        rhs[3] += gyroscopic.x;
-        rhs[4] += gyroscopic.y;
-        rhs[5] += gyroscopic.z;
-        rhs *= dt_s;
-
-        let mass = Vector6::new(
-            p.inertial_mass_kg,
-            p.inertial_mass_kg,
-            p.inertial_mass_kg,
-            p.inertia_kg_m2.x,
-            p.inertia_kg_m2.y,
-            p.inertia_kg_m2.z,
-        );
-        let mut system = -assembly.jacobian * dt_s;
-        for i in 0..6 {
-            system[(i, i)] += mass[i];
+    fn step_with_halving(
+        &mut self,
+        floor: &Seafloor,
+        command_m_s: [f64; 2],
+        dt_s: f64,
+        depth: u32,
+        info: &mut StepInfo,
+    ) -> Result<()> {
+        let before = self.state;
+        let outcome = self.implicit_step(floor, command_m_s, dt_s)?;
+        info.command_clipped |= outcome.command_clipped;
+        info.newton_iterations += outcome.newton_iterations;
+        if outcome.converged || depth >= MAX_STEP_HALVINGS {
+            info.converged = outcome.converged;
+            info.substeps += 1;
+            return Ok(());
         }
-        let du = system.lu().solve(&rhs).ok_or_else(|| {
-            Error::Simulation(format!("miner: the implicit step matrix is singular at {:?}", s.position_m))
-        })?;
-        s.velocity_m_s += du.fixed_rows::<3>(0);
-        s.angular_velocity_rad_s += du.fixed_rows::<3>(3);
+        self.state = before;
+        self.step_with_halving(floor, command_m_s, 0.5 * dt_s, depth + 1, info)?;
+        self.step_with_halving(floor, command_m_s, 0.5 * dt_s, depth + 1, info)
+    }
+
+    fn implicit_step(&mut self, floor: &Seafloor, command_m_s: [f64; 2], dt_s: f64) -> Result<StepInfo> {
+        let track_speed_before = self.state.track_speed_m_s;
+        let mut info = self.advance_drive(command_m_s, dt_s);
+        let mass = self.params.generalized_mass();
+        let start = self.state;
+        let u_start = generalized_velocity(&start);
+        let omega = start.angular_velocity_rad_s;
+        let gyroscopic = -omega.cross(&self.params.inertia_kg_m2.component_mul(&omega));
+        let gyroscopic = Vector6::new(0.0, 0.0, 0.0, gyroscopic.x, gyroscopic.y, gyroscopic.z);
+
+        let mut loads = std::mem::take(&mut self.loads);
+        // Residual G(u) = M (u - u_n) - dt (F(u) + gyro), measured as a velocity, M⁻¹ G.
+        let residual = |u: &Vector6<f64>, assembly: &Assembly| {
+            (mass.component_mul(&(u - u_start)) - (assembly.force + gyroscopic) * dt_s).component_div(&mass)
+        };
+        let mut u = u_start;
+        let mut assembly = self.assemble(floor, &mut loads);
+        let mut g = residual(&u, &assembly);
+        // Where the drive changed speed, a body that keeps its slip follows it: start Newton there if that
+        // is closer, so it begins on the rising side of the traction hump rather than past the peak.
+        let change = [
+            self.state.track_speed_m_s[LEFT] - track_speed_before[LEFT],
+            self.state.track_speed_m_s[RIGHT] - track_speed_before[RIGHT],
+        ];
+        if change != [0.0, 0.0] {
+            let rotation = start.orientation.to_rotation_matrix();
+            let forward = rotation * Vector3::x();
+            let spacing = self.params.track_y_m[LEFT] - self.params.track_y_m[RIGHT];
+            let mut guess = u;
+            let dv = forward * (0.5 * (change[LEFT] + change[RIGHT]));
+            guess[0] += dv.x;
+            guess[1] += dv.y;
+            guess[2] += dv.z;
+            guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
+            set_generalized_velocity(&mut self.state, &guess);
+            let guess_assembly = self.assemble(floor, &mut loads);
+            let guess_g = residual(&guess, &guess_assembly);
+            if guess_g.norm() < g.norm() {
+                (u, assembly, g) = (guess, guess_assembly, guess_g);
+            }
+        }
+        // At least one Newton step, so even forces too small to matter for convergence act on the body.
+        let mut converged = false;
+        let mut iterations = 0;
+        while iterations < MAX_NEWTON_ITERATIONS {
+            iterations += 1;
+            let mut system = -assembly.jacobian * dt_s;
+            for i in 0..6 {
+                system[(i, i)] += mass[i];
+            }
+            let rhs = -g.component_mul(&mass);
+            let du = system.lu().solve(&rhs).ok_or_else(|| {
+                Error::Simulation(format!("miner: the implicit step matrix is singular at {:?}", start.position_m))
+            })?;
+            if du.amax() < NEWTON_TOLERANCE_M_S {
+                // So small a correction is exact to first order: take it without re-evaluating.
+                u += du;
+                converged = true;
+                break;
+            }
+            let mut fraction = 1.0;
+            loop {
+                let trial = u + du * fraction;
+                set_generalized_velocity(&mut self.state, &trial);
+                let trial_assembly = self.assemble(floor, &mut loads);
+                let trial_g = residual(&trial, &trial_assembly);
+                if trial_g.norm() < g.norm() || fraction <= MIN_LINE_SEARCH_FRACTION {
+                    (u, assembly, g) = (trial, trial_assembly, trial_g);
+                    break;
+                }
+                fraction *= 0.5;
+            }
+        }
+        info.newton_iterations = iterations;
+        info.converged = converged || g.amax() < NEWTON_RESIDUAL_ACCEPT_M_S;
+
+        let s = &mut self.state;
+        *s = MinerState { track_speed_m_s: s.track_speed_m_s, ..start };
+        set_generalized_velocity(s, &u);
         s.position_m += s.velocity_m_s * dt_s;
         let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s * dt_s);
         s.orientation = UnitQuaternion::new_normalize(s.orientation.into_inner() * turn.into_inner());
         self.loads = loads;
-        self.check_finite()?;
         Ok(info)
     }
 
@@ -377,6 +489,8 @@ impl Miner {
             let mut track_load = TrackLoad::default();
             let mut lead_sinkage = 0.0;
             let mut forward_travel = true;
+            // Contact area whose normal force responds to the sinkage rate (not clamped at zero).
+            let mut damped_area = 0.0;
             for &s_m in &p.element_s_m {
                 let r = Vector3::new(s_m, y, p.track_bottom_z_m);
                 let world_point = s.position_m + rotation * r;
@@ -404,6 +518,9 @@ impl Miner {
                     acc.add_point(&rotation, &r, &f_world, &k_world);
                     track_load.thrust_n += element.longitudinal_n + element.grouser_n;
                     track_load.load_n += element.normal_n;
+                    if element.normal_n > 0.0 {
+                        damped_area += p.element_area_m2;
+                    }
                 }
                 loads.elements.push(element);
             }
@@ -439,7 +556,18 @@ impl Miner {
             let soil = track_load.compaction_n + track_load.front_bulldozing_n;
             let along = -(soil * ground_sign + track_load.internal_n * drive_sign);
             let f_world = frame[0] * along;
-            let k_world = frame[0] * frame[0].transpose() * (-soil * ground_sign_slope);
+            // The load, and with it compaction and internal resistance, follows the soil damping; the
+            // contact centre's normal velocity stands for the mean over the elements (exact for a rigid body
+            // with every element in contact).
+            let d_compaction_d_load = if track_load.load_n > 0.0 {
+                track_load.compaction_n * (sed.n + 1.0) / (sed.n * track_load.load_n)
+            } else {
+                0.0
+            };
+            let d_along_d_load = -(d_compaction_d_load * ground_sign + p.internal_resistance_coefficient * drive_sign);
+            let d_load_d_vn = -sed.damping_pa_s_per_m * damped_area;
+            let k_world = frame[0] * frame[0].transpose() * (-soil * ground_sign_slope)
+                + frame[0] * frame[2].transpose() * (d_along_d_load * d_load_d_vn);
             acc.add_point(&rotation, &r_mid, &f_world, &k_world);
             loads.resistance_total_n += soil * ground_sign + track_load.internal_n * drive_sign;
             loads.tracks[track] = track_load;
@@ -475,6 +603,11 @@ fn ground_frame(body_forward: &Vector3<f64>, normal: &Vector3<f64>) -> [Vector3<
     let along = (body_forward - normal * body_forward.dot(normal)).normalize();
     let left = normal.cross(&along);
     [along, left, *normal]
+}
+
+/// ∂(grouser bracket)/∂F_n of (10): (2/π) tan φ (h/b) arccot(h/b).
+fn grouser_friction_factor(sed: &Sediment, grouser_h_m: f64, b_m: f64) -> f64 {
+    sed.grouser_bracket_n(0.0, grouser_h_m, b_m, 1.0)
 }
 
 /// Direction of travel for contact time: the faster of belt and ground sets it.
@@ -549,16 +682,105 @@ fn element_loads(
     let mut d_force_d_j = d_shear;
     d_force_d_j[(0, 0)] += d_grouser_row.x;
     d_force_d_j[(0, 1)] += d_grouser_row.y;
-    // j depends on the velocity through -(lever) I (the speed scale's own change is neglected here).
-    let d_force_d_v = d_force_d_j * (-lever);
+    // ∂j/∂(v_x, v_y): through the slip velocity, and through D when the ground speed sets it (braking).
+    let d_lever_d_vx = if v_long.abs() > track_speed.abs() && v_long.abs() > sed.shear_speed_floor_m_s {
+        -contact_distance / (speed_scale * speed_scale) * v_long.signum()
+    } else {
+        0.0
+    };
+    let d_j_d_v = nalgebra::Matrix2::new(
+        -lever + (track_speed - v_long) * d_lever_d_vx,
+        0.0,
+        -v_lat * d_lever_d_vx,
+        -lever,
+    );
+    let d_force_d_v = d_force_d_j * d_j_d_v;
     k_local[(0, 0)] = d_force_d_v[(0, 0)];
     k_local[(0, 1)] = d_force_d_v[(0, 1)];
     k_local[(1, 0)] = d_force_d_v[(1, 0)];
     k_local[(1, 1)] = d_force_d_v[(1, 1)];
+    // Soil damping changes the normal force, and with it the friction part of the shear and grouser terms.
+    let d_normal_d_vn = -damping;
+    let grouser_per_normal = grouser_friction_factor(sed, p.grouser_height_m, p.track_width_m);
+    k_local[(0, 2)] = (sed.tan_phi + grouser_per_normal) * curve_over_j * j.x * d_normal_d_vn;
+    k_local[(1, 2)] = sed.tan_phi * curve_over_j * j.y * d_normal_d_vn;
 
     // Side bulldozing (12) with Δx as the blade, on the side facing a lateral slide.
     let (lat_sign, lat_sign_slope) = sed.smooth_sign(v_lat);
     let blade = dx * sed.bulldozing_per_width_n_m(sinkage);
     element.side_bulldozing_n = -blade * lat_sign;
     k_local[(1, 1)] += -blade * lat_sign_slope;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::paper_config;
+
+    #[test]
+    fn drive_lag_is_first_order() {
+        let mut c = paper_config();
+        c.miner.drive.max_acceleration_m_s2 = 1e9;
+        let mut miner = Miner::new(&c);
+        let dt = 0.001;
+        for _ in 0..500 {
+            miner.advance_drive([0.8, -0.4], dt);
+        }
+        // One time constant (0.5 s): 1 - 1/e of the step.
+        let expected = 1.0 - (-1.0f64).exp();
+        assert!((miner.state.track_speed_m_s[LEFT] / 0.8 - expected).abs() < 1e-9);
+        assert!((miner.state.track_speed_m_s[RIGHT] / -0.4 - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn drive_rate_and_speed_limits() {
+        let mut c = paper_config();
+        c.miner.drive.time_constant_s = 0.0;
+        let mut miner = Miner::new(&c);
+        let info = miner.advance_drive([0.9, 0.0], 0.1);
+        assert!(!info.command_clipped);
+        assert!((miner.state.track_speed_m_s[LEFT] - 0.05).abs() < 1e-12, "0.5 m/s² for 0.1 s");
+        for _ in 0..100 {
+            let info = miner.advance_drive([2.0, 0.0], 0.1);
+            assert!(info.command_clipped, "beyond max_speed_m_s is flagged");
+        }
+        assert_eq!(miner.state.track_speed_m_s[LEFT], 1.0);
+    }
+
+    /// The analytic Jacobian that the implicit step uses matches central differences of the
+    /// generalized force, away from the hump's falling branch (left out on purpose).
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let c = paper_config();
+        let floor = Seafloor::flat_at_depth(c.water.depth_m);
+        let mut miner = Miner::new(&c);
+        // Slips of ±0.1 % (one track driving, one braking) keep every element on the hump's rising side.
+        miner.state.track_speed_m_s = [0.5, 0.499];
+        miner.state.velocity_m_s = Vector3::new(0.4995 * 0.3f64.cos(), 0.4995 * 0.3f64.sin(), 0.0005);
+        miner.state.angular_velocity_rad_s = Vector3::new(0.0002, -0.0001, 0.0001);
+        miner.state.orientation = UnitQuaternion::from_euler_angles(0.001, -0.0005, 0.3);
+        let mut loads = MinerLoads::default();
+        let analytic = miner.assemble(&floor, &mut loads).jacobian;
+        let h = 1e-7;
+        for col in 0..6 {
+            let mut plus = miner.clone();
+            let mut minus = miner.clone();
+            if col < 3 {
+                plus.state.velocity_m_s[col] += h;
+                minus.state.velocity_m_s[col] -= h;
+            } else {
+                plus.state.angular_velocity_rad_s[col - 3] += h;
+                minus.state.angular_velocity_rad_s[col - 3] -= h;
+            }
+            let fp = plus.assemble(&floor, &mut loads).force;
+            let fm = minus.assemble(&floor, &mut loads).force;
+            let numeric = (fp - fm) / (2.0 * h);
+            for row in 0..6 {
+                let a = analytic[(row, col)];
+                let n = numeric[row];
+                let scale = analytic.column(col).amax().max(numeric.amax());
+                assert!((a - n).abs() <= 1e-4 * scale, "J[{row},{col}] analytic {a} vs numeric {n} (scale {scale})");
+            }
+        }
+    }
 }

@@ -98,7 +98,7 @@ impl RunOutput {
     }
 }
 
-pub const COLUMNS: [&str; 26] = [
+pub const COLUMNS: [&str; 29] = [
     "t",
     "miner_x",
     "miner_y",
@@ -125,6 +125,9 @@ pub const COLUMNS: [&str; 26] = [
     "drag_long",
     "elements_in_contact",
     "command_clipped",
+    "solver_iterations_max",
+    "solver_substeps_max",
+    "solver_unconverged_steps",
 ];
 
 impl ScenarioSpec {
@@ -136,8 +139,11 @@ impl ScenarioSpec {
     }
 
     pub fn from_json_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(&mut de).map_err(|e| serde_problem(source_name, &e))
+        // Through a JSON value so errors carry key paths, not positions in text the caller never wrote.
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            ConfigError::single(source_name, "(scenario)", "", format!("is not a valid scenario table: {e}"))
+        })?;
+        serde_path_to_error::deserialize(value).map_err(|e| serde_problem(source_name, &e))
     }
 
     /// The overrides as dotted keys, nested tables flattened.
@@ -160,7 +166,9 @@ impl ScenarioSpec {
 fn serde_problem<E: std::fmt::Display>(source_name: &str, e: &serde_path_to_error::Error<E>) -> ConfigError {
     let message = e.inner().to_string();
     let first_line = message.lines().next().unwrap_or("").trim().to_string();
-    ConfigError::single(source_name, e.path().to_string(), "", first_line)
+    let path = e.path().to_string();
+    let key = if path == "." { "(scenario)".to_string() } else { path };
+    ConfigError::single(source_name, key, "", first_line)
 }
 
 /// Reads, checks and binds a scenario file.
@@ -313,14 +321,14 @@ impl PreparedScenario {
             ..Default::default()
         });
         let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
-        let mut clipped_since_last_row = false;
+        let mut since_last_row = StepTally::default();
         let mut t = 0.0;
         for sample in 0..self.samples {
             let command = self.command_at(t);
             let (_, _, yaw) = miner.state.orientation.euler_angles();
             yaw_unwrapped += wrap_angle(yaw - yaw_unwrapped);
-            record_row(&miner, t, command, yaw_unwrapped, clipped_since_last_row, &mut data);
-            clipped_since_last_row = false;
+            record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
+            since_last_row = StepTally::default();
             if let Some(rec) = elements.as_mut() {
                 record_elements_row(&miner, rec);
             }
@@ -332,7 +340,7 @@ impl PreparedScenario {
                 let info = miner
                     .step(&floor, self.command_at(step_start), self.dt_s)
                     .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
-                clipped_since_last_row |= info.command_clipped;
+                since_last_row.add(&info);
             }
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
@@ -345,7 +353,25 @@ fn wrap_angle(a: f64) -> f64 {
     a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor()
 }
 
-fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, clipped: bool, data: &mut Vec<f64>) {
+/// What the steps between two output rows flagged.
+#[derive(Debug, Default)]
+struct StepTally {
+    clipped: bool,
+    iterations_max: usize,
+    substeps_max: usize,
+    unconverged: usize,
+}
+
+impl StepTally {
+    fn add(&mut self, info: &crate::miner::StepInfo) {
+        self.clipped |= info.command_clipped;
+        self.iterations_max = self.iterations_max.max(info.newton_iterations);
+        self.substeps_max = self.substeps_max.max(info.substeps);
+        self.unconverged += usize::from(!info.converged);
+    }
+}
+
+fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &StepTally, data: &mut Vec<f64>) {
     let s = &miner.state;
     let loads = miner.loads();
     let rotation = s.orientation.to_rotation_matrix();
@@ -378,7 +404,10 @@ fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, clip
         loads.tracks[RIGHT].load_n,
         loads.drag_body_n.x,
         loads.elements_in_contact as f64,
-        if clipped { 1.0 } else { 0.0 },
+        if tally.clipped { 1.0 } else { 0.0 },
+        tally.iterations_max as f64,
+        tally.substeps_max as f64,
+        tally.unconverged as f64,
     ];
     debug_assert_eq!(row.len(), COLUMNS.len());
     data.extend_from_slice(&row);

@@ -294,3 +294,40 @@ fn four_hundred_elements_run_and_match_eight_on_a_straight() {
     }
     assert!((results[0] - results[1]).abs() < 0.01, "{results:?}");
 }
+
+/// Thrust of the left track and x every 0.5 s through start, stop and reverse.
+fn stop_and_reverse(c: &SystemConfig, dt: f64) -> Vec<(f64, f64)> {
+    let f = floor(c);
+    let mut miner = Miner::new(c);
+    let per_sample = (0.5 / dt).round() as usize;
+    let mut out = Vec::new();
+    for sample in 0..120 {
+        let t = sample as f64 * 0.5;
+        let command = if t < 20.0 { [0.5, 0.5] } else if t < 40.0 { [0.0, 0.0] } else { [-0.3, -0.3] };
+        for _ in 0..per_sample {
+            let info = miner.step(&f, command, dt).unwrap();
+            assert!(info.converged, "every implicit solve converges (t = {t})");
+        }
+        out.push((miner.state.position_m.x, miner.loads().tracks[LEFT].thrust_n));
+    }
+    out
+}
+
+#[test]
+fn braking_to_rest_and_reversing_match_a_converged_small_step_run() {
+    // Braking crosses the traction peak and crawls to rest, where the traction's slope grows as 1/speed:
+    // the regime where a single linearised step chatters.
+    let c = paper_config();
+    let coarse = stop_and_reverse(&c, c.solver.dt_s);
+    let fine = stop_and_reverse(&c, 0.0005);
+    let mut worst_thrust: f64 = 0.0;
+    let mut worst_x: f64 = 0.0;
+    for ((xc, tc), (xf, tf)) in coarse.iter().zip(&fine) {
+        worst_thrust = worst_thrust.max((tc - tf).abs());
+        worst_x = worst_x.max((xc - xf).abs());
+    }
+    println!("start/stop/reverse, default step vs 0.5 ms: worst thrust difference {worst_thrust:.1} N, worst x {worst_x:.4} m");
+    // Thrusts here range over ±13 kN; 500 N is a few % of that.
+    assert!(worst_thrust < 500.0, "{worst_thrust}");
+    assert!(worst_x < 0.01, "{worst_x}");
+}
