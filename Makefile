@@ -1,0 +1,43 @@
+# deepsea-gym: build, test and demo. Needs only python3 (3.10+, with pip and venv) and cargo.
+#   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
+#   make build   build the Rust extension (release) and install the package editable, with numpy, matplotlib, pytest
+#   make test    build, then the Rust tests and the Python tests
+#   make demo    build, then run every configs/scenarios/*.toml with plots into out/
+#   make bench   build, then the miner benchmark
+#   make clean   remove .venv, out/, cargo's target/ and the built extension
+
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+STAMP := $(VENV)/.deps-stamp
+
+.PHONY: venv build test demo bench clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --upgrade pip
+	$(VPY) -m pip install "maturin>=1.8,<2"
+	touch $@
+
+# cargo is incremental, so maturin runs every time; it also installs the package's and the test extra's
+# dependencies, which pip skips when they are already satisfied.
+build: $(STAMP)
+	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test
+
+test: build
+	cargo test --release -p deepsea_core
+	$(VPY) -m pytest -q
+
+demo: build
+	$(VENV)/bin/deepsea demo --out out
+
+bench: build
+	$(VENV)/bin/deepsea bench miner
+
+clean:
+	rm -rf $(VENV) out .pytest_cache
+	cargo clean
+	find py_env/python -name '*.so' -delete
+	find py_env tests -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -1,0 +1,154 @@
+"""deepsea-gym: a simulator of a seafloor tracked miner (Python front of the Rust core ``deepsea_core``).
+
+``simulate`` runs a scenario (a TOML file or a dict of the same table) and returns its sampled time series;
+``load_system`` returns a resolved, validated system configuration. Bad input raises ``ConfigError`` (a
+``ValueError``); a run that blows up raises ``SimulationError`` (a ``RuntimeError``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+
+from . import _core
+from ._core import ConfigError, SimulationError
+
+__all__ = [
+    "ConfigError",
+    "SimulationError",
+    "SimulationResult",
+    "default_config_dir",
+    "load_system",
+    "simulate",
+]
+
+PathLike = Union[str, os.PathLike]
+
+
+def default_config_dir() -> Path:
+    """The ``configs/`` folder: ``$DEEPSEA_CONFIG_DIR``, else the repository's (this package is installed
+    editable from ``py_env/python``), else ``./configs``."""
+    env = os.environ.get("DEEPSEA_CONFIG_DIR")
+    if env:
+        return Path(env)
+    repo_configs = Path(__file__).resolve().parents[3] / "configs"
+    if repo_configs.is_dir():
+        return repo_configs
+    return Path.cwd() / "configs"
+
+
+class SimulationResult(dict):
+    """Column name -> 1-D array of samples, in ``columns`` order; with ``record_elements`` also
+    ``element_<key>`` -> array of shape (samples, 2 tracks [left, right], elements per track).
+
+    ``config`` is the resolved configuration ({"scenario": ..., "system": ..., "dt_s": ...}); ``columns``
+    the ordered names of the time-series columns.
+    """
+
+    config: dict[str, Any]
+    columns: list[str]
+
+    def __init__(self, columns: Sequence[str], data: np.ndarray, config: dict[str, Any],
+                 elements: Mapping[str, np.ndarray] | None = None) -> None:
+        super().__init__()
+        data = np.asarray(data, dtype=np.float64).reshape(-1, len(columns))
+        self.columns = list(columns)
+        self.config = config
+        for i, name in enumerate(self.columns):
+            self[name] = np.ascontiguousarray(data[:, i])
+        for key, values in (elements or {}).items():
+            self[f"element_{key}"] = np.asarray(values, dtype=np.float64)
+
+    @property
+    def samples(self) -> int:
+        """Number of samples (rows)."""
+        return len(self[self.columns[0]]) if self.columns else 0
+
+    def table(self) -> np.ndarray:
+        """The time series as one (samples, columns) array."""
+        return np.column_stack([self[name] for name in self.columns])
+
+
+def _plain(value: Any, key: str, what: str) -> Any:
+    """``value`` as plain JSON data, refusing what JSON cannot carry (NaN, inf, other objects) with a
+    ConfigError that names the dotted ``key``."""
+    if isinstance(value, Mapping):
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise ConfigError(f"{what}: key {k!r} under '{key or '<top>'}' is not a string")
+            out[k] = _plain(v, f"{key}.{k}" if key else k, what)
+        return out
+    if isinstance(value, (str, bool)) or value is None:
+        return value
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, f"{key}[{i}]", what) for i, v in enumerate(value)]
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ConfigError(f"{what}: '{key}' = {value!r}: must be a finite number")
+        return value
+    raise ConfigError(f"{what}: '{key}' = {value!r}: a {type(value).__name__} is not allowed "
+                      "(use numbers, strings, booleans, lists and tables)")
+
+
+def _to_json(table: Mapping[str, Any], what: str) -> str:
+    return json.dumps(_plain(table, "", what), allow_nan=False)
+
+
+def _configs_near(path: Path) -> bool:
+    """Whether the core finds a configs/ folder from ``path`` by itself: an ancestor named ``configs``, or
+    a ``configs`` beside an ancestor, holding ``system/``."""
+    for parent in path.resolve().parents:
+        if (parent.name == "configs" and (parent / "system").is_dir()) or (parent / "configs" / "system").is_dir():
+            return True
+    return False
+
+
+def _opt_str(path: PathLike | None) -> str | None:
+    return None if path is None else os.fspath(path)
+
+
+def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | None = None,
+             record_elements: bool = False) -> SimulationResult:
+    """Run a scenario: a TOML file path, or a dict of the same table (relative paths in it resolve from
+    the working directory). ``config_dir`` is the ``configs/`` folder holding ``system/<name>.toml``; by
+    default the one the core finds from a file (an ancestor ``configs``, or one beside an ancestor), else
+    ``default_config_dir()``."""
+    if isinstance(scenario, Mapping):
+        raw = _core.run_scenario(
+            _to_json(scenario, "scenario"), is_json=True, base_dir=os.getcwd(),
+            config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
+            record_elements=record_elements)
+    else:
+        path = Path(os.fspath(scenario))
+        if not path.is_file():
+            raise ConfigError(f"scenario file '{path}' does not exist")
+        if config_dir is None and not _configs_near(path):
+            config_dir = default_config_dir()
+        raw = _core.run_scenario(os.fspath(path), config_dir=_opt_str(config_dir),
+                                 record_elements=record_elements)
+    return SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
+
+
+def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = None,
+                config_dir: PathLike | None = None) -> dict[str, Any]:
+    """The resolved, validated system configuration ``system`` (looked up as
+    ``<config_dir>/system/<system>.toml``), with ``overrides`` of dotted keys applied."""
+    overrides_json = None if overrides is None else _to_json(overrides, "overrides")
+    text = _core.load_system(system, overrides_json=overrides_json,
+                             config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()))
+    return json.loads(text)

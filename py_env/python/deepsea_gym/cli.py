@@ -1,0 +1,157 @@
+"""The ``deepsea`` command: run scenarios to CSV/JSON/PNG, benchmark the miner, run the demo set."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import ConfigError, SimulationError, SimulationResult, _core, default_config_dir, simulate
+
+PROG = "deepsea"
+
+
+class CliError(Exception):
+    """An error worth one line on stderr: ``deepsea: error: <message>``, exit ``code``."""
+
+    def __init__(self, message: str, code: int) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def column_stats(values: np.ndarray) -> dict[str, float | None]:
+    """min, mean and max of a column (None where empty or not finite, so the JSON stays valid)."""
+    if values.size == 0:
+        return {"min": None, "mean": None, "max": None}
+    lo, hi = float(np.min(values)), float(np.max(values))
+    mean = min(max(float(np.mean(values)), lo), hi)  # rounding must not put the mean outside [min, max]
+    return {"min": _finite_or_none(lo), "mean": _finite_or_none(mean), "max": _finite_or_none(hi)}
+
+
+def write_timeseries_csv(res: SimulationResult, path: Path) -> None:
+    """Header of column names, then one row per sample; floats by repr (shortest exact round trip)."""
+    with open(path, "w", encoding="utf-8", newline="\n") as f:
+        f.write(",".join(res.columns) + "\n")
+        for row in res.table().tolist():
+            f.write(",".join(map(repr, row)) + "\n")
+
+
+def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> None:
+    summary = {
+        "scenario": str(scenario),
+        "samples": res.samples,
+        "columns": {name: column_stats(res[name]) for name in res.columns},
+        "config": res.config,
+    }
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2, allow_nan=False)
+        f.write("\n")
+
+
+def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
+    x, y, t = res["miner_x"], res["miner_y"], res["t"]
+    if res.samples == 0:
+        return f"{name}: no samples -> {out_dir}"
+    path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+    return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "
+            f"end x {x[-1]:.2f} m y {y[-1]:.2f} m yaw {res['miner_yaw_deg'][-1]:.1f} deg, "
+            f"max sinkage {1e3 * float(np.max(res['miner_sinkage'])):.1f} mm -> {out_dir}")
+
+
+def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | None) -> str:
+    """Simulate ``scenario`` into ``out_dir`` (CSV, summary, optional PNGs); return the summary line."""
+    res = simulate(scenario, config_dir=config_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_timeseries_csv(res, out_dir / "timeseries.csv")
+    write_summary_json(res, scenario, out_dir / "summary.json")
+    if plot:
+        from . import plots  # matplotlib is imported only when figures are asked for
+
+        plots.write_all(res, out_dir, scenario.stem)
+    return summary_line(scenario.stem, res, out_dir)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    print(run_one(args.scenario, args.out, plot=args.plot, config_dir=args.config_dir))
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise CliError(f"--duration {args.duration}: must be a positive number of seconds", 2)
+    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    result = _core.bench_miner(sim_duration_s=args.duration, system=args.system, config_dir=str(config_dir))
+    if args.json:
+        print(json.dumps(result))
+    else:
+        threads = result["threads"]
+        print(f"{args.component}: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s "
+              f"(dt {result['dt_s']:g} s, {result['elements_per_track']} elements/track, "
+              f"{threads} thread{'s' if threads != 1 else ''})")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    scenarios = sorted((config_dir / "scenarios").glob("*.toml"))
+    if not scenarios:
+        raise CliError(f"no scenarios in {str(config_dir / 'scenarios')!r}", 2)
+    for scenario in scenarios:
+        print(run_one(scenario, args.out / scenario.stem, plot=True, config_dir=args.config_dir), flush=True)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=PROG, description="Seafloor tracked-miner simulator (deepsea-gym).")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    config_help = "the configs/ folder holding system/<name>.toml (default: found from the scenario or repo)"
+
+    p = sub.add_parser("simulate", help="run one scenario file, write timeseries.csv and summary.json")
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--plot", action="store_true", help="also write trajectory.png, speeds_slip.png, forces.png")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
+    p.add_argument("component", choices=["miner"])
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
+    p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
+    p.add_argument("--system", default="paper", help="system config name (default paper)")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("demo", help="run every configs/scenarios/*.toml with plots into OUT/<name>/")
+    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default out)")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as e:
+        code, message = 2, str(e)
+    except SimulationError as e:
+        code, message = 1, str(e)
+    except CliError as e:
+        code, message = e.code, str(e)
+    except OSError as e:
+        code, message = 1, str(e)
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

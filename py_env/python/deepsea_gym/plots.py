@@ -1,0 +1,105 @@
+"""PNG figures of a miner run. Uses matplotlib's Agg canvas directly: no display, no pyplot state."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+Series = Mapping[str, np.ndarray]
+
+# Heading arrows drawn along the path.
+_ARROWS = 16
+
+
+def _figure(rows: int, height_per_row: float = 2.6) -> tuple[Figure, list]:
+    fig = Figure(figsize=(9.0, 0.8 + height_per_row * rows), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    return fig, list(axes)
+
+
+def _save(fig: Figure, path: Path, title: str) -> Path:
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def _time_axes(axes: list, t: np.ndarray) -> None:
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        if len(t):
+            ax.set_xlim(float(t[0]), float(t[-1]))
+    axes[-1].set_xlabel("time t [s]")
+
+
+def _legend(ax) -> None:
+    ax.legend(loc="best", fontsize="small")
+
+
+def trajectory(res: Series, path: Path, title: str) -> Path:
+    """World x-y path of the mass centre with heading arrows (yaw from +x, counter-clockwise)."""
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    x, y, yaw = res["miner_x"], res["miner_y"], np.radians(res["miner_yaw_deg"])
+    ax.plot(x, y, color="tab:blue", lw=1.5, label="mass centre")
+    if len(x):
+        idx = np.unique(np.linspace(0, len(x) - 1, _ARROWS).round().astype(int))
+        span = max(float(np.ptp(x)), float(np.ptp(y)), 1.0)
+        ax.quiver(x[idx], y[idx], np.cos(yaw[idx]), np.sin(yaw[idx]), color="tab:red", angles="xy",
+                  scale_units="xy", scale=12.0 / span, width=0.004, label="heading")
+        ax.plot(x[0], y[0], "o", color="tab:green", label="start")
+        ax.plot(x[-1], y[-1], "s", color="black", label="end")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("world x (east) [m]")
+    ax.set_ylabel("world y (north) [m]")
+    ax.grid(True, alpha=0.3)
+    _legend(ax)
+    return _save(fig, path, f"{title}: trajectory")
+
+
+def speeds_slip(res: Series, path: Path, title: str) -> Path:
+    """Track speeds and body velocities, yaw rate, and track slips over time."""
+    t = res["t"]
+    fig, (ax_v, ax_r, ax_s) = _figure(3)
+    ax_v.plot(t, res["track_speed_left"], label="track left")
+    ax_v.plot(t, res["track_speed_right"], label="track right", ls="--")
+    ax_v.plot(t, res["miner_u"], label="miner u (forward)")
+    ax_v.plot(t, res["miner_v"], label="miner v (left)")
+    ax_v.set_ylabel("speed [m/s]")
+    _legend(ax_v)
+    ax_r.plot(t, res["miner_yaw_rate_deg_s"], color="tab:purple")
+    ax_r.set_ylabel("yaw rate [deg/s]")
+    ax_s.plot(t, res["slip_left"], label="left")
+    ax_s.plot(t, res["slip_right"], label="right", ls="--")
+    ax_s.set_ylabel("slip [-]")
+    _legend(ax_s)
+    _time_axes([ax_v, ax_r, ax_s], t)
+    return _save(fig, path, f"{title}: speeds and slip")
+
+
+def forces(res: Series, path: Path, title: str) -> Path:
+    """Track thrusts, total resistance and sinkage over time."""
+    t = res["t"]
+    fig, (ax_f, ax_z) = _figure(2, 3.2)
+    ax_f.plot(t, res["thrust_left"] / 1e3, label="thrust left")
+    ax_f.plot(t, res["thrust_right"] / 1e3, label="thrust right", ls="--")
+    ax_f.plot(t, res["resistance_total"] / 1e3, label="resistance total")
+    ax_f.set_ylabel("force [kN]")
+    _legend(ax_f)
+    ax_z.plot(t, res["miner_sinkage"] * 1e3, color="tab:brown")
+    ax_z.set_ylabel("sinkage [mm]")
+    _time_axes([ax_f, ax_z], t)
+    return _save(fig, path, f"{title}: forces")
+
+
+def write_all(res: Series, out_dir: Path, title: str) -> list[Path]:
+    """Write trajectory.png, speeds_slip.png and forces.png into ``out_dir``."""
+    out_dir = Path(out_dir)
+    return [trajectory(res, out_dir / "trajectory.png", title),
+            speeds_slip(res, out_dir / "speeds_slip.png", title),
+            forces(res, out_dir / "forces.png", title)]

@@ -1,0 +1,33 @@
+"""``deepsea bench miner``: one JSON object with --json, one human line without (no timing assertions)."""
+
+from __future__ import annotations
+
+import json
+
+from conftest import run_cli
+
+
+def test_bench_json():
+    proc = run_cli("bench", "miner", "--json", "--duration", "20")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)  # the whole output is exactly one JSON object
+    assert isinstance(result, dict)
+    assert result["sim_s_per_wall_s"] > 0
+    assert result["threads"] == 1
+    assert result["dt_s"] > 0
+    assert result["sim_duration_s"] == 20.0
+    assert result["elements_per_track"] >= 1
+    assert result["steps"] >= 1 and result["wall_s"] > 0
+
+
+def test_bench_line():
+    proc = run_cli("bench", "miner", "--duration", "5")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith("miner: ") and "sim-s per wall-s" in lines[0] and "1 thread)" in lines[0]
+
+
+def test_bench_rejects_bad_duration():
+    proc = run_cli("bench", "miner", "--duration", "-1")
+    assert proc.returncode == 2 and proc.stderr.startswith("deepsea: error:")

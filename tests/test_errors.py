@@ -1,0 +1,155 @@
+"""Every kind of bad input is a ConfigError (a ValueError) whose message names the key, the value and the file;
+the CLI turns it into one ``deepsea: error:`` line and exit code 2."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import pytest
+
+import deepsea_gym
+from conftest import CONFIGS, CONTROLS, SCENARIO_HEAD, run_cli
+
+tomllib = pytest.importorskip("tomllib")
+
+
+def config_error(call, *args, **kwargs) -> str:
+    with pytest.raises(deepsea_gym.ConfigError) as info:
+        call(*args, **kwargs)
+    assert isinstance(info.value, ValueError)
+    return str(info.value)
+
+
+def assert_names(message: str, *parts: str) -> None:
+    for part in parts:
+        assert part in message, f"{part!r} not in {message!r}"
+
+
+def test_error_types():
+    assert issubclass(deepsea_gym.ConfigError, ValueError)
+    assert issubclass(deepsea_gym.SimulationError, RuntimeError)
+
+
+# Each case: the scenario text, then the substrings its message must contain (besides the file name).
+SCENARIO_CASES = {
+    "unknown_key": (SCENARIO_HEAD + "duraton_s = 5.0\n" + CONTROLS, ["duraton_s"]),
+    "negative_duration": (SCENARIO_HEAD.replace("duration_s = 20.0", "duration_s = -5.0") + CONTROLS,
+                          ["duration_s", "-5"]),
+    "unknown_component": (SCENARIO_HEAD.replace('["miner"]', '["submarine"]') + CONTROLS, ["submarine"]),
+    "unknown_system": (SCENARIO_HEAD.replace('"paper"', '"nonexistent_system"') + CONTROLS,
+                       ["nonexistent_system"]),
+    "controls_out_of_order": (
+        SCENARIO_HEAD + CONTROLS.replace("t_s = 0.0", "t_s = 10.0") + CONTROLS.replace("t_s = 0.0", "t_s = 5.0"),
+        ["t_s", "5"]),
+    "override_unknown_key": (SCENARIO_HEAD + '[overrides]\n"miner.wings" = 2.0\n' + CONTROLS, ["miner.wings"]),
+    "override_n": (SCENARIO_HEAD + '[overrides]\n"sediment.n" = 3.0\n' + CONTROLS, ["sediment.n", "3"]),
+    "override_k_r": (SCENARIO_HEAD + '[overrides]\n"sediment.k_r" = 1.5\n' + CONTROLS, ["sediment.k_r", "1.5"]),
+    "override_phi": (SCENARIO_HEAD + '[overrides]\n"sediment.phi_deg" = 50\n' + CONTROLS,
+                     ["sediment.phi_deg", "50"]),
+    "override_mass": (SCENARIO_HEAD + '[overrides]\n"miner.mass_air_kg" = -1\n' + CONTROLS,
+                      ["miner.mass_air_kg", "-1"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SCENARIO_CASES))
+def test_bad_scenario_file(case, write_scenario):
+    text, parts = SCENARIO_CASES[case]
+    path = write_scenario(text, name=f"bad_{case}.toml")
+    assert_names(config_error(deepsea_gym.simulate, path), path.name, *parts)
+
+
+@pytest.mark.parametrize("case", sorted(SCENARIO_CASES))
+def test_bad_scenario_dict(case):
+    text, parts = SCENARIO_CASES[case]
+    assert_names(config_error(deepsea_gym.simulate, tomllib.loads(text)), *parts)
+
+
+def test_missing_scenario_file(tmp_path):
+    path = tmp_path / "no_such_scenario.toml"
+    assert_names(config_error(deepsea_gym.simulate, path), "no_such_scenario.toml")
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_non_finite_control_in_dict(value):
+    table = tomllib.loads(SCENARIO_HEAD + CONTROLS)
+    table["controls"][0]["left_track_m_s"] = value
+    assert_names(config_error(deepsea_gym.simulate, table), "left_track_m_s", repr(value))
+
+
+def test_non_finite_override_in_dict():
+    table = tomllib.loads(SCENARIO_HEAD + CONTROLS)
+    table["overrides"] = {"sediment.cohesion_pa": math.nan}
+    assert_names(config_error(deepsea_gym.simulate, table), "sediment.cohesion_pa", "nan")
+    assert_names(config_error(deepsea_gym.load_system, "paper", overrides={"sediment.n": math.inf}),
+                 "sediment.n", "inf")
+
+
+def test_bad_override_in_load_system():
+    assert_names(config_error(deepsea_gym.load_system, "paper", overrides={"sediment.n": 3.0}), "sediment.n", "3")
+    assert_names(config_error(deepsea_gym.load_system, "paper", overrides={"miner.wings": 1.0}), "miner.wings")
+
+
+@pytest.fixture
+def bad_config_dir(tmp_path):
+    """A configs/ folder in tmp_path holding system/bad.toml, a copy of paper.toml for each test to spoil."""
+    root = tmp_path / "configs"
+    (root / "system").mkdir(parents=True)
+    bad = root / "system" / "bad.toml"
+    shutil.copy(CONFIGS / "system" / "paper.toml", bad)
+    return root, bad
+
+
+def _spoil(path, old: str, new: str) -> None:
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+
+
+def test_bad_system_unknown_key(bad_config_dir, write_scenario):
+    root, bad = bad_config_dir
+    _spoil(bad, "mass_air_kg = 32000.0", "mass_air_kg = 32000.0\nwingspan_m = 3.0")
+    assert_names(config_error(deepsea_gym.load_system, "bad", config_dir=root), "bad.toml", "wingspan_m")
+    scenario = write_scenario(SCENARIO_HEAD.replace('"paper"', '"bad"') + CONTROLS)
+    assert_names(config_error(deepsea_gym.simulate, scenario, config_dir=root), "bad.toml", "wingspan_m")
+
+
+def test_bad_system_wrong_type(bad_config_dir):
+    root, bad = bad_config_dir
+    _spoil(bad, "mass_air_kg = 32000.0", 'mass_air_kg = "heavy"')
+    assert_names(config_error(deepsea_gym.load_system, "bad", config_dir=root), "bad.toml", "mass_air_kg", "heavy")
+
+
+def test_bad_system_out_of_range(bad_config_dir):
+    root, bad = bad_config_dir
+    _spoil(bad, "k_r = 0.28", "k_r = 1.5")
+    assert_names(config_error(deepsea_gym.load_system, "bad", config_dir=root), "bad.toml", "k_r", "1.5")
+
+
+def test_cli_bad_scenario_exits_2(tmp_path, write_scenario):
+    path = write_scenario(SCENARIO_HEAD + '[overrides]\n"sediment.n" = 3.0\n' + CONTROLS, name="bad_n.toml")
+    proc = run_cli("simulate", path, "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("deepsea: error:")
+    assert_names(proc.stderr, "sediment.n", "bad_n.toml")
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out" / "timeseries.csv").exists()
+
+
+def test_cli_missing_scenario_exits_2(tmp_path):
+    proc = run_cli("simulate", tmp_path / "nope.toml", "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("deepsea: error:") and "nope.toml" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_cli_simulation_error_exits_1(tmp_path, monkeypatch, capsys):
+    from deepsea_gym import cli
+
+    def blow_up(*args, **kwargs):
+        raise deepsea_gym.SimulationError("case.toml: at t = 1.000 s: state is not finite")
+
+    monkeypatch.setattr(cli, "simulate", blow_up)
+    assert cli.main(["simulate", str(CONFIGS / "scenarios" / "straight.toml"), "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err == "deepsea: error: case.toml: at t = 1.000 s: state is not finite\n"
