@@ -17,11 +17,12 @@ class _RunOutput(TypedDict):
     data: npt.NDArray[np.float64]
     """Shape (rows, len(columns))."""
     resolved: str
-    """JSON text: {"scenario": {...}, "system": {...}, "dt_s": float}."""
+    """JSON text: {"scenario": {...}, "scenario_source": str, "system_file": str, "system": {...}, "dt_s": float}."""
     elements: dict[str, npt.NDArray[np.float64]]
     """Empty unless record_elements; each of shape (rows, 2, elements per track), axis 1 = [left, right]."""
 
 class _BenchOutput(TypedDict):
+    target: str
     sim_s_per_wall_s: float
     threads: int
     dt_s: float
