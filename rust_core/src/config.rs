@@ -17,6 +17,86 @@ pub struct SystemConfig {
     pub solver: SolverConfig,
     pub miner: MinerConfig,
     pub sediment: SedimentConfig,
+    pub contents: ContentsConfig,
+    pub lift_pipe: PipeConfig,
+    pub hose: PipeConfig,
+    pub buffer: BufferConfig,
+    pub ship: ShipConfig,
+    pub pipe_contact: PipeContactConfig,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContentsConfig {
+    /// Density of what fills the pipes (slurry while lifting, seawater when not), kg/m³.
+    pub density_kg_m3: f64,
+}
+
+/// One pipe: a chain of rigid elements joined by six-spring connectors (MODEL.md §2, the paper's (14)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipeConfig {
+    pub length_m: f64,
+    pub outer_diameter_m: f64,
+    pub inner_diameter_m: f64,
+    /// Wall material density, kg/m³.
+    pub density_kg_m3: f64,
+    pub youngs_modulus_pa: f64,
+    pub shear_modulus_pa: f64,
+    /// Target element length; the pipe is cut into round(length / element_length) equal elements.
+    pub element_length_m: f64,
+    pub cd_normal: f64,
+    /// Tangential drag coefficient, on the wetted perimeter π D.
+    pub cd_tangential: f64,
+    pub ca_normal: f64,
+    /// Stiffness-proportional structural damping: connector damping = this × connector stiffness, s.
+    pub structural_damping_s: f64,
+    #[serde(default)]
+    pub buoyancy_modules: Vec<BuoyancyModuleConfig>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuoyancyModuleConfig {
+    /// Along the pipe from its top (the buffer, for the hose), m.
+    pub arc_length_m: f64,
+    /// Buoyancy minus weight in water, N (positive lifts).
+    pub net_buoyancy_n: f64,
+    pub mass_kg: f64,
+    pub added_mass_kg: f64,
+    pub cd: f64,
+    pub drag_area_m2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BufferConfig {
+    pub mass_kg: f64,
+    pub volume_m3: f64,
+    pub cd: f64,
+    pub drag_area_m2: f64,
+    pub added_mass_coefficient: f64,
+    /// Distance between the lift-pipe joint on top and the hose joint below, m.
+    pub height_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShipConfig {
+    pub heave_amplitude_m: f64,
+    pub heave_period_s: f64,
+    pub dp_time_constant_s: f64,
+    pub max_speed_m_s: f64,
+    pub max_acceleration_m_s2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipeContactConfig {
+    /// Normal contact stiffness per metre of pipe per metre of penetration, N/m².
+    pub stiffness_n_m2: f64,
+    pub friction_coefficient: f64,
+    pub friction_speed_scale_m_s: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,7 +110,12 @@ pub struct WaterConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverConfig {
+    /// Miner step, s.
     pub dt_s: f64,
+    /// Pipeline (ship, lift pipe, buffer, hose) step, s.
+    pub pipe_dt_s: f64,
+    /// How often the pipeline's Jacobian is recomputed and refactored, s of simulated time.
+    pub pipe_jacobian_refresh_s: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,6 +174,46 @@ pub const MAX_ELEMENTS_PER_TRACK: u32 = 10_000;
 /// Largest miner step accepted; the soil's heave/pitch modes (about 12 rad/s) are not resolved beyond it.
 pub const MAX_DT_S: f64 = 0.05;
 
+/// Largest pipeline step accepted; beyond it the heave (8 s) and pendulum motions lose accuracy.
+pub const MAX_PIPE_DT_S: f64 = 0.5;
+
+fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
+    let key = |k: &str| format!("{name}.{k}");
+    c.positive(&key("length_m"), p.length_m);
+    c.positive(&key("outer_diameter_m"), p.outer_diameter_m);
+    c.non_negative(&key("inner_diameter_m"), p.inner_diameter_m);
+    if p.inner_diameter_m >= p.outer_diameter_m {
+        c.fail(&key("inner_diameter_m"), p.inner_diameter_m, format!("must be below {name}.outer_diameter_m = {}", p.outer_diameter_m));
+    }
+    c.positive(&key("density_kg_m3"), p.density_kg_m3);
+    c.positive(&key("youngs_modulus_pa"), p.youngs_modulus_pa);
+    c.positive(&key("shear_modulus_pa"), p.shear_modulus_pa);
+    c.positive(&key("element_length_m"), p.element_length_m);
+    if p.element_length_m > p.length_m {
+        c.fail(&key("element_length_m"), p.element_length_m, format!("must not exceed {name}.length_m = {}", p.length_m));
+    } else if p.element_length_m > 0.0 && (p.length_m / p.element_length_m).round() > MAX_PIPE_ELEMENTS as f64 {
+        c.fail(&key("element_length_m"), p.element_length_m, format!("gives more than {MAX_PIPE_ELEMENTS} elements"));
+    }
+    c.non_negative(&key("cd_normal"), p.cd_normal);
+    c.non_negative(&key("cd_tangential"), p.cd_tangential);
+    c.non_negative(&key("ca_normal"), p.ca_normal);
+    c.non_negative(&key("structural_damping_s"), p.structural_damping_s);
+    for (i, m) in p.buoyancy_modules.iter().enumerate() {
+        let mk = |k: &str| format!("{name}.buoyancy_modules[{i}].{k}");
+        c.within(&mk("arc_length_m"), m.arc_length_m, 0.0, true, p.length_m, true);
+        if !m.net_buoyancy_n.is_finite() {
+            c.fail(&mk("net_buoyancy_n"), m.net_buoyancy_n, "must be a finite force");
+        }
+        c.non_negative(&mk("mass_kg"), m.mass_kg);
+        c.non_negative(&mk("added_mass_kg"), m.added_mass_kg);
+        c.non_negative(&mk("cd"), m.cd);
+        c.non_negative(&mk("drag_area_m2"), m.drag_area_m2);
+    }
+}
+
+/// Largest element count per pipe.
+pub const MAX_PIPE_ELEMENTS: usize = 2000;
+
 /// Collects range problems with their dotted keys so one error can report them all.
 struct Checker {
     problems: Vec<Problem>,
@@ -129,6 +254,8 @@ impl SystemConfig {
         c.positive("water.depth_m", w.depth_m);
         c.positive("water.gravity_m_s2", w.gravity_m_s2);
         c.within("solver.dt_s", self.solver.dt_s, 0.0, false, MAX_DT_S, true);
+        c.within("solver.pipe_dt_s", self.solver.pipe_dt_s, 0.0, false, MAX_PIPE_DT_S, true);
+        c.positive("solver.pipe_jacobian_refresh_s", self.solver.pipe_jacobian_refresh_s);
 
         let m = &self.miner;
         if !(1..=MAX_ELEMENTS_PER_TRACK).contains(&m.elements_per_track) {
@@ -224,6 +351,28 @@ impl SystemConfig {
         c.non_negative("sediment.damping_pa_s_per_m", s.damping_pa_s_per_m);
         c.positive("sediment.shear_speed_floor_m_s", s.shear_speed_floor_m_s);
         c.positive("sediment.resistance_speed_scale_m_s", s.resistance_speed_scale_m_s);
+
+        c.positive("contents.density_kg_m3", self.contents.density_kg_m3);
+        for (name, pipe) in [("lift_pipe", &self.lift_pipe), ("hose", &self.hose)] {
+            check_pipe(&mut c, name, pipe);
+        }
+        let b = &self.buffer;
+        c.positive("buffer.mass_kg", b.mass_kg);
+        c.non_negative("buffer.volume_m3", b.volume_m3);
+        c.non_negative("buffer.cd", b.cd);
+        c.non_negative("buffer.drag_area_m2", b.drag_area_m2);
+        c.non_negative("buffer.added_mass_coefficient", b.added_mass_coefficient);
+        c.positive("buffer.height_m", b.height_m);
+        let sh = &self.ship;
+        c.non_negative("ship.heave_amplitude_m", sh.heave_amplitude_m);
+        c.positive("ship.heave_period_s", sh.heave_period_s);
+        c.non_negative("ship.dp_time_constant_s", sh.dp_time_constant_s);
+        c.positive("ship.max_speed_m_s", sh.max_speed_m_s);
+        c.positive("ship.max_acceleration_m_s2", sh.max_acceleration_m_s2);
+        let pc = &self.pipe_contact;
+        c.non_negative("pipe_contact.stiffness_n_m2", pc.stiffness_n_m2);
+        c.non_negative("pipe_contact.friction_coefficient", pc.friction_coefficient);
+        c.positive("pipe_contact.friction_speed_scale_m_s", pc.friction_speed_scale_m_s);
         c.problems
     }
 

@@ -8,7 +8,11 @@
 pub mod bench;
 pub mod config;
 pub mod error;
+pub mod linalg;
 pub mod miner;
+pub mod ocean;
+pub mod pipe;
+pub mod ship;
 pub mod scenario;
 pub mod terrain;
 

@@ -1,0 +1,111 @@
+//! Block-tridiagonal linear systems with 6×6 blocks: the shape of a chain of rigid bodies whose
+//! connectors couple only neighbours.
+
+use nalgebra::{Matrix6, Vector6};
+
+/// A block-tridiagonal matrix: `diag[i]` = block (i, i), `lower[i]` = block (i, i-1) (unused at 0),
+/// `upper[i]` = block (i, i+1) (unused at the last row).
+#[derive(Debug, Clone, Default)]
+pub struct BlockTridiagonal {
+    pub diag: Vec<Matrix6<f64>>,
+    pub lower: Vec<Matrix6<f64>>,
+    pub upper: Vec<Matrix6<f64>>,
+}
+
+impl BlockTridiagonal {
+    pub fn zeros(n: usize) -> Self {
+        BlockTridiagonal { diag: vec![Matrix6::zeros(); n], lower: vec![Matrix6::zeros(); n], upper: vec![Matrix6::zeros(); n] }
+    }
+
+    pub fn len(&self) -> usize {
+        self.diag.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.diag.is_empty()
+    }
+
+    /// y = A x.
+    pub fn mul_vec(&self, x: &[Vector6<f64>], y: &mut [Vector6<f64>]) {
+        let n = self.len();
+        for i in 0..n {
+            let mut acc = self.diag[i] * x[i];
+            if i > 0 {
+                acc += self.lower[i] * x[i - 1];
+            }
+            if i + 1 < n {
+                acc += self.upper[i] * x[i + 1];
+            }
+            y[i] = acc;
+        }
+    }
+
+    /// Block LU (Thomas) factorisation with the inverted Schur complements stored, so a solve is
+    /// matrix-vector products only. Returns None if a pivot block is singular.
+    pub fn factor(&self) -> Option<BlockFactorization> {
+        let n = self.len();
+        let mut inv = Vec::with_capacity(n);
+        let mut g = Vec::with_capacity(n);
+        for i in 0..n {
+            let schur = if i == 0 { self.diag[0] } else { self.diag[i] - self.lower[i] * g[i - 1] };
+            let d_inv = schur.try_inverse()?;
+            if i + 1 < n {
+                g.push(d_inv * self.upper[i]);
+            } else {
+                g.push(Matrix6::zeros());
+            }
+            inv.push(d_inv);
+        }
+        Some(BlockFactorization { inv, g, lower: self.lower.clone() })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct BlockFactorization {
+    inv: Vec<Matrix6<f64>>,
+    g: Vec<Matrix6<f64>>,
+    lower: Vec<Matrix6<f64>>,
+}
+
+impl BlockFactorization {
+    /// Solves A x = b in place (b becomes x).
+    pub fn solve_in_place(&self, b: &mut [Vector6<f64>]) {
+        let n = self.inv.len();
+        for i in 0..n {
+            let r = if i == 0 { b[0] } else { b[i] - self.lower[i] * b[i - 1] };
+            b[i] = self.inv[i] * r;
+        }
+        for i in (0..n.saturating_sub(1)).rev() {
+            let next = b[i + 1];
+            b[i] -= self.g[i] * next;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_random_diagonally_dominant_system() {
+        let n = 7;
+        let mut a = BlockTridiagonal::zeros(n);
+        let mut seed = 1u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for i in 0..n {
+            a.diag[i] = Matrix6::from_fn(|_, _| rnd()) + Matrix6::identity() * 8.0;
+            a.lower[i] = Matrix6::from_fn(|_, _| rnd());
+            a.upper[i] = Matrix6::from_fn(|_, _| rnd());
+        }
+        let x: Vec<Vector6<f64>> = (0..n).map(|_| Vector6::from_fn(|_, _| rnd())).collect();
+        let mut b = vec![Vector6::zeros(); n];
+        a.mul_vec(&x, &mut b);
+        a.factor().unwrap().solve_in_place(&mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).amax() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,1003 @@
+//! The mining pipeline (MODEL.md §2, the paper's §3): lift pipe, buffer and hose as one chain of rigid
+//! bodies (6 DOF each) joined by six-spring connectors with the stiffnesses of (14) and
+//! stiffness-proportional structural damping. Loads: weight, buoyancy and contents, Morison drag split
+//! into normal and tangential parts with normal added mass (15), current from a depth profile, buoyancy
+//! modules, and seafloor contact with friction. The top hangs from the ship through a joint that passes
+//! force and torsion but no bending moment; the bottom either hangs free or is held at a kinematic point
+//! by the same kind of joint.
+//!
+//! Integration (the decision that makes the project fast): the connectors' axial springs are so stiff
+//! (EA/L ≈ 2e8 N/m on ~1 t elements) that an explicit step must stay under ~2 ms, while the motions that
+//! matter last seconds. Each step is linearly implicit (Baraff–Witkin backward Euler):
+//! (M − dt C − dt² K) Δu = dt F + dt² K u, with K = ∂F/∂x and C = ∂F/∂u block-tridiagonal. K and C are
+//! computed by finite differences with a 3-colouring of the chain (every body's load depends only on its
+//! neighbours, so 3 × 6 perturbed evaluations give every block) and the matrix is factored only every
+//! `solver.pipe_jacobian_refresh_s`; between refreshes each step costs one load evaluation, one
+//! block-tridiagonal product and one solve with the stored factors. Using a Jacobian from a slightly
+//! different state keeps the method consistent (a W-method) and, as the stiff part is the nearly
+//! constant material stiffness, stable.
+
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+
+use crate::config::{PipeConfig, SystemConfig};
+use crate::error::{Error, Result};
+use crate::linalg::{BlockFactorization, BlockTridiagonal};
+use crate::ocean::{CurrentProfile, Ocean};
+
+/// What a body of the chain is, for outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    LiftPipe,
+    Buffer,
+    Hose,
+}
+
+/// Hydrodynamic drag model of a body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drag {
+    /// Morison on a cylinder along the body axis: normal C_d on D L, tangential C_d on π D L.
+    Cylinder { diameter_m: f64, cd_normal: f64, cd_tangential: f64 },
+    /// A bluff body: C_d A for the relative velocity in any direction.
+    Bluff { cd_area_m2: f64 },
+}
+
+/// A point load carried by a body (a buoyancy module), `offset_m` along the axis from its centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attachment {
+    pub offset_m: f64,
+    pub net_buoyancy_n: f64,
+    pub cd_area_m2: f64,
+}
+
+/// A rigid body of the chain. Its body x axis points down the chain (from its top joint to its bottom
+/// joint), which are `length_m` apart with the centre midway.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub part: Part,
+    pub length_m: f64,
+    /// Structure, contents and attachments, kg.
+    pub mass_kg: f64,
+    pub added_mass_normal_kg: f64,
+    pub added_mass_axial_kg: f64,
+    /// About the body x axis and about the two transverse axes (added inertia included), kg m².
+    pub inertia_axial_kg_m2: f64,
+    pub inertia_transverse_kg_m2: f64,
+    /// Weight minus buoyancy of the body itself (attachments apart), N, positive down.
+    pub net_weight_n: f64,
+    pub drag: Drag,
+    pub attachments: Vec<Attachment>,
+    /// Radius used for seafloor contact, m.
+    pub contact_radius_m: f64,
+}
+
+/// Six springs and dampers between the bottom joint of body i and the top joint of body i+1, in the
+/// frame of body i: translations (axial, y, z), rotations (torsion, about y, about z).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Connector {
+    pub stiffness: [f64; 6],
+    pub damping: [f64; 6],
+}
+
+/// A joint to a kinematic point: isotropic translational spring and a torsional spring about the body
+/// axis; no bending moment unless `bending_n_m_rad` > 0 (a clamp, for tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndJoint {
+    pub stiffness_n_m: f64,
+    pub damping_n_s_m: f64,
+    pub torsion_n_m_rad: f64,
+    pub torsion_damping: f64,
+    pub bending_n_m_rad: f64,
+    /// Orientation of the attached body at which the joint carries no torsion.
+    pub reference: UnitQuaternion<f64>,
+    pub point_m: Vector3<f64>,
+    pub velocity_m_s: Vector3<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainState {
+    pub position_m: Vec<Vector3<f64>>,
+    pub orientation: Vec<UnitQuaternion<f64>>,
+    pub velocity_m_s: Vec<Vector3<f64>>,
+    /// Body-frame angular velocities, rad/s.
+    pub angular_velocity_rad_s: Vec<Vector3<f64>>,
+}
+
+/// Seafloor contact of pipe bodies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactModel {
+    pub stiffness_n_m2: f64,
+    pub friction_coefficient: f64,
+    pub friction_speed_scale_m_s: f64,
+}
+
+/// How a chain is stepped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Linearly implicit with a refreshed finite-difference Jacobian (the default).
+    LinearlyImplicit { refresh_s: f64 },
+    /// Symplectic Euler, for converged small-step references.
+    Explicit,
+}
+
+/// Forces at the joints, for outputs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct JointForces {
+    /// Force the top joint exerts on the ship's hang-off point, N (world).
+    pub top_on_ship_n: Vector3<f64>,
+    /// Force the chain exerts on its bottom attachment, N (world); zero with a free bottom.
+    pub bottom_on_anchor_n: Vector3<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Chain {
+    pub bodies: Vec<Body>,
+    pub connectors: Vec<Connector>,
+    pub top: EndJoint,
+    pub bottom: Option<EndJoint>,
+    pub state: ChainState,
+    pub ocean: Ocean,
+    pub contact: ContactModel,
+    pub time_s: f64,
+    jacobian: Option<StoredJacobian>,
+    forces: Vec<Vector6<f64>>,
+}
+
+#[derive(Debug, Clone)]
+struct StoredJacobian {
+    made_at_s: f64,
+    dt_s: f64,
+    stiffness: BlockTridiagonal,
+    factors: BlockFactorization,
+}
+
+/// Geometric and material properties of one pipe as the connectors and bodies need them.
+#[derive(Debug, Clone, Copy)]
+pub struct PipeSection {
+    pub wall_area_m2: f64,
+    pub bore_area_m2: f64,
+    pub outer_area_m2: f64,
+    pub second_moment_m4: f64,
+    pub polar_moment_m4: f64,
+}
+
+impl PipeSection {
+    pub fn new(p: &PipeConfig) -> Self {
+        let (o, i) = (p.outer_diameter_m, p.inner_diameter_m);
+        let quarter_pi = std::f64::consts::FRAC_PI_4;
+        let second = std::f64::consts::PI / 64.0 * (o.powi(4) - i.powi(4));
+        PipeSection {
+            wall_area_m2: quarter_pi * (o * o - i * i),
+            bore_area_m2: quarter_pi * i * i,
+            outer_area_m2: quarter_pi * o * o,
+            second_moment_m4: second,
+            polar_moment_m4: 2.0 * second,
+        }
+    }
+}
+
+/// Element count and length of a pipe: round(length / element length) equal elements, at least one.
+pub fn element_layout(p: &PipeConfig) -> (usize, f64) {
+    let n = ((p.length_m / p.element_length_m).round() as usize).max(1);
+    (n, p.length_m / n as f64)
+}
+
+/// The connector of (14) for elements of length `l_m`, with damping β K.
+pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
+    let s = PipeSection::new(p);
+    let (e, g) = (p.youngs_modulus_pa, p.shear_modulus_pa);
+    let ei = e * s.second_moment_m4;
+    let stiffness = [
+        e * s.wall_area_m2 / l_m,
+        12.0 * ei / l_m.powi(3),
+        12.0 * ei / l_m.powi(3),
+        g * s.polar_moment_m4 / l_m,
+        ei / l_m,
+        ei / l_m,
+    ];
+    let damping = stiffness.map(|k| k * p.structural_damping_s);
+    Connector { stiffness, damping }
+}
+
+/// The elements of a pipe, top to bottom, with its buoyancy modules attached where they sit.
+pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Ocean) -> Vec<Body> {
+    let s = PipeSection::new(p);
+    let (n, l) = element_layout(p);
+    let rho_w = water.density_kg_m3;
+    let mass = (p.density_kg_m3 * s.wall_area_m2 + contents_density * s.bore_area_m2) * l;
+    let displaced = rho_w * s.outer_area_m2 * l;
+    let added_normal = p.ca_normal * rho_w * s.outer_area_m2 * l;
+    // Torsion: wall and contents turn together (assumption; only the torsional modes' speed depends on it).
+    let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4 + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0) * l;
+    let inertia_transverse = (mass + added_normal) * l * l / 12.0 + 0.5 * inertia_axial;
+    let mut bodies: Vec<Body> = (0..n)
+        .map(|_| Body {
+            part,
+            length_m: l,
+            mass_kg: mass,
+            added_mass_normal_kg: added_normal,
+            added_mass_axial_kg: 0.0,
+            inertia_axial_kg_m2: inertia_axial,
+            inertia_transverse_kg_m2: inertia_transverse,
+            net_weight_n: (mass - displaced) * water.gravity_m_s2,
+            drag: Drag::Cylinder { diameter_m: p.outer_diameter_m, cd_normal: p.cd_normal, cd_tangential: p.cd_tangential },
+            attachments: Vec::new(),
+            contact_radius_m: 0.5 * p.outer_diameter_m,
+        })
+        .collect();
+    for m in &p.buoyancy_modules {
+        let index = ((m.arc_length_m / l).floor() as usize).min(n - 1);
+        let offset = m.arc_length_m - (index as f64 + 0.5) * l;
+        let b = &mut bodies[index];
+        // The module's mass rides with the element; its weight is inside its net buoyancy.
+        b.mass_kg += m.mass_kg;
+        b.added_mass_normal_kg += m.added_mass_kg;
+        b.added_mass_axial_kg += m.added_mass_kg;
+        b.inertia_transverse_kg_m2 += (m.mass_kg + m.added_mass_kg) * offset * offset;
+        b.attachments.push(Attachment { offset_m: offset, net_buoyancy_n: m.net_buoyancy_n, cd_area_m2: m.cd * m.drag_area_m2 });
+    }
+    bodies
+}
+
+/// Moves one generalized coordinate (or velocity) of body `i` by `eps`; rotations in the body frame,
+/// as the integrator and Newton's updates apply them.
+fn perturb(s: &mut ChainState, i: usize, dof: usize, eps: f64, velocity: bool) {
+    if velocity {
+        if dof < 3 {
+            s.velocity_m_s[i][dof] += eps;
+        } else {
+            s.angular_velocity_rad_s[i][dof - 3] += eps;
+        }
+    } else if dof < 3 {
+        s.position_m[i][dof] += eps;
+    } else {
+        let mut w = Vector3::zeros();
+        w[dof - 3] = eps;
+        s.orientation[i] = s.orientation[i] * UnitQuaternion::from_scaled_axis(w);
+    }
+}
+
+/// Rotation vector of `q`, precise for small angles (nalgebra's goes through acos of the scalar part,
+/// which leaves ~3e-8 rad of noise near identity: the size of the finite-difference perturbations).
+pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
+    let s = v.norm();
+    if s < 1e-300 {
+        return Vector3::zeros();
+    }
+    v * (2.0 * s.atan2(w) / s)
+}
+
+fn axis(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    q * Vector3::x()
+}
+
+/// Rotation taking body x onto world -z (a pipe hanging straight down).
+pub fn hanging_orientation() -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::x(), &(-Vector3::z())).expect("not antiparallel")
+}
+
+impl Chain {
+    /// A chain hanging straight down from `top_point` (each body's top at the previous one's bottom).
+    pub fn hanging(
+        bodies: Vec<Body>,
+        connectors: Vec<Connector>,
+        top: EndJoint,
+        ocean: Ocean,
+        contact: ContactModel,
+    ) -> Self {
+        let q = hanging_orientation();
+        let mut position = Vec::with_capacity(bodies.len());
+        let mut z = top.point_m;
+        for b in &bodies {
+            position.push(z - Vector3::z() * (0.5 * b.length_m));
+            z -= Vector3::z() * b.length_m;
+        }
+        let n = bodies.len();
+        let state = ChainState {
+            position_m: position,
+            orientation: vec![q; n],
+            velocity_m_s: vec![Vector3::zeros(); n],
+            angular_velocity_rad_s: vec![Vector3::zeros(); n],
+        };
+        Chain { bodies, connectors, top, bottom: None, state, ocean, contact, time_s: 0.0, jacobian: None, forces: vec![Vector6::zeros(); n] }
+    }
+
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+
+    pub fn top_point(&self, i: usize) -> Vector3<f64> {
+        self.state.position_m[i] - axis(&self.state.orientation[i]) * (0.5 * self.bodies[i].length_m)
+    }
+
+    pub fn bottom_point(&self, i: usize) -> Vector3<f64> {
+        self.state.position_m[i] + axis(&self.state.orientation[i]) * (0.5 * self.bodies[i].length_m)
+    }
+
+    /// Tangent stiffness ∂F/∂x at the current state (finite differences), for modal analysis and tests.
+    pub fn stiffness_matrix(&self) -> BlockTridiagonal {
+        self.finite_difference_jacobian(false)
+    }
+
+    /// Mass matrix blocks (added mass included) at the current state.
+    pub fn mass_matrix(&self) -> Vec<Matrix6<f64>> {
+        (0..self.len()).map(|i| self.mass_block(i)).collect()
+    }
+
+    /// Forgets the stored Jacobian (after the state or the model was changed by hand).
+    pub fn invalidate_jacobian(&mut self) {
+        self.jacobian = None;
+    }
+
+    /// Mass matrix block of body i: translational (world) and rotational (body) parts.
+    fn mass_block(&self, i: usize) -> Matrix6<f64> {
+        let b = &self.bodies[i];
+        let a = axis(&self.state.orientation[i]);
+        let aat = a * a.transpose();
+        let trans = Matrix3::identity() * (b.mass_kg + b.added_mass_normal_kg) + aat * (b.added_mass_axial_kg - b.added_mass_normal_kg);
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&trans);
+        m[(3, 3)] = b.inertia_axial_kg_m2;
+        m[(4, 4)] = b.inertia_transverse_kg_m2;
+        m[(5, 5)] = b.inertia_transverse_kg_m2;
+        m
+    }
+
+    /// Generalized loads [force (world); moment (body)] on every body, gyroscopic terms included.
+    fn assemble(&self, state: &ChainState, out: &mut [Vector6<f64>]) -> JointForces {
+        let n = self.bodies.len();
+        let rho = self.ocean.density_kg_m3;
+        let g = self.ocean.gravity_m_s2;
+        let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
+        let mut force = vec![Vector3::zeros(); n];
+        let mut moment = vec![Vector3::zeros(); n]; // world frame, about the body centre
+        let point_velocity = |i: usize, r_world: &Vector3<f64>| {
+            state.velocity_m_s[i] + (rotations[i] * state.angular_velocity_rad_s[i]).cross(r_world)
+        };
+
+        for i in 0..n {
+            let b = &self.bodies[i];
+            let x = &state.position_m[i];
+            let v = &state.velocity_m_s[i];
+            let a = rotations[i].column(0).into_owned();
+            force[i].z -= b.net_weight_n;
+            let relative = self.ocean.current.at(x.z) - v;
+            match b.drag {
+                Drag::Cylinder { diameter_m, cd_normal, cd_tangential } => {
+                    let along = a * relative.dot(&a);
+                    let normal = relative - along;
+                    let half_rho_l = 0.5 * rho * b.length_m;
+                    force[i] += normal * (half_rho_l * cd_normal * diameter_m * normal.norm());
+                    force[i] += along * (half_rho_l * cd_tangential * std::f64::consts::PI * diameter_m * along.norm());
+                }
+                Drag::Bluff { cd_area_m2 } => {
+                    force[i] += relative * (0.5 * rho * cd_area_m2 * relative.norm());
+                }
+            }
+            for att in &b.attachments {
+                let r = a * att.offset_m;
+                let p = x + r;
+                let rel = self.ocean.current.at(p.z) - point_velocity(i, &r);
+                let f = Vector3::z() * att.net_buoyancy_n + rel * (0.5 * rho * att.cd_area_m2 * rel.norm());
+                force[i] += f;
+                moment[i] += r.cross(&f);
+            }
+            // Seafloor contact at both ends, each standing for half the body.
+            if self.contact.stiffness_n_m2 > 0.0 {
+                let floor = self.ocean.seafloor_z();
+                for sign in [-1.0, 1.0] {
+                    let r = a * (sign * 0.5 * b.length_m);
+                    let p = x + r;
+                    let penetration = floor - (p.z - b.contact_radius_m);
+                    if penetration > 0.0 {
+                        let normal = self.contact.stiffness_n_m2 * 0.5 * b.length_m * penetration;
+                        let vp = point_velocity(i, &r);
+                        let vh = Vector3::new(vp.x, vp.y, 0.0);
+                        let s = self.contact.friction_speed_scale_m_s;
+                        let friction = -vh * (self.contact.friction_coefficient * normal / (vh.norm_squared() + s * s).sqrt());
+                        let f = Vector3::z() * normal + friction;
+                        force[i] += f;
+                        moment[i] += r.cross(&f);
+                    }
+                }
+            }
+        }
+
+        // Connectors between neighbours.
+        for (i, c) in self.connectors.iter().enumerate() {
+            let j = i + 1;
+            let (ra, rb) = (&rotations[i], &rotations[j]);
+            let arm_a = ra.column(0) * (0.5 * self.bodies[i].length_m);
+            let arm_b = -rb.column(0) * (0.5 * self.bodies[j].length_m);
+            let pa = state.position_m[i] + arm_a;
+            let pb = state.position_m[j] + arm_b;
+            let va = point_velocity(i, &arm_a);
+            let vb = point_velocity(j, &arm_b);
+            let d = ra.transpose() * (pb - pa);
+            let dd = ra.transpose() * (vb - va);
+            let phi = rotation_vector(&(state.orientation[i].inverse() * state.orientation[j]));
+            let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
+            let k = &c.stiffness;
+            let cc = &c.damping;
+            let f_local = Vector3::new(k[0] * d.x + cc[0] * dd.x, k[1] * d.y + cc[1] * dd.y, k[2] * d.z + cc[2] * dd.z);
+            let m_local = Vector3::new(
+                k[3] * phi.x + cc[3] * dphi.x,
+                k[4] * phi.y + cc[4] * dphi.y,
+                k[5] * phi.z + cc[5] * dphi.z,
+            );
+            let f = ra * f_local;
+            let m = ra * m_local;
+            force[i] += f;
+            moment[i] += arm_a.cross(&f) + m;
+            force[j] -= f;
+            moment[j] += arm_b.cross(&(-f)) - m;
+        }
+
+        // End joints: translation and torsion, no bending moment.
+        let mut joints = JointForces::default();
+        let end_joint = |joint: &EndJoint, i: usize, arm: Vector3<f64>, force: &mut Vector3<f64>, moment: &mut Vector3<f64>| {
+            let p = state.position_m[i] + arm;
+            let vp = point_velocity(i, &arm);
+            let f = -(p - joint.point_m) * joint.stiffness_n_m - (vp - joint.velocity_m_s) * joint.damping_n_s_m;
+            let phi = rotation_vector(&(joint.reference.inverse() * state.orientation[i]));
+            let w = state.angular_velocity_rad_s[i];
+            let m_body = -Vector3::new(
+                joint.torsion_n_m_rad * phi.x + joint.torsion_damping * w.x,
+                joint.bending_n_m_rad * phi.y,
+                joint.bending_n_m_rad * phi.z,
+            );
+            let m = rotations[i] * m_body;
+            *force += f;
+            *moment += arm.cross(&f) + m;
+            -f
+        };
+        let top_arm = -rotations[0].column(0) * (0.5 * self.bodies[0].length_m);
+        joints.top_on_ship_n = end_joint(&self.top, 0, top_arm, &mut force[0], &mut moment[0]);
+        if let Some(bottom) = &self.bottom {
+            let last = n - 1;
+            let arm = rotations[last].column(0) * (0.5 * self.bodies[last].length_m);
+            joints.bottom_on_anchor_n = end_joint(bottom, last, arm, &mut force[last], &mut moment[last]);
+        }
+
+        for i in 0..n {
+            let b = &self.bodies[i];
+            let w = state.angular_velocity_rad_s[i];
+            let inertia = Vector3::new(b.inertia_axial_kg_m2, b.inertia_transverse_kg_m2, b.inertia_transverse_kg_m2);
+            let gyro = -w.cross(&inertia.component_mul(&w));
+            let body_moment = rotations[i].transpose() * moment[i] + gyro;
+            out[i] = Vector6::new(force[i].x, force[i].y, force[i].z, body_moment.x, body_moment.y, body_moment.z);
+        }
+        let _ = g;
+        joints
+    }
+
+    /// Joint forces at the current state.
+    pub fn joint_forces(&self) -> JointForces {
+        let mut scratch = vec![Vector6::zeros(); self.len()];
+        self.assemble(&self.state, &mut scratch)
+    }
+
+    /// World force in connector `i` (between bodies i and i+1), as it acts on body i+1, N.
+    pub fn connector_force_n(&self, i: usize) -> Vector3<f64> {
+        let s = &self.state;
+        let (j, c) = (i + 1, &self.connectors[i]);
+        let ra = *s.orientation[i].to_rotation_matrix().matrix();
+        let pa = self.bottom_point(i);
+        let pb = self.top_point(j);
+        let va = s.velocity_m_s[i] + (ra * s.angular_velocity_rad_s[i]).cross(&(pa - s.position_m[i]));
+        let rb = *s.orientation[j].to_rotation_matrix().matrix();
+        let vb = s.velocity_m_s[j] + (rb * s.angular_velocity_rad_s[j]).cross(&(pb - s.position_m[j]));
+        let d = ra.transpose() * (pb - pa);
+        let dd = ra.transpose() * (vb - va);
+        let k = &c.stiffness;
+        let cc = &c.damping;
+        -(ra * Vector3::new(k[0] * d.x + cc[0] * dd.x, k[1] * d.y + cc[1] * dd.y, k[2] * d.z + cc[2] * dd.z))
+    }
+
+    /// ∂F/∂x (velocity = false) or ∂F/∂u (true) by central differences over a 3-colouring.
+    ///
+    /// Central, with perturbations of 1e-4 m and 1e-5 rad: the connectors' 1e8–1e9 N/m springs turn the
+    /// round-off of 10³ m coordinates into force noise that a 1e-6 m forward difference divides up to
+    /// ~10 N/m per entry — as much as the whole pipe's bending stiffness — while central differences keep
+    /// the truncation error of the larger step second order.
+    fn finite_difference_jacobian(&self, velocity: bool) -> BlockTridiagonal {
+        let n = self.len();
+        let mut jac = BlockTridiagonal::zeros(n);
+        let mut plus = vec![Vector6::zeros(); n];
+        let mut minus = vec![Vector6::zeros(); n];
+        for colour in 0..3.min(n) {
+            for dof in 0..6 {
+                let eps = match (velocity, dof < 3) {
+                    (false, true) => 1e-4,
+                    (false, false) => 1e-5,
+                    (true, true) => 1e-4,
+                    (true, false) => 1e-5,
+                };
+                let mut up = self.state.clone();
+                let mut down = self.state.clone();
+                for i in (colour..n).step_by(3) {
+                    perturb(&mut up, i, dof, eps, velocity);
+                    perturb(&mut down, i, dof, -eps, velocity);
+                }
+                self.assemble(&up, &mut plus);
+                self.assemble(&down, &mut minus);
+                for i in (colour..n).step_by(3) {
+                    for j in i.saturating_sub(1)..(i + 2).min(n) {
+                        let column = (plus[j] - minus[j]) / (2.0 * eps);
+                        let block = if j == i {
+                            &mut jac.diag[j]
+                        } else if j + 1 == i {
+                            &mut jac.upper[j]
+                        } else {
+                            &mut jac.lower[j]
+                        };
+                        block.set_column(dof, &column);
+                    }
+                }
+            }
+        }
+        jac
+    }
+
+    fn refresh_jacobian(&mut self, dt_s: f64) -> Result<()> {
+        let stiffness = self.finite_difference_jacobian(false);
+        let damping = self.finite_difference_jacobian(true);
+        let n = self.len();
+        let mut system = BlockTridiagonal::zeros(n);
+        for i in 0..n {
+            system.diag[i] = self.mass_block(i) - damping.diag[i] * dt_s - stiffness.diag[i] * (dt_s * dt_s);
+            system.lower[i] = -damping.lower[i] * dt_s - stiffness.lower[i] * (dt_s * dt_s);
+            system.upper[i] = -damping.upper[i] * dt_s - stiffness.upper[i] * (dt_s * dt_s);
+        }
+        let factors = system
+            .factor()
+            .ok_or_else(|| Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s)))?;
+        self.jacobian = Some(StoredJacobian { made_at_s: self.time_s, dt_s, stiffness, factors });
+        Ok(())
+    }
+
+    /// Advances by `dt_s`; the end joints' points must already be at their positions for the step's end.
+    pub fn step(&mut self, dt_s: f64, integrator: Integrator) -> Result<()> {
+        let n = self.len();
+        let mut forces = std::mem::take(&mut self.forces);
+        forces.resize(n, Vector6::zeros());
+        self.assemble(&self.state, &mut forces);
+        match integrator {
+            Integrator::Explicit => {
+                for i in 0..n {
+                    let du = self
+                        .mass_block(i)
+                        .try_inverse()
+                        .ok_or_else(|| Error::Simulation("pipe: singular mass block".into()))?
+                        * forces[i]
+                        * dt_s;
+                    self.apply_velocity_change(i, &du);
+                }
+            }
+            Integrator::LinearlyImplicit { refresh_s } => {
+                let stale = match &self.jacobian {
+                    None => true,
+                    Some(j) => j.dt_s != dt_s || self.time_s - j.made_at_s >= refresh_s - 1e-9,
+                };
+                if stale {
+                    self.refresh_jacobian(dt_s)?;
+                }
+                let jac = self.jacobian.as_ref().expect("refreshed above");
+                let u: Vec<Vector6<f64>> = (0..n)
+                    .map(|i| {
+                        let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
+                        Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+                    })
+                    .collect();
+                let mut ku = vec![Vector6::zeros(); n];
+                jac.stiffness.mul_vec(&u, &mut ku);
+                let mut rhs: Vec<Vector6<f64>> = (0..n).map(|i| forces[i] * dt_s + ku[i] * (dt_s * dt_s)).collect();
+                jac.factors.solve_in_place(&mut rhs);
+                for (i, du) in rhs.iter().enumerate() {
+                    self.apply_velocity_change(i, du);
+                }
+            }
+        }
+        for i in 0..n {
+            let s = &mut self.state;
+            s.position_m[i] += s.velocity_m_s[i] * dt_s;
+            let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s[i] * dt_s);
+            s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
+        }
+        self.forces = forces;
+        self.time_s += dt_s;
+        self.check_finite()
+    }
+
+    fn apply_velocity_change(&mut self, i: usize, du: &Vector6<f64>) {
+        self.state.velocity_m_s[i] += du.fixed_rows::<3>(0);
+        self.state.angular_velocity_rad_s[i] += du.fixed_rows::<3>(3);
+    }
+
+    fn check_finite(&self) -> Result<()> {
+        for (i, (x, v)) in self.state.position_m.iter().zip(&self.state.velocity_m_s).enumerate() {
+            let w = &self.state.angular_velocity_rad_s[i];
+            let bad = !x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite());
+            // A pipe element at 30 m/s or spinning at 50 rad/s has left the model's domain.
+            if bad || v.norm() > 30.0 || w.norm() > 50.0 {
+                return Err(Error::Simulation(format!(
+                    "pipe body {i} ({:?}) blew up at t = {:.3} s: position {:?} m, velocity {:?} m/s",
+                    self.bodies[i].part,
+                    self.time_s,
+                    x.as_slice(),
+                    v.as_slice()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Newton's method on the static balance F(x) = 0 at rest (current drag included), from the present
+    /// shape, damped by Deuflhard's natural monotonicity test: a step λΔx is kept when the simplified
+    /// Newton correction at the new point (same factors) is smaller than (1 − λ/2) of Δx. A residual test
+    /// would refuse good steps: the stiff axial and shear springs turn the second-order gap that any
+    /// rotation opens at a joint into forces far above the soft bending balance being sought.
+    /// Returns the iterations used.
+    pub fn solve_static(&mut self, max_iterations: usize) -> Result<usize> {
+        let n = self.len();
+        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
+            s.iter_mut().for_each(|v| *v = Vector3::zeros());
+        }
+        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
+        // Translations in m, rotations as the displacement they give at the body's ends.
+        let size = |dx: &[Vector6<f64>]| {
+            dx.iter()
+                .zip(&lengths)
+                .map(|(d, l)| {
+                    let t = d.fixed_rows::<3>(0).norm_squared();
+                    let r = d.fixed_rows::<3>(3).norm_squared() * (0.5 * l) * (0.5 * l);
+                    t + r
+                })
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut f = vec![Vector6::zeros(); n];
+        let mut lambda: f64 = 1.0;
+        let mut last_size = f64::INFINITY;
+        for iteration in 1..=max_iterations {
+            self.assemble(&self.state, &mut f);
+            let k = self.finite_difference_jacobian(false);
+            let factors = k
+                .factor()
+                .ok_or_else(|| Error::Simulation("pipe: the static stiffness matrix is singular".into()))?;
+            let mut dx: Vec<Vector6<f64>> = f.iter().map(|v| -v).collect();
+            factors.solve_in_place(&mut dx);
+            let dx_size = size(&dx);
+            if dx_size < 1e-9 * (1.0 + lengths.iter().sum::<f64>()) {
+                self.jacobian = None;
+                return Ok(iteration);
+            }
+            let start = self.state.clone();
+            lambda = (lambda * 2.0).min(1.0);
+            loop {
+                self.state = start.clone();
+                self.apply_displacement(&dx, lambda);
+                self.assemble(&self.state, &mut f);
+                let mut simplified: Vec<Vector6<f64>> = f.iter().map(|v| -v).collect();
+                factors.solve_in_place(&mut simplified);
+                if size(&simplified) <= (1.0 - 0.5 * lambda) * dx_size || lambda < 1e-4 {
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            last_size = dx_size;
+        }
+        Err(Error::Simulation(format!(
+            "pipe: the static shape did not converge in {max_iterations} Newton iterations (last step {last_size:.3e} m)"
+        )))
+    }
+
+    fn apply_displacement(&mut self, dx: &[Vector6<f64>], fraction: f64) {
+        for (i, d) in dx.iter().enumerate() {
+            self.state.position_m[i] += d.fixed_rows::<3>(0) * fraction;
+            let w: Vector3<f64> = d.fixed_rows::<3>(3) * fraction;
+            self.state.orientation[i] = self.state.orientation[i] * UnitQuaternion::from_scaled_axis(w);
+        }
+    }
+
+    /// The static shape reached by continuation in bending stiffness. The starting guess is a
+    /// bending-free cable, whose buoyancy arch has sharp bottoms that the full bending springs would
+    /// throw far off; Newton converges on the nearly hinged chain (bending springs at `scales[0]` of their
+    /// value) and then follows the shape as they stiffen to full. Seafloor contact is off meanwhile.
+    /// Returns the Newton iterations used in all.
+    pub fn solve_static_stiffening(&mut self, scales: &[f64], max_iterations: usize) -> Result<usize> {
+        let full: Vec<Connector> = self.connectors.clone();
+        let contact = self.contact;
+        self.contact.stiffness_n_m2 = 0.0;
+        let mut total = 0;
+        let mut outcome = Ok(());
+        for &scale in scales {
+            for (c, f) in self.connectors.iter_mut().zip(&full) {
+                for k in [4, 5] {
+                    c.stiffness[k] = f.stiffness[k] * scale;
+                    c.damping[k] = f.damping[k] * scale;
+                }
+            }
+            match self.solve_static(max_iterations) {
+                Ok(iterations) => total += iterations,
+                Err(e) => {
+                    outcome = Err(e);
+                    break;
+                }
+            }
+        }
+        self.connectors = full;
+        self.contact = contact;
+        self.jacobian = None;
+        outcome.map(|_| total)
+    }
+}
+
+/// The ship + lift pipe + buffer (+ hose) chain of the configuration, as built for a scenario.
+pub struct PipelineLayout {
+    pub lift_elements: usize,
+    pub buffer_index: usize,
+    pub hose_elements: usize,
+}
+
+/// Builds the pipeline chain hanging straight from the ship at `ship_point`; with `hose` the hose follows
+/// the buffer. The shape is a straight drop: call [`place_hose`] and [`Chain::solve_static`] next.
+pub fn build_pipeline(config: &SystemConfig, ship_point: Vector3<f64>, current: CurrentProfile, hose: bool) -> (Chain, PipelineLayout) {
+    let ocean = Ocean {
+        density_kg_m3: config.water.density_kg_m3,
+        gravity_m_s2: config.water.gravity_m_s2,
+        depth_m: config.water.depth_m,
+        current,
+    };
+    let contents = config.contents.density_kg_m3;
+    let mut bodies = pipe_bodies(&config.lift_pipe, Part::LiftPipe, contents, &ocean);
+    let (lift_n, lift_l) = element_layout(&config.lift_pipe);
+    let lift_connector = pipe_connector(&config.lift_pipe, lift_l);
+    let mut connectors = vec![lift_connector; lift_n];
+    let b = &config.buffer;
+    let rho = ocean.density_kg_m3;
+    let radius = (b.volume_m3 / (std::f64::consts::PI * b.height_m)).sqrt();
+    let added = b.added_mass_coefficient * rho * b.volume_m3;
+    bodies.push(Body {
+        part: Part::Buffer,
+        length_m: b.height_m,
+        mass_kg: b.mass_kg,
+        added_mass_normal_kg: added,
+        added_mass_axial_kg: added,
+        // Assumption: a solid cylinder of the buffer's volume and height.
+        inertia_axial_kg_m2: 0.5 * b.mass_kg * radius * radius,
+        inertia_transverse_kg_m2: (b.mass_kg + added) * (3.0 * radius * radius + b.height_m * b.height_m) / 12.0,
+        net_weight_n: (b.mass_kg - rho * b.volume_m3) * ocean.gravity_m_s2,
+        drag: Drag::Bluff { cd_area_m2: b.cd * b.drag_area_m2 },
+        attachments: Vec::new(),
+        contact_radius_m: radius,
+    });
+    let buffer_index = lift_n;
+    let mut hose_n = 0;
+    if hose {
+        let (n, l) = element_layout(&config.hose);
+        hose_n = n;
+        connectors.push(pipe_connector(&config.hose, l));
+        bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
+        connectors.extend(std::iter::repeat(pipe_connector(&config.hose, l)).take(n - 1));
+    }
+    let top = EndJoint {
+        stiffness_n_m: lift_connector.stiffness[0],
+        damping_n_s_m: lift_connector.damping[0],
+        torsion_n_m_rad: lift_connector.stiffness[3],
+        torsion_damping: lift_connector.damping[3],
+        bending_n_m_rad: 0.0,
+        reference: hanging_orientation(),
+        point_m: ship_point,
+        velocity_m_s: Vector3::zeros(),
+    };
+    let contact = ContactModel {
+        stiffness_n_m2: config.pipe_contact.stiffness_n_m2,
+        friction_coefficient: config.pipe_contact.friction_coefficient,
+        friction_speed_scale_m_s: config.pipe_contact.friction_speed_scale_m_s,
+    };
+    let chain = Chain::hanging(bodies, connectors, top, ocean, contact);
+    (chain, PipelineLayout { lift_elements: lift_n, buffer_index, hose_elements: hose_n })
+}
+
+/// Shape of an inextensible, bending-free cable of weight `w_n_m` per metre (positive down) with point
+/// forces `lifts` = (arc length from the top, upward force) hanging from `top` to `bottom`: the starting
+/// guess for the hose's static solve. Returns points at arc lengths `0, l, 2l, … L` from the top.
+pub fn cable_shape(top: Vector3<f64>, bottom: Vector3<f64>, length_m: f64, w_n_m: f64, lifts: &[(f64, f64)], segments: usize) -> Result<CableShape> {
+    let span = bottom - top;
+    let horizontal = Vector3::new(span.x, span.y, 0.0);
+    let h_dist = horizontal.norm();
+    if span.norm() >= length_m {
+        return Err(Error::Simulation(format!(
+            "the hose ({length_m} m) cannot reach its lower end {:.1} m from the buffer",
+            span.norm()
+        )));
+    }
+    let e_h = if h_dist > 1e-9 { horizontal / h_dist } else { Vector3::x() };
+    let rise = -span.z; // the top is this far above the bottom
+    let steps = 4 * segments.max(50);
+    let ds = length_m / steps as f64;
+    // Integrate from the bottom (s = 0) up: dT/ds = w (vertical), T jumps by -lift at a module.
+    let shoot = |h: f64, v: f64, record: bool| {
+        let mut tension = (h, v);
+        let mut pos = (0.0f64, 0.0f64);
+        let mut path = if record { vec![(0.0, 0.0, h.hypot(v))] } else { Vec::new() };
+        let mut lifts_from_bottom: Vec<(f64, f64)> = lifts.iter().map(|(a, f)| (length_m - a, *f)).collect();
+        lifts_from_bottom.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut next = 0;
+        for k in 0..steps {
+            let s0 = k as f64 * ds;
+            while next < lifts_from_bottom.len() && lifts_from_bottom[next].0 < s0 + 0.5 * ds {
+                tension.1 -= lifts_from_bottom[next].1;
+                next += 1;
+            }
+            let mid_tz = tension.1 + 0.5 * w_n_m * ds;
+            let norm = tension.0.hypot(mid_tz).max(1e-9);
+            pos.0 += ds * tension.0 / norm;
+            pos.1 += ds * mid_tz / norm;
+            tension.1 += w_n_m * ds;
+            if record {
+                path.push((pos.0, pos.1, tension.0.hypot(tension.1)));
+            }
+        }
+        (pos, path)
+    };
+    let miss = |h: f64, v: f64| {
+        let (p, _) = shoot(h, v, false);
+        (p.0 - h_dist, p.1 - rise)
+    };
+    // Coarse search, then Newton on (H, V).
+    let weight = w_n_m.abs().max(1.0) * length_m;
+    let mut best = (0.01 * weight, 0.0, f64::INFINITY);
+    for hi in 0..40 {
+        let h = weight * 1e-4 * (1e4f64).powf(hi as f64 / 39.0);
+        for vi in 0..41 {
+            let v = weight * (-1.0 + 3.0 * vi as f64 / 40.0);
+            let (ex, ez) = miss(h, v);
+            let e = ex.hypot(ez);
+            if e < best.2 {
+                best = (h, v, e);
+            }
+        }
+    }
+    let (mut h, mut v) = (best.0, best.1);
+    for _ in 0..100 {
+        let (ex, ez) = miss(h, v);
+        if ex.hypot(ez) < 1e-6 * length_m {
+            break;
+        }
+        let dh = 1e-6 * h.max(1.0);
+        let dv = 1e-6 * weight;
+        let (exh, ezh) = miss(h + dh, v);
+        let (exv, ezv) = miss(h, v + dv);
+        let (a, b, c, d) = ((exh - ex) / dh, (exv - ex) / dv, (ezh - ez) / dh, (ezv - ez) / dv);
+        let det = a * d - b * c;
+        if det.abs() < 1e-300 {
+            break;
+        }
+        let mut step_h = -(d * ex - b * ez) / det;
+        let step_v = -(-c * ex + a * ez) / det;
+        // Keep the horizontal tension positive.
+        if h + step_h <= 0.0 {
+            step_h = -0.5 * h;
+        }
+        let mut fraction = 1.0;
+        let e0 = ex.hypot(ez);
+        loop {
+            let (nh, nv) = (h + fraction * step_h, v + fraction * step_v);
+            let (fx, fz) = miss(nh, nv);
+            if fx.hypot(fz) < e0 || fraction < 1e-4 {
+                h = nh;
+                v = nv;
+                break;
+            }
+            fraction *= 0.5;
+        }
+    }
+    let (end, path) = shoot(h, v, true);
+    let path: Vec<(f64, f64, f64)> = path;
+    let miss_m = (end.0 - h_dist).hypot(end.1 - rise);
+    if miss_m > 1e-3 * length_m {
+        return Err(Error::Simulation(format!("the hose's starting shape did not converge (misses its top by {miss_m:.2} m)")));
+    }
+    // Points at arc lengths from the top; the path runs from the bottom towards the top, along -e_h.
+    let mut points = Vec::with_capacity(segments + 1);
+    let mut tensions = Vec::with_capacity(segments + 1);
+    for k in 0..=segments {
+        let s_from_bottom = length_m * (1.0 - k as f64 / segments as f64);
+        let idx = ((s_from_bottom / ds).round() as usize).min(steps);
+        let (x, z, t) = path[idx];
+        points.push(bottom - e_h * x + Vector3::z() * z);
+        tensions.push(t);
+    }
+    let top_direction = {
+        let (x0, z0, _) = path[steps - 1];
+        let (x1, z1, _) = path[steps];
+        (-e_h * (x1 - x0) + Vector3::z() * (z1 - z0)).normalize()
+    };
+    let top_tension_n = top_direction * -tensions[0];
+    Ok(CableShape { points, tensions_n: tensions, top_tension_n })
+}
+
+/// A cable's static shape: points from the top at equal arc lengths, the tension there, and the force
+/// the cable puts on its top support.
+#[derive(Debug, Clone)]
+pub struct CableShape {
+    pub points: Vec<Vector3<f64>>,
+    pub tensions_n: Vec<f64>,
+    pub top_tension_n: Vector3<f64>,
+}
+
+/// Straight vertical drop of bodies `0..count` from the top joint, each connector (and the top joint)
+/// stretched by the weight it carries plus `extra_n` hanging below body `count - 1`.
+pub fn prestretch_hanging(chain: &mut Chain, count: usize, extra_n: f64) {
+    let q = hanging_orientation();
+    let mut carried = extra_n;
+    let mut loads = vec![0.0; count];
+    for i in (0..count).rev() {
+        let b = &chain.bodies[i];
+        carried += b.net_weight_n - b.attachments.iter().map(|a| a.net_buoyancy_n).sum::<f64>();
+        loads[i] = carried;
+    }
+    let mut joint = chain.top.point_m - Vector3::z() * (loads[0] / chain.top.stiffness_n_m);
+    for i in 0..count {
+        let l = chain.bodies[i].length_m;
+        chain.state.orientation[i] = q;
+        chain.state.position_m[i] = joint - Vector3::z() * (0.5 * l);
+        joint -= Vector3::z() * l;
+        if i + 1 < count && i < chain.connectors.len() {
+            joint -= Vector3::z() * (loads[i + 1] / chain.connectors[i].stiffness[0]);
+        }
+    }
+    chain.invalidate_jacobian();
+}
+
+/// Lays the hose from the buffer's bottom joint to `anchor_m` along the static cable shape (with its
+/// buoyancy arch) and holds its lower end there by a joint like the ship's.
+pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &SystemConfig, anchor_m: Vector3<f64>) -> Result<()> {
+    let (n, l) = element_layout(&config.hose);
+    let first = layout.buffer_index + 1;
+    let weight_per_m = chain.bodies[first..first + n]
+        .iter()
+        .filter(|b| b.attachments.is_empty())
+        .map(|b| b.net_weight_n / b.length_m)
+        .next()
+        .unwrap_or(chain.bodies[first].net_weight_n / l);
+    let lifts: Vec<(f64, f64)> = config.hose.buoyancy_modules.iter().map(|m| (m.arc_length_m, m.net_buoyancy_n)).collect();
+    let top = chain.bottom_point(layout.buffer_index);
+    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, n)?;
+    let points = &shape.points;
+    // Re-hang the lift pipe and buffer with the hose's pull at the buffer, so their springs start stretched.
+    prestretch_hanging(chain, layout.buffer_index + 1, shape.top_tension_n.z.min(0.0).abs());
+    let top = chain.bottom_point(layout.buffer_index);
+    let offset = top - points[0];
+    let connector = pipe_connector(&config.hose, l);
+    // Each element on the chord between consecutive shape points, its frame parallel-transported down
+    // the hose so the starting shape carries no torsion.
+    let mut previous = chain.state.orientation[layout.buffer_index];
+    for k in 0..n {
+        let (a, b) = (points[k] + offset, points[k + 1] + offset);
+        let direction = (b - a).normalize();
+        let turn = UnitQuaternion::rotation_between(&axis(&previous), &direction).unwrap_or_else(UnitQuaternion::identity);
+        let q = turn * previous;
+        chain.state.orientation[first + k] = q;
+        chain.state.position_m[first + k] = 0.5 * (a + b);
+        previous = q;
+    }
+    chain.bottom = Some(EndJoint {
+        stiffness_n_m: connector.stiffness[0],
+        damping_n_s_m: connector.damping[0],
+        torsion_n_m_rad: connector.stiffness[3],
+        torsion_damping: connector.damping[3],
+        bending_n_m_rad: 0.0,
+        reference: previous,
+        point_m: anchor_m,
+        velocity_m_s: Vector3::zeros(),
+    });
+    chain.invalidate_jacobian();
+    Ok(())
+}

@@ -1,0 +1,110 @@
+//! The mining ship (MODEL.md §3, the paper's §4): kinematic. Heave (16) z = z_a sin(2πt/T); surge and sway
+//! follow the commanded horizontal velocity through the dynamic-positioning system, modelled as a
+//! first-order lag with speed and acceleration limits. Roll, pitch and yaw are not modelled.
+
+use nalgebra::Vector3;
+
+use crate::config::ShipConfig;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ship {
+    pub heave_amplitude_m: f64,
+    pub heave_period_s: f64,
+    pub dp_time_constant_s: f64,
+    pub max_speed_m_s: f64,
+    pub max_acceleration_m_s2: f64,
+    /// Horizontal position of the hang-off point (x, y), m.
+    pub horizontal_m: [f64; 2],
+    /// Horizontal velocity (x, y), m/s.
+    pub velocity_m_s: [f64; 2],
+}
+
+impl Ship {
+    pub fn new(c: &ShipConfig, x_m: f64, y_m: f64) -> Self {
+        Ship {
+            heave_amplitude_m: c.heave_amplitude_m,
+            heave_period_s: c.heave_period_s,
+            dp_time_constant_s: c.dp_time_constant_s,
+            max_speed_m_s: c.max_speed_m_s,
+            max_acceleration_m_s2: c.max_acceleration_m_s2,
+            horizontal_m: [x_m, y_m],
+            velocity_m_s: [0.0, 0.0],
+        }
+    }
+
+    pub fn heave_m(&self, t_s: f64) -> f64 {
+        self.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.heave_period_s).sin()
+    }
+
+    pub fn heave_rate_m_s(&self, t_s: f64) -> f64 {
+        let w = std::f64::consts::TAU / self.heave_period_s;
+        self.heave_amplitude_m * w * (w * t_s).cos()
+    }
+
+    /// Hang-off point at time `t_s` (the current horizontal position, heave at `t_s`).
+    pub fn hang_off(&self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let p = Vector3::new(self.horizontal_m[0], self.horizontal_m[1], self.heave_m(t_s));
+        let v = Vector3::new(self.velocity_m_s[0], self.velocity_m_s[1], self.heave_rate_m_s(t_s));
+        (p, v)
+    }
+
+    /// Moves the ship over `dt_s` towards the commanded velocity; returns whether the command was
+    /// beyond the speed limit (and so clipped).
+    pub fn advance(&mut self, command_m_s: [f64; 2], dt_s: f64) -> bool {
+        let norm = command_m_s[0].hypot(command_m_s[1]);
+        let clipped = norm > self.max_speed_m_s;
+        let scale = if clipped { self.max_speed_m_s / norm } else { 1.0 };
+        let target = [command_m_s[0] * scale, command_m_s[1] * scale];
+        let blend = if self.dp_time_constant_s > 0.0 { 1.0 - (-dt_s / self.dp_time_constant_s).exp() } else { 1.0 };
+        let mut change = [(target[0] - self.velocity_m_s[0]) * blend, (target[1] - self.velocity_m_s[1]) * blend];
+        let change_norm = change[0].hypot(change[1]);
+        let max_change = self.max_acceleration_m_s2 * dt_s;
+        if change_norm > max_change {
+            change = [change[0] * max_change / change_norm, change[1] * max_change / change_norm];
+        }
+        let old = self.velocity_m_s;
+        self.velocity_m_s = [old[0] + change[0], old[1] + change[1]];
+        // Trapezoidal position update: exact for the piecewise-linear velocity the lag produces per step.
+        self.horizontal_m[0] += 0.5 * (old[0] + self.velocity_m_s[0]) * dt_s;
+        self.horizontal_m[1] += 0.5 * (old[1] + self.velocity_m_s[1]) * dt_s;
+        clipped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ship() -> Ship {
+        let c = crate::test_support::paper_config();
+        Ship::new(&c.ship, 0.0, 0.0)
+    }
+
+    #[test]
+    fn heave_is_harmonic() {
+        let s = ship();
+        let quarter = s.heave_period_s / 4.0;
+        assert!((s.heave_m(quarter) - s.heave_amplitude_m).abs() < 1e-12);
+        assert!(s.heave_m(0.0).abs() < 1e-12);
+        let h = 1e-6;
+        let fd = (s.heave_m(1.0 + h) - s.heave_m(1.0 - h)) / (2.0 * h);
+        assert!((fd - s.heave_rate_m_s(1.0)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn dp_lag_reaches_command_and_respects_limits() {
+        let mut s = ship();
+        s.max_acceleration_m_s2 = 1e9;
+        let dt = 0.01;
+        let steps = (s.dp_time_constant_s / dt).round() as usize;
+        for _ in 0..steps {
+            assert!(!s.advance([0.5, 0.0], dt));
+        }
+        let expected = 0.5 * (1.0 - (-1.0f64).exp());
+        assert!((s.velocity_m_s[0] - expected).abs() < 1e-9, "one time constant: {:?}", s.velocity_m_s);
+        let mut s = ship();
+        assert!(s.advance([3.0, 4.0], 1.0), "5 m/s is beyond the limit and flagged");
+        let dv = s.velocity_m_s[0].hypot(s.velocity_m_s[1]);
+        assert!(dv <= s.max_acceleration_m_s2 * 1.0 + 1e-12);
+    }
+}
