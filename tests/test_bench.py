@@ -31,3 +31,14 @@ def test_bench_line():
 def test_bench_rejects_bad_duration():
     proc = run_cli("bench", "miner", "--duration", "-1")
     assert proc.returncode == 2 and proc.stderr.startswith("deepsea: error:")
+
+
+def test_bench_pipe_json():
+    proc = run_cli("bench", "pipe", "--json", "--duration", "20")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert result["target"] == "pipe"
+    assert result["threads"] == 1 and result["dt_s"] > 0
+    assert result["lift_pipe_elements"] == 80  # 800 m in 10 m elements
+    assert result["sim_s_per_wall_s"] > 0 and result["explicit_baseline_sim_s_per_wall_s"] > 0
+    assert result["static_solve_s"] > 0

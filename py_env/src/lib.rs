@@ -154,6 +154,21 @@ fn bench_miner<'py>(
     Ok(dict)
 }
 
+/// Simulated seconds per wall-clock second of ship + lift pipe + buffer, one thread, as JSON text.
+#[pyfunction]
+#[pyo3(signature = (*, sim_duration_s = 600.0, system = "paper".to_string(), config_dir = None))]
+fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
+    if !(sim_duration_s > 0.0 && sim_duration_s.is_finite()) {
+        return Err(PyValueError::new_err(format!("sim_duration_s = {sim_duration_s}: must be a finite number > 0")));
+    }
+    let report = detached(py, move || {
+        let path = resolve(&system, config_dir.as_deref())?;
+        let config = core_load_system(&path, &[], "")?;
+        bench::bench_pipe(&config, sim_duration_s)
+    })?;
+    Ok(serde_json::to_string(&report).expect("a report always serialises"))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
@@ -161,6 +176,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

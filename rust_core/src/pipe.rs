@@ -138,6 +138,10 @@ pub struct Chain {
     pub ocean: Ocean,
     pub contact: ContactModel,
     pub time_s: f64,
+    /// Steps whose implicit solve missed its tolerance even with a fresh Jacobian (taken anyway).
+    pub unconverged_steps: u64,
+    /// Simplified-Newton corrections after the linearised step (0: the linearised step alone).
+    pub corrections: usize,
     jacobian: Option<StoredJacobian>,
     forces: Vec<Vector6<f64>>,
 }
@@ -146,9 +150,18 @@ pub struct Chain {
 struct StoredJacobian {
     made_at_s: f64,
     dt_s: f64,
+    /// Body orientations when the Jacobian was made: the step works in frames that turned with the bodies
+    /// since then.
+    orientations: Vec<UnitQuaternion<f64>>,
     stiffness: BlockTridiagonal,
     factors: BlockFactorization,
 }
+
+/// Simplified-Newton corrections have converged below this, m/s (rad/s).
+const IMPLICIT_TOLERANCE_M_S: f64 = 1e-6;
+
+/// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
+const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
 
 /// Geometric and material properties of one pipe as the connectors and bodies need them.
 #[derive(Debug, Clone, Copy)]
@@ -299,7 +312,20 @@ impl Chain {
             velocity_m_s: vec![Vector3::zeros(); n],
             angular_velocity_rad_s: vec![Vector3::zeros(); n],
         };
-        Chain { bodies, connectors, top, bottom: None, state, ocean, contact, time_s: 0.0, jacobian: None, forces: vec![Vector6::zeros(); n] }
+        Chain {
+            bodies,
+            connectors,
+            top,
+            bottom: None,
+            state,
+            ocean,
+            contact,
+            time_s: 0.0,
+            unconverged_steps: 0,
+            corrections: 0,
+            jacobian: None,
+            forces: vec![Vector6::zeros(); n],
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -432,7 +458,10 @@ impl Chain {
             let f = ra * f_local;
             let m = ra * m_local;
             force[i] += f;
-            moment[i] += arm_a.cross(&f) + m;
+            // Both halves act at the lower joint point: with the spring held in body i's frame, the force
+            // on i at its own end would leave a net moment d × f in every sheared connector (angular
+            // momentum not conserved, and a towed pipe fluttered at ~60 rad/s whatever the step).
+            moment[i] += (pb - state.position_m[i]).cross(&f) + m;
             force[j] -= f;
             moment[j] += arm_b.cross(&(-f)) - m;
         }
@@ -547,16 +576,23 @@ impl Chain {
         let stiffness = self.finite_difference_jacobian(false);
         let damping = self.finite_difference_jacobian(true);
         let n = self.len();
+        let (h, h2) = (dt_s, dt_s * dt_s);
         let mut system = BlockTridiagonal::zeros(n);
         for i in 0..n {
-            system.diag[i] = self.mass_block(i) - damping.diag[i] * dt_s - stiffness.diag[i] * (dt_s * dt_s);
-            system.lower[i] = -damping.lower[i] * dt_s - stiffness.lower[i] * (dt_s * dt_s);
-            system.upper[i] = -damping.upper[i] * dt_s - stiffness.upper[i] * (dt_s * dt_s);
+            system.diag[i] = self.mass_block(i) - damping.diag[i] * h - stiffness.diag[i] * h2;
+            system.lower[i] = -damping.lower[i] * h - stiffness.lower[i] * h2;
+            system.upper[i] = -damping.upper[i] * h - stiffness.upper[i] * h2;
         }
         let factors = system
             .factor()
             .ok_or_else(|| Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s)))?;
-        self.jacobian = Some(StoredJacobian { made_at_s: self.time_s, dt_s, stiffness, factors });
+        self.jacobian = Some(StoredJacobian {
+            made_at_s: self.time_s,
+            dt_s,
+            orientations: self.state.orientation.clone(),
+            stiffness,
+            factors,
+        });
         Ok(())
     }
 
@@ -581,24 +617,17 @@ impl Chain {
             Integrator::LinearlyImplicit { refresh_s } => {
                 let stale = match &self.jacobian {
                     None => true,
-                    Some(j) => j.dt_s != dt_s || self.time_s - j.made_at_s >= refresh_s - 1e-9,
+                    Some(j) => j.dt_s != dt_s || self.time_s - j.made_at_s >= refresh_s - 1e-9 || self.turned_too_far(j),
                 };
                 if stale {
                     self.refresh_jacobian(dt_s)?;
                 }
-                let jac = self.jacobian.as_ref().expect("refreshed above");
-                let u: Vec<Vector6<f64>> = (0..n)
-                    .map(|i| {
-                        let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
-                        Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
-                    })
-                    .collect();
-                let mut ku = vec![Vector6::zeros(); n];
-                jac.stiffness.mul_vec(&u, &mut ku);
-                let mut rhs: Vec<Vector6<f64>> = (0..n).map(|i| forces[i] * dt_s + ku[i] * (dt_s * dt_s)).collect();
-                jac.factors.solve_in_place(&mut rhs);
-                for (i, du) in rhs.iter().enumerate() {
-                    self.apply_velocity_change(i, du);
+                if !self.implicit_velocities(dt_s, &forces, true)? {
+                    // The stored Jacobian no longer contracts: remake it here and solve again.
+                    self.refresh_jacobian(dt_s)?;
+                    if !self.implicit_velocities(dt_s, &forces, false)? {
+                        self.unconverged_steps += 1;
+                    }
                 }
             }
         }
@@ -611,6 +640,96 @@ impl Chain {
         self.forces = forces;
         self.time_s += dt_s;
         self.check_finite()
+    }
+
+    fn turned_too_far(&self, j: &StoredJacobian) -> bool {
+        j.orientations.iter().zip(&self.state.orientation).any(|(a, b)| a.angle_to(b) > MAX_TURN_SINCE_JACOBIAN_RAD)
+    }
+
+    /// Backward Euler in the velocities with the positions at the step's end, M (u' − u) = dt F(x + dt u',
+    /// u'), solved by simplified Newton with the stored (co-rotated) matrix, starting from its
+    /// linearised step. Leaves the new velocities in the state (positions untouched); returns whether
+    /// the corrections converged.
+    fn implicit_velocities(&mut self, dt_s: f64, start_forces: &[Vector6<f64>], retry_allowed: bool) -> Result<bool> {
+        let n = self.len();
+        let jac = self.jacobian.as_ref().expect("made before");
+        // Co-rotation: the stored matrix is applied in frames that turned with each body since it
+        // was made. The connectors' stiff axial springs turn with the pipe; held in world axes, a
+        // tilt of a few milliradians would leave a share of them explicit, and unstable at 0.1 s.
+        // Body-frame moments and angular velocities turn with their bodies already.
+        let turns: Vec<Matrix3<f64>> = jac
+            .orientations
+            .iter()
+            .zip(&self.state.orientation)
+            .map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix())
+            .collect();
+        let to_local = |i: usize, v: &Vector6<f64>| {
+            let t = turns[i].transpose() * v.fixed_rows::<3>(0);
+            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
+        };
+        let to_world = |i: usize, v: &Vector6<f64>| {
+            let t = turns[i] * v.fixed_rows::<3>(0);
+            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
+        };
+        let start = self.state.clone();
+        let u0: Vec<Vector6<f64>> = (0..n)
+            .map(|i| {
+                let (v, w) = (start.velocity_m_s[i], start.angular_velocity_rad_s[i]);
+                Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+            })
+            .collect();
+        let masses: Vec<Matrix6<f64>> = (0..n).map(|i| self.mass_block(i)).collect();
+        // Predictor: the linearised step (M − dt C − dt² K) Δu = dt F + dt² K u.
+        let u_local: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &u0[i])).collect();
+        let mut ku = vec![Vector6::zeros(); n];
+        jac.stiffness.mul_vec(&u_local, &mut ku);
+        let mut delta: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &start_forces[i]) * dt_s + ku[i] * (dt_s * dt_s)).collect();
+        jac.factors.solve_in_place(&mut delta);
+        let mut u: Vec<Vector6<f64>> = (0..n).map(|i| u0[i] + to_world(i, &delta[i])).collect();
+
+        let mut trial = start.clone();
+        let mut f = vec![Vector6::zeros(); n];
+        let mut previous = f64::INFINITY;
+        let mut converged = false;
+        if self.corrections == 0 {
+            converged = true;
+        }
+        for _ in 0..self.corrections {
+            for i in 0..n {
+                let v: Vector3<f64> = u[i].fixed_rows::<3>(0).into_owned();
+                let w: Vector3<f64> = u[i].fixed_rows::<3>(3).into_owned();
+                trial.velocity_m_s[i] = v;
+                trial.angular_velocity_rad_s[i] = w;
+                trial.position_m[i] = start.position_m[i] + v * dt_s;
+                trial.orientation[i] = start.orientation[i] * UnitQuaternion::from_scaled_axis(w * dt_s);
+            }
+            self.assemble(&trial, &mut f);
+            let mut correction: Vec<Vector6<f64>> =
+                (0..n).map(|i| to_local(i, &(f[i] * dt_s - masses[i] * (u[i] - u0[i])))).collect();
+            jac.factors.solve_in_place(&mut correction);
+            let size = correction.iter().map(|c| c.amax()).fold(0.0, f64::max);
+            for i in 0..n {
+                u[i] += to_world(i, &correction[i]);
+            }
+            if size < IMPLICIT_TOLERANCE_M_S {
+                converged = true;
+                break;
+            }
+            if size > 0.5 * previous {
+                break;
+            }
+            previous = size;
+        }
+        for (i, ui) in u.iter().enumerate() {
+            self.state.velocity_m_s[i] = ui.fixed_rows::<3>(0).into_owned();
+            self.state.angular_velocity_rad_s[i] = ui.fixed_rows::<3>(3).into_owned();
+        }
+        if !converged && retry_allowed {
+            // Leave the state as it was for a retry with a fresh Jacobian.
+            self.state.velocity_m_s = start.velocity_m_s;
+            self.state.angular_velocity_rad_s = start.angular_velocity_rad_s;
+        }
+        Ok(converged)
     }
 
     fn apply_velocity_change(&mut self, i: usize, du: &Vector6<f64>) {
@@ -785,9 +904,11 @@ pub fn build_pipeline(config: &SystemConfig, ship_point: Vector3<f64>, current: 
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
         connectors.extend(std::iter::repeat(pipe_connector(&config.hose, l)).take(n - 1));
     }
+    // The hang-off's translational spring stands for the first element's elasticity (so N springs for N
+    // elements); it carries no damper, as the ship's gimbal is rigid and undamped.
     let top = EndJoint {
         stiffness_n_m: lift_connector.stiffness[0],
-        damping_n_s_m: lift_connector.damping[0],
+        damping_n_s_m: 0.0,
         torsion_n_m_rad: lift_connector.stiffness[3],
         torsion_damping: lift_connector.damping[3],
         bending_n_m_rad: 0.0,
@@ -1000,4 +1121,73 @@ pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &Syst
     });
     chain.invalidate_jacobian();
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The implicit step's matrix M − dt C − dt² K equals the Jacobian of its residual
+    /// G(u) = M (u − u₀) − dt F(x₀ + dt u, u), checked by finite differences on a short pipe whose
+    /// hang-off has just been pulled aside.
+    #[test]
+    fn implicit_matrix_is_the_residual_jacobian() {
+        let mut config = crate::test_support::paper_config();
+        config.lift_pipe.length_m = 30.0;
+        let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), false);
+        prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
+        chain.solve_static(30).unwrap();
+        chain.top.point_m.x += 0.01;
+        chain.top.velocity_m_s.x = 0.1;
+        // At u₀ = 0 the residual's positions are those the Jacobian was taken at. (With the chain already
+        // moving, x₀ + dt u₀ tilts the stiff axial springs within the step, and the two differ by
+        // k_axial × tilt: the nonlinearity that limits this linearly implicit step.)
+        let dt = 0.1;
+        let n = chain.len();
+        let k = chain.finite_difference_jacobian(false);
+        let c = chain.finite_difference_jacobian(true);
+        let start = chain.state.clone();
+        let u0: Vec<Vector6<f64>> = (0..n)
+            .map(|i| {
+                let (v, w) = (start.velocity_m_s[i], start.angular_velocity_rad_s[i]);
+                Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+            })
+            .collect();
+        let masses: Vec<Matrix6<f64>> = (0..n).map(|i| chain.mass_block(i)).collect();
+        let residual = |u: &[Vector6<f64>]| {
+            let mut trial = start.clone();
+            for i in 0..n {
+                let v: Vector3<f64> = u[i].fixed_rows::<3>(0).into_owned();
+                let w: Vector3<f64> = u[i].fixed_rows::<3>(3).into_owned();
+                trial.velocity_m_s[i] = v;
+                trial.angular_velocity_rad_s[i] = w;
+                trial.position_m[i] = start.position_m[i] + v * dt;
+                trial.orientation[i] = start.orientation[i] * UnitQuaternion::from_scaled_axis(w * dt);
+            }
+            let mut f = vec![Vector6::zeros(); n];
+            chain.assemble(&trial, &mut f);
+            (0..n).map(|i| masses[i] * (u[i] - u0[i]) - f[i] * dt).collect::<Vec<_>>()
+        };
+        let g0 = residual(&u0);
+        for body in 0..n {
+            for dof in 0..6 {
+                let h = 1e-5;
+                let mut u = u0.clone();
+                u[body][dof] += h;
+                let g1 = residual(&u);
+                for row in body.saturating_sub(1)..(body + 2).min(n) {
+                    let numeric = (g1[row] - g0[row]) / h;
+                    let block = |m: &BlockTridiagonal| {
+                        if row == body { m.diag[row] } else if row + 1 == body { m.upper[row] } else { m.lower[row] }
+                    };
+                    let mut a = -block(&c).column(dof) * dt - block(&k).column(dof) * (dt * dt);
+                    if row == body {
+                        a += masses[row].column(dof);
+                    }
+                    let scale = numeric.amax().max(a.amax()).max(1.0);
+                    assert!((numeric - a).amax() < 1e-3 * scale, "row {row} body {body} dof {dof}: numeric {numeric:?} vs {a:?}");
+                }
+            }
+        }
+    }
 }

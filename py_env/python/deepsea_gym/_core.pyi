@@ -43,3 +43,7 @@ def load_system(system: str, *, overrides_json: str | None = None, config_dir: s
 def bench_miner(
     *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None
 ) -> _BenchOutput: ...
+def bench_pipe(*, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None) -> str:
+    """JSON text: target, components, sim_s_per_wall_s, threads, dt_s, jacobian_refresh_s,
+    lift_pipe_elements, hose_elements, static_solve_s, sim_duration_s, wall_s, steps."""
+    ...

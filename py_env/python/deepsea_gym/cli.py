@@ -89,14 +89,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration {args.duration}: must be a positive number of seconds", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
-    result = _core.bench_miner(sim_duration_s=args.duration, system=args.system, config_dir=str(config_dir))
+    if args.component == "pipe":
+        result = json.loads(_core.bench_pipe(sim_duration_s=args.duration, system=args.system,
+                                             config_dir=str(config_dir)))
+        detail = (f"{result['components']}, {result['lift_pipe_elements']} lift-pipe elements, "
+                  f"dt {result['dt_s']:g} s, static solve {1e3 * result['static_solve_s']:.1f} ms; "
+                  f"{result['ratio_to_explicit_baseline']:.0f}x the explicit 0.25 ms baseline at "
+                  f"{result['explicit_baseline_sim_s_per_wall_s']:.1f} sim-s per wall-s")
+    else:
+        result = _core.bench_miner(sim_duration_s=args.duration, system=args.system, config_dir=str(config_dir))
+        detail = f"dt {result['dt_s']:g} s, {result['elements_per_track']} elements/track"
     if args.json:
         print(json.dumps(result))
     else:
         threads = result["threads"]
         print(f"{args.component}: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s "
-              f"(dt {result['dt_s']:g} s, {result['elements_per_track']} elements/track, "
-              f"{threads} thread{'s' if threads != 1 else ''})")
+              f"({detail}, {threads} thread{'s' if threads != 1 else ''})")
     return 0
 
 
@@ -123,7 +131,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner"])
+    p.add_argument("component", choices=["miner", "pipe"],
+                   help="miner: the miner alone; pipe: ship + lift pipe + buffer (the hose is not benchmarked yet)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
