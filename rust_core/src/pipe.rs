@@ -1077,8 +1077,13 @@ pub fn prestretch_hanging(chain: &mut Chain, count: usize, extra_n: f64) {
     chain.invalidate_jacobian();
 }
 
-/// Lays the hose from the buffer's bottom joint to `anchor_m` along the static cable shape (with its
-/// buoyancy arch) and holds its lower end there by a joint like the ship's.
+/// Lays the hose from the buffer's bottom joint towards `anchor_m` along the static cable shape (with
+/// its buoyancy arch) and holds its lower end by a joint like the ship's, placed for now where the laid
+/// hose ends (a little short of the anchor); [`solve_static_to_anchor`] then moves it to the anchor.
+///
+/// Not yet enough: from this start Newton's method does not converge on the default hose (the
+/// bending-free shape kinks sharply at the modules), nor does a damped explicit relaxation settle within
+/// 60 s of simulated time. The hose is therefore not offered to scenarios yet.
 pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &SystemConfig, anchor_m: Vector3<f64>) -> Result<()> {
     let (n, l) = element_layout(&config.hose);
     let first = layout.buffer_index + 1;
@@ -1097,16 +1102,19 @@ pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &Syst
     let top = chain.bottom_point(layout.buffer_index);
     let offset = top - points[0];
     let connector = pipe_connector(&config.hose, l);
-    // Each element on the chord between consecutive shape points, its frame parallel-transported down
-    // the hose so the starting shape carries no torsion.
+    // Walk the shape: each element starts where the last one ended and points at the next shape point,
+    // so no joint starts open (at the modules' kinks, chords would leave metres of gap in 3.5e6 N/m
+    // springs). Its frame is parallel-transported down the hose, so the start carries no torsion. The
+    // walk ends a little short of the anchor; [`solve_static_to_anchor`] closes that gap.
     let mut previous = chain.state.orientation[layout.buffer_index];
+    let mut joint = points[0] + offset;
     for k in 0..n {
-        let (a, b) = (points[k] + offset, points[k + 1] + offset);
-        let direction = (b - a).normalize();
+        let direction = (points[k + 1] + offset - joint).normalize();
         let turn = UnitQuaternion::rotation_between(&axis(&previous), &direction).unwrap_or_else(UnitQuaternion::identity);
         let q = turn * previous;
         chain.state.orientation[first + k] = q;
-        chain.state.position_m[first + k] = 0.5 * (a + b);
+        chain.state.position_m[first + k] = joint + direction * (0.5 * l);
+        joint += direction * l;
         previous = q;
     }
     chain.bottom = Some(EndJoint {
@@ -1116,11 +1124,36 @@ pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &Syst
         torsion_damping: connector.damping[3],
         bending_n_m_rad: 0.0,
         reference: previous,
-        point_m: anchor_m,
+        point_m: joint,
         velocity_m_s: Vector3::zeros(),
     });
     chain.invalidate_jacobian();
     Ok(())
+}
+
+/// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
+/// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.
+pub fn solve_static_to_anchor(chain: &mut Chain, anchor_m: Vector3<f64>, steps: usize, max_iterations: usize) -> Result<usize> {
+    let start = chain.bottom.as_ref().map(|b| b.point_m).ok_or_else(|| Error::Simulation("pipe: no bottom joint".into()))?;
+    let contact = chain.contact;
+    chain.contact.stiffness_n_m2 = 0.0;
+    let mut total = 0;
+    let mut outcome = Ok(());
+    for k in 1..=steps.max(1) {
+        let f = k as f64 / steps.max(1) as f64;
+        if let Some(b) = chain.bottom.as_mut() {
+            b.point_m = start + (anchor_m - start) * f;
+        }
+        match chain.solve_static(max_iterations) {
+            Ok(i) => total += i,
+            Err(e) => {
+                outcome = Err(e);
+                break;
+            }
+        }
+    }
+    chain.contact = contact;
+    outcome.map(|_| total)
 }
 
 #[cfg(test)]
