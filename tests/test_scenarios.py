@@ -14,6 +14,9 @@ from conftest import CONTROLS, REQUIRED_COLUMNS, SCENARIO_HEAD, SCENARIOS, run_c
 tomllib = pytest.importorskip("tomllib")
 
 SHIPPED = ["straight", "turn_left", "stop_and_go", "soft_sediment"]
+PIPELINE_SHIPPED = ["pipe_tow_in_current"]
+PIPELINE_COLUMNS = ["t", "ship_x", "ship_y", "ship_z", "buffer_x", "buffer_y", "buffer_z",
+                    "lift_deflection_deg", "lift_max_tilt_deg", "lift_top_tension"]
 _cache: dict[str, deepsea_gym.SimulationResult] = {}
 
 
@@ -29,7 +32,7 @@ def at(res, column: str, t_s: float) -> float:
 
 
 def test_shipped_scenarios_are_all_there():
-    assert sorted(p.stem for p in SCENARIOS.glob("*.toml")) == sorted(SHIPPED)
+    assert sorted(p.stem for p in SCENARIOS.glob("*.toml")) == sorted(SHIPPED + PIPELINE_SHIPPED)
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -155,7 +158,26 @@ def test_cli_demo_runs_every_scenario(tmp_path):
     proc = run_cli("demo", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
-    assert len(lines) == len(SHIPPED)
+    assert len(lines) == len(SHIPPED) + len(PIPELINE_SHIPPED)
     for name in SHIPPED:
         assert (tmp_path / name / "trajectory.png").is_file()
         assert (tmp_path / name / "timeseries.csv").is_file()
+
+
+def test_pipeline_scenario_tows_the_buffer_behind_the_ship():
+    res = deepsea_gym.simulate(SCENARIOS / "pipe_tow_in_current.toml")
+    assert [c for c in PIPELINE_COLUMNS if c not in res.columns] == []
+    for c in res.columns:
+        assert np.all(np.isfinite(res[c])), c
+    assert res["buffer_y"][0] > 1.0  # the current (towards +y) displaces the static shape
+    towing = (res["t"] > 60) & (res["t"] < 150)
+    assert np.all(res["buffer_x"][towing] < res["ship_x"][towing])  # the buffer trails the ship
+    assert 0.5 < float(np.max(res["lift_deflection_deg"])) < 8.0
+    assert np.max(np.abs(res["ship_z"])) == pytest.approx(1.0, abs=0.01)  # the heave of [waves]
+    assert res["solver_unconverged_steps"][-1] == 0
+
+
+def test_pipeline_plot(tmp_path):
+    proc = run_cli("simulate", str(SCENARIOS / "pipe_tow_in_current.toml"), "--out", str(tmp_path), "--plot")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "pipeline.png").read_bytes().startswith(b"\x89PNG")

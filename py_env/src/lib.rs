@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use deepsea_core::config::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
-use deepsea_core::scenario::{prepare, prepare_file, ScenarioSpec};
+use deepsea_core::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{bench, Error};
 
 create_exception!(_core, ConfigError, PyValueError, "A configuration or scenario value that cannot be used; the message names the file, the key, the value and what is allowed.");
@@ -94,16 +94,7 @@ fn parse_overrides(overrides_json: Option<&str>) -> Result<Vec<Override>, Error>
     let table: toml::Table = serde_json::from_str(text).map_err(|e| {
         deepsea_core::ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}"))
     })?;
-    let spec_like = ScenarioSpec {
-        system: String::new(),
-        components: Vec::new(),
-        duration_s: 0.0,
-        sample_interval_s: 0.0,
-        overrides: table,
-        initial: Default::default(),
-        controls: Vec::new(),
-    };
-    Ok(spec_like.dotted_overrides())
+    Ok(flatten_dotted(&table))
 }
 
 fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {

@@ -12,7 +12,17 @@ use crate::terrain::Seafloor;
 
 /// Components a scenario may name, and those this version simulates.
 pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
-pub const IMPLEMENTED_COMPONENTS: [&str; 1] = ["miner"];
+pub const IMPLEMENTED_COMPONENTS: [&str; 4] = ["miner", "ship", "lift_pipe", "buffer"];
+/// The component sets a scenario may simulate together.
+pub const COMPONENT_SETS: [&[&str]; 2] = [&["miner"], &["ship", "lift_pipe", "buffer"]];
+
+/// What a scenario simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScenarioKind {
+    Miner,
+    /// Ship, lift pipe and a freely hanging buffer.
+    Pipeline,
+}
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -30,14 +40,37 @@ pub struct ScenarioSpec {
     pub initial: InitialPose,
     #[serde(default)]
     pub controls: Vec<Control>,
+    /// The current profile (still water when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<CurrentTable>,
+    /// Ship heave, overriding the system's `ship.heave_*`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waves: Option<WavesTable>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentTable {
+    pub profile: Vec<crate::ocean::CurrentPoint>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WavesTable {
+    pub heave_amplitude_m: Option<f64>,
+    pub heave_period_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialPose {
+    /// Miner position and heading.
     pub x_m: f64,
     pub y_m: f64,
     pub yaw_deg: f64,
+    /// Ship's hang-off point, horizontal.
+    pub ship_x_m: f64,
+    pub ship_y_m: f64,
 }
 
 /// Commands from `t_s` on; a command left out keeps its previous value (0 before the first).
@@ -49,6 +82,10 @@ pub struct Control {
     pub left_track_m_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub right_track_m_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ship_vx_m_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ship_vy_m_s: Option<f64>,
 }
 
 /// A scenario checked and bound to its system, ready to run.
@@ -62,8 +99,10 @@ pub struct PreparedScenario {
     pub dt_s: f64,
     pub steps_per_sample: usize,
     pub samples: usize,
-    /// Track commands (left, right) in force from each control's time on.
-    pub schedule: Vec<(f64, [f64; 2])>,
+    pub kind: ScenarioKind,
+    /// Commands (left track, right track, ship vx, ship vy) in force from each control's time on.
+    pub schedule: Vec<(f64, [f64; 4])>,
+    pub current: crate::ocean::CurrentProfile,
 }
 
 /// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
@@ -146,21 +185,36 @@ impl ScenarioSpec {
         serde_path_to_error::deserialize(value).map_err(|e| serde_problem(source_name, &e))
     }
 
-    /// The overrides as dotted keys, nested tables flattened.
+    /// The overrides as dotted keys, nested tables flattened, then what [waves] sets.
     pub fn dotted_overrides(&self) -> Vec<Override> {
-        fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<Override>) {
-            for (k, v) in table {
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                match v {
-                    toml::Value::Table(t) => walk(&key, t, out),
-                    other => out.push((key, other.clone())),
-                }
+        let mut out = flatten_dotted(&self.overrides);
+        // [waves] sets the ship's heave like an override would.
+        if let Some(w) = &self.waves {
+            if let Some(a) = w.heave_amplitude_m {
+                out.push(("ship.heave_amplitude_m".into(), toml::Value::Float(a)));
+            }
+            if let Some(t) = w.heave_period_s {
+                out.push(("ship.heave_period_s".into(), toml::Value::Float(t)));
             }
         }
-        let mut out = Vec::new();
-        walk("", &self.overrides, &mut out);
         out
     }
+}
+
+/// A table of overrides as (dotted key, value), nested tables flattened to dotted paths.
+pub fn flatten_dotted(table: &toml::Table) -> Vec<Override> {
+    fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<Override>) {
+        for (k, v) in table {
+            let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            match v {
+                toml::Value::Table(t) => walk(&key, t, out),
+                other => out.push((key, other.clone())),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk("", table, &mut out);
+    out
 }
 
 fn serde_problem<E: std::fmt::Display>(source_name: &str, e: &serde_path_to_error::Error<E>) -> ConfigError {
@@ -200,19 +254,80 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         );
     }
     if spec.components.is_empty() {
-        fail("components".into(), "[]".into(), format!("must name at least one of {:?}", IMPLEMENTED_COMPONENTS));
+        fail("components".into(), "[]".into(), format!("must be one of the sets {:?}", COMPONENT_SETS));
     }
+    let mut known_only = true;
     for (i, c) in spec.components.iter().enumerate() {
         let key = format!("components[{i}]");
         if !KNOWN_COMPONENTS.contains(&c.as_str()) {
             fail(key, format!("\"{c}\""), format!("is not a component; known: {:?}", KNOWN_COMPONENTS));
+            known_only = false;
         } else if !IMPLEMENTED_COMPONENTS.contains(&c.as_str()) {
-            fail(key, format!("\"{c}\""), format!("is not simulated by this version yet; available: {:?}", IMPLEMENTED_COMPONENTS));
+            fail(
+                key,
+                format!("\"{c}\""),
+                "is not simulated by this version yet (the hose's static shape does not converge yet); available sets: [\"miner\"] and [\"ship\", \"lift_pipe\", \"buffer\"]".into(),
+            );
+            known_only = false;
         } else if spec.components[..i].contains(c) {
             fail(key, format!("\"{c}\""), "is listed twice".into());
+            known_only = false;
         }
     }
-    for (name, v) in [("initial.x_m", spec.initial.x_m), ("initial.y_m", spec.initial.y_m), ("initial.yaw_deg", spec.initial.yaw_deg)] {
+    let mut sorted: Vec<&str> = spec.components.iter().map(String::as_str).collect();
+    sorted.sort_unstable();
+    let kind = if sorted == ["miner"] {
+        Some(ScenarioKind::Miner)
+    } else if sorted == ["buffer", "lift_pipe", "ship"] {
+        Some(ScenarioKind::Pipeline)
+    } else {
+        None
+    };
+    if kind.is_none() && known_only && !spec.components.is_empty() {
+        fail(
+            "components".into(),
+            format!("{:?}", spec.components),
+            format!("must be one of the sets {:?} (coupling the miner to the pipeline comes later)", COMPONENT_SETS),
+        );
+    }
+    let kind = kind.unwrap_or(ScenarioKind::Miner);
+    if let Some(current) = &spec.current {
+        let mut previous = f64::NEG_INFINITY;
+        for (i, p) in current.profile.iter().enumerate() {
+            let key = |k: &str| format!("current.profile[{i}].{k}");
+            if !(p.depth_m >= 0.0 && p.depth_m.is_finite()) {
+                fail(key("depth_m"), p.depth_m.to_string(), "must be a finite depth >= 0 (positive down)".into());
+            } else if p.depth_m <= previous {
+                fail(key("depth_m"), p.depth_m.to_string(), format!("depths must increase down the profile, but the previous is {previous}"));
+            }
+            previous = previous.max(p.depth_m);
+            if !(p.speed_m_s >= 0.0 && p.speed_m_s.is_finite()) {
+                fail(key("speed_m_s"), p.speed_m_s.to_string(), "must be a finite speed >= 0".into());
+            }
+            if !p.direction_deg.is_finite() {
+                fail(key("direction_deg"), p.direction_deg.to_string(), "must be a finite angle".into());
+            }
+        }
+    }
+    if let Some(w) = &spec.waves {
+        if let Some(a) = w.heave_amplitude_m {
+            if !(a >= 0.0 && a.is_finite()) {
+                fail("waves.heave_amplitude_m".into(), a.to_string(), "must be a finite number >= 0".into());
+            }
+        }
+        if let Some(t) = w.heave_period_s {
+            if !(t > 0.0 && t.is_finite()) {
+                fail("waves.heave_period_s".into(), t.to_string(), "must be a finite number > 0".into());
+            }
+        }
+    }
+    for (name, v) in [
+        ("initial.x_m", spec.initial.x_m),
+        ("initial.y_m", spec.initial.y_m),
+        ("initial.yaw_deg", spec.initial.yaw_deg),
+        ("initial.ship_x_m", spec.initial.ship_x_m),
+        ("initial.ship_y_m", spec.initial.ship_y_m),
+    ] {
         if !v.is_finite() {
             fail(name.into(), v.to_string(), "must be a finite number".into());
         }
@@ -234,10 +349,18 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         if c.t_s.is_finite() {
             previous_t = previous_t.max(c.t_s);
         }
-        for (side, v) in [("left_track_m_s", c.left_track_m_s), ("right_track_m_s", c.right_track_m_s)] {
+        for (side, v, for_kind) in [
+            ("left_track_m_s", c.left_track_m_s, ScenarioKind::Miner),
+            ("right_track_m_s", c.right_track_m_s, ScenarioKind::Miner),
+            ("ship_vx_m_s", c.ship_vx_m_s, ScenarioKind::Pipeline),
+            ("ship_vy_m_s", c.ship_vy_m_s, ScenarioKind::Pipeline),
+        ] {
             if let Some(v) = v {
                 if !v.is_finite() {
                     fail(format!("controls[{i}].{side}"), v.to_string(), "must be a finite speed".into());
+                } else if for_kind != kind {
+                    let needs = if for_kind == ScenarioKind::Miner { "the miner" } else { "the ship" };
+                    fail(format!("controls[{i}].{side}"), v.to_string(), format!("commands {needs}, which is not in components"));
                 }
             }
         }
@@ -251,23 +374,34 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         .map_err(|allowed| ConfigError::single(source_name, "system", format!("\"{}\"", spec.system), allowed))?;
     let system = load_system(&system_path, &spec.dotted_overrides(), source_name)?;
 
-    // Commands beyond the drive's limit would be clipped; a scenario says what it means, so refuse them.
-    let max_speed = system.miner.drive.max_speed_m_s;
+    // Commands beyond a drive's limit would be clipped; a scenario says what it means, so refuse them.
+    let max_track = system.miner.drive.max_speed_m_s;
+    let max_ship = system.ship.max_speed_m_s;
     let mut problems = Vec::new();
     let mut schedule = Vec::with_capacity(spec.controls.len());
-    let mut command = [0.0, 0.0];
+    let mut command = [0.0; 4];
     for (i, c) in spec.controls.iter().enumerate() {
-        for (k, (side, v)) in [("left_track_m_s", c.left_track_m_s), ("right_track_m_s", c.right_track_m_s)].into_iter().enumerate() {
+        let values = [c.left_track_m_s, c.right_track_m_s, c.ship_vx_m_s, c.ship_vy_m_s];
+        let names = ["left_track_m_s", "right_track_m_s", "ship_vx_m_s", "ship_vy_m_s"];
+        for (k, v) in values.iter().enumerate() {
             if let Some(v) = v {
-                if v.abs() > max_speed {
+                command[k] = *v;
+                if k < 2 && v.abs() > max_track {
                     problems.push(Problem {
-                        key: format!("controls[{i}].{side}"),
+                        key: format!("controls[{i}].{}", names[k]),
                         value: v.to_string(),
-                        allowed: format!("must be within ±miner.drive.max_speed_m_s = {max_speed}"),
+                        allowed: format!("must be within ±miner.drive.max_speed_m_s = {max_track}"),
                     });
                 }
-                command[k] = v;
             }
+        }
+        let ship_speed = command[2].hypot(command[3]);
+        if ship_speed > max_ship {
+            problems.push(Problem {
+                key: format!("controls[{i}].ship_vx_m_s"),
+                value: format!("{} (with ship_vy_m_s = {}: {ship_speed} m/s)", command[2], command[3]),
+                allowed: format!("the ship's speed must not exceed ship.max_speed_m_s = {max_ship}"),
+            });
         }
         schedule.push((c.t_s, command));
     }
@@ -275,9 +409,14 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         return Err(ConfigError { source_name: source_name.to_string(), problems }.into());
     }
 
-    let steps_per_sample = (spec.sample_interval_s / system.solver.dt_s - 1e-9).ceil().max(1.0) as usize;
+    let base_dt = match kind {
+        ScenarioKind::Miner => system.solver.dt_s,
+        ScenarioKind::Pipeline => system.solver.pipe_dt_s,
+    };
+    let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
     let dt_s = spec.sample_interval_s / steps_per_sample as f64;
     let samples = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() as usize + 1;
+    let current = spec.current.as_ref().map(|c| crate::ocean::CurrentProfile::new(&c.profile)).unwrap_or_default();
     Ok(PreparedScenario {
         spec,
         source_name: source_name.to_string(),
@@ -286,16 +425,18 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         dt_s,
         steps_per_sample,
         samples,
+        kind,
+        current,
         schedule,
     })
 }
 
 impl PreparedScenario {
-    /// Track commands in force at time `t_s`.
-    pub fn command_at(&self, t_s: f64) -> [f64; 2] {
+    /// Commands (left track, right track, ship vx, ship vy) in force at time `t_s`.
+    pub fn command_at(&self, t_s: f64) -> [f64; 4] {
         // A control takes effect from the first step that starts at or after its time.
         let tolerance = 1e-9 * self.dt_s;
-        self.schedule.iter().take_while(|(t, _)| *t <= t_s + tolerance).last().map(|(_, c)| *c).unwrap_or([0.0, 0.0])
+        self.schedule.iter().take_while(|(t, _)| *t <= t_s + tolerance).last().map(|(_, c)| *c).unwrap_or([0.0; 4])
     }
 
     pub fn resolved_json(&self) -> String {
@@ -309,8 +450,52 @@ impl PreparedScenario {
         .to_string()
     }
 
-    /// Runs the scenario; `record_elements` keeps every element's loads at every sample.
+    /// Runs the scenario; `record_elements` keeps every (miner) element's loads at every sample.
     pub fn run(&self, record_elements: bool) -> Result<RunOutput> {
+        match self.kind {
+            ScenarioKind::Miner => self.run_miner(record_elements),
+            ScenarioKind::Pipeline => self.run_pipeline(),
+        }
+    }
+
+    fn run_pipeline(&self) -> Result<RunOutput> {
+        use crate::pipe::{build_pipeline, prestretch_hanging, Integrator};
+        use crate::ship::Ship;
+        let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
+        let (top, _) = ship.hang_off(0.0);
+        let (mut chain, layout) = build_pipeline(&self.system, top, self.current.clone(), false);
+        prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
+        chain
+            .solve_static(50)
+            .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
+        let integrator = Integrator::LinearlyImplicit { refresh_s: self.system.solver.pipe_jacobian_refresh_s };
+        let ncol = PIPELINE_COLUMNS.len();
+        let mut data = Vec::with_capacity(self.samples * ncol);
+        let mut t = 0.0;
+        for sample in 0..self.samples {
+            let command = self.command_at(t);
+            record_pipeline_row(&chain, &layout, &ship, t, command, &mut data);
+            if sample + 1 == self.samples {
+                break;
+            }
+            for k in 0..self.steps_per_sample {
+                let step_start = (sample * self.steps_per_sample + k) as f64 * self.dt_s;
+                let c = self.command_at(step_start);
+                ship.advance([c[2], c[3]], self.dt_s);
+                let step_end = step_start + self.dt_s;
+                let (p, v) = ship.hang_off(step_end);
+                chain.top.point_m = p;
+                chain.top.velocity_m_s = v;
+                chain
+                    .step(self.dt_s, integrator)
+                    .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
+            }
+            t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
+        }
+        Ok(RunOutput { columns: PIPELINE_COLUMNS.to_vec(), rows: self.samples, data, elements: None, resolved_json: self.resolved_json() })
+    }
+
+    fn run_miner(&self, record_elements: bool) -> Result<RunOutput> {
         let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
         let mut miner = Miner::new(&self.system);
         miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
@@ -324,7 +509,8 @@ impl PreparedScenario {
         let mut since_last_row = StepTally::default();
         let mut t = 0.0;
         for sample in 0..self.samples {
-            let command = self.command_at(t);
+            let c = self.command_at(t);
+            let command = [c[0], c[1]];
             let (_, _, yaw) = miner.state.orientation.euler_angles();
             yaw_unwrapped += wrap_angle(yaw - yaw_unwrapped);
             record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
@@ -337,8 +523,9 @@ impl PreparedScenario {
             }
             for k in 0..self.steps_per_sample {
                 let step_start = (sample * self.steps_per_sample + k) as f64 * self.dt_s;
+                let c = self.command_at(step_start);
                 let info = miner
-                    .step(&floor, self.command_at(step_start), self.dt_s)
+                    .step(&floor, [c[0], c[1]], self.dt_s)
                     .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
                 since_last_row.add(&info);
             }
@@ -346,6 +533,59 @@ impl PreparedScenario {
         }
         Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, resolved_json: self.resolved_json() })
     }
+}
+
+pub const PIPELINE_COLUMNS: [&str; 15] = [
+    "t",
+    "ship_x",
+    "ship_y",
+    "ship_z",
+    "ship_vx",
+    "ship_vy",
+    "ship_command_vx",
+    "ship_command_vy",
+    "buffer_x",
+    "buffer_y",
+    "buffer_z",
+    "lift_deflection_deg",
+    "lift_max_tilt_deg",
+    "lift_top_tension",
+    "solver_unconverged_steps",
+];
+
+fn record_pipeline_row(
+    chain: &crate::pipe::Chain,
+    layout: &crate::pipe::PipelineLayout,
+    ship: &crate::ship::Ship,
+    t: f64,
+    command: [f64; 4],
+    data: &mut Vec<f64>,
+) {
+    let (hang_off, _) = ship.hang_off(t);
+    let buffer = chain.state.position_m[layout.buffer_index];
+    let tilt = |v: nalgebra::Vector3<f64>| (v.x.hypot(v.y)).atan2(-v.z).to_degrees();
+    let chord = chain.bottom_point(layout.lift_elements - 1) - chain.top_point(0);
+    let max_tilt = (0..layout.lift_elements)
+        .map(|i| tilt(chain.bottom_point(i) - chain.top_point(i)))
+        .fold(0.0, f64::max);
+    let row = [
+        t,
+        hang_off.x,
+        hang_off.y,
+        hang_off.z,
+        ship.velocity_m_s[0],
+        ship.velocity_m_s[1],
+        command[2],
+        command[3],
+        buffer.x,
+        buffer.y,
+        buffer.z,
+        tilt(chord),
+        max_tilt,
+        chain.joint_forces().top_on_ship_n.norm(),
+        chain.unconverged_steps as f64,
+    ];
+    data.extend_from_slice(&row);
 }
 
 fn wrap_angle(a: f64) -> f64 {

@@ -131,7 +131,19 @@ fn bad_scenarios_name_their_key() {
         (GOOD_SCENARIO.replace("duration_s", "duraton_s"), vec!["s.toml", "duraton_s", "unknown field"]),
         (GOOD_SCENARIO.replace("duration_s = 2.0", "duration_s = -2.0"), vec!["duration_s = -2", "> 0"]),
         (GOOD_SCENARIO.replace("[\"miner\"]", "[\"miner\", \"submarine\"]"), vec!["components[1]", "submarine", "lift_pipe"]),
-        (GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\"]"), vec!["components[0]", "ship", "not simulated by this version"]),
+        (
+            GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\", \"lift_pipe\", \"buffer\", \"hose\"]"),
+            vec!["components[3]", "hose", "not simulated by this version"],
+        ),
+        (GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\"]"), vec!["components", "must be one of the sets"]),
+        (
+            GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\", \"lift_pipe\", \"buffer\"]"),
+            vec!["controls[0].left_track_m_s", "commands the miner, which is not in components"],
+        ),
+        (format!("{GOOD_SCENARIO}\n[current]\nprofile = [{{ depth_m = 100.0, speed_m_s = 0.3, direction_deg = 0.0 }}, {{ depth_m = 50.0, speed_m_s = 0.1, direction_deg = 0.0 }}]\n"), vec!["current.profile[1].depth_m = 50", "increase"]),
+        (format!("{GOOD_SCENARIO}\n[current]\nprofile = [{{ depth_m = 0.0, speed_m_s = -0.3, direction_deg = 0.0 }}]\n"), vec!["current.profile[0].speed_m_s = -0.3"]),
+        (format!("{GOOD_SCENARIO}\n[waves]\nheave_period_s = 0.0\n"), vec!["waves.heave_period_s = 0", "> 0"]),
+        (format!("{GOOD_SCENARIO}\n[waves]\nheight_m = 2.0\n"), vec!["waves.height_m", "unknown field"]),
         (
             format!("{GOOD_SCENARIO}\n[[controls]]\nt_s = 1.5\n[[controls]]\nt_s = 1.0\n"),
             vec!["controls[2].t_s = 1", "increasing time order", "controls[1].t_s = 1.5"],
@@ -160,4 +172,34 @@ fn scenario_files_in_configs_are_valid() {
             prepare_file(Path::new(&path), None).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         }
     }
+}
+
+const PIPELINE_SCENARIO: &str = r#"
+system = "paper"
+components = ["ship", "lift_pipe", "buffer"]
+duration_s = 4.0
+sample_interval_s = 1.0
+[current]
+profile = [{ depth_m = 0.0, speed_m_s = 0.3, direction_deg = 90.0 }, { depth_m = 800.0, speed_m_s = 0.1, direction_deg = 90.0 }]
+[waves]
+heave_amplitude_m = 0.5
+[[controls]]
+t_s = 0.0
+ship_vx_m_s = 0.3
+"#;
+
+#[test]
+fn pipeline_scenario_runs_from_its_static_shape() {
+    let spec = ScenarioSpec::from_toml_str(PIPELINE_SCENARIO, "p.toml").unwrap();
+    let prepared = prepare(spec, "p.toml", &configs_dir().join("scenarios"), None).unwrap();
+    assert_eq!(prepared.system.ship.heave_amplitude_m, 0.5, "[waves] sets the heave");
+    let out = prepared.run(false).unwrap();
+    assert_eq!(out.rows, 5);
+    let buffer_y = out.column("buffer_y").unwrap();
+    // The current flows towards +y: the buffer starts already displaced that way (static shape in current).
+    assert!(buffer_y[0] > 1.0, "{buffer_y:?}");
+    let tension = out.column("lift_top_tension").unwrap();
+    assert!(tension.iter().all(|t| *t > 5e5 && *t < 8e5), "{tension:?}");
+    let ship_z = out.column("ship_z").unwrap();
+    assert!(ship_z.iter().all(|z| z.abs() <= 0.5 + 1e-12));
 }

@@ -58,9 +58,15 @@ def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> Non
 
 
 def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
-    x, y, t = res["miner_x"], res["miner_y"], res["t"]
     if res.samples == 0:
         return f"{name}: no samples -> {out_dir}"
+    if "miner_x" not in res:
+        return (f"{name}: {res['t'][-1]:.1f} s, {res.samples} samples, buffer ends at "
+                f"({res['buffer_x'][-1]:.2f}, {res['buffer_y'][-1]:.2f}, {res['buffer_z'][-1]:.2f}) m, "
+                f"deflection max {float(np.max(res['lift_deflection_deg'])):.2f} deg, top tension "
+                f"{1e-3 * float(np.min(res['lift_top_tension'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension'])):.0f} kN "
+                f"-> {out_dir}")
+    x, y, t = res["miner_x"], res["miner_y"], res["t"]
     path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
     return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "
             f"end x {x[-1]:.2f} m y {y[-1]:.2f} m yaw {res['miner_yaw_deg'][-1]:.1f} deg, "

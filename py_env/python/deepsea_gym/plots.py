@@ -1,4 +1,5 @@
-"""PNG figures of a miner run. Uses matplotlib's Agg canvas directly: no display, no pyplot state."""
+"""PNG figures of a miner or pipeline run. Uses matplotlib's Agg canvas directly: no display, no pyplot
+state."""
 
 from __future__ import annotations
 
@@ -97,9 +98,35 @@ def forces(res: Series, path: Path, title: str) -> Path:
     return _save(fig, path, f"{title}: forces")
 
 
+def pipeline(res: Series, path: Path, title: str) -> Path:
+    """Ship and buffer tracks (top view), lift-pipe deflection and top tension over time."""
+    t = res["t"]
+    fig = Figure(figsize=(9.0, 9.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_top, ax_defl, ax_tension = fig.subplots(3, 1)
+    ax_top.plot(res["ship_x"], res["ship_y"], label="ship")
+    ax_top.plot(res["buffer_x"], res["buffer_y"], label="buffer")
+    ax_top.set_xlabel("x (east) [m]")
+    ax_top.set_ylabel("y (north) [m]")
+    ax_top.set_aspect("equal", adjustable="datalim")
+    ax_top.grid(True, alpha=0.3)
+    _legend(ax_top)
+    ax_defl.plot(t, res["lift_deflection_deg"], label="deflection (chord)")
+    ax_defl.plot(t, res["lift_max_tilt_deg"], label="largest element tilt")
+    ax_defl.set_ylabel("angle from vertical [deg]")
+    _legend(ax_defl)
+    ax_tension.plot(t, res["lift_top_tension"] / 1e3)
+    ax_tension.set_ylabel("lift-pipe top tension [kN]")
+    _time_axes([ax_defl, ax_tension], t)
+    return _save(fig, path, f"{title}: pipeline")
+
+
 def write_all(res: Series, out_dir: Path, title: str) -> list[Path]:
-    """Write trajectory.png, speeds_slip.png and forces.png into ``out_dir``."""
+    """Write the figures of the run into ``out_dir``: for a miner trajectory.png, speeds_slip.png and
+    forces.png; for a pipeline pipeline.png."""
     out_dir = Path(out_dir)
+    if "miner_x" not in res:
+        return [pipeline(res, out_dir / "pipeline.png", title)]
     return [trajectory(res, out_dir / "trajectory.png", title),
             speeds_slip(res, out_dir / "speeds_slip.png", title),
             forces(res, out_dir / "forces.png", title)]
