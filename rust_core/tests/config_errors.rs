@@ -203,3 +203,29 @@ fn pipeline_scenario_runs_from_its_static_shape() {
     let ship_z = out.column("ship_z").unwrap();
     assert!(ship_z.iter().all(|z| z.abs() <= 0.5 + 1e-12));
 }
+
+#[test]
+fn bad_pipe_and_ship_values_are_named() {
+    let text = paper_text()
+        .replace("inner_diameter_m = 0.187", "inner_diameter_m = 0.3")
+        .replace("element_length_m = 10.0       # assumption (MODEL.md §2): elements of about 10 m", "element_length_m = 900.0")
+        .replace("arc_length_m = 267.0", "arc_length_m = 450.0")
+        .replace("heave_period_s = 8.0", "heave_period_s = -8.0")
+        .replace("cd_tangential = 0.008         # on the wetted perimeter pi D, as MoorDyn does", "cd_tangential = -0.1");
+    assert_mentions(
+        &system_error(&text),
+        &[
+            "lift_pipe.inner_diameter_m = 0.3: must be below lift_pipe.outer_diameter_m = 0.219",
+            "lift_pipe.element_length_m = 900: must not exceed lift_pipe.length_m = 800",
+            "hose.buoyancy_modules[1].arc_length_m = 450: must be in [0, 400]",
+            "ship.heave_period_s = -8",
+            "lift_pipe.cd_tangential = -0.1",
+        ],
+    );
+    // Zero is a valid value for every drag and added-mass coefficient and for the heave amplitude.
+    let zeros = paper_text()
+        .replace("cd_normal = 1.2", "cd_normal = 0.0")
+        .replace("ca_normal = 1.0", "ca_normal = 0.0")
+        .replace("heave_amplitude_m = 1.0", "heave_amplitude_m = 0.0");
+    SystemConfig::from_toml_str(&zeros, "zeros.toml").expect("zero coefficients are allowed");
+}
