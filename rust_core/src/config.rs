@@ -85,6 +85,8 @@ pub struct BufferConfig {
 pub struct ShipConfig {
     pub heave_amplitude_m: f64,
     pub heave_period_s: f64,
+    /// The heave's amplitude grows from 0 over this time (smoothly), s; 0 starts at full amplitude.
+    pub heave_ramp_s: f64,
     pub dp_time_constant_s: f64,
     pub max_speed_m_s: f64,
     pub max_acceleration_m_s2: f64,
@@ -366,6 +368,7 @@ impl SystemConfig {
         let sh = &self.ship;
         c.non_negative("ship.heave_amplitude_m", sh.heave_amplitude_m);
         c.positive("ship.heave_period_s", sh.heave_period_s);
+        c.non_negative("ship.heave_ramp_s", sh.heave_ramp_s);
         c.non_negative("ship.dp_time_constant_s", sh.dp_time_constant_s);
         c.positive("ship.max_speed_m_s", sh.max_speed_m_s);
         c.positive("ship.max_acceleration_m_s2", sh.max_acceleration_m_s2);

@@ -117,6 +117,8 @@ pub enum Integrator {
     LinearlyImplicit { refresh_s: f64 },
     /// Symplectic Euler, for converged small-step references.
     Explicit,
+    /// Linearly implicit BDF2 (second order, L-stable) with the same refreshed Jacobian.
+    Bdf2 { refresh_s: f64 },
 }
 
 /// Forces at the joints, for outputs.
@@ -142,6 +144,9 @@ pub struct Chain {
     pub unconverged_steps: u64,
     /// Simplified-Newton corrections after the linearised step (0: the linearised step alone).
     pub corrections: usize,
+    /// BDF2's history: the last step's generalized displacement (world translation, body rotation) and
+    /// the velocities before it. None until a BDF2 step has been taken.
+    history: Option<(Vec<Vector6<f64>>, Vec<Vector6<f64>>)>,
     jacobian: Option<StoredJacobian>,
     forces: Vec<Vector6<f64>>,
 }
@@ -323,6 +328,7 @@ impl Chain {
             time_s: 0.0,
             unconverged_steps: 0,
             corrections: 0,
+            history: None,
             jacobian: None,
             forces: vec![Vector6::zeros(); n],
         }
@@ -357,6 +363,7 @@ impl Chain {
     /// Forgets the stored Jacobian (after the state or the model was changed by hand).
     pub fn invalidate_jacobian(&mut self) {
         self.jacobian = None;
+        self.history = None;
     }
 
     /// Mass matrix block of body i: translational (world) and rotational (body) parts.
@@ -614,6 +621,7 @@ impl Chain {
                     self.apply_velocity_change(i, &du);
                 }
             }
+            Integrator::Bdf2 { .. } => {}
             Integrator::LinearlyImplicit { refresh_s } => {
                 let stale = match &self.jacobian {
                     None => true,
@@ -631,6 +639,13 @@ impl Chain {
                 }
             }
         }
+        if let Integrator::Bdf2 { refresh_s } = integrator {
+            self.bdf2_step(dt_s, refresh_s, &forces)?;
+            self.forces = forces;
+            self.time_s += dt_s;
+            return self.check_finite();
+        }
+        self.history = None;
         for i in 0..n {
             let s = &mut self.state;
             s.position_m[i] += s.velocity_m_s[i] * dt_s;
@@ -640,6 +655,64 @@ impl Chain {
         self.forces = forces;
         self.time_s += dt_s;
         self.check_finite()
+    }
+
+    /// x_{n+1} = x_n + (x_n − x_{n−1})/3 + h v_{n+1}, v_{n+1} = v_n + (v_n − v_{n−1})/3 + h M⁻¹ F_{n+1},
+    /// h = 2 dt/3, linearised: (M − h C − h² K) Δv = M (v_n − v_{n−1})/3 + h F_n + h K (Δx_{n}/3 + h v_n).
+    fn bdf2_step(&mut self, dt_s: f64, refresh_s: f64, forces: &[Vector6<f64>]) -> Result<()> {
+        let n = self.len();
+        let h = 2.0 * dt_s / 3.0;
+        let u: Vec<Vector6<f64>> = (0..n)
+            .map(|i| {
+                let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
+                Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+            })
+            .collect();
+        // Starting history: as if the last step had moved at the present velocities.
+        let (last_dx, last_u) = self.history.take().unwrap_or_else(|| (u.iter().map(|v| v * dt_s).collect(), u.clone()));
+        let stale = match &self.jacobian {
+            None => true,
+            Some(j) => j.dt_s != h || self.time_s - j.made_at_s >= refresh_s - 1e-9 || self.turned_too_far(j),
+        };
+        if stale {
+            self.refresh_jacobian(h)?;
+        }
+        let jac = self.jacobian.as_ref().expect("refreshed above");
+        let turns: Vec<Matrix3<f64>> = jac
+            .orientations
+            .iter()
+            .zip(&self.state.orientation)
+            .map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix())
+            .collect();
+        let to_local = |i: usize, v: &Vector6<f64>| {
+            let t = turns[i].transpose() * v.fixed_rows::<3>(0);
+            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
+        };
+        let to_world = |i: usize, v: &Vector6<f64>| {
+            let t = turns[i] * v.fixed_rows::<3>(0);
+            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
+        };
+        let drift: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &(last_dx[i] / 3.0 + u[i] * h))).collect();
+        let mut k_drift = vec![Vector6::zeros(); n];
+        jac.stiffness.mul_vec(&drift, &mut k_drift);
+        let mut rhs: Vec<Vector6<f64>> = (0..n)
+            .map(|i| to_local(i, &(self.mass_block(i) * (u[i] - last_u[i]) / 3.0 + forces[i] * h)) + k_drift[i] * h)
+            .collect();
+        jac.factors.solve_in_place(&mut rhs);
+        let mut new_dx = Vec::with_capacity(n);
+        for (i, du) in rhs.iter().enumerate() {
+            let u_new = u[i] + to_world(i, du);
+            let dx = last_dx[i] / 3.0 + u_new * h;
+            let s = &mut self.state;
+            s.velocity_m_s[i] = u_new.fixed_rows::<3>(0).into_owned();
+            s.angular_velocity_rad_s[i] = u_new.fixed_rows::<3>(3).into_owned();
+            s.position_m[i] += dx.fixed_rows::<3>(0);
+            let turn = UnitQuaternion::from_scaled_axis(dx.fixed_rows::<3>(3).into_owned());
+            s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
+            new_dx.push(dx);
+        }
+        self.history = Some((new_dx, u));
+        Ok(())
     }
 
     fn turned_too_far(&self, j: &StoredJacobian) -> bool {

@@ -10,6 +10,7 @@ use crate::config::ShipConfig;
 pub struct Ship {
     pub heave_amplitude_m: f64,
     pub heave_period_s: f64,
+    pub heave_ramp_s: f64,
     pub dp_time_constant_s: f64,
     pub max_speed_m_s: f64,
     pub max_acceleration_m_s2: f64,
@@ -24,6 +25,7 @@ impl Ship {
         Ship {
             heave_amplitude_m: c.heave_amplitude_m,
             heave_period_s: c.heave_period_s,
+            heave_ramp_s: c.heave_ramp_s,
             dp_time_constant_s: c.dp_time_constant_s,
             max_speed_m_s: c.max_speed_m_s,
             max_acceleration_m_s2: c.max_acceleration_m_s2,
@@ -32,13 +34,25 @@ impl Ship {
         }
     }
 
+    /// The ramp's envelope r(t) = (1 − cos(π t / T_r)) / 2 until T_r, then 1, and its rate. Starting the
+    /// heave at full speed (sin starts at its steepest) would kick the lift pipe's axial mode.
+    fn ramp(&self, t_s: f64) -> (f64, f64) {
+        if self.heave_ramp_s <= 0.0 || t_s >= self.heave_ramp_s {
+            return (1.0, 0.0);
+        }
+        let a = std::f64::consts::PI / self.heave_ramp_s;
+        (0.5 * (1.0 - (a * t_s).cos()), 0.5 * a * (a * t_s).sin())
+    }
+
     pub fn heave_m(&self, t_s: f64) -> f64 {
-        self.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.heave_period_s).sin()
+        let (r, _) = self.ramp(t_s);
+        r * self.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.heave_period_s).sin()
     }
 
     pub fn heave_rate_m_s(&self, t_s: f64) -> f64 {
         let w = std::f64::consts::TAU / self.heave_period_s;
-        self.heave_amplitude_m * w * (w * t_s).cos()
+        let (r, dr) = self.ramp(t_s);
+        self.heave_amplitude_m * (dr * (w * t_s).sin() + r * w * (w * t_s).cos())
     }
 
     /// Hang-off point at time `t_s` (the current horizontal position, heave at `t_s`).
@@ -81,14 +95,17 @@ mod tests {
     }
 
     #[test]
-    fn heave_is_harmonic() {
+    fn heave_is_harmonic_after_its_ramp() {
         let s = ship();
         let quarter = s.heave_period_s / 4.0;
-        assert!((s.heave_m(quarter) - s.heave_amplitude_m).abs() < 1e-12);
-        assert!(s.heave_m(0.0).abs() < 1e-12);
+        let after = s.heave_ramp_s + 4.0 * s.heave_period_s;
+        assert!((s.heave_m(after + quarter) - s.heave_amplitude_m).abs() < 1e-9);
+        assert!(s.heave_m(0.0).abs() < 1e-12 && s.heave_rate_m_s(0.0).abs() < 1e-12, "starts at rest");
         let h = 1e-6;
-        let fd = (s.heave_m(1.0 + h) - s.heave_m(1.0 - h)) / (2.0 * h);
-        assert!((fd - s.heave_rate_m_s(1.0)).abs() < 1e-6);
+        for t in [1.0, 0.5 * s.heave_ramp_s, after + 1.0] {
+            let fd = (s.heave_m(t + h) - s.heave_m(t - h)) / (2.0 * h);
+            assert!((fd - s.heave_rate_m_s(t)).abs() < 1e-6, "rate at {t}");
+        }
     }
 
     #[test]

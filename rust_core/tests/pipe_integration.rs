@@ -1,6 +1,7 @@
 //! The default linearly-implicit step against a converged explicit small-step run of the same model on
-//! a heave-plus-tow case (issue 3 item 6): top tension amplitude within 2 % and lift-pipe deflection
-//! within 0.05° (met); buffer position within 0.1 m (not met yet: see the test).
+//! a heave-plus-tow case (issue 3 item 6): top tension amplitude within 2 %, buffer position within
+//! 0.1 m, lift-pipe deflection within 0.05°. (Met at the default 0.02 s step; the issue asks for at
+//! least 0.05 s, where this case is not stable yet.)
 
 use deepsea_core::ocean::CurrentProfile;
 use deepsea_core::pipe::*;
@@ -112,9 +113,7 @@ fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
     );
     assert!(amp_err.abs() < 0.02, "{amp_err}");
     assert!(deflection_err < 0.05, "{deflection_err}");
-    // NOT YET MET: the issue asks for the buffer within 0.1 m; backward Euler at 0.1 s measures 0.122 m
-    // here (its numerical damping of the ~57 s pendulum swing while the ship speeds up), and 0.05 s is
-    // not yet stable in this case. This bound only guards against getting worse.
-    assert!(buffer_err < 0.15, "{buffer_err}");
+    assert!(buffer_err < 0.1, "{buffer_err}");
 }
+
 
