@@ -174,7 +174,6 @@ def test_pipeline_scenario_tows_the_buffer_behind_the_ship():
     assert np.all(res["buffer_x"][towing] < res["ship_x"][towing])  # the buffer trails the ship
     assert 0.5 < float(np.max(res["lift_deflection_deg"])) < 8.0
     assert np.max(np.abs(res["ship_z"])) == pytest.approx(1.0, abs=0.01)  # the heave of [waves]
-    assert res["solver_unconverged_steps"][-1] == 0
 
 
 def test_pipeline_plot(tmp_path):

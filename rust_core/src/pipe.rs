@@ -117,8 +117,6 @@ pub enum Integrator {
     LinearlyImplicit { refresh_s: f64 },
     /// Symplectic Euler, for converged small-step references.
     Explicit,
-    /// Linearly implicit BDF2 (second order, L-stable) with the same refreshed Jacobian.
-    Bdf2 { refresh_s: f64 },
 }
 
 /// Forces at the joints, for outputs.
@@ -140,13 +138,8 @@ pub struct Chain {
     pub ocean: Ocean,
     pub contact: ContactModel,
     pub time_s: f64,
-    /// Steps whose implicit solve missed its tolerance even with a fresh Jacobian (taken anyway).
-    pub unconverged_steps: u64,
-    /// Simplified-Newton corrections after the linearised step (0: the linearised step alone).
-    pub corrections: usize,
-    /// BDF2's history: the last step's generalized displacement (world translation, body rotation) and
-    /// the velocities before it. None until a BDF2 step has been taken.
-    history: Option<(Vec<Vector6<f64>>, Vec<Vector6<f64>>)>,
+    /// End-joint points at the end of the last step (the start of the next), top and bottom.
+    joint_starts: (Option<Vector3<f64>>, Option<Vector3<f64>>),
     jacobian: Option<StoredJacobian>,
     forces: Vec<Vector6<f64>>,
 }
@@ -161,9 +154,6 @@ struct StoredJacobian {
     stiffness: BlockTridiagonal,
     factors: BlockFactorization,
 }
-
-/// Simplified-Newton corrections have converged below this, m/s (rad/s).
-const IMPLICIT_TOLERANCE_M_S: f64 = 1e-6;
 
 /// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
 const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
@@ -326,9 +316,7 @@ impl Chain {
             ocean,
             contact,
             time_s: 0.0,
-            unconverged_steps: 0,
-            corrections: 0,
-            history: None,
+            joint_starts: (None, None),
             jacobian: None,
             forces: vec![Vector6::zeros(); n],
         }
@@ -363,7 +351,7 @@ impl Chain {
     /// Forgets the stored Jacobian (after the state or the model was changed by hand).
     pub fn invalidate_jacobian(&mut self) {
         self.jacobian = None;
-        self.history = None;
+        self.joint_starts = (None, None);
     }
 
     /// Mass matrix block of body i: translational (world) and rotational (body) parts.
@@ -604,11 +592,43 @@ impl Chain {
     }
 
     /// Advances by `dt_s`; the end joints' points must already be at their positions for the step's end.
+    ///
+    /// The end joints' points (`top.point_m`, `bottom.point_m`) are where they will be at the step's end;
+    /// where they were at its start is remembered from the previous step. Loads are taken with the joints
+    /// at the start, and the joints' move over the step enters as the exact linear term k Δp: evaluated
+    /// against the end points instead, a hang-off moving 2.5 cm per step reads as meganewtons of
+    /// spring compression in the Jacobian's geometric stiffness, and the top element buckled numerically.
     pub fn step(&mut self, dt_s: f64, integrator: Integrator) -> Result<()> {
         let n = self.len();
         let mut forces = std::mem::take(&mut self.forces);
         forces.resize(n, Vector6::zeros());
+        let top_end = self.top.point_m;
+        let bottom_end = self.bottom.as_ref().map(|b| b.point_m);
+        let top_start = self.joint_starts.0.unwrap_or(top_end);
+        let bottom_start = self.joint_starts.1.or(bottom_end);
+        self.top.point_m = top_start;
+        if let (Some(b), Some(p)) = (self.bottom.as_mut(), bottom_start) {
+            b.point_m = p;
+        }
         self.assemble(&self.state, &mut forces);
+        if integrator != Integrator::Explicit {
+            self.add_joint_motion(&mut forces, top_end - top_start, bottom_end.zip(bottom_start).map(|(e, s)| e - s));
+        }
+        self.joint_starts = (Some(top_end), bottom_end);
+        let outcome = self.advance(dt_s, integrator, &forces);
+        self.top.point_m = top_end;
+        if let (Some(b), Some(p)) = (self.bottom.as_mut(), bottom_end) {
+            b.point_m = p;
+        }
+        self.forces = forces;
+        outcome?;
+        self.time_s += dt_s;
+        self.check_finite()
+    }
+
+    /// The velocity update and the move, with the end joints at the step's start.
+    fn advance(&mut self, dt_s: f64, integrator: Integrator, forces: &[Vector6<f64>]) -> Result<()> {
+        let n = self.len();
         match integrator {
             Integrator::Explicit => {
                 for i in 0..n {
@@ -621,7 +641,6 @@ impl Chain {
                     self.apply_velocity_change(i, &du);
                 }
             }
-            Integrator::Bdf2 { .. } => {}
             Integrator::LinearlyImplicit { refresh_s } => {
                 let stale = match &self.jacobian {
                     None => true,
@@ -630,106 +649,47 @@ impl Chain {
                 if stale {
                     self.refresh_jacobian(dt_s)?;
                 }
-                if !self.implicit_velocities(dt_s, &forces, true)? {
-                    // The stored Jacobian no longer contracts: remake it here and solve again.
-                    self.refresh_jacobian(dt_s)?;
-                    if !self.implicit_velocities(dt_s, &forces, false)? {
-                        self.unconverged_steps += 1;
-                    }
-                }
+                self.implicit_velocities(dt_s, forces);
             }
         }
-        if let Integrator::Bdf2 { refresh_s } = integrator {
-            self.bdf2_step(dt_s, refresh_s, &forces)?;
-            self.forces = forces;
-            self.time_s += dt_s;
-            return self.check_finite();
-        }
-        self.history = None;
         for i in 0..n {
             let s = &mut self.state;
             s.position_m[i] += s.velocity_m_s[i] * dt_s;
             let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s[i] * dt_s);
             s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
         }
-        self.forces = forces;
-        self.time_s += dt_s;
-        self.check_finite()
+        Ok(())
     }
 
-    /// x_{n+1} = x_n + (x_n − x_{n−1})/3 + h v_{n+1}, v_{n+1} = v_n + (v_n − v_{n−1})/3 + h M⁻¹ F_{n+1},
-    /// h = 2 dt/3, linearised: (M − h C − h² K) Δv = M (v_n − v_{n−1})/3 + h F_n + h K (Δx_{n}/3 + h v_n).
-    fn bdf2_step(&mut self, dt_s: f64, refresh_s: f64, forces: &[Vector6<f64>]) -> Result<()> {
+    /// Adds the load change k Δp that moving an end joint's point by Δp makes on its body (force at the
+    /// joint, and its moment about the body's centre).
+    fn add_joint_motion(&self, forces: &mut [Vector6<f64>], top: Vector3<f64>, bottom: Option<Vector3<f64>>) {
         let n = self.len();
-        let h = 2.0 * dt_s / 3.0;
-        let u: Vec<Vector6<f64>> = (0..n)
-            .map(|i| {
-                let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
-                Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
-            })
-            .collect();
-        // Starting history: as if the last step had moved at the present velocities.
-        let (last_dx, last_u) = self.history.take().unwrap_or_else(|| (u.iter().map(|v| v * dt_s).collect(), u.clone()));
-        let stale = match &self.jacobian {
-            None => true,
-            Some(j) => j.dt_s != h || self.time_s - j.made_at_s >= refresh_s - 1e-9 || self.turned_too_far(j),
+        let mut apply = |i: usize, arm_sign: f64, k: f64, dp: Vector3<f64>| {
+            let q = self.state.orientation[i];
+            let arm = axis(&q) * (arm_sign * 0.5 * self.bodies[i].length_m);
+            let f = dp * k;
+            let m = q.inverse() * arm.cross(&f);
+            forces[i] += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
         };
-        if stale {
-            self.refresh_jacobian(h)?;
+        apply(0, -1.0, self.top.stiffness_n_m, top);
+        if let (Some(b), Some(dp)) = (&self.bottom, bottom) {
+            apply(n - 1, 1.0, b.stiffness_n_m, dp);
         }
-        let jac = self.jacobian.as_ref().expect("refreshed above");
-        let turns: Vec<Matrix3<f64>> = jac
-            .orientations
-            .iter()
-            .zip(&self.state.orientation)
-            .map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix())
-            .collect();
-        let to_local = |i: usize, v: &Vector6<f64>| {
-            let t = turns[i].transpose() * v.fixed_rows::<3>(0);
-            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
-        };
-        let to_world = |i: usize, v: &Vector6<f64>| {
-            let t = turns[i] * v.fixed_rows::<3>(0);
-            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
-        };
-        let drift: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &(last_dx[i] / 3.0 + u[i] * h))).collect();
-        let mut k_drift = vec![Vector6::zeros(); n];
-        jac.stiffness.mul_vec(&drift, &mut k_drift);
-        let mut rhs: Vec<Vector6<f64>> = (0..n)
-            .map(|i| to_local(i, &(self.mass_block(i) * (u[i] - last_u[i]) / 3.0 + forces[i] * h)) + k_drift[i] * h)
-            .collect();
-        jac.factors.solve_in_place(&mut rhs);
-        let mut new_dx = Vec::with_capacity(n);
-        for (i, du) in rhs.iter().enumerate() {
-            let u_new = u[i] + to_world(i, du);
-            let dx = last_dx[i] / 3.0 + u_new * h;
-            let s = &mut self.state;
-            s.velocity_m_s[i] = u_new.fixed_rows::<3>(0).into_owned();
-            s.angular_velocity_rad_s[i] = u_new.fixed_rows::<3>(3).into_owned();
-            s.position_m[i] += dx.fixed_rows::<3>(0);
-            let turn = UnitQuaternion::from_scaled_axis(dx.fixed_rows::<3>(3).into_owned());
-            s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
-            new_dx.push(dx);
-        }
-        self.history = Some((new_dx, u));
-        Ok(())
     }
 
     fn turned_too_far(&self, j: &StoredJacobian) -> bool {
         j.orientations.iter().zip(&self.state.orientation).any(|(a, b)| a.angle_to(b) > MAX_TURN_SINCE_JACOBIAN_RAD)
     }
 
-    /// Backward Euler in the velocities with the positions at the step's end, M (u' − u) = dt F(x + dt u',
-    /// u'), solved by simplified Newton with the stored (co-rotated) matrix, starting from its
-    /// linearised step. Leaves the new velocities in the state (positions untouched); returns whether
-    /// the corrections converged.
-    fn implicit_velocities(&mut self, dt_s: f64, start_forces: &[Vector6<f64>], retry_allowed: bool) -> Result<bool> {
+    /// The linearised backward-Euler velocity update (M − dt C − dt² K) Δu = dt F + dt² K u with the stored
+    /// matrix, applied in frames that turned with each body since the matrix was made: the connectors'
+    /// stiff axial springs turn with the pipe, and held in world axes a tilt of a few milliradians would
+    /// leave a share of them explicit. Body-frame moments and angular velocities turn with their bodies
+    /// already.
+    fn implicit_velocities(&mut self, dt_s: f64, start_forces: &[Vector6<f64>]) {
         let n = self.len();
         let jac = self.jacobian.as_ref().expect("made before");
-        // Co-rotation: the stored matrix is applied in frames that turned with each body since it
-        // was made. The connectors' stiff axial springs turn with the pipe; held in world axes, a
-        // tilt of a few milliradians would leave a share of them explicit, and unstable at 0.1 s.
-        // Body-frame moments and angular velocities turn with their bodies already.
         let turns: Vec<Matrix3<f64>> = jac
             .orientations
             .iter()
@@ -740,69 +700,20 @@ impl Chain {
             let t = turns[i].transpose() * v.fixed_rows::<3>(0);
             Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
         };
-        let to_world = |i: usize, v: &Vector6<f64>| {
-            let t = turns[i] * v.fixed_rows::<3>(0);
-            Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
-        };
-        let start = self.state.clone();
-        let u0: Vec<Vector6<f64>> = (0..n)
+        let u_local: Vec<Vector6<f64>> = (0..n)
             .map(|i| {
-                let (v, w) = (start.velocity_m_s[i], start.angular_velocity_rad_s[i]);
-                Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+                let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
+                to_local(i, &Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z))
             })
             .collect();
-        let masses: Vec<Matrix6<f64>> = (0..n).map(|i| self.mass_block(i)).collect();
-        // Predictor: the linearised step (M − dt C − dt² K) Δu = dt F + dt² K u.
-        let u_local: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &u0[i])).collect();
         let mut ku = vec![Vector6::zeros(); n];
         jac.stiffness.mul_vec(&u_local, &mut ku);
         let mut delta: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &start_forces[i]) * dt_s + ku[i] * (dt_s * dt_s)).collect();
         jac.factors.solve_in_place(&mut delta);
-        let mut u: Vec<Vector6<f64>> = (0..n).map(|i| u0[i] + to_world(i, &delta[i])).collect();
-
-        let mut trial = start.clone();
-        let mut f = vec![Vector6::zeros(); n];
-        let mut previous = f64::INFINITY;
-        let mut converged = false;
-        if self.corrections == 0 {
-            converged = true;
+        for (i, d) in delta.iter().enumerate() {
+            let t = turns[i] * d.fixed_rows::<3>(0);
+            self.apply_velocity_change(i, &Vector6::new(t.x, t.y, t.z, d[3], d[4], d[5]));
         }
-        for _ in 0..self.corrections {
-            for i in 0..n {
-                let v: Vector3<f64> = u[i].fixed_rows::<3>(0).into_owned();
-                let w: Vector3<f64> = u[i].fixed_rows::<3>(3).into_owned();
-                trial.velocity_m_s[i] = v;
-                trial.angular_velocity_rad_s[i] = w;
-                trial.position_m[i] = start.position_m[i] + v * dt_s;
-                trial.orientation[i] = start.orientation[i] * UnitQuaternion::from_scaled_axis(w * dt_s);
-            }
-            self.assemble(&trial, &mut f);
-            let mut correction: Vec<Vector6<f64>> =
-                (0..n).map(|i| to_local(i, &(f[i] * dt_s - masses[i] * (u[i] - u0[i])))).collect();
-            jac.factors.solve_in_place(&mut correction);
-            let size = correction.iter().map(|c| c.amax()).fold(0.0, f64::max);
-            for i in 0..n {
-                u[i] += to_world(i, &correction[i]);
-            }
-            if size < IMPLICIT_TOLERANCE_M_S {
-                converged = true;
-                break;
-            }
-            if size > 0.5 * previous {
-                break;
-            }
-            previous = size;
-        }
-        for (i, ui) in u.iter().enumerate() {
-            self.state.velocity_m_s[i] = ui.fixed_rows::<3>(0).into_owned();
-            self.state.angular_velocity_rad_s[i] = ui.fixed_rows::<3>(3).into_owned();
-        }
-        if !converged && retry_allowed {
-            // Leave the state as it was for a retry with a fresh Jacobian.
-            self.state.velocity_m_s = start.velocity_m_s;
-            self.state.angular_velocity_rad_s = start.angular_velocity_rad_s;
-        }
-        Ok(converged)
     }
 
     fn apply_velocity_change(&mut self, i: usize, du: &Vector6<f64>) {

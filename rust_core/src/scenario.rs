@@ -535,7 +535,7 @@ impl PreparedScenario {
     }
 }
 
-pub const PIPELINE_COLUMNS: [&str; 15] = [
+pub const PIPELINE_COLUMNS: [&str; 14] = [
     "t",
     "ship_x",
     "ship_y",
@@ -550,7 +550,6 @@ pub const PIPELINE_COLUMNS: [&str; 15] = [
     "lift_deflection_deg",
     "lift_max_tilt_deg",
     "lift_top_tension",
-    "solver_unconverged_steps",
 ];
 
 fn record_pipeline_row(
@@ -583,7 +582,6 @@ fn record_pipeline_row(
         tilt(chord),
         max_tilt,
         chain.joint_forces().top_on_ship_n.norm(),
-        chain.unconverged_steps as f64,
     ];
     data.extend_from_slice(&row);
 }

@@ -30,21 +30,11 @@ fn heave_and_tow(dt: f64, integrator: Integrator, seconds: f64) -> Vec<Sample> {
     let mut t = 0.0;
     for _ in 0..samples {
         for _ in 0..steps_per_sample {
-            // Each integrator sees the hang-off where it evaluates the loads: the explicit step at the
-            // step's start, the implicit one at its end (a stiff spring to a point dt out of step would
-            // add k v dt, 40 kN at 0.25 ms, to the tension).
-            if integrator == Integrator::Explicit {
-                let (p, v) = ship.hang_off(t);
-                chain.top.point_m = p;
-                chain.top.velocity_m_s = v;
-            }
             ship.advance([0.4, 0.0], dt);
             t += dt;
-            if integrator != Integrator::Explicit {
-                let (p, v) = ship.hang_off(t);
-                chain.top.point_m = p;
-                chain.top.velocity_m_s = v;
-            }
+            let (p, v) = ship.hang_off(t);
+            chain.top.point_m = p;
+            chain.top.velocity_m_s = v;
             chain.step(dt, integrator).unwrap();
         }
         // Measure with the hang-off where it is now.
