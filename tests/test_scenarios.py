@@ -170,6 +170,10 @@ def test_pipeline_scenario_tows_the_buffer_behind_the_ship():
     for c in res.columns:
         assert np.all(np.isfinite(res[c])), c
     assert res["buffer_y"][0] > 1.0  # the current (towards +y) displaces the static shape
+    shape = res["pipe_shape_m"]
+    assert shape.shape == (len(res["t"]), 82, 3)  # 80 lift-pipe elements and the buffer: 82 joint points
+    assert np.allclose(shape[:, 0, 0], res["ship_x"], atol=1e-3)  # the top joint hangs from the ship
+    assert np.allclose(shape[:, -2, 2], res["buffer_z"] + 1.5, atol=0.05)  # buffer top, 1.5 m above its centre
     towing = (res["t"] > 60) & (res["t"] < 150)
     assert np.all(res["buffer_x"][towing] < res["ship_x"][towing])  # the buffer trails the ship
     assert 0.5 < float(np.max(res["lift_deflection_deg"])) < 8.0

@@ -85,6 +85,9 @@ fn run_scenario<'py>(
             elements.set_item(name, column_array(py, values, &shape)?)?;
         }
     }
+    if let Some((points, values)) = output.pipe_shape_m {
+        elements.set_item("pipe_shape_m", column_array(py, values, &[output.rows, points, 3])?)?;
+    }
     dict.set_item("elements", elements)?;
     Ok(dict)
 }

@@ -126,6 +126,9 @@ pub struct RunOutput {
     /// Row-major, rows × columns.
     pub data: Vec<f64>,
     pub elements: Option<ElementRecord>,
+    /// Pipeline runs: the chain's joint points (the top of each body, then the last body's bottom) at
+    /// every sample, rows × points × 3 (x, y, z), m.
+    pub pipe_shape_m: Option<(usize, Vec<f64>)>,
     /// {"scenario": …, "system": …, "system_file": …, "dt_s": …} as JSON text.
     pub resolved_json: String,
 }
@@ -471,10 +474,15 @@ impl PreparedScenario {
         let integrator = Integrator::LinearlyImplicit { refresh_s: self.system.solver.pipe_jacobian_refresh_s };
         let ncol = PIPELINE_COLUMNS.len();
         let mut data = Vec::with_capacity(self.samples * ncol);
+        let mut shape = Vec::with_capacity(self.samples * (chain.len() + 1) * 3);
         let mut t = 0.0;
         for sample in 0..self.samples {
             let command = self.command_at(t);
             record_pipeline_row(&chain, &layout, &ship, t, command, &mut data);
+            for i in 0..chain.len() {
+                shape.extend_from_slice(chain.top_point(i).as_slice());
+            }
+            shape.extend_from_slice(chain.bottom_point(chain.len() - 1).as_slice());
             if sample + 1 == self.samples {
                 break;
             }
@@ -492,7 +500,14 @@ impl PreparedScenario {
             }
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
-        Ok(RunOutput { columns: PIPELINE_COLUMNS.to_vec(), rows: self.samples, data, elements: None, resolved_json: self.resolved_json() })
+        Ok(RunOutput {
+            columns: PIPELINE_COLUMNS.to_vec(),
+            rows: self.samples,
+            data,
+            elements: None,
+            pipe_shape_m: Some((chain.len() + 1, shape)),
+            resolved_json: self.resolved_json(),
+        })
     }
 
     fn run_miner(&self, record_elements: bool) -> Result<RunOutput> {
@@ -531,7 +546,7 @@ impl PreparedScenario {
             }
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
-        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, resolved_json: self.resolved_json() })
+        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, pipe_shape_m: None, resolved_json: self.resolved_json() })
     }
 }
 

@@ -63,7 +63,9 @@ class SimulationResult(dict):
         for i, name in enumerate(self.columns):
             self[name] = np.ascontiguousarray(data[:, i])
         for key, values in (elements or {}).items():
-            self[f"element_{key}"] = np.asarray(values, dtype=np.float64)
+            # Miner element loads come as element_<key>; the pipeline's shape keeps its own name.
+            name = key if key.startswith("pipe_") else f"element_{key}"
+            self[name] = np.asarray(values, dtype=np.float64)
 
     @property
     def samples(self) -> int:

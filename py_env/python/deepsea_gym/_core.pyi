@@ -19,7 +19,9 @@ class _RunOutput(TypedDict):
     resolved: str
     """JSON text: {"scenario": {...}, "scenario_source": str, "system_file": str, "system": {...}, "dt_s": float}."""
     elements: dict[str, npt.NDArray[np.float64]]
-    """Empty unless record_elements; each of shape (rows, 2, elements per track), axis 1 = [left, right]."""
+    """Miner runs: empty unless record_elements; each of shape (rows, 2, elements per track), axis 1 =
+    [left, right]. Pipeline runs: "pipe_shape_m" of shape (rows, bodies + 1, 3), the joint points from the
+    hang-off down."""
 
 class _BenchOutput(TypedDict):
     target: str

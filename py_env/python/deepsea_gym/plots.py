@@ -99,11 +99,25 @@ def forces(res: Series, path: Path, title: str) -> Path:
 
 
 def pipeline(res: Series, path: Path, title: str) -> Path:
-    """Ship and buffer tracks (top view), lift-pipe deflection and top tension over time."""
+    """Ship and buffer tracks (top view), the pipe's shape at four instants (side and top views),
+    lift-pipe deflection and top tension over time."""
     t = res["t"]
-    fig = Figure(figsize=(9.0, 9.0), layout="constrained")
+    fig = Figure(figsize=(9.0, 13.0), layout="constrained")
     FigureCanvasAgg(fig)
-    ax_top, ax_defl, ax_tension = fig.subplots(3, 1)
+    ax_top, ax_side, ax_plan, ax_defl, ax_tension = fig.subplots(5, 1)
+    shape = res.get("pipe_shape_m")
+    if shape is not None and len(t):
+        for k in np.linspace(0, len(t) - 1, 4).round().astype(int):
+            pts = shape[k]
+            ax_side.plot(pts[:, 0], pts[:, 2], label=f"t = {t[k]:.0f} s")
+            ax_plan.plot(pts[:, 0], pts[:, 1], label=f"t = {t[k]:.0f} s")
+    ax_side.set_xlabel("x (east) [m]")
+    ax_side.set_ylabel("z [m]")
+    ax_side.grid(True, alpha=0.3)
+    _legend(ax_side)
+    ax_plan.set_xlabel("x (east) [m]")
+    ax_plan.set_ylabel("y (north) [m]")
+    ax_plan.grid(True, alpha=0.3)
     ax_top.plot(res["ship_x"], res["ship_y"], label="ship")
     ax_top.plot(res["buffer_x"], res["buffer_y"], label="buffer")
     ax_top.set_xlabel("x (east) [m]")
