@@ -236,3 +236,64 @@ fn weighted_pipe_in_uniform_current() {
     assert!((force_angle / reference - 1.0).abs() < 0.02);
     assert!((element_angle / reference - 1.0).abs() < 0.02);
 }
+
+#[test]
+fn pipe_on_the_seafloor_rests_at_its_contact_sinkage_and_creeps_under_a_current() {
+    // A 20 m pipe of 10 kg/m lying along y on the floor, a 0.3 m/s current along x. Closed forms: the
+    // contact carries w per metre at penetration w/k; the regularised friction μ N v/sqrt(v² + s²) balances
+    // the normal drag q = ½ ρ C_d D (U − v)² at the creep speed v.
+    let (n, l, mass_per_m, g) = (10, 2.0, 10.0, 9.81);
+    let (k, mu, s, speed, rho, cd, d) = (3.5e4, 0.3, 0.05, 0.3, 1025.0, 1.2, 0.2);
+    let mut bodies: Vec<Body> = (0..n).map(|_| rod(l, mass_per_m * l, g)).collect();
+    for b in &mut bodies {
+        b.drag = Drag::Cylinder { diameter_m: d, cd_normal: cd, cd_tangential: 0.0 };
+        b.contact_radius_m = 0.5 * d;
+    }
+    let ocean = Ocean {
+        density_kg_m3: rho,
+        gravity_m_s2: g,
+        depth_m: 100.0,
+        current: CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: 0.0 }]),
+    };
+    let contact = ContactModel { stiffness_n_m2: k, friction_coefficient: mu, friction_speed_scale_m_s: s };
+    let along_y = UnitQuaternion::rotation_between(&Vector3::x(), &Vector3::y()).unwrap();
+    // A free top end: the joint carries nothing.
+    let top = joint(0.0, 0.0, 0.0, Vector3::zeros(), along_y);
+    let mut chain = Chain::hanging(bodies, vec![pin(1e7, 1e3); n - 1], top, ocean, contact);
+    let w = mass_per_m * g;
+    let z_rest = -100.0 + 0.5 * d - w / k;
+    for i in 0..n {
+        chain.state.orientation[i] = along_y;
+        chain.state.position_m[i] = Vector3::new(0.0, (i as f64 + 0.5) * l, z_rest + 0.001);
+    }
+    let dt = 2e-4;
+    let (mut z_sum, mut v_sum, mut count) = (0.0, 0.0, 0);
+    for step in 0..(30.0 / dt) as usize {
+        chain.top.point_m = chain.top_point(0);
+        chain.step(dt, Integrator::Explicit).unwrap();
+        if step as f64 * dt > 20.0 {
+            z_sum += chain.state.position_m.iter().map(|p| p.z).sum::<f64>() / n as f64;
+            v_sum += chain.state.velocity_m_s.iter().map(|v| v.x).sum::<f64>() / n as f64;
+            count += 1;
+        }
+    }
+    let penetration = -100.0 + 0.5 * d - z_sum / count as f64;
+    let creep = v_sum / count as f64;
+    // Creep speed from q(U − v) = μ w v / sqrt(v² + s²), by bisection.
+    let (mut lo, mut hi) = (0.0, speed);
+    for _ in 0..200 {
+        let v: f64 = 0.5 * (lo + hi);
+        let drag = 0.5 * rho * cd * d * (speed - v).powi(2);
+        if mu * w * v / (v * v + s * s).sqrt() > drag { hi = v } else { lo = v }
+    }
+    let creep_ref = 0.5 * (lo + hi);
+    println!(
+        "pipe on the floor: penetration {:.5} m vs w/k {:.5} m; creep {:.5} m/s vs {:.5} m/s",
+        penetration,
+        w / k,
+        creep,
+        creep_ref
+    );
+    assert!((penetration / (w / k) - 1.0).abs() < 0.01);
+    assert!((creep / creep_ref - 1.0).abs() < 0.01);
+}
