@@ -14,7 +14,7 @@ from conftest import CONTROLS, REQUIRED_COLUMNS, SCENARIO_HEAD, SCENARIOS, run_c
 tomllib = pytest.importorskip("tomllib")
 
 SHIPPED = ["straight", "turn_left", "stop_and_go", "soft_sediment"]
-PIPELINE_SHIPPED = ["pipe_tow_in_current"]
+PIPELINE_SHIPPED = ["pipe_tow_in_current", "pipe_hose_lazy_wave"]
 PIPELINE_COLUMNS = ["t", "ship_x", "ship_y", "ship_z", "buffer_x", "buffer_y", "buffer_z",
                     "lift_deflection_deg", "lift_max_tilt_deg", "lift_top_tension"]
 _cache: dict[str, deepsea_gym.SimulationResult] = {}
@@ -184,3 +184,16 @@ def test_pipeline_plot(tmp_path):
     proc = run_cli("simulate", str(SCENARIOS / "pipe_tow_in_current.toml"), "--out", str(tmp_path), "--plot")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "pipeline.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_hose_scenario_follows_its_end_and_reports_the_end_force(tmp_path):
+    res = deepsea_gym.simulate(SCENARIOS / "pipe_hose_lazy_wave.toml")
+    for c in ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"]:
+        assert np.all(np.isfinite(res[c])), c
+    assert np.all(res["hose_force_vert"] > 5e3)  # the tether below the modules pulls its end up
+    assert np.max(np.abs(res["hose_force_lat"])) < 1e3  # motion and loads are in the x-z plane
+    assert res["pipe_shape_m"].shape[1] == 80 + 1 + 40 + 1
+    assert res["pipe_shape_m"][-1, -1, 0] == pytest.approx(116.0, abs=0.05)  # the end followed its track
+    proc = run_cli("simulate", str(SCENARIOS / "pipe_hose_lazy_wave.toml"), "--out", str(tmp_path), "--plot")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "pipeline.png").is_file()

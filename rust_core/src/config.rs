@@ -51,8 +51,18 @@ pub struct PipeConfig {
     pub ca_normal: f64,
     /// Stiffness-proportional structural damping: connector damping = this × connector stiffness, s.
     pub structural_damping_s: f64,
+    /// Connector shear springs: "beam" is the paper's 12 EI / L³; "pinned" makes them as stiff as the
+    /// axial spring, so joints do not part.
+    pub connector_shear: ConnectorShear,
     #[serde(default)]
     pub buoyancy_modules: Vec<BuoyancyModuleConfig>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ConnectorShear {
+    Beam,
+    Pinned,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

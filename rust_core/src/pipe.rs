@@ -194,10 +194,15 @@ pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
     let s = PipeSection::new(p);
     let (e, g) = (p.youngs_modulus_pa, p.shear_modulus_pa);
     let ei = e * s.second_moment_m4;
+    let axial = e * s.wall_area_m2 / l_m;
+    let shear = match p.connector_shear {
+        crate::config::ConnectorShear::Beam => 12.0 * ei / l_m.powi(3),
+        crate::config::ConnectorShear::Pinned => axial,
+    };
     let stiffness = [
-        e * s.wall_area_m2 / l_m,
-        12.0 * ei / l_m.powi(3),
-        12.0 * ei / l_m.powi(3),
+        axial,
+        shear,
+        shear,
         g * s.polar_moment_m4 / l_m,
         ei / l_m,
         ei / l_m,

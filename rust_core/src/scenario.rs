@@ -12,9 +12,9 @@ use crate::terrain::Seafloor;
 
 /// Components a scenario may name, and those this version simulates.
 pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
-pub const IMPLEMENTED_COMPONENTS: [&str; 4] = ["miner", "ship", "lift_pipe", "buffer"];
+pub const IMPLEMENTED_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
 /// The component sets a scenario may simulate together.
-pub const COMPONENT_SETS: [&[&str]; 2] = [&["miner"], &["ship", "lift_pipe", "buffer"]];
+pub const COMPONENT_SETS: [&[&str]; 3] = [&["miner"], &["ship", "lift_pipe", "buffer"], &["ship", "lift_pipe", "buffer", "hose"]];
 
 /// What a scenario simulates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,6 +22,8 @@ pub enum ScenarioKind {
     Miner,
     /// Ship, lift pipe and a freely hanging buffer.
     Pipeline,
+    /// Ship, lift pipe, buffer and the hose, its lower end held at `[hose_end]`.
+    PipelineWithHose,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,6 +48,57 @@ pub struct ScenarioSpec {
     /// Ship heave, overriding the system's `ship.heave_*`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub waves: Option<WavesTable>,
+    /// Where the hose's lower end is held (with "hose" in components).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hose_end: Option<HoseEnd>,
+}
+
+/// The hose's lower attachment: a fixed seafloor point, or one moved along `track` (piecewise linear in
+/// time, held at its last point).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoseEnd {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Height of the attachment above the seafloor, m.
+    #[serde(default)]
+    pub height_above_seafloor_m: f64,
+    /// Heading of the attachment's frame (x forward), degrees counter-clockwise from east; while it moves
+    /// along a track the frame faces the direction of travel.
+    #[serde(default)]
+    pub heading_deg: f64,
+    #[serde(default)]
+    pub track: Vec<TrackPoint>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackPoint {
+    pub t_s: f64,
+    pub x_m: f64,
+    pub y_m: f64,
+}
+
+impl HoseEnd {
+    /// Horizontal position and heading (rad) at `t_s`.
+    pub fn at(&self, t_s: f64) -> ([f64; 2], f64) {
+        let fixed = ([self.x_m, self.y_m], self.heading_deg.to_radians());
+        let mut points = vec![TrackPoint { t_s: 0.0, x_m: self.x_m, y_m: self.y_m }];
+        points.extend(self.track.iter().copied());
+        for w in points.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if t_s <= b.t_s {
+                if t_s < a.t_s {
+                    return ([a.x_m, a.y_m], fixed.1);
+                }
+                let f = if b.t_s > a.t_s { (t_s - a.t_s) / (b.t_s - a.t_s) } else { 1.0 };
+                let heading = if (b.x_m - a.x_m).hypot(b.y_m - a.y_m) > 1e-9 { (b.y_m - a.y_m).atan2(b.x_m - a.x_m) } else { fixed.1 };
+                return ([a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m)], heading);
+            }
+        }
+        let last = points[points.len() - 1];
+        ([last.x_m, last.y_m], fixed.1)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -265,13 +318,6 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         if !KNOWN_COMPONENTS.contains(&c.as_str()) {
             fail(key, format!("\"{c}\""), format!("is not a component; known: {:?}", KNOWN_COMPONENTS));
             known_only = false;
-        } else if !IMPLEMENTED_COMPONENTS.contains(&c.as_str()) {
-            fail(
-                key,
-                format!("\"{c}\""),
-                "is not simulated by this version yet (the hose's static shape does not converge yet); available sets: [\"miner\"] and [\"ship\", \"lift_pipe\", \"buffer\"]".into(),
-            );
-            known_only = false;
         } else if spec.components[..i].contains(c) {
             fail(key, format!("\"{c}\""), "is listed twice".into());
             known_only = false;
@@ -283,6 +329,8 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         Some(ScenarioKind::Miner)
     } else if sorted == ["buffer", "lift_pipe", "ship"] {
         Some(ScenarioKind::Pipeline)
+    } else if sorted == ["buffer", "hose", "lift_pipe", "ship"] {
+        Some(ScenarioKind::PipelineWithHose)
     } else {
         None
     };
@@ -294,6 +342,35 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         );
     }
     let kind = kind.unwrap_or(ScenarioKind::Miner);
+    match (&spec.hose_end, kind) {
+        (None, ScenarioKind::PipelineWithHose) => {
+            fail("hose_end".into(), "".into(), "is required with \"hose\" in components: [hose_end] x_m, y_m (and optionally height_above_seafloor_m, heading_deg, [[hose_end.track]])".into())
+        }
+        (Some(_), k) if k != ScenarioKind::PipelineWithHose => {
+            fail("hose_end".into(), "".into(), "is only for scenarios with \"hose\" in components".into())
+        }
+        (Some(end), _) => {
+            for (name, v) in [("x_m", end.x_m), ("y_m", end.y_m), ("heading_deg", end.heading_deg)] {
+                if !v.is_finite() {
+                    fail(format!("hose_end.{name}"), v.to_string(), "must be a finite number".into());
+                }
+            }
+            if !(end.height_above_seafloor_m >= 0.0 && end.height_above_seafloor_m.is_finite()) {
+                fail("hose_end.height_above_seafloor_m".into(), end.height_above_seafloor_m.to_string(), "must be a finite height >= 0".into());
+            }
+            let mut previous = 0.0;
+            for (i, p) in end.track.iter().enumerate() {
+                if !(p.t_s > previous && p.t_s.is_finite()) {
+                    fail(format!("hose_end.track[{i}].t_s"), p.t_s.to_string(), format!("track times must increase from 0, but the previous is {previous}"));
+                }
+                if !(p.x_m.is_finite() && p.y_m.is_finite()) {
+                    fail(format!("hose_end.track[{i}]"), format!("({}, {})", p.x_m, p.y_m), "must be finite coordinates".into());
+                }
+                previous = p.t_s.max(previous);
+            }
+        }
+        (None, _) => {}
+    }
     if let Some(current) = &spec.current {
         let mut previous = f64::NEG_INFINITY;
         for (i, p) in current.profile.iter().enumerate() {
@@ -361,7 +438,7 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
             if let Some(v) = v {
                 if !v.is_finite() {
                     fail(format!("controls[{i}].{side}"), v.to_string(), "must be a finite speed".into());
-                } else if for_kind != kind {
+                } else if for_kind != kind && !(for_kind == ScenarioKind::Pipeline && kind == ScenarioKind::PipelineWithHose) {
                     let needs = if for_kind == ScenarioKind::Miner { "the miner" } else { "the ship" };
                     fail(format!("controls[{i}].{side}"), v.to_string(), format!("commands {needs}, which is not in components"));
                 }
@@ -414,7 +491,7 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
 
     let base_dt = match kind {
         ScenarioKind::Miner => system.solver.dt_s,
-        ScenarioKind::Pipeline => system.solver.pipe_dt_s,
+        ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => system.solver.pipe_dt_s,
     };
     let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
     let dt_s = spec.sample_interval_s / steps_per_sample as f64;
@@ -457,28 +534,45 @@ impl PreparedScenario {
     pub fn run(&self, record_elements: bool) -> Result<RunOutput> {
         match self.kind {
             ScenarioKind::Miner => self.run_miner(record_elements),
-            ScenarioKind::Pipeline => self.run_pipeline(),
+            ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(),
         }
     }
 
     fn run_pipeline(&self) -> Result<RunOutput> {
-        use crate::pipe::{build_pipeline, prestretch_hanging, Integrator};
+        use crate::pipe::{attach_hose_end, build_pipeline, prestretch_hanging, solve_static_to_anchor, Integrator};
         use crate::ship::Ship;
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
         let (top, _) = ship.hang_off(0.0);
-        let (mut chain, layout) = build_pipeline(&self.system, top, self.current.clone(), false);
-        prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
-        chain
-            .solve_static(50)
-            .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
+        let hose_end = self.spec.hose_end.as_ref().filter(|_| self.kind == ScenarioKind::PipelineWithHose);
+        let (mut chain, layout) = build_pipeline(&self.system, top, self.current.clone(), hose_end.is_some());
+        let floor_z = -self.system.water.depth_m;
+        let anchor_at = |t: f64| {
+            hose_end.map(|end| {
+                let ([x, y], heading) = end.at(t);
+                (nalgebra::Vector3::new(x, y, floor_z + end.height_above_seafloor_m), heading)
+            })
+        };
+        let static_shape = match anchor_at(0.0) {
+            Some((anchor, _)) => attach_hose_end(&mut chain, &layout, &self.system, anchor)
+                .and_then(|_| solve_static_to_anchor(&mut chain, anchor, 4, 80).map(|_| ())),
+            None => {
+                prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
+                chain.solve_static(50).map(|_| ())
+            }
+        };
+        static_shape.map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
+        let columns: Vec<&'static str> =
+            if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
         let integrator = Integrator::LinearlyImplicit { refresh_s: self.system.solver.pipe_jacobian_refresh_s };
-        let ncol = PIPELINE_COLUMNS.len();
-        let mut data = Vec::with_capacity(self.samples * ncol);
+        let mut data = Vec::with_capacity(self.samples * columns.len());
         let mut shape = Vec::with_capacity(self.samples * (chain.len() + 1) * 3);
         let mut t = 0.0;
         for sample in 0..self.samples {
             let command = self.command_at(t);
             record_pipeline_row(&chain, &layout, &ship, t, command, &mut data);
+            if let Some((_, heading)) = anchor_at(t) {
+                record_hose_row(&chain, &layout, heading, &mut data);
+            }
             for i in 0..chain.len() {
                 shape.extend_from_slice(chain.top_point(i).as_slice());
             }
@@ -494,6 +588,12 @@ impl PreparedScenario {
                 let (p, v) = ship.hang_off(step_end);
                 chain.top.point_m = p;
                 chain.top.velocity_m_s = v;
+                if let (Some((end, _)), Some((start, _))) = (anchor_at(step_end), anchor_at(step_start)) {
+                    if let Some(b) = chain.bottom.as_mut() {
+                        b.point_m = end;
+                        b.velocity_m_s = (end - start) / self.dt_s;
+                    }
+                }
                 chain
                     .step(self.dt_s, integrator)
                     .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
@@ -501,7 +601,7 @@ impl PreparedScenario {
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
         Ok(RunOutput {
-            columns: PIPELINE_COLUMNS.to_vec(),
+            columns,
             rows: self.samples,
             data,
             elements: None,
@@ -566,6 +666,20 @@ pub const PIPELINE_COLUMNS: [&str; 14] = [
     "lift_max_tilt_deg",
     "lift_top_tension",
 ];
+
+/// Columns a pipeline scenario with the hose adds.
+pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"];
+
+fn record_hose_row(chain: &crate::pipe::Chain, layout: &crate::pipe::PipelineLayout, heading_rad: f64, data: &mut Vec<f64>) {
+    let on_anchor = chain.joint_forces().bottom_on_anchor_n;
+    let (c, s) = (heading_rad.cos(), heading_rad.sin());
+    data.extend_from_slice(&[
+        chain.connector_force_n(layout.buffer_index).norm(),
+        c * on_anchor.x + s * on_anchor.y,
+        -s * on_anchor.x + c * on_anchor.y,
+        on_anchor.z,
+    ]);
+}
 
 fn record_pipeline_row(
     chain: &crate::pipe::Chain,

@@ -133,7 +133,7 @@ fn bad_scenarios_name_their_key() {
         (GOOD_SCENARIO.replace("[\"miner\"]", "[\"miner\", \"submarine\"]"), vec!["components[1]", "submarine", "lift_pipe"]),
         (
             GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\", \"lift_pipe\", \"buffer\", \"hose\"]"),
-            vec!["components[3]", "hose", "not simulated by this version"],
+            vec!["hose_end", "is required with \"hose\" in components"],
         ),
         (GOOD_SCENARIO.replace("[\"miner\"]", "[\"ship\"]"), vec!["components", "must be one of the sets"]),
         (
@@ -228,4 +228,37 @@ fn bad_pipe_and_ship_values_are_named() {
         .replace("ca_normal = 1.0", "ca_normal = 0.0")
         .replace("heave_amplitude_m = 1.0", "heave_amplitude_m = 0.0");
     SystemConfig::from_toml_str(&zeros, "zeros.toml").expect("zero coefficients are allowed");
+}
+
+#[test]
+fn hose_scenario_starts_from_the_lazy_wave_and_reports_the_end_force() {
+    let text = r#"
+system = "paper"
+components = ["ship", "lift_pipe", "buffer", "hose"]
+duration_s = 20.0
+sample_interval_s = 1.0
+[hose_end]
+x_m = 50.0
+y_m = 0.0
+height_above_seafloor_m = 3.0
+[[controls]]
+t_s = 0.0
+ship_vx_m_s = 0.1
+"#;
+    let spec = ScenarioSpec::from_toml_str(text, "h.toml").unwrap();
+    let prepared = prepare(spec, "h.toml", &configs_dir().join("scenarios"), None).unwrap();
+    let out = prepared.run(false).unwrap();
+    let vert = out.column("hose_force_vert").unwrap();
+    // The tether below the modules pulls its end up by some kN (MODEL.md: about 17.5 kN on the miner
+    // for a tuned hose weight; this untuned 350 N/m hose gives about 15 kN).
+    assert!(vert.iter().all(|f| *f > 5e3 && *f < 3e4), "{vert:?}");
+    let top = out.column("hose_top_tension").unwrap();
+    assert!(top.iter().all(|t| *t > 1e3), "{top:?}");
+    let err = ScenarioSpec::from_toml_str(&text.replace("x_m = 50.0", "x_m = 500.0"), "h.toml")
+        .map_err(Error::from)
+        .and_then(|spec| prepare(spec, "h.toml", &configs_dir().join("scenarios"), None))
+        .and_then(|p| p.run(false))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("cannot reach"), "{err}");
 }

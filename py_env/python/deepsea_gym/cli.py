@@ -64,8 +64,10 @@ def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
         return (f"{name}: {res['t'][-1]:.1f} s, {res.samples} samples, buffer ends at "
                 f"({res['buffer_x'][-1]:.2f}, {res['buffer_y'][-1]:.2f}, {res['buffer_z'][-1]:.2f}) m, "
                 f"deflection max {float(np.max(res['lift_deflection_deg'])):.2f} deg, top tension "
-                f"{1e-3 * float(np.min(res['lift_top_tension'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension'])):.0f} kN "
-                f"-> {out_dir}")
+                f"{1e-3 * float(np.min(res['lift_top_tension'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension'])):.0f} kN"
+                + (f", hose end force vertical {1e-3 * float(np.mean(res['hose_force_vert'])):.1f} kN mean"
+                   if "hose_force_vert" in res else "")
+                + f" -> {out_dir}")
     x, y, t = res["miner_x"], res["miner_y"], res["t"]
     path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
     return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "

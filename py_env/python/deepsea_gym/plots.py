@@ -102,9 +102,11 @@ def pipeline(res: Series, path: Path, title: str) -> Path:
     """Ship and buffer tracks (top view), the pipe's shape at four instants (side and top views),
     lift-pipe deflection and top tension over time."""
     t = res["t"]
-    fig = Figure(figsize=(9.0, 13.0), layout="constrained")
+    hose = "hose_force_vert" in res
+    fig = Figure(figsize=(9.0, 15.5 if hose else 13.0), layout="constrained")
     FigureCanvasAgg(fig)
-    ax_top, ax_side, ax_plan, ax_defl, ax_tension = fig.subplots(5, 1)
+    axes = fig.subplots(6 if hose else 5, 1)
+    ax_top, ax_side, ax_plan, ax_defl, ax_tension = axes[:5]
     shape = res.get("pipe_shape_m")
     if shape is not None and len(t):
         for k in np.linspace(0, len(t) - 1, 4).round().astype(int):
@@ -129,9 +131,20 @@ def pipeline(res: Series, path: Path, title: str) -> Path:
     ax_defl.plot(t, res["lift_max_tilt_deg"], label="largest element tilt")
     ax_defl.set_ylabel("angle from vertical [deg]")
     _legend(ax_defl)
-    ax_tension.plot(t, res["lift_top_tension"] / 1e3)
-    ax_tension.set_ylabel("lift-pipe top tension [kN]")
-    _time_axes([ax_defl, ax_tension], t)
+    ax_tension.plot(t, res["lift_top_tension"] / 1e3, label="lift pipe, top")
+    ax_tension.set_ylabel("tension [kN]")
+    time_axes = [ax_defl, ax_tension]
+    if hose:
+        ax_tension.plot(t, res["hose_top_tension"] / 1e3, label="hose, top")
+        _legend(ax_tension)
+        ax_hose = axes[5]
+        for key, label in (("hose_force_long", "longitudinal"), ("hose_force_lat", "lateral"),
+                           ("hose_force_vert", "vertical")):
+            ax_hose.plot(t, res[key] / 1e3, label=label)
+        ax_hose.set_ylabel("hose force on its end [kN]")
+        _legend(ax_hose)
+        time_axes.append(ax_hose)
+    _time_axes(time_axes, t)
     return _save(fig, path, f"{title}: pipeline")
 
 
