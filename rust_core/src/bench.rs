@@ -47,65 +47,63 @@ pub fn bench_miner(config: &SystemConfig, sim_duration_s: f64) -> Result<BenchRe
     })
 }
 
-/// Ship + lift pipe + buffer (the hose's static shape is not available yet) on one thread at the
-/// configured pipeline step, with heave and a 0.4 m/s tow; also times the static solve.
+/// The default pipeline: ship + lift pipe + buffer + hose, the hose's end held 3 m above the seafloor
+/// 50 m from the ship, on one thread at the configured step with heave and a 0.3 m/s tow of ship and hose
+/// end together; also times the static solve. The explicit 0.25 ms run of the same system in the same
+/// call is the baseline.
 pub fn bench_pipe(config: &SystemConfig, sim_duration_s: f64) -> Result<PipeBenchReport> {
     use crate::ocean::CurrentProfile;
-    use crate::pipe::{build_pipeline, prestretch_hanging, Integrator};
+    use crate::pipe::{attach_hose_end, build_pipeline, solve_static_to_anchor, Chain, Integrator};
     use crate::ship::Ship;
     use nalgebra::Vector3;
 
+    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let build = || -> Result<(Chain, crate::pipe::PipelineLayout)> {
+        let (mut chain, layout) = build_pipeline(config, Vector3::zeros(), CurrentProfile::still(), true);
+        attach_hose_end(&mut chain, &layout, config, anchor)?;
+        solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
+        Ok((chain, layout))
+    };
     let static_start = Instant::now();
-    let (mut chain, layout) = build_pipeline(config, Vector3::zeros(), CurrentProfile::still(), false);
-    prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
-    chain.solve_static(50)?;
+    let (chain, layout) = build()?;
     let static_solve_s = static_start.elapsed().as_secs_f64();
-    let mut ship = Ship::new(&config.ship, 0.0, 0.0);
+    let run = |mut chain: Chain, dt: f64, duration: f64, integrator: Integrator| -> Result<f64> {
+        let mut ship = Ship::new(&config.ship, 0.0, 0.0);
+        let steps = (duration / dt).ceil().max(1.0) as u64;
+        let start = Instant::now();
+        let mut t = 0.0;
+        for _ in 0..steps {
+            ship.advance([0.3, 0.0], dt);
+            t += dt;
+            let (p, v) = ship.hang_off(t);
+            chain.top.point_m = p;
+            chain.top.velocity_m_s = v;
+            if let Some(b) = chain.bottom.as_mut() {
+                b.point_m = anchor + Vector3::new(0.3 * t, 0.0, 0.0);
+                b.velocity_m_s = Vector3::new(0.3, 0.0, 0.0);
+            }
+            chain.step(dt, integrator)?;
+        }
+        Ok(steps as f64 * dt / start.elapsed().as_secs_f64().max(1e-12))
+    };
     let dt = config.solver.pipe_dt_s;
     let integrator = Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s };
+    let wall_start = Instant::now();
+    let rate = run(chain.clone(), dt, sim_duration_s, integrator)?;
+    let wall_s = wall_start.elapsed().as_secs_f64();
+    let explicit_rate = run(chain, 2.5e-4, 5.0, Integrator::Explicit)?;
     let steps = (sim_duration_s / dt).ceil().max(1.0) as u64;
-    let start = Instant::now();
-    let mut t = 0.0;
-    for _ in 0..steps {
-        ship.advance([0.4, 0.0], dt);
-        t += dt;
-        let (p, v) = ship.hang_off(t);
-        chain.top.point_m = p;
-        chain.top.velocity_m_s = v;
-        chain.step(dt, integrator)?;
-    }
-    let wall_s = start.elapsed().as_secs_f64();
-
-    // Baseline in the same run: the same model stepped explicitly at 0.25 ms (the converged reference
-    // of the tests; its largest stable step is about 1 ms), for 10 simulated seconds.
-    let (mut reference, _) = build_pipeline(config, Vector3::zeros(), CurrentProfile::still(), false);
-    prestretch_hanging(&mut reference, layout.buffer_index + 1, 0.0);
-    let mut ship = Ship::new(&config.ship, 0.0, 0.0);
-    let explicit_dt = 2.5e-4;
-    let explicit_steps = (10.0 / explicit_dt) as u64;
-    let explicit_start = Instant::now();
-    let mut t = 0.0;
-    for _ in 0..explicit_steps {
-        let (p, v) = ship.hang_off(t);
-        reference.top.point_m = p;
-        reference.top.velocity_m_s = v;
-        ship.advance([0.4, 0.0], explicit_dt);
-        t += explicit_dt;
-        reference.step(explicit_dt, Integrator::Explicit)?;
-    }
-    let explicit_rate = explicit_steps as f64 * explicit_dt / explicit_start.elapsed().as_secs_f64().max(1e-12);
-    let rate = steps as f64 * dt / wall_s.max(1e-12);
     Ok(PipeBenchReport {
         explicit_baseline_sim_s_per_wall_s: explicit_rate,
         ratio_to_explicit_baseline: rate / explicit_rate,
         target: "pipe",
-        components: "ship + lift_pipe + buffer",
+        components: "ship + lift_pipe + buffer + hose",
         sim_s_per_wall_s: rate,
         threads: 1,
         dt_s: dt,
         jacobian_refresh_s: config.solver.pipe_jacobian_refresh_s,
         lift_pipe_elements: layout.lift_elements,
-        hose_elements: 0,
+        hose_elements: layout.hose_elements,
         static_solve_s,
         sim_duration_s: steps as f64 * dt,
         wall_s,

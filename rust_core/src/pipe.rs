@@ -274,8 +274,11 @@ fn perturb(s: &mut ChainState, i: usize, dof: usize, eps: f64, velocity: bool) {
 pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
     let s = v.norm();
-    if s < 1e-300 {
-        return Vector3::zeros();
+    // Connector angles are mostly tiny: atan(x)/x = 1 − x²/3 + x⁴/5 is exact to 1e-17 for x < 1e-3.
+    let x = s / w;
+    if x < 1e-3 {
+        let x2 = x * x;
+        return v * (2.0 / w * (1.0 - x2 / 3.0 + x2 * x2 / 5.0));
     }
     v * (2.0 * s.atan2(w) / s)
 }
@@ -637,12 +640,22 @@ impl Chain {
         match integrator {
             Integrator::Explicit => {
                 for i in 0..n {
-                    let du = self
-                        .mass_block(i)
+                    // The mass block is a 3×3 translational block and a diagonal rotational one.
+                    let m = self.mass_block(i);
+                    let translational = m
+                        .fixed_view::<3, 3>(0, 0)
+                        .into_owned()
                         .try_inverse()
                         .ok_or_else(|| Error::Simulation("pipe: singular mass block".into()))?
-                        * forces[i]
-                        * dt_s;
+                        * forces[i].fixed_rows::<3>(0);
+                    let du = Vector6::new(
+                        translational.x,
+                        translational.y,
+                        translational.z,
+                        forces[i][3] / m[(3, 3)],
+                        forces[i][4] / m[(4, 4)],
+                        forces[i][5] / m[(5, 5)],
+                    ) * dt_s;
                     self.apply_velocity_change(i, &du);
                 }
             }

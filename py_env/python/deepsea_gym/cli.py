@@ -100,7 +100,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.component == "pipe":
         result = json.loads(_core.bench_pipe(sim_duration_s=args.duration, system=args.system,
                                              config_dir=str(config_dir)))
-        detail = (f"{result['components']}, {result['lift_pipe_elements']} lift-pipe elements, "
+        detail = (f"{result['components']}, {result['lift_pipe_elements']} lift-pipe and "
+                  f"{result['hose_elements']} hose elements, "
                   f"dt {result['dt_s']:g} s, static solve {1e3 * result['static_solve_s']:.1f} ms; "
                   f"{result['ratio_to_explicit_baseline']:.0f}x the explicit 0.25 ms baseline at "
                   f"{result['explicit_baseline_sim_s_per_wall_s']:.1f} sim-s per wall-s")
@@ -140,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
     p.add_argument("component", choices=["miner", "pipe"],
-                   help="miner: the miner alone; pipe: ship + lift pipe + buffer (the hose is not benchmarked yet)")
+                   help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
