@@ -12,6 +12,7 @@ const SAMPLE_S: f64 = 0.1;
 const HEAVE_PERIOD_S: f64 = 8.0;
 
 struct Sample {
+    hose_end_force: Vector3<f64>,
     t: f64,
     tension: f64,
     buffer: Vector3<f64>,
@@ -19,10 +20,21 @@ struct Sample {
 }
 
 fn heave_and_tow(dt: f64, integrator: Integrator, seconds: f64) -> Vec<Sample> {
+    heave_and_tow_system(dt, integrator, seconds, false)
+}
+
+/// With `hose`, the hose's end starts 3 m above the seafloor 50 m ahead and moves with the tow.
+fn heave_and_tow_system(dt: f64, integrator: Integrator, seconds: f64, hose: bool) -> Vec<Sample> {
     let config = deepsea_core::test_support::paper_config();
-    let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), false);
-    prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
-    chain.solve_static(30).unwrap();
+    let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), hose);
+    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    if hose {
+        attach_hose_end(&mut chain, &layout, &config, anchor).unwrap();
+        solve_static_to_anchor(&mut chain, anchor, 4, 80).unwrap();
+    } else {
+        prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
+        chain.solve_static(30).unwrap();
+    }
     let mut ship = Ship::new(&config.ship, 0.0, 0.0);
     let steps_per_sample = (SAMPLE_S / dt).round() as usize;
     let samples = (seconds / SAMPLE_S).round() as usize;
@@ -35,6 +47,12 @@ fn heave_and_tow(dt: f64, integrator: Integrator, seconds: f64) -> Vec<Sample> {
             let (p, v) = ship.hang_off(t);
             chain.top.point_m = p;
             chain.top.velocity_m_s = v;
+            if let Some(b) = chain.bottom.as_mut() {
+                // The end moves with the ship once the ship's DP has it going (from 5 s, at 0.3 m/s).
+                let x = 0.3 * (t - 5.0).max(0.0);
+                b.point_m = anchor + Vector3::new(x, 0.0, 0.0);
+                b.velocity_m_s = Vector3::new(if t > 5.0 { 0.3 } else { 0.0 }, 0.0, 0.0);
+            }
             chain.step(dt, integrator).unwrap();
         }
         // Measure with the hang-off where it is now.
@@ -43,6 +61,7 @@ fn heave_and_tow(dt: f64, integrator: Integrator, seconds: f64) -> Vec<Sample> {
         chain.top.velocity_m_s = v;
         let chord = chain.bottom_point(layout.buffer_index - 1) - chain.top_point(0);
         out.push(Sample {
+            hose_end_force: chain.joint_forces().bottom_on_anchor_n,
             t,
             tension: chain.joint_forces().top_on_ship_n.norm(),
             buffer: chain.state.position_m[layout.buffer_index],
@@ -107,3 +126,38 @@ fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
 }
 
 
+
+#[test]
+fn full_system_with_hose_matches_converged_explicit_run() {
+    let config = deepsea_core::test_support::paper_config();
+    let seconds = 24.0;
+    let implicit = Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s };
+    let default = heave_and_tow_system(config.solver.pipe_dt_s, implicit, seconds, true);
+    let reference = heave_and_tow_system(2.5e-4, Integrator::Explicit, seconds, true);
+    let finer = heave_and_tow_system(1.25e-4, Integrator::Explicit, seconds, true);
+    let worst = |a: &[Sample], b: &[Sample], f: &dyn Fn(&Sample) -> f64| a.iter().zip(b).map(|(x, y)| (f(x) - f(y)).abs()).fold(0.0, f64::max);
+    let buffer = |a: &[Sample], b: &[Sample]| a.iter().zip(b).map(|(x, y)| (x.buffer - y.buffer).norm()).fold(0.0, f64::max);
+    // The end force rings at the joint spring's own frequency (hundreds of rad/s), so sampled values
+    // differ run to run; its mean over the last two heave periods is what the comparison is about.
+    let mean_force = |a: &[Sample]| {
+        let tail = &a[a.len() - 160..];
+        tail.iter().map(|s| s.hose_end_force).sum::<Vector3<f64>>() / tail.len() as f64
+    };
+    let end_force = |a: &[Sample], b: &[Sample]| (mean_force(a) - mean_force(b)).norm();
+    println!("explicit halving: buffer {:.5} m, end force {:.1} N", buffer(&finer, &reference), end_force(&finer, &reference));
+    assert!(buffer(&finer, &reference) < 1e-3 && end_force(&finer, &reference) < 50.0, "the reference is converged");
+    let amp_err = amplitude(&default) / amplitude(&reference) - 1.0;
+    let buffer_err = buffer(&default, &reference);
+    let deflection_err = worst(&default, &reference, &|s| s.deflection_deg);
+    let force_err = end_force(&default, &reference);
+    let force_scale = mean_force(&reference).norm();
+    println!(
+        "full system with hose, dt {} s vs explicit 0.25 ms: tension amplitude {:+.3} %, buffer within {buffer_err:.4} m, deflection within {deflection_err:.4} deg, mean hose end force within {force_err:.0} N of {force_scale:.0} N",
+        config.solver.pipe_dt_s,
+        100.0 * amp_err
+    );
+    assert!(amp_err.abs() < 0.02, "{amp_err}");
+    assert!(buffer_err < 0.1, "{buffer_err}");
+    assert!(deflection_err < 0.05, "{deflection_err}");
+    assert!(force_err < 0.02 * force_scale, "{force_err}");
+}
