@@ -537,10 +537,19 @@ impl Chain {
     /// ~10 N/m per entry — as much as the whole pipe's bending stiffness — while central differences keep
     /// the truncation error of the larger step second order.
     fn finite_difference_jacobian(&self, velocity: bool) -> BlockTridiagonal {
+        self.difference_jacobian(velocity, true)
+    }
+
+    /// As [`Self::finite_difference_jacobian`], central or (half the evaluations, first-order error in
+    /// the perturbation) forward; the time step only needs a matrix close to the Jacobian.
+    fn difference_jacobian(&self, velocity: bool, central: bool) -> BlockTridiagonal {
         let n = self.len();
         let mut jac = BlockTridiagonal::zeros(n);
         let mut plus = vec![Vector6::zeros(); n];
         let mut minus = vec![Vector6::zeros(); n];
+        if !central {
+            self.assemble(&self.state, &mut minus);
+        }
         for colour in 0..3.min(n) {
             for dof in 0..6 {
                 let eps = match (velocity, dof < 3) {
@@ -550,16 +559,21 @@ impl Chain {
                     (true, false) => 1e-5,
                 };
                 let mut up = self.state.clone();
-                let mut down = self.state.clone();
                 for i in (colour..n).step_by(3) {
                     perturb(&mut up, i, dof, eps, velocity);
-                    perturb(&mut down, i, dof, -eps, velocity);
                 }
                 self.assemble(&up, &mut plus);
-                self.assemble(&down, &mut minus);
+                if central {
+                    let mut down = self.state.clone();
+                    for i in (colour..n).step_by(3) {
+                        perturb(&mut down, i, dof, -eps, velocity);
+                    }
+                    self.assemble(&down, &mut minus);
+                }
+                let span = if central { 2.0 * eps } else { eps };
                 for i in (colour..n).step_by(3) {
                     for j in i.saturating_sub(1)..(i + 2).min(n) {
-                        let column = (plus[j] - minus[j]) / (2.0 * eps);
+                        let column = (plus[j] - minus[j]) / span;
                         let block = if j == i {
                             &mut jac.diag[j]
                         } else if j + 1 == i {
@@ -576,8 +590,8 @@ impl Chain {
     }
 
     fn refresh_jacobian(&mut self, dt_s: f64) -> Result<()> {
-        let stiffness = self.finite_difference_jacobian(false);
-        let damping = self.finite_difference_jacobian(true);
+        let stiffness = self.difference_jacobian(false, false);
+        let damping = self.difference_jacobian(true, false);
         let n = self.len();
         let (h, h2) = (dt_s, dt_s * dt_s);
         let mut system = BlockTridiagonal::zeros(n);
@@ -697,7 +711,9 @@ impl Chain {
     }
 
     fn turned_too_far(&self, j: &StoredJacobian) -> bool {
-        j.orientations.iter().zip(&self.state.orientation).any(|(a, b)| a.angle_to(b) > MAX_TURN_SINCE_JACOBIAN_RAD)
+        // angle > θ ⇔ |⟨a, b⟩| < cos(θ/2), without a trigonometric call per body and step.
+        let limit = (0.5 * MAX_TURN_SINCE_JACOBIAN_RAD).cos();
+        j.orientations.iter().zip(&self.state.orientation).any(|(a, b)| a.coords.dot(&b.coords).abs() < limit)
     }
 
     /// The linearised backward-Euler velocity update (M − dt C − dt² K) Δu = dt F + dt² K u with the stored
