@@ -3,7 +3,7 @@
 #   make build   build the Rust extension (release) and install the package editable, with numpy, matplotlib, pytest
 #   make test    build, then the Rust tests and the Python tests
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
-#   make bench   build, then the miner benchmark
+#   make bench   build, then the miner and pipeline benchmarks
 #   make clean   remove .venv, out/, cargo's target/ and the built extension
 
 PYTHON ?= python3
@@ -35,6 +35,7 @@ demo: build
 
 bench: build
 	$(VENV)/bin/deepsea bench miner
+	$(VENV)/bin/deepsea bench pipe
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
