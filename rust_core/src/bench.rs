@@ -53,19 +53,13 @@ pub fn bench_miner(config: &SystemConfig, sim_duration_s: f64) -> Result<BenchRe
 /// call is the baseline.
 pub fn bench_pipe(config: &SystemConfig, sim_duration_s: f64) -> Result<PipeBenchReport> {
     use crate::ocean::CurrentProfile;
-    use crate::pipe::{attach_hose_end, build_pipeline, solve_static_to_anchor, Chain, Integrator};
+    use crate::pipe::{static_pipeline, Chain, Integrator};
     use crate::ship::Ship;
     use nalgebra::Vector3;
 
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
-    let build = || -> Result<(Chain, crate::pipe::PipelineLayout)> {
-        let (mut chain, layout) = build_pipeline(config, Vector3::zeros(), CurrentProfile::still(), true);
-        attach_hose_end(&mut chain, &layout, config, anchor)?;
-        solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
-        Ok((chain, layout))
-    };
     let static_start = Instant::now();
-    let (chain, layout) = build()?;
+    let (chain, layout) = static_pipeline(config, Vector3::zeros(), CurrentProfile::still(), Some(anchor))?;
     let static_solve_s = static_start.elapsed().as_secs_f64();
     let run = |mut chain: Chain, dt: f64, duration: f64, integrator: Integrator| -> Result<f64> {
         let mut ship = Ship::new(&config.ship, 0.0, 0.0);

@@ -1149,6 +1149,28 @@ pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &Syst
     Ok(())
 }
 
+/// The pipeline of `config` in its static shape, hanging from `ship_point` in `current`; with `hose_end`
+/// the hose is laid out and its lower end held there, else the buffer hangs free.
+pub fn static_pipeline(
+    config: &SystemConfig,
+    ship_point: Vector3<f64>,
+    current: CurrentProfile,
+    hose_end: Option<Vector3<f64>>,
+) -> Result<(Chain, PipelineLayout)> {
+    let (mut chain, layout) = build_pipeline(config, ship_point, current, hose_end.is_some());
+    match hose_end {
+        Some(anchor) => {
+            attach_hose_end(&mut chain, &layout, config, anchor)?;
+            solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
+        }
+        None => {
+            prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
+            chain.solve_static(50)?;
+        }
+    }
+    Ok((chain, layout))
+}
+
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
 /// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.
 pub fn solve_static_to_anchor(chain: &mut Chain, anchor_m: Vector3<f64>, steps: usize, max_iterations: usize) -> Result<usize> {

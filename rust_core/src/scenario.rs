@@ -539,12 +539,11 @@ impl PreparedScenario {
     }
 
     fn run_pipeline(&self) -> Result<RunOutput> {
-        use crate::pipe::{attach_hose_end, build_pipeline, prestretch_hanging, solve_static_to_anchor, Integrator};
+        use crate::pipe::{static_pipeline, Integrator};
         use crate::ship::Ship;
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
         let (top, _) = ship.hang_off(0.0);
         let hose_end = self.spec.hose_end.as_ref().filter(|_| self.kind == ScenarioKind::PipelineWithHose);
-        let (mut chain, layout) = build_pipeline(&self.system, top, self.current.clone(), hose_end.is_some());
         let floor_z = -self.system.water.depth_m;
         let anchor_at = |t: f64| {
             hose_end.map(|end| {
@@ -552,15 +551,8 @@ impl PreparedScenario {
                 (nalgebra::Vector3::new(x, y, floor_z + end.height_above_seafloor_m), heading)
             })
         };
-        let static_shape = match anchor_at(0.0) {
-            Some((anchor, _)) => attach_hose_end(&mut chain, &layout, &self.system, anchor)
-                .and_then(|_| solve_static_to_anchor(&mut chain, anchor, 4, 80).map(|_| ())),
-            None => {
-                prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
-                chain.solve_static(50).map(|_| ())
-            }
-        };
-        static_shape.map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
+        let (mut chain, layout) = static_pipeline(&self.system, top, self.current.clone(), anchor_at(0.0).map(|(p, _)| p))
+            .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
         let columns: Vec<&'static str> =
             if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
         let integrator = Integrator::LinearlyImplicit { refresh_s: self.system.solver.pipe_jacobian_refresh_s };

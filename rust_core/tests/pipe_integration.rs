@@ -26,15 +26,8 @@ fn heave_and_tow(dt: f64, integrator: Integrator, seconds: f64) -> Vec<Sample> {
 /// With `hose`, the hose's end starts 3 m above the seafloor 50 m ahead and moves with the tow.
 fn heave_and_tow_system(dt: f64, integrator: Integrator, seconds: f64, hose: bool) -> Vec<Sample> {
     let config = deepsea_core::test_support::paper_config();
-    let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), hose);
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
-    if hose {
-        attach_hose_end(&mut chain, &layout, &config, anchor).unwrap();
-        solve_static_to_anchor(&mut chain, anchor, 4, 80).unwrap();
-    } else {
-        prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
-        chain.solve_static(30).unwrap();
-    }
+    let (mut chain, layout) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), hose.then_some(anchor)).unwrap();
     let mut ship = Ship::new(&config.ship, 0.0, 0.0);
     let steps_per_sample = (SAMPLE_S / dt).round() as usize;
     let samples = (seconds / SAMPLE_S).round() as usize;
