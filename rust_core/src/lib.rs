@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod coupling;
 pub mod error;
 pub mod linalg;
 pub mod miner;

@@ -1,0 +1,153 @@
+//! The coupled mining system (MODEL.md §4): ship, lift pipe, buffer and hose, with the hose's lower end
+//! attached to the miner. A first building block of the coupled-system issue: the coupling itself, not
+//! yet the paths, controller, limits or batching.
+//!
+//! Each pipeline step (`solver.pipe_dt_s`) first moves the miner through miner steps (`solver.dt_s`)
+//! under the hose's force from the step's start, then moves the ship and the pipeline with the hose's end
+//! at the miner's new attachment point. The force on the miner is, by construction, the force on the
+//! hose's end with the opposite sign. The hose's torsion moment on the miner is left out (assumption: it
+//! is below 1 N m for the default hose).
+
+use nalgebra::Vector3;
+
+use crate::config::SystemConfig;
+use crate::error::Result;
+use crate::miner::{Miner, PointLoad};
+use crate::ocean::CurrentProfile;
+use crate::pipe::{static_pipeline, Chain, Integrator, PipelineLayout};
+use crate::ship::Ship;
+use crate::terrain::Seafloor;
+
+pub struct CoupledSystem {
+    pub miner: Miner,
+    pub chain: Chain,
+    pub layout: PipelineLayout,
+    pub ship: Ship,
+    pub floor: Seafloor,
+    /// Where the hose attaches, in the miner's body frame, m.
+    pub attachment_body_m: Vector3<f64>,
+    pub time_s: f64,
+    miner_substeps: usize,
+    pipe_dt_s: f64,
+    integrator: Integrator,
+}
+
+impl CoupledSystem {
+    /// The miner at rest at (x, y) heading `yaw_rad`, the ship at (ship_x, ship_y), the pipeline in its
+    /// static shape with the hose's end at the miner's attachment point.
+    pub fn new(
+        config: &SystemConfig,
+        miner_xy_m: [f64; 2],
+        yaw_rad: f64,
+        ship_xy_m: [f64; 2],
+        attachment_body_m: Vector3<f64>,
+        current: CurrentProfile,
+    ) -> Result<Self> {
+        let floor = Seafloor::flat_at_depth(config.water.depth_m);
+        let mut miner = Miner::new(config);
+        miner.current_m_s = current.at(floor.height_m);
+        miner.place_at_rest(&floor, miner_xy_m[0], miner_xy_m[1], yaw_rad);
+        let anchor = miner.state.position_m + miner.state.orientation * attachment_body_m;
+        let ship = Ship::new(&config.ship, ship_xy_m[0], ship_xy_m[1]);
+        let (top, _) = ship.hang_off(0.0);
+        let (chain, layout) = static_pipeline(config, top, current, Some(anchor))?;
+        let pipe_dt_s = config.solver.pipe_dt_s;
+        let miner_substeps = (pipe_dt_s / config.solver.dt_s - 1e-9).ceil().max(1.0) as usize;
+        let mut system = CoupledSystem {
+            miner,
+            chain,
+            layout,
+            ship,
+            floor,
+            attachment_body_m,
+            time_s: 0.0,
+            miner_substeps,
+            pipe_dt_s,
+            integrator: Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s },
+        };
+        system.apply_hose_force();
+        Ok(system)
+    }
+
+    /// The attachment point's position and velocity in the world frame.
+    pub fn attachment_world(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let s = &self.miner.state;
+        let arm = s.orientation * self.attachment_body_m;
+        let omega_world = s.orientation * s.angular_velocity_rad_s;
+        (s.position_m + arm, s.velocity_m_s + omega_world.cross(&arm))
+    }
+
+    /// The force the hose exerts on the miner, world frame, N.
+    pub fn hose_force_world_n(&self) -> Vector3<f64> {
+        self.chain.joint_forces().bottom_on_anchor_n
+    }
+
+    /// The same in the miner's body frame (longitudinal +forward, lateral +left, vertical +up).
+    pub fn hose_force_body_n(&self) -> Vector3<f64> {
+        self.miner.state.orientation.inverse() * self.hose_force_world_n()
+    }
+
+    fn apply_hose_force(&mut self) {
+        self.miner.external = Some(PointLoad { force_world_n: self.hose_force_world_n(), point_body_m: self.attachment_body_m });
+    }
+
+    /// One pipeline step with the track commands (left, right) and the ship's velocity command.
+    pub fn step(&mut self, track_command_m_s: [f64; 2], ship_command_m_s: [f64; 2]) -> Result<()> {
+        self.apply_hose_force();
+        let miner_dt = self.pipe_dt_s / self.miner_substeps as f64;
+        for _ in 0..self.miner_substeps {
+            self.miner.step(&self.floor, track_command_m_s, miner_dt)?;
+        }
+        self.ship.advance(ship_command_m_s, self.pipe_dt_s);
+        self.time_s += self.pipe_dt_s;
+        let (top, top_velocity) = self.ship.hang_off(self.time_s);
+        self.chain.top.point_m = top;
+        self.chain.top.velocity_m_s = top_velocity;
+        let (end, end_velocity) = self.attachment_world();
+        if let Some(b) = self.chain.bottom.as_mut() {
+            b.point_m = end;
+            b.velocity_m_s = end_velocity;
+        }
+        self.chain.step(self.pipe_dt_s, self.integrator)?;
+        self.apply_hose_force();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn system() -> CoupledSystem {
+        let config = crate::test_support::paper_config();
+        // Assumption of these tests: the rear top of the miner's body.
+        let attachment = Vector3::new(-4.5, 0.0, 2.1);
+        CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], attachment, CurrentProfile::still()).unwrap()
+    }
+
+    #[test]
+    fn force_on_the_miner_is_the_force_on_the_hose_end_reversed() {
+        let mut s = system();
+        for _ in 0..50 {
+            s.step([0.3, 0.3], [0.3, 0.0]).unwrap();
+            // The joint's force on the hose's last element, from the chain, against the miner's load.
+            let on_hose_end = -s.chain.joint_forces().bottom_on_anchor_n;
+            let on_miner = s.miner.external.unwrap().force_world_n;
+            assert_eq!(on_miner + on_hose_end, Vector3::zeros());
+        }
+    }
+
+    #[test]
+    fn coupled_straight_run_stays_stable_and_the_hose_pulls_the_miner_up() {
+        let mut s = system();
+        let start_x = s.miner.state.position_m.x;
+        for _ in 0..600 {
+            s.step([0.3, 0.3], [0.3, 0.0]).unwrap();
+        }
+        let travelled = s.miner.state.position_m.x - start_x;
+        assert!(travelled > 15.0, "{travelled}");
+        let f = s.hose_force_body_n();
+        assert!(f.z > 5e3 && f.z < 3e4, "vertical pull {f:?}");
+        assert!(s.miner.state.position_m.y.abs() < 0.05, "stays on its line: {:?}", s.miner.state.position_m);
+    }
+}
