@@ -5,6 +5,7 @@
 //! vehicle). [`config`] loads and checks the system, [`scenario`] runs scripted scenarios, [`bench`]
 //! measures speed.
 
+pub mod batch;
 pub mod bench;
 pub mod config;
 pub mod coupling;
