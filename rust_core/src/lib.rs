@@ -13,6 +13,7 @@ pub mod error;
 pub mod linalg;
 pub mod miner;
 pub mod ocean;
+pub mod path;
 pub mod pipe;
 pub mod ship;
 pub mod scenario;

@@ -1,0 +1,259 @@
+//! Mining paths (MODEL.md §4): straight lanes joined by circular turns, from waypoints with a turn
+//! radius at each corner. A first building block of the coupled-system issue: geometry and projection
+//! (arc length reached, cross-track error, path heading), for the controller and the reward to come.
+
+use std::path::Path as FsPath;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ConfigError, Problem};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSpec {
+    pub name: String,
+    pub waypoints: Vec<Waypoint>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Radius of the turn that rounds this corner (ignored at the first and last waypoint), m.
+    #[serde(default)]
+    pub turn_radius_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Segment {
+    Line { start: [f64; 2], end: [f64; 2] },
+    /// Counter-clockwise positive `sweep_rad` from `start_angle_rad` around `centre`.
+    Arc { centre: [f64; 2], radius_m: f64, start_angle_rad: f64, sweep_rad: f64 },
+}
+
+impl Segment {
+    fn length(&self) -> f64 {
+        match *self {
+            Segment::Line { start, end } => (end[0] - start[0]).hypot(end[1] - start[1]),
+            Segment::Arc { radius_m, sweep_rad, .. } => radius_m * sweep_rad.abs(),
+        }
+    }
+
+    /// Closest point: (arc length from the segment's start, distance squared, point, heading).
+    fn closest(&self, p: [f64; 2]) -> (f64, f64, [f64; 2], f64) {
+        match *self {
+            Segment::Line { start, end } => {
+                let d = [end[0] - start[0], end[1] - start[1]];
+                let len2 = d[0] * d[0] + d[1] * d[1];
+                let f = (((p[0] - start[0]) * d[0] + (p[1] - start[1]) * d[1]) / len2).clamp(0.0, 1.0);
+                let q = [start[0] + f * d[0], start[1] + f * d[1]];
+                let dist2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                (f * len2.sqrt(), dist2, q, d[1].atan2(d[0]))
+            }
+            Segment::Arc { centre, radius_m, start_angle_rad, sweep_rad } => {
+                let angle = (p[1] - centre[1]).atan2(p[0] - centre[0]);
+                // Angle travelled from the start in the sweep's sense, wrapped to [0, 2π).
+                let raw = (angle - start_angle_rad) * sweep_rad.signum();
+                let travelled = raw.rem_euclid(std::f64::consts::TAU);
+                // Beyond the arc's end: clamp to whichever end is nearer in angle.
+                let t = if travelled <= sweep_rad.abs() {
+                    travelled
+                } else if travelled - sweep_rad.abs() < std::f64::consts::TAU - travelled {
+                    sweep_rad.abs()
+                } else {
+                    0.0
+                };
+                let a = start_angle_rad + t * sweep_rad.signum();
+                let q = [centre[0] + radius_m * a.cos(), centre[1] + radius_m * a.sin()];
+                let dist2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                let heading = a + sweep_rad.signum() * std::f64::consts::FRAC_PI_2;
+                (t * radius_m, dist2, q, heading)
+            }
+        }
+    }
+}
+
+/// Where a point is relative to the path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    /// Arc length of the closest path point from the start, m.
+    pub s_m: f64,
+    /// Signed distance, positive to the left of the direction of travel, m.
+    pub cross_track_m: f64,
+    /// Path heading at the closest point, rad from world +x, counter-clockwise.
+    pub heading_rad: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MiningPath {
+    pub name: String,
+    segments: Vec<Segment>,
+    starts_m: Vec<f64>,
+    pub length_m: f64,
+}
+
+impl MiningPath {
+    pub fn from_file(path: &FsPath) -> Result<Self, ConfigError> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::single(source.clone(), "(file)", "", format!("cannot read the path file: {e}")))?;
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::single(source.clone(), "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
+        let spec: PathSpec = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+            let message = e.inner().to_string();
+            ConfigError::single(source.clone(), e.path().to_string(), "", message.lines().next().unwrap_or("").to_string())
+        })?;
+        Self::new(&spec, &source)
+    }
+
+    /// Straight legs between waypoints, each interior corner rounded by an arc of its turn radius.
+    pub fn new(spec: &PathSpec, source: &str) -> Result<Self, ConfigError> {
+        let w = &spec.waypoints;
+        let mut problems = Vec::new();
+        if w.len() < 2 {
+            problems.push(Problem { key: "waypoints".into(), value: w.len().to_string(), allowed: "need at least 2 waypoints".into() });
+        }
+        for (i, p) in w.iter().enumerate() {
+            if !(p.x_m.is_finite() && p.y_m.is_finite()) {
+                problems.push(Problem { key: format!("waypoints[{i}]"), value: format!("({}, {})", p.x_m, p.y_m), allowed: "must be finite".into() });
+            }
+            if !(p.turn_radius_m >= 0.0 && p.turn_radius_m.is_finite()) {
+                problems.push(Problem { key: format!("waypoints[{i}].turn_radius_m"), value: p.turn_radius_m.to_string(), allowed: "must be a finite radius >= 0".into() });
+            }
+        }
+        if !problems.is_empty() {
+            return Err(ConfigError { source_name: source.to_string(), problems });
+        }
+        // Tangent distance of each corner's fillet: r tan(θ/2), θ the turn angle.
+        let n = w.len();
+        let mut cut = vec![0.0; n];
+        let mut turn = vec![0.0; n];
+        for i in 1..n - 1 {
+            let a = (w[i].y_m - w[i - 1].y_m).atan2(w[i].x_m - w[i - 1].x_m);
+            let b = (w[i + 1].y_m - w[i].y_m).atan2(w[i + 1].x_m - w[i].x_m);
+            let theta = (b - a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            if theta.abs() > std::f64::consts::PI - 1e-6 {
+                problems.push(Problem { key: format!("waypoints[{i}]"), value: "".into(), allowed: "reverses the path; split a U-turn into two corners".into() });
+                continue;
+            }
+            turn[i] = theta;
+            cut[i] = w[i].turn_radius_m * (theta.abs() / 2.0).tan();
+        }
+        for i in 0..n - 1 {
+            let leg = (w[i + 1].x_m - w[i].x_m).hypot(w[i + 1].y_m - w[i].y_m);
+            if cut[i] + cut[i + 1] > leg * (1.0 + 1e-9) {
+                problems.push(Problem {
+                    key: format!("waypoints[{}]", i + 1),
+                    value: format!("leg of {leg:.2} m"),
+                    allowed: format!("the turns at its ends need {:.2} m; make the leg longer or the radii smaller", cut[i] + cut[i + 1]),
+                });
+            }
+        }
+        if !problems.is_empty() {
+            return Err(ConfigError { source_name: source.to_string(), problems });
+        }
+        let mut segments = Vec::new();
+        let mut position = [w[0].x_m, w[0].y_m];
+        for i in 1..n {
+            let (from, to) = ([w[i - 1].x_m, w[i - 1].y_m], [w[i].x_m, w[i].y_m]);
+            let leg = (to[0] - from[0]).hypot(to[1] - from[1]);
+            let dir = [(to[0] - from[0]) / leg, (to[1] - from[1]) / leg];
+            let line_end = [to[0] - dir[0] * cut[i], to[1] - dir[1] * cut[i]];
+            if (line_end[0] - position[0]).hypot(line_end[1] - position[1]) > 1e-9 {
+                segments.push(Segment::Line { start: position, end: line_end });
+            }
+            position = line_end;
+            if i < n - 1 && cut[i] > 0.0 {
+                let r = w[i].turn_radius_m;
+                let sign = turn[i].signum();
+                // The centre is to the left (right) of the incoming leg for a left (right) turn.
+                let centre = [line_end[0] - sign * dir[1] * r, line_end[1] + sign * dir[0] * r];
+                let start_angle = (line_end[1] - centre[1]).atan2(line_end[0] - centre[0]);
+                segments.push(Segment::Arc { centre, radius_m: r, start_angle_rad: start_angle, sweep_rad: turn[i] });
+                let a = start_angle + turn[i];
+                position = [centre[0] + r * a.cos(), centre[1] + r * a.sin()];
+            }
+        }
+        let mut starts_m = Vec::with_capacity(segments.len());
+        let mut total = 0.0;
+        for s in &segments {
+            starts_m.push(total);
+            total += s.length();
+        }
+        Ok(MiningPath { name: spec.name.clone(), segments, starts_m, length_m: total })
+    }
+
+    /// The closest path point to `p` (x, y), the earliest one on ties.
+    pub fn project(&self, p: [f64; 2]) -> Projection {
+        let mut best: Option<(f64, f64, [f64; 2], f64)> = None;
+        for (seg, start) in self.segments.iter().zip(&self.starts_m) {
+            let (s, d2, q, h) = seg.closest(p);
+            if best.is_none_or(|b| d2 < b.1 - 1e-12) {
+                best = Some((start + s, d2, q, h));
+            }
+        }
+        let (s, _, q, heading) = best.expect("a path has segments");
+        let left = [-heading.sin(), heading.cos()];
+        let cross = (p[0] - q[0]) * left[0] + (p[1] - q[1]) * left[1];
+        Projection { s_m: s, cross_track_m: cross, heading_rad: heading }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mode(name: &str) -> MiningPath {
+        let p = crate::test_support::configs_dir().join("paths").join(format!("{name}.toml"));
+        MiningPath::from_file(&p).unwrap()
+    }
+
+    #[test]
+    fn mode_i_length_is_its_legs_less_the_cut_corner_plus_the_arc() {
+        // Two 300 m legs with a 90° corner of radius 20 m: 600 − 2·20 + 20·π/2.
+        let p = mode("mode_I");
+        let expected = 600.0 - 40.0 + 20.0 * std::f64::consts::FRAC_PI_2;
+        assert!((p.length_m - expected).abs() < 1e-9, "{} vs {expected}", p.length_m);
+    }
+
+    #[test]
+    fn projection_gives_arc_length_cross_track_and_heading() {
+        let p = mode("mode_I");
+        let on_first = p.project([100.0, 2.0]);
+        assert!((on_first.s_m - 100.0).abs() < 1e-9 && (on_first.cross_track_m - 2.0).abs() < 1e-9);
+        assert!(on_first.heading_rad.abs() < 1e-12);
+        // Middle of the turn: the arc's centre is (280, 20); a point 1 m outside it, at 45°.
+        let a = -std::f64::consts::FRAC_PI_4;
+        let outside = [280.0 + 21.0 * a.cos(), 20.0 + 21.0 * a.sin()];
+        let mid = p.project(outside);
+        assert!((mid.s_m - (280.0 + 20.0 * std::f64::consts::FRAC_PI_4)).abs() < 1e-9, "{mid:?}");
+        assert!((mid.cross_track_m + 1.0).abs() < 1e-9, "outside a left turn is to the right: {mid:?}");
+        assert!((mid.heading_rad - std::f64::consts::FRAC_PI_4).abs() < 1e-9);
+        let on_last = p.project([299.0, 200.0]);
+        assert!((on_last.heading_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && (on_last.cross_track_m - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn mode_ii_turns_back_onto_a_parallel_lane() {
+        let p = mode("mode_II");
+        let back = p.project([150.0, 31.0]);
+        assert!((back.heading_rad.abs() - std::f64::consts::PI).abs() < 1e-9, "second lane runs back: {back:?}");
+        assert!((back.cross_track_m + 1.0).abs() < 1e-9, "running west, +y is to the right: {back:?}");
+    }
+
+    #[test]
+    fn bad_paths_name_their_waypoint() {
+        let spec = PathSpec {
+            name: "bad".into(),
+            waypoints: vec![
+                Waypoint { x_m: 0.0, y_m: 0.0, turn_radius_m: 0.0 },
+                Waypoint { x_m: 10.0, y_m: 0.0, turn_radius_m: 50.0 },
+                Waypoint { x_m: 10.0, y_m: 10.0, turn_radius_m: 0.0 },
+            ],
+        };
+        let message = MiningPath::new(&spec, "bad.toml").unwrap_err().to_string();
+        assert!(message.contains("bad.toml") && message.contains("waypoints[1]") && message.contains("need 50.00 m"), "{message}");
+    }
+}
