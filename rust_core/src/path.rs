@@ -185,6 +185,27 @@ impl MiningPath {
         Ok(MiningPath { name: spec.name.clone(), segments, starts_m, length_m: total })
     }
 
+    /// The path point and heading at arc length `s_m` (clamped to the path).
+    pub fn point_at(&self, s_m: f64) -> ([f64; 2], f64) {
+        let s_m = s_m.clamp(0.0, self.length_m);
+        let k = self.starts_m.partition_point(|start| *start <= s_m).saturating_sub(1);
+        let local = s_m - self.starts_m[k];
+        match self.segments[k] {
+            Segment::Line { start, end } => {
+                let len = (end[0] - start[0]).hypot(end[1] - start[1]);
+                let f = if len > 0.0 { (local / len).min(1.0) } else { 0.0 };
+                ([start[0] + f * (end[0] - start[0]), start[1] + f * (end[1] - start[1])], (end[1] - start[1]).atan2(end[0] - start[0]))
+            }
+            Segment::Arc { centre, radius_m, start_angle_rad, sweep_rad } => {
+                let a = start_angle_rad + sweep_rad.signum() * (local / radius_m).min(sweep_rad.abs());
+                (
+                    [centre[0] + radius_m * a.cos(), centre[1] + radius_m * a.sin()],
+                    a + sweep_rad.signum() * std::f64::consts::FRAC_PI_2,
+                )
+            }
+        }
+    }
+
     /// The closest path point to `p` (x, y), the earliest one on ties.
     pub fn project(&self, p: [f64; 2]) -> Projection {
         let mut best: Option<(f64, f64, [f64; 2], f64)> = None;
@@ -241,6 +262,19 @@ mod tests {
         let back = p.project([150.0, 31.0]);
         assert!((back.heading_rad.abs() - std::f64::consts::PI).abs() < 1e-9, "second lane runs back: {back:?}");
         assert!((back.cross_track_m + 1.0).abs() < 1e-9, "running west, +y is to the right: {back:?}");
+    }
+
+    #[test]
+    fn point_at_walks_the_path_and_projects_back() {
+        let p = mode("mode_II");
+        for k in 0..=40 {
+            let s = p.length_m * k as f64 / 40.0;
+            let (q, h) = p.point_at(s);
+            let back = p.project(q);
+            assert!((back.s_m - s).abs() < 1e-6 && back.cross_track_m.abs() < 1e-6, "s {s}: {back:?}");
+            let dh = (back.heading_rad - h + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            assert!(dh.abs() < 1e-9);
+        }
     }
 
     #[test]
