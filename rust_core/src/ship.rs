@@ -8,12 +8,7 @@ use crate::config::ShipConfig;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ship {
-    pub heave_amplitude_m: f64,
-    pub heave_period_s: f64,
-    pub heave_ramp_s: f64,
-    pub dp_time_constant_s: f64,
-    pub max_speed_m_s: f64,
-    pub max_acceleration_m_s2: f64,
+    pub config: ShipConfig,
     /// Horizontal position of the hang-off point (x, y), m.
     pub horizontal_m: [f64; 2],
     /// Horizontal velocity (x, y), m/s.
@@ -23,12 +18,7 @@ pub struct Ship {
 impl Ship {
     pub fn new(c: &ShipConfig, x_m: f64, y_m: f64) -> Self {
         Ship {
-            heave_amplitude_m: c.heave_amplitude_m,
-            heave_period_s: c.heave_period_s,
-            heave_ramp_s: c.heave_ramp_s,
-            dp_time_constant_s: c.dp_time_constant_s,
-            max_speed_m_s: c.max_speed_m_s,
-            max_acceleration_m_s2: c.max_acceleration_m_s2,
+            config: c.clone(),
             horizontal_m: [x_m, y_m],
             velocity_m_s: [0.0, 0.0],
         }
@@ -37,22 +27,22 @@ impl Ship {
     /// The ramp's envelope r(t) = (1 − cos(π t / T_r)) / 2 until T_r, then 1, and its rate. Starting the
     /// heave at full speed (sin starts at its steepest) would kick the lift pipe's axial mode.
     fn ramp(&self, t_s: f64) -> (f64, f64) {
-        if self.heave_ramp_s <= 0.0 || t_s >= self.heave_ramp_s {
+        if self.config.heave_ramp_s <= 0.0 || t_s >= self.config.heave_ramp_s {
             return (1.0, 0.0);
         }
-        let a = std::f64::consts::PI / self.heave_ramp_s;
+        let a = std::f64::consts::PI / self.config.heave_ramp_s;
         (0.5 * (1.0 - (a * t_s).cos()), 0.5 * a * (a * t_s).sin())
     }
 
     pub fn heave_m(&self, t_s: f64) -> f64 {
         let (r, _) = self.ramp(t_s);
-        r * self.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.heave_period_s).sin()
+        r * self.config.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.config.heave_period_s).sin()
     }
 
     pub fn heave_rate_m_s(&self, t_s: f64) -> f64 {
-        let w = std::f64::consts::TAU / self.heave_period_s;
+        let w = std::f64::consts::TAU / self.config.heave_period_s;
         let (r, dr) = self.ramp(t_s);
-        self.heave_amplitude_m * (dr * (w * t_s).sin() + r * w * (w * t_s).cos())
+        self.config.heave_amplitude_m * (dr * (w * t_s).sin() + r * w * (w * t_s).cos())
     }
 
     /// Hang-off point at time `t_s` (the current horizontal position, heave at `t_s`).
@@ -66,13 +56,13 @@ impl Ship {
     /// beyond the speed limit (and so clipped).
     pub fn advance(&mut self, command_m_s: [f64; 2], dt_s: f64) -> bool {
         let norm = command_m_s[0].hypot(command_m_s[1]);
-        let clipped = norm > self.max_speed_m_s;
-        let scale = if clipped { self.max_speed_m_s / norm } else { 1.0 };
+        let clipped = norm > self.config.max_speed_m_s;
+        let scale = if clipped { self.config.max_speed_m_s / norm } else { 1.0 };
         let target = [command_m_s[0] * scale, command_m_s[1] * scale];
-        let blend = if self.dp_time_constant_s > 0.0 { 1.0 - (-dt_s / self.dp_time_constant_s).exp() } else { 1.0 };
+        let blend = if self.config.dp_time_constant_s > 0.0 { 1.0 - (-dt_s / self.config.dp_time_constant_s).exp() } else { 1.0 };
         let mut change = [(target[0] - self.velocity_m_s[0]) * blend, (target[1] - self.velocity_m_s[1]) * blend];
         let change_norm = change[0].hypot(change[1]);
-        let max_change = self.max_acceleration_m_s2 * dt_s;
+        let max_change = self.config.max_acceleration_m_s2 * dt_s;
         if change_norm > max_change {
             change = [change[0] * max_change / change_norm, change[1] * max_change / change_norm];
         }
@@ -97,12 +87,12 @@ mod tests {
     #[test]
     fn heave_is_harmonic_after_its_ramp() {
         let s = ship();
-        let quarter = s.heave_period_s / 4.0;
-        let after = s.heave_ramp_s + 4.0 * s.heave_period_s;
-        assert!((s.heave_m(after + quarter) - s.heave_amplitude_m).abs() < 1e-9);
+        let quarter = s.config.heave_period_s / 4.0;
+        let after = s.config.heave_ramp_s + 4.0 * s.config.heave_period_s;
+        assert!((s.heave_m(after + quarter) - s.config.heave_amplitude_m).abs() < 1e-9);
         assert!(s.heave_m(0.0).abs() < 1e-12 && s.heave_rate_m_s(0.0).abs() < 1e-12, "starts at rest");
         let h = 1e-6;
-        for t in [1.0, 0.5 * s.heave_ramp_s, after + 1.0] {
+        for t in [1.0, 0.5 * s.config.heave_ramp_s, after + 1.0] {
             let fd = (s.heave_m(t + h) - s.heave_m(t - h)) / (2.0 * h);
             assert!((fd - s.heave_rate_m_s(t)).abs() < 1e-6, "rate at {t}");
         }
@@ -111,9 +101,9 @@ mod tests {
     #[test]
     fn dp_lag_reaches_command_and_respects_limits() {
         let mut s = ship();
-        s.max_acceleration_m_s2 = 1e9;
+        s.config.max_acceleration_m_s2 = 1e9;
         let dt = 0.01;
-        let steps = (s.dp_time_constant_s / dt).round() as usize;
+        let steps = (s.config.dp_time_constant_s / dt).round() as usize;
         for _ in 0..steps {
             assert!(!s.advance([0.5, 0.0], dt));
         }
@@ -122,6 +112,6 @@ mod tests {
         let mut s = ship();
         assert!(s.advance([3.0, 4.0], 1.0), "5 m/s is beyond the limit and flagged");
         let dv = s.velocity_m_s[0].hypot(s.velocity_m_s[1]);
-        assert!(dv <= s.max_acceleration_m_s2 * 1.0 + 1e-12);
+        assert!(dv <= s.config.max_acceleration_m_s2 * 1.0 + 1e-12);
     }
 }
