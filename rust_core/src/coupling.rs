@@ -149,5 +149,9 @@ mod tests {
         let f = s.hose_force_body_n();
         assert!(f.z > 5e3 && f.z < 3e4, "vertical pull {f:?}");
         assert!(s.miner.state.position_m.y.abs() < 0.05, "stays on its line: {:?}", s.miner.state.position_m);
+        // The pull really acts on the miner: the soil carries the weight in water less the hose's lift.
+        let soil: f64 = s.miner.loads().tracks.iter().map(|t| t.load_n).sum();
+        let expected = s.miner.params.submerged_weight_n - s.hose_force_world_n().z;
+        assert!((soil / expected - 1.0).abs() < 0.01, "soil {soil} vs weight less lift {expected}");
     }
 }

@@ -380,7 +380,6 @@ impl Chain {
     fn assemble(&self, state: &ChainState, out: &mut [Vector6<f64>]) -> JointForces {
         let n = self.bodies.len();
         let rho = self.ocean.density_kg_m3;
-        let g = self.ocean.gravity_m_s2;
         let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
         let mut force = vec![Vector3::zeros(); n];
         let mut moment = vec![Vector3::zeros(); n]; // world frame, about the body centre
@@ -437,36 +436,16 @@ impl Chain {
         }
 
         // Connectors between neighbours.
-        for (i, c) in self.connectors.iter().enumerate() {
+        for i in 0..self.connectors.len() {
             let j = i + 1;
-            let (ra, rb) = (&rotations[i], &rotations[j]);
-            let arm_a = ra.column(0) * (0.5 * self.bodies[i].length_m);
-            let arm_b = -rb.column(0) * (0.5 * self.bodies[j].length_m);
-            let pa = state.position_m[i] + arm_a;
-            let pb = state.position_m[j] + arm_b;
-            let va = point_velocity(i, &arm_a);
-            let vb = point_velocity(j, &arm_b);
-            let d = ra.transpose() * (pb - pa);
-            let dd = ra.transpose() * (vb - va);
-            let phi = rotation_vector(&(state.orientation[i].inverse() * state.orientation[j]));
-            let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
-            let k = &c.stiffness;
-            let cc = &c.damping;
-            let f_local = Vector3::new(k[0] * d.x + cc[0] * dd.x, k[1] * d.y + cc[1] * dd.y, k[2] * d.z + cc[2] * dd.z);
-            let m_local = Vector3::new(
-                k[3] * phi.x + cc[3] * dphi.x,
-                k[4] * phi.y + cc[4] * dphi.y,
-                k[5] * phi.z + cc[5] * dphi.z,
-            );
-            let f = ra * f_local;
-            let m = ra * m_local;
+            let (f, m, pb) = self.connector_load(state, &rotations[i], &rotations[j], i);
             force[i] += f;
             // Both halves act at the lower joint point: with the spring held in body i's frame, the force
             // on i at its own end would leave a net moment d × f in every sheared connector (angular
             // momentum not conserved, and a towed pipe fluttered at ~60 rad/s whatever the step).
             moment[i] += (pb - state.position_m[i]).cross(&f) + m;
             force[j] -= f;
-            moment[j] += arm_b.cross(&(-f)) - m;
+            moment[j] += (pb - state.position_m[j]).cross(&(-f)) - m;
         }
 
         // End joints: translation and torsion, no bending moment.
@@ -503,7 +482,6 @@ impl Chain {
             let body_moment = rotations[i].transpose() * moment[i] + gyro;
             out[i] = Vector6::new(force[i].x, force[i].y, force[i].z, body_moment.x, body_moment.y, body_moment.z);
         }
-        let _ = g;
         joints
     }
 
@@ -515,19 +493,33 @@ impl Chain {
 
     /// World force in connector `i` (between bodies i and i+1), as it acts on body i+1, N.
     pub fn connector_force_n(&self, i: usize) -> Vector3<f64> {
-        let s = &self.state;
-        let (j, c) = (i + 1, &self.connectors[i]);
-        let ra = *s.orientation[i].to_rotation_matrix().matrix();
-        let pa = self.bottom_point(i);
-        let pb = self.top_point(j);
-        let va = s.velocity_m_s[i] + (ra * s.angular_velocity_rad_s[i]).cross(&(pa - s.position_m[i]));
-        let rb = *s.orientation[j].to_rotation_matrix().matrix();
-        let vb = s.velocity_m_s[j] + (rb * s.angular_velocity_rad_s[j]).cross(&(pb - s.position_m[j]));
-        let d = ra.transpose() * (pb - pa);
+        let rotation = |b: usize| *self.state.orientation[b].to_rotation_matrix().matrix();
+        -self.connector_load(&self.state, &rotation(i), &rotation(i + 1), i).0
+    }
+
+    /// Force (on body i, world), moment (on body i, world) and the lower joint point of connector i:
+    /// the six springs and dampers in body i's frame.
+    fn connector_load(
+        &self,
+        state: &ChainState,
+        ra: &Matrix3<f64>,
+        rb: &Matrix3<f64>,
+        i: usize,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let j = i + 1;
+        let arm_a = ra.column(0) * (0.5 * self.bodies[i].length_m);
+        let arm_b = -rb.column(0) * (0.5 * self.bodies[j].length_m);
+        let pb = state.position_m[j] + arm_b;
+        let va = state.velocity_m_s[i] + (ra * state.angular_velocity_rad_s[i]).cross(&arm_a);
+        let vb = state.velocity_m_s[j] + (rb * state.angular_velocity_rad_s[j]).cross(&arm_b);
+        let d = ra.transpose() * (pb - state.position_m[i] - arm_a);
         let dd = ra.transpose() * (vb - va);
-        let k = &c.stiffness;
-        let cc = &c.damping;
-        -(ra * Vector3::new(k[0] * d.x + cc[0] * dd.x, k[1] * d.y + cc[1] * dd.y, k[2] * d.z + cc[2] * dd.z))
+        let phi = rotation_vector(&(state.orientation[i].inverse() * state.orientation[j]));
+        let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
+        let (k, c) = (&self.connectors[i].stiffness, &self.connectors[i].damping);
+        let f_local = Vector3::new(k[0] * d.x + c[0] * dd.x, k[1] * d.y + c[1] * dd.y, k[2] * d.z + c[2] * dd.z);
+        let m_local = Vector3::new(k[3] * phi.x + c[3] * dphi.x, k[4] * phi.y + c[4] * dphi.y, k[5] * phi.z + c[5] * dphi.z);
+        (ra * f_local, ra * m_local, pb)
     }
 
     /// ∂F/∂x (velocity = false) or ∂F/∂u (true) by central differences over a 3-colouring.
@@ -840,38 +832,6 @@ impl Chain {
             self.state.orientation[i] = self.state.orientation[i] * UnitQuaternion::from_scaled_axis(w);
         }
     }
-
-    /// The static shape reached by continuation in bending stiffness. The starting guess is a
-    /// bending-free cable, whose buoyancy arch has sharp bottoms that the full bending springs would
-    /// throw far off; Newton converges on the nearly hinged chain (bending springs at `scales[0]` of their
-    /// value) and then follows the shape as they stiffen to full. Seafloor contact is off meanwhile.
-    /// Returns the Newton iterations used in all.
-    pub fn solve_static_stiffening(&mut self, scales: &[f64], max_iterations: usize) -> Result<usize> {
-        let full: Vec<Connector> = self.connectors.clone();
-        let contact = self.contact;
-        self.contact.stiffness_n_m2 = 0.0;
-        let mut total = 0;
-        let mut outcome = Ok(());
-        for &scale in scales {
-            for (c, f) in self.connectors.iter_mut().zip(&full) {
-                for k in [4, 5] {
-                    c.stiffness[k] = f.stiffness[k] * scale;
-                    c.damping[k] = f.damping[k] * scale;
-                }
-            }
-            match self.solve_static(max_iterations) {
-                Ok(iterations) => total += iterations,
-                Err(e) => {
-                    outcome = Err(e);
-                    break;
-                }
-            }
-        }
-        self.connectors = full;
-        self.contact = contact;
-        self.jacobian = None;
-        outcome.map(|_| total)
-    }
 }
 
 /// The ship + lift pipe + buffer (+ hose) chain of the configuration, as built for a scenario.
@@ -1044,30 +1004,27 @@ pub fn cable_shape(top: Vector3<f64>, bottom: Vector3<f64>, length_m: f64, w_n_m
         return Err(Error::Simulation(format!("the hose's starting shape did not converge (misses its top by {miss_m:.2} m)")));
     }
     // Points at arc lengths from the top; the path runs from the bottom towards the top, along -e_h.
-    let mut points = Vec::with_capacity(segments + 1);
-    let mut tensions = Vec::with_capacity(segments + 1);
-    for k in 0..=segments {
-        let s_from_bottom = length_m * (1.0 - k as f64 / segments as f64);
-        let idx = ((s_from_bottom / ds).round() as usize).min(steps);
-        let (x, z, t) = path[idx];
-        points.push(bottom - e_h * x + Vector3::z() * z);
-        tensions.push(t);
-    }
+    let points = (0..=segments)
+        .map(|k| {
+            let s_from_bottom = length_m * (1.0 - k as f64 / segments as f64);
+            let (x, z, _) = path[((s_from_bottom / ds).round() as usize).min(steps)];
+            bottom - e_h * x + Vector3::z() * z
+        })
+        .collect();
     let top_direction = {
         let (x0, z0, _) = path[steps - 1];
         let (x1, z1, _) = path[steps];
         (-e_h * (x1 - x0) + Vector3::z() * (z1 - z0)).normalize()
     };
-    let top_tension_n = top_direction * -tensions[0];
-    Ok(CableShape { points, tensions_n: tensions, top_tension_n })
+    let top_tension_n = top_direction * -path[steps].2;
+    Ok(CableShape { points, top_tension_n })
 }
 
-/// A cable's static shape: points from the top at equal arc lengths, the tension there, and the force
-/// the cable puts on its top support.
+/// A cable's static shape: points from the top at equal arc lengths, and the force the cable puts on its
+/// top support.
 #[derive(Debug, Clone)]
 pub struct CableShape {
     pub points: Vec<Vector3<f64>>,
-    pub tensions_n: Vec<f64>,
     pub top_tension_n: Vector3<f64>,
 }
 

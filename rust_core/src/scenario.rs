@@ -561,9 +561,10 @@ impl PreparedScenario {
         let mut t = 0.0;
         for sample in 0..self.samples {
             let command = self.command_at(t);
-            record_pipeline_row(&chain, &layout, &ship, t, command, &mut data);
+            let joints = chain.joint_forces();
+            record_pipeline_row(&chain, &layout, &ship, &joints, t, command, &mut data);
             if let Some((_, heading)) = anchor_at(t) {
-                record_hose_row(&chain, &layout, heading, &mut data);
+                record_hose_row(&chain, &layout, &joints, heading, &mut data);
             }
             for i in 0..chain.len() {
                 shape.extend_from_slice(chain.top_point(i).as_slice());
@@ -662,8 +663,14 @@ pub const PIPELINE_COLUMNS: [&str; 14] = [
 /// Columns a pipeline scenario with the hose adds.
 pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"];
 
-fn record_hose_row(chain: &crate::pipe::Chain, layout: &crate::pipe::PipelineLayout, heading_rad: f64, data: &mut Vec<f64>) {
-    let on_anchor = chain.joint_forces().bottom_on_anchor_n;
+fn record_hose_row(
+    chain: &crate::pipe::Chain,
+    layout: &crate::pipe::PipelineLayout,
+    joints: &crate::pipe::JointForces,
+    heading_rad: f64,
+    data: &mut Vec<f64>,
+) {
+    let on_anchor = joints.bottom_on_anchor_n;
     let (c, s) = (heading_rad.cos(), heading_rad.sin());
     data.extend_from_slice(&[
         chain.connector_force_n(layout.buffer_index).norm(),
@@ -677,6 +684,7 @@ fn record_pipeline_row(
     chain: &crate::pipe::Chain,
     layout: &crate::pipe::PipelineLayout,
     ship: &crate::ship::Ship,
+    joints: &crate::pipe::JointForces,
     t: f64,
     command: [f64; 4],
     data: &mut Vec<f64>,
@@ -702,7 +710,7 @@ fn record_pipeline_row(
         buffer.z,
         tilt(chord),
         max_tilt,
-        chain.joint_forces().top_on_ship_n.norm(),
+        joints.top_on_ship_n.norm(),
     ];
     data.extend_from_slice(&row);
 }
