@@ -62,7 +62,6 @@ impl Batch {
 mod tests {
     use super::*;
     use crate::ocean::CurrentProfile;
-    use nalgebra::Vector3;
 
     fn systems(count: usize) -> Vec<CoupledSystem> {
         (0..count)
@@ -70,7 +69,7 @@ mod tests {
                 let mut config = crate::test_support::paper_config();
                 // Each system its own sediment, so the batch really holds different trajectories.
                 config.sediment.phi_deg = 4.0 + 0.4 * k as f64;
-                CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], Vector3::new(-4.5, 0.0, 2.1), CurrentProfile::still()).unwrap()
+                CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still()).unwrap()
             })
             .collect()
     }

@@ -23,6 +23,69 @@ pub struct SystemConfig {
     pub buffer: BufferConfig,
     pub ship: ShipConfig,
     pub pipe_contact: PipeContactConfig,
+    pub coupling: CouplingConfig,
+    pub controller: ControllerConfig,
+    pub limits: LimitsConfig,
+}
+
+/// Where the hose's lower end joins the miner (MODEL.md §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingConfig {
+    /// The attachment point in the miner's body frame from its mass centre (x forward, y left, z up), m.
+    pub attachment_body_m: [f64; 3],
+}
+
+/// Gains of the baseline controller: the miner follows the path on its track speeds, the ship keeps the
+/// buffer trailing the miner at a set horizontal distance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Mean track speed on straights, m/s.
+    pub cruise_speed_m_s: f64,
+    /// Mean track speed on arcs and within `turn_preview_m` before one, m/s.
+    pub turn_speed_m_s: f64,
+    pub turn_preview_m: f64,
+    /// Heading correction towards the path: atan(gain x cross-track error), capped, per metre.
+    pub cross_track_gain_per_m: f64,
+    pub max_intercept_angle_deg: f64,
+    /// The miner aims at the path's heading this far ahead of its projection, m.
+    pub heading_lead_m: f64,
+    /// Heading error within which the tracks run equal, degrees.
+    pub heading_deadband_deg: f64,
+    /// Outer minus inner track speed while turning, m/s.
+    pub turn_track_difference_m_s: f64,
+    /// The mean track speed ramps up from rest over this time, s.
+    pub start_ramp_s: f64,
+    /// The path is done when the miner is within this arc length of its end, m ...
+    pub completion_tolerance_m: f64,
+    /// ... and within this distance of the path, m.
+    pub completion_cross_track_m: f64,
+    /// Horizontal distance the buffer trails the miner by, m.
+    pub buffer_trail_distance_m: f64,
+    /// Ship velocity asked per metre of buffer position error, 1/s.
+    pub ship_position_gain_per_s: f64,
+}
+
+/// Operating limits (the coupled-system issue): checked every pipeline step; breaking one ends a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsConfig {
+    pub lift_deflection_max_deg: f64,
+    /// Largest connector tension anywhere in the hose, N.
+    pub hose_tension_rating_n: f64,
+    /// The hose counts as fully stretched when its end-to-end distance reaches this fraction of its length.
+    pub hose_stretch_max_fraction: f64,
+    /// The miner is stuck when both tracks' slip stays above this while driving ...
+    pub stuck_slip: f64,
+    /// ... for this long, s.
+    pub stuck_time_s: f64,
+    /// Smallest height of the buffer's lower joint above the seafloor, m.
+    pub buffer_clearance_min_m: f64,
+    /// A run stops here whatever happens, s of simulated time.
+    pub time_cap_s: f64,
+    /// The miner has left the path beyond this cross-track distance, m.
+    pub cross_track_max_m: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -386,6 +449,36 @@ impl SystemConfig {
         c.non_negative("pipe_contact.stiffness_n_m2", pc.stiffness_n_m2);
         c.non_negative("pipe_contact.friction_coefficient", pc.friction_coefficient);
         c.positive("pipe_contact.friction_speed_scale_m_s", pc.friction_speed_scale_m_s);
+
+        for (i, v) in self.coupling.attachment_body_m.iter().enumerate() {
+            let half = [m.length_m, m.width_m, m.height_m][i];
+            if !(v.is_finite() && v.abs() <= half) {
+                c.fail(&format!("coupling.attachment_body_m[{i}]"), v, format!("must be a finite coordinate within ±{half} m of the mass centre (the miner's {})", ["length", "width", "height"][i]));
+            }
+        }
+        let k = &self.controller;
+        c.within("controller.cruise_speed_m_s", k.cruise_speed_m_s, 0.0, false, m.drive.max_speed_m_s, true);
+        c.within("controller.turn_speed_m_s", k.turn_speed_m_s, 0.0, false, m.drive.max_speed_m_s, true);
+        c.non_negative("controller.turn_preview_m", k.turn_preview_m);
+        c.non_negative("controller.cross_track_gain_per_m", k.cross_track_gain_per_m);
+        c.within("controller.max_intercept_angle_deg", k.max_intercept_angle_deg, 0.0, true, 90.0, false);
+        c.non_negative("controller.heading_lead_m", k.heading_lead_m);
+        c.within("controller.heading_deadband_deg", k.heading_deadband_deg, 0.0, true, 90.0, false);
+        c.within("controller.turn_track_difference_m_s", k.turn_track_difference_m_s, 0.0, false, 2.0 * m.drive.max_speed_m_s, true);
+        c.non_negative("controller.start_ramp_s", k.start_ramp_s);
+        c.positive("controller.completion_tolerance_m", k.completion_tolerance_m);
+        c.positive("controller.completion_cross_track_m", k.completion_cross_track_m);
+        c.non_negative("controller.buffer_trail_distance_m", k.buffer_trail_distance_m);
+        c.non_negative("controller.ship_position_gain_per_s", k.ship_position_gain_per_s);
+        let l = &self.limits;
+        c.within("limits.lift_deflection_max_deg", l.lift_deflection_max_deg, 0.0, false, 90.0, false);
+        c.positive("limits.hose_tension_rating_n", l.hose_tension_rating_n);
+        c.within("limits.hose_stretch_max_fraction", l.hose_stretch_max_fraction, 0.0, false, 1.0, true);
+        c.within("limits.stuck_slip", l.stuck_slip, 0.0, false, 1.0, true);
+        c.positive("limits.stuck_time_s", l.stuck_time_s);
+        c.non_negative("limits.buffer_clearance_min_m", l.buffer_clearance_min_m);
+        c.positive("limits.time_cap_s", l.time_cap_s);
+        c.positive("limits.cross_track_max_m", l.cross_track_max_m);
         c.problems
     }
 

@@ -1,6 +1,5 @@
 //! The coupled mining system (MODEL.md §4): ship, lift pipe, buffer and hose, with the hose's lower end
-//! attached to the miner. A first building block of the coupled-system issue: the coupling itself, not
-//! yet the paths, controller, limits or batching.
+//! attached to the miner at `coupling.attachment_body_m`.
 //!
 //! Each pipeline step (`solver.pipe_dt_s`) first moves the miner through miner steps (`solver.dt_s`)
 //! under the hose's force from the step's start, then moves the ship and the pipeline with the hose's end
@@ -12,7 +11,7 @@ use nalgebra::Vector3;
 
 use crate::config::SystemConfig;
 use crate::error::Result;
-use crate::miner::{Miner, PointLoad};
+use crate::miner::{Miner, PointLoad, StepTally};
 use crate::ocean::CurrentProfile;
 use crate::pipe::{static_pipeline, Chain, Integrator, PipelineLayout};
 use crate::ship::Ship;
@@ -27,6 +26,8 @@ pub struct CoupledSystem {
     /// Where the hose attaches, in the miner's body frame, m.
     pub attachment_body_m: Vector3<f64>,
     pub time_s: f64,
+    /// The hose's force on the miner at the current state, world frame, N.
+    hose_force_n: Vector3<f64>,
     miner_substeps: usize,
     pipe_dt_s: f64,
     integrator: Integrator,
@@ -35,14 +36,8 @@ pub struct CoupledSystem {
 impl CoupledSystem {
     /// The miner at rest at (x, y) heading `yaw_rad`, the ship at (ship_x, ship_y), the pipeline in its
     /// static shape with the hose's end at the miner's attachment point.
-    pub fn new(
-        config: &SystemConfig,
-        miner_xy_m: [f64; 2],
-        yaw_rad: f64,
-        ship_xy_m: [f64; 2],
-        attachment_body_m: Vector3<f64>,
-        current: CurrentProfile,
-    ) -> Result<Self> {
+    pub fn new(config: &SystemConfig, miner_xy_m: [f64; 2], yaw_rad: f64, ship_xy_m: [f64; 2], current: CurrentProfile) -> Result<Self> {
+        let attachment_body_m = Vector3::from(config.coupling.attachment_body_m);
         let floor = Seafloor::flat_at_depth(config.water.depth_m);
         let mut miner = Miner::new(config);
         miner.current_m_s = current.at(floor.height_m);
@@ -61,11 +56,12 @@ impl CoupledSystem {
             floor,
             attachment_body_m,
             time_s: 0.0,
+            hose_force_n: Vector3::zeros(),
             miner_substeps,
             pipe_dt_s,
             integrator: Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s },
         };
-        system.apply_hose_force();
+        system.refresh_hose_force();
         Ok(system)
     }
 
@@ -79,7 +75,7 @@ impl CoupledSystem {
 
     /// The force the hose exerts on the miner, world frame, N.
     pub fn hose_force_world_n(&self) -> Vector3<f64> {
-        self.chain.joint_forces().bottom_on_anchor_n
+        self.hose_force_n
     }
 
     /// The same in the miner's body frame (longitudinal +forward, lateral +left, vertical +up).
@@ -87,16 +83,24 @@ impl CoupledSystem {
         self.miner.state.orientation.inverse() * self.hose_force_world_n()
     }
 
-    fn apply_hose_force(&mut self) {
-        self.miner.external = Some(PointLoad { force_world_n: self.hose_force_world_n(), point_body_m: self.attachment_body_m });
+    /// Evaluates the hose's force at the current state and applies it to the miner.
+    fn refresh_hose_force(&mut self) {
+        self.hose_force_n = self.chain.joint_forces().bottom_on_anchor_n;
+        self.miner.external = Some(PointLoad { force_world_n: self.hose_force_n, point_body_m: self.attachment_body_m });
     }
 
-    /// One pipeline step with the track commands (left, right) and the ship's velocity command.
-    pub fn step(&mut self, track_command_m_s: [f64; 2], ship_command_m_s: [f64; 2]) -> Result<()> {
-        self.apply_hose_force();
+    /// The pipeline step, s.
+    pub fn dt_s(&self) -> f64 {
+        self.pipe_dt_s
+    }
+
+    /// One pipeline step with the track commands (left, right) and the ship's velocity command; returns
+    /// what the miner's steps within it flagged.
+    pub fn step(&mut self, track_command_m_s: [f64; 2], ship_command_m_s: [f64; 2]) -> Result<StepTally> {
         let miner_dt = self.pipe_dt_s / self.miner_substeps as f64;
+        let mut tally = StepTally::default();
         for _ in 0..self.miner_substeps {
-            self.miner.step(&self.floor, track_command_m_s, miner_dt)?;
+            tally.add(&self.miner.step(&self.floor, track_command_m_s, miner_dt)?);
         }
         self.ship.advance(ship_command_m_s, self.pipe_dt_s);
         self.time_s += self.pipe_dt_s;
@@ -109,8 +113,8 @@ impl CoupledSystem {
             b.velocity_m_s = end_velocity;
         }
         self.chain.step(self.pipe_dt_s, self.integrator)?;
-        self.apply_hose_force();
-        Ok(())
+        self.refresh_hose_force();
+        Ok(tally)
     }
 }
 
@@ -120,9 +124,7 @@ mod tests {
 
     fn system() -> CoupledSystem {
         let config = crate::test_support::paper_config();
-        // Assumption of these tests: the rear top of the miner's body.
-        let attachment = Vector3::new(-4.5, 0.0, 2.1);
-        CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], attachment, CurrentProfile::still()).unwrap()
+        CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still()).unwrap()
     }
 
     #[test]

@@ -8,8 +8,11 @@
 pub mod batch;
 pub mod bench;
 pub mod config;
+pub mod controller;
 pub mod coupling;
+pub mod episode;
 pub mod error;
+pub mod limits;
 pub mod linalg;
 pub mod miner;
 pub mod ocean;

@@ -237,6 +237,24 @@ pub struct StepInfo {
     pub substeps: usize,
 }
 
+/// What a run of miner steps (between two output rows, or in one pipeline step) flagged.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct StepTally {
+    pub clipped: bool,
+    pub iterations_max: usize,
+    pub substeps_max: usize,
+    pub unconverged: usize,
+}
+
+impl StepTally {
+    pub fn add(&mut self, info: &StepInfo) {
+        self.clipped |= info.command_clipped;
+        self.iterations_max = self.iterations_max.max(info.newton_iterations);
+        self.substeps_max = self.substeps_max.max(info.substeps);
+        self.unconverged += usize::from(!info.converged);
+    }
+}
+
 /// Newton stops when the velocity correction is below this, m/s (or rad/s).
 const NEWTON_TOLERANCE_M_S: f64 = 1e-7;
 /// A step whose residual is above this after the last iteration is flagged as not converged.

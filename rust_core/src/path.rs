@@ -1,6 +1,6 @@
 //! Mining paths (MODEL.md §4): straight lanes joined by circular turns, from waypoints with a turn
-//! radius at each corner. A first building block of the coupled-system issue: geometry and projection
-//! (arc length reached, cross-track error, path heading), for the controller and the reward to come.
+//! radius at each corner; projection (arc length reached, cross-track error, path heading, curvature)
+//! for the controller and the reward; and a seeded generator of random lane patterns for training.
 
 use std::path::Path as FsPath;
 
@@ -23,6 +23,20 @@ pub struct Waypoint {
     /// Radius of the turn that rounds this corner (ignored at the first and last waypoint), m.
     #[serde(default)]
     pub turn_radius_m: f64,
+}
+
+/// Reads a TOML file into `T`, unknown keys refused; errors name the file and the key path.
+fn read_toml<T: serde::de::DeserializeOwned>(path: &FsPath, what: &str) -> Result<T, ConfigError> {
+    let source = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::single(source.clone(), "(file)", "", format!("cannot read the {what} file: {e}")))?;
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ConfigError::single(source.clone(), "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
+    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let message = e.inner().to_string();
+        ConfigError::single(source.clone(), e.path().to_string(), "", message.lines().next().unwrap_or("").to_string())
+    })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,17 +109,8 @@ pub struct MiningPath {
 
 impl MiningPath {
     pub fn from_file(path: &FsPath) -> Result<Self, ConfigError> {
-        let source = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::single(source.clone(), "(file)", "", format!("cannot read the path file: {e}")))?;
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| ConfigError::single(source.clone(), "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
-        let spec: PathSpec = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let message = e.inner().to_string();
-            ConfigError::single(source.clone(), e.path().to_string(), "", message.lines().next().unwrap_or("").to_string())
-        })?;
-        Self::new(&spec, &source)
+        let spec: PathSpec = read_toml(path, "path")?;
+        Self::new(&spec, &path.display().to_string())
     }
 
     /// Straight legs between waypoints, each interior corner rounded by an arc of its turn radius.
@@ -206,19 +211,161 @@ impl MiningPath {
         }
     }
 
+    /// Signed curvature at arc length `s_m` (positive turning left), 1/m.
+    pub fn curvature_at(&self, s_m: f64) -> f64 {
+        let s_m = s_m.clamp(0.0, self.length_m);
+        let k = self.starts_m.partition_point(|start| *start <= s_m).saturating_sub(1);
+        match self.segments[k] {
+            Segment::Line { .. } => 0.0,
+            Segment::Arc { radius_m, sweep_rad, .. } => sweep_rad.signum() / radius_m,
+        }
+    }
+
+    /// The largest |curvature| on [from_m, to_m], 1/m.
+    pub fn max_abs_curvature_between(&self, from_m: f64, to_m: f64) -> f64 {
+        self.segments
+            .iter()
+            .zip(&self.starts_m)
+            .filter(|(seg, start)| **start <= to_m && **start + seg.length() >= from_m)
+            .map(|(seg, _)| match *seg {
+                Segment::Line { .. } => 0.0,
+                Segment::Arc { radius_m, .. } => 1.0 / radius_m,
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// The closest path point to `p` (x, y), the earliest one on ties.
     pub fn project(&self, p: [f64; 2]) -> Projection {
+        self.project_within(p, f64::NEG_INFINITY, f64::INFINITY)
+    }
+
+    /// The closest point among the segments that overlap [from_m, to_m] of arc length: a follower that
+    /// remembers where it was does not jump to a neighbouring lane or a crossing.
+    pub fn project_within(&self, p: [f64; 2], from_m: f64, to_m: f64) -> Projection {
         let mut best: Option<(f64, f64, [f64; 2], f64)> = None;
         for (seg, start) in self.segments.iter().zip(&self.starts_m) {
+            if *start > to_m || start + seg.length() < from_m {
+                continue;
+            }
             let (s, d2, q, h) = seg.closest(p);
             if best.is_none_or(|b| d2 < b.1 - 1e-12) {
                 best = Some((start + s, d2, q, h));
             }
         }
-        let (s, _, q, heading) = best.expect("a path has segments");
+        let (s, _, q, heading) = match best {
+            Some(b) => b,
+            None => return self.project(p),
+        };
         let left = [-heading.sin(), heading.cos()];
         let cross = (p[0] - q[0]) * left[0] + (p[1] - q[1]) * left[1];
         Projection { s_m: s, cross_track_m: cross, heading_rad: heading }
+    }
+}
+
+/// Ranges of the random lane generator (`configs/paths/random.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaneGeneratorSpec {
+    /// Number of lanes, inclusive range; one lane ends in a single 90° turn onto a cross lane (mode I's
+    /// pattern), more are joined by U-turns (mode II's).
+    pub lanes: [u32; 2],
+    pub lane_length_m: [f64; 2],
+    pub lane_spacing_m: [f64; 2],
+    /// Drawn up to half the lane spacing, which a U-turn of two corners needs.
+    pub turn_radius_m: [f64; 2],
+    /// Heading of the first lane, degrees from world +x.
+    pub heading_deg: [f64; 2],
+    /// Length of the cross lane after a one-lane pattern's turn, m.
+    pub cross_lane_length_m: [f64; 2],
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LaneGeneratorFile {
+    name: String,
+    random: LaneGeneratorSpec,
+}
+
+impl LaneGeneratorSpec {
+    pub fn from_file(path: &FsPath) -> Result<Self, ConfigError> {
+        let source = path.display().to_string();
+        let file: LaneGeneratorFile = read_toml(path, "generator")?;
+        let spec = file.random;
+        let mut problems = Vec::new();
+        let mut range = |key: &str, r: [f64; 2], lo: f64| {
+            if !(r[0] >= lo && r[1] >= r[0] && r[1].is_finite()) {
+                problems.push(Problem { key: format!("random.{key}"), value: format!("{r:?}"), allowed: format!("must be [min, max] with {lo} <= min <= max, finite") });
+            }
+        };
+        range("lane_length_m", spec.lane_length_m, 1.0);
+        range("lane_spacing_m", spec.lane_spacing_m, 1.0);
+        range("turn_radius_m", spec.turn_radius_m, 0.5);
+        range("heading_deg", spec.heading_deg, -360.0);
+        range("cross_lane_length_m", spec.cross_lane_length_m, 1.0);
+        if !(spec.lanes[0] >= 1 && spec.lanes[1] >= spec.lanes[0] && spec.lanes[1] <= 50) {
+            problems.push(Problem { key: "random.lanes".into(), value: format!("{:?}", spec.lanes), allowed: "must be [min, max] with 1 <= min <= max <= 50".into() });
+        }
+        if problems.is_empty() && spec.turn_radius_m[0] > spec.lane_spacing_m[0] / 2.0 {
+            problems.push(Problem {
+                key: "random.turn_radius_m".into(),
+                value: format!("{:?}", spec.turn_radius_m),
+                allowed: format!("the smallest radius must be at most half the smallest lane spacing ({})", spec.lane_spacing_m[0] / 2.0),
+            });
+        }
+        if problems.is_empty() && spec.turn_radius_m[1] * 2.0 > spec.lane_length_m[0].min(spec.cross_lane_length_m[0]) {
+            problems.push(Problem {
+                key: "random.turn_radius_m".into(),
+                value: format!("{:?}", spec.turn_radius_m),
+                allowed: "the largest radius must leave the shortest lane at least two radii long".into(),
+            });
+        }
+        if !problems.is_empty() {
+            return Err(ConfigError { source_name: source, problems });
+        }
+        Ok(spec)
+    }
+
+    /// The pattern for `seed`, starting at `start_xy_m`: the same seed gives the same path on every machine
+    /// (ChaCha8 is specified bit for bit).
+    pub fn generate(&self, seed: u64, start_xy_m: [f64; 2]) -> MiningPath {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut draw = |r: [f64; 2]| if r[1] > r[0] { rng.random_range(r[0]..r[1]) } else { r[0] };
+        let heading = draw(self.heading_deg).to_radians();
+        let lane = draw(self.lane_length_m);
+        let spacing = draw(self.lane_spacing_m);
+        let radius = draw([self.turn_radius_m[0], self.turn_radius_m[1].min(spacing / 2.0)]);
+        let cross = draw(self.cross_lane_length_m);
+        let lanes = rng.random_range(self.lanes[0]..=self.lanes[1]);
+        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        // In the pattern's own frame: lanes along +x, stepping sideways to `side` (+y is left).
+        let mut local = vec![[0.0, 0.0]];
+        if lanes == 1 {
+            local.push([lane, 0.0]);
+            local.push([lane, side * cross]);
+        } else {
+            for k in 0..lanes {
+                let y = side * spacing * k as f64;
+                let (from, to) = if k % 2 == 0 { (0.0, lane) } else { (lane, 0.0) };
+                if k > 0 {
+                    local.push([from, y]);
+                }
+                local.push([to, y]);
+            }
+        }
+        let (c, s) = (heading.cos(), heading.sin());
+        let last = local.len() - 1;
+        let waypoints = local
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Waypoint {
+                x_m: start_xy_m[0] + c * p[0] - s * p[1],
+                y_m: start_xy_m[1] + s * p[0] + c * p[1],
+                turn_radius_m: if i == 0 || i == last { 0.0 } else { radius },
+            })
+            .collect();
+        let spec = PathSpec { name: format!("random-{seed}"), waypoints };
+        MiningPath::new(&spec, &spec.name).expect("the generator's ranges were checked to give valid paths")
     }
 }
 
@@ -275,6 +422,42 @@ mod tests {
             let dh = (back.heading_rad - h + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             assert!(dh.abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn random_patterns_are_seeded_and_follow_their_ranges() {
+        let file = crate::test_support::configs_dir().join("paths").join("random.toml");
+        let g = LaneGeneratorSpec::from_file(&file).unwrap();
+        let mut lanes_seen = std::collections::BTreeSet::new();
+        for seed in 0..40 {
+            let a = g.generate(seed, [0.0, 0.0]);
+            assert_eq!(a, g.generate(seed, [0.0, 0.0]), "seed {seed} repeats");
+            let arcs = a.segments.iter().filter(|s| matches!(s, Segment::Arc { .. })).count();
+            lanes_seen.insert(arcs);
+            for seg in &a.segments {
+                if let Segment::Arc { radius_m, sweep_rad, .. } = *seg {
+                    assert!(radius_m >= g.turn_radius_m[0] && radius_m <= g.turn_radius_m[1], "{radius_m}");
+                    assert!((sweep_rad.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+                }
+            }
+            let (start, _) = a.point_at(0.0);
+            assert!(start[0].hypot(start[1]) < 1e-9);
+        }
+        assert_ne!(g.generate(1, [0.0, 0.0]), g.generate(2, [0.0, 0.0]));
+        assert!(lanes_seen.len() >= 2, "both patterns appear: {lanes_seen:?}");
+    }
+
+    #[test]
+    fn projection_within_a_window_stays_on_its_lane() {
+        let p = mode("mode_II");
+        // Midway between the first and second lanes, on the first lane's side of the window.
+        let near_start = p.project_within([150.0, 14.0], 0.0, 200.0);
+        assert!((near_start.s_m - 150.0).abs() < 1e-9 && (near_start.cross_track_m - 14.0).abs() < 1e-9);
+        let global = p.project([150.0, 16.0]);
+        assert!((global.heading_rad.abs() - std::f64::consts::PI).abs() < 1e-9, "globally the second lane is nearer");
+        assert!((p.curvature_at(300.0) - 1.0 / 15.0).abs() < 1e-12 && p.curvature_at(100.0) == 0.0);
+        assert!((p.max_abs_curvature_between(250.0, 290.0) - 1.0 / 15.0).abs() < 1e-12);
+        assert_eq!(p.max_abs_curvature_between(10.0, 200.0), 0.0);
     }
 
     #[test]

@@ -614,7 +614,7 @@ impl PreparedScenario {
             ..Default::default()
         });
         let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
-        let mut since_last_row = StepTally::default();
+        let mut since_last_row = crate::miner::StepTally::default();
         let mut t = 0.0;
         for sample in 0..self.samples {
             let c = self.command_at(t);
@@ -622,7 +622,7 @@ impl PreparedScenario {
             let (_, _, yaw) = miner.state.orientation.euler_angles();
             yaw_unwrapped += wrap_angle(yaw - yaw_unwrapped);
             record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
-            since_last_row = StepTally::default();
+            since_last_row = crate::miner::StepTally::default();
             if let Some(rec) = elements.as_mut() {
                 record_elements_row(&miner, rec);
             }
@@ -720,25 +720,7 @@ fn wrap_angle(a: f64) -> f64 {
     a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor()
 }
 
-/// What the steps between two output rows flagged.
-#[derive(Debug, Default)]
-struct StepTally {
-    clipped: bool,
-    iterations_max: usize,
-    substeps_max: usize,
-    unconverged: usize,
-}
-
-impl StepTally {
-    fn add(&mut self, info: &crate::miner::StepInfo) {
-        self.clipped |= info.command_clipped;
-        self.iterations_max = self.iterations_max.max(info.newton_iterations);
-        self.substeps_max = self.substeps_max.max(info.substeps);
-        self.unconverged += usize::from(!info.converged);
-    }
-}
-
-fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &StepTally, data: &mut Vec<f64>) {
+pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::miner::StepTally, data: &mut Vec<f64>) {
     let s = &miner.state;
     let loads = miner.loads();
     let rotation = s.orientation.to_rotation_matrix();

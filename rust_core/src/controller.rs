@@ -1,0 +1,119 @@
+//! The baseline controller: the miner follows the path on its two track speeds, the ship keeps the buffer
+//! trailing the miner. Pure Rust, so a batch runs it inside each system's task. Gains in `[controller]`.
+//!
+//! Miner: a heading relay. The wanted heading is the path's plus an intercept angle −atan(k_e·e) that
+//! steers back onto the path. Outside a dead band of heading error the tracks switch to a turning pair
+//! (mean speed ± half of `turn_track_difference_m_s`); inside it they run equal. A proportional law on the
+//! track difference does not work here: in this cohesive sediment a slow inner track anchors the miner
+//! sideways (its shear displacement j = slip velocity × contact time grows with 1/speed), so gentle
+//! differences give no turn at all and a difference raised gradually stalls the miner. A clear switch
+//! to a firm difference breaks the miner into a tight turn (about 3 m radius); the relay's duty cycle
+//! then follows wider arcs.
+//!
+//! Ship: the buffer should trail the miner at a set distance along the line between them, the way a
+//! trailer follows a tractor, so in a turn the buffer cuts inside it instead of swinging round it. The
+//! ship's velocity is the miner's plus a proportional pull of the buffer towards that point, capped at the
+//! ship's speed.
+
+use crate::config::{ControllerConfig, SystemConfig};
+use crate::coupling::CoupledSystem;
+use crate::path::{MiningPath, Projection};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaselineController {
+    pub gains: ControllerConfig,
+    max_track_m_s: f64,
+    max_ship_m_s: f64,
+}
+
+/// What the miner's heading law sees, for tests and logs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinerGuidance {
+    /// Miner heading minus the wanted heading, rad.
+    pub heading_error_rad: f64,
+    pub mean_speed_m_s: f64,
+}
+
+pub fn wrap_angle_rad(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+impl BaselineController {
+    pub fn new(config: &SystemConfig) -> Self {
+        BaselineController {
+            gains: config.controller.clone(),
+            max_track_m_s: config.miner.drive.max_speed_m_s,
+            max_ship_m_s: config.ship.max_speed_m_s,
+        }
+    }
+
+    /// Commands (left track, right track, ship vx, ship vy) for the system at `at` on `path`; a finished
+    /// path stops the miner and holds the ship over the buffer's trailing point.
+    pub fn command(&self, system: &CoupledSystem, path: &MiningPath, at: &Projection, finished: bool) -> [f64; 4] {
+        let (left, right) = if finished {
+            (0.0, 0.0)
+        } else {
+            self.tracks(self.guidance(system, path, at))
+        };
+        let ship = self.ship(system);
+        [left, right, ship[0], ship[1]]
+    }
+
+    pub fn guidance(&self, system: &CoupledSystem, path: &MiningPath, at: &Projection) -> MinerGuidance {
+        let g = &self.gains;
+        let (_, _, yaw) = system.miner.state.orientation.euler_angles();
+        let cap = g.max_intercept_angle_deg.to_radians();
+        let intercept = -(g.cross_track_gain_per_m * at.cross_track_m).atan().clamp(-cap, cap);
+        // Aim at the path heading a little ahead, so a turn starts before the arc does.
+        let (_, heading_ahead) = path.point_at(at.s_m + g.heading_lead_m);
+        let heading_error = wrap_angle_rad(yaw - heading_ahead - intercept);
+        let turning_soon = path.max_abs_curvature_between(at.s_m, at.s_m + g.turn_preview_m) > 0.0;
+        let mut speed = if turning_soon { g.turn_speed_m_s } else { g.cruise_speed_m_s };
+        // Slow down over the last metres so the miner stops at the end instead of overrunning it.
+        let remaining = path.length_m - at.s_m;
+        speed = speed.min(0.05 + 0.2 * remaining.max(0.0));
+        if g.start_ramp_s > 0.0 {
+            speed *= (system.time_s / g.start_ramp_s).clamp(0.05, 1.0);
+        }
+        MinerGuidance { heading_error_rad: heading_error, mean_speed_m_s: speed }
+    }
+
+    fn tracks(&self, g: MinerGuidance) -> (f64, f64) {
+        let k = &self.gains;
+        let band = k.heading_deadband_deg.to_radians();
+        let half = 0.5 * k.turn_track_difference_m_s;
+        // Heading error > 0: the miner points left of where it should, so turn right (left track faster).
+        let turn = if g.heading_error_rad > band {
+            -half
+        } else if g.heading_error_rad < -band {
+            half
+        } else {
+            0.0
+        };
+        let clip = |v: f64| v.clamp(-self.max_track_m_s, self.max_track_m_s);
+        (clip(g.mean_speed_m_s - turn), clip(g.mean_speed_m_s + turn))
+    }
+
+    fn ship(&self, system: &CoupledSystem) -> [f64; 2] {
+        let miner = system.miner.state.position_m;
+        let miner_velocity = system.miner.state.velocity_m_s;
+        let buffer = system.chain.state.position_m[system.layout.buffer_index];
+        let (dx, dy) = (miner.x - buffer.x, miner.y - buffer.y);
+        let distance = dx.hypot(dy);
+        let (ux, uy) = if distance > 1e-6 {
+            (dx / distance, dy / distance)
+        } else {
+            let (_, _, yaw) = system.miner.state.orientation.euler_angles();
+            (yaw.cos(), yaw.sin())
+        };
+        let trail = self.gains.buffer_trail_distance_m;
+        let target = [miner.x - trail * ux, miner.y - trail * uy];
+        let k = self.gains.ship_position_gain_per_s;
+        let mut v = [miner_velocity.x + k * (target[0] - buffer.x), miner_velocity.y + k * (target[1] - buffer.y)];
+        let speed = v[0].hypot(v[1]);
+        if speed > self.max_ship_m_s {
+            v = [v[0] * self.max_ship_m_s / speed, v[1] * self.max_ship_m_s / speed];
+        }
+        v
+    }
+}
