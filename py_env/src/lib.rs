@@ -107,6 +107,45 @@ fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {
         .map_err(|allowed| deepsea_core::ConfigError::single("<arguments>", "system", format!("\"{system}\""), allowed).into())
 }
 
+/// Runs the coupled system along a path with the baseline controller; returns the columns, the pipe's
+/// shape and the summary (JSON text).
+#[pyfunction]
+#[pyo3(signature = (path, *, seed = 0, system = "paper".to_string(), overrides_json = None, config_dir = None, sample_interval_s = 1.0))]
+fn evaluate<'py>(
+    py: Python<'py>,
+    path: String,
+    seed: u64,
+    system: String,
+    overrides_json: Option<String>,
+    config_dir: Option<PathBuf>,
+    sample_interval_s: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let evaluation = detached(py, move || {
+        let request = deepsea_core::evaluate::EvaluateRequest {
+            path,
+            seed,
+            system,
+            overrides: parse_overrides(overrides_json.as_deref())?,
+            config_dir,
+            sample_interval_s,
+        };
+        deepsea_core::evaluate::evaluate(&request)
+    })?;
+    let output = evaluation.output;
+    let dict = PyDict::new(py);
+    let ncol = output.columns.len();
+    dict.set_item("columns", output.columns.clone())?;
+    dict.set_item("data", column_array(py, output.data, &[output.rows, ncol])?)?;
+    dict.set_item("resolved", output.resolved_json)?;
+    let elements = PyDict::new(py);
+    if let Some((points, values)) = output.pipe_shape_m {
+        elements.set_item("pipe_shape_m", column_array(py, values, &[output.rows, points, 3])?)?;
+    }
+    dict.set_item("elements", elements)?;
+    dict.set_item("summary", evaluation.summary.to_string())?;
+    Ok(dict)
+}
+
 /// The resolved, validated system configuration as JSON text.
 #[pyfunction]
 #[pyo3(signature = (system, *, overrides_json = None, config_dir = None))]
@@ -169,6 +208,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
     m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -12,6 +12,7 @@ pub mod controller;
 pub mod coupling;
 pub mod episode;
 pub mod error;
+pub mod evaluate;
 pub mod limits;
 pub mod linalg;
 pub mod miner;

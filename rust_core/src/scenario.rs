@@ -680,7 +680,7 @@ fn record_hose_row(
     ]);
 }
 
-fn record_pipeline_row(
+pub(crate) fn record_pipeline_row(
     chain: &crate::pipe::Chain,
     layout: &crate::pipe::PipelineLayout,
     ship: &crate::ship::Ship,

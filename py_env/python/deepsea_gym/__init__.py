@@ -1,6 +1,7 @@
 """deepsea-gym: a simulator of a seafloor tracked miner (Python front of the Rust core ``deepsea_core``).
 
 ``simulate`` runs a scenario (a TOML file or a dict of the same table) and returns its sampled time series;
+``evaluate`` drives the coupled system along a mining path and returns its summary (and time series);
 ``load_system`` returns a resolved, validated system configuration. Bad input raises ``ConfigError`` (a
 ``ValueError``); a run that blows up raises ``SimulationError`` (a ``RuntimeError``).
 """
@@ -24,6 +25,7 @@ __all__ = [
     "SimulationError",
     "SimulationResult",
     "default_config_dir",
+    "evaluate",
     "load_system",
     "simulate",
 ]
@@ -154,3 +156,37 @@ def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = 
     text = _core.load_system(system, overrides_json=overrides_json,
                              config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()))
     return json.loads(text)
+
+
+def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, system: str = "paper",
+             overrides: Mapping[str, Any] | None = None, config_dir: PathLike | None = None,
+             sample_interval_s: float = 1.0, out: PathLike | None = None, plot: bool = True) -> dict[str, Any]:
+    """Drive the coupled system along a path until it is done, a limit is broken or the time cap passes.
+
+    ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file.
+    Returns the summary dict (``path_completed``, ``cross_track_rms_m``, ``lift_deflection_max_deg``,
+    hose-force extremes, ``limit_violations``, ``paper_comparison``, ...) with the time series under
+    ``"result"`` (a :class:`SimulationResult`). With ``out``, writes ``timeseries.csv``, ``summary.json``
+    and (``plot``) the figures there.
+    """
+    if controller != "baseline":
+        raise ConfigError(f"controller = {controller!r}: only 'baseline' is available in this version")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed = {seed!r}: must be an integer >= 0")
+    overrides_json = None if overrides is None else _to_json(overrides, "overrides")
+    raw = _core.evaluate(os.fspath(mode), seed=int(seed), system=system, overrides_json=overrides_json,
+                         config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
+                         sample_interval_s=float(sample_interval_s))
+    result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
+    summary = json.loads(raw["summary"])
+    if out is not None:
+        from .cli import write_outputs  # the CSV/JSON writers live with the CLI
+
+        out_dir = Path(os.fspath(out))
+        write_outputs(result, summary, out_dir)
+        if plot:
+            from .plots import evaluation_figures
+
+            summary["figures"] = [str(p) for p in evaluation_figures(result, summary, out_dir)]
+    summary["result"] = result
+    return summary

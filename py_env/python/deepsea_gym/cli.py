@@ -1,4 +1,4 @@
-"""The ``deepsea`` command: run scenarios to CSV/JSON/PNG, benchmark the miner, run the demo set."""
+"""The ``deepsea`` command: run scenarios and coupled evaluations to CSV/JSON/PNG, benchmark, run the demo."""
 
 from __future__ import annotations
 
@@ -88,6 +88,51 @@ def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | Non
     return summary_line(scenario.stem, res, out_dir)
 
 
+def write_outputs(res: SimulationResult, summary: dict, out_dir: Path) -> None:
+    """An evaluation's ``timeseries.csv`` and ``summary.json`` (the summary without its time series)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_timeseries_csv(res, out_dir / "timeseries.csv")
+    plain = {k: v for k, v in summary.items() if k != "result"}
+    with open(out_dir / "summary.json", "w", encoding="utf-8") as f:
+        json.dump(plain, f, indent=2, allow_nan=False)
+        f.write("\n")
+
+
+def comparison_table(summary: dict) -> str:
+    """The paper's reported values beside this run's, one line each."""
+    lines = [f"{'quantity':<52} {'paper':>10} {'ours':>10} {'difference':>11}"]
+    for row in summary["paper_comparison"]:
+        scale, unit = (1e-3, "kN") if row["unit"] == "N" else (1.0, row["unit"])
+        lines.append(f"{row['quantity']:<52} {scale * row['paper']:>7.1f} {unit:<2} {scale * row['ours']:>7.2f} {unit:<2} "
+                     f"{scale * row['difference']:>+8.2f} {unit}")
+    return "\n".join(lines)
+
+
+def evaluation_line(summary: dict, out_dir: Path | None) -> str:
+    v = summary["limit_violations"]
+    broken = ", ".join(f"{x['limit']} at {x['time_s']:.0f} s" for x in v) or "none"
+    return (f"{summary['path']} ({summary['controller']}): {summary['status']} in {summary['time_s']:.0f} s, "
+            f"{summary['path_s_reached_m']:.0f} of {summary['path_length_m']:.0f} m; cross-track rms "
+            f"{summary['cross_track_rms_m']:.2f} m max {summary['cross_track_max_m']:.2f} m; deflection max "
+            f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_N']:.1f} to "
+            f"{1e-3 * summary['hose_force_long_max_N']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_N']:.1f} kN, "
+            f"vert mean {1e-3 * summary['hose_force_vert_mean_N']:.1f} kN; limits broken: {broken}"
+            + (f" -> {out_dir}" if out_dir is not None else ""))
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from . import evaluate
+
+    if args.seed < 0:
+        raise CliError(f"--seed {args.seed}: must be an integer >= 0", 2)
+    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    summary = evaluate(args.mode, controller=args.controller, seed=args.seed, system=args.system,
+                       config_dir=config_dir, out=args.out, plot=not args.no_plot)
+    print(evaluation_line(summary, args.out))
+    print(comparison_table(summary))
+    return 0
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     print(run_one(args.scenario, args.out, plot=args.plot, config_dir=args.config_dir))
     return 0
@@ -124,6 +169,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise CliError(f"no scenarios in {str(config_dir / 'scenarios')!r}", 2)
     for scenario in scenarios:
         print(run_one(scenario, args.out / scenario.stem, plot=True, config_dir=args.config_dir), flush=True)
+    from . import evaluate
+
+    for mode in ("I", "II"):
+        out_dir = args.out / f"mode_{mode}_baseline"
+        summary = evaluate(mode, config_dir=config_dir, out=out_dir)
+        print(evaluation_line(summary, out_dir), flush=True)
+        print(comparison_table(summary), flush=True)
     return 0
 
 
@@ -147,6 +199,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--system", default="paper", help="system config name (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("evaluate", help="drive the coupled system along a path; write timeseries.csv, summary.json, figures")
+    p.add_argument("--mode", required=True, metavar="I|II|random|PATH.toml",
+                   help="mode I, mode II, the random lane generator's path for --seed, or a path file")
+    p.add_argument("--controller", default="baseline", choices=["baseline"], help="who drives (default baseline)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random path (default 0)")
+    p.add_argument("--system", default="paper", help="system config name or file (default paper)")
+    p.add_argument("--no-plot", action="store_true", help="skip the PNG figures")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("demo", help="run every configs/scenarios/*.toml with plots into OUT/<name>/")
     p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default out)")

@@ -157,3 +157,68 @@ def write_all(res: Series, out_dir: Path, title: str) -> list[Path]:
     return [trajectory(res, out_dir / "trajectory.png", title),
             speeds_slip(res, out_dir / "speeds_slip.png", title),
             forces(res, out_dir / "forces.png", title)]
+
+
+def _paper_band(ax, lo: float, hi: float, label: str) -> None:
+    ax.axhspan(lo, hi, color="0.85", alpha=0.5, label=label)
+
+
+def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Path]:
+    """The paper's Figs. 13-15 for a coupled run: trajectories of ship, buffer and miner (top view) with
+    the pipe's side view; the hose's force on the miner in its body frame; the lift pipe's deflection."""
+    out_dir = Path(out_dir)
+    title = f"{summary.get('path', '')} ({summary.get('controller', '')}, {summary.get('status', '')})"
+    t = res["t"]
+    paths = []
+
+    fig = Figure(figsize=(11.0, 5.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    top, side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.2, 1.0]})
+    top.plot(res["ship_x"], res["ship_y"], label="ship", lw=1.2)
+    top.plot(res["buffer_x"], res["buffer_y"], label="buffer", lw=1.2)
+    top.plot(res["miner_x"], res["miner_y"], label="miner", lw=1.6)
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.grid(True, alpha=0.3)
+    _legend(top)
+    top.set_title("trajectories (top view)")
+    shape = res.get("pipe_shape_m")
+    if shape is not None and len(shape):
+        for k in np.linspace(0, len(shape) - 1, 4).astype(int):
+            p = shape[k]
+            horizontal = np.hypot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1])
+            side.plot(horizontal, p[:, 2], label=f"t = {t[k]:.0f} s")
+    side.set_xlabel("horizontal distance from the ship [m]")
+    side.set_ylabel("z [m]")
+    side.grid(True, alpha=0.3)
+    _legend(side)
+    side.set_title("pipe shape (side view)")
+    paths.append(_save(fig, out_dir / "trajectories.png", f"{title}: trajectories (paper Fig. 13)"))
+
+    fig, axes = _figure(3, 2.2)
+    for ax, key, label, band in (
+        (axes[0], "hose_force_long", "longitudinal [kN]", (-5.0, 10.0)),
+        (axes[1], "hose_force_lat", "lateral [kN]", (-5.0, 5.0)),
+        (axes[2], "hose_force_vert", "vertical [kN]", (17.0, 18.0)),
+    ):
+        _paper_band(ax, *band, "paper's reported range")
+        ax.plot(t, res[key] / 1e3, label="this run")
+        ax.set_ylabel(label)
+        _legend(ax)
+    _time_axes(axes, t)
+    paths.append(_save(fig, out_dir / "hose_force.png", f"{title}: hose force on the miner, body frame (paper Fig. 14)"))
+
+    fig, axes = _figure(2, 2.4)
+    axes[0].plot(t, res["lift_deflection_deg"], label="chord from vertical")
+    axes[0].axhline(8.0, color="r", ls="--", lw=1.0, label="design limit 8 deg")
+    axes[0].axhline(2.7, color="0.5", ls=":", lw=1.0, label="paper: 2.7 deg max on straights")
+    axes[0].axhline(1.3, color="0.5", ls="-.", lw=1.0, label="paper: 1.3 deg in and after turns")
+    axes[0].set_ylabel("lift-pipe deflection [deg]")
+    _legend(axes[0])
+    axes[1].plot(t, res["cross_track_m"], label="cross-track error")
+    axes[1].set_ylabel("cross-track [m]")
+    _legend(axes[1])
+    _time_axes(axes, t)
+    paths.append(_save(fig, out_dir / "deflection.png", f"{title}: lift-pipe deflection (paper Fig. 15)"))
+    return paths

@@ -1,0 +1,238 @@
+//! `deepsea evaluate`: the coupled system driven along a mining path by the baseline controller until the
+//! path is done, a limit is broken or the time cap passes; its time series, its summary and the paper's
+//! reported values beside ours (MODEL.md §4).
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{json, Value};
+
+use crate::config::{find_config_dir, load_system, resolve_system_path, Override};
+use crate::episode::{Episode, Status};
+use crate::error::{ConfigError, Error, Result};
+use crate::ocean::CurrentProfile;
+use crate::path::{LaneGeneratorSpec, MiningPath};
+use crate::scenario::{RunOutput, COLUMNS, HOSE_COLUMNS, PIPELINE_COLUMNS};
+
+/// Columns the coupled run adds after the miner's, the pipeline's and the hose's.
+pub const PATH_COLUMNS: [&str; 8] = [
+    "path_s",
+    "cross_track_m",
+    "heading_error_deg",
+    "hose_max_tension",
+    "hose_stretch_fraction",
+    "buffer_clearance_m",
+    "lift_deflection_limit_fraction",
+    "limits_broken",
+];
+
+/// Every column of a coupled run: the miner's, then the pipeline's (without its repeated `t`), the
+/// hose's (force on the miner in the miner's body frame), then the path's.
+pub fn coupled_columns() -> Vec<&'static str> {
+    COLUMNS.iter().chain(&PIPELINE_COLUMNS[1..]).chain(HOSE_COLUMNS.iter()).chain(PATH_COLUMNS.iter()).copied().collect()
+}
+
+/// A path by name: `I`/`mode_I`, `II`/`mode_II`, `random` (the generator's pattern for `seed`), or a
+/// path file.
+pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::result::Result<MiningPath, ConfigError> {
+    let named = match choice {
+        "I" | "mode_I" | "1" => Some("mode_I"),
+        "II" | "mode_II" | "2" => Some("mode_II"),
+        "random" => Some("random"),
+        _ => None,
+    };
+    let Some(name) = named else {
+        let p = Path::new(choice);
+        if !p.is_file() {
+            return Err(ConfigError::single(
+                "<evaluate>",
+                "path",
+                format!("\"{choice}\""),
+                "must be I, II, mode_I, mode_II, random, or a path file that exists",
+            ));
+        }
+        return MiningPath::from_file(p);
+    };
+    let dir = config_dir.ok_or_else(|| {
+        ConfigError::single("<evaluate>", "path", format!("\"{choice}\""), "cannot find a configs/ folder for the named paths; set DEEPSEA_CONFIG_DIR or give a path file")
+    })?;
+    let file = dir.join("paths").join(format!("{name}.toml"));
+    if name == "random" {
+        Ok(LaneGeneratorSpec::from_file(&file)?.generate(seed, [0.0, 0.0]))
+    } else {
+        MiningPath::from_file(&file)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct EvaluateRequest {
+    pub path: String,
+    pub seed: u64,
+    /// A system name in configs/system/ or a file.
+    pub system: String,
+    pub overrides: Vec<Override>,
+    pub config_dir: Option<PathBuf>,
+    pub sample_interval_s: f64,
+}
+
+impl Default for EvaluateRequest {
+    fn default() -> Self {
+        EvaluateRequest { path: "I".into(), seed: 0, system: "paper".into(), overrides: Vec::new(), config_dir: None, sample_interval_s: 1.0 }
+    }
+}
+
+pub struct Evaluation {
+    pub output: RunOutput,
+    pub summary: Value,
+}
+
+/// The paper's reported values (MODEL.md §4, the paper's Figs. 14 and 15) and our summary's key for each.
+const PAPER: [(&str, &str, f64, &str); 6] = [
+    ("hose force on the miner, longitudinal, min", "hose_force_long_min_N", -5000.0, "N"),
+    ("hose force on the miner, longitudinal, max", "hose_force_long_max_N", 10000.0, "N"),
+    ("hose force on the miner, lateral, |max|", "hose_force_lat_absmax_N", 5000.0, "N"),
+    ("hose force on the miner, vertical, mean", "hose_force_vert_mean_N", 17500.0, "N"),
+    ("lift-pipe deflection, max on the first straight", "lift_deflection_max_first_straight_deg", 2.7, "deg"),
+    ("lift-pipe deflection, max from the first turn on", "lift_deflection_max_from_first_turn_deg", 1.3, "deg"),
+];
+
+pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
+    if !(request.sample_interval_s > 0.0 && request.sample_interval_s.is_finite()) {
+        return Err(ConfigError::single("<evaluate>", "sample_interval_s", request.sample_interval_s.to_string(), "must be a finite number > 0").into());
+    }
+    let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+    let config_dir = find_config_dir(request.config_dir.as_deref(), &cwd);
+    let system_path = resolve_system_path(&request.system, &cwd, config_dir.as_deref())
+        .map_err(|allowed| ConfigError::single("<evaluate>", "system", format!("\"{}\"", request.system), allowed))?;
+    let config = load_system(&system_path, &request.overrides, "<evaluate overrides>")?;
+    let path = resolve_path(&request.path, request.seed, config_dir.as_deref())?;
+    let path_name = path.name.clone();
+    let path_length = path.length_m;
+    let mut episode = Episode::new(&config, path, CurrentProfile::still())
+        .map_err(|e| Error::Simulation(format!("evaluate {}: initial static shape: {e}", request.path)))?;
+    let dt = episode.system.dt_s();
+    let steps_per_sample = (request.sample_interval_s / dt - 1e-9).ceil().max(1.0) as usize;
+
+    let columns = coupled_columns();
+    let mut data = Vec::new();
+    let mut shape = Vec::new();
+    let points = episode.system.chain.len() + 1;
+    let mut rows = 0;
+    let mut step = 0usize;
+    loop {
+        if step % steps_per_sample == 0 || !episode.is_running() {
+            record_row(&episode, &mut data);
+            record_shape(&episode, &mut shape);
+            rows += 1;
+        }
+        if !episode.is_running() {
+            break;
+        }
+        let command = episode.baseline_command();
+        // A failed step is kept in the summary (status "failed"), not raised: the rows so far are the
+        // evidence of what went wrong.
+        if episode.step(command).is_err() {
+            record_row(&episode, &mut data);
+            record_shape(&episode, &mut shape);
+            rows += 1;
+            break;
+        }
+        step += 1;
+    }
+    debug_assert_eq!(data.len(), rows * columns.len());
+
+    let st = &episode.stats;
+    let mean = st.hose_force_mean_n();
+    let ours = |key: &str| -> f64 {
+        match key {
+            "hose_force_long_min_N" => st.hose_force_min_n[0],
+            "hose_force_long_max_N" => st.hose_force_max_n[0],
+            "hose_force_lat_absmax_N" => st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs()),
+            "hose_force_vert_mean_N" => mean[2],
+            "lift_deflection_max_first_straight_deg" => st.lift_deflection_max_first_straight_deg,
+            "lift_deflection_max_from_first_turn_deg" => st.lift_deflection_max_from_first_turn_deg,
+            _ => unreachable!("every PAPER key is listed"),
+        }
+    };
+    let comparison: Vec<Value> = PAPER
+        .iter()
+        .map(|(quantity, key, paper, unit)| {
+            let v = ours(key);
+            json!({"quantity": quantity, "key": key, "unit": unit, "paper": paper, "ours": v, "difference": v - paper})
+        })
+        .collect();
+    let violations: Vec<Value> =
+        episode.violations.iter().map(|v| json!({"limit": v.limit, "time_s": v.time_s, "value": v.value, "allowed": v.allowed})).collect();
+    let failure = match &episode.status {
+        Status::Failed(m) => Value::String(m.clone()),
+        _ => Value::Null,
+    };
+    let summary = json!({
+        "path": path_name,
+        "path_argument": request.path,
+        "seed": request.seed,
+        "controller": "baseline",
+        "status": episode.status.name(),
+        "failure": failure,
+        "path_completed": episode.status == Status::Completed,
+        "time_s": episode.time_s(),
+        "path_length_m": path_length,
+        "path_s_reached_m": episode.s_reached_m,
+        "cross_track_rms_m": st.cross_track_rms_m(),
+        "cross_track_max_m": st.cross_track_max_m,
+        "lift_deflection_max_deg": st.lift_deflection_max_deg,
+        "lift_deflection_max_first_straight_deg": st.lift_deflection_max_first_straight_deg,
+        "lift_deflection_max_from_first_turn_deg": st.lift_deflection_max_from_first_turn_deg,
+        "hose_force_long_min_N": st.hose_force_min_n[0],
+        "hose_force_long_max_N": st.hose_force_max_n[0],
+        "hose_force_lat_absmax_N": ours("hose_force_lat_absmax_N"),
+        "hose_force_vert_mean_N": mean[2],
+        "hose_force_vert_min_N": st.hose_force_min_n[2],
+        "hose_force_vert_max_N": st.hose_force_max_n[2],
+        "hose_max_tension_N": st.hose_max_tension_n,
+        "buffer_clearance_min_m": st.buffer_clearance_min_m,
+        "miner_unconverged_steps": st.miner_unconverged_steps,
+        "miner_commands_clipped_steps": st.miner_commands_clipped,
+        "limit_violations": violations,
+        "paper_comparison": comparison,
+        "frames": "hose_force_* is the hose's force on the miner in the miner's body frame: long +forward, lat +left, vert +up. The paper does not state its sign convention.",
+        "system_file": system_path.display().to_string(),
+        "pipe_dt_s": dt,
+    });
+    let resolved_json = json!({"system": config, "system_file": system_path.display().to_string(), "path": request.path, "seed": request.seed}).to_string();
+    Ok(Evaluation {
+        output: RunOutput { columns, rows, data, elements: None, pipe_shape_m: Some((points, shape)), resolved_json },
+        summary,
+    })
+}
+
+fn record_shape(e: &Episode, shape: &mut Vec<f64>) {
+    let chain = &e.system.chain;
+    for i in 0..chain.len() {
+        shape.extend_from_slice(chain.top_point(i).as_slice());
+    }
+    shape.extend_from_slice(chain.bottom_point(chain.len() - 1).as_slice());
+}
+
+fn record_row(e: &Episode, data: &mut Vec<f64>) {
+    let s = &e.system;
+    let c = e.last_command;
+    crate::scenario::record_row(&s.miner, s.time_s, [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
+    let joints = s.chain.joint_forces();
+    let before = data.len();
+    crate::scenario::record_pipeline_row(&s.chain, &s.layout, &s.ship, &joints, s.time_s, c, data);
+    // The pipeline row starts with its own `t`, which the miner's row already has.
+    data.remove(before);
+    let f = s.hose_force_body_n();
+    data.extend_from_slice(&[s.chain.connector_force_n(s.layout.buffer_index).norm(), f.x, f.y, f.z]);
+    let r = &e.reading;
+    data.extend_from_slice(&[
+        e.at.s_m,
+        e.at.cross_track_m,
+        e.heading_error_rad().to_degrees(),
+        r.hose_max_tension_n,
+        r.hose_stretch_fraction,
+        r.buffer_clearance_m,
+        r.lift_deflection_deg / e.monitor.config.lift_deflection_max_deg,
+        e.violations.len() as f64,
+    ]);
+}
