@@ -3,7 +3,7 @@
 #   make build   build the Rust extension (release) and install the package editable, with numpy, matplotlib, pytest
 #   make test    build, then the Rust tests and the Python tests
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
-#   make bench   build, then the miner and pipeline benchmarks
+#   make bench   build, then the miner, pipeline and coupled-system benchmarks
 #   make clean   remove .venv, out/, cargo's target/ and the built extension
 
 PYTHON ?= python3
@@ -36,6 +36,7 @@ demo: build
 bench: build
 	$(VENV)/bin/deepsea bench miner
 	$(VENV)/bin/deepsea bench pipe
+	$(VENV)/bin/deepsea bench system
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

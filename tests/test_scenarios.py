@@ -158,7 +158,11 @@ def test_cli_demo_runs_every_scenario(tmp_path):
     proc = run_cli("demo", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
-    assert len(lines) == len(SHIPPED) + len(PIPELINE_SHIPPED)
+    scenario_lines = [line for line in lines if ": " in line and "->" in line and "baseline" not in line]
+    assert len(scenario_lines) == len(SHIPPED) + len(PIPELINE_SHIPPED)
+    for mode in ("I", "II"):
+        summary = json.loads((tmp_path / f"mode_{mode}_baseline" / "summary.json").read_text())
+        assert summary["path_completed"] is True
     for name in SHIPPED:
         assert (tmp_path / name / "trajectory.png").is_file()
         assert (tmp_path / name / "timeseries.csv").is_file()

@@ -65,6 +65,11 @@ fn run_scenario<'py>(
         };
         prepared.run(record_elements)
     })?;
+    output_dict(py, output)
+}
+
+/// A run's columns, data, resolved config and per-sample arrays (miner elements, pipe shape) as a dict.
+fn output_dict(py: Python<'_>, output: deepsea_core::scenario::RunOutput) -> PyResult<Bound<'_, PyDict>> {
     let dict = PyDict::new(py);
     let ncol = output.columns.len();
     dict.set_item("columns", output.columns.clone())?;
@@ -131,17 +136,7 @@ fn evaluate<'py>(
         };
         deepsea_core::evaluate::evaluate(&request)
     })?;
-    let output = evaluation.output;
-    let dict = PyDict::new(py);
-    let ncol = output.columns.len();
-    dict.set_item("columns", output.columns.clone())?;
-    dict.set_item("data", column_array(py, output.data, &[output.rows, ncol])?)?;
-    dict.set_item("resolved", output.resolved_json)?;
-    let elements = PyDict::new(py);
-    if let Some((points, values)) = output.pipe_shape_m {
-        elements.set_item("pipe_shape_m", column_array(py, values, &[output.rows, points, 3])?)?;
-    }
-    dict.set_item("elements", elements)?;
+    let dict = output_dict(py, evaluation.output)?;
     dict.set_item("summary", evaluation.summary.to_string())?;
     Ok(dict)
 }
@@ -202,6 +197,26 @@ fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: O
     Ok(serde_json::to_string(&report).expect("a report always serialises"))
 }
 
+/// The full coupled system on mode I under the baseline, one thread, and batches on 1 and 2 threads, as
+/// JSON text.
+#[pyfunction]
+#[pyo3(signature = (*, sim_duration_s = 600.0, batch_duration_s = 120.0, system = "paper".to_string(), config_dir = None))]
+fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
+    for (name, v) in [("sim_duration_s", sim_duration_s), ("batch_duration_s", batch_duration_s)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(PyValueError::new_err(format!("{name} = {v}: must be a finite number > 0")));
+        }
+    }
+    let report = detached(py, move || {
+        let path = resolve(&system, config_dir.as_deref())?;
+        let config = core_load_system(&path, &[], "")?;
+        let dir = find_config_dir(config_dir.as_deref(), Path::new("."));
+        let mining_path = deepsea_core::evaluate::resolve_path("I", 0, dir.as_deref())?;
+        bench::bench_system(&config, &mining_path, sim_duration_s, batch_duration_s)
+    })?;
+    Ok(serde_json::to_string(&report).expect("a report always serialises"))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
@@ -211,6 +226,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
     m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_system, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

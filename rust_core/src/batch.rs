@@ -1,96 +1,156 @@
-//! Batches of independent coupled systems stepped together on a rayon pool: one system per task and no
-//! reduction across systems, so every system's trajectory is the same bit for bit whatever the thread
-//! count. A system that blows up is stopped and reported alone; the others go on.
+//! Batches of independent mining runs ([`Episode`]s) stepped together on a rayon pool: one run per task
+//! and no reduction across runs, so every run's trajectory is the same bit for bit whatever the thread
+//! count. Each run has its own config (overrides), path and state. A run that blows up is stopped and
+//! reported alone; the others go on.
 
-use crate::coupling::CoupledSystem;
+use crate::config::SystemConfig;
+use crate::episode::{Episode, Status};
 use crate::error::{Error, Result};
+use crate::ocean::CurrentProfile;
+use crate::path::MiningPath;
 
-/// Commands of one system for one step: left track, right track (m/s), ship vx, vy (m/s).
+/// Commands of one run for one step: left track, right track (m/s), ship vx, vy (m/s).
 pub type Command = [f64; 4];
 
+/// What one run of a batch is built from.
+#[derive(Debug, Clone)]
+pub struct EpisodeSpec {
+    pub config: SystemConfig,
+    pub path: MiningPath,
+    pub current: CurrentProfile,
+}
+
 pub struct Batch {
-    pub systems: Vec<CoupledSystem>,
-    /// Why each stopped system stopped (None while it runs).
-    pub failures: Vec<Option<String>>,
+    pub episodes: Vec<Episode>,
     pool: rayon::ThreadPool,
 }
 
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))
+}
+
 impl Batch {
-    pub fn new(systems: Vec<CoupledSystem>, threads: usize) -> Result<Self> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads.max(1))
-            .build()
-            .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))?;
-        let failures = vec![None; systems.len()];
-        Ok(Batch { systems, failures, pool })
+    pub fn new(episodes: Vec<Episode>, threads: usize) -> Result<Self> {
+        Ok(Batch { episodes, pool: pool(threads)? })
+    }
+
+    /// Builds every run (each solves its pipeline's static shape) on the pool.
+    pub fn build(specs: &[EpisodeSpec], threads: usize) -> Result<Self> {
+        use rayon::prelude::*;
+        let pool = pool(threads)?;
+        let episodes = pool.install(|| {
+            specs
+                .par_iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    Episode::new(&s.config, s.path.clone(), s.current.clone())
+                        .map_err(|e| Error::Simulation(format!("batch run {i}: initial state: {e}")))
+                })
+                .collect::<Result<Vec<_>>>()
+        })?;
+        Ok(Batch { episodes, pool })
     }
 
     pub fn len(&self) -> usize {
-        self.systems.len()
+        self.episodes.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.systems.is_empty()
+        self.episodes.is_empty()
     }
 
-    /// One pipeline step of every running system; `commands[i]` drives system i.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// One pipeline step of every running run; `commands[i]` drives run i. Runs that are over are left as
+    /// they are; a run whose step fails is marked failed (its status carries the message).
     pub fn step(&mut self, commands: &[Command]) -> Result<()> {
-        if commands.len() != self.systems.len() {
-            return Err(Error::Simulation(format!(
-                "batch step: {} commands for {} systems",
-                commands.len(),
-                self.systems.len()
-            )));
+        if commands.len() != self.episodes.len() {
+            return Err(Error::Simulation(format!("batch step: {} commands for {} runs", commands.len(), self.episodes.len())));
         }
         use rayon::prelude::*;
-        let systems = &mut self.systems;
-        let failures = &mut self.failures;
+        let episodes = &mut self.episodes;
         self.pool.install(|| {
-            systems.par_iter_mut().zip(failures.par_iter_mut()).zip(commands.par_iter()).for_each(|((system, failure), c)| {
-                if failure.is_none() {
-                    if let Err(e) = system.step([c[0], c[1]], [c[2], c[3]]) {
-                        *failure = Some(e.to_string());
-                    }
+            episodes.par_iter_mut().zip(commands.par_iter()).for_each(|(e, c)| {
+                if e.is_running() {
+                    // The failure is recorded in the episode's status.
+                    let _ = e.step(*c);
                 }
             });
         });
         Ok(())
+    }
+
+    /// One step of every running run under its own baseline controller, computed inside its task.
+    pub fn step_baseline(&mut self) {
+        use rayon::prelude::*;
+        let episodes = &mut self.episodes;
+        self.pool.install(|| {
+            episodes.par_iter_mut().for_each(|e| {
+                if e.is_running() {
+                    let c = e.baseline_command();
+                    let _ = e.step(c);
+                }
+            });
+        });
+    }
+
+    /// Why each run stopped (None while it runs or when it ended normally).
+    pub fn failures(&self) -> Vec<Option<String>> {
+        self.episodes
+            .iter()
+            .map(|e| match &e.status {
+                Status::Failed(m) => Some(m.clone()),
+                _ => None,
+            })
+            .collect()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ocean::CurrentProfile;
 
-    fn systems(count: usize) -> Vec<CoupledSystem> {
+    fn specs(count: usize) -> Vec<EpisodeSpec> {
+        let path = crate::path::MiningPath::from_file(&crate::test_support::configs_dir().join("paths").join("mode_I.toml")).unwrap();
         (0..count)
             .map(|k| {
                 let mut config = crate::test_support::paper_config();
-                // Each system its own sediment, so the batch really holds different trajectories.
+                // Each run its own sediment, so the batch really holds different trajectories.
                 config.sediment.phi_deg = 4.0 + 0.4 * k as f64;
-                CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still()).unwrap()
+                EpisodeSpec { config, path: path.clone(), current: CurrentProfile::still() }
             })
             .collect()
     }
 
-    fn fingerprint(s: &CoupledSystem) -> Vec<u64> {
+    fn fingerprint(e: &Episode) -> Vec<u64> {
+        let s = &e.system;
         let m = &s.miner.state;
         let mut bits: Vec<u64> = m.position_m.iter().chain(m.velocity_m_s.iter()).chain(m.orientation.coords.iter()).map(|v| v.to_bits()).collect();
         for (p, q) in s.chain.state.position_m.iter().zip(&s.chain.state.orientation) {
             bits.extend(p.iter().chain(q.coords.iter()).map(|v| v.to_bits()));
         }
+        bits.push(e.at.cross_track_m.to_bits());
+        bits.push(e.stats.lift_deflection_max_deg.to_bits());
         bits
     }
 
     fn run(threads: usize, sabotage: Option<usize>) -> Batch {
-        let mut batch = Batch::new(systems(4), threads).unwrap();
+        let mut batch = Batch::build(&specs(4), threads).unwrap();
         if let Some(k) = sabotage {
-            batch.systems[k].miner.state.velocity_m_s.x = f64::NAN;
+            batch.episodes[k].system.miner.state.velocity_m_s.x = f64::NAN;
         }
+        // Scripted commands for a while, then each run's own baseline controller.
         let commands: Vec<Command> = (0..4).map(|k| [0.3, 0.3 + 0.02 * k as f64, 0.3, 0.0]).collect();
         for _ in 0..20 {
             batch.step(&commands).unwrap();
+        }
+        for _ in 0..30 {
+            batch.step_baseline();
         }
         batch
     }
@@ -99,20 +159,31 @@ mod tests {
     fn one_and_two_threads_give_identical_bits() {
         let one = run(1, None);
         let two = run(2, None);
-        for (a, b) in one.systems.iter().zip(&two.systems) {
+        assert_eq!(two.threads(), 2);
+        for (a, b) in one.episodes.iter().zip(&two.episodes) {
             assert_eq!(fingerprint(a), fingerprint(b));
         }
-        assert_ne!(fingerprint(&one.systems[0]), fingerprint(&one.systems[1]), "the systems differ");
+        assert_ne!(fingerprint(&one.episodes[0]), fingerprint(&one.episodes[1]), "the runs differ");
     }
 
     #[test]
-    fn a_blown_up_system_stops_alone() {
+    fn a_blown_up_run_stops_alone() {
         let clean = run(2, None);
         let hurt = run(2, Some(2));
-        assert!(hurt.failures[2].as_deref().is_some_and(|m| m.contains("blew up")), "{:?}", hurt.failures[2]);
+        let failures = hurt.failures();
+        assert!(failures[2].as_deref().is_some_and(|m| m.contains("blew up")), "{:?}", failures[2]);
+        assert_eq!(hurt.episodes[2].status.name(), "failed");
         for k in [0, 1, 3] {
-            assert!(hurt.failures[k].is_none());
-            assert_eq!(fingerprint(&clean.systems[k]), fingerprint(&hurt.systems[k]));
+            assert!(failures[k].is_none());
+            assert!(hurt.episodes[k].is_running());
+            assert_eq!(fingerprint(&clean.episodes[k]), fingerprint(&hurt.episodes[k]));
         }
+    }
+
+    #[test]
+    fn a_wrong_number_of_commands_is_refused() {
+        let mut batch = Batch::build(&specs(2), 1).unwrap();
+        let message = batch.step(&[[0.0; 4]]).unwrap_err().to_string();
+        assert!(message.contains("1 commands for 2 runs"), "{message}");
     }
 }

@@ -122,3 +122,98 @@ pub struct PipeBenchReport {
     pub wall_s: f64,
     pub steps: u64,
 }
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BatchBench {
+    pub n: usize,
+    pub threads: usize,
+    /// Simulated seconds summed over the batch's runs per wall-clock second.
+    pub system_s_per_wall_s: f64,
+    /// This batch's throughput over the same batch size on one thread (1.0 for the one-thread rows).
+    pub speedup_over_one_thread: f64,
+    pub sim_duration_s: f64,
+    pub wall_s: f64,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SystemBenchReport {
+    pub target: &'static str,
+    pub components: &'static str,
+    pub path: String,
+    /// One coupled system under the baseline controller on one thread.
+    pub sim_s_per_wall_s: f64,
+    pub threads: usize,
+    pub pipe_dt_s: f64,
+    pub miner_dt_s: f64,
+    pub sim_duration_s: f64,
+    pub wall_s: f64,
+    /// For each batch size and thread count: the batch stepped together under each run's baseline.
+    pub batch: Vec<BatchBench>,
+    /// The 64-run batch on 2 threads over one system on one thread (the target: 1.8).
+    pub batch_64_on_2_threads_over_single: f64,
+}
+
+/// The full coupled default system (ship, lift pipe, buffer, hose, miner) on `path` under the baseline
+/// controller: alone on one thread for `sim_duration_s`, then in batches of 1, 8 and 64 on 1 and 2
+/// threads for `batch_duration_s` each. Building the runs (the static solves) is not timed.
+pub fn bench_system(config: &SystemConfig, path: &crate::path::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
+    use crate::batch::{Batch, EpisodeSpec};
+    use crate::episode::Episode;
+    use crate::ocean::CurrentProfile;
+
+    let mut episode = Episode::new(config, path.clone(), CurrentProfile::still())?;
+    let dt = episode.system.dt_s();
+    let steps = (sim_duration_s / dt).ceil().max(1.0) as u64;
+    let start = Instant::now();
+    let mut taken = 0u64;
+    while taken < steps && episode.is_running() {
+        let c = episode.baseline_command();
+        episode.step(c)?;
+        taken += 1;
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let single = taken as f64 * dt / wall_s.max(1e-12);
+
+    let spec = EpisodeSpec { config: config.clone(), path: path.clone(), current: CurrentProfile::still() };
+    let batch_steps = (batch_duration_s / dt).ceil().max(1.0) as u64;
+    let mut rows: Vec<BatchBench> = Vec::new();
+    for n in [1usize, 8, 64] {
+        let specs = vec![spec.clone(); n];
+        for threads in [1usize, 2] {
+            let mut batch = Batch::build(&specs, threads)?;
+            let start = Instant::now();
+            for _ in 0..batch_steps {
+                batch.step_baseline();
+            }
+            let wall = start.elapsed().as_secs_f64();
+            if let Some(message) = batch.failures().into_iter().flatten().next() {
+                return Err(crate::error::Error::Simulation(format!("bench system: a run failed: {message}")));
+            }
+            let simulated: f64 = batch.episodes.iter().map(|e| e.time_s()).sum();
+            let rate = simulated / wall.max(1e-12);
+            let one_thread = rows.iter().find(|r| r.n == n && r.threads == 1).map_or(rate, |r| r.system_s_per_wall_s);
+            rows.push(BatchBench {
+                n,
+                threads,
+                system_s_per_wall_s: rate,
+                speedup_over_one_thread: rate / one_thread,
+                sim_duration_s: batch_steps as f64 * dt,
+                wall_s: wall,
+            });
+        }
+    }
+    let b64 = rows.iter().find(|r| r.n == 64 && r.threads == 2).map_or(0.0, |r| r.system_s_per_wall_s);
+    Ok(SystemBenchReport {
+        target: "system",
+        components: "ship + lift_pipe + buffer + hose + miner, baseline controller",
+        path: path.name.clone(),
+        sim_s_per_wall_s: single,
+        threads: 1,
+        pipe_dt_s: dt,
+        miner_dt_s: config.solver.dt_s,
+        sim_duration_s: taken as f64 * dt,
+        wall_s,
+        batch: rows,
+        batch_64_on_2_threads_over_single: b64 / single,
+    })
+}

@@ -28,6 +28,8 @@ pub struct CoupledSystem {
     pub time_s: f64,
     /// The hose's force on the miner at the current state, world frame, N.
     hose_force_n: Vector3<f64>,
+    /// The largest tension in the hose (its connectors and its lower end) at the current state, N.
+    hose_max_tension_n: f64,
     miner_substeps: usize,
     pipe_dt_s: f64,
     integrator: Integrator,
@@ -57,6 +59,7 @@ impl CoupledSystem {
             attachment_body_m,
             time_s: 0.0,
             hose_force_n: Vector3::zeros(),
+            hose_max_tension_n: 0.0,
             miner_substeps,
             pipe_dt_s,
             integrator: Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s },
@@ -78,6 +81,11 @@ impl CoupledSystem {
         self.hose_force_n
     }
 
+    /// The largest tension in the hose: its connectors and its lower end, N.
+    pub fn hose_max_tension_n(&self) -> f64 {
+        self.hose_max_tension_n
+    }
+
     /// The same in the miner's body frame (longitudinal +forward, lateral +left, vertical +up).
     pub fn hose_force_body_n(&self) -> Vector3<f64> {
         self.miner.state.orientation.inverse() * self.hose_force_world_n()
@@ -85,7 +93,11 @@ impl CoupledSystem {
 
     /// Evaluates the hose's force at the current state and applies it to the miner.
     fn refresh_hose_force(&mut self) {
-        self.hose_force_n = self.chain.joint_forces().bottom_on_anchor_n;
+        let first_hose_connector = self.layout.buffer_index;
+        let loads = self.chain.loads_now();
+        self.hose_force_n = loads.joints.bottom_on_anchor_n;
+        self.hose_max_tension_n =
+            loads.connector_tension_n[first_hose_connector..].iter().copied().fold(self.hose_force_n.norm(), f64::max);
         self.miner.external = Some(PointLoad { force_world_n: self.hose_force_n, point_body_m: self.attachment_body_m });
     }
 

@@ -48,15 +48,11 @@ pub fn read(system: &CoupledSystem) -> LimitReading {
     let lift_chord = chain.bottom_point(layout.lift_elements - 1) - chain.top_point(0);
     let hose_top = chain.bottom_point(layout.buffer_index);
     let (attachment, _) = system.attachment_world();
-    let mut hose_max = system.hose_force_world_n().norm();
-    for i in layout.buffer_index..chain.len() - 1 {
-        hose_max = hose_max.max(chain.connector_force_n(i).norm());
-    }
     let hose_length: f64 = chain.bodies[layout.buffer_index + 1..].iter().map(|b| b.length_m).sum();
     let tracks = &system.miner.loads().tracks;
     LimitReading {
         lift_deflection_deg: tilt_from_vertical_deg(lift_chord),
-        hose_max_tension_n: hose_max,
+        hose_max_tension_n: system.hose_max_tension_n(),
         hose_stretch_fraction: (attachment - hose_top).norm() / hose_length,
         slip_min: tracks[0].slip.abs().min(tracks[1].slip.abs()),
         buffer_clearance_m: hose_top.z - system.floor.height_m,

@@ -138,10 +138,25 @@ pub struct Chain {
     pub ocean: Ocean,
     pub contact: ContactModel,
     pub time_s: f64,
-    /// End-joint points at the end of the last step (the start of the next), top and bottom.
-    joint_starts: (Option<Vector3<f64>>, Option<Vector3<f64>>),
+    /// End joints at the end of the last step (the start of the next), top and bottom.
+    joint_starts: (Option<EndJoint>, Option<EndJoint>),
     jacobian: Option<StoredJacobian>,
     forces: Vec<Vector6<f64>>,
+    /// Loads last evaluated between steps (for the coupling's force and the limits), which the next step
+    /// starts from when neither the state nor the end joints changed in between.
+    loads_now: Option<LoadsNow>,
+}
+
+/// Loads at a state with the end joints as they were, and the tension of every connector.
+#[derive(Debug, Clone)]
+pub struct LoadsNow {
+    state: ChainState,
+    top: EndJoint,
+    bottom: Option<EndJoint>,
+    forces: Vec<Vector6<f64>>,
+    pub joints: JointForces,
+    /// |force| in connector i (between bodies i and i + 1), N.
+    pub connector_tension_n: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -325,6 +340,7 @@ impl Chain {
             contact,
             time_s: 0.0,
             joint_starts: (None, None),
+            loads_now: None,
             jacobian: None,
             forces: vec![Vector6::zeros(); n],
         }
@@ -360,6 +376,7 @@ impl Chain {
     pub fn invalidate_jacobian(&mut self) {
         self.jacobian = None;
         self.joint_starts = (None, None);
+        self.loads_now = None;
     }
 
     /// Mass matrix block of body i: translational (world) and rotational (body) parts.
@@ -378,6 +395,11 @@ impl Chain {
 
     /// Generalized loads [force (world); moment (body)] on every body, gyroscopic terms included.
     fn assemble(&self, state: &ChainState, out: &mut [Vector6<f64>]) -> JointForces {
+        self.assemble_with_tensions(state, out, None)
+    }
+
+    /// [`Self::assemble`], also writing each connector's tension into `tensions`.
+    fn assemble_with_tensions(&self, state: &ChainState, out: &mut [Vector6<f64>], mut tensions: Option<&mut Vec<f64>>) -> JointForces {
         let n = self.bodies.len();
         let rho = self.ocean.density_kg_m3;
         let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
@@ -439,6 +461,9 @@ impl Chain {
         for i in 0..self.connectors.len() {
             let j = i + 1;
             let (f, m, pb) = self.connector_load(state, &rotations[i], &rotations[j], i);
+            if let Some(t) = tensions.as_deref_mut() {
+                t[i] = f.norm();
+            }
             force[i] += f;
             // Both halves act at the lower joint point: with the spring held in body i's frame, the force
             // on i at its own end would leave a net moment d × f in every sheared connector (angular
@@ -483,6 +508,26 @@ impl Chain {
             out[i] = Vector6::new(force[i].x, force[i].y, force[i].z, body_moment.x, body_moment.y, body_moment.z);
         }
         joints
+    }
+
+    /// Loads at the current state and end joints, evaluated once and kept until the state or the end
+    /// joints change; the next step reuses them when it starts from exactly this state.
+    pub fn loads_now(&mut self) -> &LoadsNow {
+        let fresh = self.loads_now.as_ref().is_some_and(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
+        if !fresh {
+            let mut forces = vec![Vector6::zeros(); self.len()];
+            let mut tensions = vec![0.0; self.connectors.len()];
+            let joints = self.assemble_with_tensions(&self.state, &mut forces, Some(&mut tensions));
+            self.loads_now = Some(LoadsNow {
+                state: self.state.clone(),
+                top: self.top,
+                bottom: self.bottom,
+                forces,
+                joints,
+                connector_tension_n: tensions,
+            });
+        }
+        self.loads_now.as_ref().expect("just filled")
     }
 
     /// Joint forces at the current state.
@@ -616,24 +661,29 @@ impl Chain {
         let n = self.len();
         let mut forces = std::mem::take(&mut self.forces);
         forces.resize(n, Vector6::zeros());
-        let top_end = self.top.point_m;
-        let bottom_end = self.bottom.as_ref().map(|b| b.point_m);
-        let top_start = self.joint_starts.0.unwrap_or(top_end);
-        let bottom_start = self.joint_starts.1.or(bottom_end);
-        self.top.point_m = top_start;
-        if let (Some(b), Some(p)) = (self.bottom.as_mut(), bottom_start) {
-            b.point_m = p;
+        let top_end = self.top;
+        let bottom_end = self.bottom;
+        // The joints' points and velocities at the step's start, so the loads are all of one instant.
+        self.top = self.joint_starts.0.unwrap_or(top_end);
+        if let (Some(b), Some(start)) = (self.bottom.as_mut(), self.joint_starts.1) {
+            *b = start;
         }
-        self.assemble(&self.state, &mut forces);
+        let reusable = self.loads_now.take().filter(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
+        match reusable {
+            Some(c) => forces.copy_from_slice(&c.forces),
+            None => {
+                self.assemble(&self.state, &mut forces);
+            }
+        }
         if integrator != Integrator::Explicit {
-            self.add_joint_motion(&mut forces, top_end - top_start, bottom_end.zip(bottom_start).map(|(e, s)| e - s));
+            let top_move = top_end.point_m - self.top.point_m;
+            let bottom_move = bottom_end.zip(self.bottom).map(|(e, s)| e.point_m - s.point_m);
+            self.add_joint_motion(&mut forces, top_move, bottom_move);
         }
         self.joint_starts = (Some(top_end), bottom_end);
         let outcome = self.advance(dt_s, integrator, &forces);
-        self.top.point_m = top_end;
-        if let (Some(b), Some(p)) = (self.bottom.as_mut(), bottom_end) {
-            b.point_m = p;
-        }
+        self.top = top_end;
+        self.bottom = bottom_end;
         self.forces = forces;
         outcome?;
         self.time_s += dt_s;

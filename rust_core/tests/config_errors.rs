@@ -249,8 +249,8 @@ ship_vx_m_s = 0.1
     let prepared = prepare(spec, "h.toml", &configs_dir().join("scenarios"), None).unwrap();
     let out = prepared.run(false).unwrap();
     let vert = out.column("hose_force_vert").unwrap();
-    // The tether below the modules pulls its end up by some kN (MODEL.md: about 17.5 kN on the miner
-    // for a tuned hose weight; this untuned 350 N/m hose gives about 15 kN).
+    // The tether below the modules pulls its end up by some kN (MODEL.md: about 17.5 kN on the miner,
+    // which the default hose weight is tuned for).
     assert!(vert.iter().all(|f| *f > 5e3 && *f < 3e4), "{vert:?}");
     let top = out.column("hose_top_tension").unwrap();
     assert!(top.iter().all(|t| *t > 1e3), "{top:?}");

@@ -142,6 +142,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration {args.duration}: must be a positive number of seconds", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    if args.component == "system":
+        if not (math.isfinite(args.batch_duration) and args.batch_duration > 0):
+            raise CliError(f"--batch-duration {args.batch_duration}: must be a positive number of seconds", 2)
+        result = json.loads(_core.bench_system(sim_duration_s=args.duration, batch_duration_s=args.batch_duration,
+                                               system=args.system, config_dir=str(config_dir)))
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(f"system: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s ({result['components']}, "
+                  f"path {result['path']}, pipe dt {result['pipe_dt_s']:g} s, miner dt {result['miner_dt_s']:g} s, 1 thread)")
+            for row in result["batch"]:
+                print(f"  batch of {row['n']:>2} on {row['threads']} thread{'s' if row['threads'] != 1 else ' '}: "
+                      f"{row['system_s_per_wall_s']:7.0f} system-s per wall-s "
+                      f"({row['speedup_over_one_thread']:.2f}x the same batch on 1 thread)")
+            print(f"  batch of 64 on 2 threads / one system on 1 thread: {result['batch_64_on_2_threads_over_single']:.2f}")
+        return 0
     if args.component == "pipe":
         result = json.loads(_core.bench_pipe(sim_duration_s=args.duration, system=args.system,
                                              config_dir=str(config_dir)))
@@ -192,10 +208,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe"],
-                   help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose")
+    p.add_argument("component", choices=["miner", "pipe", "system"],
+                   help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
+                        "alone and in batches of 1, 8, 64 on 1 and 2 threads")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
+    p.add_argument("--batch-duration", type=float, default=120.0, metavar="S",
+                   help="system: simulated seconds of each batch run (default 120)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)

@@ -1,0 +1,81 @@
+//! The coupled system (ship, lift pipe, buffer, hose, miner) on the paper's two operation modes under the
+//! baseline controller, and a steady straight tow against a static solve of the same pipeline.
+
+use deepsea_core::coupling::CoupledSystem;
+use deepsea_core::episode::{Episode, Status};
+use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
+use deepsea_core::path::MiningPath;
+use deepsea_core::pipe::static_pipeline;
+use deepsea_core::test_support::{configs_dir, paper_config};
+
+fn run_mode(name: &str) -> Episode {
+    let path = MiningPath::from_file(&configs_dir().join("paths").join(format!("{name}.toml"))).unwrap();
+    let mut e = Episode::new(&paper_config(), path, CurrentProfile::still()).unwrap();
+    e.run_baseline().unwrap();
+    e
+}
+
+fn check_mode(name: &str) {
+    let e = run_mode(name);
+    let st = &e.stats;
+    println!(
+        "{name}: {:?} in {:.0} s; cross-track rms {:.3} m max {:.3} m; deflection max {:.2} deg; hose long {:.0}..{:.0} N, lat {:.0}..{:.0} N, vert mean {:.0} N",
+        e.status,
+        e.time_s(),
+        st.cross_track_rms_m(),
+        st.cross_track_max_m,
+        st.lift_deflection_max_deg,
+        st.hose_force_min_n[0],
+        st.hose_force_max_n[0],
+        st.hose_force_min_n[1],
+        st.hose_force_max_n[1],
+        st.hose_force_mean_n()[2]
+    );
+    assert_eq!(e.status, Status::Completed, "{name}: {:?}", e.violations);
+    assert!(e.violations.is_empty());
+    assert!(st.lift_deflection_max_deg < 8.0, "{name}: {}", st.lift_deflection_max_deg);
+    assert!(st.cross_track_max_m < 2.0, "{name} follows its path: {}", st.cross_track_max_m);
+    assert_eq!(st.miner_unconverged_steps, 0);
+    // The hose's static tuning (MODEL.md §4: about 17.5 kN on the miner) holds through the run.
+    let vertical = st.hose_force_mean_n()[2];
+    assert!((vertical / 17_500.0 - 1.0).abs() < 0.05, "{name}: mean vertical pull {vertical}");
+}
+
+#[test]
+fn mode_i_completes_with_no_limit_broken() {
+    check_mode("mode_I");
+}
+
+#[test]
+fn mode_ii_completes_with_no_limit_broken() {
+    check_mode("mode_II");
+}
+
+/// A steady straight tow at speed U in still water is, in the frame moving with it, the static pipeline in
+/// a uniform current U the other way, with its ends where the tow holds them: the same hose force on the
+/// miner. No heave, so the tow really is steady.
+#[test]
+fn steady_straight_tow_gives_the_hose_force_of_the_static_pipeline_in_the_equivalent_current() {
+    let mut config = paper_config();
+    config.ship.heave_amplitude_m = 0.0;
+    let speed = 0.3;
+    let mut s = CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still()).unwrap();
+    let steps = (1800.0 / s.dt_s()) as usize;
+    for _ in 0..steps {
+        // The ship's speed matches the miner's once both have settled (the tracks slip about 1 %).
+        let ship_speed = s.miner.state.velocity_m_s.x.max(0.0);
+        s.step([speed, speed], [ship_speed, 0.0]).unwrap();
+    }
+    let v = s.miner.state.velocity_m_s.x;
+    assert!((s.ship.velocity_m_s[0] - v).abs() < 1e-3, "steady: ship {:?} miner {v}", s.ship.velocity_m_s);
+    let dynamic = s.hose_force_world_n();
+    let (top, _) = s.ship.hang_off(s.time_s);
+    let (attachment, _) = s.attachment_world();
+
+    let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: v, direction_deg: 180.0 }]);
+    let (chain, _) = static_pipeline(&config, top - top, current, Some(attachment - top)).unwrap();
+    let fixed = chain.joint_forces().bottom_on_anchor_n;
+    println!("steady tow at {v:.4} m/s: hose force on the miner {dynamic:?} N, static in current {fixed:?} N");
+    assert!((dynamic - fixed).norm() < 0.005 * fixed.norm(), "dynamic {dynamic:?} vs static {fixed:?}");
+    assert!((dynamic.x - fixed.x).abs() < 50.0, "longitudinal: {} vs {}", dynamic.x, fixed.x);
+}
