@@ -200,7 +200,7 @@ fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: O
 /// The full coupled system on mode I under the baseline, one thread, and batches on 1 and 2 threads, as
 /// JSON text.
 #[pyfunction]
-#[pyo3(signature = (*, sim_duration_s = 600.0, batch_duration_s = 120.0, system = "paper".to_string(), config_dir = None))]
+#[pyo3(signature = (*, sim_duration_s = 600.0, batch_duration_s = 60.0, system = "paper".to_string(), config_dir = None))]
 fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
     for (name, v) in [("sim_duration_s", sim_duration_s), ("batch_duration_s", batch_duration_s)] {
         if !(v > 0.0 && v.is_finite()) {

@@ -69,34 +69,46 @@ impl Batch {
     /// One pipeline step of every running run; `commands[i]` drives run i. Runs that are over are left as
     /// they are; a run whose step fails is marked failed (its status carries the message).
     pub fn step(&mut self, commands: &[Command]) -> Result<()> {
-        if commands.len() != self.episodes.len() {
-            return Err(Error::Simulation(format!("batch step: {} commands for {} runs", commands.len(), self.episodes.len())));
-        }
-        use rayon::prelude::*;
-        let episodes = &mut self.episodes;
-        self.pool.install(|| {
-            episodes.par_iter_mut().zip(commands.par_iter()).for_each(|(e, c)| {
-                if e.is_running() {
-                    // The failure is recorded in the episode's status.
-                    let _ = e.step(*c);
-                }
-            });
-        });
-        Ok(())
+        self.advance(Some(commands), 1)
     }
 
     /// One step of every running run under its own baseline controller, computed inside its task.
     pub fn step_baseline(&mut self) {
+        self.advance(None, 1).expect("no commands to count");
+    }
+
+    /// `steps` pipeline steps of every running run, each run in one task: holding `commands[i]`, or under
+    /// its own baseline (recomputed every step) when `commands` is None. A run that ends stops there.
+    /// Handing each task many steps at once keeps the pool's wake-ups (tens of microseconds each on this
+    /// machine, as long as a step) off the per-step cost; on one thread no pool is used at all.
+    pub fn advance(&mut self, commands: Option<&[Command]>, steps: usize) -> Result<()> {
+        if let Some(c) = commands {
+            if c.len() != self.episodes.len() {
+                return Err(Error::Simulation(format!("batch step: {} commands for {} runs", c.len(), self.episodes.len())));
+            }
+        }
+        let run = |e: &mut Episode, command: Option<&Command>| {
+            for _ in 0..steps {
+                if !e.is_running() {
+                    break;
+                }
+                let c = command.copied().unwrap_or_else(|| e.baseline_command());
+                // A failure is recorded in the episode's status.
+                let _ = e.step(c);
+            }
+        };
+        if self.pool.current_num_threads() == 1 {
+            for (i, e) in self.episodes.iter_mut().enumerate() {
+                run(e, commands.map(|c| &c[i]));
+            }
+            return Ok(());
+        }
         use rayon::prelude::*;
         let episodes = &mut self.episodes;
         self.pool.install(|| {
-            episodes.par_iter_mut().for_each(|e| {
-                if e.is_running() {
-                    let c = e.baseline_command();
-                    let _ = e.step(c);
-                }
-            });
+            episodes.par_iter_mut().enumerate().for_each(|(i, e)| run(e, commands.map(|c| &c[i])));
         });
+        Ok(())
     }
 
     /// Why each run stopped (None while it runs or when it ended normally).

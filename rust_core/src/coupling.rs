@@ -17,6 +17,7 @@ use crate::pipe::{static_pipeline, Chain, Integrator, PipelineLayout};
 use crate::ship::Ship;
 use crate::terrain::Seafloor;
 
+#[derive(Debug, Clone)]
 pub struct CoupledSystem {
     pub miner: Miner,
     pub chain: Chain,

@@ -93,6 +93,7 @@ impl EpisodeStats {
 /// distance between neighbouring lanes, so a miner off its lane is not taken to be on the next one.
 pub const PROJECTION_WINDOW_M: f64 = 30.0;
 
+#[derive(Debug, Clone)]
 pub struct Episode {
     pub system: CoupledSystem,
     pub path: MiningPath,

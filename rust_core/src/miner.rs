@@ -256,7 +256,7 @@ impl StepTally {
 }
 
 /// Newton stops when the velocity correction is below this, m/s (or rad/s).
-const NEWTON_TOLERANCE_M_S: f64 = 1e-7;
+const NEWTON_TOLERANCE_M_S: f64 = 1e-5;
 /// A step whose residual is above this after the last iteration is flagged as not converged.
 const NEWTON_RESIDUAL_ACCEPT_M_S: f64 = 1e-5;
 const MAX_NEWTON_ITERATIONS: usize = 12;

@@ -145,6 +145,8 @@ pub struct Chain {
     /// Loads last evaluated between steps (for the coupling's force and the limits), which the next step
     /// starts from when neither the state nor the end joints changed in between.
     loads_now: Option<LoadsNow>,
+    /// Jacobians made so far (for benchmarks and tuning).
+    pub jacobian_refreshes: u64,
 }
 
 /// Loads at a state with the end joints as they were, and the tension of every connector.
@@ -341,6 +343,7 @@ impl Chain {
             time_s: 0.0,
             joint_starts: (None, None),
             loads_now: None,
+            jacobian_refreshes: 0,
             jacobian: None,
             forces: vec![Vector6::zeros(); n],
         }
@@ -627,6 +630,7 @@ impl Chain {
     }
 
     fn refresh_jacobian(&mut self, dt_s: f64) -> Result<()> {
+        self.jacobian_refreshes += 1;
         let stiffness = self.difference_jacobian(false, false);
         let damping = self.difference_jacobian(true, false);
         let n = self.len();
@@ -753,7 +757,9 @@ impl Chain {
     }
 
     fn turned_too_far(&self, j: &StoredJacobian) -> bool {
-        // angle > θ ⇔ |⟨a, b⟩| < cos(θ/2), without a trigonometric call per body and step.
+        // angle > θ ⇔ |⟨a, b⟩| < cos(θ/2), without a trigonometric call per body and step. In mode I the
+        // hose's sag below the heaving buffer sets this off about every 1.4 s; a looser 0.1 rad let the
+        // hose's tension run away in the turn.
         let limit = (0.5 * MAX_TURN_SINCE_JACOBIAN_RAD).cos();
         j.orientations.iter().zip(&self.state.orientation).any(|(a, b)| a.coords.dot(&b.coords).abs() < limit)
     }
@@ -885,6 +891,7 @@ impl Chain {
 }
 
 /// The ship + lift pipe + buffer (+ hose) chain of the configuration, as built for a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PipelineLayout {
     pub lift_elements: usize,
     pub buffer_index: usize,

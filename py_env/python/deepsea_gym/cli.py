@@ -151,12 +151,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
             print(json.dumps(result))
         else:
             print(f"system: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s ({result['components']}, "
-                  f"path {result['path']}, pipe dt {result['pipe_dt_s']:g} s, miner dt {result['miner_dt_s']:g} s, 1 thread)")
+                  f"path {result['path']} from t = {result['warm_up_s']:.0f} s for {result['sim_duration_s']:.0f} s, "
+                  f"pipe dt {result['pipe_dt_s']:g} s, miner dt {result['miner_dt_s']:g} s, 1 thread)")
             for row in result["batch"]:
                 print(f"  batch of {row['n']:>2} on {row['threads']} thread{'s' if row['threads'] != 1 else ' '}: "
                       f"{row['system_s_per_wall_s']:7.0f} system-s per wall-s "
-                      f"({row['speedup_over_one_thread']:.2f}x the same batch on 1 thread)")
-            print(f"  batch of 64 on 2 threads / one system on 1 thread: {result['batch_64_on_2_threads_over_single']:.2f}")
+                      f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, {row['sim_duration_s']:.0f} s each)")
         return 0
     if args.component == "pipe":
         result = json.loads(_core.bench_pipe(sim_duration_s=args.duration, system=args.system,
@@ -213,8 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "alone and in batches of 1, 8, 64 on 1 and 2 threads")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
-    p.add_argument("--batch-duration", type=float, default=120.0, metavar="S",
-                   help="system: simulated seconds of each batch run (default 120)")
+    p.add_argument("--batch-duration", type=float, default=60.0, metavar="S",
+                   help="system: simulated seconds of each batch run (default 60)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)
