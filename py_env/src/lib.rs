@@ -13,6 +13,8 @@ use deepsea_core::config::{find_config_dir, load_system as core_load_system, res
 use deepsea_core::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{bench, Error};
 
+mod vec_env;
+
 create_exception!(_core, ConfigError, PyValueError, "A configuration or scenario value that cannot be used; the message names the file, the key, the value and what is allowed.");
 create_exception!(_core, SimulationError, PyRuntimeError, "A simulation that blew up (non-finite or runaway state); the message says when.");
 
@@ -227,6 +229,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
     m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
     m.add_function(wrap_pyfunction!(bench_system, m)?)?;
+    m.add_class::<vec_env::VecEnvCore>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

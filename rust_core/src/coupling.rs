@@ -31,6 +31,7 @@ pub struct CoupledSystem {
     hose_force_n: Vector3<f64>,
     /// The largest tension in the hose (its connectors and its lower end) at the current state, N.
     hose_max_tension_n: f64,
+    hose_top_tension_n: f64,
     miner_substeps: usize,
     pipe_dt_s: f64,
     integrator: Integrator,
@@ -61,6 +62,7 @@ impl CoupledSystem {
             time_s: 0.0,
             hose_force_n: Vector3::zeros(),
             hose_max_tension_n: 0.0,
+            hose_top_tension_n: 0.0,
             miner_substeps,
             pipe_dt_s,
             integrator: Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s },
@@ -82,6 +84,11 @@ impl CoupledSystem {
         self.hose_force_n
     }
 
+    /// Tension at the hose's top (its joint below the buffer), N.
+    pub fn hose_top_tension_n(&self) -> f64 {
+        self.hose_top_tension_n
+    }
+
     /// The largest tension in the hose: its connectors and its lower end, N.
     pub fn hose_max_tension_n(&self) -> f64 {
         self.hose_max_tension_n
@@ -99,6 +106,7 @@ impl CoupledSystem {
         self.hose_force_n = loads.joints.bottom_on_anchor_n;
         self.hose_max_tension_n =
             loads.connector_tension_n[first_hose_connector..].iter().copied().fold(self.hose_force_n.norm(), f64::max);
+        self.hose_top_tension_n = loads.connector_tension_n[first_hose_connector];
         self.miner.external = Some(PointLoad { force_world_n: self.hose_force_n, point_body_m: self.attachment_body_m });
     }
 

@@ -121,10 +121,17 @@ impl Episode {
     /// The miner at rest at the path's start facing along it, the buffer (under the ship) trailing it by
     /// `controller.buffer_trail_distance_m`, the pipeline in its static shape.
     pub fn new(config: &SystemConfig, path: MiningPath, current: CurrentProfile) -> Result<Self> {
+        Self::with_offset(config, path, current, 0.0, 0.0)
+    }
+
+    /// As [`Episode::new`], with the miner `lateral_m` to the left of the path's start and turned
+    /// `heading_offset_rad` from it (the ship and buffer still trail the path's start).
+    pub fn with_offset(config: &SystemConfig, path: MiningPath, current: CurrentProfile, lateral_m: f64, heading_offset_rad: f64) -> Result<Self> {
         let (start, heading) = path.point_at(0.0);
+        let miner_xy = [start[0] - lateral_m * heading.sin(), start[1] + lateral_m * heading.cos()];
         let trail = config.controller.buffer_trail_distance_m;
         let ship = [start[0] - trail * heading.cos(), start[1] - trail * heading.sin()];
-        let system = CoupledSystem::new(config, start, heading, ship, current)?;
+        let system = CoupledSystem::new(config, miner_xy, heading + heading_offset_rad, ship, current)?;
         let first_turn_s_m = (0..=2000)
             .map(|k| path.length_m * k as f64 / 2000.0)
             .find(|s| path.curvature_at(*s) != 0.0)
@@ -142,7 +149,7 @@ impl Episode {
             stats: EpisodeStats::default(),
             last_command: [0.0; 4],
             last_tally: StepTally::default(),
-            yaw_unwrapped_rad: heading,
+            yaw_unwrapped_rad: heading + heading_offset_rad,
             first_turn_s_m,
             completion_tolerance_m: config.controller.completion_tolerance_m,
             completion_cross_track_m: config.controller.completion_cross_track_m,

@@ -18,6 +18,7 @@ pub mod linalg;
 pub mod miner;
 pub mod ocean;
 pub mod path;
+pub mod rl;
 pub mod pipe;
 pub mod ship;
 pub mod scenario;

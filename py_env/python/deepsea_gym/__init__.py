@@ -22,6 +22,9 @@ from ._core import ConfigError, SimulationError
 
 __all__ = [
     "ConfigError",
+    "DeepSeaMiningEnv",
+    "DeepSeaMiningVecEnv",
+    "DeepSeaMiningVectorEnv",
     "SimulationError",
     "SimulationResult",
     "default_config_dir",
@@ -190,3 +193,33 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
             summary["figures"] = [str(p) for p in evaluation_figures(result, summary, out_dir)]
     summary["result"] = result
     return summary
+
+
+def _register() -> None:
+    """Registers ``deepsea_gym/DeepSeaMining-v0`` with Gymnasium (import-time; string entry points, so
+    nothing heavy is imported until an env is made)."""
+    import gymnasium
+
+    if "deepsea_gym/DeepSeaMining-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="deepsea_gym/DeepSeaMining-v0",
+            entry_point="deepsea_gym.env:DeepSeaMiningEnv",
+            vector_entry_point="deepsea_gym.vector:make_gymnasium_vector_env",
+            max_episode_steps=4000,
+        )
+
+
+_register()
+
+
+def __getattr__(name: str) -> Any:
+    # The env classes import gymnasium and SB3; load them on first use.
+    if name == "DeepSeaMiningEnv":
+        from .env import DeepSeaMiningEnv
+
+        return DeepSeaMiningEnv
+    if name in ("DeepSeaMiningVecEnv", "DeepSeaMiningVectorEnv"):
+        from . import vector
+
+        return getattr(vector, name)
+    raise AttributeError(f"module 'deepsea_gym' has no attribute {name!r}")
