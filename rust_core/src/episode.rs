@@ -125,12 +125,16 @@ impl Episode {
     }
 
     /// As [`Episode::new`], with the miner `lateral_m` to the left of the path's start and turned
-    /// `heading_offset_rad` from it (the ship and buffer still trail the path's start).
+    /// `heading_offset_rad` from it (the ship and buffer trail the miner along the path's heading).
     pub fn with_offset(config: &SystemConfig, path: MiningPath, current: CurrentProfile, lateral_m: f64, heading_offset_rad: f64) -> Result<Self> {
         let (start, heading) = path.point_at(0.0);
         let miner_xy = [start[0] - lateral_m * heading.sin(), start[1] + lateral_m * heading.cos()];
         let trail = config.controller.buffer_trail_distance_m;
-        let ship = [start[0] - trail * heading.cos(), start[1] - trail * heading.sin()];
+        // The ship trails the miner along the miner's heading, so the initial static shape lies in one
+        // vertical plane: the static solver does not converge reliably on shapes out of a plane (a 0.4 m
+        // sideways offset of the hose's end was enough to fail it).
+        let miner_heading = heading + heading_offset_rad;
+        let ship = [miner_xy[0] - trail * miner_heading.cos(), miner_xy[1] - trail * miner_heading.sin()];
         let system = CoupledSystem::new(config, miner_xy, heading + heading_offset_rad, ship, current)?;
         let first_turn_s_m = (0..=2000)
             .map(|k| path.length_m * k as f64 / 2000.0)

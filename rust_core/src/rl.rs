@@ -98,6 +98,9 @@ pub const OBSERVATION_NAMES: [&str; 30] = [
     "progress",
 ];
 pub const OBS: usize = OBSERVATION_NAMES.len();
+/// Every observation entry lies in ±this (entries are scaled to order one; the bound only catches states
+/// far outside the model's domain, whose episodes a limit ends anyway).
+pub const OBSERVATION_BOUND: f64 = 100.0;
 pub const ACT: usize = 4;
 const PREVIEW_M: [f64; 3] = [5.0, 15.0, 30.0];
 
@@ -474,13 +477,17 @@ fn reset_slot(spec: &EnvSpec, initial: Option<&Episode>, slot: &mut Slot) -> Res
             config.sediment.cohesion_pa = draw(rng, r.sediment_cohesion_pa);
             config.sediment.k_phi *= draw(rng, r.sediment_k_phi_factor);
             let speed = draw(rng, r.current_speed_m_s);
-            let direction = draw(rng, [0.0, 360.0]);
-            if speed > 0.0 {
-                current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction }]);
-            }
+            let against = rng.random_bool(0.5);
             config.ship.heave_amplitude_m = draw(rng, r.heave_amplitude_m);
             lateral = draw(rng, r.initial_cross_track_m);
             heading_offset = draw(rng, r.initial_heading_deg).to_radians();
+            if speed > 0.0 {
+                // Along the ship-miner plane, with the lane or against it: the static solver needs the
+                // initial shape in one plane (see Episode::with_offset).
+                let (_, h) = path.point_at(0.0);
+                let direction = (h + heading_offset).to_degrees() + if against { 180.0 } else { 0.0 };
+                current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction }]);
+            }
         }
         Episode::with_offset(&config, path, current, lateral, heading_offset)?
     };
@@ -632,7 +639,7 @@ fn observe(spec: &EnvSpec, e: &Episode, slot: &mut Slot) -> [f32; OBS] {
     ];
     let mut out = [0.0f32; OBS];
     for (o, v) in out.iter_mut().zip(values) {
-        *o = if v.is_finite() { v as f32 } else { 0.0 };
+        *o = if v.is_finite() { v.clamp(-OBSERVATION_BOUND, OBSERVATION_BOUND) as f32 } else { 0.0 };
     }
     out
 }

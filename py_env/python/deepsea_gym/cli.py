@@ -138,10 +138,54 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def bench_env(steps: int = 100, config_dir: Path | None = None) -> dict:
+    """Env-steps per second of the native vector env at 1, 16 and 64 envs, and of SB3's DummyVecEnv over
+    the single env at 16, in this one call, on mode I with the tracks and the ship at half speed ahead
+    (a straight tow: no episode ends, so no reset is timed)."""
+    import time
+
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from .env import DeepSeaMiningEnv
+    from .vector import DeepSeaMiningVecEnv, _threads
+
+    if steps < 1:
+        raise CliError(f"--steps {steps}: must be >= 1", 2)
+    kwargs = {"path": "mode_I", "config_dir": config_dir}
+
+    def timed(venv, n: int) -> float:
+        venv.reset()
+        action = np.tile(np.array([0.5, 0.5, 0.5, 0.0], np.float32), (n, 1))
+        start = time.perf_counter()
+        for _ in range(steps):
+            venv.step(action)
+        return n * steps / (time.perf_counter() - start)
+
+    native = []
+    for n in (1, 16, 64):
+        native.append({"num_envs": n, "steps_per_s": timed(DeepSeaMiningVecEnv(n, seed=0, **kwargs), n)})
+    dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
+    n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
+    return {"target": "env", "native": native, "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
+            "threads": _threads(None), "control_dt_s": 1.0, "steps": steps}
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration {args.duration}: must be a positive number of seconds", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    if args.component == "env":
+        result = bench_env(steps=int(args.steps), config_dir=config_dir)
+        if args.json:
+            print(json.dumps(result))
+        else:
+            for row in result["native"]:
+                print(f"env: native vector env, {row['num_envs']:>2} envs on {result['threads']} threads: "
+                      f"{row['steps_per_s']:7.0f} env-steps/s")
+            print(f"env: SB3 DummyVecEnv over the single env, 16 envs: {result['dummy_vec_env_16_steps_per_s']:7.0f} "
+                  f"env-steps/s; native / dummy at 16: {result['ratio_16']:.1f}x "
+                  f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")
+        return 0
     if args.component == "system":
         if not (math.isfinite(args.batch_duration) and args.batch_duration > 0):
             raise CliError(f"--batch-duration {args.batch_duration}: must be a positive number of seconds", 2)
@@ -208,11 +252,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe", "system"],
+    p.add_argument("component", choices=["miner", "pipe", "system", "env"],
                    help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
-                        "alone and in batches of 1, 8, 64 on 1 and 2 threads")
+                        "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
+                        "SB3's DummyVecEnv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
+    p.add_argument("--steps", type=int, default=100, metavar="N", help="env: steps per measurement (default 100)")
     p.add_argument("--batch-duration", type=float, default=60.0, metavar="S",
                    help="system: simulated seconds of each batch run (default 60)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")

@@ -66,8 +66,11 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
     )
 
 
+OBSERVATION_BOUND = 100.0
+
+
 def observation_space() -> spaces.Box:
-    return spaces.Box(-np.inf, np.inf, (len(OBSERVATION_NAMES),), np.float32)
+    return spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (len(OBSERVATION_NAMES),), np.float32)
 
 
 def action_space() -> spaces.Box:

@@ -1,0 +1,195 @@
+"""DeepSeaMining-v0: the Gymnasium env, the SB3 VecEnv and the Gymnasium VectorEnv on the Rust batch."""
+
+from __future__ import annotations
+
+import json
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import deepsea_gym
+from conftest import run_cli
+from deepsea_gym.env import OBSERVATION_NAMES, REWARD_TERMS, DeepSeaMiningEnv
+from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
+
+AHEAD = np.array([0.5, 0.5, 0.5, 0.0], np.float32)
+
+
+@pytest.mark.parametrize("kwargs", [{"path": "mode_I"}, {"path": "mode_II"}, {"path": "random"},
+                                    {"path": "random", "randomize": True}])
+def test_gymnasium_and_sb3_checkers_pass(kwargs):
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    env = DeepSeaMiningEnv(**kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", category=UserWarning)
+        gym_check(env, skip_render_check=True)
+    sb3_check(env)
+
+
+def test_registered_with_its_step_cap_and_vector_entry_point():
+    spec = gym.spec("deepsea_gym/DeepSeaMining-v0")
+    assert spec.max_episode_steps == 4000
+    env = gym.make("deepsea_gym/DeepSeaMining-v0", path="mode_II")
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (len(OBSERVATION_NAMES),) and obs.dtype == np.float32
+    assert info["path"] == "mode_II"
+    venv = gym.make_vec("deepsea_gym/DeepSeaMining-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    assert isinstance(venv.unwrapped, DeepSeaMiningVectorEnv)
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.SAME_STEP
+
+
+def test_step_returns_every_reward_term_and_they_sum_to_the_reward():
+    env = DeepSeaMiningEnv()
+    env.reset(seed=1)
+    for _ in range(3):
+        obs, reward, terminated, truncated, info = env.step(AHEAD)
+    assert set(info["reward_terms"]) == set(REWARD_TERMS)
+    assert reward == pytest.approx(sum(info["reward_terms"].values()))
+    assert info["reward_terms"]["progress"] > 0.5  # about 1 at cruise speed
+    assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
+
+
+def test_same_seed_same_observations_and_rewards():
+    def run(seed):
+        env = DeepSeaMiningEnv(path="random", randomize=True)
+        out = [env.reset(seed=seed)[0]]
+        for _ in range(5):
+            o, r, *_ = env.step(AHEAD)
+            out.append(np.append(o, r))
+        return np.concatenate(out)
+
+    np.testing.assert_array_equal(run(7), run(7))
+    assert not np.array_equal(run(7), run(8))
+
+
+def test_bad_actions_and_calls_out_of_order():
+    env = DeepSeaMiningEnv()
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(AHEAD)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action\[2\].*nan.*finite"):
+        env.step(np.array([0.5, 0.5, np.nan, 0.0], np.float32))
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        env.step(np.zeros(3, np.float32))
+    _, _, _, _, info = env.step(np.array([2.0, 0.5, -3.0, 0.0], np.float32))
+    assert info["actions_clipped"] == 2
+    _, _, _, _, info = env.step(np.array([0.5, 0.5, 1.0, 1.0], np.float32))
+    assert info["ship_speed_limited"] is True and info["actions_clipped"] == 0
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"path": "nowhere"}, ["path", "nowhere", "mode_I"]),
+    ({"reward": {"speed": 1.0}}, ["reward", "speed", "progress"]),
+    ({"control_dt_s": 0}, ["control_dt_s", "0"]),
+    ({"randomize": {"sediment_phi_deg": [6.0, 5.0]}}, ["randomize.sediment_phi_deg", "6.0"]),
+    ({"overrides": {"miner.mass_air_kg": -1.0}}, ["miner.mass_air_kg", "-1"]),
+    ({"render_mode": "video"}, ["render_mode", "video"]),
+])
+def test_bad_kwargs_name_the_argument(kwargs, words):
+    with pytest.raises(deepsea_gym.ConfigError) as e:
+        DeepSeaMiningEnv(**kwargs)
+    for w in words:
+        assert w in str(e.value), (w, str(e.value))
+
+
+def test_a_pickled_env_steps_identically():
+    env = DeepSeaMiningEnv(path="random", randomize=True)
+    env.reset(seed=4)
+    for _ in range(4):
+        env.step(AHEAD)
+    copy = pickle.loads(pickle.dumps(env))
+    for k in range(4):
+        a = np.array([0.4, 0.6 - 0.1 * k, 0.5, 0.05], np.float32)
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = copy.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+
+
+def test_rgb_array_frames():
+    env = gym.make("deepsea_gym/DeepSeaMining-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (320, 640, 3) and frame.dtype == np.uint8
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) >= 5  # background, path, miner, buffer, ship, pipe
+
+
+def test_sb3_vec_env_is_thread_count_independent_and_autoresets_in_the_same_step():
+    def run(threads):
+        venv = DeepSeaMiningVecEnv(3, seed=11, threads=threads, path="random", randomize=True, max_episode_steps=4)
+        obs = [venv.reset()]
+        infos = []
+        for _ in range(5):
+            o, r, d, i = venv.step(np.tile(AHEAD, (3, 1)))
+            obs.append(o)
+            infos.append((d, i))
+        return np.concatenate(obs), infos
+
+    one, infos = run(1)
+    two, _ = run(2)
+    np.testing.assert_array_equal(one, two)
+    dones, info = infos[3]
+    assert dones.all()
+    for i in info:
+        assert i["TimeLimit.truncated"] is True
+        assert i["terminal_observation"].shape == (len(OBSERVATION_NAMES),)
+        assert i["episode"]["l"] == 4
+    # The returned observation is already the next episode's first: progress back at 0.
+    assert np.all(one[4 * 3:5 * 3, OBSERVATION_NAMES.index("progress")] == 0.0)
+
+
+def test_sb3_vec_env_seed_and_attr_contract():
+    venv = DeepSeaMiningVecEnv(2, path="mode_I")
+    assert venv.seed(5) == [5, 6]
+    a = venv.reset()
+    venv.seed(5)
+    np.testing.assert_array_equal(a, venv.reset())
+    assert venv.get_attr("render_mode") == [None, None]
+    venv.set_attr("note", "x", indices=[1])
+    assert venv.get_attr("note", indices=[1]) == ["x"]
+    assert venv.env_is_wrapped(gym.Wrapper) == [False, False]
+    assert venv.env_method("progress", indices=0)[0]["path"] == "mode_I"
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((3, 4), np.float32))
+    copy = pickle.loads(pickle.dumps(venv))
+    o1, r1, *_ = venv.step(np.tile(AHEAD, (2, 1)))
+    o2, r2, *_ = copy.step(np.tile(AHEAD, (2, 1)))
+    np.testing.assert_array_equal(o1, o2)
+
+
+def test_ppo_runs_a_few_updates_on_the_native_vec_env():
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    venv = DeepSeaMiningVecEnv(2, seed=0, path="mode_I")
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=64)
+    assert model.num_timesteps >= 64
+
+
+def test_gymnasium_vector_env_same_step_autoreset():
+    venv = DeepSeaMiningVectorEnv(num_envs=2, max_episode_steps=2)
+    obs, _ = venv.reset(seed=3)
+    first = obs.copy()
+    venv.step(np.tile(AHEAD, (2, 1)))
+    obs, rewards, terminated, truncated, infos = venv.step(np.tile(AHEAD, (2, 1)))
+    assert truncated.all() and not terminated.any()
+    assert infos["_final_obs"].all()
+    assert infos["final_obs"][0].shape == (len(OBSERVATION_NAMES),)
+    # Fixed path, no randomisation: the next episode starts where the first did.
+    np.testing.assert_array_equal(obs, first)
+    assert set(infos["reward_terms"]) == set(REWARD_TERMS)
+
+
+def test_bench_env_reports_native_and_dummy_throughput():
+    proc = run_cli("bench", "env", "--json", "--steps", "2")
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    assert [r["num_envs"] for r in report["native"]] == [1, 16, 64]
+    assert report["dummy_vec_env_16_steps_per_s"] > 0 and report["ratio_16"] > 0
