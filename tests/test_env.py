@@ -79,7 +79,7 @@ def test_bad_actions_and_calls_out_of_order():
     _, _, _, _, info = env.step(np.array([2.0, 0.5, -3.0, 0.0], np.float32))
     assert info["actions_clipped"] == 2
     _, _, _, _, info = env.step(np.array([0.5, 0.5, 1.0, 1.0], np.float32))
-    assert info["ship_speed_limited"] is True and info["actions_clipped"] == 0
+    assert info["command_limited"] is True and info["actions_clipped"] == 0
 
 
 @pytest.mark.parametrize("kwargs, words", [
@@ -193,3 +193,18 @@ def test_bench_env_reports_native_and_dummy_throughput():
     report = json.loads(proc.stdout)
     assert [r["num_envs"] for r in report["native"]] == [1, 16, 64]
     assert report["dummy_vec_env_16_steps_per_s"] > 0 and report["ratio_16"] > 0
+
+
+def test_a_zero_residual_action_drives_like_the_baseline():
+    env = DeepSeaMiningEnv(path="mode_I", action_mode="residual")
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
+        steps += 1
+        if terminated or truncated:
+            break
+    assert info["is_success"] is True and terminated
+    baseline = deepsea_gym.evaluate("I", sample_interval_s=10.0)
+    # The env checks completion once per 1 s step, the evaluation every 0.1 s.
+    assert baseline["time_s"] <= steps <= baseline["time_s"] + 1.0

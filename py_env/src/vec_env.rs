@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use deepsea_core::config::{find_config_dir, load_system};
-use deepsea_core::rl::{EnvConfig, EnvSpec, PathSource, VecEnvCore as Core, ACT, OBSERVATION_NAMES, OBS, REWARD_TERMS};
+use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore as Core, ACT, OBSERVATION_NAMES, OBS, REWARD_TERMS};
 use deepsea_core::ConfigError;
 
 use crate::{detached, parse_overrides, resolve};
@@ -32,7 +32,7 @@ impl VecEnvCore {
     #[new]
     #[pyo3(signature = (*, num_envs, path, system = "paper".to_string(), overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
-        max_episode_steps = None, threads = 1, autoreset = true))]
+        max_episode_steps = None, threads = 1, autoreset = true, action_mode = "direct".to_string()))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -49,6 +49,7 @@ impl VecEnvCore {
         max_episode_steps: Option<u32>,
         threads: usize,
         autoreset: bool,
+        action_mode: String,
     ) -> PyResult<Self> {
         let inner = detached(py, move || {
             let system_path = resolve(&system, config_dir.as_deref())?;
@@ -81,7 +82,12 @@ impl VecEnvCore {
                 }
                 other => PathSource::Fixed(deepsea_core::evaluate::resolve_path(other, 0, dir.as_deref())?),
             };
-            let spec = EnvSpec { system: config, path: source, env, randomize };
+            let action_mode = match action_mode.as_str() {
+                "direct" => ActionMode::Direct,
+                "residual" => ActionMode::Residual,
+                other => return Err(ConfigError::single("<env kwargs>", "action_mode", format!("\"{other}\""), "must be \"direct\" or \"residual\"").into()),
+            };
+            let spec = EnvSpec { system: config, path: source, env, randomize, action_mode };
             Core::new(spec, num_envs, threads, autoreset)
         })?;
         Ok(VecEnvCore { inner })
@@ -167,7 +173,7 @@ impl VecEnvCore {
             terms.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(&r.terms);
         }
         let clipped: Vec<u32> = results.iter().map(|r| r.actions_clipped).collect();
-        let limited: Vec<bool> = results.iter().map(|r| r.ship_speed_limited).collect();
+        let limited: Vec<bool> = results.iter().map(|r| r.ship_speed_limited || r.tracks_limited).collect();
         let success: Vec<bool> = results.iter().map(|r| r.is_success).collect();
         let finished = PyList::empty(py);
         for (i, r) in results.iter().enumerate() {

@@ -26,6 +26,15 @@ pub struct EnvConfig {
     pub reward: RewardWeights,
     pub hose_band: HoseBand,
     pub randomize: RandomizeRanges,
+    pub residual: ResidualScale,
+}
+
+/// How far a residual action of 1 moves the baseline's command, m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResidualScale {
+    pub track_m_s: f64,
+    pub ship_m_s: f64,
 }
 
 /// Weight of each reward term, by the term's name.
@@ -169,6 +178,11 @@ impl EnvConfig {
         check_range(&mut problems, "randomize.heave_amplitude_m", r.heave_amplitude_m, 0.0, 10.0);
         check_range(&mut problems, "randomize.initial_cross_track_m", r.initial_cross_track_m, -20.0, 20.0);
         check_range(&mut problems, "randomize.initial_heading_deg", r.initial_heading_deg, -90.0, 90.0);
+        for (name, v) in [("residual.track_m_s", config.residual.track_m_s), ("residual.ship_m_s", config.residual.ship_m_s)] {
+            if !(v >= 0.0 && v <= 2.0) {
+                problems.push(Problem { key: name.into(), value: v.to_string(), allowed: "must be in [0, 2] m/s".into() });
+            }
+        }
         if !problems.is_empty() {
             return Err(ConfigError { source_name: source, problems });
         }
@@ -184,12 +198,24 @@ pub enum PathSource {
     Random(LaneGeneratorSpec),
 }
 
+/// What an action means.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ActionMode {
+    /// The action is the command: tracks × the drive's top speed, ship (path frame) × the ship's.
+    Direct,
+    /// The action corrects the baseline controller's command, recomputed every pipeline step: tracks
+    /// + a × `residual.track_m_s`, ship (path frame) + a × `residual.ship_m_s`; the sum is held to the
+    /// drives' limits (flagged in `ship_speed_limited` / `tracks_limited`). A zero action is the baseline.
+    Residual,
+}
+
 #[derive(Debug, Clone)]
 pub struct EnvSpec {
     pub system: SystemConfig,
     pub path: PathSource,
     pub env: EnvConfig,
     pub randomize: bool,
+    pub action_mode: ActionMode,
 }
 
 /// An environment's stream, as plain numbers (for pickling): seed, stream, word position.
@@ -222,6 +248,8 @@ pub struct StepResult {
     pub actions_clipped: u32,
     /// The ship's asked speed was above its limit and was scaled down.
     pub ship_speed_limited: bool,
+    /// A residual command asked a track for more than its top speed and was held to it.
+    pub tracks_limited: bool,
     /// When the episode ended: its observation before any autoreset, its return and length.
     pub final_observation: Option<[f32; OBS]>,
     pub episode_return: f64,
@@ -510,20 +538,33 @@ fn step_one(spec: &EnvSpec, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT], su
     }
     let max_track = spec.system.miner.drive.max_speed_m_s;
     let max_ship = spec.system.ship.max_speed_m_s;
-    let heading = e.at.heading_rad;
-    let (along, across) = (clipped[2] * max_ship, clipped[3] * max_ship);
-    let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
-    let speed = ship[0].hypot(ship[1]);
-    if speed > max_ship {
-        ship = [ship[0] * max_ship / speed, ship[1] * max_ship / speed];
-        r.ship_speed_limited = true;
-    }
-    let command = [clipped[0] * max_track, clipped[1] * max_track, ship[0], ship[1]];
+    let scales = match spec.action_mode {
+        ActionMode::Direct => (max_track, max_ship),
+        ActionMode::Residual => (spec.env.residual.track_m_s, spec.env.residual.ship_m_s),
+    };
     for _ in 0..substeps {
         if !e.is_running() {
             break;
         }
-        if let Err(err) = e.step(command) {
+        let heading = e.at.heading_rad;
+        let (along, across) = (clipped[2] * scales.1, clipped[3] * scales.1);
+        let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
+        let mut tracks = [clipped[0] * scales.0, clipped[1] * scales.0];
+        if spec.action_mode == ActionMode::Residual {
+            let base = e.baseline_command();
+            for k in 0..2 {
+                let wanted = base[k] + tracks[k];
+                tracks[k] = wanted.clamp(-max_track, max_track);
+                r.tracks_limited |= tracks[k] != wanted;
+            }
+            ship = [base[2] + ship[0], base[3] + ship[1]];
+        }
+        let speed = ship[0].hypot(ship[1]);
+        if speed > max_ship {
+            ship = [ship[0] * max_ship / speed, ship[1] * max_ship / speed];
+            r.ship_speed_limited = true;
+        }
+        if let Err(err) = e.step([tracks[0], tracks[1], ship[0], ship[1]]) {
             r.failure = Some(err.to_string());
             break;
         }

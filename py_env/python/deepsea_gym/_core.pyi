@@ -49,3 +49,92 @@ def bench_pipe(*, sim_duration_s: float = 600.0, system: str = "paper", config_d
     """JSON text: target, components, sim_s_per_wall_s, threads, dt_s, jacobian_refresh_s,
     lift_pipe_elements, hose_elements, static_solve_s, sim_duration_s, wall_s, steps."""
     ...
+def bench_system(
+    *, sim_duration_s: float = 600.0, batch_duration_s: float = 60.0, system: str = "paper", config_dir: str | None = None
+) -> str:
+    """JSON text: target, components, path, sim_s_per_wall_s, threads, pipe_dt_s, miner_dt_s, warm_up_s,
+    repeats, sim_duration_s, wall_s, batch (n, threads, system_s_per_wall_s, ratio_to_one_run_one_thread,
+    sim_duration_s, wall_s), batch_64_on_2_threads_over_one_thread."""
+    ...
+
+class _EvaluateOutput(_RunOutput):
+    summary: str
+    """JSON text of the evaluation's summary (see deepsea_gym.evaluate)."""
+
+def evaluate(
+    path: str,
+    *,
+    seed: int = 0,
+    system: str = "paper",
+    overrides_json: str | None = None,
+    config_dir: str | None = None,
+    sample_interval_s: float = 1.0,
+) -> _EvaluateOutput: ...
+
+class _Finished(TypedDict):
+    index: int
+    final_observation: npt.NDArray[np.float32]
+    episode_return: float
+    episode_length: int
+    status: str
+    limit_violations: list[str]
+    failure: str | None
+    terminated: bool
+    truncated: bool
+    is_success: bool
+
+class VecEnvCore:
+    """N environments of DeepSeaMining-v0 stepped together in Rust (the GIL released while they run)."""
+
+    def __init__(
+        self,
+        *,
+        num_envs: int,
+        path: str,
+        system: str = "paper",
+        overrides_json: str | None = None,
+        config_dir: str | None = None,
+        env_config: str | None = None,
+        reward_json: str | None = None,
+        randomize: bool = False,
+        randomize_json: str | None = None,
+        control_dt_s: float | None = None,
+        max_episode_steps: int | None = None,
+        threads: int = 1,
+        autoreset: bool = True,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def control_dt_s(self) -> float: ...
+    @property
+    def max_episode_steps(self) -> int: ...
+    @property
+    def action_scale(self) -> tuple[float, float]: ...
+    @staticmethod
+    def observation_names() -> list[str]: ...
+    @staticmethod
+    def reward_terms() -> list[str]: ...
+    def env_config_json(self) -> str: ...
+    def reset(self, seeds: list[int] | None = None) -> npt.NDArray[np.float32]:
+        """Shape (num_envs, observations)."""
+    def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: npt.NDArray[np.float32]
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.uint32],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        list[_Finished],
+    ]:
+        """(obs, rewards, terminated, truncated, reward_terms (num_envs, terms), actions_clipped,
+        ship_speed_limited, is_success, finished)."""
+    def record(self, index: int) -> tuple[list[int], int, str, npt.NDArray[np.float32]]: ...
+    def restore(self, index: int, seed: list[int], stream: int, word_pos: str, actions: npt.NDArray[np.float32]) -> None: ...
+    def render_data(self, index: int) -> dict[str, object]: ...
+    def progress(self, index: int) -> dict[str, object]: ...

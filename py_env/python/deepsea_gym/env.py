@@ -3,7 +3,8 @@
 The action is ``Box(-1, 1, (4,), float32)``: left track speed, right track speed (times
 ``miner.drive.max_speed_m_s``), and the ship's velocity along and across the path at the miner's
 projection (times ``ship.max_speed_m_s``; a combined speed beyond it is scaled down and flagged in
-``info["ship_speed_limited"]``). Components outside the box are clipped and counted in
+``info["command_limited"]``). With ``action_mode="residual"`` the action instead corrects the baseline
+controller's command (by up to ``configs/env/mining.toml [residual]``), so a zero action is the baseline. Components outside the box are clipped and counted in
 ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
 vector in the path frame (``OBSERVATION_NAMES``; the README's table gives units and scales). The reward is a
 sum of named weighted terms, each in ``info["reward_terms"]``.
@@ -34,8 +35,10 @@ _PATHS = ("mode_I", "mode_II", "I", "II", "random")
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
                 control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
                 reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
-                max_episode_steps: int | None = None) -> dict[str, Any]:
+                max_episode_steps: int | None = None, action_mode: str = "direct") -> dict[str, Any]:
     """Checks the env keyword arguments and turns them into the core's."""
+    if action_mode not in ("direct", "residual"):
+        raise ConfigError(f"action_mode = {action_mode!r}: must be 'direct' or 'residual'")
     if not isinstance(path, (str, os.PathLike)):
         raise ConfigError(f"path = {path!r}: must be one of {', '.join(_PATHS)} or a path file")
     path = os.fspath(path)
@@ -62,7 +65,7 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
         config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
         reward_json=None if reward is None else _to_json(reward, "reward"),
         randomize=randomize_on, randomize_json=randomize_json, control_dt_s=float(control_dt_s),
-        max_episode_steps=max_episode_steps,
+        max_episode_steps=max_episode_steps, action_mode=action_mode,
     )
 
 
@@ -95,7 +98,7 @@ def step_info(core_out: tuple, i: int, core: Any) -> dict[str, Any]:
     info: dict[str, Any] = {
         "reward_terms": {name: float(terms[i, k]) for k, name in enumerate(REWARD_TERMS)},
         "actions_clipped": int(clipped[i]),
-        "ship_speed_limited": bool(limited[i]),
+        "command_limited": bool(limited[i]),
         "is_success": bool(success[i]),
     }
     info.update(core.progress(i))
@@ -114,7 +117,8 @@ class DeepSeaMiningEnv(gym.Env):
     Keyword arguments: ``path`` ("mode_I", "mode_II", "random" or a path file), ``system`` (config name or
     file), ``overrides`` (dotted system keys), ``control_dt_s`` (default 1.0), ``randomize`` (True for the
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
-    ``render_mode`` ("rgb_array" or "human"), ``config_dir``.
+    ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
+    ("direct", or "residual": corrections to the baseline controller's command).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -122,12 +126,13 @@ class DeepSeaMiningEnv(gym.Env):
     def __init__(self, path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
                  control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
                  reward: Mapping[str, float] | None = None, render_mode: str | None = None,
-                 config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None) -> None:
+                 config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
+                 action_mode: str = "direct") -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode = {render_mode!r}: must be None, 'rgb_array' or 'human'")
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
-                            max_episode_steps=max_episode_steps)
+                            max_episode_steps=max_episode_steps, action_mode=action_mode)
         self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset=False,
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode

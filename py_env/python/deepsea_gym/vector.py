@@ -115,7 +115,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         if clipped.any() or limited.any():
             for i in np.flatnonzero(clipped | limited):
                 infos[i]["actions_clipped"] = int(clipped[i])
-                infos[i]["ship_speed_limited"] = bool(limited[i])
+                infos[i]["command_limited"] = bool(limited[i])
         for f in finished:
             i = f["index"]
             info = infos[i]
@@ -224,7 +224,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         infos: dict[str, Any] = {
             "reward_terms": {name: terms[:, k].copy() for k, name in enumerate(REWARD_TERMS)},
             "actions_clipped": clipped.astype(np.int64),
-            "ship_speed_limited": limited,
+            "command_limited": limited,
             "is_success": success,
         }
         if finished:
