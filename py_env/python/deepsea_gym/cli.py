@@ -141,7 +141,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def bench_env(steps: int = 100, config_dir: Path | None = None) -> dict:
     """Env-steps per second of the native vector env at 1, 16 and 64 envs, and of SB3's DummyVecEnv over
     the single env at 16, in this one call, on mode I with the tracks and the ship at half speed ahead
-    (a straight tow: no episode ends, so no reset is timed)."""
+    (a straight tow: no episode ends, so no reset is timed); each the fastest of 3 repeats."""
     import time
 
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -154,12 +154,17 @@ def bench_env(steps: int = 100, config_dir: Path | None = None) -> dict:
     kwargs = {"path": "mode_I", "config_dir": config_dir}
 
     def timed(venv, n: int) -> float:
-        venv.reset()
+        # The fastest of 3 repeats from the same reset, as `bench system`: this machine's wall times vary.
         action = np.tile(np.array([0.5, 0.5, 0.5, 0.0], np.float32), (n, 1))
-        start = time.perf_counter()
-        for _ in range(steps):
-            venv.step(action)
-        return n * steps / (time.perf_counter() - start)
+        best = 0.0
+        for _ in range(3):
+            venv.seed(0)
+            venv.reset()
+            start = time.perf_counter()
+            for _ in range(steps):
+                venv.step(action)
+            best = max(best, n * steps / (time.perf_counter() - start))
+        return best
 
     native = []
     for n in (1, 16, 64):
