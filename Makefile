@@ -25,6 +25,7 @@ $(STAMP): pyproject.toml
 # dependencies, which pip skips when they are already satisfied.
 build: $(STAMP)
 	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test
+	$(VPY) -m pip install --quiet -e training
 
 test: build
 	cargo test --release -p deepsea_core

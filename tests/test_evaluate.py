@@ -77,7 +77,7 @@ def test_cli_evaluate_writes_series_summary_and_figures(tmp_path):
 @pytest.mark.parametrize("args, words", [
     (["--mode", "III"], ["path", "III", "mode_I"]),
     (["--mode", "I", "--seed", "-1"], ["--seed", "-1"]),
-    (["--mode", "I", "--controller", "ppo"], ["invalid choice", "ppo"]),
+    (["--mode", "I", "--controller", "ppo"], ["controller", "ppo", "pretrained"]),
 ])
 def test_cli_evaluate_refuses_bad_arguments(tmp_path, args, words):
     proc = run_cli("evaluate", *args, "--out", tmp_path / "x")

@@ -155,7 +155,7 @@ def test_cli_simulate_plot_writes_three_pngs(tmp_path):
 
 
 def test_cli_demo_runs_every_scenario(tmp_path):
-    proc = run_cli("demo", "--out", tmp_path)
+    proc = run_cli("demo", "--out", tmp_path, "--no-training")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     scenario_lines = [line for line in lines if ": " in line and "->" in line and "baseline" not in line]

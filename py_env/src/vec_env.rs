@@ -32,7 +32,8 @@ impl VecEnvCore {
     #[new]
     #[pyo3(signature = (*, num_envs, path, system = "paper".to_string(), overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
-        max_episode_steps = None, threads = 1, autoreset = true, action_mode = "direct".to_string()))]
+        max_episode_steps = None, threads = 1, autoreset = true, action_mode = "direct".to_string(),
+        residual_json = None, hose_band_json = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -50,6 +51,8 @@ impl VecEnvCore {
         threads: usize,
         autoreset: bool,
         action_mode: String,
+        residual_json: Option<String>,
+        hose_band_json: Option<String>,
     ) -> PyResult<Self> {
         let inner = detached(py, move || {
             let system_path = resolve(&system, config_dir.as_deref())?;
@@ -62,7 +65,15 @@ impl VecEnvCore {
                     .map(|d| d.join("env").join("mining.toml"))
                     .ok_or_else(|| ConfigError::single("<env kwargs>", "env_config", "", "cannot find configs/env/mining.toml; set DEEPSEA_CONFIG_DIR or pass env_config"))?,
             };
-            let mut env = EnvConfig::load(&env_file, reward_json.as_deref(), randomize_json.as_deref())?;
+            let mut env = EnvConfig::load_with(
+                &env_file,
+                &[
+                    ("reward", reward_json.as_deref()),
+                    ("randomize", randomize_json.as_deref()),
+                    ("residual", residual_json.as_deref()),
+                    ("hose_band", hose_band_json.as_deref()),
+                ],
+            )?;
             if let Some(dt) = control_dt_s {
                 if !(dt > 0.0 && dt <= 60.0 && dt.is_finite()) {
                     return Err(ConfigError::single("<env kwargs>", "control_dt_s", dt.to_string(), "must be in (0, 60] s").into());
@@ -79,6 +90,12 @@ impl VecEnvCore {
                 "random" => {
                     let d = dir.as_ref().ok_or_else(|| ConfigError::single("<env kwargs>", "path", "\"random\"", "cannot find configs/paths/random.toml"))?;
                     PathSource::Random(deepsea_core::path::LaneGeneratorSpec::from_file(&d.join("paths").join("random.toml"))?)
+                }
+                other if other.starts_with("random:") => {
+                    let seed: u64 = other["random:".len()..].parse().map_err(|_| {
+                        ConfigError::single("<env kwargs>", "path", format!("\"{other}\""), "random:N needs an integer seed N >= 0")
+                    })?;
+                    PathSource::Fixed(deepsea_core::evaluate::resolve_path("random", seed, dir.as_deref())?)
                 }
                 other => PathSource::Fixed(deepsea_core::evaluate::resolve_path(other, 0, dir.as_deref())?),
             };
@@ -265,6 +282,13 @@ impl VecEnvCore {
         d.set_item("cross_track_m", e.at.cross_track_m)?;
         d.set_item("lift_deflection_deg", e.reading.lift_deflection_deg)?;
         Ok(d)
+    }
+
+    /// Env `index`'s run summary (status, statistics over every pipeline step, limit violations, the
+    /// paper's values beside ours) as JSON text: the keys of `deepsea evaluate`'s summary.json.
+    fn episode_summary(&self, index: usize) -> PyResult<String> {
+        self.check_index(index)?;
+        Ok(deepsea_core::evaluate::episode_summary(&self.inner.episodes[index]).to_string())
     }
 
     /// Per env: the current arc length, cross-track error, deflection and status (for infos and tests).

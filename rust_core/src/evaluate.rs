@@ -105,8 +105,6 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
         .map_err(|allowed| ConfigError::single("<evaluate>", "system", format!("\"{}\"", request.system), allowed))?;
     let config = load_system(&system_path, &request.overrides, "<evaluate overrides>")?;
     let path = resolve_path(&request.path, request.seed, config_dir.as_deref())?;
-    let path_name = path.name.clone();
-    let path_length = path.length_m;
     let mut episode = Episode::new(&config, path, CurrentProfile::still())
         .map_err(|e| Error::Simulation(format!("evaluate {}: initial static shape: {e}", request.path)))?;
     let dt = episode.system.dt_s();
@@ -140,6 +138,26 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
     }
     debug_assert_eq!(data.len(), rows * columns.len());
 
+    let mut summary = episode_summary(&episode);
+    let extra = json!({
+        "path_argument": request.path,
+        "seed": request.seed,
+        "controller": "baseline",
+        "system_file": system_path.display().to_string(),
+    });
+    if let (Value::Object(m), Value::Object(x)) = (&mut summary, extra) {
+        m.extend(x);
+    }
+    let resolved_json = json!({"system": config, "system_file": system_path.display().to_string(), "path": request.path, "seed": request.seed}).to_string();
+    Ok(Evaluation {
+        output: RunOutput { columns, rows, data, elements: None, pipe_shape_m: Some((points, shape)), resolved_json },
+        summary,
+    })
+}
+
+/// The summary of a run (its status and statistics over every pipeline step, its limit violations, and
+/// the paper's values beside ours), as `summary.json` holds it.
+pub fn episode_summary(episode: &Episode) -> Value {
     let st = &episode.stats;
     let mean = st.hose_force_mean_n();
     let ours = |key: &str| -> f64 {
@@ -166,16 +184,13 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
         Status::Failed(m) => Value::String(m.clone()),
         _ => Value::Null,
     };
-    let summary = json!({
-        "path": path_name,
-        "path_argument": request.path,
-        "seed": request.seed,
-        "controller": "baseline",
+    json!({
+        "path": episode.path.name,
         "status": episode.status.name(),
         "failure": failure,
         "path_completed": episode.status == Status::Completed,
         "time_s": episode.time_s(),
-        "path_length_m": path_length,
+        "path_length_m": episode.path.length_m,
         "path_s_reached_m": episode.s_reached_m,
         "cross_track_rms_m": st.cross_track_rms_m(),
         "cross_track_max_m": st.cross_track_max_m,
@@ -195,13 +210,7 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
         "limit_violations": violations,
         "paper_comparison": comparison,
         "frames": "hose_force_* is the hose's force on the miner in the miner's body frame: long +forward, lat +left, vert +up. The paper does not state its sign convention.",
-        "system_file": system_path.display().to_string(),
-        "pipe_dt_s": dt,
-    });
-    let resolved_json = json!({"system": config, "system_file": system_path.display().to_string(), "path": request.path, "seed": request.seed}).to_string();
-    Ok(Evaluation {
-        output: RunOutput { columns, rows, data, elements: None, pipe_shape_m: Some((points, shape)), resolved_json },
-        summary,
+        "pipe_dt_s": episode.system.dt_s(),
     })
 }
 

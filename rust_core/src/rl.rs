@@ -120,13 +120,20 @@ fn check_range(problems: &mut Vec<Problem>, key: &str, r: [f64; 2], lo: f64, hi:
 }
 
 impl EnvConfig {
-    /// Reads `path`, then applies `reward` weights by name and `randomize` ranges by name (JSON objects).
+    /// Reads `path`, then applies `reward` weights, `randomize` ranges, `residual` scales and `hose_band`
+    /// ranges by name (JSON objects).
     pub fn load(path: &Path, reward_json: Option<&str>, randomize_json: Option<&str>) -> std::result::Result<Self, ConfigError> {
+        Self::load_with(path, &[("reward", reward_json), ("randomize", randomize_json)])
+    }
+
+    /// [`Self::load`] for any of the sections `reward`, `randomize`, `residual` and `hose_band`.
+    pub fn load_with(path: &Path, sections: &[(&str, Option<&str>)]) -> std::result::Result<Self, ConfigError> {
         let source = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ConfigError::single(&source, "(file)", "", format!("cannot read the env config: {e}")))?;
         let mut table: toml::Table =
             text.parse().map_err(|e: toml::de::Error| ConfigError::single(&source, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
-        for (section, json, argument) in [("reward", reward_json, "reward"), ("randomize", randomize_json, "randomize")] {
+        for &(section, json) in sections {
+            let argument = section;
             let Some(json) = json else { continue };
             let given: serde_json::Map<String, serde_json::Value> = serde_json::from_str(json)
                 .map_err(|e| ConfigError::single("<env kwargs>", argument, json, format!("must be a dict of names to values: {e}")))?;

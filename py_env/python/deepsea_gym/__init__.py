@@ -173,7 +173,12 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     and (``plot``) the figures there.
     """
     if controller != "baseline":
-        raise ConfigError(f"controller = {controller!r}: only 'baseline' is available in this version")
+        try:
+            from deepsea_training.evaluate import evaluate_to
+        except ImportError:
+            raise ConfigError(f"controller = {controller!r}: trained controllers need the training package "
+                              "(pip install -e training)") from None
+        return evaluate_to(controller, os.fspath(mode), out, seed=seed, plot=plot, config_dir=config_dir)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError(f"seed = {seed!r}: must be an integer >= 0")
     overrides_json = None if overrides is None else _to_json(overrides, "overrides")

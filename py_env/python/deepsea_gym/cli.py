@@ -126,10 +126,54 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise CliError(f"--seed {args.seed}: must be an integer >= 0", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
-    summary = evaluate(args.mode, controller=args.controller, seed=args.seed, system=args.system,
-                       config_dir=config_dir, out=args.out, plot=not args.no_plot)
+    if args.controller == "baseline":
+        summary = evaluate(args.mode, controller=args.controller, seed=args.seed, system=args.system,
+                           config_dir=config_dir, out=args.out, plot=not args.no_plot)
+    else:
+        _training()
+        from deepsea_training.evaluate import evaluate_to
+
+        if args.system != "paper":
+            raise CliError("--system: a trained controller is evaluated on the system it was trained on (paper)", 2)
+        summary = evaluate_to(args.controller, args.mode, args.out, seed=args.seed, plot=not args.no_plot,
+                              config_dir=config_dir)
     print(evaluation_line(summary, args.out))
     print(comparison_table(summary))
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    _training()
+    from deepsea_training.compare import compare, format_table
+
+    if args.random < 0:
+        raise CliError(f"--random {args.random}: must be >= 0", 2)
+    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    result = compare(args.controllers, random_paths=args.random, out=args.out, config_dir=config_dir,
+                     log=lambda line: print(line, flush=True))
+    print(format_table(result))
+    print(f"-> {args.out}/comparison.csv, comparison.json, comparison.png")
+    return 0
+
+
+def _training():
+    try:
+        import deepsea_training
+    except ImportError:
+        raise CliError("the training package is not installed: run `make build` (it installs training/ too)", 2) from None
+    return deepsea_training
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    _training()
+    from deepsea_training import config, train
+
+    cfg = config.load(args.config, timesteps=args.timesteps)
+    out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
+    meta = train.train(cfg, out, resume=args.resume, progress_bar=not args.no_progress_bar)
+    end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None
+    print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s -> {out}"
+          + (f"; last evaluation at {end['timesteps']} steps: return {end['eval_return_mean']:.1f}" if end else ""))
     return 0
 
 
@@ -241,6 +285,27 @@ def cmd_demo(args: argparse.Namespace) -> int:
         summary = evaluate(mode, config_dir=config_dir, out=out_dir)
         print(evaluation_line(summary, out_dir), flush=True)
         print(comparison_table(summary), flush=True)
+    if args.no_training:
+        return 0
+    _training()
+    from deepsea_training import config as train_config
+    from deepsea_training import train
+    from deepsea_training.compare import compare, format_table
+    from deepsea_training.evaluate import evaluate_to
+
+    for mode in ("I", "II"):
+        out_dir = args.out / f"mode_{mode}_pretrained"
+        summary = evaluate_to("pretrained", mode, out_dir, config_dir=config_dir)
+        print(evaluation_line(summary, out_dir), flush=True)
+    demo_config = config_dir / "train" / "demo.toml"
+    print(f"short training run ({demo_config}) -> {args.out / 'train_demo'}", flush=True)
+    meta = train.train(train_config.load(demo_config), args.out / "train_demo")
+    print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s", flush=True)
+    print("comparing baseline and pretrained on modes I, II and 20 seeded random paths:", flush=True)
+    result = compare(["baseline", "pretrained"], random_paths=20, out=args.out / "comparison",
+                     config_dir=config_dir, log=lambda line: print(line, flush=True))
+    print(format_table(result), flush=True)
+    print(f"-> {args.out / 'comparison'}", flush=True)
     return 0
 
 
@@ -273,7 +338,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="drive the coupled system along a path; write timeseries.csv, summary.json, figures")
     p.add_argument("--mode", required=True, metavar="I|II|random|PATH.toml",
                    help="mode I, mode II, the random lane generator's path for --seed, or a path file")
-    p.add_argument("--controller", default="baseline", choices=["baseline"], help="who drives (default baseline)")
+    p.add_argument("--controller", default="baseline", metavar="baseline|pretrained|MODEL.zip",
+                   help="who drives: the baseline controller (default), the bundled policy, or a trained SB3 model")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random path (default 0)")
     p.add_argument("--system", default="paper", help="system config name or file (default paper)")
@@ -281,8 +347,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("demo", help="run every configs/scenarios/*.toml with plots into OUT/<name>/")
+    p = sub.add_parser("compare", help="controllers side by side on modes I, II and seeded random paths")
+    p.add_argument("--controllers", nargs="+", default=["baseline", "pretrained"], metavar="C",
+                   help="baseline, pretrained or MODEL.zip (default: baseline pretrained)")
+    p.add_argument("--random", type=int, default=20, metavar="N", help="seeded random paths 0..N-1 (default 20)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("train", help="train PPO or SAC on the native vector env (code in training/)")
+    p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml", help="e.g. configs/train/ppo.toml")
+    p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from its model.zip")
+    p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("demo", help="every scenario, modes I and II with the baseline and the bundled policy, a "
+                                    "short training run and the comparison table, into OUT/")
     p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default out)")
+    p.add_argument("--no-training", action="store_true",
+                   help="only the scenarios and the baseline's modes (no policy, training or comparison)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_demo)
     return parser

@@ -35,15 +35,22 @@ _PATHS = ("mode_I", "mode_II", "I", "II", "random")
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
                 control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
                 reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
-                max_episode_steps: int | None = None, action_mode: str = "direct") -> dict[str, Any]:
+                max_episode_steps: int | None = None, action_mode: str = "direct",
+                residual: Mapping[str, float] | None = None,
+                hose_band: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Checks the env keyword arguments and turns them into the core's."""
+    for name, value in (("residual", residual), ("hose_band", hose_band)):
+        if value is not None and not isinstance(value, Mapping):
+            raise ConfigError(f"{name} = {value!r}: must be a dict by name (configs/env/mining.toml [{name}])")
     if action_mode not in ("direct", "residual"):
         raise ConfigError(f"action_mode = {action_mode!r}: must be 'direct' or 'residual'")
     if not isinstance(path, (str, os.PathLike)):
         raise ConfigError(f"path = {path!r}: must be one of {', '.join(_PATHS)} or a path file")
     path = os.fspath(path)
-    if path not in _PATHS and not os.path.isfile(path):
-        raise ConfigError(f"path = {path!r}: must be one of {', '.join(_PATHS)} or a path file that exists")
+    fixed_random = path.startswith("random:") and path[len("random:"):].isdigit()
+    if path not in _PATHS and not fixed_random and not os.path.isfile(path):
+        raise ConfigError(f"path = {path!r}: must be one of {', '.join(_PATHS)}, random:N (the lane generator's "
+                          "pattern for seed N, every episode) or a path file that exists")
     if not isinstance(system, (str, os.PathLike)):
         raise ConfigError(f"system = {system!r}: must be a config name or a file")
     if isinstance(control_dt_s, bool) or not isinstance(control_dt_s, (int, float)) or not (0 < control_dt_s <= 60):
@@ -66,6 +73,8 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
         reward_json=None if reward is None else _to_json(reward, "reward"),
         randomize=randomize_on, randomize_json=randomize_json, control_dt_s=float(control_dt_s),
         max_episode_steps=max_episode_steps, action_mode=action_mode,
+        residual_json=None if residual is None else _to_json(residual, "residual"),
+        hose_band_json=None if hose_band is None else _to_json(hose_band, "hose_band"),
     )
 
 
@@ -118,7 +127,8 @@ class DeepSeaMiningEnv(gym.Env):
     file), ``overrides`` (dotted system keys), ``control_dt_s`` (default 1.0), ``randomize`` (True for the
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
     ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
-    ("direct", or "residual": corrections to the baseline controller's command).
+    ("direct", or "residual": corrections to the baseline controller's command), ``residual`` (its scales
+    by name) and ``hose_band`` (the hose force's cost-free band by name).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -127,12 +137,14 @@ class DeepSeaMiningEnv(gym.Env):
                  control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
                  reward: Mapping[str, float] | None = None, render_mode: str | None = None,
                  config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
-                 action_mode: str = "direct") -> None:
+                 action_mode: str = "direct", residual: Mapping[str, float] | None = None,
+                 hose_band: Mapping[str, Any] | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode = {render_mode!r}: must be None, 'rgb_array' or 'human'")
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
-                            max_episode_steps=max_episode_steps, action_mode=action_mode)
+                            max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
+                            hose_band=hose_band)
         self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset=False,
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode

@@ -1,0 +1,70 @@
+"""``deepsea train``, trained controllers in ``deepsea evaluate``, the bundled policy and ``deepsea compare``."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+import deepsea_gym
+from conftest import run_cli
+
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "configs" / "train" / "demo.toml"
+
+
+def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
+    run = tmp_path / "run"
+    proc = run_cli("train", "--config", DEMO, "--timesteps", "512", "--out", run, "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr
+    assert "trained ppo" in proc.stdout
+    for name in ("model.zip", "vecnormalize.pkl", "meta.json", "train_config.toml"):
+        assert (run / name).is_file(), name
+    assert list((run / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"
+    meta = json.loads((run / "meta.json").read_text())
+    assert meta["timesteps"] >= 512 and meta["algorithm"] == "ppo"
+    proc = run_cli("train", "--config", DEMO, "--timesteps", "512", "--out", run, "--resume", "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((run / "meta.json").read_text())["timesteps"] >= 1024
+    out = tmp_path / "eval"
+    proc = run_cli("evaluate", "--mode", "I", "--controller", run / "model.zip", "--out", out, "--no-plot")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["controller"] == "model" and "cross_track_rms_m" in summary
+
+
+def test_bad_training_configs_name_the_key(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(DEMO.read_text().replace('algorithm = "ppo"', 'algorithm = "dqn"') + "\nlearning_rat = 1\n")
+    proc = run_cli("train", "--config", bad, "--out", tmp_path / "x")
+    assert proc.returncode == 2
+    assert "algorithm = 'dqn'" in proc.stderr and "learning_rat" in proc.stderr
+    proc = run_cli("train", "--config", tmp_path / "none.toml", "--out", tmp_path / "x")
+    assert proc.returncode == 2 and "no such training config" in proc.stderr
+
+
+def test_the_bundled_policy_completes_mode_i():
+    summary = deepsea_gym.evaluate("I", controller="pretrained")
+    assert summary["path_completed"] is True
+    assert summary["limit_violations"] == []
+    assert summary["lift_deflection_max_deg"] < 8.0
+
+
+def test_compare_puts_controllers_side_by_side(tmp_path):
+    proc = run_cli("compare", "--controllers", "baseline", "pretrained", "--random", "1", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "completed / paths" in proc.stdout and "deflection max" in proc.stdout
+    with open(tmp_path / "comparison.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["controller"] for r in rows] == ["baseline", "pretrained"]
+    assert all(r["paths"] == "3" for r in rows)
+    assert (tmp_path / "comparison.png").read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize("controller", ["nothing.zip", "ppo"])
+def test_evaluate_refuses_an_unknown_controller(tmp_path, controller):
+    proc = run_cli("evaluate", "--mode", "I", "--controller", controller, "--out", tmp_path)
+    assert proc.returncode == 2
+    assert controller in proc.stderr and "pretrained" in proc.stderr

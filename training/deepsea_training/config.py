@@ -1,0 +1,106 @@
+"""Training configuration (``configs/train/*.toml``): read, checked, every problem named by its key."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from deepsea_gym import ConfigError
+
+ALGORITHMS = ("ppo", "sac")
+_TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "env", "normalize", "ppo",
+        "sac", "checkpoints", "evaluation"}
+_ENV = {"path", "randomize", "action_mode", "control_dt_s", "reward", "system", "overrides", "residual", "hose_band"}
+_NORMALIZE = {"observations", "rewards", "clip_observations"}
+_PPO = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
+        "log_std_init", "net_arch"}
+_SAC = {"learning_rate", "buffer_size", "batch_size", "learning_starts", "gamma", "tau", "net_arch"}
+
+
+@dataclass
+class TrainConfig:
+    source: str
+    algorithm: str
+    timesteps: int
+    seed: int
+    torch_threads: int
+    num_envs: int
+    env_threads: int
+    env: dict[str, Any]
+    normalize: dict[str, Any]
+    hyper: dict[str, Any]
+    checkpoint_every: int
+    eval_every: int
+    eval_paths: list[str] = field(default_factory=list)
+
+
+def _unknown(problems: list[str], table: dict, allowed: set[str], where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            problems.append(f"{where}{key}: not a key here; known: {', '.join(sorted(allowed))}")
+
+
+def _int(problems: list[str], table: dict, key: str, where: str, lo: int) -> int:
+    v = table.get(key)
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        problems.append(f"{where}{key} = {v!r}: must be an integer >= {lo}")
+        return lo
+    return v
+
+
+def load(path: str | Path, timesteps: int | None = None) -> TrainConfig:
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such training config") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    problems: list[str] = []
+    _unknown(problems, raw, _TOP, "")
+    algorithm = raw.get("algorithm")
+    if algorithm not in ALGORITHMS:
+        problems.append(f"algorithm = {algorithm!r}: must be one of {', '.join(ALGORITHMS)}")
+        algorithm = "ppo"
+    env = dict(raw.get("env", {}))
+    _unknown(problems, env, _ENV, "env.")
+    normalize = dict(raw.get("normalize", {}))
+    _unknown(problems, normalize, _NORMALIZE, "normalize.")
+    hyper = dict(raw.get(algorithm, {}))
+    _unknown(problems, hyper, _PPO if algorithm == "ppo" else _SAC, f"{algorithm}.")
+    for name in ("ppo", "sac"):
+        if name in raw:
+            _unknown(problems, raw[name], _PPO if name == "ppo" else _SAC, f"{name}.")
+    for key, value in hyper.items():
+        if key == "net_arch":
+            if not (isinstance(value, list) and value and all(isinstance(x, int) and x > 0 for x in value)):
+                problems.append(f"{algorithm}.net_arch = {value!r}: must be a list of layer sizes > 0")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            problems.append(f"{algorithm}.{key} = {value!r}: must be a number")
+        elif key in ("learning_rate", "gamma", "gae_lambda", "clip_range", "tau") and not 0 < value <= 1:
+            problems.append(f"{algorithm}.{key} = {value!r}: must be in (0, 1]")
+    steps = timesteps if timesteps is not None else raw.get("timesteps")
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+        problems.append(f"timesteps = {steps!r}: must be an integer >= 1")
+        steps = 1
+    checkpoints = raw.get("checkpoints", {})
+    evaluation = raw.get("evaluation", {})
+    _unknown(problems, checkpoints, {"every_steps"}, "checkpoints.")
+    _unknown(problems, evaluation, {"every_steps", "paths"}, "evaluation.")
+    eval_paths = evaluation.get("paths", ["mode_I", "mode_II"])
+    if not (isinstance(eval_paths, list) and eval_paths and all(isinstance(p, str) for p in eval_paths)):
+        problems.append(f"evaluation.paths = {eval_paths!r}: must be a list of path names")
+        eval_paths = ["mode_I"]
+    config = TrainConfig(
+        source=str(path), algorithm=algorithm, timesteps=steps,
+        seed=_int(problems, raw, "seed", "", 0), torch_threads=_int(problems, raw, "torch_threads", "", 1),
+        num_envs=_int(problems, raw, "num_envs", "", 1), env_threads=_int(problems, raw, "env_threads", "", 1),
+        env=env, normalize=normalize, hyper=hyper,
+        checkpoint_every=_int(problems, checkpoints, "every_steps", "checkpoints.", 1),
+        eval_every=_int(problems, evaluation, "every_steps", "evaluation.", 1), eval_paths=eval_paths,
+    )
+    if problems:
+        raise ConfigError(f"{path}: " + "; ".join(problems))
+    return config

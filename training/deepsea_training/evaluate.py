@@ -1,0 +1,123 @@
+"""Evaluating a controller on one path through the Gymnasium env: the baseline (a zero residual action, which
+drives exactly as the baseline controller), a trained SB3 model with its saved VecNormalize statistics,
+or the bundled policy. The summary is the Rust episode's (statistics over every 0.1 s pipeline step), the
+same as ``deepsea evaluate --controller baseline`` writes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deepsea_gym import ConfigError, SimulationResult
+
+from . import PRETRAINED
+from .train import META, MODEL, NORMALIZATION
+
+SERIES = ["t", "miner_x", "miner_y", "ship_x", "ship_y", "buffer_x", "buffer_y", "lift_deflection_deg",
+          "hose_force_long", "hose_force_lat", "hose_force_vert", "cross_track_m", "path_s"]
+
+
+class Controller:
+    """Maps observations to actions for one env; ``name`` says what it is."""
+
+    def __init__(self, spec: str) -> None:
+        self.spec = spec
+        self.model = None
+        self.normalization = None
+        self.meta: dict[str, Any] = {"env": {"action_mode": "residual"}}
+        if spec == "baseline":
+            self.name = "baseline"
+            return
+        folder, model_file = self._locate(spec)
+        self.name = "pretrained" if spec == "pretrained" else Path(spec).stem
+        meta_file = folder / META
+        if meta_file.is_file():
+            self.meta = json.loads(meta_file.read_text())
+        from stable_baselines3 import PPO, SAC
+
+        algorithm = {"ppo": PPO, "sac": SAC}.get(self.meta.get("algorithm", "ppo"), PPO)
+        self.model = algorithm.load(str(model_file), device="cpu")
+        norm = folder / NORMALIZATION
+        if not norm.is_file():
+            raise ConfigError(f"controller {spec!r}: no {NORMALIZATION} beside {model_file} (save it with the model)")
+        import pickle
+
+        with open(norm, "rb") as f:
+            self.normalization = pickle.load(f)
+        self.normalization.training = False
+
+    @staticmethod
+    def _locate(spec: str) -> tuple[Path, Path]:
+        if spec == "pretrained":
+            return PRETRAINED, PRETRAINED / MODEL
+        p = Path(spec)
+        if p.is_dir():
+            p = p / MODEL
+        if not p.is_file() or p.suffix != ".zip":
+            raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, or an SB3 model .zip that exists")
+        return p.parent, p
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """How the controller was trained to act: the action mode, control step and residual scales (the
+        reward and randomisation do not change what a controller does)."""
+        env = self.meta.get("env", {})
+        kw = {"action_mode": env.get("action_mode", "residual"), "control_dt_s": env.get("control_dt_s", 1.0)}
+        if "residual" in env:
+            kw["residual"] = env["residual"]
+        return kw
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.model is None:
+            return np.zeros(4, np.float32)
+        o = self.normalization.normalize_obs(obs[None, :].astype(np.float32))
+        action, _ = self.model.predict(o, deterministic=True)
+        return np.asarray(action, np.float32).reshape(4)
+
+
+def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tuple[dict[str, Any], SimulationResult]:
+    """One episode of ``controller`` on ``path`` (mode_I, mode_II, random:N or a file); returns the summary
+    and a time series (one row per env step)."""
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **controller.env_kwargs())
+    obs, _ = env.reset(seed=seed)
+    rows, shapes = [], []
+    core = env._core
+    while True:
+        obs, _, terminated, truncated, info = env.step(controller.act(obs))
+        d = core.render_data(0)
+        f = info["hose_force_body_n"]
+        rows.append([d["time_s"], d["miner"][0], d["miner"][1], d["ship"][0], d["ship"][1], d["buffer"][0],
+                     d["buffer"][1], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["s_m"]])
+        shapes.append(d["pipe"])
+        if terminated or truncated:
+            break
+    summary = json.loads(core.episode_summary(0))
+    summary.update({"controller": controller.name, "path_argument": path, "seed": seed,
+                    "truncated_by_step_cap": bool(truncated and not terminated)})
+    series = SimulationResult(SERIES, np.array(rows), {"controller": controller.name, "path": path},
+                              {"pipe_shape_m": np.array(shapes)})
+    return summary, series
+
+
+def evaluate_to(controller_spec: str, mode: str, out: Path | None, seed: int = 0, plot: bool = True,
+                config_dir=None) -> dict[str, Any]:
+    """``deepsea evaluate --controller MODEL|pretrained``: the same summary.json and figures as the
+    baseline's, the time series at one row per env step."""
+    names = {"I": "mode_I", "II": "mode_II", "1": "mode_I", "2": "mode_II"}
+    path = names.get(mode, mode)
+    if path == "random":
+        path = f"random:{seed}"
+    summary, series = run(Controller(controller_spec), path, seed=seed, config_dir=config_dir)
+    if out is not None:
+        from deepsea_gym.cli import write_outputs
+
+        write_outputs(series, summary, Path(out))
+        if plot:
+            from deepsea_gym.plots import evaluation_figures
+
+            summary["figures"] = [str(p) for p in evaluation_figures(series, summary, Path(out))]
+    return summary
