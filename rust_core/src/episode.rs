@@ -136,10 +136,7 @@ impl Episode {
         let miner_heading = heading + heading_offset_rad;
         let ship = [miner_xy[0] - trail * miner_heading.cos(), miner_xy[1] - trail * miner_heading.sin()];
         let system = CoupledSystem::new(config, miner_xy, heading + heading_offset_rad, ship, current)?;
-        let first_turn_s_m = (0..=2000)
-            .map(|k| path.length_m * k as f64 / 2000.0)
-            .find(|s| path.curvature_at(*s) != 0.0)
-            .unwrap_or(f64::INFINITY);
+        let first_turn_s_m = path.first_turn_start_m();
         let mut episode = Episode {
             at: path.project_within(start, 0.0, PROJECTION_WINDOW_M),
             path,

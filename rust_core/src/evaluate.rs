@@ -232,7 +232,7 @@ fn record_row(e: &Episode, data: &mut Vec<f64>) {
     // The pipeline row starts with its own `t`, which the miner's row already has.
     data.remove(before);
     let f = s.hose_force_body_n();
-    data.extend_from_slice(&[s.chain.connector_force_n(s.layout.buffer_index).norm(), f.x, f.y, f.z]);
+    data.extend_from_slice(&[s.hose_top_tension_n(), f.x, f.y, f.z]);
     let r = &e.reading;
     data.extend_from_slice(&[
         e.at.s_m,

@@ -221,6 +221,15 @@ impl MiningPath {
         }
     }
 
+    /// Arc length at which the first turn begins (infinite for a path without turns), m.
+    pub fn first_turn_start_m(&self) -> f64 {
+        self.segments
+            .iter()
+            .zip(&self.starts_m)
+            .find(|(seg, _)| matches!(seg, Segment::Arc { .. }))
+            .map_or(f64::INFINITY, |(_, start)| *start)
+    }
+
     /// The largest |curvature| on [from_m, to_m], 1/m.
     pub fn max_abs_curvature_between(&self, from_m: f64, to_m: f64) -> f64 {
         self.segments
@@ -456,6 +465,7 @@ mod tests {
         let global = p.project([150.0, 16.0]);
         assert!((global.heading_rad.abs() - std::f64::consts::PI).abs() < 1e-9, "globally the second lane is nearer");
         assert!((p.curvature_at(300.0) - 1.0 / 15.0).abs() < 1e-12 && p.curvature_at(100.0) == 0.0);
+        assert!((p.first_turn_start_m() - 285.0).abs() < 1e-9, "the first corner's fillet starts r tan 45° = 15 m early");
         assert!((p.max_abs_curvature_between(250.0, 290.0) - 1.0 / 15.0).abs() < 1e-12);
         assert_eq!(p.max_abs_curvature_between(10.0, 200.0), 0.0);
     }

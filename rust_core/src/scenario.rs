@@ -691,7 +691,7 @@ pub(crate) fn record_pipeline_row(
 ) {
     let (hang_off, _) = ship.hang_off(t);
     let buffer = chain.state.position_m[layout.buffer_index];
-    let tilt = |v: nalgebra::Vector3<f64>| (v.x.hypot(v.y)).atan2(-v.z).to_degrees();
+    let tilt = crate::limits::tilt_from_vertical_deg;
     let chord = chain.bottom_point(layout.lift_elements - 1) - chain.top_point(0);
     let max_tilt = (0..layout.lift_elements)
         .map(|i| tilt(chain.bottom_point(i) - chain.top_point(i)))
