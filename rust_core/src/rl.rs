@@ -265,6 +265,8 @@ pub struct StepResult {
     /// Limit violations and a simulation failure, as text.
     pub violations: Vec<String>,
     pub failure: Option<String>,
+    /// The same-step reset after the episode ended could not build the next episode.
+    pub reset_error: Option<String>,
 }
 
 pub struct VecEnvCore {
@@ -289,6 +291,13 @@ fn build_pool(threads: usize) -> Result<rayon::ThreadPool> {
         .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))
 }
 
+/// Env `index`'s stream for `seed`: one ChaCha8 stream per env, so envs never share draws.
+fn env_stream(seed: u64, index: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    rng
+}
+
 fn draw(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
     if r[1] > r[0] {
         rng.random_range(r[0]..r[1])
@@ -309,8 +318,7 @@ impl VecEnvCore {
         };
         let slots = (0..num_envs)
             .map(|i| {
-                let mut rng = ChaCha8Rng::seed_from_u64(0);
-                rng.set_stream(i as u64);
+                let rng = env_stream(0, i);
                 Slot {
                     rng_at_reset: rng.clone(),
                     rng,
@@ -367,8 +375,7 @@ impl VecEnvCore {
         }
         for (i, slot) in self.slots.iter_mut().enumerate() {
             if let Some(s) = seeds {
-                slot.rng = ChaCha8Rng::seed_from_u64(s[i]);
-                slot.rng.set_stream(i as u64);
+                slot.rng = env_stream(s[i], i);
             }
         }
         self.ensure_pool()?;
@@ -392,8 +399,7 @@ impl VecEnvCore {
     pub fn reset_one(&mut self, i: usize, seed: Option<u64>) -> Result<()> {
         let slot = &mut self.slots[i];
         if let Some(s) = seed {
-            slot.rng = ChaCha8Rng::seed_from_u64(s);
-            slot.rng.set_stream(i as u64);
+            slot.rng = env_stream(s, i);
         }
         let (e, obs) = reset_slot(&self.spec, self.initial.as_ref(), slot)?;
         self.episodes[i] = e;
@@ -433,7 +439,7 @@ impl VecEnvCore {
                             *e = fresh;
                             *obs = o;
                         }
-                        Err(err) => r.failure = Some(format!("autoreset failed: {err}")),
+                        Err(err) => r.reset_error = Some(err.to_string()),
                     }
                 }
             }
@@ -447,8 +453,8 @@ impl VecEnvCore {
                 episodes.par_iter_mut().zip(slots.par_iter_mut()).zip(observations.par_iter_mut().zip(actions.par_chunks(ACT))).map(work).collect()
             })
         };
-        if let Some(msg) = results.iter().find_map(|r| r.failure.as_ref().filter(|m| m.starts_with("autoreset failed"))) {
-            return Err(Error::Simulation(msg.clone()));
+        if let Some((i, msg)) = results.iter().enumerate().find_map(|(i, r)| r.reset_error.as_ref().map(|m| (i, m))) {
+            return Err(Error::Simulation(format!("env {i}: autoreset: {msg}")));
         }
         Ok(results)
     }
