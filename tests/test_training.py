@@ -17,7 +17,11 @@ DEMO = ROOT / "configs" / "train" / "demo.toml"
 
 def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
     run = tmp_path / "run"
-    proc = run_cli("train", "--config", DEMO, "--timesteps", "512", "--out", run, "--no-progress-bar")
+    config = tmp_path / "demo.toml"
+    # A checkpoint inside the short run, to evaluate it as it stands.
+    config.write_text(DEMO.read_text().replace("every_steps = 25000", "every_steps = 256")
+                      .replace("ship_along_m_s = 0.3", "ship_along_m_s = 0.25"))
+    proc = run_cli("train", "--config", config, "--timesteps", "512", "--out", run, "--no-progress-bar")
     assert proc.returncode == 0, proc.stderr
     assert "trained ppo" in proc.stdout
     for name in ("model.zip", "vecnormalize.pkl", "meta.json", "train_config.toml"):
@@ -25,7 +29,7 @@ def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
     assert list((run / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"
     meta = json.loads((run / "meta.json").read_text())
     assert meta["timesteps"] >= 512 and meta["algorithm"] == "ppo"
-    proc = run_cli("train", "--config", DEMO, "--timesteps", "512", "--out", run, "--resume", "--no-progress-bar")
+    proc = run_cli("train", "--config", config, "--timesteps", "512", "--out", run, "--resume", "--no-progress-bar")
     assert proc.returncode == 0, proc.stderr
     assert json.loads((run / "meta.json").read_text())["timesteps"] >= 1024
     out = tmp_path / "eval"
@@ -33,6 +37,15 @@ def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["controller"] == "model" and "cross_track_rms_m" in summary
+    checkpoint = run / "checkpoints" / "ppo_256_steps.zip"
+    assert checkpoint.is_file() and (run / "checkpoints" / "ppo_vecnormalize_256_steps.pkl").is_file()
+    proc = run_cli("evaluate", "--mode", "I", "--controller", checkpoint, "--out", tmp_path / "ckpt", "--no-plot")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "ckpt" / "summary.json").read_text())["controller"] == "ppo_256_steps"
+    from deepsea_training.evaluate import Controller
+
+    # A checkpoint acts with its run's scales (meta.json in the run folder, written when training starts).
+    assert Controller(str(checkpoint)).env_kwargs()["residual"]["ship_along_m_s"] == 0.25
 
 
 def test_bad_training_configs_name_the_key(tmp_path):
@@ -60,7 +73,18 @@ def test_compare_puts_controllers_side_by_side(tmp_path):
         rows = list(csv.DictReader(f))
     assert [r["controller"] for r in rows] == ["baseline", "pretrained"]
     assert all(r["paths"] == "3" for r in rows)
+    result = json.loads((tmp_path / "comparison.json").read_text())
+    assert result["paths"] == ["mode_I", "mode_II", "random:0"]
     assert (tmp_path / "comparison.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_compare_can_take_its_random_seeds_elsewhere(tmp_path):
+    """Checkpoints chosen on random:100.. and reported on random:0.. are not chosen on the report's paths."""
+    from deepsea_training.compare import paths_for
+
+    assert paths_for(2, first_random=100) == ["mode_I", "mode_II", "random:100", "random:101"]
+    proc = run_cli("compare", "--controllers", "baseline", "--random", "1", "--first-random", "-1", "--out", tmp_path)
+    assert proc.returncode == 2 and "--first-random -1" in proc.stderr
 
 
 @pytest.mark.parametrize("controller", ["nothing.zip", "ppo"])

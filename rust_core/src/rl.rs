@@ -34,7 +34,10 @@ pub struct EnvConfig {
 #[serde(deny_unknown_fields)]
 pub struct ResidualScale {
     pub track_m_s: f64,
-    pub ship_m_s: f64,
+    /// The ship's velocity along the path at the miner's projection.
+    pub ship_along_m_s: f64,
+    /// Across it (to the left): separate, because a sideways tow is what swings the hose across the miner.
+    pub ship_across_m_s: f64,
 }
 
 /// Weight of each reward term, by the term's name.
@@ -185,7 +188,12 @@ impl EnvConfig {
         check_range(&mut problems, "randomize.heave_amplitude_m", r.heave_amplitude_m, 0.0, 10.0);
         check_range(&mut problems, "randomize.initial_cross_track_m", r.initial_cross_track_m, -20.0, 20.0);
         check_range(&mut problems, "randomize.initial_heading_deg", r.initial_heading_deg, -90.0, 90.0);
-        for (name, v) in [("residual.track_m_s", config.residual.track_m_s), ("residual.ship_m_s", config.residual.ship_m_s)] {
+        let residual = config.residual;
+        for (name, v) in [
+            ("residual.track_m_s", residual.track_m_s),
+            ("residual.ship_along_m_s", residual.ship_along_m_s),
+            ("residual.ship_across_m_s", residual.ship_across_m_s),
+        ] {
             if !(v >= 0.0 && v <= 2.0) {
                 problems.push(Problem { key: name.into(), value: v.to_string(), allowed: "must be in [0, 2] m/s".into() });
             }
@@ -211,7 +219,7 @@ pub enum ActionMode {
     /// The action is the command: tracks × the drive's top speed, ship (path frame) × the ship's.
     Direct,
     /// The action corrects the baseline controller's command, recomputed every pipeline step: tracks
-    /// + a × `residual.track_m_s`, ship (path frame) + a × `residual.ship_m_s`; the sum is held to the
+    /// + a × `residual.track_m_s`, ship (path frame) + a × `residual.ship_along_m_s` / `ship_across_m_s`; the sum is held to the
     /// drives' limits (flagged in `ship_speed_limited` / `tracks_limited`). A zero action is the baseline.
     Residual,
 }
@@ -552,15 +560,15 @@ fn step_one(spec: &EnvSpec, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT], su
     let max_track = spec.system.miner.drive.max_speed_m_s;
     let max_ship = spec.system.ship.max_speed_m_s;
     let scales = match spec.action_mode {
-        ActionMode::Direct => (max_track, max_ship),
-        ActionMode::Residual => (spec.env.residual.track_m_s, spec.env.residual.ship_m_s),
+        ActionMode::Direct => (max_track, [max_ship, max_ship]),
+        ActionMode::Residual => (spec.env.residual.track_m_s, [spec.env.residual.ship_along_m_s, spec.env.residual.ship_across_m_s]),
     };
     for _ in 0..substeps {
         if !e.is_running() {
             break;
         }
         let heading = e.at.heading_rad;
-        let (along, across) = (clipped[2] * scales.1, clipped[3] * scales.1);
+        let (along, across) = (clipped[2] * scales.1[0], clipped[3] * scales.1[1]);
         let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
         let mut tracks = [clipped[0] * scales.0, clipped[1] * scales.0];
         if spec.action_mode == ActionMode::Residual {

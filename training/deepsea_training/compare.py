@@ -23,14 +23,41 @@ METRICS = [
     ("time_s", "completion time mean [s]", "mean", "lower"),
 ]
 
+# What a trained controller must do against the baseline to be worth bundling: complete every path with no
+# limit broken, be better on at least two of these groups and no more than 10 % worse on the rest. A
+# group is better when none of its quantities grows in magnitude and one shrinks.
+GROUPS = {
+    "cross-track rms": ["cross_track_rms_m"],
+    "deflection max": ["lift_deflection_max_deg"],
+    "hose-force extremes": ["hose_force_long_min_N", "hose_force_long_max_N", "hose_force_lat_absmax_N"],
+}
+WORSE_ALLOWED = 0.10
 
-def paths_for(random_paths: int) -> list[str]:
-    return ["mode_I", "mode_II"] + [f"random:{k}" for k in range(random_paths)]
+
+def verdict(table: dict[str, Any], name: str, reference: str = "baseline") -> dict[str, Any]:
+    """How controller ``name`` stands against ``reference`` by the bar above."""
+    base, e = table[reference], table[name]
+    groups = {}
+    for group, keys in GROUPS.items():
+        changes = [(abs(e[k]) - abs(base[k])) / abs(base[k]) for k in keys if base[k] != 0]
+        worst = max(changes)
+        groups[group] = {"worst_change": worst, "better": worst <= 0 and min(changes) < 0,
+                         "within_allowance": worst <= WORSE_ALLOWED}
+    better = sum(g["better"] for g in groups.values())
+    clean = e["completed"] == e["paths"] and e["limit_violations"] == 0
+    meets = clean and better >= 2 and all(g["better"] or g["within_allowance"] for g in groups.values())
+    return {"meets": meets, "all_completed_no_limits": clean, "groups_better": better, "groups": groups}
+
+
+def paths_for(random_paths: int, first_random: int = 0) -> list[str]:
+    return ["mode_I", "mode_II"] + [f"random:{k}" for k in range(first_random, first_random + random_paths)]
 
 
 def compare(controllers: list[str], random_paths: int = 20, out: Path | None = None, config_dir=None,
-            log=print) -> dict[str, Any]:
-    paths = paths_for(random_paths)
+            log=print, first_random: int = 0) -> dict[str, Any]:
+    """Every controller on modes I and II and the random patterns first_random .. first_random +
+    random_paths - 1 (choose checkpoints on one set of seeds, report on another)."""
+    paths = paths_for(random_paths, first_random)
     per_path: dict[str, list[dict[str, Any]]] = {}
     for spec in controllers:
         c = Controller(spec)
@@ -51,7 +78,9 @@ def compare(controllers: list[str], random_paths: int = 20, out: Path | None = N
             values = np.array([r[key] for r in rows], dtype=float)
             entry[key] = float({"mean": np.mean, "max": np.max, "min": np.min}[how](values))
         table[name] = entry
-    result = {"paths": paths, "table": table, "per_path": per_path}
+    result: dict[str, Any] = {"paths": paths, "table": table, "per_path": per_path}
+    if "baseline" in table:
+        result["verdict"] = {n: verdict(table, n) for n in table if n != "baseline"}
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
@@ -67,22 +96,37 @@ def compare(controllers: list[str], random_paths: int = 20, out: Path | None = N
 
 
 def format_table(result: dict[str, Any]) -> str:
+    """The table printed by ``deepsea compare``: each controller's value, and its change in magnitude from
+    the baseline's (smaller is better for every row)."""
     table = result["table"]
     names = list(table)
     base = table.get("baseline")
-    lines = [f"{'':<28}" + "".join(f"{n:>16}" for n in names)]
-    lines.append(f"{'completed / paths':<28}" + "".join(f"{str(table[n]['completed']) + ' / ' + str(table[n]['paths']):>16}" for n in names))
-    lines.append(f"{'limit violations':<28}" + "".join(f"{table[n]['limit_violations']:>16}" for n in names))
-    for key, label, _, better in METRICS:
-        cells = []
-        for n in names:
+    verdicts = result.get("verdict", {})
+    columns: dict[str, list[str]] = {}
+    for n in names:
+        cells = [f"{table[n]['completed']} / {table[n]['paths']}", str(table[n]["limit_violations"])]
+        for key, *_ in METRICS:
             v = table[n][key]
             cell = f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}"
             if base is not None and n != "baseline" and base[key] != 0:
-                change = (v - base[key]) / abs(base[key]) * 100
-                cell += f" ({change:+.0f}%)"
-            cells.append(f"{cell:>16}")
-        lines.append(f"{label:<28}" + "".join(cells))
+                cell += f" ({(abs(v) - abs(base[key])) / abs(base[key]) * 100:+.0f}%)"
+            cells.append(cell)
+        if verdicts:
+            cells.append("-" if n not in verdicts else "met" if verdicts[n]["meets"]
+                         else f"not met, {verdicts[n]['groups_better']}/3 better")
+        columns[n] = cells
+    labels = ["completed / paths", "limit violations"] + [label for _, label, *_ in METRICS]
+    if verdicts:
+        labels.append("beats the baseline (bar)")
+    widths = {n: max(len(n), *(len(c) for c in columns[n])) + 2 for n in names}
+    lines = [f"{'':<28}" + "".join(f"{n:>{widths[n]}}" for n in names)]
+    for row, label in enumerate(labels):
+        lines.append(f"{label:<28}" + "".join(f"{columns[n][row]:>{widths[n]}}" for n in names))
+    if base is not None and len(names) > 1:
+        lines.append("(%: change in magnitude from the baseline; smaller is better on every row)")
+    if verdicts:
+        lines.append("bar: every path completed with no limit broken; better on 2 of cross-track rms, deflection max")
+        lines.append(f"and hose-force extremes (none larger, one smaller), no more than {WORSE_ALLOWED:.0%} worse on the other")
     return "\n".join(lines)
 
 

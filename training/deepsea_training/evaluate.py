@@ -6,6 +6,7 @@ same as ``deepsea evaluate --controller baseline`` writes."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -31,18 +32,14 @@ class Controller:
         if spec == "baseline":
             self.name = "baseline"
             return
-        folder, model_file = self._locate(spec)
-        self.name = "pretrained" if spec == "pretrained" else Path(spec).stem
-        meta_file = folder / META
-        if meta_file.is_file():
+        model_file, norm, meta_file = self._locate(spec)
+        self.name = "pretrained" if spec == "pretrained" else model_file.stem
+        if meta_file is not None:
             self.meta = json.loads(meta_file.read_text())
         from stable_baselines3 import PPO, SAC
 
         algorithm = {"ppo": PPO, "sac": SAC}.get(self.meta.get("algorithm", "ppo"), PPO)
         self.model = algorithm.load(str(model_file), device="cpu")
-        norm = folder / NORMALIZATION
-        if not norm.is_file():
-            raise ConfigError(f"controller {spec!r}: no {NORMALIZATION} beside {model_file} (save it with the model)")
         import pickle
 
         with open(norm, "rb") as f:
@@ -50,15 +47,24 @@ class Controller:
         self.normalization.training = False
 
     @staticmethod
-    def _locate(spec: str) -> tuple[Path, Path]:
-        if spec == "pretrained":
-            return PRETRAINED, PRETRAINED / MODEL
-        p = Path(spec)
+    def _locate(spec: str) -> tuple[Path, Path, Path | None]:
+        """The model, its VecNormalize statistics and the run's meta.json (how it acts) for ``spec``: a run
+        folder, its model.zip or best/best_model.zip (statistics beside, as vecnormalize.pkl), or one of its
+        checkpoints/<algo>_<K>_steps.zip (statistics <algo>_vecnormalize_<K>_steps.pkl beside). The meta
+        is beside the model or in the run folder above it."""
+        p = PRETRAINED / MODEL if spec == "pretrained" else Path(spec)
         if p.is_dir():
             p = p / MODEL
         if not p.is_file() or p.suffix != ".zip":
             raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, or an SB3 model .zip that exists")
-        return p.parent, p
+        norm = p.parent / NORMALIZATION
+        checkpoint = re.fullmatch(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps", p.stem)
+        if checkpoint and not norm.is_file():
+            norm = p.parent / f"{checkpoint['algo']}_vecnormalize_{checkpoint['steps']}_steps.pkl"
+        if not norm.is_file():
+            raise ConfigError(f"controller {spec!r}: no {norm.name} beside {p} (save the normalisation with the model)")
+        metas = [d / META for d in (p.parent, p.parent.parent) if (d / META).is_file()]
+        return p, norm, metas[0] if metas else None
 
     def env_kwargs(self) -> dict[str, Any]:
         """How the controller was trained to act: the action mode, control step and residual scales (the

@@ -87,21 +87,26 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
                      best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True,
                      callback_on_new_best=SaveNormalization(), verbose=0),
     ]
+    # How the policy acts (env kwargs, algorithm) is known now: written first so that checkpoints and best
+    # models of a run still going, or stopped, can be evaluated.
+    shutil.copyfile(cfg.source, out / "train_config.toml")
+    meta: dict[str, Any] = {
+        "algorithm": cfg.algorithm, "timesteps": int(model.num_timesteps), "wall_s": None,
+        "command": " ".join(["deepsea", "train", *sys.argv[2:]]) if len(sys.argv) > 1 else "",
+        "config": cfg.source, "env": env_kwargs(cfg), "num_envs": cfg.num_envs, "seed": cfg.seed,
+        "torch_threads": cfg.torch_threads, "learning_curve_end": [], "resumed": resume, "finished": False,
+    }
+    with open(out / META, "w") as f:
+        json.dump(meta, f, indent=2)
     start = time.perf_counter()
     model.learn(total_timesteps=cfg.timesteps, callback=callbacks, progress_bar=progress_bar,
                 reset_num_timesteps=not resume, tb_log_name=cfg.algorithm)
     wall_s = time.perf_counter() - start
     model.save(str(out / MODEL))
     venv.save(str(out / NORMALIZATION))
-    shutil.copyfile(cfg.source, out / "train_config.toml")
     curve = _learning_curve(out)
-    meta = {
-        "algorithm": cfg.algorithm, "timesteps": int(model.num_timesteps), "wall_s": wall_s,
-        "command": " ".join(["deepsea", "train", *sys.argv[2:]]) if len(sys.argv) > 1 else "",
-        "config": cfg.source, "env": env_kwargs(cfg), "num_envs": cfg.num_envs, "seed": cfg.seed,
-        "torch_threads": cfg.torch_threads, "learning_curve_end": curve[-3:] if curve else [],
-        "resumed": resume,
-    }
+    meta.update({"timesteps": int(model.num_timesteps), "wall_s": wall_s,
+                 "learning_curve_end": curve[-3:] if curve else [], "finished": True})
     with open(out / META, "w") as f:
         json.dump(meta, f, indent=2)
     if (out / "best" / "best_model.zip").is_file():

@@ -148,9 +148,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     if args.random < 0:
         raise CliError(f"--random {args.random}: must be >= 0", 2)
+    if args.first_random < 0:
+        raise CliError(f"--first-random {args.first_random}: must be >= 0", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
     result = compare(args.controllers, random_paths=args.random, out=args.out, config_dir=config_dir,
-                     log=lambda line: print(line, flush=True))
+                     log=lambda line: print(line, flush=True), first_random=args.first_random)
     print(format_table(result))
     print(f"-> {args.out}/comparison.csv, comparison.json, comparison.png")
     return 0
@@ -351,6 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controllers", nargs="+", default=["baseline", "pretrained"], metavar="C",
                    help="baseline, pretrained or MODEL.zip (default: baseline pretrained)")
     p.add_argument("--random", type=int, default=20, metavar="N", help="seeded random paths 0..N-1 (default 20)")
+    p.add_argument("--first-random", type=int, default=0, metavar="K",
+                   help="start the random seeds at K: K..K+N-1 (default 0; e.g. 100 to choose among checkpoints "
+                        "on paths other than the reported ones)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_compare)
