@@ -33,7 +33,13 @@ pub struct EnvConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ResidualScale {
-    pub track_m_s: f64,
+    /// The tracks' correction is split into the pair's mean, (a_left + a_right) / 2 × this (drives the
+    /// miner faster or slower) ...
+    pub track_mean_m_s: f64,
+    /// ... and their half difference, (a_right - a_left) / 2 × this (turns it). Equal scales make it a
+    /// plain per-track correction; separate ones because in this sediment a small track difference does
+    /// not turn the miner at all (MODEL.md's lateral shear), while a change of the pair's speed is safe.
+    pub track_difference_m_s: f64,
     /// The ship's velocity along the path at the miner's projection.
     pub ship_along_m_s: f64,
     /// Across it (to the left): separate, because a sideways tow is what swings the hose across the miner.
@@ -190,7 +196,8 @@ impl EnvConfig {
         check_range(&mut problems, "randomize.initial_heading_deg", r.initial_heading_deg, -90.0, 90.0);
         let residual = config.residual;
         for (name, v) in [
-            ("residual.track_m_s", residual.track_m_s),
+            ("residual.track_mean_m_s", residual.track_mean_m_s),
+            ("residual.track_difference_m_s", residual.track_difference_m_s),
             ("residual.ship_along_m_s", residual.ship_along_m_s),
             ("residual.ship_across_m_s", residual.ship_across_m_s),
         ] {
@@ -218,8 +225,9 @@ pub enum PathSource {
 pub enum ActionMode {
     /// The action is the command: tracks × the drive's top speed, ship (path frame) × the ship's.
     Direct,
-    /// The action corrects the baseline controller's command, recomputed every pipeline step: tracks
-    /// + a × `residual.track_m_s`, ship (path frame) + a × `residual.ship_along_m_s` / `ship_across_m_s`; the sum is held to the
+    /// The action corrects the baseline controller's command, recomputed every pipeline step: the
+    /// tracks by their mean and half difference × `residual.track_mean_m_s` / `track_difference_m_s`,
+    /// the ship (path frame) × `residual.ship_along_m_s` / `ship_across_m_s`; the sum is held to the
     /// drives' limits (flagged in `ship_speed_limited` / `tracks_limited`). A zero action is the baseline.
     Residual,
 }
@@ -559,18 +567,27 @@ fn step_one(spec: &EnvSpec, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT], su
     }
     let max_track = spec.system.miner.drive.max_speed_m_s;
     let max_ship = spec.system.ship.max_speed_m_s;
-    let scales = match spec.action_mode {
-        ActionMode::Direct => (max_track, [max_ship, max_ship]),
-        ActionMode::Residual => (spec.env.residual.track_m_s, [spec.env.residual.ship_along_m_s, spec.env.residual.ship_across_m_s]),
+    let residual = spec.env.residual;
+    let ship_scale = match spec.action_mode {
+        ActionMode::Direct => [max_ship, max_ship],
+        ActionMode::Residual => [residual.ship_along_m_s, residual.ship_across_m_s],
+    };
+    let track_action = match spec.action_mode {
+        ActionMode::Direct => [clipped[0] * max_track, clipped[1] * max_track],
+        ActionMode::Residual => {
+            let mean = 0.5 * (clipped[0] + clipped[1]) * residual.track_mean_m_s;
+            let half_difference = 0.5 * (clipped[1] - clipped[0]) * residual.track_difference_m_s;
+            [mean - half_difference, mean + half_difference]
+        }
     };
     for _ in 0..substeps {
         if !e.is_running() {
             break;
         }
         let heading = e.at.heading_rad;
-        let (along, across) = (clipped[2] * scales.1[0], clipped[3] * scales.1[1]);
+        let (along, across) = (clipped[2] * ship_scale[0], clipped[3] * ship_scale[1]);
         let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
-        let mut tracks = [clipped[0] * scales.0, clipped[1] * scales.0];
+        let mut tracks = track_action;
         if spec.action_mode == ActionMode::Residual {
             let base = e.baseline_command();
             for k in 0..2 {

@@ -1,0 +1,94 @@
+//! The RL environment core (`rl.rs`) from Rust: what a residual action does to the commands, and that a
+//! batch of seeded environments gives the same bits on one and two threads.
+
+use deepsea_core::evaluate::resolve_path;
+use deepsea_core::path::LaneGeneratorSpec;
+use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, ACT};
+use deepsea_core::test_support::{configs_dir, paper_config};
+
+fn env_config(residual_json: &str) -> EnvConfig {
+    EnvConfig::load_with(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(residual_json))]).unwrap()
+}
+
+fn mode_i_core(residual_json: &str) -> VecEnvCore {
+    let spec = EnvSpec {
+        system: paper_config(),
+        path: PathSource::Fixed(resolve_path("mode_I", 0, Some(&configs_dir())).unwrap()),
+        env: env_config(residual_json),
+        randomize: false,
+        action_mode: ActionMode::Residual,
+    };
+    VecEnvCore::new(spec, 1, 1, false).unwrap()
+}
+
+/// The track commands of every pipeline step under a constant `action`.
+fn track_commands(residual_json: &str, action: [f32; ACT], steps: usize) -> Vec<[f64; 2]> {
+    let mut core = mode_i_core(residual_json);
+    (0..steps)
+        .map(|_| {
+            let r = core.step(&action).unwrap();
+            assert!(!r[0].tracks_limited);
+            let c = core.episodes[0].last_command;
+            [c[0], c[1]]
+        })
+        .collect()
+}
+
+#[test]
+fn a_zero_difference_scale_makes_opposite_track_actions_the_baseline() {
+    // Mean scale only: a_left = +1, a_right = -1 has mean 0, so the tracks get no correction at all and
+    // the run is the baseline's, bit for bit.
+    let mean_only = r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.0, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
+    let opposite = track_commands(mean_only, [1.0, -1.0, 0.7, -0.3], 40);
+    let zero = track_commands(mean_only, [0.0; ACT], 40);
+    assert_eq!(opposite, zero);
+}
+
+#[test]
+fn the_mean_scale_moves_both_tracks_and_the_difference_scale_turns() {
+    // With one pipeline step per env step, the step's command is the baseline's at the known initial
+    // state plus the correction: compare with that command given to the episode directly.
+    let scales = r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.2, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
+    let mut spec = mode_i_core(scales).spec.clone();
+    spec.env.control_dt_s = spec.system.solver.pipe_dt_s;
+    for (action, correction) in [
+        ([1.0f32, 1.0, 0.0, 0.0], [0.1, 0.1]),
+        ([-1.0, 1.0, 0.0, 0.0], [-0.2, 0.2]),
+        // mean 0.25 x 0.1, half difference -0.25 x 0.2
+        ([0.5, 0.0, 0.0, 0.0], [0.025 + 0.05, 0.025 - 0.05]),
+    ] {
+        let mut core = VecEnvCore::new(spec.clone(), 1, 1, false).unwrap();
+        let mut direct = core.episodes[0].clone();
+        let base = direct.baseline_command();
+        direct.step([base[0] + correction[0], base[1] + correction[1], base[2], base[3]]).unwrap();
+        core.step(&action).unwrap();
+        let via_env = &core.episodes[0];
+        assert_eq!(via_env.last_command, direct.last_command, "action {action:?}");
+        assert_eq!(via_env.system.miner.state.position_m, direct.system.miner.state.position_m, "action {action:?}");
+    }
+}
+
+#[test]
+fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
+    let spec = EnvSpec {
+        system: paper_config(),
+        path: PathSource::Random(LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap()),
+        env: env_config(r#"{"track_mean_m_s": 0.2, "track_difference_m_s": 0.2}"#),
+        randomize: true,
+        action_mode: ActionMode::Residual,
+    };
+    let run = |threads: usize| {
+        let mut core = VecEnvCore::new(spec.clone(), 3, threads, true).unwrap();
+        core.reset_all(Some(&[7, 8, 9])).unwrap();
+        let mut rewards = Vec::new();
+        for k in 0..30 {
+            let a: Vec<f32> = (0..3 * ACT).map(|j| (((k * 7 + j * 3) % 11) as f32 / 5.0 - 1.0) * 0.5).collect();
+            rewards.extend(core.step(&a).unwrap().iter().map(|r| r.reward));
+        }
+        (rewards, core.observations.clone())
+    };
+    let (r1, o1) = run(1);
+    let (r2, o2) = run(2);
+    assert_eq!(r1, r2);
+    assert_eq!(o1, o2);
+}
