@@ -46,6 +46,12 @@ def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
 
     # A checkpoint acts with its run's scales (meta.json in the run folder, written when training starts).
     assert Controller(str(checkpoint)).env_kwargs()["residual"]["ship_along_m_s"] == 0.25
+    bundled = tmp_path / "bundled"
+    proc = run_cli("bundle", checkpoint, "--why", "a test", "--into", bundled)
+    assert proc.returncode == 0, proc.stderr
+    meta = json.loads((bundled / "meta.json").read_text())
+    assert meta["bundled_model_timesteps"] == 256 and meta["selected"] == "a test"
+    assert Controller(str(bundled)).env_kwargs()["residual"]["ship_along_m_s"] == 0.25
 
 
 def test_bad_training_configs_name_the_key(tmp_path):

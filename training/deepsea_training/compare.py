@@ -61,6 +61,9 @@ def compare(controllers: list[str], random_paths: int = 20, out: Path | None = N
     per_path: dict[str, list[dict[str, Any]]] = {}
     for spec in controllers:
         c = Controller(spec)
+        if c.name in per_path:
+            # Two runs' checkpoints of the same step count share a file name: tell them apart by the spec.
+            c.name = spec
         rows = []
         for p in paths:
             summary, _ = run(c, p, config_dir=config_dir)

@@ -158,6 +158,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bundle(args: argparse.Namespace) -> int:
+    _training()
+    from deepsea_training.bundle import bundle
+
+    kwargs = {} if args.into is None else {"into": args.into}
+    meta = bundle(str(args.model), args.why, **kwargs)
+    print(f"bundled {meta['bundled_from']} ({meta['bundled_model_timesteps']} steps)"
+          + ("" if args.into is None else f" into {args.into}"))
+    return 0
+
+
 def _training():
     try:
         import deepsea_training
@@ -359,6 +370,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("bundle", help="make a trained model the bundled policy (--controller pretrained)")
+    p.add_argument("model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint")
+    p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
+    p.add_argument("--into", type=Path, default=None, metavar="DIR",
+                   help="folder to write (default: training/policies/pretrained)")
+    p.set_defaults(func=cmd_bundle)
 
     p = sub.add_parser("train", help="train PPO or SAC on the native vector env (code in training/)")
     p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml", help="e.g. configs/train/ppo.toml")

@@ -1,0 +1,39 @@
+"""``deepsea bundle MODEL``: makes a trained model (a run's model.zip, best model or checkpoint) the bundled
+policy, with its normalisation, its run's meta.json (plus where it came from and why), learning curve and
+training config, so that ``--controller pretrained`` uses it."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+from deepsea_gym import ConfigError
+
+from . import PRETRAINED
+from .evaluate import Controller
+from .train import META, MODEL, NORMALIZATION
+
+
+def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
+    model_file, normalization, meta_file = Controller._locate(model)
+    if meta_file is None:
+        raise ConfigError(f"bundle {model!r}: no {META} beside it or in its run folder: it says how the policy acts")
+    run = meta_file.parent
+    meta = json.loads(meta_file.read_text())
+    checkpoint = re.fullmatch(r"[a-z]+_(\d+)_steps", model_file.stem)
+    meta["bundled_from"] = str(model_file)
+    meta["bundled_model_timesteps"] = int(checkpoint[1]) if checkpoint else meta.get("timesteps")
+    meta["selected"] = why
+    into.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(model_file, into / MODEL)
+    shutil.copyfile(normalization, into / NORMALIZATION)
+    for name in ("learning_curve.csv", "train_config.toml"):
+        if (run / name).is_file():
+            shutil.copyfile(run / name, into / name)
+    with open(into / META, "w") as f:
+        json.dump(meta, f, indent=2)
+        f.write("\n")
+    return meta
