@@ -20,7 +20,7 @@ def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
     config = tmp_path / "demo.toml"
     # A checkpoint inside the short run, to evaluate it as it stands.
     config.write_text(DEMO.read_text().replace("every_steps = 25000", "every_steps = 256")
-                      .replace("ship_along_m_s = 0.3", "ship_along_m_s = 0.25"))
+                      .replace("ship_along_m_s = 0.15", "ship_along_m_s = 0.25"))
     proc = run_cli("train", "--config", config, "--timesteps", "512", "--out", run, "--no-progress-bar")
     assert proc.returncode == 0, proc.stderr
     assert "trained ppo" in proc.stdout
