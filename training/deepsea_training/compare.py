@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -145,7 +146,7 @@ def figure(table: dict[str, Any], path: Path) -> Path:
         values = [abs(table[n][key]) for n in names]
         ax.bar(range(len(names)), values, color=[f"C{i}" for i in range(len(names))])
         ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize="small")
-        ax.set_title(label.replace(" [", "\n["), fontsize="small")
+        ax.set_title(textwrap.fill(label, 14), fontsize="small")
         ax.grid(True, axis="y", alpha=0.3)
     fig.suptitle("controllers on modes I, II and seeded random paths (|value|, lower is better)")
     fig.savefig(path, dpi=110)
