@@ -208,3 +208,17 @@ def test_a_zero_residual_action_drives_like_the_baseline():
     baseline = deepsea_gym.evaluate("I", sample_interval_s=10.0)
     # The env checks completion once per 1 s step, the evaluation every 0.1 s.
     assert baseline["time_s"] <= steps <= baseline["time_s"] + 1.0
+
+
+def test_episodes_start_yawed_and_in_a_current():
+    """The static shape every episode starts from is solved with the miner yawed and a current along its
+    heading (the solver used to fail at any yaw)."""
+    env = DeepSeaMiningEnv(path="random", randomize={"current_speed_m_s": [0.05, 0.1],
+                                                     "initial_heading_deg": [-15.0, 15.0]})
+    headings = []
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        headings.append(float(obs[1]))  # sin of the heading error
+        obs, *_ = env.step(np.zeros(4, np.float32))
+        assert np.all(np.isfinite(obs))
+    assert max(abs(h) for h in headings) > np.sin(np.radians(3.0))

@@ -131,8 +131,7 @@ impl Episode {
         let miner_xy = [start[0] - lateral_m * heading.sin(), start[1] + lateral_m * heading.cos()];
         let trail = config.controller.buffer_trail_distance_m;
         // The ship trails the miner along the miner's heading, so the initial static shape lies in one
-        // vertical plane: the static solver does not converge reliably on shapes out of a plane (a 0.4 m
-        // sideways offset of the hose's end was enough to fail it).
+        // vertical plane: the static solver converges only in such a plane (static_pipeline).
         let miner_heading = heading + heading_offset_rad;
         let ship = [miner_xy[0] - trail * miner_heading.cos(), miner_xy[1] - trail * miner_heading.sin()];
         let system = CoupledSystem::new(config, miner_xy, heading + heading_offset_rad, ship, current)?;

@@ -38,6 +38,21 @@ impl CurrentProfile {
         CurrentProfile { points }
     }
 
+    /// The same profile with every velocity turned by `angle_rad` about the vertical (counter-clockwise
+    /// seen from above).
+    pub fn turned(&self, angle_rad: f64) -> Self {
+        let (sin, cos) = angle_rad.sin_cos();
+        let points = self.points.iter().map(|(d, v)| (*d, Vector3::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y, v.z))).collect();
+        CurrentProfile { points }
+    }
+
+    /// The profile with velocity components across the vertical plane of world x dropped when they are
+    /// rounding errors (below 1e-12 of the speed); larger ones are kept.
+    pub fn in_plane_xz(&self) -> Self {
+        let points = self.points.iter().map(|(d, v)| (*d, if v.y.abs() <= 1e-12 * v.norm() { Vector3::new(v.x, 0.0, v.z) } else { *v })).collect();
+        CurrentProfile { points }
+    }
+
     pub fn is_still(&self) -> bool {
         self.points.iter().all(|(_, v)| *v == Vector3::zeros())
     }

@@ -376,6 +376,25 @@ impl Chain {
     }
 
     /// Forgets the stored Jacobian (after the state or the model was changed by hand).
+    /// Turns the chain, its end joints (points, velocities and torsion references) and the current by
+    /// `angle_rad` about the vertical through `pivot_m`. A static shape stays static, since gravity and
+    /// buoyancy are vertical and the seafloor is flat; body-frame angular velocities are unchanged.
+    pub fn turn_about_vertical(&mut self, pivot_m: Vector3<f64>, angle_rad: f64) {
+        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle_rad);
+        for i in 0..self.len() {
+            self.state.position_m[i] = pivot_m + turn * (self.state.position_m[i] - pivot_m);
+            self.state.orientation[i] = turn * self.state.orientation[i];
+            self.state.velocity_m_s[i] = turn * self.state.velocity_m_s[i];
+        }
+        for joint in std::iter::once(&mut self.top).chain(self.bottom.as_mut()) {
+            joint.point_m = pivot_m + turn * (joint.point_m - pivot_m);
+            joint.velocity_m_s = turn * joint.velocity_m_s;
+            joint.reference = turn * joint.reference;
+        }
+        self.ocean.current = self.ocean.current.turned(angle_rad);
+        self.invalidate_jacobian();
+    }
+
     pub fn invalidate_jacobian(&mut self) {
         self.jacobian = None;
         self.joint_starts = (None, None);
@@ -1171,11 +1190,29 @@ pub fn static_pipeline(
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
 ) -> Result<(Chain, PipelineLayout)> {
-    let (mut chain, layout) = build_pipeline(config, ship_point, current, hose_end.is_some());
+    // Newton's method converges on shapes exactly in a vertical plane of world x and not on others: the
+    // static problem is singular out of that plane, and even a rounding error's offset of the hose end
+    // (1e-16 m) failed it. A hose end elsewhere is solved with the end put exactly in that plane (and
+    // the current turned alike, its out-of-plane rounding removed), then the shape is turned into place.
+    let azimuth_rad = hose_end.map_or(0.0, |end| {
+        let d = end - ship_point;
+        if d.x.hypot(d.y) > 1e-9 { d.y.atan2(d.x) } else { 0.0 }
+    });
+    let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(-azimuth_rad).in_plane_xz(), hose_end.is_some());
     match hose_end {
-        Some(anchor) => {
+        Some(end) => {
+            let d = end - ship_point;
+            let anchor = ship_point + Vector3::new(d.x.hypot(d.y), 0.0, d.z);
             attach_hose_end(&mut chain, &layout, config, anchor)?;
             solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
+            if azimuth_rad != 0.0 {
+                chain.turn_about_vertical(ship_point, azimuth_rad);
+                chain.ocean.current = current;
+                // The turn leaves the end a rounding error away from where it was asked to be.
+                if let Some(b) = chain.bottom.as_mut() {
+                    b.point_m = end;
+                }
+            }
         }
         None => {
             prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);

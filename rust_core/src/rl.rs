@@ -539,8 +539,8 @@ fn reset_slot(spec: &EnvSpec, initial: Option<&Episode>, slot: &mut Slot) -> Res
             lateral = draw(rng, r.initial_cross_track_m);
             heading_offset = draw(rng, r.initial_heading_deg).to_radians();
             if speed > 0.0 {
-                // Along the ship-miner plane, with the lane or against it: the static solver needs the
-                // initial shape in one plane (see Episode::with_offset).
+                // Along the ship-miner plane, with the miner's heading or against it: the static solver
+                // needs the initial shape in one plane (see pipe::static_pipeline).
                 let (_, h) = path.point_at(0.0);
                 let direction = (h + heading_offset).to_degrees() + if against { 180.0 } else { 0.0 };
                 current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction }]);

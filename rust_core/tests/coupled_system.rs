@@ -79,3 +79,22 @@ fn steady_straight_tow_gives_the_hose_force_of_the_static_pipeline_in_the_equiva
     assert!((dynamic - fixed).norm() < 0.005 * fixed.norm(), "dynamic {dynamic:?} vs static {fixed:?}");
     assert!((dynamic.x - fixed.x).abs() < 50.0, "longitudinal: {} vs {}", dynamic.x, fixed.x);
 }
+
+/// A miner yawed off the lane, in a current along its heading, starts from the same static shape turned
+/// with it: the hose's pull in the miner's body frame is the unyawed one (rotational symmetry). This
+/// needed the static solve in the ship-miner plane (it failed at any yaw before).
+#[test]
+fn a_yawed_miner_in_a_current_starts_from_the_turned_static_shape() {
+    let path = MiningPath::from_file(&configs_dir().join("paths").join("mode_I.toml")).unwrap();
+    let config = paper_config();
+    let (_, heading) = path.point_at(0.0);
+    let current = |yaw_deg: f64| {
+        CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.05, direction_deg: heading.to_degrees() + yaw_deg }])
+    };
+    let straight = Episode::with_offset(&config, path.clone(), current(0.0), 0.0, 0.0).unwrap();
+    for yaw_deg in [0.5, -8.0, 20.0] {
+        let yawed = Episode::with_offset(&config, path.clone(), current(yaw_deg), 0.0, f64::to_radians(yaw_deg)).unwrap();
+        let (a, b) = (straight.system.hose_force_body_n(), yawed.system.hose_force_body_n());
+        assert!((a - b).norm() < 1e-3 * a.norm(), "yaw {yaw_deg} deg: {b:?} against {a:?}");
+    }
+}
