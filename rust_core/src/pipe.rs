@@ -375,7 +375,6 @@ impl Chain {
         (0..self.len()).map(|i| self.mass_block(i)).collect()
     }
 
-    /// Forgets the stored Jacobian (after the state or the model was changed by hand).
     /// Turns the chain, its end joints (points, velocities and torsion references) and the current by
     /// `angle_rad` about the vertical through `pivot_m`. A static shape stays static, since gravity and
     /// buoyancy are vertical and the seafloor is flat; body-frame angular velocities are unchanged.
@@ -395,6 +394,7 @@ impl Chain {
         self.invalidate_jacobian();
     }
 
+    /// Forgets the stored Jacobian (after the state or the model was changed by hand).
     pub fn invalidate_jacobian(&mut self) {
         self.jacobian = None;
         self.joint_starts = (None, None);
@@ -1194,27 +1194,31 @@ pub fn static_pipeline(
     // static problem is singular out of that plane, and even a rounding error's offset of the hose end
     // (1e-16 m) failed it. A hose end elsewhere is solved with the end put exactly in that plane (and
     // the current turned alike, its out-of-plane rounding removed), then the shape is turned into place.
-    let azimuth_rad = hose_end.map_or(0.0, |end| {
-        let d = end - ship_point;
-        if d.x.hypot(d.y) > 1e-9 { d.y.atan2(d.x) } else { 0.0 }
-    });
-    let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(-azimuth_rad).in_plane_xz(), hose_end.is_some());
-    match hose_end {
+    let (azimuth_rad, anchor_in_plane) = match hose_end {
         Some(end) => {
             let d = end - ship_point;
-            let anchor = ship_point + Vector3::new(d.x.hypot(d.y), 0.0, d.z);
+            let horizontal = d.x.hypot(d.y);
+            let azimuth = if horizontal > 1e-9 { d.y.atan2(d.x) } else { 0.0 };
+            (azimuth, Some(ship_point + Vector3::new(horizontal, 0.0, d.z)))
+        }
+        None => (0.0, None),
+    };
+    let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(-azimuth_rad).in_plane_xz(), hose_end.is_some());
+    match (hose_end, anchor_in_plane) {
+        (Some(end), Some(anchor)) => {
             attach_hose_end(&mut chain, &layout, config, anchor)?;
             solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
             if azimuth_rad != 0.0 {
                 chain.turn_about_vertical(ship_point, azimuth_rad);
+                // The current as given (the turn gives back the in-plane one), and the end where it was
+                // asked to be (the turn leaves it a rounding error away).
                 chain.ocean.current = current;
-                // The turn leaves the end a rounding error away from where it was asked to be.
                 if let Some(b) = chain.bottom.as_mut() {
                     b.point_m = end;
                 }
             }
         }
-        None => {
+        _ => {
             prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
             chain.solve_static(50)?;
         }

@@ -142,10 +142,9 @@ impl EnvConfig {
         let mut table: toml::Table =
             text.parse().map_err(|e: toml::de::Error| ConfigError::single(&source, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
         for &(section, json) in sections {
-            let argument = section;
             let Some(json) = json else { continue };
             let given: serde_json::Map<String, serde_json::Value> = serde_json::from_str(json)
-                .map_err(|e| ConfigError::single("<env kwargs>", argument, json, format!("must be a dict of names to values: {e}")))?;
+                .map_err(|e| ConfigError::single("<env kwargs>", section, json, format!("must be a dict of names to values: {e}")))?;
             let Some(toml::Value::Table(target)) = table.get_mut(section) else {
                 return Err(ConfigError::single(&source, section, "", "is missing"));
             };
@@ -153,10 +152,10 @@ impl EnvConfig {
                 if !target.contains_key(&name) {
                     let mut known: Vec<&str> = target.keys().map(String::as_str).collect();
                     known.sort();
-                    return Err(ConfigError::single("<env kwargs>", format!("{argument}[\"{name}\"]"), value.to_string(), format!("is not a {argument} name; known: {}", known.join(", "))));
+                    return Err(ConfigError::single("<env kwargs>", format!("{section}[\"{name}\"]"), value.to_string(), format!("is not a {section} name; known: {}", known.join(", "))));
                 }
                 let v: toml::Value = serde_json::from_value(value.clone())
-                    .map_err(|e| ConfigError::single("<env kwargs>", format!("{argument}[\"{name}\"]"), value.to_string(), e.to_string()))?;
+                    .map_err(|e| ConfigError::single("<env kwargs>", format!("{section}[\"{name}\"]"), value.to_string(), e.to_string()))?;
                 let v = match v {
                     toml::Value::Integer(i) => toml::Value::Float(i as f64),
                     toml::Value::Array(a) => toml::Value::Array(a.into_iter().map(|x| if let toml::Value::Integer(i) = x { toml::Value::Float(i as f64) } else { x }).collect()),
@@ -568,16 +567,14 @@ fn step_one(spec: &EnvSpec, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT], su
     let max_track = spec.system.miner.drive.max_speed_m_s;
     let max_ship = spec.system.ship.max_speed_m_s;
     let residual = spec.env.residual;
-    let ship_scale = match spec.action_mode {
-        ActionMode::Direct => [max_ship, max_ship],
-        ActionMode::Residual => [residual.ship_along_m_s, residual.ship_across_m_s],
-    };
-    let track_action = match spec.action_mode {
-        ActionMode::Direct => [clipped[0] * max_track, clipped[1] * max_track],
+    // The tracks' part of the command (residual: a correction to add), and the ship's scales along and
+    // across the path.
+    let (track_action, ship_scale) = match spec.action_mode {
+        ActionMode::Direct => ([clipped[0] * max_track, clipped[1] * max_track], [max_ship, max_ship]),
         ActionMode::Residual => {
             let mean = 0.5 * (clipped[0] + clipped[1]) * residual.track_mean_m_s;
             let half_difference = 0.5 * (clipped[1] - clipped[0]) * residual.track_difference_m_s;
-            [mean - half_difference, mean + half_difference]
+            ([mean - half_difference, mean + half_difference], [residual.ship_along_m_s, residual.ship_across_m_s])
         }
     };
     for _ in 0..substeps {

@@ -5,7 +5,6 @@ training config, so that ``--controller pretrained`` uses it."""
 from __future__ import annotations
 
 import json
-import re
 import shutil
 from pathlib import Path
 from typing import Any
@@ -13,7 +12,7 @@ from typing import Any
 from deepsea_gym import ConfigError
 
 from . import PRETRAINED
-from .evaluate import Controller
+from .evaluate import CHECKPOINT, Controller
 from .train import META, MODEL, NORMALIZATION
 
 
@@ -23,9 +22,9 @@ def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
         raise ConfigError(f"bundle {model!r}: no {META} beside it or in its run folder: it says how the policy acts")
     run = meta_file.parent
     meta = json.loads(meta_file.read_text())
-    checkpoint = re.fullmatch(r"[a-z]+_(\d+)_steps", model_file.stem)
+    checkpoint = CHECKPOINT.fullmatch(model_file.stem)
     meta["bundled_from"] = str(model_file)
-    meta["bundled_model_timesteps"] = int(checkpoint[1]) if checkpoint else meta.get("timesteps")
+    meta["bundled_model_timesteps"] = int(checkpoint["steps"]) if checkpoint else meta.get("timesteps")
     meta["selected"] = why
     into.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(model_file, into / MODEL)

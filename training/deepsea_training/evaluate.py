@@ -17,6 +17,9 @@ from deepsea_gym import ConfigError, SimulationResult
 from . import PRETRAINED
 from .train import META, MODEL, NORMALIZATION
 
+# A CheckpointCallback file: <algorithm>_<steps>_steps.zip, its statistics <algorithm>_vecnormalize_<steps>_steps.pkl.
+CHECKPOINT = re.compile(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps")
+
 SERIES = ["t", "miner_x", "miner_y", "ship_x", "ship_y", "buffer_x", "buffer_y", "lift_deflection_deg",
           "hose_force_long", "hose_force_lat", "hose_force_vert", "cross_track_m", "path_s"]
 
@@ -58,7 +61,7 @@ class Controller:
         if not p.is_file() or p.suffix != ".zip":
             raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, or an SB3 model .zip that exists")
         norm = p.parent / NORMALIZATION
-        checkpoint = re.fullmatch(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps", p.stem)
+        checkpoint = CHECKPOINT.fullmatch(p.stem)
         if checkpoint and not norm.is_file():
             norm = p.parent / f"{checkpoint['algo']}_vecnormalize_{checkpoint['steps']}_steps.pkl"
         if not norm.is_file():
