@@ -174,6 +174,10 @@ pub struct MinerLoads {
     /// Compaction + bulldozing + internal resistance + longitudinal drag, as a positive number when it
     /// opposes forward travel, N.
     pub resistance_total_n: f64,
+    /// Power of the compaction, bulldozing (front and side) and internal resistances on the body's
+    /// ground motion, plus that of drag on its motion through the water, W: never positive, since a
+    /// resistance only takes energy out of the motion.
+    pub resistance_power_w: f64,
     /// Mean sinkage of the elements in contact, m (0 with none).
     pub mean_sinkage_m: f64,
     pub elements_in_contact: usize,
@@ -496,6 +500,7 @@ impl Miner {
 
         let mut contact_count = 0usize;
         let mut sinkage_sum = 0.0;
+        let mut resistance_power_w = 0.0;
         let body_forward = rotation.column(0).into_owned();
         // Each track is summed on its own and the two are added last, so swapping the tracks' commands
         // mirrors the motion to round-off.
@@ -524,6 +529,7 @@ impl Miner {
                         (point_velocity.dot(&frame[0]), point_velocity.dot(&frame[1]), point_velocity.dot(&frame[2]));
                     let mut k_local = Matrix3::zeros();
                     element_loads(p, track_speed, v_long, v_lat, v_norm, sinkage, &mut element, &mut k_local);
+                    resistance_power_w += element.side_bulldozing_n * v_lat;
                     forward_travel = travel_is_forward(track_speed, v_long);
                     let force_local = Vector3::new(
                         element.longitudinal_n + element.grouser_n,
@@ -569,10 +575,16 @@ impl Miner {
                 track_load.front_bulldozing_n = p.track_width_m * sed.bulldozing_per_width_n_m(lead_sinkage);
                 track_load.internal_n = p.internal_resistance_coefficient * track_load.load_n;
             }
+            // Compaction, bulldozing and the running gear's internal resistance all take the sign of the
+            // ground speed: a resistance only takes energy out of the body's motion over the ground. The
+            // internal resistance stays in the body's balance, as in the paper's (6), but it opposes the
+            // body's travel, not the belt's: a belt spinning on a body at rest loses that energy in the
+            // drive (a speed-controlled motor feels it as load) and pushes nothing. With the belt's sign, a
+            // miner whose tracks spun past the shear peak on weak soil was driven backwards.
             let (ground_sign, ground_sign_slope) = sed.smooth_sign(ground_speed);
-            let (drive_sign, _) = sed.smooth_sign(track_speed);
-            let soil = track_load.compaction_n + track_load.front_bulldozing_n;
-            let along = -(soil * ground_sign + track_load.internal_n * drive_sign);
+            let resisting = track_load.compaction_n + track_load.front_bulldozing_n + track_load.internal_n;
+            let along = -resisting * ground_sign;
+            resistance_power_w += along * ground_speed;
             let f_world = frame[0] * along;
             // The load, and with it compaction and internal resistance, follows the soil damping; the
             // contact centre's normal velocity stands for the mean over the elements (exact for a rigid body
@@ -582,12 +594,12 @@ impl Miner {
             } else {
                 0.0
             };
-            let d_along_d_load = -(d_compaction_d_load * ground_sign + p.internal_resistance_coefficient * drive_sign);
+            let d_along_d_load = -(d_compaction_d_load + p.internal_resistance_coefficient) * ground_sign;
             let d_load_d_vn = -sed.damping_pa_s_per_m * damped_area;
-            let k_world = frame[0] * frame[0].transpose() * (-soil * ground_sign_slope)
+            let k_world = frame[0] * frame[0].transpose() * (-resisting * ground_sign_slope)
                 + frame[0] * frame[2].transpose() * (d_along_d_load * d_load_d_vn);
             acc.add_point(&rotation, &r_mid, &f_world, &k_world);
-            loads.resistance_total_n += soil * ground_sign + track_load.internal_n * drive_sign;
+            loads.resistance_total_n += resisting * ground_sign;
             loads.tracks[track] = track_load;
         }
         total.force = per_track[LEFT].force + per_track[RIGHT].force;
@@ -600,6 +612,9 @@ impl Miner {
         let centre = Vector3::zeros();
         total.add_point(&rotation, &centre, &(rotation * drag_body), &(rotation * drag_slope_body * rotation.transpose()));
         loads.drag_body_n = drag_body;
+        // Drag's power on the motion through the water (the ground motion in still water).
+        resistance_power_w -= drag_body.dot(&relative_body);
+        loads.resistance_power_w = resistance_power_w;
         loads.resistance_total_n -= drag_body.x;
 
         // Weight in water at the mass centre (buoyancy centre assumed at the mass centre).

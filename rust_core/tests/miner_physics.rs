@@ -189,7 +189,8 @@ fn straight_run_settles_where_thrust_equals_resistance() {
     assert!((miner.state.velocity_m_s.x - 0.5 * (1.0 - loads.tracks[LEFT].slip)).abs() < 1e-6);
     assert!((thrust / loads.resistance_total_n - 1.0).abs() < 1e-4, "thrust {thrust} vs resistance {}", loads.resistance_total_n);
 
-    // Resistances by hand: drag ½·1.2·1025·(5.2·3)·u² (2398.5 N at 0.5 m/s); internal 0.05·W;
+    // Resistances by hand: drag ½·1.2·1025·(5.2·3)·u² (2398.5 N at 0.5 m/s); internal 0.05·W (kept in the
+    // body's balance, as in the paper's (6): issue 11's decision, paper.toml);
     // compaction (11) 145.77 N per track at W/2 (terrain tests work it); bulldozing (12) on the 1.7 m
     // front at each leading element's sinkage (thrust below the mass centre trims the running miner
     // differently from the static one, so the sinkage is read from the run).
@@ -330,4 +331,94 @@ fn braking_to_rest_and_reversing_match_a_converged_small_step_run() {
     // Thrusts here range over ±13 kN; 500 N is a few % of that.
     assert!(worst_thrust < 500.0, "{worst_thrust}");
     assert!(worst_x < 0.01, "{worst_x}");
+}
+
+/// Newton's stopping tolerance on the velocities (miner.rs, 1e-5 m/s): a speed is only known to this.
+const VELOCITY_RESOLUTION_M_S: f64 = 1e-5;
+
+/// How a run starts: at rest, or cruising straight at the commands' mean with the belts at their commands.
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    Rest,
+    Cruise,
+}
+
+/// Steps the miner on flat ground with fixed commands and calls `each` with its forward ground speed and
+/// the loads after every step.
+fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut each: impl FnMut(f64, &deepsea_core::miner::MinerLoads)) {
+    let f = floor(c);
+    let mut miner = Miner::new(c);
+    if let Start::Cruise = start {
+        let mean = 0.5 * (command[LEFT] + command[RIGHT]);
+        miner.state.track_speed_m_s = command;
+        miner.state.velocity_m_s = nalgebra::Vector3::new(mean, 0.0, 0.0);
+    }
+    let dt = c.solver.dt_s;
+    for _ in 0..(seconds / dt).round() as usize {
+        miner.step(&f, command, dt).expect("the run stays finite");
+        let forward = miner.state.orientation * nalgebra::Vector3::x();
+        each(miner.state.velocity_m_s.dot(&forward), miner.loads());
+    }
+}
+
+/// Issue 11: on a weak sediment the belts spin past the shear peak; the internal resistance then acted
+/// with the belt's sign and drove the miner backwards (to -0.19 m/s at slip 1.48). A resistance can only
+/// take energy out of the body's motion, so over a grid of sediments and commands (both belts the same
+/// way), from rest and from cruise, the ground speed never opposes both commands, and the resistances'
+/// summed power on the body is never positive.
+#[test]
+fn resistances_never_drive_the_miner() {
+    let cohesions_pa = [100.0, 300.0, 1000.0, 6000.0];
+    let phis_deg = [2.0, 10.0, 30.0];
+    let k_rs = [0.2, 0.6, 0.99];
+    let commands: [[f64; 2]; 4] = [[0.4, 0.4], [-0.4, -0.4], [1.0, 0.2], [0.05, 0.05]];
+    let (mut runs, mut samples, mut worst_speed, mut worst_power) = (0, 0, f64::INFINITY, f64::NEG_INFINITY);
+    for &cohesion in &cohesions_pa {
+        for &phi in &phis_deg {
+            for &k_r in &k_rs {
+                let mut c = paper_config();
+                c.sediment.cohesion_pa = cohesion;
+                c.sediment.phi_deg = phi;
+                c.sediment.k_r = k_r;
+                for &command in &commands {
+                    let sign = command[LEFT].signum();
+                    for start in [Start::Rest, Start::Cruise] {
+                        runs += 1;
+                        drive(&c, command, start, 12.0, |speed, loads| {
+                            samples += 1;
+                            worst_speed = worst_speed.min(speed * sign);
+                            worst_power = worst_power.max(loads.resistance_power_w);
+                            assert!(
+                                speed * sign >= -VELOCITY_RESOLUTION_M_S,
+                                "c {cohesion} Pa, phi {phi} deg, K_r {k_r}, command {command:?} from {start:?}: ground speed {speed} m/s"
+                            );
+                            // Exactly non-positive term by term; round-off of the sum is all that may show.
+                            assert!(
+                                loads.resistance_power_w <= 1e-9,
+                                "c {cohesion} Pa, phi {phi} deg, K_r {k_r}, command {command:?} from {start:?}: resistance power {} W",
+                                loads.resistance_power_w
+                            );
+                        });
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "{runs} runs, {samples} samples: ground speed along the commands >= {worst_speed:.3e} m/s, resistance power <= {worst_power:.3e} W"
+    );
+}
+
+/// The issue's case: 300 Pa cohesion, both belts at 0.4 m/s. Past the shear peak the thrust falls to
+/// K_r of the soil's strength, below the resistances; the miner must then stand still with slipping belts
+/// (slip 1), not creep backwards.
+#[test]
+fn weak_sediment_with_spinning_belts_stays_put() {
+    let mut c = paper_config();
+    c.sediment.cohesion_pa = 300.0;
+    let mut last = (0.0, 0.0);
+    drive(&c, [0.4, 0.4], Start::Rest, 60.0, |speed, loads| last = (speed, loads.tracks[LEFT].slip));
+    println!("after 60 s: ground speed {:.3e} m/s, slip {:.4}", last.0, last.1);
+    assert!(last.0 >= -VELOCITY_RESOLUTION_M_S, "ground speed {}", last.0);
+    assert!(last.1 <= 1.0 + VELOCITY_RESOLUTION_M_S / 0.4, "slip {} beyond 1 means going backwards", last.1);
 }
