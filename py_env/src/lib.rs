@@ -219,6 +219,19 @@ fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, syst
     Ok(serde_json::to_string(&report).expect("a report always serialises"))
 }
 
+/// Level 1 of `deepsea validate`: the closed-form cases of `deepsea_core::validation` on the paper system
+/// (every case, or the quick subset), as JSON text: a list of cases, each with its rows, curves and wall
+/// time.
+#[pyfunction]
+#[pyo3(signature = (*, quick = false, config_dir = None))]
+fn validate_closed_forms(py: Python<'_>, quick: bool, config_dir: Option<PathBuf>) -> PyResult<String> {
+    detached(py, move || {
+        let path = resolve("paper", config_dir.as_deref())?;
+        let config = core_load_system(&path, &[], "")?;
+        deepsea_core::validation::run_json(&config, quick)
+    })
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
@@ -229,6 +242,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
     m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
     m.add_function(wrap_pyfunction!(bench_system, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_closed_forms, m)?)?;
     m.add_class::<vec_env::VecEnvCore>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -3,7 +3,7 @@
 //!
 //! One module per physical part: [`terrain`] (seafloor and sediment mechanics), [`miner`] (the tracked
 //! vehicle). [`config`] loads and checks the system, [`scenario`] runs scripted scenarios, [`bench`]
-//! measures speed.
+//! measures speed, [`validation`] compares the model with closed forms (`deepsea validate`'s level 1).
 
 pub mod batch;
 pub mod bench;
@@ -23,6 +23,7 @@ pub mod pipe;
 pub mod ship;
 pub mod scenario;
 pub mod terrain;
+pub mod validation;
 
 pub use config::SystemConfig;
 pub use error::{ConfigError, Error, Problem, Result};

@@ -157,25 +157,13 @@ impl Sediment {
 
 #[cfg(test)]
 mod tests {
+    // The hump curve's values, the earth-pressure coefficients, bulldozing and compaction against hand
+    // values are rows of `validation::resistance_terms` (its test asserts them).
     use super::*;
 
     fn paper_sediment() -> Sediment {
         let cfg = crate::test_support::paper_config();
         Sediment::new(&cfg.sediment, &cfg.water)
-    }
-
-    #[test]
-    fn hump_curve_reaches_peak_strength_at_k_omega_and_settles_at_k_r() {
-        let s = paper_sediment();
-        let (at_k, _) = s.shear_curve(s.k_omega_m);
-        assert!((at_k - 1.0).abs() < 1e-12, "tau(K_omega)/tau_max = {at_k}");
-        // As written, (8) is not stationary at K_omega: its maximum, 1.0303 at j = 0.02714 m for K_r = 0.28,
-        // comes a little earlier (worked by a fine scan outside this code).
-        let scan_max = (1..20_000).map(|i| s.shear_curve(i as f64 * 1e-5).0).fold(0.0, f64::max);
-        assert!((scan_max - 1.030_323).abs() < 1e-5, "{scan_max}");
-        let (far, _) = s.shear_curve(100.0 * s.k_omega_m);
-        assert!((far - s.k_r).abs() < 1e-12);
-        assert_eq!(s.shear_curve(0.0).0, 0.0);
     }
 
     #[test]
@@ -189,37 +177,6 @@ mod tests {
         }
         let small = 1e-9;
         assert!((s.shear_curve(small).0 / small / s.shear_curve_initial_slope() - 1.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn earth_pressure_coefficients_by_hand() {
-        // φ = 5°, N_c = 7.32, N_γ = 0.51: hand values from MODEL.md's formulas.
-        let s = paper_sediment();
-        let phi = 5.0f64.to_radians();
-        let cos2 = phi.cos() * phi.cos();
-        assert!((s.earth_k_c - (7.32 - phi.tan()) * cos2).abs() < 1e-12);
-        assert!((s.earth_k_c - 7.177_572).abs() < 1e-5);
-        assert!((s.earth_k_gamma - 12.562_497).abs() < 1e-5);
-        assert!((s.unit_weight_n_m3 - 175.0 * 9.81).abs() < 1e-9);
-    }
-
-    #[test]
-    fn bulldozing_and_compaction_by_hand() {
-        let s = paper_sediment();
-        // (12) at z = 1 cm on a 1.7 m blade: 1.7 (0.67·4000·0.01·7.177572 + 0.5·1e-4·1716.75·12.562497)
-        // = 1.7 (192.3589 + 1.07831) = 328.843 N, worked on paper.
-        let got = 1.7 * s.bulldozing_per_width_n_m(0.01);
-        assert!((got / 328.843 - 1.0).abs() < 1e-5, "{got}");
-        // (11) for a 57.4 kN track: b/((n+1)(k_c/b+k_phi)^(1/n)) (1.26 W/(2 n_w b sqrt(p d)))^((n+1)/n),
-        // evaluated step by step on paper: modulus 77941.18, ^(1/0.56) = 5.4405e8; pressure term 7928.0.
-        let w = 57_388.5;
-        let lead = 1.7 / (1.56 * 77_941.176_f64.powf(1.0 / 0.56));
-        let term = 1.26 * w / (2.0 * 8.0 * 1.7 * (0.25f64 * 0.45).sqrt());
-        let by_hand = lead * term.powf(1.56 / 0.56);
-        let got = s.compaction_resistance_n(1.7, w, 8, 0.25, 0.45);
-        assert!((got / by_hand - 1.0).abs() < 1e-6, "{got} vs {by_hand}");
-        // The same worked in a separate calculator session: 145.769 N.
-        assert!((got / 145.769 - 1.0).abs() < 1e-5, "{got}");
     }
 
     #[test]

@@ -1,12 +1,11 @@
 //! The coupled system (ship, lift pipe, buffer, hose, miner) on the paper's two operation modes under the
 //! baseline controller, and a steady straight tow against a static solve of the same pipeline.
 
-use deepsea_core::coupling::CoupledSystem;
 use deepsea_core::episode::{Episode, Status};
 use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
 use deepsea_core::path::MiningPath;
-use deepsea_core::pipe::static_pipeline;
 use deepsea_core::test_support::{configs_dir, paper_config};
+use deepsea_core::validation;
 
 fn run_mode(name: &str) -> Episode {
     let path = MiningPath::from_file(&configs_dir().join("paths").join(format!("{name}.toml"))).unwrap();
@@ -51,33 +50,11 @@ fn mode_ii_completes_with_no_limit_broken() {
     check_mode("mode_II");
 }
 
-/// A steady straight tow at speed U in still water is, in the frame moving with it, the static pipeline in
-/// a uniform current U the other way, with its ends where the tow holds them: the same hose force on the
-/// miner. No heave, so the tow really is steady.
+/// A steady straight tow against the static pipeline in the equivalent current: a case of
+/// `deepsea_core::validation` (so `deepsea validate` reports the rows this test asserts).
 #[test]
 fn steady_straight_tow_gives_the_hose_force_of_the_static_pipeline_in_the_equivalent_current() {
-    let mut config = paper_config();
-    config.ship.heave_amplitude_m = 0.0;
-    let speed = 0.3;
-    let mut s = CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still()).unwrap();
-    let steps = (1800.0 / s.dt_s()) as usize;
-    for _ in 0..steps {
-        // The ship's speed matches the miner's once both have settled (the tracks slip about 1 %).
-        let ship_speed = s.miner.state.velocity_m_s.x.max(0.0);
-        s.step([speed, speed], [ship_speed, 0.0]).unwrap();
-    }
-    let v = s.miner.state.velocity_m_s.x;
-    assert!((s.ship.velocity_m_s[0] - v).abs() < 1e-3, "steady: ship {:?} miner {v}", s.ship.velocity_m_s);
-    let dynamic = s.hose_force_world_n();
-    let (top, _) = s.ship.hang_off(s.time_s);
-    let (attachment, _) = s.attachment_world();
-
-    let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: v, direction_deg: 180.0 }]);
-    let (chain, _) = static_pipeline(&config, top - top, current, Some(attachment - top)).unwrap();
-    let fixed = chain.joint_forces().bottom_on_anchor_n;
-    println!("steady tow at {v:.4} m/s: hose force on the miner {dynamic:?} N, static in current {fixed:?} N");
-    assert!((dynamic - fixed).norm() < 0.005 * fixed.norm(), "dynamic {dynamic:?} vs static {fixed:?}");
-    assert!((dynamic.x - fixed.x).abs() < 50.0, "longitudinal: {} vs {}", dynamic.x, fixed.x);
+    validation::steady_tow_vs_static(&paper_config()).unwrap().assert_passed();
 }
 
 /// A miner yawed off the lane, in a current along its heading, starts from the same static shape turned

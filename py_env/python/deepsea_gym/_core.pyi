@@ -57,6 +57,13 @@ def bench_system(
     sim_duration_s, wall_s), batch_64_on_2_threads_over_one_thread."""
     ...
 
+def validate_closed_forms(*, quick: bool = False, config_dir: str | None = None) -> str:
+    """JSON text: a list of cases (case, title, rows, curves, wall_s) of the closed-form validation (level 1
+    of `deepsea validate`) on the paper system; each row has case, quantity, unit, reference, ours, error,
+    error_kind ("relative" or "absolute"), tolerance, passed, reference_source, note; each curve title,
+    x_label, y_label, log_x and series (label, x, y, points)."""
+    ...
+
 class _EvaluateOutput(_RunOutput):
     summary: str
     """JSON text of the evaluation's summary (see deepsea_gym.evaluate)."""

@@ -1,4 +1,4 @@
-"""The ``deepsea`` command: run scenarios and coupled evaluations to CSV/JSON/PNG, benchmark, run the demo."""
+"""The ``deepsea`` command: run scenarios and coupled evaluations to CSV/JSON/PNG, benchmark, validate, run the demo."""
 
 from __future__ import annotations
 
@@ -322,6 +322,26 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_validate(args: argparse.Namespace) -> int:
+    from . import validation
+    from .validation.report import summary_table
+
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out {str(args.out)!r}: is a file, must be a folder (created if missing)", 2)
+    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    report = validation.run(args.out, quick=args.quick, config_dir=config_dir,
+                            log=lambda line: print(line, flush=True))
+    print(summary_table(report))
+    print(f"-> {args.out / 'VALIDATION.md'}, validation.json ({report['wall_s']:.0f} s)")
+    if report["failed"]:
+        for r in report["failed"]:
+            print(f"FAILED {r['level']} {r['case']}: {r['quantity']}: ours {r['ours']:.6g} vs {r['reference']:.6g} "
+                  f"{r['unit']} ({r['error_kind']} error {r['error']:+.3g}, tolerance {r['tolerance']:.3g})",
+                  file=sys.stderr)
+        return 1
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description="Seafloor tracked-miner simulator (deepsea-gym).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -385,6 +405,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its model.zip")
     p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
     p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("validate", help="the validation report: closed forms (L1), MoorDyn (L2), the paper (L3); "
+                                        "exit 1 if any row leaves its tolerance")
+    p.add_argument("--out", type=Path, default=Path("out/validation"), metavar="DIR",
+                   help="output folder for VALIDATION.md, validation.json and the PNGs (default out/validation)")
+    p.add_argument("--quick", action="store_true", help="the quick subset (under a minute; what `make test` runs)")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("demo", help="every scenario, modes I and II with the baseline and the bundled policy, a "
                                     "short training run and the comparison table, into OUT/")

@@ -1,0 +1,76 @@
+"""``deepsea validate --quick``: the report's files, its row format, and every row inside its tolerance
+(or an explained exception). `make test` runs this and the CLI's exit code."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+
+from conftest import run_cli
+from deepsea_gym.validation import LEVELS, ROW_KEYS, check_row, make_row, outcome
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("validation")
+    done = run_cli("validate", "--quick", "--out", out)
+    return out, done
+
+
+def test_quick_validation_passes_and_writes_its_files(quick_report):
+    out, done = quick_report
+    assert done.returncode == 0, done.stdout + done.stderr
+    report = json.loads((out / "validation.json").read_text(encoding="utf-8"))
+    assert report["quick"] is True and report["failed"] == []
+    md = (out / "VALIDATION.md").read_text(encoding="utf-8")
+    for level in LEVELS:
+        assert f"## {level}:" in md
+    rows = report["rows"]
+    assert {r["level"] for r in rows} >= {"L1", "L3"}
+    for r in rows:
+        assert set(ROW_KEYS) <= set(r), r
+        check_row(r)
+        assert outcome(r) in ("passed", "exception"), r
+        if outcome(r) == "exception":
+            assert len(r["exception"]) > 40, "an exception states its reason"
+        if r["plot"] is not None:
+            assert (out / r["plot"]).is_file(), r["plot"]
+    # Every closed-form case of the quick subset is there, each with its figure where it has a curve.
+    cases = {r["case"] for r in rows if r["level"] == "L1"}
+    assert {"static_sinkage", "thrust_slip", "hanging_chain_modes", "catenary", "seabed_contact_creep"} <= cases
+    assert (out / "L1_thrust_slip.png").is_file() and (out / "L3_mode_II" / "hose_force.png").is_file()
+    summary = report["summary"]
+    assert sum(s["rows"] for s in summary.values()) == len(rows)
+    assert "| L1: closed forms |" in done.stdout
+
+
+def test_l2_has_rows_when_moordyn_and_its_cases_are_installed(quick_report):
+    out, _ = quick_report
+    report = json.loads((out / "validation.json").read_text(encoding="utf-8"))
+    have_cases = importlib.util.find_spec("deepsea_gym.validation.moordyn_cases") is not None
+    have_moordyn = importlib.util.find_spec("moordyn") is not None
+    l2 = [r for r in report["rows"] if r["level"] == "L2"]
+    if have_cases and have_moordyn:
+        assert l2, "MoorDyn is installed: L2 must have rows"
+    else:
+        assert not l2 and report["levels"]["L2"]["note"], "a row-less L2 section says why"
+
+
+def test_rows_compute_their_verdicts():
+    assert make_row("L1", "c", "q", "m", 2.0, 2.01, "relative", 0.01, "s")["passed"]
+    assert not make_row("L1", "c", "q", "m", 1.0, 1.5, "absolute", 0.4, "s")["passed"]
+    assert not make_row("L1", "c", "q", "m", 1.0, float("nan"), "absolute", 0.4, "s")["passed"]
+    late = make_row("L3", "c", "q", "m", 1.0, 2.0, "absolute", 0.1, "s", exception="known cause")
+    assert outcome(late) == "exception"
+    with pytest.raises(ValueError, match="error_kind"):
+        make_row("L1", "c", "q", "m", 1.0, 1.0, "percent", 0.1, "s")
+
+
+def test_bad_arguments_exit_2(tmp_path):
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    done = run_cli("validate", "--out", a_file)
+    assert done.returncode == 2 and "deepsea: error: --out" in done.stderr
+    assert run_cli("validate", "--fast").returncode == 2
