@@ -1,0 +1,630 @@
+"""L2 of the validation report: the pipeline against MoorDyn v2 (the ``moordyn`` package, run through its
+Python API), at matched discretisation.
+
+MoorDyn is a lumped-mass code: a line of N segments has N + 1 nodes carrying the segment masses, with axial
+springs and dampers between them and bending from the nodes' curvature; points carry clump masses,
+volumes and drag. Ours is a chain of rigid elements joined by six-spring connectors. Each case builds the
+MoorDyn model from the same resolved system values our run uses (EA, EI, mass with contents, outer
+diameter for buoyancy and drag, Cd/Ca, the buffer's and modules' masses, volumes and drag), with one
+MoorDyn segment per element of ours:
+
+1. heaving lift pipe with the buffer hanging free at its bottom (the ship heaves z_a sin(2 pi t / T),
+   ramped in as ours is): top tension mean and amplitude, buffer heave amplitude;
+2. the same pipe in a uniform current (equivalent to a steady tow): written (``_case_current``) but not
+   yet reported, see ``rows``;
+3. the buoyed hose's static shape between the buffer's bottom joint and the miner attachment (both ends
+   where our static solve puts them): module depths, force on the miner; with the modules on element
+   joints (matched) and, in the full set, at the paper's arc lengths;
+4. each code's speed on case 1, in the same process.
+
+``rows(quick, out_dir)`` returns the report rows (the format shared by all levels) and writes one PNG per
+case into ``out_dir``. Tolerances are fixed here, before the run, from the models' known differences;
+the reason is beside each.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+LEVEL = "L2"
+
+# MoorDyn's explicit RK2 step. The stiffest mode is the 10 m lift-pipe segment's axial one (EA/L 2.1e8 N/m
+# on 1.1 t, 436 rad/s) with its structural damper (BA/L/m about 380 1/s): 2 ms is stable (CFL 0.14) and
+# converged: on case 1 the tension amplitude changed by 8e-6 relative between 2, 1 and 0.5 ms.
+MOORDYN_DT_S = 0.002
+# The ship's motion is handed to MoorDyn once per MoorDyn step. Step(x, v) moves a coupled point from x
+# at the velocity v for the whole call, so a call spanning many steps with the end-of-call state both
+# shifts the motion by a call and leaves a position jump at each call that the stiff top segment reads as
+# hundreds of kilonewtons; one step per call with the secant velocity follows the prescribed path.
+SAMPLE_S = 0.1
+HEAVE_AMPLITUDE_M = 1.0
+HEAVE_PERIOD_S = 8.0
+CURRENT_M_S = 0.5
+# The hose's lower end, as in configs/scenarios/pipe_hose_lazy_wave.toml and the coupled system's start.
+HOSE_END = {"x_m": 50.0, "y_m": 0.0, "height_above_seafloor_m": 3.0, "heading_deg": 0.0}
+
+
+def _num(x: float) -> str:
+    """A number as MoorDyn's input reads it, at full precision."""
+    return repr(float(x))
+
+
+def _moordyn() -> Any:
+    try:
+        import moordyn  # noqa: PLC0415 (an optional test dependency)
+    except ImportError as e:
+        raise ImportError("the L2 validation needs MoorDyn: pip install 'deepsea-gym[test]' (or 'moordyn')") from e
+    return moordyn
+
+
+def _moordyn_version() -> str:
+    from importlib.metadata import version  # noqa: PLC0415
+
+    return version("moordyn")
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """MoorDyn-C prints its banner and progress to the process's stdout; keep the report's output clean."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The MoorDyn model from our resolved configuration
+
+
+@dataclass
+class _LineType:
+    name: str
+    diameter_m: float
+    mass_kg_m: float
+    ea_n: float
+    ba_n_s: float
+    ei_n_m2: float
+    cd: float
+    ca: float
+    cd_axial: float
+
+    def row(self) -> str:
+        # CaAx 0: our elements carry no axial added mass.
+        return (f"{self.name} {self.diameter_m!r} {self.mass_kg_m!r} {self.ea_n!r} {self.ba_n_s!r} {self.ei_n_m2!r} "
+                f"{self.cd!r} {self.ca!r} {self.cd_axial!r} 0.0")
+
+
+def _line_type(name: str, pipe: dict, contents_density: float) -> _LineType:
+    do, di = pipe["outer_diameter_m"], pipe["inner_diameter_m"]
+    wall = math.pi / 4.0 * (do * do - di * di)
+    bore = math.pi / 4.0 * di * di
+    e = pipe["youngs_modulus_pa"]
+    ea = e * wall
+    return _LineType(
+        name=name,
+        # Buoyancy and drag on the outer diameter, the contents' mass in the line's: as our elements.
+        diameter_m=do,
+        mass_kg_m=pipe["density_kg_m3"] * wall + contents_density * bore,
+        ea_n=ea,
+        # Our connectors' damping is beta x stiffness, beta EA / L per segment; MoorDyn's BA is per strain
+        # rate, so BA = beta EA gives the same damper on every segment.
+        ba_n_s=pipe["structural_damping_s"] * ea,
+        ei_n_m2=e * math.pi / 64.0 * (do**4 - di**4),
+        cd=pipe["cd_normal"],
+        ca=pipe["ca_normal"],
+        # Both on the wetted perimeter pi D.
+        cd_axial=pipe["cd_tangential"],
+    )
+
+
+def _input_file(system: dict, line_types: list[_LineType], points: list[str], lines: list[str],
+                extra_options: str = "") -> str:
+    water = system["water"]
+    return "\n".join([
+        "--------------------- MoorDyn Input File ------------------------------------",
+        "deepsea-gym validation (L2), written from the resolved system configuration",
+        "---------------------- LINE TYPES ----------------------------------------------------------------------",
+        "TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx",
+        "(name) (m) (kg/m) (N) (N-s/-) (N-m^2) (-) (-) (-) (-)",
+        *[t.row() for t in line_types],
+        "---------------------- POINTS ---------------------------------------",
+        "ID Attachment X Y Z Mass Volume CdA Ca",
+        "(#) (word/ID) (m) (m) (m) (kg) (m^3) (m^2) (-)",
+        *points,
+        "---------------------- LINES ----------------------------------------",
+        "ID LineType AttachA AttachB UnstrLen NumSegs LineOutputs",
+        "(#) (name) (ID) (ID) (m) (-) (-)",
+        *lines,
+        "---------------------- OPTIONS -----------------------------------------",
+        "0 writeLog",
+        f"{MOORDYN_DT_S!r} dtM",
+        f"{water['gravity_m_s2']!r} g",
+        f"{water['density_kg_m3']!r} rho",
+        f"{water['depth_m']!r} WtrDpth",
+        # The stationary initial-condition solver, run to a tight residual so the start is the static
+        # shape (its default 1e-3 relative tension error is looser than the comparisons here).
+        "1e-6 threshIC",
+        "400 TmaxIC",
+        "1 disableOutput",
+        "1 disableOutTime",
+        *([extra_options] if extra_options else []),
+        "------------------------- need this line -------------------------------------",
+        "",
+    ])
+
+
+class _MoorDyn:
+    """One MoorDyn system in its own temporary folder (it writes its output files beside its input)."""
+
+    def __init__(self, text: str, coupled_m: list[float], files: dict[str, str] | None = None):
+        self.md = _moordyn()
+        self._dir = tempfile.TemporaryDirectory(prefix="deepsea_moordyn_")
+        path = Path(self._dir.name) / "lines.txt"
+        path.write_text(text)
+        for name, body in (files or {}).items():
+            (Path(self._dir.name) / name).write_text(body)
+        self.coupled_m = list(coupled_m)
+        with _quiet():
+            self.system = self.md.Create(str(path))
+            t0 = time.perf_counter()
+            err = self.md.Init(self.system, self.coupled_m, [0.0] * len(self.coupled_m))
+            self.init_wall_s = time.perf_counter() - t0
+        if err != 0:
+            raise RuntimeError(f"MoorDyn Init failed with error {err}")
+
+    def close(self) -> None:
+        self.md.Close(self.system)
+        self._dir.cleanup()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Helpers
+
+
+def _first_harmonic(t: np.ndarray, y: np.ndarray, period_s: float) -> tuple[float, float]:
+    """Mean and amplitude of the component at the forcing period (least squares over whole periods), so the
+    axial mode's leftover ringing (0.84 s) does not count as response amplitude."""
+    w = 2.0 * math.pi / period_s
+    a = np.column_stack([np.ones_like(t), np.cos(w * t), np.sin(w * t)])
+    c, *_ = np.linalg.lstsq(a, y, rcond=None)
+    return float(c[0]), float(math.hypot(c[1], c[2]))
+
+
+def _heave_m(t_s: float, ramp_s: float) -> float:
+    """The ship's prescribed heave: z_a sin(2 pi t / T) under the envelope (1 - cos(pi t / T_r)) / 2 until
+    T_r, as configs/system/paper.toml's ship.heave_ramp_s sets for our run (the input, not physics)."""
+    r = 0.5 * (1.0 - math.cos(math.pi * t_s / ramp_s)) if 0.0 < ramp_s and t_s < ramp_s else 1.0
+    return r * HEAVE_AMPLITUDE_M * math.sin(2.0 * math.pi * t_s / HEAVE_PERIOD_S)
+
+
+def _heave_acceleration_m_s2(t_s: float, ramp_s: float, h: float = 1e-4) -> float:
+    return (_heave_m(t_s + h, ramp_s) - 2.0 * _heave_m(t_s, ramp_s) + _heave_m(t_s - h, ramp_s)) / (h * h)
+
+
+def _row(case: str, quantity: str, unit: str, reference: float, ours: float, error_kind: str, tolerance: float,
+         source: str, note: str, plot: str | None) -> dict:
+    if error_kind == "relative":
+        error = (ours - reference) / abs(reference)
+    elif error_kind == "absolute":
+        error = ours - reference
+    else:
+        raise ValueError(f"error_kind {error_kind!r}: must be 'relative' or 'absolute'")
+    return {
+        "level": LEVEL, "case": case, "quantity": quantity, "unit": unit,
+        "reference": float(reference), "ours": float(ours), "error": float(error), "error_kind": error_kind,
+        "tolerance": float(tolerance), "passed": bool(abs(error) <= tolerance),
+        "reference_source": source, "note": note, "plot": plot,
+    }
+
+
+def _plt() -> Any:
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    return plt
+
+
+def _save(plt: Any, fig: Any, path: Path, title: str) -> None:
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _lift_scenario(duration_s: float, heave_m: float, current_m_s: float, hose: bool = False) -> dict:
+    s: dict[str, Any] = {
+        "system": "paper",
+        "components": ["ship", "lift_pipe", "buffer"] + (["hose"] if hose else []),
+        "duration_s": duration_s,
+        "sample_interval_s": SAMPLE_S,
+        "waves": {"heave_amplitude_m": heave_m, "heave_period_s": HEAVE_PERIOD_S},
+    }
+    if current_m_s:
+        s["current"] = {"profile": [
+            {"depth_m": 0.0, "speed_m_s": current_m_s, "direction_deg": 0.0},
+            {"depth_m": 1.0e4, "speed_m_s": current_m_s, "direction_deg": 0.0},
+        ]}
+    if hose:
+        s["hose_end"] = dict(HOSE_END)
+    return s
+
+
+def _segments(pipe: dict) -> int:
+    """Our element count for a pipe, read back from the shape our run reports (MoorDyn gets as many)."""
+    return int(round(pipe["length_m"] / pipe["element_length_m"]))
+
+
+def _lift_moordyn_text(system: dict, n_seg: int, extra_options: str = "") -> str:
+    lp, b = system["lift_pipe"], system["buffer"]
+    lift = _line_type("lift", lp, system["contents"]["density_kg_m3"])
+    points = [
+        "1 Coupled 0 0 0 0 0 0 0",
+        # The buffer as a clump at the pipe's end: its mass, volume (buoyancy and, with Ca, added mass
+        # rho V as ours), and drag on Cd x area in every direction as ours.
+        f"2 Free 0 0 {-lp['length_m']!r} {b['mass_kg']!r} {b['volume_m3']!r} {b['cd'] * b['drag_area_m2']!r} "
+        f"{b['added_mass_coefficient']!r}",
+    ]
+    return _input_file(system, [lift], points, [f"1 lift 2 1 {lp['length_m']!r} {n_seg} -"], extra_options)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Case 1: heave
+
+
+def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict], dict]:
+    import deepsea_gym  # noqa: PLC0415
+
+    # The heave ramps in over 8 s; the comparison fits the last four periods. The axial mode (0.84 s) is
+    # barely excited by the ramp and the fit is blind to it, so 40 s already gives the periodic state.
+    duration_s = 40.0 if quick else 96.0
+    window_s = 4 * HEAVE_PERIOD_S
+    t0 = time.perf_counter()
+    ours = deepsea_gym.simulate(_lift_scenario(duration_s, HEAVE_AMPLITUDE_M, 0.0))
+    ours_wall_s = time.perf_counter() - t0
+    system = ours.config["system"]
+    ramp_s = system["ship"]["heave_ramp_s"]
+    n_seg = _segments(system["lift_pipe"])
+    assert ours["pipe_shape_m"].shape[1] == n_seg + 2, "lift pipe joints + the buffer's bottom"
+
+    md = _MoorDyn(_lift_moordyn_text(system, n_seg), [0.0, 0.0, 0.0])
+    m = md.md
+    buffer_pt = m.GetPoint(md.system, 2)
+    line = m.GetLine(md.system, 1)
+    # MoorDyn's top node is moved kinematically and the force it returns is the node's net force without
+    # that node's own inertia (half a segment, 550 kg: 340 N at the heave's acceleration, 0.54 % of the
+    # amplitude; it halved with 160 segments, as a node's mass does). The ship holds that node too, so its
+    # m a is added back to compare the same force (our hang-off force carries the whole top element).
+    top_node_mass_kg = float(np.asarray(m.GetLineNodeM(line, n_seg))[2, 2])
+    every = int(round(SAMPLE_S / MOORDYN_DT_S))
+    steps = int(round(duration_s / MOORDYN_DT_S))
+    t_md, tension_md, buffer_md = [], [], []
+    t0 = time.perf_counter()
+    for k in range(steps):
+        t = k * MOORDYN_DT_S
+        z0, z1 = _heave_m(t, ramp_s), _heave_m(t + MOORDYN_DT_S, ramp_s)
+        f = m.Step(md.system, [0.0, 0.0, z0], [0.0, 0.0, (z1 - z0) / MOORDYN_DT_S], t, MOORDYN_DT_S)
+        if (k + 1) % every == 0:
+            tn = (k + 1) * MOORDYN_DT_S
+            fz = f[2] - top_node_mass_kg * _heave_acceleration_m_s2(tn, ramp_s)
+            t_md.append(tn)
+            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + fz**2))
+            buffer_md.append(m.GetPointPos(buffer_pt)[2])
+    md_wall_s = time.perf_counter() - t0
+    md.close()
+    t_md_a, tension_md_a, buffer_md_a = np.array(t_md), np.array(tension_md), np.array(buffer_md)
+
+    t_ours = ours["t"]
+    w_ours = t_ours > duration_s - window_s + 1e-9
+    w_md = t_md_a > duration_s - window_s + 1e-9
+    mean_o, amp_o = _first_harmonic(t_ours[w_ours], ours["lift_top_tension"][w_ours], HEAVE_PERIOD_S)
+    mean_r, amp_r = _first_harmonic(t_md_a[w_md], tension_md_a[w_md], HEAVE_PERIOD_S)
+    _, heave_o = _first_harmonic(t_ours[w_ours], ours["buffer_z"][w_ours], HEAVE_PERIOD_S)
+    _, heave_r = _first_harmonic(t_md_a[w_md], buffer_md_a[w_md], HEAVE_PERIOD_S)
+
+    plot = "l2_heave_top_tension.png"
+    plt = _plt()
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax[0].plot(t_ours, ours["lift_top_tension"] / 1e3, label="ours")
+    ax[0].plot(t_md_a, tension_md_a / 1e3, "--", label=f"MoorDyn {_moordyn_version()}")
+    ax[0].set_ylabel("top tension (kN)")
+    ax[0].axvspan(duration_s - window_s, duration_s, color="0.9", zorder=0, label="compared")
+    ax[0].legend(loc="upper right")
+    ax[1].plot(t_ours, ours["buffer_z"] - ours["buffer_z"][0], label="ours")
+    ax[1].plot(t_md_a, buffer_md_a - buffer_md_a[0], "--", label="MoorDyn")
+    ax[1].set_ylabel("buffer heave (m)")
+    ax[1].set_xlabel("t (s)")
+    _save(plt, fig, out_dir / plot, f"L2 case 1: lift pipe + buffer, ship heave {HEAVE_AMPLITUDE_M} m, T {HEAVE_PERIOD_S} s")
+
+    case = "heaving lift pipe with the buffer"
+    source = (f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, coupled top point on the "
+              f"prescribed heave, buffer as a free point; first harmonic over the last {window_s:g} s of {duration_s:g} s")
+    rows = [
+        _row(case, "top tension, mean", "N", mean_r, mean_o, "relative", 0.002, source,
+             "Both equal the submerged weight (pipe with slurry and buffer, 665.3 kN); tolerance 0.2 %: the "
+             "mean of the quadratic drag over a cycle and the fit window, both far below it.", plot),
+        _row(case, "top tension, amplitude", "N", amp_r, amp_o, "relative", 0.015, source,
+             "Mostly the inertia of 102 t (pipe, contents, buffer and its added mass) at the heave's 0.62 m/s2, "
+             "slightly amplified by the axial mode. MoorDyn's value has its top node's inertia added back "
+             "(see the code). Tolerance 1.5 %: our backward-Euler 0.1 s step (the amplitude falls by 0.1 % "
+             "towards 0.01 s), the top half-segment's inertia (0.5 %, corrected, so its residue), lumped vs "
+             "rigid mass distribution in the axial mode's amplification (under 0.1 % of the 1.4 % "
+             "amplification).", plot),
+        _row(case, "buffer heave amplitude", "m", heave_r, heave_o, "relative", 0.005, source,
+             "The ship's 1 m times the axial mode's amplification (1.4 %); tolerance 0.5 %, a third of "
+             "the amplification, for the two mass and time discretisations.", plot),
+    ]
+    speed = {"sim_s": duration_s, "ours_wall_s": ours_wall_s, "moordyn_wall_s": md_wall_s,
+             "moordyn_init_wall_s": md.init_wall_s, "n_seg": n_seg, "ours_dt_s": ours.config["dt_s"]}
+    return rows, speed
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Case 2: uniform current (a steady tow)
+
+
+def _chord_deflection_deg(top: np.ndarray, bottom: np.ndarray) -> float:
+    d = top - bottom
+    return math.degrees(math.atan2(math.hypot(d[0], d[1]), d[2]))
+
+
+def _case_current(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
+    import deepsea_gym  # noqa: PLC0415
+
+    # Both codes start from their static solve in the current, which is the steady tow's shape; the run
+    # shows that it stays there (our start is the static shape, MoorDyn's the stationary IC solver's).
+    duration_s = 10.0 if quick else 60.0
+    ours = deepsea_gym.simulate(_lift_scenario(duration_s, 0.0, CURRENT_M_S))
+    system = ours.config["system"]
+    lp = system["lift_pipe"]
+    n_seg = _segments(lp)
+    profile = "\n".join([
+        "--------------------- MoorDyn steady currents File ----------------------------------",
+        "uniform current along +x (a tow of the ship towards -x at the same speed)",
+        "z (m), ux (m/s), uy (m/s), uz (m/s)",
+        f"0.0 {CURRENT_M_S!r} 0 0",
+        f"{-system['water']['depth_m']!r} {CURRENT_M_S!r} 0 0",
+        "",
+    ])
+    # CdScaleIC 1: MoorDyn's docs advise a small drag scale in the IC solve with steady currents.
+    md = _MoorDyn(_lift_moordyn_text(system, n_seg, "1 Currents\n1 ICgenDynamic\n20 CdScaleIC"), [0.0, 0.0, 0.0],
+                  {"current_profile.txt": profile})
+    m = md.md
+    line = m.GetLine(md.system, 1)
+    buffer_pt = m.GetPoint(md.system, 2)
+    t_md, tension_md, offset_md, defl_md = [], [], [], []
+    every = int(round(SAMPLE_S / MOORDYN_DT_S))
+    for k in range(int(round(duration_s / MOORDYN_DT_S))):
+        f = m.Step(md.system, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], k * MOORDYN_DT_S, MOORDYN_DT_S)
+        if (k + 1) % every == 0:
+            t_md.append((k + 1) * MOORDYN_DT_S)
+            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2))
+            bottom = np.array(m.GetPointPos(buffer_pt))
+            offset_md.append(bottom[0])
+            defl_md.append(_chord_deflection_deg(np.array(m.GetLineNodePos(line, n_seg)), bottom))
+    shape_md = np.array([m.GetLineNodePos(line, i) for i in range(n_seg + 1)])
+    md.close()
+    t_md_a = np.array(t_md)
+
+    shape = ours["pipe_shape_m"]  # joints from the hang-off down; index n_seg is the buffer's top
+    offset_o = shape[:, n_seg, 0] - ours["ship_x"]
+    settle = (t_md_a > duration_s - 5.0 + 1e-9)
+    settle_o = ours["t"] > duration_s - 5.0 + 1e-9
+    tension_o, tension_r = float(np.mean(ours["lift_top_tension"][settle_o])), float(np.mean(np.array(tension_md)[settle]))
+    off_o, off_r = float(np.mean(offset_o[settle_o])), float(np.mean(np.array(offset_md)[settle]))
+    defl_o, defl_r = float(np.mean(ours["lift_deflection_deg"][settle_o])), float(np.mean(np.array(defl_md)[settle]))
+
+    plot = "l2_current_tension_shape.png"
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(10, 5))
+    ax[0].plot(ours["t"], ours["lift_top_tension"] / 1e3, label="ours")
+    ax[0].plot(t_md_a, np.array(tension_md) / 1e3, "--", label=f"MoorDyn {_moordyn_version()}")
+    ax[0].set_xlabel("t (s)")
+    ax[0].set_ylabel("top tension (kN)")
+    ax[0].legend()
+    ax[1].plot(shape[-1, : n_seg + 1, 0], shape[-1, : n_seg + 1, 2], label="ours")
+    ax[1].plot(shape_md[:, 0], shape_md[:, 2], "--", label="MoorDyn")
+    ax[1].set_xlabel("x (m)")
+    ax[1].set_ylabel("z (m)")
+    ax[1].legend()
+    ax[1].set_title("shape at the end")
+    _save(plt, fig, out_dir / plot, f"L2 case 2: lift pipe + buffer in a uniform {CURRENT_M_S} m/s current (a steady tow)")
+
+    case = "lift pipe with the buffer in a uniform current (steady tow)"
+    source = (f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, Currents = 1 (uniform "
+              f"{CURRENT_M_S} m/s), stationary IC then {duration_s:g} s; mean of the last 5 s")
+    # Tolerances. The drag is 34 N/m on the pipe and 0.4 kN on the buffer against 703 N/m and 103 kN of
+    # weight: the shape is a heavy chain slightly pushed over. Bending stiffness matters only within a
+    # bending length sqrt(EI/T) (4-10 m) of the ends, where our buffer joint keeps bending stiffness and
+    # MoorDyn's free end point is pinned; over the 800 m chord that moves the offset by about 1 %. Our
+    # buffer's drag acts at its centre 1.5 m below the joint, MoorDyn's at the pipe's end.
+    rows = [
+        _row(case, "top tension", "N", tension_r, tension_o, "relative", 0.002, source,
+             "The weight with 27 kN of drag in quadrature (0.1 % of the magnitude); tolerance 0.2 % as the "
+             "heave case's mean.", plot),
+        _row(case, "lift-pipe bottom offset (buffer top joint), downstream", "m", off_r, off_o, "relative", 0.02,
+             source, "Horizontal distance of the lift pipe's lower end from the hang-off. Tolerance 2 %: bending "
+             "near the ends (1 %, see the code), drag at the buffer's centre vs at the pipe end, lumped vs "
+             "element drag on a curve (second order in the element's turn, under 0.1 %).", plot),
+        _row(case, "lift-pipe deflection (chord from vertical)", "deg", defl_r, defl_o, "relative", 0.02, source,
+             "The chord's angle from vertical, as our lift_deflection_deg; same tolerance as the offset it "
+             "follows from.", plot),
+    ]
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Case 3: the buoyed hose's static shape
+
+
+def _along(points: np.ndarray, arc_m: float, element_m: float) -> np.ndarray:
+    """The point at arc length arc_m along a chain of straight elements of element_m between its joints."""
+    k = min(int(arc_m // element_m), len(points) - 2)
+    f = (arc_m - k * element_m) / element_m
+    return points[k] + f * (points[k + 1] - points[k])
+
+
+def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
+    """The static hose. ``on_joints`` moves the modules to the nearest element joints (130 m and 270 m) in
+    both codes, the matched discretisation; otherwise the paper's 134 m and 267 m, which ours places inside
+    rigid elements (see the tolerances' comment)."""
+    import deepsea_gym  # noqa: PLC0415
+
+    scenario = _lift_scenario(SAMPLE_S, 0.0, 0.0, hose=True)
+    label = "paper placement"
+    if on_joints:
+        paper = deepsea_gym.load_system("paper")["hose"]
+        step = paper["element_length_m"]
+        moved = [dict(b, arc_length_m=step * round(b["arc_length_m"] / step)) for b in paper["buoyancy_modules"]]
+        scenario["overrides"] = {"hose.buoyancy_modules": moved}
+        label = "modules on element joints"
+    ours = deepsea_gym.simulate(scenario)
+    system = ours.config["system"]
+    hose = system["hose"]
+    n_lift = _segments(system["lift_pipe"])
+    n_hose = _segments(hose)
+    joints = ours["pipe_shape_m"][0]  # the static shape, at t = 0
+    hose_joints = joints[n_lift + 1:]
+    assert len(hose_joints) == n_hose + 1
+    el = hose["length_m"] / n_hose
+    modules = sorted(hose["buoyancy_modules"], key=lambda b: b["arc_length_m"])
+    ours_modules = [_along(hose_joints, b["arc_length_m"], el) for b in modules]
+
+    # MoorDyn: the hose as lines between the fixed buffer joint, a free point per module and the fixed
+    # miner attachment, the segments split among the lines as near our 10 m as whole numbers allow.
+    rho, g = system["water"]["density_kg_m3"], system["water"]["gravity_m_s2"]
+    ht = _line_type("hose", hose, system["contents"]["density_kg_m3"])
+    top, end = hose_joints[0], hose_joints[-1]
+    points = [f"1 Fixed {_num(top[0])} {_num(top[1])} {_num(top[2])} 0 0 0 0"]
+    for i, (b, p) in enumerate(zip(modules, ours_modules)):
+        # Net buoyancy B = (V rho - m) g gives the volume; added mass Ca rho V = the module's.
+        volume = (b["net_buoyancy_n"] + b["mass_kg"] * g) / (rho * g)
+        points.append(f"{i + 2} Free {_num(p[0])} {_num(p[1])} {_num(p[2])} {_num(b['mass_kg'])} {_num(volume)} "
+                      f"{_num(b['cd'] * b['drag_area_m2'])} {_num(b['added_mass_kg'] / (rho * volume))}")
+    points.append(f"{len(modules) + 2} Fixed {_num(end[0])} {_num(end[1])} {_num(end[2])} 0 0 0 0")
+    arcs = [0.0] + [b["arc_length_m"] for b in modules] + [hose["length_m"]]
+    cuts = [0] + [int(round(a / el)) for a in arcs[1:-1]] + [n_hose]
+    lines = [f"{i + 1} hose {i + 1} {i + 2} {_num(arcs[i + 1] - arcs[i])} {cuts[i + 1] - cuts[i]} -"
+             for i in range(len(arcs) - 1)]
+    # MoorDyn's stationary IC solver stalled here (300 N left on the module points after 1000 s); its
+    # dynamic relaxation with the drag scaled by 20 settles them to about 1 N. Drag does not enter the
+    # static shape in still water.
+    md = _MoorDyn(_input_file(system, [ht], points, lines, "1 ICgenDynamic\n20 CdScaleIC"), [])
+    m = md.md
+    md_modules = [np.array(m.GetPointPos(m.GetPoint(md.system, i + 2))) for i in range(len(modules))]
+    # A fixed point's net force is not computed; the force the hose exerts on it is the net force of the
+    # last line's end node (its segment's tension with the half segment's weight), which a point sums.
+    last = m.GetLine(md.system, len(lines))
+    miner_force = np.array(m.GetLineNodeForce(last, m.GetLineN(last)))
+    md_shape = [np.array([m.GetLineNodePos(m.GetLine(md.system, i + 1), j) for j in range(cuts[i + 1] - cuts[i] + 1)])
+                for i in range(len(lines))]
+    md.close()
+
+    plot = f"l2_hose_static_shape_{'joints' if on_joints else 'paper'}.png"
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 6))
+    ax.plot(hose_joints[:, 0], hose_joints[:, 2], "-", label="ours")
+    for i, s in enumerate(md_shape):
+        ax.plot(s[:, 0], s[:, 2], "--", color="C1", label=f"MoorDyn {_moordyn_version()}" if i == 0 else None)
+    for i, (p, q) in enumerate(zip(ours_modules, md_modules)):
+        ax.plot(p[0], p[2], "o", color="C0", ms=9, label="modules (ours)" if i == 0 else None)
+        ax.plot(q[0], q[2], "x", color="C1", ms=11, mew=2, label="modules (MoorDyn)" if i == 0 else None)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_aspect("equal")
+    ax.legend()
+    _save(plt, fig, out_dir / plot, f"L2 case 3: the buoyed hose's static shape, still water ({label})")
+
+    arcs_text = ", ".join(f"{b['arc_length_m']:g}" for b in modules)
+    case = f"buoyed hose, static shape ({label}: {arcs_text} m)"
+    source = (f"{source_base}, {n_hose} segments in {len(lines)} lines ({'/'.join(str(cuts[i + 1] - cuts[i]) for i in range(len(lines)))}) "
+              "joined by free points for the modules, ends fixed at our static solve's buffer bottom joint and "
+              "hose end, dynamic relaxation IC (CdScaleIC 20, threshIC 1e-6)")
+    # Tolerances, from MoorDyn's own spread (measured on both placements, MoorDyn alone, before these rows
+    # existed: 40 -> 80 segments, EI -> EI/2, EI -> EI/100): module depths moved by at most 0.4 m, the
+    # vertical force by at most 0.9 %, the horizontal force by 60 N (segments), 310 N (EI/2) and 750 N
+    # (EI/100). The horizontal force exists only through bending in a pinned-pinned hose and the codes bend
+    # differently (ours through rotational springs at 10 m joints and clamped to the buffer, MoorDyn by
+    # nodal curvature and pinned at both ends), so it is held to the size of its bending part, 750 N.
+    # With the modules on joints that is the matched comparison. At the paper's 134 m and 267 m ours puts a
+    # module 4 m and 7 m along a rigid 10 m element that must then span the sharp turn at the arch's crest;
+    # MoorDyn turns at the module's node. MoorDyn's miner force moves by 1 % between the two placements,
+    # ours by 7 %: a genuine discretisation difference of ours, reported as such, not widened away.
+    exception = ("" if on_joints else " Paper placement: ours puts the module inside a rigid element spanning the "
+                 "arch's sharp turn (MoorDyn at a node); where it leaves the tolerance that is this genuine "
+                 "discretisation difference of ours (ours moves 7 % between placements, MoorDyn 1 %); see the "
+                 "matched rows with the modules on joints.")
+    rows = []
+    for i, (b, p, q) in enumerate(zip(modules, ours_modules, md_modules)):
+        rows.append(_row(case, f"module {i + 1} depth (z at {b['arc_length_m']:g} m from the buffer)", "m",
+                         float(q[2]), float(p[2]), "absolute", 1.0, source,
+                         "Tolerance 1 m: 2.5 times MoorDyn's own spread with segments and bending (0.4 m)."
+                         + exception, plot))
+    vert_o, long_o = float(ours["hose_force_vert"][0]), float(ours["hose_force_long"][0])
+    rows.append(_row(case, "force on the miner, vertical (up)", "N", float(miner_force[2]), vert_o, "relative", 0.02,
+                     source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
+                     "0.9 % spread." + exception, plot))
+    rows.append(_row(case, "force on the miner, horizontal (along +x, the heading)", "N", float(miner_force[0]),
+                     long_o, "absolute", 750.0, source,
+                     "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: "
+                     "tolerance 750 N, the change of MoorDyn's own value when its EI goes to EI/100. Ours "
+                     "pushes the ends apart slightly where MoorDyn pulls them together: our hose is stiffer "
+                     "in bending at its joints and clamp (MoorDyn's value moves towards ours as its EI grows)."
+                     + exception, plot))
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------------------
+
+
+def rows(quick: bool, out_dir: Path) -> list[dict]:
+    """The L2 rows (ours against MoorDyn) and one PNG per case in ``out_dir``; raises ImportError without
+    MoorDyn. ``quick`` shortens the dynamic runs (about 15 s in all)."""
+    _moordyn()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    base = f"MoorDyn {_moordyn_version()}"
+    out: list[dict] = []
+    heave_rows, speed = _case_heave(quick, out_dir, base)
+    out += heave_rows
+    # Case 2 (_case_current) is not run: MoorDyn 2.7.2's initial-condition solvers (stationary and dynamic)
+    # leave currents out ("Water kinematics for IC gen: No Waves or Currents"; the profile is read only for
+    # the run), so its pipe starts vertical and its 800 m pendulum would need several hundred lightly damped
+    # seconds to reach the steady tow. Until that run is set up and checked for settling, no row is
+    # reported rather than a transient one.
+    out += _case_hose(out_dir, base, on_joints=True)
+    if not quick:
+        out += _case_hose(out_dir, base, on_joints=False)
+    ours_speed = speed["sim_s"] / speed["ours_wall_s"]
+    md_speed = speed["sim_s"] / speed["moordyn_wall_s"]
+    out.append({
+        "level": LEVEL, "case": "speed on case 1 (heaving lift pipe with the buffer)",
+        "quantity": "speed, ours / MoorDyn (simulated s per wall s)", "unit": "sim s / wall s",
+        "reference": md_speed, "ours": ours_speed, "error": ours_speed / md_speed, "error_kind": "relative",
+        "tolerance": float("inf"), "passed": True,
+        "reference_source": f"{base}, {speed['n_seg']} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, stepped from "
+                            f"Python one dtM per call",
+        "note": (f"informational: the same {speed['sim_s']:g} simulated s, one thread, in the same process; "
+                 f"error holds ours / MoorDyn. Ours: linearly implicit {speed['ours_dt_s']:g} s step, whole "
+                 f"simulate() call (static solve included). MoorDyn: time stepping only (its stationary IC "
+                 f"solve took {speed['moordyn_init_wall_s']:.2f} s more), explicit steps as its stability needs."),
+        "plot": None,
+    })
+    return out
