@@ -17,6 +17,7 @@ def test_quick_rows_pass_and_are_complete(tmp_path):
     assert rows
     quantities = {r["quantity"] for r in rows}
     assert any("top tension, amplitude" in q for q in quantities)
+    assert any("lag behind the ship" in q for q in quantities), "the towed lift pipe (its transient in quick)"
     assert any("module 1 depth" in q for q in quantities)
     assert any(q.startswith("speed") for q in quantities)
     for r in rows:

@@ -10,8 +10,11 @@ MoorDyn segment per element of ours:
 
 1. heaving lift pipe with the buffer hanging free at its bottom (the ship heaves z_a sin(2 pi t / T),
    ramped in as ours is): top tension mean and amplitude, buffer heave amplitude;
-2. the same pipe in a uniform current (equivalent to a steady tow): written (``_case_current``) but not
-   yet reported, see ``rows``;
+2. the same pipe towed: both hanging vertical at rest in still water, then the ship accelerates to a
+   steady 0.5 m/s (MoorDyn's top point on the path our ship took): top tension, deflection, the lift
+   pipe's lag and rise at the steady tow, and the transient's overshoot and rise time (the full set; the
+   quick set compares the transient at 120 s). Not a uniform current: MoorDyn 2.7.2's initial-condition
+   solvers leave currents out, so the two codes would start from different shapes;
 3. the buoyed hose's static shape between the buffer's bottom joint and the miner attachment (both ends
    where our static solve puts them): module depths, force on the miner; with the modules on element
    joints (matched) and, in the full set, at the paper's arc lengths;
@@ -49,7 +52,10 @@ MOORDYN_DT_S = 0.002
 SAMPLE_S = 0.1
 HEAVE_AMPLITUDE_M = 1.0
 HEAVE_PERIOD_S = 8.0
-CURRENT_M_S = 0.5
+# The tow: cruise speed, the command's ramp, and the window averaged at the steady tow.
+TOW_SPEED_M_S = 0.5
+TOW_RAMP_S = 40.0
+TOW_WINDOW_S = 50.0
 # The hose's lower end, as in configs/scenarios/pipe_hose_lazy_wave.toml and the coupled system's start.
 HOSE_END = {"x_m": 50.0, "y_m": 0.0, "height_above_seafloor_m": 3.0, "heading_deg": 0.0}
 
@@ -249,7 +255,7 @@ def _save(plt: Any, fig: Any, path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def _lift_scenario(duration_s: float, heave_m: float, current_m_s: float, hose: bool = False) -> dict:
+def _lift_scenario(duration_s: float, heave_m: float, hose: bool = False) -> dict:
     s: dict[str, Any] = {
         "system": "paper",
         "components": ["ship", "lift_pipe", "buffer"] + (["hose"] if hose else []),
@@ -257,11 +263,6 @@ def _lift_scenario(duration_s: float, heave_m: float, current_m_s: float, hose: 
         "sample_interval_s": SAMPLE_S,
         "waves": {"heave_amplitude_m": heave_m, "heave_period_s": HEAVE_PERIOD_S},
     }
-    if current_m_s:
-        s["current"] = {"profile": [
-            {"depth_m": 0.0, "speed_m_s": current_m_s, "direction_deg": 0.0},
-            {"depth_m": 1.0e4, "speed_m_s": current_m_s, "direction_deg": 0.0},
-        ]}
     if hose:
         s["hose_end"] = dict(HOSE_END)
     return s
@@ -297,7 +298,7 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict
     duration_s = 40.0 if quick else 96.0
     window_s = 4 * HEAVE_PERIOD_S
     t0 = time.perf_counter()
-    ours = deepsea_gym.simulate(_lift_scenario(duration_s, HEAVE_AMPLITUDE_M, 0.0))
+    ours = deepsea_gym.simulate(_lift_scenario(duration_s, HEAVE_AMPLITUDE_M))
     ours_wall_s = time.perf_counter() - t0
     system = ours.config["system"]
     ramp_s = system["ship"]["heave_ramp_s"]
@@ -377,95 +378,227 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Case 2: uniform current (a steady tow)
+# Case 2: the towed lift pipe
 
 
-def _chord_deflection_deg(top: np.ndarray, bottom: np.ndarray) -> float:
-    d = top - bottom
-    return math.degrees(math.atan2(math.hypot(d[0], d[1]), d[2]))
+def _tow_command_m_s(t_s: float) -> float:
+    """The ship's commanded surge: (1 - cos(pi t / T_r)) / 2 up to the cruise speed, then held."""
+    r = 0.5 * (1.0 - math.cos(math.pi * t_s / TOW_RAMP_S)) if t_s < TOW_RAMP_S else 1.0
+    return r * TOW_SPEED_M_S
 
 
-def _case_current(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
+def _tow_scenario(duration_s: float) -> dict:
+    s = _lift_scenario(duration_s, 0.0)
+    # A control per step, the ramp's value at that step's end: the DP lag then turns it into a smooth surge
+    # (the ship model as configured: lag, acceleration limit).
+    steps = int(round(TOW_RAMP_S / SAMPLE_S))
+    s["controls"] = [{"t_s": k * SAMPLE_S, "ship_vx_m_s": _tow_command_m_s((k + 1) * SAMPLE_S), "ship_vy_m_s": 0.0}
+                     for k in range(steps + 1)]
+    return s
+
+
+def _ship_path_m(t_s: float, t: np.ndarray, x: np.ndarray, vx: np.ndarray) -> tuple[float, float]:
+    """The ship's x and surge acceleration at t_s from our sampled columns: within a step the ship's
+    velocity is linear between the samples and its position the exact (trapezoidal) integral of it, as
+    ship.rs advances it, so MoorDyn's top point follows our ship's path exactly."""
+    dt = t[1] - t[0]
+    k = min(int(t_s / dt + 1e-9), len(t) - 2)
+    s = t_s - t[k]
+    a = (vx[k + 1] - vx[k]) / dt
+    return float(x[k] + vx[k] * s + 0.5 * a * s * s), float(a)
+
+
+def _case_tow(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
+    """Both codes start hanging vertical at rest in still water (MoorDyn 2.7.2's initial-condition solvers
+    leave currents out, so a current case would start the two from different shapes), then the ship
+    accelerates to TOW_SPEED_M_S and tows. The full set runs to the steady tow; ``quick`` stops in the
+    transient, at 120 s, and compares the state there."""
     import deepsea_gym  # noqa: PLC0415
 
-    # Both codes start from their static solve in the current, which is the steady tow's shape; the run
-    # shows that it stays there (our start is the static shape, MoorDyn's the stationary IC solver's).
-    duration_s = 10.0 if quick else 60.0
-    ours = deepsea_gym.simulate(_lift_scenario(duration_s, 0.0, CURRENT_M_S))
+    duration_s = 120.0 if quick else 800.0
+    ours = deepsea_gym.simulate(_tow_scenario(duration_s))
+    if abs(ours.config["dt_s"] - SAMPLE_S) > 1e-12:
+        raise RuntimeError(f"the tow's ship path is read from samples that must be steps: dt_s {ours.config['dt_s']}")
     system = ours.config["system"]
-    lp = system["lift_pipe"]
-    n_seg = _segments(lp)
-    profile = "\n".join([
-        "--------------------- MoorDyn steady currents File ----------------------------------",
-        "uniform current along +x (a tow of the ship towards -x at the same speed)",
-        "z (m), ux (m/s), uy (m/s), uz (m/s)",
-        f"0.0 {CURRENT_M_S!r} 0 0",
-        f"{-system['water']['depth_m']!r} {CURRENT_M_S!r} 0 0",
-        "",
-    ])
-    # CdScaleIC 1: MoorDyn's docs advise a small drag scale in the IC solve with steady currents.
-    md = _MoorDyn(_lift_moordyn_text(system, n_seg, "1 Currents\n1 ICgenDynamic\n20 CdScaleIC"), [0.0, 0.0, 0.0],
-                  {"current_profile.txt": profile})
+    n_seg = _segments(system["lift_pipe"])
+    t_o = ours["t"]
+    shape = ours["pipe_shape_m"]  # joints from the hang-off down; index n_seg is the buffer's top
+    top_o, next_o, bottom_o = shape[:, 0], shape[:, 1], shape[:, n_seg]
+
+    md = _MoorDyn(_lift_moordyn_text(system, n_seg), [0.0, 0.0, 0.0])
     m = md.md
     line = m.GetLine(md.system, 1)
     buffer_pt = m.GetPoint(md.system, 2)
-    t_md, tension_md, offset_md, defl_md = [], [], [], []
+    # The top node's inertia added back, as in case 1 (here 1.1 t of node with added mass at the surge's
+    # 0.02 m/s2 at most: 20 N, only in the ramp).
+    top_node_m = np.asarray(m.GetLineNodeM(line, n_seg))
     every = int(round(SAMPLE_S / MOORDYN_DT_S))
-    for k in range(int(round(duration_s / MOORDYN_DT_S))):
-        f = m.Step(md.system, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], k * MOORDYN_DT_S, MOORDYN_DT_S)
+    n_out = int(round(duration_s / SAMPLE_S))
+    force_md = np.zeros((n_out + 1, 3))
+    top_md, next_md, bottom_md = (np.zeros((n_out + 1, 3)) for _ in range(3))
+    top_md[0] = m.GetLineNodePos(line, n_seg)
+    next_md[0] = m.GetLineNodePos(line, n_seg - 1)
+    bottom_md[0] = m.GetPointPos(buffer_pt)
+    for k in range(n_out * every):
+        t = k * MOORDYN_DT_S
+        x0, _ = _ship_path_m(t, t_o, ours["ship_x"], ours["ship_vx"])
+        x1, _ = _ship_path_m(t + MOORDYN_DT_S, t_o, ours["ship_x"], ours["ship_vx"])
+        f = m.Step(md.system, [x0, 0.0, 0.0], [(x1 - x0) / MOORDYN_DT_S, 0.0, 0.0], t, MOORDYN_DT_S)
+        if k == 0:
+            force_md[0] = f  # the ship moves by nanometres in the first step: the static force
         if (k + 1) % every == 0:
-            t_md.append((k + 1) * MOORDYN_DT_S)
-            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2))
-            bottom = np.array(m.GetPointPos(buffer_pt))
-            offset_md.append(bottom[0])
-            defl_md.append(_chord_deflection_deg(np.array(m.GetLineNodePos(line, n_seg)), bottom))
-    shape_md = np.array([m.GetLineNodePos(line, i) for i in range(n_seg + 1)])
+            i = (k + 1) // every
+            _, a = _ship_path_m(i * SAMPLE_S - 1e-9, t_o, ours["ship_x"], ours["ship_vx"])
+            force_md[i] = np.asarray(f) - top_node_m @ np.array([a, 0.0, 0.0])
+            top_md[i] = m.GetLineNodePos(line, n_seg)
+            next_md[i] = m.GetLineNodePos(line, n_seg - 1)
+            bottom_md[i] = m.GetPointPos(buffer_pt)
     md.close()
-    t_md_a = np.array(t_md)
+    assert len(t_o) == n_out + 1, "one MoorDyn sample per sample of ours"
 
-    shape = ours["pipe_shape_m"]  # joints from the hang-off down; index n_seg is the buffer's top
-    offset_o = shape[:, n_seg, 0] - ours["ship_x"]
-    settle = (t_md_a > duration_s - 5.0 + 1e-9)
-    settle_o = ours["t"] > duration_s - 5.0 + 1e-9
-    tension_o, tension_r = float(np.mean(ours["lift_top_tension"][settle_o])), float(np.mean(np.array(tension_md)[settle]))
-    off_o, off_r = float(np.mean(offset_o[settle_o])), float(np.mean(np.array(offset_md)[settle]))
-    defl_o, defl_r = float(np.mean(ours["lift_deflection_deg"][settle_o])), float(np.mean(np.array(defl_md)[settle]))
+    def angle_deg(upper: np.ndarray, lower: np.ndarray) -> np.ndarray:
+        d = upper - lower
+        return np.degrees(np.arctan2(np.hypot(d[:, 0], d[:, 1]), d[:, 2]))
 
-    plot = "l2_current_tension_shape.png"
+    series = {
+        # Our lift_deflection_deg is the chord to the lift pipe's own bottom point; pipe_shape_m holds the
+        # buffer's top point, 1.5 mm of connector shear away in the tow (0.006 % of the lag).
+        "ours": {"tension": ours["lift_top_tension"], "defl": ours["lift_deflection_deg"],
+                 "top": angle_deg(top_o, next_o), "lag": top_o[:, 0] - bottom_o[:, 0], "z": bottom_o[:, 2]},
+        "md": {"tension": np.linalg.norm(force_md, axis=1), "defl": angle_deg(top_md, bottom_md),
+               "top": angle_deg(top_md, next_md), "lag": top_md[:, 0] - bottom_md[:, 0], "z": bottom_md[:, 2]},
+    }
+    window = TOW_WINDOW_S if not quick else SAMPLE_S
+    last = t_o > duration_s - window + 1e-9
+    before = (t_o > duration_s - 2 * window + 1e-9) & ~last
+
+    def steady(code: str, key: str) -> float:
+        return float(np.mean(series[code][key][last]))
+
+    def settled(code: str) -> float:
+        """Relative change of the lag between the last two windows: how far from steady the tow still is."""
+        s = series[code]["lag"]
+        return float(abs(np.mean(s[last]) / np.mean(s[before]) - 1.0))
+
+    plot = "l2_tow_deflection.png"
     plt = _plt()
-    fig, ax = plt.subplots(1, 2, figsize=(10, 5))
-    ax[0].plot(ours["t"], ours["lift_top_tension"] / 1e3, label="ours")
-    ax[0].plot(t_md_a, np.array(tension_md) / 1e3, "--", label=f"MoorDyn {_moordyn_version()}")
-    ax[0].set_xlabel("t (s)")
-    ax[0].set_ylabel("top tension (kN)")
-    ax[0].legend()
-    ax[1].plot(shape[-1, : n_seg + 1, 0], shape[-1, : n_seg + 1, 2], label="ours")
-    ax[1].plot(shape_md[:, 0], shape_md[:, 2], "--", label="MoorDyn")
-    ax[1].set_xlabel("x (m)")
-    ax[1].set_ylabel("z (m)")
-    ax[1].legend()
-    ax[1].set_title("shape at the end")
-    _save(plt, fig, out_dir / plot, f"L2 case 2: lift pipe + buffer in a uniform {CURRENT_M_S} m/s current (a steady tow)")
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    label_md = f"MoorDyn {_moordyn_version()}"
+    for code, style, label in (("ours", "-", "ours"), ("md", "--", label_md)):
+        s = series[code]
+        ax[0].plot(t_o, s["defl"], style, label=label)
+        ax[1].plot(t_o, (s["tension"] - s["tension"][0]) / 1e3, style, label=label)
+        ax[2].plot(t_o, s["z"] - s["z"][0], style, label=label)
+    ax[0].set_ylabel("lift-pipe deflection (deg)")
+    ax[1].set_ylabel("top tension change (kN)")
+    ax[2].set_ylabel("lift-pipe bottom rise (m)")
+    ax[2].set_xlabel("t (s)")
+    # Our tension's bursts in the ramp (up to 0.17 kN, every 5 s) are the axial mode kicked when the step's
+    # Jacobian is refreshed (solver.pipe_jacobian_refresh_s; gone with a refresh every step): numerical,
+    # and 0.03 % of the tension.
+    ax0r = ax[0].twinx()
+    ax0r.plot(t_o, ours["ship_vx"], ":", color="0.4", label="ship surge (right axis)")
+    ax0r.set_ylabel("ship surge (m/s)")
+    if not quick:
+        for a in ax:
+            a.axvspan(duration_s - window, duration_s, color="0.9", zorder=0)
+    lines = ax[0].get_legend_handles_labels()
+    extra = ax0r.get_legend_handles_labels()
+    ax[0].legend(lines[0] + extra[0], lines[1] + extra[1], loc="lower right")
+    _save(plt, fig, out_dir / plot, f"L2 case 2: lift pipe + buffer towed from rest to {TOW_SPEED_M_S} m/s "
+          f"(ramp {TOW_RAMP_S:g} s)")
 
-    case = "lift pipe with the buffer in a uniform current (steady tow)"
-    source = (f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, Currents = 1 (uniform "
-              f"{CURRENT_M_S} m/s), stationary IC then {duration_s:g} s; mean of the last 5 s")
-    # Tolerances. The drag is 34 N/m on the pipe and 0.4 kN on the buffer against 703 N/m and 103 kN of
-    # weight: the shape is a heavy chain slightly pushed over. Bending stiffness matters only within a
-    # bending length sqrt(EI/T) (4-10 m) of the ends, where our buffer joint keeps bending stiffness and
-    # MoorDyn's free end point is pinned; over the 800 m chord that moves the offset by about 1 %. Our
-    # buffer's drag acts at its centre 1.5 m below the joint, MoorDyn's at the pipe's end.
-    rows = [
-        _row(case, "top tension", "N", tension_r, tension_o, "relative", 0.002, source,
-             "The weight with 27 kN of drag in quadrature (0.1 % of the magnitude); tolerance 0.2 % as the "
-             "heave case's mean.", plot),
-        _row(case, "lift-pipe bottom offset (buffer top joint), downstream", "m", off_r, off_o, "relative", 0.02,
-             source, "Horizontal distance of the lift pipe's lower end from the hang-off. Tolerance 2 %: bending "
-             "near the ends (1 %, see the code), drag at the buffer's centre vs at the pipe end, lumped vs "
-             "element drag on a curve (second order in the element's turn, under 0.1 %).", plot),
-        _row(case, "lift-pipe deflection (chord from vertical)", "deg", defl_r, defl_o, "relative", 0.02, source,
-             "The chord's angle from vertical, as our lift_deflection_deg; same tolerance as the offset it "
-             "follows from.", plot),
+    case = "towed lift pipe with the buffer" + (" (transient, quick)" if quick else "")
+    what = (f"the last {window:g} s of {duration_s:g} s" if not quick else f"t = {duration_s:g} s")
+    source = (f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, coupled top point on our "
+              f"ship's path (ship_x, ship_vx columns; command ramped to {TOW_SPEED_M_S} m/s over "
+              f"{TOW_RAMP_S:g} s through the DP lag), buffer as a free point, still water, both from rest "
+              f"hanging vertical; {what}")
+    o, r = series["ours"], series["md"]
+    # Tolerances, fixed from each code's own spread (measured alone, before these rows existed) and the
+    # models' known differences. Steady tow at 0.5 m/s (MoorDyn, 80 segments): chord 1.879 deg, lag 26.24 m,
+    # top element 2.347 deg, bottom rise 0.460 m, top tension down 320 N (the normal drag's lift on the
+    # tilted pipe outweighs the 27 kN of drag in quadrature).
+    #  - MoorDyn: 40 -> 80 segments moved the lag by 0.011 %, the chord by 0.016 %, the top segment's angle
+    #    by 0.08 % (a 20 m vs 10 m segment), the rise by 0.02 %, the tension by 0.2 N; 2 -> 1 ms changed
+    #    nothing (1e-9).
+    #  - Ours: in the steady tow the linearly implicit step leaves a bias proportional to dt / L^2 (the lag
+    #    at 0.1 s: -0.06 % with 10 m elements, -0.23 % with 5 m, -0.9 % with 2.5 m; 0.1 -> 0.02 s
+    #    removes 4/5 of it), while dt -> 0 the three element lengths agree within 0.01 %. At the default
+    #    10 m and 0.1 s: 0.06 % on the lag and chord, 0.03 % on the top angle, 0.07 % on the rise, 1 N on
+    #    the tension, 0.9 N of which is the first sample's.
+    #  - Not yet steady at 800 s: the slow, overdamped sway mode (the pendulum's minute period is
+    #    overdamped by the 0.5 m/s drag, time constant ~75 s) leaves ~0.005 % of the lag (the last two
+    #    windows' change is in the note); the same in both codes.
+    #  - Model differences: the buffer's end, clamped to ours' bottom element and pinned at MoorDyn's
+    #    point, within a bending length sqrt(EI / T) of 3.3 m: under 0.05 % of the lag, twice that of
+    #    the rise (a second-order quantity). Tangential drag: both on pi D with the same Cd (our
+    #    cd_tangential is MoorDyn's CdAx), ours per element on its axis and centre velocity, MoorDyn per
+    #    node on the mean tangent; along-pipe flow is U sin(2 deg), under 1 N over the pipe. The buffer's
+    #    drag (0.38 kN) acts at its centre in ours, at the pipe's end in MoorDyn: no effect on the pipe's
+    #    bottom joint.
+    # Sums: lag and chord 0.14 %, top angle 0.17 %, rise 0.25 %, tension change 3 N; tolerances rounded up
+    # to 0.3 %, 0.3 %, 0.5 % and 15 N (5 % of the change).
+    rows = []
+    if quick:
+        # The transient at 120 s (80 s into the steady command): both codes' own spread there is the same
+        # as at the steady tow (MoorDyn 40 -> 80 segments 0.004 %; ours 10 -> 5 m and 0.1 -> 0.02 s under
+        # 0.1 %), plus the mass distribution (added mass at nodes vs on elements), which a 75 s overdamped
+        # mode barely sees.
+        rows.append(_row(case, "lift-pipe deflection (chord from vertical) at t = 120 s", "deg", r["defl"][-1],
+                         o["defl"][-1], "relative", 0.003, source,
+                         "In the transient (the steady value is 1.88 deg). Tolerance 0.3 % as the steady tow's.",
+                         plot))
+        rows.append(_row(case, "lift-pipe bottom lag behind the ship at t = 120 s", "m", r["lag"][-1], o["lag"][-1],
+                         "relative", 0.003, source, "Horizontal distance of the lift pipe's bottom joint behind "
+                         "its top. Tolerance 0.3 % as the steady tow's.", plot))
+        return rows
+    for code in ("ours", "md"):
+        if settled(code) > 1e-3:
+            raise RuntimeError(f"tow not steady in {code}: the lag changed by {settled(code):.2e} between windows")
+    settle_note = (f" Steady: the lag changed by {settled('md'):.1e} (MoorDyn) and {settled('ours'):.1e} (ours) "
+                   f"between the last two {window:g} s windows.")
+    d_tension = {c: steady(c, "tension") - float(series[c]["tension"][0]) for c in ("ours", "md")}
+    d_z = {c: steady(c, "z") - float(series[c]["z"][0]) for c in ("ours", "md")}
+    rows += [
+        _row(case, "top tension, steady tow", "N", steady("md", "tension"), steady("ours", "tension"), "relative",
+             0.002, source, "Within 0.05 % of the still-water weight; tolerance 0.2 % as case 1's mean (whose "
+             "0.02 % weight difference it carries)." + settle_note, plot),
+        _row(case, "top tension change, rest to steady tow", "N", d_tension["md"], d_tension["ours"], "absolute",
+             15.0, source, "The drag's lift on the tilted pipe (down) against the drag in quadrature (up), each "
+             "code against its own start, so the weight's offset cancels. Tolerance 15 N: 5 times the 3 N of "
+             "the two codes' own spread (see the code). Our tension's bursts in the ramp (plot, up to "
+             "0.17 kN) are numerical: the axial mode kicked at each Jacobian refresh.", plot),
+        _row(case, "lift-pipe deflection (chord from vertical), steady tow", "deg", steady("md", "defl"),
+             steady("ours", "defl"), "relative", 0.003, source,
+             "Chord from the top joint to the bottom joint, our lift_deflection_deg. Tolerance 0.3 %: our "
+             "time step's steady bias 0.06 %, the buffer's clamped vs pinned end 0.05 %, MoorDyn's "
+             "segments 0.02 %.", plot),
+        _row(case, "lift-pipe top angle from vertical (top element), steady tow", "deg", steady("md", "top"),
+             steady("ours", "top"), "relative", 0.003, source,
+             "The top 10 m element's (MoorDyn: segment's) angle, pinned at the ship in both. Tolerance 0.3 %: "
+             "MoorDyn's 0.08 % between 20 and 10 m segments, our step's 0.03 %.", plot),
+        _row(case, "lift-pipe bottom lag behind the ship, steady tow", "m", steady("md", "lag"),
+             steady("ours", "lag"), "relative", 0.003, source,
+             "Horizontal distance of the bottom joint behind the top. Tolerance 0.3 % as the chord's.", plot),
+        _row(case, "lift-pipe bottom rise, rest to steady tow", "m", d_z["md"], d_z["ours"], "relative", 0.005,
+             source, "The buffer's depth change (second order in the tilt, plus 0.1 mm of less stretch). "
+             "Tolerance 0.5 %: twice the chord's sources.", plot),
+    ]
+    # The transient. The sway mode is overdamped at this speed: the deflection rises monotonically, so the
+    # overshoot (its largest value above its end value) is zero in a converged run; an underdamped pendulum
+    # would overshoot by percent. The rise time is set by drag against the restoring weight.
+    overshoot = {c: float(np.max(series[c]["defl"]) / series[c]["defl"][-1] - 1.0) for c in ("ours", "md")}
+    t90 = {c: float(t_o[np.argmax(series[c]["defl"] > 0.9 * steady(c, "defl"))]) for c in ("ours", "md")}
+    rows += [
+        _row(case, "deflection overshoot above its end value (transient)", "-", overshoot["md"], overshoot["ours"],
+             "absolute", 1e-3, source, "max(deflection) / deflection(end) - 1: overdamped, monotonic rise in "
+             "both. Tolerance 0.1 % of the deflection, under the steady tolerance; a lightly damped "
+             "pendulum would show percent.", plot),
+        _row(case, "deflection rise time to 90 % of its steady value (transient)", "s", t90["md"], t90["ours"],
+             "absolute", 1.0, source, "From the start of the ramp. Tolerance 1 s: the 0.1 s sampling, our "
+             "element length (0.3 s from 10 to 5 m) and the 90 % level's own uncertainty (0.3 s at the "
+             "rise's slope).", plot),
     ]
     return rows
 
@@ -487,7 +620,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
     rigid elements (see the tolerances' comment)."""
     import deepsea_gym  # noqa: PLC0415
 
-    scenario = _lift_scenario(SAMPLE_S, 0.0, 0.0, hose=True)
+    scenario = _lift_scenario(SAMPLE_S, 0.0, hose=True)
     label = "paper placement"
     if on_joints:
         paper = deepsea_gym.load_system("paper")["hose"]
@@ -539,7 +672,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
 
     plot = f"l2_hose_static_shape_{'joints' if on_joints else 'paper'}.png"
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(8, 6))
+    fig, ax = plt.subplots(figsize=(6.5, 6))
     ax.plot(hose_joints[:, 0], hose_joints[:, 2], "-", label="ours")
     for i, s in enumerate(md_shape):
         ax.plot(s[:, 0], s[:, 2], "--", color="C1", label=f"MoorDyn {_moordyn_version()}" if i == 0 else None)
@@ -549,7 +682,8 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
     ax.set_aspect("equal")
-    ax.legend()
+    # Outside the axes: the equal-aspect plot is tall and narrow and a legend inside hid the curves.
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     _save(plt, fig, out_dir / plot, f"L2 case 3: the buoyed hose's static shape, still water ({label})")
 
     arcs_text = ", ".join(f"{b['arc_length_m']:g}" for b in modules)
@@ -596,7 +730,8 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
 
 def rows(quick: bool, out_dir: Path) -> list[dict]:
     """The L2 rows (ours against MoorDyn) and one PNG per case in ``out_dir``; raises ImportError without
-    MoorDyn. ``quick`` shortens the dynamic runs (about 15 s in all)."""
+    MoorDyn. ``quick`` shortens the dynamic runs and stops the tow in its transient (about 15 s in all;
+    the full set about 35 s)."""
     _moordyn()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -604,11 +739,7 @@ def rows(quick: bool, out_dir: Path) -> list[dict]:
     out: list[dict] = []
     heave_rows, speed = _case_heave(quick, out_dir, base)
     out += heave_rows
-    # Case 2 (_case_current) is not run: MoorDyn 2.7.2's initial-condition solvers (stationary and dynamic)
-    # leave currents out ("Water kinematics for IC gen: No Waves or Currents"; the profile is read only for
-    # the run), so its pipe starts vertical and its 800 m pendulum would need several hundred lightly damped
-    # seconds to reach the steady tow. Until that run is set up and checked for settling, no row is
-    # reported rather than a transient one.
+    out += _case_tow(quick, out_dir, base)
     out += _case_hose(out_dir, base, on_joints=True)
     if not quick:
         out += _case_hose(out_dir, base, on_joints=False)
