@@ -224,19 +224,10 @@ def _heave_acceleration_m_s2(t_s: float, ramp_s: float, h: float = 1e-4) -> floa
 
 
 def _row(case: str, quantity: str, unit: str, reference: float, ours: float, error_kind: str, tolerance: float,
-         source: str, note: str, plot: str | None) -> dict:
-    if error_kind == "relative":
-        error = (ours - reference) / abs(reference)
-    elif error_kind == "absolute":
-        error = ours - reference
-    else:
-        raise ValueError(f"error_kind {error_kind!r}: must be 'relative' or 'absolute'")
-    return {
-        "level": LEVEL, "case": case, "quantity": quantity, "unit": unit,
-        "reference": float(reference), "ours": float(ours), "error": float(error), "error_kind": error_kind,
-        "tolerance": float(tolerance), "passed": bool(abs(error) <= tolerance),
-        "reference_source": source, "note": note, "plot": plot,
-    }
+         source: str, note: str, plot: str | None, exception: str | None = None) -> dict:
+    from . import make_row  # the package's one row builder; imported late, as the package imports this module
+
+    return make_row(LEVEL, case, quantity, unit, reference, ours, error_kind, tolerance, source, note, plot, exception)
 
 
 def _plt() -> Any:
@@ -701,7 +692,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
     # module 4 m and 7 m along a rigid 10 m element that must then span the sharp turn at the arch's crest;
     # MoorDyn turns at the module's node. MoorDyn's miner force moves by 1 % between the two placements,
     # ours by 7 %: a genuine discretisation difference of ours, reported as such, not widened away.
-    exception = ("" if on_joints else " Paper placement: ours puts the module inside a rigid element spanning the "
+    exception = (None if on_joints else "Paper placement: ours puts the module inside a rigid element spanning the "
                  "arch's sharp turn (MoorDyn at a node); where it leaves the tolerance that is this genuine "
                  "discretisation difference of ours (ours moves 7 % between placements, MoorDyn 1 %); see the "
                  "matched rows with the modules on joints.")
@@ -709,19 +700,19 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
     for i, (b, p, q) in enumerate(zip(modules, ours_modules, md_modules)):
         rows.append(_row(case, f"module {i + 1} depth (z at {b['arc_length_m']:g} m from the buffer)", "m",
                          float(q[2]), float(p[2]), "absolute", 1.0, source,
-                         "Tolerance 1 m: 2.5 times MoorDyn's own spread with segments and bending (0.4 m)."
-                         + exception, plot))
+                         "Tolerance 1 m: 2.5 times MoorDyn's own spread with segments and bending (0.4 m).",
+                         plot, exception))
     vert_o, long_o = float(ours["hose_force_vert"][0]), float(ours["hose_force_long"][0])
     rows.append(_row(case, "force on the miner, vertical (up)", "N", float(miner_force[2]), vert_o, "relative", 0.02,
                      source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
-                     "0.9 % spread." + exception, plot))
+                     "0.9 % spread.", plot, exception))
     rows.append(_row(case, "force on the miner, horizontal (along +x, the heading)", "N", float(miner_force[0]),
                      long_o, "absolute", 750.0, source,
                      "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: "
                      "tolerance 750 N, the change of MoorDyn's own value when its EI goes to EI/100. Ours "
                      "pushes the ends apart slightly where MoorDyn pulls them together: our hose is stiffer "
-                     "in bending at its joints and clamp (MoorDyn's value moves towards ours as its EI grows)."
-                     + exception, plot))
+                     "in bending at its joints and clamp (MoorDyn's value moves towards ours as its EI grows).",
+                     plot, exception))
     return rows
 
 
