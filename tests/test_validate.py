@@ -62,6 +62,9 @@ def test_rows_compute_their_verdicts():
     assert make_row("L1", "c", "q", "m", 2.0, 2.01, "relative", 0.01, "s")["passed"]
     assert not make_row("L1", "c", "q", "m", 1.0, 1.5, "absolute", 0.4, "s")["passed"]
     assert not make_row("L1", "c", "q", "m", 1.0, float("nan"), "absolute", 0.4, "s")["passed"]
+    # An informational row (no tolerance, a speed say) is reported and never fails.
+    info = make_row("L2", "c", "speed", "sim s / wall s", 50.0, 1500.0, "relative", None, "s")
+    assert info["passed"] and info["tolerance"] is None
     late = make_row("L3", "c", "q", "m", 1.0, 2.0, "absolute", 0.1, "s", exception="known cause")
     assert outcome(late) == "exception"
     with pytest.raises(ValueError, match="error_kind"):

@@ -49,7 +49,9 @@ def check_row(row: dict[str, Any]) -> dict[str, Any]:
     if row["error_kind"] not in ("relative", "absolute"):
         raise ValueError(f"validation row {row['case']!r}: error_kind = {row['error_kind']!r}, "
                          "must be 'relative' or 'absolute'")
-    for key in ("reference", "ours", "error", "tolerance"):
+    if row["tolerance"] is None and row["passed"] is not True:
+        raise ValueError(f"validation row {row['case']!r}: tolerance = None (informational) must have passed = true")
+    for key in ("reference", "ours", "error") + (() if row["tolerance"] is None else ("tolerance",)):
         if not isinstance(row[key], (int, float)) or isinstance(row[key], bool):
             raise ValueError(f"validation row {row['case']!r}: {key} = {row[key]!r}, must be a number")
     if not isinstance(row["passed"], bool):
@@ -65,13 +67,15 @@ def outcome(row: dict[str, Any]) -> str:
 
 
 def make_row(level: str, case: str, quantity: str, unit: str, reference: float, ours: float,
-             error_kind: str, tolerance: float, reference_source: str, note: str = "",
+             error_kind: str, tolerance: float | None, reference_source: str, note: str = "",
              plot: str | None = None, exception: str | None = None) -> dict[str, Any]:
-    """A row with its error and verdict computed (a non-finite error never passes)."""
+    """A row with its error and verdict computed (a non-finite error never passes). A tolerance of None
+    makes the row informational (a speed, say): reported, never failed."""
     error = ours / reference - 1.0 if error_kind == "relative" else ours - reference
-    passed = math.isfinite(error) and abs(error) <= tolerance
+    passed = tolerance is None or (math.isfinite(error) and abs(error) <= tolerance)
     row = {"level": level, "case": case, "quantity": quantity, "unit": unit, "reference": float(reference),
-           "ours": float(ours), "error": float(error), "error_kind": error_kind, "tolerance": float(tolerance),
+           "ours": float(ours), "error": float(error), "error_kind": error_kind,
+           "tolerance": None if tolerance is None else float(tolerance),
            "passed": bool(passed), "reference_source": reference_source, "note": note, "plot": plot}
     if exception and not passed:
         row["exception"] = exception

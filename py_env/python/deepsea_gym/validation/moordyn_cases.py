@@ -223,7 +223,7 @@ def _heave_acceleration_m_s2(t_s: float, ramp_s: float, h: float = 1e-4) -> floa
     return (_heave_m(t_s + h, ramp_s) - 2.0 * _heave_m(t_s, ramp_s) + _heave_m(t_s - h, ramp_s)) / (h * h)
 
 
-def _row(case: str, quantity: str, unit: str, reference: float, ours: float, error_kind: str, tolerance: float,
+def _row(case: str, quantity: str, unit: str, reference: float, ours: float, error_kind: str, tolerance: float | None,
          source: str, note: str, plot: str | None, exception: str | None = None) -> dict:
     from . import make_row  # the package's one row builder; imported late, as the package imports this module
 
@@ -736,17 +736,12 @@ def rows(quick: bool, out_dir: Path) -> list[dict]:
         out += _case_hose(out_dir, base, on_joints=False)
     ours_speed = speed["sim_s"] / speed["ours_wall_s"]
     md_speed = speed["sim_s"] / speed["moordyn_wall_s"]
-    out.append({
-        "level": LEVEL, "case": "speed on case 1 (heaving lift pipe with the buffer)",
-        "quantity": "speed, ours / MoorDyn (simulated s per wall s)", "unit": "sim s / wall s",
-        "reference": md_speed, "ours": ours_speed, "error": ours_speed / md_speed, "error_kind": "relative",
-        "tolerance": float("inf"), "passed": True,
-        "reference_source": f"{base}, {speed['n_seg']} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, stepped from "
-                            f"Python one dtM per call",
-        "note": (f"informational: the same {speed['sim_s']:g} simulated s, one thread, in the same process; "
-                 f"error holds ours / MoorDyn. Ours: linearly implicit {speed['ours_dt_s']:g} s step, whole "
-                 f"simulate() call (static solve included). MoorDyn: time stepping only (its stationary IC "
-                 f"solve took {speed['moordyn_init_wall_s']:.2f} s more), explicit steps as its stability needs."),
-        "plot": None,
-    })
+    out.append(_row(
+        "speed on case 1 (heaving lift pipe with the buffer)", "speed (simulated s per wall s)", "sim s / wall s",
+        md_speed, ours_speed, "relative", None,
+        f"{base}, {speed['n_seg']} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, stepped from Python one dtM per call",
+        f"informational: ours is {ours_speed / md_speed:.0f}x MoorDyn's speed on the same {speed['sim_s']:g} "
+        f"simulated s, one thread, in the same process. Ours: linearly implicit {speed['ours_dt_s']:g} s step, "
+        f"whole simulate() call (static solve included). MoorDyn: time stepping only (its stationary IC solve "
+        f"took {speed['moordyn_init_wall_s']:.2f} s more), explicit steps as its stability needs.", None))
     return out

@@ -35,6 +35,8 @@ def _error(row: dict[str, Any]) -> str:
 
 
 def _tolerance(row: dict[str, Any]) -> str:
+    if row["tolerance"] is None:
+        return "informational"
     if row["error_kind"] == "relative":
         return f"{100.0 * row['tolerance']:.3g} %"
     return f"{row['tolerance']:.3g}{_unit(row)}"
