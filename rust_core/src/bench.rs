@@ -81,7 +81,7 @@ pub fn bench_pipe(config: &SystemConfig, sim_duration_s: f64) -> Result<PipeBenc
         Ok(steps as f64 * dt / start.elapsed().as_secs_f64().max(1e-12))
     };
     let dt = config.solver.pipe_dt_s;
-    let integrator = Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s };
+    let integrator = Integrator::from_solver(&config.solver);
     let wall_start = Instant::now();
     let rate = run(chain.clone(), dt, sim_duration_s, integrator)?;
     let wall_s = wall_start.elapsed().as_secs_f64();

@@ -191,6 +191,8 @@ pub struct SolverConfig {
     pub pipe_dt_s: f64,
     /// How often the pipeline's Jacobian is recomputed and refactored, s of simulated time.
     pub pipe_jacobian_refresh_s: f64,
+    /// θ of the pipeline's linearly implicit θ-method: 1 backward Euler, 1/2 the trapezoidal rule.
+    pub pipe_theta: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -331,6 +333,8 @@ impl SystemConfig {
         c.within("solver.dt_s", self.solver.dt_s, 0.0, false, MAX_DT_S, true);
         c.within("solver.pipe_dt_s", self.solver.pipe_dt_s, 0.0, false, MAX_PIPE_DT_S, true);
         c.positive("solver.pipe_jacobian_refresh_s", self.solver.pipe_jacobian_refresh_s);
+        // Below 1/2 the θ-method amplifies every stiff mode.
+        c.within("solver.pipe_theta", self.solver.pipe_theta, 0.5, true, 1.0, true);
 
         let m = &self.miner;
         if !(1..=MAX_ELEMENTS_PER_TRACK).contains(&m.elements_per_track) {

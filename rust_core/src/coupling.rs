@@ -65,7 +65,7 @@ impl CoupledSystem {
             hose_top_tension_n: 0.0,
             miner_substeps,
             pipe_dt_s,
-            integrator: Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s },
+            integrator: Integrator::from_solver(&config.solver),
         };
         system.refresh_hose_force();
         Ok(system)
@@ -113,6 +113,14 @@ impl CoupledSystem {
     /// The pipeline step, s.
     pub fn dt_s(&self) -> f64 {
         self.pipe_dt_s
+    }
+
+    /// Steps from now on with pipeline step `pipe_dt_s` and `integrator`, the miner's step no longer than
+    /// `miner_dt_s` (for converged small-step references of the same model).
+    pub fn set_stepping(&mut self, pipe_dt_s: f64, miner_dt_s: f64, integrator: Integrator) {
+        self.pipe_dt_s = pipe_dt_s;
+        self.miner_substeps = (pipe_dt_s / miner_dt_s - 1e-9).ceil().max(1.0) as usize;
+        self.integrator = integrator;
     }
 
     /// One pipeline step with the track commands (left, right) and the ship's velocity command; returns

@@ -113,10 +113,19 @@ pub struct ContactModel {
 /// How a chain is stepped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Integrator {
-    /// Linearly implicit with a refreshed finite-difference Jacobian (the default).
-    LinearlyImplicit { refresh_s: f64 },
+    /// Linearly implicit with a refreshed finite-difference Jacobian (the default): the θ-method on
+    /// positions and velocities, linearised about the step's start. `theta` = 1 is backward Euler,
+    /// 1/2 the trapezoidal rule.
+    LinearlyImplicit { refresh_s: f64, theta: f64 },
     /// Symplectic Euler, for converged small-step references.
     Explicit,
+}
+
+impl Integrator {
+    /// The default integrator of `[solver]`.
+    pub fn from_solver(solver: &crate::config::SolverConfig) -> Self {
+        Integrator::LinearlyImplicit { refresh_s: solver.pipe_jacobian_refresh_s, theta: solver.pipe_theta }
+    }
 }
 
 /// Forces at the joints, for outputs.
@@ -147,6 +156,11 @@ pub struct Chain {
     loads_now: Option<LoadsNow>,
     /// Jacobians made so far (for benchmarks and tuning).
     pub jacobian_refreshes: u64,
+    /// Steps taken since the chain was made.
+    steps_taken: u64,
+    /// Velocities at the step's start, kept for the θ-method's move (scratch).
+    start_velocities: Vec<Vector3<f64>>,
+    start_angular_velocities: Vec<Vector3<f64>>,
 }
 
 /// Loads at a state with the end joints as they were, and the tension of every connector.
@@ -165,12 +179,19 @@ pub struct LoadsNow {
 struct StoredJacobian {
     made_at_s: f64,
     dt_s: f64,
+    theta: f64,
     /// Body orientations when the Jacobian was made: the step works in frames that turned with the bodies
     /// since then.
     orientations: Vec<UnitQuaternion<f64>>,
     stiffness: BlockTridiagonal,
     factors: BlockFactorization,
 }
+
+/// Steps taken with backward Euler after the chain is made, whatever θ is asked for (Rannacher's start of
+/// a θ-method): a start from a static shape leaves the stiff springs a little out of balance with the
+/// first step's moves, which backward Euler damps at once and θ = 0.55 rings out over a second at 5 Hz
+/// (+-3 kN in the hose force on the miner in the first 0.5 s, against a smooth 0.5 kN converged).
+const START_BACKWARD_EULER_STEPS: u64 = 2;
 
 /// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
 const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
@@ -344,6 +365,9 @@ impl Chain {
             joint_starts: (None, None),
             loads_now: None,
             jacobian_refreshes: 0,
+            steps_taken: 0,
+            start_velocities: Vec::new(),
+            start_angular_velocities: Vec::new(),
             jacobian: None,
             forces: vec![Vector6::zeros(); n],
         }
@@ -648,12 +672,12 @@ impl Chain {
         jac
     }
 
-    fn refresh_jacobian(&mut self, dt_s: f64) -> Result<()> {
+    fn refresh_jacobian(&mut self, dt_s: f64, theta: f64) -> Result<()> {
         self.jacobian_refreshes += 1;
         let stiffness = self.difference_jacobian(false, false);
         let damping = self.difference_jacobian(true, false);
         let n = self.len();
-        let (h, h2) = (dt_s, dt_s * dt_s);
+        let (h, h2) = (theta * dt_s, theta * theta * dt_s * dt_s);
         let mut system = BlockTridiagonal::zeros(n);
         for i in 0..n {
             system.diag[i] = self.mass_block(i) - damping.diag[i] * h - stiffness.diag[i] * h2;
@@ -666,6 +690,7 @@ impl Chain {
         self.jacobian = Some(StoredJacobian {
             made_at_s: self.time_s,
             dt_s,
+            theta,
             orientations: self.state.orientation.clone(),
             stiffness,
             factors,
@@ -682,6 +707,13 @@ impl Chain {
     /// spring compression in the Jacobian's geometric stiffness, and the top element buckled numerically.
     pub fn step(&mut self, dt_s: f64, integrator: Integrator) -> Result<()> {
         let n = self.len();
+        let integrator = match integrator {
+            Integrator::LinearlyImplicit { refresh_s, .. } if self.steps_taken < START_BACKWARD_EULER_STEPS => {
+                Integrator::LinearlyImplicit { refresh_s, theta: 1.0 }
+            }
+            other => other,
+        };
+        self.steps_taken += 1;
         let mut forces = std::mem::take(&mut self.forces);
         forces.resize(n, Vector6::zeros());
         let top_end = self.top;
@@ -698,10 +730,15 @@ impl Chain {
                 self.assemble(&self.state, &mut forces);
             }
         }
-        if integrator != Integrator::Explicit {
-            let top_move = top_end.point_m - self.top.point_m;
-            let bottom_move = bottom_end.zip(self.bottom).map(|(e, s)| e.point_m - s.point_m);
-            self.add_joint_motion(&mut forces, top_move, bottom_move);
+        if let Integrator::LinearlyImplicit { theta, .. } = integrator {
+            // The step's force is (1 − θ) of the start's and θ of the end's, whose joints have moved
+            // (spring and damper).
+            let change = |e: &EndJoint, s: &EndJoint| {
+                ((e.point_m - s.point_m) * s.stiffness_n_m + (e.velocity_m_s - s.velocity_m_s) * s.damping_n_s_m) * theta
+            };
+            let top_change = change(&top_end, &self.top);
+            let bottom_change = bottom_end.zip(self.bottom).map(|(e, s)| change(&e, &s));
+            self.add_joint_motion(&mut forces, top_change, bottom_change);
         }
         self.joint_starts = (Some(top_end), bottom_end);
         let outcome = self.advance(dt_s, integrator, &forces);
@@ -716,6 +753,8 @@ impl Chain {
     /// The velocity update and the move, with the end joints at the step's start.
     fn advance(&mut self, dt_s: f64, integrator: Integrator, forces: &[Vector6<f64>]) -> Result<()> {
         let n = self.len();
+        // The move takes (1 − θ) of the start's velocities and θ of the end's.
+        let mut start_weight = 0.0;
         match integrator {
             Integrator::Explicit => {
                 for i in 0..n {
@@ -738,40 +777,49 @@ impl Chain {
                     self.apply_velocity_change(i, &du);
                 }
             }
-            Integrator::LinearlyImplicit { refresh_s } => {
+            Integrator::LinearlyImplicit { refresh_s, theta } => {
                 let stale = match &self.jacobian {
                     None => true,
-                    Some(j) => j.dt_s != dt_s || self.time_s - j.made_at_s >= refresh_s - 1e-9 || self.turned_too_far(j),
+                    Some(j) => j.dt_s != dt_s || j.theta != theta || self.time_s - j.made_at_s >= refresh_s - 1e-9 || self.turned_too_far(j),
                 };
                 if stale {
-                    self.refresh_jacobian(dt_s)?;
+                    self.refresh_jacobian(dt_s, theta)?;
                 }
-                self.implicit_velocities(dt_s, forces);
+                start_weight = 1.0 - theta;
+                if start_weight != 0.0 {
+                    self.start_velocities.clone_from(&self.state.velocity_m_s);
+                    self.start_angular_velocities.clone_from(&self.state.angular_velocity_rad_s);
+                }
+                self.implicit_velocities(dt_s, theta, forces);
             }
         }
         for i in 0..n {
             let s = &mut self.state;
-            s.position_m[i] += s.velocity_m_s[i] * dt_s;
-            let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s[i] * dt_s);
+            let (mut v, mut w) = (s.velocity_m_s[i], s.angular_velocity_rad_s[i]);
+            if start_weight != 0.0 {
+                v += (self.start_velocities[i] - v) * start_weight;
+                w += (self.start_angular_velocities[i] - w) * start_weight;
+            }
+            s.position_m[i] += v * dt_s;
+            let turn = UnitQuaternion::from_scaled_axis(w * dt_s);
             s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
         }
         Ok(())
     }
 
-    /// Adds the load change k Δp that moving an end joint's point by Δp makes on its body (force at the
-    /// joint, and its moment about the body's centre).
+    /// Adds the load change that moving an end joint's point makes on its body, `top` and `bottom` the
+    /// force changes at the joints, N (with the moment about the body's centre).
     fn add_joint_motion(&self, forces: &mut [Vector6<f64>], top: Vector3<f64>, bottom: Option<Vector3<f64>>) {
         let n = self.len();
-        let mut apply = |i: usize, arm_sign: f64, k: f64, dp: Vector3<f64>| {
+        let mut apply = |i: usize, arm_sign: f64, f: Vector3<f64>| {
             let q = self.state.orientation[i];
             let arm = axis(&q) * (arm_sign * 0.5 * self.bodies[i].length_m);
-            let f = dp * k;
             let m = q.inverse() * arm.cross(&f);
             forces[i] += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
         };
-        apply(0, -1.0, self.top.stiffness_n_m, top);
-        if let (Some(b), Some(dp)) = (&self.bottom, bottom) {
-            apply(n - 1, 1.0, b.stiffness_n_m, dp);
+        apply(0, -1.0, top);
+        if let Some(f) = bottom {
+            apply(n - 1, 1.0, f);
         }
     }
 
@@ -788,7 +836,7 @@ impl Chain {
     /// stiff axial springs turn with the pipe, and held in world axes a tilt of a few milliradians would
     /// leave a share of them explicit. Body-frame moments and angular velocities turn with their bodies
     /// already.
-    fn implicit_velocities(&mut self, dt_s: f64, start_forces: &[Vector6<f64>]) {
+    fn implicit_velocities(&mut self, dt_s: f64, theta: f64, start_forces: &[Vector6<f64>]) {
         let n = self.len();
         let jac = self.jacobian.as_ref().expect("made before");
         let turns: Vec<Matrix3<f64>> = jac
@@ -809,7 +857,7 @@ impl Chain {
             .collect();
         let mut ku = vec![Vector6::zeros(); n];
         jac.stiffness.mul_vec(&u_local, &mut ku);
-        let mut delta: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &start_forces[i]) * dt_s + ku[i] * (dt_s * dt_s)).collect();
+        let mut delta: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &start_forces[i]) * dt_s + ku[i] * (theta * dt_s * dt_s)).collect();
         jac.factors.solve_in_place(&mut delta);
         for (i, d) in delta.iter().enumerate() {
             let t = turns[i] * d.fixed_rows::<3>(0);

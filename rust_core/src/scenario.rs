@@ -555,7 +555,7 @@ impl PreparedScenario {
             .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
         let columns: Vec<&'static str> =
             if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
-        let integrator = Integrator::LinearlyImplicit { refresh_s: self.system.solver.pipe_jacobian_refresh_s };
+        let integrator = Integrator::from_solver(&self.system.solver);
         let mut data = Vec::with_capacity(self.samples * columns.len());
         let mut shape = Vec::with_capacity(self.samples * (chain.len() + 1) * 3);
         let mut t = 0.0;

@@ -88,7 +88,7 @@ fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
     let seconds = 32.0;
     let default = heave_and_tow(
         config.solver.pipe_dt_s,
-        Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s },
+        Integrator::from_solver(&config.solver),
         seconds,
     );
     let reference = heave_and_tow(2.5e-4, Integrator::Explicit, seconds);
@@ -124,7 +124,7 @@ fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
 fn full_system_with_hose_matches_converged_explicit_run() {
     let config = deepsea_core::test_support::paper_config();
     let seconds = 24.0;
-    let implicit = Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s };
+    let implicit = Integrator::from_solver(&config.solver);
     let default = heave_and_tow_system(config.solver.pipe_dt_s, implicit, seconds, true);
     let reference = heave_and_tow_system(2.5e-4, Integrator::Explicit, seconds, true);
     let finer = heave_and_tow_system(1.25e-4, Integrator::Explicit, seconds, true);
