@@ -42,3 +42,20 @@ def test_bench_pipe_json():
     assert result["lift_pipe_elements"] == 80 and result["hose_elements"] == 40  # 800 m and 400 m in 10 m
     assert result["sim_s_per_wall_s"] > 0 and result["explicit_baseline_sim_s_per_wall_s"] > 0
     assert result["static_solve_s"] > 0
+
+
+def test_bench_static_json():
+    proc = run_cli("bench", "static", "--json", "--draws", "3", "--seed", "1")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert result["target"] == "static" and result["draws"] == 3 and result["seed"] == 1
+    assert 0 <= result["converged_count"] <= 3
+    assert result["converged_fraction"] == result["converged_count"] / 3
+    assert result["median_solve_s"] > 0 and result["max_solve_s"] >= result["median_solve_s"]
+    assert len(result["failures"]) == 3 - result["converged_count"]
+    assert result["ranges"]["surface_speed_m_s"] == [0.0, 0.5] and result["ranges"]["turn_with_depth_deg"] == [-90.0, 90.0]
+
+
+def test_bench_static_rejects_bad_draws():
+    proc = run_cli("bench", "static", "--draws", "0")
+    assert proc.returncode == 2 and "--draws 0" in proc.stderr

@@ -219,6 +219,22 @@ fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, syst
     Ok(serde_json::to_string(&report).expect("a report always serialises"))
 }
 
+/// Convergence rate and time of the static start over `draws` random currents, miner positions and yaws,
+/// one thread, as JSON text.
+#[pyfunction]
+#[pyo3(signature = (*, draws = 1000, seed = 0, system = "paper".to_string(), config_dir = None))]
+fn bench_static(py: Python<'_>, draws: usize, seed: u64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
+    if draws == 0 {
+        return Err(PyValueError::new_err("draws = 0: must be >= 1"));
+    }
+    let report = detached(py, move || {
+        let path = resolve(&system, config_dir.as_deref())?;
+        let config = core_load_system(&path, &[], "")?;
+        bench::bench_static(&config, draws, seed)
+    })?;
+    Ok(serde_json::to_string(&report).expect("a report always serialises"))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
@@ -229,6 +245,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
     m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
     m.add_function(wrap_pyfunction!(bench_system, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_static, m)?)?;
     m.add_class::<vec_env::VecEnvCore>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

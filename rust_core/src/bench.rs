@@ -257,3 +257,141 @@ pub fn bench_system(config: &SystemConfig, path: &crate::path::MiningPath, sim_d
         batch_64_on_2_threads_over_one_thread: b64,
     })
 }
+
+/// The ranges `bench static` draws from (issue 11 item 2): current speed at the surface and at the
+/// seafloor, its direction at the surface (any) and how far it turns by the seafloor, the miner's
+/// distance and bearing from the ship and its yaw (any).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StaticDrawRanges {
+    pub surface_speed_m_s: [f64; 2],
+    pub bottom_speed_m_s: [f64; 2],
+    pub surface_direction_deg: [f64; 2],
+    pub turn_with_depth_deg: [f64; 2],
+    pub ship_to_miner_m: [f64; 2],
+    pub bearing_deg: [f64; 2],
+    pub yaw_deg: [f64; 2],
+}
+
+/// The issue's ranges; the miner 20–100 m from the ship (the baseline holds the buffer 50 m behind it).
+pub fn static_draw_ranges() -> StaticDrawRanges {
+    StaticDrawRanges {
+        surface_speed_m_s: [0.0, 0.5],
+        bottom_speed_m_s: [0.0, 0.2],
+        surface_direction_deg: [0.0, 360.0],
+        turn_with_depth_deg: [-90.0, 90.0],
+        ship_to_miner_m: [20.0, 100.0],
+        bearing_deg: [0.0, 360.0],
+        yaw_deg: [0.0, 360.0],
+    }
+}
+
+/// One draw that did not start, with what was drawn.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StaticFailure {
+    pub draw: usize,
+    pub surface_speed_m_s: f64,
+    pub bottom_speed_m_s: f64,
+    pub surface_direction_deg: f64,
+    pub turn_with_depth_deg: f64,
+    pub ship_to_miner_m: f64,
+    pub bearing_deg: f64,
+    pub yaw_deg: f64,
+    pub error: String,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StaticBenchReport {
+    pub target: &'static str,
+    pub draws: usize,
+    pub seed: u64,
+    pub ranges: StaticDrawRanges,
+    pub converged_count: usize,
+    pub converged_fraction: f64,
+    /// Wall time of the whole start (miner placement and static pipeline) per draw, converged or not.
+    pub median_solve_s: f64,
+    pub p95_solve_s: f64,
+    pub max_solve_s: f64,
+    /// Median over the converged draws only.
+    pub median_converged_solve_s: f64,
+    pub wall_s: f64,
+    /// The first failures (at most 10).
+    pub failures: Vec<StaticFailure>,
+}
+
+/// Starts the coupled system (miner at rest, static pipeline) `draws` times with a current profile, a
+/// miner position and a yaw drawn from [`static_draw_ranges`] by a seeded stream, on one thread: the
+/// share that converges and the time each start takes. The profile is linear in the velocity vector
+/// between the surface and the seafloor (`CurrentProfile`), so a turning current is slower at mid-depth.
+pub fn bench_static(config: &SystemConfig, draws: usize, seed: u64) -> Result<StaticBenchReport> {
+    use crate::coupling::CoupledSystem;
+    use crate::ocean::{CurrentPoint, CurrentProfile};
+    use rand::{Rng, SeedableRng};
+
+    let ranges = static_draw_ranges();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut pick = |r: [f64; 2]| if r[1] > r[0] { rng.random_range(r[0]..r[1]) } else { r[0] };
+    let mut times = Vec::with_capacity(draws);
+    let mut converged_times = Vec::new();
+    let mut failures = Vec::new();
+    let mut converged = 0;
+    let start_all = Instant::now();
+    for draw in 0..draws {
+        let surface = pick(ranges.surface_speed_m_s);
+        let bottom = pick(ranges.bottom_speed_m_s);
+        let direction = pick(ranges.surface_direction_deg);
+        let turn = pick(ranges.turn_with_depth_deg);
+        let distance = pick(ranges.ship_to_miner_m);
+        let bearing = pick(ranges.bearing_deg);
+        let yaw = pick(ranges.yaw_deg);
+        let current = CurrentProfile::new(&[
+            CurrentPoint { depth_m: 0.0, speed_m_s: surface, direction_deg: direction },
+            CurrentPoint { depth_m: config.water.depth_m, speed_m_s: bottom, direction_deg: direction + turn },
+        ]);
+        let b = bearing.to_radians();
+        let miner = [distance * b.cos(), distance * b.sin()];
+        let start = Instant::now();
+        let outcome = CoupledSystem::new(config, miner, yaw.to_radians(), [0.0, 0.0], current);
+        let elapsed = start.elapsed().as_secs_f64();
+        times.push(elapsed);
+        match outcome {
+            Ok(_) => {
+                converged += 1;
+                converged_times.push(elapsed);
+            }
+            Err(e) if failures.len() < 10 => failures.push(StaticFailure {
+                draw,
+                surface_speed_m_s: surface,
+                bottom_speed_m_s: bottom,
+                surface_direction_deg: direction,
+                turn_with_depth_deg: turn,
+                ship_to_miner_m: distance,
+                bearing_deg: bearing,
+                yaw_deg: yaw,
+                error: e.to_string(),
+            }),
+            Err(_) => {}
+        }
+    }
+    let wall_s = start_all.elapsed().as_secs_f64();
+    let quantile = |v: &mut Vec<f64>, q: f64| {
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * q).round() as usize]
+    };
+    Ok(StaticBenchReport {
+        target: "static",
+        draws,
+        seed,
+        ranges,
+        converged_count: converged,
+        converged_fraction: converged as f64 / draws.max(1) as f64,
+        median_solve_s: quantile(&mut times, 0.5),
+        p95_solve_s: quantile(&mut times, 0.95),
+        max_solve_s: quantile(&mut times, 1.0),
+        median_converged_solve_s: quantile(&mut converged_times, 0.5),
+        wall_s,
+        failures,
+    })
+}

@@ -56,6 +56,12 @@ def bench_system(
     repeats, sim_duration_s, wall_s, batch (n, threads, system_s_per_wall_s, ratio_to_one_run_one_thread,
     sim_duration_s, wall_s), batch_64_on_2_threads_over_one_thread."""
     ...
+def bench_static(*, draws: int = 1000, seed: int = 0, system: str = "paper", config_dir: str | None = None) -> str:
+    """JSON text: target, draws, seed, ranges (surface_speed_m_s, bottom_speed_m_s, surface_direction_deg,
+    turn_with_depth_deg, ship_to_miner_m, bearing_deg, yaw_deg), converged_count, converged_fraction,
+    median_solve_s, p95_solve_s, max_solve_s, median_converged_solve_s, wall_s, failures (the first 10 draws
+    that did not start, with what was drawn and the error)."""
+    ...
 
 class _EvaluateOutput(_RunOutput):
     summary: str

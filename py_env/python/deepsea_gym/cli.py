@@ -248,6 +248,27 @@ def cmd_bench(args: argparse.Namespace) -> int:
                   f"env-steps/s; native / dummy at 16: {result['ratio_16']:.1f}x "
                   f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")
         return 0
+    if args.component == "static":
+        if args.draws < 1:
+            raise CliError(f"--draws {args.draws}: must be >= 1", 2)
+        if args.seed < 0:
+            raise CliError(f"--seed {args.seed}: must be >= 0", 2)
+        result = json.loads(_core.bench_static(draws=args.draws, seed=args.seed, system=args.system,
+                                               config_dir=str(config_dir)))
+        if args.json:
+            print(json.dumps(result))
+        else:
+            r = result["ranges"]
+            print(f"static: {result['converged_count']} of {result['draws']} starts converged "
+                  f"({100 * result['converged_fraction']:.1f} %), median {1e3 * result['median_solve_s']:.0f} ms, "
+                  f"95th percentile {1e3 * result['p95_solve_s']:.0f} ms, max {1e3 * result['max_solve_s']:.0f} ms "
+                  f"(seed {result['seed']}; current {r['surface_speed_m_s'][1]:g} m/s at the surface, "
+                  f"{r['bottom_speed_m_s'][1]:g} m/s at the seafloor, any direction, turning up to "
+                  f"{r['turn_with_depth_deg'][1]:g} deg with depth; miner {r['ship_to_miner_m'][0]:g}-"
+                  f"{r['ship_to_miner_m'][1]:g} m from the ship, any bearing and yaw; 1 thread)")
+            for f in result["failures"][:3]:
+                print(f"  draw {f['draw']}: {f['error']}")
+        return 0
     if args.component == "system":
         if not (math.isfinite(args.batch_duration) and args.batch_duration > 0):
             raise CliError(f"--batch-duration {args.batch_duration}: must be a positive number of seconds", 2)
@@ -335,15 +356,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe", "system", "env"],
+    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static"],
                    help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
                         "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
-                        "SB3's DummyVecEnv")
+                        "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
+                        "miner positions and yaws")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
     p.add_argument("--steps", type=int, default=100, metavar="N", help="env: steps per measurement (default 100)")
     p.add_argument("--batch-duration", type=float, default=60.0, metavar="S",
                    help="system: simulated seconds of each batch run (default 60)")
+    p.add_argument("--draws", type=int, default=1000, metavar="N", help="static: random starts (default 1000)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="static: seed of the draws (default 0)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)
