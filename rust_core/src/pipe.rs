@@ -300,6 +300,29 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     v * (2.0 * s.atan2(w) / s)
 }
 
+/// J_r⁻ᵀ(φ) K φ: the rotational spring's moment for the energy E = ½ φᵀ K φ of the relative rotation
+/// φ = log(R_aᵀ R_b) (components in the common frame, R_ab φ = φ), K = diag(`k`). Turning b by δ in its
+/// own frame changes φ by J_r⁻¹(φ) δ (the right Jacobian's inverse of SO(3)), so −∂E/∂δ = −J_r⁻ᵀ K φ is
+/// the moment on b in b's frame; turning a by δ changes φ by −J_l⁻¹ δ, and R_a J_l⁻ᵀ = R_b J_r⁻ᵀ, so the
+/// world moment on a is +R_b J_r⁻ᵀ K φ, on b its negative. K φ alone (per axis) is that gradient only
+/// when K is isotropic or φ lies on one of its axes; otherwise it does work round a closed loop of
+/// rotations, and the in-plane static shape had spurious negative stiffness out of the plane.
+/// J_r⁻¹ = I + ½[φ]× + c(θ)[φ]×², c = 1/θ² − (1 + cos θ)/(2θ sin θ); J_r⁻ᵀ = I − ½[φ]× + c[φ]×².
+pub fn rotational_spring_moment(phi: &Vector3<f64>, k: [f64; 3]) -> Vector3<f64> {
+    let kphi = Vector3::new(k[0] * phi.x, k[1] * phi.y, k[2] * phi.z);
+    let t2 = phi.norm_squared();
+    // c = 1/12 + θ²/720 + θ⁴/30240 + O(θ⁶) (from the Laurent series of cot(θ/2)); the closed form loses
+    // digits to cancellation below θ ~ 0.1, where the series' next term is below 1e-12 of c.
+    let c = if t2 < 1e-2 {
+        1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 / 30240.0)
+    } else {
+        let t = t2.sqrt();
+        1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    let cross = phi.cross(&kphi);
+    kphi - cross * 0.5 + phi.cross(&cross) * c
+}
+
 fn axis(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     q * Vector3::x()
 }
@@ -503,11 +526,10 @@ impl Chain {
             let f = -(p - joint.point_m) * joint.stiffness_n_m - (vp - joint.velocity_m_s) * joint.damping_n_s_m;
             let phi = rotation_vector(&(joint.reference.inverse() * state.orientation[i]));
             let w = state.angular_velocity_rad_s[i];
-            let m_body = -Vector3::new(
-                joint.torsion_n_m_rad * phi.x + joint.torsion_damping * w.x,
-                joint.bending_n_m_rad * phi.y,
-                joint.bending_n_m_rad * phi.z,
-            );
+            // The torsion (and any bending) spring as the gradient of ½ φᵀ K φ, φ = log(reference⁻¹ q): on
+            // the body, in its frame, −J_r⁻ᵀ(φ) K φ (see `rotational_spring_moment`); the damper per axis.
+            let spring = rotational_spring_moment(&phi, [joint.torsion_n_m_rad, joint.bending_n_m_rad, joint.bending_n_m_rad]);
+            let m_body = -spring - Vector3::new(joint.torsion_damping * w.x, 0.0, 0.0);
             let m = rotations[i] * m_body;
             *force += f;
             *moment += arm.cross(&f) + m;
@@ -585,8 +607,11 @@ impl Chain {
         let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
         let (k, c) = (&self.connectors[i].stiffness, &self.connectors[i].damping);
         let f_local = Vector3::new(k[0] * d.x + c[0] * dd.x, k[1] * d.y + c[1] * dd.y, k[2] * d.z + c[2] * dd.z);
-        let m_local = Vector3::new(k[3] * phi.x + c[3] * dphi.x, k[4] * phi.y + c[4] * dphi.y, k[5] * phi.z + c[5] * dphi.z);
-        (ra * f_local, ra * m_local, pb)
+        // The spring is the gradient of ½ φᵀ K φ (see `rotational_spring_moment`), acting through R_b; the
+        // damper stays per axis of body i's frame: it only dissipates and is no energy's gradient.
+        let spring = rotational_spring_moment(&phi, [k[3], k[4], k[5]]);
+        let damper = Vector3::new(c[3] * dphi.x, c[4] * dphi.y, c[5] * dphi.z);
+        (ra * f_local, rb * spring + ra * damper, pb)
     }
 
     /// ∂F/∂x (velocity = false) or ∂F/∂u (true) by central differences over a 3-colouring.
@@ -1254,6 +1279,176 @@ pub fn solve_static_to_anchor(chain: &mut Chain, anchor_m: Vector3<f64>, steps: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Five 10 m elements of the paper's hose (anisotropic connectors: torsion 1.56e4, bending
+    /// 2.3e4 N m/rad) with a 5 kN module on the third, hanging from a top joint, the bottom held by a
+    /// joint with torsion and (to exercise it too) bending springs, in still water.
+    fn short_hose() -> Chain {
+        let mut config = crate::test_support::paper_config();
+        config.hose.length_m = 50.0;
+        config.hose.buoyancy_modules.truncate(1);
+        config.hose.buoyancy_modules[0].arc_length_m = 23.0;
+        config.hose.buoyancy_modules[0].net_buoyancy_n = 5e3;
+        let ocean = Ocean { density_kg_m3: 1025.0, gravity_m_s2: 9.81, depth_m: 1e4, current: CurrentProfile::still() };
+        let bodies = pipe_bodies(&config.hose, Part::Hose, 1200.0, &ocean);
+        let (n, l) = element_layout(&config.hose);
+        let c = pipe_connector(&config.hose, l);
+        assert!(c.stiffness[3] != c.stiffness[4], "the test needs anisotropic rotational springs");
+        let top = EndJoint {
+            stiffness_n_m: c.stiffness[0],
+            damping_n_s_m: 0.0,
+            torsion_n_m_rad: c.stiffness[3],
+            torsion_damping: 0.0,
+            bending_n_m_rad: 0.0,
+            reference: hanging_orientation(),
+            point_m: Vector3::zeros(),
+            velocity_m_s: Vector3::zeros(),
+        };
+        let contact = ContactModel { stiffness_n_m2: 0.0, friction_coefficient: 0.0, friction_speed_scale_m_s: 0.01 };
+        let mut chain = Chain::hanging(bodies, vec![c; n - 1], top, ocean, contact);
+        let mut bottom = top;
+        bottom.bending_n_m_rad = 0.3 * c.stiffness[4];
+        bottom.point_m = chain.bottom_point(n - 1);
+        chain.bottom = Some(bottom);
+        chain
+    }
+
+    /// The chain's potential energy, written independently of `assemble`: weight and module buoyancy,
+    /// the connectors' six springs (translations in body i's frame, ½ φᵀ K φ of the relative rotation),
+    /// the end joints' ½ k |gap|² and ½ φᵀ diag(k_t, k_b, k_b) φ.
+    fn potential_energy(chain: &Chain, s: &ChainState) -> f64 {
+        let n = chain.len();
+        let ax = |i: usize| s.orientation[i] * Vector3::x();
+        let half = |i: usize| 0.5 * chain.bodies[i].length_m;
+        let quadratic = |k: &[f64], v: &Vector3<f64>| 0.5 * (k[0] * v.x * v.x + k[1] * v.y * v.y + k[2] * v.z * v.z);
+        let mut e = 0.0;
+        for i in 0..n {
+            e += chain.bodies[i].net_weight_n * s.position_m[i].z;
+            for a in &chain.bodies[i].attachments {
+                e -= a.net_buoyancy_n * (s.position_m[i] + ax(i) * a.offset_m).z;
+            }
+        }
+        for (i, c) in chain.connectors.iter().enumerate() {
+            let j = i + 1;
+            let gap = (s.position_m[j] - ax(j) * half(j)) - (s.position_m[i] + ax(i) * half(i));
+            e += quadratic(&c.stiffness[0..3], &(s.orientation[i].inverse() * gap));
+            e += quadratic(&c.stiffness[3..6], &rotation_vector(&(s.orientation[i].inverse() * s.orientation[j])));
+        }
+        let joint = |j: &EndJoint, i: usize, sign: f64| {
+            let gap = s.position_m[i] + ax(i) * (sign * half(i)) - j.point_m;
+            let phi = rotation_vector(&(j.reference.inverse() * s.orientation[i]));
+            0.5 * j.stiffness_n_m * gap.norm_squared() + quadratic(&[j.torsion_n_m_rad, j.bending_n_m_rad, j.bending_n_m_rad], &phi)
+        };
+        e += joint(&chain.top, 0, -1.0);
+        if let Some(b) = &chain.bottom {
+            e += joint(b, n - 1, 1.0);
+        }
+        e
+    }
+
+    /// The loads at rest are minus the gradient of the potential energy (central differences of the
+    /// energy in the same generalized coordinates: world translations, body-frame rotations) at a bent,
+    /// twisted 3D state: relative rotations of ~30° about skew axes, joints opened by centimetres.
+    /// Before the conservative rotational springs the moments missed it by ~ (k_b − k_t) |φ|² ≈ 1e3 N m.
+    #[test]
+    fn loads_are_the_energy_gradient() {
+        let mut chain = short_hose();
+        let n = chain.len();
+        let mut q = hanging_orientation();
+        let mut joint = Vector3::new(0.01, -0.02, 0.0);
+        for i in 0..n {
+            let turn = Vector3::new(0.3 + 0.05 * i as f64, -0.25, 0.3 - 0.1 * i as f64);
+            if i > 0 {
+                q *= UnitQuaternion::from_scaled_axis(turn);
+            }
+            let a = q * Vector3::x();
+            let l = chain.bodies[i].length_m;
+            chain.state.orientation[i] = q;
+            chain.state.position_m[i] = joint + a * (0.5 * l);
+            joint += a * l + Vector3::new(0.004 * i as f64, -0.01, 0.007);
+        }
+        let b = chain.bottom.as_mut().unwrap();
+        b.point_m = joint;
+        b.reference = q * UnitQuaternion::from_scaled_axis(Vector3::new(0.4, -0.3, 0.2));
+        chain.top.reference = hanging_orientation() * UnitQuaternion::from_scaled_axis(Vector3::new(-0.5, 0.2, 0.1));
+        let mut f = vec![Vector6::zeros(); n];
+        chain.assemble(&chain.state, &mut f);
+        // Central differences with h = 1e-6: truncation ~ h² × (third derivative, ≲ 1e8 N/m × 1 m) ≈ 1e-4,
+        // round-off ~ 1e-16 |E| / h with |E| < 1e5 J ≈ 1e-5 (N or N m); the tolerance sits above both and
+        // far below the old moment's error.
+        let h = 1e-6;
+        for i in 0..n {
+            for dof in 0..6 {
+                let (mut up, mut down) = (chain.state.clone(), chain.state.clone());
+                perturb(&mut up, i, dof, h, false);
+                perturb(&mut down, i, dof, -h, false);
+                let numeric = -(potential_energy(&chain, &up) - potential_energy(&chain, &down)) / (2.0 * h);
+                assert!((numeric - f[i][dof]).abs() < 1e-2, "body {i} dof {dof}: -dE = {numeric:.6e}, load {:.6e}", f[i][dof]);
+            }
+        }
+    }
+
+    /// For an isotropic K, or a rotation about one of K's axes, the conservative moment is K φ: the old
+    /// per-axis moment, so the in-plane, torsion-free shapes are unchanged (to rounding).
+    #[test]
+    fn conservative_moment_is_k_phi_when_isotropic_or_about_an_axis() {
+        let skew = Vector3::new(0.3, -0.4, 0.25);
+        let iso = rotational_spring_moment(&skew, [2.0e4; 3]);
+        assert!((iso - skew * 2.0e4).norm() < 1e-12 * iso.norm(), "{iso:?}");
+        for axis in 0..3 {
+            let mut phi = Vector3::zeros();
+            phi[axis] = 0.5;
+            let k = [1.56e4, 2.3e4, 2.7e4];
+            let m = rotational_spring_moment(&phi, k);
+            assert!((m - phi * k[axis]).norm() < 1e-12 * m.norm(), "axis {axis}: {m:?}");
+        }
+        // Anisotropic about a skew axis it is not: at first order it differs by ½ φ × Kφ.
+        let k = [1.56e4, 2.3e4, 2.3e4];
+        let old = Vector3::new(k[0] * skew.x, k[1] * skew.y, k[2] * skew.z);
+        let m = rotational_spring_moment(&skew, k);
+        assert!((m - old).norm() > 0.5 * (0.5 * skew.cross(&old)).norm());
+    }
+
+    /// The static stiffness is symmetric at a bent, twisted 3D equilibrium, as a conservative model's
+    /// Hessian is (in body-frame rotation coordinates it is not symmetric away from equilibrium, by terms
+    /// proportional to the unbalanced load). The bottom end is moved 3 m along, 6 m sideways, 0.6 m up (the hose still taut, 0.1 m slack),
+    /// and its torsion reference turned by 0.6 rad about the hose's axis.
+    #[test]
+    fn static_stiffness_is_symmetric_at_a_3d_equilibrium() {
+        let mut chain = short_hose();
+        let n = chain.len();
+        let b = chain.bottom.as_mut().unwrap();
+        let target = b.point_m + Vector3::new(3.0, 6.0, 0.6);
+        b.reference *= UnitQuaternion::from_scaled_axis(Vector3::new(0.6, 0.0, 0.0));
+        solve_static_to_anchor(&mut chain, target, 6, 60).unwrap();
+        let k = chain.stiffness_matrix();
+        let entry = |r: usize, c: usize| {
+            let (bi, bj) = (r / 6, c / 6);
+            let m = if bi == bj {
+                &k.diag[bi]
+            } else if bj == bi + 1 {
+                &k.upper[bi]
+            } else if bi == bj + 1 {
+                &k.lower[bi]
+            } else {
+                return 0.0;
+            };
+            m[(r % 6, c % 6)]
+        };
+        // Central differences of loads (steps 1e-4 m, 1e-5 rad) with 1e8 N/m springs at coordinates of
+        // ~50 m: round-off ~ 1e8 × 1e-14 m / 2e-5 ≈ 0.05 per entry, truncation below that; the old
+        // moment's asymmetry is ~ (k_b − k_t) |φ| ≈ 1e3 N m/rad here.
+        let mut worst = (0.0, 0, 0);
+        for r in 0..6 * n {
+            for c in r + 1..(6 * n).min(6 * (r / 6 + 2)) {
+                let a = (entry(r, c) - entry(c, r)).abs();
+                if a > worst.0 {
+                    worst = (a, r, c);
+                }
+            }
+        }
+        assert!(worst.0 < 1.0, "K - K^T = {:.3e} at (b{} d{}, b{} d{})", worst.0, worst.1 / 6, worst.1 % 6, worst.2 / 6, worst.2 % 6);
+    }
 
     /// The implicit step's matrix M − dt C − dt² K equals the Jacobian of its residual
     /// G(u) = M (u − u₀) − dt F(x₀ + dt u, u), checked by finite differences on a short pipe whose
