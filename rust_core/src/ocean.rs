@@ -46,11 +46,16 @@ impl CurrentProfile {
         CurrentProfile { points }
     }
 
-    /// The profile with velocity components across the vertical plane of world x dropped when they are
-    /// rounding errors (below 1e-12 of the speed); larger ones are kept.
-    pub fn in_plane_xz(&self) -> Self {
-        let points = self.points.iter().map(|(d, v)| (*d, if v.y.abs() <= 1e-12 * v.norm() { Vector3::new(v.x, 0.0, v.z) } else { *v })).collect();
+    /// The profile with the velocity components across the vertical plane of world x dropped.
+    pub fn projected_xz(&self) -> Self {
+        let points = self.points.iter().map(|(d, v)| (*d, Vector3::new(v.x, 0.0, v.z))).collect();
         CurrentProfile { points }
+    }
+
+    /// Whether any velocity crosses the vertical plane of world x by more than a rounding error (1e-12
+    /// of its speed; a profile turned into that plane keeps ~1e-17 m/s across it).
+    pub fn crosses_xz(&self) -> bool {
+        self.points.iter().any(|(_, v)| v.y.abs() > 1e-12 * v.norm())
     }
 
     pub fn is_still(&self) -> bool {

@@ -172,6 +172,9 @@ struct StoredJacobian {
     factors: BlockFactorization,
 }
 
+/// Past this τ (s²) the pseudo-transient static solve takes plain Newton steps.
+const PTC_NEWTON_TAU_S2: f64 = 1e6;
+
 /// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
 const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
 
@@ -925,6 +928,97 @@ impl Chain {
         )))
     }
 
+    /// The static balance by pseudo-transient continuation: (M/τ − K) Δx = F, τ (s²) grown by switched
+    /// evolution relaxation (τ ← τ × r_old / r_new, the residual r weighing moments as forces at the
+    /// body's ends) as the residual falls. Small τ is a heavily damped implicit time step, which walks
+    /// off an unstable equilibrium towards a stable one; large τ is Newton's method. The M/τ term
+    /// multiplies the step, not the balance, so the equilibrium found is that of F(x) = 0. Each step is
+    /// damped by the natural monotonicity test as in [`Self::solve_static`], with the same matrix.
+    /// Returns the iterations used.
+    pub fn solve_static_pseudo_transient(&mut self, max_iterations: usize) -> Result<usize> {
+        let n = self.len();
+        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
+            s.iter_mut().for_each(|v| *v = Vector3::zeros());
+        }
+        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
+        let size = |dx: &[Vector6<f64>]| {
+            dx.iter()
+                .zip(&lengths)
+                .map(|(d, l)| d.fixed_rows::<3>(0).norm_squared() + d.fixed_rows::<3>(3).norm_squared() * (0.5 * l) * (0.5 * l))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let residual = |f: &[Vector6<f64>]| {
+            f.iter()
+                .zip(&lengths)
+                .map(|(v, l)| v.fixed_rows::<3>(0).norm_squared() + v.fixed_rows::<3>(3).norm_squared() * (2.0 / l) * (2.0 / l))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let tolerance = 1e-9 * (1.0 + lengths.iter().sum::<f64>());
+        let mut f = vec![Vector6::zeros(); n];
+        self.assemble(&self.state, &mut f);
+        let mut r = residual(&f);
+        // τ = 1 s² starts well inside the stable range of the unstable swing (τ < 1 / 0.12² s²) and is
+        // a relaxation time of seconds for the soft lateral modes; past PTC_NEWTON_TAU the M/τ term is
+        // below 1e-3 of the softest stiffness and the step is Newton's.
+        let mut tau: f64 = 1.0;
+        let mut last_size = f64::INFINITY;
+        for iteration in 1..=max_iterations {
+            let k = self.finite_difference_jacobian(false);
+            // The merit is the Newton correction's size, |K⁻¹F| (as in the monotonicity test of
+            // `solve_static`): the residual itself is dominated by the stiff axial springs' response to
+            // the second-order gap every rotation opens at a joint, which K⁻¹ maps back to micrometres.
+            let newton_factors = k.factor();
+            let newton = tau >= PTC_NEWTON_TAU_S2;
+            let mut a = k.clone();
+            for i in 0..n {
+                a.diag[i] = -k.diag[i] + if newton { Matrix6::zeros() } else { self.mass_block(i) / tau };
+                a.lower[i] = -k.lower[i];
+                a.upper[i] = -k.upper[i];
+            }
+            let (Some(factors), Some(newton_factors)) = (a.factor(), newton_factors) else {
+                // Singular (an unstable direction's −K cancelling M/τ, or K itself): a smaller pseudo step.
+                tau *= 0.25;
+                continue;
+            };
+            let merit = |f: &[Vector6<f64>]| {
+                let mut c = f.to_vec();
+                newton_factors.solve_in_place(&mut c);
+                size(&c)
+            };
+            let m = merit(&f);
+            if m < tolerance {
+                self.jacobian = None;
+                return Ok(iteration);
+            }
+            let mut dx = f.clone();
+            factors.solve_in_place(&mut dx);
+            let start = self.state.clone();
+            self.apply_displacement(&dx, 1.0);
+            let mut trial = vec![Vector6::zeros(); n];
+            self.assemble(&self.state, &mut trial);
+            let m_new = merit(&trial);
+            // A pseudo step may raise the merit a little (walking off the saddle), a Newton step not at all.
+            if (!newton && m_new > 2.0 * m) || (newton && m_new > m) {
+                // Too long a pseudo step: back, and a quarter of it.
+                self.state = start;
+                tau *= 0.25;
+            } else {
+                f = trial;
+                r = residual(&f);
+                // Switched evolution relaxation alone (τ × m / m_new) creeps when the merit falls by 1 %
+                // a step, as it does while the lift pipe swings out to a cross current; doubling at
+                // least on every accepted step reaches Newton's range in ~20 steps.
+                tau = (tau * (2.0f64).max(m / m_new.max(1e-300)).min(10.0)).max(1e-6);
+            }
+            last_size = m;
+        }
+        Err(Error::Simulation(format!(
+            "pipe: the 3D static shape did not converge in {max_iterations} pseudo-transient iterations (last step {last_size:.3e} m, residual {r:.3e} N)"
+        )))
+    }
+
     fn apply_displacement(&mut self, dx: &[Vector6<f64>], fraction: f64) {
         for (i, d) in dx.iter().enumerate() {
             self.state.position_m[i] += d.fixed_rows::<3>(0) * fraction;
@@ -1215,10 +1309,12 @@ pub fn static_pipeline(
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
 ) -> Result<(Chain, PipelineLayout)> {
-    // Newton's method converges on shapes exactly in a vertical plane of world x and not on others: the
-    // static problem is singular out of that plane, and even a rounding error's offset of the hose end
-    // (1e-16 m) failed it. A hose end elsewhere is solved with the end put exactly in that plane (and
-    // the current turned alike, its out-of-plane rounding removed), then the shape is turned into place.
+    // The in-plane problem first: the shape in the vertical plane through ship and hose end under the
+    // current's components along that plane, solved with the end put exactly in the plane of world x
+    // (Newton's method keeps an exactly planar shape planar), then turned into place. The current's
+    // part across the plane then moves the shape out of it, solved in 3D by pseudo-transient
+    // continuation: the in-plane shape is an equilibrium but not a stable one (a lateral swing of the
+    // hose's arch grows at 0.12 1/s; rust_core/tests/static_3d.rs), so plain Newton from it wanders.
     let (azimuth_rad, anchor_in_plane) = match hose_end {
         Some(end) => {
             let d = end - ship_point;
@@ -1228,28 +1324,41 @@ pub fn static_pipeline(
         }
         None => (0.0, None),
     };
-    let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(-azimuth_rad).in_plane_xz(), hose_end.is_some());
+    let in_plane = current.turned(-azimuth_rad);
+    let crosses = in_plane.crosses_xz();
+    let (mut chain, layout) = build_pipeline(config, ship_point, in_plane.projected_xz(), hose_end.is_some());
     match (hose_end, anchor_in_plane) {
         (Some(end), Some(anchor)) => {
             attach_hose_end(&mut chain, &layout, config, anchor)?;
             solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
             if azimuth_rad != 0.0 {
                 chain.turn_about_vertical(ship_point, azimuth_rad);
-                // The current as given (the turn gives back the in-plane one), and the end where it was
-                // asked to be (the turn leaves it a rounding error away).
-                chain.ocean.current = current;
+                // The end where it was asked to be (the turn leaves it a rounding error away).
                 if let Some(b) = chain.bottom.as_mut() {
                     b.point_m = end;
                 }
             }
+            // The current as given (the turn gives back the in-plane one, up to rounding).
+            chain.ocean.current = current;
+            if crosses {
+                let contact = chain.contact;
+                chain.contact.stiffness_n_m2 = 0.0;
+                let outcome = chain.solve_static_pseudo_transient(STATIC_3D_ITERATIONS);
+                chain.contact = contact;
+                outcome?;
+            }
         }
         _ => {
+            chain.ocean.current = current;
             prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
             chain.solve_static(50)?;
         }
     }
     Ok((chain, layout))
 }
+
+/// Iterations allowed to the 3D static solve from the in-plane shape.
+const STATIC_3D_ITERATIONS: usize = 200;
 
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
 /// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.

@@ -19,6 +19,16 @@
 //! - making the hose's torsion springs as stiff as the bending ones (so k phi is conservative) leaves two
 //!   negative directions (-5.6): the non-conservative moment is part of the cause, not all of it. Not the
 //!   buffer's yaw, the gimbal or finite-difference noise: none of them appears in the soft directions.
+//!
+//! With the conservative rotational springs (pipe::rotational_spring_moment): K at the in-plane
+//! equilibrium is symmetric (6e-10 relative) and two negative directions remain (-6.2, -3.4, lateral
+//! swing of the hose between the sag and the second module with some twist). They are physical to the
+//! model, not numerical: the generalized eigenproblem (-K, M) gives growth rates 0.116 and 0.048 1/s,
+//! 0.118 and 0.046 with 5 m hose elements instead of 10 (refinement keeps them), and the dynamic model
+//! run from the in-plane shape with the hose offset 1 mm sideways, no current, drifts away at that rate
+//! (1 mm -> 1 cm at 40 s -> 0.87 m at 80 s, x10 per 20 s = 0.115 1/s) and settles ~8.6 m to the side with
+//! little twist (`diagnose_in_plane_stability`). The in-plane shape in still water is a saddle between
+//! two mirror-image stable shapes; a current across the plane has to be solved towards one of them.
 
 use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
 use deepsea_core::pipe::*;
@@ -208,9 +218,10 @@ fn diagnose_continuation() {
 }
 
 /// The issue's target: the default pipeline starts (its static shape converges) in a 90 deg cross
-/// current and in a current that turns by 90 deg with depth. Not met yet: see the module comment.
+/// current and in a current that turns by 90 deg with depth. The cross current passes now; the turning
+/// one does not converge yet (pseudo-transient continuation in pipe::Chain::solve_static_pseudo_transient).
 #[test]
-#[ignore = "the static solve does not converge out of the ship-miner plane yet (issue 11 item 2)"]
+#[ignore = "the turning current's 3D static solve does not converge yet (issue 11 item 2)"]
 fn cross_and_turning_currents_start() {
     let config = deepsea_core::test_support::paper_config();
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
@@ -225,3 +236,70 @@ fn cross_and_turning_currents_start() {
     }
 }
 
+
+/// Diagnostic: is the in-plane still-water equilibrium physically unstable? Growth rates sqrt(-λ) of
+/// the generalized eigenproblem (-K, M) at it (K symmetric there now), for the default 10 m hose
+/// elements and for 5 m ones (a discretisation artefact would not survive the refinement); then the
+/// dynamic model run from it with a 1 mm sideways offset of the hose and no current.
+#[test]
+#[ignore]
+fn diagnose_in_plane_stability() {
+    for element in [10.0, 5.0] {
+        let mut config = deepsea_core::test_support::paper_config();
+        config.hose.element_length_m = element;
+        let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+        let (mut chain, layout) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
+        let n = chain.len();
+        let k = -dense(&chain.stiffness_matrix());
+        let k = (&k + k.transpose()) * 0.5;
+        let mut w = DMatrix::zeros(6 * n, 6 * n);
+        for (i, m) in chain.mass_matrix().iter().enumerate() {
+            let e = m.symmetric_eigen();
+            let inv_sqrt = &e.eigenvectors * nalgebra::Matrix6::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt())) * e.eigenvectors.transpose();
+            w.view_mut((6 * i, 6 * i), (6, 6)).copy_from(&inv_sqrt);
+        }
+        let a = &w * k * &w;
+        let eig = a.symmetric_eigen();
+        let mut ls: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+        ls.sort_by(f64::total_cmp);
+        let rates: Vec<String> = ls.iter().take(4).map(|l| if *l < 0.0 { format!("growth {:.4} 1/s", (-l).sqrt()) } else { format!("omega {:.4} rad/s", l.sqrt()) }).collect();
+        println!("hose elements {element} m ({} bodies): {}", layout.hose_elements, rates.join(", "));
+        if element == 10.0 {
+            let first = layout.buffer_index + 1;
+            let start: Vec<f64> = chain.state.position_m.iter().map(|p| p.y).collect();
+            for i in first..n {
+                chain.state.position_m[i].y += 1e-3;
+            }
+            chain.invalidate_jacobian();
+            let dt = config.solver.pipe_dt_s;
+            let integrator = deepsea_core::pipe::Integrator::LinearlyImplicit { refresh_s: config.solver.pipe_jacobian_refresh_s };
+            let mut t = 0.0;
+            let mut next = 0.0;
+            while t < 300.0 {
+                if t >= next {
+                    let off = (first..n).map(|i| (chain.state.position_m[i].y - start[i]).abs()).fold(0.0, f64::max);
+                    let twist = (first..n - 1)
+                        .map(|i| rotation_vector(&(chain.state.orientation[i].inverse() * chain.state.orientation[i + 1])).x.abs())
+                        .fold(0.0, f64::max);
+                    println!("  t {t:6.1} s: max sideways offset {off:.4e} m, max connector twist {twist:.3e} rad");
+                    next += 20.0;
+                }
+                chain.step(dt, integrator).unwrap();
+                t += dt;
+            }
+        }
+    }
+}
+
+/// Diagnostic: `deepsea bench static` without the Python build (draws from STATIC_DRAWS, default 100).
+#[test]
+#[ignore]
+fn diagnose_bench_static() {
+    let config = deepsea_core::test_support::paper_config();
+    let draws = std::env::var("STATIC_DRAWS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let r = deepsea_core::bench::bench_static(&config, draws, 0).unwrap();
+    println!("converged {} / {}, median {:.4} s, p95 {:.4} s, max {:.4} s", r.converged_count, r.draws, r.median_solve_s, r.p95_solve_s, r.max_solve_s);
+    for f in &r.failures {
+        println!("  {f:?}");
+    }
+}
