@@ -868,6 +868,24 @@ impl Chain {
         Ok(())
     }
 
+    /// Stops every body, and gives the body lengths and the size of a displacement the static solves
+    /// measure steps with: translations in m, rotations as the displacement they give at the body's ends.
+    fn at_rest_for_static(&mut self) -> (Vec<f64>, impl Fn(&[Vector6<f64>]) -> f64) {
+        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
+            s.iter_mut().for_each(|v| *v = Vector3::zeros());
+        }
+        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
+        let halves: Vec<f64> = lengths.iter().map(|l| 0.5 * l).collect();
+        let size = move |dx: &[Vector6<f64>]| {
+            dx.iter()
+                .zip(&halves)
+                .map(|(d, h)| d.fixed_rows::<3>(0).norm_squared() + d.fixed_rows::<3>(3).norm_squared() * h * h)
+                .sum::<f64>()
+                .sqrt()
+        };
+        (lengths, size)
+    }
+
     /// Newton's method on the static balance F(x) = 0 at rest (current drag included), from the present
     /// shape, damped by Deuflhard's natural monotonicity test: a step λΔx is kept when the simplified
     /// Newton correction at the new point (same factors) is smaller than (1 − λ/2) of Δx. A residual test
@@ -876,22 +894,7 @@ impl Chain {
     /// Returns the iterations used.
     pub fn solve_static(&mut self, max_iterations: usize) -> Result<usize> {
         let n = self.len();
-        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
-            s.iter_mut().for_each(|v| *v = Vector3::zeros());
-        }
-        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
-        // Translations in m, rotations as the displacement they give at the body's ends.
-        let size = |dx: &[Vector6<f64>]| {
-            dx.iter()
-                .zip(&lengths)
-                .map(|(d, l)| {
-                    let t = d.fixed_rows::<3>(0).norm_squared();
-                    let r = d.fixed_rows::<3>(3).norm_squared() * (0.5 * l) * (0.5 * l);
-                    t + r
-                })
-                .sum::<f64>()
-                .sqrt()
-        };
+        let (lengths, size) = self.at_rest_for_static();
         let mut f = vec![Vector6::zeros(); n];
         let mut lambda: f64 = 1.0;
         let mut last_size = f64::INFINITY;
@@ -937,17 +940,7 @@ impl Chain {
     /// Returns the iterations used.
     pub fn solve_static_pseudo_transient(&mut self, max_iterations: usize) -> Result<usize> {
         let n = self.len();
-        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
-            s.iter_mut().for_each(|v| *v = Vector3::zeros());
-        }
-        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
-        let size = |dx: &[Vector6<f64>]| {
-            dx.iter()
-                .zip(&lengths)
-                .map(|(d, l)| d.fixed_rows::<3>(0).norm_squared() + d.fixed_rows::<3>(3).norm_squared() * (0.5 * l) * (0.5 * l))
-                .sum::<f64>()
-                .sqrt()
-        };
+        let (lengths, size) = self.at_rest_for_static();
         let residual = |f: &[Vector6<f64>]| {
             f.iter()
                 .zip(&lengths)
