@@ -189,9 +189,12 @@ struct StoredJacobian {
 
 /// Steps taken with backward Euler after the chain is made, whatever θ is asked for (Rannacher's start of
 /// a θ-method): a start from a static shape leaves the stiff springs a little out of balance with the
-/// first step's moves, which backward Euler damps at once and θ = 0.55 rings out over a second at 5 Hz
+/// first step's moves, which backward Euler damps at once and θ near ½ rings out over a second at 5 Hz
 /// (+-3 kN in the hose force on the miner in the first 0.5 s, against a smooth 0.5 kN converged).
 const START_BACKWARD_EULER_STEPS: u64 = 2;
+
+/// Past this τ (s²) the pseudo-transient static solve takes plain Newton steps.
+const PTC_NEWTON_TAU_S2: f64 = 1e6;
 
 /// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
 const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
@@ -319,6 +322,29 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
         return v * (2.0 / w * (1.0 - x2 / 3.0 + x2 * x2 / 5.0));
     }
     v * (2.0 * s.atan2(w) / s)
+}
+
+/// J_r⁻ᵀ(φ) K φ: the rotational spring's moment for the energy E = ½ φᵀ K φ of the relative rotation
+/// φ = log(R_aᵀ R_b) (components in the common frame, R_ab φ = φ), K = diag(`k`). Turning b by δ in its
+/// own frame changes φ by J_r⁻¹(φ) δ (the right Jacobian's inverse of SO(3)), so −∂E/∂δ = −J_r⁻ᵀ K φ is
+/// the moment on b in b's frame; turning a by δ changes φ by −J_l⁻¹ δ, and R_a J_l⁻ᵀ = R_b J_r⁻ᵀ, so the
+/// world moment on a is +R_b J_r⁻ᵀ K φ, on b its negative. K φ alone (per axis) is that gradient only
+/// when K is isotropic or φ lies on one of its axes; otherwise it does work round a closed loop of
+/// rotations, and the in-plane static shape had spurious negative stiffness out of the plane.
+/// J_r⁻¹ = I + ½[φ]× + c(θ)[φ]×², c = 1/θ² − (1 + cos θ)/(2θ sin θ); J_r⁻ᵀ = I − ½[φ]× + c[φ]×².
+pub fn rotational_spring_moment(phi: &Vector3<f64>, k: [f64; 3]) -> Vector3<f64> {
+    let kphi = Vector3::new(k[0] * phi.x, k[1] * phi.y, k[2] * phi.z);
+    let t2 = phi.norm_squared();
+    // c = 1/12 + θ²/720 + θ⁴/30240 + O(θ⁶) (from the Laurent series of cot(θ/2)); the closed form loses
+    // digits to cancellation below θ ~ 0.1, where the series' next term is below 1e-12 of c.
+    let c = if t2 < 1e-2 {
+        1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 / 30240.0)
+    } else {
+        let t = t2.sqrt();
+        1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    let cross = phi.cross(&kphi);
+    kphi - cross * 0.5 + phi.cross(&cross) * c
 }
 
 fn axis(q: &UnitQuaternion<f64>) -> Vector3<f64> {
@@ -527,11 +553,10 @@ impl Chain {
             let f = -(p - joint.point_m) * joint.stiffness_n_m - (vp - joint.velocity_m_s) * joint.damping_n_s_m;
             let phi = rotation_vector(&(joint.reference.inverse() * state.orientation[i]));
             let w = state.angular_velocity_rad_s[i];
-            let m_body = -Vector3::new(
-                joint.torsion_n_m_rad * phi.x + joint.torsion_damping * w.x,
-                joint.bending_n_m_rad * phi.y,
-                joint.bending_n_m_rad * phi.z,
-            );
+            // The torsion (and any bending) spring as the gradient of ½ φᵀ K φ, φ = log(reference⁻¹ q): on
+            // the body, in its frame, −J_r⁻ᵀ(φ) K φ (see `rotational_spring_moment`); the damper per axis.
+            let spring = rotational_spring_moment(&phi, [joint.torsion_n_m_rad, joint.bending_n_m_rad, joint.bending_n_m_rad]);
+            let m_body = -spring - Vector3::new(joint.torsion_damping * w.x, 0.0, 0.0);
             let m = rotations[i] * m_body;
             *force += f;
             *moment += arm.cross(&f) + m;
@@ -609,8 +634,11 @@ impl Chain {
         let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
         let (k, c) = (&self.connectors[i].stiffness, &self.connectors[i].damping);
         let f_local = Vector3::new(k[0] * d.x + c[0] * dd.x, k[1] * d.y + c[1] * dd.y, k[2] * d.z + c[2] * dd.z);
-        let m_local = Vector3::new(k[3] * phi.x + c[3] * dphi.x, k[4] * phi.y + c[4] * dphi.y, k[5] * phi.z + c[5] * dphi.z);
-        (ra * f_local, ra * m_local, pb)
+        // The spring is the gradient of ½ φᵀ K φ (see `rotational_spring_moment`), acting through R_b; the
+        // damper stays per axis of body i's frame: it only dissipates and is no energy's gradient.
+        let spring = rotational_spring_moment(&phi, [k[3], k[4], k[5]]);
+        let damper = Vector3::new(c[3] * dphi.x, c[4] * dphi.y, c[5] * dphi.z);
+        (ra * f_local, rb * spring + ra * damper, pb)
     }
 
     /// ∂F/∂x (velocity = false) or ∂F/∂u (true) by central differences over a 3-colouring.
@@ -888,6 +916,24 @@ impl Chain {
         Ok(())
     }
 
+    /// Stops every body, and gives the body lengths and the size of a displacement the static solves
+    /// measure steps with: translations in m, rotations as the displacement they give at the body's ends.
+    fn at_rest_for_static(&mut self) -> (Vec<f64>, impl Fn(&[Vector6<f64>]) -> f64) {
+        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
+            s.iter_mut().for_each(|v| *v = Vector3::zeros());
+        }
+        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
+        let halves: Vec<f64> = lengths.iter().map(|l| 0.5 * l).collect();
+        let size = move |dx: &[Vector6<f64>]| {
+            dx.iter()
+                .zip(&halves)
+                .map(|(d, h)| d.fixed_rows::<3>(0).norm_squared() + d.fixed_rows::<3>(3).norm_squared() * h * h)
+                .sum::<f64>()
+                .sqrt()
+        };
+        (lengths, size)
+    }
+
     /// Newton's method on the static balance F(x) = 0 at rest (current drag included), from the present
     /// shape, damped by Deuflhard's natural monotonicity test: a step λΔx is kept when the simplified
     /// Newton correction at the new point (same factors) is smaller than (1 − λ/2) of Δx. A residual test
@@ -896,22 +942,7 @@ impl Chain {
     /// Returns the iterations used.
     pub fn solve_static(&mut self, max_iterations: usize) -> Result<usize> {
         let n = self.len();
-        for s in [&mut self.state.velocity_m_s, &mut self.state.angular_velocity_rad_s] {
-            s.iter_mut().for_each(|v| *v = Vector3::zeros());
-        }
-        let lengths: Vec<f64> = self.bodies.iter().map(|b| b.length_m.max(1e-3)).collect();
-        // Translations in m, rotations as the displacement they give at the body's ends.
-        let size = |dx: &[Vector6<f64>]| {
-            dx.iter()
-                .zip(&lengths)
-                .map(|(d, l)| {
-                    let t = d.fixed_rows::<3>(0).norm_squared();
-                    let r = d.fixed_rows::<3>(3).norm_squared() * (0.5 * l) * (0.5 * l);
-                    t + r
-                })
-                .sum::<f64>()
-                .sqrt()
-        };
+        let (lengths, size) = self.at_rest_for_static();
         let mut f = vec![Vector6::zeros(); n];
         let mut lambda: f64 = 1.0;
         let mut last_size = f64::INFINITY;
@@ -945,6 +976,87 @@ impl Chain {
         }
         Err(Error::Simulation(format!(
             "pipe: the static shape did not converge in {max_iterations} Newton iterations (last step {last_size:.3e} m)"
+        )))
+    }
+
+    /// The static balance by pseudo-transient continuation: (M/τ − K) Δx = F, τ (s²) grown by switched
+    /// evolution relaxation (τ ← τ × r_old / r_new, the residual r weighing moments as forces at the
+    /// body's ends) as the residual falls. Small τ is a heavily damped implicit time step, which walks
+    /// off an unstable equilibrium towards a stable one; large τ is Newton's method. The M/τ term
+    /// multiplies the step, not the balance, so the equilibrium found is that of F(x) = 0. Each step is
+    /// damped by the natural monotonicity test as in [`Self::solve_static`], with the same matrix.
+    /// Returns the iterations used.
+    pub fn solve_static_pseudo_transient(&mut self, max_iterations: usize) -> Result<usize> {
+        let n = self.len();
+        let (lengths, size) = self.at_rest_for_static();
+        let residual = |f: &[Vector6<f64>]| {
+            f.iter()
+                .zip(&lengths)
+                .map(|(v, l)| v.fixed_rows::<3>(0).norm_squared() + v.fixed_rows::<3>(3).norm_squared() * (2.0 / l) * (2.0 / l))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let tolerance = 1e-9 * (1.0 + lengths.iter().sum::<f64>());
+        let mut f = vec![Vector6::zeros(); n];
+        self.assemble(&self.state, &mut f);
+        let mut r = residual(&f);
+        // τ = 1 s² starts well inside the stable range of the unstable swing (τ < 1 / 0.12² s²) and is
+        // a relaxation time of seconds for the soft lateral modes; past PTC_NEWTON_TAU the M/τ term is
+        // below 1e-3 of the softest stiffness and the step is Newton's.
+        let mut tau: f64 = 1.0;
+        let mut last_size = f64::INFINITY;
+        for iteration in 1..=max_iterations {
+            let k = self.finite_difference_jacobian(false);
+            // The merit is the Newton correction's size, |K⁻¹F| (as in the monotonicity test of
+            // `solve_static`): the residual itself is dominated by the stiff axial springs' response to
+            // the second-order gap every rotation opens at a joint, which K⁻¹ maps back to micrometres.
+            let newton_factors = k.factor();
+            let newton = tau >= PTC_NEWTON_TAU_S2;
+            let mut a = k.clone();
+            for i in 0..n {
+                a.diag[i] = -k.diag[i] + if newton { Matrix6::zeros() } else { self.mass_block(i) / tau };
+                a.lower[i] = -k.lower[i];
+                a.upper[i] = -k.upper[i];
+            }
+            let (Some(factors), Some(newton_factors)) = (a.factor(), newton_factors) else {
+                // Singular (an unstable direction's −K cancelling M/τ, or K itself): a smaller pseudo step.
+                tau *= 0.25;
+                continue;
+            };
+            let merit = |f: &[Vector6<f64>]| {
+                let mut c = f.to_vec();
+                newton_factors.solve_in_place(&mut c);
+                size(&c)
+            };
+            let m = merit(&f);
+            if m < tolerance {
+                self.jacobian = None;
+                return Ok(iteration);
+            }
+            let mut dx = f.clone();
+            factors.solve_in_place(&mut dx);
+            let start = self.state.clone();
+            self.apply_displacement(&dx, 1.0);
+            let mut trial = vec![Vector6::zeros(); n];
+            self.assemble(&self.state, &mut trial);
+            let m_new = merit(&trial);
+            // A pseudo step may raise the merit a little (walking off the saddle), a Newton step not at all.
+            if (!newton && m_new > 2.0 * m) || (newton && m_new > m) {
+                // Too long a pseudo step: back, and a quarter of it.
+                self.state = start;
+                tau *= 0.25;
+            } else {
+                f = trial;
+                r = residual(&f);
+                // Switched evolution relaxation alone (τ × m / m_new) creeps when the merit falls by 1 %
+                // a step, as it does while the lift pipe swings out to a cross current; doubling at
+                // least on every accepted step reaches Newton's range in ~20 steps.
+                tau = (tau * (2.0f64).max(m / m_new.max(1e-300)).min(10.0)).max(1e-6);
+            }
+            last_size = m;
+        }
+        Err(Error::Simulation(format!(
+            "pipe: the 3D static shape did not converge in {max_iterations} pseudo-transient iterations (last step {last_size:.3e} m, residual {r:.3e} N)"
         )))
     }
 
@@ -1238,10 +1350,12 @@ pub fn static_pipeline(
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
 ) -> Result<(Chain, PipelineLayout)> {
-    // Newton's method converges on shapes exactly in a vertical plane of world x and not on others: the
-    // static problem is singular out of that plane, and even a rounding error's offset of the hose end
-    // (1e-16 m) failed it. A hose end elsewhere is solved with the end put exactly in that plane (and
-    // the current turned alike, its out-of-plane rounding removed), then the shape is turned into place.
+    // The in-plane problem first: the shape in the vertical plane through ship and hose end under the
+    // current's components along that plane, solved with the end put exactly in the plane of world x
+    // (Newton's method keeps an exactly planar shape planar), then turned into place. The current's
+    // part across the plane then moves the shape out of it, solved in 3D by pseudo-transient
+    // continuation: the in-plane shape is an equilibrium but not a stable one (a lateral swing of the
+    // hose's arch grows at 0.12 1/s; rust_core/tests/static_3d.rs), so plain Newton from it wanders.
     let (azimuth_rad, anchor_in_plane) = match hose_end {
         Some(end) => {
             let d = end - ship_point;
@@ -1251,28 +1365,41 @@ pub fn static_pipeline(
         }
         None => (0.0, None),
     };
-    let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(-azimuth_rad).in_plane_xz(), hose_end.is_some());
+    let in_plane = current.turned(-azimuth_rad);
+    let crosses = in_plane.crosses_xz();
+    let (mut chain, layout) = build_pipeline(config, ship_point, in_plane.projected_xz(), hose_end.is_some());
     match (hose_end, anchor_in_plane) {
         (Some(end), Some(anchor)) => {
             attach_hose_end(&mut chain, &layout, config, anchor)?;
             solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
             if azimuth_rad != 0.0 {
                 chain.turn_about_vertical(ship_point, azimuth_rad);
-                // The current as given (the turn gives back the in-plane one), and the end where it was
-                // asked to be (the turn leaves it a rounding error away).
-                chain.ocean.current = current;
+                // The end where it was asked to be (the turn leaves it a rounding error away).
                 if let Some(b) = chain.bottom.as_mut() {
                     b.point_m = end;
                 }
             }
+            // The current as given (the turn gives back the in-plane one, up to rounding).
+            chain.ocean.current = current;
+            if crosses {
+                let contact = chain.contact;
+                chain.contact.stiffness_n_m2 = 0.0;
+                let outcome = chain.solve_static_pseudo_transient(STATIC_3D_ITERATIONS);
+                chain.contact = contact;
+                outcome?;
+            }
         }
         _ => {
+            chain.ocean.current = current;
             prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
             chain.solve_static(50)?;
         }
     }
     Ok((chain, layout))
 }
+
+/// Iterations allowed to the 3D static solve from the in-plane shape.
+const STATIC_3D_ITERATIONS: usize = 200;
 
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
 /// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.
@@ -1302,6 +1429,176 @@ pub fn solve_static_to_anchor(chain: &mut Chain, anchor_m: Vector3<f64>, steps: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Five 10 m elements of the paper's hose (anisotropic connectors: torsion 1.56e4, bending
+    /// 2.3e4 N m/rad) with a 5 kN module on the third, hanging from a top joint, the bottom held by a
+    /// joint with torsion and (to exercise it too) bending springs, in still water.
+    fn short_hose() -> Chain {
+        let mut config = crate::test_support::paper_config();
+        config.hose.length_m = 50.0;
+        config.hose.buoyancy_modules.truncate(1);
+        config.hose.buoyancy_modules[0].arc_length_m = 23.0;
+        config.hose.buoyancy_modules[0].net_buoyancy_n = 5e3;
+        let ocean = Ocean { density_kg_m3: 1025.0, gravity_m_s2: 9.81, depth_m: 1e4, current: CurrentProfile::still() };
+        let bodies = pipe_bodies(&config.hose, Part::Hose, 1200.0, &ocean);
+        let (n, l) = element_layout(&config.hose);
+        let c = pipe_connector(&config.hose, l);
+        assert!(c.stiffness[3] != c.stiffness[4], "the test needs anisotropic rotational springs");
+        let top = EndJoint {
+            stiffness_n_m: c.stiffness[0],
+            damping_n_s_m: 0.0,
+            torsion_n_m_rad: c.stiffness[3],
+            torsion_damping: 0.0,
+            bending_n_m_rad: 0.0,
+            reference: hanging_orientation(),
+            point_m: Vector3::zeros(),
+            velocity_m_s: Vector3::zeros(),
+        };
+        let contact = ContactModel { stiffness_n_m2: 0.0, friction_coefficient: 0.0, friction_speed_scale_m_s: 0.01 };
+        let mut chain = Chain::hanging(bodies, vec![c; n - 1], top, ocean, contact);
+        let mut bottom = top;
+        bottom.bending_n_m_rad = 0.3 * c.stiffness[4];
+        bottom.point_m = chain.bottom_point(n - 1);
+        chain.bottom = Some(bottom);
+        chain
+    }
+
+    /// The chain's potential energy, written independently of `assemble`: weight and module buoyancy,
+    /// the connectors' six springs (translations in body i's frame, ½ φᵀ K φ of the relative rotation),
+    /// the end joints' ½ k |gap|² and ½ φᵀ diag(k_t, k_b, k_b) φ.
+    fn potential_energy(chain: &Chain, s: &ChainState) -> f64 {
+        let n = chain.len();
+        let ax = |i: usize| s.orientation[i] * Vector3::x();
+        let half = |i: usize| 0.5 * chain.bodies[i].length_m;
+        let quadratic = |k: &[f64], v: &Vector3<f64>| 0.5 * (k[0] * v.x * v.x + k[1] * v.y * v.y + k[2] * v.z * v.z);
+        let mut e = 0.0;
+        for i in 0..n {
+            e += chain.bodies[i].net_weight_n * s.position_m[i].z;
+            for a in &chain.bodies[i].attachments {
+                e -= a.net_buoyancy_n * (s.position_m[i] + ax(i) * a.offset_m).z;
+            }
+        }
+        for (i, c) in chain.connectors.iter().enumerate() {
+            let j = i + 1;
+            let gap = (s.position_m[j] - ax(j) * half(j)) - (s.position_m[i] + ax(i) * half(i));
+            e += quadratic(&c.stiffness[0..3], &(s.orientation[i].inverse() * gap));
+            e += quadratic(&c.stiffness[3..6], &rotation_vector(&(s.orientation[i].inverse() * s.orientation[j])));
+        }
+        let joint = |j: &EndJoint, i: usize, sign: f64| {
+            let gap = s.position_m[i] + ax(i) * (sign * half(i)) - j.point_m;
+            let phi = rotation_vector(&(j.reference.inverse() * s.orientation[i]));
+            0.5 * j.stiffness_n_m * gap.norm_squared() + quadratic(&[j.torsion_n_m_rad, j.bending_n_m_rad, j.bending_n_m_rad], &phi)
+        };
+        e += joint(&chain.top, 0, -1.0);
+        if let Some(b) = &chain.bottom {
+            e += joint(b, n - 1, 1.0);
+        }
+        e
+    }
+
+    /// The loads at rest are minus the gradient of the potential energy (central differences of the
+    /// energy in the same generalized coordinates: world translations, body-frame rotations) at a bent,
+    /// twisted 3D state: relative rotations of ~30° about skew axes, joints opened by centimetres.
+    /// Before the conservative rotational springs the moments missed it by ~ (k_b − k_t) |φ|² ≈ 1e3 N m.
+    #[test]
+    fn loads_are_the_energy_gradient() {
+        let mut chain = short_hose();
+        let n = chain.len();
+        let mut q = hanging_orientation();
+        let mut joint = Vector3::new(0.01, -0.02, 0.0);
+        for i in 0..n {
+            let turn = Vector3::new(0.3 + 0.05 * i as f64, -0.25, 0.3 - 0.1 * i as f64);
+            if i > 0 {
+                q *= UnitQuaternion::from_scaled_axis(turn);
+            }
+            let a = q * Vector3::x();
+            let l = chain.bodies[i].length_m;
+            chain.state.orientation[i] = q;
+            chain.state.position_m[i] = joint + a * (0.5 * l);
+            joint += a * l + Vector3::new(0.004 * i as f64, -0.01, 0.007);
+        }
+        let b = chain.bottom.as_mut().unwrap();
+        b.point_m = joint;
+        b.reference = q * UnitQuaternion::from_scaled_axis(Vector3::new(0.4, -0.3, 0.2));
+        chain.top.reference = hanging_orientation() * UnitQuaternion::from_scaled_axis(Vector3::new(-0.5, 0.2, 0.1));
+        let mut f = vec![Vector6::zeros(); n];
+        chain.assemble(&chain.state, &mut f);
+        // Central differences with h = 1e-6: truncation ~ h² × (third derivative, ≲ 1e8 N/m × 1 m) ≈ 1e-4,
+        // round-off ~ 1e-16 |E| / h with |E| < 1e5 J ≈ 1e-5 (N or N m); the tolerance sits above both and
+        // far below the old moment's error.
+        let h = 1e-6;
+        for i in 0..n {
+            for dof in 0..6 {
+                let (mut up, mut down) = (chain.state.clone(), chain.state.clone());
+                perturb(&mut up, i, dof, h, false);
+                perturb(&mut down, i, dof, -h, false);
+                let numeric = -(potential_energy(&chain, &up) - potential_energy(&chain, &down)) / (2.0 * h);
+                assert!((numeric - f[i][dof]).abs() < 1e-2, "body {i} dof {dof}: -dE = {numeric:.6e}, load {:.6e}", f[i][dof]);
+            }
+        }
+    }
+
+    /// For an isotropic K, or a rotation about one of K's axes, the conservative moment is K φ: the old
+    /// per-axis moment, so the in-plane, torsion-free shapes are unchanged (to rounding).
+    #[test]
+    fn conservative_moment_is_k_phi_when_isotropic_or_about_an_axis() {
+        let skew = Vector3::new(0.3, -0.4, 0.25);
+        let iso = rotational_spring_moment(&skew, [2.0e4; 3]);
+        assert!((iso - skew * 2.0e4).norm() < 1e-12 * iso.norm(), "{iso:?}");
+        for axis in 0..3 {
+            let mut phi = Vector3::zeros();
+            phi[axis] = 0.5;
+            let k = [1.56e4, 2.3e4, 2.7e4];
+            let m = rotational_spring_moment(&phi, k);
+            assert!((m - phi * k[axis]).norm() < 1e-12 * m.norm(), "axis {axis}: {m:?}");
+        }
+        // Anisotropic about a skew axis it is not: at first order it differs by ½ φ × Kφ.
+        let k = [1.56e4, 2.3e4, 2.3e4];
+        let old = Vector3::new(k[0] * skew.x, k[1] * skew.y, k[2] * skew.z);
+        let m = rotational_spring_moment(&skew, k);
+        assert!((m - old).norm() > 0.5 * (0.5 * skew.cross(&old)).norm());
+    }
+
+    /// The static stiffness is symmetric at a bent, twisted 3D equilibrium, as a conservative model's
+    /// Hessian is (in body-frame rotation coordinates it is not symmetric away from equilibrium, by terms
+    /// proportional to the unbalanced load). The bottom end is moved 3 m along, 6 m sideways, 0.6 m up (the hose still taut, 0.1 m slack),
+    /// and its torsion reference turned by 0.6 rad about the hose's axis.
+    #[test]
+    fn static_stiffness_is_symmetric_at_a_3d_equilibrium() {
+        let mut chain = short_hose();
+        let n = chain.len();
+        let b = chain.bottom.as_mut().unwrap();
+        let target = b.point_m + Vector3::new(3.0, 6.0, 0.6);
+        b.reference *= UnitQuaternion::from_scaled_axis(Vector3::new(0.6, 0.0, 0.0));
+        solve_static_to_anchor(&mut chain, target, 6, 60).unwrap();
+        let k = chain.stiffness_matrix();
+        let entry = |r: usize, c: usize| {
+            let (bi, bj) = (r / 6, c / 6);
+            let m = if bi == bj {
+                &k.diag[bi]
+            } else if bj == bi + 1 {
+                &k.upper[bi]
+            } else if bi == bj + 1 {
+                &k.lower[bi]
+            } else {
+                return 0.0;
+            };
+            m[(r % 6, c % 6)]
+        };
+        // Central differences of loads (steps 1e-4 m, 1e-5 rad) with 1e8 N/m springs at coordinates of
+        // ~50 m: round-off ~ 1e8 × 1e-14 m / 2e-5 ≈ 0.05 per entry, truncation below that; the old
+        // moment's asymmetry is ~ (k_b − k_t) |φ| ≈ 1e3 N m/rad here.
+        let mut worst = (0.0, 0, 0);
+        for r in 0..6 * n {
+            for c in r + 1..(6 * n).min(6 * (r / 6 + 2)) {
+                let a = (entry(r, c) - entry(c, r)).abs();
+                if a > worst.0 {
+                    worst = (a, r, c);
+                }
+            }
+        }
+        assert!(worst.0 < 1.0, "K - K^T = {:.3e} at (b{} d{}, b{} d{})", worst.0, worst.1 / 6, worst.1 % 6, worst.2 / 6, worst.2 % 6);
+    }
 
     /// The implicit step's matrix M − dt C − dt² K equals the Jacobian of its residual
     /// G(u) = M (u − u₀) − dt F(x₀ + dt u, u), checked by finite differences on a short pipe whose
