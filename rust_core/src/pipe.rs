@@ -333,6 +333,17 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
 /// rotations, and the in-plane static shape had spurious negative stiffness out of the plane.
 /// J_r⁻¹ = I + ½[φ]× + c(θ)[φ]×², c = 1/θ² − (1 + cos θ)/(2θ sin θ); J_r⁻ᵀ = I − ½[φ]× + c[φ]×².
 pub fn rotational_spring_moment(phi: &Vector3<f64>, k: [f64; 3]) -> Vector3<f64> {
+    spring_moment(phi, k, -0.5)
+}
+
+/// The same moment in the frame of the spring's first body i, J_l⁻ᵀ(φ) K φ (R_i J_l⁻ᵀ = R_j J_r⁻ᵀ), so a
+/// connector turns it into the world with the frame its damper already uses: one rotation, not two.
+fn rotational_spring_moment_first_frame(phi: &Vector3<f64>, k: [f64; 3]) -> Vector3<f64> {
+    spring_moment(phi, k, 0.5)
+}
+
+/// K φ + h φ × K φ + c φ × (φ × K φ): J_r⁻ᵀ(φ) K φ for h = −½, J_l⁻ᵀ(φ) K φ = J_r⁻ᵀ(−φ) K φ for h = +½.
+fn spring_moment(phi: &Vector3<f64>, k: [f64; 3], h: f64) -> Vector3<f64> {
     let kphi = Vector3::new(k[0] * phi.x, k[1] * phi.y, k[2] * phi.z);
     let t2 = phi.norm_squared();
     // c = 1/12 + θ²/720 + θ⁴/30240 + O(θ⁶) (from the Laurent series of cot(θ/2)); the closed form loses
@@ -344,7 +355,7 @@ pub fn rotational_spring_moment(phi: &Vector3<f64>, k: [f64; 3]) -> Vector3<f64>
         1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
     };
     let cross = phi.cross(&kphi);
-    kphi - cross * 0.5 + phi.cross(&cross) * c
+    kphi + cross * h + phi.cross(&cross) * c
 }
 
 fn axis(q: &UnitQuaternion<f64>) -> Vector3<f64> {
@@ -634,11 +645,11 @@ impl Chain {
         let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
         let (k, c) = (&self.connectors[i].stiffness, &self.connectors[i].damping);
         let f_local = Vector3::new(k[0] * d.x + c[0] * dd.x, k[1] * d.y + c[1] * dd.y, k[2] * d.z + c[2] * dd.z);
-        // The spring is the gradient of ½ φᵀ K φ (see `rotational_spring_moment`), acting through R_b; the
-        // damper stays per axis of body i's frame: it only dissipates and is no energy's gradient.
-        let spring = rotational_spring_moment(&phi, [k[3], k[4], k[5]]);
+        // The spring is the gradient of ½ φᵀ K φ (see `rotational_spring_moment`), here in body i's frame; the
+        // damper stays per axis of that frame: it only dissipates and is no energy's gradient.
+        let spring = rotational_spring_moment_first_frame(&phi, [k[3], k[4], k[5]]);
         let damper = Vector3::new(c[3] * dphi.x, c[4] * dphi.y, c[5] * dphi.z);
-        (ra * f_local, rb * spring + ra * damper, pb)
+        (ra * f_local, ra * (spring + damper), pb)
     }
 
     /// ∂F/∂x (velocity = false) or ∂F/∂u (true) by central differences over a 3-colouring.
