@@ -58,6 +58,21 @@ impl BlockTridiagonal {
         }
         Some(BlockFactorization { inv, g, lower: self.lower.clone() })
     }
+
+    /// As [`Self::factor`], with the number of negative eigenvalues of the matrix when it is symmetric
+    /// (Sylvester's law of inertia: block elimination is a congruence, so the matrix has as many
+    /// negative eigenvalues as its Schur pivot blocks together; the pivots' symmetric parts are taken,
+    /// for a matrix symmetric only up to finite-difference noise).
+    pub fn factor_with_inertia(&self) -> Option<(BlockFactorization, usize)> {
+        let factors = self.factor()?;
+        // The inverse of a pivot block has the same inertia as the block.
+        let negatives = factors
+            .inv
+            .iter()
+            .map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count())
+            .sum();
+        Some((factors, negatives))
+    }
 }
 
 #[derive(Debug, Clone)]

@@ -193,8 +193,9 @@ struct StoredJacobian {
 /// (+-3 kN in the hose force on the miner in the first 0.5 s, against a smooth 0.5 kN converged).
 const START_BACKWARD_EULER_STEPS: u64 = 2;
 
-/// Past this τ (s²) the pseudo-transient static solve takes plain Newton steps.
-const PTC_NEWTON_TAU_S2: f64 = 1e6;
+/// The largest pseudo time step τ (s²) of the 3D static solve: past it M/τ is below 1e-3 of the softest
+/// stiffness and the pseudo step is Newton's (Newton proper is taken once the stiffness is definite).
+const PTC_MAX_TAU_S2: f64 = 1e6;
 
 /// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
 const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
@@ -979,84 +980,92 @@ impl Chain {
         )))
     }
 
-    /// The static balance by pseudo-transient continuation: (M/τ − K) Δx = F, τ (s²) grown by switched
-    /// evolution relaxation (τ ← τ × r_old / r_new, the residual r weighing moments as forces at the
-    /// body's ends) as the residual falls. Small τ is a heavily damped implicit time step, which walks
-    /// off an unstable equilibrium towards a stable one; large τ is Newton's method. The M/τ term
-    /// multiplies the step, not the balance, so the equilibrium found is that of F(x) = 0. Each step is
-    /// damped by the natural monotonicity test as in [`Self::solve_static`], with the same matrix.
-    /// Returns the iterations used.
-    pub fn solve_static_pseudo_transient(&mut self, max_iterations: usize) -> Result<usize> {
+    /// The static balance by pseudo-transient continuation: (D/τ + S) Δx = F with S = −∂F/∂x the static
+    /// stiffness and D the mass blocks of the bodies from `shifted_from` on (where the unstable
+    /// directions are; 0 for all). Where S is indefinite (near the in-plane shape, a saddle of the
+    /// model: the hose's arch swings sideways at 0.12 1/s; rust_core/tests/static_3d.rs) τ (s²) is kept
+    /// small enough that D/τ + S is positive definite, checked by the inertia of its block
+    /// factorization: the step is then a heavily damped implicit time step, which moves downhill in
+    /// energy off the saddle towards a stable shape, where Newton's step would go to the saddle. τ
+    /// doubles on every accepted step, so once S is definite (near a stable shape) the step becomes
+    /// Newton's. The merit is the next pseudo step with the same matrix. Converged when the Newton
+    /// correction |S⁻¹F| is below the tolerance, whatever S's inertia, so a problem that keeps the
+    /// shape exactly in a plane of symmetry finds its in-plane equilibrium too. Returns the iterations.
+    pub fn solve_static_pseudo_transient(&mut self, max_iterations: usize, shifted_from: usize) -> Result<usize> {
         let n = self.len();
         let (lengths, size) = self.at_rest_for_static();
-        let residual = |f: &[Vector6<f64>]| {
-            f.iter()
-                .zip(&lengths)
-                .map(|(v, l)| v.fixed_rows::<3>(0).norm_squared() + v.fixed_rows::<3>(3).norm_squared() * (2.0 / l) * (2.0 / l))
-                .sum::<f64>()
-                .sqrt()
-        };
         let tolerance = 1e-9 * (1.0 + lengths.iter().sum::<f64>());
         let mut f = vec![Vector6::zeros(); n];
         self.assemble(&self.state, &mut f);
-        let mut r = residual(&f);
-        // τ = 1 s² starts well inside the stable range of the unstable swing (τ < 1 / 0.12² s²) and is
-        // a relaxation time of seconds for the soft lateral modes; past PTC_NEWTON_TAU the M/τ term is
-        // below 1e-3 of the softest stiffness and the step is Newton's.
+        // τ = 1 s² starts well inside the positive-definite range of the unstable swing
+        // (τ < 1 / 0.12² s²) and is a relaxation time of seconds for the soft lateral modes.
         let mut tau: f64 = 1.0;
         let mut last_size = f64::INFINITY;
+        let solve = |factors: &crate::linalg::BlockFactorization, f: &[Vector6<f64>]| {
+            let mut c = f.to_vec();
+            factors.solve_in_place(&mut c);
+            c
+        };
+        // The stiffness and its factors at the present state, remade after each accepted step only: a
+        // rejected step returns to the same state. Forward differences (half the evaluations of
+        // central ones): the pseudo step needs a matrix close to the stiffness, and the convergence
+        // test a correction of the right size, not Newton's quadratic rate.
+        let mut at_state: Option<(BlockTridiagonal, Option<crate::linalg::BlockFactorization>, bool)> = None;
         for iteration in 1..=max_iterations {
-            let k = self.finite_difference_jacobian(false);
-            // The merit is the Newton correction's size, |K⁻¹F| (as in the monotonicity test of
-            // `solve_static`): the residual itself is dominated by the stiff axial springs' response to
-            // the second-order gap every rotation opens at a joint, which K⁻¹ maps back to micrometres.
-            let newton_factors = k.factor();
-            let newton = tau >= PTC_NEWTON_TAU_S2;
-            let mut a = k.clone();
-            for i in 0..n {
-                a.diag[i] = -k.diag[i] + if newton { Matrix6::zeros() } else { self.mass_block(i) / tau };
-                a.lower[i] = -k.lower[i];
-                a.upper[i] = -k.upper[i];
+            if at_state.is_none() {
+                let mut stiffness = self.difference_jacobian(false, false);
+                for i in 0..n {
+                    stiffness.diag[i] = -stiffness.diag[i];
+                    stiffness.lower[i] = -stiffness.lower[i];
+                    stiffness.upper[i] = -stiffness.upper[i];
+                }
+                let (newton_factors, definite) = match stiffness.factor_with_inertia() {
+                    Some((factors, negatives)) => (Some(factors), negatives == 0),
+                    None => (None, false),
+                };
+                if let Some(newton_factors) = &newton_factors {
+                    last_size = size(&solve(newton_factors, &f));
+                    if last_size < tolerance {
+                        self.jacobian = None;
+                        return Ok(iteration);
+                    }
+                }
+                at_state = Some((stiffness, newton_factors, definite));
             }
-            let (Some(factors), Some(newton_factors)) = (a.factor(), newton_factors) else {
-                // Singular (an unstable direction's −K cancelling M/τ, or K itself): a smaller pseudo step.
-                tau *= 0.25;
-                continue;
+            let (stiffness, _, definite) = at_state.as_ref().expect("made above");
+            let definite = *definite;
+            let factors = loop {
+                let mut a = stiffness.clone();
+                for i in shifted_from..n {
+                    a.diag[i] += self.mass_block(i) / tau;
+                }
+                match a.factor_with_inertia() {
+                    Some((factors, 0)) => break factors,
+                    _ if tau > 1e-8 => tau *= 0.25,
+                    _ => return Err(Error::Simulation("pipe: the 3D static solve found no positive-definite pseudo-transient step".into())),
+                }
             };
-            let merit = |f: &[Vector6<f64>]| {
-                let mut c = f.to_vec();
-                newton_factors.solve_in_place(&mut c);
-                size(&c)
-            };
-            let m = merit(&f);
-            if m < tolerance {
-                self.jacobian = None;
-                return Ok(iteration);
-            }
-            let mut dx = f.clone();
-            factors.solve_in_place(&mut dx);
+            let dx = solve(&factors, &f);
+            let d_size = size(&dx);
             let start = self.state.clone();
             self.apply_displacement(&dx, 1.0);
             let mut trial = vec![Vector6::zeros(); n];
             self.assemble(&self.state, &mut trial);
-            let m_new = merit(&trial);
-            // A pseudo step may raise the merit a little (walking off the saddle), a Newton step not at all.
-            if (!newton && m_new > 2.0 * m) || (newton && m_new > m) {
-                // Too long a pseudo step: back, and a quarter of it.
+            // The next pseudo step with the same matrix as the merit. Off a stable shape (S indefinite)
+            // it may grow (walking off the saddle), to at most twice this step; where S is definite
+            // it must shrink (else the linearisation no longer holds: back, and a quarter of τ).
+            let growth = if definite { 1.0 } else { 2.0 };
+            if size(&solve(&factors, &trial)) > growth * d_size {
                 self.state = start;
                 tau *= 0.25;
             } else {
                 f = trial;
-                r = residual(&f);
-                // Switched evolution relaxation alone (τ × m / m_new) creeps when the merit falls by 1 %
-                // a step, as it does while the lift pipe swings out to a cross current; doubling at
-                // least on every accepted step reaches Newton's range in ~20 steps.
-                tau = (tau * (2.0f64).max(m / m_new.max(1e-300)).min(10.0)).max(1e-6);
+                at_state = None;
+                tau = (tau * 2.0).min(PTC_MAX_TAU_S2);
             }
-            last_size = m;
         }
         Err(Error::Simulation(format!(
-            "pipe: the 3D static shape did not converge in {max_iterations} pseudo-transient iterations (last step {last_size:.3e} m, residual {r:.3e} N)"
+            "pipe: the 3D static shape did not converge in {max_iterations} pseudo-transient iterations (last Newton correction {last_size:.3e} m)"
         )))
     }
 
@@ -1384,7 +1393,10 @@ pub fn static_pipeline(
             if crosses {
                 let contact = chain.contact;
                 chain.contact.stiffness_n_m2 = 0.0;
-                let outcome = chain.solve_static_pseudo_transient(STATIC_3D_ITERATIONS);
+                // The lift pipe and buffer are stable under any current; the pseudo-transient shift
+                // goes on the hose alone, where the unstable directions are, so the lift pipe's slow
+                // pendulum swing out to the current is solved at Newton's rate.
+                let outcome = chain.solve_static_pseudo_transient(STATIC_3D_ITERATIONS, layout.buffer_index + 1);
                 chain.contact = contact;
                 outcome?;
             }
@@ -1398,8 +1410,8 @@ pub fn static_pipeline(
     Ok((chain, layout))
 }
 
-/// Iterations allowed to the 3D static solve from the in-plane shape.
-const STATIC_3D_ITERATIONS: usize = 200;
+/// Iterations allowed to each stage of the 3D static solve from the in-plane shape.
+const STATIC_3D_ITERATIONS: usize = 1500;
 
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
 /// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.
@@ -1414,7 +1426,15 @@ pub fn solve_static_to_anchor(chain: &mut Chain, anchor_m: Vector3<f64>, steps: 
         if let Some(b) = chain.bottom.as_mut() {
             b.point_m = start + (anchor_m - start) * f;
         }
-        match chain.solve_static(max_iterations) {
+        let before = chain.state.clone();
+        // Newton's method fails on some in-plane shapes that are not stable in the plane either (a
+        // slack hose near the ship); the pseudo-transient solve, which moves downhill off them,
+        // takes over from the stage's start.
+        let stage = chain.solve_static(max_iterations).or_else(|_| {
+            chain.state = before;
+            chain.solve_static_pseudo_transient(STATIC_3D_ITERATIONS, 0)
+        });
+        match stage {
             Ok(i) => total += i,
             Err(e) => {
                 outcome = Err(e);

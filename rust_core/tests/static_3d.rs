@@ -303,3 +303,4 @@ fn diagnose_bench_static() {
         println!("  {f:?}");
     }
 }
+
