@@ -1,6 +1,6 @@
 //! The static pipeline in three dimensions (issue 11 item 2): the diagnostics of why Newton's method
 //! does not converge out of the ship-miner plane (run with `-- --ignored --nocapture`), and the start in
-//! a cross and a turning current that is still to be made to pass.
+//! a cross and a turning current, with its references (rotational symmetry, dynamic relaxation).
 //!
 //! What the diagnostics show on the default pipeline (miner 50 m from the ship, still water):
 //! - the static stiffness at the in-plane equilibrium is not singular (smallest singular value 0.68 in
@@ -29,6 +29,9 @@
 //! (1 mm -> 1 cm at 40 s -> 0.87 m at 80 s, x10 per 20 s = 0.115 1/s) and settles ~8.6 m to the side with
 //! little twist (`diagnose_in_plane_stability`). The in-plane shape in still water is a saddle between
 //! two mirror-image stable shapes; a current across the plane has to be solved towards one of them.
+//! `Chain::solve_static_pseudo_transient` does that by keeping its pseudo time step where the step
+//! matrix is positive definite (inertia of the block factorization), so it moves downhill off the
+//! saddle; with the shift on the hose alone, 999 of 1000 draws of `deepsea bench static` converge.
 
 use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
 use deepsea_core::pipe::*;
@@ -218,24 +221,105 @@ fn diagnose_continuation() {
 }
 
 /// The issue's target: the default pipeline starts (its static shape converges) in a 90 deg cross
-/// current and in a current that turns by 90 deg with depth. The cross current passes now; the turning
-/// one does not converge yet (pseudo-transient continuation in pipe::Chain::solve_static_pseudo_transient).
+/// current and in a current that turns by 90 deg with depth (surface along the plane, seafloor across).
 #[test]
-#[ignore = "the turning current's 3D static solve does not converge yet (issue 11 item 2)"]
 fn cross_and_turning_currents_start() {
     let config = deepsea_core::test_support::paper_config();
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
-    let cross = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.2, direction_deg: 90.0 }]);
-    let turning = CurrentProfile::new(&[
-        CurrentPoint { depth_m: 0.0, speed_m_s: 0.3, direction_deg: 0.0 },
-        CurrentPoint { depth_m: config.water.depth_m, speed_m_s: 0.05, direction_deg: 90.0 },
-    ]);
-    for (label, current) in [("cross", cross), ("turning", turning)] {
+    for (label, current) in [("cross", cross_current(0.2)), ("turning", turning_current(&config))] {
         let outcome = static_pipeline(&config, Vector3::zeros(), current, Some(anchor));
         assert!(outcome.is_ok(), "{label}: {:?}", outcome.err());
     }
 }
 
+fn cross_current(speed_m_s: f64) -> CurrentProfile {
+    CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s, direction_deg: 90.0 }])
+}
+
+fn turning_current(config: &deepsea_core::config::SystemConfig) -> CurrentProfile {
+    CurrentProfile::new(&[
+        CurrentPoint { depth_m: 0.0, speed_m_s: 0.3, direction_deg: 0.0 },
+        CurrentPoint { depth_m: config.water.depth_m, speed_m_s: 0.05, direction_deg: 90.0 },
+    ])
+}
+
+/// Rotational symmetry: the whole problem (hose end and current) turned about the vertical through
+/// the ship gives the shape turned, body for body. The in-plane start is the same by construction
+/// (it is solved in the ship-miner plane's own frame); the 3D solve from it is not, as it runs in world
+/// coordinates on the turned numbers. Both solves stop when the Newton correction is below
+/// 1e-9 x (1 + total length) ~ 2e-6 m, so the shapes may differ by a few times that (more only along
+/// soft directions, where the correction under-reads the error); 1e-4 m leaves a factor ~50 for that.
+#[test]
+fn cross_current_shape_turns_with_the_problem() {
+    let config = deepsea_core::test_support::paper_config();
+    let depth = config.water.depth_m;
+    let (base, _) = static_pipeline(&config, Vector3::zeros(), cross_current(0.2), Some(Vector3::new(50.0, 0.0, -depth + 3.0))).unwrap();
+    for angle_deg in [37.0f64, 200.0] {
+        let a = angle_deg.to_radians();
+        let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), a);
+        let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.2, direction_deg: 90.0 + angle_deg }]);
+        let (turned, _) = static_pipeline(&config, Vector3::zeros(), current, Some(turn * Vector3::new(50.0, 0.0, -depth + 3.0))).unwrap();
+        let worst = base.state.position_m.iter().zip(&turned.state.position_m).map(|(p, q)| (turn * p - q).norm()).fold(0.0, f64::max);
+        assert!(worst < 1e-4, "turned by {angle_deg} deg: largest body position difference {worst:.3e} m");
+    }
+}
+
+/// Dynamic-relaxation reference: the static shape in a cross current and in a turning one, every hose
+/// body pushed 0.5 m further across (a smooth bump along the hose, so no joint opens), run by the
+/// dynamic model in the same current with extra damping (velocities relaxed at 0.05 1/s each step,
+/// which changes no equilibrium) until it stops, must come back to the static shape. Seafloor contact
+/// is off in both, as in the static solve. Tolerances (the issue's): 0.05 m in position, 0.5 % in top
+/// tension and hose force on the miner. The run stops when no body moves more than 1e-4 m in 10 s;
+/// the slowest mode decays at ~0.005 1/s then (turning current; 0.3 1/s of damping overdamped it to
+/// 0.0015 1/s), so what is left is ~1e-4 m / (0.005 1/s x 10 s) ~ 2e-3 m, well inside 0.05 m.
+#[test]
+fn dynamic_relaxation_settles_on_the_static_shape() {
+    let config = deepsea_core::test_support::paper_config();
+    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    for (label, current) in [("cross", cross_current(0.2)), ("turning", turning_current(&config))] {
+        let (statics, layout) = static_pipeline(&config, Vector3::zeros(), current, Some(anchor)).unwrap();
+        let reference = statics.joint_forces();
+        let mut chain = statics.clone();
+        chain.contact.stiffness_n_m2 = 0.0;
+        let first = layout.buffer_index + 1;
+        let n = chain.len();
+        for i in first..n {
+            let s = (i - first) as f64 + 0.5;
+            chain.state.position_m[i].y += 0.5 * (std::f64::consts::PI * s / (n - first) as f64).sin();
+        }
+        chain.invalidate_jacobian();
+        let dt = config.solver.pipe_dt_s;
+        let integrator = deepsea_core::pipe::Integrator::from_solver(&config.solver);
+        let damping_per_s = 0.05;
+        let mut last = chain.state.position_m.clone();
+        let mut t = 0.0;
+        let mut settled = false;
+        while t < 4000.0 {
+            for _ in 0..(10.0 / dt).round() as usize {
+                chain.step(dt, integrator).unwrap();
+                let keep = 1.0 - damping_per_s * dt;
+                chain.state.velocity_m_s.iter_mut().for_each(|v| *v *= keep);
+                chain.state.angular_velocity_rad_s.iter_mut().for_each(|w| *w *= keep);
+                t += dt;
+            }
+            let moved = chain.state.position_m.iter().zip(&last).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+            last = chain.state.position_m.clone();
+            if moved < 1e-4 {
+                settled = true;
+                break;
+            }
+        }
+        assert!(settled, "{label}: the damped dynamic run did not settle in {t:.0} s");
+        let off = chain.state.position_m.iter().zip(&statics.state.position_m).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+        let forces = chain.joint_forces();
+        let top = (forces.top_on_ship_n.norm() - reference.top_on_ship_n.norm()).abs() / reference.top_on_ship_n.norm();
+        let miner = (forces.bottom_on_anchor_n - reference.bottom_on_anchor_n).norm() / reference.bottom_on_anchor_n.norm();
+        println!("{label}: settled at {t:.0} s: largest position difference {off:.3e} m, top tension {top:.2e}, force on miner {miner:.2e} (relative)");
+        assert!(off < 0.05, "{label}: largest position difference from the static shape {off:.3e} m");
+        assert!(top < 5e-3, "{label}: top tension differs by {:.3} %", top * 100.0);
+        assert!(miner < 5e-3, "{label}: hose force on the miner differs by {:.3} %", miner * 100.0);
+    }
+}
 
 /// Diagnostic: is the in-plane still-water equilibrium physically unstable? Growth rates sqrt(-λ) of
 /// the generalized eigenproblem (-K, M) at it (K symmetric there now), for the default 10 m hose
