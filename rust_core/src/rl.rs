@@ -74,10 +74,17 @@ pub struct RandomizeRanges {
     pub sediment_phi_deg: [f64; 2],
     pub sediment_cohesion_pa: [f64; 2],
     pub sediment_k_phi_factor: [f64; 2],
+    /// At the surface.
     pub current_speed_m_s: [f64; 2],
     pub heave_amplitude_m: [f64; 2],
     pub initial_cross_track_m: [f64; 2],
     pub initial_heading_deg: [f64; 2],
+    /// At the seafloor; the velocity is linear in depth between the two.
+    pub current_bottom_speed_m_s: [f64; 2],
+    /// The surface current's direction from the miner's initial heading, degrees.
+    pub current_direction_deg: [f64; 2],
+    /// How far the direction turns from the surface to the seafloor, degrees.
+    pub current_turn_with_depth_deg: [f64; 2],
 }
 
 pub const REWARD_TERMS: [&str; 8] = ["progress", "cross_track", "heading", "lift_deflection", "hose_force", "action_rate", "limit", "completion"];
@@ -193,6 +200,10 @@ impl EnvConfig {
         check_range(&mut problems, "randomize.heave_amplitude_m", r.heave_amplitude_m, 0.0, 10.0);
         check_range(&mut problems, "randomize.initial_cross_track_m", r.initial_cross_track_m, -20.0, 20.0);
         check_range(&mut problems, "randomize.initial_heading_deg", r.initial_heading_deg, -90.0, 90.0);
+        check_range(&mut problems, "randomize.current_bottom_speed_m_s", r.current_bottom_speed_m_s, 0.0, 2.0);
+        check_range(&mut problems, "randomize.current_direction_deg", r.current_direction_deg, -360.0, 360.0);
+        // The static start is verified (deepsea bench static) for turns up to 90 degrees.
+        check_range(&mut problems, "randomize.current_turn_with_depth_deg", r.current_turn_with_depth_deg, -90.0, 90.0);
         let residual = config.residual;
         for (name, v) in [
             ("residual.track_mean_m_s", residual.track_mean_m_s),
@@ -537,12 +548,20 @@ fn reset_slot(spec: &EnvSpec, initial: Option<&Episode>, slot: &mut Slot) -> Res
             config.ship.heave_amplitude_m = draw(rng, r.heave_amplitude_m);
             lateral = draw(rng, r.initial_cross_track_m);
             heading_offset = draw(rng, r.initial_heading_deg).to_radians();
-            if speed > 0.0 {
-                // Along the ship-miner plane, with the miner's heading or against it: the static solver
-                // needs the initial shape in one plane (see pipe::static_pipeline).
+            // Drawn after the older draws, and (`draw`) only from ranges that are not a single value, so
+            // a config that pins them keeps its random stream from before they existed.
+            let bottom = draw(rng, r.current_bottom_speed_m_s);
+            let from_heading_deg = draw(rng, r.current_direction_deg);
+            let turn_deg = draw(rng, r.current_turn_with_depth_deg);
+            if speed > 0.0 || bottom > 0.0 {
+                // The 50/50 `against` draw is the older along-or-against choice; a uniform direction
+                // turned by 180 degrees half the time is still uniform.
                 let (_, h) = path.point_at(0.0);
-                let direction = (h + heading_offset).to_degrees() + if against { 180.0 } else { 0.0 };
-                current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction }]);
+                let direction = (h + heading_offset).to_degrees() + from_heading_deg + if against { 180.0 } else { 0.0 };
+                current = CurrentProfile::new(&[
+                    CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction },
+                    CurrentPoint { depth_m: config.water.depth_m, speed_m_s: bottom, direction_deg: direction + turn_deg },
+                ]);
             }
         }
         Episode::with_offset(&config, path, current, lateral, heading_offset)?
