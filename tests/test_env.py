@@ -211,8 +211,9 @@ def test_a_zero_residual_action_drives_like_the_baseline():
 
 
 def test_episodes_start_yawed_and_in_a_current():
-    """The static shape every episode starts from is solved with the miner yawed and a current along its
-    heading (the solver used to fail at any yaw)."""
+    """The static shape every episode starts from is solved with the miner yawed and in a current (its
+    direction and turn with depth from configs/env/mining.toml: any direction, so mostly across the
+    ship-miner plane; the solver used to fail at any yaw, then across the plane)."""
     env = DeepSeaMiningEnv(path="random", randomize={"current_speed_m_s": [0.05, 0.1],
                                                      "initial_heading_deg": [-15.0, 15.0]})
     headings = []

@@ -388,3 +388,18 @@ fn diagnose_bench_static() {
     }
 }
 
+
+/// Diagnostic: the hose's pull on the miner in still water at the in-plane equilibrium, horizontal
+/// component along ship -> miner (positive: the hose pushes the miner away from the ship, i.e. its
+/// low-tension sag is in compression), for ship-miner distances across the bench's range.
+#[test]
+#[ignore]
+fn diagnose_hose_end_force() {
+    let config = deepsea_core::test_support::paper_config();
+    for distance in [20.0, 35.0, 50.0, 70.0, 100.0] {
+        let anchor = Vector3::new(distance, 0.0, -config.water.depth_m + 3.0);
+        let (chain, _) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
+        let on_anchor = chain.joint_forces().bottom_on_anchor_n;
+        println!("distance {distance} m: hose force on the miner along ship->miner {:.1} N, vertical {:.1} N", on_anchor.x, on_anchor.z);
+    }
+}
