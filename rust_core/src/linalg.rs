@@ -101,6 +101,24 @@ impl BlockFactorization {
 mod tests {
     use super::*;
 
+    /// Inertia against closed forms: a chain of n blocks a I on the diagonal and b I beside it has the
+    /// eigenvalues a + 2 b cos(k π / (n + 1)), k = 1..n, each six times over.
+    #[test]
+    fn counts_the_negative_eigenvalues_of_a_symmetric_chain() {
+        let n = 5;
+        for (a, b) in [(3.0, 1.0), (1.0, 0.9), (-0.5, 0.2), (0.3, -2.0)] {
+            let mut m = BlockTridiagonal::zeros(n);
+            for i in 0..n {
+                m.diag[i] = Matrix6::identity() * a;
+                m.lower[i] = Matrix6::identity() * b;
+                m.upper[i] = Matrix6::identity() * b;
+            }
+            let expected = 6 * (1..=n).filter(|k| a + 2.0 * b * (*k as f64 * std::f64::consts::PI / (n + 1) as f64).cos() < 0.0).count();
+            let (_, negatives) = m.factor_with_inertia().unwrap();
+            assert_eq!(negatives, expected, "a {a}, b {b}");
+        }
+    }
+
     #[test]
     fn solves_a_random_diagonally_dominant_system() {
         let n = 7;
