@@ -58,6 +58,21 @@ impl BlockTridiagonal {
         }
         Some(BlockFactorization { inv, g, lower: self.lower.clone() })
     }
+
+    /// As [`Self::factor`], with the number of negative eigenvalues of the matrix when it is symmetric
+    /// (Sylvester's law of inertia: block elimination is a congruence, so the matrix has as many
+    /// negative eigenvalues as its Schur pivot blocks together; the pivots' symmetric parts are taken,
+    /// for a matrix symmetric only up to finite-difference noise).
+    pub fn factor_with_inertia(&self) -> Option<(BlockFactorization, usize)> {
+        let factors = self.factor()?;
+        // The inverse of a pivot block has the same inertia as the block.
+        let negatives = factors
+            .inv
+            .iter()
+            .map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count())
+            .sum();
+        Some((factors, negatives))
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -85,6 +100,24 @@ impl BlockFactorization {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Inertia against closed forms: a chain of n blocks a I on the diagonal and b I beside it has the
+    /// eigenvalues a + 2 b cos(k π / (n + 1)), k = 1..n, each six times over.
+    #[test]
+    fn counts_the_negative_eigenvalues_of_a_symmetric_chain() {
+        let n = 5;
+        for (a, b) in [(3.0, 1.0), (1.0, 0.9), (-0.5, 0.2), (0.3, -2.0)] {
+            let mut m = BlockTridiagonal::zeros(n);
+            for i in 0..n {
+                m.diag[i] = Matrix6::identity() * a;
+                m.lower[i] = Matrix6::identity() * b;
+                m.upper[i] = Matrix6::identity() * b;
+            }
+            let expected = 6 * (1..=n).filter(|k| a + 2.0 * b * (*k as f64 * std::f64::consts::PI / (n + 1) as f64).cos() < 0.0).count();
+            let (_, negatives) = m.factor_with_inertia().unwrap();
+            assert_eq!(negatives, expected, "a {a}, b {b}");
+        }
+    }
 
     #[test]
     fn solves_a_random_diagonally_dominant_system() {
