@@ -524,6 +524,33 @@ fn reset_slot(spec: &EnvSpec, initial: Option<&Episode>, slot: &mut Slot) -> Res
         slot.episode_seed_path = None;
         e.clone()
     } else {
+        // A randomised start whose static shape does not converge (about 1 in 1,000 over the widest
+        // currents `deepsea bench static` draws) is drawn again from the env's own stream, so one rare
+        // draw cannot end a long training run; the redraws are deterministic, and a replay from
+        // `rng_at_reset` repeats them. Without randomisation the failure is the config's and is returned.
+        let mut attempt = 1;
+        loop {
+            match draw_episode(spec, slot) {
+                Err(Error::Simulation(_)) if spec.randomize && attempt < MAX_RESET_DRAWS => attempt += 1,
+                Err(Error::Simulation(msg)) if spec.randomize => {
+                    return Err(Error::Simulation(format!("reset: {MAX_RESET_DRAWS} randomised starts in a row failed; the last: {msg}")));
+                }
+                other => break other?,
+            }
+        }
+    };
+    slot.previous_s_m = episode.at.s_m;
+    slot.previous_deflection_deg = episode.reading.lift_deflection_deg;
+    let obs = observe(spec, &episode, slot);
+    Ok((episode, obs))
+}
+
+/// Randomised starts drawn at most this many times in one reset before its failure is returned.
+const MAX_RESET_DRAWS: u32 = 8;
+
+/// Draws an episode's path and conditions from the slot's stream and builds its start.
+fn draw_episode(spec: &EnvSpec, slot: &mut Slot) -> Result<Episode> {
+    {
         let rng = &mut slot.rng;
         let path = match &spec.path {
             PathSource::Fixed(p) => {
@@ -564,12 +591,8 @@ fn reset_slot(spec: &EnvSpec, initial: Option<&Episode>, slot: &mut Slot) -> Res
                 ]);
             }
         }
-        Episode::with_offset(&config, path, current, lateral, heading_offset)?
-    };
-    slot.previous_s_m = episode.at.s_m;
-    slot.previous_deflection_deg = episode.reading.lift_deflection_deg;
-    let obs = observe(spec, &episode, slot);
-    Ok((episode, obs))
+        Episode::with_offset(&config, path, current, lateral, heading_offset)
+    }
 }
 
 fn step_one(spec: &EnvSpec, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT], substeps: usize) -> StepResult {
