@@ -321,15 +321,15 @@ pub struct StaticBenchReport {
 /// Starts the coupled system (miner at rest, static pipeline) `draws` times with a current profile, a
 /// miner position and a yaw drawn from [`static_draw_ranges`] by a seeded stream, on one thread: the
 /// share that converges and the time each start takes. The profile is linear in the velocity vector
-/// between the surface and the seafloor (`CurrentProfile`), so a turning current is slower at mid-depth.
+/// between the surface and the seafloor ([`CurrentProfile::linear_in_depth`]).
 pub fn bench_static(config: &SystemConfig, draws: usize, seed: u64) -> Result<StaticBenchReport> {
     use crate::coupling::CoupledSystem;
-    use crate::ocean::{CurrentPoint, CurrentProfile};
-    use rand::{Rng, SeedableRng};
+    use crate::ocean::CurrentProfile;
+    use rand::SeedableRng;
 
     let ranges = static_draw_ranges();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut pick = |r: [f64; 2]| if r[1] > r[0] { rng.random_range(r[0]..r[1]) } else { r[0] };
+    let mut pick = |r: [f64; 2]| crate::rl::draw(&mut rng, r);
     let mut times = Vec::with_capacity(draws);
     let mut converged_times = Vec::new();
     let mut failures = Vec::new();
@@ -343,10 +343,7 @@ pub fn bench_static(config: &SystemConfig, draws: usize, seed: u64) -> Result<St
         let distance = pick(ranges.ship_to_miner_m);
         let bearing = pick(ranges.bearing_deg);
         let yaw = pick(ranges.yaw_deg);
-        let current = CurrentProfile::new(&[
-            CurrentPoint { depth_m: 0.0, speed_m_s: surface, direction_deg: direction },
-            CurrentPoint { depth_m: config.water.depth_m, speed_m_s: bottom, direction_deg: direction + turn },
-        ]);
+        let current = CurrentProfile::linear_in_depth(surface, bottom, direction, turn, config.water.depth_m);
         let b = bearing.to_radians();
         let miner = [distance * b.cos(), distance * b.sin()];
         let start = Instant::now();

@@ -1021,7 +1021,7 @@ impl Chain {
         // rejected step returns to the same state. Forward differences (half the evaluations of
         // central ones): the pseudo step needs a matrix close to the stiffness, and the convergence
         // test a correction of the right size, not Newton's quadratic rate.
-        let mut at_state: Option<(BlockTridiagonal, Option<crate::linalg::BlockFactorization>, bool)> = None;
+        let mut at_state: Option<(BlockTridiagonal, bool)> = None;
         for iteration in 1..=max_iterations {
             if at_state.is_none() {
                 let mut stiffness = self.difference_jacobian(false, false);
@@ -1030,20 +1030,18 @@ impl Chain {
                     stiffness.lower[i] = -stiffness.lower[i];
                     stiffness.upper[i] = -stiffness.upper[i];
                 }
-                let (newton_factors, definite) = match stiffness.factor_with_inertia() {
-                    Some((factors, negatives)) => (Some(factors), negatives == 0),
-                    None => (None, false),
-                };
-                if let Some(newton_factors) = &newton_factors {
-                    last_size = size(&solve(newton_factors, &f));
+                let mut definite = false;
+                if let Some((newton_factors, negatives)) = stiffness.factor_with_inertia() {
+                    definite = negatives == 0;
+                    last_size = size(&solve(&newton_factors, &f));
                     if last_size < tolerance {
                         self.jacobian = None;
                         return Ok(iteration);
                     }
                 }
-                at_state = Some((stiffness, newton_factors, definite));
+                at_state = Some((stiffness, definite));
             }
-            let (stiffness, _, definite) = at_state.as_ref().expect("made above");
+            let (stiffness, definite) = at_state.as_ref().expect("made above");
             let definite = *definite;
             let factors = loop {
                 let mut a = stiffness.clone();

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::SystemConfig;
 use crate::episode::{Episode, Status};
 use crate::error::{ConfigError, Error, Problem, Result};
-use crate::ocean::{CurrentPoint, CurrentProfile};
+use crate::ocean::CurrentProfile;
 use crate::path::{LaneGeneratorSpec, MiningPath};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -324,7 +324,9 @@ fn env_stream(seed: u64, index: usize) -> ChaCha8Rng {
     rng
 }
 
-fn draw(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
+/// A uniform draw from `r`, or `r[0]` without touching the stream when the range is a single value (so a
+/// pinned range leaves the stream as it was).
+pub(crate) fn draw(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
     if r[1] > r[0] {
         rng.random_range(r[0]..r[1])
     } else {
@@ -550,49 +552,44 @@ const MAX_RESET_DRAWS: u32 = 8;
 
 /// Draws an episode's path and conditions from the slot's stream and builds its start.
 fn draw_episode(spec: &EnvSpec, slot: &mut Slot) -> Result<Episode> {
-    {
-        let rng = &mut slot.rng;
-        let path = match &spec.path {
-            PathSource::Fixed(p) => {
-                slot.episode_seed_path = None;
-                p.clone()
-            }
-            PathSource::Random(g) => {
-                let seed = rng.random::<u64>();
-                slot.episode_seed_path = Some(seed);
-                g.generate(seed, [0.0, 0.0])
-            }
-        };
-        let mut config = spec.system.clone();
-        let (mut lateral, mut heading_offset, mut current) = (0.0, 0.0, CurrentProfile::still());
-        if spec.randomize {
-            let r = &spec.env.randomize;
-            config.sediment.phi_deg = draw(rng, r.sediment_phi_deg);
-            config.sediment.cohesion_pa = draw(rng, r.sediment_cohesion_pa);
-            config.sediment.k_phi *= draw(rng, r.sediment_k_phi_factor);
-            let speed = draw(rng, r.current_speed_m_s);
-            let against = rng.random_bool(0.5);
-            config.ship.heave_amplitude_m = draw(rng, r.heave_amplitude_m);
-            lateral = draw(rng, r.initial_cross_track_m);
-            heading_offset = draw(rng, r.initial_heading_deg).to_radians();
-            // Drawn after the older draws, and (`draw`) only from ranges that are not a single value, so
-            // a config that pins them keeps its random stream from before they existed.
-            let bottom = draw(rng, r.current_bottom_speed_m_s);
-            let from_heading_deg = draw(rng, r.current_direction_deg);
-            let turn_deg = draw(rng, r.current_turn_with_depth_deg);
-            if speed > 0.0 || bottom > 0.0 {
-                // The 50/50 `against` draw is the older along-or-against choice; a uniform direction
-                // turned by 180 degrees half the time is still uniform.
-                let (_, h) = path.point_at(0.0);
-                let direction = (h + heading_offset).to_degrees() + from_heading_deg + if against { 180.0 } else { 0.0 };
-                current = CurrentProfile::new(&[
-                    CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction },
-                    CurrentPoint { depth_m: config.water.depth_m, speed_m_s: bottom, direction_deg: direction + turn_deg },
-                ]);
-            }
+    let rng = &mut slot.rng;
+    let path = match &spec.path {
+        PathSource::Fixed(p) => {
+            slot.episode_seed_path = None;
+            p.clone()
         }
-        Episode::with_offset(&config, path, current, lateral, heading_offset)
+        PathSource::Random(g) => {
+            let seed = rng.random::<u64>();
+            slot.episode_seed_path = Some(seed);
+            g.generate(seed, [0.0, 0.0])
+        }
+    };
+    let mut config = spec.system.clone();
+    let (mut lateral, mut heading_offset, mut current) = (0.0, 0.0, CurrentProfile::still());
+    if spec.randomize {
+        let r = &spec.env.randomize;
+        config.sediment.phi_deg = draw(rng, r.sediment_phi_deg);
+        config.sediment.cohesion_pa = draw(rng, r.sediment_cohesion_pa);
+        config.sediment.k_phi *= draw(rng, r.sediment_k_phi_factor);
+        let speed = draw(rng, r.current_speed_m_s);
+        let against = rng.random_bool(0.5);
+        config.ship.heave_amplitude_m = draw(rng, r.heave_amplitude_m);
+        lateral = draw(rng, r.initial_cross_track_m);
+        heading_offset = draw(rng, r.initial_heading_deg).to_radians();
+        // Drawn after the older draws, and (`draw`) only from ranges that are not a single value, so
+        // a config that pins them keeps its random stream from before they existed.
+        let bottom = draw(rng, r.current_bottom_speed_m_s);
+        let from_heading_deg = draw(rng, r.current_direction_deg);
+        let turn_deg = draw(rng, r.current_turn_with_depth_deg);
+        if speed > 0.0 || bottom > 0.0 {
+            // The 50/50 `against` draw is the older along-or-against choice; a uniform direction
+            // turned by 180 degrees half the time is still uniform.
+            let (_, h) = path.point_at(0.0);
+            let direction = (h + heading_offset).to_degrees() + from_heading_deg + if against { 180.0 } else { 0.0 };
+            current = CurrentProfile::linear_in_depth(speed, bottom, direction, turn_deg, config.water.depth_m);
+        }
     }
+    Episode::with_offset(&config, path, current, lateral, heading_offset)
 }
 
 fn step_one(spec: &EnvSpec, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT], substeps: usize) -> StepResult {

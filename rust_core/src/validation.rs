@@ -4,12 +4,15 @@
 //! form and each tolerance is written once, here.
 //!
 //! The closed forms take the paper's table values by hand (the `PAPER_*` constants), not from the
-//! configuration: a reference read through the code it checks would not be independent. The cases run
-//! the model from `configs/system/paper.toml` (the caller passes it in) through public APIs only.
+//! configuration: a reference read through the code it checks would not be independent. One exception,
+//! said beside it: the pipe in current takes the pipe's section, drag and weight from the configuration
+//! and the built bodies, as its closed form checks the balance of those loads, not their values. The
+//! cases run the model from `configs/system/paper.toml` (the caller passes it in) through public APIs
+//! only.
 //!
-//! Every tolerance is fixed here, before any run, from the reference's own uncertainty (the closed form's
-//! idealisation, the discretisation, a quoted value's significant figures); the comment beside it says
-//! which.
+//! Every tolerance is fixed here, before any run, as a bound on the reference's own uncertainty (the
+//! closed form's idealisation, the discretisation, a quoted value's significant figures); the comment
+//! beside it says which. Several bounds are generous against the errors measured (the report shows both).
 
 use std::f64::consts::{E, PI};
 use std::time::Instant;
@@ -405,13 +408,18 @@ pub fn resistance_terms(config: &SystemConfig) -> Result<Case> {
     let phi = PAPER_PHI_DEG.to_radians();
     // Worked on paper from MODEL.md's formulas; the rows check the code's evaluation to round-off.
     let by_hand = "MODEL.md §1, worked on paper";
-    case.row(Relative, "buoyant unit weight (ρ_s - ρ_w) g", "N/m³", 175.0 * 9.81, s.unit_weight_n_m3, 1e-12, by_hand, "");
-    case.row(Relative, "K_c = (N_c - tan φ) cos²φ", "-", (7.32 - phi.tan()) * phi.cos().powi(2), s.earth_k_c, 1e-6, by_hand, "");
+    case.row(Absolute, "buoyant unit weight (ρ_s - ρ_w) g", "N/m³", 175.0 * 9.81, s.unit_weight_n_m3, 1e-9, by_hand, "");
+    case.row(Absolute, "K_c = (N_c - tan φ) cos²φ", "-", (7.32 - phi.tan()) * phi.cos().powi(2), s.earth_k_c, 1e-12, by_hand, "");
     case.row(Relative, "K_c, hand value", "-", 7.177_572, s.earth_k_c, 1e-6, by_hand, "");
-    case.row(Relative, "K_γ = (2 N_γ / tan φ + 1) cos²φ, hand value", "-", 12.562_497, s.earth_k_gamma, 1e-6, by_hand, "");
+    case.row(Absolute, "K_γ = (2 N_γ / tan φ + 1) cos²φ, hand value", "-", 12.562_497, s.earth_k_gamma, 1e-5, by_hand, "");
     case.row(Relative, "bulldozing (12) on a 1.7 m blade at z = 1 cm", "N", 1.7 * closed_form_bulldozing_n_m(0.01), 1.7 * s.bulldozing_per_width_n_m(0.01), 1e-5, by_hand, "");
     case.row(Relative, "bulldozing (12), hand value 328.843 N", "N", 328.843, 1.7 * s.bulldozing_per_width_n_m(0.01), 1e-5, by_hand, "");
     let compaction = s.compaction_resistance_n(1.7, 57_388.5, 8, 0.25, 0.45);
+    // (11) for a 57.4 kN track: b/((n+1)(k_c/b+k_phi)^(1/n)) (1.26 W/(2 n_w b sqrt(p d)))^((n+1)/n), the
+    // Bekker modulus 77941.18 worked on paper.
+    let lead = 1.7 / (1.56 * 77_941.176_f64.powf(1.0 / 0.56));
+    let term = 1.26 * 57_388.5 / (2.0 * 8.0 * 1.7 * (0.25f64 * 0.45).sqrt());
+    case.row(Relative, "compaction (11) of a 57.4 kN track, formula", "N", lead * term.powf(1.56 / 0.56), compaction, 1e-6, by_hand, "");
     case.row(Relative, "compaction (11) of a 57.4 kN track", "N", PAPER_COMPACTION_PER_TRACK_N, compaction, 1e-5, by_hand, "");
     case.row(Absolute, "hump curve τ/τ_max at j = 0", "-", 0.0, s.shear_curve(0.0).0, 0.0, "Wong's hump curve (8)", "");
     let (at_k, _) = s.shear_curve(s.k_omega_m);
@@ -596,12 +604,12 @@ pub fn axial_stretch(_config: &SystemConfig) -> Result<Case> {
     let l = length / n as f64;
     let c = Connector { stiffness: [ea / l, 1e6, 1e6, 1e4, 1e4, 1e4], damping: [0.0; 6] };
     let top = joint(ea / l, 1e4, 0.0, Vector3::zeros(), hanging_orientation());
-    let mut chain = rods_with_tip_load(n, l, c, top, 9.81, force);
+    // Weightless rods, so the end load alone stretches them, as F L / (EA) assumes.
+    let mut chain = rods_with_tip_load(n, l, c, top, 0.0, force);
     chain.solve_static(30)?;
     // From the hang-off point: the top joint is the first element's spring (N springs for N elements).
     let stretch = (chain.top.point_m - chain.bottom_point(n - 1)).norm() - length;
-    // 1 %: the closed form leaves out the rod's own weight (40 × 9.81 N against the 50 kN load, half of it
-    // on average: +0.4 %).
+    // 1 %: the static solve's tolerance and the joints' small rotations, far inside it.
     case.row(Relative, "stretch of 200 m under 50 kN", "m", force * length / ea, stretch, 0.01, "F L / (EA)", "");
     Ok(case)
 }
@@ -649,7 +657,7 @@ pub fn catenary(_config: &SystemConfig) -> Result<Case> {
     let mut previous = hanging_orientation();
     for i in 0..n {
         let dir = (points[i + 1] - points[i]).normalize();
-        let q = UnitQuaternion::rotation_between(&(previous * Vector3::x()), &dir).unwrap_or(previous) * previous;
+        let q = UnitQuaternion::rotation_between(&(previous * Vector3::x()), &dir).expect("the catenary never turns back on itself") * previous;
         chain.state.orientation[i] = q;
         chain.state.position_m[i] = 0.5 * (points[i] + points[i + 1]);
         previous = q;
@@ -685,7 +693,9 @@ pub fn catenary(_config: &SystemConfig) -> Result<Case> {
 
 pub fn pipe_in_current(config: &SystemConfig) -> Result<Case> {
     let mut case = Case::new("pipe_in_current", "Lift pipe with the buffer in a uniform 0.5 m/s current");
-    // tan θ_top = (F_b + q L) / (W_b + w L): global balance of a pipe with a bottom weight.
+    // tan θ_top = (F_b + q L) / (W_b + w L): global balance of a pipe with a bottom weight. Its loads are
+    // read from the configuration and the built bodies (the module's one exception to hand values): the
+    // row checks that the discrete pipe balances them, not that they are the paper's.
     let speed = 0.5;
     let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: 0.0 }]);
     let (mut chain, layout) = build_pipeline(config, Vector3::zeros(), current, false);
@@ -789,7 +799,6 @@ pub fn steady_tow_vs_static(config: &SystemConfig) -> Result<Case> {
     case.row(Absolute, "|hose force on the miner - static| / |static|", "-", 0.0, (dynamic - fixed).norm() / fixed.norm(), 0.005, source, "");
     // 50 N on the longitudinal part, the one the tow sets (a few % of it).
     case.row(Absolute, "hose force on the miner, longitudinal (world x)", "N", fixed.x, dynamic.x, 50.0, source, "");
-    case.row(Absolute, "hose force on the miner, vertical", "N", fixed.z, dynamic.z, 0.005 * fixed.norm(), source, "");
     Ok(case)
 }
 

@@ -111,7 +111,8 @@ fn hose_force_on_the_miner_matches_a_converged_small_step_run_over_a_turn() {
     let window_fine = replay(&window_start, &commands[window..window + length], 1e-3, Some(Integrator::Explicit));
     let window_finer = replay(&window_start, &commands[window..window + length], 5e-4, Some(Integrator::Explicit));
     let backward_euler = replay(&start, &commands, 0.1, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta: 1.0 }));
-    let mean_vertical_n = fine.iter().map(|f| f[2]).sum::<f64>() / fine.len() as f64;
+    // Its magnitude: a sign would turn every "within" below into a pass.
+    let mean_vertical_n = (fine.iter().map(|f| f[2]).sum::<f64>() / fine.len() as f64).abs();
     let percent = |a: &[[f64; 3]], k: usize| 100.0 * rms_difference(a, &fine, k) / mean_vertical_n;
     let uncertainty = (0..3).map(|k| 100.0 * rms_difference(&window_finer, &window_fine, k) / mean_vertical_n).fold(0.0, f64::max);
     println!(

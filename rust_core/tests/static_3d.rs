@@ -2,7 +2,9 @@
 //! does not converge out of the ship-miner plane (run with `-- --ignored --nocapture`), and the start in
 //! a cross and a turning current, with its references (rotational symmetry, dynamic relaxation).
 //!
-//! What the diagnostics show on the default pipeline (miner 50 m from the ship, still water):
+//! What the diagnostics showed on the default pipeline (miner 50 m from the ship, still water) with the
+//! old, per-axis rotational springs (`diagnose_asymmetry` and `diagnose_isotropic_connectors` date from
+//! then; today the first finds K symmetric and the second no difference):
 //! - the static stiffness at the in-plane equilibrium is not singular (smallest singular value 0.68 in
 //!   end-displacement units against 1.5e9; finite-difference noise is far below that): the softest
 //!   direction is the hose's lateral displacement with its twist, hose elements 22-30 around the second
@@ -37,6 +39,12 @@ use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
 use deepsea_core::pipe::*;
 use nalgebra::{DMatrix, Vector3};
 
+
+/// The hose's lower end of the default system: 50 m from the ship, 3 m above the seafloor.
+fn default_anchor(config: &deepsea_core::config::SystemConfig) -> Vector3<f64> {
+    Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0)
+}
+
 fn dense(k: &deepsea_core::linalg::BlockTridiagonal) -> DMatrix<f64> {
     let n = k.len();
     let mut m = DMatrix::zeros(6 * n, 6 * n);
@@ -70,7 +78,7 @@ fn end_scaling(chain: &Chain) -> DMatrix<f64> {
 #[ignore]
 fn diagnose_static_stiffness() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     let (chain, layout) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
     println!("layout {layout:?}, bodies {}", chain.len());
     let k = dense(&chain.stiffness_matrix());
@@ -99,7 +107,7 @@ fn diagnose_static_stiffness() {
 #[ignore]
 fn diagnose_cross_current() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     for (label, direction, speed) in [("along", 0.0, 0.1), ("cross", 90.0, 0.1), ("cross small", 90.0, 1e-4)] {
         let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: direction }]);
         let r = static_pipeline(&config, Vector3::zeros(), current, Some(anchor));
@@ -114,7 +122,7 @@ fn diagnose_cross_current() {
 #[ignore]
 fn diagnose_indefinite_directions() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), true);
     attach_hose_end(&mut chain, &layout, &config, anchor).unwrap();
     let report = |chain: &Chain, label: &str| {
@@ -154,7 +162,7 @@ fn diagnose_indefinite_directions() {
 #[ignore]
 fn diagnose_asymmetry() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     let (chain, _) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
     let k = dense(&chain.stiffness_matrix());
     let a = &k - k.transpose();
@@ -176,7 +184,7 @@ fn diagnose_asymmetry() {
 #[ignore]
 fn diagnose_isotropic_connectors() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     for (label, dir, speed) in [("still", 0.0, 0.0), ("cross 0.1", 90.0, 0.1), ("cross 0.5", 90.0, 0.5)] {
         let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: speed, direction_deg: dir }]);
         let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), current, true);
@@ -201,7 +209,7 @@ fn diagnose_isotropic_connectors() {
 #[ignore]
 fn diagnose_continuation() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     for (speed_top, speed_bottom, steps) in [(0.1, 0.05, 1usize), (0.1, 0.05, 4), (0.5, 0.2, 1), (0.5, 0.2, 4), (0.5, 0.2, 10)] {
         let (mut chain, _) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
         let mut outcome = Ok(0);
@@ -225,7 +233,7 @@ fn diagnose_continuation() {
 #[test]
 fn cross_and_turning_currents_start() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     for (label, current) in [("cross", cross_current(0.2)), ("turning", turning_current(&config))] {
         let outcome = static_pipeline(&config, Vector3::zeros(), current, Some(anchor));
         assert!(outcome.is_ok(), "{label}: {:?}", outcome.err());
@@ -275,7 +283,7 @@ fn cross_current_shape_turns_with_the_problem() {
 #[test]
 fn dynamic_relaxation_settles_on_the_static_shape() {
     let config = deepsea_core::test_support::paper_config();
-    let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+    let anchor = default_anchor(&config);
     for (label, current) in [("cross", cross_current(0.2)), ("turning", turning_current(&config))] {
         let (statics, layout) = static_pipeline(&config, Vector3::zeros(), current, Some(anchor)).unwrap();
         let reference = statics.joint_forces();
@@ -331,7 +339,7 @@ fn diagnose_in_plane_stability() {
     for element in [10.0, 5.0] {
         let mut config = deepsea_core::test_support::paper_config();
         config.hose.element_length_m = element;
-        let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
+        let anchor = default_anchor(&config);
         let (mut chain, layout) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
         let n = chain.len();
         let k = -dense(&chain.stiffness_matrix());
