@@ -1,8 +1,8 @@
 # deepsea-gym: build, test and demo. Needs only python3 (3.10+, with pip and venv) and cargo.
 #   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
 #   make build   build the Rust extension (release) and install the package editable, with numpy, matplotlib, pytest
-#   make test    build, then the Rust tests, the Python tests and the quick validation report (fails if any row
-#                leaves its tolerance)
+#   make test    build, then the Rust tests and the Python tests, among them the quick validation report
+#                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
 #   make bench   build, then the miner, pipeline and coupled-system benchmarks
 #   make clean   remove .venv, out/, cargo's target/ and the built extension
@@ -31,7 +31,6 @@ build: $(STAMP)
 test: build
 	cargo test --release -p deepsea_core
 	$(VPY) -m pytest -q
-	$(VENV)/bin/deepsea validate --quick --out out/validation_quick
 
 demo: build
 	$(VENV)/bin/deepsea demo --out out

@@ -49,7 +49,8 @@ def test_bench_static_json():
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout)
     assert result["target"] == "static" and result["draws"] == 3 and result["seed"] == 1
-    assert 0 <= result["converged_count"] <= 3
+    # These three draws (seed 1) are inside the ranges where 999 of 1,000 starts converge: all three must.
+    assert result["converged_count"] == 3
     assert result["converged_fraction"] == result["converged_count"] / 3
     assert result["median_solve_s"] > 0 and result["max_solve_s"] >= result["median_solve_s"]
     assert len(result["failures"]) == 3 - result["converged_count"]

@@ -46,13 +46,12 @@ def test_quick_validation_passes_and_writes_its_files(quick_report):
     assert "| L1: closed forms |" in done.stdout
 
 
-def test_l2_has_rows_when_moordyn_and_its_cases_are_installed(quick_report):
+def test_l2_has_rows_when_moordyn_is_installed(quick_report):
     out, _ = quick_report
     report = json.loads((out / "validation.json").read_text(encoding="utf-8"))
-    have_cases = importlib.util.find_spec("deepsea_gym.validation.moordyn_cases") is not None
     have_moordyn = importlib.util.find_spec("moordyn") is not None
     l2 = [r for r in report["rows"] if r["level"] == "L2"]
-    if have_cases and have_moordyn:
+    if have_moordyn:
         assert l2, "MoorDyn is installed: L2 must have rows"
     else:
         assert not l2 and report["levels"]["L2"]["note"], "a row-less L2 section says why"

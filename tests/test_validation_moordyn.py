@@ -6,10 +6,7 @@ import pytest
 
 pytest.importorskip("moordyn")
 
-from deepsea_gym.validation import moordyn_cases  # noqa: E402
-
-FIELDS = {"level", "case", "quantity", "unit", "reference", "ours", "error", "error_kind", "tolerance", "passed",
-          "reference_source", "note", "plot"}
+from deepsea_gym.validation import ROW_KEYS, moordyn_cases  # noqa: E402
 
 
 def test_quick_rows_pass_and_are_complete(tmp_path):
@@ -21,7 +18,7 @@ def test_quick_rows_pass_and_are_complete(tmp_path):
     assert any("module 1 depth" in q for q in quantities)
     assert any(q.startswith("speed") for q in quantities)
     for r in rows:
-        assert set(r) == FIELDS, r
+        assert set(r) == set(ROW_KEYS), r
         assert r["level"] == "L2"
         assert r["error_kind"] in ("relative", "absolute")
         assert r["reference_source"].startswith("MoorDyn ")

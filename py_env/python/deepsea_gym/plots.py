@@ -222,33 +222,3 @@ def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Pat
     _time_axes(axes, t)
     paths.append(_save(fig, out_dir / "deflection.png", f"{title}: lift-pipe deflection (paper Fig. 15)"))
     return paths
-
-
-def hose_force_against_reference(csv_path: Path, path: Path, title: str = "hose force on the miner against a converged run",
-                                 reference: str = "explicit_0.5ms", labels: Mapping[str, str] | None = None) -> Path:
-    """Hose force on the miner (body frame: longitudinal, lateral, vertical) of every run in `csv_path`
-    against the converged small-step run named `reference`, with the rms difference of each in the legend
-    (% of the reference's mean vertical force). With `labels` (run name to legend label) only those runs
-    are drawn. The CSV is what
-    `cargo test --release -p deepsea_core --test hose_force_ringing experiment_write_series -- --ignored`
-    writes: `t_s`, then `<run>_long_n`, `<run>_lat_n`, `<run>_vert_n` for each run."""
-    data = np.genfromtxt(csv_path, delimiter=",", names=True, deletechars="")
-    names = [c[: -len("_long_n")] for c in data.dtype.names if c.endswith("_long_n")]
-    for name in [reference, *(labels or {})]:
-        if name not in names:
-            raise ValueError(f"{csv_path}: no run named {name!r}; runs: {names}")
-    labels = labels or {name: name for name in names if name != reference}
-    t = data["t_s"]
-    mean_vertical_n = float(np.mean(data[f"{reference}_vert_n"]))
-    fig, axes = _figure(3)
-    for ax, part, label in zip(axes, ("long", "lat", "vert"), ("longitudinal", "lateral", "vertical")):
-        ref = data[f"{reference}_{part}_n"]
-        for name, text in labels.items():
-            y = data[f"{name}_{part}_n"]
-            rms = 100.0 * float(np.sqrt(np.mean((y - ref) ** 2))) / mean_vertical_n
-            ax.plot(t, y / 1e3, lw=0.8, label=f"{text} (rms diff {rms:.2f} %)")
-        ax.plot(t, ref / 1e3, lw=0.8, color="black", label=f"{reference} (reference)")
-        ax.set_ylabel(f"{label} [kN]")
-        _legend(ax)
-    _time_axes(axes, t)
-    return _save(fig, path, title)

@@ -21,7 +21,6 @@ plots its curves and writes the report.
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 from collections.abc import Callable
@@ -82,17 +81,11 @@ def make_row(level: str, case: str, quantity: str, unit: str, reference: float, 
     return check_row(row)
 
 
-def _l2(quick: bool, out_dir: Path) -> tuple[list[dict[str, Any]], str]:
+def _l2(quick: bool, out_dir: Path, config_dir: Path | str | None) -> tuple[list[dict[str, Any]], str]:
+    from . import moordyn_cases
+
     try:
-        moordyn_cases = importlib.import_module(f"{__name__}.moordyn_cases")
-    except ModuleNotFoundError as e:
-        if e.name == f"{__name__}.moordyn_cases":
-            return [], "The MoorDyn cases (deepsea_gym.validation.moordyn_cases) are not part of this build."
-        if e.name and e.name.split(".")[0] == "moordyn":
-            return [], "MoorDyn is not installed: `pip install moordyn` (`make test` installs it with the test extra)."
-        raise
-    try:
-        return moordyn_cases.rows(quick, out_dir), ""
+        return moordyn_cases.rows(quick, out_dir, config_dir=config_dir), ""
     except ImportError as e:
         return [], (f"MoorDyn is not installed ({e}): `pip install moordyn` (`make test` installs it with the "
                     "test extra).")
@@ -114,7 +107,7 @@ def run(out_dir: Path | str, quick: bool = False, *, config_dir: Path | str | No
     start = time.perf_counter()
     for level, runner in (
         ("L1", lambda: (closed_forms.rows(quick, out_dir, config_dir=config_dir), "")),
-        ("L2", lambda: _l2(quick, out_dir)),
+        ("L2", lambda: _l2(quick, out_dir, config_dir)),
         ("L3", lambda: (paper.rows(quick, out_dir, config_dir=config_dir), "")),
     ):
         t0 = time.perf_counter()

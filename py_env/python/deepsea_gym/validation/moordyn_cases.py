@@ -260,8 +260,9 @@ def _lift_scenario(duration_s: float, heave_m: float, hose: bool = False) -> dic
 
 
 def _segments(pipe: dict) -> int:
-    """Our element count for a pipe, read back from the shape our run reports (MoorDyn gets as many)."""
-    return int(round(pipe["length_m"] / pipe["element_length_m"]))
+    """Our element count for a pipe (the core's `element_layout`: round(length / element length), at least
+    one); MoorDyn gets as many. Each case checks it against the shape our run reports."""
+    return max(1, int(round(pipe["length_m"] / pipe["element_length_m"])))
 
 
 def _lift_moordyn_text(system: dict, n_seg: int, extra_options: str = "") -> str:
@@ -281,7 +282,7 @@ def _lift_moordyn_text(system: dict, n_seg: int, extra_options: str = "") -> str
 # Case 1: heave
 
 
-def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict], dict]:
+def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> tuple[list[dict], dict]:
     import deepsea_gym  # noqa: PLC0415
 
     # The heave ramps in over 8 s; the comparison fits the last four periods. The axial mode (0.84 s) is
@@ -289,7 +290,7 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict
     duration_s = 40.0 if quick else 96.0
     window_s = 4 * HEAVE_PERIOD_S
     t0 = time.perf_counter()
-    ours = deepsea_gym.simulate(_lift_scenario(duration_s, HEAVE_AMPLITUDE_M))
+    ours = deepsea_gym.simulate(_lift_scenario(duration_s, HEAVE_AMPLITUDE_M), config_dir=config_dir)
     ours_wall_s = time.perf_counter() - t0
     system = ours.config["system"]
     ramp_s = system["ship"]["heave_ramp_s"]
@@ -335,7 +336,7 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict
     plt = _plt()
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax[0].plot(t_ours, ours["lift_top_tension"] / 1e3, label="ours")
-    ax[0].plot(t_md_a, tension_md_a / 1e3, "--", label=f"MoorDyn {_moordyn_version()}")
+    ax[0].plot(t_md_a, tension_md_a / 1e3, "--", label=source_base)
     ax[0].set_ylabel("top tension (kN)")
     ax[0].axvspan(duration_s - window_s, duration_s, color="0.9", zorder=0, label="compared")
     ax[0].legend(loc="upper right")
@@ -355,8 +356,8 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str) -> tuple[list[dict
         _row(case, "top tension, amplitude", "N", amp_r, amp_o, "relative", 0.015, source,
              "Mostly the inertia of 102 t (pipe, contents, buffer and its added mass) at the heave's 0.62 m/s2, "
              "slightly amplified by the axial mode. MoorDyn's value has its top node's inertia added back "
-             "(see the code). Tolerance 1.5 %: our backward-Euler 0.1 s step (the amplitude falls by 0.1 % "
-             "towards 0.01 s), the top half-segment's inertia (0.5 %, corrected, so its residue), lumped vs "
+             "(see the code). Tolerance 1.5 %: our 0.1 s step (with backward Euler the amplitude fell by 0.1 % "
+             "towards 0.01 s; the default θ = 0.52 damps less), the top half-segment's inertia (0.5 %, corrected, so its residue), lumped vs "
              "rigid mass distribution in the axial mode's amplification (under 0.1 % of the 1.4 % "
              "amplification).", plot),
         _row(case, "buffer heave amplitude", "m", heave_r, heave_o, "relative", 0.005, source,
@@ -399,7 +400,7 @@ def _ship_path_m(t_s: float, t: np.ndarray, x: np.ndarray, vx: np.ndarray) -> tu
     return float(x[k] + vx[k] * s + 0.5 * a * s * s), float(a)
 
 
-def _case_tow(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
+def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> list[dict]:
     """Both codes start hanging vertical at rest in still water (MoorDyn 2.7.2's initial-condition solvers
     leave currents out, so a current case would start the two from different shapes), then the ship
     accelerates to TOW_SPEED_M_S and tows. The full set runs to the steady tow; ``quick`` stops in the
@@ -407,7 +408,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
     import deepsea_gym  # noqa: PLC0415
 
     duration_s = 120.0 if quick else 800.0
-    ours = deepsea_gym.simulate(_tow_scenario(duration_s))
+    ours = deepsea_gym.simulate(_tow_scenario(duration_s), config_dir=config_dir)
     if abs(ours.config["dt_s"] - SAMPLE_S) > 1e-12:
         raise RuntimeError(f"the tow's ship path is read from samples that must be steps: dt_s {ours.config['dt_s']}")
     system = ours.config["system"]
@@ -430,10 +431,10 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
     top_md[0] = m.GetLineNodePos(line, n_seg)
     next_md[0] = m.GetLineNodePos(line, n_seg - 1)
     bottom_md[0] = m.GetPointPos(buffer_pt)
+    x1, _ = _ship_path_m(0.0, t_o, ours["ship_x"], ours["ship_vx"])
     for k in range(n_out * every):
         t = k * MOORDYN_DT_S
-        x0, _ = _ship_path_m(t, t_o, ours["ship_x"], ours["ship_vx"])
-        x1, _ = _ship_path_m(t + MOORDYN_DT_S, t_o, ours["ship_x"], ours["ship_vx"])
+        x0, (x1, _) = x1, _ship_path_m(t + MOORDYN_DT_S, t_o, ours["ship_x"], ours["ship_vx"])
         f = m.Step(md.system, [x0, 0.0, 0.0], [(x1 - x0) / MOORDYN_DT_S, 0.0, 0.0], t, MOORDYN_DT_S)
         if k == 0:
             force_md[0] = f  # the ship moves by nanometres in the first step: the static force
@@ -474,7 +475,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str) -> list[dict]:
     plot = "l2_tow_deflection.png"
     plt = _plt()
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    label_md = f"MoorDyn {_moordyn_version()}"
+    label_md = source_base
     for code, style, label in (("ours", "-", "ours"), ("md", "--", label_md)):
         s = series[code]
         ax[0].plot(t_o, s["defl"], style, label=label)
@@ -605,7 +606,7 @@ def _along(points: np.ndarray, arc_m: float, element_m: float) -> np.ndarray:
     return points[k] + f * (points[k + 1] - points[k])
 
 
-def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
+def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any) -> list[dict]:
     """The static hose. ``on_joints`` moves the modules to the nearest element joints (130 m and 270 m) in
     both codes, the matched discretisation; otherwise the paper's 134 m and 267 m, which ours places inside
     rigid elements (see the tolerances' comment)."""
@@ -614,12 +615,12 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
     scenario = _lift_scenario(SAMPLE_S, 0.0, hose=True)
     label = "paper placement"
     if on_joints:
-        paper = deepsea_gym.load_system("paper")["hose"]
+        paper = deepsea_gym.load_system("paper", config_dir=config_dir)["hose"]
         step = paper["element_length_m"]
         moved = [dict(b, arc_length_m=step * round(b["arc_length_m"] / step)) for b in paper["buoyancy_modules"]]
         scenario["overrides"] = {"hose.buoyancy_modules": moved}
         label = "modules on element joints"
-    ours = deepsea_gym.simulate(scenario)
+    ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
     system = ours.config["system"]
     hose = system["hose"]
     n_lift = _segments(system["lift_pipe"])
@@ -666,7 +667,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
     fig, ax = plt.subplots(figsize=(6.5, 6))
     ax.plot(hose_joints[:, 0], hose_joints[:, 2], "-", label="ours")
     for i, s in enumerate(md_shape):
-        ax.plot(s[:, 0], s[:, 2], "--", color="C1", label=f"MoorDyn {_moordyn_version()}" if i == 0 else None)
+        ax.plot(s[:, 0], s[:, 2], "--", color="C1", label=source_base if i == 0 else None)
     for i, (p, q) in enumerate(zip(ours_modules, md_modules)):
         ax.plot(p[0], p[2], "o", color="C0", ms=9, label="modules (ours)" if i == 0 else None)
         ax.plot(q[0], q[2], "x", color="C1", ms=11, mew=2, label="modules (MoorDyn)" if i == 0 else None)
@@ -719,21 +720,22 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool) -> list[dict]:
 # ---------------------------------------------------------------------------------------------------------
 
 
-def rows(quick: bool, out_dir: Path) -> list[dict]:
-    """The L2 rows (ours against MoorDyn) and one PNG per case in ``out_dir``; raises ImportError without
-    MoorDyn. ``quick`` shortens the dynamic runs and stops the tow in its transient (about 15 s in all;
+def rows(quick: bool, out_dir: Path, *, config_dir: Any = None) -> list[dict]:
+    """The L2 rows (ours against MoorDyn) and one PNG per case in ``out_dir``, our side on the paper system
+    of ``config_dir`` (the ``configs/`` folder; found as ``simulate`` finds it by default); raises
+    ImportError without MoorDyn. ``quick`` shortens the dynamic runs and stops the tow in its transient (about 15 s in all;
     the full set about 35 s)."""
     _moordyn()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     base = f"MoorDyn {_moordyn_version()}"
     out: list[dict] = []
-    heave_rows, speed = _case_heave(quick, out_dir, base)
+    heave_rows, speed = _case_heave(quick, out_dir, base, config_dir)
     out += heave_rows
-    out += _case_tow(quick, out_dir, base)
-    out += _case_hose(out_dir, base, on_joints=True)
+    out += _case_tow(quick, out_dir, base, config_dir)
+    out += _case_hose(out_dir, base, on_joints=True, config_dir=config_dir)
     if not quick:
-        out += _case_hose(out_dir, base, on_joints=False)
+        out += _case_hose(out_dir, base, on_joints=False, config_dir=config_dir)
     ours_speed = speed["sim_s"] / speed["ours_wall_s"]
     md_speed = speed["sim_s"] / speed["moordyn_wall_s"]
     out.append(_row(
