@@ -10,8 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use deepsea_core::config::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
-use deepsea_core::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
-use deepsea_core::{bench, Error};
+use deepsea_core::io::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
+use deepsea_core::{run::bench, Error};
 
 mod vec_env;
 
@@ -71,7 +71,7 @@ fn run_scenario<'py>(
 }
 
 /// A run's columns, data, resolved config and per-sample arrays (miner elements, pipe shape) as a dict.
-fn output_dict(py: Python<'_>, output: deepsea_core::scenario::RunOutput) -> PyResult<Bound<'_, PyDict>> {
+fn output_dict(py: Python<'_>, output: deepsea_core::io::scenario::RunOutput) -> PyResult<Bound<'_, PyDict>> {
     let dict = PyDict::new(py);
     let ncol = output.columns.len();
     dict.set_item("columns", output.columns.clone())?;
@@ -128,7 +128,7 @@ fn evaluate<'py>(
     sample_interval_s: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let evaluation = detached(py, move || {
-        let request = deepsea_core::evaluate::EvaluateRequest {
+        let request = deepsea_core::run::evaluate::EvaluateRequest {
             path,
             seed,
             system,
@@ -136,7 +136,7 @@ fn evaluate<'py>(
             config_dir,
             sample_interval_s,
         };
-        deepsea_core::evaluate::evaluate(&request)
+        deepsea_core::run::evaluate::evaluate(&request)
     })?;
     let dict = output_dict(py, evaluation.output)?;
     dict.set_item("summary", evaluation.summary.to_string())?;
@@ -213,13 +213,13 @@ fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, syst
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
         let dir = find_config_dir(config_dir.as_deref(), Path::new("."));
-        let mining_path = deepsea_core::evaluate::resolve_path("I", 0, dir.as_deref())?;
+        let mining_path = deepsea_core::run::evaluate::resolve_path("I", 0, dir.as_deref())?;
         bench::bench_system(&config, &mining_path, sim_duration_s, batch_duration_s)
     })?;
     Ok(serde_json::to_string(&report).expect("a report always serialises"))
 }
 
-/// Level 1 of `deepsea validate`: the closed-form cases of `deepsea_core::validation` on the paper system
+/// Level 1 of `deepsea validate`: the closed-form cases of `deepsea_core::run::validation` on the paper system
 /// (every case, or the quick subset), as JSON text: a list of cases, each with its rows, curves and wall
 /// time.
 #[pyfunction]
@@ -228,7 +228,7 @@ fn validate_closed_forms(py: Python<'_>, quick: bool, config_dir: Option<PathBuf
     detached(py, move || {
         let path = resolve("paper", config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
-        deepsea_core::validation::run_json(&config, quick)
+        deepsea_core::run::validation::run_json(&config, quick)
     })
 }
 

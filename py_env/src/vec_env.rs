@@ -89,15 +89,15 @@ impl VecEnvCore {
             let source = match path.as_str() {
                 "random" => {
                     let d = dir.as_ref().ok_or_else(|| ConfigError::single("<env kwargs>", "path", "\"random\"", "cannot find configs/paths/random.toml"))?;
-                    PathSource::Random(deepsea_core::path::LaneGeneratorSpec::from_file(&d.join("paths").join("random.toml"))?)
+                    PathSource::Random(deepsea_core::system::path::LaneGeneratorSpec::from_file(&d.join("paths").join("random.toml"))?)
                 }
                 other if other.starts_with("random:") => {
                     let seed: u64 = other["random:".len()..].parse().map_err(|_| {
                         ConfigError::single("<env kwargs>", "path", format!("\"{other}\""), "random:N needs an integer seed N >= 0")
                     })?;
-                    PathSource::Fixed(deepsea_core::evaluate::resolve_path("random", seed, dir.as_deref())?)
+                    PathSource::Fixed(deepsea_core::run::evaluate::resolve_path("random", seed, dir.as_deref())?)
                 }
-                other => PathSource::Fixed(deepsea_core::evaluate::resolve_path(other, 0, dir.as_deref())?),
+                other => PathSource::Fixed(deepsea_core::run::evaluate::resolve_path(other, 0, dir.as_deref())?),
             };
             let action_mode = match action_mode.as_str() {
                 "direct" => ActionMode::Direct,
@@ -288,7 +288,7 @@ impl VecEnvCore {
     /// paper's values beside ours) as JSON text: the keys of `deepsea evaluate`'s summary.json.
     fn episode_summary(&self, index: usize) -> PyResult<String> {
         self.check_index(index)?;
-        Ok(deepsea_core::evaluate::episode_summary(&self.inner.episodes[index]).to_string())
+        Ok(deepsea_core::run::evaluate::episode_summary(&self.inner.episodes[index]).to_string())
     }
 
     /// Per env: the current arc length, cross-track error, deflection and status (for infos and tests).

@@ -1,29 +1,27 @@
-//! deepsea_core: physics, configuration and scenario running of the deepsea-gym deep-ocean mining
-//! simulator. Pure Rust; the Python bindings live in the `py_env` crate and hold no physics.
+//! deepsea_core: the physics, operation, RL core and configuration of the deepsea-gym deep-ocean mining
+//! simulator (ship, lift pipe, buffer, hose with buoyancy modules, seafloor tracked miner). Pure Rust;
+//! the Python bindings live in the `py_env` crate and hold no physics.
 //!
-//! One module per physical part: [`terrain`] (seafloor and sediment mechanics), [`miner`] (the tracked
-//! vehicle). [`config`] loads and checks the system, [`scenario`] runs scripted scenarios, [`bench`]
-//! measures speed, [`validation`] compares the model with closed forms (`deepsea validate`'s level 1).
+//! The layers, each depending only on those above it in this list:
+//!
+//! - [`error`]: the structured errors every layer returns.
+//! - [`math`]: the block-tridiagonal solver and angles.
+//! - [`config`]: the typed system parameters and their allowed ranges (no text: reading is [`io`]'s).
+//! - [`physics`]: ocean, terrain, miner, ship, pipeline, coupling.
+//! - [`system`]: paths, the baseline controller, limits, an episode, the batch and its worker pool.
+//! - [`rl`]: actions, observations, reward terms, randomisation and the vector-env core.
+//! - [`io`]: text to typed values, once: TOML and overrides, system and env configs, name lookup,
+//!   scenario files, output columns.
+//! - [`run`]: the runners behind the commands: scenarios, evaluate, bench, validation.
 
-pub mod batch;
-pub mod bench;
 pub mod config;
-pub mod controller;
-pub mod coupling;
-pub mod episode;
 pub mod error;
-pub mod evaluate;
-pub mod limits;
-pub mod linalg;
-pub mod miner;
-pub mod ocean;
-pub mod path;
+pub mod io;
+pub mod math;
+pub mod physics;
 pub mod rl;
-pub mod pipe;
-pub mod ship;
-pub mod scenario;
-pub mod terrain;
-pub mod validation;
+pub mod run;
+pub mod system;
 
 pub use config::SystemConfig;
 pub use error::{ConfigError, Error, Problem, Result};

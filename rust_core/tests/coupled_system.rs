@@ -1,11 +1,11 @@
 //! The coupled system (ship, lift pipe, buffer, hose, miner) on the paper's two operation modes under the
 //! baseline controller, and a steady straight tow against a static solve of the same pipeline.
 
-use deepsea_core::episode::{Episode, Status};
-use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
-use deepsea_core::path::MiningPath;
+use deepsea_core::system::episode::{Episode, Status};
+use deepsea_core::physics::ocean::{CurrentPoint, CurrentProfile};
+use deepsea_core::system::path::MiningPath;
 use deepsea_core::test_support::{configs_dir, paper_config};
-use deepsea_core::validation;
+use deepsea_core::run::validation;
 
 fn run_mode(name: &str) -> Episode {
     let path = MiningPath::from_file(&configs_dir().join("paths").join(format!("{name}.toml"))).unwrap();
@@ -51,7 +51,7 @@ fn mode_ii_completes_with_no_limit_broken() {
 }
 
 /// A steady straight tow against the static pipeline in the equivalent current: a case of
-/// `deepsea_core::validation` (so `deepsea validate` reports the rows this test asserts).
+/// `deepsea_core::run::validation` (so `deepsea validate` reports the rows this test asserts).
 #[test]
 fn steady_straight_tow_gives_the_hose_force_of_the_static_pipeline_in_the_equivalent_current() {
     validation::steady_tow_vs_static(&paper_config()).unwrap().assert_passed();

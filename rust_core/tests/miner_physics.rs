@@ -2,10 +2,10 @@
 //! kinematic turning, mirror symmetry and a converged small-step run.
 
 use deepsea_core::config::SystemConfig;
-use deepsea_core::miner::{Miner, LEFT, RIGHT};
-use deepsea_core::terrain::Seafloor;
+use deepsea_core::physics::miner::{Miner, LEFT, RIGHT};
+use deepsea_core::physics::terrain::Seafloor;
 use deepsea_core::test_support::paper_config;
-use deepsea_core::validation;
+use deepsea_core::run::validation;
 
 fn config_with_elements(n: u32) -> SystemConfig {
     let mut c = paper_config();
@@ -25,7 +25,7 @@ fn run(miner: &mut Miner, floor: &Seafloor, command: [f64; 2], seconds: f64, dt:
 }
 
 // The closed-form cases (static sinkage, pitch trim, thrust against slip, the steady straight run's
-// balance and slip) live in `deepsea_core::validation` with their tolerances, so that `deepsea validate`
+// balance and slip) live in `deepsea_core::run::validation` with their tolerances, so that `deepsea validate`
 // reports the same rows these tests assert.
 
 #[test]
@@ -169,7 +169,7 @@ enum Start {
 
 /// Steps the miner on flat ground with fixed commands and calls `each` with its forward ground speed and
 /// the loads after every step.
-fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut each: impl FnMut(f64, &deepsea_core::miner::MinerLoads)) {
+fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut each: impl FnMut(f64, &deepsea_core::physics::miner::MinerLoads)) {
     let f = floor(c);
     let mut miner = Miner::new(c);
     if let Start::Cruise = start {

@@ -1,8 +1,8 @@
 //! The RL environment core (`rl.rs`) from Rust: what a residual action does to the commands, and that a
 //! batch of seeded environments gives the same bits on one and two threads.
 
-use deepsea_core::evaluate::resolve_path;
-use deepsea_core::path::LaneGeneratorSpec;
+use deepsea_core::run::evaluate::resolve_path;
+use deepsea_core::system::path::LaneGeneratorSpec;
 use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, ACT};
 use deepsea_core::test_support::{configs_dir, paper_config};
 

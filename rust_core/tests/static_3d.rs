@@ -35,8 +35,8 @@
 //! matrix is positive definite (inertia of the block factorization), so it moves downhill off the
 //! saddle; with the shift on the hose alone, 999 of 1000 draws of `deepsea bench static` converge.
 
-use deepsea_core::ocean::{CurrentPoint, CurrentProfile};
-use deepsea_core::pipe::*;
+use deepsea_core::physics::ocean::{CurrentPoint, CurrentProfile};
+use deepsea_core::physics::pipe::*;
 use nalgebra::{DMatrix, Vector3};
 
 
@@ -45,7 +45,7 @@ fn default_anchor(config: &deepsea_core::config::SystemConfig) -> Vector3<f64> {
     Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0)
 }
 
-fn dense(k: &deepsea_core::linalg::BlockTridiagonal) -> DMatrix<f64> {
+fn dense(k: &deepsea_core::math::BlockTridiagonal) -> DMatrix<f64> {
     let n = k.len();
     let mut m = DMatrix::zeros(6 * n, 6 * n);
     for i in 0..n {
@@ -297,7 +297,7 @@ fn dynamic_relaxation_settles_on_the_static_shape() {
         }
         chain.invalidate_jacobian();
         let dt = config.solver.pipe_dt_s;
-        let integrator = deepsea_core::pipe::Integrator::from_solver(&config.solver);
+        let integrator = deepsea_core::physics::pipe::Integrator::from_solver(&config.solver);
         let damping_per_s = 0.05;
         let mut last = chain.state.position_m.clone();
         let mut t = 0.0;
@@ -364,7 +364,7 @@ fn diagnose_in_plane_stability() {
             }
             chain.invalidate_jacobian();
             let dt = config.solver.pipe_dt_s;
-            let integrator = deepsea_core::pipe::Integrator::from_solver(&config.solver);
+            let integrator = deepsea_core::physics::pipe::Integrator::from_solver(&config.solver);
             let mut t = 0.0;
             let mut next = 0.0;
             while t < 300.0 {
@@ -389,7 +389,7 @@ fn diagnose_in_plane_stability() {
 fn diagnose_bench_static() {
     let config = deepsea_core::test_support::paper_config();
     let draws = std::env::var("STATIC_DRAWS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
-    let r = deepsea_core::bench::bench_static(&config, draws, 0).unwrap();
+    let r = deepsea_core::run::bench::bench_static(&config, draws, 0).unwrap();
     println!("converged {} / {}, median {:.4} s, p95 {:.4} s, max {:.4} s", r.converged_count, r.draws, r.median_solve_s, r.p95_solve_s, r.max_solve_s);
     for f in &r.failures {
         println!("  {f:?}");

@@ -13,10 +13,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
-use crate::episode::{Episode, Status};
+use crate::system::episode::{Episode, Status};
 use crate::error::{ConfigError, Error, Problem, Result};
-use crate::ocean::CurrentProfile;
-use crate::path::{LaneGeneratorSpec, MiningPath};
+use crate::physics::ocean::CurrentProfile;
+use crate::system::path::{LaneGeneratorSpec, MiningPath};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{find_config_dir, load_system, resolve_system_path, Override, SystemConfig};
 use crate::error::{ConfigError, Error, Problem, Result};
-use crate::miner::{Miner, LEFT, RIGHT};
-use crate::terrain::Seafloor;
+use crate::physics::miner::{Miner, LEFT, RIGHT};
+use crate::physics::terrain::Seafloor;
 
 /// Components a scenario may name, and those this version simulates.
 pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
@@ -104,7 +104,7 @@ impl HoseEnd {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CurrentTable {
-    pub profile: Vec<crate::ocean::CurrentPoint>,
+    pub profile: Vec<crate::physics::ocean::CurrentPoint>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -155,7 +155,7 @@ pub struct PreparedScenario {
     pub kind: ScenarioKind,
     /// Commands (left track, right track, ship vx, ship vy) in force from each control's time on.
     pub schedule: Vec<(f64, [f64; 4])>,
-    pub current: crate::ocean::CurrentProfile,
+    pub current: crate::physics::ocean::CurrentProfile,
 }
 
 /// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
@@ -496,7 +496,7 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
     let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
     let dt_s = spec.sample_interval_s / steps_per_sample as f64;
     let samples = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() as usize + 1;
-    let current = spec.current.as_ref().map(|c| crate::ocean::CurrentProfile::new(&c.profile)).unwrap_or_default();
+    let current = spec.current.as_ref().map(|c| crate::physics::ocean::CurrentProfile::new(&c.profile)).unwrap_or_default();
     Ok(PreparedScenario {
         spec,
         source_name: source_name.to_string(),
@@ -539,8 +539,8 @@ impl PreparedScenario {
     }
 
     fn run_pipeline(&self) -> Result<RunOutput> {
-        use crate::pipe::{static_pipeline, Integrator};
-        use crate::ship::Ship;
+        use crate::physics::pipe::{static_pipeline, Integrator};
+        use crate::physics::ship::Ship;
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
         let (top, _) = ship.hang_off(0.0);
         let hose_end = self.spec.hose_end.as_ref().filter(|_| self.kind == ScenarioKind::PipelineWithHose);
@@ -614,15 +614,15 @@ impl PreparedScenario {
             ..Default::default()
         });
         let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
-        let mut since_last_row = crate::miner::StepTally::default();
+        let mut since_last_row = crate::physics::miner::StepTally::default();
         let mut t = 0.0;
         for sample in 0..self.samples {
             let c = self.command_at(t);
             let command = [c[0], c[1]];
             let (_, _, yaw) = miner.state.orientation.euler_angles();
-            yaw_unwrapped += wrap_angle(yaw - yaw_unwrapped);
+            yaw_unwrapped += crate::math::wrap_angle_rad(yaw - yaw_unwrapped);
             record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
-            since_last_row = crate::miner::StepTally::default();
+            since_last_row = crate::physics::miner::StepTally::default();
             if let Some(rec) = elements.as_mut() {
                 record_elements_row(&miner, rec);
             }
@@ -664,9 +664,9 @@ pub const PIPELINE_COLUMNS: [&str; 14] = [
 pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"];
 
 fn record_hose_row(
-    chain: &crate::pipe::Chain,
-    layout: &crate::pipe::PipelineLayout,
-    joints: &crate::pipe::JointForces,
+    chain: &crate::physics::pipe::Chain,
+    layout: &crate::physics::pipe::PipelineLayout,
+    joints: &crate::physics::pipe::JointForces,
     heading_rad: f64,
     data: &mut Vec<f64>,
 ) {
@@ -681,17 +681,17 @@ fn record_hose_row(
 }
 
 pub(crate) fn record_pipeline_row(
-    chain: &crate::pipe::Chain,
-    layout: &crate::pipe::PipelineLayout,
-    ship: &crate::ship::Ship,
-    joints: &crate::pipe::JointForces,
+    chain: &crate::physics::pipe::Chain,
+    layout: &crate::physics::pipe::PipelineLayout,
+    ship: &crate::physics::ship::Ship,
+    joints: &crate::physics::pipe::JointForces,
     t: f64,
     command: [f64; 4],
     data: &mut Vec<f64>,
 ) {
     let (hang_off, _) = ship.hang_off(t);
     let buffer = chain.state.position_m[layout.buffer_index];
-    let tilt = crate::limits::tilt_from_vertical_deg;
+    let tilt = crate::system::limits::tilt_from_vertical_deg;
     let chord = chain.bottom_point(layout.lift_elements - 1) - chain.top_point(0);
     let max_tilt = (0..layout.lift_elements)
         .map(|i| tilt(chain.bottom_point(i) - chain.top_point(i)))
@@ -715,12 +715,7 @@ pub(crate) fn record_pipeline_row(
     data.extend_from_slice(&row);
 }
 
-fn wrap_angle(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    a - two_pi * ((a + std::f64::consts::PI) / two_pi).floor()
-}
-
-pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::miner::StepTally, data: &mut Vec<f64>) {
+pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::physics::miner::StepTally, data: &mut Vec<f64>) {
     let s = &miner.state;
     let loads = miner.loads();
     let rotation = s.orientation.to_rotation_matrix();

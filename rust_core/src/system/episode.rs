@@ -2,13 +2,14 @@
 //! batch, `deepsea evaluate` and the RL environment all step this; it knows nothing of rewards.
 
 use crate::config::SystemConfig;
-use crate::controller::{wrap_angle_rad, BaselineController};
-use crate::coupling::CoupledSystem;
+use crate::math::wrap_angle_rad;
+use crate::system::controller::BaselineController;
+use crate::physics::coupling::CoupledSystem;
 use crate::error::{Error, Result};
-use crate::limits::{self, LimitMonitor, LimitReading, Violation};
-use crate::miner::StepTally;
-use crate::ocean::CurrentProfile;
-use crate::path::{MiningPath, Projection};
+use crate::system::limits::{self, LimitMonitor, LimitReading, Violation};
+use crate::physics::miner::StepTally;
+use crate::physics::ocean::CurrentProfile;
+use crate::system::path::{MiningPath, Projection};
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {

@@ -15,9 +15,10 @@
 //! ship's velocity is the miner's plus a proportional pull of the buffer towards that point, capped at the
 //! ship's speed.
 
+use crate::math::wrap_angle_rad;
 use crate::config::{ControllerConfig, SystemConfig};
-use crate::coupling::CoupledSystem;
-use crate::path::{MiningPath, Projection};
+use crate::physics::coupling::CoupledSystem;
+use crate::system::path::{MiningPath, Projection};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaselineController {
@@ -32,10 +33,6 @@ pub struct MinerGuidance {
     /// Miner heading minus the wanted heading, rad.
     pub heading_error_rad: f64,
     pub mean_speed_m_s: f64,
-}
-
-pub fn wrap_angle_rad(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 impl BaselineController {

@@ -4,8 +4,8 @@ use std::time::Instant;
 
 use crate::config::SystemConfig;
 use crate::error::Result;
-use crate::miner::Miner;
-use crate::terrain::Seafloor;
+use crate::physics::miner::Miner;
+use crate::physics::terrain::Seafloor;
 
 /// One benchmark's outcome.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -52,9 +52,9 @@ pub fn bench_miner(config: &SystemConfig, sim_duration_s: f64) -> Result<BenchRe
 /// end together; also times the static solve. The explicit 0.25 ms run of the same system in the same
 /// call is the baseline.
 pub fn bench_pipe(config: &SystemConfig, sim_duration_s: f64) -> Result<PipeBenchReport> {
-    use crate::ocean::CurrentProfile;
-    use crate::pipe::{static_pipeline, Chain, Integrator};
-    use crate::ship::Ship;
+    use crate::physics::ocean::CurrentProfile;
+    use crate::physics::pipe::{static_pipeline, Chain, Integrator};
+    use crate::physics::ship::Ship;
     use nalgebra::Vector3;
 
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
@@ -177,10 +177,10 @@ pub const SYSTEM_WARM_UP_S: f64 = 150.0;
 /// The full coupled default system (ship, lift pipe, buffer, hose, miner) on `path` under the baseline
 /// controller, warmed up for [`SYSTEM_WARM_UP_S`]: alone on one thread for `sim_duration_s`, then copies of
 /// it in batches of 1, 8 and 64 on 1 and 2 threads for `batch_duration_s` each.
-pub fn bench_system(config: &SystemConfig, path: &crate::path::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
-    use crate::batch::Batch;
-    use crate::episode::Episode;
-    use crate::ocean::CurrentProfile;
+pub fn bench_system(config: &SystemConfig, path: &crate::system::path::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
+    use crate::system::batch::Batch;
+    use crate::system::episode::Episode;
+    use crate::physics::ocean::CurrentProfile;
 
     let mut warm = Episode::new(config, path.clone(), CurrentProfile::still())?;
     let dt = warm.system.dt_s();
@@ -323,8 +323,8 @@ pub struct StaticBenchReport {
 /// share that converges and the time each start takes. The profile is linear in the velocity vector
 /// between the surface and the seafloor ([`CurrentProfile::linear_in_depth`]).
 pub fn bench_static(config: &SystemConfig, draws: usize, seed: u64) -> Result<StaticBenchReport> {
-    use crate::coupling::CoupledSystem;
-    use crate::ocean::CurrentProfile;
+    use crate::physics::coupling::CoupledSystem;
+    use crate::physics::ocean::CurrentProfile;
     use rand::SeedableRng;
 
     let ranges = static_draw_ranges();

@@ -21,15 +21,15 @@ use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::config::SystemConfig;
-use crate::coupling::CoupledSystem;
+use crate::physics::coupling::CoupledSystem;
 use crate::error::Result;
-use crate::miner::{Miner, LEFT, RIGHT};
-use crate::ocean::{CurrentPoint, CurrentProfile, Ocean};
-use crate::pipe::{
+use crate::physics::miner::{Miner, LEFT, RIGHT};
+use crate::physics::ocean::{CurrentPoint, CurrentProfile, Ocean};
+use crate::physics::pipe::{
     build_pipeline, hanging_orientation, prestretch_hanging, static_pipeline, Attachment, Body, Chain, Connector, ContactModel, Drag, EndJoint,
     Integrator, Part,
 };
-use crate::terrain::{Sediment, Seafloor};
+use crate::physics::terrain::{Sediment, Seafloor};
 use ErrorKind::{Absolute, Relative};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

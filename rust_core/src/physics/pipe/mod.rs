@@ -21,8 +21,8 @@ use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::config::{PipeConfig, SystemConfig};
 use crate::error::{Error, Result};
-use crate::linalg::{BlockFactorization, BlockTridiagonal};
-use crate::ocean::{CurrentProfile, Ocean};
+use crate::math::{BlockFactorization, BlockTridiagonal};
+use crate::physics::ocean::{CurrentProfile, Ocean};
 
 /// What a body of the chain is, for outputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1012,7 +1012,7 @@ impl Chain {
         // (τ < 1 / 0.12² s²) and is a relaxation time of seconds for the soft lateral modes.
         let mut tau: f64 = 1.0;
         let mut last_size = f64::INFINITY;
-        let solve = |factors: &crate::linalg::BlockFactorization, f: &[Vector6<f64>]| {
+        let solve = |factors: &crate::math::BlockFactorization, f: &[Vector6<f64>]| {
             let mut c = f.to_vec();
             factors.solve_in_place(&mut c);
             c

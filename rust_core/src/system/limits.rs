@@ -1,7 +1,7 @@
 //! Operating limits of the coupled system (`[limits]`), read after every pipeline step.
 
 use crate::config::LimitsConfig;
-use crate::coupling::CoupledSystem;
+use crate::physics::coupling::CoupledSystem;
 
 /// The quantities the limits bound, at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
