@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use deepsea_core::config::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
+use deepsea_core::io::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
 use deepsea_core::io::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{run::bench, Error};
 

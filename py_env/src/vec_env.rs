@@ -8,7 +8,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use deepsea_core::config::{find_config_dir, load_system};
+use deepsea_core::io::{find_config_dir, load_system};
 use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore as Core, ACT, OBSERVATION_NAMES, OBS, REWARD_TERMS};
 use deepsea_core::ConfigError;
 

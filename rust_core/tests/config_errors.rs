@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use deepsea_core::config::{load_system, SystemConfig};
+use deepsea_core::config::SystemConfig;
+use deepsea_core::io::load_system;
 use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
 use deepsea_core::test_support::configs_dir;
 use deepsea_core::Error;

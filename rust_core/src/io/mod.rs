@@ -2,3 +2,12 @@
 //! env configs, the lookup of named systems and paths, scenario files, and the output columns.
 
 pub mod scenario;
+
+pub mod lookup;
+pub mod path_file;
+pub mod system;
+pub mod toml;
+
+pub use self::lookup::{find_config_dir, resolve_system_path};
+pub use self::system::load_system;
+pub use self::toml::{flatten_dotted, Override};

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{find_config_dir, load_system, resolve_system_path, Override, SystemConfig};
+use crate::config::SystemConfig;
+use crate::io::toml::{deserialize, flatten_dotted, parse_table, read_text};
+use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
 use crate::error::{ConfigError, Error, Problem, Result};
 use crate::physics::miner::{Miner, LEFT, RIGHT};
 use crate::physics::terrain::Seafloor;
@@ -227,10 +229,7 @@ pub const COLUMNS: [&str; 29] = [
 
 impl ScenarioSpec {
     pub fn from_toml_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            ConfigError::single(source_name, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim()))
-        })?;
-        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| serde_problem(source_name, &e))
+        deserialize(toml::Value::Table(parse_table(text, source_name)?), source_name)
     }
 
     pub fn from_json_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
@@ -238,7 +237,7 @@ impl ScenarioSpec {
         let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
             ConfigError::single(source_name, "(scenario)", "", format!("is not a valid scenario table: {e}"))
         })?;
-        serde_path_to_error::deserialize(value).map_err(|e| serde_problem(source_name, &e))
+        deserialize(value, source_name)
     }
 
     /// The overrides as dotted keys, nested tables flattened, then what [waves] sets.
@@ -257,36 +256,10 @@ impl ScenarioSpec {
     }
 }
 
-/// A table of overrides as (dotted key, value), nested tables flattened to dotted paths.
-pub fn flatten_dotted(table: &toml::Table) -> Vec<Override> {
-    fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<Override>) {
-        for (k, v) in table {
-            let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-            match v {
-                toml::Value::Table(t) => walk(&key, t, out),
-                other => out.push((key, other.clone())),
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk("", table, &mut out);
-    out
-}
-
-fn serde_problem<E: std::fmt::Display>(source_name: &str, e: &serde_path_to_error::Error<E>) -> ConfigError {
-    let message = e.inner().to_string();
-    let first_line = message.lines().next().unwrap_or("").trim().to_string();
-    let path = e.path().to_string();
-    let key = if path == "." { "(scenario)".to_string() } else { path };
-    ConfigError::single(source_name, key, "", first_line)
-}
-
 /// Reads, checks and binds a scenario file.
 pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
     let source_name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        ConfigError::single(source_name.clone(), "(file)", "", format!("cannot read the scenario file: {e}"))
-    })?;
+    let text = read_text(path, "scenario")?;
     let spec = ScenarioSpec::from_toml_str(&text, &source_name)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     prepare(spec, &source_name, &base, config_dir)

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
-use crate::config::{find_config_dir, load_system, resolve_system_path, Override};
+use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
 use crate::system::episode::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::ocean::CurrentProfile;

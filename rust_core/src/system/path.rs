@@ -2,7 +2,6 @@
 //! radius at each corner; projection (arc length reached, cross-track error, path heading, curvature)
 //! for the controller and the reward; and a seeded generator of random lane patterns for training.
 
-use std::path::Path as FsPath;
 
 use serde::{Deserialize, Serialize};
 
@@ -23,20 +22,6 @@ pub struct Waypoint {
     /// Radius of the turn that rounds this corner (ignored at the first and last waypoint), m.
     #[serde(default)]
     pub turn_radius_m: f64,
-}
-
-/// Reads a TOML file into `T`, unknown keys refused; errors name the file and the key path.
-fn read_toml<T: serde::de::DeserializeOwned>(path: &FsPath, what: &str) -> Result<T, ConfigError> {
-    let source = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ConfigError::single(source.clone(), "(file)", "", format!("cannot read the {what} file: {e}")))?;
-    let table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| ConfigError::single(source.clone(), "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
-    serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-        let message = e.inner().to_string();
-        ConfigError::single(source.clone(), e.path().to_string(), "", message.lines().next().unwrap_or("").to_string())
-    })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,11 +93,6 @@ pub struct MiningPath {
 }
 
 impl MiningPath {
-    pub fn from_file(path: &FsPath) -> Result<Self, ConfigError> {
-        let spec: PathSpec = read_toml(path, "path")?;
-        Self::new(&spec, &path.display().to_string())
-    }
-
     /// Straight legs between waypoints, each interior corner rounded by an arc of its turn radius.
     pub fn new(spec: &PathSpec, source: &str) -> Result<Self, ConfigError> {
         let w = &spec.waypoints;
@@ -290,16 +270,14 @@ pub struct LaneGeneratorSpec {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct LaneGeneratorFile {
-    name: String,
-    random: LaneGeneratorSpec,
+pub struct LaneGeneratorFile {
+    pub name: String,
+    pub random: LaneGeneratorSpec,
 }
 
 impl LaneGeneratorSpec {
-    pub fn from_file(path: &FsPath) -> Result<Self, ConfigError> {
-        let source = path.display().to_string();
-        let file: LaneGeneratorFile = read_toml(path, "generator")?;
-        let spec = file.random;
+    /// `spec` with its ranges checked; `source` names where it came from in errors.
+    pub fn checked(spec: LaneGeneratorSpec, source: &str) -> Result<Self, ConfigError> {
         let mut problems = Vec::new();
         let mut range = |key: &str, r: [f64; 2], lo: f64| {
             if !(r[0] >= lo && r[1] >= r[0] && r[1].is_finite()) {
@@ -329,7 +307,7 @@ impl LaneGeneratorSpec {
             });
         }
         if !problems.is_empty() {
-            return Err(ConfigError { source_name: source, problems });
+            return Err(ConfigError { source_name: source.to_string(), problems });
         }
         Ok(spec)
     }

@@ -1,0 +1,69 @@
+//! Name lookup, once: where the `configs/` folder is, and which file a system name means.
+
+use std::path::{Path, PathBuf};
+
+/// The `configs/` folder, looked up in one order everywhere (scenarios, evaluate, the env, the bindings):
+///
+/// 1. `explicit` (a `config_dir` argument or `--config-dir`);
+/// 2. `$DEEPSEA_CONFIG_DIR`;
+/// 3. from `start` (a scenario file's folder, else the working directory) upward: an ancestor named
+///    `configs`, or a `configs/` beside an ancestor, that holds `system/`;
+/// 4. the same from the working directory;
+/// 5. the checkout this crate was built from, if it is still there (an editable install).
+///
+/// None when nothing is found; the error is then the caller's, naming what it looked up.
+pub fn find_config_dir(explicit: Option<&Path>, start: &Path) -> Option<PathBuf> {
+    if let Some(dir) = explicit {
+        return Some(dir.to_path_buf());
+    }
+    if let Some(dir) = std::env::var_os("DEEPSEA_CONFIG_DIR").filter(|d| !d.is_empty()) {
+        return Some(PathBuf::from(dir));
+    }
+    let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+    let found = configs_above(start).or_else(|| configs_above(&cwd));
+    found.or_else(|| {
+        let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("configs");
+        built.join("system").is_dir().then_some(built)
+    })
+}
+
+/// An ancestor of `start` named `configs`, or a `configs/` beside one, holding `system/`.
+fn configs_above(start: &Path) -> Option<PathBuf> {
+    let start = start.canonicalize().unwrap_or_else(|_| start.to_path_buf());
+    start.ancestors().find_map(|ancestor| {
+        if ancestor.file_name().is_some_and(|n| n == "configs") && ancestor.join("system").is_dir() {
+            return Some(ancestor.to_path_buf());
+        }
+        let beside = ancestor.join("configs");
+        beside.join("system").is_dir().then_some(beside)
+    })
+}
+
+/// Resolves a `system` value: a path (anything with a `/` or ending in `.toml`, relative to `base_dir`)
+/// or a name in `config_dir/system/`.
+pub fn resolve_system_path(system: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<PathBuf, String> {
+    if system.contains('/') || system.ends_with(".toml") {
+        let p = Path::new(system);
+        let p = if p.is_absolute() { p.to_path_buf() } else { base_dir.join(p) };
+        return if p.is_file() { Ok(p) } else { Err(format!("no system file at {}", p.display())) };
+    }
+    let dir = config_dir.ok_or_else(|| {
+        format!(
+            "cannot find a configs/ folder to look up system \"{system}\" (searched the ancestors of {}; set DEEPSEA_CONFIG_DIR or give a path)",
+            base_dir.display()
+        )
+    })?;
+    let p = dir.join("system").join(format!("{system}.toml"));
+    if p.is_file() {
+        return Ok(p);
+    }
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("system"))
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter_map(|e| e.path().file_stem().map(|s| s.to_string_lossy().into_owned()))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    Err(format!("no system named \"{system}\" in {}; known: {}", dir.join("system").display(), names.join(", ")))
+}

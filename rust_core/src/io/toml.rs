@@ -1,0 +1,102 @@
+//! TOML reading, once for every file kind (system, env, path, scenario): read, parse, deserialize with
+//! unknown keys refused, and every error naming the file and the key path.
+
+use std::path::Path;
+
+use serde::de::DeserializeOwned;
+
+use crate::error::ConfigError;
+
+/// A dotted-key override, e.g. (`sediment.phi_deg`, 4.0).
+pub type Override = (String, toml::Value);
+
+/// The text of `path`; `what` names the kind of file in the error ("system", "path", ...).
+pub fn read_text(path: &Path, what: &str) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::single(path.display().to_string(), "(file)", "", format!("cannot read the {what} file: {e}")))
+}
+
+/// `text` as a TOML table; `source_name` names it in the error.
+pub fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ConfigError> {
+    text.parse::<toml::Table>()
+        .map_err(|e| ConfigError::single(source_name, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))
+}
+
+/// The TOML table in `path`.
+pub fn read_table(path: &Path, what: &str) -> Result<toml::Table, ConfigError> {
+    parse_table(&read_text(path, what)?, &path.display().to_string())
+}
+
+/// `value` deserialized into `T` (whose structs deny unknown fields), the error naming the key path.
+pub fn deserialize<'de, T, D>(value: D, source_name: &str) -> Result<T, ConfigError>
+where
+    T: serde::Deserialize<'de>,
+    D: serde::Deserializer<'de>,
+    D::Error: std::fmt::Display,
+{
+    serde_path_to_error::deserialize(value).map_err(|e| serde_problem(source_name, &e))
+}
+
+/// The TOML file `path` as a `T`.
+pub fn read_typed<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T, ConfigError> {
+    deserialize(toml::Value::Table(read_table(path, what)?), &path.display().to_string())
+}
+
+/// A deserialization error as one problem: the key path (`(file)` for the whole table) and the first line
+/// of serde's message (the TOML deserializer appends "in `section`", which the key path already says).
+pub fn serde_problem<E: std::fmt::Display>(source_name: &str, e: &serde_path_to_error::Error<E>) -> ConfigError {
+    let message = e.inner().to_string();
+    let first_line = message.lines().next().unwrap_or("").trim().to_string();
+    let path = e.path().to_string();
+    let key = if path == "." { "(file)".to_string() } else { path };
+    ConfigError::single(source_name, key, "", first_line)
+}
+
+/// A table of overrides as (dotted key, value), nested tables flattened to dotted paths.
+pub fn flatten_dotted(table: &toml::Table) -> Vec<Override> {
+    fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<Override>) {
+        for (k, v) in table {
+            let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            match v {
+                toml::Value::Table(t) => walk(&key, t, out),
+                other => out.push((key, other.clone())),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk("", table, &mut out);
+    out
+}
+
+/// Sets `dotted_key` in `table`. The key must already exist (every schema key is required in a system
+/// file, so this is the schema), and an integer may stand for a float.
+pub fn apply_override(table: &mut toml::Table, dotted_key: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = dotted_key.split('.').collect();
+    let (last, parents) = parts.split_last().ok_or_else(|| "an empty key is not a system key".to_string())?;
+    let mut current = table;
+    for (depth, part) in parents.iter().enumerate() {
+        current = match current.get_mut(*part) {
+            Some(toml::Value::Table(t)) => t,
+            _ => {
+                return Err(format!(
+                    "no such key in the system configuration (`{}` is not a section)",
+                    parts[..=depth].join(".")
+                ))
+            }
+        };
+    }
+    if !current.contains_key(*last) {
+        let mut known: Vec<&str> = current.keys().map(String::as_str).collect();
+        known.sort();
+        return Err(format!("no such key in the system configuration; keys here are: {}", known.join(", ")));
+    }
+    let slot = current.get_mut(*last).expect("checked above");
+    if let toml::Value::Table(_) = slot {
+        return Err("is a section, not a value; override its keys one by one".to_string());
+    }
+    *slot = match (&*slot, value) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (_, v) => v,
+    };
+    Ok(())
+}
