@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
+use crate::math::tilt_from_vertical_deg;
 use crate::io::toml::{deserialize, flatten_dotted, parse_table, read_text};
 use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
 use crate::error::{ConfigError, Error, Problem, Result};
@@ -539,10 +540,7 @@ impl PreparedScenario {
             if let Some((_, heading)) = anchor_at(t) {
                 record_hose_row(&chain, &layout, &joints, heading, &mut data);
             }
-            for i in 0..chain.len() {
-                shape.extend_from_slice(chain.top_point(i).as_slice());
-            }
-            shape.extend_from_slice(chain.bottom_point(chain.len() - 1).as_slice());
+            chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
             if sample + 1 == self.samples {
                 break;
             }
@@ -664,10 +662,8 @@ pub(crate) fn record_pipeline_row(
 ) {
     let (hang_off, _) = ship.hang_off(t);
     let buffer = chain.state.position_m[layout.buffer_index];
-    let tilt = crate::system::limits::tilt_from_vertical_deg;
-    let chord = chain.bottom_point(layout.lift_elements - 1) - chain.top_point(0);
     let max_tilt = (0..layout.lift_elements)
-        .map(|i| tilt(chain.bottom_point(i) - chain.top_point(i)))
+        .map(|i| tilt_from_vertical_deg(chain.bottom_point(i) - chain.top_point(i)))
         .fold(0.0, f64::max);
     let row = [
         t,
@@ -681,7 +677,7 @@ pub(crate) fn record_pipeline_row(
         buffer.x,
         buffer.y,
         buffer.z,
-        tilt(chord),
+        chain.lift_deflection_deg(layout),
         max_tilt,
         joints.top_on_ship_n.norm(),
     ];

@@ -8,6 +8,11 @@ pub fn wrap_angle_rad(a: f64) -> f64 {
     (a + PI).rem_euclid(TAU) - PI
 }
 
+/// The angle of `v` from the downward vertical, degrees (0 for a pipe hanging straight down).
+pub fn tilt_from_vertical_deg(v: nalgebra::Vector3<f64>) -> f64 {
+    v.x.hypot(v.y).atan2(-v.z).to_degrees()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

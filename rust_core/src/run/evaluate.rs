@@ -215,11 +215,7 @@ pub fn episode_summary(episode: &Episode) -> Value {
 }
 
 fn record_shape(e: &Episode, shape: &mut Vec<f64>) {
-    let chain = &e.system.chain;
-    for i in 0..chain.len() {
-        shape.extend_from_slice(chain.top_point(i).as_slice());
-    }
-    shape.extend_from_slice(chain.bottom_point(chain.len() - 1).as_slice());
+    e.system.chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
 }
 
 fn record_row(e: &Episode, data: &mut Vec<f64>) {

@@ -38,20 +38,15 @@ pub struct LimitMonitor {
     stuck_for_s: f64,
 }
 
-pub fn tilt_from_vertical_deg(v: nalgebra::Vector3<f64>) -> f64 {
-    v.x.hypot(v.y).atan2(-v.z).to_degrees()
-}
-
 pub fn read(system: &CoupledSystem) -> LimitReading {
     let chain = &system.chain;
     let layout = &system.layout;
-    let lift_chord = chain.bottom_point(layout.lift_elements - 1) - chain.top_point(0);
     let hose_top = chain.bottom_point(layout.buffer_index);
     let (attachment, _) = system.attachment_world();
     let hose_length: f64 = chain.bodies[layout.buffer_index + 1..].iter().map(|b| b.length_m).sum();
     let tracks = &system.miner.loads().tracks;
     LimitReading {
-        lift_deflection_deg: tilt_from_vertical_deg(lift_chord),
+        lift_deflection_deg: chain.lift_deflection_deg(layout),
         hose_max_tension_n: system.hose_max_tension_n(),
         hose_stretch_fraction: (attachment - hose_top).norm() / hose_length,
         slip_min: tracks[0].slip.abs().min(tracks[1].slip.abs()),
