@@ -12,12 +12,12 @@ from typing import Any
 from deepsea_gym import ConfigError
 
 from . import PRETRAINED
-from .evaluate import CHECKPOINT, Controller
+from .evaluate import CHECKPOINT, locate_model
 from .train import META, MODEL, NORMALIZATION
 
 
 def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
-    model_file, normalization, meta_file = Controller._locate(model)
+    model_file, normalization, meta_file = locate_model(model)
     if meta_file is None:
         raise ConfigError(f"bundle {model!r}: no {META} beside it or in its run folder: it says how the policy acts")
     run = meta_file.parent

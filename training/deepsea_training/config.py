@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from deepsea_gym import ConfigError
+from deepsea_gym import ConfigError, load_toml
 
 ALGORITHMS = ("ppo", "sac")
 _TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "env", "normalize", "ppo",
@@ -52,12 +51,7 @@ def _int(problems: list[str], table: dict, key: str, where: str, lo: int) -> int
 
 def load(path: str | Path, timesteps: int | None = None) -> TrainConfig:
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such training config") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    raw = load_toml(path, "training config")
     problems: list[str] = []
     _unknown(problems, raw, _TOP, "")
     algorithm = raw.get("algorithm")

@@ -24,6 +24,26 @@ SERIES = ["t", "miner_x", "miner_y", "ship_x", "ship_y", "buffer_x", "buffer_y",
           "hose_force_long", "hose_force_lat", "hose_force_vert", "cross_track_m", "path_s"]
 
 
+def locate_model(spec: str) -> tuple[Path, Path, Path | None]:
+    """The model, its VecNormalize statistics and the run's meta.json (how it acts) for ``spec``: a run
+    folder, its model.zip or best/best_model.zip (statistics beside, as vecnormalize.pkl), or one of its
+    checkpoints/<algo>_<K>_steps.zip (statistics <algo>_vecnormalize_<K>_steps.pkl beside). The meta
+    is beside the model or in the run folder above it."""
+    p = PRETRAINED / MODEL if spec == "pretrained" else Path(spec)
+    if p.is_dir():
+        p = p / MODEL
+    if not p.is_file() or p.suffix != ".zip":
+        raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, or an SB3 model .zip that exists")
+    norm = p.parent / NORMALIZATION
+    checkpoint = CHECKPOINT.fullmatch(p.stem)
+    if checkpoint and not norm.is_file():
+        norm = p.parent / f"{checkpoint['algo']}_vecnormalize_{checkpoint['steps']}_steps.pkl"
+    if not norm.is_file():
+        raise ConfigError(f"controller {spec!r}: no {norm.name} beside {p} (save the normalisation with the model)")
+    metas = [d / META for d in (p.parent, p.parent.parent) if (d / META).is_file()]
+    return p, norm, metas[0] if metas else None
+
+
 class Controller:
     """Maps observations to actions for one env; ``name`` says what it is."""
 
@@ -35,7 +55,7 @@ class Controller:
         if spec == "baseline":
             self.name = "baseline"
             return
-        model_file, norm, meta_file = self._locate(spec)
+        model_file, norm, meta_file = locate_model(spec)
         self.name = "pretrained" if spec == "pretrained" else model_file.stem
         if meta_file is not None:
             self.meta = json.loads(meta_file.read_text())
@@ -48,26 +68,6 @@ class Controller:
         with open(norm, "rb") as f:
             self.normalization = pickle.load(f)
         self.normalization.training = False
-
-    @staticmethod
-    def _locate(spec: str) -> tuple[Path, Path, Path | None]:
-        """The model, its VecNormalize statistics and the run's meta.json (how it acts) for ``spec``: a run
-        folder, its model.zip or best/best_model.zip (statistics beside, as vecnormalize.pkl), or one of its
-        checkpoints/<algo>_<K>_steps.zip (statistics <algo>_vecnormalize_<K>_steps.pkl beside). The meta
-        is beside the model or in the run folder above it."""
-        p = PRETRAINED / MODEL if spec == "pretrained" else Path(spec)
-        if p.is_dir():
-            p = p / MODEL
-        if not p.is_file() or p.suffix != ".zip":
-            raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, or an SB3 model .zip that exists")
-        norm = p.parent / NORMALIZATION
-        checkpoint = CHECKPOINT.fullmatch(p.stem)
-        if checkpoint and not norm.is_file():
-            norm = p.parent / f"{checkpoint['algo']}_vecnormalize_{checkpoint['steps']}_steps.pkl"
-        if not norm.is_file():
-            raise ConfigError(f"controller {spec!r}: no {norm.name} beside {p} (save the normalisation with the model)")
-        metas = [d / META for d in (p.parent, p.parent.parent) if (d / META).is_file()]
-        return p, norm, metas[0] if metas else None
 
     def env_kwargs(self) -> dict[str, Any]:
         """How the controller was trained to act: the action mode, control step and residual scales (the
@@ -94,6 +94,8 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
     env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **controller.env_kwargs())
     obs, _ = env.reset(seed=seed)
     rows, shapes = [], []
+    # The env's per-step render data and the episode summary are not public env methods yet; env.py (issue
+    # 12's step-record change) is to name them. Until then this is the one use of env._core outside it.
     core = env._core
     while True:
         obs, _, terminated, truncated, info = env.step(controller.act(obs))
@@ -114,15 +116,16 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
 
 def evaluate_to(controller_spec: str, mode: str, out: Path | None, seed: int = 0, plot: bool = True,
                 config_dir=None) -> dict[str, Any]:
-    """``deepsea evaluate --controller MODEL|pretrained``: the same summary.json and figures as the
-    baseline's, the time series at one row per env step."""
+    """``deepsea_gym.evaluate(controller=MODEL|pretrained)`` and ``deepsea evaluate --controller ...``: the
+    same summary.json and figures as the baseline's, the time series at one row per env step. deepsea_gym
+    finds this function as the ``deepsea.controllers`` entry point (training/pyproject.toml)."""
     names = {"I": "mode_I", "II": "mode_II", "1": "mode_I", "2": "mode_II"}
     path = names.get(mode, mode)
     if path == "random":
         path = f"random:{seed}"
     summary, series = run(Controller(controller_spec), path, seed=seed, config_dir=config_dir)
     if out is not None:
-        from deepsea_gym.cli import write_outputs
+        from deepsea_gym.outputs import write_outputs
 
         write_outputs(series, summary, Path(out))
         if plot:

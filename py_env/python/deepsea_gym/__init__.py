@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Union
 
@@ -27,18 +27,33 @@ __all__ = [
     "DeepSeaMiningVectorEnv",
     "SimulationError",
     "SimulationResult",
+    "check_seed",
     "default_config_dir",
     "evaluate",
     "load_system",
+    "load_toml",
     "simulate",
+    "trained_controller_evaluator",
 ]
 
 PathLike = Union[str, os.PathLike]
 
 
-def default_config_dir() -> Path:
-    """The ``configs/`` folder: ``$DEEPSEA_CONFIG_DIR``, else the repository's (this package is installed
-    editable from ``py_env/python``), else ``./configs``."""
+def default_config_dir(scenario: PathLike | None = None) -> Path:
+    """The ``configs/`` folder used where none is given: the one Python place that chooses it.
+
+    Issue 12 moves this lookup into the core (explicit, ``$DEEPSEA_CONFIG_DIR``, from the scenario's folder
+    upward, from the working directory upward, the checkout's); this function then asks the core. Until
+    then it keeps the order the package has had: for a ``scenario`` file, the ``configs/`` the core itself
+    finds from the file's folder (an ancestor named ``configs``, or a ``configs`` beside an ancestor,
+    holding ``system/``); otherwise ``$DEEPSEA_CONFIG_DIR``, else the repository's (this package is
+    installed editable from ``py_env/python``), else ``./configs``."""
+    if scenario is not None:
+        for parent in Path(os.fspath(scenario)).resolve().parents:
+            if parent.name == "configs" and (parent / "system").is_dir():
+                return parent
+            if (parent / "configs" / "system").is_dir():
+                return parent / "configs"
     env = os.environ.get("DEEPSEA_CONFIG_DIR")
     if env:
         return Path(env)
@@ -46,6 +61,28 @@ def default_config_dir() -> Path:
     if repo_configs.is_dir():
         return repo_configs
     return Path.cwd() / "configs"
+
+
+def load_toml(path: PathLike, what: str) -> dict[str, Any]:
+    """The table in the TOML file ``path`` (a ``what``, e.g. "training config", named in the errors): the
+    one Python reader of TOML files; a missing file or bad TOML raises ConfigError naming the file."""
+    import tomllib  # Python 3.11+; imported here so that the package itself still imports on 3.10
+
+    path = Path(os.fspath(path))
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such {what}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+
+
+def check_seed(seed: Any, name: str = "seed") -> int:
+    """``seed`` as an int, or a ConfigError naming ``name``: the core takes seeds as u64, and pyo3's
+    conversion error ("can't convert negative int to unsigned") names neither the argument nor the rule."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"{name} = {seed!r}: must be an integer >= 0")
+    return int(seed)
 
 
 class SimulationResult(dict):
@@ -116,25 +153,11 @@ def _to_json(table: Mapping[str, Any], what: str) -> str:
     return json.dumps(_plain(table, "", what), allow_nan=False)
 
 
-def _configs_near(path: Path) -> bool:
-    """Whether the core finds a configs/ folder from ``path`` by itself: an ancestor named ``configs``, or
-    a ``configs`` beside an ancestor, holding ``system/``."""
-    for parent in path.resolve().parents:
-        if (parent.name == "configs" and (parent / "system").is_dir()) or (parent / "configs" / "system").is_dir():
-            return True
-    return False
-
-
-def _opt_str(path: PathLike | None) -> str | None:
-    return None if path is None else os.fspath(path)
-
-
 def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | None = None,
              record_elements: bool = False) -> SimulationResult:
     """Run a scenario: a TOML file path, or a dict of the same table (relative paths in it resolve from
     the working directory). ``config_dir`` is the ``configs/`` folder holding ``system/<name>.toml``; by
-    default the one the core finds from a file (an ancestor ``configs``, or one beside an ancestor), else
-    ``default_config_dir()``."""
+    default ``default_config_dir(scenario)``."""
     if isinstance(scenario, Mapping):
         raw = _core.run_scenario(
             _to_json(scenario, "scenario"), is_json=True, base_dir=os.getcwd(),
@@ -144,10 +167,9 @@ def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | N
         path = Path(os.fspath(scenario))
         if not path.is_file():
             raise ConfigError(f"scenario file '{path}' does not exist")
-        if config_dir is None and not _configs_near(path):
-            config_dir = default_config_dir()
-        raw = _core.run_scenario(os.fspath(path), config_dir=_opt_str(config_dir),
-                                 record_elements=record_elements)
+        raw = _core.run_scenario(
+            os.fspath(path), config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir(path)),
+            record_elements=record_elements)
     return SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
 
 
@@ -161,34 +183,59 @@ def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = 
     return json.loads(text)
 
 
+CONTROLLERS_GROUP = "deepsea.controllers"
+
+
+def trained_controller_evaluator(controller: str) -> Callable[..., dict[str, Any]]:
+    """The function that evaluates a controller other than the baseline (``pretrained``, an SB3 model):
+    the one entry point of the ``deepsea.controllers`` group, declared by the training package
+    (training/pyproject.toml). Found by its group, so this package depends on no training code and runs
+    without it; the training package depends on this one, never the reverse. It is called as
+    ``f(controller, mode, out, *, seed, plot, config_dir)`` and returns the summary."""
+    from importlib.metadata import entry_points
+
+    found = sorted(entry_points(group=CONTROLLERS_GROUP), key=lambda e: e.name)
+    if not found:
+        raise ConfigError(f"controller = {controller!r}: trained controllers need the training package "
+                          "(pip install -e training)")
+    if len(found) > 1:
+        raise ConfigError(f"controller = {controller!r}: several packages evaluate trained controllers "
+                          f"({', '.join(f'{e.name} = {e.value}' for e in found)}); install one")
+    return found[0].load()
+
+
 def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, system: str = "paper",
              overrides: Mapping[str, Any] | None = None, config_dir: PathLike | None = None,
              sample_interval_s: float = 1.0, out: PathLike | None = None, plot: bool = True) -> dict[str, Any]:
     """Drive the coupled system along a path until it is done, a limit is broken or the time cap passes.
 
-    ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file.
+    ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file;
+    ``controller`` the baseline, or ``"pretrained"`` / an SB3 model, evaluated by the training package
+    (see :func:`trained_controller_evaluator`), whose time series has one row per env step.
     Returns the summary dict (``path_completed``, ``cross_track_rms_m``, ``lift_deflection_max_deg``,
     hose-force extremes, ``limit_violations``, ``paper_comparison``, ...) with the time series under
     ``"result"`` (a :class:`SimulationResult`). With ``out``, writes ``timeseries.csv``, ``summary.json``
     and (``plot``) the figures there.
     """
+    seed = check_seed(seed)
     if controller != "baseline":
-        try:
-            from deepsea_training.evaluate import evaluate_to
-        except ImportError:
-            raise ConfigError(f"controller = {controller!r}: trained controllers need the training package "
-                              "(pip install -e training)") from None
-        return evaluate_to(controller, os.fspath(mode), out, seed=seed, plot=plot, config_dir=config_dir)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError(f"seed = {seed!r}: must be an integer >= 0")
+        # A trained controller acts on the system it was trained on; nothing given here is ignored silently.
+        if system != "paper":
+            raise ConfigError(f"system = {system!r}: a trained controller is evaluated on the system it was "
+                              "trained on (paper)")
+        if overrides is not None:
+            raise ConfigError("overrides: a trained controller is evaluated on the system it was trained on, "
+                              "without overrides")
+        return trained_controller_evaluator(controller)(controller, os.fspath(mode), out, seed=seed, plot=plot,
+                                                        config_dir=config_dir)
     overrides_json = None if overrides is None else _to_json(overrides, "overrides")
-    raw = _core.evaluate(os.fspath(mode), seed=int(seed), system=system, overrides_json=overrides_json,
+    raw = _core.evaluate(os.fspath(mode), seed=seed, system=system, overrides_json=overrides_json,
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
                          sample_interval_s=float(sample_interval_s))
     result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
     summary = json.loads(raw["summary"])
     if out is not None:
-        from .cli import write_outputs  # the CSV/JSON writers live with the CLI
+        from .outputs import write_outputs
 
         out_dir = Path(os.fspath(out))
         write_outputs(result, summary, out_dir)

@@ -1,4 +1,17 @@
-"""The ``deepsea`` command: run scenarios and coupled evaluations to CSV/JSON/PNG, benchmark, validate, run the demo."""
+"""The ``deepsea`` command: run scenarios and coupled evaluations to CSV/JSON/PNG, benchmark, validate, run the demo.
+
+Other packages add commands through one registration point, the ``deepsea.commands`` entry-point group
+(the training package declares ``train``, ``compare`` and ``bundle`` in training/pyproject.toml), so this
+package imports none of them. An entry's name is the command; its object has
+
+- ``help``: one line for ``deepsea --help``;
+- ``add_arguments(parser)``: the command's own arguments;
+- ``takes_config_dir``: whether the CLI adds its ``--config-dir`` option (None when not given);
+- ``run(args) -> int``: the exit code; bad input raises ConfigError (exit 2), a run that fails
+  SimulationError (exit 1), printed as one line as for the commands here;
+- optionally ``demo(out, config_dir)``: a step ``deepsea demo`` runs after the scenarios and the
+  baseline's modes (the training part, skipped with ``--no-training``).
+"""
 
 from __future__ import annotations
 
@@ -8,10 +21,10 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-import numpy as np
-
-from . import ConfigError, SimulationError, SimulationResult, _core, default_config_dir, simulate
+from . import ConfigError, SimulationError, _core, check_seed, default_config_dir, simulate
+from .outputs import comparison_table, evaluation_line, summary_line, write_summary_json, write_timeseries_csv
 
 PROG = "deepsea"
 
@@ -22,57 +35,6 @@ class CliError(Exception):
     def __init__(self, message: str, code: int) -> None:
         super().__init__(message)
         self.code = code
-
-
-def _finite_or_none(value: float) -> float | None:
-    return value if math.isfinite(value) else None
-
-
-def column_stats(values: np.ndarray) -> dict[str, float | None]:
-    """min, mean and max of a column (None where empty or not finite, so the JSON stays valid)."""
-    if values.size == 0:
-        return {"min": None, "mean": None, "max": None}
-    lo, hi = float(np.min(values)), float(np.max(values))
-    mean = min(max(float(np.mean(values)), lo), hi)  # rounding must not put the mean outside [min, max]
-    return {"min": _finite_or_none(lo), "mean": _finite_or_none(mean), "max": _finite_or_none(hi)}
-
-
-def write_timeseries_csv(res: SimulationResult, path: Path) -> None:
-    """Header of column names, then one row per sample; floats by repr (shortest exact round trip)."""
-    with open(path, "w", encoding="utf-8", newline="\n") as f:
-        f.write(",".join(res.columns) + "\n")
-        for row in res.table().tolist():
-            f.write(",".join(map(repr, row)) + "\n")
-
-
-def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> None:
-    summary = {
-        "scenario": str(scenario),
-        "samples": res.samples,
-        "columns": {name: column_stats(res[name]) for name in res.columns},
-        "config": res.config,
-    }
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, allow_nan=False)
-        f.write("\n")
-
-
-def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
-    if res.samples == 0:
-        return f"{name}: no samples -> {out_dir}"
-    if "miner_x" not in res:
-        return (f"{name}: {res['t'][-1]:.1f} s, {res.samples} samples, buffer ends at "
-                f"({res['buffer_x'][-1]:.2f}, {res['buffer_y'][-1]:.2f}, {res['buffer_z'][-1]:.2f}) m, "
-                f"deflection max {float(np.max(res['lift_deflection_deg'])):.2f} deg, top tension "
-                f"{1e-3 * float(np.min(res['lift_top_tension'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension'])):.0f} kN"
-                + (f", hose end force vertical {1e-3 * float(np.mean(res['hose_force_vert'])):.1f} kN mean"
-                   if "hose_force_vert" in res else "")
-                + f" -> {out_dir}")
-    x, y, t = res["miner_x"], res["miner_y"], res["t"]
-    path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
-    return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "
-            f"end x {x[-1]:.2f} m y {y[-1]:.2f} m yaw {res['miner_yaw_deg'][-1]:.1f} deg, "
-            f"max sinkage {1e3 * float(np.max(res['miner_sinkage'])):.1f} mm -> {out_dir}")
 
 
 def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | None) -> str:
@@ -88,105 +50,13 @@ def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | Non
     return summary_line(scenario.stem, res, out_dir)
 
 
-def write_outputs(res: SimulationResult, summary: dict, out_dir: Path) -> None:
-    """An evaluation's ``timeseries.csv`` and ``summary.json`` (the summary without its time series)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_timeseries_csv(res, out_dir / "timeseries.csv")
-    plain = {k: v for k, v in summary.items() if k != "result"}
-    with open(out_dir / "summary.json", "w", encoding="utf-8") as f:
-        json.dump(plain, f, indent=2, allow_nan=False)
-        f.write("\n")
-
-
-def comparison_table(summary: dict) -> str:
-    """The paper's reported values beside this run's, one line each."""
-    lines = [f"{'quantity':<52} {'paper':>10} {'ours':>10} {'difference':>11}"]
-    for row in summary["paper_comparison"]:
-        scale, unit = (1e-3, "kN") if row["unit"] == "N" else (1.0, row["unit"])
-        lines.append(f"{row['quantity']:<52} {scale * row['paper']:>7.1f} {unit:<2} {scale * row['ours']:>7.2f} {unit:<2} "
-                     f"{scale * row['difference']:>+8.2f} {unit}")
-    return "\n".join(lines)
-
-
-def evaluation_line(summary: dict, out_dir: Path | None) -> str:
-    v = summary["limit_violations"]
-    broken = ", ".join(f"{x['limit']} at {x['time_s']:.0f} s" for x in v) or "none"
-    return (f"{summary['path']} ({summary['controller']}): {summary['status']} in {summary['time_s']:.0f} s, "
-            f"{summary['path_s_reached_m']:.0f} of {summary['path_length_m']:.0f} m; cross-track rms "
-            f"{summary['cross_track_rms_m']:.2f} m max {summary['cross_track_max_m']:.2f} m; deflection max "
-            f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_N']:.1f} to "
-            f"{1e-3 * summary['hose_force_long_max_N']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_N']:.1f} kN, "
-            f"vert mean {1e-3 * summary['hose_force_vert_mean_N']:.1f} kN; limits broken: {broken}"
-            + (f" -> {out_dir}" if out_dir is not None else ""))
-
-
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from . import evaluate
 
-    if args.seed < 0:
-        raise CliError(f"--seed {args.seed}: must be an integer >= 0", 2)
-    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
-    if args.controller == "baseline":
-        summary = evaluate(args.mode, controller=args.controller, seed=args.seed, system=args.system,
-                           config_dir=config_dir, out=args.out, plot=not args.no_plot)
-    else:
-        _training()
-        from deepsea_training.evaluate import evaluate_to
-
-        if args.system != "paper":
-            raise CliError("--system: a trained controller is evaluated on the system it was trained on (paper)", 2)
-        summary = evaluate_to(args.controller, args.mode, args.out, seed=args.seed, plot=not args.no_plot,
-                              config_dir=config_dir)
+    summary = evaluate(args.mode, controller=args.controller, seed=check_seed(args.seed, "--seed"),
+                       system=args.system, config_dir=args.config_dir, out=args.out, plot=not args.no_plot)
     print(evaluation_line(summary, args.out))
     print(comparison_table(summary))
-    return 0
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    _training()
-    from deepsea_training.compare import compare, format_table
-
-    if args.random < 0:
-        raise CliError(f"--random {args.random}: must be >= 0", 2)
-    if args.first_random < 0:
-        raise CliError(f"--first-random {args.first_random}: must be >= 0", 2)
-    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
-    result = compare(args.controllers, random_paths=args.random, out=args.out, config_dir=config_dir,
-                     log=lambda line: print(line, flush=True), first_random=args.first_random)
-    print(format_table(result))
-    print(f"-> {args.out}/comparison.csv, comparison.json, comparison.png")
-    return 0
-
-
-def cmd_bundle(args: argparse.Namespace) -> int:
-    _training()
-    from deepsea_training.bundle import bundle
-
-    kwargs = {} if args.into is None else {"into": args.into}
-    meta = bundle(str(args.model), args.why, **kwargs)
-    print(f"bundled {meta['bundled_from']} ({meta['bundled_model_timesteps']} steps)"
-          + ("" if args.into is None else f" into {args.into}"))
-    return 0
-
-
-def _training():
-    try:
-        import deepsea_training
-    except ImportError:
-        raise CliError("the training package is not installed: run `make build` (it installs training/ too)", 2) from None
-    return deepsea_training
-
-
-def cmd_train(args: argparse.Namespace) -> int:
-    _training()
-    from deepsea_training import config, train
-
-    cfg = config.load(args.config, timesteps=args.timesteps)
-    out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
-    meta = train.train(cfg, out, resume=args.resume, progress_bar=not args.no_progress_bar)
-    end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None
-    print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s -> {out}"
-          + (f"; last evaluation at {end['timesteps']} steps: return {end['eval_return_mean']:.1f}" if end else ""))
     return 0
 
 
@@ -195,49 +65,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def bench_env(steps: int = 100, config_dir: Path | None = None) -> dict:
-    """Env-steps per second of the native vector env at 1, 16 and 64 envs, and of SB3's DummyVecEnv over
-    the single env at 16, in this one call, on mode I with the tracks and the ship at half speed ahead
-    (a straight tow: no episode ends, so no reset is timed); each the fastest of 3 repeats."""
-    import time
-
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    from .env import DeepSeaMiningEnv
-    from .vector import DeepSeaMiningVecEnv, _threads
-
-    if steps < 1:
-        raise CliError(f"--steps {steps}: must be >= 1", 2)
-    kwargs = {"path": "mode_I", "config_dir": config_dir}
-
-    def timed(venv, n: int) -> float:
-        # The fastest of 3 repeats from the same reset, as `bench system`: this machine's wall times vary.
-        action = np.tile(np.array([0.5, 0.5, 0.5, 0.0], np.float32), (n, 1))
-        best = 0.0
-        for _ in range(3):
-            venv.seed(0)
-            venv.reset()
-            start = time.perf_counter()
-            for _ in range(steps):
-                venv.step(action)
-            best = max(best, n * steps / (time.perf_counter() - start))
-        return best
-
-    native = []
-    for n in (1, 16, 64):
-        native.append({"num_envs": n, "steps_per_s": timed(DeepSeaMiningVecEnv(n, seed=0, **kwargs), n)})
-    dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
-    n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
-    return {"target": "env", "native": native, "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
-            "threads": _threads(None), "control_dt_s": 1.0, "steps": steps}
-
-
 def cmd_bench(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise CliError(f"--duration {args.duration}: must be a positive number of seconds", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
     if args.component == "env":
-        result = bench_env(steps=int(args.steps), config_dir=config_dir)
+        from .bench import bench_env
+
+        result = bench_env(steps=args.steps, config_dir=config_dir)
         if args.json:
             print(json.dumps(result))
         else:
@@ -251,9 +86,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.component == "static":
         if args.draws < 1:
             raise CliError(f"--draws {args.draws}: must be >= 1", 2)
-        if args.seed < 0:
-            raise CliError(f"--seed {args.seed}: must be >= 0", 2)
-        result = json.loads(_core.bench_static(draws=args.draws, seed=args.seed, system=args.system,
+        result = json.loads(_core.bench_static(draws=args.draws, seed=check_seed(args.seed, "--seed"), system=args.system,
                                                config_dir=str(config_dir)))
         if args.json:
             print(json.dumps(result))
@@ -321,25 +154,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(comparison_table(summary), flush=True)
     if args.no_training:
         return 0
-    _training()
-    from deepsea_training import config as train_config
-    from deepsea_training import train
-    from deepsea_training.compare import compare, format_table
-    from deepsea_training.evaluate import evaluate_to
-
-    for mode in ("I", "II"):
-        out_dir = args.out / f"mode_{mode}_pretrained"
-        summary = evaluate_to("pretrained", mode, out_dir, config_dir=config_dir)
-        print(evaluation_line(summary, out_dir), flush=True)
-    demo_config = config_dir / "train" / "demo.toml"
-    print(f"short training run ({demo_config}) -> {args.out / 'train_demo'}", flush=True)
-    meta = train.train(train_config.load(demo_config), args.out / "train_demo")
-    print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s", flush=True)
-    print("comparing baseline and pretrained on modes I, II and 20 seeded random paths:", flush=True)
-    result = compare(["baseline", "pretrained"], random_paths=20, out=args.out / "comparison",
-                     config_dir=config_dir, log=lambda line: print(line, flush=True))
-    print(format_table(result), flush=True)
-    print(f"-> {args.out / 'comparison'}", flush=True)
+    steps = [command.demo for command in args.plugins.values() if hasattr(command, "demo")]
+    if not steps:
+        raise CliError(f"the demo's training part needs the training package: {INSTALL_TRAINING} "
+                       "(or --no-training)", 2)
+    for step in steps:
+        step(args.out, config_dir)
     return 0
 
 
@@ -349,8 +169,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out {str(args.out)!r}: is a file, must be a folder (created if missing)", 2)
-    config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
-    report = validation.run(args.out, quick=args.quick, config_dir=config_dir,
+    report = validation.run(args.out, quick=args.quick, config_dir=args.config_dir,
                             log=lambda line: print(line, flush=True))
     print(summary_table(report))
     print(f"-> {args.out / 'VALIDATION.md'}, validation.json ({report['wall_s']:.0f} s)")
@@ -363,8 +182,26 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+COMMANDS_GROUP = "deepsea.commands"
+# Named only to say where they come from when they are missing (the one line `deepsea train` prints
+# without the training package); the commands themselves are found in COMMANDS_GROUP.
+TRAINING_COMMANDS = ("train", "compare", "bundle")
+INSTALL_TRAINING = "pip install -e training"
+
+
+def discover_commands() -> dict[str, Any]:
+    """The commands other packages declare in the ``deepsea.commands`` entry-point group, by name (sorted,
+    so that ``deepsea --help`` lists them in one order)."""
+    from importlib.metadata import entry_points
+
+    return {e.name: e.load() for e in sorted(entry_points(group=COMMANDS_GROUP), key=lambda e: e.name)}
+
+
+def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentParser:
+    """The argument parser: this package's commands and ``plugins`` (by default those discovered)."""
+    plugins = discover_commands() if plugins is None else plugins
     parser = argparse.ArgumentParser(prog=PROG, description="Seafloor tracked-miner simulator (deepsea-gym).")
+    parser.set_defaults(plugins=plugins)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     config_help = "the configs/ folder holding system/<name>.toml (default: found from the scenario or repo)"
 
@@ -404,31 +241,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("compare", help="controllers side by side on modes I, II and seeded random paths")
-    p.add_argument("--controllers", nargs="+", default=["baseline", "pretrained"], metavar="C",
-                   help="baseline, pretrained or MODEL.zip (default: baseline pretrained)")
-    p.add_argument("--random", type=int, default=20, metavar="N", help="seeded random paths 0..N-1 (default 20)")
-    p.add_argument("--first-random", type=int, default=0, metavar="K",
-                   help="start the random seeds at K: K..K+N-1 (default 0; e.g. 100 to choose among checkpoints "
-                        "on paths other than the reported ones)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
-    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
-    p.set_defaults(func=cmd_compare)
-
-    p = sub.add_parser("bundle", help="make a trained model the bundled policy (--controller pretrained)")
-    p.add_argument("model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint")
-    p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
-    p.add_argument("--into", type=Path, default=None, metavar="DIR",
-                   help="folder to write (default: training/policies/pretrained)")
-    p.set_defaults(func=cmd_bundle)
-
-    p = sub.add_parser("train", help="train PPO or SAC on the native vector env (code in training/)")
-    p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml", help="e.g. configs/train/ppo.toml")
-    p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
-    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out from its model.zip")
-    p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
-    p.set_defaults(func=cmd_train)
+    for name, command in plugins.items():
+        p = sub.add_parser(name, help=command.help)
+        command.add_arguments(p)
+        if command.takes_config_dir:
+            p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+        p.set_defaults(func=command.run)
 
     p = sub.add_parser("validate", help="the validation report: closed forms (L1), MoorDyn (L2), the paper (L3); "
                                         "exit 1 if any row leaves its tolerance")
@@ -449,7 +267,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    plugins = discover_commands()
+    if argv and argv[0] in TRAINING_COMMANDS and argv[0] not in plugins:
+        print(f"{PROG}: error: {argv[0]!r} comes with the training package: {INSTALL_TRAINING}",
+              file=sys.stderr)
+        return 2
+    args = build_parser(plugins).parse_args(argv)
     try:
         return args.func(args)
     except ConfigError as e:

@@ -1,0 +1,100 @@
+"""The files and lines a run leaves: ``timeseries.csv``, ``summary.json`` and the one-line summaries the
+``deepsea`` command prints. Library code (``deepsea_gym.evaluate``, the training package) writes through
+these; the CLI only prints what they return."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import SimulationResult
+
+
+def _finite_or_none(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def column_stats(values: np.ndarray) -> dict[str, float | None]:
+    """min, mean and max of a column (None where empty or not finite, so the JSON stays valid)."""
+    if values.size == 0:
+        return {"min": None, "mean": None, "max": None}
+    lo, hi = float(np.min(values)), float(np.max(values))
+    mean = min(max(float(np.mean(values)), lo), hi)  # rounding must not put the mean outside [min, max]
+    return {"min": _finite_or_none(lo), "mean": _finite_or_none(mean), "max": _finite_or_none(hi)}
+
+
+def write_timeseries_csv(res: SimulationResult, path: Path) -> None:
+    """Header of column names, then one row per sample; floats by repr (shortest exact round trip)."""
+    with open(path, "w", encoding="utf-8", newline="\n") as f:
+        f.write(",".join(res.columns) + "\n")
+        for row in res.table().tolist():
+            f.write(",".join(map(repr, row)) + "\n")
+
+
+def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> None:
+    """A scenario run's ``summary.json``: min, mean and max of every column, and the resolved config."""
+    summary = {
+        "scenario": str(scenario),
+        "samples": res.samples,
+        "columns": {name: column_stats(res[name]) for name in res.columns},
+        "config": res.config,
+    }
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2, allow_nan=False)
+        f.write("\n")
+
+
+def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
+    """One line on a scenario run (``deepsea simulate``): the miner's path and sinkage, or the pipeline's
+    buffer, deflection and tensions when there is no miner."""
+    if res.samples == 0:
+        return f"{name}: no samples -> {out_dir}"
+    if "miner_x" not in res:
+        return (f"{name}: {res['t'][-1]:.1f} s, {res.samples} samples, buffer ends at "
+                f"({res['buffer_x'][-1]:.2f}, {res['buffer_y'][-1]:.2f}, {res['buffer_z'][-1]:.2f}) m, "
+                f"deflection max {float(np.max(res['lift_deflection_deg'])):.2f} deg, top tension "
+                f"{1e-3 * float(np.min(res['lift_top_tension'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension'])):.0f} kN"
+                + (f", hose end force vertical {1e-3 * float(np.mean(res['hose_force_vert'])):.1f} kN mean"
+                   if "hose_force_vert" in res else "")
+                + f" -> {out_dir}")
+    x, y, t = res["miner_x"], res["miner_y"], res["t"]
+    path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+    return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "
+            f"end x {x[-1]:.2f} m y {y[-1]:.2f} m yaw {res['miner_yaw_deg'][-1]:.1f} deg, "
+            f"max sinkage {1e3 * float(np.max(res['miner_sinkage'])):.1f} mm -> {out_dir}")
+
+
+def write_outputs(res: SimulationResult, summary: dict, out_dir: Path) -> None:
+    """An evaluation's ``timeseries.csv`` and ``summary.json`` (the summary without its time series)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_timeseries_csv(res, out_dir / "timeseries.csv")
+    plain = {k: v for k, v in summary.items() if k != "result"}
+    with open(out_dir / "summary.json", "w", encoding="utf-8") as f:
+        json.dump(plain, f, indent=2, allow_nan=False)
+        f.write("\n")
+
+
+def comparison_table(summary: dict) -> str:
+    """The paper's reported values beside this run's, one line each."""
+    lines = [f"{'quantity':<52} {'paper':>10} {'ours':>10} {'difference':>11}"]
+    for row in summary["paper_comparison"]:
+        scale, unit = (1e-3, "kN") if row["unit"] == "N" else (1.0, row["unit"])
+        lines.append(f"{row['quantity']:<52} {scale * row['paper']:>7.1f} {unit:<2} {scale * row['ours']:>7.2f} {unit:<2} "
+                     f"{scale * row['difference']:>+8.2f} {unit}")
+    return "\n".join(lines)
+
+
+def evaluation_line(summary: dict, out_dir: Path | None) -> str:
+    """One line on an evaluation's summary (``deepsea evaluate``, ``deepsea demo``)."""
+    v = summary["limit_violations"]
+    broken = ", ".join(f"{x['limit']} at {x['time_s']:.0f} s" for x in v) or "none"
+    return (f"{summary['path']} ({summary['controller']}): {summary['status']} in {summary['time_s']:.0f} s, "
+            f"{summary['path_s_reached_m']:.0f} of {summary['path_length_m']:.0f} m; cross-track rms "
+            f"{summary['cross_track_rms_m']:.2f} m max {summary['cross_track_max_m']:.2f} m; deflection max "
+            f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_N']:.1f} to "
+            f"{1e-3 * summary['hose_force_long_max_N']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_N']:.1f} kN, "
+            f"vert mean {1e-3 * summary['hose_force_vert_mean_N']:.1f} kN; limits broken: {broken}"
+            + (f" -> {out_dir}" if out_dir is not None else ""))

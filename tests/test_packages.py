@@ -1,0 +1,83 @@
+"""The environment package depends on no training code: it imports none, and the ``deepsea`` command
+works without the training package, whose commands reach it through entry points only."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import deepsea_gym
+from conftest import REPO, run_cli
+
+# deepsea_gym's CLI with the training package made unimportable and its entry points hidden: as if it
+# were not installed.
+WITHOUT_TRAINING = """
+import sys
+import importlib.metadata as metadata
+sys.modules["deepsea_training"] = None
+_entry_points = metadata.entry_points
+metadata.entry_points = lambda **kw: [] if kw.get("group", "").startswith("deepsea.") else _entry_points(**kw)
+from deepsea_gym.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def without_training(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", WITHOUT_TRAINING, *map(str, args)], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_deepsea_gym_imports_no_training_code():
+    package = REPO / "py_env" / "python" / "deepsea_gym"
+    importing = [p.relative_to(REPO) for p in package.rglob("*.py")
+                 if re.search(r"^\s*(from|import)\s+deepsea_training", p.read_text(), re.M)]
+    assert importing == []
+    training = REPO / "training" / "deepsea_training"
+    assert [p.name for p in training.glob("*.py") if "deepsea_gym.cli" in p.read_text()] == []
+
+
+def test_without_the_training_package_train_says_how_to_install_it():
+    proc = without_training("train", "--config", "configs/train/demo.toml")
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "pip install -e training" in proc.stderr, proc.stderr
+    proc = without_training("--help")
+    assert proc.returncode == 0
+    for name in ("simulate", "bench", "evaluate", "validate", "demo"):
+        assert name in proc.stdout
+    assert "train PPO" not in proc.stdout
+
+
+def test_without_the_training_package_the_baseline_evaluates_and_trained_controllers_say_why_not(tmp_path):
+    proc = without_training("evaluate", "--mode", "I", "--out", tmp_path / "b", "--no-plot")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "b" / "summary.json").is_file()
+    proc = without_training("evaluate", "--mode", "I", "--controller", "pretrained", "--out", tmp_path / "p")
+    assert proc.returncode == 2 and "pip install -e training" in proc.stderr, proc.stderr
+
+
+def test_with_the_training_package_its_commands_are_listed():
+    proc = run_cli("--help")
+    assert proc.returncode == 0
+    listed = re.findall(r"^ {4}(\w+) ", proc.stdout, re.M)
+    assert sorted(listed) == sorted(["simulate", "bench", "evaluate", "compare", "bundle", "train", "validate", "demo"])
+
+
+def test_one_toml_reader_names_the_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("a = [1,\n")
+    with pytest.raises(deepsea_gym.ConfigError, match=r"bad\.toml: not valid TOML"):
+        deepsea_gym.load_toml(bad, "training config")
+    with pytest.raises(deepsea_gym.ConfigError, match=r"none\.toml: no such training config"):
+        deepsea_gym.load_toml(tmp_path / "none.toml", "training config")
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
+def test_seeds_are_checked_once_naming_the_argument(seed):
+    # The core's own conversion errors name neither the argument nor the rule (OverflowError "can't
+    # convert negative int to unsigned"; True is taken as 1): Python checks seeds, in check_seed.
+    with pytest.raises(deepsea_gym.ConfigError, match=r"seed = .*: must be an integer >= 0"):
+        deepsea_gym.evaluate("random", seed=seed)

@@ -1,0 +1,114 @@
+"""The ``deepsea`` subcommands of this package (``train``, ``compare``, ``bundle``) and its part of
+``deepsea demo``. They reach the ``deepsea`` command through the ``deepsea.commands`` entry-point group
+(training/pyproject.toml), the one registration point the CLI discovers (deepsea_gym/cli.py says the
+protocol): deepsea_gym never imports this package.
+
+Bad arguments raise ConfigError, which the CLI prints as one line and exits 2, as its own commands do."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from deepsea_gym import ConfigError
+from deepsea_gym.outputs import evaluation_line
+
+
+def _log(line: str) -> None:
+    print(line, flush=True)
+
+
+class Train:
+    help = "train PPO or SAC on the native vector env (code in training/)"
+    takes_config_dir = False
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml", help="e.g. configs/train/ppo.toml")
+        p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
+        p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
+        p.add_argument("--resume", action="store_true", help="continue the run in --out from its model.zip")
+        p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
+
+    def run(self, args: argparse.Namespace) -> int:
+        from . import config, train
+
+        cfg = config.load(args.config, timesteps=args.timesteps)
+        out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
+        meta = train.train(cfg, out, resume=args.resume, progress_bar=not args.no_progress_bar)
+        end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None
+        print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s -> {out}"
+              + (f"; last evaluation at {end['timesteps']} steps: return {end['eval_return_mean']:.1f}" if end else ""))
+        return 0
+
+    def demo(self, out: Path, config_dir: Path) -> None:
+        """The demo's training part: the bundled policy on modes I and II, a short training run, and the
+        baseline and the bundled policy compared on modes I, II and 20 seeded random paths."""
+        from . import config, train
+        from .compare import compare, format_table
+        from .evaluate import evaluate_to
+
+        for mode in ("I", "II"):
+            out_dir = out / f"mode_{mode}_pretrained"
+            summary = evaluate_to("pretrained", mode, out_dir, config_dir=config_dir)
+            _log(evaluation_line(summary, out_dir))
+        demo_config = config_dir / "train" / "demo.toml"
+        _log(f"short training run ({demo_config}) -> {out / 'train_demo'}")
+        meta = train.train(config.load(demo_config), out / "train_demo")
+        _log(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s")
+        _log("comparing baseline and pretrained on modes I, II and 20 seeded random paths:")
+        result = compare(["baseline", "pretrained"], random_paths=20, out=out / "comparison",
+                         config_dir=config_dir, log=_log)
+        _log(format_table(result))
+        _log(f"-> {out / 'comparison'}")
+
+
+class Compare:
+    help = "controllers side by side on modes I, II and seeded random paths"
+    takes_config_dir = True
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--controllers", nargs="+", default=["baseline", "pretrained"], metavar="C",
+                       help="baseline, pretrained or MODEL.zip (default: baseline pretrained)")
+        p.add_argument("--random", type=int, default=20, metavar="N", help="seeded random paths 0..N-1 (default 20)")
+        p.add_argument("--first-random", type=int, default=0, metavar="K",
+                       help="start the random seeds at K: K..K+N-1 (default 0; e.g. 100 to choose among checkpoints "
+                            "on paths other than the reported ones)")
+        p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
+
+    def run(self, args: argparse.Namespace) -> int:
+        from .compare import compare, format_table
+
+        if args.random < 0:
+            raise ConfigError(f"--random {args.random}: must be >= 0")
+        if args.first_random < 0:
+            raise ConfigError(f"--first-random {args.first_random}: must be >= 0")
+        result = compare(args.controllers, random_paths=args.random, out=args.out, config_dir=args.config_dir,
+                         log=_log, first_random=args.first_random)
+        print(format_table(result))
+        print(f"-> {args.out}/comparison.csv, comparison.json, comparison.png")
+        return 0
+
+
+class Bundle:
+    help = "make a trained model the bundled policy (--controller pretrained)"
+    takes_config_dir = False
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint")
+        p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
+        p.add_argument("--into", type=Path, default=None, metavar="DIR",
+                       help="folder to write (default: training/policies/pretrained)")
+
+    def run(self, args: argparse.Namespace) -> int:
+        from .bundle import bundle
+
+        kwargs = {} if args.into is None else {"into": args.into}
+        meta = bundle(str(args.model), args.why, **kwargs)
+        print(f"bundled {meta['bundled_from']} ({meta['bundled_model_timesteps']} steps)"
+              + ("" if args.into is None else f" into {args.into}"))
+        return 0
+
+
+train = Train()
+compare = Compare()
+bundle = Bundle()
