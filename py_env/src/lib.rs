@@ -10,7 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use deepsea_core::io::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
-use deepsea_core::io::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
+use deepsea_core::io::flatten_dotted;
+use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{run::bench, Error};
 
 mod vec_env;
@@ -248,10 +249,18 @@ fn bench_static(py: Python<'_>, draws: usize, seed: u64, system: String, config_
     Ok(serde_json::to_string(&report).expect("a report always serialises"))
 }
 
+/// The `configs/` folder in the core's one lookup order (`deepsea_core::io::find_config_dir`), or None.
+#[pyfunction]
+#[pyo3(signature = (config_dir = None, start = None))]
+fn find_configs(config_dir: Option<PathBuf>, start: Option<PathBuf>) -> Option<PathBuf> {
+    find_config_dir(config_dir.as_deref(), start.as_deref().unwrap_or(Path::new(".")))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add_function(wrap_pyfunction!(find_configs, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;

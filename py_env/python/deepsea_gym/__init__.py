@@ -40,27 +40,14 @@ PathLike = Union[str, os.PathLike]
 
 
 def default_config_dir(scenario: PathLike | None = None) -> Path:
-    """The ``configs/`` folder used where none is given: the one Python place that chooses it.
-
-    Issue 12 moves this lookup into the core (explicit, ``$DEEPSEA_CONFIG_DIR``, from the scenario's folder
-    upward, from the working directory upward, the checkout's); this function then asks the core. Until
-    then it keeps the order the package has had: for a ``scenario`` file, the ``configs/`` the core itself
-    finds from the file's folder (an ancestor named ``configs``, or a ``configs`` beside an ancestor,
-    holding ``system/``); otherwise ``$DEEPSEA_CONFIG_DIR``, else the repository's (this package is
-    installed editable from ``py_env/python``), else ``./configs``."""
-    if scenario is not None:
-        for parent in Path(os.fspath(scenario)).resolve().parents:
-            if parent.name == "configs" and (parent / "system").is_dir():
-                return parent
-            if (parent / "configs" / "system").is_dir():
-                return parent / "configs"
-    env = os.environ.get("DEEPSEA_CONFIG_DIR")
-    if env:
-        return Path(env)
-    repo_configs = Path(__file__).resolve().parents[3] / "configs"
-    if repo_configs.is_dir():
-        return repo_configs
-    return Path.cwd() / "configs"
+    """The ``configs/`` folder used where none is given, as the core looks it up (one order everywhere):
+    ``$DEEPSEA_CONFIG_DIR``; else from the ``scenario`` file's folder upward, then from the working
+    directory upward, an ancestor named ``configs`` or a ``configs/`` beside an ancestor, holding
+    ``system/``; else the checkout the extension was built from. ``./configs`` when nothing is found (the
+    errors then name it)."""
+    start = None if scenario is None else Path(os.fspath(scenario)).resolve().parent
+    found = _core.find_configs(None, None if start is None else os.fspath(start))
+    return Path(found) if found is not None else Path.cwd() / "configs"
 
 
 def load_toml(path: PathLike, what: str) -> dict[str, Any]:

@@ -156,3 +156,7 @@ class VecEnvCore:
     def progress(self, index: int) -> dict[str, object]: ...
     def episode_summary(self, index: int) -> str:
         """JSON text: env ``index``'s episode so far, the same keys as deepsea_gym.evaluate's summary."""
+
+def find_configs(config_dir: str | None = None, start: str | None = None) -> "str | None":
+    """The configs/ folder in the core's one lookup order (explicit, $DEEPSEA_CONFIG_DIR, from start up,
+    from the working directory up, the checkout the extension was built from), or None."""

@@ -23,7 +23,7 @@ pub fn find_config_dir(explicit: Option<&Path>, start: &Path) -> Option<PathBuf>
     let found = configs_above(start).or_else(|| configs_above(&cwd));
     found.or_else(|| {
         let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("configs");
-        built.join("system").is_dir().then_some(built)
+        built.join("system").is_dir().then(|| built.canonicalize().unwrap_or(built))
     })
 }
 
