@@ -72,7 +72,7 @@ fn run_scenario<'py>(
 }
 
 /// A run's columns, data, resolved config and per-sample arrays (miner elements, pipe shape) as a dict.
-fn output_dict(py: Python<'_>, output: deepsea_core::io::scenario::RunOutput) -> PyResult<Bound<'_, PyDict>> {
+fn output_dict(py: Python<'_>, output: deepsea_core::io::columns::RunOutput) -> PyResult<Bound<'_, PyDict>> {
     let dict = PyDict::new(py);
     let ncol = output.columns.len();
     dict.set_item("columns", output.columns.clone())?;

@@ -1,21 +1,18 @@
-//! Scripted scenarios: a system, the components to simulate, piecewise-constant commands, and the
-//! time series they produce. `deepsea simulate` and `deepsea_gym.simulate` are thin fronts of this.
+//! Scenario files: a system, the components to simulate (the miner alone, or the pipeline with or
+//! without its hose), piecewise-constant commands; checked and bound to their system here, run by
+//! [`crate::run::scenario`]. `deepsea simulate` and `deepsea_gym.simulate` are thin fronts of the two.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
-use crate::math::tilt_from_vertical_deg;
 use crate::io::toml::{deserialize, flatten_dotted, parse_table, read_text};
 use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
-use crate::error::{ConfigError, Error, Problem, Result};
-use crate::physics::miner::{Miner, LEFT, RIGHT};
-use crate::physics::terrain::Seafloor;
+use crate::error::{ConfigError, Problem, Result};
 
-/// Components a scenario may name, and those this version simulates.
+/// Components a scenario may name.
 pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
-pub const IMPLEMENTED_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
 /// The component sets a scenario may simulate together.
 pub const COMPONENT_SETS: [&[&str]; 3] = [&["miner"], &["ship", "lift_pipe", "buffer"], &["ship", "lift_pipe", "buffer", "hose"]];
 
@@ -161,102 +158,6 @@ pub struct PreparedScenario {
     pub current: crate::physics::ocean::CurrentProfile,
 }
 
-/// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
-#[derive(Debug, Clone, Default)]
-pub struct ElementRecord {
-    pub elements_per_track: usize,
-    pub s_m: Vec<f64>,
-    pub sinkage_m: Vec<f64>,
-    pub normal_n: Vec<f64>,
-    pub longitudinal_n: Vec<f64>,
-    pub lateral_n: Vec<f64>,
-    pub grouser_n: Vec<f64>,
-    pub side_bulldozing_n: Vec<f64>,
-}
-
-/// A run's output: named columns, one row per sample.
-#[derive(Debug, Clone)]
-pub struct RunOutput {
-    pub columns: Vec<&'static str>,
-    pub rows: usize,
-    /// Row-major, rows × columns.
-    pub data: Vec<f64>,
-    pub elements: Option<ElementRecord>,
-    /// Pipeline runs: the chain's joint points (the top of each body, then the last body's bottom) at
-    /// every sample, rows × points × 3 (x, y, z), m.
-    pub pipe_shape_m: Option<(usize, Vec<f64>)>,
-    /// {"scenario": …, "system": …, "system_file": …, "dt_s": …} as JSON text.
-    pub resolved_json: String,
-}
-
-impl RunOutput {
-    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let c = self.columns.iter().position(|n| *n == name)?;
-        Some((0..self.rows).map(|r| self.data[r * self.columns.len() + c]).collect())
-    }
-}
-
-pub const COLUMNS: [&str; 29] = [
-    "t",
-    "miner_x",
-    "miner_y",
-    "miner_z",
-    "miner_roll_deg",
-    "miner_pitch_deg",
-    "miner_yaw_deg",
-    "miner_u",
-    "miner_v",
-    "miner_w",
-    "miner_yaw_rate_deg_s",
-    "miner_sinkage",
-    "slip_left",
-    "slip_right",
-    "track_speed_left",
-    "track_speed_right",
-    "track_command_left",
-    "track_command_right",
-    "thrust_left",
-    "thrust_right",
-    "resistance_total",
-    "load_left",
-    "load_right",
-    "drag_long",
-    "elements_in_contact",
-    "command_clipped",
-    "solver_iterations_max",
-    "solver_substeps_max",
-    "solver_unconverged_steps",
-];
-
-impl ScenarioSpec {
-    pub fn from_toml_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
-        deserialize(toml::Value::Table(parse_table(text, source_name)?), source_name)
-    }
-
-    pub fn from_json_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
-        // Through a JSON value so errors carry key paths, not positions in text the caller never wrote.
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            ConfigError::single(source_name, "(scenario)", "", format!("is not a valid scenario table: {e}"))
-        })?;
-        deserialize(value, source_name)
-    }
-
-    /// The overrides as dotted keys, nested tables flattened, then what [waves] sets.
-    pub fn dotted_overrides(&self) -> Vec<Override> {
-        let mut out = flatten_dotted(&self.overrides);
-        // [waves] sets the ship's heave like an override would.
-        if let Some(w) = &self.waves {
-            if let Some(a) = w.heave_amplitude_m {
-                out.push(("ship.heave_amplitude_m".into(), toml::Value::Float(a)));
-            }
-            if let Some(t) = w.heave_period_s {
-                out.push(("ship.heave_period_s".into(), toml::Value::Float(t)));
-            }
-        }
-        out
-    }
-}
-
 /// Reads, checks and binds a scenario file.
 pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
     let source_name = path.display().to_string();
@@ -266,8 +167,38 @@ pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedSc
     prepare(spec, &source_name, &base, config_dir)
 }
 
-/// Checks a scenario and binds it to its system; `base_dir` resolves relative system paths.
+/// Checks a scenario and binds it to its system; `base_dir` resolves relative system paths. Four steps:
+/// the scenario's own values, the system it names, the command schedule against that system's drives,
+/// and the time grid.
 pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
+    let kind = check_spec(&spec).map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
+    let (system_path, system) = bind_system(&spec, source_name, base_dir, config_dir)?;
+    let schedule = command_schedule(&spec, &system).map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
+    let base_dt = match kind {
+        ScenarioKind::Miner => system.solver.dt_s,
+        ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => system.solver.pipe_dt_s,
+    };
+    let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
+    let dt_s = spec.sample_interval_s / steps_per_sample as f64;
+    let samples = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() as usize + 1;
+    let current = spec.current.as_ref().map(|c| crate::physics::ocean::CurrentProfile::new(&c.profile)).unwrap_or_default();
+    Ok(PreparedScenario {
+        spec,
+        source_name: source_name.to_string(),
+        system_path,
+        system,
+        dt_s,
+        steps_per_sample,
+        samples,
+        kind,
+        current,
+        schedule,
+    })
+}
+
+
+/// The scenario's own values, and what it simulates; every problem at once.
+fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Problem>> {
     let mut problems = Vec::new();
     let mut fail = |key: String, value: String, allowed: String| problems.push(Problem { key, value, allowed });
 
@@ -312,7 +243,7 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         fail(
             "components".into(),
             format!("{:?}", spec.components),
-            format!("must be one of the sets {:?} (coupling the miner to the pipeline comes later)", COMPONENT_SETS),
+            format!("must be one of the sets {:?} (the miner coupled to the pipeline runs along a path: deepsea evaluate)", COMPONENT_SETS),
         );
     }
     let kind = kind.unwrap_or(ScenarioKind::Miner);
@@ -419,15 +350,25 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
             }
         }
     }
-    if !problems.is_empty() {
-        return Err(ConfigError { source_name: source_name.to_string(), problems }.into());
+    if problems.is_empty() {
+        Ok(kind)
+    } else {
+        Err(problems)
     }
+}
 
+/// The system the scenario names, with its overrides and [waves] applied.
+fn bind_system(spec: &ScenarioSpec, source_name: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<(PathBuf, SystemConfig)> {
     let config_dir = find_config_dir(config_dir, base_dir);
     let system_path = resolve_system_path(&spec.system, base_dir, config_dir.as_deref())
         .map_err(|allowed| ConfigError::single(source_name, "system", format!("\"{}\"", spec.system), allowed))?;
     let system = load_system(&system_path, &spec.dotted_overrides(), source_name)?;
 
+    Ok((system_path, system))
+}
+
+/// The piecewise-constant commands, each refused if it asks a drive for more than its limit.
+fn command_schedule(spec: &ScenarioSpec, system: &SystemConfig) -> std::result::Result<Vec<(f64, [f64; 4])>, Vec<Problem>> {
     // Commands beyond a drive's limit would be clipped; a scenario says what it means, so refuse them.
     let max_track = system.miner.drive.max_speed_m_s;
     let max_ship = system.ship.max_speed_m_s;
@@ -459,281 +400,39 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         }
         schedule.push((c.t_s, command));
     }
-    if !problems.is_empty() {
-        return Err(ConfigError { source_name: source_name.to_string(), problems }.into());
+    if problems.is_empty() {
+        Ok(schedule)
+    } else {
+        Err(problems)
     }
 
-    let base_dt = match kind {
-        ScenarioKind::Miner => system.solver.dt_s,
-        ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => system.solver.pipe_dt_s,
-    };
-    let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
-    let dt_s = spec.sample_interval_s / steps_per_sample as f64;
-    let samples = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() as usize + 1;
-    let current = spec.current.as_ref().map(|c| crate::physics::ocean::CurrentProfile::new(&c.profile)).unwrap_or_default();
-    Ok(PreparedScenario {
-        spec,
-        source_name: source_name.to_string(),
-        system_path,
-        system,
-        dt_s,
-        steps_per_sample,
-        samples,
-        kind,
-        current,
-        schedule,
-    })
 }
 
-impl PreparedScenario {
-    /// Commands (left track, right track, ship vx, ship vy) in force at time `t_s`.
-    pub fn command_at(&self, t_s: f64) -> [f64; 4] {
-        // A control takes effect from the first step that starts at or after its time.
-        let tolerance = 1e-9 * self.dt_s;
-        self.schedule.iter().take_while(|(t, _)| *t <= t_s + tolerance).last().map(|(_, c)| *c).unwrap_or([0.0; 4])
+impl ScenarioSpec {
+    pub fn from_toml_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
+        deserialize(toml::Value::Table(parse_table(text, source_name)?), source_name)
     }
 
-    pub fn resolved_json(&self) -> String {
-        serde_json::json!({
-            "scenario": self.spec,
-            "scenario_source": self.source_name,
-            "system_file": self.system_path.display().to_string(),
-            "system": self.system,
-            "dt_s": self.dt_s,
-        })
-        .to_string()
+    pub fn from_json_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
+        // Through a JSON value so errors carry key paths, not positions in text the caller never wrote.
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            ConfigError::single(source_name, "(scenario)", "", format!("is not a valid scenario table: {e}"))
+        })?;
+        deserialize(value, source_name)
     }
 
-    /// Runs the scenario; `record_elements` keeps every (miner) element's loads at every sample.
-    pub fn run(&self, record_elements: bool) -> Result<RunOutput> {
-        match self.kind {
-            ScenarioKind::Miner => self.run_miner(record_elements),
-            ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(),
+    /// The overrides as dotted keys, nested tables flattened, then what [waves] sets.
+    pub fn dotted_overrides(&self) -> Vec<Override> {
+        let mut out = flatten_dotted(&self.overrides);
+        // [waves] sets the ship's heave like an override would.
+        if let Some(w) = &self.waves {
+            if let Some(a) = w.heave_amplitude_m {
+                out.push(("ship.heave_amplitude_m".into(), toml::Value::Float(a)));
+            }
+            if let Some(t) = w.heave_period_s {
+                out.push(("ship.heave_period_s".into(), toml::Value::Float(t)));
+            }
         }
-    }
-
-    fn run_pipeline(&self) -> Result<RunOutput> {
-        use crate::physics::pipe::{static_pipeline, Integrator};
-        use crate::physics::ship::Ship;
-        let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
-        let (top, _) = ship.hang_off(0.0);
-        let hose_end = self.spec.hose_end.as_ref().filter(|_| self.kind == ScenarioKind::PipelineWithHose);
-        let floor_z = -self.system.water.depth_m;
-        let anchor_at = |t: f64| {
-            hose_end.map(|end| {
-                let ([x, y], heading) = end.at(t);
-                (nalgebra::Vector3::new(x, y, floor_z + end.height_above_seafloor_m), heading)
-            })
-        };
-        let (mut chain, layout) = static_pipeline(&self.system, top, self.current.clone(), anchor_at(0.0).map(|(p, _)| p))
-            .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
-        let columns: Vec<&'static str> =
-            if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
-        let integrator = Integrator::from_solver(&self.system.solver);
-        let mut data = Vec::with_capacity(self.samples * columns.len());
-        let mut shape = Vec::with_capacity(self.samples * (chain.len() + 1) * 3);
-        let mut t = 0.0;
-        for sample in 0..self.samples {
-            let command = self.command_at(t);
-            let joints = chain.joint_forces();
-            record_pipeline_row(&chain, &layout, &ship, &joints, t, command, &mut data);
-            if let Some((_, heading)) = anchor_at(t) {
-                record_hose_row(&chain, &layout, &joints, heading, &mut data);
-            }
-            chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
-            if sample + 1 == self.samples {
-                break;
-            }
-            for k in 0..self.steps_per_sample {
-                let step_start = (sample * self.steps_per_sample + k) as f64 * self.dt_s;
-                let c = self.command_at(step_start);
-                ship.advance([c[2], c[3]], self.dt_s);
-                let step_end = step_start + self.dt_s;
-                let (p, v) = ship.hang_off(step_end);
-                chain.top.point_m = p;
-                chain.top.velocity_m_s = v;
-                if let (Some((end, _)), Some((start, _))) = (anchor_at(step_end), anchor_at(step_start)) {
-                    if let Some(b) = chain.bottom.as_mut() {
-                        b.point_m = end;
-                        b.velocity_m_s = (end - start) / self.dt_s;
-                    }
-                }
-                chain
-                    .step(self.dt_s, integrator)
-                    .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
-            }
-            t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
-        }
-        Ok(RunOutput {
-            columns,
-            rows: self.samples,
-            data,
-            elements: None,
-            pipe_shape_m: Some((chain.len() + 1, shape)),
-            resolved_json: self.resolved_json(),
-        })
-    }
-
-    fn run_miner(&self, record_elements: bool) -> Result<RunOutput> {
-        let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
-        let mut miner = Miner::new(&self.system);
-        miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
-        let ncol = COLUMNS.len();
-        let mut data = Vec::with_capacity(self.samples * ncol);
-        let mut elements = record_elements.then(|| ElementRecord {
-            elements_per_track: miner.params.elements_per_track,
-            ..Default::default()
-        });
-        let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
-        let mut since_last_row = crate::physics::miner::StepTally::default();
-        let mut t = 0.0;
-        for sample in 0..self.samples {
-            let c = self.command_at(t);
-            let command = [c[0], c[1]];
-            let (_, _, yaw) = miner.state.orientation.euler_angles();
-            yaw_unwrapped += crate::math::wrap_angle_rad(yaw - yaw_unwrapped);
-            record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
-            since_last_row = crate::physics::miner::StepTally::default();
-            if let Some(rec) = elements.as_mut() {
-                record_elements_row(&miner, rec);
-            }
-            if sample + 1 == self.samples {
-                break;
-            }
-            for k in 0..self.steps_per_sample {
-                let step_start = (sample * self.steps_per_sample + k) as f64 * self.dt_s;
-                let c = self.command_at(step_start);
-                let info = miner
-                    .step(&floor, [c[0], c[1]], self.dt_s)
-                    .map_err(|e| Error::Simulation(format!("{}: at t = {step_start:.3} s: {e}", self.source_name)))?;
-                since_last_row.add(&info);
-            }
-            t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
-        }
-        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, pipe_shape_m: None, resolved_json: self.resolved_json() })
-    }
-}
-
-pub const PIPELINE_COLUMNS: [&str; 14] = [
-    "t",
-    "ship_x",
-    "ship_y",
-    "ship_z",
-    "ship_vx",
-    "ship_vy",
-    "ship_command_vx",
-    "ship_command_vy",
-    "buffer_x",
-    "buffer_y",
-    "buffer_z",
-    "lift_deflection_deg",
-    "lift_max_tilt_deg",
-    "lift_top_tension",
-];
-
-/// Columns a pipeline scenario with the hose adds.
-pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"];
-
-fn record_hose_row(
-    chain: &crate::physics::pipe::Chain,
-    layout: &crate::physics::pipe::PipelineLayout,
-    joints: &crate::physics::pipe::JointForces,
-    heading_rad: f64,
-    data: &mut Vec<f64>,
-) {
-    let on_anchor = joints.bottom_on_anchor_n;
-    let (c, s) = (heading_rad.cos(), heading_rad.sin());
-    data.extend_from_slice(&[
-        chain.connector_force_n(layout.buffer_index).norm(),
-        c * on_anchor.x + s * on_anchor.y,
-        -s * on_anchor.x + c * on_anchor.y,
-        on_anchor.z,
-    ]);
-}
-
-pub(crate) fn record_pipeline_row(
-    chain: &crate::physics::pipe::Chain,
-    layout: &crate::physics::pipe::PipelineLayout,
-    ship: &crate::physics::ship::Ship,
-    joints: &crate::physics::pipe::JointForces,
-    t: f64,
-    command: [f64; 4],
-    data: &mut Vec<f64>,
-) {
-    let (hang_off, _) = ship.hang_off(t);
-    let buffer = chain.state.position_m[layout.buffer_index];
-    let max_tilt = (0..layout.lift_elements)
-        .map(|i| tilt_from_vertical_deg(chain.bottom_point(i) - chain.top_point(i)))
-        .fold(0.0, f64::max);
-    let row = [
-        t,
-        hang_off.x,
-        hang_off.y,
-        hang_off.z,
-        ship.velocity_m_s[0],
-        ship.velocity_m_s[1],
-        command[2],
-        command[3],
-        buffer.x,
-        buffer.y,
-        buffer.z,
-        chain.lift_deflection_deg(layout),
-        max_tilt,
-        joints.top_on_ship_n.norm(),
-    ];
-    data.extend_from_slice(&row);
-}
-
-pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::physics::miner::StepTally, data: &mut Vec<f64>) {
-    let s = &miner.state;
-    let loads = miner.loads();
-    let rotation = s.orientation.to_rotation_matrix();
-    let body_velocity = rotation.inverse() * s.velocity_m_s;
-    let world_rate = rotation * s.angular_velocity_rad_s;
-    let (roll, pitch, _) = s.orientation.euler_angles();
-    let row = [
-        t,
-        s.position_m.x,
-        s.position_m.y,
-        s.position_m.z,
-        roll.to_degrees(),
-        pitch.to_degrees(),
-        yaw_unwrapped.to_degrees(),
-        body_velocity.x,
-        body_velocity.y,
-        body_velocity.z,
-        world_rate.z.to_degrees(),
-        loads.mean_sinkage_m,
-        loads.tracks[LEFT].slip,
-        loads.tracks[RIGHT].slip,
-        s.track_speed_m_s[LEFT],
-        s.track_speed_m_s[RIGHT],
-        command[LEFT],
-        command[RIGHT],
-        loads.tracks[LEFT].thrust_n,
-        loads.tracks[RIGHT].thrust_n,
-        loads.resistance_total_n,
-        loads.tracks[LEFT].load_n,
-        loads.tracks[RIGHT].load_n,
-        loads.drag_body_n.x,
-        loads.elements_in_contact as f64,
-        if tally.clipped { 1.0 } else { 0.0 },
-        tally.iterations_max as f64,
-        tally.substeps_max as f64,
-        tally.unconverged as f64,
-    ];
-    debug_assert_eq!(row.len(), COLUMNS.len());
-    data.extend_from_slice(&row);
-}
-
-fn record_elements_row(miner: &Miner, rec: &mut ElementRecord) {
-    for e in &miner.loads().elements {
-        rec.s_m.push(e.s_m);
-        rec.sinkage_m.push(e.sinkage_m);
-        rec.normal_n.push(e.normal_n);
-        rec.longitudinal_n.push(e.longitudinal_n);
-        rec.lateral_n.push(e.lateral_n);
-        rec.grouser_n.push(e.grouser_n);
-        rec.side_bulldozing_n.push(e.side_bulldozing_n);
+        out
     }
 }

@@ -11,7 +11,7 @@ use crate::system::episode::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::ocean::CurrentProfile;
 use crate::system::path::{LaneGeneratorSpec, MiningPath};
-use crate::io::scenario::{RunOutput, COLUMNS, HOSE_COLUMNS, PIPELINE_COLUMNS};
+use crate::io::columns::{RunOutput, COLUMNS, HOSE_COLUMNS, PIPELINE_COLUMNS};
 
 /// Columns the coupled run adds after the miner's, the pipeline's and the hose's.
 pub const PATH_COLUMNS: [&str; 8] = [
@@ -221,10 +221,10 @@ fn record_shape(e: &Episode, shape: &mut Vec<f64>) {
 fn record_row(e: &Episode, data: &mut Vec<f64>) {
     let s = &e.system;
     let c = e.last_command;
-    crate::io::scenario::record_row(&s.miner, s.time_s, [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
+    crate::io::columns::record_row(&s.miner, s.time_s, [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
     let joints = s.chain.joint_forces();
     let before = data.len();
-    crate::io::scenario::record_pipeline_row(&s.chain, &s.layout, &s.ship, &joints, s.time_s, c, data);
+    crate::io::columns::record_pipeline_row(&s.chain, &s.layout, &s.ship, &joints, s.time_s, c, data);
     // The pipeline row starts with its own `t`, which the miner's row already has.
     data.remove(before);
     let f = s.hose_force_body_n();

@@ -4,4 +4,5 @@
 
 pub mod bench;
 pub mod evaluate;
+pub mod scenario;
 pub mod validation;

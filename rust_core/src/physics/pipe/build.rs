@@ -198,10 +198,8 @@ pub fn prestretch_hanging(chain: &mut Chain, count: usize, extra_n: f64) {
 /// Lays the hose from the buffer's bottom joint towards `anchor_m` along the static cable shape (with
 /// its buoyancy arch) and holds its lower end by a joint like the ship's, placed for now where the laid
 /// hose ends (a little short of the anchor); [`solve_static_to_anchor`] then moves it to the anchor.
-///
-/// Not yet enough: from this start Newton's method does not converge on the default hose (the
-/// bending-free shape kinks sharply at the modules), nor does a damped explicit relaxation settle within
-/// 60 s of simulated time. The hose is therefore not offered to scenarios yet.
+/// Newton from this start alone does not converge on the default hose (the bending-free shape kinks
+/// sharply at the modules), which is why the move to the anchor is a continuation of static solves.
 pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &SystemConfig, anchor_m: Vector3<f64>) -> Result<()> {
     let (n, l) = element_layout(&config.hose);
     let first = layout.buffer_index + 1;

@@ -1,0 +1,196 @@
+//! The output columns of scenario and evaluate runs, and the rows that fill them: one name per column,
+//! units in the name, in the order the row builders write them.
+
+use crate::math::tilt_from_vertical_deg;
+use crate::physics::miner::{Miner, LEFT, RIGHT};
+
+/// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
+#[derive(Debug, Clone, Default)]
+pub struct ElementRecord {
+    pub elements_per_track: usize,
+    pub s_m: Vec<f64>,
+    pub sinkage_m: Vec<f64>,
+    pub normal_n: Vec<f64>,
+    pub longitudinal_n: Vec<f64>,
+    pub lateral_n: Vec<f64>,
+    pub grouser_n: Vec<f64>,
+    pub side_bulldozing_n: Vec<f64>,
+}
+
+/// A run's output: named columns, one row per sample.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub columns: Vec<&'static str>,
+    pub rows: usize,
+    /// Row-major, rows × columns.
+    pub data: Vec<f64>,
+    pub elements: Option<ElementRecord>,
+    /// Pipeline runs: the chain's joint points (the top of each body, then the last body's bottom) at
+    /// every sample, rows × points × 3 (x, y, z), m.
+    pub pipe_shape_m: Option<(usize, Vec<f64>)>,
+    /// {"scenario": …, "system": …, "system_file": …, "dt_s": …} as JSON text.
+    pub resolved_json: String,
+}
+
+impl RunOutput {
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.columns.iter().position(|n| *n == name)?;
+        Some((0..self.rows).map(|r| self.data[r * self.columns.len() + c]).collect())
+    }
+}
+
+pub const COLUMNS: [&str; 29] = [
+    "t",
+    "miner_x",
+    "miner_y",
+    "miner_z",
+    "miner_roll_deg",
+    "miner_pitch_deg",
+    "miner_yaw_deg",
+    "miner_u",
+    "miner_v",
+    "miner_w",
+    "miner_yaw_rate_deg_s",
+    "miner_sinkage",
+    "slip_left",
+    "slip_right",
+    "track_speed_left",
+    "track_speed_right",
+    "track_command_left",
+    "track_command_right",
+    "thrust_left",
+    "thrust_right",
+    "resistance_total",
+    "load_left",
+    "load_right",
+    "drag_long",
+    "elements_in_contact",
+    "command_clipped",
+    "solver_iterations_max",
+    "solver_substeps_max",
+    "solver_unconverged_steps",
+];
+
+pub const PIPELINE_COLUMNS: [&str; 14] = [
+    "t",
+    "ship_x",
+    "ship_y",
+    "ship_z",
+    "ship_vx",
+    "ship_vy",
+    "ship_command_vx",
+    "ship_command_vy",
+    "buffer_x",
+    "buffer_y",
+    "buffer_z",
+    "lift_deflection_deg",
+    "lift_max_tilt_deg",
+    "lift_top_tension",
+];
+
+/// Columns a pipeline scenario with the hose adds.
+pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"];
+
+pub(crate) fn record_hose_row(
+    chain: &crate::physics::pipe::Chain,
+    layout: &crate::physics::pipe::PipelineLayout,
+    joints: &crate::physics::pipe::JointForces,
+    heading_rad: f64,
+    data: &mut Vec<f64>,
+) {
+    let on_anchor = joints.bottom_on_anchor_n;
+    let (c, s) = (heading_rad.cos(), heading_rad.sin());
+    data.extend_from_slice(&[
+        chain.connector_force_n(layout.buffer_index).norm(),
+        c * on_anchor.x + s * on_anchor.y,
+        -s * on_anchor.x + c * on_anchor.y,
+        on_anchor.z,
+    ]);
+}
+
+pub(crate) fn record_pipeline_row(
+    chain: &crate::physics::pipe::Chain,
+    layout: &crate::physics::pipe::PipelineLayout,
+    ship: &crate::physics::ship::Ship,
+    joints: &crate::physics::pipe::JointForces,
+    t: f64,
+    command: [f64; 4],
+    data: &mut Vec<f64>,
+) {
+    let (hang_off, _) = ship.hang_off(t);
+    let buffer = chain.state.position_m[layout.buffer_index];
+    let max_tilt = (0..layout.lift_elements)
+        .map(|i| tilt_from_vertical_deg(chain.bottom_point(i) - chain.top_point(i)))
+        .fold(0.0, f64::max);
+    let row = [
+        t,
+        hang_off.x,
+        hang_off.y,
+        hang_off.z,
+        ship.velocity_m_s[0],
+        ship.velocity_m_s[1],
+        command[2],
+        command[3],
+        buffer.x,
+        buffer.y,
+        buffer.z,
+        chain.lift_deflection_deg(layout),
+        max_tilt,
+        joints.top_on_ship_n.norm(),
+    ];
+    data.extend_from_slice(&row);
+}
+
+pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::physics::miner::StepTally, data: &mut Vec<f64>) {
+    let s = &miner.state;
+    let loads = miner.loads();
+    let rotation = s.orientation.to_rotation_matrix();
+    let body_velocity = rotation.inverse() * s.velocity_m_s;
+    let world_rate = rotation * s.angular_velocity_rad_s;
+    let (roll, pitch, _) = s.orientation.euler_angles();
+    let row = [
+        t,
+        s.position_m.x,
+        s.position_m.y,
+        s.position_m.z,
+        roll.to_degrees(),
+        pitch.to_degrees(),
+        yaw_unwrapped.to_degrees(),
+        body_velocity.x,
+        body_velocity.y,
+        body_velocity.z,
+        world_rate.z.to_degrees(),
+        loads.mean_sinkage_m,
+        loads.tracks[LEFT].slip,
+        loads.tracks[RIGHT].slip,
+        s.track_speed_m_s[LEFT],
+        s.track_speed_m_s[RIGHT],
+        command[LEFT],
+        command[RIGHT],
+        loads.tracks[LEFT].thrust_n,
+        loads.tracks[RIGHT].thrust_n,
+        loads.resistance_total_n,
+        loads.tracks[LEFT].load_n,
+        loads.tracks[RIGHT].load_n,
+        loads.drag_body_n.x,
+        loads.elements_in_contact as f64,
+        if tally.clipped { 1.0 } else { 0.0 },
+        tally.iterations_max as f64,
+        tally.substeps_max as f64,
+        tally.unconverged as f64,
+    ];
+    debug_assert_eq!(row.len(), COLUMNS.len());
+    data.extend_from_slice(&row);
+}
+
+pub(crate) fn record_elements_row(miner: &Miner, rec: &mut ElementRecord) {
+    for e in &miner.loads().elements {
+        rec.s_m.push(e.s_m);
+        rec.sinkage_m.push(e.sinkage_m);
+        rec.normal_n.push(e.normal_n);
+        rec.longitudinal_n.push(e.longitudinal_n);
+        rec.lateral_n.push(e.lateral_n);
+        rec.grouser_n.push(e.grouser_n);
+        rec.side_bulldozing_n.push(e.side_bulldozing_n);
+    }
+}
