@@ -13,9 +13,9 @@ CONFIGS = REPO / "configs"
 SCENARIOS = CONFIGS / "scenarios"
 
 REQUIRED_COLUMNS = [
-    "t", "miner_x", "miner_y", "miner_z", "miner_roll_deg", "miner_pitch_deg", "miner_yaw_deg",
-    "miner_u", "miner_v", "miner_yaw_rate_deg_s", "miner_sinkage", "slip_left", "slip_right",
-    "track_speed_left", "track_speed_right", "thrust_left", "thrust_right", "resistance_total",
+    "t_s", "miner_x_m", "miner_y_m", "miner_z_m", "miner_roll_deg", "miner_pitch_deg", "miner_yaw_deg",
+    "miner_u_m_s", "miner_v_m_s", "miner_yaw_rate_deg_s", "miner_sinkage_m", "slip_left", "slip_right",
+    "track_speed_left_m_s", "track_speed_right_m_s", "thrust_left_n", "thrust_right_n", "resistance_total_n",
 ]
 
 SCENARIO_HEAD = """\

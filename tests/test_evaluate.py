@@ -13,7 +13,7 @@ from conftest import run_cli
 
 SUMMARY_KEYS = {
     "path_completed", "time_s", "cross_track_rms_m", "cross_track_max_m", "lift_deflection_max_deg",
-    "hose_force_long_min_N", "hose_force_long_max_N", "hose_force_lat_absmax_N", "hose_force_vert_mean_N",
+    "hose_force_long_min_n", "hose_force_long_max_n", "hose_force_lat_absmax_n", "hose_force_vert_mean_n",
     "limit_violations", "paper_comparison",
 }
 
@@ -29,7 +29,7 @@ def test_mode_i_completes_within_limits_and_reports_against_the_paper(mode_i):
     assert mode_i["limit_violations"] == []
     assert mode_i["lift_deflection_max_deg"] < 8.0
     rows = {row["key"]: row for row in mode_i["paper_comparison"]}
-    assert rows["hose_force_vert_mean_N"]["paper"] == 17500.0
+    assert rows["hose_force_vert_mean_n"]["paper"] == 17500.0
     for row in rows.values():
         assert row["difference"] == pytest.approx(row["ours"] - row["paper"])
         assert row["ours"] == pytest.approx(mode_i[row["key"]])
@@ -37,15 +37,15 @@ def test_mode_i_completes_within_limits_and_reports_against_the_paper(mode_i):
 
 def test_the_time_series_carries_path_and_hose_columns_consistent_with_the_summary(mode_i):
     res = mode_i["result"]
-    for name in ("t", "miner_x", "ship_x", "buffer_x", "lift_deflection_deg", "hose_force_long", "hose_force_lat",
-                 "hose_force_vert", "path_s", "cross_track_m"):
+    for name in ("t_s", "miner_x_m", "ship_x_m", "buffer_x_m", "lift_deflection_deg", "hose_force_long_n", "hose_force_lat_n",
+                 "hose_force_vert_n", "path_s_m", "cross_track_m"):
         assert name in res.columns, name
-    assert np.all(np.diff(res["t"]) > 0)
-    assert res["path_s"][-1] >= mode_i["path_length_m"] - 1.0
+    assert np.all(np.diff(res["t_s"]) > 0)
+    assert res["path_s_m"][-1] >= mode_i["path_length_m"] - 1.0
     # Rows are samples; the summary is over every step, so it bounds them.
     assert float(np.max(np.abs(res["cross_track_m"]))) <= mode_i["cross_track_max_m"] + 1e-12
     assert float(np.max(res["lift_deflection_deg"])) <= mode_i["lift_deflection_max_deg"] + 1e-12
-    assert float(np.min(res["hose_force_long"])) >= mode_i["hose_force_long_min_N"] - 1e-9
+    assert float(np.min(res["hose_force_long_n"])) >= mode_i["hose_force_long_min_n"] - 1e-9
     assert res["pipe_shape_m"].shape[0] == res.samples
 
 
@@ -68,7 +68,7 @@ def test_cli_evaluate_writes_series_summary_and_figures(tmp_path):
     assert summary["path_completed"] is True and summary["limit_violations"] == []
     with open(out / "timeseries.csv", newline="") as f:
         header = next(csv.reader(f))
-    assert "cross_track_m" in header and "path_s" in header
+    assert "cross_track_m" in header and "path_s_m" in header
     for name in ("trajectories.png", "hose_force.png", "deflection.png"):
         data = (out / name).read_bytes()
         assert data.startswith(b"\x89PNG") and len(data) > 10_000, name

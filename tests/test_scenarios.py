@@ -15,8 +15,8 @@ tomllib = pytest.importorskip("tomllib")
 
 SHIPPED = ["straight", "turn_left", "stop_and_go", "soft_sediment"]
 PIPELINE_SHIPPED = ["pipe_tow_in_current", "pipe_hose_lazy_wave"]
-PIPELINE_COLUMNS = ["t", "ship_x", "ship_y", "ship_z", "buffer_x", "buffer_y", "buffer_z",
-                    "lift_deflection_deg", "lift_max_tilt_deg", "lift_top_tension"]
+PIPELINE_COLUMNS = ["t_s", "ship_x_m", "ship_y_m", "ship_z_m", "buffer_x_m", "buffer_y_m", "buffer_z_m",
+                    "lift_deflection_deg", "lift_max_tilt_deg", "lift_top_tension_n"]
 _cache: dict[str, deepsea_gym.SimulationResult] = {}
 
 
@@ -28,7 +28,7 @@ def shipped(name: str) -> deepsea_gym.SimulationResult:
 
 
 def at(res, column: str, t_s: float) -> float:
-    return float(np.interp(t_s, res["t"], res[column]))
+    return float(np.interp(t_s, res["t_s"], res[column]))
 
 
 def test_shipped_scenarios_are_all_there():
@@ -48,7 +48,7 @@ def test_scenario_has_required_columns_finite_and_equal_length(name):
     for c in res.columns:
         assert res[c].ndim == 1 and res[c].dtype == np.float64
         assert np.all(np.isfinite(res[c])), c
-    t = res["t"]
+    t = res["t_s"]
     assert t[0] == pytest.approx(0.0)
     assert np.all(np.diff(t) > 0)
     assert t[-1] == pytest.approx(scenario["duration_s"], abs=scenario["sample_interval_s"])
@@ -58,32 +58,32 @@ def test_scenario_has_required_columns_finite_and_equal_length(name):
 
 def test_straight_goes_east_without_turning():
     res = shipped("straight")
-    assert res["miner_x"][-1] > 0.5 * 0.5 * 120.0  # well over half the track travel, however it slips
-    assert abs(res["miner_y"][-1]) < 0.5
+    assert res["miner_x_m"][-1] > 0.5 * 0.5 * 120.0  # well over half the track travel, however it slips
+    assert abs(res["miner_y_m"][-1]) < 0.5
     assert abs(res["miner_yaw_deg"][-1]) < 1.0
-    assert np.all(res["miner_sinkage"][len(res["t"]) // 2:] > 0)
+    assert np.all(res["miner_sinkage_m"][len(res["t_s"]) // 2:] > 0)
 
 
 def test_turn_left_turns_counter_clockwise():
     res = shipped("turn_left")
-    late = res["t"] > 20.0
+    late = res["t_s"] > 20.0
     assert np.mean(res["miner_yaw_rate_deg_s"][late]) > 0
-    assert at(res, "miner_y", 30.0) > 0  # heading turns from +x towards +y (north)
+    assert at(res, "miner_y_m", 30.0) > 0  # heading turns from +x towards +y (north)
 
 
 def test_stop_and_go_stops_then_reverses():
     res = shipped("stop_and_go")
-    assert abs(at(res, "track_speed_left", 85.0)) < 0.01
-    assert abs(at(res, "miner_u", 85.0)) < 0.01
-    assert at(res, "track_speed_right", 140.0) == pytest.approx(-0.3, abs=0.01)
-    assert res["miner_x"][-1] < at(res, "miner_x", 90.0)
+    assert abs(at(res, "track_speed_left_m_s", 85.0)) < 0.01
+    assert abs(at(res, "miner_u_m_s", 85.0)) < 0.01
+    assert at(res, "track_speed_right_m_s", 140.0) == pytest.approx(-0.3, abs=0.01)
+    assert res["miner_x_m"][-1] < at(res, "miner_x_m", 90.0)
 
 
 def test_soft_sediment_slips_more_than_the_default():
     soft, base = shipped("soft_sediment"), shipped("straight")
     assert soft.config["system"]["sediment"]["phi_deg"] == pytest.approx(4.0)
     assert soft.config["system"]["sediment"]["cohesion_pa"] == pytest.approx(3000.0)
-    late = base["t"] > 60.0
+    late = base["t_s"] > 60.0
     assert np.mean(np.abs(soft["slip_left"][late])) > np.mean(np.abs(base["slip_left"][late]))
 
 
@@ -102,7 +102,7 @@ def test_record_elements_gives_per_track_arrays():
     plain = deepsea_gym.simulate(table)
     assert not any(k.startswith("element_") for k in plain)
     n = res.config["system"]["miner"]["elements_per_track"]
-    rows = len(res["t"])
+    rows = len(res["t_s"])
     for key in ["sinkage_m", "normal_n", "longitudinal_n", "lateral_n", "grouser_n", "side_bulldozing_n", "s_m"]:
         arr = res[f"element_{key}"]
         assert arr.shape == (rows, 2, n), key
@@ -138,8 +138,8 @@ def test_cli_simulate_writes_csv_and_summary(tmp_path, write_scenario):
         stats = summary["columns"][name]
         assert set(stats) == {"min", "mean", "max"}
         assert stats["min"] <= stats["mean"] <= stats["max"]
-    col = header.index("miner_x")
-    assert summary["columns"]["miner_x"]["max"] == pytest.approx(table[:, col].max())
+    col = header.index("miner_x_m")
+    assert summary["columns"]["miner_x_m"]["max"] == pytest.approx(table[:, col].max())
     assert summary["config"]["system"]["miner"]["mass_air_kg"] == pytest.approx(32000.0)
     assert summary["config"]["scenario"]["duration_s"] == pytest.approx(20.0)
     assert not any(out.glob("*.png"))
@@ -173,15 +173,15 @@ def test_pipeline_scenario_tows_the_buffer_behind_the_ship():
     assert [c for c in PIPELINE_COLUMNS if c not in res.columns] == []
     for c in res.columns:
         assert np.all(np.isfinite(res[c])), c
-    assert res["buffer_y"][0] > 1.0  # the current (towards +y) displaces the static shape
+    assert res["buffer_y_m"][0] > 1.0  # the current (towards +y) displaces the static shape
     shape = res["pipe_shape_m"]
-    assert shape.shape == (len(res["t"]), 82, 3)  # 80 lift-pipe elements and the buffer: 82 joint points
-    assert np.allclose(shape[:, 0, 0], res["ship_x"], atol=1e-3)  # the top joint hangs from the ship
-    assert np.allclose(shape[:, -2, 2], res["buffer_z"] + 1.5, atol=0.05)  # buffer top, 1.5 m above its centre
-    towing = (res["t"] > 60) & (res["t"] < 150)
-    assert np.all(res["buffer_x"][towing] < res["ship_x"][towing])  # the buffer trails the ship
+    assert shape.shape == (len(res["t_s"]), 82, 3)  # 80 lift-pipe elements and the buffer: 82 joint points
+    assert np.allclose(shape[:, 0, 0], res["ship_x_m"], atol=1e-3)  # the top joint hangs from the ship
+    assert np.allclose(shape[:, -2, 2], res["buffer_z_m"] + 1.5, atol=0.05)  # buffer top, 1.5 m above its centre
+    towing = (res["t_s"] > 60) & (res["t_s"] < 150)
+    assert np.all(res["buffer_x_m"][towing] < res["ship_x_m"][towing])  # the buffer trails the ship
     assert 0.5 < float(np.max(res["lift_deflection_deg"])) < 8.0
-    assert np.max(np.abs(res["ship_z"])) == pytest.approx(1.0, abs=0.01)  # the heave of [waves]
+    assert np.max(np.abs(res["ship_z_m"])) == pytest.approx(1.0, abs=0.01)  # the heave of [waves]
 
 
 def test_pipeline_plot(tmp_path):
@@ -192,10 +192,10 @@ def test_pipeline_plot(tmp_path):
 
 def test_hose_scenario_follows_its_end_and_reports_the_end_force(tmp_path):
     res = deepsea_gym.simulate(SCENARIOS / "pipe_hose_lazy_wave.toml")
-    for c in ["hose_top_tension", "hose_force_long", "hose_force_lat", "hose_force_vert"]:
+    for c in ["hose_top_tension_n", "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"]:
         assert np.all(np.isfinite(res[c])), c
-    assert np.all(res["hose_force_vert"] > 5e3)  # the tether below the modules pulls its end up
-    assert np.max(np.abs(res["hose_force_lat"])) < 1e3  # motion and loads are in the x-z plane
+    assert np.all(res["hose_force_vert_n"] > 5e3)  # the tether below the modules pulls its end up
+    assert np.max(np.abs(res["hose_force_lat_n"])) < 1e3  # motion and loads are in the x-z plane
     assert res["pipe_shape_m"].shape[1] == 80 + 1 + 40 + 1
     assert res["pipe_shape_m"][-1, -1, 0] == pytest.approx(116.0, abs=0.05)  # the end followed its track
     proc = run_cli("simulate", str(SCENARIOS / "pipe_hose_lazy_wave.toml"), "--out", str(tmp_path), "--plot")

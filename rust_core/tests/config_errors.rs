@@ -123,7 +123,7 @@ fn good_scenario_runs_and_samples_on_time() {
     let prepared = prepare(spec, "s.toml", &configs_dir().join("scenarios"), None).unwrap();
     let out = prepared.run(false).unwrap();
     assert_eq!(out.rows, 5);
-    assert_eq!(out.column("t").unwrap(), vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+    assert_eq!(out.column("t_s").unwrap(), vec![0.0, 0.5, 1.0, 1.5, 2.0]);
 }
 
 #[test]
@@ -196,12 +196,12 @@ fn pipeline_scenario_runs_from_its_static_shape() {
     assert_eq!(prepared.system.ship.heave_amplitude_m, 0.5, "[waves] sets the heave");
     let out = prepared.run(false).unwrap();
     assert_eq!(out.rows, 5);
-    let buffer_y = out.column("buffer_y").unwrap();
+    let buffer_y = out.column("buffer_y_m").unwrap();
     // The current flows towards +y: the buffer starts already displaced that way (static shape in current).
     assert!(buffer_y[0] > 1.0, "{buffer_y:?}");
-    let tension = out.column("lift_top_tension").unwrap();
+    let tension = out.column("lift_top_tension_n").unwrap();
     assert!(tension.iter().all(|t| *t > 5e5 && *t < 8e5), "{tension:?}");
-    let ship_z = out.column("ship_z").unwrap();
+    let ship_z = out.column("ship_z_m").unwrap();
     assert!(ship_z.iter().all(|z| z.abs() <= 0.5 + 1e-12));
 }
 
@@ -249,11 +249,11 @@ ship_vx_m_s = 0.1
     let spec = ScenarioSpec::from_toml_str(text, "h.toml").unwrap();
     let prepared = prepare(spec, "h.toml", &configs_dir().join("scenarios"), None).unwrap();
     let out = prepared.run(false).unwrap();
-    let vert = out.column("hose_force_vert").unwrap();
+    let vert = out.column("hose_force_vert_n").unwrap();
     // The tether below the modules pulls its end up by some kN (MODEL.md: about 17.5 kN on the miner,
     // which the default hose weight is tuned for).
     assert!(vert.iter().all(|f| *f > 5e3 && *f < 3e4), "{vert:?}");
-    let top = out.column("hose_top_tension").unwrap();
+    let top = out.column("hose_top_tension_n").unwrap();
     assert!(top.iter().all(|t| *t > 1e3), "{top:?}");
     let err = ScenarioSpec::from_toml_str(&text.replace("x_m = 50.0", "x_m = 500.0"), "h.toml")
         .map_err(Error::from)

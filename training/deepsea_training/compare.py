@@ -18,9 +18,9 @@ METRICS = [
     ("cross_track_rms_m", "cross-track rms [m]", "mean", "lower"),
     ("cross_track_max_m", "cross-track max [m]", "max", "lower"),
     ("lift_deflection_max_deg", "deflection max [deg]", "max", "lower"),
-    ("hose_force_long_min_N", "hose long min [N]", "min", "higher"),
-    ("hose_force_long_max_N", "hose long max [N]", "max", "lower"),
-    ("hose_force_lat_absmax_N", "hose lat |max| [N]", "max", "lower"),
+    ("hose_force_long_min_n", "hose long min [N]", "min", "higher"),
+    ("hose_force_long_max_n", "hose long max [N]", "max", "lower"),
+    ("hose_force_lat_absmax_n", "hose lat |max| [N]", "max", "lower"),
     ("time_s", "completion time mean [s]", "mean", "lower"),
 ]
 
@@ -30,7 +30,7 @@ METRICS = [
 GROUPS = {
     "cross-track rms": ["cross_track_rms_m"],
     "deflection max": ["lift_deflection_max_deg"],
-    "hose-force extremes": ["hose_force_long_min_N", "hose_force_long_max_N", "hose_force_lat_absmax_N"],
+    "hose-force extremes": ["hose_force_long_min_n", "hose_force_long_max_n", "hose_force_lat_absmax_n"],
 }
 WORSE_ALLOWED = 0.10
 

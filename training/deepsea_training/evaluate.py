@@ -20,8 +20,8 @@ from .train import META, MODEL, NORMALIZATION
 # A CheckpointCallback file: <algorithm>_<steps>_steps.zip, its statistics <algorithm>_vecnormalize_<steps>_steps.pkl.
 CHECKPOINT = re.compile(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps")
 
-SERIES = ["t", "miner_x", "miner_y", "ship_x", "ship_y", "buffer_x", "buffer_y", "lift_deflection_deg",
-          "hose_force_long", "hose_force_lat", "hose_force_vert", "cross_track_m", "path_s"]
+SERIES = ["t_s", "miner_x_m", "miner_y_m", "ship_x_m", "ship_y_m", "buffer_x_m", "buffer_y_m", "lift_deflection_deg",
+          "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n", "cross_track_m", "path_s_m"]
 
 
 def locate_model(spec: str) -> tuple[Path, Path, Path | None]:

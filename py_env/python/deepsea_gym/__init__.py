@@ -19,6 +19,7 @@ import numpy as np
 
 from . import _core
 from ._core import ConfigError, SimulationError
+from .names import RenamedKeys
 
 __all__ = [
     "ConfigError",
@@ -72,7 +73,7 @@ def check_seed(seed: Any, name: str = "seed") -> int:
     return int(seed)
 
 
-class SimulationResult(dict):
+class SimulationResult(RenamedKeys):
     """Column name -> 1-D array of samples, in ``columns`` order; with ``record_elements`` also
     ``element_<key>`` -> array of shape (samples, 2 tracks [left, right], elements per track).
 
@@ -220,7 +221,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
                          sample_interval_s=float(sample_interval_s))
     result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
-    summary = json.loads(raw["summary"])
+    summary = RenamedKeys(json.loads(raw["summary"]))
     if out is not None:
         from .outputs import write_outputs
 

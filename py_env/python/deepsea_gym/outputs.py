@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from . import SimulationResult
+from .names import RENAMED, RenamedKeys, renamed
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -47,24 +48,37 @@ def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> Non
         f.write("\n")
 
 
+def read_run(out_dir: Path) -> tuple[SimulationResult, dict]:
+    """The time series and summary a run wrote into ``out_dir`` (``timeseries.csv``, ``summary.json``), in
+    today's names also when the files are from before the renames (``deepsea_gym.names.RENAMED``)."""
+    out_dir = Path(out_dir)
+    with open(out_dir / "timeseries.csv", encoding="utf-8") as f:
+        columns = [RENAMED.get(c, c) for c in f.readline().strip().split(",")]
+    data = np.loadtxt(out_dir / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
+    summary = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
+    if isinstance(summary.get("columns"), dict):
+        summary["columns"] = renamed(summary["columns"])
+    return SimulationResult(columns, data, summary.get("config", {})), RenamedKeys(renamed(summary))
+
+
 def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
     """One line on a scenario run (``deepsea simulate``): the miner's path and sinkage, or the pipeline's
     buffer, deflection and tensions when there is no miner."""
     if res.samples == 0:
         return f"{name}: no samples -> {out_dir}"
-    if "miner_x" not in res:
-        return (f"{name}: {res['t'][-1]:.1f} s, {res.samples} samples, buffer ends at "
-                f"({res['buffer_x'][-1]:.2f}, {res['buffer_y'][-1]:.2f}, {res['buffer_z'][-1]:.2f}) m, "
+    if "miner_x_m" not in res:
+        return (f"{name}: {res['t_s'][-1]:.1f} s, {res.samples} samples, buffer ends at "
+                f"({res['buffer_x_m'][-1]:.2f}, {res['buffer_y_m'][-1]:.2f}, {res['buffer_z_m'][-1]:.2f}) m, "
                 f"deflection max {float(np.max(res['lift_deflection_deg'])):.2f} deg, top tension "
-                f"{1e-3 * float(np.min(res['lift_top_tension'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension'])):.0f} kN"
-                + (f", hose end force vertical {1e-3 * float(np.mean(res['hose_force_vert'])):.1f} kN mean"
-                   if "hose_force_vert" in res else "")
+                f"{1e-3 * float(np.min(res['lift_top_tension_n'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension_n'])):.0f} kN"
+                + (f", hose end force vertical {1e-3 * float(np.mean(res['hose_force_vert_n'])):.1f} kN mean"
+                   if "hose_force_vert_n" in res else "")
                 + f" -> {out_dir}")
-    x, y, t = res["miner_x"], res["miner_y"], res["t"]
+    x, y, t = res["miner_x_m"], res["miner_y_m"], res["t_s"]
     path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
     return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "
             f"end x {x[-1]:.2f} m y {y[-1]:.2f} m yaw {res['miner_yaw_deg'][-1]:.1f} deg, "
-            f"max sinkage {1e3 * float(np.max(res['miner_sinkage'])):.1f} mm -> {out_dir}")
+            f"max sinkage {1e3 * float(np.max(res['miner_sinkage_m'])):.1f} mm -> {out_dir}")
 
 
 def write_outputs(res: SimulationResult, summary: dict, out_dir: Path) -> None:
@@ -94,7 +108,7 @@ def evaluation_line(summary: dict, out_dir: Path | None) -> str:
     return (f"{summary['path']} ({summary['controller']}): {summary['status']} in {summary['time_s']:.0f} s, "
             f"{summary['path_s_reached_m']:.0f} of {summary['path_length_m']:.0f} m; cross-track rms "
             f"{summary['cross_track_rms_m']:.2f} m max {summary['cross_track_max_m']:.2f} m; deflection max "
-            f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_N']:.1f} to "
-            f"{1e-3 * summary['hose_force_long_max_N']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_N']:.1f} kN, "
-            f"vert mean {1e-3 * summary['hose_force_vert_mean_N']:.1f} kN; limits broken: {broken}"
+            f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_n']:.1f} to "
+            f"{1e-3 * summary['hose_force_long_max_n']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_n']:.1f} kN, "
+            f"vert mean {1e-3 * summary['hose_force_vert_mean_n']:.1f} kN; limits broken: {broken}"
             + (f" -> {out_dir}" if out_dir is not None else ""))

@@ -46,7 +46,7 @@ def trajectory(res: Series, path: Path, title: str) -> Path:
     fig = Figure(figsize=(8.0, 7.0), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
-    x, y, yaw = res["miner_x"], res["miner_y"], np.radians(res["miner_yaw_deg"])
+    x, y, yaw = res["miner_x_m"], res["miner_y_m"], np.radians(res["miner_yaw_deg"])
     ax.plot(x, y, color="tab:blue", lw=1.5, label="mass centre")
     if len(x):
         idx = np.unique(np.linspace(0, len(x) - 1, _ARROWS).round().astype(int))
@@ -65,12 +65,12 @@ def trajectory(res: Series, path: Path, title: str) -> Path:
 
 def speeds_slip(res: Series, path: Path, title: str) -> Path:
     """Track speeds and body velocities, yaw rate, and track slips over time."""
-    t = res["t"]
+    t = res["t_s"]
     fig, (ax_v, ax_r, ax_s) = _figure(3)
-    ax_v.plot(t, res["track_speed_left"], label="track left")
-    ax_v.plot(t, res["track_speed_right"], label="track right", ls="--")
-    ax_v.plot(t, res["miner_u"], label="miner u (forward)")
-    ax_v.plot(t, res["miner_v"], label="miner v (left)")
+    ax_v.plot(t, res["track_speed_left_m_s"], label="track left")
+    ax_v.plot(t, res["track_speed_right_m_s"], label="track right", ls="--")
+    ax_v.plot(t, res["miner_u_m_s"], label="miner u (forward)")
+    ax_v.plot(t, res["miner_v_m_s"], label="miner v (left)")
     ax_v.set_ylabel("speed [m/s]")
     _legend(ax_v)
     ax_r.plot(t, res["miner_yaw_rate_deg_s"], color="tab:purple")
@@ -85,14 +85,14 @@ def speeds_slip(res: Series, path: Path, title: str) -> Path:
 
 def forces(res: Series, path: Path, title: str) -> Path:
     """Track thrusts, total resistance and sinkage over time."""
-    t = res["t"]
+    t = res["t_s"]
     fig, (ax_f, ax_z) = _figure(2, 3.2)
-    ax_f.plot(t, res["thrust_left"] / 1e3, label="thrust left")
-    ax_f.plot(t, res["thrust_right"] / 1e3, label="thrust right", ls="--")
-    ax_f.plot(t, res["resistance_total"] / 1e3, label="resistance total")
+    ax_f.plot(t, res["thrust_left_n"] / 1e3, label="thrust left")
+    ax_f.plot(t, res["thrust_right_n"] / 1e3, label="thrust right", ls="--")
+    ax_f.plot(t, res["resistance_total_n"] / 1e3, label="resistance total")
     ax_f.set_ylabel("force [kN]")
     _legend(ax_f)
-    ax_z.plot(t, res["miner_sinkage"] * 1e3, color="tab:brown")
+    ax_z.plot(t, res["miner_sinkage_m"] * 1e3, color="tab:brown")
     ax_z.set_ylabel("sinkage [mm]")
     _time_axes([ax_f, ax_z], t)
     return _save(fig, path, f"{title}: forces")
@@ -101,8 +101,8 @@ def forces(res: Series, path: Path, title: str) -> Path:
 def pipeline(res: Series, path: Path, title: str) -> Path:
     """Ship and buffer tracks (top view), the pipe's shape at four instants (side and top views),
     lift-pipe deflection and top tension over time."""
-    t = res["t"]
-    hose = "hose_force_vert" in res
+    t = res["t_s"]
+    hose = "hose_force_vert_n" in res
     fig = Figure(figsize=(9.0, 15.5 if hose else 13.0), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(6 if hose else 5, 1)
@@ -120,8 +120,8 @@ def pipeline(res: Series, path: Path, title: str) -> Path:
     ax_plan.set_xlabel("x (east) [m]")
     ax_plan.set_ylabel("y (north) [m]")
     ax_plan.grid(True, alpha=0.3)
-    ax_top.plot(res["ship_x"], res["ship_y"], label="ship")
-    ax_top.plot(res["buffer_x"], res["buffer_y"], label="buffer")
+    ax_top.plot(res["ship_x_m"], res["ship_y_m"], label="ship")
+    ax_top.plot(res["buffer_x_m"], res["buffer_y_m"], label="buffer")
     ax_top.set_xlabel("x (east) [m]")
     ax_top.set_ylabel("y (north) [m]")
     ax_top.set_aspect("equal", adjustable="datalim")
@@ -131,15 +131,15 @@ def pipeline(res: Series, path: Path, title: str) -> Path:
     ax_defl.plot(t, res["lift_max_tilt_deg"], label="largest element tilt")
     ax_defl.set_ylabel("angle from vertical [deg]")
     _legend(ax_defl)
-    ax_tension.plot(t, res["lift_top_tension"] / 1e3, label="lift pipe, top")
+    ax_tension.plot(t, res["lift_top_tension_n"] / 1e3, label="lift pipe, top")
     ax_tension.set_ylabel("tension [kN]")
     time_axes = [ax_defl, ax_tension]
     if hose:
-        ax_tension.plot(t, res["hose_top_tension"] / 1e3, label="hose, top")
+        ax_tension.plot(t, res["hose_top_tension_n"] / 1e3, label="hose, top")
         _legend(ax_tension)
         ax_hose = axes[5]
-        for key, label in (("hose_force_long", "longitudinal"), ("hose_force_lat", "lateral"),
-                           ("hose_force_vert", "vertical")):
+        for key, label in (("hose_force_long_n", "longitudinal"), ("hose_force_lat_n", "lateral"),
+                           ("hose_force_vert_n", "vertical")):
             ax_hose.plot(t, res[key] / 1e3, label=label)
         ax_hose.set_ylabel("hose force on its end [kN]")
         _legend(ax_hose)
@@ -152,7 +152,7 @@ def write_all(res: Series, out_dir: Path, title: str) -> list[Path]:
     """Write the figures of the run into ``out_dir``: for a miner trajectory.png, speeds_slip.png and
     forces.png; for a pipeline pipeline.png."""
     out_dir = Path(out_dir)
-    if "miner_x" not in res:
+    if "miner_x_m" not in res:
         return [pipeline(res, out_dir / "pipeline.png", title)]
     return [trajectory(res, out_dir / "trajectory.png", title),
             speeds_slip(res, out_dir / "speeds_slip.png", title),
@@ -168,15 +168,15 @@ def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Pat
     the pipe's side view; the hose's force on the miner in its body frame; the lift pipe's deflection."""
     out_dir = Path(out_dir)
     title = f"{summary.get('path', '')} ({summary.get('controller', '')}, {summary.get('status', '')})"
-    t = res["t"]
+    t = res["t_s"]
     paths = []
 
     fig = Figure(figsize=(11.0, 5.2), layout="constrained")
     FigureCanvasAgg(fig)
     top, side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.2, 1.0]})
-    top.plot(res["ship_x"], res["ship_y"], label="ship", lw=1.2)
-    top.plot(res["buffer_x"], res["buffer_y"], label="buffer", lw=1.2)
-    top.plot(res["miner_x"], res["miner_y"], label="miner", lw=1.6)
+    top.plot(res["ship_x_m"], res["ship_y_m"], label="ship", lw=1.2)
+    top.plot(res["buffer_x_m"], res["buffer_y_m"], label="buffer", lw=1.2)
+    top.plot(res["miner_x_m"], res["miner_y_m"], label="miner", lw=1.6)
     top.set_aspect("equal", adjustable="datalim")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")
@@ -198,9 +198,9 @@ def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Pat
 
     fig, axes = _figure(3, 2.2)
     for ax, key, label, band in (
-        (axes[0], "hose_force_long", "longitudinal [kN]", (-5.0, 10.0)),
-        (axes[1], "hose_force_lat", "lateral [kN]", (-5.0, 5.0)),
-        (axes[2], "hose_force_vert", "vertical [kN]", (17.0, 18.0)),
+        (axes[0], "hose_force_long_n", "longitudinal [kN]", (-5.0, 10.0)),
+        (axes[1], "hose_force_lat_n", "lateral [kN]", (-5.0, 5.0)),
+        (axes[2], "hose_force_vert_n", "vertical [kN]", (17.0, 18.0)),
     ):
         _paper_band(ax, *band, "paper's reported range")
         ax.plot(t, res[key] / 1e3, label="this run")

@@ -26,7 +26,11 @@ pub struct CoupledSystem {
     pub floor: Seafloor,
     /// Where the hose attaches, in the miner's body frame, m.
     pub attachment_body_m: Vector3<f64>,
+    /// The clock the loads are evaluated at: a running sum of the steps (kept as it was, since the ship's
+    /// heave reads it; `elapsed_s` is the exact time for outputs).
     pub time_s: f64,
+    /// Pipeline steps taken since the start.
+    pub steps: u64,
     /// The hose's force on the miner at the current state, world frame, N.
     hose_force_n: Vector3<f64>,
     /// The largest tension in the hose (its connectors and its lower end) at the current state, N.
@@ -60,6 +64,7 @@ impl CoupledSystem {
             floor,
             attachment_body_m,
             time_s: 0.0,
+            steps: 0,
             hose_force_n: Vector3::zeros(),
             hose_max_tension_n: 0.0,
             hose_top_tension_n: 0.0,
@@ -123,6 +128,12 @@ impl CoupledSystem {
         self.integrator = integrator;
     }
 
+    /// The time since the start as steps × dt, s: exact where the running clock `time_s` has summed
+    /// rounding (0.9999999999999999 after ten 0.1 s steps).
+    pub fn elapsed_s(&self) -> f64 {
+        self.steps as f64 * self.pipe_dt_s
+    }
+
     /// One pipeline step with the track commands (left, right) and the ship's velocity command; returns
     /// what the miner's steps within it flagged.
     pub fn step(&mut self, track_command_m_s: [f64; 2], ship_command_m_s: [f64; 2]) -> Result<StepTally> {
@@ -133,6 +144,7 @@ impl CoupledSystem {
         }
         self.ship.advance(ship_command_m_s, self.pipe_dt_s);
         self.time_s += self.pipe_dt_s;
+        self.steps += 1;
         let (top, top_velocity) = self.ship.hang_off(self.time_s);
         self.chain.top.point_m = top;
         self.chain.top.velocity_m_s = top_velocity;

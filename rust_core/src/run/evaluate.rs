@@ -15,10 +15,10 @@ use crate::io::columns::{RunOutput, COLUMNS, HOSE_COLUMNS, PIPELINE_COLUMNS};
 
 /// Columns the coupled run adds after the miner's, the pipeline's and the hose's.
 pub const PATH_COLUMNS: [&str; 8] = [
-    "path_s",
+    "path_s_m",
     "cross_track_m",
     "heading_error_deg",
-    "hose_max_tension",
+    "hose_max_tension_n",
     "hose_stretch_fraction",
     "buffer_clearance_m",
     "lift_deflection_limit_fraction",
@@ -87,10 +87,10 @@ pub struct Evaluation {
 
 /// The paper's reported values (MODEL.md §4, the paper's Figs. 14 and 15) and our summary's key for each.
 const PAPER: [(&str, &str, f64, &str); 6] = [
-    ("hose force on the miner, longitudinal, min", "hose_force_long_min_N", -5000.0, "N"),
-    ("hose force on the miner, longitudinal, max", "hose_force_long_max_N", 10000.0, "N"),
-    ("hose force on the miner, lateral, |max|", "hose_force_lat_absmax_N", 5000.0, "N"),
-    ("hose force on the miner, vertical, mean", "hose_force_vert_mean_N", 17500.0, "N"),
+    ("hose force on the miner, longitudinal, min", "hose_force_long_min_n", -5000.0, "N"),
+    ("hose force on the miner, longitudinal, max", "hose_force_long_max_n", 10000.0, "N"),
+    ("hose force on the miner, lateral, |max|", "hose_force_lat_absmax_n", 5000.0, "N"),
+    ("hose force on the miner, vertical, mean", "hose_force_vert_mean_n", 17500.0, "N"),
     ("lift-pipe deflection, max on the first straight", "lift_deflection_max_first_straight_deg", 2.7, "deg"),
     ("lift-pipe deflection, max from the first turn on", "lift_deflection_max_from_first_turn_deg", 1.3, "deg"),
 ];
@@ -162,10 +162,10 @@ pub fn episode_summary(episode: &Episode) -> Value {
     let mean = st.hose_force_mean_n();
     let ours = |key: &str| -> f64 {
         match key {
-            "hose_force_long_min_N" => st.hose_force_min_n[0],
-            "hose_force_long_max_N" => st.hose_force_max_n[0],
-            "hose_force_lat_absmax_N" => st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs()),
-            "hose_force_vert_mean_N" => mean[2],
+            "hose_force_long_min_n" => st.hose_force_min_n[0],
+            "hose_force_long_max_n" => st.hose_force_max_n[0],
+            "hose_force_lat_absmax_n" => st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs()),
+            "hose_force_vert_mean_n" => mean[2],
             "lift_deflection_max_first_straight_deg" => st.lift_deflection_max_first_straight_deg,
             "lift_deflection_max_from_first_turn_deg" => st.lift_deflection_max_from_first_turn_deg,
             _ => unreachable!("every PAPER key is listed"),
@@ -189,7 +189,7 @@ pub fn episode_summary(episode: &Episode) -> Value {
         "status": episode.status.name(),
         "failure": failure,
         "path_completed": episode.status == Status::Completed,
-        "time_s": episode.time_s(),
+        "time_s": episode.system.elapsed_s(),
         "path_length_m": episode.path.length_m,
         "path_s_reached_m": episode.s_reached_m,
         "cross_track_rms_m": st.cross_track_rms_m(),
@@ -197,13 +197,13 @@ pub fn episode_summary(episode: &Episode) -> Value {
         "lift_deflection_max_deg": st.lift_deflection_max_deg,
         "lift_deflection_max_first_straight_deg": st.lift_deflection_max_first_straight_deg,
         "lift_deflection_max_from_first_turn_deg": st.lift_deflection_max_from_first_turn_deg,
-        "hose_force_long_min_N": st.hose_force_min_n[0],
-        "hose_force_long_max_N": st.hose_force_max_n[0],
-        "hose_force_lat_absmax_N": ours("hose_force_lat_absmax_N"),
-        "hose_force_vert_mean_N": mean[2],
-        "hose_force_vert_min_N": st.hose_force_min_n[2],
-        "hose_force_vert_max_N": st.hose_force_max_n[2],
-        "hose_max_tension_N": st.hose_max_tension_n,
+        "hose_force_long_min_n": st.hose_force_min_n[0],
+        "hose_force_long_max_n": st.hose_force_max_n[0],
+        "hose_force_lat_absmax_n": ours("hose_force_lat_absmax_n"),
+        "hose_force_vert_mean_n": mean[2],
+        "hose_force_vert_min_n": st.hose_force_min_n[2],
+        "hose_force_vert_max_n": st.hose_force_max_n[2],
+        "hose_max_tension_n": st.hose_max_tension_n,
         "buffer_clearance_min_m": st.buffer_clearance_min_m,
         "miner_unconverged_steps": st.miner_unconverged_steps,
         "miner_commands_clipped_steps": st.miner_commands_clipped,
@@ -221,11 +221,11 @@ fn record_shape(e: &Episode, shape: &mut Vec<f64>) {
 fn record_row(e: &Episode, data: &mut Vec<f64>) {
     let s = &e.system;
     let c = e.last_command;
-    crate::io::columns::record_row(&s.miner, s.time_s, [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
+    crate::io::columns::record_row(&s.miner, s.elapsed_s(), [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
     let joints = s.chain.joint_forces();
     let before = data.len();
     crate::io::columns::record_pipeline_row(&s.chain, &s.layout, &s.ship, &joints, s.time_s, c, data);
-    // The pipeline row starts with its own `t`, which the miner's row already has.
+    // The pipeline row starts with its own time, which the miner's row already has (exact, as t_s).
     data.remove(before);
     let f = s.hose_force_body_n();
     data.extend_from_slice(&[s.hose_top_tension_n(), f.x, f.y, f.z]);

@@ -324,23 +324,23 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
     md.close()
     t_md_a, tension_md_a, buffer_md_a = np.array(t_md), np.array(tension_md), np.array(buffer_md)
 
-    t_ours = ours["t"]
+    t_ours = ours["t_s"]
     w_ours = t_ours > duration_s - window_s + 1e-9
     w_md = t_md_a > duration_s - window_s + 1e-9
-    mean_o, amp_o = _first_harmonic(t_ours[w_ours], ours["lift_top_tension"][w_ours], HEAVE_PERIOD_S)
+    mean_o, amp_o = _first_harmonic(t_ours[w_ours], ours["lift_top_tension_n"][w_ours], HEAVE_PERIOD_S)
     mean_r, amp_r = _first_harmonic(t_md_a[w_md], tension_md_a[w_md], HEAVE_PERIOD_S)
-    _, heave_o = _first_harmonic(t_ours[w_ours], ours["buffer_z"][w_ours], HEAVE_PERIOD_S)
+    _, heave_o = _first_harmonic(t_ours[w_ours], ours["buffer_z_m"][w_ours], HEAVE_PERIOD_S)
     _, heave_r = _first_harmonic(t_md_a[w_md], buffer_md_a[w_md], HEAVE_PERIOD_S)
 
     plot = "l2_heave_top_tension.png"
     plt = _plt()
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    ax[0].plot(t_ours, ours["lift_top_tension"] / 1e3, label="ours")
+    ax[0].plot(t_ours, ours["lift_top_tension_n"] / 1e3, label="ours")
     ax[0].plot(t_md_a, tension_md_a / 1e3, "--", label=source_base)
     ax[0].set_ylabel("top tension (kN)")
     ax[0].axvspan(duration_s - window_s, duration_s, color="0.9", zorder=0, label="compared")
     ax[0].legend(loc="upper right")
-    ax[1].plot(t_ours, ours["buffer_z"] - ours["buffer_z"][0], label="ours")
+    ax[1].plot(t_ours, ours["buffer_z_m"] - ours["buffer_z_m"][0], label="ours")
     ax[1].plot(t_md_a, buffer_md_a - buffer_md_a[0], "--", label="MoorDyn")
     ax[1].set_ylabel("buffer heave (m)")
     ax[1].set_xlabel("t (s)")
@@ -413,7 +413,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
         raise RuntimeError(f"the tow's ship path is read from samples that must be steps: dt_s {ours.config['dt_s']}")
     system = ours.config["system"]
     n_seg = _segments(system["lift_pipe"])
-    t_o = ours["t"]
+    t_o = ours["t_s"]
     shape = ours["pipe_shape_m"]  # joints from the hang-off down; index n_seg is the buffer's top
     top_o, next_o, bottom_o = shape[:, 0], shape[:, 1], shape[:, n_seg]
 
@@ -431,16 +431,16 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
     top_md[0] = m.GetLineNodePos(line, n_seg)
     next_md[0] = m.GetLineNodePos(line, n_seg - 1)
     bottom_md[0] = m.GetPointPos(buffer_pt)
-    x1, _ = _ship_path_m(0.0, t_o, ours["ship_x"], ours["ship_vx"])
+    x1, _ = _ship_path_m(0.0, t_o, ours["ship_x_m"], ours["ship_vx_m_s"])
     for k in range(n_out * every):
         t = k * MOORDYN_DT_S
-        x0, (x1, _) = x1, _ship_path_m(t + MOORDYN_DT_S, t_o, ours["ship_x"], ours["ship_vx"])
+        x0, (x1, _) = x1, _ship_path_m(t + MOORDYN_DT_S, t_o, ours["ship_x_m"], ours["ship_vx_m_s"])
         f = m.Step(md.system, [x0, 0.0, 0.0], [(x1 - x0) / MOORDYN_DT_S, 0.0, 0.0], t, MOORDYN_DT_S)
         if k == 0:
             force_md[0] = f  # the ship moves by nanometres in the first step: the static force
         if (k + 1) % every == 0:
             i = (k + 1) // every
-            _, a = _ship_path_m(i * SAMPLE_S - 1e-9, t_o, ours["ship_x"], ours["ship_vx"])
+            _, a = _ship_path_m(i * SAMPLE_S - 1e-9, t_o, ours["ship_x_m"], ours["ship_vx_m_s"])
             force_md[i] = np.asarray(f) - top_node_m @ np.array([a, 0.0, 0.0])
             top_md[i] = m.GetLineNodePos(line, n_seg)
             next_md[i] = m.GetLineNodePos(line, n_seg - 1)
@@ -455,7 +455,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
     series = {
         # Our lift_deflection_deg is the chord to the lift pipe's own bottom point; pipe_shape_m holds the
         # buffer's top point, 1.5 mm of connector shear away in the tow (0.006 % of the lag).
-        "ours": {"tension": ours["lift_top_tension"], "defl": ours["lift_deflection_deg"],
+        "ours": {"tension": ours["lift_top_tension_n"], "defl": ours["lift_deflection_deg"],
                  "top": angle_deg(top_o, next_o), "lag": top_o[:, 0] - bottom_o[:, 0], "z": bottom_o[:, 2]},
         "md": {"tension": np.linalg.norm(force_md, axis=1), "defl": angle_deg(top_md, bottom_md),
                "top": angle_deg(top_md, next_md), "lag": top_md[:, 0] - bottom_md[:, 0], "z": bottom_md[:, 2]},
@@ -489,7 +489,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
     # Jacobian is refreshed (solver.pipe_jacobian_refresh_s; gone with a refresh every step): numerical,
     # and 0.03 % of the tension.
     ax0r = ax[0].twinx()
-    ax0r.plot(t_o, ours["ship_vx"], ":", color="0.4", label="ship surge (right axis)")
+    ax0r.plot(t_o, ours["ship_vx_m_s"], ":", color="0.4", label="ship surge (right axis)")
     ax0r.set_ylabel("ship surge (m/s)")
     if not quick:
         for a in ax:
@@ -703,7 +703,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
                          float(q[2]), float(p[2]), "absolute", 1.0, source,
                          "Tolerance 1 m: 2.5 times MoorDyn's own spread with segments and bending (0.4 m).",
                          plot, exception))
-    vert_o, long_o = float(ours["hose_force_vert"][0]), float(ours["hose_force_long"][0])
+    vert_o, long_o = float(ours["hose_force_vert_n"][0]), float(ours["hose_force_long_n"][0])
     rows.append(_row(case, "force on the miner, vertical (up)", "N", float(miner_force[2]), vert_o, "relative", 0.02,
                      source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
                      "0.9 % spread.", plot, exception))

@@ -59,7 +59,7 @@ def _mode_rows(mode: str, summary: dict[str, Any], out_name: str) -> list[dict[s
                  "absolute", 0.0, "Dai et al. Fig. 13: both modes run stably within the permissible areas",
                  f"{summary['status']} in {summary['time_s']:.0f} s", deflection_plot),
     ]
-    long_min, long_max = by_key["hose_force_long_min_N"], by_key["hose_force_long_max_N"]
+    long_min, long_max = by_key["hose_force_long_min_n"], by_key["hose_force_long_max_n"]
     rows.append(make_row(
         "L3", case, "hose force on the miner, longitudinal, largest pull (ours reversed: -min)", "N",
         long_max["paper"], -long_min["ours"], "absolute", FORCE_ROUNDING_N, SOURCE,
@@ -68,10 +68,10 @@ def _mode_rows(mode: str, summary: dict[str, Any], out_name: str) -> list[dict[s
         "L3", case, "hose force on the miner, longitudinal, other end (ours reversed: -max)", "N",
         long_min["paper"], -long_max["ours"], "absolute", FORCE_ROUNDING_N, SOURCE,
         "paper's lower end of -5 ÷ 10 kN", force_plot, exception=LONG_PUSH_EXCEPTION))
-    lat = by_key["hose_force_lat_absmax_N"]
+    lat = by_key["hose_force_lat_absmax_n"]
     rows.append(make_row("L3", case, lat["quantity"], "N", lat["paper"], lat["ours"], "absolute", FORCE_ROUNDING_N,
                          SOURCE, "", force_plot, exception=LATERAL_EXCEPTION))
-    vert = by_key["hose_force_vert_mean_N"]
+    vert = by_key["hose_force_vert_mean_n"]
     rows.append(make_row("L3", case, vert["quantity"], "N", vert["paper"], vert["ours"], "relative", VERTICAL_RELATIVE,
                          SOURCE, "the hose's weight is tuned for 17.5 kN static pull", force_plot))
     straight = by_key["lift_deflection_max_first_straight_deg"]
