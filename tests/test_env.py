@@ -89,6 +89,12 @@ def test_bad_actions_and_calls_out_of_order():
     ({"randomize": {"sediment_phi_deg": [6.0, 5.0]}}, ["randomize.sediment_phi_deg", "6.0"]),
     ({"overrides": {"miner.mass_air_kg": -1.0}}, ["miner.mass_air_kg", "-1"]),
     ({"render_mode": "video"}, ["render_mode", "video"]),
+    # Checked once, by the core (the Python layers pass them on as they are).
+    ({"path": 5}, ["path", "5"]),
+    ({"control_dt_s": "a"}, ["control_dt_s", "'a'", "number"]),
+    ({"control_dt_s": 61.0}, ["control_dt_s", "61", "(0, 60]"]),
+    ({"max_episode_steps": 0}, ["max_episode_steps", "0"]),
+    ({"action_mode": "sideways"}, ["action_mode", "sideways", "residual"]),
 ])
 def test_bad_kwargs_name_the_argument(kwargs, words):
     with pytest.raises(deepsea_gym.ConfigError) as e:
@@ -184,7 +190,8 @@ def test_gymnasium_vector_env_same_step_autoreset():
     assert infos["final_obs"][0].shape == (len(OBSERVATION_NAMES),)
     # Fixed path, no randomisation: the next episode starts where the first did.
     np.testing.assert_array_equal(obs, first)
-    assert set(infos["reward_terms"]) == set(REWARD_TERMS)
+    # Gymnasium's vector style: a dict value is a dict of arrays, each beside its "_name" mask.
+    assert {k for k in infos["reward_terms"] if not k.startswith("_")} == set(REWARD_TERMS)
 
 
 def test_bench_env_reports_native_and_dummy_throughput():

@@ -13,6 +13,7 @@ use deepsea_core::config::{find_config_dir, load_system as core_load_system, res
 use deepsea_core::io::scenario::{flatten_dotted, prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{run::bench, Error};
 
+mod args;
 mod vec_env;
 
 create_exception!(_core, ConfigError, PyValueError, "A configuration or scenario value that cannot be used; the message names the file, the key, the value and what is allowed.");
@@ -39,6 +40,39 @@ fn detached<T: Send>(py: Python<'_>, body: impl FnOnce() -> Result<T, Error> + S
             Err(PyRuntimeError::new_err(format!("internal error in deepsea_core (please report): {message}")))
         }
     }
+}
+
+/// A report (any serialisable value) as plain Python values: dicts, lists, numbers, strings, None.
+fn to_py<'py>(py: Python<'py>, report: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    fn convert<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+        use serde_json::Value;
+        Ok(match v {
+            Value::Null => py.None().into_bound(py),
+            Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+            Value::Number(n) => match (n.as_i64(), n.as_u64()) {
+                (Some(i), _) => i.into_pyobject(py)?.into_any(),
+                (None, Some(u)) => u.into_pyobject(py)?.into_any(),
+                _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+            },
+            Value::String(s) => s.into_pyobject(py)?.into_any(),
+            Value::Array(a) => {
+                let list = pyo3::types::PyList::empty(py);
+                for x in a {
+                    list.append(convert(py, x)?)?;
+                }
+                list.into_any()
+            }
+            Value::Object(o) => {
+                let d = PyDict::new(py);
+                for (k, x) in o {
+                    d.set_item(k, convert(py, x)?)?;
+                }
+                d.into_any()
+            }
+        })
+    }
+    let value = serde_json::to_value(report).map_err(|e| PyRuntimeError::new_err(format!("a report does not serialise: {e}")))?;
+    convert(py, &value)
 }
 
 fn column_array<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
@@ -163,7 +197,7 @@ fn bench_miner<'py>(
     sim_duration_s: f64,
     system: String,
     config_dir: Option<PathBuf>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     if !(sim_duration_s > 0.0 && sim_duration_s.is_finite()) {
         return Err(PyValueError::new_err(format!("sim_duration_s = {sim_duration_s}: must be a finite number > 0")));
     }
@@ -172,22 +206,13 @@ fn bench_miner<'py>(
         let config = core_load_system(&path, &[], "")?;
         bench::bench_miner(&config, sim_duration_s)
     })?;
-    let dict = PyDict::new(py);
-    dict.set_item("target", report.target)?;
-    dict.set_item("sim_s_per_wall_s", report.sim_s_per_wall_s)?;
-    dict.set_item("threads", report.threads)?;
-    dict.set_item("dt_s", report.dt_s)?;
-    dict.set_item("elements_per_track", report.elements_per_track)?;
-    dict.set_item("sim_duration_s", report.sim_duration_s)?;
-    dict.set_item("wall_s", report.wall_s)?;
-    dict.set_item("steps", report.steps)?;
-    Ok(dict)
+    to_py(py, &report)
 }
 
-/// Simulated seconds per wall-clock second of ship + lift pipe + buffer, one thread, as JSON text.
+/// Simulated seconds per wall-clock second of ship + lift pipe + buffer, one thread.
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, system = "paper".to_string(), config_dir = None))]
-fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
+fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
     if !(sim_duration_s > 0.0 && sim_duration_s.is_finite()) {
         return Err(PyValueError::new_err(format!("sim_duration_s = {sim_duration_s}: must be a finite number > 0")));
     }
@@ -196,14 +221,13 @@ fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: O
         let config = core_load_system(&path, &[], "")?;
         bench::bench_pipe(&config, sim_duration_s)
     })?;
-    Ok(serde_json::to_string(&report).expect("a report always serialises"))
+    to_py(py, &report)
 }
 
-/// The full coupled system on mode I under the baseline, one thread, and batches on 1 and 2 threads, as
-/// JSON text.
+/// The full coupled system on mode I under the baseline, one thread, and batches on 1 and 2 threads.
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, batch_duration_s = 60.0, system = "paper".to_string(), config_dir = None))]
-fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
+fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
     for (name, v) in [("sim_duration_s", sim_duration_s), ("batch_duration_s", batch_duration_s)] {
         if !(v > 0.0 && v.is_finite()) {
             return Err(PyValueError::new_err(format!("{name} = {v}: must be a finite number > 0")));
@@ -213,10 +237,10 @@ fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, syst
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
         let dir = find_config_dir(config_dir.as_deref(), Path::new("."));
-        let mining_path = deepsea_core::run::evaluate::resolve_path("I", 0, dir.as_deref())?;
+        let mining_path = deepsea_core::io::env::resolve_path("I", 0, dir.as_deref())?;
         bench::bench_system(&config, &mining_path, sim_duration_s, batch_duration_s)
     })?;
-    Ok(serde_json::to_string(&report).expect("a report always serialises"))
+    to_py(py, &report)
 }
 
 /// Level 1 of `deepsea validate`: the closed-form cases of `deepsea_core::run::validation` on the paper system
@@ -233,10 +257,10 @@ fn validate_closed_forms(py: Python<'_>, quick: bool, config_dir: Option<PathBuf
 }
 
 /// Convergence rate and time of the static start over `draws` random currents, miner positions and yaws,
-/// one thread, as JSON text.
+/// one thread.
 #[pyfunction]
 #[pyo3(signature = (*, draws = 1000, seed = 0, system = "paper".to_string(), config_dir = None))]
-fn bench_static(py: Python<'_>, draws: usize, seed: u64, system: String, config_dir: Option<PathBuf>) -> PyResult<String> {
+fn bench_static(py: Python<'_>, draws: usize, seed: u64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
     if draws == 0 {
         return Err(PyValueError::new_err("draws = 0: must be >= 1"));
     }
@@ -245,7 +269,7 @@ fn bench_static(py: Python<'_>, draws: usize, seed: u64, system: String, config_
         let config = core_load_system(&path, &[], "")?;
         bench::bench_static(&config, draws, seed)
     })?;
-    Ok(serde_json::to_string(&report).expect("a report always serialises"))
+    to_py(py, &report)
 }
 
 #[pymodule]

@@ -1,111 +1,134 @@
 //! The RL environment core (`deepsea_core::rl::VecEnvCore`) for Python: argument conversion, numpy
 //! arrays, error mapping and GIL release only.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use deepsea_core::config::{find_config_dir, load_system};
-use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore as Core, ACT, OBSERVATION_NAMES, OBS, REWARD_TERMS};
-use deepsea_core::ConfigError;
+use deepsea_core::io::env::EnvArgs;
+use deepsea_core::rl::{Progress, StepResult, VecEnvCore as Core, ACT, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS, REWARD_TERMS};
 
-use crate::{detached, parse_overrides, resolve};
+use crate::args::{float_arg, int_arg, str_arg};
+use crate::{detached, parse_overrides};
 
 #[pyclass(module = "deepsea_gym._core")]
 pub struct VecEnvCore {
     inner: Core,
 }
 
-fn observations<'py>(py: Python<'py>, core: &Core) -> Bound<'py, PyArray2<f32>> {
-    let mut a = Array2::<f32>::zeros((core.num_envs(), OBS));
-    for (i, o) in core.observations.iter().enumerate() {
-        a.row_mut(i).as_slice_mut().expect("rows are contiguous").copy_from_slice(o);
+fn rows<'py, const N: usize>(py: Python<'py>, rows: impl ExactSizeIterator<Item = [f32; N]>) -> Bound<'py, PyArray2<f32>> {
+    let mut a = Array2::<f32>::zeros((rows.len(), N));
+    for (i, o) in rows.enumerate() {
+        a.row_mut(i).as_slice_mut().expect("rows are contiguous").copy_from_slice(&o);
     }
     a.into_pyarray(py)
 }
 
+fn observations<'py>(py: Python<'py>, core: &Core) -> Bound<'py, PyArray2<f32>> {
+    rows(py, core.observations.iter().copied())
+}
+
+/// Where episodes stand, one array (or list) per key over the envs: the progress keys of the env's info.
+fn set_progress<'py>(py: Python<'py>, d: &Bound<'py, PyDict>, progress: &[&Progress]) -> PyResult<()> {
+    let column = |f: fn(&Progress) -> f64| progress.iter().map(|p| f(p)).collect::<Vec<f64>>().into_pyarray(py);
+    d.set_item("time_s", column(|p| p.time_s))?;
+    d.set_item("path_s_m", column(|p| p.path_s_m))?;
+    d.set_item("path_length_m", column(|p| p.path_length_m))?;
+    d.set_item("path", progress.iter().map(|p| p.path.clone()).collect::<Vec<_>>())?;
+    d.set_item("cross_track_m", column(|p| p.cross_track_m))?;
+    d.set_item("lift_deflection_deg", column(|p| p.lift_deflection_deg))?;
+    d.set_item("status", progress.iter().map(|p| p.status).collect::<Vec<_>>())?;
+    let mut f = Array2::<f64>::zeros((progress.len(), 3));
+    for (i, p) in progress.iter().enumerate() {
+        f.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(&p.hose_force_body_n);
+    }
+    d.set_item("hose_force_body_n", f.into_pyarray(py))?;
+    d.set_item("path_seed", progress.iter().map(|p| p.path_seed).collect::<Vec<_>>())?;
+    Ok(())
+}
+
+/// One step of every env as named arrays (the `_StepRecord` of `_core.pyi`).
+fn step_record<'py>(py: Python<'py>, core: &Core, results: &[StepResult]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let bools = |f: fn(&StepResult) -> bool| results.iter().map(f).collect::<Vec<bool>>().into_pyarray(py);
+    d.set_item("obs", observations(py, core))?;
+    d.set_item("rewards", results.iter().map(|r| r.reward).collect::<Vec<f64>>().into_pyarray(py))?;
+    d.set_item("terminated", bools(|r| r.terminated))?;
+    d.set_item("truncated", bools(|r| r.truncated))?;
+    d.set_item("is_success", bools(|r| r.is_success))?;
+    let mut terms = Array2::<f64>::zeros((results.len(), REWARD_TERMS.len()));
+    for (i, r) in results.iter().enumerate() {
+        terms.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(&r.terms.to_array());
+    }
+    d.set_item("reward_terms", terms.into_pyarray(py))?;
+    d.set_item("actions_clipped", results.iter().map(|r| r.actions_clipped).collect::<Vec<u32>>().into_pyarray(py))?;
+    d.set_item("command_limited", bools(|r| r.ship_speed_limited || r.tracks_limited))?;
+    set_progress(py, &d, &results.iter().map(|r| &r.progress).collect::<Vec<_>>())?;
+    d.set_item("ended", bools(|r| r.final_observation.is_some()))?;
+    d.set_item("final_observation", rows(py, results.iter().map(|r| r.final_observation.unwrap_or([0.0; OBS]))))?;
+    d.set_item("episode_return", results.iter().map(|r| r.episode_return).collect::<Vec<f64>>().into_pyarray(py))?;
+    d.set_item("episode_length", results.iter().map(|r| r.episode_length).collect::<Vec<u32>>().into_pyarray(py))?;
+    let violations = PyList::empty(py);
+    for r in results {
+        violations.append(r.violations.clone())?;
+    }
+    d.set_item("limit_violations", violations)?;
+    d.set_item("simulation_failed", results.iter().map(|r| r.failure.clone()).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
 #[pymethods]
 impl VecEnvCore {
+    /// The env's arguments are converted here and checked in `deepsea_core::io::env`.
     #[new]
-    #[pyo3(signature = (*, num_envs, path, system = "paper".to_string(), overrides_json = None, config_dir = None,
+    #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
-        max_episode_steps = None, threads = 1, autoreset = true, action_mode = "direct".to_string(),
+        max_episode_steps = None, threads = None, autoreset = true, action_mode = None,
         residual_json = None, hose_band_json = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        num_envs: usize,
-        path: String,
-        system: String,
+        num_envs: &Bound<'_, PyAny>,
+        path: &Bound<'_, PyAny>,
+        system: Option<&Bound<'_, PyAny>>,
         overrides_json: Option<String>,
         config_dir: Option<PathBuf>,
         env_config: Option<PathBuf>,
         reward_json: Option<String>,
         randomize: bool,
         randomize_json: Option<String>,
-        control_dt_s: Option<f64>,
-        max_episode_steps: Option<u32>,
-        threads: usize,
+        control_dt_s: Option<&Bound<'_, PyAny>>,
+        max_episode_steps: Option<&Bound<'_, PyAny>>,
+        threads: Option<&Bound<'_, PyAny>>,
         autoreset: bool,
-        action_mode: String,
+        action_mode: Option<&Bound<'_, PyAny>>,
         residual_json: Option<String>,
         hose_band_json: Option<String>,
     ) -> PyResult<Self> {
+        let args = EnvArgs {
+            num_envs: int_arg("num_envs", num_envs)?,
+            threads: threads.map(|t| int_arg("threads", t)).transpose()?.unwrap_or(1),
+            autoreset,
+            path: str_arg("path", path)?,
+            system: system.map(|s| str_arg("system", s)).transpose()?.unwrap_or_else(|| "paper".into()),
+            overrides: Vec::new(),
+            config_dir,
+            env_config,
+            reward_json,
+            randomize,
+            randomize_json,
+            residual_json,
+            hose_band_json,
+            control_dt_s: control_dt_s.map(|v| float_arg("control_dt_s", v)).transpose()?,
+            max_episode_steps: max_episode_steps.map(|v| int_arg("max_episode_steps", v)).transpose()?,
+            action_mode: action_mode.map(|v| str_arg("action_mode", v)).transpose()?.unwrap_or_else(|| "direct".into()),
+        };
         let inner = detached(py, move || {
-            let system_path = resolve(&system, config_dir.as_deref())?;
-            let config = load_system(&system_path, &parse_overrides(overrides_json.as_deref())?, "<overrides>")?;
-            let dir = find_config_dir(config_dir.as_deref(), Path::new("."));
-            let env_file = match env_config {
-                Some(p) => p,
-                None => dir
-                    .as_ref()
-                    .map(|d| d.join("env").join("mining.toml"))
-                    .ok_or_else(|| ConfigError::single("<env kwargs>", "env_config", "", "cannot find configs/env/mining.toml; set DEEPSEA_CONFIG_DIR or pass env_config"))?,
-            };
-            let mut env = EnvConfig::load_with(
-                &env_file,
-                &[
-                    ("reward", reward_json.as_deref()),
-                    ("randomize", randomize_json.as_deref()),
-                    ("residual", residual_json.as_deref()),
-                    ("hose_band", hose_band_json.as_deref()),
-                ],
-            )?;
-            if let Some(dt) = control_dt_s {
-                if !(dt > 0.0 && dt <= 60.0 && dt.is_finite()) {
-                    return Err(ConfigError::single("<env kwargs>", "control_dt_s", dt.to_string(), "must be in (0, 60] s").into());
-                }
-                env.control_dt_s = dt;
-            }
-            if let Some(m) = max_episode_steps {
-                if m == 0 {
-                    return Err(ConfigError::single("<env kwargs>", "max_episode_steps", "0", "must be >= 1").into());
-                }
-                env.max_episode_steps = m;
-            }
-            let source = match path.as_str() {
-                "random" => {
-                    let d = dir.as_ref().ok_or_else(|| ConfigError::single("<env kwargs>", "path", "\"random\"", "cannot find configs/paths/random.toml"))?;
-                    PathSource::Random(deepsea_core::system::path::LaneGeneratorSpec::from_file(&d.join("paths").join("random.toml"))?)
-                }
-                other if other.starts_with("random:") => {
-                    let seed: u64 = other["random:".len()..].parse().map_err(|_| {
-                        ConfigError::single("<env kwargs>", "path", format!("\"{other}\""), "random:N needs an integer seed N >= 0")
-                    })?;
-                    PathSource::Fixed(deepsea_core::run::evaluate::resolve_path("random", seed, dir.as_deref())?)
-                }
-                other => PathSource::Fixed(deepsea_core::run::evaluate::resolve_path(other, 0, dir.as_deref())?),
-            };
-            let action_mode = match action_mode.as_str() {
-                "direct" => ActionMode::Direct,
-                "residual" => ActionMode::Residual,
-                other => return Err(ConfigError::single("<env kwargs>", "action_mode", format!("\"{other}\""), "must be \"direct\" or \"residual\"").into()),
-            };
-            let spec = EnvSpec { system: config, path: source, env, randomize, action_mode };
-            Core::new(spec, num_envs, threads, autoreset)
+            let args = EnvArgs { overrides: parse_overrides(overrides_json.as_deref())?, ..args };
+            args.build()
         })?;
         Ok(VecEnvCore { inner })
     }
@@ -117,23 +140,29 @@ impl VecEnvCore {
 
     #[getter]
     fn control_dt_s(&self) -> f64 {
-        self.inner.spec.env.control_dt_s
+        self.inner.spec().env.control_dt_s
     }
 
     #[getter]
     fn max_episode_steps(&self) -> u32 {
-        self.inner.spec.env.max_episode_steps
+        self.inner.spec().env.max_episode_steps
     }
 
     /// (max track speed, max ship speed), m/s: what an action of 1 means.
     #[getter]
     fn action_scale(&self) -> (f64, f64) {
-        (self.inner.spec.system.miner.drive.max_speed_m_s, self.inner.spec.system.ship.max_speed_m_s)
+        (self.inner.spec().system.miner.drive.max_speed_m_s, self.inner.spec().system.ship.max_speed_m_s)
     }
 
     #[staticmethod]
     fn observation_names() -> Vec<&'static str> {
         OBSERVATION_NAMES.to_vec()
+    }
+
+    /// Every observation entry lies in +-this.
+    #[staticmethod]
+    fn observation_bound() -> f64 {
+        OBSERVATION_BOUND
     }
 
     #[staticmethod]
@@ -143,32 +172,40 @@ impl VecEnvCore {
 
     /// The resolved env config (reward weights, bands, ranges) as JSON text.
     fn env_config_json(&self) -> String {
-        serde_json::to_string(&self.inner.spec.env).expect("an env config serialises")
+        serde_json::to_string(&self.inner.spec().env).expect("an env config serialises")
     }
 
     /// Resets every env (with one seed per env, or continuing their streams); returns the observations.
     #[pyo3(signature = (seeds = None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seeds: Option<Vec<u64>>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn reset<'py>(&mut self, py: Python<'py>, seeds: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let given = match seeds {
+            None => None,
+            Some(list) => Some(list.try_iter()?.map(|s| int_arg("seed", &s?)).collect::<PyResult<Vec<i64>>>()?),
+        };
         let inner = &mut self.inner;
-        detached(py, move || inner.reset_all(seeds.as_deref()))?;
+        detached(py, move || {
+            let seeds = given.map(|g| deepsea_core::io::env::seeds("seed", &g)).transpose()?;
+            inner.reset_all(seeds.as_deref())
+        })?;
         Ok(observations(py, &self.inner))
     }
 
     /// Resets env `index` alone; returns its observation.
     #[pyo3(signature = (index, seed = None))]
-    fn reset_one<'py>(&mut self, py: Python<'py>, index: usize, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn reset_one<'py>(&mut self, py: Python<'py>, index: usize, seed: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         self.check_index(index)?;
+        let given = seed.map(|s| int_arg("seed", s)).transpose()?;
         let inner = &mut self.inner;
-        detached(py, move || inner.reset_one(index, seed))?;
+        detached(py, move || {
+            let seed = given.map(|g| deepsea_core::io::env::seeds("seed", &[g]).map(|s| s[0])).transpose()?;
+            inner.reset_one(index, seed)
+        })?;
         Ok(self.inner.observations[index].to_vec().into_pyarray(py))
     }
 
-    /// Steps every env with `actions` (num_envs x 4, float32). Returns (obs, rewards, terminated,
-    /// truncated, reward_terms, actions_clipped, ship_speed_limited, is_success, finished), where
-    /// `finished` lists a dict per env whose episode ended this step (its index, final observation,
-    /// return, length, status, limit violations, failure).
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'py, f32>) -> PyResult<Bound<'py, PyAny>> {
+    /// Steps every env with `actions` (num_envs x 4, float32); returns the step's record, named arrays
+    /// over the envs (`_StepRecord` in `_core.pyi`).
+    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'py, f32>) -> PyResult<Bound<'py, PyDict>> {
         let shape = actions.as_array().shape().to_vec();
         if shape.len() != 2 || shape[0] != self.inner.num_envs() || shape[1] != ACT {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
@@ -180,47 +217,7 @@ impl VecEnvCore {
         let flat: Vec<f32> = actions.as_array().iter().copied().collect();
         let inner = &mut self.inner;
         let results = detached(py, move || inner.step(&flat))?;
-        let n = results.len();
-        let obs = observations(py, &self.inner);
-        let rewards: Vec<f64> = results.iter().map(|r| r.reward).collect();
-        let terminated: Vec<bool> = results.iter().map(|r| r.terminated).collect();
-        let truncated: Vec<bool> = results.iter().map(|r| r.truncated).collect();
-        let mut terms = Array2::<f64>::zeros((n, REWARD_TERMS.len()));
-        for (i, r) in results.iter().enumerate() {
-            terms.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(&r.terms);
-        }
-        let clipped: Vec<u32> = results.iter().map(|r| r.actions_clipped).collect();
-        let limited: Vec<bool> = results.iter().map(|r| r.ship_speed_limited || r.tracks_limited).collect();
-        let success: Vec<bool> = results.iter().map(|r| r.is_success).collect();
-        let finished = PyList::empty(py);
-        for (i, r) in results.iter().enumerate() {
-            if let Some(fo) = &r.final_observation {
-                let d = PyDict::new(py);
-                d.set_item("index", i)?;
-                d.set_item("final_observation", fo.to_vec().into_pyarray(py))?;
-                d.set_item("episode_return", r.episode_return)?;
-                d.set_item("episode_length", r.episode_length)?;
-                d.set_item("status", r.status)?;
-                d.set_item("limit_violations", r.violations.clone())?;
-                d.set_item("failure", r.failure.clone())?;
-                d.set_item("terminated", r.terminated)?;
-                d.set_item("truncated", r.truncated)?;
-                d.set_item("is_success", r.is_success)?;
-                finished.append(d)?;
-            }
-        }
-        let out = (
-            obs,
-            rewards.into_pyarray(py),
-            terminated.into_pyarray(py),
-            truncated.into_pyarray(py),
-            terms.into_pyarray(py),
-            clipped.into_pyarray(py),
-            limited.into_pyarray(py),
-            success.into_pyarray(py),
-            finished,
-        );
-        Ok(out.into_pyobject(py)?.into_any())
+        step_record(py, &self.inner, &results)
     }
 
     /// Env `index`'s stream before its episode's reset (seed bytes, stream, word position) and its
@@ -291,21 +288,12 @@ impl VecEnvCore {
         Ok(deepsea_core::run::evaluate::episode_summary(&self.inner.episodes[index]).to_string())
     }
 
-    /// Per env: the current arc length, cross-track error, deflection and status (for infos and tests).
+    /// Where env `index`'s episode stands: the progress keys of the step record, over this one env
+    /// (`deepsea_gym.env.progress_info` makes the info of it).
     fn progress<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
         self.check_index(index)?;
-        let e = &self.inner.episodes[index];
         let d = PyDict::new(py);
-        d.set_item("time_s", e.time_s())?;
-        d.set_item("path_s_m", e.at.s_m)?;
-        d.set_item("path_length_m", e.path.length_m)?;
-        d.set_item("path", e.path.name.clone())?;
-        d.set_item("cross_track_m", e.at.cross_track_m)?;
-        d.set_item("lift_deflection_deg", e.reading.lift_deflection_deg)?;
-        d.set_item("status", e.status.name())?;
-        let f = e.system.hose_force_body_n();
-        d.set_item("hose_force_body_n", vec![f.x, f.y, f.z])?;
-        d.set_item("path_seed", self.inner.path_seed(index))?;
+        set_progress(py, &d, &[&self.inner.progress(index)])?;
         Ok(d)
     }
 }

@@ -1,13 +1,13 @@
-//! The RL environment core (`rl.rs`) from Rust: what a residual action does to the commands, and that a
+//! The RL environment core (`rl/`) from Rust: what a residual action does to the commands, and that a
 //! batch of seeded environments gives the same bits on one and two threads.
 
-use deepsea_core::run::evaluate::resolve_path;
+use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs};
+use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION, OBSERVATION_NAMES, REWARD_TERMS};
 use deepsea_core::system::path::LaneGeneratorSpec;
-use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, ACT};
 use deepsea_core::test_support::{configs_dir, paper_config};
 
 fn env_config(residual_json: &str) -> EnvConfig {
-    EnvConfig::load_with(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(residual_json))]).unwrap()
+    load_env_config(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(residual_json))], None, None).unwrap()
 }
 
 fn mode_i_core(residual_json: &str) -> VecEnvCore {
@@ -49,7 +49,7 @@ fn the_mean_scale_moves_both_tracks_and_the_difference_scale_turns() {
     // With one pipeline step per env step, the step's command is the baseline's at the known initial
     // state plus the correction: compare with that command given to the episode directly.
     let scales = r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.2, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
-    let mut spec = mode_i_core(scales).spec.clone();
+    let mut spec = mode_i_core(scales).spec().clone();
     spec.env.control_dt_s = spec.system.solver.pipe_dt_s;
     for (action, correction) in [
         ([1.0f32, 1.0, 0.0, 0.0], [0.1, 0.1]),
@@ -91,4 +91,64 @@ fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
     let (r2, o2) = run(2);
     assert_eq!(r1, r2);
     assert_eq!(o1, o2);
+}
+
+fn args() -> EnvArgs {
+    EnvArgs {
+        num_envs: 1,
+        threads: 1,
+        autoreset: true,
+        path: "mode_I".into(),
+        system: "paper".into(),
+        overrides: Vec::new(),
+        config_dir: Some(configs_dir()),
+        env_config: None,
+        reward_json: None,
+        randomize: false,
+        randomize_json: None,
+        residual_json: None,
+        hose_band_json: None,
+        control_dt_s: None,
+        max_episode_steps: None,
+        action_mode: "direct".into(),
+    }
+}
+
+#[test]
+fn every_bad_argument_is_named_with_its_value_and_what_is_allowed() {
+    let cases: Vec<(EnvArgs, [&str; 3])> = vec![
+        (EnvArgs { num_envs: 0, ..args() }, ["num_envs", "0", ">= 1"]),
+        (EnvArgs { threads: -2, ..args() }, ["threads", "-2", ">= 1"]),
+        (EnvArgs { control_dt_s: Some(0.0), ..args() }, ["control_dt_s", "0", "(0, 60]"]),
+        (EnvArgs { control_dt_s: Some(f64::NAN), ..args() }, ["control_dt_s", "NaN", "(0, 60]"]),
+        (EnvArgs { max_episode_steps: Some(0), ..args() }, ["max_episode_steps", "0", "from 1"]),
+        (EnvArgs { max_episode_steps: Some(-5), ..args() }, ["max_episode_steps", "-5", "from 1"]),
+        (EnvArgs { action_mode: "sideways".into(), ..args() }, ["action_mode", "sideways", "residual"]),
+        (EnvArgs { path: "nowhere".into(), ..args() }, ["path", "nowhere", "mode_I"]),
+        (EnvArgs { path: "random:x".into(), ..args() }, ["path", "random:x", "N >= 0"]),
+        (EnvArgs { reward_json: Some(r#"{"speed": 1}"#.into()), ..args() }, ["reward", "speed", "progress"]),
+    ];
+    for (a, words) in cases {
+        let message = a.build().err().expect("refused").to_string();
+        for w in words {
+            assert!(message.contains(w), "{w:?} not in {message:?}");
+        }
+    }
+    let message = deepsea_core::io::env::seeds("seed", &[3, -1]).unwrap_err().to_string();
+    assert!(message.contains("seed = -1") && message.contains(">= 0"), "{message}");
+}
+
+#[test]
+fn names_come_from_one_table_each() {
+    assert_eq!(OBSERVATION_NAMES.len(), OBSERVATION.len());
+    assert_eq!(OBSERVATION_NAMES[27], "hose_force_vert");
+    let weights = load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).unwrap().reward;
+    let json = serde_json::to_value(weights).unwrap();
+    let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut expected = REWARD_TERMS.to_vec();
+    expected.sort();
+    let mut keys = keys;
+    keys.sort();
+    assert_eq!(keys, expected);
+    assert_eq!(RewardTerms::from_array(weights.to_array()), weights);
 }

@@ -1,5 +1,6 @@
 """Typed stubs of the pyo3 extension ``deepsea_gym._core`` (built from py_env/src by maturin)."""
 
+import os
 from typing import TypedDict
 
 import numpy as np
@@ -33,6 +34,81 @@ class _BenchOutput(TypedDict):
     wall_s: float
     steps: int
 
+class _PipeBenchOutput(TypedDict):
+    target: str
+    explicit_baseline_sim_s_per_wall_s: float
+    ratio_to_explicit_baseline: float
+    components: str
+    sim_s_per_wall_s: float
+    threads: int
+    dt_s: float
+    jacobian_refresh_s: float
+    lift_pipe_elements: int
+    hose_elements: int
+    static_solve_s: float
+    sim_duration_s: float
+    wall_s: float
+    steps: int
+
+class _BatchBench(TypedDict):
+    n: int
+    threads: int
+    system_s_per_wall_s: float
+    ratio_to_one_run_one_thread: float
+    sim_duration_s: float
+    wall_s: float
+
+class _SystemBenchOutput(TypedDict):
+    target: str
+    components: str
+    path: str
+    sim_s_per_wall_s: float
+    threads: int
+    pipe_dt_s: float
+    miner_dt_s: float
+    warm_up_s: float
+    repeats: int
+    sim_duration_s: float
+    wall_s: float
+    batch: list[_BatchBench]
+    batch_64_on_2_threads_over_one_thread: float
+
+class _StaticDrawRanges(TypedDict):
+    """[min, max] of each draw."""
+    surface_speed_m_s: list[float]
+    bottom_speed_m_s: list[float]
+    surface_direction_deg: list[float]
+    turn_with_depth_deg: list[float]
+    ship_to_miner_m: list[float]
+    bearing_deg: list[float]
+    yaw_deg: list[float]
+
+class _StaticFailure(TypedDict):
+    draw: int
+    surface_speed_m_s: float
+    bottom_speed_m_s: float
+    surface_direction_deg: float
+    turn_with_depth_deg: float
+    ship_to_miner_m: float
+    bearing_deg: float
+    yaw_deg: float
+    error: str
+
+class _StaticBenchOutput(TypedDict):
+    target: str
+    draws: int
+    seed: int
+    ranges: _StaticDrawRanges
+    converged_count: int
+    converged_fraction: float
+    median_solve_s: float
+    p95_solve_s: float
+    max_solve_s: float
+    median_converged_solve_s: float
+    wall_s: float
+    failures: list[_StaticFailure]
+    """The first 10 draws that did not start."""
+
 def run_scenario(
     source: str,
     *,
@@ -45,23 +121,15 @@ def load_system(system: str, *, overrides_json: str | None = None, config_dir: s
 def bench_miner(
     *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None
 ) -> _BenchOutput: ...
-def bench_pipe(*, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None) -> str:
-    """JSON text: target, components, sim_s_per_wall_s, threads, dt_s, jacobian_refresh_s,
-    lift_pipe_elements, hose_elements, static_solve_s, sim_duration_s, wall_s, steps."""
-    ...
+def bench_pipe(
+    *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None
+) -> _PipeBenchOutput: ...
 def bench_system(
     *, sim_duration_s: float = 600.0, batch_duration_s: float = 60.0, system: str = "paper", config_dir: str | None = None
-) -> str:
-    """JSON text: target, components, path, sim_s_per_wall_s, threads, pipe_dt_s, miner_dt_s, warm_up_s,
-    repeats, sim_duration_s, wall_s, batch (n, threads, system_s_per_wall_s, ratio_to_one_run_one_thread,
-    sim_duration_s, wall_s), batch_64_on_2_threads_over_one_thread."""
-    ...
-def bench_static(*, draws: int = 1000, seed: int = 0, system: str = "paper", config_dir: str | None = None) -> str:
-    """JSON text: target, draws, seed, ranges (surface_speed_m_s, bottom_speed_m_s, surface_direction_deg,
-    turn_with_depth_deg, ship_to_miner_m, bearing_deg, yaw_deg), converged_count, converged_fraction,
-    median_solve_s, p95_solve_s, max_solve_s, median_converged_solve_s, wall_s, failures (the first 10 draws
-    that did not start, with what was drawn and the error)."""
-    ...
+) -> _SystemBenchOutput: ...
+def bench_static(
+    *, draws: int = 1000, seed: int = 0, system: str = "paper", config_dir: str | None = None
+) -> _StaticBenchOutput: ...
 
 def validate_closed_forms(*, quick: bool = False, config_dir: str | None = None) -> str:
     """JSON text: a list of cases (case, title, rows, curves, wall_s) of the closed-form validation (level 1
@@ -84,27 +152,68 @@ def evaluate(
     sample_interval_s: float = 1.0,
 ) -> _EvaluateOutput: ...
 
-class _Finished(TypedDict):
-    index: int
+class _Progress(TypedDict):
+    """Where episodes stand, one entry per env (`VecEnvCore.progress`: one env)."""
+    time_s: npt.NDArray[np.float64]
+    path_s_m: npt.NDArray[np.float64]
+    path_length_m: npt.NDArray[np.float64]
+    path: list[str]
+    """The path's name."""
+    cross_track_m: npt.NDArray[np.float64]
+    lift_deflection_deg: npt.NDArray[np.float64]
+    status: list[str]
+    hose_force_body_n: npt.NDArray[np.float64]
+    """Shape (envs, 3): the hose force on the miner in its body frame (long, lat, vert)."""
+    path_seed: list[int | None]
+    """The seed of a drawn path; None for a fixed one."""
+
+class _StepRecord(_Progress):
+    """One step of every env, as arrays over the envs (the progress keys describe each episode at the end
+    of the step, before any autoreset)."""
+    obs: npt.NDArray[np.float32]
+    """Shape (num_envs, observations): after any autoreset, the next episode's first."""
+    rewards: npt.NDArray[np.float64]
+    terminated: npt.NDArray[np.bool_]
+    truncated: npt.NDArray[np.bool_]
+    is_success: npt.NDArray[np.bool_]
+    reward_terms: npt.NDArray[np.float64]
+    """Shape (num_envs, len(reward_terms())): every weighted term."""
+    actions_clipped: npt.NDArray[np.uint32]
+    command_limited: npt.NDArray[np.bool_]
+    """The ship's speed or (residual actions) a track's was held to its limit."""
+    ended: npt.NDArray[np.bool_]
+    """The envs whose episode ended this step; the entries below are theirs (zeros elsewhere)."""
     final_observation: npt.NDArray[np.float32]
-    episode_return: float
-    episode_length: int
-    status: str
-    limit_violations: list[str]
-    failure: str | None
-    terminated: bool
-    truncated: bool
-    is_success: bool
+    episode_return: npt.NDArray[np.float64]
+    episode_length: npt.NDArray[np.uint32]
+    limit_violations: list[list[str]]
+    simulation_failed: list[str | None]
+
+class _RenderData(TypedDict):
+    path: npt.NDArray[np.float64]
+    """Shape (201, 2): the path, sampled."""
+    miner: list[float]
+    miner_yaw_rad: float
+    buffer: list[float]
+    ship: list[float]
+    pipe: npt.NDArray[np.float64]
+    """Shape (bodies + 1, 3): the pipe's joint points from the hang-off down."""
+    seafloor_z: float
+    time_s: float
+    s_m: float
+    cross_track_m: float
+    lift_deflection_deg: float
 
 class VecEnvCore:
-    """N environments of DeepSeaMining-v0 stepped together in Rust (the GIL released while they run)."""
+    """N environments of DeepSeaMining-v0 stepped together in Rust (the GIL released while they run).
+    Every argument is checked by the core (deepsea_core::io::env); a bad one raises ConfigError naming it."""
 
     def __init__(
         self,
         *,
         num_envs: int,
-        path: str,
-        system: str = "paper",
+        path: str | os.PathLike[str],
+        system: str | os.PathLike[str] | None = None,
         overrides_json: str | None = None,
         config_dir: str | None = None,
         env_config: str | None = None,
@@ -113,9 +222,9 @@ class VecEnvCore:
         randomize_json: str | None = None,
         control_dt_s: float | None = None,
         max_episode_steps: int | None = None,
-        threads: int = 1,
+        threads: int | None = None,
         autoreset: bool = True,
-        action_mode: str = "direct",
+        action_mode: str | None = None,
         residual_json: str | None = None,
         hose_band_json: str | None = None,
     ) -> None: ...
@@ -130,29 +239,21 @@ class VecEnvCore:
     @staticmethod
     def observation_names() -> list[str]: ...
     @staticmethod
+    def observation_bound() -> float: ...
+    @staticmethod
     def reward_terms() -> list[str]: ...
-    def env_config_json(self) -> str: ...
+    def env_config_json(self) -> str:
+        """JSON text: the resolved env config (control_dt_s, max_episode_steps, reward, hose_band, randomize,
+        residual), the keys of configs/env/mining.toml."""
     def reset(self, seeds: list[int] | None = None) -> npt.NDArray[np.float32]:
         """Shape (num_envs, observations)."""
     def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...
-    def step(
-        self, actions: npt.NDArray[np.float32]
-    ) -> tuple[
-        npt.NDArray[np.float32],
-        npt.NDArray[np.float64],
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.float64],
-        npt.NDArray[np.uint32],
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
-        list[_Finished],
-    ]:
-        """(obs, rewards, terminated, truncated, reward_terms (num_envs, terms), actions_clipped,
-        ship_speed_limited, is_success, finished)."""
+    def step(self, actions: npt.NDArray[np.float32]) -> _StepRecord:
+        """``actions`` of shape (num_envs, 4)."""
     def record(self, index: int) -> tuple[list[int], int, str, npt.NDArray[np.float32]]: ...
     def restore(self, index: int, seed: list[int], stream: int, word_pos: str, actions: npt.NDArray[np.float32]) -> None: ...
-    def render_data(self, index: int) -> dict[str, object]: ...
-    def progress(self, index: int) -> dict[str, object]: ...
+    def render_data(self, index: int) -> _RenderData: ...
+    def progress(self, index: int) -> _Progress:
+        """Env ``index`` alone (each entry over one env)."""
     def episode_summary(self, index: int) -> str:
         """JSON text: env ``index``'s episode so far, the same keys as deepsea_gym.evaluate's summary."""

@@ -29,56 +29,33 @@ REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
 DEFAULT_MAX_EPISODE_STEPS = 4000
 
-_PATHS = ("mode_I", "mode_II", "I", "II", "random")
-
-
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
                 control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
                 reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
                 max_episode_steps: int | None = None, action_mode: str = "direct",
                 residual: Mapping[str, float] | None = None,
                 hose_band: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Checks the env keyword arguments and turns them into the core's."""
-    for name, value in (("residual", residual), ("hose_band", hose_band)):
-        if value is not None and not isinstance(value, Mapping):
-            raise ConfigError(f"{name} = {value!r}: must be a dict by name (configs/env/mining.toml [{name}])")
-    if action_mode not in ("direct", "residual"):
-        raise ConfigError(f"action_mode = {action_mode!r}: must be 'direct' or 'residual'")
-    if not isinstance(path, (str, os.PathLike)):
-        raise ConfigError(f"path = {path!r}: must be one of {', '.join(_PATHS)} or a path file")
-    path = os.fspath(path)
-    fixed_random = path.startswith("random:") and path[len("random:"):].isdigit()
-    if path not in _PATHS and not fixed_random and not os.path.isfile(path):
-        raise ConfigError(f"path = {path!r}: must be one of {', '.join(_PATHS)}, random:N (the lane generator's "
-                          "pattern for seed N, every episode) or a path file that exists")
-    if not isinstance(system, (str, os.PathLike)):
-        raise ConfigError(f"system = {system!r}: must be a config name or a file")
-    if isinstance(control_dt_s, bool) or not isinstance(control_dt_s, (int, float)) or not (0 < control_dt_s <= 60):
-        raise ConfigError(f"control_dt_s = {control_dt_s!r}: must be a number of seconds in (0, 60]")
+    """The env keyword arguments as the core's: tables as JSON text. The core checks every value (and
+    names the argument); only what cannot cross to it is checked here."""
     if isinstance(randomize, Mapping):
         randomize_json, randomize_on = _to_json(randomize, "randomize"), True
-    elif isinstance(randomize, bool):
-        randomize_json, randomize_on = None, randomize
+    elif isinstance(randomize, (bool, np.bool_)):
+        randomize_json, randomize_on = None, bool(randomize)
     else:
         raise ConfigError(f"randomize = {randomize!r}: must be True, False or a dict of ranges by name")
-    if reward is not None and not isinstance(reward, Mapping):
-        raise ConfigError(f"reward = {reward!r}: must be a dict of weights by term name ({', '.join(REWARD_TERMS)})")
-    if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int)
-                                          or max_episode_steps < 1):
-        raise ConfigError(f"max_episode_steps = {max_episode_steps!r}: must be an integer >= 1")
+    tables = {name: None if value is None else _to_json(value, name)
+              for name, value in (("overrides", overrides), ("reward", reward), ("residual", residual),
+                                  ("hose_band", hose_band))}
     return dict(
-        path=path, system=os.fspath(system),
-        overrides_json=None if overrides is None else _to_json(overrides, "overrides"),
+        path=path, system=system, overrides_json=tables["overrides"],
         config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
-        reward_json=None if reward is None else _to_json(reward, "reward"),
-        randomize=randomize_on, randomize_json=randomize_json, control_dt_s=float(control_dt_s),
-        max_episode_steps=max_episode_steps, action_mode=action_mode,
-        residual_json=None if residual is None else _to_json(residual, "residual"),
-        hose_band_json=None if hose_band is None else _to_json(hose_band, "hose_band"),
+        reward_json=tables["reward"], randomize=randomize_on, randomize_json=randomize_json,
+        control_dt_s=control_dt_s, max_episode_steps=max_episode_steps, action_mode=action_mode,
+        residual_json=tables["residual"], hose_band_json=tables["hose_band"],
     )
 
 
-OBSERVATION_BOUND = 100.0
+OBSERVATION_BOUND: float = _core.VecEnvCore.observation_bound()
 
 
 def observation_space() -> spaces.Box:
@@ -101,23 +78,96 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     return a
 
 
-def step_info(core_out: tuple, i: int, core: Any) -> dict[str, Any]:
-    """The info dict of env ``i`` from one core step."""
-    _, _, _, _, terms, clipped, limited, success, finished = core_out
-    info: dict[str, Any] = {
-        "reward_terms": {name: float(terms[i, k]) for k, name in enumerate(REWARD_TERMS)},
-        "actions_clipped": int(clipped[i]),
-        "command_limited": bool(limited[i]),
-        "is_success": bool(success[i]),
+# -- the info of a step, for every front ----------------------------------------------------------------
+# One table of columns built from the core's step record: each key's values over the envs and the mask of
+# the envs that have it. `env_infos` gives each env's dict of it (the single env, SB3's VecEnv);
+# `vector_info` the same keys as arrays with "_key" masks (Gymnasium's VectorEnv).
+
+_PROGRESS_KEYS = ("time_s", "path_s_m", "path_length_m", "path", "cross_track_m", "lift_deflection_deg", "status",
+                  "hose_force_body_n", "path_seed")
+
+
+def _progress_columns(rec: Mapping[str, Any]) -> dict[str, Any]:
+    return {key: rec[key] for key in _PROGRESS_KEYS}
+
+
+def _info_columns(rec: Mapping[str, Any]) -> dict[str, tuple[Any, np.ndarray]]:
+    """Every info key: (its values over the envs: an array, a list, or a dict of arrays; the envs that
+    have it). Ordinary keys are every step's; the episode keys only where an episode ended."""
+    n = len(rec["rewards"])
+    every = np.ones(n, dtype=bool)
+    ended = rec["ended"]
+    terms = rec["reward_terms"]
+    columns: dict[str, tuple[Any, np.ndarray]] = {
+        "reward_terms": ({name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}, every),
+        "actions_clipped": (rec["actions_clipped"].astype(np.int64), every),
+        "command_limited": (rec["command_limited"], every),
+        "is_success": (rec["is_success"], every),
     }
-    info.update(core.progress(i))
-    for f in finished:
-        if f["index"] == i:
-            info["limit_violations"] = f["limit_violations"]
-            if f["failure"] is not None:
-                info["simulation_failed"] = f["failure"]
-            info["episode"] = {"r": f["episode_return"], "l": f["episode_length"]}
-    return info
+    columns.update((key, (value, every)) for key, value in _progress_columns(rec).items())
+    if ended.any():
+        columns.update({
+            "episode": ({"r": rec["episode_return"], "l": rec["episode_length"].astype(np.int64)}, ended),
+            "limit_violations": (rec["limit_violations"], ended),
+            "simulation_failed": (rec["simulation_failed"], ended),
+            "terminal_observation": (rec["final_observation"], ended),
+            "TimeLimit.truncated": (rec["truncated"] & ~rec["terminated"], ended),
+        })
+    return columns
+
+
+def _per_env(values: Any) -> Any:
+    """``values`` as something indexed by env that gives plain Python values (rows stay arrays)."""
+    if isinstance(values, dict):
+        parts = {k: _per_env(v) for k, v in values.items()}
+        return [dict(zip(parts, row)) for row in zip(*parts.values())]
+    if isinstance(values, np.ndarray) and values.ndim == 1:
+        return values.tolist()
+    return values
+
+
+def env_infos(rec: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The info dict of every env from one core step record."""
+    columns = [(key, _per_env(values), mask) for key, (values, mask) in _info_columns(rec).items()]
+    infos: list[dict[str, Any]] = []
+    for i in range(len(rec["rewards"])):
+        info = {}
+        for key, values, mask in columns:
+            if mask[i]:
+                v = values[i]
+                info[key] = v.copy() if isinstance(v, np.ndarray) else v
+        infos.append(info)
+    return infos
+
+
+def _masked_array(values: Any, mask: np.ndarray) -> Any:
+    if isinstance(values, dict):
+        out: dict[str, Any] = {}
+        for k, v in values.items():
+            out[k], out[f"_{k}"] = _masked_array(v, mask), mask.copy()
+        return out
+    if isinstance(values, np.ndarray) and values.dtype != object:
+        return np.where(mask.reshape(-1, *([1] * (values.ndim - 1))), values, np.zeros_like(values))
+    out_obj = np.full(len(mask), None, dtype=object)
+    for i in np.flatnonzero(mask):
+        out_obj[i] = values[i]
+    return out_obj
+
+
+def vector_info(rec: Mapping[str, Any]) -> dict[str, Any]:
+    """The same keys as :func:`env_infos`, Gymnasium's vector style: each key an array over the envs (a
+    dict of them for dict values) beside its mask ``_key`` of the envs that have it."""
+    infos: dict[str, Any] = {}
+    for key, (values, mask) in _info_columns(rec).items():
+        infos[key], infos[f"_{key}"] = _masked_array(values, mask), mask.copy()
+    return infos
+
+
+def progress_info(core: Any, i: int) -> dict[str, Any]:
+    """Env ``i``'s progress keys now (the info of a reset)."""
+    record = core.progress(i)
+    return {key: (v[0].copy() if isinstance(v, np.ndarray) and v.ndim > 1 else _per_env(v)[0])
+            for key, v in _progress_columns(record).items()}
 
 
 class DeepSeaMiningEnv(gym.Env):
@@ -155,30 +205,24 @@ class DeepSeaMiningEnv(gym.Env):
         self._window = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        # The core checks the seed first, so a bad one is named by it.
+        obs = self._core.reset([seed])[0] if seed is not None else self._core.reset_one(0)
         super().reset(seed=seed)
-        if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-                raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
-            obs = self._core.reset([int(seed)])[0]
-        else:
-            obs = self._core.reset_one(0)
         self._needs_reset = False
-        info = self._core.progress(0)
-        return np.array(obs, dtype=np.float32), info
+        return np.array(obs, dtype=np.float32), progress_info(self._core, 0)
 
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("step() called before reset() or after the episode ended; call reset() first")
         a = check_actions(action, (4,))
-        out = self._core.step(a.reshape(1, 4))
-        obs, rewards, terminated, truncated = out[0], out[1], out[2], out[3]
-        info = step_info(out, 0, self._core)
-        done_terminated, done_truncated = bool(terminated[0]), bool(truncated[0])
+        rec = self._core.step(a.reshape(1, 4))
+        info = env_infos(rec)[0]
+        done_terminated, done_truncated = bool(rec["terminated"][0]), bool(rec["truncated"][0])
         if done_terminated or done_truncated:
             self._needs_reset = True
         if self.render_mode == "human":
             self.render()
-        return np.array(obs[0], dtype=np.float32), float(rewards[0]), done_terminated, done_truncated, info
+        return np.array(rec["obs"][0], dtype=np.float32), float(rec["rewards"][0]), done_terminated, done_truncated, info
 
     def render(self):
         if self.render_mode is None:

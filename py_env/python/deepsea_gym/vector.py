@@ -2,8 +2,9 @@
 :class:`DeepSeaMiningVecEnv` and the Gymnasium ``VectorEnv`` :class:`DeepSeaMiningVectorEnv` (what
 ``gymnasium.make_vec("deepsea_gym/DeepSeaMining-v0", vectorization_mode="vector_entry_point")`` builds).
 
-One call steps every env in Rust with the GIL released; both autoreset in the same step. Python loops over
-envs only to build the info dicts SB3's contract asks for (and the episode entries of envs that finished).
+One call steps every env in Rust with the GIL released; both autoreset in the same step. Both give the
+single env's info keys (``deepsea_gym.env.env_infos`` / ``vector_info``, from one table): SB3's as a dict
+per env, Gymnasium's as arrays with ``_key`` masks.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .env import REWARD_TERMS, action_space, check_actions, core_kwargs, observation_space
+from .env import (REWARD_TERMS, action_space, check_actions, core_kwargs, env_infos, observation_space,
+                  progress_info, vector_info)
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
@@ -26,28 +28,21 @@ except ImportError:  # pragma: no cover - SB3 is a dependency; this keeps the Gy
     _SB3VecEnv = object  # type: ignore[assignment,misc]
 
 
-def _threads(threads: int | None) -> int:
-    if threads is None:
-        return max(1, min(2, os.cpu_count() or 1))
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads = {threads!r}: must be an integer >= 1")
-    return threads
-
-
-def _num_envs(num_envs: Any) -> int:
-    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-        raise ValueError(f"num_envs = {num_envs!r}: must be an integer >= 1")
-    return int(num_envs)
+def _threads(threads: int | None) -> Any:
+    """The default thread count (the machine's cores, at most 2); a given one is the core's to check."""
+    return max(1, min(2, os.cpu_count() or 1)) if threads is None else threads
 
 
 class _Batched:
     """What both front-ends share: the core, its arguments, pickling by replay, frames."""
 
-    def _make_core(self, num_envs: int, threads: int | None, env_kwargs: dict[str, Any]) -> None:
+    def _make_core(self, num_envs: Any, threads: int | None, env_kwargs: dict[str, Any]) -> int:
+        """Builds the core (which checks every argument) and returns its number of envs."""
         self._env_kwargs = dict(env_kwargs)
         self._threads = _threads(threads)
         self._core = _core.VecEnvCore(num_envs=num_envs, threads=self._threads, autoreset=True,
                                       **core_kwargs(**env_kwargs))
+        return self._core.num_envs
 
     def _frame(self, i: int) -> np.ndarray:
         from .render import frame
@@ -74,10 +69,9 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
 
     def __init__(self, num_envs: int, seed: int | None = None, threads: int | None = None,
                  render_mode: str | None = None, **env_kwargs: Any) -> None:
-        n = _num_envs(num_envs)
         if render_mode not in (None, "rgb_array", "human"):
             raise ValueError(f"render_mode = {render_mode!r}: must be None, 'rgb_array' or 'human'")
-        self._make_core(n, threads, env_kwargs)
+        n = self._make_core(num_envs, threads, env_kwargs)
         self.render_mode = render_mode
         self._env_attrs: list[dict[str, Any]] = [{} for _ in range(n)]
         self._actions: np.ndarray | None = None
@@ -90,12 +84,12 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
     def reset(self):
         seeds = self._seeds
         if all(s is not None for s in seeds):
-            obs = self._core.reset([int(s) for s in seeds])
+            obs = self._core.reset(list(seeds))
         else:
             obs = self._core.reset(None)
             for i, s in enumerate(seeds):
                 if s is not None:
-                    obs[i] = self._core.reset_one(i, int(s))
+                    obs[i] = self._core.reset_one(i, s)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -106,37 +100,14 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
     def step_wait(self):
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async(): call step(actions)")
-        out = self._core.step(self._actions)
+        rec = self._core.step(self._actions)
         self._actions = None
-        obs, rewards, terminated, truncated, terms, clipped, limited, success, finished = out
-        self.last_reward_terms = terms
-        dones = terminated | truncated
-        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        if clipped.any() or limited.any():
-            for i in np.flatnonzero(clipped | limited):
-                infos[i]["actions_clipped"] = int(clipped[i])
-                infos[i]["command_limited"] = bool(limited[i])
-        for f in finished:
-            i = f["index"]
-            info = infos[i]
-            info["terminal_observation"] = f["final_observation"]
-            info["TimeLimit.truncated"] = bool(f["truncated"] and not f["terminated"])
-            info["is_success"] = bool(f["is_success"])
-            info["episode"] = {"r": f["episode_return"], "l": f["episode_length"]}
-            info["status"] = f["status"]
-            info["limit_violations"] = f["limit_violations"]
-            if f["failure"] is not None:
-                info["simulation_failed"] = f["failure"]
-            info["reward_terms"] = {name: float(terms[i, k]) for k, name in enumerate(REWARD_TERMS)}
-        return obs, rewards.astype(np.float32), dones, infos
+        self.last_reward_terms = rec["reward_terms"]
+        dones = rec["terminated"] | rec["truncated"]
+        return rec["obs"], rec["rewards"].astype(np.float32), dones, env_infos(rec)
 
     def close(self) -> None:
         pass
-
-    def seed(self, seed: int | None = None) -> Sequence[int | None]:
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-            raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
-        return super().seed(seed)
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         out = []
@@ -160,7 +131,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
         calls = {
-            "progress": lambda i: self._core.progress(i),
+            "progress": lambda i: progress_info(self._core, i),
             "render": lambda i: self._frame(i),
             "reset": lambda i: self._core.reset_one(i, *method_args, **method_kwargs),
         }
@@ -195,10 +166,9 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
 
     def __init__(self, num_envs: int = 1, threads: int | None = None, render_mode: str | None = None,
                  max_episode_steps: int | None = None, **env_kwargs: Any) -> None:
-        n = _num_envs(num_envs)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: must be None or 'rgb_array'")
-        self._make_core(n, threads, dict(env_kwargs, max_episode_steps=max_episode_steps))
+        n = self._make_core(num_envs, threads, dict(env_kwargs, max_episode_steps=max_episode_steps))
         self.num_envs = n
         self.render_mode = render_mode
         self.single_observation_space = observation_space()
@@ -208,39 +178,29 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
 
     def reset(self, *, seed: int | Iterable[int] | None = None, options: dict[str, Any] | None = None):
         if isinstance(seed, Iterable) and not isinstance(seed, (str, bytes)):
-            seeds = [int(s) for s in seed]
-            super().reset(seed=seeds[0] if seeds else None)
+            seeds = list(seed)
         else:
-            super().reset(seed=seed)
-            seeds = None if seed is None else [int(seed) + i for i in range(self.num_envs)]
-        if seeds is not None and len(seeds) != self.num_envs:
-            raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} envs")
+            seeds = None if seed is None else [seed + i for i in range(self.num_envs)]
+        # The core checks the seeds (their count, each >= 0) before Gymnasium's generator takes the first.
         obs = self._core.reset(seeds)
+        super().reset(seed=seeds[0] if seeds else None)
         return obs, {}
 
     def step(self, actions):
         a = check_actions(actions, (self.num_envs, 4))
-        obs, rewards, terminated, truncated, terms, clipped, limited, success, finished = self._core.step(a)
-        infos: dict[str, Any] = {
-            "reward_terms": {name: terms[:, k].copy() for k, name in enumerate(REWARD_TERMS)},
-            "actions_clipped": clipped.astype(np.int64),
-            "command_limited": limited,
-            "is_success": success,
-        }
-        if finished:
+        rec = self._core.step(a)
+        infos = vector_info(rec)
+        ended = rec["ended"]
+        if ended.any():
+            # Same-step autoreset: the episode that ended, Gymnasium's way (the step's keys above already
+            # describe it for the envs in "_episode").
             final_obs = np.full(self.num_envs, None, dtype=object)
-            final_info = np.full(self.num_envs, None, dtype=object)
-            mask = np.zeros(self.num_envs, dtype=bool)
-            for f in finished:
-                i = f["index"]
-                final_obs[i] = f["final_observation"]
-                final_info[i] = {"episode": {"r": f["episode_return"], "l": f["episode_length"]},
-                                 "status": f["status"], "limit_violations": f["limit_violations"],
-                                 "simulation_failed": f["failure"], "is_success": f["is_success"]}
-                mask[i] = True
-            infos["final_obs"], infos["_final_obs"] = final_obs, mask
-            infos["final_info"], infos["_final_info"] = final_info, mask.copy()
-        return obs, rewards, terminated, truncated, infos
+            for i in np.flatnonzero(ended):
+                final_obs[i] = rec["final_observation"][i].copy()
+            infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
+            infos["final_info"] = {key: value for key, value in infos.items() if not key.startswith(("final_", "_final_"))}
+            infos["_final_info"] = ended.copy()
+        return rec["obs"], rec["rewards"], rec["terminated"], rec["truncated"], infos
 
     def render(self):
         if self.render_mode != "rgb_array":

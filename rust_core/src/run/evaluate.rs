@@ -2,7 +2,7 @@
 //! path is done, a limit is broken or the time cap passes; its time series, its summary and the paper's
 //! reported values beside ours (MODEL.md §4).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde_json::{json, Value};
 
@@ -10,7 +10,7 @@ use crate::config::{find_config_dir, load_system, resolve_system_path, Override}
 use crate::system::episode::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::ocean::CurrentProfile;
-use crate::system::path::{LaneGeneratorSpec, MiningPath};
+use crate::io::env::resolve_path;
 use crate::io::scenario::{RunOutput, COLUMNS, HOSE_COLUMNS, PIPELINE_COLUMNS};
 
 /// Columns the coupled run adds after the miner's, the pipeline's and the hose's.
@@ -29,38 +29,6 @@ pub const PATH_COLUMNS: [&str; 8] = [
 /// hose's (force on the miner in the miner's body frame), then the path's.
 pub fn coupled_columns() -> Vec<&'static str> {
     COLUMNS.iter().chain(&PIPELINE_COLUMNS[1..]).chain(HOSE_COLUMNS.iter()).chain(PATH_COLUMNS.iter()).copied().collect()
-}
-
-/// A path by name: `I`/`mode_I`, `II`/`mode_II`, `random` (the generator's pattern for `seed`), or a
-/// path file.
-pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::result::Result<MiningPath, ConfigError> {
-    let named = match choice {
-        "I" | "mode_I" | "1" => Some("mode_I"),
-        "II" | "mode_II" | "2" => Some("mode_II"),
-        "random" => Some("random"),
-        _ => None,
-    };
-    let Some(name) = named else {
-        let p = Path::new(choice);
-        if !p.is_file() {
-            return Err(ConfigError::single(
-                "<evaluate>",
-                "path",
-                format!("\"{choice}\""),
-                "must be I, II, mode_I, mode_II, random, or a path file that exists",
-            ));
-        }
-        return MiningPath::from_file(p);
-    };
-    let dir = config_dir.ok_or_else(|| {
-        ConfigError::single("<evaluate>", "path", format!("\"{choice}\""), "cannot find a configs/ folder for the named paths; set DEEPSEA_CONFIG_DIR or give a path file")
-    })?;
-    let file = dir.join("paths").join(format!("{name}.toml"));
-    if name == "random" {
-        Ok(LaneGeneratorSpec::from_file(&file)?.generate(seed, [0.0, 0.0]))
-    } else {
-        MiningPath::from_file(&file)
-    }
 }
 
 #[derive(Debug, Clone)]

@@ -22,35 +22,72 @@ pub struct EpisodeSpec {
 
 pub struct Batch {
     pub episodes: Vec<Episode>,
-    pool: rayon::ThreadPool,
+    pool: WorkerPool,
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
-        .build()
-        .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))
+/// The one worker pool of the batches and the vector env: one task per item, results in the items'
+/// order. On one thread no pool is used at all; a pool inherited through fork (which has no threads
+/// behind it in the child) is rebuilt before its first use there.
+pub struct WorkerPool {
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+    pid: u32,
+}
+
+impl WorkerPool {
+    pub fn new(threads: usize) -> Result<Self> {
+        if threads == 0 {
+            return Err(Error::Simulation("a worker pool needs at least one thread".into()));
+        }
+        Ok(WorkerPool { pool: Self::build(threads)?, threads, pid: std::process::id() })
+    }
+
+    fn build(threads: usize) -> Result<Option<rayon::ThreadPool>> {
+        if threads == 1 {
+            return Ok(None);
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map(Some)
+            .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// `f` of every item, each item one task.
+    pub fn map<T: Send, R: Send>(&mut self, items: Vec<T>, f: impl Fn(T) -> R + Sync + Send) -> Result<Vec<R>> {
+        let pid = std::process::id();
+        if pid != self.pid {
+            self.pool = Self::build(self.threads)?;
+            self.pid = pid;
+        }
+        Ok(match &self.pool {
+            None => items.into_iter().map(f).collect(),
+            Some(pool) => {
+                use rayon::prelude::*;
+                pool.install(|| items.into_par_iter().map(f).collect())
+            }
+        })
+    }
 }
 
 impl Batch {
     pub fn new(episodes: Vec<Episode>, threads: usize) -> Result<Self> {
-        Ok(Batch { episodes, pool: pool(threads)? })
+        Ok(Batch { episodes, pool: WorkerPool::new(threads)? })
     }
 
     /// Builds every run (each solves its pipeline's static shape) on the pool.
     pub fn build(specs: &[EpisodeSpec], threads: usize) -> Result<Self> {
-        use rayon::prelude::*;
-        let pool = pool(threads)?;
-        let episodes = pool.install(|| {
-            specs
-                .par_iter()
-                .enumerate()
-                .map(|(i, s)| {
-                    Episode::new(&s.config, s.path.clone(), s.current.clone())
-                        .map_err(|e| Error::Simulation(format!("batch run {i}: initial state: {e}")))
-                })
-                .collect::<Result<Vec<_>>>()
-        })?;
+        let mut pool = WorkerPool::new(threads)?;
+        let episodes = pool
+            .map(specs.iter().enumerate().collect(), |(i, s)| {
+                Episode::new(&s.config, s.path.clone(), s.current.clone()).map_err(|e| Error::Simulation(format!("batch run {i}: initial state: {e}")))
+            })?
+            .into_iter()
+            .collect::<Result<Vec<_>>>()?;
         Ok(Batch { episodes, pool })
     }
 
@@ -63,7 +100,7 @@ impl Batch {
     }
 
     pub fn threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.pool.threads()
     }
 
     /// One pipeline step of every running run; `commands[i]` drives run i. Runs that are over are left as
@@ -80,7 +117,7 @@ impl Batch {
     /// `steps` pipeline steps of every running run, each run in one task: holding `commands[i]`, or under
     /// its own baseline (recomputed every step) when `commands` is None. A run that ends stops there.
     /// Handing each task many steps at once keeps the pool's wake-ups (tens of microseconds each on this
-    /// machine, as long as a step) off the per-step cost; on one thread no pool is used at all.
+    /// machine, as long as a step) off the per-step cost.
     pub fn advance(&mut self, commands: Option<&[Command]>, steps: usize) -> Result<()> {
         if let Some(c) = commands {
             if c.len() != self.episodes.len() {
@@ -97,17 +134,8 @@ impl Batch {
                 let _ = e.step(c);
             }
         };
-        if self.pool.current_num_threads() == 1 {
-            for (i, e) in self.episodes.iter_mut().enumerate() {
-                run(e, commands.map(|c| &c[i]));
-            }
-            return Ok(());
-        }
-        use rayon::prelude::*;
-        let episodes = &mut self.episodes;
-        self.pool.install(|| {
-            episodes.par_iter_mut().enumerate().for_each(|(i, e)| run(e, commands.map(|c| &c[i])));
-        });
+        let items: Vec<(usize, &mut Episode)> = self.episodes.iter_mut().enumerate().collect();
+        self.pool.map(items, |(i, e)| run(e, commands.map(|c| &c[i])))?;
         Ok(())
     }
 

@@ -1,0 +1,209 @@
+//! The RL environment's inputs, from text and loose values to typed ones, each checked once here: the
+//! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`), the
+//! path names, and the env's arguments (num_envs, threads, control_dt_s, max_episode_steps, action_mode,
+//! seeds). The bindings convert Python values into [`EnvArgs`] and check nothing this module checks.
+
+use std::path::{Path, PathBuf};
+
+use crate::config::{find_config_dir, load_system, resolve_system_path, Override};
+use crate::error::{ConfigError, Result};
+use crate::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
+use crate::system::path::{LaneGeneratorSpec, MiningPath};
+
+/// Where argument errors say they come from.
+const ARGS: &str = "<env kwargs>";
+
+/// The path names every path argument takes.
+const PATH_NAMES: &str = "I, II, mode_I, mode_II, random";
+
+/// A path by name: `I`/`mode_I`, `II`/`mode_II`, `random` (the generator's pattern for `seed`), or a
+/// path file. `deepsea evaluate` and the env both take their paths from here.
+pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::result::Result<MiningPath, ConfigError> {
+    let named = match choice {
+        "I" | "mode_I" | "1" => Some("mode_I"),
+        "II" | "mode_II" | "2" => Some("mode_II"),
+        "random" => Some("random"),
+        _ => None,
+    };
+    let Some(name) = named else {
+        let p = Path::new(choice);
+        if !p.is_file() {
+            return Err(ConfigError::single("<arguments>", "path", format!("\"{choice}\""), format!("must be {PATH_NAMES}, or a path file that exists")));
+        }
+        return MiningPath::from_file(p);
+    };
+    let dir = config_dir.ok_or_else(|| {
+        ConfigError::single("<arguments>", "path", format!("\"{choice}\""), "cannot find a configs/ folder for the named paths; set DEEPSEA_CONFIG_DIR or give a path file")
+    })?;
+    let file = dir.join("paths").join(format!("{name}.toml"));
+    if name == "random" {
+        Ok(LaneGeneratorSpec::from_file(&file)?.generate(seed, [0.0, 0.0]))
+    } else {
+        MiningPath::from_file(&file)
+    }
+}
+
+/// The env's path argument: as [`resolve_path`], except that `random` is a new pattern every episode
+/// (drawn from the env's stream) and `random:N` the generator's pattern for seed N, every episode.
+pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Result<PathSource, ConfigError> {
+    if choice == "random" {
+        let dir = config_dir.ok_or_else(|| ConfigError::single(ARGS, "path", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
+        return Ok(PathSource::Random(LaneGeneratorSpec::from_file(&dir.join("paths").join("random.toml"))?));
+    }
+    if let Some(seed) = choice.strip_prefix("random:") {
+        let seed: u64 = seed.parse().map_err(|_| ConfigError::single(ARGS, "path", format!("\"{choice}\""), "random:N needs an integer seed N >= 0"))?;
+        return Ok(PathSource::Fixed(resolve_path("random", seed, config_dir)?));
+    }
+    resolve_path(choice, 0, config_dir).map(PathSource::Fixed).map_err(|e| {
+        if e.problems.first().is_some_and(|p| p.key == "path" && p.allowed.starts_with("must be")) {
+            ConfigError::single(ARGS, "path", format!("\"{choice}\""), format!("must be {PATH_NAMES}, random:N (the lane generator's pattern for seed N, every episode) or a path file that exists"))
+        } else {
+            e
+        }
+    })
+}
+
+/// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
+/// `hose_band`: JSON objects of names to values) and the top-level values `control_dt_s` and
+/// `max_episode_steps` when given, and checks the result.
+pub fn load_env_config(
+    path: &Path,
+    sections: &[(&str, Option<&str>)],
+    control_dt_s: Option<f64>,
+    max_episode_steps: Option<i64>,
+) -> std::result::Result<EnvConfig, ConfigError> {
+    let source = path.display().to_string();
+    // The lead's one TOML loader in io/ replaces these two reads when the branches meet.
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::single(&source, "(file)", "", format!("cannot read the env config: {e}")))?;
+    let mut table: toml::Table =
+        text.parse().map_err(|e: toml::de::Error| ConfigError::single(&source, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))?;
+    for &(section, json) in sections {
+        let Some(json) = json else { continue };
+        let given: serde_json::Map<String, serde_json::Value> = serde_json::from_str(json)
+            .map_err(|e| ConfigError::single(ARGS, section, json, format!("must be a dict of names to values: {e}")))?;
+        let Some(toml::Value::Table(target)) = table.get_mut(section) else {
+            return Err(ConfigError::single(&source, section, "", "is missing"));
+        };
+        for (name, value) in given {
+            if !target.contains_key(&name) {
+                let mut known: Vec<&str> = target.keys().map(String::as_str).collect();
+                known.sort();
+                return Err(ConfigError::single(ARGS, format!("{section}[\"{name}\"]"), value.to_string(), format!("is not a {section} name; known: {}", known.join(", "))));
+            }
+            let v: toml::Value = serde_json::from_value(value.clone())
+                .map_err(|e| ConfigError::single(ARGS, format!("{section}[\"{name}\"]"), value.to_string(), e.to_string()))?;
+            let v = match v {
+                toml::Value::Integer(i) => toml::Value::Float(i as f64),
+                toml::Value::Array(a) => toml::Value::Array(a.into_iter().map(|x| if let toml::Value::Integer(i) = x { toml::Value::Float(i as f64) } else { x }).collect()),
+                other => other,
+            };
+            target.insert(name, v);
+        }
+    }
+    let mut config: EnvConfig = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+        let message = e.inner().to_string();
+        ConfigError::single(&source, e.path().to_string(), "", message.lines().next().unwrap_or("").to_string())
+    })?;
+    // The arguments replace the file's values and are checked by the same rules, under their own name.
+    let mut source = source;
+    if let Some(dt) = control_dt_s {
+        config.control_dt_s = dt;
+        source = ARGS.into();
+    }
+    if let Some(m) = max_episode_steps {
+        config.max_episode_steps = u32::try_from(m).map_err(|_| ConfigError::single(ARGS, "max_episode_steps", m.to_string(), MAX_EPISODE_STEPS_ALLOWED))?;
+        source = ARGS.into();
+    }
+    let problems = config.validate();
+    if !problems.is_empty() {
+        return Err(ConfigError { source_name: source, problems });
+    }
+    Ok(config)
+}
+
+/// An action mode by name.
+pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
+    match name {
+        "direct" => Ok(ActionMode::Direct),
+        "residual" => Ok(ActionMode::Residual),
+        other => Err(ConfigError::single(ARGS, "action_mode", format!("\"{other}\""), "must be \"direct\" or \"residual\"")),
+    }
+}
+
+/// A count argument (num_envs, threads): an integer >= 1.
+pub fn count(name: &str, value: i64) -> std::result::Result<usize, ConfigError> {
+    match usize::try_from(value) {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(ConfigError::single(ARGS, name, value.to_string(), "must be an integer >= 1")),
+    }
+}
+
+/// Seed arguments: integers >= 0 (`name` is the argument, e.g. `seed`).
+pub fn seeds(name: &str, values: &[i64]) -> std::result::Result<Vec<u64>, ConfigError> {
+    values
+        .iter()
+        .map(|&v| u64::try_from(v).map_err(|_| ConfigError::single("<reset>", name, v.to_string(), "must be an integer >= 0")))
+        .collect()
+}
+
+/// The env's arguments as the bindings hand them over: converted from Python, not yet checked.
+#[derive(Debug, Clone)]
+pub struct EnvArgs {
+    pub num_envs: i64,
+    pub threads: i64,
+    pub autoreset: bool,
+    pub path: String,
+    /// A system name in configs/system/ or a file.
+    pub system: String,
+    pub overrides: Vec<Override>,
+    pub config_dir: Option<PathBuf>,
+    /// The env config file; default `configs/env/mining.toml`.
+    pub env_config: Option<PathBuf>,
+    pub reward_json: Option<String>,
+    pub randomize: bool,
+    pub randomize_json: Option<String>,
+    pub residual_json: Option<String>,
+    pub hose_band_json: Option<String>,
+    pub control_dt_s: Option<f64>,
+    pub max_episode_steps: Option<i64>,
+    pub action_mode: String,
+}
+
+impl EnvArgs {
+    /// The checked spec.
+    pub fn spec(&self) -> Result<EnvSpec> {
+        let cwd = PathBuf::from(".");
+        let dir = find_config_dir(self.config_dir.as_deref(), &cwd);
+        let system_path = resolve_system_path(&self.system, &cwd, dir.as_deref())
+            .map_err(|allowed| ConfigError::single("<arguments>", "system", format!("\"{}\"", self.system), allowed))?;
+        let system = load_system(&system_path, &self.overrides, "<overrides>")?;
+        let env_file = match &self.env_config {
+            Some(p) => p.clone(),
+            None => dir
+                .as_ref()
+                .map(|d| d.join("env").join("mining.toml"))
+                .ok_or_else(|| ConfigError::single(ARGS, "env_config", "", "cannot find configs/env/mining.toml; set DEEPSEA_CONFIG_DIR or pass env_config"))?,
+        };
+        let env = load_env_config(
+            &env_file,
+            &[
+                ("reward", self.reward_json.as_deref()),
+                ("randomize", self.randomize_json.as_deref()),
+                ("residual", self.residual_json.as_deref()),
+                ("hose_band", self.hose_band_json.as_deref()),
+            ],
+            self.control_dt_s,
+            self.max_episode_steps,
+        )?;
+        let path = path_source(&self.path, dir.as_deref())?;
+        let action_mode = action_mode(&self.action_mode)?;
+        Ok(EnvSpec { system, path, env, randomize: self.randomize, action_mode })
+    }
+
+    /// The checked spec's environments, reset.
+    pub fn build(&self) -> Result<VecEnvCore> {
+        let num_envs = count("num_envs", self.num_envs)?;
+        let threads = count("threads", self.threads)?;
+        VecEnvCore::new(self.spec()?, num_envs, threads, self.autoreset)
+    }
+}

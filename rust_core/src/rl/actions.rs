@@ -1,0 +1,127 @@
+//! What an action means: the four components clipped to [-1, 1], scaled to the tracks and the ship
+//! (directly, or as a correction of the baseline controller's command), held to the drives' limits.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::SystemConfig;
+use crate::error::Problem;
+use crate::system::episode::Episode;
+
+/// Action components: left track, right track, ship along the path, ship across it.
+pub const ACT: usize = 4;
+
+/// What an action means.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ActionMode {
+    /// The action is the command: tracks × the drive's top speed, ship (path frame) × the ship's.
+    Direct,
+    /// The action corrects the baseline controller's command, recomputed every pipeline step: the
+    /// tracks by their mean and half difference × `residual.track_mean_m_s` / `track_difference_m_s`,
+    /// the ship (path frame) × `residual.ship_along_m_s` / `ship_across_m_s`; the sum is held to the
+    /// drives' limits (flagged in `ship_speed_limited` / `tracks_limited`). A zero action is the baseline.
+    Residual,
+}
+
+/// How far a residual action of 1 moves the baseline's command, m/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResidualScale {
+    /// The tracks' correction is split into the pair's mean, (a_left + a_right) / 2 × this (drives the
+    /// miner faster or slower) ...
+    pub track_mean_m_s: f64,
+    /// ... and their half difference, (a_right - a_left) / 2 × this (turns it). Equal scales make it a
+    /// plain per-track correction; separate ones because in this sediment a small track difference does
+    /// not turn the miner at all (MODEL.md's lateral shear), while a change of the pair's speed is safe.
+    pub track_difference_m_s: f64,
+    /// The ship's velocity along the path at the miner's projection.
+    pub ship_along_m_s: f64,
+    /// Across it (to the left): separate, because a sideways tow is what swings the hose across the miner.
+    pub ship_across_m_s: f64,
+}
+
+impl ResidualScale {
+    pub(super) fn check(&self, problems: &mut Vec<Problem>) {
+        for (name, v) in [
+            ("residual.track_mean_m_s", self.track_mean_m_s),
+            ("residual.track_difference_m_s", self.track_difference_m_s),
+            ("residual.ship_along_m_s", self.ship_along_m_s),
+            ("residual.ship_across_m_s", self.ship_across_m_s),
+        ] {
+            if !(v >= 0.0 && v <= 2.0) {
+                problems.push(Problem { key: name.into(), value: v.to_string(), allowed: "must be in [0, 2] m/s".into() });
+            }
+        }
+    }
+}
+
+/// `a` clipped to the box [-1, 1], and how many components were outside it.
+pub(super) fn clip(a: &[f32; ACT]) -> ([f64; ACT], u32) {
+    let mut clipped = [0.0f64; ACT];
+    let mut outside = 0;
+    for k in 0..ACT {
+        let v = a[k] as f64;
+        clipped[k] = v.clamp(-1.0, 1.0);
+        if clipped[k] != v {
+            outside += 1;
+        }
+    }
+    (clipped, outside)
+}
+
+/// A clipped action turned into speeds, held for a control step.
+pub(super) struct Drive {
+    mode: ActionMode,
+    /// The tracks' part of the command (residual: a correction to add), m/s.
+    tracks_m_s: [f64; 2],
+    /// The ship's action along and across the path, m/s (residual: a correction to add).
+    ship_path_m_s: [f64; 2],
+    max_track_m_s: f64,
+    max_ship_m_s: f64,
+}
+
+/// Which drive limits a control step's commands ran into.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Limited {
+    pub ship_speed: bool,
+    pub tracks: bool,
+}
+
+impl Drive {
+    pub fn new(mode: ActionMode, residual: &ResidualScale, system: &SystemConfig, a: &[f64; ACT]) -> Self {
+        let max_track_m_s = system.miner.drive.max_speed_m_s;
+        let max_ship_m_s = system.ship.max_speed_m_s;
+        let (tracks_m_s, ship_scale) = match mode {
+            ActionMode::Direct => ([a[0] * max_track_m_s, a[1] * max_track_m_s], [max_ship_m_s, max_ship_m_s]),
+            ActionMode::Residual => {
+                let mean = 0.5 * (a[0] + a[1]) * residual.track_mean_m_s;
+                let half_difference = 0.5 * (a[1] - a[0]) * residual.track_difference_m_s;
+                ([mean - half_difference, mean + half_difference], [residual.ship_along_m_s, residual.ship_across_m_s])
+            }
+        };
+        Drive { mode, tracks_m_s, ship_path_m_s: [a[2] * ship_scale[0], a[3] * ship_scale[1]], max_track_m_s, max_ship_m_s }
+    }
+
+    /// This pipeline step's command (left, right track, ship vx, vy) for episode `e`, held to the drives.
+    pub fn command(&self, e: &Episode, limited: &mut Limited) -> [f64; 4] {
+        let heading = e.at.heading_rad;
+        let [along, across] = self.ship_path_m_s;
+        let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
+        let mut tracks = self.tracks_m_s;
+        if self.mode == ActionMode::Residual {
+            let base = e.baseline_command();
+            for k in 0..2 {
+                let wanted = base[k] + tracks[k];
+                tracks[k] = wanted.clamp(-self.max_track_m_s, self.max_track_m_s);
+                limited.tracks |= tracks[k] != wanted;
+            }
+            ship = [base[2] + ship[0], base[3] + ship[1]];
+        }
+        let max_ship = self.max_ship_m_s;
+        let speed = ship[0].hypot(ship[1]);
+        if speed > max_ship {
+            ship = [ship[0] * max_ship / speed, ship[1] * max_ship / speed];
+            limited.ship_speed = true;
+        }
+        [tracks[0], tracks[1], ship[0], ship[1]]
+    }
+}

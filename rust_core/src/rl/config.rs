@@ -1,0 +1,66 @@
+//! The env's typed config (`configs/env/mining.toml`, read by [`crate::io::env`]) and its allowed ranges.
+
+use serde::{Deserialize, Serialize};
+
+use super::actions::{ActionMode, ResidualScale};
+use super::randomize::RandomizeRanges;
+use super::reward::{HoseBand, RewardWeights};
+use crate::config::SystemConfig;
+use crate::error::Problem;
+use crate::system::path::{LaneGeneratorSpec, MiningPath};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvConfig {
+    pub control_dt_s: f64,
+    pub max_episode_steps: u32,
+    pub reward: RewardWeights,
+    pub hose_band: HoseBand,
+    pub randomize: RandomizeRanges,
+    pub residual: ResidualScale,
+}
+
+/// What `max_episode_steps` may be (it counts steps in a u32).
+pub const MAX_EPISODE_STEPS_ALLOWED: &str = "must be an integer from 1 to 4294967295";
+
+/// A `[min, max]` range inside `[lo, hi]`.
+pub(super) fn check_range(problems: &mut Vec<Problem>, key: &str, r: [f64; 2], lo: f64, hi: f64) {
+    if !(r[0] >= lo && r[1] >= r[0] && r[1] <= hi) {
+        problems.push(Problem { key: key.into(), value: format!("{r:?}"), allowed: format!("must be [min, max] with {lo} <= min <= max <= {hi}") });
+    }
+}
+
+impl EnvConfig {
+    /// Every value outside its allowed range, by dotted key.
+    pub fn validate(&self) -> Vec<Problem> {
+        let mut problems = Vec::new();
+        if !(self.control_dt_s > 0.0 && self.control_dt_s <= 60.0) {
+            problems.push(Problem { key: "control_dt_s".into(), value: self.control_dt_s.to_string(), allowed: "must be in (0, 60] s".into() });
+        }
+        if self.max_episode_steps == 0 {
+            problems.push(Problem { key: "max_episode_steps".into(), value: "0".into(), allowed: MAX_EPISODE_STEPS_ALLOWED.into() });
+        }
+        self.reward.check(&mut problems);
+        self.hose_band.check(&mut problems);
+        self.randomize.check(&mut problems);
+        self.residual.check(&mut problems);
+        problems
+    }
+}
+
+/// Where an environment's paths come from.
+#[derive(Debug, Clone)]
+pub enum PathSource {
+    Fixed(MiningPath),
+    /// A fresh pattern every episode, its seed drawn from the environment's stream.
+    Random(LaneGeneratorSpec),
+}
+
+#[derive(Debug, Clone)]
+pub struct EnvSpec {
+    pub system: SystemConfig,
+    pub path: PathSource,
+    pub env: EnvConfig,
+    pub randomize: bool,
+    pub action_mode: ActionMode,
+}

@@ -1,0 +1,377 @@
+//! N environments stepped together on the system's [`WorkerPool`], one task per environment. Every
+//! environment has its own ChaCha8 stream (seeded from its seed, stream = its index), advanced by its
+//! resets only: results are the same bit for bit whatever the thread count.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::actions::{clip, Drive, Limited, ACT};
+use super::config::{EnvSpec, PathSource};
+use super::observation::{observe, Scales, OBS};
+use super::randomize::draw_episode;
+use super::reward::{reward, RewardInputs, RewardTerms};
+use crate::error::{ConfigError, Error, Result};
+use crate::physics::ocean::CurrentProfile;
+use crate::system::batch::WorkerPool;
+use crate::system::episode::{Episode, Status};
+
+/// An environment's stream, as plain numbers (for pickling): seed, stream, word position.
+pub type RngState = ([u8; 32], u64, u128);
+
+#[derive(Debug, Clone)]
+struct Slot {
+    rng: ChaCha8Rng,
+    /// The stream before the current episode's reset drew from it, and the actions since: enough to
+    /// rebuild the episode exactly by replaying.
+    rng_at_reset: ChaCha8Rng,
+    actions: Vec<[f32; ACT]>,
+    previous_action: [f64; ACT],
+    steps: u32,
+    previous_s_m: f64,
+    previous_deflection_deg: f64,
+    episode_return: f64,
+    episode_seed_path: Option<u64>,
+}
+
+/// Where an environment's episode stands (the progress keys of the env's info).
+#[derive(Debug, Clone, Default)]
+pub struct Progress {
+    pub time_s: f64,
+    pub path_s_m: f64,
+    pub path_length_m: f64,
+    /// The path's name.
+    pub path: String,
+    pub cross_track_m: f64,
+    pub lift_deflection_deg: f64,
+    pub status: &'static str,
+    /// The hose force on the miner in its body frame (long, lat, vert), N.
+    pub hose_force_body_n: [f64; 3],
+    /// The seed of a drawn path (None for a fixed one).
+    pub path_seed: Option<u64>,
+}
+
+fn progress(e: &Episode, slot: &Slot) -> Progress {
+    let f = e.system.hose_force_body_n();
+    Progress {
+        time_s: e.time_s(),
+        path_s_m: e.at.s_m,
+        path_length_m: e.path.length_m,
+        path: e.path.name.clone(),
+        cross_track_m: e.at.cross_track_m,
+        lift_deflection_deg: e.reading.lift_deflection_deg,
+        status: e.status.name(),
+        hose_force_body_n: [f.x, f.y, f.z],
+        path_seed: slot.episode_seed_path,
+    }
+}
+
+/// What one environment's step produced.
+#[derive(Debug, Clone, Default)]
+pub struct StepResult {
+    pub reward: f64,
+    pub terms: RewardTerms,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub is_success: bool,
+    /// Action components outside [-1, 1] that were clipped this step.
+    pub actions_clipped: u32,
+    /// The ship's asked speed was above its limit and was scaled down.
+    pub ship_speed_limited: bool,
+    /// A residual command asked a track for more than its top speed and was held to it.
+    pub tracks_limited: bool,
+    /// The episode at the end of the step, before any autoreset.
+    pub progress: Progress,
+    /// When the episode ended: its observation before any autoreset, its return and length.
+    pub final_observation: Option<[f32; OBS]>,
+    pub episode_return: f64,
+    pub episode_length: u32,
+    /// Limit violations and a simulation failure, as text.
+    pub violations: Vec<String>,
+    pub failure: Option<String>,
+    /// The same-step reset after the episode ended could not build the next episode.
+    pub reset_error: Option<String>,
+}
+
+/// What every environment's step and reset read.
+struct Shared {
+    spec: EnvSpec,
+    scales: Scales,
+    /// The initial episode when nothing is drawn per episode (fixed path, no randomisation): a reset is
+    /// then a copy instead of a static solve.
+    initial: Option<Episode>,
+    substeps: usize,
+}
+
+pub struct VecEnvCore {
+    pub episodes: Vec<Episode>,
+    slots: Vec<Slot>,
+    pub observations: Vec<[f32; OBS]>,
+    pool: WorkerPool,
+    shared: Shared,
+    pub autoreset: bool,
+}
+
+/// Env `index`'s stream for `seed`: one ChaCha8 stream per env, so envs never share draws.
+fn env_stream(seed: u64, index: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    rng
+}
+
+impl VecEnvCore {
+    /// `num_envs` environments on `threads` worker threads (both at least 1: [`crate::io::env`] checks
+    /// them for the bindings), reset from stream 0.
+    pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: bool) -> Result<Self> {
+        let substeps = (spec.env.control_dt_s / spec.system.solver.pipe_dt_s).round().max(1.0) as usize;
+        let initial = match (&spec.path, spec.randomize) {
+            (PathSource::Fixed(p), false) => Some(Episode::new(&spec.system, p.clone(), CurrentProfile::still())?),
+            _ => None,
+        };
+        let slots = (0..num_envs)
+            .map(|i| {
+                let rng = env_stream(0, i);
+                Slot {
+                    rng_at_reset: rng.clone(),
+                    rng,
+                    actions: Vec::new(),
+                    previous_action: [0.0; ACT],
+                    steps: 0,
+                    previous_s_m: 0.0,
+                    previous_deflection_deg: 0.0,
+                    episode_return: 0.0,
+                    episode_seed_path: None,
+                }
+            })
+            .collect();
+        let shared = Shared { scales: Scales::new(&spec), spec, initial, substeps };
+        let mut core = VecEnvCore {
+            episodes: Vec::new(),
+            slots,
+            observations: vec![[0.0; OBS]; num_envs],
+            pool: WorkerPool::new(threads)?,
+            shared,
+            autoreset,
+        };
+        core.reset_all(None)?;
+        Ok(core)
+    }
+
+    pub fn spec(&self) -> &EnvSpec {
+        &self.shared.spec
+    }
+
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn threads(&self) -> usize {
+        self.pool.threads()
+    }
+
+    /// Resets every environment; `seeds[i]` (if given) restarts env i's stream from that seed.
+    pub fn reset_all(&mut self, seeds: Option<&[u64]>) -> Result<()> {
+        if let Some(s) = seeds {
+            if s.len() != self.num_envs() {
+                return Err(ConfigError::single("<reset>", "seed", format!("{} seeds", s.len()), format!("must give one seed per env ({})", self.num_envs())).into());
+            }
+        }
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            if let Some(s) = seeds {
+                slot.rng = env_stream(s[i], i);
+            }
+        }
+        let shared = &self.shared;
+        let built = self.pool.map(self.slots.iter_mut().collect(), |slot| reset_slot(shared, slot))?;
+        let mut episodes = Vec::with_capacity(built.len());
+        for (i, b) in built.into_iter().enumerate() {
+            let (e, obs) = b.map_err(|e| Error::Simulation(format!("env {i}: reset: {e}")))?;
+            self.observations[i] = obs;
+            episodes.push(e);
+        }
+        self.episodes = episodes;
+        Ok(())
+    }
+
+    /// Resets env `i` alone (its stream goes on unless `seed` restarts it).
+    pub fn reset_one(&mut self, i: usize, seed: Option<u64>) -> Result<()> {
+        let slot = &mut self.slots[i];
+        if let Some(s) = seed {
+            slot.rng = env_stream(s, i);
+        }
+        let (e, obs) = reset_slot(&self.shared, slot)?;
+        self.episodes[i] = e;
+        self.observations[i] = obs;
+        Ok(())
+    }
+
+    /// One control step of every env with `actions` (num_envs × 4, each in [-1, 1]; outside is clipped
+    /// and counted, NaN or infinite is refused before anything moves).
+    pub fn step(&mut self, actions: &[f32]) -> Result<Vec<StepResult>> {
+        let n = self.num_envs();
+        if actions.len() != n * ACT {
+            return Err(ConfigError::single("<step>", "actions", format!("{} values", actions.len()), format!("must be num_envs x 4 = {} values", n * ACT)).into());
+        }
+        if let Some(k) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(ConfigError::single("<step>", format!("actions[{}][{}]", k / ACT, k % ACT), actions[k].to_string(), "must be a finite number (the action box is [-1, 1])").into());
+        }
+        let shared = &self.shared;
+        let autoreset = self.autoreset;
+        let items: Vec<_> = self.episodes.iter_mut().zip(self.slots.iter_mut()).zip(self.observations.iter_mut().zip(actions.chunks(ACT))).collect();
+        let results = self.pool.map(items, |((e, slot), (obs, a))| {
+            let a: [f32; ACT] = [a[0], a[1], a[2], a[3]];
+            let mut r = step_one(shared, e, slot, &a);
+            *obs = observe(&shared.spec, &shared.scales, e, &mut slot.previous_deflection_deg);
+            r.progress = progress(e, slot);
+            if r.terminated || r.truncated {
+                r.final_observation = Some(*obs);
+                r.episode_return = slot.episode_return;
+                r.episode_length = slot.steps;
+                if autoreset {
+                    match reset_slot(shared, slot) {
+                        Ok((fresh, o)) => {
+                            *e = fresh;
+                            *obs = o;
+                        }
+                        Err(err) => r.reset_error = Some(err.to_string()),
+                    }
+                }
+            }
+            r
+        })?;
+        if let Some((i, msg)) = results.iter().enumerate().find_map(|(i, r)| r.reset_error.as_ref().map(|m| (i, m))) {
+            return Err(Error::Simulation(format!("env {i}: autoreset: {msg}")));
+        }
+        Ok(results)
+    }
+
+    /// Where env i's episode stands now.
+    pub fn progress(&self, i: usize) -> Progress {
+        progress(&self.episodes[i], &self.slots[i])
+    }
+
+    /// Env i's stream before its current episode's reset, and the actions since (for pickling).
+    pub fn record(&self, i: usize) -> (RngState, Vec<[f32; ACT]>) {
+        let r = &self.slots[i].rng_at_reset;
+        ((r.get_seed(), r.get_stream(), r.get_word_pos()), self.slots[i].actions.clone())
+    }
+
+    /// Rebuilds env i from a [`Self::record`]: reset from that stream, then the same actions again.
+    pub fn restore(&mut self, i: usize, state: RngState, actions: &[[f32; ACT]]) -> Result<()> {
+        let mut rng = ChaCha8Rng::from_seed(state.0);
+        rng.set_stream(state.1);
+        rng.set_word_pos(state.2);
+        self.slots[i].rng = rng;
+        self.reset_one(i, None)?;
+        let shared = &self.shared;
+        let (e, slot) = (&mut self.episodes[i], &mut self.slots[i]);
+        for a in actions {
+            let r = step_one(shared, e, slot, a);
+            self.observations[i] = observe(&shared.spec, &shared.scales, e, &mut slot.previous_deflection_deg);
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    pub fn path_seed(&self, i: usize) -> Option<u64> {
+        self.slots[i].episode_seed_path
+    }
+}
+
+/// Randomised starts drawn at most this many times in one reset before its failure is returned.
+const MAX_RESET_DRAWS: u32 = 8;
+
+fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])> {
+    let spec = &shared.spec;
+    slot.rng_at_reset = slot.rng.clone();
+    slot.actions.clear();
+    slot.previous_action = [0.0; ACT];
+    slot.steps = 0;
+    slot.episode_return = 0.0;
+    let episode = if let Some(e) = &shared.initial {
+        slot.episode_seed_path = None;
+        e.clone()
+    } else {
+        // A randomised start whose static shape does not converge (about 1 in 1,000 over the widest
+        // currents `deepsea bench static` draws) is drawn again from the env's own stream, so one rare
+        // draw cannot end a long training run; the redraws are deterministic, and a replay from
+        // `rng_at_reset` repeats them. Without randomisation the failure is the config's and is returned.
+        let mut attempt = 1;
+        loop {
+            match draw_episode(spec, &mut slot.rng) {
+                Err(Error::Simulation(_)) if spec.randomize && attempt < MAX_RESET_DRAWS => attempt += 1,
+                Err(Error::Simulation(msg)) if spec.randomize => {
+                    return Err(Error::Simulation(format!("reset: {MAX_RESET_DRAWS} randomised starts in a row failed; the last: {msg}")));
+                }
+                other => {
+                    let (e, path_seed) = other?;
+                    slot.episode_seed_path = path_seed;
+                    break e;
+                }
+            }
+        }
+    };
+    slot.previous_s_m = episode.at.s_m;
+    slot.previous_deflection_deg = episode.reading.lift_deflection_deg;
+    let obs = observe(spec, &shared.scales, &episode, &mut slot.previous_deflection_deg);
+    Ok((episode, obs))
+}
+
+fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -> StepResult {
+    let spec = &shared.spec;
+    let mut r = StepResult::default();
+    slot.actions.push(*a);
+    let (clipped, outside) = clip(a);
+    r.actions_clipped = outside;
+    let drive = Drive::new(spec.action_mode, &spec.env.residual, &spec.system, &clipped);
+    let mut limited = Limited::default();
+    for _ in 0..shared.substeps {
+        if !e.is_running() {
+            break;
+        }
+        let command = drive.command(e, &mut limited);
+        if let Err(err) = e.step(command) {
+            r.failure = Some(err.to_string());
+            break;
+        }
+    }
+    r.ship_speed_limited = limited.ship_speed;
+    r.tracks_limited = limited.tracks;
+    slot.steps += 1;
+
+    let completed = e.status == Status::Completed;
+    let (total, terms) = reward(
+        &spec.env.reward,
+        &spec.env.hose_band,
+        &RewardInputs {
+            progress_m: e.at.s_m - slot.previous_s_m,
+            cruise_step_m: spec.system.controller.cruise_speed_m_s * spec.env.control_dt_s,
+            cross_track_m: e.at.cross_track_m,
+            heading_error_rad: e.heading_error_rad(),
+            lift_deflection_deg: e.reading.lift_deflection_deg,
+            lift_deflection_max_deg: spec.system.limits.lift_deflection_max_deg,
+            hose_force_body_n: {
+                let f = e.system.hose_force_body_n();
+                [f.x, f.y, f.z]
+            },
+            action_change_sq: (0..ACT).map(|k| (clipped[k] - slot.previous_action[k]).powi(2)).sum::<f64>(),
+            limit_broken: matches!(e.status, Status::LimitBroken | Status::Failed(_)),
+            completed,
+        },
+    );
+    r.reward = total;
+    r.terms = terms;
+    slot.episode_return += r.reward;
+    slot.previous_action = clipped;
+    slot.previous_s_m = e.at.s_m;
+
+    r.is_success = completed;
+    r.terminated = !e.is_running() && e.status != Status::TimeCapped;
+    r.truncated = !r.terminated && (slot.steps >= spec.env.max_episode_steps || e.status == Status::TimeCapped);
+    r.violations = e.violations.iter().map(|v| format!("{} = {:.4} at t = {:.1} s (allowed: {})", v.limit, v.value, v.time_s, v.allowed)).collect();
+    if let Status::Failed(m) = &e.status {
+        r.failure = Some(m.clone());
+    }
+    r
+}

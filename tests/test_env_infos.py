@@ -1,0 +1,101 @@
+"""One step record, one info: the single env, the SB3 VecEnv and the Gymnasium VectorEnv give the same info
+keys and values for the same seeded actions (the vector env as arrays with ``_key`` masks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import deepsea_gym
+from deepsea_gym.env import REWARD_TERMS, DeepSeaMiningEnv
+from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
+
+KWARGS = dict(path="random", randomize=True, max_episode_steps=4)
+EVERY_STEP = {"reward_terms", "actions_clipped", "command_limited", "is_success", "time_s", "path_s_m",
+              "path_length_m", "path", "cross_track_m", "lift_deflection_deg", "status", "hose_force_body_n",
+              "path_seed"}
+AT_EPISODE_END = {"episode", "limit_violations", "simulation_failed", "terminal_observation", "TimeLimit.truncated"}
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, dict) or isinstance(b, dict):
+        return set(a) == set(b) and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(np.asarray(a), np.asarray(b))
+    return a == b
+
+
+def _vector_entry(infos: dict, i: int) -> dict:
+    """Env ``i``'s info out of a Gymnasium vector info (the keys its masks give it)."""
+    out = {}
+    for key, value in infos.items():
+        if key.startswith("_") or key in ("final_obs", "final_info") or not infos[f"_{key}"][i]:
+            continue
+        out[key] = _vector_entry(value, i) if isinstance(value, dict) else value[i]
+    return out
+
+
+def _actions(steps: int, n: int) -> np.ndarray:
+    return np.random.default_rng(4).uniform(-1.2, 1.2, (steps, n, 4)).astype(np.float32)
+
+
+def test_the_three_fronts_give_the_same_info_for_the_same_seeded_actions():
+    actions = _actions(10, 1)
+    single = DeepSeaMiningEnv(**KWARGS)
+    single.reset(seed=9)
+    sb3 = DeepSeaMiningVecEnv(1, seed=9, threads=1, **KWARGS)
+    sb3.reset()
+    gym_vec = DeepSeaMiningVectorEnv(num_envs=1, threads=1, **KWARGS)
+    gym_vec.reset(seed=9)
+    ends = 0
+    for a in actions:
+        _, r1, te, tr, info = single.step(a[0])
+        _, r2, _, sb3_infos = sb3.step(a)
+        _, r3, _, _, vec_infos = gym_vec.step(a)
+        assert r1 == r3[0] and np.float32(r1) == r2[0]
+        from_vector = _vector_entry(vec_infos, 0)
+        assert set(info) == set(sb3_infos[0]) == set(from_vector)
+        assert EVERY_STEP <= set(info) and set(info["reward_terms"]) == set(REWARD_TERMS)
+        for key in info:
+            assert _same(info[key], sb3_infos[0][key]), key
+            assert _same(info[key], from_vector[key]), key
+        if te or tr:
+            ends += 1
+            assert AT_EPISODE_END <= set(info)
+            assert vec_infos["_final_obs"][0] and np.array_equal(vec_infos["final_obs"][0], info["terminal_observation"])
+            single.reset()
+        else:
+            assert not AT_EPISODE_END & set(info)
+    assert ends == 2
+
+
+def test_the_vector_infos_are_arrays_with_masks_matching_the_sb3_dicts():
+    n = 3
+    sb3 = DeepSeaMiningVecEnv(n, seed=2, threads=2, path="mode_I", max_episode_steps=3)
+    sb3.reset()
+    gym_vec = DeepSeaMiningVectorEnv(num_envs=n, threads=2, path="mode_I", max_episode_steps=3)
+    gym_vec.reset(seed=2)
+    for a in _actions(4, n):
+        _, _, _, sb3_infos = sb3.step(a)
+        _, _, _, _, infos = gym_vec.step(a)
+        assert isinstance(infos["time_s"], np.ndarray) and infos["time_s"].shape == (n,)
+        assert infos["reward_terms"]["progress"].shape == (n,) and infos["_reward_terms"].all()
+        assert infos["hose_force_body_n"].shape == (n, 3)
+        for i in range(n):
+            entry = _vector_entry(infos, i)
+            assert set(entry) == set(sb3_infos[i])
+            for key in entry:
+                assert _same(entry[key], sb3_infos[i][key]), key
+
+
+def test_bad_counts_and_seeds_are_named():
+    for kwargs, words in [({"num_envs": 0}, ["num_envs", "0", ">= 1"]), ({"num_envs": 2, "threads": 0}, ["threads", "0"])]:
+        with pytest.raises(deepsea_gym.ConfigError) as e:
+            DeepSeaMiningVecEnv(path="mode_I", **kwargs)
+        assert all(w in str(e.value) for w in words), str(e.value)
+    env = DeepSeaMiningEnv()
+    with pytest.raises(deepsea_gym.ConfigError, match=r"seed = -1: must be an integer >= 0"):
+        env.reset(seed=-1)
+    venv = DeepSeaMiningVecEnv(2, seed=-1, path="mode_I")
+    with pytest.raises(deepsea_gym.ConfigError, match=r"seed = -1"):
+        venv.reset()
