@@ -76,7 +76,7 @@ def test_cli_evaluate_writes_series_summary_and_figures(tmp_path):
 
 @pytest.mark.parametrize("args, words", [
     (["--mode", "III"], ["path", "III", "mode_I"]),
-    (["--mode", "I", "--seed", "-1"], ["--seed", "-1"]),
+    (["--mode", "I", "--seed", "-1"], ["seed = -1", "integer >= 0"]),
     (["--mode", "I", "--controller", "ppo"], ["controller", "ppo", "pretrained"]),
 ])
 def test_cli_evaluate_refuses_bad_arguments(tmp_path, args, words):

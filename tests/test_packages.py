@@ -77,7 +77,7 @@ def test_one_toml_reader_names_the_file(tmp_path):
 
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
 def test_seeds_are_checked_once_naming_the_argument(seed):
-    # The core's own conversion errors name neither the argument nor the rule (OverflowError "can't
-    # convert negative int to unsigned"; True is taken as 1): Python checks seeds, in check_seed.
-    with pytest.raises(deepsea_gym.ConfigError, match=r"seed = .*: must be an integer >= 0"):
+    # The core owns the seed rule (deepsea_core::io::env::seed); the bindings convert the Python value and
+    # name the argument when its type is wrong.
+    with pytest.raises(deepsea_gym.ConfigError, match=r"seed = .*: must be an integer"):
         deepsea_gym.evaluate("random", seed=seed)

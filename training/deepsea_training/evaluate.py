@@ -94,19 +94,16 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
     env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **controller.env_kwargs())
     obs, _ = env.reset(seed=seed)
     rows, shapes = [], []
-    # The env's per-step render data and the episode summary are not public env methods yet; env.py (issue
-    # 12's step-record change) is to name them. Until then this is the one use of env._core outside it.
-    core = env._core
     while True:
         obs, _, terminated, truncated, info = env.step(controller.act(obs))
-        d = core.render_data(0)
+        d = env.render_data()
         f = info["hose_force_body_n"]
         rows.append([d["time_s"], d["miner"][0], d["miner"][1], d["ship"][0], d["ship"][1], d["buffer"][0],
-                     d["buffer"][1], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["s_m"]])
+                     d["buffer"][1], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["path_s_m"]])
         shapes.append(d["pipe"])
         if terminated or truncated:
             break
-    summary = json.loads(core.episode_summary(0))
+    summary = env.episode_summary()
     summary.update({"controller": controller.name, "path_argument": path, "seed": seed,
                     "truncated_by_step_cap": bool(truncated and not terminated)})
     series = SimulationResult(SERIES, np.array(rows), {"controller": controller.name, "path": path},
@@ -119,10 +116,9 @@ def evaluate_to(controller_spec: str, mode: str, out: Path | None, seed: int = 0
     """``deepsea_gym.evaluate(controller=MODEL|pretrained)`` and ``deepsea evaluate --controller ...``: the
     same summary.json and figures as the baseline's, the time series at one row per env step. deepsea_gym
     finds this function as the ``deepsea.controllers`` entry point (training/pyproject.toml)."""
-    names = {"I": "mode_I", "II": "mode_II", "1": "mode_I", "2": "mode_II"}
-    path = names.get(mode, mode)
-    if path == "random":
-        path = f"random:{seed}"
+    # The env resolves every path name (deepsea_core::io::env); only evaluate's "random" (the generator's
+    # pattern for this seed) needs saying in the env's terms.
+    path = f"random:{seed}" if mode == "random" else mode
     summary, series = run(Controller(controller_spec), path, seed=seed, config_dir=config_dir)
     if out is not None:
         from deepsea_gym.outputs import write_outputs

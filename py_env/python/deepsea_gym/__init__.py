@@ -28,7 +28,6 @@ __all__ = [
     "DeepSeaMiningVectorEnv",
     "SimulationError",
     "SimulationResult",
-    "check_seed",
     "default_config_dir",
     "evaluate",
     "load_system",
@@ -63,14 +62,6 @@ def load_toml(path: PathLike, what: str) -> dict[str, Any]:
         raise ConfigError(f"{path}: no such {what}") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
-
-
-def check_seed(seed: Any, name: str = "seed") -> int:
-    """``seed`` as an int, or a ConfigError naming ``name``: the core takes seeds as u64, and pyo3's
-    conversion error ("can't convert negative int to unsigned") names neither the argument nor the rule."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError(f"{name} = {seed!r}: must be an integer >= 0")
-    return int(seed)
 
 
 class SimulationResult(RenamedKeys):
@@ -137,7 +128,7 @@ def _plain(value: Any, key: str, what: str) -> Any:
                       "(use numbers, strings, booleans, lists and tables)")
 
 
-def _to_json(table: Mapping[str, Any], what: str) -> str:
+def to_json(table: Mapping[str, Any], what: str) -> str:
     return json.dumps(_plain(table, "", what), allow_nan=False)
 
 
@@ -148,7 +139,7 @@ def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | N
     default ``default_config_dir(scenario)``."""
     if isinstance(scenario, Mapping):
         raw = _core.run_scenario(
-            _to_json(scenario, "scenario"), is_json=True, base_dir=os.getcwd(),
+            to_json(scenario, "scenario"), is_json=True, base_dir=os.getcwd(),
             config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
             record_elements=record_elements)
     else:
@@ -165,7 +156,7 @@ def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = 
                 config_dir: PathLike | None = None) -> dict[str, Any]:
     """The resolved, validated system configuration ``system`` (looked up as
     ``<config_dir>/system/<system>.toml``), with ``overrides`` of dotted keys applied."""
-    overrides_json = None if overrides is None else _to_json(overrides, "overrides")
+    overrides_json = None if overrides is None else to_json(overrides, "overrides")
     text = _core.load_system(system, overrides_json=overrides_json,
                              config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()))
     return json.loads(text)
@@ -205,7 +196,6 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     ``"result"`` (a :class:`SimulationResult`). With ``out``, writes ``timeseries.csv``, ``summary.json``
     and (``plot``) the figures there.
     """
-    seed = check_seed(seed)
     if controller != "baseline":
         # A trained controller acts on the system it was trained on; nothing given here is ignored silently.
         if system != "paper":
@@ -216,7 +206,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
                               "without overrides")
         return trained_controller_evaluator(controller)(controller, os.fspath(mode), out, seed=seed, plot=plot,
                                                         config_dir=config_dir)
-    overrides_json = None if overrides is None else _to_json(overrides, "overrides")
+    overrides_json = None if overrides is None else to_json(overrides, "overrides")
     raw = _core.evaluate(os.fspath(mode), seed=seed, system=system, overrides_json=overrides_json,
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
                          sample_interval_s=float(sample_interval_s))

@@ -19,7 +19,7 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from .env import DeepSeaMiningEnv
-    from .vector import DeepSeaMiningVecEnv, _threads
+    from .vector import DeepSeaMiningVecEnv, default_threads
 
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ConfigError(f"steps = {steps!r}: must be an integer >= 1")
@@ -43,7 +43,5 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
         native.append({"num_envs": n, "steps_per_s": timed(DeepSeaMiningVecEnv(n, seed=0, **kwargs), n)})
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
-    # vector._threads is the vector env's default thread count; it needs a public name in vector.py
-    # (issue 12's step-record change owns that file): the one private name left across modules here.
     return {"target": "env", "native": native, "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
-            "threads": _threads(None), "control_dt_s": 1.0, "steps": steps}
+            "threads": default_threads(None), "control_dt_s": 1.0, "steps": steps}

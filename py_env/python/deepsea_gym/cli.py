@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import ConfigError, SimulationError, _core, check_seed, default_config_dir, simulate
+from . import ConfigError, SimulationError, _core, default_config_dir, simulate
 from .outputs import comparison_table, evaluation_line, summary_line, write_summary_json, write_timeseries_csv
 
 PROG = "deepsea"
@@ -53,7 +53,7 @@ def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | Non
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from . import evaluate
 
-    summary = evaluate(args.mode, controller=args.controller, seed=check_seed(args.seed, "--seed"),
+    summary = evaluate(args.mode, controller=args.controller, seed=args.seed,
                        system=args.system, config_dir=args.config_dir, out=args.out, plot=not args.no_plot)
     print(evaluation_line(summary, args.out))
     print(comparison_table(summary))
@@ -86,8 +86,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.component == "static":
         if args.draws < 1:
             raise CliError(f"--draws {args.draws}: must be >= 1", 2)
-        result = json.loads(_core.bench_static(draws=args.draws, seed=check_seed(args.seed, "--seed"), system=args.system,
-                                               config_dir=str(config_dir)))
+        result = _core.bench_static(draws=args.draws, seed=args.seed, system=args.system,
+                                    config_dir=str(config_dir))
         if args.json:
             print(json.dumps(result))
         else:
@@ -105,8 +105,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.component == "system":
         if not (math.isfinite(args.batch_duration) and args.batch_duration > 0):
             raise CliError(f"--batch-duration {args.batch_duration}: must be a positive number of seconds", 2)
-        result = json.loads(_core.bench_system(sim_duration_s=args.duration, batch_duration_s=args.batch_duration,
-                                               system=args.system, config_dir=str(config_dir)))
+        result = _core.bench_system(sim_duration_s=args.duration, batch_duration_s=args.batch_duration,
+                                    system=args.system, config_dir=str(config_dir))
         if args.json:
             print(json.dumps(result))
         else:
@@ -119,8 +119,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
                       f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, {row['sim_duration_s']:.0f} s each)")
         return 0
     if args.component == "pipe":
-        result = json.loads(_core.bench_pipe(sim_duration_s=args.duration, system=args.system,
-                                             config_dir=str(config_dir)))
+        result = _core.bench_pipe(sim_duration_s=args.duration, system=args.system,
+                                  config_dir=str(config_dir))
         detail = (f"{result['components']}, {result['lift_pipe_elements']} lift-pipe and "
                   f"{result['hose_elements']} hose elements, "
                   f"dt {result['dt_s']:g} s, static solve {1e3 * result['static_solve_s']:.1f} ms; "

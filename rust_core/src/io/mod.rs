@@ -2,10 +2,10 @@
 //! env configs, the lookup of named systems and paths, scenario files, and the output columns.
 
 pub mod columns;
-pub mod scenario;
-
+pub mod env;
 pub mod lookup;
 pub mod path_file;
+pub mod scenario;
 pub mod system;
 pub mod toml;
 
