@@ -203,7 +203,7 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     parser = argparse.ArgumentParser(prog=PROG, description="Seafloor tracked-miner simulator (deepsea-gym).")
     parser.set_defaults(plugins=plugins)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    config_help = "the configs/ folder holding system/<name>.toml (default: found from the scenario or repo)"
+    config_help = "the configs/ folder holding system/<name>.toml (default: $DEEPSEA_CONFIG_DIR, else found upward from the scenario or the working directory, else the checkout built from)"
 
     p = sub.add_parser("simulate", help="run one scenario file, write timeseries.csv and summary.json")
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
