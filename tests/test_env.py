@@ -32,9 +32,13 @@ def test_gymnasium_and_sb3_checkers_pass(kwargs):
 
 
 def test_registered_with_its_step_cap_and_vector_entry_point():
+    # The step cap has one owner, configs/env/mining.toml (the env truncates itself): the registration
+    # carries no copy of it.
     spec = gym.spec("deepsea_gym/DeepSeaMining-v0")
-    assert spec.max_episode_steps == 4000
+    assert spec.max_episode_steps is None
     env = gym.make("deepsea_gym/DeepSeaMining-v0", path="mode_II")
+    cap = deepsea_gym.load_toml(deepsea_gym.default_config_dir() / "env" / "mining.toml", "env config")["max_episode_steps"]
+    assert env.unwrapped.max_episode_steps == cap
     obs, info = env.reset(seed=0)
     assert obs.shape == (len(OBSERVATION_NAMES),) and obs.dtype == np.float32
     assert info["path"] == "mode_II"
@@ -72,9 +76,9 @@ def test_bad_actions_and_calls_out_of_order():
     with pytest.raises(RuntimeError, match="reset"):
         env.step(AHEAD)
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"action\[2\].*nan.*finite"):
+    with pytest.raises(ValueError, match=r"actions\[0\]\[2\].*NaN.*finite"):
         env.step(np.array([0.5, 0.5, np.nan, 0.0], np.float32))
-    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+    with pytest.raises(ValueError, match=r"shape \[1, 3\].*\(1, 4\)"):
         env.step(np.zeros(3, np.float32))
     _, _, _, _, info = env.step(np.array([2.0, 0.5, -3.0, 0.0], np.float32))
     assert info["actions_clipped"] == 2

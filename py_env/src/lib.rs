@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use deepsea_core::io::{find_config_dir, load_system as core_load_system, resolve_system_path, Override};
+use deepsea_core::io::{find_config_dir, load_system as core_load_system, Override};
 use deepsea_core::io::flatten_dotted;
 use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{run::bench, Error};
@@ -151,10 +151,7 @@ fn parse_overrides(overrides_json: Option<&str>) -> Result<Vec<Override>, Error>
 }
 
 fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {
-    let cwd = PathBuf::from(".");
-    let dir = find_config_dir(config_dir, &cwd);
-    resolve_system_path(system, &cwd, dir.as_deref())
-        .map_err(|allowed| deepsea_core::ConfigError::single("<arguments>", "system", format!("\"{system}\""), allowed).into())
+    Ok(deepsea_core::io::system_file(system, &deepsea_core::io::working_dir(), config_dir, "<arguments>")?.0)
 }
 
 /// Runs the coupled system along a path with the baseline controller; returns the columns, the pipe's

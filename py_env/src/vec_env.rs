@@ -255,21 +255,21 @@ impl VecEnvCore {
             path[[k, 0]] = p[0];
             path[[k, 1]] = p[1];
         }
-        d.set_item("path", path.into_pyarray(py))?;
+        d.set_item("path_xy_m", path.into_pyarray(py))?;
         let m = s.miner.state.position_m;
-        d.set_item("miner", vec![m.x, m.y, m.z])?;
+        d.set_item("miner_m", vec![m.x, m.y, m.z])?;
         let (_, _, yaw) = s.miner.state.orientation.euler_angles();
         d.set_item("miner_yaw_rad", yaw)?;
         let b = s.chain.state.position_m[s.layout.buffer_index];
-        d.set_item("buffer", vec![b.x, b.y, b.z])?;
+        d.set_item("buffer_m", vec![b.x, b.y, b.z])?;
         let (h, _) = s.ship.hang_off(s.time_s);
-        d.set_item("ship", vec![h.x, h.y, h.z])?;
+        d.set_item("ship_m", vec![h.x, h.y, h.z])?;
         let mut pipe = Array2::<f64>::zeros((s.chain.len() + 1, 3));
         for (i, p) in s.chain.joint_points().enumerate() {
             pipe.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(p.as_slice());
         }
-        d.set_item("pipe", pipe.into_pyarray(py))?;
-        d.set_item("seafloor_z", s.floor.height_m)?;
+        d.set_item("pipe_m", pipe.into_pyarray(py))?;
+        d.set_item("seafloor_z_m", s.floor.height_m)?;
         d.set_item("time_s", s.elapsed_s())?;
         d.set_item("path_s_m", e.at.s_m)?;
         d.set_item("cross_track_m", e.at.cross_track_m)?;

@@ -73,7 +73,7 @@ class Controller:
         """How the controller was trained to act: the action mode, control step and residual scales (the
         reward and randomisation do not change what a controller does)."""
         env = self.meta.get("env", {})
-        kw = {"action_mode": env.get("action_mode", "residual"), "control_dt_s": env.get("control_dt_s", 1.0)}
+        kw = {"action_mode": env.get("action_mode", "residual"), "control_dt_s": env.get("control_dt_s")}
         if "residual" in env:
             kw["residual"] = env["residual"]
         return kw
@@ -98,9 +98,9 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
         obs, _, terminated, truncated, info = env.step(controller.act(obs))
         d = env.render_data()
         f = info["hose_force_body_n"]
-        rows.append([d["time_s"], d["miner"][0], d["miner"][1], d["ship"][0], d["ship"][1], d["buffer"][0],
-                     d["buffer"][1], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["path_s_m"]])
-        shapes.append(d["pipe"])
+        rows.append([d["time_s"], d["miner_m"][0], d["miner_m"][1], d["ship_m"][0], d["ship_m"][1], d["buffer_m"][0],
+                     d["buffer_m"][1], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["path_s_m"]])
+        shapes.append(d["pipe_m"])
         if terminated or truncated:
             break
     summary = env.episode_summary()

@@ -1,4 +1,5 @@
-"""deepsea-gym: a simulator of a seafloor tracked miner (Python front of the Rust core ``deepsea_core``).
+"""deepsea-gym: a simulator of a deep-ocean nodule-mining system (ship, lift pipe, buffer, hose, tracked miner) and
+its Gymnasium environment; the Python front of the Rust core ``deepsea_core``.
 
 ``simulate`` runs a scenario (a TOML file or a dict of the same table) and returns its sampled time series;
 ``evaluate`` drives the coupled system along a mining path and returns its summary (and time series);
@@ -235,7 +236,8 @@ def _register() -> None:
             id="deepsea_gym/DeepSeaMining-v0",
             entry_point="deepsea_gym.env:DeepSeaMiningEnv",
             vector_entry_point="deepsea_gym.vector:make_gymnasium_vector_env",
-            max_episode_steps=4000,
+            # No max_episode_steps here: the env truncates at configs/env/mining.toml's cap itself (issue
+            # 15 routes gym.make's max_episode_steps to it); a second copy of the number would drift.
         )
 
 

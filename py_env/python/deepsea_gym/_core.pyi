@@ -190,15 +190,15 @@ class _StepRecord(_Progress):
     simulation_failed: list[str | None]
 
 class _RenderData(TypedDict):
-    path: npt.NDArray[np.float64]
+    path_xy_m: npt.NDArray[np.float64]
     """Shape (201, 2): the path, sampled."""
-    miner: list[float]
+    miner_m: list[float]
     miner_yaw_rad: float
-    buffer: list[float]
-    ship: list[float]
-    pipe: npt.NDArray[np.float64]
+    buffer_m: list[float]
+    ship_m: list[float]
+    pipe_m: npt.NDArray[np.float64]
     """Shape (bodies + 1, 3): the pipe's joint points from the hang-off down."""
-    seafloor_z: float
+    seafloor_z_m: float
     time_s: float
     path_s_m: float
     cross_track_m: float

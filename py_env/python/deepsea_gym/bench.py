@@ -38,10 +38,12 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
             best = max(best, n * steps / (time.perf_counter() - start))
         return best
 
-    native = []
+    native, control_dt_s = [], None
     for n in (1, 16, 64):
-        native.append({"num_envs": n, "steps_per_s": timed(DeepSeaMiningVecEnv(n, seed=0, **kwargs), n)})
+        venv = DeepSeaMiningVecEnv(n, seed=0, **kwargs)
+        control_dt_s = venv.control_dt_s
+        native.append({"num_envs": n, "steps_per_s": timed(venv, n)})
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
     return {"target": "env", "native": native, "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
-            "threads": default_threads(None), "control_dt_s": 1.0, "steps": steps}
+            "threads": default_threads(None), "control_dt_s": control_dt_s, "steps": steps}

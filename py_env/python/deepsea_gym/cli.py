@@ -200,7 +200,7 @@ def discover_commands() -> dict[str, Any]:
 def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentParser:
     """The argument parser: this package's commands and ``plugins`` (by default those discovered)."""
     plugins = discover_commands() if plugins is None else plugins
-    parser = argparse.ArgumentParser(prog=PROG, description="Seafloor tracked-miner simulator (deepsea-gym).")
+    parser = argparse.ArgumentParser(prog=PROG, description="Deep-ocean mining system simulator and RL environment (deepsea-gym).")
     parser.set_defaults(plugins=plugins)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     config_help = "the configs/ folder holding system/<name>.toml (default: $DEEPSEA_CONFIG_DIR, else found upward from the scenario or the working directory, else the checkout built from)"

@@ -29,7 +29,7 @@ REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
 
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
-                control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
+                control_dt_s: float | None = None, randomize: bool | Mapping[str, Any] = False,
                 reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
                 max_episode_steps: int | None = None, action_mode: str = "direct",
                 residual: Mapping[str, float] | None = None,
@@ -65,16 +65,17 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, (4,), np.float32)
 
 
-def check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """``actions`` as a float32 array of ``shape``; NaN/inf and wrong shapes raise ``ValueError``."""
+def check_render_mode(render_mode: Any, modes: list[str]) -> None:
+    """The one render-mode rule of every front: None or one of the front's ``metadata["render_modes"]``."""
+    if render_mode is not None and render_mode not in modes:
+        raise ConfigError(f"render_mode = {render_mode!r}: must be None or one of {', '.join(map(repr, modes))}")
+
+
+def as_actions(actions: Any, num_envs: int) -> np.ndarray:
+    """``actions`` as the float32 (num_envs, 4) array the core takes (one env's action may be given flat).
+    The bindings check the shape and the core the values (NaN or infinite is refused, naming the entry)."""
     a = np.asarray(actions, dtype=np.float32)
-    if a.shape != shape:
-        raise ValueError(f"action: shape {a.shape}, but must be {shape} (left track, right track, ship along, "
-                         "ship across, each in [-1, 1])")
-    if not np.all(np.isfinite(a)):
-        bad = np.argwhere(~np.isfinite(a))[0]
-        raise ValueError(f"action{list(map(int, bad))} = {a[tuple(bad)]}: must be a finite number (the box is [-1, 1])")
-    return a
+    return a.reshape(1, -1) if num_envs == 1 and a.ndim <= 1 else a
 
 
 # -- the info of a step, for every front ----------------------------------------------------------------
@@ -173,7 +174,7 @@ class DeepSeaMiningEnv(gym.Env):
     """The coupled mining system on a path; see the module's docstring and the README's tables.
 
     Keyword arguments: ``path`` ("mode_I", "mode_II", "random" or a path file), ``system`` (config name or
-    file), ``overrides`` (dotted system keys), ``control_dt_s`` (default 1.0), ``randomize`` (True for the
+    file), ``overrides`` (dotted system keys), ``control_dt_s`` (default: ``configs/env/mining.toml``'s), ``randomize`` (True for the
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
     ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
     ("direct", or "residual": corrections to the baseline controller's command), ``residual`` (its scales
@@ -183,13 +184,12 @@ class DeepSeaMiningEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
     def __init__(self, path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
-                 control_dt_s: float = 1.0, randomize: bool | Mapping[str, Any] = False,
+                 control_dt_s: float | None = None, randomize: bool | Mapping[str, Any] = False,
                  reward: Mapping[str, float] | None = None, render_mode: str | None = None,
                  config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
                  action_mode: str = "direct", residual: Mapping[str, float] | None = None,
                  hose_band: Mapping[str, Any] | None = None) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(f"render_mode = {render_mode!r}: must be None, 'rgb_array' or 'human'")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
                             max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
@@ -213,8 +213,8 @@ class DeepSeaMiningEnv(gym.Env):
     def step(self, action):
         if self._needs_reset:
             raise RuntimeError("step() called before reset() or after the episode ended; call reset() first")
-        a = check_actions(action, (4,))
-        rec = self._core.step(a.reshape(1, 4))
+        a = as_actions(action, 1)
+        rec = self._core.step(a)
         info = env_infos(rec)[0]
         done_terminated, done_truncated = bool(rec["terminated"][0]), bool(rec["truncated"][0])
         if done_terminated or done_truncated:
@@ -223,8 +223,18 @@ class DeepSeaMiningEnv(gym.Env):
             self.render()
         return np.array(rec["obs"][0], dtype=np.float32), float(rec["rewards"][0]), done_terminated, done_truncated, info
 
+    @property
+    def control_dt_s(self) -> float:
+        """Seconds of simulated time per step (the argument, else ``configs/env/mining.toml``'s)."""
+        return self._core.control_dt_s
+
+    @property
+    def max_episode_steps(self) -> int:
+        """The step cap at which an episode is truncated (the argument, else ``configs/env/mining.toml``'s)."""
+        return self._core.max_episode_steps
+
     def render_data(self) -> dict[str, Any]:
-        """The state a frame is drawn from (``_core.RenderData``: miner, buffer, ship, pipe shape, time, path
+        """The state a frame is drawn from (``_core._RenderData``: miner, buffer, ship, pipe shape, time, path
         progress, deflection), also what an evaluation records per step."""
         return self._core.render_data(0)
 

@@ -56,8 +56,8 @@ def frame(data: Mapping) -> np.ndarray:
     img[:] = _BG
     top_box = (5, 5, WIDTH // 2 - 10, HEIGHT - 10)
     side_box = (WIDTH // 2 + 5, 5, WIDTH // 2 - 10, HEIGHT - 10)
-    path = np.asarray(data["path"])
-    miner, buffer, ship = (np.asarray(data[k])[:2] for k in ("miner", "buffer", "ship"))
+    path = np.asarray(data["path_xy_m"])
+    miner, buffer, ship = (np.asarray(data[k])[:2] for k in ("miner_m", "buffer_m", "ship_m"))
     lo, scale = _fit(np.vstack([path, miner, buffer, ship]), top_box)
     _polyline(img, _to_pixels(path, lo, scale, top_box), _PATH)
     for p, c in ((ship, _SHIP), (buffer, _BUFFER), (miner, _MINER)):
@@ -67,10 +67,10 @@ def frame(data: Mapping) -> np.ndarray:
     _polyline(img, _to_pixels(np.vstack([miner, nose]), lo, scale, top_box), _MINER)
 
     # Side view: horizontal distance from the ship against depth, the seafloor as a line.
-    pipe = np.asarray(data["pipe"])
+    pipe = np.asarray(data["pipe_m"])
     horizontal = np.hypot(pipe[:, 0] - pipe[0, 0], pipe[:, 1] - pipe[0, 1])
     side = np.stack([horizontal, pipe[:, 2]], axis=1)
-    floor = float(data["seafloor_z"])
+    floor = float(data["seafloor_z_m"])
     lo_s, scale_s = _fit(np.vstack([side, [[0.0, floor], [0.0, 0.0]]]), side_box)
     x_max = lo_s[0] + side_box[2] / scale_s
     _polyline(img, _to_pixels(np.array([[lo_s[0], floor], [x_max, floor]]), lo_s, scale_s, side_box), _FLOOR)

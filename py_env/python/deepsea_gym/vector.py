@@ -19,7 +19,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .env import (REWARD_TERMS, action_space, check_actions, core_kwargs, env_infos, observation_space,
+from .env import (REWARD_TERMS, action_space, as_actions, check_render_mode, core_kwargs, env_infos, observation_space,
                   progress_info, vector_info)
 
 try:
@@ -35,6 +35,11 @@ def default_threads(threads: int | None) -> Any:
 
 class _Batched:
     """What both front-ends share: the core, its arguments, pickling by replay, frames."""
+
+    @property
+    def control_dt_s(self) -> float:
+        """Seconds of simulated time per step (the argument, else ``configs/env/mining.toml``'s)."""
+        return self._core.control_dt_s
 
     def _make_core(self, num_envs: Any, threads: int | None, env_kwargs: dict[str, Any]) -> int:
         """Builds the core (which checks every argument) and returns its number of envs."""
@@ -69,8 +74,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
 
     def __init__(self, num_envs: int, seed: int | None = None, threads: int | None = None,
                  render_mode: str | None = None, **env_kwargs: Any) -> None:
-        if render_mode not in (None, "rgb_array", "human"):
-            raise ValueError(f"render_mode = {render_mode!r}: must be None, 'rgb_array' or 'human'")
+        check_render_mode(render_mode, ["rgb_array", "human"])
         n = self._make_core(num_envs, threads, env_kwargs)
         self.render_mode = render_mode
         self._env_attrs: list[dict[str, Any]] = [{} for _ in range(n)]
@@ -95,7 +99,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = check_actions(actions, (self.num_envs, 4))
+        self._actions = as_actions(actions, self.num_envs)
 
     def step_wait(self):
         if self._actions is None:
@@ -166,8 +170,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
 
     def __init__(self, num_envs: int = 1, threads: int | None = None, render_mode: str | None = None,
                  max_episode_steps: int | None = None, **env_kwargs: Any) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode = {render_mode!r}: must be None or 'rgb_array'")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         n = self._make_core(num_envs, threads, dict(env_kwargs, max_episode_steps=max_episode_steps))
         self.num_envs = n
         self.render_mode = render_mode
@@ -187,7 +190,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         return obs, {}
 
     def step(self, actions):
-        a = check_actions(actions, (self.num_envs, 4))
+        a = as_actions(actions, self.num_envs)
         rec = self._core.step(a)
         infos = vector_info(rec)
         ended = rec["ended"]

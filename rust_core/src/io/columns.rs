@@ -3,6 +3,7 @@
 
 use crate::math::tilt_from_vertical_deg;
 use crate::physics::miner::{Miner, LEFT, RIGHT};
+use crate::system::episode::Episode;
 
 /// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
 #[derive(Debug, Clone, Default)]
@@ -193,4 +194,50 @@ pub(crate) fn record_elements_row(miner: &Miner, rec: &mut ElementRecord) {
         rec.grouser_n.push(e.grouser_n);
         rec.side_bulldozing_n.push(e.side_bulldozing_n);
     }
+}
+
+/// Columns the coupled run adds after the miner's, the pipeline's and the hose's.
+pub const PATH_COLUMNS: [&str; 8] = [
+    "path_s_m",
+    "cross_track_m",
+    "heading_error_deg",
+    "hose_max_tension_n",
+    "hose_stretch_fraction",
+    "buffer_clearance_m",
+    "lift_deflection_limit_fraction",
+    "limits_broken",
+];
+
+/// Every column of a coupled run: the miner's, then the pipeline's (without its repeated `t`), the
+/// hose's (force on the miner in the miner's body frame), then the path's.
+pub fn coupled_columns() -> Vec<&'static str> {
+    COLUMNS.iter().chain(&PIPELINE_COLUMNS[1..]).chain(HOSE_COLUMNS.iter()).chain(PATH_COLUMNS.iter()).copied().collect()
+}
+
+pub(crate) fn record_coupled_shape(e: &Episode, shape: &mut Vec<f64>) {
+    e.system.chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
+}
+
+pub(crate) fn record_coupled_row(e: &Episode, data: &mut Vec<f64>) {
+    let s = &e.system;
+    let c = e.last_command;
+    record_row(&s.miner, s.elapsed_s(), [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
+    let joints = s.chain.joint_forces();
+    let before = data.len();
+    record_pipeline_row(&s.chain, &s.layout, &s.ship, &joints, s.time_s, c, data);
+    // The pipeline row starts with its own time, which the miner's row already has (exact, as t_s).
+    data.remove(before);
+    let f = s.hose_force_body_n();
+    data.extend_from_slice(&[s.hose_top_tension_n(), f.x, f.y, f.z]);
+    let r = &e.reading;
+    data.extend_from_slice(&[
+        e.at.s_m,
+        e.at.cross_track_m,
+        e.heading_error_rad().to_degrees(),
+        r.hose_max_tension_n,
+        r.hose_stretch_fraction,
+        r.buffer_clearance_m,
+        r.lift_deflection_deg / e.monitor.config.lift_deflection_max_deg,
+        e.violations.len() as f64,
+    ]);
 }

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::io::toml::{deserialize, read_table};
-use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
+use crate::io::{load_system, system_file, working_dir, Override};
 use crate::error::{ConfigError, Result};
 use crate::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
 use crate::system::path::{LaneGeneratorSpec, MiningPath};
@@ -174,10 +174,7 @@ pub struct EnvArgs {
 impl EnvArgs {
     /// The checked spec.
     pub fn spec(&self) -> Result<EnvSpec> {
-        let cwd = PathBuf::from(".");
-        let dir = find_config_dir(self.config_dir.as_deref(), &cwd);
-        let system_path = resolve_system_path(&self.system, &cwd, dir.as_deref())
-            .map_err(|allowed| ConfigError::single("<arguments>", "system", format!("\"{}\"", self.system), allowed))?;
+        let (system_path, dir) = system_file(&self.system, &working_dir(), self.config_dir.as_deref(), "<arguments>")?;
         let system = load_system(&system_path, &self.overrides, "<overrides>")?;
         let env_file = match &self.env_config {
             Some(p) => p.clone(),

@@ -2,6 +2,23 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::ConfigError;
+
+/// The system file `system` means, and the `configs/` folder found on the way ([`find_config_dir`] from
+/// `base_dir`: a scenario's folder, else the working directory); the error names `source` and `system`.
+/// Every command and the env look systems up through this.
+pub fn system_file(system: &str, base_dir: &Path, config_dir: Option<&Path>, source: &str) -> Result<(PathBuf, Option<PathBuf>), ConfigError> {
+    let dir = find_config_dir(config_dir, base_dir);
+    let file = resolve_system_path(system, base_dir, dir.as_deref())
+        .map_err(|allowed| ConfigError::single(source, "system", format!("\"{system}\""), allowed))?;
+    Ok((file, dir))
+}
+
+/// The working directory, as the base of relative system files and of the config-dir lookup.
+pub fn working_dir() -> PathBuf {
+    std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."))
+}
+
 /// The `configs/` folder, looked up in one order everywhere (scenarios, evaluate, the env, the bindings):
 ///
 /// 1. `explicit` (a `config_dir` argument or `--config-dir`);

@@ -9,6 +9,6 @@ pub mod scenario;
 pub mod system;
 pub mod toml;
 
-pub use self::lookup::{find_config_dir, resolve_system_path};
+pub use self::lookup::{find_config_dir, resolve_system_path, system_file, working_dir};
 pub use self::system::load_system;
 pub use self::toml::{flatten_dotted, Override};

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
 use crate::io::toml::{deserialize, flatten_dotted, parse_table, read_text};
-use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
+use crate::io::{load_system, system_file, Override};
 use crate::error::{ConfigError, Problem, Result};
 
 /// Components a scenario may name.
@@ -359,11 +359,8 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
 
 /// The system the scenario names, with its overrides and [waves] applied.
 fn bind_system(spec: &ScenarioSpec, source_name: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<(PathBuf, SystemConfig)> {
-    let config_dir = find_config_dir(config_dir, base_dir);
-    let system_path = resolve_system_path(&spec.system, base_dir, config_dir.as_deref())
-        .map_err(|allowed| ConfigError::single(source_name, "system", format!("\"{}\"", spec.system), allowed))?;
+    let (system_path, _) = system_file(&spec.system, base_dir, config_dir, source_name)?;
     let system = load_system(&system_path, &spec.dotted_overrides(), source_name)?;
-
     Ok((system_path, system))
 }
 

@@ -8,6 +8,12 @@ pub fn wrap_angle_rad(a: f64) -> f64 {
     (a + PI).rem_euclid(TAU) - PI
 }
 
+/// `angle_rad` (any branch) unwrapped onto the branch nearest `previous_rad`: how a yaw read from a
+/// quaternion keeps counting turns.
+pub fn unwrap_rad(previous_rad: f64, angle_rad: f64) -> f64 {
+    previous_rad + wrap_angle_rad(angle_rad - previous_rad)
+}
+
 /// The angle of `v` from the downward vertical, degrees (0 for a pipe hanging straight down).
 pub fn tilt_from_vertical_deg(v: nalgebra::Vector3<f64>) -> f64 {
     v.x.hypot(v.y).atan2(-v.z).to_degrees()

@@ -4,5 +4,5 @@
 mod angle;
 mod block_tridiagonal;
 
-pub use angle::{tilt_from_vertical_deg, wrap_angle_rad};
+pub use angle::{tilt_from_vertical_deg, unwrap_rad, wrap_angle_rad};
 pub use block_tridiagonal::{BlockFactorization, BlockTridiagonal};

@@ -6,30 +6,12 @@ use std::path::PathBuf;
 
 use serde_json::{json, Value};
 
-use crate::io::{find_config_dir, load_system, resolve_system_path, Override};
+use crate::io::{load_system, system_file, working_dir, Override};
 use crate::system::episode::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::ocean::CurrentProfile;
-use crate::io::columns::{RunOutput, COLUMNS, HOSE_COLUMNS, PIPELINE_COLUMNS};
+use crate::io::columns::{coupled_columns, record_coupled_row, record_coupled_shape, RunOutput};
 use crate::io::env::resolve_path;
-
-/// Columns the coupled run adds after the miner's, the pipeline's and the hose's.
-pub const PATH_COLUMNS: [&str; 8] = [
-    "path_s_m",
-    "cross_track_m",
-    "heading_error_deg",
-    "hose_max_tension_n",
-    "hose_stretch_fraction",
-    "buffer_clearance_m",
-    "lift_deflection_limit_fraction",
-    "limits_broken",
-];
-
-/// Every column of a coupled run: the miner's, then the pipeline's (without its repeated `t`), the
-/// hose's (force on the miner in the miner's body frame), then the path's.
-pub fn coupled_columns() -> Vec<&'static str> {
-    COLUMNS.iter().chain(&PIPELINE_COLUMNS[1..]).chain(HOSE_COLUMNS.iter()).chain(PATH_COLUMNS.iter()).copied().collect()
-}
 
 #[derive(Debug, Clone)]
 pub struct EvaluateRequest {
@@ -67,10 +49,7 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
     if !(request.sample_interval_s > 0.0 && request.sample_interval_s.is_finite()) {
         return Err(ConfigError::single("<evaluate>", "sample_interval_s", request.sample_interval_s.to_string(), "must be a finite number > 0").into());
     }
-    let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
-    let config_dir = find_config_dir(request.config_dir.as_deref(), &cwd);
-    let system_path = resolve_system_path(&request.system, &cwd, config_dir.as_deref())
-        .map_err(|allowed| ConfigError::single("<evaluate>", "system", format!("\"{}\"", request.system), allowed))?;
+    let (system_path, config_dir) = system_file(&request.system, &working_dir(), request.config_dir.as_deref(), "<evaluate>")?;
     let config = load_system(&system_path, &request.overrides, "<evaluate overrides>")?;
     let path = resolve_path(&request.path, request.seed, config_dir.as_deref())?;
     let mut episode = Episode::new(&config, path, CurrentProfile::still())
@@ -86,8 +65,8 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
     let mut step = 0usize;
     loop {
         if step % steps_per_sample == 0 || !episode.is_running() {
-            record_row(&episode, &mut data);
-            record_shape(&episode, &mut shape);
+            record_coupled_row(&episode, &mut data);
+            record_coupled_shape(&episode, &mut shape);
             rows += 1;
         }
         if !episode.is_running() {
@@ -97,8 +76,8 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
         // A failed step is kept in the summary (status "failed"), not raised: the rows so far are the
         // evidence of what went wrong.
         if episode.step(command).is_err() {
-            record_row(&episode, &mut data);
-            record_shape(&episode, &mut shape);
+            record_coupled_row(&episode, &mut data);
+            record_coupled_shape(&episode, &mut shape);
             rows += 1;
             break;
         }
@@ -180,32 +159,4 @@ pub fn episode_summary(episode: &Episode) -> Value {
         "frames": "hose_force_* is the hose's force on the miner in the miner's body frame: long +forward, lat +left, vert +up. The paper does not state its sign convention.",
         "pipe_dt_s": episode.system.dt_s(),
     })
-}
-
-fn record_shape(e: &Episode, shape: &mut Vec<f64>) {
-    e.system.chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
-}
-
-fn record_row(e: &Episode, data: &mut Vec<f64>) {
-    let s = &e.system;
-    let c = e.last_command;
-    crate::io::columns::record_row(&s.miner, s.elapsed_s(), [c[0], c[1]], e.yaw_unwrapped_rad, &e.last_tally, data);
-    let joints = s.chain.joint_forces();
-    let before = data.len();
-    crate::io::columns::record_pipeline_row(&s.chain, &s.layout, &s.ship, &joints, s.time_s, c, data);
-    // The pipeline row starts with its own time, which the miner's row already has (exact, as t_s).
-    data.remove(before);
-    let f = s.hose_force_body_n();
-    data.extend_from_slice(&[s.hose_top_tension_n(), f.x, f.y, f.z]);
-    let r = &e.reading;
-    data.extend_from_slice(&[
-        e.at.s_m,
-        e.at.cross_track_m,
-        e.heading_error_rad().to_degrees(),
-        r.hose_max_tension_n,
-        r.hose_stretch_fraction,
-        r.buffer_clearance_m,
-        r.lift_deflection_deg / e.monitor.config.lift_deflection_max_deg,
-        e.violations.len() as f64,
-    ]);
 }

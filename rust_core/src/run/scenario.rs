@@ -113,7 +113,7 @@ impl PreparedScenario {
             let c = self.command_at(t);
             let command = [c[0], c[1]];
             let (_, _, yaw) = miner.state.orientation.euler_angles();
-            yaw_unwrapped += crate::math::wrap_angle_rad(yaw - yaw_unwrapped);
+            yaw_unwrapped = crate::math::unwrap_rad(yaw_unwrapped, yaw);
             record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
             since_last_row = crate::physics::miner::StepTally::default();
             if let Some(rec) = elements.as_mut() {

@@ -2,7 +2,7 @@
 //! batch, `deepsea evaluate` and the RL environment all step this; it knows nothing of rewards.
 
 use crate::config::SystemConfig;
-use crate::math::wrap_angle_rad;
+use crate::math::{unwrap_rad, wrap_angle_rad};
 use crate::system::controller::BaselineController;
 use crate::physics::coupling::CoupledSystem;
 use crate::error::{Error, Result};
@@ -199,7 +199,7 @@ impl Episode {
         self.last_command = command;
         self.last_tally = tally;
         let (_, _, yaw) = self.system.miner.state.orientation.euler_angles();
-        self.yaw_unwrapped_rad += wrap_angle_rad(yaw - self.yaw_unwrapped_rad);
+        self.yaw_unwrapped_rad = unwrap_rad(self.yaw_unwrapped_rad, yaw);
         self.at = self.project();
         self.s_reached_m = self.s_reached_m.max(self.at.s_m);
         self.reading = LimitReading { cross_track_m: self.at.cross_track_m, ..limits::read(&self.system) };

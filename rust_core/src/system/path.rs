@@ -118,7 +118,7 @@ impl MiningPath {
         for i in 1..n - 1 {
             let a = (w[i].y_m - w[i - 1].y_m).atan2(w[i].x_m - w[i - 1].x_m);
             let b = (w[i + 1].y_m - w[i].y_m).atan2(w[i + 1].x_m - w[i].x_m);
-            let theta = (b - a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let theta = crate::math::wrap_angle_rad(b - a);
             if theta.abs() > std::f64::consts::PI - 1e-6 {
                 problems.push(Problem { key: format!("waypoints[{i}]"), value: "".into(), allowed: "reverses the path; split a U-turn into two corners".into() });
                 continue;

@@ -15,7 +15,7 @@ whose difference is explained, not tuned away); such a row is reported as an exp
 failure. Tolerances are fixed in code beside each case, before the run, from the reference's own
 uncertainty.
 
-The physics of L1 lives in the Rust core (``deepsea_core::validation``); this package only runs it,
+The physics of L1 lives in the Rust core (``deepsea_core::run::validation``); this package only runs it,
 plots its curves and writes the report.
 """
 

@@ -1,4 +1,4 @@
-"""L1: the closed-form cases of the Rust core (``deepsea_core::validation``) as report rows, with their
+"""L1: the closed-form cases of the Rust core (``deepsea_core::run::validation``) as report rows, with their
 curves drawn. No physics here: the cases, their references and their tolerances are in the core."""
 
 from __future__ import annotations

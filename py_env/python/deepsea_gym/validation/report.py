@@ -12,7 +12,7 @@ from . import LEVELS, outcome
 
 INTRO = {
     "L1": "The model against closed forms (MODEL.md §1-§2, §4), run through the core's public APIs "
-          "(`rust_core/src/validation.rs`; the Rust tests assert the same rows).",
+          "(`rust_core/src/run/validation.rs`; the Rust tests assert the same rows).",
     "L2": "The model beside MoorDyn (the `moordyn` package, through its Python API) at matched "
           "discretisation.",
     "L3": "Modes I and II under the baseline controller against the paper's reported ranges, from "
