@@ -99,3 +99,15 @@ def test_bad_counts_and_seeds_are_named():
     venv = DeepSeaMiningVecEnv(2, seed=-1, path="mode_I")
     with pytest.raises(deepsea_gym.ConfigError, match=r"seed = -1"):
         venv.reset()
+
+
+def test_the_three_fronts_reset_with_the_same_progress_keys():
+    env = DeepSeaMiningEnv(**KWARGS)
+    _, single = env.reset(seed=7)
+    sb3 = DeepSeaMiningVecEnv(2, seed=7, **KWARGS)
+    sb3.reset()
+    vector = DeepSeaMiningVectorEnv(num_envs=2, **KWARGS)
+    _, infos = vector.reset(seed=7)
+    assert set(single) == set(sb3.reset_infos[0]) == set(_vector_entry(infos, 0))
+    # Env 0 of each front starts from the same seed, so the same episode.
+    assert _same(single, sb3.reset_infos[0]) and _same(single, _vector_entry(infos, 0))

@@ -10,7 +10,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use deepsea_core::io::{find_config_dir, load_system as core_load_system, Override};
-use deepsea_core::io::flatten_dotted;
 use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
 use deepsea_core::{run::bench, Error};
 
@@ -142,12 +141,9 @@ fn output_dict(py: Python<'_>, output: deepsea_core::io::columns::RunOutput) -> 
     Ok(dict)
 }
 
+/// The `overrides_json` argument, parsed by the core (io::toml).
 fn parse_overrides(overrides_json: Option<&str>) -> Result<Vec<Override>, Error> {
-    let Some(text) = overrides_json else { return Ok(Vec::new()) };
-    let table: toml::Table = serde_json::from_str(text).map_err(|e| {
-        deepsea_core::ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}"))
-    })?;
-    Ok(flatten_dotted(&table))
+    Ok(deepsea_core::io::overrides_from_json(overrides_json)?)
 }
 
 fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {

@@ -170,6 +170,19 @@ def progress_info(core: Any, i: int) -> dict[str, Any]:
             for key, v in _progress_columns(record).items()}
 
 
+def vector_progress_info(core: Any, num_envs: int) -> dict[str, Any]:
+    """The progress keys of every env now, Gymnasium's vector style (the info of a vector reset), so a
+    reset gives the vector env the keys the single env's reset gives."""
+    records = [_progress_columns(core.progress(i)) for i in range(num_envs)]
+    mask = np.ones(num_envs, dtype=bool)
+    infos: dict[str, Any] = {}
+    for key in _PROGRESS_KEYS:
+        parts = [r[key] for r in records]
+        values = np.concatenate(parts) if isinstance(parts[0], np.ndarray) else [x for p in parts for x in p]
+        infos[key], infos[f"_{key}"] = _masked_array(values, mask), mask.copy()
+    return infos
+
+
 class DeepSeaMiningEnv(gym.Env):
     """The coupled mining system on a path; see the module's docstring and the README's tables.
 

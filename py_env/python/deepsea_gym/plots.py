@@ -196,11 +196,14 @@ def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Pat
     side.set_title("pipe shape (side view)")
     paths.append(_save(fig, out_dir / "trajectories.png", f"{title}: trajectories (paper Fig. 13)"))
 
+    # The paper's values come with the summary (deepsea_core's PAPER table), so the figures cannot drift
+    # from the comparison; the vertical band is the paper's mean +- 0.5 kN, its figure's line width.
+    paper = {row["key"]: row["paper"] / (1e3 if row["unit"] == "N" else 1.0) for row in summary["paper_comparison"]}
     fig, axes = _figure(3, 2.2)
     for ax, key, label, band in (
-        (axes[0], "hose_force_long_n", "longitudinal [kN]", (-5.0, 10.0)),
-        (axes[1], "hose_force_lat_n", "lateral [kN]", (-5.0, 5.0)),
-        (axes[2], "hose_force_vert_n", "vertical [kN]", (17.0, 18.0)),
+        (axes[0], "hose_force_long_n", "longitudinal [kN]", (paper["hose_force_long_min_n"], paper["hose_force_long_max_n"])),
+        (axes[1], "hose_force_lat_n", "lateral [kN]", (-paper["hose_force_lat_absmax_n"], paper["hose_force_lat_absmax_n"])),
+        (axes[2], "hose_force_vert_n", "vertical [kN]", (paper["hose_force_vert_mean_n"] - 0.5, paper["hose_force_vert_mean_n"] + 0.5)),
     ):
         _paper_band(ax, *band, "paper's reported range")
         ax.plot(t, res[key] / 1e3, label="this run")
@@ -211,9 +214,11 @@ def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Pat
 
     fig, axes = _figure(2, 2.4)
     axes[0].plot(t, res["lift_deflection_deg"], label="chord from vertical")
-    axes[0].axhline(8.0, color="r", ls="--", lw=1.0, label="design limit 8 deg")
-    axes[0].axhline(2.7, color="0.5", ls=":", lw=1.0, label="paper: 2.7 deg max on straights")
-    axes[0].axhline(1.3, color="0.5", ls="-.", lw=1.0, label="paper: 1.3 deg in and after turns")
+    limit, straight, turns = (summary["lift_deflection_limit_deg"], paper["lift_deflection_max_first_straight_deg"],
+                              paper["lift_deflection_max_from_first_turn_deg"])
+    axes[0].axhline(limit, color="r", ls="--", lw=1.0, label=f"design limit {limit:g} deg")
+    axes[0].axhline(straight, color="0.5", ls=":", lw=1.0, label=f"paper: {straight:g} deg max on straights")
+    axes[0].axhline(turns, color="0.5", ls="-.", lw=1.0, label=f"paper: {turns:g} deg in and after turns")
     axes[0].set_ylabel("lift-pipe deflection [deg]")
     _legend(axes[0])
     axes[1].plot(t, res["cross_track_m"], label="cross-track error")

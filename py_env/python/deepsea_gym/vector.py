@@ -20,7 +20,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import _core
 from .env import (REWARD_TERMS, action_space, as_actions, check_render_mode, core_kwargs, env_infos, observation_space,
-                  progress_info, vector_info)
+                  progress_info, vector_info, vector_progress_info)
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
@@ -96,6 +96,8 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
                     obs[i] = self._core.reset_one(i, s)
         self._reset_seeds()
         self._reset_options()
+        # SB3's VecEnv keeps the reset infos beside the observations; the same keys as the single env's.
+        self.reset_infos = [progress_info(self._core, i) for i in range(self.num_envs)]
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -187,7 +189,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         # The core checks the seeds (their count, each >= 0) before Gymnasium's generator takes the first.
         obs = self._core.reset(seeds)
         super().reset(seed=seeds[0] if seeds else None)
-        return obs, {}
+        return obs, vector_progress_info(self._core, self.num_envs)
 
     def step(self, actions):
         a = as_actions(actions, self.num_envs)

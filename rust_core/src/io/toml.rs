@@ -68,6 +68,15 @@ pub fn flatten_dotted(table: &toml::Table) -> Vec<Override> {
     out
 }
 
+/// Overrides given as JSON text (the Python fronts' `overrides=` dict): a table of dotted keys or nested
+/// tables to values, flattened to dotted keys; none when `text` is None.
+pub fn overrides_from_json(text: Option<&str>) -> Result<Vec<Override>, ConfigError> {
+    let Some(text) = text else { return Ok(Vec::new()) };
+    let table: toml::Table = serde_json::from_str(text)
+        .map_err(|e| ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}")))?;
+    Ok(flatten_dotted(&table))
+}
+
 /// Sets `dotted_key` in `table`. The key must already exist (every schema key is required in a system
 /// file, so this is the schema), and an integer may stand for a float.
 pub fn apply_override(table: &mut toml::Table, dotted_key: &str, value: toml::Value) -> Result<(), String> {

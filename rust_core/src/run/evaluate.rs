@@ -156,6 +156,7 @@ pub fn episode_summary(episode: &Episode) -> Value {
         "miner_commands_clipped_steps": st.miner_commands_clipped,
         "limit_violations": violations,
         "paper_comparison": comparison,
+        "lift_deflection_limit_deg": episode.monitor.config.lift_deflection_max_deg,
         "frames": "hose_force_* is the hose's force on the miner in the miner's body frame: long +forward, lat +left, vert +up. The paper does not state its sign convention.",
         "pipe_dt_s": episode.system.dt_s(),
     })
