@@ -29,8 +29,10 @@ def test_bench_line():
 
 
 def test_bench_rejects_bad_duration():
+    # The core owns the rule (run::bench) and names its argument.
     proc = run_cli("bench", "miner", "--duration", "-1")
     assert proc.returncode == 2 and proc.stderr.startswith("deepsea: error:")
+    assert "sim_duration_s = -1" in proc.stderr
 
 
 def test_bench_pipe_json():
@@ -59,4 +61,4 @@ def test_bench_static_json():
 
 def test_bench_static_rejects_bad_draws():
     proc = run_cli("bench", "static", "--draws", "0")
-    assert proc.returncode == 2 and "--draws 0" in proc.stderr
+    assert proc.returncode == 2 and "draws = 0" in proc.stderr

@@ -201,9 +201,6 @@ fn bench_miner<'py>(
     system: String,
     config_dir: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if !(sim_duration_s > 0.0 && sim_duration_s.is_finite()) {
-        return Err(PyValueError::new_err(format!("sim_duration_s = {sim_duration_s}: must be a finite number > 0")));
-    }
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
@@ -216,9 +213,6 @@ fn bench_miner<'py>(
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, system = "paper".to_string(), config_dir = None))]
 fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
-    if !(sim_duration_s > 0.0 && sim_duration_s.is_finite()) {
-        return Err(PyValueError::new_err(format!("sim_duration_s = {sim_duration_s}: must be a finite number > 0")));
-    }
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
@@ -231,11 +225,6 @@ fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: O
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, batch_duration_s = 60.0, system = "paper".to_string(), config_dir = None))]
 fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
-    for (name, v) in [("sim_duration_s", sim_duration_s), ("batch_duration_s", batch_duration_s)] {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(PyValueError::new_err(format!("{name} = {v}: must be a finite number > 0")));
-        }
-    }
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
@@ -265,9 +254,6 @@ fn validate_closed_forms(py: Python<'_>, quick: bool, config_dir: Option<PathBuf
 #[pyo3(signature = (*, draws = 1000, seed = None, system = "paper".to_string(), config_dir = None))]
 fn bench_static<'py>(py: Python<'py>, draws: usize, seed: Option<&Bound<'py, PyAny>>, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'py, PyAny>> {
     let seed = seed_arg(seed)?;
-    if draws == 0 {
-        return Err(PyValueError::new_err("draws = 0: must be >= 1"));
-    }
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;

@@ -1,9 +1,9 @@
 //! The coupled system (ship, lift pipe, buffer, hose, miner) on the paper's two operation modes under the
 //! baseline controller, and a steady straight tow against a static solve of the same pipeline.
 
-use deepsea_core::system::episode::{Episode, Status};
-use deepsea_core::physics::ocean::{CurrentPoint, CurrentProfile};
-use deepsea_core::system::path::MiningPath;
+use deepsea_core::system::{Episode, Status};
+use deepsea_core::physics::{CurrentPoint, CurrentProfile};
+use deepsea_core::system::MiningPath;
 use deepsea_core::test_support::{configs_dir, paper_config};
 use deepsea_core::run::validation;
 

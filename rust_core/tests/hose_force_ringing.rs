@@ -1,11 +1,11 @@
 //! The hose force on the miner against a converged small-step explicit run of the same model, driven by
 //! the same commands over a mode II turn.
 
-use deepsea_core::physics::coupling::CoupledSystem;
-use deepsea_core::system::episode::Episode;
-use deepsea_core::physics::ocean::CurrentProfile;
-use deepsea_core::system::path::MiningPath;
-use deepsea_core::physics::pipe::Integrator;
+use deepsea_core::physics::CoupledSystem;
+use deepsea_core::system::Episode;
+use deepsea_core::physics::CurrentProfile;
+use deepsea_core::system::MiningPath;
+use deepsea_core::physics::Integrator;
 use deepsea_core::test_support::{configs_dir, paper_config};
 
 /// The system at the moment the miner is `before_turn_m` short of mode II's first turn under the baseline
@@ -54,7 +54,7 @@ fn replay(start: &CoupledSystem, commands: &[[f64; 4]], pipe_dt_s: f64, integrat
 /// The coupling's handoff alone: the miner moves through each 0.1 s under the force from its start (as
 /// the default coupling does), the chain follows explicitly in 1 ms steps with its end moved linearly.
 fn replay_lagged(start: &CoupledSystem, commands: &[[f64; 4]]) -> Vec<[f64; 3]> {
-    use deepsea_core::physics::miner::PointLoad;
+    use deepsea_core::physics::PointLoad;
     let mut s = start.clone();
     let arm = s.attachment_body_m;
     commands

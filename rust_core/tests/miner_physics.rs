@@ -2,8 +2,8 @@
 //! kinematic turning, mirror symmetry and a converged small-step run.
 
 use deepsea_core::config::SystemConfig;
-use deepsea_core::physics::miner::{Miner, LEFT, RIGHT};
-use deepsea_core::physics::terrain::Seafloor;
+use deepsea_core::physics::{Miner, LEFT, RIGHT};
+use deepsea_core::physics::Seafloor;
 use deepsea_core::test_support::paper_config;
 use deepsea_core::run::validation;
 
@@ -169,7 +169,7 @@ enum Start {
 
 /// Steps the miner on flat ground with fixed commands and calls `each` with its forward ground speed and
 /// the loads after every step.
-fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut each: impl FnMut(f64, &deepsea_core::physics::miner::MinerLoads)) {
+fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut each: impl FnMut(f64, &deepsea_core::physics::MinerLoads)) {
     let f = floor(c);
     let mut miner = Miner::new(c);
     if let Start::Cruise = start {

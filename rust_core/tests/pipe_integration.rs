@@ -3,9 +3,9 @@
 //! 0.1 m, lift-pipe deflection within 0.05°. (Met at the default 0.02 s step; the issue asks for at
 //! least 0.05 s, where this case is not stable yet.)
 
-use deepsea_core::physics::ocean::CurrentProfile;
-use deepsea_core::physics::pipe::*;
-use deepsea_core::physics::ship::Ship;
+use deepsea_core::physics::CurrentProfile;
+use deepsea_core::physics::*;
+use deepsea_core::physics::Ship;
 use nalgebra::Vector3;
 
 const SAMPLE_S: f64 = 0.1;

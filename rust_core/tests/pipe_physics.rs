@@ -44,8 +44,8 @@ fn pipe_on_the_seafloor_rests_at_its_contact_sinkage_and_creeps_under_a_current(
 /// anywhere else (a yawed miner, a ship off the lane's line) is solved at all.
 #[test]
 fn static_pipeline_turned_about_the_ship_is_the_turned_shape() {
-    use deepsea_core::physics::ocean::{CurrentPoint, CurrentProfile};
-    use deepsea_core::physics::pipe::static_pipeline;
+    use deepsea_core::physics::{CurrentPoint, CurrentProfile};
+    use deepsea_core::physics::static_pipeline;
     use nalgebra::{UnitQuaternion, Vector3};
 
     let config = deepsea_core::test_support::paper_config();

@@ -3,7 +3,7 @@
 
 use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs};
 use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION, OBSERVATION_NAMES, REWARD_TERMS};
-use deepsea_core::system::path::LaneGeneratorSpec;
+use deepsea_core::system::LaneGeneratorSpec;
 use deepsea_core::test_support::{configs_dir, paper_config};
 
 fn env_config(residual_json: &str) -> EnvConfig {

@@ -35,8 +35,8 @@
 //! matrix is positive definite (inertia of the block factorization), so it moves downhill off the
 //! saddle; with the shift on the hose alone, 999 of 1000 draws of `deepsea bench static` converge.
 
-use deepsea_core::physics::ocean::{CurrentPoint, CurrentProfile};
-use deepsea_core::physics::pipe::*;
+use deepsea_core::physics::{CurrentPoint, CurrentProfile};
+use deepsea_core::physics::*;
 use nalgebra::{DMatrix, Vector3};
 
 
@@ -297,7 +297,7 @@ fn dynamic_relaxation_settles_on_the_static_shape() {
         }
         chain.invalidate_jacobian();
         let dt = config.solver.pipe_dt_s;
-        let integrator = deepsea_core::physics::pipe::Integrator::from_solver(&config.solver);
+        let integrator = deepsea_core::physics::Integrator::from_solver(&config.solver);
         let damping_per_s = 0.05;
         let mut last = chain.state.position_m.clone();
         let mut t = 0.0;
@@ -364,7 +364,7 @@ fn diagnose_in_plane_stability() {
             }
             chain.invalidate_jacobian();
             let dt = config.solver.pipe_dt_s;
-            let integrator = deepsea_core::physics::pipe::Integrator::from_solver(&config.solver);
+            let integrator = deepsea_core::physics::Integrator::from_solver(&config.solver);
             let mut t = 0.0;
             let mut next = 0.0;
             while t < 300.0 {

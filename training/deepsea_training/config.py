@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from deepsea_gym import ConfigError, load_toml
+from deepsea_gym.env import DeepSeaMiningEnv
 
 ALGORITHMS = ("ppo", "sac")
 _TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "env", "normalize", "ppo",
         "sac", "checkpoints", "evaluation"}
-_ENV = {"path", "randomize", "action_mode", "control_dt_s", "reward", "system", "overrides", "residual", "hose_band"}
+# The [env] keys are the env's own keyword arguments (one owner: its signature), less the two a training run
+# sets itself.
+_ENV = set(inspect.signature(DeepSeaMiningEnv.__init__).parameters) - {"self", "render_mode", "config_dir"}
 _NORMALIZE = {"observations", "rewards", "clip_observations"}
 _PPO = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
         "log_std_init", "net_arch"}

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -66,8 +65,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise CliError(f"--duration {args.duration}: must be a positive number of seconds", 2)
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
     if args.component == "env":
         from .bench import bench_env
@@ -84,8 +81,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
                   f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")
         return 0
     if args.component == "static":
-        if args.draws < 1:
-            raise CliError(f"--draws {args.draws}: must be >= 1", 2)
         result = _core.bench_static(draws=args.draws, seed=args.seed, system=args.system,
                                     config_dir=str(config_dir))
         if args.json:
@@ -103,8 +98,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
                 print(f"  draw {f['draw']}: {f['error']}")
         return 0
     if args.component == "system":
-        if not (math.isfinite(args.batch_duration) and args.batch_duration > 0):
-            raise CliError(f"--batch-duration {args.batch_duration}: must be a positive number of seconds", 2)
         result = _core.bench_system(sim_duration_s=args.duration, batch_duration_s=args.batch_duration,
                                     system=args.system, config_dir=str(config_dir))
         if args.json:

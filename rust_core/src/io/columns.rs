@@ -2,8 +2,8 @@
 //! units in the name, in the order the row builders write them.
 
 use crate::math::tilt_from_vertical_deg;
-use crate::physics::miner::{Miner, LEFT, RIGHT};
-use crate::system::episode::Episode;
+use crate::physics::{Miner, LEFT, RIGHT};
+use crate::system::Episode;
 
 /// Element loads over time, each array of length rows × 2 × elements_per_track (row, track, element).
 #[derive(Debug, Clone, Default)]
@@ -93,9 +93,9 @@ pub const PIPELINE_COLUMNS: [&str; 14] = [
 pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension_n", "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"];
 
 pub(crate) fn record_hose_row(
-    chain: &crate::physics::pipe::Chain,
-    layout: &crate::physics::pipe::PipelineLayout,
-    joints: &crate::physics::pipe::JointForces,
+    chain: &crate::physics::Chain,
+    layout: &crate::physics::PipelineLayout,
+    joints: &crate::physics::JointForces,
     heading_rad: f64,
     data: &mut Vec<f64>,
 ) {
@@ -110,10 +110,10 @@ pub(crate) fn record_hose_row(
 }
 
 pub(crate) fn record_pipeline_row(
-    chain: &crate::physics::pipe::Chain,
-    layout: &crate::physics::pipe::PipelineLayout,
-    ship: &crate::physics::ship::Ship,
-    joints: &crate::physics::pipe::JointForces,
+    chain: &crate::physics::Chain,
+    layout: &crate::physics::PipelineLayout,
+    ship: &crate::physics::Ship,
+    joints: &crate::physics::JointForces,
     t: f64,
     command: [f64; 4],
     data: &mut Vec<f64>,
@@ -142,7 +142,7 @@ pub(crate) fn record_pipeline_row(
     data.extend_from_slice(&row);
 }
 
-pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::physics::miner::StepTally, data: &mut Vec<f64>) {
+pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::physics::StepTally, data: &mut Vec<f64>) {
     let s = &miner.state;
     let loads = miner.loads();
     let rotation = s.orientation.to_rotation_matrix();

@@ -9,7 +9,7 @@ use crate::io::toml::{deserialize, read_table};
 use crate::io::{load_system, system_file, working_dir, Override};
 use crate::error::{ConfigError, Result};
 use crate::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
-use crate::system::path::{LaneGeneratorSpec, MiningPath};
+use crate::system::{LaneGeneratorSpec, MiningPath};
 
 /// Where argument errors say they come from.
 const ARGS: &str = "<env kwargs>";

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use crate::error::ConfigError;
 use crate::io::toml::read_typed;
-use crate::system::path::{LaneGeneratorFile, LaneGeneratorSpec, MiningPath, PathSpec};
+use crate::system::{LaneGeneratorFile, LaneGeneratorSpec, MiningPath, PathSpec};
 
 impl MiningPath {
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {

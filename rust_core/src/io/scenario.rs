@@ -104,7 +104,7 @@ impl HoseEnd {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CurrentTable {
-    pub profile: Vec<crate::physics::ocean::CurrentPoint>,
+    pub profile: Vec<crate::physics::CurrentPoint>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -155,7 +155,7 @@ pub struct PreparedScenario {
     pub kind: ScenarioKind,
     /// Commands (left track, right track, ship vx, ship vy) in force from each control's time on.
     pub schedule: Vec<(f64, [f64; 4])>,
-    pub current: crate::physics::ocean::CurrentProfile,
+    pub current: crate::physics::CurrentProfile,
 }
 
 /// Reads, checks and binds a scenario file.
@@ -181,7 +181,7 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
     let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
     let dt_s = spec.sample_interval_s / steps_per_sample as f64;
     let samples = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() as usize + 1;
-    let current = spec.current.as_ref().map(|c| crate::physics::ocean::CurrentProfile::new(&c.profile)).unwrap_or_default();
+    let current = spec.current.as_ref().map(|c| crate::physics::CurrentProfile::new(&c.profile)).unwrap_or_default();
     Ok(PreparedScenario {
         spec,
         source_name: source_name.to_string(),

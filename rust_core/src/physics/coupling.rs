@@ -11,11 +11,11 @@ use nalgebra::Vector3;
 
 use crate::config::SystemConfig;
 use crate::error::Result;
-use crate::physics::miner::{Miner, PointLoad, StepTally};
-use crate::physics::ocean::CurrentProfile;
-use crate::physics::pipe::{static_pipeline, Chain, Integrator, PipelineLayout};
-use crate::physics::ship::Ship;
-use crate::physics::terrain::Seafloor;
+use crate::physics::{Miner, PointLoad, StepTally};
+use crate::physics::CurrentProfile;
+use crate::physics::{static_pipeline, Chain, Integrator, PipelineLayout};
+use crate::physics::Ship;
+use crate::physics::Seafloor;
 
 #[derive(Debug, Clone)]
 pub struct CoupledSystem {

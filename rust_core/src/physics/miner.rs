@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::config::SystemConfig;
 use crate::error::{Error, Result};
-use crate::physics::terrain::{Seafloor, Sediment};
+use crate::physics::{Seafloor, Sediment};
 
 /// Track index 0 is the left track (body +y), 1 the right.
 pub const LEFT: usize = 0;

@@ -1,12 +1,20 @@
-//! The physical parts, each a module named after what it models (MODEL.md §1–§4): the water
-//! ([`ocean`]: currents and waves), the seafloor ([`terrain`]: ground and sediment mechanics), the
-//! tracked [`miner`], the [`ship`], the [`pipe`]line (lift pipe, buffer, hose) and their [`coupling`].
-//! Physics takes typed parameters ([`crate::config`]) and parses no strings; it knows nothing of paths,
-//! controllers, rewards or files.
+//! The physical parts, one private module per thing modelled, their items re-exported here so a call
+//! site says `physics::Miner`, not where it is kept (rapier's `dynamics/mod.rs` pattern): the water
+//! (`ocean.rs`: currents and waves), the seafloor (`terrain.rs`: ground and sediment mechanics), the
+//! tracked miner (`miner.rs`), the ship (`ship.rs`), the pipeline (`pipe/`: lift pipe, buffer, hose) and
+//! their coupling (`coupling.rs`). Physics takes typed parameters ([`crate::config`]) and parses no
+//! strings; it knows nothing of paths, controllers, rewards or files.
 
-pub mod coupling;
-pub mod miner;
-pub mod ocean;
-pub mod pipe;
-pub mod ship;
-pub mod terrain;
+mod coupling;
+mod miner;
+mod ocean;
+mod pipe;
+mod ship;
+mod terrain;
+
+pub use self::coupling::*;
+pub use self::miner::*;
+pub use self::ocean::*;
+pub use self::pipe::*;
+pub use self::ship::*;
+pub use self::terrain::*;

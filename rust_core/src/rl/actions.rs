@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
 use crate::error::Problem;
-use crate::system::episode::Episode;
+use crate::system::Episode;
 
 /// Action components: left track, right track, ship along the path, ship across it.
 pub const ACT: usize = 4;

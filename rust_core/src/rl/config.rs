@@ -7,7 +7,7 @@ use super::randomize::RandomizeRanges;
 use super::reward::{HoseBand, RewardWeights};
 use crate::config::SystemConfig;
 use crate::error::Problem;
-use crate::system::path::{LaneGeneratorSpec, MiningPath};
+use crate::system::{LaneGeneratorSpec, MiningPath};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -3,7 +3,7 @@
 //! in the path frame at the miner's projection.
 
 use super::config::EnvSpec;
-use crate::system::episode::Episode;
+use crate::system::Episode;
 
 /// How an entry's measured value becomes its observation.
 #[derive(Debug, Clone, Copy)]

@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::config::{check_range, EnvSpec, PathSource};
 use crate::error::{Problem, Result};
-use crate::physics::ocean::CurrentProfile;
-use crate::system::episode::Episode;
+use crate::physics::CurrentProfile;
+use crate::system::Episode;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

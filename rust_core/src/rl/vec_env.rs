@@ -11,9 +11,9 @@ use super::observation::{observe, Scales, OBS};
 use super::randomize::draw_episode;
 use super::reward::{reward, RewardInputs, RewardTerms};
 use crate::error::{ConfigError, Error, Result};
-use crate::physics::ocean::CurrentProfile;
-use crate::system::batch::WorkerPool;
-use crate::system::episode::{Episode, Status};
+use crate::physics::CurrentProfile;
+use crate::system::WorkerPool;
+use crate::system::{Episode, Status};
 
 /// An environment's stream, as plain numbers (for pickling): seed, stream, word position.
 pub type RngState = ([u8; 32], u64, u128);

@@ -3,9 +3,9 @@
 use std::time::Instant;
 
 use crate::config::SystemConfig;
-use crate::error::Result;
-use crate::physics::miner::Miner;
-use crate::physics::terrain::Seafloor;
+use crate::error::{ConfigError, Result};
+use crate::physics::Miner;
+use crate::physics::Seafloor;
 
 /// One benchmark's outcome.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -22,7 +22,17 @@ pub struct BenchReport {
 
 /// The miner alone on one thread at the configured step, driving straight at 0.5 m/s then turning, so
 /// both the symmetric and the sliding contact paths are timed.
+/// The one rule for a benchmark's simulated duration: a finite number of seconds > 0.
+fn check_duration(name: &str, value_s: f64) -> Result<()> {
+    if value_s > 0.0 && value_s.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::single("<bench>", name, value_s.to_string(), "must be a finite number of seconds > 0").into())
+    }
+}
+
 pub fn bench_miner(config: &SystemConfig, sim_duration_s: f64) -> Result<BenchReport> {
+    check_duration("sim_duration_s", sim_duration_s)?;
     let floor = Seafloor::flat_at_depth(config.water.depth_m);
     let mut miner = Miner::new(config);
     let dt = config.solver.dt_s;
@@ -52,9 +62,10 @@ pub fn bench_miner(config: &SystemConfig, sim_duration_s: f64) -> Result<BenchRe
 /// end together; also times the static solve. The explicit 0.25 ms run of the same system in the same
 /// call is the baseline.
 pub fn bench_pipe(config: &SystemConfig, sim_duration_s: f64) -> Result<PipeBenchReport> {
-    use crate::physics::ocean::CurrentProfile;
-    use crate::physics::pipe::{static_pipeline, Chain, Integrator};
-    use crate::physics::ship::Ship;
+    check_duration("sim_duration_s", sim_duration_s)?;
+    use crate::physics::CurrentProfile;
+    use crate::physics::{static_pipeline, Chain, Integrator};
+    use crate::physics::Ship;
     use nalgebra::Vector3;
 
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
@@ -177,10 +188,12 @@ pub const SYSTEM_WARM_UP_S: f64 = 150.0;
 /// The full coupled default system (ship, lift pipe, buffer, hose, miner) on `path` under the baseline
 /// controller, warmed up for [`SYSTEM_WARM_UP_S`]: alone on one thread for `sim_duration_s`, then copies of
 /// it in batches of 1, 8 and 64 on 1 and 2 threads for `batch_duration_s` each.
-pub fn bench_system(config: &SystemConfig, path: &crate::system::path::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
-    use crate::system::batch::Batch;
-    use crate::system::episode::Episode;
-    use crate::physics::ocean::CurrentProfile;
+pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
+    check_duration("sim_duration_s", sim_duration_s)?;
+    check_duration("batch_duration_s", batch_duration_s)?;
+    use crate::system::Batch;
+    use crate::system::Episode;
+    use crate::physics::CurrentProfile;
 
     let mut warm = Episode::new(config, path.clone(), CurrentProfile::still())?;
     let dt = warm.system.dt_s();
@@ -323,8 +336,11 @@ pub struct StaticBenchReport {
 /// share that converges and the time each start takes. The profile is linear in the velocity vector
 /// between the surface and the seafloor ([`CurrentProfile::linear_in_depth`]).
 pub fn bench_static(config: &SystemConfig, draws: usize, seed: u64) -> Result<StaticBenchReport> {
-    use crate::physics::coupling::CoupledSystem;
-    use crate::physics::ocean::CurrentProfile;
+    if draws == 0 {
+        return Err(ConfigError::single("<bench>", "draws", "0", "must be an integer >= 1").into());
+    }
+    use crate::physics::CoupledSystem;
+    use crate::physics::CurrentProfile;
     use rand::SeedableRng;
 
     let ranges = static_draw_ranges();

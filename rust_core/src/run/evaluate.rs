@@ -7,9 +7,9 @@ use std::path::PathBuf;
 use serde_json::{json, Value};
 
 use crate::io::{load_system, system_file, working_dir, Override};
-use crate::system::episode::{Episode, Status};
+use crate::system::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
-use crate::physics::ocean::CurrentProfile;
+use crate::physics::CurrentProfile;
 use crate::io::columns::{coupled_columns, record_coupled_row, record_coupled_shape, RunOutput};
 use crate::io::env::resolve_path;
 

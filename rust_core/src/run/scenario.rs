@@ -4,8 +4,8 @@
 use crate::error::{Error, Result};
 use crate::io::columns::*;
 use crate::io::scenario::{PreparedScenario, ScenarioKind};
-use crate::physics::miner::Miner;
-use crate::physics::terrain::Seafloor;
+use crate::physics::Miner;
+use crate::physics::Seafloor;
 
 impl PreparedScenario {
     /// Commands (left track, right track, ship vx, ship vy) in force at time `t_s`.
@@ -35,8 +35,8 @@ impl PreparedScenario {
     }
 
     fn run_pipeline(&self) -> Result<RunOutput> {
-        use crate::physics::pipe::{static_pipeline, Integrator};
-        use crate::physics::ship::Ship;
+        use crate::physics::{static_pipeline, Integrator};
+        use crate::physics::Ship;
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
         let (top, _) = ship.hang_off(0.0);
         let hose_end = self.spec.hose_end.as_ref().filter(|_| self.kind == ScenarioKind::PipelineWithHose);
@@ -107,7 +107,7 @@ impl PreparedScenario {
             ..Default::default()
         });
         let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
-        let mut since_last_row = crate::physics::miner::StepTally::default();
+        let mut since_last_row = crate::physics::StepTally::default();
         let mut t = 0.0;
         for sample in 0..self.samples {
             let c = self.command_at(t);
@@ -115,7 +115,7 @@ impl PreparedScenario {
             let (_, _, yaw) = miner.state.orientation.euler_angles();
             yaw_unwrapped = crate::math::unwrap_rad(yaw_unwrapped, yaw);
             record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
-            since_last_row = crate::physics::miner::StepTally::default();
+            since_last_row = crate::physics::StepTally::default();
             if let Some(rec) = elements.as_mut() {
                 record_elements_row(&miner, rec);
             }

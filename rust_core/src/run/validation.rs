@@ -21,15 +21,15 @@ use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::config::SystemConfig;
-use crate::physics::coupling::CoupledSystem;
+use crate::physics::CoupledSystem;
 use crate::error::Result;
-use crate::physics::miner::{Miner, LEFT, RIGHT};
-use crate::physics::ocean::{CurrentPoint, CurrentProfile, Ocean};
-use crate::physics::pipe::{
+use crate::physics::{Miner, LEFT, RIGHT};
+use crate::physics::{CurrentPoint, CurrentProfile, Ocean};
+use crate::physics::{
     build_pipeline, hanging_orientation, prestretch_hanging, static_pipeline, Attachment, Body, Chain, Connector, ContactModel, Drag, EndJoint,
     Integrator, Part,
 };
-use crate::physics::terrain::{Sediment, Seafloor};
+use crate::physics::{Sediment, Seafloor};
 use ErrorKind::{Absolute, Relative};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -4,10 +4,10 @@
 //! reported alone; the others go on.
 
 use crate::config::SystemConfig;
-use crate::system::episode::{Episode, Status};
+use crate::system::{Episode, Status};
 use crate::error::{Error, Result};
-use crate::physics::ocean::CurrentProfile;
-use crate::system::path::MiningPath;
+use crate::physics::CurrentProfile;
+use crate::system::MiningPath;
 
 /// Commands of one run for one step: left track, right track (m/s), ship vx, vy (m/s).
 pub type Command = [f64; 4];
@@ -156,7 +156,7 @@ mod tests {
     use super::*;
 
     fn specs(count: usize) -> Vec<EpisodeSpec> {
-        let path = crate::system::path::MiningPath::from_file(&crate::test_support::configs_dir().join("paths").join("mode_I.toml")).unwrap();
+        let path = crate::system::MiningPath::from_file(&crate::test_support::configs_dir().join("paths").join("mode_I.toml")).unwrap();
         (0..count)
             .map(|k| {
                 let mut config = crate::test_support::paper_config();

@@ -17,8 +17,8 @@
 
 use crate::math::wrap_angle_rad;
 use crate::config::{ControllerConfig, SystemConfig};
-use crate::physics::coupling::CoupledSystem;
-use crate::system::path::{MiningPath, Projection};
+use crate::physics::CoupledSystem;
+use crate::system::{MiningPath, Projection};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaselineController {

@@ -3,13 +3,13 @@
 
 use crate::config::SystemConfig;
 use crate::math::{unwrap_rad, wrap_angle_rad};
-use crate::system::controller::BaselineController;
-use crate::physics::coupling::CoupledSystem;
+use crate::system::BaselineController;
+use crate::physics::CoupledSystem;
 use crate::error::{Error, Result};
-use crate::system::limits::{self, LimitMonitor, LimitReading, Violation};
-use crate::physics::miner::StepTally;
-use crate::physics::ocean::CurrentProfile;
-use crate::system::path::{MiningPath, Projection};
+use crate::system::{read_limits, LimitMonitor, LimitReading, Violation};
+use crate::physics::StepTally;
+use crate::physics::CurrentProfile;
+use crate::system::{MiningPath, Projection};
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
@@ -143,7 +143,7 @@ impl Episode {
             controller: BaselineController::new(config),
             monitor: LimitMonitor::new(&config.limits),
             s_reached_m: 0.0,
-            reading: limits::read(&system),
+            reading: read_limits(&system),
             system,
             violations: Vec::new(),
             status: Status::Running,
@@ -202,7 +202,7 @@ impl Episode {
         self.yaw_unwrapped_rad = unwrap_rad(self.yaw_unwrapped_rad, yaw);
         self.at = self.project();
         self.s_reached_m = self.s_reached_m.max(self.at.s_m);
-        self.reading = LimitReading { cross_track_m: self.at.cross_track_m, ..limits::read(&self.system) };
+        self.reading = LimitReading { cross_track_m: self.at.cross_track_m, ..read_limits(&self.system) };
         let driving = command[0].abs().max(command[1].abs()) > 0.01;
         let dt = self.system.dt_s();
         let broken = self.monitor.check(&self.reading, driving, self.system.time_s, dt);

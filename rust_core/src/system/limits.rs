@@ -1,7 +1,7 @@
 //! Operating limits of the coupled system (`[limits]`), read after every pipeline step.
 
 use crate::config::LimitsConfig;
-use crate::physics::coupling::CoupledSystem;
+use crate::physics::CoupledSystem;
 
 /// The quantities the limits bound, at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -38,7 +38,7 @@ pub struct LimitMonitor {
     stuck_for_s: f64,
 }
 
-pub fn read(system: &CoupledSystem) -> LimitReading {
+pub fn read_limits(system: &CoupledSystem) -> LimitReading {
     let chain = &system.chain;
     let layout = &system.layout;
     let hose_top = chain.bottom_point(layout.buffer_index);

@@ -1,9 +1,16 @@
-//! The mining system as it is operated: a [`path`] to follow, the baseline [`controller`], the
-//! operating [`limits`], one [`episode`] (a coupled system driven along a path until it is done) and the
-//! [`batch`] that steps many episodes on one worker pool.
+//! The mining system as it is operated, one private module per concept, their items re-exported here: a
+//! mining path to follow (`path.rs`), the baseline controller (`controller.rs`), the operating limits
+//! (`limits.rs`), one episode (`episode.rs`: a coupled system driven along a path until it is done) and
+//! the batch that steps many episodes on one worker pool (`batch.rs`).
 
-pub mod batch;
-pub mod controller;
-pub mod episode;
-pub mod limits;
-pub mod path;
+mod batch;
+mod controller;
+mod episode;
+mod limits;
+mod path;
+
+pub use self::batch::*;
+pub use self::controller::*;
+pub use self::episode::*;
+pub use self::limits::*;
+pub use self::path::*;

@@ -27,7 +27,7 @@ use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 use crate::config::{PipeConfig, SystemConfig};
 use crate::error::{Error, Result};
 use crate::math::{tilt_from_vertical_deg, BlockFactorization, BlockTridiagonal};
-use crate::physics::ocean::{CurrentProfile, Ocean};
+use crate::physics::{CurrentProfile, Ocean};
 
 mod build;
 mod integrator;
