@@ -263,3 +263,11 @@ ship_vx_m_s = 0.1
         .to_string();
     assert!(err.contains("cannot reach"), "{err}");
 }
+
+#[test]
+fn controller_interval_must_be_whole_pipeline_steps() {
+    let text = paper_text().replace("update_interval_s = 0.1", "update_interval_s = 0.25");
+    assert_mentions(&system_error(&text), &["controller.update_interval_s", "0.25", "whole number of pipeline steps"]);
+    let text = paper_text().replace("update_interval_s = 0.1", "update_interval_s = 0.3");
+    SystemConfig::from_toml_str(&text, "ok.toml").expect("0.3 s is three 0.1 s steps");
+}

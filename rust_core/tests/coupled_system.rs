@@ -75,3 +75,32 @@ fn a_yawed_miner_in_a_current_starts_from_the_turned_static_shape() {
         assert!((a - b).norm() < 1e-3 * a.norm(), "yaw {yaw_deg} deg: {b:?} against {a:?}");
     }
 }
+
+/// The controller's zero-order hold: at `update_interval_s` = 3 pipeline steps the command changes only
+/// at every third step, and the default (one step) recomputes it every step.
+#[test]
+fn controller_command_is_held_for_its_update_interval() {
+    let path = MiningPath::from_file(&configs_dir().join("paths").join("mode_I.toml")).unwrap();
+    let mut config = paper_config();
+    config.controller.update_interval_s = 3.0 * config.solver.pipe_dt_s;
+    let mut held = Episode::new(&config, path.clone(), CurrentProfile::still()).unwrap();
+    let mut every = Episode::new(&paper_config(), path, CurrentProfile::still()).unwrap();
+    let (mut held_changes, mut every_changes) = (Vec::new(), 0);
+    let (mut last_held, mut last_every) = (None, None);
+    for k in 0..60 {
+        let c = held.baseline_command();
+        if last_held.is_some_and(|l| l != c) {
+            held_changes.push(k);
+        }
+        last_held = Some(c);
+        held.step(c).unwrap();
+        let c = every.baseline_command();
+        if last_every.is_some_and(|l| l != c) {
+            every_changes += 1;
+        }
+        last_every = Some(c);
+        every.step(c).unwrap();
+    }
+    assert!(!held_changes.is_empty() && held_changes.iter().all(|k| k % 3 == 0), "held command changed at steps {held_changes:?}");
+    assert!(every_changes > held_changes.len(), "every-step control changed {every_changes} times, held {}", held_changes.len());
+}

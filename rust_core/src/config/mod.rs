@@ -60,6 +60,8 @@ pub struct ControllerConfig {
     pub buffer_trail_distance_m: f64,
     /// Ship velocity asked per metre of buffer position error, 1/s.
     pub ship_position_gain_per_s: f64,
+    /// The command is recomputed this often and held in between, s: a whole number of pipeline steps.
+    pub update_interval_s: f64,
 }
 
 /// Operating limits (the coupled-system issue): checked every pipeline step; breaking one ends a run.
@@ -465,6 +467,15 @@ impl SystemConfig {
         c.within("controller.heading_deadband_deg", k.heading_deadband_deg, 0.0, true, 90.0, false);
         c.within("controller.turn_track_difference_m_s", k.turn_track_difference_m_s, 0.0, false, 2.0 * m.drive.max_speed_m_s, true);
         c.non_negative("controller.start_ramp_s", k.start_ramp_s);
+        c.within("controller.update_interval_s", k.update_interval_s, 0.0, false, 60.0, true);
+        let steps = k.update_interval_s / self.solver.pipe_dt_s;
+        if steps.is_finite() && steps > 0.0 && (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+            c.fail(
+                "controller.update_interval_s",
+                k.update_interval_s,
+                format!("must be a whole number of pipeline steps (solver.pipe_dt_s = {} s)", self.solver.pipe_dt_s),
+            );
+        }
         c.positive("controller.completion_tolerance_m", k.completion_tolerance_m);
         c.positive("controller.completion_cross_track_m", k.completion_cross_track_m);
         c.non_negative("controller.buffer_trail_distance_m", k.buffer_trail_distance_m);

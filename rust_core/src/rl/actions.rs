@@ -102,7 +102,7 @@ impl Drive {
     }
 
     /// This pipeline step's command (left, right track, ship vx, vy) for episode `e`, held to the drives.
-    pub fn command(&self, e: &Episode, limited: &mut Limited) -> [f64; 4] {
+    pub fn command(&self, e: &mut Episode, limited: &mut Limited) -> [f64; 4] {
         let heading = e.at.heading_rad;
         let [along, across] = self.ship_path_m_s;
         let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];

@@ -25,6 +25,10 @@ pub struct BaselineController {
     pub gains: ControllerConfig,
     max_track_m_s: f64,
     max_ship_m_s: f64,
+    /// Pipeline steps a command is held: `update_interval_s` over the step (a whole number, checked).
+    hold_steps: u64,
+    /// The command in force and the pipeline step it was computed at.
+    held: Option<([f64; 4], u64)>,
 }
 
 /// What the miner's heading law sees, for tests and logs.
@@ -41,7 +45,24 @@ impl BaselineController {
             gains: config.controller.clone(),
             max_track_m_s: config.miner.drive.max_speed_m_s,
             max_ship_m_s: config.ship.max_speed_m_s,
+            hold_steps: ((config.controller.update_interval_s / config.solver.pipe_dt_s).round() as u64).max(1),
+            held: None,
         }
+    }
+
+    /// The command in force at the system's current pipeline step: recomputed every `hold_steps` steps
+    /// (a zero-order hold at `controller.update_interval_s`), and at once when the path is finished. The
+    /// controller's rate is its own setting, so a smaller pipeline step refines the integration without
+    /// making the relay switch more often.
+    pub fn command_held(&mut self, system: &CoupledSystem, path: &MiningPath, at: &Projection, finished: bool) -> [f64; 4] {
+        if let Some((command, since)) = self.held {
+            if !finished && system.steps >= since && system.steps < since + self.hold_steps {
+                return command;
+            }
+        }
+        let command = self.command(system, path, at, finished);
+        self.held = Some((command, system.steps));
+        command
     }
 
     /// Commands (left track, right track, ship vx, ship vy) for the system at `at` on `path`; a finished

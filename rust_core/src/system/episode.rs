@@ -174,8 +174,9 @@ impl Episode {
     }
 
     /// The baseline controller's command for the current state.
-    pub fn baseline_command(&self) -> [f64; 4] {
-        self.controller.command(&self.system, &self.path, &self.at, !self.is_running())
+    pub fn baseline_command(&mut self) -> [f64; 4] {
+        let finished = !self.is_running();
+        self.controller.command_held(&self.system, &self.path, &self.at, finished)
     }
 
     /// Heading of the miner minus the path's, rad.
