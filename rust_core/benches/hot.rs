@@ -1,6 +1,6 @@
 //! The hot functions of a coupled step, each timed alone on the paper system's pipeline at its mode I
-//! start (ship above, hose to the miner): one load evaluation of the chain, the finite-difference
-//! Jacobian (the 3-coloured 36 evaluations), a block-tridiagonal factor and solve of the step's size,
+//! start (ship above, hose to the miner): one load evaluation of the chain, the closed-form Jacobians
+//! the step factors and the finite-difference stiffness the tests check them against, a block-tridiagonal factor and solve of the step's size,
 //! one pipeline step, one miner step and one coupled step.
 //! Run: `cargo bench -p deepsea_core --bench hot` (add `-- --quick` for a short look).
 
@@ -22,7 +22,8 @@ fn pipeline(c: &mut Criterion) {
     let chain = system.chain.clone();
     let n = chain.len();
     c.bench_function(&format!("pipe: load evaluation ({n} bodies)"), |b| b.iter(|| black_box(chain.joint_forces())));
-    c.bench_function("pipe: finite-difference Jacobian", |b| b.iter(|| black_box(chain.stiffness_matrix())));
+    c.bench_function("pipe: closed-form Jacobians (K and C)", |b| b.iter(|| black_box(chain.tangent_jacobians())));
+    c.bench_function("pipe: finite-difference stiffness (central, the tests' reference)", |b| b.iter(|| black_box(chain.stiffness_matrix())));
 
     // The step matrix's shape: mass blocks on the diagonal plus dt^2 times the stiffness.
     let dt = paper_config().solver.pipe_dt_s;

@@ -72,6 +72,19 @@ impl CurrentProfile {
         self.points.iter().all(|(_, v)| *v == Vector3::zeros())
     }
 
+    /// The current's change with height, ∂c/∂z at `z_m`, 1/s: the slope of the segment `z_m` lies in
+    /// (zero above the first point and below the last), for the pipeline's closed-form Jacobian.
+    pub fn gradient_at(&self, z_m: f64) -> Vector3<f64> {
+        let depth = -z_m;
+        for w in self.points.windows(2) {
+            let ((d0, v0), (d1, v1)) = (w[0], w[1]);
+            if depth > d0 && depth <= d1 {
+                return -(v1 - v0) / (d1 - d0);
+            }
+        }
+        Vector3::zeros()
+    }
+
     /// Current velocity at world height `z_m` (z up, surface at 0).
     pub fn at(&self, z_m: f64) -> Vector3<f64> {
         let depth = -z_m;

@@ -31,7 +31,8 @@ pub(super) fn perturb(s: &mut ChainState, i: usize, dof: usize, eps: f64, veloci
 }
 
 impl Chain {
-    /// Tangent stiffness ∂F/∂x at the current state (finite differences), for modal analysis and tests.
+    /// Tangent stiffness ∂F/∂x at the current state by central differences: the static solvers' and the
+    /// reference the closed-form blocks are tested against.
     pub fn stiffness_matrix(&self) -> BlockTridiagonal {
         self.finite_difference_jacobian(false)
     }
@@ -97,8 +98,7 @@ impl Chain {
 
     pub(super) fn refresh_jacobian(&mut self, dt_s: f64, theta: f64) -> Result<()> {
         self.jacobian_refreshes += 1;
-        let stiffness = self.difference_jacobian(false, false);
-        let damping = self.difference_jacobian(true, false);
+        let (stiffness, damping) = self.analytic_jacobians(&self.state);
         let n = self.len();
         let (h, h2) = (theta * dt_s, theta * theta * dt_s * dt_s);
         let mut system = BlockTridiagonal::zeros(n);

@@ -31,6 +31,7 @@ use crate::physics::{CurrentProfile, Ocean};
 
 mod build;
 mod integrator;
+mod jacobian;
 mod loads;
 mod statics;
 #[cfg(test)]

@@ -234,3 +234,95 @@ fn implicit_matrix_is_the_residual_jacobian() {
         }
     }
 }
+
+/// Largest entry of |analytic − central difference| in each of the four 3×3 parts of every block, over
+/// the largest entry of that part in the whole matrix (the scale its round-off and truncation set).
+fn worst_jacobian_mismatch(analytic: &BlockTridiagonal, numeric: &BlockTridiagonal) -> (f64, String) {
+    let n = numeric.len();
+    let blocks = |m: &BlockTridiagonal, i: usize| [m.diag[i], m.lower[i], m.upper[i]];
+    let mut scale = [[0.0f64; 2]; 2];
+    for i in 0..n {
+        for b in blocks(numeric, i) {
+            for (r, c) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                scale[r][c] = scale[r][c].max(b.fixed_view::<3, 3>(3 * r, 3 * c).amax());
+            }
+        }
+    }
+    let mut worst = (0.0, String::new());
+    for i in 0..n {
+        for (name, (a, f)) in ["diag", "lower", "upper"].iter().zip(blocks(analytic, i).into_iter().zip(blocks(numeric, i))) {
+            for (r, c) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                let e = (a.fixed_view::<3, 3>(3 * r, 3 * c) - f.fixed_view::<3, 3>(3 * r, 3 * c)).amax() / scale[r][c].max(1e-300);
+                if e > worst.0 {
+                    worst = (e, format!("{name}[{i}] part ({r},{c}): analytic {} numeric {}", a.fixed_view::<3, 3>(3 * r, 3 * c), f.fixed_view::<3, 3>(3 * r, 3 * c)));
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// A chain away from every special case: bodies displaced, turned and moving, a current that changes
+/// with depth, one end on the seafloor, dampers in every joint.
+fn disturbed_hose() -> Chain {
+    let mut chain = short_hose();
+    chain.ocean.current = CurrentProfile::new(&[
+        crate::physics::CurrentPoint { depth_m: 0.0, speed_m_s: 0.6, direction_deg: 20.0 },
+        crate::physics::CurrentPoint { depth_m: 80.0, speed_m_s: 0.1, direction_deg: 110.0 },
+    ]);
+    let n = chain.len();
+    for i in 0..n {
+        let f = i as f64 + 1.0;
+        chain.state.position_m[i] += Vector3::new(0.01 * f, -0.007 * f, 0.004 * (f % 2.0));
+        chain.state.orientation[i] *= UnitQuaternion::from_scaled_axis(Vector3::new(0.02 * f, -0.03, 0.015 * f));
+        chain.state.velocity_m_s[i] = Vector3::new(0.2 - 0.05 * f, 0.1 * f, -0.03);
+        chain.state.angular_velocity_rad_s[i] = Vector3::new(0.05, -0.02 * f, 0.03);
+    }
+    // The lowest body's bottom end 5 cm into the floor.
+    let last = n - 1;
+    let lowest = chain.bottom_point(last).z - chain.bodies[last].contact_radius_m;
+    chain.ocean.depth_m = -(lowest + 0.05);
+    chain.contact = ContactModel { stiffness_n_m2: 2e4, friction_coefficient: 0.4, friction_speed_scale_m_s: 0.05 };
+    chain.top.damping_n_s_m = 3e4;
+    chain.top.torsion_damping = 2e3;
+    let bottom = chain.bottom.as_mut().expect("short_hose holds its bottom");
+    bottom.damping_n_s_m = 1e4;
+    bottom.torsion_damping = 1e3;
+    bottom.point_m += Vector3::new(0.3, -0.2, 0.1);
+    bottom.velocity_m_s = Vector3::new(0.1, 0.0, -0.05);
+    chain.invalidate_jacobian();
+    chain
+}
+
+/// The closed-form blocks are the derivatives of `assemble`: against central differences (1e-4 m,
+/// 1e-5 rad), whose truncation error is ~1e-8 of an entry and round-off ~1e-16 |F| / 1e-5 — both far
+/// below the 1e-6 of the largest entry allowed here.
+#[test]
+fn analytic_jacobians_match_central_differences() {
+    let chain = disturbed_hose();
+    assert!(chain.ocean.current.gradient_at(chain.state.position_m[2].z) != Vector3::zeros());
+    let (k, c) = chain.analytic_jacobians(&chain.state);
+    let (ek, wk) = worst_jacobian_mismatch(&k, &chain.finite_difference_jacobian(false));
+    let (ec, wc) = worst_jacobian_mismatch(&c, &chain.finite_difference_jacobian(true));
+    assert!(ek < 1e-6, "stiffness: {ek:.2e} at {wk}");
+    assert!(ec < 1e-6, "damping: {ec:.2e} at {wc}");
+}
+
+/// The same on the paper's lift pipe and buffer hanging in a sheared current (120 bodies of the real
+/// sizes, 1e8 N/m axial springs against 1e4 N m/rad bending).
+#[test]
+fn analytic_jacobians_match_on_the_paper_lift_pipe() {
+    let config = crate::test_support::paper_config();
+    let current = CurrentProfile::linear_in_depth(0.5, 0.1, 30.0, 60.0, config.water.depth_m);
+    let (mut chain, layout) = build_pipeline(&config, Vector3::zeros(), current, false);
+    prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
+    for i in 0..chain.len() {
+        chain.state.velocity_m_s[i] = Vector3::new(0.3, -0.1, 0.02 * (i % 3) as f64);
+        chain.state.angular_velocity_rad_s[i] = Vector3::new(0.01, 0.002 * (i % 5) as f64, -0.003);
+    }
+    let (k, c) = chain.analytic_jacobians(&chain.state);
+    let (ek, wk) = worst_jacobian_mismatch(&k, &chain.finite_difference_jacobian(false));
+    let (ec, wc) = worst_jacobian_mismatch(&c, &chain.finite_difference_jacobian(true));
+    assert!(ek < 1e-6, "stiffness: {ek:.2e} at {wk}");
+    assert!(ec < 1e-6, "damping: {ec:.2e} at {wc}");
+}
