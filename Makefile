@@ -4,7 +4,7 @@
 #   make test    build, then the Rust tests and the Python tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
-#   make bench   build, then the miner, pipeline and coupled-system benchmarks, and the hot functions
+#   make bench   build, then the miner, pipeline, coupled-system and training benchmarks, and the hot functions
 #                one by one (criterion, rust_core/benches/hot.rs; quick mode)
 #   make clean   remove .venv, out/, cargo's target/ and the built extension
 
@@ -40,6 +40,7 @@ bench: build
 	$(VENV)/bin/deepsea bench miner
 	$(VENV)/bin/deepsea bench pipe
 	$(VENV)/bin/deepsea bench system
+	$(VENV)/bin/deepsea bench train
 	cargo bench -p deepsea_core --bench hot -- --quick
 
 clean:

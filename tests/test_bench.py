@@ -62,3 +62,20 @@ def test_bench_static_json():
 def test_bench_static_rejects_bad_draws():
     proc = run_cli("bench", "static", "--draws", "0")
     assert proc.returncode == 2 and "draws = 0" in proc.stderr
+
+
+def test_bench_train_json():
+    # The training package's benchmark, found through the deepsea.benchmarks entry point: both rates and
+    # their ratio in one object (a short run; no timing assertions).
+    proc = run_cli("bench", "train", "--json", "--timesteps", "512", "--repeats", "1")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert result["target"] == "train" and result["num_envs"] == 16 and result["torch_threads"] == 1
+    assert result["native_steps_per_s"] > 0 and result["trivial_steps_per_s"] > 0
+    assert abs(result["native_over_trivial"] - result["native_steps_per_s"] / result["trivial_steps_per_s"]) < 1e-12
+    assert abs(result["env_share_of_training_time"] - (1 - result["native_over_trivial"])) < 1e-12
+
+
+def test_bench_train_rejects_bad_repeats():
+    proc = run_cli("bench", "train", "--repeats", "0")
+    assert proc.returncode == 2 and "--repeats = 0" in proc.stderr

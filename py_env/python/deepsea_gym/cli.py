@@ -64,8 +64,25 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def discover_benchmark(name: str) -> Any:
+    """The ``deepsea.benchmarks`` entry ``name`` (another package's benchmark, e.g. the training package's
+    ``train``): an object with ``run(**arguments) -> dict`` and ``line(result) -> str``."""
+    from importlib.metadata import entry_points
+
+    found = [e for e in entry_points(group=BENCHMARKS_GROUP) if e.name == name]
+    if not found:
+        raise CliError(f"bench {name}: no package provides it (the training package does: "
+                       "pip install -e training)", 2)
+    return found[0].load()
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
+    if args.component == "train":
+        bench = discover_benchmark("train")
+        result = bench.run(timesteps=args.timesteps, repeats=args.repeats, config_dir=config_dir)
+        print(json.dumps(result) if args.json else bench.line(result))
+        return 0
     if args.component == "env":
         from .bench import bench_env
 
@@ -176,6 +193,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 COMMANDS_GROUP = "deepsea.commands"
+BENCHMARKS_GROUP = "deepsea.benchmarks"
 # Named only to say where they come from when they are missing (the one line `deepsea train` prints
 # without the training package); the commands themselves are found in COMMANDS_GROUP.
 TRAINING_COMMANDS = ("train", "compare", "bundle")
@@ -206,16 +224,20 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static"],
+    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static", "train"],
                    help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
                         "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
                         "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
-                        "miner positions and yaws")
+                        "miner positions and yaws; train: PPO end to end on 16 native envs against a trivial numpy VecEnv "
+                        "(needs the training package)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
     p.add_argument("--steps", type=int, default=100, metavar="N", help="env: steps per measurement (default 100)")
     p.add_argument("--batch-duration", type=float, default=60.0, metavar="S",
                    help="system: simulated seconds of each batch run (default 60)")
+    p.add_argument("--timesteps", type=int, default=20480, metavar="N",
+                   help="train: PPO steps per run (default 20480: five rollouts of 16 x 256)")
+    p.add_argument("--repeats", type=int, default=3, metavar="N", help="train: runs of each, the fastest kept (default 3)")
     p.add_argument("--draws", type=int, default=1000, metavar="N", help="static: random starts (default 1000)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="static: seed of the draws (default 0)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
