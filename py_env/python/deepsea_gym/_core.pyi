@@ -66,6 +66,7 @@ class _SystemBenchOutput(TypedDict):
     threads: int
     pipe_dt_s: float
     miner_dt_s: float
+    miner_cruise_dt_s: float
     warm_up_s: float
     repeats: int
     sim_duration_s: float

@@ -184,6 +184,8 @@ pub struct WaterConfig {
 pub struct SolverConfig {
     /// Miner step, s.
     pub dt_s: f64,
+    /// Miner step while it cruises (both tracks commanded alike and at that speed), s: at least `dt_s`.
+    pub miner_cruise_dt_s: f64,
     /// Pipeline (ship, lift pipe, buffer, hose) step, s.
     pub pipe_dt_s: f64,
     /// How often the pipeline's Jacobian is recomputed and refactored, s of simulated time.
@@ -328,6 +330,13 @@ impl SystemConfig {
         c.positive("water.depth_m", w.depth_m);
         c.positive("water.gravity_m_s2", w.gravity_m_s2);
         c.within("solver.dt_s", self.solver.dt_s, 0.0, false, MAX_DT_S, true);
+        if !(self.solver.miner_cruise_dt_s >= self.solver.dt_s && self.solver.miner_cruise_dt_s <= MAX_DT_S) {
+            c.fail(
+                "solver.miner_cruise_dt_s",
+                self.solver.miner_cruise_dt_s,
+                format!("must be in [solver.dt_s = {}, {MAX_DT_S}] s", self.solver.dt_s),
+            );
+        }
         c.within("solver.pipe_dt_s", self.solver.pipe_dt_s, 0.0, false, MAX_PIPE_DT_S, true);
         c.positive("solver.pipe_jacobian_refresh_s", self.solver.pipe_jacobian_refresh_s);
         // Below 1/2 the θ-method amplifies every stiff mode.

@@ -37,8 +37,18 @@ pub struct CoupledSystem {
     hose_max_tension_n: f64,
     hose_top_tension_n: f64,
     miner_substeps: usize,
+    /// Miner steps per pipeline step while it cruises (`solver.miner_cruise_dt_s`).
+    cruise_substeps: usize,
     pipe_dt_s: f64,
     integrator: Integrator,
+}
+
+/// How close both tracks must be to a common command for the miner to cruise, m/s.
+const CRUISE_SPEED_TOLERANCE_M_S: f64 = 1e-3;
+
+/// Miner steps in one pipeline step of `pipe_dt_s` with steps no longer than `miner_dt_s`.
+fn substeps(pipe_dt_s: f64, miner_dt_s: f64) -> usize {
+    (pipe_dt_s / miner_dt_s - 1e-9).ceil().max(1.0) as usize
 }
 
 impl CoupledSystem {
@@ -55,7 +65,8 @@ impl CoupledSystem {
         let (top, _) = ship.hang_off(0.0);
         let (chain, layout) = static_pipeline(config, top, current, Some(anchor))?;
         let pipe_dt_s = config.solver.pipe_dt_s;
-        let miner_substeps = (pipe_dt_s / config.solver.dt_s - 1e-9).ceil().max(1.0) as usize;
+        let miner_substeps = substeps(pipe_dt_s, config.solver.dt_s);
+        let cruise_substeps = substeps(pipe_dt_s, config.solver.miner_cruise_dt_s);
         let mut system = CoupledSystem {
             miner,
             chain,
@@ -69,6 +80,7 @@ impl CoupledSystem {
             hose_max_tension_n: 0.0,
             hose_top_tension_n: 0.0,
             miner_substeps,
+            cruise_substeps,
             pipe_dt_s,
             integrator: Integrator::from_solver(&config.solver),
         };
@@ -121,11 +133,19 @@ impl CoupledSystem {
     }
 
     /// Steps from now on with pipeline step `pipe_dt_s` and `integrator`, the miner's step no longer than
-    /// `miner_dt_s` (for converged small-step references of the same model).
+    /// `miner_dt_s`, cruising too (for converged small-step references of the same model).
     pub fn set_stepping(&mut self, pipe_dt_s: f64, miner_dt_s: f64, integrator: Integrator) {
         self.pipe_dt_s = pipe_dt_s;
-        self.miner_substeps = (pipe_dt_s / miner_dt_s - 1e-9).ceil().max(1.0) as usize;
+        self.miner_substeps = substeps(pipe_dt_s, miner_dt_s);
+        self.cruise_substeps = self.miner_substeps;
         self.integrator = integrator;
+    }
+
+    /// Whether the miner cruises under `track_command_m_s`: both tracks commanded alike and already within
+    /// `CRUISE_SPEED_TOLERANCE_M_S` of it, so its step can be `solver.miner_cruise_dt_s`.
+    fn cruising(&self, track_command_m_s: [f64; 2]) -> bool {
+        track_command_m_s[0] == track_command_m_s[1]
+            && self.miner.state.track_speed_m_s.iter().all(|v| (v - track_command_m_s[0]).abs() <= CRUISE_SPEED_TOLERANCE_M_S)
     }
 
     /// The time since the start as steps × dt, s: exact where the running clock `time_s` has summed
@@ -137,9 +157,10 @@ impl CoupledSystem {
     /// One pipeline step with the track commands (left, right) and the ship's velocity command; returns
     /// what the miner's steps within it flagged.
     pub fn step(&mut self, track_command_m_s: [f64; 2], ship_command_m_s: [f64; 2]) -> Result<StepTally> {
-        let miner_dt = self.pipe_dt_s / self.miner_substeps as f64;
+        let substeps = if self.cruising(track_command_m_s) { self.cruise_substeps } else { self.miner_substeps };
+        let miner_dt = self.pipe_dt_s / substeps as f64;
         let mut tally = StepTally::default();
-        for _ in 0..self.miner_substeps {
+        for _ in 0..substeps {
             tally.add(&self.miner.step(&self.floor, track_command_m_s, miner_dt)?);
         }
         self.ship.advance(ship_command_m_s, self.pipe_dt_s);

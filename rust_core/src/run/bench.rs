@@ -157,6 +157,8 @@ pub struct SystemBenchReport {
     pub threads: usize,
     pub pipe_dt_s: f64,
     pub miner_dt_s: f64,
+    /// The miner's step while it cruises (`solver.miner_cruise_dt_s`).
+    pub miner_cruise_dt_s: f64,
     /// Simulated time run untimed first, past the start ramp and the first Jacobians.
     pub warm_up_s: f64,
     pub repeats: usize,
@@ -262,6 +264,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         threads: 1,
         pipe_dt_s: dt,
         miner_dt_s: config.solver.dt_s,
+        miner_cruise_dt_s: config.solver.miner_cruise_dt_s,
         warm_up_s: warm.time_s(),
         repeats: REPEATS,
         sim_duration_s: taken as f64 * dt,
