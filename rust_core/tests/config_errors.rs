@@ -271,3 +271,9 @@ fn controller_interval_must_be_whole_pipeline_steps() {
     let text = paper_text().replace("update_interval_s = 0.1", "update_interval_s = 0.3");
     SystemConfig::from_toml_str(&text, "ok.toml").expect("0.3 s is three 0.1 s steps");
 }
+
+#[test]
+fn cruise_step_must_not_be_shorter_than_the_miner_step() {
+    let text = paper_text().replace("miner_cruise_dt_s = 0.05", "miner_cruise_dt_s = 0.005");
+    assert_mentions(&system_error(&text), &["solver.miner_cruise_dt_s", "0.005", "solver.dt_s = 0.01"]);
+}

@@ -67,6 +67,7 @@ class _SystemBenchOutput(TypedDict):
     pipe_dt_s: float
     miner_dt_s: float
     miner_cruise_dt_s: float
+    miner_cruising_share: float
     warm_up_s: float
     repeats: int
     sim_duration_s: float

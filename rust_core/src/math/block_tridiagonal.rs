@@ -83,6 +83,22 @@ pub struct BlockFactorization {
 }
 
 impl BlockFactorization {
+    /// Refactors after the rows from `first` on changed (`a`'s rows before `first` are not read, and
+    /// must be those factored before): block elimination runs top down, so the pivots above `first` stand.
+    /// Returns false, leaving the factors unusable, if a pivot block is singular.
+    pub fn refactor_from(&mut self, a: &BlockTridiagonal, first: usize) -> bool {
+        let n = self.inv.len();
+        debug_assert_eq!(a.len(), n);
+        for i in first..n {
+            let schur = if i == 0 { a.diag[0] } else { a.diag[i] - a.lower[i] * self.g[i - 1] };
+            let Some(d_inv) = schur.try_inverse() else { return false };
+            self.g[i] = if i + 1 < n { d_inv * a.upper[i] } else { Matrix6::zeros() };
+            self.inv[i] = d_inv;
+            self.lower[i] = a.lower[i];
+        }
+        true
+    }
+
     /// Solves A x = b in place (b becomes x).
     pub fn solve_in_place(&self, b: &mut [Vector6<f64>]) {
         let n = self.inv.len();
@@ -100,6 +116,32 @@ impl BlockFactorization {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Refactoring from a row gives the factors of the whole changed matrix, to the bit.
+    #[test]
+    fn refactoring_the_lower_rows_equals_factoring_anew() {
+        let n = 7;
+        let block = |i: usize, k: f64| Matrix6::from_fn(|r, c| ((r * 7 + c * 3 + i) as f64 * k).sin() + if r == c { 8.0 } else { 0.0 });
+        let mut a = BlockTridiagonal::zeros(n);
+        for i in 0..n {
+            a.diag[i] = block(i, 0.3);
+            a.lower[i] = block(i, 0.7) * 0.2;
+            a.upper[i] = block(i, 1.1) * 0.2;
+        }
+        let mut factors = a.factor().unwrap();
+        for i in 4..n {
+            a.diag[i] = block(i, 0.9);
+            a.lower[i] = block(i, 1.3) * 0.2;
+            a.upper[i] = block(i, 1.7) * 0.2;
+        }
+        assert!(factors.refactor_from(&a, 4));
+        let fresh = a.factor().unwrap();
+        let rhs: Vec<Vector6<f64>> = (0..n).map(|i| Vector6::from_fn(|r, _| (i * 6 + r) as f64)).collect();
+        let (mut x, mut y) = (rhs.clone(), rhs);
+        factors.solve_in_place(&mut x);
+        fresh.solve_in_place(&mut y);
+        assert_eq!(x, y);
+    }
 
     /// Inertia against closed forms: a chain of n blocks a I on the diagonal and b I beside it has the
     /// eigenvalues a + 2 b cos(k π / (n + 1)), k = 1..n, each six times over.

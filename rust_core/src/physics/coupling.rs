@@ -31,6 +31,8 @@ pub struct CoupledSystem {
     pub time_s: f64,
     /// Pipeline steps taken since the start.
     pub steps: u64,
+    /// Of those, the steps in which the miner cruised (took `solver.miner_cruise_dt_s` steps).
+    pub cruising_steps: u64,
     /// The hose's force on the miner at the current state, world frame, N.
     hose_force_n: Vector3<f64>,
     /// The largest tension in the hose (its connectors and its lower end) at the current state, N.
@@ -76,6 +78,7 @@ impl CoupledSystem {
             attachment_body_m,
             time_s: 0.0,
             steps: 0,
+            cruising_steps: 0,
             hose_force_n: Vector3::zeros(),
             hose_max_tension_n: 0.0,
             hose_top_tension_n: 0.0,
@@ -157,7 +160,9 @@ impl CoupledSystem {
     /// One pipeline step with the track commands (left, right) and the ship's velocity command; returns
     /// what the miner's steps within it flagged.
     pub fn step(&mut self, track_command_m_s: [f64; 2], ship_command_m_s: [f64; 2]) -> Result<StepTally> {
-        let substeps = if self.cruising(track_command_m_s) { self.cruise_substeps } else { self.miner_substeps };
+        let cruising = self.cruising(track_command_m_s);
+        self.cruising_steps += u64::from(cruising);
+        let substeps = if cruising { self.cruise_substeps } else { self.miner_substeps };
         let miner_dt = self.pipe_dt_s / substeps as f64;
         let mut tally = StepTally::default();
         for _ in 0..substeps {

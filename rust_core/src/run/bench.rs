@@ -159,6 +159,8 @@ pub struct SystemBenchReport {
     pub miner_dt_s: f64,
     /// The miner's step while it cruises (`solver.miner_cruise_dt_s`).
     pub miner_cruise_dt_s: f64,
+    /// The share of the timed pipeline steps in which the miner cruised.
+    pub miner_cruising_share: f64,
     /// Simulated time run untimed first, past the start ramp and the first Jacobians.
     pub warm_up_s: f64,
     pub repeats: usize,
@@ -207,6 +209,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
 
     let steps = (sim_duration_s / dt).ceil().max(1.0) as u64;
     let mut taken = 0u64;
+    let mut cruising = 0u64;
     let wall_s = best_of(REPEATS, || {
         let mut episode = warm.clone();
         let start = Instant::now();
@@ -216,7 +219,9 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
             episode.step(c)?;
             taken += 1;
         }
-        Ok(start.elapsed().as_secs_f64())
+        let wall = start.elapsed().as_secs_f64();
+        cruising = episode.system.cruising_steps - warm.system.cruising_steps;
+        Ok(wall)
     })?;
     let single = taken as f64 * dt / wall_s.max(1e-12);
 
@@ -265,6 +270,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         pipe_dt_s: dt,
         miner_dt_s: config.solver.dt_s,
         miner_cruise_dt_s: config.solver.miner_cruise_dt_s,
+        miner_cruising_share: cruising as f64 / taken.max(1) as f64,
         warm_up_s: warm.time_s(),
         repeats: REPEATS,
         sim_duration_s: taken as f64 * dt,

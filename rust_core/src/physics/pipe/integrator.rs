@@ -12,6 +12,10 @@ pub(super) const START_BACKWARD_EULER_STEPS: u64 = 2;
 /// A stored Jacobian is remade early once any body has turned this far since it was made, rad.
 pub(super) const MAX_TURN_SINCE_JACOBIAN_RAD: f64 = 0.05;
 
+/// A partial remake of the Jacobian starts at a body that has turned less than this since its blocks were
+/// made, with the body above it (see `refresh_boundary`), rad.
+pub(super) const BOUNDARY_TURN_RAD: f64 = 0.002;
+
 /// Moves one generalized coordinate (or velocity) of body `i` by `eps`; rotations in the body frame,
 /// as the integrator and Newton's updates apply them.
 pub(super) fn perturb(s: &mut ChainState, i: usize, dof: usize, eps: f64, velocity: bool) {
@@ -96,28 +100,43 @@ impl Chain {
         jac
     }
 
-    pub(super) fn refresh_jacobian(&mut self, dt_s: f64, theta: f64) -> Result<()> {
+    /// Makes the step's matrix M − θ dt C − (θ dt)² K anew, or from block row `first` on (the bodies from
+    /// `first` + 1 turned too far; the rows above keep the blocks, frames and factors they were made with).
+    pub(super) fn refresh_jacobian(&mut self, dt_s: f64, theta: f64, first: usize) -> Result<()> {
         self.jacobian_refreshes += 1;
-        let (stiffness, damping) = self.analytic_jacobians(&self.state);
+        let (stiffness, damping) = self.analytic_jacobians_from(&self.state, first);
         let n = self.len();
         let (h, h2) = (theta * dt_s, theta * theta * dt_s * dt_s);
         let mut system = BlockTridiagonal::zeros(n);
-        for i in 0..n {
+        for i in first..n {
             system.diag[i] = self.mass_block(i) - damping.diag[i] * h - stiffness.diag[i] * h2;
             system.lower[i] = -damping.lower[i] * h - stiffness.lower[i] * h2;
             system.upper[i] = -damping.upper[i] * h - stiffness.upper[i] * h2;
         }
-        let factors = system
-            .factor()
-            .ok_or_else(|| Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s)))?;
-        self.jacobian = Some(StoredJacobian {
-            made_at_s: self.time_s,
-            dt_s,
-            theta,
-            orientations: self.state.orientation.clone(),
-            stiffness,
-            factors,
-        });
+        let singular = || Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s));
+        match self.jacobian.as_mut() {
+            Some(stored) if first > 0 => {
+                if !stored.factors.refactor_from(&system, first) {
+                    self.jacobian = None;
+                    return Err(singular());
+                }
+                stored.orientations[first..].copy_from_slice(&self.state.orientation[first..]);
+                stored.stiffness.diag[first..].copy_from_slice(&stiffness.diag[first..]);
+                stored.stiffness.lower[first..].copy_from_slice(&stiffness.lower[first..]);
+                stored.stiffness.upper[first..].copy_from_slice(&stiffness.upper[first..]);
+            }
+            _ => {
+                let factors = system.factor().ok_or_else(singular)?;
+                self.jacobian = Some(StoredJacobian {
+                    made_at_s: self.time_s,
+                    dt_s,
+                    theta,
+                    orientations: self.state.orientation.clone(),
+                    stiffness,
+                    factors,
+                });
+            }
+        }
         Ok(())
     }
 
@@ -201,12 +220,15 @@ impl Chain {
                 }
             }
             Integrator::LinearlyImplicit { refresh_s, theta } => {
-                let stale = match &self.jacobian {
-                    None => true,
-                    Some(j) => j.dt_s != dt_s || j.theta != theta || self.time_s - j.made_at_s >= refresh_s - 1e-9 || self.turned_too_far(j),
+                // Which block rows to remake: all of them when there is no matrix for this step, or every
+                // `refresh_s`; else those of the bodies that turned too far and their upper neighbours.
+                let remake = match &self.jacobian {
+                    None => Some(0),
+                    Some(j) if j.dt_s != dt_s || j.theta != theta || self.time_s - j.made_at_s >= refresh_s - 1e-9 => Some(0),
+                    Some(j) => self.first_turned_too_far(j).map(|i| self.refresh_boundary(j, i)),
                 };
-                if stale {
-                    self.refresh_jacobian(dt_s, theta)?;
+                if let Some(first) = remake {
+                    self.refresh_jacobian(dt_s, theta, first)?;
                 }
                 start_weight = 1.0 - theta;
                 if start_weight != 0.0 {
@@ -246,12 +268,27 @@ impl Chain {
         }
     }
 
-    pub(super) fn turned_too_far(&self, j: &StoredJacobian) -> bool {
+    /// The block row from which to remake the matrix when body `turned` turned too far: the nearest row
+    /// above it whose body and the body above it have barely turned since their blocks were made (0 if
+    /// none). The rows above keep blocks that read their lower neighbour in its old frame while the
+    /// remade rows read it in its new one: consistent only where that neighbour has not turned. (Cut
+    /// just above the turned body instead, the mismatch was its whole turn times the axial springs'
+    /// 1e8 N/m, and the buffer of a heaving, towed pipeline strayed 0.10 m from the converged run,
+    /// against 0.005 m with every row remade.)
+    pub(super) fn refresh_boundary(&self, j: &StoredJacobian, turned: usize) -> usize {
+        let still = (0.5 * BOUNDARY_TURN_RAD).cos();
+        let barely_turned = |i: usize| j.orientations[i].coords.dot(&self.state.orientation[i].coords).abs() >= still;
+        (1..turned).rev().find(|&k| barely_turned(k) && barely_turned(k - 1)).unwrap_or(0)
+    }
+
+    /// The first body that turned more than `MAX_TURN_SINCE_JACOBIAN_RAD` since its blocks were made.
+    pub(super) fn first_turned_too_far(&self, j: &StoredJacobian) -> Option<usize> {
         // angle > θ ⇔ |⟨a, b⟩| < cos(θ/2), without a trigonometric call per body and step. In mode I the
-        // hose's sag below the heaving buffer sets this off about every 1.4 s; a looser 0.1 rad let the
-        // hose's tension run away in the turn.
+        // hose's first elements below the heaving buffer set this off about every 1.2 s (bodies 89-94 of
+        // 121, so only the last third of the rows is remade); a looser 0.1 rad let the hose's tension run
+        // away in the turn.
         let limit = (0.5 * MAX_TURN_SINCE_JACOBIAN_RAD).cos();
-        j.orientations.iter().zip(&self.state.orientation).any(|(a, b)| a.coords.dot(&b.coords).abs() < limit)
+        j.orientations.iter().zip(&self.state.orientation).position(|(a, b)| a.coords.dot(&b.coords).abs() < limit)
     }
 
     /// The linearised backward-Euler velocity update (M − dt C − dt² K) Δu = dt F + dt² K u with the stored

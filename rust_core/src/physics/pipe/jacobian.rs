@@ -133,6 +133,12 @@ impl Chain {
 
     /// ∂F/∂x and ∂F/∂u of [`Chain::assemble`] at `state`, in closed form (the module's doc).
     pub(super) fn analytic_jacobians(&self, state: &ChainState) -> (BlockTridiagonal, BlockTridiagonal) {
+        self.analytic_jacobians_from(state, 0)
+    }
+
+    /// As [`Self::analytic_jacobians`], the block rows from `first` on only (those above are not to be
+    /// read): the loads on bodies from `first`, and the connector above `first`, which acts on it too.
+    pub(super) fn analytic_jacobians_from(&self, state: &ChainState, first: usize) -> (BlockTridiagonal, BlockTridiagonal) {
         let n = self.len();
         let rho = self.ocean.density_kg_m3;
         let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
@@ -143,7 +149,7 @@ impl Chain {
         let ez = Vector3::z();
         let identity = Matrix3::identity();
 
-        for i in 0..n {
+        for i in first..n {
             let b = &self.bodies[i];
             let r = &rotations[i];
             let x = state.position_m[i];
@@ -224,12 +230,14 @@ impl Chain {
             }
         }
 
-        for ci in 0..self.connectors.len() {
+        for ci in first.saturating_sub(1)..self.connectors.len() {
             self.connector_jacobian(state, &rotations, ci, &mut jac, &mut moment);
         }
 
-        let top_arm = -e1 * (0.5 * self.bodies[0].length_m);
-        self.end_joint_jacobian(state, &rotations, &self.top, 0, top_arm, &mut jac, &mut moment);
+        if first == 0 {
+            let top_arm = -e1 * (0.5 * self.bodies[0].length_m);
+            self.end_joint_jacobian(state, &rotations, &self.top, 0, top_arm, &mut jac, &mut moment);
+        }
         if let Some(bottom) = &self.bottom {
             let last = n - 1;
             self.end_joint_jacobian(state, &rotations, bottom, last, e1 * (0.5 * self.bodies[last].length_m), &mut jac, &mut moment);
@@ -237,7 +245,7 @@ impl Chain {
 
         // Moments into the body frame, and the gyroscopic term.
         let Assembly { mut stiffness, mut damping } = jac;
-        for i in 0..n {
+        for i in first..n {
             let rt = rotations[i].transpose();
             for jac in [&mut stiffness, &mut damping] {
                 let rows: [Option<&mut Matrix6<f64>>; 3] = {

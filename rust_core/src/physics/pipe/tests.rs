@@ -326,3 +326,18 @@ fn analytic_jacobians_match_on_the_paper_lift_pipe() {
     assert!(ek < 1e-6, "stiffness: {ek:.2e} at {wk}");
     assert!(ec < 1e-6, "damping: {ec:.2e} at {wc}");
 }
+
+/// The rows a partial refresh remakes are those of the whole Jacobian, to the bit.
+#[test]
+fn partial_jacobian_rows_equal_the_full_ones() {
+    let chain = disturbed_hose();
+    let (k, c) = chain.analytic_jacobians(&chain.state);
+    for first in 1..chain.len() {
+        let (kp, cp) = chain.analytic_jacobians_from(&chain.state, first);
+        for i in first..chain.len() {
+            for (full, part) in [(&k, &kp), (&c, &cp)] {
+                assert_eq!((full.diag[i], full.lower[i], full.upper[i]), (part.diag[i], part.lower[i], part.upper[i]), "row {i} from {first}");
+            }
+        }
+    }
+}
