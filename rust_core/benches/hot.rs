@@ -1,7 +1,8 @@
 //! The hot functions of a coupled step, each timed alone on the paper system's pipeline at its mode I
 //! start (ship above, hose to the miner): one load evaluation of the chain, the closed-form Jacobians
-//! the step factors and the finite-difference stiffness the tests check them against, a block-tridiagonal factor and solve of the step's size,
-//! one pipeline step, one miner step and one coupled step.
+//! the step factors and the finite-difference stiffness the tests check them against, a
+//! block-tridiagonal factor and solve of the step's size, one pipeline step, one miner step, and one
+//! coupled step cruising and turning (the steps stepped in place, as a run steps them).
 //! Run: `cargo bench -p deepsea_core --bench hot` (add `-- --quick` for a short look).
 
 use std::hint::black_box;
@@ -52,13 +53,13 @@ fn pipeline(c: &mut Criterion) {
     });
 
     let integrator = Integrator::from_solver(&paper_config().solver);
+    // Stepped in place, as a run steps it (a clone per iteration would time the copy of the stored
+    // factors, and a batch of clones set up beforehand steps with a cold cache).
     c.bench_function("pipe: one step (Jacobian reused)", |b| {
         let mut stepped = chain.clone();
-        stepped.step(dt, integrator).expect("steps");
         b.iter(|| {
-            let mut s = stepped.clone();
-            s.step(dt, integrator).expect("steps");
-            black_box(s.state.position_m[0])
+            stepped.step(dt, integrator).expect("steps");
+            black_box(stepped.state.position_m[0])
         })
     });
 }
@@ -81,17 +82,21 @@ fn miner(c: &mut Criterion) {
 }
 
 fn system(c: &mut Criterion) {
-    let mut system = coupled();
-    for _ in 0..20 {
-        system.step([0.5, 0.5], [0.5, 0.0]).expect("steps");
+    // 30 s at one speed: the tracks' lag has settled, so the miner cruises (its 0.05 s step); then the
+    // same system turning (tracks apart: its 0.01 s step).
+    let mut cruising = coupled();
+    for _ in 0..300 {
+        cruising.step([0.5, 0.5], [0.5, 0.0]).expect("steps");
     }
-    c.bench_function("coupled: one pipeline step with its miner substeps", |b| {
-        b.iter(|| {
-            let mut s = system.clone();
-            s.step([0.5, 0.5], [0.5, 0.0]).expect("steps");
-            black_box(s.time_s)
-        })
-    });
+    for (name, tracks) in [("cruising", [0.5, 0.5]), ("turning", [0.3, 0.7])] {
+        let mut system = cruising.clone();
+        c.bench_function(&format!("coupled: one pipeline step with its miner steps, {name}"), |b| {
+            b.iter(|| {
+                system.step(tracks, [0.5, 0.0]).expect("steps");
+                black_box(system.time_s)
+            })
+        });
+    }
 }
 
 criterion_group!(benches, pipeline, miner, system);
