@@ -1,5 +1,6 @@
-//! The time step: the linearly implicit θ-method with the finite-difference Jacobian, refreshed on a
-//! schedule or when the chain has turned too far since it was taken.
+//! The time step: the linearly implicit θ-method with the closed-form Jacobian, remade on a schedule and,
+//! from the rows concerned, when bodies have turned too far since their blocks were made; and the
+//! central-difference Jacobian the tests and the static solvers use.
 
 use super::*;
 

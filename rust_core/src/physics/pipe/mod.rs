@@ -8,17 +8,18 @@
 //!
 //! The files: [`build`] makes the bodies and connectors from the config (lift pipe, buffer, hose,
 //! buoyancy modules) and the pipeline from the ship down; [`loads`] evaluates the loads on every body
-//! (connectors, end joints, weight, buoyancy, Morison, contact); [`integrator`] steps the chain in time;
-//! [`statics`] finds static shapes (Newton, pseudo-transient, and the catenary that starts the hose).
+//! (connectors, end joints, weight, buoyancy, Morison, contact); [`jacobian`] differentiates them in
+//! closed form; [`integrator`] steps the chain in time; [`statics`] finds static shapes (Newton, pseudo-transient, and the catenary that starts the hose).
 //!
 //! Integration (the decision that makes the project fast): the connectors' axial springs are so stiff
 //! (EA/L ≈ 2e8 N/m on ~1 t elements) that an explicit step must stay under ~2 ms, while the motions that
 //! matter last seconds. Each step is linearly implicit (Baraff–Witkin backward Euler):
-//! (M − dt C − dt² K) Δu = dt F + dt² K u, with K = ∂F/∂x and C = ∂F/∂u block-tridiagonal. K and C are
-//! computed by finite differences with a 3-colouring of the chain (every body's load depends only on its
-//! neighbours, so 3 × 6 perturbed evaluations give every block) and the matrix is factored only every
-//! `solver.pipe_jacobian_refresh_s`; between refreshes each step costs one load evaluation, one
-//! block-tridiagonal product and one solve with the stored factors. Using a Jacobian from a slightly
+//! (M − dt C − dt² K) Δu = dt F + dt² K u, with K = ∂F/∂x and C = ∂F/∂u block-tridiagonal (every body's
+//! load depends only on its neighbours). K and C are closed-form derivatives of the loads (tested against
+//! central differences over a 3-colouring of the chain, which the static solvers still use), and the
+//! matrix is remade every `solver.pipe_jacobian_refresh_s`, and from the rows of bodies that turned too
+//! far in between; otherwise each step costs one load evaluation, one block-tridiagonal product and one
+//! solve with the stored factors. Using a Jacobian from a slightly
 //! different state keeps the method consistent (a W-method) and, as the stiff part is the nearly
 //! constant material stiffness, stable.
 
