@@ -6,5 +6,5 @@ here; the environment itself is ``deepsea_gym``.
 
 from pathlib import Path
 
-POLICIES = Path(__file__).resolve().parent.parent / "policies"
+POLICIES = Path(__file__).resolve().parent / "policies"
 PRETRAINED = POLICIES / "pretrained"

@@ -23,7 +23,8 @@ class Train:
     takes_config_dir = False
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml", help="e.g. configs/train/ppo.toml")
+        p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml|NAME",
+                       help="a training config file, or the name of one in the configs' train/ folder (ppo, sac, demo)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
         p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
         p.add_argument("--resume", action="store_true", help="continue the run in --out from its model.zip")
@@ -32,7 +33,13 @@ class Train:
     def run(self, args: argparse.Namespace) -> int:
         from . import config, train
 
-        cfg = config.load(args.config, timesteps=args.timesteps)
+        from deepsea_gym import default_config_dir
+
+        source = args.config
+        if source.suffix != ".toml" and len(source.parts) == 1:
+            # A name, as for systems and paths: found where the configs are (an installed package's own).
+            source = default_config_dir() / "train" / f"{source}.toml"
+        cfg = config.load(source, timesteps=args.timesteps)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
         meta = train.train(cfg, out, resume=args.resume, progress_bar=not args.no_progress_bar)
         end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None
@@ -97,7 +104,7 @@ class Bundle:
         p.add_argument("model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint")
         p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
         p.add_argument("--into", type=Path, default=None, metavar="DIR",
-                       help="folder to write (default: training/policies/pretrained)")
+                       help="folder to write (default: the package's policies/pretrained, training/deepsea_training/policies/pretrained in a checkout)")
 
     def run(self, args: argparse.Namespace) -> int:
         from .bundle import bundle

@@ -44,8 +44,8 @@ def default_config_dir(scenario: PathLike | None = None) -> Path:
     """The ``configs/`` folder used where none is given, as the core looks it up (one order everywhere):
     ``$DEEPSEA_CONFIG_DIR``; else from the ``scenario`` file's folder upward, then from the working
     directory upward, an ancestor named ``configs`` or a ``configs/`` beside an ancestor, holding
-    ``system/``; else the checkout the extension was built from. ``./configs`` when nothing is found (the
-    errors then name it)."""
+    ``system/`` (a checkout's own); else the defaults packaged in the extension (written out once to
+    ``~/.cache/deepsea-gym/``). ``./configs`` when even those cannot be written (the errors then name it)."""
     start = None if scenario is None else Path(os.fspath(scenario)).resolve().parent
     found = _core.find_configs(None, None if start is None else os.fspath(start))
     return Path(found) if found is not None else Path.cwd() / "configs"

@@ -262,4 +262,4 @@ class VecEnvCore:
 
 def find_configs(config_dir: str | None = None, start: str | None = None) -> "str | None":
     """The configs/ folder in the core's one lookup order (explicit, $DEEPSEA_CONFIG_DIR, from start up,
-    from the working directory up, the checkout the extension was built from), or None."""
+    from the working directory up, the defaults packaged in the extension), or None."""

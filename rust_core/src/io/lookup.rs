@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::ConfigError;
+use crate::io::packaged::packaged_config_dir;
 
 /// The system file `system` means, and the `configs/` folder found on the way ([`find_config_dir`] from
 /// `base_dir`: a scenario's folder, else the working directory); the error names `source` and `system`.
@@ -24,11 +25,14 @@ pub fn working_dir() -> PathBuf {
 /// 1. `explicit` (a `config_dir` argument or `--config-dir`);
 /// 2. `$DEEPSEA_CONFIG_DIR`;
 /// 3. from `start` (a scenario file's folder, else the working directory) upward: an ancestor named
-///    `configs`, or a `configs/` beside an ancestor, that holds `system/`;
+///    `configs`, or a `configs/` beside an ancestor, that holds `system/` (so a checkout's own configs
+///    are used when running inside it);
 /// 4. the same from the working directory;
-/// 5. the checkout this crate was built from, if it is still there (an editable install).
+/// 5. the defaults packaged in this build ([`packaged_config_dir`]: the repository's `configs/` as it was
+///    when built), so an installed wheel works from any folder.
 ///
-/// None when nothing is found; the error is then the caller's, naming what it looked up.
+/// None only when nothing is found and the packaged defaults cannot be written out; the error is then
+/// the caller's, naming what it looked up.
 pub fn find_config_dir(explicit: Option<&Path>, start: &Path) -> Option<PathBuf> {
     if let Some(dir) = explicit {
         return Some(dir.to_path_buf());
@@ -37,11 +41,7 @@ pub fn find_config_dir(explicit: Option<&Path>, start: &Path) -> Option<PathBuf>
         return Some(PathBuf::from(dir));
     }
     let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
-    let found = configs_above(start).or_else(|| configs_above(&cwd));
-    found.or_else(|| {
-        let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("configs");
-        built.join("system").is_dir().then(|| built.canonicalize().unwrap_or(built))
-    })
+    configs_above(start).or_else(|| configs_above(&cwd)).or_else(packaged_config_dir)
 }
 
 /// An ancestor of `start` named `configs`, or a `configs/` beside one, holding `system/`.

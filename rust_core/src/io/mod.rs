@@ -4,6 +4,7 @@
 pub mod columns;
 pub mod env;
 pub mod lookup;
+pub mod packaged;
 pub mod path_file;
 pub mod scenario;
 pub mod system;
