@@ -153,3 +153,19 @@ def test_cli_simulation_error_exits_1(tmp_path, monkeypatch, capsys):
     assert cli.main(["simulate", str(CONFIGS / "scenarios" / "straight.toml"), "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert err == "deepsea: error: case.toml: at t = 1.000 s: state is not finite\n"
+
+
+def test_config_error_records_every_problem():
+    # Several bad overrides at once: one record each, as pydantic-core's ValidationError.errors() gives.
+    with pytest.raises(deepsea_gym.ConfigError) as info:
+        deepsea_gym.load_system("paper", overrides={"sediment.n": 3.0, "miner.mass_air_kg": -1.0})
+    records = info.value.errors()
+    by_key = {r["key"]: r for r in records}
+    assert {"sediment.n", "miner.mass_air_kg"} <= set(by_key), records
+    assert by_key["sediment.n"]["value"] == "3" and by_key["sediment.n"]["allowed"]
+    assert all(r["source"].endswith("paper.toml") for r in records)
+    assert all(r["message"] in str(info.value) for r in records)
+    # One raised by the Python layer: one record, its message only.
+    plain = deepsea_gym.ConfigError("somewhere: something")
+    assert plain.errors() == [{"key": None, "value": None, "allowed": None, "source": None,
+                               "message": "somewhere: something"}]

@@ -29,9 +29,35 @@ fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
 
 fn to_py_err(e: Error) -> PyErr {
     match e {
-        Error::Config(c) => ConfigError::new_err(c.to_string()),
+        Error::Config(c) => config_error(&c),
         Error::Simulation(s) => SimulationError::new_err(s),
     }
+}
+
+/// A ConfigError whose `problems` attribute holds every problem as a record (key, value, allowed, source,
+/// message), for programs to read without parsing the message (`ConfigError.errors()`).
+fn config_error(c: &deepsea_core::error::ConfigError) -> PyErr {
+    let err = ConfigError::new_err(c.to_string());
+    Python::attach(|py| {
+        let records: PyResult<Vec<Bound<'_, PyDict>>> = c
+            .problems
+            .iter()
+            .map(|p| {
+                let record = PyDict::new(py);
+                record.set_item("key", &p.key)?;
+                record.set_item("value", &p.value)?;
+                record.set_item("allowed", &p.allowed)?;
+                record.set_item("source", &c.source_name)?;
+                record.set_item("message", p.to_string())?;
+                Ok(record)
+            })
+            .collect();
+        // The message alone is still a complete error if the records cannot be made.
+        if let Ok(records) = records {
+            let _ = err.value(py).setattr("problems", records);
+        }
+    });
+    err
 }
 
 /// Runs `body` without the GIL and turns a Rust panic into a Python exception rather than an abort.

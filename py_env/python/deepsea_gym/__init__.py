@@ -22,6 +22,20 @@ from . import _core
 from ._core import ConfigError, SimulationError
 from .names import RenamedKeys
 
+
+def _config_error_records(self: ConfigError) -> list[dict[str, Any]]:
+    """Every problem as a record: ``key``, ``value``, ``allowed``, ``source``, ``message`` (the core's
+    errors carry one per problem; one raised by the Python layer carries one with only ``message``)."""
+    problems = getattr(self, "problems", None)
+    if problems is None:
+        return [{"key": None, "value": None, "allowed": None, "source": None, "message": str(self)}]
+    return [dict(p) for p in problems]
+
+
+# The exception type is the core's (create_exception, so `except ConfigError` catches every source);
+# its reader of the records lives here, in Python, beside the package's other helpers.
+ConfigError.errors = _config_error_records
+
 __all__ = [
     "ConfigError",
     "DeepSeaMiningEnv",

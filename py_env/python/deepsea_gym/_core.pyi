@@ -6,9 +6,24 @@ from typing import TypedDict
 import numpy as np
 import numpy.typing as npt
 
+class ConfigProblem(TypedDict):
+    """One problem of a ConfigError: the dotted key (e.g. ``sediment.n``), the value as written ("" when
+    the key itself is the problem), what is allowed, the file (or ``<scenario>``), and the one-line text.
+    Errors raised by the Python layer carry one record with only ``message`` set (the rest None)."""
+
+    key: str | None
+    value: str | None
+    allowed: str | None
+    source: str | None
+    message: str
+
 class ConfigError(ValueError):
     """Bad configuration or scenario input; the message names the file, the dotted key, the value and
-    what is allowed."""
+    what is allowed, and ``errors()`` gives the same as records (as pydantic-core's
+    ``ValidationError.errors()``)."""
+
+    problems: list[ConfigProblem]
+    def errors(self) -> list[ConfigProblem]: ...
 
 class SimulationError(RuntimeError):
     """A run that blew up (non-finite state, diverging step)."""
