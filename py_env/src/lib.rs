@@ -179,7 +179,7 @@ fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {
 /// Runs the coupled system along a path with the baseline controller; returns the columns, the pipe's
 /// shape and the summary (JSON text).
 #[pyfunction]
-#[pyo3(signature = (path, *, seed = None, system = "paper".to_string(), overrides_json = None, config_dir = None, sample_interval_s = 1.0))]
+#[pyo3(signature = (path, *, seed = None, system = "paper".to_string(), overrides_json = None, config_dir = None, sample_interval_s = 1.0, progress = None))]
 fn evaluate<'py>(
     py: Python<'py>,
     path: String,
@@ -188,9 +188,13 @@ fn evaluate<'py>(
     overrides_json: Option<String>,
     config_dir: Option<PathBuf>,
     sample_interval_s: f64,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let seed = seed_arg(seed)?;
-    let evaluation = detached(py, move || {
+    // An exception the progress callable raised (a KeyboardInterrupt, say): it stops the run and is
+    // raised in its place.
+    let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let outcome = detached(py, || {
         let request = deepsea_core::run::evaluate::EvaluateRequest {
             path,
             seed,
@@ -199,8 +203,22 @@ fn evaluate<'py>(
             config_dir,
             sample_interval_s,
         };
-        deepsea_core::run::evaluate::evaluate(&request)
-    })?;
+        let mut tell = |p: deepsea_core::run::evaluate::Progress| match &progress {
+            None => true,
+            Some(callable) => Python::attach(|py| match callable.call1(py, (p.time_s, p.path_s_m, p.path_length_m)) {
+                Ok(_) => true,
+                Err(e) => {
+                    *raised.lock().expect("not poisoned") = Some(e);
+                    false
+                }
+            }),
+        };
+        deepsea_core::run::evaluate::evaluate_with_progress(&request, &mut tell)
+    });
+    if let Some(e) = raised.into_inner().expect("not poisoned") {
+        return Err(e);
+    }
+    let evaluation = outcome?;
     let dict = output_dict(py, evaluation.output)?;
     dict.set_item("summary", evaluation.summary.to_string())?;
     Ok(dict)

@@ -200,7 +200,8 @@ def trained_controller_evaluator(controller: str) -> Callable[..., dict[str, Any
 
 def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, system: str = "paper",
              overrides: Mapping[str, Any] | None = None, config_dir: PathLike | None = None,
-             sample_interval_s: float = 1.0, out: PathLike | None = None, plot: bool = True) -> dict[str, Any]:
+             sample_interval_s: float = 1.0, out: PathLike | None = None, plot: bool = True,
+             progress: Callable[[float, float, float], Any] | None = None) -> dict[str, Any]:
     """Drive the coupled system along a path until it is done, a limit is broken or the time cap passes.
 
     ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file;
@@ -209,7 +210,8 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     Returns the summary dict (``path_completed``, ``cross_track_rms_m``, ``lift_deflection_max_deg``,
     hose-force extremes, ``limit_violations``, ``paper_comparison``, ...) with the time series under
     ``"result"`` (a :class:`SimulationResult`). With ``out``, writes ``timeseries.csv``, ``summary.json``
-    and (``plot``) the figures there.
+    and (``plot``) the figures there. ``progress`` (baseline only) is called at every sample with
+    (time_s, path_s_m, path_length_m); an exception it raises (a KeyboardInterrupt) stops the run.
     """
     if controller != "baseline":
         # A trained controller acts on the system it was trained on; nothing given here is ignored silently.
@@ -224,7 +226,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     overrides_json = None if overrides is None else to_json(overrides, "overrides")
     raw = _core.evaluate(os.fspath(mode), seed=seed, system=system, overrides_json=overrides_json,
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
-                         sample_interval_s=float(sample_interval_s))
+                         sample_interval_s=float(sample_interval_s), progress=progress)
     result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
     summary = RenamedKeys(json.loads(raw["summary"]))
     if out is not None:

@@ -1,6 +1,7 @@
 """Typed stubs of the pyo3 extension ``deepsea_gym._core`` (built from py_env/src by maturin)."""
 
 import os
+from collections.abc import Callable
 from typing import TypedDict
 
 import numpy as np
@@ -167,6 +168,7 @@ def evaluate(
     overrides_json: str | None = None,
     config_dir: str | None = None,
     sample_interval_s: float = 1.0,
+    progress: Callable[[float, float, float], object] | None = None,
 ) -> _EvaluateOutput: ...
 
 class _Progress(TypedDict):

@@ -51,9 +51,15 @@ def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | Non
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from . import evaluate
+    from .progress import PathProgress
 
-    summary = evaluate(args.mode, controller=args.controller, seed=args.seed,
-                       system=args.system, config_dir=args.config_dir, out=args.out, plot=not args.no_plot)
+    progress = PathProgress(f"mode {args.mode}", quiet=args.quiet) if args.controller == "baseline" else None
+    try:
+        summary = evaluate(args.mode, controller=args.controller, seed=args.seed, system=args.system,
+                           config_dir=args.config_dir, out=args.out, plot=not args.no_plot, progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
     print(evaluation_line(summary, args.out))
     print(comparison_table(summary))
     return 0
@@ -180,8 +186,23 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out {str(args.out)!r}: is a file, must be a folder (created if missing)", 2)
-    report = validation.run(args.out, quick=args.quick, config_dir=args.config_dir,
-                            log=lambda line: print(line, flush=True))
+    from .progress import bar
+
+    # One line per level: the bar counts them and prints the lines above itself.
+    levels = bar(len(validation.LEVELS), description="validate", unit="level", quiet=args.quiet)
+
+    def log(line: str) -> None:
+        if levels is None:
+            print(line, flush=True)
+        else:
+            levels.write(line)
+            levels.update(1)
+
+    try:
+        report = validation.run(args.out, quick=args.quick, config_dir=args.config_dir, log=log)
+    finally:
+        if levels is not None:
+            levels.close()
     print(summary_table(report))
     print(f"-> {args.out / 'VALIDATION.md'}, validation.json ({report['wall_s']:.0f} s)")
     if report["failed"]:
@@ -254,6 +275,7 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random path (default 0)")
     p.add_argument("--system", default="paper", help="system config name or file (default paper)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_evaluate)
 
@@ -269,6 +291,7 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument("--out", type=Path, default=Path("out/validation"), metavar="DIR",
                    help="output folder for VALIDATION.md, validation.json and the PNGs (default out/validation)")
     p.add_argument("--quick", action="store_true", help="the quick subset (under a minute; what `make test` runs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_validate)
 

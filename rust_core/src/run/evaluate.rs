@@ -45,7 +45,21 @@ const PAPER: [(&str, &str, f64, &str); 6] = [
     ("lift-pipe deflection, max from the first turn on", "lift_deflection_max_from_first_turn_deg", 1.3, "deg"),
 ];
 
+/// How far a run has got, for progress displays.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub time_s: f64,
+    pub path_s_m: f64,
+    pub path_length_m: f64,
+}
+
 pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
+    evaluate_with_progress(request, &mut |_| true)
+}
+
+/// [`evaluate`], telling `progress` at every recorded sample how far it got; the run stops early (an
+/// error) when `progress` returns false (a Ctrl-C in the caller, say).
+pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMut(Progress) -> bool) -> Result<Evaluation> {
     if !(request.sample_interval_s > 0.0 && request.sample_interval_s.is_finite()) {
         return Err(ConfigError::single("<evaluate>", "sample_interval_s", request.sample_interval_s.to_string(), "must be a finite number > 0").into());
     }
@@ -68,6 +82,10 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
             record_coupled_row(&episode, &mut data);
             record_coupled_shape(&episode, &mut shape);
             rows += 1;
+            let at = Progress { time_s: episode.system.elapsed_s(), path_s_m: episode.s_reached_m, path_length_m: episode.path.length_m };
+            if !progress(at) {
+                return Err(Error::Simulation(format!("evaluate {}: stopped by the caller at t = {:.1} s", request.path, at.time_s)));
+            }
         }
         if !episode.is_running() {
             break;

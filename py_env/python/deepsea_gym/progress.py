@@ -1,0 +1,44 @@
+"""Progress bars for long commands (evaluate, compare, validate): tqdm on a terminal's stderr, nothing
+when stderr is not a terminal (a pipe, a file, CI) or when asked to be quiet, so logs stay clean."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+
+def wanted(quiet: bool = False) -> bool:
+    """Whether to draw a bar: not quiet, and stderr is a terminal."""
+    return not quiet and sys.stderr.isatty()
+
+
+def bar(total: float, *, description: str, unit: str, quiet: bool = False) -> Any:
+    """A tqdm bar (closed by the caller), or None when no bar is wanted."""
+    if not wanted(quiet):
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=description, unit=unit, leave=False, dynamic_ncols=True, file=sys.stderr)
+
+
+class PathProgress:
+    """An ``evaluate(progress=...)`` callable: a bar of the path's metres done, the simulated time beside."""
+
+    def __init__(self, description: str, quiet: bool = False) -> None:
+        self.description, self.quiet = description, quiet
+        self._bar: Any = None
+        self._done_m = 0.0
+
+    def __call__(self, time_s: float, path_s_m: float, path_length_m: float) -> None:
+        if self._bar is None:
+            self._bar = bar(round(path_length_m, 1), description=self.description, unit="m", quiet=self.quiet)
+            if self._bar is None:
+                return
+        done = round(min(path_s_m, path_length_m), 1)
+        self._bar.set_postfix_str(f"t = {time_s:.0f} s", refresh=False)
+        self._bar.update(done - self._done_m)
+        self._done_m = done
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
