@@ -122,11 +122,43 @@ def test_a_pickled_env_steps_identically():
 
 
 def test_rgb_array_frames():
-    env = gym.make("deepsea_gym/DeepSeaMining-v0", render_mode="rgb_array")
+    from deepsea_gym import render
+
+    env = gym.make("deepsea_gym/DeepSeaMining-v0", render_mode="rgb_array", action_mode="residual")
     env.reset(seed=0)
-    frame = env.render()
-    assert frame.shape == (320, 640, 3) and frame.dtype == np.uint8
-    assert len(np.unique(frame.reshape(-1, 3), axis=0)) >= 5  # background, path, miner, buffer, ship, pipe
+    first = env.render()
+    assert first.shape == (360, 640, 3) and first.dtype == np.uint8
+    # Every colour of the drawing is there: path, miner and tracks, lift pipe, hose, modules, floor, water.
+    colours = {tuple(c) for c in np.unique(first.reshape(-1, 3), axis=0)}
+    for c in (render.PATH, render.MINER, render.TRACK, render.LIFT, render.HOSE, render.MODULE, render.FLOOR,
+              render.WATER, render.TEXT):
+        assert c in colours, c
+    for _ in range(60):
+        env.step(np.zeros(env.action_space.shape, np.float32))
+    later = env.render()
+    # The miner moved 20-odd m: the top view follows it, the path scrolls, the text changed.
+    assert (first != later).any(axis=2).mean() > 0.01
+    data = env.unwrapped.render_data()
+    assert render.frame(data, size=(960, 540)).shape == (540, 960, 3)
+    with pytest.raises(ValueError, match="render size"):
+        render.frame(data, size=(100, 100))
+
+
+def test_record_video_records_an_episode(tmp_path):
+    # Gymnasium's RecordVideo over the env's rgb_array frames (a short episode: a 60 s time cap).
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make("deepsea_gym/DeepSeaMining-v0", render_mode="rgb_array", action_mode="residual",
+                   overrides={"limits.time_cap_s": 60.0})
+    env = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda k: k == 0, disable_logger=True)
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+        done = terminated or truncated
+    env.close()
+    videos = list((tmp_path / "videos").glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 10_000, videos
 
 
 def test_sb3_vec_env_is_thread_count_independent_and_autoresets_in_the_same_step():
@@ -204,6 +236,7 @@ def test_bench_env_reports_native_and_dummy_throughput():
     report = json.loads(proc.stdout)
     assert [r["num_envs"] for r in report["native"]] == [1, 16, 64]
     assert report["dummy_vec_env_16_steps_per_s"] > 0 and report["ratio_16"] > 0
+    assert report["render_ms_per_frame"] > 0
 
 
 def test_a_zero_residual_action_drives_like_the_baseline():

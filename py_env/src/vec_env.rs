@@ -274,6 +274,25 @@ impl VecEnvCore {
         d.set_item("path_s_m", e.at.s_m)?;
         d.set_item("cross_track_m", e.at.cross_track_m)?;
         d.set_item("lift_deflection_deg", e.reading.lift_deflection_deg)?;
+        // What the frame's display shows beside the geometry.
+        let spec = self.inner.spec();
+        d.set_item("path_length_m", e.path.length_m)?;
+        d.set_item("buffer_index", s.layout.buffer_index)?;
+        let modules: Vec<[f64; 3]> = s.chain.attachment_points().map(|p| [p.x, p.y, p.z]).collect();
+        d.set_item("modules_m", modules)?;
+        let f = s.hose_force_body_n();
+        d.set_item("hose_force_body_n", vec![f.x, f.y, f.z])?;
+        let band = spec.env.hose_band;
+        let bands = PyDict::new(py);
+        bands.set_item("long_n", band.long_n.to_vec())?;
+        bands.set_item("lat_n", band.lat_n.to_vec())?;
+        bands.set_item("vert_n", band.vert_n.to_vec())?;
+        d.set_item("hose_band_n", bands)?;
+        d.set_item("lift_deflection_limit_deg", spec.system.limits.lift_deflection_max_deg)?;
+        d.set_item("command", e.last_command.to_vec())?;
+        let m = &spec.system.miner;
+        d.set_item("miner_size_m", vec![m.length_m, m.width_m])?;
+        d.set_item("miner_tracks_m", vec![m.track_width_m, m.track_spacing_m])?;
         Ok(d)
     }
 

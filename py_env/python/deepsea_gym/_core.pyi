@@ -222,6 +222,22 @@ class _RenderData(TypedDict):
     path_s_m: float
     cross_track_m: float
     lift_deflection_deg: float
+    path_length_m: float
+    buffer_index: int
+    """Row of ``pipe_m`` where the buffer's top is (the lift pipe above, the hose below its bottom)."""
+    modules_m: list[list[float]]
+    """The buoyancy modules' positions, m."""
+    hose_force_body_n: list[float]
+    """The hose's pull on the miner in its body frame (longitudinal, lateral, vertical), N."""
+    hose_band_n: dict[str, list[float]]
+    """The reward's band of each component (``long_n``, ``lat_n``, ``vert_n``), N."""
+    lift_deflection_limit_deg: float
+    command: list[float]
+    """The last step's command: left and right track, m/s; ship vx, vy, m/s."""
+    miner_size_m: list[float]
+    """Length and width of the miner's body, m."""
+    miner_tracks_m: list[float]
+    """Track width and track centre-line spacing, m."""
 
 class VecEnvCore:
     """N environments of DeepSeaMining-v0 stepped together in Rust (the GIL released while they run).

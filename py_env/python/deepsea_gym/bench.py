@@ -46,4 +46,23 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
     return {"target": "env", "native": native, "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
-            "threads": default_threads(None), "control_dt_s": control_dt_s, "steps": steps}
+            "threads": default_threads(None), "control_dt_s": control_dt_s, "steps": steps,
+            "render_ms_per_frame": _render_ms(kwargs)}
+
+
+def _render_ms(kwargs: dict[str, Any]) -> float:
+    """Milliseconds per ``render()`` frame (640 x 360) of the single env 60 s into mode I; the fastest
+    mean of 3 runs of 30 frames."""
+    from .env import DeepSeaMiningEnv
+
+    env = DeepSeaMiningEnv(render_mode="rgb_array", **kwargs)
+    env.reset(seed=0)
+    for _ in range(60):
+        env.step(np.array([0.5, 0.5, 0.5, 0.0], np.float32))
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        for _ in range(30):
+            env.render()
+        best = min(best, (time.perf_counter() - start) / 30 * 1e3)
+    return best

@@ -102,6 +102,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             print(f"env: SB3 DummyVecEnv over the single env, 16 envs: {result['dummy_vec_env_16_steps_per_s']:7.0f} "
                   f"env-steps/s; native / dummy at 16: {result['ratio_16']:.1f}x "
                   f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")
+            print(f"env: render() {result['render_ms_per_frame']:.1f} ms a frame (640 x 360)")
         return 0
     if args.component == "static":
         result = _core.bench_static(draws=args.draws, seed=args.seed, system=args.system,

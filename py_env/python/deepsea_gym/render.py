@@ -1,79 +1,249 @@
-"""Frames for ``render_mode="rgb_array"``: a top view (path, miner, buffer, ship) and a side view (pipe
-shape, seafloor), drawn straight into a numpy image so a frame costs about a millisecond, not a
-matplotlib figure's tens."""
+"""Frames for ``render_mode="rgb_array"`` (and ``"human"``), drawn with Pillow in a few milliseconds:
+
+- a top view that follows the miner: the path (the part done darker), the miner as an oriented body with
+  its two tracks, the buffer and the ship (arrows at the edge when out of view), and a scale bar;
+- a side view of the whole water column, in the vertical plane from the ship towards the miner: the lift
+  pipe, the buffer, the hose with its buoyancy modules, the miner and the seafloor, with a depth scale;
+- a text display: time, progress along the path, the lift pipe's deflection against its limit, the three
+  hose-force components against the reward's band, and the track and ship commands.
+
+Text is Pillow's own font (scalable, bundled with Pillow), not hand-drawn glyphs."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import lru_cache
 
 import numpy as np
+from PIL import Image, ImageDraw, ImageFont
 
-WIDTH, HEIGHT = 640, 320
-_BG = np.array([250, 250, 250], np.uint8)
-_PATH = np.array([150, 150, 150], np.uint8)
-_MINER = np.array([30, 140, 40], np.uint8)
-_BUFFER = np.array([230, 120, 20], np.uint8)
-_SHIP = np.array([30, 90, 200], np.uint8)
-_PIPE = np.array([60, 60, 60], np.uint8)
-_FLOOR = np.array([150, 110, 60], np.uint8)
+WIDTH, HEIGHT = 640, 360
+# The top view's half-width around the miner, m: a lane's width and the buffer's 50 m trail both fit.
+TOP_HALF_WIDTH_M = 40.0
 
-
-def _to_pixels(xy: np.ndarray, lo: np.ndarray, scale: float, box: tuple[int, int, int, int]) -> np.ndarray:
-    x0, y0, w, h = box
-    px = x0 + (xy[:, 0] - lo[0]) * scale
-    py = y0 + h - (xy[:, 1] - lo[1]) * scale
-    return np.stack([px, py], axis=1)
-
-
-def _polyline(img: np.ndarray, pts: np.ndarray, colour: np.ndarray) -> None:
-    if len(pts) < 2:
-        return
-    seg = np.diff(pts, axis=0)
-    steps = np.maximum(np.ceil(np.abs(seg).max(axis=1)), 1).astype(int)
-    t = np.concatenate([np.linspace(0.0, 1.0, s, endpoint=False) for s in steps])
-    start = np.repeat(pts[:-1], steps, axis=0)
-    delta = np.repeat(seg, steps, axis=0)
-    p = np.rint(start + delta * t[:, None]).astype(int)
-    keep = (p[:, 0] >= 0) & (p[:, 0] < img.shape[1]) & (p[:, 1] >= 0) & (p[:, 1] < img.shape[0])
-    img[p[keep, 1], p[keep, 0]] = colour
+BG = (248, 248, 246)
+PANEL = (236, 238, 240)
+WATER = (214, 230, 242)
+PATH = (175, 175, 175)
+PATH_DONE = (70, 150, 80)
+MINER = (40, 120, 50)
+TRACK = (30, 40, 30)
+BUFFER = (225, 120, 20)
+SHIP = (30, 90, 200)
+LIFT = (60, 60, 60)
+HOSE = (150, 60, 160)
+MODULE = (240, 200, 40)
+FLOOR = (150, 110, 60)
+TEXT = (20, 20, 20)
+WARN = (200, 40, 30)
 
 
-def _dot(img: np.ndarray, p: np.ndarray, colour: np.ndarray, r: int = 4) -> None:
-    x, y = int(round(p[0])), int(round(p[1]))
-    y0, y1, x0, x1 = max(y - r, 0), min(y + r + 1, img.shape[0]), max(x - r, 0), min(x + r + 1, img.shape[1])
-    img[y0:y1, x0:x1] = colour
+@lru_cache(maxsize=4)
+def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
+    return ImageFont.load_default(size=size)
 
 
-def _fit(points: np.ndarray, box: tuple[int, int, int, int], margin: float = 10.0) -> tuple[np.ndarray, float]:
-    lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
-    scale = min(box[2] / max(hi[0] - lo[0], 1e-9), box[3] / max(hi[1] - lo[1], 1e-9))
-    return lo, scale
+@lru_cache(maxsize=1024)
+def _glyph(font: ImageFont.FreeTypeFont, ch: str) -> tuple[Image.Image, float]:
+    """One character as an anti-aliased mask and its advance, px: rendering a string with FreeType costs
+    about 0.6 ms here, pasting its cached glyphs a tenth of that, and a frame has a dozen strings."""
+    ascent, descent = font.getmetrics()
+    advance = font.getlength(ch)
+    mask = Image.new("L", (int(advance) + 3, ascent + descent))
+    ImageDraw.Draw(mask).text((0, 0), ch, fill=255, font=font)
+    return mask, advance
 
 
-def frame(data: Mapping) -> np.ndarray:
-    """An (HEIGHT, WIDTH, 3) uint8 frame of one env from ``VecEnvCore.render_data``."""
-    img = np.empty((HEIGHT, WIDTH, 3), np.uint8)
-    img[:] = _BG
-    top_box = (5, 5, WIDTH // 2 - 10, HEIGHT - 10)
-    side_box = (WIDTH // 2 + 5, 5, WIDTH // 2 - 10, HEIGHT - 10)
-    path = np.asarray(data["path_xy_m"])
-    miner, buffer, ship = (np.asarray(data[k])[:2] for k in ("miner_m", "buffer_m", "ship_m"))
-    lo, scale = _fit(np.vstack([path, miner, buffer, ship]), top_box)
-    _polyline(img, _to_pixels(path, lo, scale, top_box), _PATH)
-    for p, c in ((ship, _SHIP), (buffer, _BUFFER), (miner, _MINER)):
-        _dot(img, _to_pixels(p[None, :], lo, scale, top_box)[0], c)
+class _Draw(ImageDraw.ImageDraw):
+    """ImageDraw whose ``text`` pastes cached glyphs (no kerning, which these labels and digits do not
+    need); every other drawing call is Pillow's."""
+
+    def __init__(self, image: Image.Image) -> None:
+        super().__init__(image)
+        self.canvas = image
+
+    def text(self, xy, text, fill=None, font=None, **_: object) -> None:  # type: ignore[override]
+        x, y = float(xy[0]), int(round(xy[1]))
+        for ch in text:
+            mask, advance = _glyph(font, ch)
+            if ch != " ":
+                left = int(round(x))
+                self.canvas.paste(fill, (left, y, left + mask.width, y + mask.height), mask)
+            x += advance
+
+
+def _nice_length(target_m: float) -> float:
+    """1, 2 or 5 times a power of ten, the largest not above ``target_m``."""
+    power = 10.0 ** np.floor(np.log10(max(target_m, 1e-9)))
+    return max(s * power for s in (1.0, 2.0, 5.0) if s * power <= target_m)
+
+
+def _arrow_to(draw: ImageDraw.ImageDraw, box: tuple[int, int, int, int], centre: np.ndarray, target: np.ndarray,
+              colour: tuple[int, int, int], label: str, font, label_dy: float) -> None:
+    """An arrow at the box's edge pointing at an out-of-view ``target`` (pixels)."""
+    x0, y0, x1, y1 = box
+    d = target - centre
+    d = d / max(np.abs(d).max(), 1e-9)
+    half = np.array([(x1 - x0) / 2 - 14, (y1 - y0) / 2 - 14])
+    tip = centre + d * half
+    back = tip - d * 10
+    side = np.array([-d[1], d[0]]) * 5
+    draw.polygon([tuple(tip), tuple(back + side), tuple(back - side)], fill=colour)
+    draw.text(tuple(back - d * 12 - np.array([6, 6 - label_dy])), label, fill=colour, font=font)
+
+
+def _top_view(draw: ImageDraw.ImageDraw, data: Mapping, box: tuple[int, int, int, int]) -> None:
+    x0, y0, x1, y1 = box
+    draw.rectangle(box, fill=BG)
+    miner = np.asarray(data["miner_m"], float)[:2]
+    scale = (x1 - x0) / (2 * TOP_HALF_WIDTH_M)  # px per m
+    centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+
+    def px(xy: np.ndarray) -> np.ndarray:
+        xy = np.atleast_2d(xy)
+        return np.stack([centre[0] + (xy[:, 0] - miner[0]) * scale, centre[1] - (xy[:, 1] - miner[1]) * scale], axis=1)
+
+    path = np.asarray(data["path_xy_m"], float)
+    s_path = np.linspace(0.0, float(data["path_length_m"]), len(path))
+    done = s_path <= float(data["path_s_m"])
+    pts = px(path)
+    draw.line([tuple(p) for p in pts], fill=PATH, width=3)
+    if done.sum() >= 2:
+        draw.line([tuple(p) for p in pts[done]], fill=PATH_DONE, width=3)
+
+    font = _font(11)
+    inside = lambda p: x0 + 4 <= p[0] <= x1 - 4 and y0 + 4 <= p[1] <= y1 - 4  # noqa: E731
+    for k, (key, colour, label, r) in enumerate((("ship_m", SHIP, "ship", 6), ("buffer_m", BUFFER, "buffer", 5))):
+        p = px(np.asarray(data[key], float)[:2])[0]
+        if inside(p):
+            draw.ellipse([p[0] - r, p[1] - r, p[0] + r, p[1] + r], fill=colour)
+            draw.text((p[0] + r + 2, p[1] - 6 + 12 * k), label, fill=colour, font=font)
+        else:
+            _arrow_to(draw, box, centre, p, colour, label, font, 12 * k)
+
+    # The miner: its body and two tracks, turned with its yaw.
+    length, width = data["miner_size_m"]
+    track_width, spacing = data["miner_tracks_m"]
     yaw = float(data["miner_yaw_rad"])
-    nose = miner + 8.0 * np.array([np.cos(yaw), np.sin(yaw)])
-    _polyline(img, _to_pixels(np.vstack([miner, nose]), lo, scale, top_box), _MINER)
+    rot = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
 
-    # Side view: horizontal distance from the ship against depth, the seafloor as a line.
-    pipe = np.asarray(data["pipe_m"])
-    horizontal = np.hypot(pipe[:, 0] - pipe[0, 0], pipe[:, 1] - pipe[0, 1])
-    side = np.stack([horizontal, pipe[:, 2]], axis=1)
+    def rect(cx: float, cy: float, half_l: float, half_w: float) -> list[tuple[float, float]]:
+        corners = np.array([[half_l, half_w], [-half_l, half_w], [-half_l, -half_w], [half_l, -half_w]]) + [cx, cy]
+        return [tuple(p) for p in px(miner + corners @ rot.T)]
+
+    for side in (-1.0, 1.0):
+        draw.polygon(rect(0.0, side * spacing / 2, length / 2, track_width / 2), fill=TRACK)
+    draw.polygon(rect(0.0, 0.0, length / 2 * 0.9, (spacing - track_width) / 2), fill=MINER)
+    nose = px(miner + rot @ np.array([length / 2 + 2.0, 0.0]))[0]
+    draw.line([tuple(centre), tuple(nose)], fill=(255, 255, 255), width=2)
+
+    # Scale bar.
+    bar_m = _nice_length(0.25 * (x1 - x0) / scale)
+    bx, by = x0 + 10, y1 - 14
+    draw.line([(bx, by), (bx + bar_m * scale, by)], fill=TEXT, width=2)
+    for x in (bx, bx + bar_m * scale):
+        draw.line([(x, by - 4), (x, by + 4)], fill=TEXT, width=1)
+    draw.text((bx, by - 16), f"{bar_m:g} m", fill=TEXT, font=font)
+    draw.text((x0 + 6, y0 + 4), "top view (follows the miner)", fill=TEXT, font=font)
+
+
+def _side_view(draw: ImageDraw.ImageDraw, data: Mapping, box: tuple[int, int, int, int]) -> None:
+    x0, y0, x1, y1 = box
     floor = float(data["seafloor_z_m"])
-    lo_s, scale_s = _fit(np.vstack([side, [[0.0, floor], [0.0, 0.0]]]), side_box)
-    x_max = lo_s[0] + side_box[2] / scale_s
-    _polyline(img, _to_pixels(np.array([[lo_s[0], floor], [x_max, floor]]), lo_s, scale_s, side_box), _FLOOR)
-    _polyline(img, _to_pixels(side, lo_s, scale_s, side_box), _PIPE)
-    img[:, WIDTH // 2] = _PATH
-    return img
+    pipe = np.asarray(data["pipe_m"], float)
+    ship = np.asarray(data["ship_m"], float)
+    miner = np.asarray(data["miner_m"], float)
+    # The vertical plane from the ship towards the miner; distances along it, m.
+    towards = miner[:2] - ship[:2]
+    towards = towards / max(np.linalg.norm(towards), 1e-9)
+    along = lambda p: (np.atleast_2d(p)[:, :2] - ship[:2]) @ towards  # noqa: E731
+    h_pipe, h_miner = along(pipe), along(miner)[0]
+    lo = min(h_pipe.min(), h_miner, 0.0) - 20.0
+    hi = max(h_pipe.max(), h_miner, 0.0) + 20.0
+    depth = -floor
+    # Depth is squeezed to the box's height, horizontal to its width: a 5 km column and a 100 m offset
+    # both stay readable (the two scales are printed).
+    sx, sz = (x1 - x0 - 50) / (hi - lo), (y1 - y0 - 30) / (depth * 1.04)
+    ox, oz = x0 + 40, y0 + 18
+
+    def px(h: np.ndarray, z: np.ndarray) -> list[tuple[float, float]]:
+        return list(zip(ox + (np.asarray(h) - lo) * sx, oz - np.asarray(z) * sz))
+
+    draw.rectangle([ox, oz, x1 - 10, oz + depth * sz], fill=WATER)
+    draw.rectangle([ox, oz + depth * sz, x1 - 10, y1 - 4], fill=FLOOR)
+    b = int(data["buffer_index"])
+    draw.line(px(h_pipe[: b + 1], pipe[: b + 1, 2]), fill=LIFT, width=2)
+    draw.line(px(h_pipe[b + 1 :], pipe[b + 1 :, 2]), fill=HOSE, width=2)
+    modules = np.asarray(data["modules_m"], float).reshape(-1, 3)
+    for hx, hz in px(along(modules), modules[:, 2]) if len(modules) else []:
+        draw.ellipse([hx - 3, hz - 3, hx + 3, hz + 3], fill=MODULE, outline=(120, 100, 20))
+    (bx, bz), = px([along(np.asarray(data["buffer_m"], float))[0]], [float(data["buffer_m"][2])])
+    draw.rectangle([bx - 4, bz - 6, bx + 4, bz + 6], fill=BUFFER)
+    (mx, mz), = px([h_miner], [miner[2]])
+    draw.rectangle([mx - 6, mz - 5, mx + 6, mz + 1], fill=MINER)
+    (sxp, szp), = px([0.0], [0.0])
+    draw.polygon([(sxp - 10, szp - 6), (sxp + 10, szp - 6), (sxp + 6, szp), (sxp - 6, szp)], fill=SHIP)
+
+    font = _font(11)
+    tick = _nice_length(depth / 4)
+    for z in np.arange(0.0, depth + 1.0, tick):
+        (_, yz), = px([lo], [-z])
+        draw.line([(ox - 4, yz), (ox, yz)], fill=TEXT)
+        draw.text((x0 + 2, yz - 6), f"{z:.0f} m", fill=TEXT, font=font)
+    span = _nice_length(0.3 * (hi - lo))
+    draw.line([(x1 - 14 - span * sx, y1 - 10), (x1 - 14, y1 - 10)], fill=(255, 255, 255), width=2)
+    draw.text((x1 - 14 - span * sx, y1 - 24), f"{span:g} m", fill=(255, 255, 255), font=font)
+    draw.text((x0 + 40, y0 + 2), "side view (ship to miner; depth squeezed)", fill=TEXT, font=font)
+
+
+def _display(draw: ImageDraw.ImageDraw, data: Mapping, box: tuple[int, int, int, int]) -> None:
+    x0, y0, x1, y1 = box
+    draw.rectangle(box, fill=PANEL)
+    font, bold = _font(11), _font(12)
+    s, length = float(data["path_s_m"]), float(data["path_length_m"])
+    deflection, limit = float(data["lift_deflection_deg"]), float(data["lift_deflection_limit_deg"])
+    left, right, vx, vy = data["command"]
+    y = y0 + 4
+    draw.text((x0 + 6, y), f"t = {float(data['time_s']):.1f} s   path {s:.1f} of {length:.0f} m "
+                           f"({100 * s / max(length, 1e-9):.0f} %)   off path {float(data['cross_track_m']):+.2f} m",
+              fill=TEXT, font=bold)
+    y += 18
+    colour = WARN if deflection > 0.8 * limit else TEXT
+    draw.text((x0 + 6, y), f"lift-pipe deflection {deflection:4.2f} deg of {limit:g}", fill=colour, font=font)
+    bar_x, bar_w = x0 + 190, x1 - x0 - 200
+    draw.rectangle([bar_x, y + 3, bar_x + bar_w, y + 11], outline=TEXT)
+    draw.rectangle([bar_x, y + 3, bar_x + bar_w * min(deflection / limit, 1.0), y + 11], fill=colour)
+    y += 16
+    force = data["hose_force_body_n"]
+    bands = data["hose_band_n"]
+    for name, key, value in (("long", "long_n", force[0]), ("lat", "lat_n", force[1]), ("vert", "vert_n", force[2])):
+        lo, hi = bands[key]
+        colour = TEXT if lo <= value <= hi else WARN
+        draw.text((x0 + 6, y), f"hose {name:<4} {value / 1000:+6.2f} kN  band [{lo / 1000:g}, {hi / 1000:g}]",
+                  fill=colour, font=font)
+        # The value on a scale from the band's edges widened by half the band each side.
+        span = hi - lo
+        a, b = lo - 0.5 * span, hi + 0.5 * span
+        to_px = lambda v: bar_x + bar_w * (min(max(v, a), b) - a) / (b - a)  # noqa: E731
+        draw.rectangle([to_px(lo), y + 3, to_px(hi), y + 11], fill=(200, 220, 200))
+        draw.line([(to_px(value), y + 1), (to_px(value), y + 13)], fill=colour, width=3)
+        y += 15
+    draw.text((x0 + 6, y), f"tracks L {left:+.2f}  R {right:+.2f} m/s     ship vx {vx:+.2f}  vy {vy:+.2f} m/s",
+              fill=TEXT, font=font)
+
+
+def frame(data: Mapping, size: tuple[int, int] = (WIDTH, HEIGHT)) -> np.ndarray:
+    """A (height, width, 3) uint8 frame of one env from ``VecEnvCore.render_data``; ``size`` is (width,
+    height) in pixels, at least 480 x 270."""
+    width, height = int(size[0]), int(size[1])
+    if width < 480 or height < 270:
+        raise ValueError(f"render size = {size}: must be at least (480, 270) pixels")
+    image = Image.new("RGB", (width, height), BG)
+    draw = _Draw(image)
+    split = int(width * 0.5)
+    display_h = 112
+    _top_view(draw, data, (0, 0, split - 2, height - 1))
+    _side_view(draw, data, (split + 2, 0, width - 1, height - display_h - 3))
+    _display(draw, data, (split + 2, height - display_h, width - 1, height - 1))
+    draw.line([(split, 0), (split, height)], fill=PATH, width=2)
+    return np.asarray(image)

@@ -235,6 +235,14 @@ impl Chain {
         tilt_from_vertical_deg(self.bottom_point(layout.lift_elements - 1) - self.top_point(0))
     }
 
+    /// Where the bodies' attachments (the buoyancy modules) are, from the top down.
+    pub fn attachment_points(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        self.bodies.iter().enumerate().flat_map(move |(i, b)| {
+            let (centre, along) = (self.state.position_m[i], axis(&self.state.orientation[i]));
+            b.attachments.iter().map(move |a| centre + along * a.offset_m)
+        })
+    }
+
     /// The joint points from the top down: every body's top, then the last body's bottom (the shape the
     /// outputs, the render and the limits read).
     pub fn joint_points(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
