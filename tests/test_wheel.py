@@ -48,8 +48,11 @@ def test_wheels_carry_the_configs_and_the_bundled_policy(installed):
     training_names = zipfile.ZipFile(training_wheel).namelist()
     assert "deepsea_training/policies/pretrained/model.zip" in training_names
     assert "deepsea_training/policies/pretrained/vecnormalize.pkl" in training_names
-    # The configs are embedded in the extension, not files beside it.
-    assert not any(n.startswith("configs/") for n in zipfile.ZipFile(gym_wheel).namelist())
+    # The configs are embedded in the extension, not files beside it: the paper system's text is in it.
+    with zipfile.ZipFile(gym_wheel) as wheel:
+        assert not any(n.startswith("configs/") for n in wheel.namelist())
+        extension = next(n for n in wheel.namelist() if n.startswith("deepsea_gym/_core") and n.endswith(".so"))
+        assert (ROOT / "configs/system/paper.toml").read_bytes() in wheel.read(extension)
 
 
 def test_env_and_evaluate_from_another_directory(installed):

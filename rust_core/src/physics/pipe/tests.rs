@@ -262,6 +262,15 @@ fn worst_jacobian_mismatch(analytic: &BlockTridiagonal, numeric: &BlockTridiagon
     worst
 }
 
+/// Both closed-form Jacobians within 1e-6 of the largest entry of each part (see the test below).
+fn assert_jacobians_match_central_differences(chain: &Chain) {
+    let (k, c) = chain.analytic_jacobians(&chain.state);
+    let (ek, wk) = worst_jacobian_mismatch(&k, &chain.finite_difference_jacobian(false));
+    let (ec, wc) = worst_jacobian_mismatch(&c, &chain.finite_difference_jacobian(true));
+    assert!(ek < 1e-6, "stiffness: {ek:.2e} at {wk}");
+    assert!(ec < 1e-6, "damping: {ec:.2e} at {wc}");
+}
+
 /// A chain away from every special case: bodies displaced, turned and moving, a current that changes
 /// with depth, one end on the seafloor, dampers in every joint.
 fn disturbed_hose() -> Chain {
@@ -301,11 +310,7 @@ fn disturbed_hose() -> Chain {
 fn analytic_jacobians_match_central_differences() {
     let chain = disturbed_hose();
     assert!(chain.ocean.current.gradient_at(chain.state.position_m[2].z) != Vector3::zeros());
-    let (k, c) = chain.analytic_jacobians(&chain.state);
-    let (ek, wk) = worst_jacobian_mismatch(&k, &chain.finite_difference_jacobian(false));
-    let (ec, wc) = worst_jacobian_mismatch(&c, &chain.finite_difference_jacobian(true));
-    assert!(ek < 1e-6, "stiffness: {ek:.2e} at {wk}");
-    assert!(ec < 1e-6, "damping: {ec:.2e} at {wc}");
+    assert_jacobians_match_central_differences(&chain);
 }
 
 /// The same on the paper's lift pipe and buffer hanging in a sheared current (120 bodies of the real
@@ -320,11 +325,7 @@ fn analytic_jacobians_match_on_the_paper_lift_pipe() {
         chain.state.velocity_m_s[i] = Vector3::new(0.3, -0.1, 0.02 * (i % 3) as f64);
         chain.state.angular_velocity_rad_s[i] = Vector3::new(0.01, 0.002 * (i % 5) as f64, -0.003);
     }
-    let (k, c) = chain.analytic_jacobians(&chain.state);
-    let (ek, wk) = worst_jacobian_mismatch(&k, &chain.finite_difference_jacobian(false));
-    let (ec, wc) = worst_jacobian_mismatch(&c, &chain.finite_difference_jacobian(true));
-    assert!(ek < 1e-6, "stiffness: {ek:.2e} at {wk}");
-    assert!(ec < 1e-6, "damping: {ec:.2e} at {wc}");
+    assert_jacobians_match_central_differences(&chain);
 }
 
 /// The rows a partial refresh remakes are those of the whole Jacobian, to the bit.
