@@ -72,17 +72,9 @@ def _trivial_vec_env(num_envs: int, observation_space, action_space, episode_ste
 
 
 def _ppo_rate(cfg: TrainConfig, venv_raw, timesteps: int) -> float:
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+    from .train import new_model
 
-    venv = VecNormalize(venv_raw, norm_obs=cfg.normalize.get("observations", True),
-                        norm_reward=cfg.normalize.get("rewards", True),
-                        clip_obs=cfg.normalize.get("clip_observations", 10.0), gamma=cfg.hyper.get("gamma", 0.99))
-    hyper = dict(cfg.hyper)
-    policy_kwargs: dict[str, Any] = {"net_arch": hyper.pop("net_arch", [64, 64])}
-    if "log_std_init" in hyper:
-        policy_kwargs["log_std_init"] = hyper.pop("log_std_init")
-    model = PPO("MlpPolicy", venv, policy_kwargs=policy_kwargs, seed=cfg.seed, device="cpu", verbose=0, **hyper)
+    _, model = new_model(cfg, venv_raw)
     start = time.perf_counter()
     model.learn(total_timesteps=timesteps)
     return model.num_timesteps / (time.perf_counter() - start)

@@ -38,11 +38,35 @@ def _eval_env(cfg: TrainConfig):
                         clip_obs=cfg.normalize.get("clip_observations", 10.0))
 
 
+def algorithm_class(name: str):
+    """The SB3 class of a config's ``algorithm`` (the config loader has checked the name)."""
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[name]
+
+
+def new_model(cfg: TrainConfig, raw, tensorboard_log: str | None = None):
+    """The config's VecNormalize over the vector env ``raw`` and a fresh model of its algorithm on it, as
+    training starts them (and `deepsea bench train` times them)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    venv = VecNormalize(raw, norm_obs=cfg.normalize.get("observations", True),
+                        norm_reward=cfg.normalize.get("rewards", True),
+                        clip_obs=cfg.normalize.get("clip_observations", 10.0), gamma=cfg.hyper.get("gamma", 0.99))
+    hyper = dict(cfg.hyper)
+    policy_kwargs: dict[str, Any] = {"net_arch": hyper.pop("net_arch", [64, 64])}
+    if "log_std_init" in hyper:
+        policy_kwargs["log_std_init"] = hyper.pop("log_std_init")
+    model = algorithm_class(cfg.algorithm)("MlpPolicy", venv, policy_kwargs=policy_kwargs,
+                                           tensorboard_log=tensorboard_log, seed=cfg.seed, device="cpu", verbose=0,
+                                           **hyper)
+    return venv, model
+
+
 def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool = True) -> dict[str, Any]:
     """Trains per ``cfg`` into ``out`` (model.zip, vecnormalize.pkl, best/, checkpoints/, tb/, meta.json,
     learning_curve.csv); returns the meta data."""
     import torch
-    from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -52,7 +76,7 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     torch.set_num_threads(cfg.torch_threads)
     out.mkdir(parents=True, exist_ok=True)
     raw = DeepSeaMiningVecEnv(cfg.num_envs, seed=cfg.seed, threads=cfg.env_threads, **env_kwargs(cfg))
-    algorithm = {"ppo": PPO, "sac": SAC}[cfg.algorithm]
+    algorithm = algorithm_class(cfg.algorithm)
     if resume:
         if not (out / MODEL).is_file() or not (out / NORMALIZATION).is_file():
             raise ConfigError(f"--resume: {out} holds no {MODEL} and {NORMALIZATION} to resume from")
@@ -60,16 +84,7 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
         venv.training = True
         model = algorithm.load(str(out / MODEL), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
     else:
-        venv = VecNormalize(raw, norm_obs=cfg.normalize.get("observations", True),
-                            norm_reward=cfg.normalize.get("rewards", True),
-                            clip_obs=cfg.normalize.get("clip_observations", 10.0),
-                            gamma=cfg.hyper.get("gamma", 0.99))
-        hyper = dict(cfg.hyper)
-        policy_kwargs: dict[str, Any] = {"net_arch": hyper.pop("net_arch", [64, 64])}
-        if "log_std_init" in hyper:
-            policy_kwargs["log_std_init"] = hyper.pop("log_std_init")
-        model = algorithm("MlpPolicy", venv, policy_kwargs=policy_kwargs, tensorboard_log=str(out / "tb"),
-                          seed=cfg.seed, device="cpu", verbose=0, **hyper)
+        venv, model = new_model(cfg, raw, tensorboard_log=str(out / "tb"))
 
     class SaveNormalization(BaseCallback):
         """Saves the training env's VecNormalize statistics beside each new best model."""
