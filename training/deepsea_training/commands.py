@@ -84,7 +84,7 @@ class Compare:
         p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
 
     def run(self, args: argparse.Namespace) -> int:
-        from deepsea_gym.progress import bar
+        from deepsea_gym.progress import counted_lines
 
         from .compare import compare, format_table
 
@@ -92,22 +92,11 @@ class Compare:
             raise ConfigError(f"--random {args.random}: must be >= 0")
         if args.first_random < 0:
             raise ConfigError(f"--first-random {args.first_random}: must be >= 0")
-        # compare logs one line per run: the bar counts them, and prints the lines above itself.
-        runs = bar(len(args.controllers) * (2 + args.random), description="compare", unit="run", quiet=args.quiet)
-
-        def log(line: str) -> None:
-            if runs is None:
-                _log(line)
-            else:
-                runs.write(line)
-                runs.update(1)
-
-        try:
+        # compare logs one line per run (modes I and II and the random paths, for each controller).
+        with counted_lines(len(args.controllers) * (2 + args.random), description="compare", unit="run",
+                           quiet=args.quiet, plain=_log) as log:
             result = compare(args.controllers, random_paths=args.random, out=args.out, config_dir=args.config_dir,
                              log=log, first_random=args.first_random)
-        finally:
-            if runs is not None:
-                runs.close()
         print(format_table(result))
         print(f"-> {args.out}/comparison.csv, comparison.json, comparison.png")
         return 0

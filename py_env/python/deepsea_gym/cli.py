@@ -187,23 +187,12 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out {str(args.out)!r}: is a file, must be a folder (created if missing)", 2)
-    from .progress import bar
+    from .progress import counted_lines
 
-    # One line per level: the bar counts them and prints the lines above itself.
-    levels = bar(len(validation.LEVELS), description="validate", unit="level", quiet=args.quiet)
-
-    def log(line: str) -> None:
-        if levels is None:
-            print(line, flush=True)
-        else:
-            levels.write(line)
-            levels.update(1)
-
-    try:
+    # validation.run logs one line per level.
+    with counted_lines(len(validation.LEVELS), description="validate", unit="level", quiet=args.quiet,
+                       plain=lambda line: print(line, flush=True)) as log:
         report = validation.run(args.out, quick=args.quick, config_dir=args.config_dir, log=log)
-    finally:
-        if levels is not None:
-            levels.close()
     print(summary_table(report))
     print(f"-> {args.out / 'VALIDATION.md'}, validation.json ({report['wall_s']:.0f} s)")
     if report["failed"]:

@@ -4,6 +4,8 @@ when stderr is not a terminal (a pipe, a file, CI) or when asked to be quiet, so
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 
@@ -19,6 +21,26 @@ def bar(total: float, *, description: str, unit: str, quiet: bool = False) -> An
     from tqdm import tqdm
 
     return tqdm(total=total, desc=description, unit=unit, leave=False, dynamic_ncols=True, file=sys.stderr)
+
+
+@contextmanager
+def counted_lines(total: int, *, description: str, unit: str, quiet: bool = False,
+                  plain: Callable[[str], None] = print) -> Iterator[Callable[[str], None]]:
+    """A log callable for a command that logs one line per unit of work: on a terminal the lines print
+    above a bar that counts them; otherwise they go to ``plain``."""
+    counter = bar(total, description=description, unit=unit, quiet=quiet)
+    if counter is None:
+        yield plain
+        return
+
+    def log(line: str) -> None:
+        counter.write(line)
+        counter.update(1)
+
+    try:
+        yield log
+    finally:
+        counter.close()
 
 
 class PathProgress:
