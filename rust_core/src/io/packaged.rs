@@ -27,24 +27,28 @@ fn cache_root() -> PathBuf {
 }
 
 /// The packaged defaults as a `configs/` folder, written on first use (to a temporary sibling, then
-/// renamed, so a concurrent process never sees half of it); None if no folder could be written.
+/// renamed, so a concurrent process never sees half of it); None if no folder could be written. Found
+/// once per process: every lookup that falls through to the defaults (each env, each evaluate) asks.
 pub fn packaged_config_dir() -> Option<PathBuf> {
-    let name = format!("configs-{}-{:016x}", env!("CARGO_PKG_VERSION"), content_hash());
+    static DIR: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
+    DIR.get_or_init(write_out).clone()
+}
+
+fn write_out() -> Option<PathBuf> {
+    let hash = content_hash();
+    let name = format!("configs-{}-{hash:016x}", env!("CARGO_PKG_VERSION"));
     for root in [cache_root().join("deepsea-gym"), std::env::temp_dir().join("deepsea-gym")] {
         let dir = root.join(&name);
-        if dir.join("system").is_dir() {
-            return Some(dir);
-        }
-        if write_all(&root, &dir).is_ok() {
+        if dir.join("system").is_dir() || write_all(&root, &dir, hash).is_ok() {
             return Some(dir);
         }
     }
     None
 }
 
-fn write_all(root: &Path, dir: &Path) -> std::io::Result<()> {
+fn write_all(root: &Path, dir: &Path, hash: u64) -> std::io::Result<()> {
     std::fs::create_dir_all(root)?;
-    let staging = root.join(format!(".staging-{}-{}", std::process::id(), content_hash()));
+    let staging = root.join(format!(".staging-{}-{hash:016x}", std::process::id()));
     for (path, text) in FILES {
         let file = staging.join(path);
         std::fs::create_dir_all(file.parent().expect("a file has a folder"))?;
