@@ -289,7 +289,7 @@ impl VecEnvCore {
         bands.set_item("vert_n", band.vert_n.to_vec())?;
         d.set_item("hose_band_n", bands)?;
         d.set_item("lift_deflection_limit_deg", spec.system.limits.lift_deflection_max_deg)?;
-        d.set_item("command", e.last_command.to_vec())?;
+        d.set_item("command_m_s", e.last_command.to_vec())?;
         let m = &spec.system.miner;
         d.set_item("miner_size_m", vec![m.length_m, m.width_m])?;
         d.set_item("miner_tracks_m", vec![m.track_width_m, m.track_spacing_m])?;

@@ -232,7 +232,7 @@ class _RenderData(TypedDict):
     hose_band_n: dict[str, list[float]]
     """The reward's band of each component (``long_n``, ``lat_n``, ``vert_n``), N."""
     lift_deflection_limit_deg: float
-    command: list[float]
+    command_m_s: list[float]
     """The last step's command: left and right track, m/s; ship vx, vy, m/s."""
     miner_size_m: list[float]
     """Length and width of the miner's body, m."""

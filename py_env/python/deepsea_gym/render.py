@@ -202,7 +202,7 @@ def _display(draw: ImageDraw.ImageDraw, data: Mapping, box: tuple[int, int, int,
     font, bold = _font(11), _font(12)
     s, length = float(data["path_s_m"]), float(data["path_length_m"])
     deflection, limit = float(data["lift_deflection_deg"]), float(data["lift_deflection_limit_deg"])
-    left, right, vx, vy = data["command"]
+    left, right, vx, vy = data["command_m_s"]
     y = y0 + 4
     draw.text((x0 + 6, y), f"t = {float(data['time_s']):.1f} s   path {s:.1f} of {length:.0f} m "
                            f"({100 * s / max(length, 1e-9):.0f} %)   off path {float(data['cross_track_m']):+.2f} m",
@@ -237,7 +237,9 @@ def frame(data: Mapping, size: tuple[int, int] = (WIDTH, HEIGHT)) -> np.ndarray:
     height) in pixels, at least 480 x 270."""
     width, height = int(size[0]), int(size[1])
     if width < 480 or height < 270:
-        raise ValueError(f"render size = {size}: must be at least (480, 270) pixels")
+        from . import ConfigError
+
+        raise ConfigError(f"render size = {size}: must be at least (480, 270) pixels")
     image = Image.new("RGB", (width, height), BG)
     draw = _Draw(image)
     split = int(width * 0.5)
