@@ -10,8 +10,8 @@
 //! - [`physics`]: ocean, terrain, miner, ship, pipeline, coupling.
 //! - [`system`]: paths, the baseline controller, limits, an episode, the batch and its worker pool.
 //! - [`rl`]: actions, observations, reward terms, randomisation and the vector-env core.
-//! - [`io`]: text to typed values, once: TOML and overrides, system and env configs, name lookup,
-//!   scenario files, output columns.
+//! - [`io`]: text to typed values, once: TOML and overrides, system and env configs, name lookup and
+//!   the packaged default configs, scenario files, output columns.
 //! - [`run`]: the runners behind the commands: scenarios, evaluate, bench, validation.
 
 pub mod config;
