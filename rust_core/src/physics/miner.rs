@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::config::SystemConfig;
 use crate::error::{Error, Result};
-use crate::physics::{Seafloor, Sediment};
+use crate::physics::{grouser_arccot, Seafloor, Sediment};
 
 /// Track index 0 is the left track (body +y), 1 the right.
 pub const LEFT: usize = 0;
@@ -53,6 +53,12 @@ pub struct MinerParams {
     pub drive_max_speed_m_s: f64,
     pub drive_max_acceleration_m_s2: f64,
     pub sediment: Sediment,
+    /// Constants of the soil laws for this track geometry, computed once (each was a transcendental call
+    /// per element or track in every assembly).
+    pub grouser_arccot: f64,
+    /// ∂(grouser bracket)/∂F_n of (10): (2/π) tan φ (h/b) arccot(h/b).
+    pub grouser_per_normal: f64,
+    pub compaction_lead: f64,
 }
 
 impl MinerParams {
@@ -72,6 +78,11 @@ impl MinerParams {
         let cg_left_of_middle = m.cg_from_side_m - 0.5 * m.width_m;
         let half = 0.5 * m.track_spacing_m;
         let drag_area = Vector3::new(b * h, l * h, l * b);
+        let sediment = Sediment::new(&config.sediment, w);
+        let grouser_arccot = grouser_arccot(m.grouser_height_m, m.track_width_m);
+        let grouser_per_normal =
+            sediment.grouser_bracket_with_arccot_n(0.0, m.grouser_height_m, m.track_width_m, grouser_arccot, 1.0);
+        let compaction_lead = sediment.compaction_lead(m.track_width_m);
         MinerParams {
             mass_air_kg: m.mass_air_kg,
             inertial_mass_kg,
@@ -96,7 +107,10 @@ impl MinerParams {
             drive_time_constant_s: m.drive.time_constant_s,
             drive_max_speed_m_s: m.drive.max_speed_m_s,
             drive_max_acceleration_m_s2: m.drive.max_acceleration_m_s2,
-            sediment: Sediment::new(&config.sediment, w),
+            sediment,
+            grouser_arccot,
+            grouser_per_normal,
+            compaction_lead,
         }
     }
 
@@ -565,7 +579,8 @@ impl Miner {
             track_load.ground_speed_m_s = ground_speed;
             track_load.slip = if track_speed.abs() > 1e-9 { 1.0 - ground_speed / track_speed } else { 0.0 };
             if track_load.load_n > 0.0 {
-                track_load.compaction_n = sed.compaction_resistance_n(
+                track_load.compaction_n = sed.compaction_resistance_with_lead_n(
+                    p.compaction_lead,
                     p.track_width_m,
                     track_load.load_n,
                     p.road_wheels_per_track,
@@ -638,11 +653,6 @@ fn ground_frame(body_forward: &Vector3<f64>, normal: &Vector3<f64>) -> [Vector3<
     [along, left, *normal]
 }
 
-/// ∂(grouser bracket)/∂F_n of (10): (2/π) tan φ (h/b) arccot(h/b).
-fn grouser_friction_factor(sed: &Sediment, grouser_h_m: f64, b_m: f64) -> f64 {
-    sed.grouser_bracket_n(0.0, grouser_h_m, b_m, 1.0)
-}
-
 /// Direction of travel for contact time: the faster of belt and ground sets it.
 fn travel_is_forward(track_speed: f64, ground_speed: f64) -> bool {
     if track_speed.abs() >= ground_speed.abs() {
@@ -691,7 +701,7 @@ fn element_loads(
     let j = nalgebra::Vector2::new((track_speed - v_long) * lever, -v_lat * lever);
     let j_norm = j.norm();
     let strength = sed.shear_strength_pa(normal / area) * area;
-    let grouser = sed.grouser_bracket_n(dx, p.grouser_height_m, p.track_width_m, normal);
+    let grouser = sed.grouser_bracket_with_arccot_n(dx, p.grouser_height_m, p.track_width_m, p.grouser_arccot, normal);
     let (curve, curve_slope) = sed.shear_curve(j_norm);
     // curve/|j| and the direction, with their small-|j| limits.
     let (curve_over_j, dir) = if j_norm > 1e-12 {
@@ -734,8 +744,7 @@ fn element_loads(
     k_local[(1, 1)] = d_force_d_v[(1, 1)];
     // Soil damping changes the normal force, and with it the friction part of the shear and grouser terms.
     let d_normal_d_vn = -damping;
-    let grouser_per_normal = grouser_friction_factor(sed, p.grouser_height_m, p.track_width_m);
-    k_local[(0, 2)] = (sed.tan_phi + grouser_per_normal) * curve_over_j * j.x * d_normal_d_vn;
+    k_local[(0, 2)] = (sed.tan_phi + p.grouser_per_normal) * curve_over_j * j.x * d_normal_d_vn;
     k_local[(1, 2)] = sed.tan_phi * curve_over_j * j.y * d_normal_d_vn;
 
     // Side bulldozing (12) with Δx as the blade, on the side facing a lateral slide.

@@ -27,6 +27,12 @@ impl Seafloor {
     }
 }
 
+/// arccot(h/b) of (10)'s grouser side shear, for grouser height `grouser_h_m` on a track `b_m` wide.
+pub fn grouser_arccot(grouser_h_m: f64, b_m: f64) -> f64 {
+    let ratio = grouser_h_m / b_m;
+    (1.0 / ratio).atan()
+}
+
 /// The sediment's constants in the form the force laws use them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sediment {
@@ -118,11 +124,16 @@ impl Sediment {
     /// Grouser side-shear bracket of (10) for an element of length `dx_m` carrying `normal_n`:
     /// 2 Δx h c + (2/π) F_n tan φ (h/b) arccot(h/b). Multiply by the shear curve for the force.
     pub fn grouser_bracket_n(&self, dx_m: f64, grouser_h_m: f64, b_m: f64, normal_n: f64) -> f64 {
+        self.grouser_bracket_with_arccot_n(dx_m, grouser_h_m, b_m, grouser_arccot(grouser_h_m, b_m), normal_n)
+    }
+
+    /// The same with arccot(h/b) from `grouser_arccot`, which a miner computes once: it is constant,
+    /// and it was two of the miner step's transcendental calls per element.
+    pub fn grouser_bracket_with_arccot_n(&self, dx_m: f64, grouser_h_m: f64, b_m: f64, arccot: f64, normal_n: f64) -> f64 {
         if grouser_h_m <= 0.0 {
             return 0.0;
         }
         let ratio = grouser_h_m / b_m;
-        let arccot = (1.0 / ratio).atan();
         2.0 * dx_m * grouser_h_m * self.cohesion_pa + (2.0 / PI) * normal_n * self.tan_phi * ratio * arccot
     }
 
@@ -140,8 +151,29 @@ impl Sediment {
         if load_n <= 0.0 {
             return 0.0;
         }
+        self.compaction_resistance_with_lead_n(self.compaction_lead(b_m), b_m, load_n, road_wheels, pitch_m, wheel_d_m)
+    }
+
+    /// The load-independent factor b / ((n + 1) k^(1/n)) of (11), for a track of width `b_m`.
+    pub fn compaction_lead(&self, b_m: f64) -> f64 {
         let n = self.n;
-        let lead = b_m / ((n + 1.0) * self.bekker_modulus(b_m).powf(1.0 / n));
+        b_m / ((n + 1.0) * self.bekker_modulus(b_m).powf(1.0 / n))
+    }
+
+    /// (11) with `lead` from `compaction_lead` (constant for a track: a miner computes it once).
+    pub fn compaction_resistance_with_lead_n(
+        &self,
+        lead: f64,
+        b_m: f64,
+        load_n: f64,
+        road_wheels: u32,
+        pitch_m: f64,
+        wheel_d_m: f64,
+    ) -> f64 {
+        if load_n <= 0.0 {
+            return 0.0;
+        }
+        let n = self.n;
         let pressure_term = 1.26 * load_n / (2.0 * road_wheels as f64 * b_m * (pitch_m * wheel_d_m).sqrt());
         lead * pressure_term.powf((n + 1.0) / n)
     }
