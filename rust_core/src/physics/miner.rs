@@ -516,6 +516,11 @@ impl Miner {
         let mut sinkage_sum = 0.0;
         let mut resistance_power_w = 0.0;
         let body_forward = rotation.column(0).into_owned();
+        // The seafloor is one plane, so every element and track centre shares one ground frame: made once
+        // per assembly instead of a normalisation and two 3x3 products per element.
+        let frame = ground_frame(&body_forward, &floor.normal());
+        let basis = Matrix3::from_columns(&frame);
+        let basis_t = basis.transpose();
         // Each track is summed on its own and the two are added last, so swapping the tracks' commands
         // mirrors the motion to round-off.
         let mut per_track = [Assembly::zero(), Assembly::zero()];
@@ -532,13 +537,11 @@ impl Miner {
                 let r = Vector3::new(s_m, y, p.track_bottom_z_m);
                 let world_point = s.position_m + rotation * r;
                 let point_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r);
-                let normal = floor.normal_at(world_point.x, world_point.y);
                 let sinkage = floor.height_at(world_point.x, world_point.y) - world_point.z;
                 let mut element = ElementLoad { s_m, sinkage_m: sinkage, ..Default::default() };
                 if sinkage > 0.0 {
                     contact_count += 1;
                     sinkage_sum += sinkage;
-                    let frame = ground_frame(&body_forward, &normal);
                     let (v_long, v_lat, v_norm) =
                         (point_velocity.dot(&frame[0]), point_velocity.dot(&frame[1]), point_velocity.dot(&frame[2]));
                     let mut k_local = Matrix3::zeros();
@@ -550,9 +553,8 @@ impl Miner {
                         element.lateral_n + element.side_bulldozing_n,
                         element.normal_n,
                     );
-                    let basis = Matrix3::from_columns(&frame);
                     let f_world = basis * force_local;
-                    let k_world = basis * k_local * basis.transpose();
+                    let k_world = basis * k_local * basis_t;
                     acc.add_point(&rotation, &r, &f_world, &k_world);
                     track_load.thrust_n += element.longitudinal_n + element.grouser_n;
                     track_load.load_n += element.normal_n;
@@ -572,9 +574,7 @@ impl Miner {
             // Per-track resistances act along the track at its contact centre.
             let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
             let r_mid = Vector3::new(s_mid, y, p.track_bottom_z_m);
-            let mid_world = s.position_m + rotation * r_mid;
             let mid_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r_mid);
-            let frame = ground_frame(&body_forward, &floor.normal_at(mid_world.x, mid_world.y));
             let ground_speed = mid_velocity.dot(&frame[0]);
             track_load.ground_speed_m_s = ground_speed;
             track_load.slip = if track_speed.abs() > 1e-9 { 1.0 - ground_speed / track_speed } else { 0.0 };

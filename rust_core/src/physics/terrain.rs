@@ -22,7 +22,8 @@ impl Seafloor {
     pub fn height_at(&self, _x: f64, _y: f64) -> f64 {
         self.height_m
     }
-    pub fn normal_at(&self, _x: f64, _y: f64) -> Vector3<f64> {
+    /// The floor's one normal (it is a plane: the same at every point).
+    pub fn normal(&self) -> Vector3<f64> {
         Vector3::z()
     }
 }

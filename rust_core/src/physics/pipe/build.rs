@@ -284,6 +284,7 @@ impl Chain {
             jacobian_refreshes: 0,
             steps_taken: 0,
             start_velocities: Vec::new(),
+            implicit_scratch: ImplicitScratch::default(),
             start_angular_velocities: Vec::new(),
             jacobian: None,
             forces: vec![Vector6::zeros(); n],

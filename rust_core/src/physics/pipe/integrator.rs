@@ -300,30 +300,31 @@ impl Chain {
     pub(super) fn implicit_velocities(&mut self, dt_s: f64, theta: f64, start_forces: &[Vector6<f64>]) {
         let n = self.len();
         let jac = self.jacobian.as_ref().expect("made before");
-        let turns: Vec<Matrix3<f64>> = jac
-            .orientations
-            .iter()
-            .zip(&self.state.orientation)
-            .map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix())
-            .collect();
+        let ImplicitScratch { mut turns, mut u_local, mut ku, mut delta } = std::mem::take(&mut self.implicit_scratch);
+        turns.clear();
+        turns.extend(
+            jac.orientations.iter().zip(&self.state.orientation).map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix()),
+        );
         let to_local = |i: usize, v: &Vector6<f64>| {
             let t = turns[i].transpose() * v.fixed_rows::<3>(0);
             Vector6::new(t.x, t.y, t.z, v[3], v[4], v[5])
         };
-        let u_local: Vec<Vector6<f64>> = (0..n)
-            .map(|i| {
-                let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
-                to_local(i, &Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z))
-            })
-            .collect();
-        let mut ku = vec![Vector6::zeros(); n];
+        u_local.clear();
+        u_local.extend((0..n).map(|i| {
+            let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
+            to_local(i, &Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z))
+        }));
+        ku.clear();
+        ku.resize(n, Vector6::zeros());
         jac.stiffness.mul_vec(&u_local, &mut ku);
-        let mut delta: Vec<Vector6<f64>> = (0..n).map(|i| to_local(i, &start_forces[i]) * dt_s + ku[i] * (theta * dt_s * dt_s)).collect();
+        delta.clear();
+        delta.extend((0..n).map(|i| to_local(i, &start_forces[i]) * dt_s + ku[i] * (theta * dt_s * dt_s)));
         jac.factors.solve_in_place(&mut delta);
         for (i, d) in delta.iter().enumerate() {
             let t = turns[i] * d.fixed_rows::<3>(0);
             self.apply_velocity_change(i, &Vector6::new(t.x, t.y, t.z, d[3], d[4], d[5]));
         }
+        self.implicit_scratch = ImplicitScratch { turns, u_local, ku, delta };
     }
 
     pub(super) fn apply_velocity_change(&mut self, i: usize, du: &Vector6<f64>) {

@@ -187,6 +187,18 @@ pub struct Chain {
     /// Velocities at the step's start, kept for the θ-method's move (scratch).
     start_velocities: Vec<Vector3<f64>>,
     start_angular_velocities: Vec<Vector3<f64>>,
+    /// The implicit step's per-body buffers, kept so a step allocates nothing (scratch).
+    implicit_scratch: ImplicitScratch,
+}
+
+/// Buffers of `implicit_velocities`: each body's turn since the matrix was made, the velocities and the
+/// right-hand side in the matrix's frames, and the stiffness's product.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ImplicitScratch {
+    turns: Vec<Matrix3<f64>>,
+    u_local: Vec<Vector6<f64>>,
+    ku: Vec<Vector6<f64>>,
+    delta: Vec<Vector6<f64>>,
 }
 
 /// Loads at a state with the end joints as they were, and the tension of every connector.
