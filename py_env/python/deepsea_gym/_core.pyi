@@ -71,6 +71,7 @@ class _BatchBench(TypedDict):
     threads: int
     system_s_per_wall_s: float
     ratio_to_one_run_one_thread: float
+    ratio_to_same_batch_one_thread: float
     sim_duration_s: float
     wall_s: float
 
@@ -90,6 +91,7 @@ class _SystemBenchOutput(TypedDict):
     wall_s: float
     batch: list[_BatchBench]
     batch_64_on_2_threads_over_one_thread: float
+    batch_64_on_2_threads_over_batch_64_on_1_thread: float
 
 class _StaticDrawRanges(TypedDict):
     """[min, max] of each draw."""

@@ -134,7 +134,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
             for row in result["batch"]:
                 print(f"  batch of {row['n']:>2} on {row['threads']} thread{'s' if row['threads'] != 1 else ' '}: "
                       f"{row['system_s_per_wall_s']:7.0f} system-s per wall-s "
-                      f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, {row['sim_duration_s']:.0f} s each)")
+                      f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, "
+                      f"{row['ratio_to_same_batch_one_thread']:.2f}x this batch on 1 thread, {row['sim_duration_s']:.0f} s each)")
         return 0
     if args.component == "pipe":
         result = _core.bench_pipe(sim_duration_s=args.duration, system=args.system,

@@ -142,6 +142,10 @@ pub struct BatchBench {
     pub system_s_per_wall_s: f64,
     /// This row's throughput over the one-run batch on one thread (the same stretch of the same run).
     pub ratio_to_one_run_one_thread: f64,
+    /// This row's throughput over the same batch on one thread: the threads' scaling alone. The ratio
+    /// above also holds the cache's cost of many runs (64 runs on one thread go ~9 % slower than one:
+    /// their chains and matrices, ~0.25 MB each, outgrow the core's cache).
+    pub ratio_to_same_batch_one_thread: f64,
     pub sim_duration_s: f64,
     pub wall_s: f64,
 }
@@ -169,8 +173,11 @@ pub struct SystemBenchReport {
     /// Every batch is copies of the warmed-up run, stepped together under each run's baseline, one call
     /// (and one hand-out to the pool) per second of simulated time, as the RL environment steps.
     pub batch: Vec<BatchBench>,
-    /// The 64-run batch on 2 threads over the one-run batch on 1 thread (the issue's target: 1.8).
+    /// The 64-run batch on 2 threads over the one-run batch on 1 thread.
     pub batch_64_on_2_threads_over_one_thread: f64,
+    /// The 64-run batch on 2 threads over the same batch on 1 thread: how well the second thread scales
+    /// (issue 13's target: 1.9).
+    pub batch_64_on_2_threads_over_batch_64_on_1_thread: f64,
 }
 
 /// Each system measurement is the fastest of this many repeats: on this shared 2-core machine the same
@@ -250,17 +257,21 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
             })?;
             let rate = simulated / wall.max(1e-12);
             let reference = rows.first().map_or(rate, |r| r.system_s_per_wall_s);
+            let same_batch = rows.iter().find(|r| r.n == n && r.threads == 1).map_or(rate, |r| r.system_s_per_wall_s);
             rows.push(BatchBench {
                 n,
                 threads,
                 system_s_per_wall_s: rate,
                 ratio_to_one_run_one_thread: rate / reference,
+                ratio_to_same_batch_one_thread: rate / same_batch,
                 sim_duration_s: batch_steps as f64 * dt,
                 wall_s: wall,
             });
         }
     }
-    let b64 = rows.iter().find(|r| r.n == 64 && r.threads == 2).map_or(0.0, |r| r.ratio_to_one_run_one_thread);
+    let b64_row = rows.iter().find(|r| r.n == 64 && r.threads == 2);
+    let b64 = b64_row.map_or(0.0, |r| r.ratio_to_one_run_one_thread);
+    let b64_scaling = b64_row.map_or(0.0, |r| r.ratio_to_same_batch_one_thread);
     Ok(SystemBenchReport {
         target: "system",
         components: "ship + lift_pipe + buffer + hose + miner, baseline controller",
@@ -277,6 +288,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         wall_s,
         batch: rows,
         batch_64_on_2_threads_over_one_thread: b64,
+        batch_64_on_2_threads_over_batch_64_on_1_thread: b64_scaling,
     })
 }
 
