@@ -1,7 +1,8 @@
 # deepsea-gym: build, test and demo. Needs only python3 (3.10+, with pip and venv) and cargo.
 #   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
 #   make build   build the Rust extension (release) and install the package editable, with numpy, matplotlib, pytest
-#   make test    build, then the Rust tests and the Python tests, among them the quick validation report
+#   make test    build (and Debian's Chromium for the replay page's test), then the Rust tests and the Python
+#                tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
 #   make bench   build, then the miner, pipeline, coupled-system and training benchmarks, and the hot functions
@@ -13,7 +14,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.deps-stamp
 
-.PHONY: venv build test demo bench clean
+.PHONY: venv build browser test demo bench clean
 
 venv: $(STAMP)
 
@@ -26,12 +27,19 @@ $(STAMP): pyproject.toml
 # cargo is incremental, so maturin runs every time; it also installs the package's and the test extra's
 # dependencies, which pip skips when they are already satisfied.
 build: $(STAMP)
-	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test
+	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views
 	$(VPY) -m pip install --quiet -e training
 
-test: build
+# The replay page's test opens it in a real headless browser: Debian's Chromium, installed once.
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium || \
+	  ($(SUDO) apt-get update -q && $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium)
+
+test: build browser
 	cargo test --release -p deepsea_core
-	$(VPY) -m pytest -q
+	DEEPSEA_REQUIRE_BROWSER=1 $(VPY) -m pytest -q
 
 demo: build
 	$(VENV)/bin/deepsea demo --out out

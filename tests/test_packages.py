@@ -46,7 +46,7 @@ def test_without_the_training_package_train_says_how_to_install_it():
     assert proc.stderr.count("\n") == 1 and "pip install -e training" in proc.stderr, proc.stderr
     proc = without_training("--help")
     assert proc.returncode == 0
-    for name in ("simulate", "bench", "evaluate", "validate", "demo"):
+    for name in ("simulate", "bench", "evaluate", "view", "validate", "demo"):
         assert name in proc.stdout
     assert "train PPO" not in proc.stdout
 
@@ -63,7 +63,7 @@ def test_with_the_training_package_its_commands_are_listed():
     proc = run_cli("--help")
     assert proc.returncode == 0
     listed = re.findall(r"^ {4}(\w+) ", proc.stdout, re.M)
-    assert sorted(listed) == sorted(["simulate", "bench", "evaluate", "compare", "bundle", "train", "validate", "demo"])
+    assert sorted(listed) == sorted(["simulate", "bench", "evaluate", "view", "compare", "bundle", "train", "validate", "demo"])
 
 
 def test_one_toml_reader_names_the_file(tmp_path):

@@ -163,6 +163,9 @@ fn output_dict(py: Python<'_>, output: deepsea_core::io::columns::RunOutput) -> 
     if let Some((points, values)) = output.pipe_shape_m {
         elements.set_item("pipe_shape_m", column_array(py, values, &[output.rows, points, 3])?)?;
     }
+    if let Some((modules, values)) = output.pipe_modules_m {
+        elements.set_item("pipe_modules_m", column_array(py, values, &[output.rows, modules, 3])?)?;
+    }
     dict.set_item("elements", elements)?;
     Ok(dict)
 }
@@ -221,6 +224,7 @@ fn evaluate<'py>(
     let evaluation = outcome?;
     let dict = output_dict(py, evaluation.output)?;
     dict.set_item("summary", evaluation.summary.to_string())?;
+    dict.set_item("scene", evaluation.scene.to_string())?;
     Ok(dict)
 }
 

@@ -248,10 +248,9 @@ impl VecEnvCore {
         let e = &self.inner.episodes[index];
         let s = &e.system;
         let d = PyDict::new(py);
-        let samples = 200;
-        let mut path = Array2::<f64>::zeros((samples + 1, 2));
-        for k in 0..=samples {
-            let (p, _) = e.path.point_at(e.path.length_m * k as f64 / samples as f64);
+        let samples = e.path.sampled_xy(deepsea_core::run::evaluate::PATH_DRAW_INTERVALS);
+        let mut path = Array2::<f64>::zeros((samples.len(), 2));
+        for (k, p) in samples.iter().enumerate() {
             path[[k, 0]] = p[0];
             path[[k, 1]] = p[1];
         }

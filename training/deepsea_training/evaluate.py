@@ -20,8 +20,13 @@ from .train import META, MODEL, NORMALIZATION
 # A CheckpointCallback file: <algorithm>_<steps>_steps.zip, its statistics <algorithm>_vecnormalize_<steps>_steps.pkl.
 CHECKPOINT = re.compile(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps")
 
-SERIES = ["t_s", "miner_x_m", "miner_y_m", "ship_x_m", "ship_y_m", "buffer_x_m", "buffer_y_m", "lift_deflection_deg",
-          "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n", "cross_track_m", "path_s_m"]
+SERIES = ["t_s", "miner_x_m", "miner_y_m", "miner_z_m", "miner_yaw_deg", "ship_x_m", "ship_y_m", "ship_z_m",
+          "buffer_x_m", "buffer_y_m", "buffer_z_m", "lift_deflection_deg", "hose_force_long_n", "hose_force_lat_n",
+          "hose_force_vert_n", "cross_track_m", "path_s_m", "track_command_left_m_s", "track_command_right_m_s",
+          "ship_command_vx_m_s", "ship_command_vy_m_s"]
+# What stays fixed through a run, as the render data has it (deepsea_gym.replay's scene).
+SCENE = ["path_xy_m", "path_length_m", "seafloor_z_m", "buffer_index", "lift_deflection_limit_deg", "miner_size_m",
+         "miner_tracks_m", "hose_band_n"]
 
 
 def locate_model(spec: str) -> tuple[Path, Path, Path | None]:
@@ -93,26 +98,31 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
 
     env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **controller.env_kwargs())
     obs, _ = env.reset(seed=seed)
-    rows, shapes = [], []
+    rows, shapes, modules = [], [], []
     while True:
         obs, _, terminated, truncated, info = env.step(controller.act(obs))
         d = env.render_data()
         f = info["hose_force_body_n"]
-        rows.append([d["time_s"], d["miner_m"][0], d["miner_m"][1], d["ship_m"][0], d["ship_m"][1], d["buffer_m"][0],
-                     d["buffer_m"][1], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["path_s_m"]])
+        m, ship, b, c = d["miner_m"], d["ship_m"], d["buffer_m"], d["command_m_s"]
+        rows.append([d["time_s"], m[0], m[1], m[2], np.degrees(d["miner_yaw_rad"]), ship[0], ship[1], ship[2], b[0], b[1],
+                     b[2], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["path_s_m"], c[0], c[1], c[2],
+                     c[3]])
         shapes.append(d["pipe_m"])
+        modules.append(d["modules_m"])
         if terminated or truncated:
             break
     summary = env.episode_summary()
     summary.update({"controller": controller.name, "path_argument": path, "seed": seed,
                     "truncated_by_step_cap": bool(truncated and not terminated)})
     series = SimulationResult(SERIES, np.array(rows), {"controller": controller.name, "path": path},
-                              {"pipe_shape_m": np.array(shapes)})
+                              {"pipe_shape_m": np.array(shapes), "pipe_modules_m": np.array(modules).reshape(len(rows), -1, 3)})
+    series.scene = {k: d[k] for k in SCENE}
+    series.scene["path_xy_m"] = np.asarray(d["path_xy_m"]).tolist()
     return summary, series
 
 
 def evaluate_to(controller_spec: str, mode: str, out: Path | None, seed: int = 0, plot: bool = True,
-                config_dir=None) -> dict[str, Any]:
+                config_dir=None, frame_interval_s: float = 5.0, video=None, html: bool = False) -> dict[str, Any]:
     """``deepsea_gym.evaluate(controller=MODEL|pretrained)`` and ``deepsea evaluate --controller ...``: the
     same summary.json and figures as the baseline's, the time series at one row per env step. deepsea_gym
     finds this function as the ``deepsea.controllers`` entry point (training/pyproject.toml)."""
@@ -120,12 +130,7 @@ def evaluate_to(controller_spec: str, mode: str, out: Path | None, seed: int = 0
     # pattern for this seed) needs saying in the env's terms.
     path = f"random:{seed}" if mode == "random" else mode
     summary, series = run(Controller(controller_spec), path, seed=seed, config_dir=config_dir)
-    if out is not None:
-        from deepsea_gym.outputs import write_outputs
+    from deepsea_gym import write_evaluation
 
-        write_outputs(series, summary, Path(out))
-        if plot:
-            from deepsea_gym.plots import evaluation_figures
-
-            summary["figures"] = [str(p) for p in evaluation_figures(series, summary, Path(out))]
+    write_evaluation(series, summary, out, plot=plot, frame_interval_s=frame_interval_s, video=video, html=html)
     return summary

@@ -89,6 +89,8 @@ class SimulationResult(RenamedKeys):
 
     config: dict[str, Any]
     columns: list[str]
+    # An evaluation's fixed scenery for frames and replays (the core's run::evaluate::scene); None otherwise.
+    scene: dict[str, Any] | None
 
     def __init__(self, columns: Sequence[str], data: np.ndarray, config: dict[str, Any],
                  elements: Mapping[str, np.ndarray] | None = None) -> None:
@@ -96,6 +98,7 @@ class SimulationResult(RenamedKeys):
         data = np.asarray(data, dtype=np.float64).reshape(-1, len(columns))
         self.columns = list(columns)
         self.config = config
+        self.scene = None
         for i, name in enumerate(self.columns):
             self[name] = np.ascontiguousarray(data[:, i])
         for key, values in (elements or {}).items():
@@ -201,7 +204,8 @@ def trained_controller_evaluator(controller: str) -> Callable[..., dict[str, Any
 def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, system: str = "paper",
              overrides: Mapping[str, Any] | None = None, config_dir: PathLike | None = None,
              sample_interval_s: float = 1.0, out: PathLike | None = None, plot: bool = True,
-             progress: Callable[[float, float, float], Any] | None = None) -> dict[str, Any]:
+             progress: Callable[[float, float, float], Any] | None = None, frame_interval_s: float = 5.0,
+             video: PathLike | None = None, html: bool = False) -> dict[str, Any]:
     """Drive the coupled system along a path until it is done, a limit is broken or the time cap passes.
 
     ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file;
@@ -210,9 +214,20 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     Returns the summary dict (``path_completed``, ``cross_track_rms_m``, ``lift_deflection_max_deg``,
     hose-force extremes, ``limit_violations``, ``paper_comparison``, ...) with the time series under
     ``"result"`` (a :class:`SimulationResult`). With ``out``, writes ``timeseries.csv``, ``summary.json``
-    and (``plot``) the figures there. ``progress`` (baseline only) is called at every sample with
-    (time_s, path_s_m, path_length_m); an exception it raises (a KeyboardInterrupt) stops the run.
+    and (``plot``) the figures there, and ``replay.npz``: the system every ``frame_interval_s`` for
+    ``deepsea view`` (:mod:`deepsea_gym.replay`). ``video`` (a .mp4 file) records those frames; ``html``
+    writes ``replay.html`` into ``out``, the 3D replay page. ``progress`` (baseline only) is called at
+    every sample with (time_s, path_s_m, path_length_m); an exception it raises (a KeyboardInterrupt)
+    stops the run.
     """
+    from .replay import check_frame_interval, check_video_file
+
+    # Arguments checked before a run that may take minutes.
+    check_frame_interval(frame_interval_s)
+    if video is not None:
+        check_video_file(Path(os.fspath(video)), "video")
+    if html and out is None:
+        raise ConfigError("html = True: the page is written into out; give out")
     if controller != "baseline":
         # A trained controller acts on the system it was trained on; nothing given here is ignored silently.
         if system != "paper":
@@ -222,24 +237,47 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
             raise ConfigError("overrides: a trained controller is evaluated on the system it was trained on, "
                               "without overrides")
         return trained_controller_evaluator(controller)(controller, os.fspath(mode), out, seed=seed, plot=plot,
-                                                        config_dir=config_dir)
+                                                        config_dir=config_dir, frame_interval_s=frame_interval_s,
+                                                        video=video, html=html)
     overrides_json = None if overrides is None else to_json(overrides, "overrides")
     raw = _core.evaluate(os.fspath(mode), seed=seed, system=system, overrides_json=overrides_json,
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
                          sample_interval_s=float(sample_interval_s), progress=progress)
     result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
+    result.scene = json.loads(raw["scene"])
     summary = RenamedKeys(json.loads(raw["summary"]))
+    write_evaluation(result, summary, out, plot=plot, frame_interval_s=frame_interval_s, video=video, html=html)
+    summary["result"] = result
+    return summary
+
+
+def write_evaluation(result: SimulationResult, summary: dict[str, Any], out: PathLike | None, *, plot: bool,
+                     frame_interval_s: float, video: PathLike | None, html: bool) -> None:
+    """What an evaluation leaves (the baseline's here, a trained controller's in the training package):
+    with ``out``, timeseries.csv, summary.json, replay.npz, the figures (``plot``) and the replay page
+    (``html``); the video wherever ``video`` says. Paths written are listed in ``summary["views"]``."""
+    from .replay import Replay, write_page, write_video
+
+    replay = None
+    if out is not None or video is not None:
+        replay = Replay.from_result(result, summary, result.scene, frame_interval_s)
+    views: dict[str, str] = {}
     if out is not None:
         from .outputs import write_outputs
 
         out_dir = Path(os.fspath(out))
         write_outputs(result, summary, out_dir)
+        views["replay_record"] = str(replay.save(out_dir))
         if plot:
             from .plots import evaluation_figures
 
             summary["figures"] = [str(p) for p in evaluation_figures(result, summary, out_dir)]
-    summary["result"] = result
-    return summary
+        if html:
+            views["replay_page"] = str(write_page(replay, out_dir))
+    if video is not None:
+        views["video"] = str(write_video(replay, Path(os.fspath(video))))
+    if views:
+        summary["views"] = views
 
 
 def _register() -> None:

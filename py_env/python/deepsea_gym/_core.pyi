@@ -161,6 +161,10 @@ def validate_closed_forms(*, quick: bool = False, config_dir: str | None = None)
 class _EvaluateOutput(_RunOutput):
     summary: str
     """JSON text of the evaluation's summary (see deepsea_gym.evaluate)."""
+    scene: str
+    """JSON text of what stays fixed through the run, for frames and replays: ``path_xy_m`` (the path
+    sampled), ``path_length_m``, ``seafloor_z_m``, ``buffer_index``, ``lift_deflection_limit_deg``,
+    ``miner_size_m`` (length, width), ``miner_tracks_m`` (track width, spacing)."""
 
 def evaluate(
     path: str,

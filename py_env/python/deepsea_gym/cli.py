@@ -56,12 +56,33 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     progress = PathProgress(f"mode {args.mode}", quiet=args.quiet) if args.controller == "baseline" else None
     try:
         summary = evaluate(args.mode, controller=args.controller, seed=args.seed, system=args.system,
-                           config_dir=args.config_dir, out=args.out, plot=not args.no_plot, progress=progress)
+                           config_dir=args.config_dir, out=args.out, plot=not args.no_plot, progress=progress,
+                           frame_interval_s=args.frame_interval, video=args.video, html=args.html)
     finally:
         if progress is not None:
             progress.close()
     print(evaluation_line(summary, args.out))
     print(comparison_table(summary))
+    print(views_line(summary.get("views", {})))
+    return 0
+
+
+def views_line(views: dict[str, str]) -> str:
+    names = {"replay_record": "replay record", "replay_page": "replay page", "video": "video"}
+    return "views: " + ("; ".join(f"{names.get(k, k)} {v}" for k, v in views.items()) or "none")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from .replay import PAGE_FILE, Replay, write_page, write_video
+
+    replay = Replay.load(args.run_dir)
+    views = {}
+    if not args.no_page:
+        views["replay_page"] = str(write_page(replay, args.out if args.out is not None else args.run_dir / PAGE_FILE))
+    if args.video is not None:
+        views["video"] = str(write_video(replay, args.video))
+    print(f"{args.run_dir}: {len(replay)} frames, a frame every {replay.meta.get('frame_interval_s', 0):g} s; "
+          + views_line(views))
     return 0
 
 
@@ -168,9 +189,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     for mode in ("I", "II"):
         out_dir = args.out / f"mode_{mode}_baseline"
-        summary = evaluate(mode, config_dir=config_dir, out=out_dir)
+        # Mode II, the longer of the two, also as a video and a replay page.
+        views = {"video": out_dir / f"mode_{mode}.mp4", "html": True} if mode == "II" else {}
+        summary = evaluate(mode, config_dir=config_dir, out=out_dir, **views)
         print(evaluation_line(summary, out_dir), flush=True)
         print(comparison_table(summary), flush=True)
+        if views:
+            print(views_line(summary["views"]), flush=True)
     if args.no_training:
         return 0
     steps = [command.demo for command in args.plugins.values() if hasattr(command, "demo")]
@@ -267,8 +292,21 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument("--system", default="paper", help="system config name or file (default paper)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
+    p.add_argument("--video", type=Path, default=None, metavar="FILE.mp4",
+                   help="also record the run as a video, a frame every --frame-interval (needs the views extra)")
+    p.add_argument("--html", action="store_true",
+                   help="also write OUT/replay.html, the run in 3D with its plots, one file that opens offline")
+    p.add_argument("--frame-interval", type=float, default=5.0, metavar="S",
+                   help="simulated seconds between the frames of replay.npz, the video and the page (default 5)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("view", help="the replay page (and a video) of a run deepsea evaluate wrote")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder deepsea evaluate --out wrote (its replay.npz)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE.html", help="the page (default RUN_DIR/replay.html)")
+    p.add_argument("--video", type=Path, default=None, metavar="FILE.mp4", help="also the video of the run's frames")
+    p.add_argument("--no-page", action="store_true", help="only the video")
+    p.set_defaults(func=cmd_view)
 
     for name, command in plugins.items():
         p = sub.add_parser(name, help=command.help)

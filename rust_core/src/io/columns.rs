@@ -29,6 +29,8 @@ pub struct RunOutput {
     /// Pipeline runs: the chain's joint points (the top of each body, then the last body's bottom) at
     /// every sample, rows × points × 3 (x, y, z), m.
     pub pipe_shape_m: Option<(usize, Vec<f64>)>,
+    /// Coupled runs: the buoyancy modules' points at every sample, rows × modules × 3, m.
+    pub pipe_modules_m: Option<(usize, Vec<f64>)>,
     /// {"scenario": …, "system": …, "system_file": …, "dt_s": …} as JSON text.
     pub resolved_json: String,
 }
@@ -214,8 +216,9 @@ pub fn coupled_columns() -> Vec<&'static str> {
     COLUMNS.iter().chain(&PIPELINE_COLUMNS[1..]).chain(HOSE_COLUMNS.iter()).chain(PATH_COLUMNS.iter()).copied().collect()
 }
 
-pub(crate) fn record_coupled_shape(e: &Episode, shape: &mut Vec<f64>) {
+pub(crate) fn record_coupled_shape(e: &Episode, shape: &mut Vec<f64>, modules: &mut Vec<f64>) {
     e.system.chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
+    e.system.chain.attachment_points().for_each(|p| modules.extend_from_slice(p.as_slice()));
 }
 
 pub(crate) fn record_coupled_row(e: &Episode, data: &mut Vec<f64>) {

@@ -33,6 +33,35 @@ impl Default for EvaluateRequest {
 pub struct Evaluation {
     pub output: RunOutput,
     pub summary: Value,
+    /// What stays fixed through the run, for frames and replays: see [`scene`].
+    pub scene: Value,
+}
+
+/// Samples of the path a frame or replay draws.
+pub const PATH_DRAW_INTERVALS: usize = 200;
+
+/// The run's fixed scenery, for a video or replay of its samples: the path (sampled, m) and its length,
+/// the seafloor's height, where the buffer sits in the pipe's joint points, the deflection limit, the
+/// miner's size (length, width) and tracks (width, centre-line spacing), m, and the RL reward's hose-force
+/// band (`hose_band_n`, from `env/mining.toml` beside the system's configs; null without one) that the
+/// frames show the forces against.
+pub fn scene(episode: &Episode, config: &crate::config::SystemConfig, config_dir: Option<&std::path::Path>) -> Value {
+    let m = &config.miner;
+    let band = config_dir
+        .map(|d| d.join("env").join("mining.toml"))
+        .filter(|f| f.is_file())
+        .and_then(|f| crate::io::env::load_env_config(&f, &[], None, None).ok())
+        .map(|env| json!({"long_n": env.hose_band.long_n, "lat_n": env.hose_band.lat_n, "vert_n": env.hose_band.vert_n}));
+    json!({
+        "hose_band_n": band,
+        "path_xy_m": episode.path.sampled_xy(PATH_DRAW_INTERVALS),
+        "path_length_m": episode.path.length_m,
+        "seafloor_z_m": episode.system.floor.height_m,
+        "buffer_index": episode.system.layout.buffer_index,
+        "lift_deflection_limit_deg": episode.monitor.config.lift_deflection_max_deg,
+        "miner_size_m": [m.length_m, m.width_m],
+        "miner_tracks_m": [m.track_width_m, m.track_spacing_m],
+    })
 }
 
 /// The paper's reported values (MODEL.md §4, the paper's Figs. 14 and 15) and our summary's key for each.
@@ -74,13 +103,14 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     let columns = coupled_columns();
     let mut data = Vec::new();
     let mut shape = Vec::new();
+    let mut modules = Vec::new();
     let points = episode.system.chain.len() + 1;
     let mut rows = 0;
     let mut step = 0usize;
     loop {
         if step % steps_per_sample == 0 || !episode.is_running() {
             record_coupled_row(&episode, &mut data);
-            record_coupled_shape(&episode, &mut shape);
+            record_coupled_shape(&episode, &mut shape, &mut modules);
             rows += 1;
             let at = Progress { time_s: episode.system.elapsed_s(), path_s_m: episode.s_reached_m, path_length_m: episode.path.length_m };
             if !progress(at) {
@@ -95,7 +125,7 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
         // evidence of what went wrong.
         if episode.step(command).is_err() {
             record_coupled_row(&episode, &mut data);
-            record_coupled_shape(&episode, &mut shape);
+            record_coupled_shape(&episode, &mut shape, &mut modules);
             rows += 1;
             break;
         }
@@ -103,6 +133,7 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     }
     debug_assert_eq!(data.len(), rows * columns.len());
 
+    let module_count = episode.system.chain.attachment_points().count();
     let mut summary = episode_summary(&episode);
     let extra = json!({
         "path_argument": request.path,
@@ -115,7 +146,16 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     }
     let resolved_json = json!({"system": config, "system_file": system_path.display().to_string(), "path": request.path, "seed": request.seed}).to_string();
     Ok(Evaluation {
-        output: RunOutput { columns, rows, data, elements: None, pipe_shape_m: Some((points, shape)), resolved_json },
+        output: RunOutput {
+            columns,
+            rows,
+            data,
+            elements: None,
+            pipe_shape_m: Some((points, shape)),
+            pipe_modules_m: Some((module_count, modules)),
+            resolved_json,
+        },
+        scene: scene(&episode, &config, config_dir.as_deref()),
         summary,
     })
 }

@@ -92,6 +92,7 @@ impl PreparedScenario {
             data,
             elements: None,
             pipe_shape_m: Some((chain.len() + 1, shape)),
+            pipe_modules_m: None,
             resolved_json: self.resolved_json(),
         })
     }
@@ -132,6 +133,6 @@ impl PreparedScenario {
             }
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
-        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, pipe_shape_m: None, resolved_json: self.resolved_json() })
+        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, pipe_shape_m: None, pipe_modules_m: None, resolved_json: self.resolved_json() })
     }
 }

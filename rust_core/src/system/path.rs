@@ -171,6 +171,13 @@ impl MiningPath {
     }
 
     /// The path point and heading at arc length `s_m` (clamped to the path).
+    /// The path at `intervals` + 1 evenly spaced arc lengths from start to end, (x, y) in m: what a
+    /// frame or a replay draws.
+    pub fn sampled_xy(&self, intervals: usize) -> Vec<[f64; 2]> {
+        let n = intervals.max(1);
+        (0..=n).map(|k| self.point_at(self.length_m * k as f64 / n as f64).0).collect()
+    }
+
     pub fn point_at(&self, s_m: f64) -> ([f64; 2], f64) {
         let s_m = s_m.clamp(0.0, self.length_m);
         let k = self.starts_m.partition_point(|start| *start <= s_m).saturating_sub(1);
