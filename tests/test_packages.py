@@ -81,3 +81,15 @@ def test_seeds_are_checked_once_naming_the_argument(seed):
     # name the argument when its type is wrong.
     with pytest.raises(deepsea_gym.ConfigError, match=r"seed = .*: must be an integer"):
         deepsea_gym.evaluate("random", seed=seed)
+
+
+def test_a_command_package_that_cannot_be_imported_is_left_out_with_one_line(monkeypatch, capsys):
+    import importlib.metadata
+
+    from deepsea_gym import cli
+
+    broken = importlib.metadata.EntryPoint("train", "no_such_package.commands:train", cli.COMMANDS_GROUP)
+    monkeypatch.setattr(importlib.metadata, "entry_points", lambda group=None: [broken] if group == cli.COMMANDS_GROUP else [])
+    assert cli.discover_commands() == {}
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "command 'train' from no_such_package.commands:train is left out" in err

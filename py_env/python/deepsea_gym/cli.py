@@ -243,7 +243,16 @@ def discover_commands() -> dict[str, Any]:
     so that ``deepsea --help`` lists them in one order)."""
     from importlib.metadata import entry_points
 
-    return {e.name: e.load() for e in sorted(entry_points(group=COMMANDS_GROUP), key=lambda e: e.name)}
+    found = {}
+    for e in sorted(entry_points(group=COMMANDS_GROUP), key=lambda e: e.name):
+        try:
+            found[e.name] = e.load()
+        except Exception as error:  # noqa: BLE001 - another package's import error must not stop this CLI
+            # A package whose metadata is installed but whose code cannot be imported (a half-removed
+            # install, a missing dependency): its commands are left out, with one line saying why.
+            print(f"{PROG}: warning: command {e.name!r} from {e.value} is left out: "
+                  f"{type(error).__name__}: {error}", file=sys.stderr)
+    return found
 
 
 def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentParser:
