@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import shutil
 
+import numpy as np
 import pytest
 
 import deepsea_gym
@@ -169,3 +170,56 @@ def test_config_error_records_every_problem():
     plain = deepsea_gym.ConfigError("somewhere: something")
     assert plain.errors() == [{"key": None, "value": None, "allowed": None, "source": None,
                                "message": "somewhere: something"}]
+
+
+# -- issue 15 item 1: nothing changed silently ---------------------------------------------------------
+
+@pytest.mark.parametrize("dt", [0.01, 0.25, 0.05, 1.05])
+def test_a_control_step_that_is_not_whole_pipeline_steps_is_refused(dt):
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    message = config_error(DeepSeaMiningEnv, control_dt_s=dt)
+    assert_names(message, "control_dt_s", str(dt), "whole number of pipeline steps", "0.1 s")
+
+
+@pytest.mark.parametrize("dt", [0.1, 0.3, 2.0])
+def test_whole_pipeline_steps_are_taken_as_given(dt):
+    import numpy as np
+
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    env = DeepSeaMiningEnv(control_dt_s=dt)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(4, np.float32))
+    assert env.control_dt_s == dt
+    assert info["time_s"] == pytest.approx(dt, abs=1e-9)
+
+
+@pytest.mark.parametrize("action", [np.zeros(4, np.complex128), np.array(["0", "0", "0", "0"]), np.array([None] * 4)],
+                         ids=["complex", "string", "object"])
+def test_actions_that_are_not_real_numbers_are_refused(action):
+    from deepsea_gym.env import DeepSeaMiningEnv
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+
+    env = DeepSeaMiningEnv()
+    env.reset(seed=0)
+    assert_names(config_error(env.step, action), "action", str(action.dtype), "must be real numbers")
+    venv = DeepSeaMiningVecEnv(2)
+    venv.reset()
+    assert_names(config_error(venv.step, np.stack([action, action])), "action", "must be real numbers")
+
+
+@pytest.mark.parametrize("name, value, allowed", [("num_envs", 2**40, "from 1 to 65536"), ("num_envs", 0, "from 1 to 65536"),
+                                                  ("num_envs", 2**70, "fits in 64 bits")])
+def test_env_counts_have_a_named_range(name, value, allowed):
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+
+    assert_names(config_error(DeepSeaMiningVecEnv, value), name, str(value), allowed)
+
+
+def test_numpy_scalars_are_numbers():
+    from deepsea_gym.env import DeepSeaMiningEnv
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+
+    assert DeepSeaMiningEnv(control_dt_s=np.float32(1.0)).control_dt_s == 1.0
+    assert DeepSeaMiningVecEnv(np.int64(2)).num_envs == 2

@@ -73,8 +73,14 @@ def check_render_mode(render_mode: Any, modes: list[str]) -> None:
 
 def as_actions(actions: Any, num_envs: int) -> np.ndarray:
     """``actions`` as the float32 (num_envs, 4) array the core takes (one env's action may be given flat).
-    The bindings check the shape and the core the values (NaN or infinite is refused, naming the entry)."""
-    a = np.asarray(actions, dtype=np.float32)
+    The bindings check the shape and the core the values (NaN or infinite is refused, naming the entry);
+    here, that they are real numbers at all: numpy would cast complex ones (dropping the imaginary part)
+    and parse strings."""
+    raw = np.asarray(actions)
+    if raw.dtype.kind not in "fiub":
+        raise ConfigError(f"action = {np.array2string(raw.ravel()[:8], threshold=8)} (dtype {raw.dtype}): must be real "
+                          "numbers (float, int or bool arrays), shape (4,) per env")
+    a = raw.astype(np.float32, copy=False)
     return a.reshape(1, -1) if num_envs == 1 and a.ndim <= 1 else a
 
 

@@ -477,8 +477,7 @@ impl SystemConfig {
         c.within("controller.turn_track_difference_m_s", k.turn_track_difference_m_s, 0.0, false, 2.0 * m.drive.max_speed_m_s, true);
         c.non_negative("controller.start_ramp_s", k.start_ramp_s);
         c.within("controller.update_interval_s", k.update_interval_s, 0.0, false, 60.0, true);
-        let steps = k.update_interval_s / self.solver.pipe_dt_s;
-        if steps.is_finite() && steps > 0.0 && (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+        if !is_whole_number_of_steps(k.update_interval_s, self.solver.pipe_dt_s) {
             c.fail(
                 "controller.update_interval_s",
                 k.update_interval_s,
@@ -500,4 +499,15 @@ impl SystemConfig {
         c.positive("limits.cross_track_max_m", l.cross_track_max_m);
         c.problems
     }
+}
+
+/// Whether `interval_s` is a whole number (>= 1) of steps of `step_s`, to 1e-6 of a step: the one rule for
+/// the intervals that are taken as that many pipeline steps (the controller's update, the env's control
+/// step). Not finite or not positive counts as whole, left to the value's own range check.
+pub fn is_whole_number_of_steps(interval_s: f64, step_s: f64) -> bool {
+    let steps = interval_s / step_s;
+    if !(steps.is_finite() && steps > 0.0) {
+        return true;
+    }
+    steps.round() >= 1.0 && (steps - steps.round()).abs() <= 1e-6 * steps.max(1.0)
 }

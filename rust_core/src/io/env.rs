@@ -125,11 +125,18 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
     }
 }
 
-/// A count argument (num_envs, threads): an integer >= 1.
+/// The most envs one vector env holds: each is a whole coupled system (~0.3 MB with its matrices), and
+/// more than this on one machine is a typo (2**40 envs aborted the process asking for 800 TB).
+pub const MAX_ENVS: usize = 65_536;
+/// The most worker threads of a vector env's pool.
+pub const MAX_THREADS: usize = 1_024;
+
+/// A count argument: `num_envs` (1 to `MAX_ENVS`) or `threads` (1 to `MAX_THREADS`).
 pub fn count(name: &str, value: i64) -> std::result::Result<usize, ConfigError> {
+    let most = if name == "threads" { MAX_THREADS } else { MAX_ENVS };
     match usize::try_from(value) {
-        Ok(n) if n >= 1 => Ok(n),
-        _ => Err(ConfigError::single(ARGS, name, value.to_string(), "must be an integer >= 1")),
+        Ok(n) if (1..=most).contains(&n) => Ok(n),
+        _ => Err(ConfigError::single(ARGS, name, value.to_string(), format!("must be an integer from 1 to {most}"))),
     }
 }
 
@@ -194,6 +201,18 @@ impl EnvArgs {
             self.control_dt_s,
             self.max_episode_steps,
         )?;
+        let pipe_dt_s = system.solver.pipe_dt_s;
+        if !crate::config::is_whole_number_of_steps(env.control_dt_s, pipe_dt_s) {
+            // Rounded, the step taken and the step the reward pays for would differ (0.01 s stepped 0.1 s).
+            let source = if self.control_dt_s.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
+            return Err(ConfigError::single(
+                &source,
+                "control_dt_s",
+                env.control_dt_s.to_string(),
+                format!("must be a whole number of pipeline steps: k × solver.pipe_dt_s ({pipe_dt_s} s) for k = 1, 2, 3, ..."),
+            )
+            .into());
+        }
         let path = path_source(&self.path, dir.as_deref())?;
         let action_mode = action_mode(&self.action_mode)?;
         Ok(EnvSpec { system, path, env, randomize: self.randomize, action_mode })
