@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from deepsea_gym import ConfigError
+from deepsea_gym.outputs import replacing, write_json
 
 from . import PRETRAINED
 from .evaluate import CHECKPOINT, locate_model
@@ -27,12 +28,9 @@ def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
     meta["bundled_model_timesteps"] = int(checkpoint["steps"]) if checkpoint else meta.get("timesteps")
     meta["selected"] = why
     into.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(model_file, into / MODEL)
-    shutil.copyfile(normalization, into / NORMALIZATION)
-    for name in ("learning_curve.csv", "train_config.toml"):
-        if (run / name).is_file():
-            shutil.copyfile(run / name, into / name)
-    with open(into / META, "w") as f:
-        json.dump(meta, f, indent=2)
-        f.write("\n")
+    for source, name in [(model_file, MODEL), (normalization, NORMALIZATION)] + [
+            (run / n, n) for n in ("learning_curve.csv", "train_config.toml") if (run / n).is_file()]:
+        with replacing(into / name) as tmp:
+            shutil.copyfile(source, tmp)
+    write_json(meta, into / META)
     return meta

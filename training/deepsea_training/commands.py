@@ -27,7 +27,11 @@ class Train:
                        help="a training config file, or the name of one in the configs' train/ folder (ppo, sac, demo)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
         p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
-        p.add_argument("--resume", action="store_true", help="continue the run in --out from its model.zip")
+        p.add_argument("--resume", action="store_true",
+                       help="continue the run in --out: an unfinished one to its planned steps (from its model.zip, "
+                            "or its newest checkpoint if further on), a finished one for --timesteps more")
+        p.add_argument("--overwrite", action="store_true",
+                       help="replace the run in --out (its model, statistics, meta, curve, best/, checkpoints/, eval/, tb/)")
         p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
 
     def run(self, args: argparse.Namespace) -> int:
@@ -41,8 +45,16 @@ class Train:
             source = default_config_dir() / "train" / f"{source}.toml"
         cfg = config.load(source, timesteps=args.timesteps)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
-        meta = train.train(cfg, out, resume=args.resume, progress_bar=not args.no_progress_bar)
+        meta = train.train(cfg, out, resume=args.resume, overwrite=args.overwrite,
+                           progress_bar=not args.no_progress_bar)
         end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None
+        if meta["interrupted"]:
+            print(f"stopped by {meta['interrupted']} at {meta['timesteps']} of {meta['target_timesteps']} steps; "
+                  f"saved -> {out} (deepsea train --config {args.config} --out {out} --resume continues it)")
+            # The shell's code for a process ended by that signal (128 + its number).
+            import signal
+
+            return 128 + int(signal.Signals[meta["interrupted"]])
         print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s -> {out}"
               + (f"; last evaluation at {end['timesteps']} steps: return {end['eval_return_mean']:.1f}" if end else ""))
         return 0
@@ -60,7 +72,8 @@ class Train:
             _log(evaluation_line(summary, out_dir))
         demo_config = config_dir / "train" / "demo.toml"
         _log(f"short training run ({demo_config}) -> {out / 'train_demo'}")
-        meta = train.train(config.load(demo_config), out / "train_demo")
+        # The demo's own folder: a second demo replaces its run.
+        meta = train.train(config.load(demo_config), out / "train_demo", overwrite=True)
         _log(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s")
         _log("comparing baseline and pretrained on modes I, II and 20 seeded random paths:")
         result = compare(["baseline", "pretrained"], random_paths=20, out=out / "comparison",

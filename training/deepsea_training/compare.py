@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from deepsea_gym.outputs import replacing, write_json
+
 from .evaluate import Controller, run
 
 # (key, label, how the per-path values combine, which way is better)
@@ -88,9 +90,8 @@ def compare(controllers: list[str], random_paths: int = 20, out: Path | None = N
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        with open(out / "comparison.json", "w") as f:
-            json.dump(result, f, indent=2, allow_nan=False)
-        with open(out / "comparison.csv", "w", newline="") as f:
+        write_json(result, out / "comparison.json")
+        with replacing(out / "comparison.csv") as tmp, open(tmp, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["controller", "completed", "paths", "limit_violations"] + [k for k, *_ in METRICS])
             for name, e in table.items():

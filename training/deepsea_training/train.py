@@ -63,39 +63,164 @@ def new_model(cfg: TrainConfig, raw, tensorboard_log: str | None = None):
     return venv, model
 
 
-def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool = True) -> dict[str, Any]:
+# What a run folder holds: files written by `deepsea train`, the ones --overwrite may remove.
+RUN_FILES = (MODEL, NORMALIZATION, META, "train_config.toml", "learning_curve.csv")
+RUN_FOLDERS = ("best", "checkpoints", "eval", "tb")
+
+
+def check_out(out: Path, resume: bool, overwrite: bool) -> None:
+    """The rule for ``--out``: a folder holding a run is continued (``--resume``) or replaced
+    (``--overwrite``: the run's own files and folders only), never written over by a new run."""
+    from deepsea_gym import ConfigError
+
+    if resume and overwrite:
+        raise ConfigError("--resume and --overwrite: give one (continue the run in --out, or replace it)")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: is a file, must be a folder (created if missing)")
+    held = [n for n in RUN_FILES + RUN_FOLDERS if (out / n).exists()]
+    if held and not (resume or overwrite):
+        raise ConfigError(f"--out {str(out)!r}: holds a run ({', '.join(held)}); --resume continues it, "
+                          "--overwrite replaces it, or give another folder")
+    if overwrite:
+        for n in held:
+            target = out / n
+            shutil.rmtree(target) if target.is_dir() else target.unlink()
+
+
+def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
+    """What ``--resume`` starts from: the run's model.zip and vecnormalize.pkl, or its newest checkpoint
+    when that is further on (a run killed before it could save), with the step count each holds."""
+    from deepsea_gym import ConfigError
+
+    from .evaluate import CHECKPOINT
+
+    candidates = []
+    meta = json.loads((out / META).read_text()) if (out / META).is_file() else {}
+    if (out / MODEL).is_file() and (out / NORMALIZATION).is_file():
+        candidates.append((int(meta.get("model_timesteps", meta.get("timesteps", 0)) or 0), out / MODEL, out / NORMALIZATION))
+    for ckpt in (out / "checkpoints").glob(f"{algorithm}_*_steps.zip"):
+        m = CHECKPOINT.fullmatch(ckpt.stem)
+        norm = ckpt.parent / f"{algorithm}_vecnormalize_{m['steps']}_steps.pkl" if m else None
+        if m and norm.is_file():
+            candidates.append((int(m["steps"]), ckpt, norm))
+    if not candidates:
+        raise ConfigError(f"--resume: {str(out)!r} holds no {MODEL} with {NORMALIZATION}, nor a checkpoint with its "
+                          "statistics, to resume from")
+    # SB3 writes its checkpoints in place: one a killed run was writing can be cut short. The newest whole
+    # one is taken.
+    for steps, model, norm in sorted(candidates, key=lambda c: c[0], reverse=True):
+        if _whole_zip(model) and norm.stat().st_size > 0:
+            return model, norm, steps
+        print(f"deepsea train: --resume: {model} is not a whole model file (cut short?), skipped", file=sys.stderr)
+    raise ConfigError(f"--resume: no whole model file in {str(out)!r} to resume from")
+
+
+def _whole_zip(path: Path) -> bool:
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            return z.testzip() is None
+    except (OSError, zipfile.BadZipFile):
+        return False
+
+
+class StopRequests:
+    """SIGINT and SIGTERM during training ask it to stop at the next step (so the model, the normaliser
+    and the step count can be saved whole); a second SIGINT stops at once (KeyboardInterrupt)."""
+
+    def __init__(self) -> None:
+        self.signal_name: str | None = None
+
+    def __enter__(self) -> StopRequests:
+        import signal
+
+        self._previous = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                self._previous[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread: signals stay as they are
+                pass
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        import signal
+
+        if self.signal_name is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.signal_name = signal.Signals(signum).name
+        print(f"deepsea train: {self.signal_name}: stopping at the next step, saving a resumable state "
+              "(again to stop at once)", file=sys.stderr, flush=True)
+
+    def __exit__(self, *exc) -> None:
+        import signal
+
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def _save_model(model, venv, out: Path) -> None:
+    """model.zip and vecnormalize.pkl, each written whole (a temporary name renamed into place)."""
+    from deepsea_gym.outputs import replacing
+
+    with replacing(out / MODEL) as tmp:
+        model.save(str(tmp))
+    with replacing(out / NORMALIZATION) as tmp:
+        venv.save(str(tmp))
+
+
+def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool = True,
+          overwrite: bool = False) -> dict[str, Any]:
     """Trains per ``cfg`` into ``out`` (model.zip, vecnormalize.pkl, best/, checkpoints/, tb/, meta.json,
-    learning_curve.csv); returns the meta data."""
+    learning_curve.csv); returns the meta data (``interrupted``: the signal that stopped it, or None).
+
+    ``resume`` continues the run in ``out``: an unfinished one (stopped by a signal, or killed: then from
+    its newest checkpoint) up to the step count it was started for, a finished one for ``cfg.timesteps``
+    more."""
     import torch
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from deepsea_gym import ConfigError
+    from deepsea_gym.outputs import replacing, write_json
     from deepsea_gym.vector import DeepSeaMiningVecEnv
 
+    check_out(out, resume, overwrite)
     torch.set_num_threads(cfg.torch_threads)
     out.mkdir(parents=True, exist_ok=True)
     raw = DeepSeaMiningVecEnv(cfg.num_envs, seed=cfg.seed, threads=cfg.env_threads, **env_kwargs(cfg))
     algorithm = algorithm_class(cfg.algorithm)
+    previous = json.loads((out / META).read_text()) if resume and (out / META).is_file() else {}
     if resume:
-        if not (out / MODEL).is_file() or not (out / NORMALIZATION).is_file():
-            raise ConfigError(f"--resume: {out} holds no {MODEL} and {NORMALIZATION} to resume from")
-        venv = VecNormalize.load(str(out / NORMALIZATION), raw)
+        model_file, norm_file, _ = resume_source(out, cfg.algorithm)
+        venv = VecNormalize.load(str(norm_file), raw)
         venv.training = True
-        model = algorithm.load(str(out / MODEL), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+        model = algorithm.load(str(model_file), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
     else:
         venv, model = new_model(cfg, raw, tensorboard_log=str(out / "tb"))
+    start_steps = int(model.num_timesteps)
+    if resume and previous.get("finished") is False and previous.get("target_timesteps"):
+        target = int(previous["target_timesteps"])
+    else:
+        target = start_steps + cfg.timesteps
 
     class SaveNormalization(BaseCallback):
         """Saves the training env's VecNormalize statistics beside each new best model."""
 
         def _on_step(self) -> bool:
-            venv.save(str(out / "best" / NORMALIZATION))
+            with replacing(out / "best" / NORMALIZATION) as tmp:
+                venv.save(str(tmp))
             return True
+
+    stop = StopRequests()
+
+    class StopOnSignal(BaseCallback):
+        def _on_step(self) -> bool:
+            return stop.signal_name is None
 
     eval_env = _eval_env(cfg)
     per_env = lambda steps: max(steps // cfg.num_envs, 1)  # noqa: E731 - SB3 counts calls, not env steps
     callbacks = [
+        StopOnSignal(),
         CheckpointCallback(save_freq=per_env(cfg.checkpoint_every), save_path=str(out / "checkpoints"),
                            name_prefix=cfg.algorithm, save_vecnormalize=True),
         EvalCallback(eval_env, n_eval_episodes=len(cfg.eval_paths), eval_freq=per_env(cfg.eval_every),
@@ -104,29 +229,29 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     ]
     # How the policy acts (env kwargs, algorithm) is known now: written first so that checkpoints and best
     # models of a run still going, or stopped, can be evaluated.
-    shutil.copyfile(cfg.source, out / "train_config.toml")
+    with replacing(out / "train_config.toml") as tmp:
+        shutil.copyfile(cfg.source, tmp)
     meta: dict[str, Any] = {
-        "algorithm": cfg.algorithm, "timesteps": int(model.num_timesteps), "wall_s": None,
+        "algorithm": cfg.algorithm, "timesteps": start_steps, "target_timesteps": target, "wall_s": None,
         "command": " ".join(["deepsea", "train", *sys.argv[2:]]) if len(sys.argv) > 1 else "",
         "config": cfg.source, "env": env_kwargs(cfg), "num_envs": cfg.num_envs, "seed": cfg.seed,
-        "torch_threads": cfg.torch_threads, "learning_curve_end": [], "resumed": resume, "finished": False,
+        "torch_threads": cfg.torch_threads, "learning_curve_end": [], "resumed": resume,
+        "model_timesteps": previous.get("model_timesteps"), "finished": False, "interrupted": None,
     }
-    with open(out / META, "w") as f:
-        json.dump(meta, f, indent=2)
+    write_json(meta, out / META)
     start = time.perf_counter()
-    model.learn(total_timesteps=cfg.timesteps, callback=callbacks, progress_bar=progress_bar,
-                reset_num_timesteps=not resume, tb_log_name=cfg.algorithm)
+    with stop:
+        model.learn(total_timesteps=max(target - start_steps, 0), callback=callbacks, progress_bar=progress_bar,
+                    reset_num_timesteps=not resume, tb_log_name=cfg.algorithm)
     wall_s = time.perf_counter() - start
-    model.save(str(out / MODEL))
-    venv.save(str(out / NORMALIZATION))
+    _save_model(model, venv, out)
     curve = _learning_curve(out)
-    meta.update({"timesteps": int(model.num_timesteps), "wall_s": wall_s,
-                 "learning_curve_end": curve[-3:] if curve else [], "finished": True})
-    with open(out / META, "w") as f:
-        json.dump(meta, f, indent=2)
+    meta.update({"timesteps": int(model.num_timesteps), "model_timesteps": int(model.num_timesteps), "wall_s": wall_s,
+                 "learning_curve_end": curve[-3:] if curve else [], "finished": stop.signal_name is None,
+                 "interrupted": stop.signal_name})
+    write_json(meta, out / META)
     if (out / "best" / "best_model.zip").is_file():
-        with open(out / "best" / META, "w") as f:
-            json.dump(meta, f, indent=2)
+        write_json(meta, out / "best" / META)
     return meta
 
 
@@ -139,7 +264,9 @@ def _learning_curve(out: Path) -> list[dict[str, float]]:
     data = np.load(path)
     rows = [{"timesteps": int(t), "eval_return_mean": float(np.mean(r)), "eval_length_mean": float(np.mean(le))}
             for t, r, le in zip(data["timesteps"], data["results"], data["ep_lengths"])]
-    with open(out / "learning_curve.csv", "w", newline="") as f:
+    from deepsea_gym.outputs import replacing
+
+    with replacing(out / "learning_curve.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["timesteps", "eval_return_mean", "eval_length_mean"])
         w.writeheader()
         w.writerows(rows)

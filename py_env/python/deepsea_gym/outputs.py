@@ -6,12 +6,48 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from . import SimulationResult
 from .names import RENAMED, RenamedKeys, renamed
+
+
+class replacing:
+    """``with replacing(target) as tmp:`` gives a temporary path beside ``target`` (same suffix) that
+    becomes ``target`` only when the block finishes: a killed run leaves the old file (or none), never a
+    truncated one. Every file a run writes goes through it."""
+
+    def __init__(self, target: Path) -> None:
+        self.target = Path(target)
+
+    def __enter__(self) -> Path:
+        fd, name = tempfile.mkstemp(prefix=f".{self.target.name}.", suffix=self.target.suffix, dir=self.target.parent)
+        os.close(fd)
+        self.tmp = Path(name)
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            # mkstemp makes its file private (0600); the finished file gets the mode any new file would.
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(self.tmp, 0o666 & ~umask)
+            os.replace(self.tmp, self.target)
+        else:
+            self.tmp.unlink(missing_ok=True)
+
+
+
+def write_json(value, path: Path) -> None:
+    """``value`` as indented JSON (no NaN), written whole or not at all."""
+    with replacing(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as f:
+            json.dump(value, f, indent=2, allow_nan=False)
+            f.write("\n")
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -29,7 +65,7 @@ def column_stats(values: np.ndarray) -> dict[str, float | None]:
 
 def write_timeseries_csv(res: SimulationResult, path: Path) -> None:
     """Header of column names, then one row per sample; floats by repr (shortest exact round trip)."""
-    with open(path, "w", encoding="utf-8", newline="\n") as f:
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
         f.write(",".join(res.columns) + "\n")
         for row in res.table().tolist():
             f.write(",".join(map(repr, row)) + "\n")
@@ -43,9 +79,7 @@ def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> Non
         "columns": {name: column_stats(res[name]) for name in res.columns},
         "config": res.config,
     }
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2, allow_nan=False)
-        f.write("\n")
+    write_json(summary, path)
 
 
 def read_run(out_dir: Path) -> tuple[SimulationResult, dict]:
@@ -85,10 +119,7 @@ def write_outputs(res: SimulationResult, summary: dict, out_dir: Path) -> None:
     """An evaluation's ``timeseries.csv`` and ``summary.json`` (the summary without its time series)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     write_timeseries_csv(res, out_dir / "timeseries.csv")
-    plain = {k: v for k, v in summary.items() if k != "result"}
-    with open(out_dir / "summary.json", "w", encoding="utf-8") as f:
-        json.dump(plain, f, indent=2, allow_nan=False)
-        f.write("\n")
+    write_json({k: v for k, v in summary.items() if k != "result"}, out_dir / "summary.json")
 
 
 def comparison_table(summary: dict) -> str:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import ConfigError
+from .outputs import replacing
 
 REPLAY_FILE = "replay.npz"
 PAGE_FILE = "replay.html"
@@ -106,7 +106,7 @@ class Replay:
         arrays.update({f"plot_{k}": v for k, v in self.plots.items()})
         arrays["scene_json"] = np.array(json.dumps(self.scene))
         arrays["meta_json"] = np.array(json.dumps(self.meta))
-        with _replacing(target) as tmp:
+        with replacing(target) as tmp:
             with open(tmp, "wb") as f:
                 np.savez_compressed(f, **arrays)
         return target
@@ -159,30 +159,6 @@ class Replay:
         }
 
 
-class _replacing:
-    """A temporary path beside ``target`` that becomes ``target`` only when the block finishes: a killed
-    run leaves the old file (or none), never a truncated one."""
-
-    def __init__(self, target: Path) -> None:
-        self.target = Path(target)
-
-    def __enter__(self) -> Path:
-        fd, name = tempfile.mkstemp(prefix=f".{self.target.name}.", suffix=self.target.suffix, dir=self.target.parent)
-        os.close(fd)
-        self.tmp = Path(name)
-        return self.tmp
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None:
-            # mkstemp makes its file private (0600); the finished file gets the mode any new file would.
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(self.tmp, 0o666 & ~umask)
-            os.replace(self.tmp, self.target)
-        else:
-            self.tmp.unlink(missing_ok=True)
-
-
 def _need(module: str, what: str):
     import importlib
 
@@ -214,7 +190,7 @@ def write_video(replay: Replay, path: Path, *, fps: int = DEFAULT_VIDEO_FPS, siz
     imageio_ffmpeg = _need("imageio_ffmpeg", "a video")
     path.parent.mkdir(parents=True, exist_ok=True)
     width, height = int(size[0]), int(size[1])
-    with _replacing(path) as tmp:
+    with replacing(path) as tmp:
         # macro_block_size 8: 640 x 360 is a multiple of 8, not of ffmpeg's default 16, and no frame is rescaled.
         writer = imageio_ffmpeg.write_frames(str(tmp), (width, height), fps=fps, codec="libx264", pix_fmt_out="yuv420p",
                                              macro_block_size=8, quality=7, ffmpeg_log_level="error")
@@ -396,6 +372,6 @@ def write_page(replay: Replay, path: Path) -> Path:
     if path.is_dir():
         path = path / PAGE_FILE
     path.parent.mkdir(parents=True, exist_ok=True)
-    with _replacing(path) as tmp:
+    with replacing(path) as tmp:
         tmp.write_text(html, encoding="utf-8")
     return path

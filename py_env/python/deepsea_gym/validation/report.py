@@ -108,11 +108,12 @@ def markdown(report: dict[str, Any]) -> str:
 
 def write(report: dict[str, Any], out_dir: Path) -> None:
     out_dir = Path(out_dir)
-    (out_dir / "VALIDATION.md").write_text(markdown(report), encoding="utf-8")
-    with open(out_dir / "validation.json", "w", encoding="utf-8") as f:
-        # Non-finite numbers (a blown-up case) become null so the JSON stays valid.
-        json.dump(_finite(report), f, indent=2, allow_nan=False)
-        f.write("\n")
+    from ..outputs import replacing, write_json
+
+    with replacing(out_dir / "VALIDATION.md") as tmp:
+        tmp.write_text(markdown(report), encoding="utf-8")
+    # Non-finite numbers (a blown-up case) become null so the JSON stays valid.
+    write_json(_finite(report), out_dir / "validation.json")
 
 
 def _finite(value: Any) -> Any:

@@ -1,0 +1,130 @@
+"""Training loses nothing (issue 15 item 5): --out into a run refuses without --resume or --overwrite, a
+SIGINT or SIGTERM saves a state --resume continues, a run killed outright resumes from its newest whole
+checkpoint, and files are written whole."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import run_cli
+
+pytest.importorskip("deepsea_training")
+ROOT = Path(__file__).resolve().parents[1]
+DEMO = ROOT / "configs" / "train" / "demo.toml"
+
+
+@pytest.fixture
+def config(tmp_path):
+    path = tmp_path / "quick.toml"
+    # Checkpoints every 256 steps, evaluations rare: the runs here are seconds long.
+    path.write_text(DEMO.read_text().replace("every_steps = 25000", "every_steps = 256")
+                    .replace("every_steps = 10000", "every_steps = 100000"))
+    return path
+
+
+def train_cli(config, out, *extra):
+    return run_cli("train", "--config", config, "--out", out, "--no-progress-bar", *extra)
+
+
+def test_a_run_is_not_written_over(config, tmp_path):
+    run = tmp_path / "run"
+    assert train_cli(config, run, "--timesteps", "256").returncode == 0
+    model_bytes = (run / "model.zip").read_bytes()
+    proc = train_cli(config, run, "--timesteps", "256")
+    assert proc.returncode == 2
+    assert "holds a run" in proc.stderr and "--resume" in proc.stderr and "--overwrite" in proc.stderr
+    assert (run / "model.zip").read_bytes() == model_bytes
+    assert json.loads((run / "meta.json").read_text())["finished"] is True
+    proc = train_cli(config, run, "--timesteps", "256", "--resume", "--overwrite")
+    assert proc.returncode == 2 and "give one" in proc.stderr
+    (run / "notes.txt").write_text("mine")
+    proc = train_cli(config, run, "--timesteps", "256", "--overwrite")
+    assert proc.returncode == 0, proc.stderr
+    assert (run / "notes.txt").read_text() == "mine", "--overwrite removes the run's files only"
+    assert json.loads((run / "meta.json").read_text())["resumed"] is False
+
+
+def _start_training(config, out, timesteps):
+    return subprocess.Popen([sys.executable, "-m", "deepsea_gym.cli", "train", "--config", str(config), "--out", str(out),
+                             "--no-progress-bar", "--timesteps", str(timesteps)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_checkpoint(run: Path, proc, timeout_s=240.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if list((run / "checkpoints").glob("ppo_*_steps.zip")) and proc.poll() is None:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"training ended before it could be stopped: {proc.stderr.read()}")
+        time.sleep(0.2)
+    pytest.fail("no checkpoint in time")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_saves_a_state_that_resume_finishes(config, tmp_path, sig):
+    run = tmp_path / "run"
+    proc = _start_training(config, run, 200_000)
+    _wait_for_checkpoint(run, proc)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + sig, err
+    assert "resumable state" in err and "--resume continues it" in out
+    meta = json.loads((run / "meta.json").read_text())
+    assert meta["finished"] is False and meta["interrupted"] == signal.Signals(sig).name
+    assert 0 < meta["timesteps"] < 200_000 and meta["model_timesteps"] == meta["timesteps"]
+    assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
+    assert not [p for p in run.iterdir() if p.name.startswith(".")], "no temporary files left"
+    # Resumed, the run goes on to the 200,000 steps it was started for: shortened here by editing its
+    # target, as a user would not, to keep the test short.
+    meta["target_timesteps"] = meta["timesteps"] + 256
+    (run / "meta.json").write_text(json.dumps(meta))
+    proc = train_cli(config, run, "--resume")
+    assert proc.returncode == 0, proc.stderr
+    after = json.loads((run / "meta.json").read_text())
+    assert after["finished"] is True and after["resumed"] is True
+    assert after["timesteps"] >= meta["target_timesteps"] and after["timesteps"] < meta["target_timesteps"] + 8 * 64
+
+
+def test_a_killed_run_resumes_from_its_newest_whole_checkpoint(config, tmp_path):
+    run = tmp_path / "run"
+    proc = _start_training(config, run, 200_000)
+    _wait_for_checkpoint(run, proc)
+    time.sleep(1.0)
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert not (run / "model.zip").exists()
+    checkpoints = sorted(run.glob("checkpoints/ppo_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1]))
+    newest = int(checkpoints[-1].stem.split("_")[1])
+    # A checkpoint cut short as a kill during its write would leave it: skipped, with a line.
+    cut = run / "checkpoints" / f"ppo_{newest + 256}_steps.zip"
+    cut.write_bytes(checkpoints[-1].read_bytes()[:100])
+    (run / "checkpoints" / f"ppo_vecnormalize_{newest + 256}_steps.pkl").write_bytes(b"x")
+    meta = json.loads((run / "meta.json").read_text())
+    meta["target_timesteps"] = newest + 256
+    (run / "meta.json").write_text(json.dumps(meta))
+    proc = train_cli(config, run, "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert "not a whole model file" in proc.stderr
+    after = json.loads((run / "meta.json").read_text())
+    assert after["finished"] is True and newest < after["timesteps"] <= newest + 256 + 8 * 64
+
+
+def test_outputs_are_written_whole(tmp_path):
+    from deepsea_gym.outputs import replacing
+
+    target = tmp_path / "summary.json"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with replacing(target) as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("killed")
+    assert target.read_text() == "old" and list(tmp_path.iterdir()) == [target]
