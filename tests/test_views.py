@@ -179,3 +179,11 @@ def test_a_trained_controller_run_keeps_the_same_record(tmp_path):
     data = replay.render_data(len(replay) - 1)
     assert frame(data).shape == (360, 640, 3)
     assert np.array_equal(data["path_xy_m"].shape, (201, 2))
+
+
+def test_the_page_embeds_names_as_text(run_dir, tmp_path):
+    replay = Replay.load(run_dir[0])
+    replay.meta["path"] = '</script><script>window.replayErrors.push("ran")</script><a href="x">link</a>'
+    page = write_page(replay, tmp_path / "hostile.html").read_text(encoding="utf-8")
+    assert "<script>window.replayErrors" not in page and '<a href="x">' not in page
+    assert "&lt;a href=&quot;x&quot;&gt;" in page.replace("\\u0026", "&")

@@ -15,6 +15,7 @@ The encoder (imageio-ffmpeg, its ffmpeg binary included) and plotly are the ``vi
 
 from __future__ import annotations
 
+import html
 import json
 import os
 import zipfile
@@ -340,7 +341,10 @@ def page_figure(replay: Replay):
     steps = [{"method": "animate", "label": f"{f['t_s'][k]:.0f}",
               "args": [[str(k)], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                   "transition": {"duration": 0}}]} for k in range(n)]
-    title = (f"{replay.meta.get('path')} ({replay.meta.get('controller')}): {replay.meta.get('status')} in "
+    # Names come from files a user may not have written (a path file's name): escaped, so plotly's own
+    # markup (<b>, <a href>) in them shows as text. plotly escapes "<" and "/" in the JSON it embeds.
+    shown = lambda key: html.escape(str(replay.meta.get(key)))  # noqa: E731
+    title = (f"{shown('path')} ({shown('controller')}): {shown('status')} in "
              f"{float(replay.meta.get('time_s') or f['t_s'][-1]):.0f} s; a frame every {interval:g} s")
     fig.update_layout(
         title={"text": title, "x": 0.01}, height=760, margin={"l": 10, "r": 10, "t": 60, "b": 10},
