@@ -223,3 +223,15 @@ def test_numpy_scalars_are_numbers():
 
     assert DeepSeaMiningEnv(control_dt_s=np.float32(1.0)).control_dt_s == 1.0
     assert DeepSeaMiningVecEnv(np.int64(2)).num_envs == 2
+
+
+# -- issue 15 item 2: bounded runs ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("duration, interval", [("1e9", "1.0"), ("1e308", "1.0"), ("300.0", "1e-9")])
+def test_a_run_too_large_to_hold_is_refused_before_it_starts(write_scenario, duration, interval):
+    text = (SCENARIO_HEAD + CONTROLS).replace("duration_s = 20.0", f"duration_s = {duration}")
+    text = text.replace("sample_interval_s = 0.5", f"sample_interval_s = {interval}")
+    assert f"duration_s = {duration}" in text and f"sample_interval_s = {interval}" in text
+    message = config_error(deepsea_gym.simulate, write_scenario(text))
+    assert_names(message, "duration_s", "sample_interval_s", "at most 2 GiB of samples")
+    assert len(message) < 400

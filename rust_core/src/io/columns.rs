@@ -18,6 +18,42 @@ pub struct ElementRecord {
     pub side_bulldozing_n: Vec<f64>,
 }
 
+/// The most a run's samples may take in memory, bytes: a run asks for its whole output at the start, and a
+/// mistyped duration or sample interval asked for hundreds of gigabytes and aborted the process.
+pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// Refuses, before anything is allocated, a run whose `samples` of `values_per_sample` numbers would
+/// take more than [`MAX_OUTPUT_BYTES`]; the error names both inputs that set the count.
+pub fn check_output_size(
+    source: &str,
+    samples: f64,
+    values_per_sample: usize,
+    duration: (&str, f64),
+    interval: (&str, f64),
+) -> std::result::Result<(), crate::error::ConfigError> {
+    let bytes = samples * values_per_sample as f64 * 8.0;
+    if bytes.is_finite() && bytes <= MAX_OUTPUT_BYTES {
+        return Ok(());
+    }
+    // 1e308 spelled out is 309 digits.
+    let shown = |v: f64| if v.abs() >= 1e15 || (v != 0.0 && v.abs() < 1e-6) { format!("{v:e}") } else { v.to_string() };
+    Err(crate::error::ConfigError::single(
+        source,
+        duration.0,
+        shown(duration.1),
+        format!(
+            "with {} = {} s that is {samples:.3e} samples of {values_per_sample} values, {:.3e} bytes: at most {:.0} GiB of samples; \
+             shorten {} or lengthen {}",
+            interval.0,
+            shown(interval.1),
+            bytes,
+            MAX_OUTPUT_BYTES / 1024f64.powi(3),
+            duration.0,
+            interval.0
+        ),
+    ))
+}
+
 /// A run's output: named columns, one row per sample.
 #[derive(Debug, Clone)]
 pub struct RunOutput {

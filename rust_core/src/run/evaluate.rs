@@ -10,7 +10,7 @@ use crate::io::{load_system, system_file, working_dir, Override};
 use crate::system::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::CurrentProfile;
-use crate::io::columns::{coupled_columns, record_coupled_row, record_coupled_shape, RunOutput};
+use crate::io::columns::{check_output_size, coupled_columns, record_coupled_row, record_coupled_shape, RunOutput};
 use crate::io::env::resolve_path;
 
 #[derive(Debug, Clone)]
@@ -101,6 +101,15 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     let steps_per_sample = (request.sample_interval_s / dt - 1e-9).ceil().max(1.0) as usize;
 
     let columns = coupled_columns();
+    let modules_per_sample = episode.system.chain.attachment_points().count();
+    let rows_at_most = (config.limits.time_cap_s / (steps_per_sample as f64 * dt)).floor() + 2.0;
+    check_output_size(
+        "<evaluate>",
+        rows_at_most,
+        columns.len() + (episode.system.chain.len() + 1 + modules_per_sample) * 3,
+        ("limits.time_cap_s", config.limits.time_cap_s),
+        ("sample_interval_s", request.sample_interval_s),
+    )?;
     let mut data = Vec::new();
     let mut shape = Vec::new();
     let mut modules = Vec::new();
@@ -133,7 +142,7 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     }
     debug_assert_eq!(data.len(), rows * columns.len());
 
-    let module_count = episode.system.chain.attachment_points().count();
+    let module_count = modules_per_sample;
     let mut summary = episode_summary(&episode);
     let extra = json!({
         "path_argument": request.path,

@@ -52,6 +52,7 @@ impl PreparedScenario {
         let columns: Vec<&'static str> =
             if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
         let integrator = Integrator::from_solver(&self.system.solver);
+        self.check_output(columns.len() + (chain.len() + 1) * 3)?;
         let mut data = Vec::with_capacity(self.samples * columns.len());
         let mut shape = Vec::with_capacity(self.samples * (chain.len() + 1) * 3);
         let mut t = 0.0;
@@ -97,11 +98,23 @@ impl PreparedScenario {
         })
     }
 
+    fn check_output(&self, values_per_sample: usize) -> Result<()> {
+        Ok(check_output_size(
+            &self.source_name,
+            self.samples as f64,
+            values_per_sample,
+            ("duration_s", self.spec.duration_s),
+            ("sample_interval_s", self.spec.sample_interval_s),
+        )?)
+    }
+
     fn run_miner(&self, record_elements: bool) -> Result<RunOutput> {
         let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
         let mut miner = Miner::new(&self.system);
         miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
         let ncol = COLUMNS.len();
+        let per_element = if record_elements { 7 * 2 * miner.params.elements_per_track } else { 0 };
+        self.check_output(ncol + per_element)?;
         let mut data = Vec::with_capacity(self.samples * ncol);
         let mut elements = record_elements.then(|| ElementRecord {
             elements_per_track: miner.params.elements_per_track,
