@@ -89,7 +89,7 @@ def test_the_vector_infos_are_arrays_with_masks_matching_the_sb3_dicts():
 
 
 def test_bad_counts_and_seeds_are_named():
-    for kwargs, words in [({"num_envs": 0}, ["num_envs", "0", ">= 1"]), ({"num_envs": 2, "threads": 0}, ["threads", "0"])]:
+    for kwargs, words in [({"num_envs": 0}, ["num_envs", "0", "from 1 to 65536"]), ({"num_envs": 2, "threads": 0}, ["threads", "0"])]:
         with pytest.raises(deepsea_gym.ConfigError) as e:
             DeepSeaMiningVecEnv(path="mode_I", **kwargs)
         assert all(w in str(e.value) for w in words), str(e.value)

@@ -50,10 +50,12 @@ impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.problems.as_slice() {
             [one] => write!(f, "{}: {}", self.source_name, one),
+            // One line, as every error the CLI prints: the problems one after another. The list, one per
+            // line, is `deepsea --verbose`'s, and the records are ConfigError.errors() in Python.
             many => {
-                write!(f, "{}: {} problems:", self.source_name, many.len())?;
-                for p in many {
-                    write!(f, "\n  {}", p)?;
+                write!(f, "{}: {} problems: ", self.source_name, many.len())?;
+                for (i, p) in many.iter().enumerate() {
+                    write!(f, "{}{}", if i == 0 { "" } else { "; " }, p)?;
                 }
                 Ok(())
             }

@@ -260,6 +260,8 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     plugins = discover_commands() if plugins is None else plugins
     parser = argparse.ArgumentParser(prog=PROG, description="Deep-ocean mining system simulator and RL environment (deepsea-gym).")
     parser.set_defaults(plugins=plugins)
+    parser.add_argument("--verbose", action="store_true",
+                        help="on an error with several problems, also list them one per line")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     config_help = "the configs/ folder holding system/<name>.toml (default: $DEEPSEA_CONFIG_DIR, else found upward from the scenario or the working directory, else the checkout built from)"
 
@@ -355,6 +357,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return args.func(args)
     except ConfigError as e:
         code, message = 2, str(e)
+        if args.verbose and len(e.errors()) > 1:
+            # The one line, then each problem on its own.
+            message += "".join(f"\n  {r['key']} = {r['value']}: {r['allowed']}" for r in e.errors())
     except SimulationError as e:
         code, message = 1, str(e)
     except CliError as e:

@@ -77,11 +77,23 @@ def as_actions(actions: Any, num_envs: int) -> np.ndarray:
     here, that they are real numbers at all: numpy would cast complex ones (dropping the imaginary part)
     and parse strings."""
     raw = np.asarray(actions)
+    shown = lambda: np.array2string(raw.ravel()[:8], threshold=8, max_line_width=10**6)  # noqa: E731
     if raw.dtype.kind not in "fiub":
-        raise ConfigError(f"action = {np.array2string(raw.ravel()[:8], threshold=8)} (dtype {raw.dtype}): must be real "
-                          "numbers (float, int or bool arrays), shape (4,) per env")
+        raise ConfigError(f"action = {shown()} (dtype {raw.dtype}): must be real numbers (float, int or bool "
+                          "arrays), shape (4,) per env")
+    if raw.dtype.kind == "f" and raw.dtype.itemsize > 4:
+        # Beyond float32's range a value would become infinite and be refused as if it were; clipped to
+        # float32's largest, it is clipped again to the box by the core, and flagged in actions_clipped.
+        big = np.finfo(np.float32).max
+        raw = np.where(np.isfinite(raw), np.clip(raw, -big, big), raw)
     a = raw.astype(np.float32, copy=False)
-    return a.reshape(1, -1) if num_envs == 1 and a.ndim <= 1 else a
+    a = a.reshape(1, -1) if num_envs == 1 and a.ndim <= 1 else a
+    if a.ndim != 2:
+        # Only the rank is checked here: an array of another rank cannot cross into the bindings, which
+        # check the shape of every 2-D one.
+        raise ConfigError(f"action: shape {tuple(np.shape(raw))}: must be ({num_envs}, 4)"
+                          + (" or (4,)" if num_envs == 1 else "") + " (left track, right track, ship along, ship across)")
+    return a
 
 
 # -- the info of a step, for every front ----------------------------------------------------------------

@@ -18,8 +18,15 @@ pub fn read_text(path: &Path, what: &str) -> Result<String, ConfigError> {
 
 /// `text` as a TOML table; `source_name` names it in the error.
 pub fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ConfigError> {
-    text.parse::<toml::Table>()
-        .map_err(|e| ConfigError::single(source_name, "(file)", "", format!("is not valid TOML: {}", e.to_string().trim())))
+    text.parse::<toml::Table>().map_err(|e| {
+        // The parser's own text draws the line with a caret over several lines; one line says the same.
+        let at = e.span().and_then(|span| text.get(..span.start)).map(|before| {
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!(" at line {line}, column {column}")
+        });
+        ConfigError::single(source_name, "(file)", "", format!("is not valid TOML{}: {}", at.unwrap_or_default(), e.message().trim()))
+    })
 }
 
 /// The TOML table in `path`.

@@ -1,0 +1,331 @@
+"""Property-based fuzzing of the env API and the scenario files (issue 15 item 6), run by tests/test_fuzz.py
+in a subprocess per group, so that a crash in native code (an abort, a segfault) is seen as the process
+dying rather than taking pytest down.
+
+Usage: python fuzz_driver.py GROUP EXAMPLES SEED. Prints one JSON line: the outcome counts of the group's
+generated cases. Every case asserts what the README promises: it works, or it raises the documented
+exception (ConfigError, a ValueError, for bad input; RuntimeError for a call out of order; SimulationError
+for a run that fails) and the message names the argument or key at fault. Any other exception, or a
+message that names nothing, fails the group (exit 1) with the case printed."""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
+
+import deepsea_gym
+from deepsea_gym import ConfigError, SimulationError
+
+OUTCOMES: Counter = Counter()
+
+
+def expect_named(error: BaseException, names: list[str]) -> None:
+    """The error's message names one of ``names`` (the arguments or keys the case changed)."""
+    message = str(error)
+    assert "\n" not in message.strip(), f"more than one line: {message!r}"
+    assert any(n in message for n in names), f"names none of {names}: {message!r}"
+
+
+def outcome(kind: str) -> None:
+    OUTCOMES[kind] += 1
+
+
+# -- env keyword arguments -------------------------------------------------------------------------------
+
+NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10**6),
+                    st.sampled_from([0.1, 0.2, 1.0, 2.0, 0.05, 0.3]), st.text(max_size=3), st.none(),
+                    st.builds(np.float32, st.floats(-10, 10, width=32)), st.booleans())
+OVERRIDE_KEYS = ["miner.mass_air_kg", "solver.dt_s", "water.depth_m", "limits.time_cap_s", "bogus.key",
+                 "miner", "controller.update_interval_s", "lift_pipe.length_m", ""]
+ENV_KWARGS = st.fixed_dictionaries({}, optional={
+    "path": st.one_of(st.sampled_from(["mode_I", "mode_II", "random", "nope", "", "random:3", "random:-1",
+                                       "random:x", "../paths/mode_I"]), st.text(max_size=8)),
+    "control_dt_s": NUMBERS,
+    "max_episode_steps": st.one_of(st.integers(-5, 2**70), st.floats(allow_nan=True), st.none()),
+    "action_mode": st.one_of(st.sampled_from(["direct", "residual", "Residual"]), st.text(max_size=5)),
+    "randomize": st.one_of(st.booleans(), st.dictionaries(st.sampled_from(["sediment", "current", "bogus"]),
+                                                          st.one_of(st.floats(), st.lists(st.floats(), max_size=3)),
+                                                          max_size=2)),
+    "reward": st.one_of(st.none(), st.dictionaries(st.sampled_from(["progress", "bogus", "cross_track"]), NUMBERS,
+                                                   max_size=2)),
+    "overrides": st.one_of(st.none(), st.dictionaries(st.sampled_from(OVERRIDE_KEYS), NUMBERS, max_size=2)),
+    "hose_band": st.one_of(st.none(), st.dictionaries(st.sampled_from(["vert_n", "long_n", "x"]),
+                                                      st.lists(NUMBERS, max_size=3), max_size=1)),
+})
+
+
+def group_env_kwargs(examples: int, at_seed: int) -> None:
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(ENV_KWARGS)
+    def case(kwargs):
+        OUTCOMES["cases"] += 1
+        names = list(kwargs) + [k for v in kwargs.values() if isinstance(v, dict) for k in v]
+        try:
+            env = DeepSeaMiningEnv(**kwargs)
+        except ConfigError as e:
+            expect_named(e, names + ["<env kwargs>", ".toml"])
+            outcome("env kwargs: ConfigError naming the argument")
+            return
+        except SimulationError as e:
+            expect_named(e, ["static", "shape", "blew up", "pipe", "miner"])
+            outcome("env kwargs: SimulationError (the system cannot start)")
+            return
+        try:
+            env.reset(seed=0)
+            env.step(np.zeros(4, np.float32))
+            outcome("env kwargs: made, reset and stepped")
+        except SimulationError as e:
+            expect_named(e, ["static", "shape", "blew up", "pipe", "miner"])
+            outcome("env kwargs: made; SimulationError on reset or step")
+
+    case()
+
+
+# -- actions -------------------------------------------------------------------------------------------
+
+DTYPES = [np.float16, np.float32, np.float64, np.int8, np.int64, np.uint8, np.bool_, np.complex64, "U3", object]
+SHAPES = [(4,), (3,), (5,), (1, 4), (2, 4), (), (4, 1), (0,)]
+VALUES = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@st.composite
+def actions(draw):
+    kind = draw(st.sampled_from(["array", "list", "scalar", "none", "string"]))
+    if kind == "none":
+        return None
+    if kind == "string":
+        return draw(st.text(max_size=4))
+    if kind == "scalar":
+        return draw(VALUES)
+    shape = draw(st.sampled_from(SHAPES))
+    values = draw(st.lists(VALUES, min_size=int(np.prod(shape)), max_size=int(np.prod(shape))))
+    a = np.array(values, dtype=np.float64).reshape(shape)
+    if kind == "list":
+        return a.tolist()
+    dtype = draw(st.sampled_from(DTYPES))
+    with np.errstate(all="ignore"):
+        return a.astype(dtype) if dtype not in ("U3", object) else a.astype(str).astype(dtype)
+
+
+def _valid_action(a) -> bool:
+    try:
+        arr = np.asarray(a)
+    except Exception:  # noqa: BLE001
+        return False
+    if arr.dtype.kind not in "fiub" or arr.shape not in ((4,), (1, 4)):
+        return False
+    # A float16 or float32 array holds what it holds; wider floats beyond float32's range are clipped to it.
+    return bool(np.all(np.isfinite(arr.astype(np.float64))))
+
+
+def group_actions(examples: int, at_seed: int) -> None:
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    env = DeepSeaMiningEnv(path="mode_I")
+    env.reset(seed=0)
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(actions())
+    def case(action):
+        OUTCOMES["cases"] += 1
+        valid = _valid_action(action)
+        try:
+            _, _, terminated, truncated, info = env.step(action)
+        except (ConfigError, ValueError) as e:
+            assert not valid, f"a valid action refused: {action!r}: {e}"
+            expect_named(e, ["action"])
+            outcome("actions: refused, naming the action")
+            return
+        assert valid, f"accepted an action the README refuses: {action!r}"
+        outcome("actions: stepped")
+        if terminated or truncated:
+            env.reset(seed=1)
+
+    case()
+
+
+# -- call order ----------------------------------------------------------------------------------------
+
+OPS = st.lists(st.sampled_from(["reset", "reset_seed", "reset_bad_seed", "step", "close", "render", "summary"]),
+               min_size=1, max_size=8)
+
+
+def group_call_order(examples: int, at_seed: int) -> None:
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(OPS, st.sampled_from([None, "rgb_array"]))
+    def case(ops, render_mode):
+        OUTCOMES["cases"] += 1
+        env = DeepSeaMiningEnv(render_mode=render_mode)
+        ready = False
+        for op in ops:
+            try:
+                if op == "reset":
+                    env.reset()
+                    ready = True
+                elif op == "reset_seed":
+                    env.reset(seed=7)
+                    ready = True
+                elif op == "reset_bad_seed":
+                    env.reset(seed=-3)
+                    raise AssertionError("a negative seed was accepted")
+                elif op == "step":
+                    _, _, te, tr, _ = env.step(np.zeros(4, np.float32))
+                    assert ready, "stepped before a reset"
+                    ready = not (te or tr)
+                elif op == "close":
+                    env.close()
+                elif op == "render":
+                    frame = env.render()
+                    assert (frame is None) == (render_mode is None)
+                elif op == "summary":
+                    assert "status" in env.episode_summary()
+                outcome(f"call order: {op} worked")
+            except RuntimeError as e:
+                assert op == "step" and not ready, f"{op}: {e}"
+                expect_named(e, ["reset()"])
+                outcome("call order: step before reset refused")
+            except ConfigError as e:
+                assert op == "reset_bad_seed", f"{op}: {e}"
+                expect_named(e, ["seed"])
+                outcome("call order: bad seed refused")
+
+    case()
+
+
+# -- the vector envs -----------------------------------------------------------------------------------
+
+def group_vector(examples: int, at_seed: int) -> None:
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+
+    envs = {n: DeepSeaMiningVecEnv(n, seed=0) for n in (1, 2, 3)}
+    for v in envs.values():
+        v.reset()
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(st.sampled_from([1, 2, 3]), st.sampled_from([(1, 4), (2, 4), (3, 4), (4,), (2, 3), (3, 4, 1)]),
+           st.sampled_from([np.float32, np.float64, np.int64, np.complex64]), VALUES)
+    def case(n, shape, dtype, value):
+        OUTCOMES["cases"] += 1
+        venv = envs[n]
+        with np.errstate(all="ignore"):
+            a = np.full(shape, value).astype(dtype)
+        # What the array holds decides (a NaN cast to int64 is a finite integer).
+        valid = ((a.shape == (n, 4) or n == 1 and a.shape == (4,)) and a.dtype.kind in "fiu"
+                 and bool(np.all(np.isfinite(a.astype(np.float64)))))
+        try:
+            venv.step(a)
+        except (ConfigError, ValueError) as e:
+            assert not valid, f"a valid batch refused: {shape} {dtype} {value}: {e}"
+            expect_named(e, ["action"])
+            outcome("vector: refused, naming the action")
+            return
+        assert valid, f"accepted a batch the README refuses: {a!r}"
+        outcome("vector: stepped")
+
+    case()
+
+
+# -- mutated scenario files ----------------------------------------------------------------------------
+
+BASE_SCENARIO = """\
+system = "paper"
+components = ["miner"]
+duration_s = 5.0
+sample_interval_s = 0.5
+
+[overrides]
+"miner.mass_air_kg" = 52000.0
+
+[[controls]]
+t_s = 0.0
+left_track_m_s = 0.5
+right_track_m_s = 0.5
+
+[[controls]]
+t_s = 2.0
+left_track_m_s = 0.3
+right_track_m_s = 0.6
+"""
+# What a mutated number becomes. No long durations: a scenario of hours is valid, and runs for long.
+REPLACEMENTS = ["0", "-1", "1e-9", "1e308", "nan", "inf", "-inf", '"x"', "true", "[]", "2.5", "30", "{}", ""]
+KEYS = ["duration_s", "sample_interval_s", "t_s", "left_track_m_s", "right_track_m_s", '"miner.mass_air_kg"',
+        "system", "components"]
+
+
+@st.composite
+def mutated(draw):
+    lines = BASE_SCENARIO.splitlines()
+    for _ in range(draw(st.integers(1, 3))):
+        kind = draw(st.sampled_from(["value", "drop", "duplicate", "unknown", "truncate", "garbage", "rename"]))
+        i = draw(st.integers(0, len(lines) - 1)) if lines else 0
+        if kind == "value" and lines and "=" in lines[i]:
+            key = lines[i].split("=")[0].strip()
+            lines[i] = f"{key} = {draw(st.sampled_from(REPLACEMENTS))}"
+        elif kind == "drop" and lines:
+            del lines[i]
+        elif kind == "duplicate" and lines:
+            lines.insert(i, lines[i])
+        elif kind == "unknown":
+            lines.insert(i, f"{draw(st.sampled_from(['duraton_s', 'speed', 'x.y']))} = 1.0")
+        elif kind == "truncate":
+            text = "\n".join(lines)
+            lines = text[: draw(st.integers(0, len(text)))].splitlines()
+        elif kind == "garbage":
+            lines.insert(i, draw(st.text(max_size=6)))
+        elif kind == "rename" and lines and "=" in lines[i]:
+            lines[i] = f"{draw(st.sampled_from(KEYS))} =" + lines[i].split("=", 1)[1]
+    return "\n".join(lines) + "\n"
+
+
+def group_scenarios(examples: int, at_seed: int) -> None:
+    folder = Path(tempfile.mkdtemp(prefix="fuzz_scenarios_"))
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(mutated())
+    def case(text):
+        OUTCOMES["cases"] += 1
+        path = folder / "case.toml"
+        path.write_text(text, encoding="utf-8")
+        # An override's problem is the system's, named by its key (which the scenario holds).
+        keys = [line.split("=")[0].strip().strip('"') for line in text.splitlines() if "=" in line]
+        try:
+            deepsea_gym.simulate(path)
+            outcome("scenarios: ran")
+        except ConfigError as e:
+            expect_named(e, [str(path), "case.toml"] + [k for k in keys if k])
+            outcome("scenarios: ConfigError naming the file")
+        except SimulationError as e:
+            expect_named(e, [str(path), "case.toml", "miner"])
+            outcome("scenarios: SimulationError (the run failed, reported)")
+
+    case()
+
+
+GROUPS = {"env_kwargs": group_env_kwargs, "actions": group_actions, "call_order": group_call_order,
+          "vector": group_vector, "scenarios": group_scenarios}
+
+if __name__ == "__main__":
+    name, examples, at_seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    try:
+        GROUPS[name](examples, at_seed)
+    except Exception as error:  # noqa: BLE001 - the group's failure, printed for the test
+        print(json.dumps({"group": name, "failed": f"{type(error).__name__}: {error}"[:4000],
+                          "outcomes": dict(OUTCOMES)}))
+        sys.exit(1)
+    print(json.dumps({"group": name, "outcomes": dict(OUTCOMES)}))

@@ -1,0 +1,35 @@
+"""Fuzzing in the tests (issue 15 item 6): Hypothesis generates env keyword arguments, actions (dtypes,
+shapes, values), call orders, vector-env batches and mutated scenario files (tests/fuzz_driver.py), each
+group in its own process, so that a crash in native code shows as that process dying. Asserted for every
+case: no crash, no hang, the documented exception type, a one-line message naming the argument or key."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("hypothesis")
+DRIVER = Path(__file__).with_name("fuzz_driver.py")
+# Cases per group: 1,800 in all, about 40 s here; the seed is fixed so a failure reproduces.
+GROUPS = {"env_kwargs": 500, "actions": 500, "call_order": 200, "vector": 200, "scenarios": 400}
+SEED = 20261215
+
+
+@pytest.mark.parametrize("group", list(GROUPS))
+def test_fuzzed_inputs_get_the_documented_errors(group, tmp_path):
+    proc = subprocess.run([sys.executable, str(DRIVER), group, str(GROUPS[group]), str(SEED)], capture_output=True,
+                          text=True, timeout=300, cwd=tmp_path)
+    # A negative code is a signal: an abort or a segfault in native code.
+    assert proc.returncode >= 0, f"the {group} cases crashed the process (signal {-proc.returncode}): {proc.stderr[-3000:]}"
+    assert proc.stdout.strip(), proc.stderr[-3000:]
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert proc.returncode == 0 and "failed" not in report, report.get("failed", proc.stderr[-3000:])
+    outcomes = report["outcomes"]
+    assert outcomes["cases"] >= GROUPS[group]
+    # Both kinds of case happened: some inputs were accepted and worked, some were refused.
+    assert len(outcomes) >= 3, outcomes
+    print(group, json.dumps(outcomes))
