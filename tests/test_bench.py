@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
+import deepsea_gym
+
 from conftest import run_cli
 
 
@@ -79,3 +83,14 @@ def test_bench_train_json():
 def test_bench_train_rejects_bad_repeats():
     proc = run_cli("bench", "train", "--repeats", "0")
     assert proc.returncode == 2 and "--repeats = 0" in proc.stderr
+
+
+def test_soak_reports_rate_memory_and_threads():
+    from deepsea_gym.bench import bench_soak
+
+    r = bench_soak(steps=640, num_envs=4)
+    assert r["steps"] == 640 and r["steps_per_s"] > 0
+    assert r["rss_mb_end"] > 0 and isinstance(r["rss_mb_per_100k_steps"], float)
+    assert r["threads_end"] == r["threads_start"]
+    with pytest.raises(deepsea_gym.ConfigError, match="steps = 0"):
+        bench_soak(steps=0)

@@ -66,3 +66,66 @@ def _render_ms(kwargs: dict[str, Any]) -> float:
             env.render()
         best = min(best, (time.perf_counter() - start) / 30 * 1e3)
     return best
+
+
+def _rss_mb() -> float:
+    """This process's resident memory, MB (Linux's /proc; 0 where it is not there)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+def _threads() -> int:
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        import threading
+
+        return threading.active_count()
+
+
+def bench_soak(steps: int = 1_000_000, config_dir: str | os.PathLike | None = None, num_envs: int = 16,
+               seed: int = 0, progress: Any = None) -> dict[str, Any]:
+    """A long run of the native vector env as training drives it: ``num_envs`` envs on random lanes with
+    the env config's randomisation, random actions (seeded), autoreset, for ``steps`` env steps in all.
+    Reports the rate, the resident memory's slope per 100k env steps (a least-squares line through a
+    reading every ~``steps``/50 steps, after the first tenth, which holds the allocator's warm-up), the
+    threads at the start and the end, and the episodes and failures seen."""
+    from .vector import DeepSeaMiningVecEnv
+
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= 10**9:
+        raise ConfigError(f"steps = {steps!r}: must be an integer from 1 to 1e9")
+    venv = DeepSeaMiningVecEnv(num_envs, seed=seed, path="random", randomize=True, config_dir=config_dir)
+    rng = np.random.default_rng(seed)
+    venv.reset()
+    threads_start = _threads()
+    calls = max(int(steps) // num_envs, 1)
+    every = max(calls // 50, 1)
+    readings: list[tuple[int, float]] = []
+    episodes = failures = 0
+    start = time.perf_counter()
+    for k in range(calls):
+        actions = rng.uniform(-1.0, 1.0, (num_envs, 4)).astype(np.float32)
+        _, _, dones, infos = venv.step(actions)
+        if dones.any():
+            episodes += int(dones.sum())
+            failures += sum(1 for i in np.flatnonzero(dones) if infos[i].get("simulation_failed"))
+        if k % every == 0 or k == calls - 1:
+            readings.append(((k + 1) * num_envs, _rss_mb()))
+            if progress is not None:
+                progress((k + 1) * num_envs, calls * num_envs)
+    wall = time.perf_counter() - start
+    settled = [r for r in readings if r[0] >= 0.1 * calls * num_envs] or readings
+    x = np.array([r[0] for r in settled], dtype=float)
+    y = np.array([r[1] for r in settled], dtype=float)
+    slope = float(np.polyfit(x, y, 1)[0]) * 1e5 if len(settled) >= 2 and np.ptp(x) > 0 else 0.0
+    venv.close()
+    return {"target": "soak", "num_envs": num_envs, "steps": calls * num_envs, "wall_s": wall,
+            "steps_per_s": calls * num_envs / wall, "rss_mb_start": readings[0][1], "rss_mb_end": readings[-1][1],
+            "rss_mb_per_100k_steps": slope, "threads_start": threads_start, "threads_end": _threads(),
+            "episodes_ended": episodes, "simulations_failed": failures, "seed": seed}

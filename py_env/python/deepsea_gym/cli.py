@@ -110,10 +110,24 @@ def cmd_bench(args: argparse.Namespace) -> int:
         result = bench.run(timesteps=args.timesteps, repeats=args.repeats, config_dir=config_dir)
         print(json.dumps(result) if args.json else bench.line(result))
         return 0
+    if args.component == "soak":
+        from .bench import bench_soak
+
+        result = bench_soak(steps=args.steps if args.steps is not None else 1_000_000, config_dir=config_dir)
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(f"soak: {result['steps']} env steps of {result['num_envs']} randomised envs on random lanes in "
+                  f"{result['wall_s']:.0f} s: {result['steps_per_s']:.0f} env-steps/s; resident memory "
+                  f"{result['rss_mb_start']:.0f} -> {result['rss_mb_end']:.0f} MB, slope "
+                  f"{result['rss_mb_per_100k_steps']:+.2f} MB per 100k steps; threads {result['threads_start']} -> "
+                  f"{result['threads_end']}; {result['episodes_ended']} episodes ended, "
+                  f"{result['simulations_failed']} simulations failed")
+        return 0
     if args.component == "env":
         from .bench import bench_env
 
-        result = bench_env(steps=args.steps, config_dir=config_dir)
+        result = bench_env(steps=args.steps if args.steps is not None else 100, config_dir=config_dir)
         if args.json:
             print(json.dumps(result))
         else:
@@ -273,15 +287,17 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static", "train"],
+    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static", "train", "soak"],
                    help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
                         "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
                         "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
                         "miner positions and yaws; train: PPO end to end on 16 native envs against a trivial numpy VecEnv "
-                        "(needs the training package)")
+                        "(needs the training package); soak: a randomised 16-env vector env for --steps env steps "
+                        "(default 1e6): rate, memory slope, threads")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
-    p.add_argument("--steps", type=int, default=100, metavar="N", help="env: steps per measurement (default 100)")
+    p.add_argument("--steps", type=int, default=None, metavar="N",
+                   help="env: steps per measurement (default 100); soak: env steps in all (default 1000000)")
     p.add_argument("--batch-duration", type=float, default=60.0, metavar="S",
                    help="system: simulated seconds of each batch run (default 60)")
     p.add_argument("--timesteps", type=int, default=20480, metavar="N",
