@@ -140,6 +140,40 @@ pub fn static_pipeline(
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
 ) -> Result<(Chain, PipelineLayout)> {
+    let inputs = static_inputs(config, ship_point, &current, hose_end);
+    static_pipeline_unnamed(config, ship_point, current, hose_end).map_err(|e| match e {
+        Error::Simulation(message) => Error::Simulation(format!("{message}; with {inputs}")),
+        other => other,
+    })
+}
+
+/// The inputs that make a static shape hard to find, for the error when it is not found: the current at
+/// the surface and at the seafloor, the lengths, the buffer, where the hose's end is held.
+fn static_inputs(config: &SystemConfig, ship_point: Vector3<f64>, current: &CurrentProfile, hose_end: Option<Vector3<f64>>) -> String {
+    let speed = |z: f64| current.at(z).xy().norm();
+    let mut text = format!(
+        "current {:.2} m/s at the surface and {:.2} m/s at the seafloor, lift_pipe.length_m = {}, hose.length_m = {}, \
+         buffer.mass_kg = {} (volume_m3 = {})",
+        speed(ship_point.z),
+        speed(-config.water.depth_m),
+        config.lift_pipe.length_m,
+        config.hose.length_m,
+        config.buffer.mass_kg,
+        config.buffer.volume_m3,
+    );
+    if let Some(end) = hose_end {
+        let d = end - ship_point;
+        text += &format!(", the hose's end {:.0} m from the ship horizontally and {:.0} m below it", d.x.hypot(d.y), -d.z);
+    }
+    text
+}
+
+fn static_pipeline_unnamed(
+    config: &SystemConfig,
+    ship_point: Vector3<f64>,
+    current: CurrentProfile,
+    hose_end: Option<Vector3<f64>>,
+) -> Result<(Chain, PipelineLayout)> {
     // The in-plane problem first: the shape in the vertical plane through ship and hose end under the
     // current's components along that plane, solved with the end put exactly in the plane of world x
     // (Newton's method keeps an exactly planar shape planar), then turned into place. The current's
