@@ -96,9 +96,9 @@ def test_bad_counts_and_seeds_are_named():
     env = DeepSeaMiningEnv()
     with pytest.raises(deepsea_gym.ConfigError, match=r"seed = -1: must be an integer >= 0"):
         env.reset(seed=-1)
-    venv = DeepSeaMiningVecEnv(2, seed=-1, path="mode_I")
+    # Construction starts from the seed, so a bad one is named there.
     with pytest.raises(deepsea_gym.ConfigError, match=r"seed = -1"):
-        venv.reset()
+        DeepSeaMiningVecEnv(2, seed=-1, path="mode_I")
 
 
 def test_the_three_fronts_reset_with_the_same_progress_keys():
@@ -111,3 +111,42 @@ def test_the_three_fronts_reset_with_the_same_progress_keys():
     assert set(single) == set(sb3.reset_infos[0]) == set(_vector_entry(infos, 0))
     # Env 0 of each front starts from the same seed, so the same episode.
     assert _same(single, sb3.reset_infos[0]) and _same(single, _vector_entry(infos, 0))
+
+
+# -- issue 15 item 4: isolated resets --------------------------------------------------------------
+
+HOPELESS = {"current_speed_m_s": [1.5, 1.5], "current_bottom_speed_m_s": [1.5, 1.5]}
+
+
+def test_a_start_that_cannot_be_drawn_falls_back_and_says_so_without_failing_its_neighbours():
+    venv = DeepSeaMiningVecEnv(2, seed=3, path="mode_I", randomize=HOPELESS, max_episode_steps=2)
+    venv.reset()
+    for info in venv.reset_infos:
+        assert info["reset_redraws"] == 8
+        assert "8 randomised starts failed, started unrandomised" in info["reset_redraw_reason"]
+        assert "static shape" in info["reset_redraw_reason"]
+    # Autoreset at the step cap redraws inside a step (a draw may now and then start, and break a limit
+    # at once in such a current); the step returns either way, for both envs.
+    for _ in range(3):
+        _, _, dones, infos = venv.step(np.zeros((2, 4), np.float32))
+    assert len(infos) == 2 and all(i["reset_redraws"] >= 1 and i["reset_redraw_reason"] for i in infos)
+
+
+def test_a_start_that_draws_at_once_reports_no_redraws():
+    venv = DeepSeaMiningVecEnv(2, seed=3, path="mode_I", randomize=True)
+    venv.reset()
+    assert [i["reset_redraws"] for i in venv.reset_infos] == [0, 0]
+    assert [i["reset_redraw_reason"] for i in venv.reset_infos] == ["", ""]
+    env = DeepSeaMiningEnv(randomize=True)
+    _, info = env.reset(seed=1)
+    assert info["reset_redraws"] == 0
+
+
+def test_construction_starts_from_the_given_seed():
+    seeded = DeepSeaMiningVecEnv(3, seed=11, path="random")
+    before = [seeded._core.progress(i)["path_seed"][0] for i in range(3)]
+    seeded.reset()
+    after = [info["path_seed"] for info in seeded.reset_infos]
+    assert before == after
+    unseeded = DeepSeaMiningVecEnv(3, path="random")
+    assert [unseeded._core.progress(i)["path_seed"][0] for i in range(3)] != before

@@ -47,6 +47,8 @@ fn set_progress<'py>(py: Python<'py>, d: &Bound<'py, PyDict>, progress: &[&Progr
     }
     d.set_item("hose_force_body_n", f.into_pyarray(py))?;
     d.set_item("path_seed", progress.iter().map(|p| p.path_seed).collect::<Vec<_>>())?;
+    d.set_item("reset_redraws", progress.iter().map(|p| i64::from(p.reset_redraws)).collect::<Vec<i64>>().into_pyarray(py))?;
+    d.set_item("reset_redraw_reason", progress.iter().map(|p| p.reset_redraw_reason.clone()).collect::<Vec<_>>())?;
     Ok(())
 }
 
@@ -87,7 +89,7 @@ impl VecEnvCore {
     #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
         max_episode_steps = None, threads = None, autoreset = true, action_mode = None,
-        residual_json = None, hose_band_json = None))]
+        residual_json = None, hose_band_json = None, seed = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -107,6 +109,7 @@ impl VecEnvCore {
         action_mode: Option<&Bound<'_, PyAny>>,
         residual_json: Option<String>,
         hose_band_json: Option<String>,
+        seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let args = EnvArgs {
             num_envs: int_arg("num_envs", num_envs)?,
@@ -125,6 +128,7 @@ impl VecEnvCore {
             control_dt_s: control_dt_s.map(|v| float_arg("control_dt_s", v)).transpose()?,
             max_episode_steps: max_episode_steps.map(|v| int_arg("max_episode_steps", v)).transpose()?,
             action_mode: action_mode.map(|v| str_arg("action_mode", v)).transpose()?.unwrap_or_else(|| "direct".into()),
+            seed: seed.map(|v| int_arg("seed", v)).transpose()?,
         };
         let inner = detached(py, move || {
             let args = EnvArgs { overrides: parse_overrides(overrides_json.as_deref())?, ..args };

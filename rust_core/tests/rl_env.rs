@@ -18,7 +18,7 @@ fn mode_i_core(residual_json: &str) -> VecEnvCore {
         randomize: false,
         action_mode: ActionMode::Residual,
     };
-    VecEnvCore::new(spec, 1, 1, false).unwrap()
+    VecEnvCore::new(spec, 1, 1, false, None).unwrap()
 }
 
 /// The track commands of every pipeline step under a constant `action`.
@@ -57,7 +57,7 @@ fn the_mean_scale_moves_both_tracks_and_the_difference_scale_turns() {
         // mean 0.25 x 0.1, half difference -0.25 x 0.2
         ([0.5, 0.0, 0.0, 0.0], [0.025 + 0.05, 0.025 - 0.05]),
     ] {
-        let mut core = VecEnvCore::new(spec.clone(), 1, 1, false).unwrap();
+        let mut core = VecEnvCore::new(spec.clone(), 1, 1, false, None).unwrap();
         let mut direct = core.episodes[0].clone();
         let base = direct.baseline_command();
         direct.step([base[0] + correction[0], base[1] + correction[1], base[2], base[3]]).unwrap();
@@ -78,7 +78,7 @@ fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
         action_mode: ActionMode::Residual,
     };
     let run = |threads: usize| {
-        let mut core = VecEnvCore::new(spec.clone(), 3, threads, true).unwrap();
+        let mut core = VecEnvCore::new(spec.clone(), 3, threads, true, None).unwrap();
         core.reset_all(Some(&[7, 8, 9])).unwrap();
         let mut rewards = Vec::new();
         for k in 0..30 {
@@ -111,14 +111,15 @@ fn args() -> EnvArgs {
         control_dt_s: None,
         max_episode_steps: None,
         action_mode: "direct".into(),
+        seed: None,
     }
 }
 
 #[test]
 fn every_bad_argument_is_named_with_its_value_and_what_is_allowed() {
     let cases: Vec<(EnvArgs, [&str; 3])> = vec![
-        (EnvArgs { num_envs: 0, ..args() }, ["num_envs", "0", ">= 1"]),
-        (EnvArgs { threads: -2, ..args() }, ["threads", "-2", ">= 1"]),
+        (EnvArgs { num_envs: 0, ..args() }, ["num_envs", "0", "from 1 to 65536"]),
+        (EnvArgs { threads: -2, ..args() }, ["threads", "-2", "from 1 to 1024"]),
         (EnvArgs { control_dt_s: Some(0.0), ..args() }, ["control_dt_s", "0", "(0, 60]"]),
         (EnvArgs { control_dt_s: Some(f64::NAN), ..args() }, ["control_dt_s", "NaN", "(0, 60]"]),
         (EnvArgs { max_episode_steps: Some(0), ..args() }, ["max_episode_steps", "0", "from 1"]),

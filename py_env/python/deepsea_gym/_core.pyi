@@ -191,6 +191,10 @@ class _Progress(TypedDict):
     """Shape (envs, 3): the hose force on the miner in its body frame (long, lat, vert)."""
     path_seed: list[int | None]
     """The seed of a drawn path; None for a fixed one."""
+    reset_redraws: npt.NDArray[np.int64]
+    """Randomised starts drawn again at this episode's reset (their static shape was not found)."""
+    reset_redraw_reason: list[str]
+    """The last failed draw's reason ("" when none failed; after 8 the episode starts unrandomised)."""
 
 class _StepRecord(_Progress):
     """One step of every env, as arrays over the envs (the progress keys describe each episode at the end

@@ -102,7 +102,7 @@ def as_actions(actions: Any, num_envs: int) -> np.ndarray:
 # `vector_info` the same keys as arrays with "_key" masks (Gymnasium's VectorEnv).
 
 _PROGRESS_KEYS = ("time_s", "path_s_m", "path_length_m", "path", "cross_track_m", "lift_deflection_deg", "status",
-                  "hose_force_body_n", "path_seed")
+                  "hose_force_body_n", "path_seed", "reset_redraws", "reset_redraw_reason")
 
 
 def _progress_columns(rec: Mapping[str, Any]) -> dict[str, Any]:

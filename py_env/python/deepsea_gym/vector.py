@@ -41,11 +41,12 @@ class _Batched:
         """Seconds of simulated time per step (the argument, else ``configs/env/mining.toml``'s)."""
         return self._core.control_dt_s
 
-    def _make_core(self, num_envs: Any, threads: int | None, env_kwargs: dict[str, Any]) -> int:
-        """Builds the core (which checks every argument) and returns its number of envs."""
+    def _make_core(self, num_envs: Any, threads: int | None, env_kwargs: dict[str, Any], seed: Any = None) -> int:
+        """Builds the core (which checks every argument) and returns its number of envs; with ``seed`` its
+        first reset already draws from seed + i, as the reset that follows will."""
         self._env_kwargs = dict(env_kwargs)
         self._threads = default_threads(threads)
-        self._core = _core.VecEnvCore(num_envs=num_envs, threads=self._threads, autoreset=True,
+        self._core = _core.VecEnvCore(num_envs=num_envs, threads=self._threads, autoreset=True, seed=seed,
                                       **core_kwargs(**env_kwargs))
         return self._core.num_envs
 
@@ -75,7 +76,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
     def __init__(self, num_envs: int, seed: int | None = None, threads: int | None = None,
                  render_mode: str | None = None, **env_kwargs: Any) -> None:
         check_render_mode(render_mode, ["rgb_array", "human"])
-        n = self._make_core(num_envs, threads, env_kwargs)
+        n = self._make_core(num_envs, threads, env_kwargs, seed)
         self.render_mode = render_mode
         self._env_attrs: list[dict[str, Any]] = [{} for _ in range(n)]
         self._actions: np.ndarray | None = None

@@ -176,6 +176,8 @@ pub struct EnvArgs {
     pub control_dt_s: Option<f64>,
     pub max_episode_steps: Option<i64>,
     pub action_mode: String,
+    /// The seed the envs start from (env i from seed + i); None: stream 0.
+    pub seed: Option<i64>,
 }
 
 impl EnvArgs {
@@ -222,6 +224,7 @@ impl EnvArgs {
     pub fn build(&self) -> Result<VecEnvCore> {
         let num_envs = count("num_envs", self.num_envs)?;
         let threads = count("threads", self.threads)?;
-        VecEnvCore::new(self.spec()?, num_envs, threads, self.autoreset)
+        let seed = self.seed.map(|v| seed_in(ARGS, "seed", v)).transpose()?;
+        VecEnvCore::new(self.spec()?, num_envs, threads, self.autoreset, seed)
     }
 }

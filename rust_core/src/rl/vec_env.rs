@@ -2,7 +2,7 @@
 //! environment has its own ChaCha8 stream (seeded from its seed, stream = its index), advanced by its
 //! resets only: results are the same bit for bit whatever the thread count.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::actions::{clip, Drive, Limited, ACT};
@@ -31,6 +31,10 @@ struct Slot {
     previous_deflection_deg: f64,
     episode_return: f64,
     episode_seed_path: Option<u64>,
+    /// Randomised starts drawn again in this episode's reset because the one before could not start,
+    /// and the last one's reason ("" when none was).
+    reset_redraws: u32,
+    reset_redraw_reason: String,
 }
 
 /// Where an environment's episode stands (the progress keys of the env's info).
@@ -48,6 +52,11 @@ pub struct Progress {
     pub hose_force_body_n: [f64; 3],
     /// The seed of a drawn path (None for a fixed one).
     pub path_seed: Option<u64>,
+    /// Randomised starts drawn again at this episode's reset (their static shape was not found), and the
+    /// last failed one's reason ("" when none was). After `MAX_RESET_DRAWS` the episode starts from the
+    /// config's own (unrandomised) system instead and the reason says so.
+    pub reset_redraws: u32,
+    pub reset_redraw_reason: String,
 }
 
 fn progress(e: &Episode, slot: &Slot) -> Progress {
@@ -62,6 +71,8 @@ fn progress(e: &Episode, slot: &Slot) -> Progress {
         status: e.status.name(),
         hose_force_body_n: [f.x, f.y, f.z],
         path_seed: slot.episode_seed_path,
+        reset_redraws: slot.reset_redraws,
+        reset_redraw_reason: slot.reset_redraw_reason.clone(),
     }
 }
 
@@ -120,8 +131,8 @@ fn env_stream(seed: u64, index: usize) -> ChaCha8Rng {
 
 impl VecEnvCore {
     /// `num_envs` environments on `threads` worker threads (both at least 1: [`crate::io::env`] checks
-    /// them for the bindings), reset from stream 0.
-    pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: bool) -> Result<Self> {
+    /// them for the bindings), reset from `seed`'s streams (stream 0's seed when None).
+    pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: bool, seed: Option<u64>) -> Result<Self> {
         let substeps = (spec.env.control_dt_s / spec.system.solver.pipe_dt_s).round().max(1.0) as usize;
         let initial = match (&spec.path, spec.randomize) {
             (PathSource::Fixed(p), false) => Some(Episode::new(&spec.system, p.clone(), CurrentProfile::still())?),
@@ -129,7 +140,8 @@ impl VecEnvCore {
         };
         let slots = (0..num_envs)
             .map(|i| {
-                let rng = env_stream(0, i);
+                // With a seed, env i starts from seed + i, as a first reset(seed) would restart it.
+                let rng = env_stream(seed.map_or(0, |s| s.wrapping_add(i as u64)), i);
                 Slot {
                     rng_at_reset: rng.clone(),
                     rng,
@@ -140,6 +152,8 @@ impl VecEnvCore {
                     previous_deflection_deg: 0.0,
                     episode_return: 0.0,
                     episode_seed_path: None,
+                    reset_redraws: 0,
+                    reset_redraw_reason: String::new(),
                 }
             })
             .collect();
@@ -152,6 +166,8 @@ impl VecEnvCore {
             shared,
             autoreset,
         };
+        // A fixed (unrandomised) system that cannot start is the config's fault: the error names the env
+        // and the inputs (the static solve's message). A randomised one redraws (reset_slot).
         core.reset_all(None)?;
         Ok(core)
     }
@@ -297,12 +313,28 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
         // currents `deepsea bench static` draws) is drawn again from the env's own stream, so one rare
         // draw cannot end a long training run; the redraws are deterministic, and a replay from
         // `rng_at_reset` repeats them. Without randomisation the failure is the config's and is returned.
-        let mut attempt = 1;
+        slot.reset_redraws = 0;
+        slot.reset_redraw_reason.clear();
         loop {
             match draw_episode(spec, &mut slot.rng) {
-                Err(Error::Simulation(_)) if spec.randomize && attempt < MAX_RESET_DRAWS => attempt += 1,
+                Err(Error::Simulation(msg)) if spec.randomize && slot.reset_redraws + 1 < MAX_RESET_DRAWS => {
+                    slot.reset_redraws += 1;
+                    slot.reset_redraw_reason = msg;
+                }
                 Err(Error::Simulation(msg)) if spec.randomize => {
-                    return Err(Error::Simulation(format!("reset: {MAX_RESET_DRAWS} randomised starts in a row failed; the last: {msg}")));
+                    // Out of draws: the env starts from the config's own system on a path of the stream, so
+                    // one env's bad luck never fails its neighbours' step; the info says so.
+                    slot.reset_redraws += 1;
+                    slot.reset_redraw_reason = format!("{MAX_RESET_DRAWS} randomised starts failed, started unrandomised; the last: {msg}");
+                    let (path, path_seed) = match &spec.path {
+                        PathSource::Fixed(p) => (p.clone(), None),
+                        PathSource::Random(generator) => {
+                            let seed = slot.rng.random::<u64>();
+                            (generator.generate(seed, [0.0, 0.0]), Some(seed))
+                        }
+                    };
+                    slot.episode_seed_path = path_seed;
+                    break Episode::new(&spec.system, path, CurrentProfile::still())?;
                 }
                 other => {
                     let (e, path_seed) = other?;
