@@ -235,3 +235,15 @@ def test_a_run_too_large_to_hold_is_refused_before_it_starts(write_scenario, dur
     message = config_error(deepsea_gym.simulate, write_scenario(text))
     assert_names(message, "duration_s", "sample_interval_s", "at most 2 GiB of samples")
     assert len(message) < 400
+
+
+@pytest.mark.parametrize("command", [["evaluate", "--mode", "I", "--no-plot"], ["simulate", str(CONFIGS / "scenarios" / "straight.toml")],
+                                     ["compare", "--random", "0", "--controllers", "baseline"], ["validate", "--quick"]],
+                         ids=["evaluate", "simulate", "compare", "validate"])
+def test_an_output_folder_that_is_a_file_is_bad_input(tmp_path, command):
+    existing = tmp_path / "taken"
+    existing.write_text("a user's file")
+    proc = run_cli(*command, "--out", existing)
+    assert proc.returncode == 2, proc.stderr
+    assert "is a file, must be a folder" in proc.stderr and proc.stderr.count("\n") == 1
+    assert existing.read_text() == "a user's file"

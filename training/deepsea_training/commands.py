@@ -101,6 +101,9 @@ class Compare:
 
         from .compare import compare, format_table
 
+        from deepsea_gym.outputs import check_out_folder
+
+        check_out_folder(args.out)
         if args.random < 0:
             raise ConfigError(f"--random {args.random}: must be >= 0")
         if args.first_random < 0:

@@ -223,6 +223,10 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     from .replay import check_frame_interval, check_video_file
 
     # Arguments checked before a run that may take minutes.
+    from .outputs import check_out_folder
+
+    if out is not None:
+        check_out_folder(out, "out")
     check_frame_interval(frame_interval_s)
     if video is not None:
         check_video_file(Path(os.fspath(video)), "video")

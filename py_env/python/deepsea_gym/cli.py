@@ -38,6 +38,9 @@ class CliError(Exception):
 
 def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | None) -> str:
     """Simulate ``scenario`` into ``out_dir`` (CSV, summary, optional PNGs); return the summary line."""
+    from .outputs import check_out_folder
+
+    check_out_folder(out_dir)
     res = simulate(scenario, config_dir=config_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_timeseries_csv(res, out_dir / "timeseries.csv")
@@ -225,9 +228,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from . import validation
     from .validation.report import summary_table
 
-    if args.out.exists() and not args.out.is_dir():
-        raise CliError(f"--out {str(args.out)!r}: is a file, must be a folder (created if missing)", 2)
+    from .outputs import check_out_folder
     from .progress import counted_lines
+
+    check_out_folder(args.out)
 
     # validation.run logs one line per level.
     with counted_lines(len(validation.LEVELS), description="validate", unit="level", quiet=args.quiet,

@@ -42,6 +42,17 @@ class replacing:
 
 
 
+def check_out_folder(path, name: str = "--out") -> Path:
+    """The one rule for an output folder: a folder or nothing yet (created when written); an existing
+    file there is refused before the run, naming the argument, rather than failing after it."""
+    from . import ConfigError
+
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{name} = {str(path)!r}: is a file, must be a folder (created if missing)")
+    return path
+
+
 def write_json(value, path: Path) -> None:
     """``value`` as indented JSON (no NaN), written whole or not at all."""
     with replacing(path) as tmp:
