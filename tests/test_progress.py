@@ -11,6 +11,7 @@ import subprocess
 import sys
 import termios
 import threading
+from pathlib import Path
 
 from conftest import run_cli
 
@@ -68,3 +69,31 @@ def test_progress_callable_sees_the_path_and_can_stop_the_run():
         deepsea_gym.evaluate("I", plot=False, progress=progress)
     assert seen[0][0] == 0.0 and seen[-1][0] == 20.0 and seen[-1][2] > 500.0
     assert all(b[1] >= a[1] for a, b in zip(seen, seen[1:]))
+
+
+def test_simulate_shows_simulated_time_and_the_time_left_on_a_terminal_only(tmp_path):
+    scenario = str(Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "pipe_tow_in_current.toml")
+    code, text = run_in_terminal(tmp_path, "simulate", scenario, "--out", "on_terminal")
+    assert code == 0, text
+    # tqdm's bar: the simulated seconds done of the duration, and the wall time elapsed<left.
+    assert "pipe_tow_in_current:" in text and "sim-s" in text and "<" in text, text[-2000:]
+    code, text = run_in_terminal(tmp_path, "simulate", scenario, "--out", "quiet", "--quiet")
+    assert code == 0 and "sim-s" not in text, text[-2000:]
+
+
+def test_simulate_progress_callable_can_stop_the_run():
+    import pytest
+
+    import deepsea_gym
+
+    seen = []
+
+    def progress(time_s, duration_s):
+        seen.append((time_s, duration_s))
+        if time_s >= 2.0:
+            raise KeyboardInterrupt
+
+    scenario = Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "straight.toml"
+    with pytest.raises(KeyboardInterrupt):
+        deepsea_gym.simulate(scenario, progress=progress)
+    assert seen[0][0] == 0.0 and seen[-1][0] >= 2.0 and all(d == seen[0][1] for _, d in seen)

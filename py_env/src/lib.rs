@@ -116,7 +116,7 @@ fn column_array<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyRe
 
 /// Runs a scenario (a TOML file path, or JSON text with `is_json=True`) and returns its columns.
 #[pyfunction]
-#[pyo3(signature = (source, *, is_json = false, base_dir = None, config_dir = None, record_elements = false))]
+#[pyo3(signature = (source, *, is_json = false, base_dir = None, config_dir = None, record_elements = false, progress = None))]
 fn run_scenario<'py>(
     py: Python<'py>,
     source: String,
@@ -124,8 +124,10 @@ fn run_scenario<'py>(
     base_dir: Option<PathBuf>,
     config_dir: Option<PathBuf>,
     record_elements: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let output = detached(py, move || {
+    let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let outcome = detached(py, || {
         let prepared = if is_json {
             let spec = ScenarioSpec::from_json_str(&source, "<scenario>")?;
             let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
@@ -133,8 +135,22 @@ fn run_scenario<'py>(
         } else {
             prepare_file(Path::new(&source), config_dir.as_deref())?
         };
-        prepared.run(record_elements)
-    })?;
+        let mut tell = |t: f64, duration: f64| match &progress {
+            None => true,
+            Some(callable) => Python::attach(|py| match callable.call1(py, (t, duration)) {
+                Ok(_) => true,
+                Err(e) => {
+                    *raised.lock().expect("not poisoned") = Some(e);
+                    false
+                }
+            }),
+        };
+        prepared.run_with_progress(record_elements, &mut tell)
+    });
+    if let Some(e) = raised.into_inner().expect("not poisoned") {
+        return Err(e);
+    }
+    let output = outcome?;
     output_dict(py, output)
 }
 

@@ -151,22 +151,24 @@ def to_json(table: Mapping[str, Any], what: str) -> str:
 
 
 def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | None = None,
-             record_elements: bool = False) -> SimulationResult:
+             record_elements: bool = False,
+             progress: Callable[[float, float], Any] | None = None) -> SimulationResult:
     """Run a scenario: a TOML file path, or a dict of the same table (relative paths in it resolve from
     the working directory). ``config_dir`` is the ``configs/`` folder holding ``system/<name>.toml``; by
-    default ``default_config_dir(scenario)``."""
+    default ``default_config_dir(scenario)``. ``progress`` is called at every sample with (time_s,
+    duration_s); an exception it raises (a KeyboardInterrupt) stops the run."""
     if isinstance(scenario, Mapping):
         raw = _core.run_scenario(
             to_json(scenario, "scenario"), is_json=True, base_dir=os.getcwd(),
             config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
-            record_elements=record_elements)
+            record_elements=record_elements, progress=progress)
     else:
         path = Path(os.fspath(scenario))
         if not path.is_file():
             raise ConfigError(f"scenario file '{path}' does not exist")
         raw = _core.run_scenario(
             os.fspath(path), config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir(path)),
-            record_elements=record_elements)
+            record_elements=record_elements, progress=progress)
     return SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
 
 

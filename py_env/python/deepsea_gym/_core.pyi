@@ -136,6 +136,7 @@ def run_scenario(
     base_dir: str | None = None,
     config_dir: str | None = None,
     record_elements: bool = False,
+    progress: Callable[[float, float], object] | None = None,
 ) -> _RunOutput: ...
 def load_system(system: str, *, overrides_json: str | None = None, config_dir: str | None = None) -> str: ...
 def bench_miner(

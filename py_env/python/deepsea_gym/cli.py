@@ -36,12 +36,18 @@ class CliError(Exception):
         self.code = code
 
 
-def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | None) -> str:
-    """Simulate ``scenario`` into ``out_dir`` (CSV, summary, optional PNGs); return the summary line."""
+def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | None, quiet: bool = False) -> str:
+    """Simulate ``scenario`` into ``out_dir`` (CSV, summary, optional PNGs); return the summary line. On a
+    terminal a bar shows the simulated time done and the wall time left."""
     from .outputs import check_out_folder
+    from .progress import TimeProgress
 
     check_out_folder(out_dir)
-    res = simulate(scenario, config_dir=config_dir)
+    progress = TimeProgress(scenario.stem, quiet=quiet)
+    try:
+        res = simulate(scenario, config_dir=config_dir, progress=progress)
+    finally:
+        progress.close()
     out_dir.mkdir(parents=True, exist_ok=True)
     write_timeseries_csv(res, out_dir / "timeseries.csv")
     write_summary_json(res, scenario, out_dir / "summary.json")
@@ -90,7 +96,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    print(run_one(args.scenario, args.out, plot=args.plot, config_dir=args.config_dir))
+    print(run_one(args.scenario, args.out, plot=args.plot, config_dir=args.config_dir, quiet=args.quiet))
     return 0
 
 
@@ -287,6 +293,7 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--plot", action="store_true", help="also write trajectory.png, speeds_slip.png, forces.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_simulate)
 

@@ -64,3 +64,26 @@ class PathProgress:
     def close(self) -> None:
         if self._bar is not None:
             self._bar.close()
+
+
+class TimeProgress:
+    """A ``simulate(progress=...)`` callable: a bar of simulated seconds done, with tqdm's elapsed and
+    remaining wall time (the estimate a long scenario needs)."""
+
+    def __init__(self, description: str, quiet: bool = False) -> None:
+        self.description, self.quiet = description, quiet
+        self._bar: Any = None
+        self._done_s = 0.0
+
+    def __call__(self, time_s: float, duration_s: float) -> None:
+        if self._bar is None:
+            self._bar = bar(round(duration_s, 1), description=self.description, unit="sim-s", quiet=self.quiet)
+            if self._bar is None:
+                return
+        done = round(min(time_s, duration_s), 1)
+        self._bar.update(done - self._done_s)
+        self._done_s = done
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()

@@ -28,13 +28,27 @@ impl PreparedScenario {
 
     /// Runs the scenario; `record_elements` keeps every (miner) element's loads at every sample.
     pub fn run(&self, record_elements: bool) -> Result<RunOutput> {
+        self.run_with_progress(record_elements, &mut |_, _| true)
+    }
+
+    /// [`Self::run`], telling `progress` (simulated time, duration, s) at every sample; the run stops
+    /// (an error) when it returns false (a Ctrl-C in the caller).
+    pub fn run_with_progress(&self, record_elements: bool, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
         match self.kind {
-            ScenarioKind::Miner => self.run_miner(record_elements),
-            ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(),
+            ScenarioKind::Miner => self.run_miner(record_elements, progress),
+            ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(progress),
         }
     }
 
-    fn run_pipeline(&self) -> Result<RunOutput> {
+    fn told(&self, progress: &mut dyn FnMut(f64, f64) -> bool, t: f64) -> Result<()> {
+        if progress(t, self.spec.duration_s) {
+            Ok(())
+        } else {
+            Err(Error::Simulation(format!("{}: stopped by the caller at t = {t:.1} s", self.source_name)))
+        }
+    }
+
+    fn run_pipeline(&self, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
         use crate::physics::{static_pipeline, Integrator};
         use crate::physics::Ship;
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
@@ -64,6 +78,7 @@ impl PreparedScenario {
                 record_hose_row(&chain, &layout, &joints, heading, &mut data);
             }
             chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
+            self.told(progress, t)?;
             if sample + 1 == self.samples {
                 break;
             }
@@ -108,7 +123,7 @@ impl PreparedScenario {
         )?)
     }
 
-    fn run_miner(&self, record_elements: bool) -> Result<RunOutput> {
+    fn run_miner(&self, record_elements: bool, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
         let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
         let mut miner = Miner::new(&self.system);
         miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
@@ -133,6 +148,7 @@ impl PreparedScenario {
             if let Some(rec) = elements.as_mut() {
                 record_elements_row(&miner, rec);
             }
+            self.told(progress, t)?;
             if sample + 1 == self.samples {
                 break;
             }
