@@ -247,3 +247,18 @@ def test_an_output_folder_that_is_a_file_is_bad_input(tmp_path, command):
     assert proc.returncode == 2, proc.stderr
     assert "is a file, must be a folder" in proc.stderr and proc.stderr.count("\n") == 1
     assert existing.read_text() == "a user's file"
+
+
+def test_the_env_step_cap_can_be_set_and_is_checked_and_kept_when_pickled():
+    import pickle
+
+    import gymnasium as gym
+
+    env = gym.make("deepsea_gym/DeepSeaMining-v0")
+    env.unwrapped.max_episode_steps = 3
+    env.reset(seed=0)
+    truncated = [env.step(np.zeros(4, np.float32))[3] for _ in range(3)]
+    assert truncated == [False, False, True]
+    assert pickle.loads(pickle.dumps(env.unwrapped)).max_episode_steps == 3
+    for bad in (0, -1, 2**40, 1.5):
+        assert_names(config_error(setattr, env.unwrapped, "max_episode_steps", bad), "max_episode_steps", str(bad))

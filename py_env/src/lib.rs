@@ -27,7 +27,7 @@ fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
     }
 }
 
-fn to_py_err(e: Error) -> PyErr {
+pub(crate) fn to_py_err(e: Error) -> PyErr {
     match e {
         Error::Config(c) => config_error(&c),
         Error::Simulation(s) => SimulationError::new_err(s),

@@ -152,6 +152,14 @@ impl VecEnvCore {
         self.inner.spec().env.max_episode_steps
     }
 
+    #[setter]
+    fn set_max_episode_steps(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let steps = deepsea_core::io::env::episode_step_cap(int_arg("max_episode_steps", value)?)
+            .map_err(|e| crate::to_py_err(e.into()))?;
+        self.inner.set_max_episode_steps(steps);
+        Ok(())
+    }
+
     /// (max track speed, max ship speed), m/s: what an action of 1 means.
     #[getter]
     fn action_scale(&self) -> (f64, f64) {

@@ -261,8 +261,16 @@ class DeepSeaMiningEnv(gym.Env):
 
     @property
     def max_episode_steps(self) -> int:
-        """The step cap at which an episode is truncated (the argument, else ``configs/env/mining.toml``'s)."""
+        """The step cap at which the env truncates an episode (the argument, else
+        ``configs/env/mining.toml``'s); settable, checked by the core (1 to 2**32 - 1). ``gym.make``'s own
+        ``max_episode_steps`` is Gymnasium's TimeLimit wrapper around the env, a second cap: to raise the
+        env's, set this on ``env.unwrapped``."""
         return self._core.max_episode_steps
+
+    @max_episode_steps.setter
+    def max_episode_steps(self, steps: int) -> None:
+        self._core.max_episode_steps = steps
+        self._kwargs["max_episode_steps"] = self._core.max_episode_steps
 
     def render_data(self) -> dict[str, Any]:
         """The state a frame is drawn from (``_core._RenderData``: miner, buffer, ship, pipe shape, time, path
@@ -318,3 +326,4 @@ class DeepSeaMiningEnv(gym.Env):
         self._core.restore(0, seed, stream, word, np.ascontiguousarray(actions, dtype=np.float32).reshape(-1, 4))
         self._needs_reset = state["needs_reset"]
         self._np_random = state["np_random"]
+

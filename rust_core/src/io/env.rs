@@ -106,7 +106,7 @@ pub fn load_env_config(
         source = ARGS.into();
     }
     if let Some(m) = max_episode_steps {
-        config.max_episode_steps = u32::try_from(m).map_err(|_| ConfigError::single(ARGS, "max_episode_steps", m.to_string(), MAX_EPISODE_STEPS_ALLOWED))?;
+        config.max_episode_steps = episode_step_cap(m)?;
         source = ARGS.into();
     }
     let problems = config.validate();
@@ -130,6 +130,15 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
 pub const MAX_ENVS: usize = 65_536;
 /// The most worker threads of a vector env's pool.
 pub const MAX_THREADS: usize = 1_024;
+
+/// The `max_episode_steps` argument (of the env, or the one `gym.make` gives its TimeLimit): 1 to u32's
+/// largest.
+pub fn episode_step_cap(value: i64) -> std::result::Result<u32, ConfigError> {
+    match u32::try_from(value) {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(ConfigError::single(ARGS, "max_episode_steps", value.to_string(), MAX_EPISODE_STEPS_ALLOWED)),
+    }
+}
 
 /// A count argument: `num_envs` (1 to `MAX_ENVS`) or `threads` (1 to `MAX_THREADS`).
 pub fn count(name: &str, value: i64) -> std::result::Result<usize, ConfigError> {

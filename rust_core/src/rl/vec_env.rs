@@ -176,6 +176,12 @@ impl VecEnvCore {
         &self.shared.spec
     }
 
+    /// Truncates episodes at `steps` from now on (the running ones too): the cap `gym.make`'s TimeLimit
+    /// holds, so the two agree ([`crate::io::env::episode_step_cap`] checks it for the bindings).
+    pub fn set_max_episode_steps(&mut self, steps: u32) {
+        self.shared.spec.env.max_episode_steps = steps.max(1);
+    }
+
     pub fn num_envs(&self) -> usize {
         self.slots.len()
     }
