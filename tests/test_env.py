@@ -32,13 +32,13 @@ def test_gymnasium_and_sb3_checkers_pass(kwargs):
 
 
 def test_registered_with_its_step_cap_and_vector_entry_point():
-    # The step cap has one owner, configs/env/mining.toml (the env truncates itself): the registration
-    # carries no copy of it.
+    # The step cap has one owner, configs/env/mining.toml: the registration reads its number (for
+    # gym.make's TimeLimit, the one cap there: the env's own is lifted) rather than holding a copy.
     spec = gym.spec("deepsea_gym/DeepSeaMining-v0")
-    assert spec.max_episode_steps is None
-    env = gym.make("deepsea_gym/DeepSeaMining-v0", path="mode_II")
     cap = deepsea_gym.load_toml(deepsea_gym.default_config_dir() / "env" / "mining.toml", "env config")["max_episode_steps"]
-    assert env.unwrapped.max_episode_steps == cap
+    assert spec.max_episode_steps == cap
+    env = gym.make("deepsea_gym/DeepSeaMining-v0", path="mode_II")
+    assert env.spec.max_episode_steps == cap and env.unwrapped.max_episode_steps == 2**32 - 1
     obs, info = env.reset(seed=0)
     assert obs.shape == (len(OBSERVATION_NAMES),) and obs.dtype == np.float32
     assert info["path"] == "mode_II"

@@ -262,3 +262,33 @@ def test_the_env_step_cap_can_be_set_and_is_checked_and_kept_when_pickled():
     assert pickle.loads(pickle.dumps(env.unwrapped)).max_episode_steps == 3
     for bad in (0, -1, 2**40, 1.5):
         assert_names(config_error(setattr, env.unwrapped, "max_episode_steps", bad), "max_episode_steps", str(bad))
+
+
+def test_gym_make_gives_the_one_step_cap():
+    import gymnasium as gym
+
+    from deepsea_gym import _core, default_config_dir
+    from deepsea_gym.env import NO_STEP_CAP
+
+    config_cap = _core.env_step_cap(str(default_config_dir()))
+    assert config_cap == 4000
+    env = gym.make("deepsea_gym/DeepSeaMining-v0")
+    # TimeLimit holds mining.toml's number; the env's own cap is lifted, so there are not two.
+    assert env.spec.max_episode_steps == config_cap and env.unwrapped.max_episode_steps == NO_STEP_CAP
+    longer = gym.make("deepsea_gym/DeepSeaMining-v0", max_episode_steps=5000)
+    assert longer.spec.max_episode_steps == 5000 and longer.unwrapped.max_episode_steps == NO_STEP_CAP
+    short = gym.make("deepsea_gym/DeepSeaMining-v0", max_episode_steps=3)
+    short.reset(seed=0)
+    assert [short.step(np.zeros(4, np.float32))[3] for _ in range(3)] == [False, False, True]
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        gym.make("deepsea_gym/DeepSeaMining-v0", max_episode_steps=0)
+    # The native vector env truncates itself, at the same number.
+    vec = gym.make_vec("deepsea_gym/DeepSeaMining-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    assert vec._core.max_episode_steps == config_cap
+    vec = gym.make_vec("deepsea_gym/DeepSeaMining-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       max_episode_steps=7)
+    assert vec._core.max_episode_steps == 7
+    # Made directly, the env keeps its own cap.
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    assert DeepSeaMiningEnv().max_episode_steps == config_cap

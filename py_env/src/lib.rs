@@ -333,11 +333,27 @@ fn find_configs(config_dir: Option<PathBuf>, start: Option<PathBuf>) -> Option<P
     find_config_dir(config_dir.as_deref(), start.as_deref().unwrap_or(Path::new(".")))
 }
 
+/// The step cap of the env config in `config_dir`'s `env/mining.toml` (found in the core's lookup order),
+/// or None when there is none: what the Gymnasium registration gives as its `max_episode_steps`.
+#[pyfunction]
+#[pyo3(signature = (config_dir = None))]
+fn env_step_cap(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<u32>> {
+    detached(py, move || {
+        let Some(dir) = find_config_dir(config_dir.as_deref(), Path::new(".")) else { return Ok(None) };
+        let file = dir.join("env").join("mining.toml");
+        if !file.is_file() {
+            return Ok(None);
+        }
+        Ok(Some(deepsea_core::io::env::load_env_config(&file, &[], None, None)?.max_episode_steps))
+    })
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add_function(wrap_pyfunction!(find_configs, m)?)?;
+    m.add_function(wrap_pyfunction!(env_step_cap, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;

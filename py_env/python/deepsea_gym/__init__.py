@@ -292,12 +292,19 @@ def _register() -> None:
     import gymnasium
 
     if "deepsea_gym/DeepSeaMining-v0" not in gymnasium.registry:
+        try:
+            cap = _core.env_step_cap(os.fspath(default_config_dir()))
+        except Exception:  # noqa: BLE001 - a broken env config is reported when an env is made, not at import
+            cap = None
         gymnasium.register(
             id="deepsea_gym/DeepSeaMining-v0",
-            entry_point="deepsea_gym.env:DeepSeaMiningEnv",
+            # The one step cap under gym.make is Gymnasium's TimeLimit: its number is read from
+            # configs/env/mining.toml here (no second copy), gym.make(max_episode_steps=N) replaces it, and
+            # the registered entry point lifts the env's own cap (deepsea_gym.env.registered_env). make_vec
+            # hands the same number to the native vector env, which truncates itself.
+            entry_point="deepsea_gym.env:registered_env",
             vector_entry_point="deepsea_gym.vector:make_gymnasium_vector_env",
-            # No max_episode_steps here: the env truncates at configs/env/mining.toml's cap itself (issue
-            # 15 routes gym.make's max_episode_steps to it); a second copy of the number would drift.
+            max_episode_steps=cap,
         )
 
 

@@ -307,3 +307,7 @@ class VecEnvCore:
 def find_configs(config_dir: str | None = None, start: str | None = None) -> "str | None":
     """The configs/ folder in the core's one lookup order (explicit, $DEEPSEA_CONFIG_DIR, from start up,
     from the working directory up, the defaults packaged in the extension), or None."""
+
+def env_step_cap(config_dir: str | None = None) -> int | None:
+    """The step cap of ``env/mining.toml`` in the configs found (the core's lookup order), or None."""
+    ...

@@ -327,3 +327,22 @@ class DeepSeaMiningEnv(gym.Env):
         self._needs_reset = state["needs_reset"]
         self._np_random = state["np_random"]
 
+
+
+# The most steps the core counts: the env's own cap set this high is no cap.
+NO_STEP_CAP = 2**32 - 1
+
+
+def registered_env(**kwargs: Any) -> DeepSeaMiningEnv:
+    """The env as ``gym.make("deepsea_gym/DeepSeaMining-v0", ...)`` makes it (the registration's entry
+    point): Gymnasium's TimeLimit is then the one step cap, the registration's (``configs/env/mining.toml``'s
+    ``max_episode_steps``) or the one ``gym.make(..., max_episode_steps=N)`` gives, so the env's own cap is
+    lifted; with ``max_episode_steps=-1`` (Gymnasium's "no TimeLimit") there is none. A
+    ``DeepSeaMiningEnv(...)`` made directly keeps its own cap."""
+    env = DeepSeaMiningEnv(**kwargs)
+    env.max_episode_steps = NO_STEP_CAP
+    return env
+
+
+# Read by gym.make for its render-mode check, as it reads a class's.
+registered_env.metadata = DeepSeaMiningEnv.metadata  # type: ignore[attr-defined]
