@@ -292,3 +292,10 @@ def test_gym_make_gives_the_one_step_cap():
     from deepsea_gym.env import DeepSeaMiningEnv
 
     assert DeepSeaMiningEnv().max_episode_steps == config_cap
+
+
+def test_a_bad_value_given_as_an_env_keyword_is_named_under_the_arguments():
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+
+    message = config_error(DeepSeaMiningVecEnv, 2, randomize={"current_speed_m_s": [3.0, 3.0]})
+    assert message.startswith("<env kwargs>: randomize.current_speed_m_s = [3.0, 3.0]"), message

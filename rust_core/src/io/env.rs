@@ -99,19 +99,23 @@ pub fn load_env_config(
         }
     }
     let mut config: EnvConfig = deserialize(toml::Value::Table(table), &source)?;
-    // The arguments replace the file's values and are checked by the same rules, under their own name.
-    let mut source = source;
+    // The arguments replace the file's values and are checked by the same rules; a problem is named under
+    // the arguments when the arguments set that value (a `randomize` range given as a keyword is the
+    // caller's, not the file's).
+    let mut given: Vec<String> = sections.iter().filter(|(_, json)| json.is_some()).map(|(name, _)| format!("{name}.")).collect();
     if let Some(dt) = control_dt_s {
         config.control_dt_s = dt;
-        source = ARGS.into();
+        given.push("control_dt_s".into());
     }
     if let Some(m) = max_episode_steps {
         config.max_episode_steps = episode_step_cap(m)?;
-        source = ARGS.into();
+        given.push("max_episode_steps".into());
     }
     let problems = config.validate();
     if !problems.is_empty() {
-        return Err(ConfigError { source_name: source, problems });
+        let from_arguments = problems.iter().all(|p| given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str()))));
+        let source_name = if from_arguments { ARGS.to_string() } else { source };
+        return Err(ConfigError { source_name, problems });
     }
     Ok(config)
 }
