@@ -34,8 +34,8 @@ def test_the_record_holds_the_run_every_interval(run_dir):
     replay = Replay.load(out)
     t = result["t_s"]
     rows = frame_rows(t, INTERVAL_S)
-    # Frames at 0, 10, ..., and the last sample (the run stops at the cap).
-    assert len(replay) == len(rows) == int(np.ceil((t[-1] - t[0]) / INTERVAL_S)) + (1 if t[-1] % INTERVAL_S else 1)
+    # Frames at 0, 10, ..., below the last time, and the last sample (the run stops at the cap).
+    assert len(replay) == len(rows) == int(np.ceil((t[-1] - t[0]) / INTERVAL_S)) + 1
     np.testing.assert_allclose(replay.frames["t_s"][:-1], np.arange(len(rows) - 1) * INTERVAL_S, atol=1e-9)
     for name in ("miner_x_m", "buffer_z_m", "hose_force_vert_n", "track_command_left_m_s"):
         assert np.array_equal(replay.frames[name], result[name][rows]), name

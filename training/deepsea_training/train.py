@@ -73,10 +73,11 @@ def check_out(out: Path, resume: bool, overwrite: bool) -> None:
     (``--overwrite``: the run's own files and folders only), never written over by a new run."""
     from deepsea_gym import ConfigError
 
+    from deepsea_gym.outputs import check_out_folder
+
     if resume and overwrite:
         raise ConfigError("--resume and --overwrite: give one (continue the run in --out, or replace it)")
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r}: is a file, must be a folder (created if missing)")
+    check_out_folder(out)
     held = [n for n in RUN_FILES + RUN_FOLDERS if (out / n).exists()]
     if held and not (resume or overwrite):
         raise ConfigError(f"--out {str(out)!r}: holds a run ({', '.join(held)}); --resume continues it, "

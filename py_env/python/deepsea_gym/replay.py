@@ -54,7 +54,7 @@ def check_frame_interval(value: float, name: str = "frame_interval_s") -> float:
 
 
 def frame_rows(t_s: np.ndarray, frame_interval_s: float) -> np.ndarray:
-    """Rows of a time series nearest each multiple of ``frame_interval_s``, the first and last included."""
+    """The first row at or after each multiple of ``frame_interval_s`` from the first time, and the last row."""
     t = np.asarray(t_s, dtype=np.float64)
     if t.size == 0:
         return np.zeros(0, dtype=np.int64)

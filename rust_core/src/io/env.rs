@@ -144,9 +144,8 @@ pub fn episode_step_cap(value: i64) -> std::result::Result<u32, ConfigError> {
     }
 }
 
-/// A count argument: `num_envs` (1 to `MAX_ENVS`) or `threads` (1 to `MAX_THREADS`).
-pub fn count(name: &str, value: i64) -> std::result::Result<usize, ConfigError> {
-    let most = if name == "threads" { MAX_THREADS } else { MAX_ENVS };
+/// A count argument `name` from 1 to `most` (`MAX_ENVS` for num_envs, `MAX_THREADS` for threads).
+pub fn count(name: &str, value: i64, most: usize) -> std::result::Result<usize, ConfigError> {
     match usize::try_from(value) {
         Ok(n) if (1..=most).contains(&n) => Ok(n),
         _ => Err(ConfigError::single(ARGS, name, value.to_string(), format!("must be an integer from 1 to {most}"))),
@@ -235,8 +234,8 @@ impl EnvArgs {
 
     /// The checked spec's environments, reset.
     pub fn build(&self) -> Result<VecEnvCore> {
-        let num_envs = count("num_envs", self.num_envs)?;
-        let threads = count("threads", self.threads)?;
+        let num_envs = count("num_envs", self.num_envs, MAX_ENVS)?;
+        let threads = count("threads", self.threads, MAX_THREADS)?;
         let seed = self.seed.map(|v| seed_in(ARGS, "seed", v)).transpose()?;
         VecEnvCore::new(self.spec()?, num_envs, threads, self.autoreset, seed)
     }

@@ -142,7 +142,6 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     }
     debug_assert_eq!(data.len(), rows * columns.len());
 
-    let module_count = modules_per_sample;
     let mut summary = episode_summary(&episode);
     let extra = json!({
         "path_argument": request.path,
@@ -161,7 +160,7 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
             data,
             elements: None,
             pipe_shape_m: Some((points, shape)),
-            pipe_modules_m: Some((module_count, modules)),
+            pipe_modules_m: Some((modules_per_sample, modules)),
             resolved_json,
         },
         scene: scene(&episode, &config, config_dir.as_deref()),

@@ -140,9 +140,11 @@ pub fn static_pipeline(
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
 ) -> Result<(Chain, PipelineLayout)> {
-    let inputs = static_inputs(config, ship_point, &current, hose_end);
-    static_pipeline_unnamed(config, ship_point, current, hose_end).map_err(|e| match e {
-        Error::Simulation(message) => Error::Simulation(format!("{message}; with {inputs}")),
+    // Formatted only on failure: every reset of a randomised env comes through here.
+    static_pipeline_unnamed(config, ship_point, current.clone(), hose_end).map_err(|e| match e {
+        Error::Simulation(message) => {
+            Error::Simulation(format!("{message}; with {}", static_inputs(config, ship_point, &current, hose_end)))
+        }
         other => other,
     })
 }
