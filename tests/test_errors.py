@@ -150,7 +150,7 @@ def test_cli_simulation_error_exits_1(tmp_path, monkeypatch, capsys):
     def blow_up(*args, **kwargs):
         raise deepsea_gym.SimulationError("case.toml: at t = 1.000 s: state is not finite")
 
-    monkeypatch.setattr(cli, "simulate", blow_up)
+    monkeypatch.setattr(cli, "simulate_to", blow_up)
     assert cli.main(["simulate", str(CONFIGS / "scenarios" / "straight.toml"), "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert err == "deepsea: error: case.toml: at t = 1.000 s: state is not finite\n"
@@ -227,13 +227,15 @@ def test_numpy_scalars_are_numbers():
 
 # -- issue 15 item 2: bounded runs ----------------------------------------------------------------------
 
-@pytest.mark.parametrize("duration, interval", [("1e9", "1.0"), ("1e308", "1.0"), ("300.0", "1e-9")])
-def test_a_run_too_large_to_hold_is_refused_before_it_starts(write_scenario, duration, interval):
+@pytest.mark.parametrize("duration, interval, limit", [("1e9", "1.0", "at most 2 GiB of samples in memory"),
+                                                     ("1e308", "1.0", "at most 1e12"),
+                                                     ("300.0", "1e-9", "at most 2 GiB of samples in memory")])
+def test_a_run_too_large_to_hold_is_refused_before_it_starts(write_scenario, duration, interval, limit):
     text = (SCENARIO_HEAD + CONTROLS).replace("duration_s = 20.0", f"duration_s = {duration}")
     text = text.replace("sample_interval_s = 0.5", f"sample_interval_s = {interval}")
     assert f"duration_s = {duration}" in text and f"sample_interval_s = {interval}" in text
     message = config_error(deepsea_gym.simulate, write_scenario(text))
-    assert_names(message, "duration_s", "sample_interval_s", "at most 2 GiB of samples")
+    assert_names(message, "duration_s", "sample_interval_s", limit)
     assert len(message) < 400
 
 

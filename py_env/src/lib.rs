@@ -126,8 +126,50 @@ fn run_scenario<'py>(
     record_elements: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let output = run_prepared(py, ScenarioSource { source, is_json, base_dir, config_dir }, progress, |prepared, tell, _| {
+        prepared.run_with_progress(record_elements, tell)
+    })?;
+    output_dict(py, output)
+}
+
+/// A scenario run's `progress(time_s, duration_s)` callable as the core's progress: false (stop) once it
+/// raised, its exception kept in `raised` for the caller to raise in the run's place.
+fn time_progress<'a>(progress: &'a Option<Py<PyAny>>, raised: &'a Raised) -> impl FnMut(f64, f64) -> bool + 'a {
+    move |t, duration| match progress {
+        None => true,
+        Some(callable) => Python::attach(|py| match callable.call1(py, (t, duration)) {
+            Ok(_) => true,
+            Err(e) => {
+                *raised.lock().expect("not poisoned") = Some(e);
+                false
+            }
+        }),
+    }
+}
+
+/// A scenario argument: a TOML file path, or JSON text (`is_json`) whose relative paths resolve from
+/// `base_dir`.
+struct ScenarioSource {
+    source: String,
+    is_json: bool,
+    base_dir: Option<PathBuf>,
+    config_dir: Option<PathBuf>,
+}
+
+type Raised = std::sync::Mutex<Option<PyErr>>;
+
+/// Prepares the scenario and runs `body` on it without the GIL, with the `progress` callable as the
+/// core's progress; an exception a Python callable raised (kept in the `Raised` slot) is raised in the
+/// run's place.
+fn run_prepared<T: Send>(
+    py: Python<'_>,
+    scenario: ScenarioSource,
+    progress: Option<Py<PyAny>>,
+    body: impl FnOnce(&deepsea_core::io::scenario::PreparedScenario, &mut dyn FnMut(f64, f64) -> bool, &Raised) -> Result<T, Error> + Send,
+) -> PyResult<T> {
+    let raised: Raised = std::sync::Mutex::new(None);
     let outcome = detached(py, || {
+        let ScenarioSource { source, is_json, base_dir, config_dir } = scenario;
         let prepared = if is_json {
             let spec = ScenarioSpec::from_json_str(&source, "<scenario>")?;
             let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
@@ -135,23 +177,81 @@ fn run_scenario<'py>(
         } else {
             prepare_file(Path::new(&source), config_dir.as_deref())?
         };
-        let mut tell = |t: f64, duration: f64| match &progress {
-            None => true,
-            Some(callable) => Python::attach(|py| match callable.call1(py, (t, duration)) {
-                Ok(_) => true,
-                Err(e) => {
-                    *raised.lock().expect("not poisoned") = Some(e);
-                    false
-                }
-            }),
-        };
-        prepared.run_with_progress(record_elements, &mut tell)
+        body(&prepared, &mut time_progress(&progress, &raised), &raised)
     });
     if let Some(e) = raised.into_inner().expect("not poisoned") {
         return Err(e);
     }
-    let output = outcome?;
-    output_dict(py, output)
+    outcome
+}
+
+/// A Python object with `begin(plan: dict)` and `chunk(data, shape_m)` as the core's sample sink. An
+/// exception either raises stops the run and is kept for the caller to raise in the run's place.
+struct PySink<'a> {
+    sink: &'a Py<PyAny>,
+    raised: &'a Raised,
+}
+
+impl PySink<'_> {
+    fn call(&self, body: impl FnOnce(Python<'_>) -> PyResult<()>) -> deepsea_core::Result<()> {
+        Python::attach(|py| body(py)).map_err(|e| {
+            *self.raised.lock().expect("not poisoned") = Some(e);
+            Error::Simulation("stopped by the sample sink".to_string())
+        })
+    }
+}
+
+impl deepsea_core::run::scenario::SampleSink for PySink<'_> {
+    fn begin(&mut self, plan: &deepsea_core::run::scenario::StreamPlan) -> deepsea_core::Result<()> {
+        self.call(|py| {
+            let d = PyDict::new(py);
+            d.set_item("source", plan.source_name)?;
+            d.set_item("columns", plan.columns.to_vec())?;
+            d.set_item("samples", plan.samples)?;
+            d.set_item("shape_points", plan.shape_points)?;
+            d.set_item("duration_s", plan.duration_s)?;
+            d.set_item("sample_interval_s", plan.sample_interval_s)?;
+            self.sink.call_method1(py, "begin", (d,)).map(drop)
+        })
+    }
+
+    fn chunk(&mut self, rows: usize, data: &[f64], shape_m: &[f64]) -> deepsea_core::Result<()> {
+        self.call(|py| {
+            let table = PyArray1::from_slice(py, data).reshape([rows, data.len() / rows])?;
+            let shape = if shape_m.is_empty() {
+                py.None().into_bound(py)
+            } else {
+                PyArray1::from_slice(py, shape_m).reshape([rows, shape_m.len() / (3 * rows), 3])?.into_any()
+            };
+            self.sink.call_method1(py, "chunk", (table, shape)).map(drop)
+        })
+    }
+}
+
+/// Runs a scenario ([`run_scenario`]'s arguments) handing its samples to `sink` `chunk_rows` at a time
+/// (see `PySink`), so that no more than a chunk is held; returns the columns, the sample count, the
+/// shape's point count and the resolved config.
+#[pyfunction]
+#[pyo3(signature = (source, sink, *, is_json = false, base_dir = None, config_dir = None, chunk_rows = 4096, progress = None))]
+fn stream_scenario<'py>(
+    py: Python<'py>,
+    source: String,
+    sink: Py<PyAny>,
+    is_json: bool,
+    base_dir: Option<PathBuf>,
+    config_dir: Option<PathBuf>,
+    chunk_rows: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let run = run_prepared(py, ScenarioSource { source, is_json, base_dir, config_dir }, progress, |prepared, tell, raised| {
+        prepared.stream(chunk_rows, &mut PySink { sink: &sink, raised }, tell)
+    })?;
+    let dict = PyDict::new(py);
+    dict.set_item("columns", run.columns)?;
+    dict.set_item("rows", run.rows)?;
+    dict.set_item("shape_points", run.shape_points)?;
+    dict.set_item("resolved", run.resolved_json)?;
+    Ok(dict)
 }
 
 /// A run's columns, data, resolved config and per-sample arrays (miner elements, pipe shape) as a dict.
@@ -355,6 +455,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(find_configs, m)?)?;
     m.add_function(wrap_pyfunction!(env_step_cap, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(stream_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;

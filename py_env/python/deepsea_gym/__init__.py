@@ -1,7 +1,8 @@
 """deepsea-gym: a simulator of a deep-ocean nodule-mining system (ship, lift pipe, buffer, hose, tracked miner) and
 its Gymnasium environment; the Python front of the Rust core ``deepsea_core``.
 
-``simulate`` runs a scenario (a TOML file or a dict of the same table) and returns its sampled time series;
+``simulate`` runs a scenario (a TOML file or a dict of the same table) and returns its sampled time series,
+``simulate_to`` writes it to a folder as it runs;
 ``evaluate`` drives the coupled system along a mining path and returns its summary (and time series);
 ``load_system`` returns a resolved, validated system configuration. Bad input raises ``ConfigError`` (a
 ``ValueError``); a run that blows up raises ``SimulationError`` (a ``RuntimeError``).
@@ -48,6 +49,7 @@ __all__ = [
     "load_system",
     "load_toml",
     "simulate",
+    "simulate_to",
     "trained_controller_evaluator",
 ]
 
@@ -150,26 +152,51 @@ def to_json(table: Mapping[str, Any], what: str) -> str:
     return json.dumps(_plain(table, "", what), allow_nan=False)
 
 
+def _scenario_source(scenario: PathLike | Mapping[str, Any], config_dir: PathLike | None) -> tuple[str, dict[str, Any]]:
+    """The core's arguments for a scenario: a TOML file path, or a dict sent as JSON (its relative paths
+    resolving from the working directory)."""
+    if isinstance(scenario, Mapping):
+        return to_json(scenario, "scenario"), {
+            "is_json": True, "base_dir": os.getcwd(),
+            "config_dir": os.fspath(config_dir if config_dir is not None else default_config_dir())}
+    path = Path(os.fspath(scenario))
+    if not path.is_file():
+        raise ConfigError(f"scenario file '{path}' does not exist")
+    return os.fspath(path), {"config_dir": os.fspath(config_dir if config_dir is not None else default_config_dir(path))}
+
+
 def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | None = None,
              record_elements: bool = False,
              progress: Callable[[float, float], Any] | None = None) -> SimulationResult:
     """Run a scenario: a TOML file path, or a dict of the same table (relative paths in it resolve from
     the working directory). ``config_dir`` is the ``configs/`` folder holding ``system/<name>.toml``; by
     default ``default_config_dir(scenario)``. ``progress`` is called at every sample with (time_s,
-    duration_s); an exception it raises (a KeyboardInterrupt) stops the run."""
-    if isinstance(scenario, Mapping):
-        raw = _core.run_scenario(
-            to_json(scenario, "scenario"), is_json=True, base_dir=os.getcwd(),
-            config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
-            record_elements=record_elements, progress=progress)
-    else:
-        path = Path(os.fspath(scenario))
-        if not path.is_file():
-            raise ConfigError(f"scenario file '{path}' does not exist")
-        raw = _core.run_scenario(
-            os.fspath(path), config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir(path)),
-            record_elements=record_elements, progress=progress)
+    duration_s); an exception it raises (a KeyboardInterrupt) stops the run. Every sample is held in
+    memory (at most 2 GiB of them, else a ConfigError naming ``duration_s`` and ``sample_interval_s``);
+    :func:`simulate_to` writes a run of any length to disk instead."""
+    source, arguments = _scenario_source(scenario, config_dir)
+    raw = _core.run_scenario(source, record_elements=record_elements, progress=progress, **arguments)
     return SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
+
+
+def simulate_to(scenario: PathLike | Mapping[str, Any], out: PathLike, *, config_dir: PathLike | None = None,
+                progress: Callable[[float, float], Any] | None = None, plot_rows: int | None = None):
+    """Run a scenario (as :func:`simulate`) straight into the folder ``out``: ``timeseries.csv`` is
+    written as the samples come, in chunks, and ``summary.json`` (min, mean and max of every column) at
+    the end, so a run of any length takes bounded memory; before it starts, its estimated CSV size is
+    checked against the disk's free space (a ConfigError naming ``duration_s`` and
+    ``sample_interval_s``). Both files appear whole when the run ends, or not at all. Returns a
+    :class:`deepsea_gym.outputs.StreamedRun`: the column statistics, the last sample and a thinned copy of the time
+    series (every 2**k-th sample and the last, at most ``plot_rows``) for figures."""
+    from .outputs import PLOT_ROWS, ScenarioWriter, check_out_folder, write_summary_json
+
+    out = check_out_folder(out)
+    source, arguments = _scenario_source(scenario, config_dir)
+    with ScenarioWriter(out, PLOT_ROWS if plot_rows is None else plot_rows) as writer:
+        raw = _core.stream_scenario(source, writer, progress=progress, **arguments)
+    run = writer.result(json.loads(raw["resolved"]))
+    write_summary_json(run, scenario if not isinstance(scenario, Mapping) else "<scenario>", out / "summary.json")
+    return run
 
 
 def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = None,

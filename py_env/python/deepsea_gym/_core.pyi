@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Callable
-from typing import TypedDict
+from typing import Protocol, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -138,6 +138,39 @@ def run_scenario(
     record_elements: bool = False,
     progress: Callable[[float, float], object] | None = None,
 ) -> _RunOutput: ...
+
+class _StreamPlan(TypedDict):
+    source: str
+    columns: list[str]
+    samples: int
+    shape_points: int
+    duration_s: float
+    sample_interval_s: float
+
+class _SampleSink(Protocol):
+    def begin(self, plan: _StreamPlan) -> object: ...
+    def chunk(self, data: npt.NDArray[np.float64], shape_m: npt.NDArray[np.float64] | None) -> object: ...
+
+class _StreamedRun(TypedDict):
+    columns: list[str]
+    rows: int
+    shape_points: int
+    resolved: str
+
+def stream_scenario(
+    source: str,
+    sink: _SampleSink,
+    *,
+    is_json: bool = False,
+    base_dir: str | None = None,
+    config_dir: str | None = None,
+    chunk_rows: int = 4096,
+    progress: Callable[[float, float], object] | None = None,
+) -> _StreamedRun:
+    """run_scenario's run handed to ``sink`` ``chunk_rows`` samples at a time (``data`` rows x columns,
+    ``shape_m`` rows x points x 3 or None); ``begin`` is told the plan before the first step. An exception
+    either raises stops the run and is raised in its place."""
+
 def load_system(system: str, *, overrides_json: str | None = None, config_dir: str | None = None) -> str: ...
 def bench_miner(
     *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None

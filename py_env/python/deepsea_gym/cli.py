@@ -22,8 +22,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import ConfigError, SimulationError, _core, default_config_dir, simulate
-from .outputs import comparison_table, evaluation_line, summary_line, write_summary_json, write_timeseries_csv
+from . import ConfigError, SimulationError, _core, default_config_dir, simulate_to
+from .outputs import comparison_table, evaluation_line, summary_line
 
 PROG = "deepsea"
 
@@ -37,25 +37,21 @@ class CliError(Exception):
 
 
 def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | None, quiet: bool = False) -> str:
-    """Simulate ``scenario`` into ``out_dir`` (CSV, summary, optional PNGs); return the summary line. On a
-    terminal a bar shows the simulated time done and the wall time left."""
-    from .outputs import check_out_folder
+    """Simulate ``scenario`` into ``out_dir`` (CSV written as the run goes, summary, optional PNGs from
+    the thinned series); return the summary line. On a terminal a bar shows the simulated time done and
+    the wall time left."""
     from .progress import TimeProgress
 
-    check_out_folder(out_dir)
     progress = TimeProgress(scenario.stem, quiet=quiet)
     try:
-        res = simulate(scenario, config_dir=config_dir, progress=progress)
+        run = simulate_to(scenario, out_dir, config_dir=config_dir, progress=progress)
     finally:
         progress.close()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_timeseries_csv(res, out_dir / "timeseries.csv")
-    write_summary_json(res, scenario, out_dir / "summary.json")
     if plot:
         from . import plots  # matplotlib is imported only when figures are asked for
 
-        plots.write_all(res, out_dir, scenario.stem)
-    return summary_line(scenario.stem, res, out_dir)
+        plots.write_all(run.thinned, out_dir, scenario.stem)
+    return summary_line(scenario.stem, run, out_dir)
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:

@@ -65,30 +65,156 @@ def _finite_or_none(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def column_stats(values: np.ndarray) -> dict[str, float | None]:
-    """min, mean and max of a column (None where empty or not finite, so the JSON stays valid)."""
-    if values.size == 0:
-        return {"min": None, "mean": None, "max": None}
-    lo, hi = float(np.min(values)), float(np.max(values))
-    mean = min(max(float(np.mean(values)), lo), hi)  # rounding must not put the mean outside [min, max]
-    return {"min": _finite_or_none(lo), "mean": _finite_or_none(mean), "max": _finite_or_none(hi)}
-
-
 def write_timeseries_csv(res: SimulationResult, path: Path) -> None:
     """Header of column names, then one row per sample; floats by repr (shortest exact round trip)."""
     with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
         f.write(",".join(res.columns) + "\n")
-        for row in res.table().tolist():
-            f.write(",".join(map(repr, row)) + "\n")
+        _write_rows(f, res.table())
 
 
-def write_summary_json(res: SimulationResult, scenario: Path, path: Path) -> None:
+def _write_rows(f, table: np.ndarray) -> None:
+    for row in table.tolist():
+        f.write(",".join(map(repr, row)) + "\n")
+
+
+# The most samples a streamed run keeps for its figures: a figure is some 1,000 pixels wide, and the shapes
+# of a pipeline run at this count take 60 MB.
+PLOT_ROWS = 20_000
+# What a sample's value takes in timeseries.csv, about: repr of a double is up to 24 characters, most are
+# 17-20 (with the comma).
+CSV_BYTES_PER_VALUE = 20
+
+
+class StreamedRun:
+    """What a streamed scenario run (:func:`deepsea_gym.simulate_to`) leaves in memory: ``samples``,
+    ``stats`` (column -> min, mean, max, None where not finite), ``last`` (column -> the last sample),
+    ``path_length_m`` (the miner's, over every sample; None without a miner), ``config`` (the resolved
+    configuration) and ``thinned``, a :class:`SimulationResult` of every ``stride``-th sample and the last."""
+
+    def __init__(self, samples: int, stats: dict, last: dict, path_length_m: float | None, config: dict,
+                 thinned: SimulationResult, stride: int) -> None:
+        self.samples, self.stats, self.last = samples, stats, last
+        self.path_length_m, self.config, self.thinned, self.stride = path_length_m, config, thinned, stride
+
+
+class ScenarioWriter:
+    """The core's sample sink for a streamed scenario run (``_core.stream_scenario``): ``begin`` checks the
+    disk and opens ``timeseries.csv`` under a temporary name, each ``chunk`` is written and folded into
+    the column statistics and the thinned copy. ``with ScenarioWriter(out) as w:`` renames the file into
+    place only when the block ends without an exception."""
+
+    def __init__(self, out_dir: Path, plot_rows: int = PLOT_ROWS) -> None:
+        if isinstance(plot_rows, bool) or not isinstance(plot_rows, int) or plot_rows < 2:
+            from . import ConfigError
+
+            raise ConfigError(f"plot_rows = {plot_rows!r}: must be a whole number >= 2")
+        self.out_dir, self.plot_rows = Path(out_dir), plot_rows
+        self._target = self._file = None
+        self.samples, self.stride = 0, 1
+        self._kept: list[np.ndarray] = []
+        self._kept_shape: list[np.ndarray] = []
+        self._kept_rows = 0
+        self._path_m = 0.0
+        self._tail = None  # the last row and shape seen
+
+    # -- the sink ---------------------------------------------------------------------------------------
+    def begin(self, plan: dict) -> None:
+        import shutil
+
+        self.columns = list(plan["columns"])
+        estimate = plan["samples"] * len(self.columns) * CSV_BYTES_PER_VALUE
+        existing = next(p for p in (self.out_dir, *self.out_dir.resolve().parents) if p.exists())
+        free = shutil.disk_usage(existing).free
+        if estimate > free:
+            from . import ConfigError
+
+            raise ConfigError(
+                f"{plan['source']}: duration_s = {plan['duration_s']!r} with sample_interval_s = "
+                f"{plan['sample_interval_s']!r} s is {plan['samples']:.3e} samples of {len(self.columns)} columns, "
+                f"about {estimate / 1e9:.3g} GB of timeseries.csv, and {existing} has {free / 1e9:.3g} GB free; "
+                "shorten duration_s or lengthen sample_interval_s")
+        n = len(self.columns)
+        self._min = np.full(n, np.inf)
+        self._max = np.full(n, -np.inf)
+        self._sums: list[np.ndarray] = []
+        self._xy = [self.columns.index(c) for c in ("miner_x_m", "miner_y_m")] if "miner_x_m" in self.columns else None
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self._target = replacing(self.out_dir / "timeseries.csv")
+        tmp = self._target.__enter__()
+        self._file = open(tmp, "w", encoding="utf-8", newline="\n")
+        self._file.write(",".join(self.columns) + "\n")
+
+    def chunk(self, data: np.ndarray, shape_m: np.ndarray | None) -> None:
+        _write_rows(self._file, data)
+        # np.minimum and np.maximum carry a NaN through, so a column that went non-finite reports None.
+        self._min = np.minimum(self._min, data.min(axis=0))
+        self._max = np.maximum(self._max, data.max(axis=0))
+        # Each column's chunk summed exactly (fsum), so the mean does not depend on the chunk length.
+        self._sums.append(np.array([math.fsum(column) for column in data.T]))
+        if self._xy is not None:
+            xy = data[:, self._xy]
+            if self._tail is not None:
+                xy = np.vstack([self._tail[0][self._xy], xy])
+            self._path_m += float(np.sum(np.hypot(np.diff(xy[:, 0]), np.diff(xy[:, 1]))))
+        first = self.samples
+        self.samples += len(data)
+        self._tail = (data[-1].copy(), None if shape_m is None else shape_m[-1].copy())
+        keep = (np.arange(first, self.samples) % self.stride) == 0
+        self._kept.append(data[keep])
+        if shape_m is not None:
+            self._kept_shape.append(shape_m[keep])
+        self._kept_rows += int(keep.sum())
+        while self._kept_rows > self.plot_rows:
+            # Every other kept sample (kept ones are the multiples of the stride) is the next stride's.
+            self._kept = [np.concatenate(self._kept)[::2]]
+            if self._kept_shape:
+                self._kept_shape = [np.concatenate(self._kept_shape)[::2]]
+            self.stride *= 2
+            self._kept_rows = len(self._kept[0])
+
+    # -- the file ---------------------------------------------------------------------------------------
+    def __enter__(self) -> "ScenarioWriter":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._target.__exit__(exc_type, exc, tb)
+
+    def result(self, config: dict) -> StreamedRun:
+        """The run's account, once the core has handed on every sample."""
+        from . import SimulationResult
+
+        n = len(self.columns)
+        total = np.array([math.fsum(s[i] for s in self._sums) for i in range(n)]) if self._sums else np.zeros(n)
+        stats = {}
+        for i, name in enumerate(self.columns):
+            if self.samples == 0:
+                stats[name] = {"min": None, "mean": None, "max": None}
+                continue
+            lo, hi = float(self._min[i]), float(self._max[i])
+            mean = min(max(float(total[i]) / self.samples, lo), hi)  # rounding must not put the mean outside [min, max]
+            stats[name] = {"min": _finite_or_none(lo), "mean": _finite_or_none(mean), "max": _finite_or_none(hi)}
+        kept = list(self._kept)
+        kept_shape = list(self._kept_shape)
+        if self.samples and (self.samples - 1) % self.stride != 0:
+            kept.append(self._tail[0][None, :])
+            if self._tail[1] is not None:
+                kept_shape.append(self._tail[1][None])
+        table = np.concatenate(kept) if kept else np.zeros((0, n))
+        elements = {"pipe_shape_m": np.concatenate(kept_shape)} if kept_shape else None
+        last = {} if self._tail is None else dict(zip(self.columns, map(float, self._tail[0])))
+        return StreamedRun(self.samples, stats, last, self._path_m if self._xy is not None else None, config,
+                           SimulationResult(self.columns, table, config, elements), self.stride)
+
+
+def write_summary_json(run: StreamedRun, scenario, path: Path) -> None:
     """A scenario run's ``summary.json``: min, mean and max of every column, and the resolved config."""
     summary = {
         "scenario": str(scenario),
-        "samples": res.samples,
-        "columns": {name: column_stats(res[name]) for name in res.columns},
-        "config": res.config,
+        "samples": run.samples,
+        "columns": run.stats,
+        "config": run.config,
     }
     write_json(summary, path)
 
@@ -106,24 +232,28 @@ def read_run(out_dir: Path) -> tuple[SimulationResult, dict]:
     return SimulationResult(columns, data, summary.get("config", {})), RenamedKeys(renamed(summary))
 
 
-def summary_line(name: str, res: SimulationResult, out_dir: Path) -> str:
+def summary_line(name: str, run: StreamedRun, out_dir: Path) -> str:
     """One line on a scenario run (``deepsea simulate``): the miner's path and sinkage, or the pipeline's
     buffer, deflection and tensions when there is no miner."""
-    if res.samples == 0:
+    if run.samples == 0:
         return f"{name}: no samples -> {out_dir}"
-    if "miner_x_m" not in res:
-        return (f"{name}: {res['t_s'][-1]:.1f} s, {res.samples} samples, buffer ends at "
-                f"({res['buffer_x_m'][-1]:.2f}, {res['buffer_y_m'][-1]:.2f}, {res['buffer_z_m'][-1]:.2f}) m, "
-                f"deflection max {float(np.max(res['lift_deflection_deg'])):.2f} deg, top tension "
-                f"{1e-3 * float(np.min(res['lift_top_tension_n'])):.0f}-{1e-3 * float(np.max(res['lift_top_tension_n'])):.0f} kN"
-                + (f", hose end force vertical {1e-3 * float(np.mean(res['hose_force_vert_n'])):.1f} kN mean"
-                   if "hose_force_vert_n" in res else "")
+    last, stats = run.last, run.stats
+
+    def stat(column: str, which: str) -> float:
+        value = stats[column][which]
+        return math.nan if value is None else value
+
+    if run.path_length_m is None:
+        return (f"{name}: {last['t_s']:.1f} s, {run.samples} samples, buffer ends at "
+                f"({last['buffer_x_m']:.2f}, {last['buffer_y_m']:.2f}, {last['buffer_z_m']:.2f}) m, "
+                f"deflection max {stat('lift_deflection_deg', 'max'):.2f} deg, top tension "
+                f"{1e-3 * stat('lift_top_tension_n', 'min'):.0f}-{1e-3 * stat('lift_top_tension_n', 'max'):.0f} kN"
+                + (f", hose end force vertical {1e-3 * stat('hose_force_vert_n', 'mean'):.1f} kN mean"
+                   if "hose_force_vert_n" in stats else "")
                 + f" -> {out_dir}")
-    x, y, t = res["miner_x_m"], res["miner_y_m"], res["t_s"]
-    path_m = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
-    return (f"{name}: {t[-1]:.1f} s, {res.samples} samples, path {path_m:.1f} m, "
-            f"end x {x[-1]:.2f} m y {y[-1]:.2f} m yaw {res['miner_yaw_deg'][-1]:.1f} deg, "
-            f"max sinkage {1e3 * float(np.max(res['miner_sinkage_m'])):.1f} mm -> {out_dir}")
+    return (f"{name}: {last['t_s']:.1f} s, {run.samples} samples, path {run.path_length_m:.1f} m, "
+            f"end x {last['miner_x_m']:.2f} m y {last['miner_y_m']:.2f} m yaw {last['miner_yaw_deg']:.1f} deg, "
+            f"max sinkage {1e3 * stat('miner_sinkage_m', 'max'):.1f} mm -> {out_dir}")
 
 
 def write_outputs(res: SimulationResult, summary: dict, out_dir: Path) -> None:

@@ -19,8 +19,14 @@ pub struct ElementRecord {
 }
 
 /// The most a run's samples may take in memory, bytes: a run asks for its whole output at the start, and a
-/// mistyped duration or sample interval asked for hundreds of gigabytes and aborted the process.
+/// mistyped duration or sample interval asked for hundreds of gigabytes and aborted the process. A
+/// streamed run ([`crate::run::scenario`]'s `stream`, `deepsea simulate`) holds one chunk and is not
+/// bound by it.
 pub const MAX_OUTPUT_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// The most samples any run may have, streamed or not: far past any disk (a terabyte of numbers at the
+/// narrowest row), and a count that is still exact when cast (1e308 s wrapped to 0 samples).
+pub const MAX_SAMPLES: f64 = 1e12;
 
 /// Refuses, before anything is allocated, a run whose `samples` of `values_per_sample` numbers would
 /// take more than [`MAX_OUTPUT_BYTES`]; the error names both inputs that set the count.
@@ -35,23 +41,39 @@ pub fn check_output_size(
     if bytes.is_finite() && bytes <= MAX_OUTPUT_BYTES {
         return Ok(());
     }
+    Err(too_many_samples(
+        source,
+        duration,
+        interval,
+        format!(
+            "{samples:.3e} samples of {values_per_sample} values, {bytes:.3e} bytes: at most {:.0} GiB of samples in memory",
+            MAX_OUTPUT_BYTES / 1024f64.powi(3)
+        ),
+    ))
+}
+
+/// Refuses a run of more than [`MAX_SAMPLES`] samples, however they are kept.
+pub fn check_sample_count(
+    source: &str,
+    samples: f64,
+    duration: (&str, f64),
+    interval: (&str, f64),
+) -> std::result::Result<(), crate::error::ConfigError> {
+    if samples.is_finite() && samples <= MAX_SAMPLES {
+        return Ok(());
+    }
+    Err(too_many_samples(source, duration, interval, format!("{samples:.3e} samples: at most {MAX_SAMPLES:e}")))
+}
+
+fn too_many_samples(source: &str, duration: (&str, f64), interval: (&str, f64), count: String) -> crate::error::ConfigError {
     // 1e308 spelled out is 309 digits.
     let shown = |v: f64| if v.abs() >= 1e15 || (v != 0.0 && v.abs() < 1e-6) { format!("{v:e}") } else { v.to_string() };
-    Err(crate::error::ConfigError::single(
+    crate::error::ConfigError::single(
         source,
         duration.0,
         shown(duration.1),
-        format!(
-            "with {} = {} s that is {samples:.3e} samples of {values_per_sample} values, {:.3e} bytes: at most {:.0} GiB of samples; \
-             shorten {} or lengthen {}",
-            interval.0,
-            shown(interval.1),
-            bytes,
-            MAX_OUTPUT_BYTES / 1024f64.powi(3),
-            duration.0,
-            interval.0
-        ),
-    ))
+        format!("with {} = {} s that is {count}; shorten {} or lengthen {}", interval.0, shown(interval.1), duration.0, interval.0),
+    )
 }
 
 /// A run's output: named columns, one row per sample.

@@ -181,15 +181,8 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
     let steps_per_sample = (spec.sample_interval_s / base_dt - 1e-9).ceil().max(1.0) as usize;
     let dt_s = spec.sample_interval_s / steps_per_sample as f64;
     let samples_f = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() + 1.0;
-    // The narrowest row (the miner's columns) first, so a count that cannot be held is refused before it
-    // is cast (1e308 s wrapped to 0 samples); each run checks its real row width before it allocates.
-    crate::io::columns::check_output_size(
-        source_name,
-        samples_f,
-        crate::io::columns::COLUMNS.len(),
-        ("duration_s", spec.duration_s),
-        ("sample_interval_s", spec.sample_interval_s),
-    )?;
+    // Before the count is cast; a run that holds its samples checks their bytes when it knows its row.
+    crate::io::columns::check_sample_count(source_name, samples_f, ("duration_s", spec.duration_s), ("sample_interval_s", spec.sample_interval_s))?;
     let samples = samples_f as usize;
     let current = spec.current.as_ref().map(|c| crate::physics::CurrentProfile::new(&c.profile)).unwrap_or_default();
     Ok(PreparedScenario {

@@ -1,5 +1,7 @@
 //! Running a prepared scenario ([`crate::io::scenario`]): the miner alone, or the pipeline with or
-//! without its hose, stepped at the system's time step and sampled into the output columns.
+//! without its hose, stepped at the system's time step and sampled into the output columns, either all
+//! held for the caller ([`PreparedScenario::run`]) or handed on in chunks as the run goes
+//! ([`PreparedScenario::stream`]), so that a run of any length is written in bounded memory.
 
 use crate::error::{Error, Result};
 use crate::io::columns::*;
@@ -32,11 +34,38 @@ impl PreparedScenario {
     }
 
     /// [`Self::run`], telling `progress` (simulated time, duration, s) at every sample; the run stops
-    /// (an error) when it returns false (a Ctrl-C in the caller).
+    /// (an error) when it returns false (a Ctrl-C in the caller). Refused before it allocates when its
+    /// samples would take more than [`MAX_OUTPUT_BYTES`].
     pub fn run_with_progress(&self, record_elements: bool, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
+        let mut samples = Samples::held(record_elements);
+        let (columns, points) = self.drive(&mut samples, progress)?;
+        let Samples { data, shape, elements, rows_total, .. } = samples;
+        Ok(RunOutput {
+            columns,
+            rows: rows_total,
+            data,
+            elements,
+            pipe_shape_m: (points > 0).then_some((points, shape)),
+            pipe_modules_m: None,
+            resolved_json: self.resolved_json(),
+        })
+    }
+
+    /// Runs the scenario handing its samples to `sink` `chunk_rows` at a time (the last chunk may be
+    /// shorter), holding no more than one chunk: the memory limit of [`Self::run`] does not apply, the
+    /// sink decides what it can take (`SampleSink::begin`).
+    pub fn stream(&self, chunk_rows: usize, sink: &mut dyn SampleSink, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<StreamedRun> {
+        let mut samples = Samples::streamed(chunk_rows.max(1), sink);
+        let (columns, points) = self.drive(&mut samples, progress)?;
+        samples.flush()?;
+        Ok(StreamedRun { columns, rows: samples.rows_total, shape_points: points, resolved_json: self.resolved_json() })
+    }
+
+    /// Steps the scenario into `out`; returns its columns and the pipe's point count (0 for the miner).
+    fn drive(&self, out: &mut Samples, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<(Vec<&'static str>, usize)> {
         match self.kind {
-            ScenarioKind::Miner => self.run_miner(record_elements, progress),
-            ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(progress),
+            ScenarioKind::Miner => self.run_miner(out, progress),
+            ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(out, progress),
         }
     }
 
@@ -48,7 +77,7 @@ impl PreparedScenario {
         }
     }
 
-    fn run_pipeline(&self, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
+    fn run_pipeline(&self, out: &mut Samples, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<(Vec<&'static str>, usize)> {
         use crate::physics::{static_pipeline, Integrator};
         use crate::physics::Ship;
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
@@ -66,18 +95,18 @@ impl PreparedScenario {
         let columns: Vec<&'static str> =
             if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
         let integrator = Integrator::from_solver(&self.system.solver);
-        self.check_output(columns.len() + (chain.len() + 1) * 3)?;
-        let mut data = Vec::with_capacity(self.samples * columns.len());
-        let mut shape = Vec::with_capacity(self.samples * (chain.len() + 1) * 3);
+        let points = chain.len() + 1;
+        out.begin(self, &columns, points)?;
         let mut t = 0.0;
         for sample in 0..self.samples {
             let command = self.command_at(t);
             let joints = chain.joint_forces();
-            record_pipeline_row(&chain, &layout, &ship, &joints, t, command, &mut data);
+            record_pipeline_row(&chain, &layout, &ship, &joints, t, command, &mut out.data);
             if let Some((_, heading)) = anchor_at(t) {
-                record_hose_row(&chain, &layout, &joints, heading, &mut data);
+                record_hose_row(&chain, &layout, &joints, heading, &mut out.data);
             }
-            chain.joint_points().for_each(|p| shape.extend_from_slice(p.as_slice()));
+            chain.joint_points().for_each(|p| out.shape.extend_from_slice(p.as_slice()));
+            out.end_row()?;
             self.told(progress, t)?;
             if sample + 1 == self.samples {
                 break;
@@ -102,15 +131,7 @@ impl PreparedScenario {
             }
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
-        Ok(RunOutput {
-            columns,
-            rows: self.samples,
-            data,
-            elements: None,
-            pipe_shape_m: Some((chain.len() + 1, shape)),
-            pipe_modules_m: None,
-            resolved_json: self.resolved_json(),
-        })
+        Ok((columns, points))
     }
 
     fn check_output(&self, values_per_sample: usize) -> Result<()> {
@@ -123,18 +144,14 @@ impl PreparedScenario {
         )?)
     }
 
-    fn run_miner(&self, record_elements: bool, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
+    fn run_miner(&self, out: &mut Samples, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<(Vec<&'static str>, usize)> {
         let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
         let mut miner = Miner::new(&self.system);
         miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
-        let ncol = COLUMNS.len();
-        let per_element = if record_elements { 7 * 2 * miner.params.elements_per_track } else { 0 };
-        self.check_output(ncol + per_element)?;
-        let mut data = Vec::with_capacity(self.samples * ncol);
-        let mut elements = record_elements.then(|| ElementRecord {
-            elements_per_track: miner.params.elements_per_track,
-            ..Default::default()
-        });
+        if let Some(rec) = out.elements.as_mut() {
+            rec.elements_per_track = miner.params.elements_per_track;
+        }
+        out.begin(self, &COLUMNS, 0)?;
         let mut yaw_unwrapped = self.spec.initial.yaw_deg.to_radians();
         let mut since_last_row = crate::physics::StepTally::default();
         let mut t = 0.0;
@@ -143,11 +160,12 @@ impl PreparedScenario {
             let command = [c[0], c[1]];
             let (_, _, yaw) = miner.state.orientation.euler_angles();
             yaw_unwrapped = crate::math::unwrap_rad(yaw_unwrapped, yaw);
-            record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut data);
+            record_row(&miner, t, command, yaw_unwrapped, &since_last_row, &mut out.data);
             since_last_row = crate::physics::StepTally::default();
-            if let Some(rec) = elements.as_mut() {
+            if let Some(rec) = out.elements.as_mut() {
                 record_elements_row(&miner, rec);
             }
+            out.end_row()?;
             self.told(progress, t)?;
             if sample + 1 == self.samples {
                 break;
@@ -162,6 +180,104 @@ impl PreparedScenario {
             }
             t = ((sample + 1) * self.steps_per_sample) as f64 * self.dt_s;
         }
-        Ok(RunOutput { columns: COLUMNS.to_vec(), rows: self.samples, data, elements, pipe_shape_m: None, pipe_modules_m: None, resolved_json: self.resolved_json() })
+        Ok((COLUMNS.to_vec(), 0))
+    }
+}
+
+/// What a streamed run will hand on, told to its sink before the first step.
+#[derive(Debug, Clone)]
+pub struct StreamPlan<'a> {
+    pub source_name: &'a str,
+    pub columns: &'a [&'static str],
+    pub samples: usize,
+    /// The pipe's joint points in each sample's shape (0: a miner run, no shape).
+    pub shape_points: usize,
+    pub duration_s: f64,
+    pub sample_interval_s: f64,
+}
+
+/// The receiver of a streamed run's samples ([`PreparedScenario::stream`]).
+pub trait SampleSink {
+    /// Before the first step: an error here (no room for the output, say) stops the run before it starts.
+    fn begin(&mut self, plan: &StreamPlan) -> Result<()>;
+    /// `rows` samples: `data` row-major (rows × columns), `shape_m` rows × points × 3 (empty for the miner).
+    fn chunk(&mut self, rows: usize, data: &[f64], shape_m: &[f64]) -> Result<()>;
+}
+
+/// A streamed run's account: its columns and the number of samples handed on.
+#[derive(Debug, Clone)]
+pub struct StreamedRun {
+    pub columns: Vec<&'static str>,
+    pub rows: usize,
+    pub shape_points: usize,
+    pub resolved_json: String,
+}
+
+/// The samples of a run as it goes: all of them, or the current chunk of a streamed run.
+struct Samples<'s> {
+    data: Vec<f64>,
+    shape: Vec<f64>,
+    elements: Option<ElementRecord>,
+    rows_held: usize,
+    rows_total: usize,
+    /// A streamed run's chunk length and sink.
+    sink: Option<(usize, &'s mut dyn SampleSink)>,
+}
+
+impl<'s> Samples<'s> {
+    fn held(record_elements: bool) -> Self {
+        Samples { data: Vec::new(), shape: Vec::new(), elements: record_elements.then(ElementRecord::default), rows_held: 0, rows_total: 0, sink: None }
+    }
+
+    fn streamed(chunk_rows: usize, sink: &'s mut dyn SampleSink) -> Self {
+        Samples { data: Vec::new(), shape: Vec::new(), elements: None, rows_held: 0, rows_total: 0, sink: Some((chunk_rows, sink)) }
+    }
+
+    /// Before the first step: a held run checks its whole output against the memory limit and reserves
+    /// it; a streamed run asks its sink.
+    fn begin(&mut self, run: &PreparedScenario, columns: &[&'static str], points: usize) -> Result<()> {
+        let rows = match &mut self.sink {
+            None => {
+                let per_element = self.elements.as_ref().map_or(0, |rec| 7 * 2 * rec.elements_per_track);
+                run.check_output(columns.len() + points * 3 + per_element)?;
+                run.samples
+            }
+            Some((chunk_rows, sink)) => {
+                sink.begin(&StreamPlan {
+                    source_name: &run.source_name,
+                    columns,
+                    samples: run.samples,
+                    shape_points: points,
+                    duration_s: run.spec.duration_s,
+                    sample_interval_s: run.spec.sample_interval_s,
+                })?;
+                (*chunk_rows).min(run.samples)
+            }
+        };
+        self.data.reserve_exact(rows * columns.len());
+        self.shape.reserve_exact(rows * points * 3);
+        Ok(())
+    }
+
+    fn end_row(&mut self) -> Result<()> {
+        self.rows_held += 1;
+        self.rows_total += 1;
+        if matches!(self.sink, Some((chunk_rows, _)) if self.rows_held == chunk_rows) {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Hands a streamed run's held rows to its sink (nothing for a held run).
+    fn flush(&mut self) -> Result<()> {
+        if let Some((_, sink)) = self.sink.as_mut() {
+            if self.rows_held > 0 {
+                sink.chunk(self.rows_held, &self.data, &self.shape)?;
+            }
+            self.data.clear();
+            self.shape.clear();
+            self.rows_held = 0;
+        }
+        Ok(())
     }
 }
