@@ -285,6 +285,7 @@ impl Chain {
             steps_taken: 0,
             start_velocities: Vec::new(),
             implicit_scratch: ImplicitScratch::default(),
+            jacobian_scratch: JacobianScratch::default(),
             start_angular_velocities: Vec::new(),
             jacobian: None,
             forces: vec![Vector6::zeros(); n],

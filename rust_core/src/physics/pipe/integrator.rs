@@ -105,40 +105,67 @@ impl Chain {
     /// `first` + 1 turned too far; the rows above keep the blocks, frames and factors they were made with).
     pub(super) fn refresh_jacobian(&mut self, dt_s: f64, theta: f64, first: usize) -> Result<()> {
         self.jacobian_refreshes += 1;
-        let (stiffness, damping) = self.analytic_jacobians_from(&self.state, first);
         let n = self.len();
+        let mut scratch = std::mem::take(&mut self.jacobian_scratch);
+        for matrix in [&mut scratch.stiffness, &mut scratch.damping, &mut scratch.system] {
+            if matrix.len() != n {
+                *matrix = BlockTridiagonal::zeros(n);
+            }
+        }
+        let JacobianScratch { stiffness, damping, system } = &mut scratch;
+        self.analytic_jacobians_into(&self.state, first, stiffness, damping);
         let (h, h2) = (theta * dt_s, theta * theta * dt_s * dt_s);
-        let mut system = BlockTridiagonal::zeros(n);
         for i in first..n {
             system.diag[i] = self.mass_block(i) - damping.diag[i] * h - stiffness.diag[i] * h2;
             system.lower[i] = -damping.lower[i] * h - stiffness.lower[i] * h2;
             system.upper[i] = -damping.upper[i] * h - stiffness.upper[i] * h2;
         }
         let singular = || Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s));
-        match self.jacobian.as_mut() {
+        let outcome = match self.jacobian.as_mut() {
             Some(stored) if first > 0 => {
-                if !stored.factors.refactor_from(&system, first) {
-                    self.jacobian = None;
-                    return Err(singular());
+                if stored.factors.refactor_from(system, first) {
+                    stored.orientations[first..].copy_from_slice(&self.state.orientation[first..]);
+                    stored.stiffness.diag[first..].copy_from_slice(&stiffness.diag[first..]);
+                    stored.stiffness.lower[first..].copy_from_slice(&stiffness.lower[first..]);
+                    stored.stiffness.upper[first..].copy_from_slice(&stiffness.upper[first..]);
+                    Ok(())
+                } else {
+                    Err(singular())
                 }
-                stored.orientations[first..].copy_from_slice(&self.state.orientation[first..]);
-                stored.stiffness.diag[first..].copy_from_slice(&stiffness.diag[first..]);
-                stored.stiffness.lower[first..].copy_from_slice(&stiffness.lower[first..]);
-                stored.stiffness.upper[first..].copy_from_slice(&stiffness.upper[first..]);
             }
-            _ => {
-                let factors = system.factor().ok_or_else(singular)?;
-                self.jacobian = Some(StoredJacobian {
-                    made_at_s: self.time_s,
-                    dt_s,
-                    theta,
-                    orientations: self.state.orientation.clone(),
-                    stiffness,
-                    factors,
-                });
+            // Remade whole in the stored matrices' place: factoring from row 0 is `factor`'s arithmetic.
+            Some(stored) => {
+                if stored.factors.refactor_from(system, 0) {
+                    stored.made_at_s = self.time_s;
+                    stored.dt_s = dt_s;
+                    stored.theta = theta;
+                    stored.orientations.copy_from_slice(&self.state.orientation);
+                    std::mem::swap(&mut stored.stiffness, stiffness);
+                    Ok(())
+                } else {
+                    Err(singular())
+                }
             }
+            None => match system.factor() {
+                Some(factors) => {
+                    self.jacobian = Some(StoredJacobian {
+                        made_at_s: self.time_s,
+                        dt_s,
+                        theta,
+                        orientations: self.state.orientation.clone(),
+                        stiffness: stiffness.clone(),
+                        factors,
+                    });
+                    Ok(())
+                }
+                None => Err(singular()),
+            },
+        };
+        if outcome.is_err() {
+            self.jacobian = None;
         }
-        Ok(())
+        self.jacobian_scratch = scratch;
+        outcome
     }
 
     /// Advances by `dt_s`; the end joints' points must already be at their positions for the step's end.
@@ -166,7 +193,8 @@ impl Chain {
         if let (Some(b), Some(start)) = (self.bottom.as_mut(), self.joint_starts.1) {
             *b = start;
         }
-        let reusable = self.loads_now.take().filter(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
+        // The cache stays (its buffers are reused); the step's move makes it stale.
+        let reusable = self.loads_now.as_ref().filter(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
         match reusable {
             Some(c) => forces.copy_from_slice(&c.forces),
             None => {
@@ -314,7 +342,7 @@ impl Chain {
             let (v, w) = (self.state.velocity_m_s[i], self.state.angular_velocity_rad_s[i]);
             to_local(i, &Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z))
         }));
-        ku.clear();
+        // mul_vec writes every entry: only the length needs to be right.
         ku.resize(n, Vector6::zeros());
         jac.stiffness.mul_vec(&u_local, &mut ku);
         delta.clear();

@@ -80,12 +80,12 @@ impl Columns {
 }
 
 /// The blocks being assembled: rows [force (world); moment (world, about the centre)] until `finish`.
-struct Assembly {
-    stiffness: BlockTridiagonal,
-    damping: BlockTridiagonal,
+struct Assembly<'a> {
+    stiffness: &'a mut BlockTridiagonal,
+    damping: &'a mut BlockTridiagonal,
 }
 
-impl Assembly {
+impl Assembly<'_> {
     fn block(jac: &mut BlockTridiagonal, row: usize, column: usize) -> &mut Matrix6<f64> {
         if row == column {
             &mut jac.diag[row]
@@ -100,7 +100,7 @@ impl Assembly {
     /// Adds ∂(force or moment, `moment_rows`) of body `row` with respect to body `column`'s coordinates
     /// (`velocity` = false) or velocities.
     fn add(&mut self, row: usize, moment_rows: bool, column: usize, velocity: bool, d: &Columns) {
-        let jac = if velocity { &mut self.damping } else { &mut self.stiffness };
+        let jac = if velocity { &mut *self.damping } else { &mut *self.stiffness };
         let block = Self::block(jac, row, column);
         let r = if moment_rows { 3 } else { 0 };
         let mut t = block.fixed_view_mut::<3, 3>(r, 0);
@@ -140,9 +140,27 @@ impl Chain {
     /// read): the loads on bodies from `first`, and the connector above `first`, which acts on it too.
     pub(super) fn analytic_jacobians_from(&self, state: &ChainState, first: usize) -> (BlockTridiagonal, BlockTridiagonal) {
         let n = self.len();
+        let (mut stiffness, mut damping) = (BlockTridiagonal::zeros(n), BlockTridiagonal::zeros(n));
+        self.analytic_jacobians_into(state, first, &mut stiffness, &mut damping);
+        (stiffness, damping)
+    }
+
+    /// As [`Self::analytic_jacobians_from`], into matrices of the chain's size that the caller keeps
+    /// (the time step's, remade every few steps: two fresh 104 kB matrices each time were 5 % of a
+    /// coupled step). The rows from `first` − 1 on are cleared first, those above are left as they are.
+    pub(super) fn analytic_jacobians_into(&self, state: &ChainState, first: usize, stiffness: &mut BlockTridiagonal, damping: &mut BlockTridiagonal) {
+        let n = self.len();
         let rho = self.ocean.density_kg_m3;
         let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
-        let mut jac = Assembly { stiffness: BlockTridiagonal::zeros(n), damping: BlockTridiagonal::zeros(n) };
+        for jac in [&mut *stiffness, &mut *damping] {
+            debug_assert_eq!(jac.len(), n);
+            // The connector above `first` writes into row `first` − 1 too (unread, but kept bounded).
+            let from = first.saturating_sub(1);
+            for blocks in [&mut jac.diag, &mut jac.lower, &mut jac.upper] {
+                blocks[from..].fill(Matrix6::zeros());
+            }
+        }
+        let mut jac = Assembly { stiffness, damping };
         // The world moment on every body about its centre: its turn into the body frame has a derivative.
         let mut moment = vec![Vector3::zeros(); n];
         let e1 = Vector3::x();
@@ -244,10 +262,10 @@ impl Chain {
         }
 
         // Moments into the body frame, and the gyroscopic term.
-        let Assembly { mut stiffness, mut damping } = jac;
+        let Assembly { stiffness, damping } = jac;
         for i in first..n {
             let rt = rotations[i].transpose();
-            for jac in [&mut stiffness, &mut damping] {
+            for jac in [&mut *stiffness, &mut *damping] {
                 let rows: [Option<&mut Matrix6<f64>>; 3] = {
                     let (d, l, u) = (&mut jac.diag[i], &mut jac.lower[i], &mut jac.upper[i]);
                     [Some(d), (i > 0).then_some(l), (i + 1 < n).then_some(u)]
@@ -265,7 +283,6 @@ impl Chain {
             let mut gyro = damping.diag[i].fixed_view_mut::<3, 3>(3, 3);
             gyro += skew(&(inertia * w)) - skew(&w) * inertia;
         }
-        (stiffness, damping)
     }
 
     /// Connector `ci`'s blocks: the six springs and dampers in body a's frame (`connector_load`), with

@@ -193,17 +193,16 @@ impl Chain {
     pub fn loads_now(&mut self) -> &LoadsNow {
         let fresh = self.loads_now.as_ref().is_some_and(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
         if !fresh {
-            let mut forces = vec![Vector6::zeros(); self.len()];
-            let mut tensions = vec![0.0; self.connectors.len()];
+            // Into the stale entry's buffers: this runs once a step.
+            let (mut state, mut forces, mut tensions) = match self.loads_now.take() {
+                Some(stale) => (stale.state, stale.forces, stale.connector_tension_n),
+                None => (self.state.clone(), Vec::new(), Vec::new()),
+            };
+            forces.resize(self.len(), Vector6::zeros());
+            tensions.resize(self.connectors.len(), 0.0);
             let joints = self.assemble_with_tensions(&self.state, &mut forces, Some(&mut tensions));
-            self.loads_now = Some(LoadsNow {
-                state: self.state.clone(),
-                top: self.top,
-                bottom: self.bottom,
-                forces,
-                joints,
-                connector_tension_n: tensions,
-            });
+            state.clone_from(&self.state);
+            self.loads_now = Some(LoadsNow { state, top: self.top, bottom: self.bottom, forces, joints, connector_tension_n: tensions });
         }
         self.loads_now.as_ref().expect("just filled")
     }

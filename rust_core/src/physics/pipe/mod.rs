@@ -119,13 +119,33 @@ pub struct EndJoint {
     pub velocity_m_s: Vector3<f64>,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct ChainState {
     pub position_m: Vec<Vector3<f64>>,
     pub orientation: Vec<UnitQuaternion<f64>>,
     pub velocity_m_s: Vec<Vector3<f64>>,
     /// Body-frame angular velocities, rad/s.
     pub angular_velocity_rad_s: Vec<Vector3<f64>>,
+}
+
+impl Clone for ChainState {
+    fn clone(&self) -> Self {
+        ChainState {
+            position_m: self.position_m.clone(),
+            orientation: self.orientation.clone(),
+            velocity_m_s: self.velocity_m_s.clone(),
+            angular_velocity_rad_s: self.angular_velocity_rad_s.clone(),
+        }
+    }
+
+    /// Into the buffers already held (the derived `clone_from` would allocate four new ones): the load
+    /// cache copies the state once a step.
+    fn clone_from(&mut self, source: &Self) {
+        self.position_m.clone_from(&source.position_m);
+        self.orientation.clone_from(&source.orientation);
+        self.velocity_m_s.clone_from(&source.velocity_m_s);
+        self.angular_velocity_rad_s.clone_from(&source.angular_velocity_rad_s);
+    }
 }
 
 /// Seafloor contact of pipe bodies.
@@ -189,6 +209,16 @@ pub struct Chain {
     start_angular_velocities: Vec<Vector3<f64>>,
     /// The implicit step's per-body buffers, kept so a step allocates nothing (scratch).
     implicit_scratch: ImplicitScratch,
+    /// The matrices a Jacobian remake fills (scratch; empty until the first).
+    jacobian_scratch: JacobianScratch,
+}
+
+/// Buffers of `refresh_jacobian`: the closed-form ∂F/∂x and ∂F/∂u, and the step's matrix made of them.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct JacobianScratch {
+    stiffness: BlockTridiagonal,
+    damping: BlockTridiagonal,
+    system: BlockTridiagonal,
 }
 
 /// Buffers of `implicit_velocities`: each body's turn since the matrix was made, the velocities and the
