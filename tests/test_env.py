@@ -226,8 +226,10 @@ def test_gymnasium_vector_env_same_step_autoreset():
     assert infos["final_obs"][0].shape == (len(OBSERVATION_NAMES),)
     # Fixed path, no randomisation: the next episode starts where the first did.
     np.testing.assert_array_equal(obs, first)
-    # Gymnasium's vector style: a dict value is a dict of arrays, each beside its "_name" mask.
-    assert {k for k in infos["reward_terms"] if not k.startswith("_")} == set(REWARD_TERMS)
+    # Gymnasium's vector style: a dict value is a dict of arrays, each beside its "_name" mask; the ended
+    # step's info is under final_info, the new episode's reset info at the top level.
+    assert {k for k in infos["final_info"]["reward_terms"] if not k.startswith("_")} == set(REWARD_TERMS)
+    assert "reward_terms" not in infos and infos["time_s"].tolist() == [0.0, 0.0]
 
 
 def test_bench_env_reports_native_and_dummy_throughput():

@@ -35,6 +35,14 @@ def _vector_entry(infos: dict, i: int) -> dict:
     return out
 
 
+def _step_entry(infos: dict, i: int) -> dict:
+    """Env ``i``'s step info: under same-step autoreset an env whose episode ended has it in
+    ``final_info`` (its new episode's reset info is at the top level), as Gymnasium's own vector envs."""
+    if "final_info" in infos and infos["_final_info"][i]:
+        return _vector_entry(infos["final_info"], i)
+    return _vector_entry(infos, i)
+
+
 def _actions(steps: int, n: int) -> np.ndarray:
     return np.random.default_rng(4).uniform(-1.2, 1.2, (steps, n, 4)).astype(np.float32)
 
@@ -53,7 +61,7 @@ def test_the_three_fronts_give_the_same_info_for_the_same_seeded_actions():
         _, r2, _, sb3_infos = sb3.step(a)
         _, r3, _, _, vec_infos = gym_vec.step(a)
         assert r1 == r3[0] and np.float32(r1) == r2[0]
-        from_vector = _vector_entry(vec_infos, 0)
+        from_vector = _step_entry(vec_infos, 0)
         assert set(info) == set(sb3_infos[0]) == set(from_vector)
         assert EVERY_STEP <= set(info) and set(info["reward_terms"]) == set(REWARD_TERMS)
         for key in info:
@@ -79,10 +87,11 @@ def test_the_vector_infos_are_arrays_with_masks_matching_the_sb3_dicts():
         _, _, _, sb3_infos = sb3.step(a)
         _, _, _, _, infos = gym_vec.step(a)
         assert isinstance(infos["time_s"], np.ndarray) and infos["time_s"].shape == (n,)
-        assert infos["reward_terms"]["progress"].shape == (n,) and infos["_reward_terms"].all()
+        steps = infos["final_info"] if "final_info" in infos else infos
+        assert steps["reward_terms"]["progress"].shape == (n,) and steps["_reward_terms"].all()
         assert infos["hose_force_body_n"].shape == (n, 3)
         for i in range(n):
-            entry = _vector_entry(infos, i)
+            entry = _step_entry(infos, i)
             assert set(entry) == set(sb3_infos[i])
             for key in entry:
                 assert _same(entry[key], sb3_infos[i][key]), key

@@ -70,6 +70,7 @@ fn step_record<'py>(py: Python<'py>, core: &Core, results: &[StepResult]) -> PyR
     d.set_item("command_limited", bools(|r| r.ship_speed_limited || r.tracks_limited))?;
     set_progress(py, &d, &results.iter().map(|r| &r.progress).collect::<Vec<_>>())?;
     d.set_item("ended", bools(|r| r.final_observation.is_some()))?;
+    d.set_item("reset_step", bools(|r| r.reset_step))?;
     d.set_item("final_observation", rows(py, results.iter().map(|r| r.final_observation.unwrap_or([0.0; OBS]))))?;
     d.set_item("episode_return", results.iter().map(|r| r.episode_return).collect::<Vec<f64>>().into_pyarray(py))?;
     d.set_item("episode_length", results.iter().map(|r| r.episode_length).collect::<Vec<u32>>().into_pyarray(py))?;
@@ -88,7 +89,7 @@ impl VecEnvCore {
     #[new]
     #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
-        max_episode_steps = None, threads = None, autoreset = true, action_mode = None,
+        max_episode_steps = None, threads = None, autoreset_mode = None, action_mode = None,
         residual_json = None, hose_band_json = None, seed = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -105,7 +106,7 @@ impl VecEnvCore {
         control_dt_s: Option<&Bound<'_, PyAny>>,
         max_episode_steps: Option<&Bound<'_, PyAny>>,
         threads: Option<&Bound<'_, PyAny>>,
-        autoreset: bool,
+        autoreset_mode: Option<&Bound<'_, PyAny>>,
         action_mode: Option<&Bound<'_, PyAny>>,
         residual_json: Option<String>,
         hose_band_json: Option<String>,
@@ -114,7 +115,7 @@ impl VecEnvCore {
         let args = EnvArgs {
             num_envs: int_arg("num_envs", num_envs)?,
             threads: threads.map(|t| int_arg("threads", t)).transpose()?.unwrap_or(1),
-            autoreset,
+            autoreset: autoreset_mode.map(|v| str_arg("autoreset_mode", v)).transpose()?.unwrap_or_else(|| "same_step".into()),
             path: str_arg("path", path)?,
             system: system.map(|s| str_arg("system", s)).transpose()?.unwrap_or_else(|| "paper".into()),
             overrides: Vec::new(),

@@ -97,7 +97,7 @@ fn args() -> EnvArgs {
     EnvArgs {
         num_envs: 1,
         threads: 1,
-        autoreset: true,
+        autoreset: "same_step".into(),
         path: "mode_I".into(),
         system: "paper".into(),
         overrides: Vec::new(),

@@ -234,7 +234,9 @@ class _StepRecord(_Progress):
     """One step of every env, as arrays over the envs (the progress keys describe each episode at the end
     of the step, before any autoreset)."""
     obs: npt.NDArray[np.float32]
-    """Shape (num_envs, observations): after any autoreset, the next episode's first."""
+    """Shape (num_envs, observations): after a same-step autoreset, the next episode's first."""
+    reset_step: npt.NDArray[np.bool_]
+    """Next-step autoreset: the envs this step reset instead of stepping (their action unused, reward 0)."""
     rewards: npt.NDArray[np.float64]
     terminated: npt.NDArray[np.bool_]
     truncated: npt.NDArray[np.bool_]
@@ -302,7 +304,7 @@ class VecEnvCore:
         control_dt_s: float | None = None,
         max_episode_steps: int | None = None,
         threads: int | None = None,
-        autoreset: bool = True,
+        autoreset_mode: str | None = None,
         action_mode: str | None = None,
         residual_json: str | None = None,
         hose_band_json: str | None = None,

@@ -114,13 +114,15 @@ def _info_columns(rec: Mapping[str, Any]) -> dict[str, tuple[Any, np.ndarray]]:
     have it). Ordinary keys are every step's; the episode keys only where an episode ended."""
     n = len(rec["rewards"])
     every = np.ones(n, dtype=bool)
+    # A next-step autoreset's reset has a reset's info (the progress keys), not a step's.
+    stepped = ~rec["reset_step"]
     ended = rec["ended"]
     terms = rec["reward_terms"]
     columns: dict[str, tuple[Any, np.ndarray]] = {
-        "reward_terms": ({name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}, every),
-        "actions_clipped": (rec["actions_clipped"].astype(np.int64), every),
-        "command_limited": (rec["command_limited"], every),
-        "is_success": (rec["is_success"], every),
+        "reward_terms": ({name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}, stepped),
+        "actions_clipped": (rec["actions_clipped"].astype(np.int64), stepped),
+        "command_limited": (rec["command_limited"], stepped),
+        "is_success": (rec["is_success"], stepped),
     }
     columns.update((key, (value, every)) for key, value in _progress_columns(rec).items())
     if ended.any():
@@ -172,12 +174,16 @@ def _masked_array(values: Any, mask: np.ndarray) -> Any:
     return out_obj
 
 
-def vector_info(rec: Mapping[str, Any]) -> dict[str, Any]:
+def vector_info(rec: Mapping[str, Any], envs: np.ndarray | None = None) -> dict[str, Any]:
     """The same keys as :func:`env_infos`, Gymnasium's vector style: each key an array over the envs (a
-    dict of them for dict values) beside its mask ``_key`` of the envs that have it."""
+    dict of them for dict values) beside its mask ``_key`` of the envs that have it; only the envs in the
+    mask ``envs`` (all by default), and as Gymnasium's vector envs do, no key that no env has."""
     infos: dict[str, Any] = {}
     for key, (values, mask) in _info_columns(rec).items():
-        infos[key], infos[f"_{key}"] = _masked_array(values, mask), mask.copy()
+        if envs is not None:
+            mask = mask & envs
+        if mask.any():
+            infos[key], infos[f"_{key}"] = _masked_array(values, mask), mask.copy()
     return infos
 
 
@@ -225,7 +231,7 @@ class DeepSeaMiningEnv(gym.Env):
                             randomize=randomize, reward=reward, config_dir=config_dir,
                             max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
                             hose_band=hose_band)
-        self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset=False,
+        self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset_mode="disabled",
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode
         self.observation_space = observation_space()

@@ -2,7 +2,8 @@
 :class:`DeepSeaMiningVecEnv` and the Gymnasium ``VectorEnv`` :class:`DeepSeaMiningVectorEnv` (what
 ``gymnasium.make_vec("deepsea_gym/DeepSeaMining-v0", vectorization_mode="vector_entry_point")`` builds).
 
-One call steps every env in Rust with the GIL released; both autoreset in the same step. Both give the
+One call steps every env in Rust with the GIL released. The SB3 one autoresets in the same step, SB3's
+convention; the Gymnasium one in the same step or the next (``autoreset_mode``). Both give the
 single env's info keys (``deepsea_gym.env.env_infos`` / ``vector_info``, from one table): SB3's as a dict
 per env, Gymnasium's as arrays with ``_key`` masks.
 """
@@ -18,7 +19,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import _core
+from . import ConfigError, _core
 from .env import (REWARD_TERMS, action_space, as_actions, check_render_mode, core_kwargs, env_infos, observation_space,
                   progress_info, vector_info, vector_progress_info)
 
@@ -41,13 +42,14 @@ class _Batched:
         """Seconds of simulated time per step (the argument, else ``configs/env/mining.toml``'s)."""
         return self._core.control_dt_s
 
-    def _make_core(self, num_envs: Any, threads: int | None, env_kwargs: dict[str, Any], seed: Any = None) -> int:
+    def _make_core(self, num_envs: Any, threads: int | None, env_kwargs: dict[str, Any], seed: Any = None,
+                   autoreset_mode: str = "same_step") -> int:
         """Builds the core (which checks every argument) and returns its number of envs; with ``seed`` its
         first reset already draws from seed + i, as the reset that follows will."""
         self._env_kwargs = dict(env_kwargs)
         self._threads = default_threads(threads)
-        self._core = _core.VecEnvCore(num_envs=num_envs, threads=self._threads, autoreset=True, seed=seed,
-                                      **core_kwargs(**env_kwargs))
+        self._core = _core.VecEnvCore(num_envs=num_envs, threads=self._threads, autoreset_mode=autoreset_mode,
+                                      seed=seed, **core_kwargs(**env_kwargs))
         return self._core.num_envs
 
     def _frame(self, i: int) -> np.ndarray:
@@ -163,18 +165,39 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         self._env_attrs = state["env_attrs"]
 
 
+_AUTORESET_NAMES = {AutoresetMode.SAME_STEP: "same_step", AutoresetMode.NEXT_STEP: "next_step"}
+
+
 class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
-    """A Gymnasium ``VectorEnv`` of DeepSeaMining-v0 backed by the Rust batch, autoresetting in the same step
-    (``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP``): the last observation of an episode that
-    ended is in ``infos["final_obs"]`` (mask ``infos["_final_obs"]``) and its info in ``infos["final_info"]``;
-    the returned observation is already the next episode's first."""
+    """A Gymnasium ``VectorEnv`` of DeepSeaMining-v0 backed by the Rust batch.
+
+    ``autoreset_mode`` (``"same_step"``, the default, or ``"next_step"``, Gymnasium's default and what
+    RLlib's env runners assume; an ``AutoresetMode`` too), declared in ``metadata["autoreset_mode"]``:
+
+    - same step: the step that ends an episode returns the next episode's first observation, the last one
+      in ``infos["final_obs"]`` (mask ``infos["_final_obs"]``) and the step's info in ``infos["final_info"]``;
+    - next step: the step that ends an episode returns its last observation; the env's next step ignores
+      its action and returns the next episode's first observation with reward 0, neither flag set and a
+      reset's info (the progress keys only).
+
+    Gymnasium's ``DISABLED`` (the caller resets ended envs with a mask) is not offered."""
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, num_envs: int = 1, threads: int | None = None, render_mode: str | None = None,
-                 max_episode_steps: int | None = None, **env_kwargs: Any) -> None:
+                 max_episode_steps: int | None = None, autoreset_mode: str | AutoresetMode = "same_step",
+                 **env_kwargs: Any) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
-        n = self._make_core(num_envs, threads, dict(env_kwargs, max_episode_steps=max_episode_steps))
+        if isinstance(autoreset_mode, str) and autoreset_mode in {m.value for m in AutoresetMode}:
+            autoreset_mode = AutoresetMode(autoreset_mode)  # Gymnasium's own spelling, "NextStep"
+        if autoreset_mode == AutoresetMode.DISABLED or autoreset_mode == "disabled":
+            raise ConfigError(f"autoreset_mode = {autoreset_mode!r}: must be \"same_step\" or \"next_step\" "
+                              "(a disabled autoreset needs reset masks, which this env does not take)")
+        name = _AUTORESET_NAMES.get(autoreset_mode, autoreset_mode) if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
+        n = self._make_core(num_envs, threads, dict(env_kwargs, max_episode_steps=max_episode_steps),
+                            autoreset_mode=name)
+        self.autoreset_mode = AutoresetMode.NEXT_STEP if name == "next_step" else AutoresetMode.SAME_STEP
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.num_envs = n
         self.render_mode = render_mode
         self.single_observation_space = observation_space()
@@ -195,17 +218,16 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
     def step(self, actions):
         a = as_actions(actions, self.num_envs)
         rec = self._core.step(a)
-        infos = vector_info(rec)
         ended = rec["ended"]
-        if ended.any():
-            # Same-step autoreset: the episode that ended, Gymnasium's way (the step's keys above already
-            # describe it for the envs in "_episode").
-            final_obs = np.full(self.num_envs, None, dtype=object)
-            for i in np.flatnonzero(ended):
-                final_obs[i] = rec["final_observation"][i].copy()
-            infos["final_obs"], infos["_final_obs"] = final_obs, ended.copy()
-            infos["final_info"] = {key: value for key, value in infos.items() if not key.startswith(("final_", "_final_"))}
-            infos["_final_info"] = ended.copy()
+        if not (ended.any() and self.autoreset_mode == AutoresetMode.SAME_STEP):
+            return rec["obs"], rec["rewards"], rec["terminated"], rec["truncated"], vector_info(rec)
+        # Same-step autoreset, as Gymnasium's own vector envs put it: the ended envs' last observation and
+        # step info under "final_obs" / "final_info", their new episode's reset info at the top level.
+        infos = vector_info(rec, envs=~ended)
+        step_infos = env_infos(rec)
+        for i in np.flatnonzero(ended):
+            infos = self._add_info(infos, {"final_obs": rec["final_observation"][i].copy(), "final_info": step_infos[i]}, i)
+            infos = self._add_info(infos, progress_info(self._core, i), i)
         return rec["obs"], rec["rewards"], rec["terminated"], rec["truncated"], infos
 
     def render(self):
@@ -213,10 +235,23 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
             return None
         return tuple(self._frame(i) for i in range(self.num_envs))
 
+    # Pickled as the SB3 front is: its arguments, then every env's stream and actions replayed (an env
+    # whose episode ended under next-step autoreset still has its reset to come).
+    def __getstate__(self) -> dict[str, Any]:
+        return {"num_envs": self.num_envs, "threads": self._threads, "render_mode": self.render_mode,
+                "autoreset_mode": _AUTORESET_NAMES[self.autoreset_mode], "env_kwargs": self._env_kwargs,
+                "records": self._records()}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["num_envs"], threads=state["threads"], render_mode=state["render_mode"],
+                      autoreset_mode=state["autoreset_mode"], **state["env_kwargs"])
+        self._restore(state["records"])
+
     def close_extras(self, **kwargs: Any) -> None:
         pass
 
 
 def make_gymnasium_vector_env(num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> VectorEnv:
-    """The registration's ``vector_entry_point``."""
+    """The registration's ``vector_entry_point``: ``gym.make_vec(..., vectorization_mode="vector_entry_point",
+    autoreset_mode="next_step")`` passes its keywords here."""
     return DeepSeaMiningVectorEnv(num_envs=num_envs, max_episode_steps=max_episode_steps, **kwargs)

@@ -129,6 +129,17 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
     }
 }
 
+/// The `autoreset_mode` argument: when an env whose episode ended starts the next ([`Autoreset`]).
+pub fn autoreset_mode(name: &str) -> std::result::Result<crate::rl::Autoreset, ConfigError> {
+    use crate::rl::Autoreset;
+    match name {
+        "same_step" => Ok(Autoreset::SameStep),
+        "next_step" => Ok(Autoreset::NextStep),
+        "disabled" => Ok(Autoreset::Disabled),
+        other => Err(ConfigError::single(ARGS, "autoreset_mode", format!("\"{other}\""), "must be \"same_step\", \"next_step\" or \"disabled\"")),
+    }
+}
+
 /// The most envs one vector env holds: each is a whole coupled system (~0.3 MB with its matrices), and
 /// more than this on one machine is a typo (2**40 envs aborted the process asking for 800 TB).
 pub const MAX_ENVS: usize = 65_536;
@@ -172,7 +183,8 @@ fn seed_in(source: &str, name: &str, value: i64) -> std::result::Result<u64, Con
 pub struct EnvArgs {
     pub num_envs: i64,
     pub threads: i64,
-    pub autoreset: bool,
+    /// "same_step", "next_step" or "disabled" ([`autoreset_mode`]).
+    pub autoreset: String,
     pub path: String,
     /// A system name in configs/system/ or a file.
     pub system: String,
@@ -237,6 +249,7 @@ impl EnvArgs {
         let num_envs = count("num_envs", self.num_envs, MAX_ENVS)?;
         let threads = count("threads", self.threads, MAX_THREADS)?;
         let seed = self.seed.map(|v| seed_in(ARGS, "seed", v)).transpose()?;
-        VecEnvCore::new(self.spec()?, num_envs, threads, self.autoreset, seed)
+        let autoreset = autoreset_mode(&self.autoreset)?;
+        VecEnvCore::new(self.spec()?, num_envs, threads, autoreset, seed)
     }
 }

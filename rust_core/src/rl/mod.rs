@@ -1,5 +1,5 @@
 //! The reinforcement-learning environment's core: actions scaled to the drives, observations in the
-//! path frame, named reward terms, termination, domain randomisation, seeding and same-step autoreset,
+//! path frame, named reward terms, termination, domain randomisation, seeding and autoreset (same step or next),
 //! for N environments stepped together on the system's worker pool. Knows nothing of Python or of text
 //! (reading the env config and its arguments is [`crate::io::env`]'s); `deepsea_gym` puts the Gymnasium
 //! and Stable-Baselines3 front-ends on it.
@@ -24,4 +24,4 @@ pub use observation::{ObservationEntry, Scale, OBS, OBSERVATION, OBSERVATION_BOU
 pub(crate) use randomize::draw;
 pub use randomize::RandomizeRanges;
 pub use reward::{HoseBand, RewardTerms, RewardWeights, REWARD_TERMS};
-pub use vec_env::{Progress, RngState, StepResult, VecEnvCore};
+pub use vec_env::{Autoreset, Progress, RngState, StepResult, VecEnvCore};

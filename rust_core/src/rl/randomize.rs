@@ -56,16 +56,24 @@ pub(crate) fn draw(rng: &mut ChaCha8Rng, r: [f64; 2]) -> f64 {
     }
 }
 
+/// An episode's path: the fixed one, or one the lane generator makes from a seed drawn from `rng`, with
+/// that seed. Seeds are drawn below 2^63 so that every int64 holds them: Gymnasium's vector envs put
+/// info values into int64 arrays (a seed above failed SyncVectorEnv's step), and `evaluate(seed=)` takes
+/// one. (Before, the whole u64 was drawn; a seed whose top bit was clear gives the same path as then.)
+pub(super) fn draw_path(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> (crate::system::MiningPath, Option<u64>) {
+    match &spec.path {
+        PathSource::Fixed(p) => (p.clone(), None),
+        PathSource::Random(g) => {
+            let seed = rng.random::<u64>() & (u64::MAX >> 1);
+            (g.generate(seed, [0.0, 0.0]), Some(seed))
+        }
+    }
+}
+
 /// Draws an episode's path and conditions from `rng` and builds its start; also the seed of a drawn
 /// path (None for a fixed one).
 pub(super) fn draw_episode(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> Result<(Episode, Option<u64>)> {
-    let (path, path_seed) = match &spec.path {
-        PathSource::Fixed(p) => (p.clone(), None),
-        PathSource::Random(g) => {
-            let seed = rng.random::<u64>();
-            (g.generate(seed, [0.0, 0.0]), Some(seed))
-        }
-    };
+    let (path, path_seed) = draw_path(spec, rng);
     let mut config = spec.system.clone();
     let (mut lateral, mut heading_offset, mut current) = (0.0, 0.0, CurrentProfile::still());
     if spec.randomize {

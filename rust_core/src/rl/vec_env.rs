@@ -2,13 +2,13 @@
 //! environment has its own ChaCha8 stream (seeded from its seed, stream = its index), advanced by its
 //! resets only: results are the same bit for bit whatever the thread count.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::actions::{clip, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
-use super::randomize::draw_episode;
+use super::randomize::{draw_episode, draw_path};
 use super::reward::{reward, RewardInputs, RewardTerms};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::CurrentProfile;
@@ -17,6 +17,20 @@ use crate::system::{Episode, Status};
 
 /// An environment's stream, as plain numbers (for pickling): seed, stream, word position.
 pub type RngState = ([u8; 32], u64, u128);
+
+/// When an environment whose episode ended starts its next one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autoreset {
+    /// In the step that ended it, which returns the next episode's first observation and the last one
+    /// beside it (SB3's `VecEnv`, Gymnasium's `SAME_STEP`).
+    SameStep,
+    /// In the env's next step, which ignores its action, returns the next episode's first observation
+    /// with reward 0 and neither flag set (Gymnasium's default `NEXT_STEP`, which RLlib's env runners
+    /// assume); the step that ended the episode returns its last observation.
+    NextStep,
+    /// Never: the caller resets (the single env).
+    Disabled,
+}
 
 #[derive(Debug, Clone)]
 struct Slot {
@@ -35,6 +49,8 @@ struct Slot {
     /// and the last one's reason ("" when none was).
     reset_redraws: u32,
     reset_redraw_reason: String,
+    /// Next-step autoreset: the episode ended in the last step, the next one starts in the coming step.
+    reset_pending: bool,
 }
 
 /// Where an environment's episode stands (the progress keys of the env's info).
@@ -99,8 +115,11 @@ pub struct StepResult {
     /// Limit violations and a simulation failure, as text.
     pub violations: Vec<String>,
     pub failure: Option<String>,
-    /// The same-step reset after the episode ended could not build the next episode.
+    /// The autoreset after the episode ended could not build the next episode.
     pub reset_error: Option<String>,
+    /// Next-step autoreset: this step started the env's next episode instead of stepping it (its action
+    /// was not used; reward 0, neither flag, `progress` the new episode's).
+    pub reset_step: bool,
 }
 
 /// What every environment's step and reset read.
@@ -119,7 +138,7 @@ pub struct VecEnvCore {
     pub observations: Vec<[f32; OBS]>,
     pool: WorkerPool,
     shared: Shared,
-    pub autoreset: bool,
+    pub autoreset: Autoreset,
 }
 
 /// Env `index`'s stream for `seed`: one ChaCha8 stream per env, so envs never share draws.
@@ -132,7 +151,7 @@ fn env_stream(seed: u64, index: usize) -> ChaCha8Rng {
 impl VecEnvCore {
     /// `num_envs` environments on `threads` worker threads (both at least 1: [`crate::io::env`] checks
     /// them for the bindings), reset from `seed`'s streams (stream 0's seed when None).
-    pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: bool, seed: Option<u64>) -> Result<Self> {
+    pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: Autoreset, seed: Option<u64>) -> Result<Self> {
         let substeps = (spec.env.control_dt_s / spec.system.solver.pipe_dt_s).round().max(1.0) as usize;
         let initial = match (&spec.path, spec.randomize) {
             (PathSource::Fixed(p), false) => Some(Episode::new(&spec.system, p.clone(), CurrentProfile::still())?),
@@ -154,6 +173,7 @@ impl VecEnvCore {
                     episode_seed_path: None,
                     reset_redraws: 0,
                     reset_redraw_reason: String::new(),
+                    reset_pending: false,
                 }
             })
             .collect();
@@ -240,6 +260,18 @@ impl VecEnvCore {
         let autoreset = self.autoreset;
         let items: Vec<_> = self.episodes.iter_mut().zip(self.slots.iter_mut()).zip(self.observations.iter_mut().zip(actions.chunks(ACT))).collect();
         let results = self.pool.map(items, |((e, slot), (obs, a))| {
+            if slot.reset_pending {
+                let mut r = StepResult { reset_step: true, ..StepResult::default() };
+                match reset_slot(shared, slot) {
+                    Ok((fresh, o)) => {
+                        *e = fresh;
+                        *obs = o;
+                    }
+                    Err(err) => r.reset_error = Some(err.to_string()),
+                }
+                r.progress = progress(e, slot);
+                return r;
+            }
             let a: [f32; ACT] = [a[0], a[1], a[2], a[3]];
             let mut r = step_one(shared, e, slot, &a);
             *obs = observe(&shared.spec, &shared.scales, e, &mut slot.previous_deflection_deg);
@@ -248,14 +280,16 @@ impl VecEnvCore {
                 r.final_observation = Some(*obs);
                 r.episode_return = slot.episode_return;
                 r.episode_length = slot.steps;
-                if autoreset {
-                    match reset_slot(shared, slot) {
+                match autoreset {
+                    Autoreset::SameStep => match reset_slot(shared, slot) {
                         Ok((fresh, o)) => {
                             *e = fresh;
                             *obs = o;
                         }
                         Err(err) => r.reset_error = Some(err.to_string()),
-                    }
+                    },
+                    Autoreset::NextStep => slot.reset_pending = true,
+                    Autoreset::Disabled => {}
                 }
             }
             r
@@ -290,6 +324,8 @@ impl VecEnvCore {
             let r = step_one(shared, e, slot, a);
             self.observations[i] = observe(&shared.spec, &shared.scales, e, &mut slot.previous_deflection_deg);
             if r.terminated || r.truncated {
+                // Recorded after its last step, a next-step env still has its reset to come.
+                slot.reset_pending = self.autoreset == Autoreset::NextStep;
                 break;
             }
         }
@@ -307,6 +343,7 @@ const MAX_RESET_DRAWS: u32 = 8;
 fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])> {
     let spec = &shared.spec;
     slot.rng_at_reset = slot.rng.clone();
+    slot.reset_pending = false;
     slot.actions.clear();
     slot.previous_action = [0.0; ACT];
     slot.steps = 0;
@@ -332,13 +369,7 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
                     // one env's bad luck never fails its neighbours' step; the info says so.
                     slot.reset_redraws += 1;
                     slot.reset_redraw_reason = format!("{MAX_RESET_DRAWS} randomised starts failed, started unrandomised; the last: {msg}");
-                    let (path, path_seed) = match &spec.path {
-                        PathSource::Fixed(p) => (p.clone(), None),
-                        PathSource::Random(generator) => {
-                            let seed = slot.rng.random::<u64>();
-                            (generator.generate(seed, [0.0, 0.0]), Some(seed))
-                        }
-                    };
+                    let (path, path_seed) = draw_path(spec, &mut slot.rng);
                     slot.episode_seed_path = path_seed;
                     break Episode::new(&spec.system, path, CurrentProfile::still())?;
                 }
