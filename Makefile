@@ -1,6 +1,7 @@
 # deepsea-gym: build, test and demo. Needs only python3 (3.10+, with pip and venv) and cargo.
 #   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
-#   make build   build the Rust extension (release) and install the package editable, with numpy, matplotlib, pytest
+#   make build   build the Rust extension (release) and install the package editable, with its test, views and
+#                ray extras (numpy, matplotlib, pytest, plotly, RLlib, ...)
 #   make test    build (and Debian's Chromium for the replay page's test), then the Rust tests and the Python
 #                tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
@@ -27,7 +28,7 @@ $(STAMP): pyproject.toml
 # cargo is incremental, so maturin runs every time; it also installs the package's and the test extra's
 # dependencies, which pip skips when they are already satisfied.
 build: $(STAMP)
-	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views
+	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views,ray
 	$(VPY) -m pip install --quiet -e training
 
 # The replay page's test opens it in a real headless browser: Debian's Chromium, installed once.

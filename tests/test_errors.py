@@ -282,7 +282,8 @@ def test_gym_make_gives_the_one_step_cap():
     short = gym.make("deepsea_gym/DeepSeaMining-v0", max_episode_steps=3)
     short.reset(seed=0)
     assert [short.step(np.zeros(4, np.float32))[3] for _ in range(3)] == [False, False, True]
-    with pytest.raises(ValueError, match="max_episode_steps"):
+    # Gymnasium's TimeLimit refuses it: a ValueError from 1.3 on, an AssertionError in the 1.2 that RLlib pins.
+    with pytest.raises((ValueError, AssertionError), match="max_episode_steps"):
         gym.make("deepsea_gym/DeepSeaMining-v0", max_episode_steps=0)
     # The native vector env truncates itself, at the same number.
     vec = gym.make_vec("deepsea_gym/DeepSeaMining-v0", num_envs=2, vectorization_mode="vector_entry_point")

@@ -19,7 +19,7 @@ def _log(line: str) -> None:
 
 
 class Train:
-    help = "train PPO or SAC on the native vector env (code in training/)"
+    help = "train PPO or SAC (SB3), or RLlib's PPO on Ray, on the native vector env (code in training/)"
     takes_config_dir = False
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
@@ -33,6 +33,8 @@ class Train:
         p.add_argument("--overwrite", action="store_true",
                        help="replace the run in --out (its model, statistics, meta, curve, best/, checkpoints/, eval/, tb/)")
         p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
+        p.add_argument("--ray-address", default=None, metavar="ADDR",
+                       help="rllib_ppo configs: the Ray cluster to run on (default: a local Ray of the config's [ray] size)")
 
     def run(self, args: argparse.Namespace) -> int:
         from . import config, train
@@ -45,6 +47,17 @@ class Train:
             source = default_config_dir() / "train" / f"{source}.toml"
         cfg = config.load(source, timesteps=args.timesteps)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
+        if cfg.algorithm == config.RLLIB_ALGORITHM:
+            from . import rllib
+
+            if args.resume:
+                raise ConfigError("--resume: not offered for rllib_ppo runs yet (start again with --overwrite)")
+            meta = rllib.train(cfg, out, ray_address=args.ray_address, overwrite=args.overwrite, log=_log)
+            print(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s "
+                  f"({meta['env_steps_per_s']:.0f} env-steps/s) -> {out}")
+            return 0
+        if args.ray_address is not None:
+            raise ConfigError(f"--ray-address {args.ray_address}: only for rllib_ppo configs (this is {cfg.algorithm})")
         meta = train.train(cfg, out, resume=args.resume, overwrite=args.overwrite,
                            progress_bar=not args.no_progress_bar)
         end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None

@@ -11,6 +11,8 @@ from deepsea_gym import ConfigError, load_toml
 from deepsea_gym.env import DeepSeaMiningEnv
 
 ALGORITHMS = ("ppo", "sac")
+# RLlib's PPO on a local Ray or a cluster (deepsea_training.rllib; its config's own keys).
+RLLIB_ALGORITHM = "rllib_ppo"
 _TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "env", "normalize", "ppo",
         "sac", "checkpoints", "evaluation"}
 # The [env] keys are the env's own keyword arguments (one owner: its signature), less the two a training run
@@ -53,14 +55,19 @@ def _int(problems: list[str], table: dict, key: str, where: str, lo: int) -> int
     return v
 
 
-def load(path: str | Path, timesteps: int | None = None) -> TrainConfig:
+def load(path: str | Path, timesteps: int | None = None):
     path = Path(path)
     raw = load_toml(path, "training config")
+    if raw.get("algorithm") == RLLIB_ALGORITHM:
+        # RLlib's own table of keys and checks (deepsea_training.rllib), Ray imported only to run it.
+        from . import rllib
+
+        return rllib.load(raw, str(path), timesteps, _ENV)
     problems: list[str] = []
     _unknown(problems, raw, _TOP, "")
     algorithm = raw.get("algorithm")
     if algorithm not in ALGORITHMS:
-        problems.append(f"algorithm = {algorithm!r}: must be one of {', '.join(ALGORITHMS)}")
+        problems.append(f"algorithm = {algorithm!r}: must be one of {', '.join(ALGORITHMS + (RLLIB_ALGORITHM,))}")
         algorithm = "ppo"
     env = dict(raw.get("env", {}))
     _unknown(problems, env, _ENV, "env.")

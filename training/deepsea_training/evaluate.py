@@ -38,7 +38,8 @@ def locate_model(spec: str) -> tuple[Path, Path, Path | None]:
     if p.is_dir():
         p = p / MODEL
     if not p.is_file() or p.suffix != ".zip":
-        raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, or an SB3 model .zip that exists")
+        raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, an SB3 model .zip or an RLlib run (or checkpoint) "
+                          "folder that exists")
     norm = p.parent / NORMALIZATION
     checkpoint = CHECKPOINT.fullmatch(p.stem)
     if checkpoint and not norm.is_file():
@@ -55,10 +56,20 @@ class Controller:
     def __init__(self, spec: str) -> None:
         self.spec = spec
         self.model = None
+        self.rllib_module = None
         self.normalization = None
         self.meta: dict[str, Any] = {"env": {"action_mode": "residual"}}
         if spec == "baseline":
             self.name = "baseline"
+            return
+        from . import rllib
+
+        found = rllib.locate_checkpoint(spec) if spec != "pretrained" else None
+        if found is not None:
+            checkpoint, meta_file = found
+            self.meta = rllib.read_meta(meta_file)
+            self.rllib_module = rllib.load_module(checkpoint)
+            self.name = f"rllib:{Path(spec).name}"
             return
         model_file, norm, meta_file = locate_model(spec)
         self.name = "pretrained" if spec == "pretrained" else model_file.stem
@@ -84,6 +95,10 @@ class Controller:
         return kw
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.rllib_module is not None:
+            from .rllib import deterministic_action
+
+            return deterministic_action(self.rllib_module, obs)
         if self.model is None:
             return np.zeros(4, np.float32)
         o = self.normalization.normalize_obs(obs[None, :].astype(np.float32))

@@ -1,0 +1,91 @@
+"""RLlib on the native vector env (issue 16 item 2), on a local Ray started once for this module (two
+CPUs, a small object store, no dashboard), so no other test waits for it."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ray = pytest.importorskip("ray", reason="the ray extra (pip install deepsea-gym[ray]); make test installs it")
+
+from deepsea_gym.vector import DeepSeaMiningVectorEnv  # noqa: E402
+from deepsea_training import rllib  # noqa: E402
+
+from conftest import CONFIGS, run_cli  # noqa: E402
+
+SMALL = {"num_env_runners": 2, "num_envs_per_env_runner": 2, "rollout_fragment_length": 32,
+         "train_batch_size_per_learner": 128, "minibatch_size": 64, "num_epochs": 1, "fcnet_hiddens": [16, 16]}
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=100 * 1024**2, log_to_driver=False)
+    rllib.start_ray()  # registers the env creator with the running Ray
+    yield
+    ray.shutdown()
+
+
+def _config(tmp_path: Path, **rl) -> rllib.RllibConfig:
+    raw = {"algorithm": "rllib_ppo", "timesteps": 128, "seed": 0, "env": {"path": "mode_I", "max_episode_steps": 20},
+           "rllib": {**SMALL, **rl}, "evaluation": {"every_steps": 10**6, "paths": ["mode_I"]}}
+    source = tmp_path / "rllib.toml"
+    source.write_text("# written by the test\n")
+    from deepsea_training.config import _ENV
+
+    return rllib.load(raw, str(source), None, _ENV)
+
+
+def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset():
+    env = rllib.env_creator({"num_envs": 3, "path": "mode_I"})
+    assert isinstance(env, DeepSeaMiningVectorEnv) and env.num_envs == 3
+    assert env.metadata["autoreset_mode"].value == "NextStep"
+    single = rllib.env_creator({"path": "mode_I"})
+    assert single.observation_space == env.single_observation_space
+
+
+def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
+    # The CLI in its own process, before this module's Ray is up: it starts (and ends) its own.
+    config = tmp_path / "tiny.toml"
+    text = (CONFIGS / "train" / "rllib_ppo.toml").read_text()
+    for key, value in {"num_envs_per_env_runner": "2", "rollout_fragment_length": "32", "train_batch_size_per_learner": "128",
+                       "minibatch_size": "64", "num_epochs": "1"}.items():
+        text = "\n".join(f"{key} = {value}" if line.split("=")[0].strip() == key else line for line in text.splitlines())
+    text = text.replace('paths = ["mode_I", "mode_II"]', 'paths = ["mode_I"]')
+    config.write_text(text)
+    out = tmp_path / "run"
+    proc = run_cli("train", "--config", config, "--timesteps", "256", "--out", out, "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["algorithm"] == "rllib_ppo" and meta["timesteps"] >= 256 and meta["env_steps_per_s"] > 0
+    with open(out / "learning_curve.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == ["timesteps", "eval_return_mean", "eval_length_mean"] and int(rows[-1]["timesteps"]) >= 256
+    assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
+    # Again into the same folder: refused without --overwrite, nothing of the run touched.
+    again = run_cli("train", "--config", config, "--timesteps", "256", "--out", out)
+    assert again.returncode == 2 and "--overwrite" in again.stderr
+    evaluated = run_cli("evaluate", "--mode", "I", "--controller", out, "--out", tmp_path / "eval", "--no-plot")
+    assert evaluated.returncode == 0, evaluated.stderr[-2000:]
+    summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
+    assert summary["controller"] == "rllib:run" and summary["time_s"] > 0
+    shutil.rmtree(out)
+
+
+def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp_path):
+    algo = rllib._ppo_config(_config(tmp_path)).build_algo()
+    try:
+        result = algo.train()
+        # Two runners x two envs x 32 steps: one batch of 128 env steps, from both runners.
+        assert result["env_runners"]["num_env_steps_sampled_lifetime"] >= 128
+        kinds = algo.env_runner_group.foreach_env_runner(lambda runner: type(runner.env.unwrapped).__name__,
+                                                         local_env_runner=False)
+        assert kinds == ["DeepSeaMiningVectorEnv", "DeepSeaMiningVectorEnv"]
+        action = rllib.deterministic_action(algo.get_module(), np.zeros(algo.get_module().observation_space.shape, np.float32))
+        assert action.shape == (4,) and np.all(np.abs(action) <= 1)
+    finally:
+        algo.stop()

@@ -1,0 +1,275 @@
+"""RLlib PPO on the native vector env (``deepsea train --config configs/train/rllib_ppo.toml``), on a local
+Ray or a cluster (``--ray-address``), and RLlib checkpoints as controllers (``deepsea evaluate --controller
+RUN_OR_CHECKPOINT_DIR``).
+
+Each env runner steps one Rust batch: RLlib's new API stack builds its envs with ``gym.make_vec(...,
+vectorization_mode=config.gym_env_vectorize_mode)``, and with ``"vector_entry_point"`` the registered
+creator below returns a :class:`~deepsea_gym.vector.DeepSeaMiningVectorEnv` with next-step autoreset, the
+mode RLlib's runners assume. The run folder has the same shape as an SB3 run's where the two meet:
+``train_config.toml``, ``meta.json`` (algorithm ``rllib_ppo``, the env's keywords, ``env_steps_per_s``
+over the time in RLlib's training iterations) and
+``learning_curve.csv`` (timesteps, eval_return_mean, eval_length_mean: deterministic episodes on the
+config's evaluation paths, as SB3's EvalCallback gives), then ``checkpoint/`` (the last) and
+``checkpoints/step_<N>/``. Ray (``pip install deepsea-gym[ray]``) is imported only here."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deepsea_gym import ConfigError
+
+ENV_NAME = "deepsea_mining"
+ALGORITHM = "rllib_ppo"
+# The [rllib] table: RLlib's own names (PPOConfig.env_runners / .training), so its documentation applies.
+RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "train_batch_size_per_learner",
+              "minibatch_size", "num_epochs", "lr", "gamma", "lambda_", "clip_param", "entropy_coeff", "vf_clip_param",
+              "fcnet_hiddens"}
+# The [ray] table: a local Ray's size (ignored with --ray-address, where the cluster has its own).
+RAY_KEYS = {"num_cpus", "object_store_memory_mb"}
+TOP_KEYS = {"algorithm", "timesteps", "seed", "torch_threads", "env", "rllib", "ray", "checkpoints", "evaluation"}
+CHECKPOINT = "checkpoint"
+
+
+def env_creator(context: Any):
+    """RLlib's env creator: the single env, or with ``num_envs`` in the context (the vector entry point
+    RLlib registers) one native batch on one thread, autoresetting in the next step."""
+    from deepsea_gym.env import DeepSeaMiningEnv
+    from deepsea_gym.vector import DeepSeaMiningVectorEnv
+
+    kwargs = dict(context)
+    num_envs = kwargs.pop("num_envs", None)
+    if num_envs is None:
+        return DeepSeaMiningEnv(**kwargs)
+    # One runner is one Ray actor holding one CPU: its batch steps on one thread.
+    return DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs)
+
+
+@dataclass
+class RllibConfig:
+    source: str
+    timesteps: int
+    seed: int
+    torch_threads: int
+    env: dict[str, Any]
+    rllib: dict[str, Any]
+    ray: dict[str, Any]
+    checkpoint_every: int
+    eval_every: int
+    eval_paths: list[str] = field(default_factory=list)
+    algorithm: str = ALGORITHM
+
+
+def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[str]) -> RllibConfig:
+    """The checked ``rllib_ppo`` config (``config.load`` hands it the table); every problem named."""
+    problems: list[str] = []
+
+    def unknown(table: dict, allowed: set[str], where: str) -> None:
+        problems.extend(f"{where}{k}: not a key here; known: {', '.join(sorted(allowed))}" for k in table if k not in allowed)
+
+    def whole(table: dict, key: str, where: str, lo: int, default: int) -> int:
+        v = table.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            problems.append(f"{where}{key} = {v!r}: must be an integer >= {lo}")
+            return default
+        return v
+
+    unknown(raw, TOP_KEYS, "")
+    env = dict(raw.get("env", {}))
+    unknown(env, env_keys, "env.")
+    rl = dict(raw.get("rllib", {}))
+    unknown(rl, RLLIB_KEYS, "rllib.")
+    for key, value in rl.items():
+        if key == "fcnet_hiddens":
+            if not (isinstance(value, list) and value and all(isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in value)):
+                problems.append(f"rllib.fcnet_hiddens = {value!r}: must be a list of layer sizes > 0")
+        elif key in {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length",
+                     "train_batch_size_per_learner", "minibatch_size", "num_epochs"}:
+            whole(rl, key, "rllib.", 0 if key == "num_env_runners" else 1, 1)
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            problems.append(f"rllib.{key} = {value!r}: must be a number >= 0")
+    ray_table = dict(raw.get("ray", {}))
+    unknown(ray_table, RAY_KEYS, "ray.")
+    for key in ray_table:
+        whole(ray_table, key, "ray.", 1, 1)
+    checkpoints = dict(raw.get("checkpoints", {}))
+    unknown(checkpoints, {"every_steps"}, "checkpoints.")
+    evaluation = dict(raw.get("evaluation", {}))
+    unknown(evaluation, {"every_steps", "paths"}, "evaluation.")
+    paths = evaluation.get("paths", ["mode_I", "mode_II"])
+    if not (isinstance(paths, list) and all(isinstance(p, str) for p in paths)):
+        problems.append(f"evaluation.paths = {paths!r}: must be a list of path names")
+        paths = []
+    cfg = RllibConfig(
+        source=source,
+        timesteps=timesteps if timesteps is not None else whole(raw, "timesteps", "", 1, 1),
+        seed=whole(raw, "seed", "", 0, 0),
+        torch_threads=whole(raw, "torch_threads", "", 1, 1),
+        env=env, rllib=rl, ray=ray_table,
+        checkpoint_every=whole(checkpoints, "every_steps", "checkpoints.", 1, 100_000),
+        eval_every=whole(evaluation, "every_steps", "evaluation.", 1, 50_000),
+        eval_paths=paths,
+    )
+    if timesteps is not None and (isinstance(timesteps, bool) or timesteps < 1):
+        problems.append(f"--timesteps {timesteps}: must be >= 1")
+    if problems:
+        raise ConfigError(f"{source}: " + "; ".join(problems))
+    return cfg
+
+
+def _ppo_config(cfg: RllibConfig):
+    from ray.rllib.algorithms.ppo import PPOConfig
+
+    rl = cfg.rllib
+    runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length")
+    training_keys = ("train_batch_size_per_learner", "minibatch_size", "num_epochs", "lr", "gamma", "lambda_",
+                     "clip_param", "entropy_coeff", "vf_clip_param")
+    return (
+        PPOConfig()
+        .environment(ENV_NAME, env_config=dict(cfg.env))
+        .env_runners(gym_env_vectorize_mode="vector_entry_point", num_cpus_per_env_runner=1,
+                     **{k: rl[k] for k in runner_keys if k in rl})
+        .training(**{k: rl[k] for k in training_keys if k in rl})
+        .learners(num_learners=0)
+        .rl_module(model_config={"fcnet_hiddens": rl.get("fcnet_hiddens", [64, 64])})
+        .debugging(seed=cfg.seed)
+    )
+
+
+def start_ray(cfg: RllibConfig | None = None, address: str | None = None) -> None:
+    """A local Ray of the config's size (no dashboard, a small object store), or the cluster at
+    ``address``; the env creator is registered with it."""
+    import ray
+    from ray.tune.registry import register_env
+
+    if not ray.is_initialized():
+        if address is not None:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            size = (cfg.ray if cfg is not None else {})
+            ray.init(num_cpus=size.get("num_cpus", os.cpu_count() or 1), include_dashboard=False,
+                     object_store_memory=size.get("object_store_memory_mb", 200) * 1024**2, log_to_driver=False)
+    register_env(ENV_NAME, env_creator)
+
+
+def deterministic_action(module, obs: np.ndarray) -> np.ndarray:
+    """The policy's mean action (its Gaussian's first half), clipped to the action box."""
+    import torch
+
+    with torch.no_grad():
+        out = module.forward_inference({"obs": torch.as_tensor(np.asarray(obs, np.float32)[None])})
+    inputs = out["action_dist_inputs"][0].numpy()
+    return np.clip(inputs[: len(inputs) // 2], -1.0, 1.0).astype(np.float32)
+
+
+def evaluate_module(module, env_kwargs: dict[str, Any], paths: list[str], config_dir=None) -> tuple[float, float]:
+    """Mean return and length of one deterministic episode on each path (SB3's EvalCallback's figures)."""
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    returns, lengths = [], []
+    kwargs = {k: v for k, v in env_kwargs.items() if k != "path"}
+    for path in paths:
+        env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **kwargs)
+        obs, _ = env.reset(seed=0)
+        total, steps, done = 0.0, 0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(deterministic_action(module, obs))
+            total, steps, done = total + reward, steps + 1, terminated or truncated
+        returns.append(total)
+        lengths.append(steps)
+    return float(np.mean(returns)), float(np.mean(lengths))
+
+
+def _write_curve(out: Path, rows: list[dict[str, float]]) -> None:
+    from deepsea_gym.outputs import replacing
+
+    with replacing(out / "learning_curve.csv") as tmp, open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["timesteps", "eval_return_mean", "eval_length_mean"])
+        w.writeheader()
+        w.writerows(rows)
+
+
+RUN_FILES = ("meta.json", "train_config.toml", "learning_curve.csv", CHECKPOINT, "checkpoints")
+
+
+def train(cfg: RllibConfig, out: Path, ray_address: str | None = None, overwrite: bool = False,
+          log=print) -> dict[str, Any]:
+    """Trains to ``cfg.timesteps`` env steps (whole iterations: it may pass them by less than one batch);
+    returns the meta data, also written to ``out/meta.json``."""
+    import torch
+
+    from deepsea_gym.outputs import check_out_folder, write_json
+
+    check_out_folder(out)
+    existing = [name for name in RUN_FILES if (out / name).exists()]
+    if existing and not overwrite:
+        raise ConfigError(f"--out {out}: holds a run ({', '.join(existing)}); pass --overwrite to replace it")
+    for name in existing:
+        target = out / name
+        shutil.rmtree(target) if target.is_dir() else target.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(cfg.source, out / "train_config.toml")
+    torch.set_num_threads(cfg.torch_threads)
+    start_ray(cfg, ray_address)
+    algo = _ppo_config(cfg).build_algo()
+    meta: dict[str, Any] = {"algorithm": ALGORITHM, "env": cfg.env, "seed": cfg.seed, "target_timesteps": cfg.timesteps,
+                            "ray_address": ray_address, "rllib": cfg.rllib}
+    curve: list[dict[str, float]] = []
+    steps, next_eval, next_checkpoint = 0, cfg.eval_every, cfg.checkpoint_every
+    started = time.perf_counter()
+    training_s = 0.0  # in algo.train() only: sampling and learning, not the evaluations or checkpoints
+    try:
+        while steps < cfg.timesteps:
+            t = time.perf_counter()
+            result = algo.train()
+            training_s += time.perf_counter() - t
+            steps = int(result["env_runners"]["num_env_steps_sampled_lifetime"])
+            if steps >= next_eval or steps >= cfg.timesteps:
+                ret, length = evaluate_module(algo.get_module(), cfg.env, cfg.eval_paths)
+                curve.append({"timesteps": steps, "eval_return_mean": ret, "eval_length_mean": length})
+                _write_curve(out, curve)
+                log(f"{steps} steps in {time.perf_counter() - started:.0f} s: eval return {ret:.1f}, length {length:.0f}")
+                next_eval += cfg.eval_every
+            if steps >= next_checkpoint:
+                algo.save_to_path(str((out / "checkpoints" / f"step_{steps}").resolve()))
+                next_checkpoint += cfg.checkpoint_every
+        algo.save_to_path(str((out / CHECKPOINT).resolve()))
+    finally:
+        wall_s = time.perf_counter() - started
+        algo.stop()
+    meta.update({"timesteps": steps, "wall_s": wall_s, "training_s": training_s,
+                 "env_steps_per_s": steps / max(training_s, 1e-9),
+                 "learning_curve_end": curve[-3:], "interrupted": None})
+    write_json(meta, out / "meta.json")
+    return meta
+
+
+def locate_checkpoint(spec: str | Path) -> tuple[Path, Path | None] | None:
+    """The RLlib checkpoint and the run's meta.json for ``spec`` (a run folder, its ``checkpoint/`` or one
+    of its ``checkpoints/step_<N>/``); None if ``spec`` is no RLlib checkpoint."""
+    p = Path(spec)
+    if (p / CHECKPOINT / "rllib_checkpoint.json").is_file():
+        p = p / CHECKPOINT
+    if not (p / "rllib_checkpoint.json").is_file():
+        return None
+    meta = next((q / "meta.json" for q in (p, p.parent, p.parent.parent) if (q / "meta.json").is_file()), None)
+    return p, meta
+
+
+def load_module(checkpoint: Path):
+    """The policy of an RLlib checkpoint (its pickled objects run when loaded: trusted files only)."""
+    from ray.rllib.core.rl_module.rl_module import RLModule
+
+    return RLModule.from_checkpoint(checkpoint / "learner_group" / "learner" / "rl_module" / "default_policy")
+
+
+def read_meta(meta_file: Path | None) -> dict[str, Any]:
+    return json.loads(meta_file.read_text()) if meta_file is not None else {"algorithm": ALGORITHM, "env": {}}
