@@ -30,7 +30,8 @@ from deepsea_gym import ConfigError
 ENV_NAME = "deepsea_mining"
 ALGORITHM = "rllib_ppo"
 # The [rllib] table: RLlib's own names (PPOConfig.env_runners / .training), so its documentation applies.
-RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "train_batch_size_per_learner",
+RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s",
+              "train_batch_size_per_learner",
               "minibatch_size", "num_epochs", "lr", "gamma", "lambda_", "clip_param", "entropy_coeff", "vf_clip_param",
               "fcnet_hiddens"}
 # The [ray] table: a local Ray's size (ignored with --ray-address, where the cluster has its own).
@@ -129,7 +130,7 @@ def _ppo_config(cfg: RllibConfig):
     from ray.rllib.algorithms.ppo import PPOConfig
 
     rl = cfg.rllib
-    runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length")
+    runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     training_keys = ("train_batch_size_per_learner", "minibatch_size", "num_epochs", "lr", "gamma", "lambda_",
                      "clip_param", "entropy_coeff", "vf_clip_param")
     return (
@@ -206,7 +207,7 @@ def train(cfg: RllibConfig, out: Path, ray_address: str | None = None, overwrite
     returns the meta data, also written to ``out/meta.json``."""
     import torch
 
-    from deepsea_gym.outputs import check_out_folder, write_json
+    from deepsea_gym.outputs import check_out_folder
 
     check_out_folder(out)
     existing = [name for name in RUN_FILES if (out / name).exists()]
@@ -218,7 +219,22 @@ def train(cfg: RllibConfig, out: Path, ray_address: str | None = None, overwrite
     out.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(cfg.source, out / "train_config.toml")
     torch.set_num_threads(cfg.torch_threads)
+    import ray
+
+    started_here = not ray.is_initialized()
     start_ray(cfg, ray_address)
+    try:
+        return _train(cfg, out, ray_address, log)
+    finally:
+        # A local Ray started for this run ends with it, also when the run fails (on SIGTERM Ray's own
+        # handler, installed by ray.init, takes its processes down).
+        if started_here:
+            ray.shutdown()
+
+
+def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[str, Any]:
+    from deepsea_gym.outputs import write_json
+
     algo = _ppo_config(cfg).build_algo()
     meta: dict[str, Any] = {"algorithm": ALGORITHM, "env": cfg.env, "seed": cfg.seed, "target_timesteps": cfg.timesteps,
                             "ray_address": ray_address, "rllib": cfg.rllib}
