@@ -2,7 +2,7 @@
 //! batch of seeded environments gives the same bits on one and two threads.
 
 use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs};
-use deepsea_core::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION, OBSERVATION_NAMES, REWARD_TERMS};
+use deepsea_core::rl::{ActionMode, Autoreset, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION, OBSERVATION_NAMES, REWARD_TERMS};
 use deepsea_core::system::LaneGeneratorSpec;
 use deepsea_core::test_support::{configs_dir, paper_config};
 
@@ -18,7 +18,7 @@ fn mode_i_core(residual_json: &str) -> VecEnvCore {
         randomize: false,
         action_mode: ActionMode::Residual,
     };
-    VecEnvCore::new(spec, 1, 1, false, None).unwrap()
+    VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, None).unwrap()
 }
 
 /// The track commands of every pipeline step under a constant `action`.
@@ -57,7 +57,7 @@ fn the_mean_scale_moves_both_tracks_and_the_difference_scale_turns() {
         // mean 0.25 x 0.1, half difference -0.25 x 0.2
         ([0.5, 0.0, 0.0, 0.0], [0.025 + 0.05, 0.025 - 0.05]),
     ] {
-        let mut core = VecEnvCore::new(spec.clone(), 1, 1, false, None).unwrap();
+        let mut core = VecEnvCore::new(spec.clone(), 1, 1, Autoreset::Disabled, None).unwrap();
         let mut direct = core.episodes[0].clone();
         let base = direct.baseline_command();
         direct.step([base[0] + correction[0], base[1] + correction[1], base[2], base[3]]).unwrap();
@@ -78,7 +78,7 @@ fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
         action_mode: ActionMode::Residual,
     };
     let run = |threads: usize| {
-        let mut core = VecEnvCore::new(spec.clone(), 3, threads, true, None).unwrap();
+        let mut core = VecEnvCore::new(spec.clone(), 3, threads, Autoreset::SameStep, None).unwrap();
         core.reset_all(Some(&[7, 8, 9])).unwrap();
         let mut rewards = Vec::new();
         for k in 0..30 {
@@ -91,6 +91,35 @@ fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
     let (r2, o2) = run(2);
     assert_eq!(r1, r2);
     assert_eq!(o1, o2);
+}
+
+#[test]
+fn next_step_autoreset_ends_with_the_last_observation_and_resets_in_the_following_step() {
+    let mut spec = mode_i_core("{}").spec().clone();
+    spec.env.max_episode_steps = 2;
+    let step_all = |autoreset: Autoreset, threads: usize| {
+        let mut core = VecEnvCore::new(spec.clone(), 2, threads, autoreset, None).unwrap();
+        let first = core.observations.clone();
+        let mut steps = Vec::new();
+        for _ in 0..5 {
+            let r = core.step(&[0.5; 2 * ACT]).unwrap();
+            steps.push((r.iter().map(|r| (r.reward, r.truncated, r.reset_step)).collect::<Vec<_>>(), core.observations.clone()));
+        }
+        (first, steps)
+    };
+    let (first, next) = step_all(Autoreset::NextStep, 1);
+    // Steps 1 and 2 play the episode (2 ends it, its own last observation returned); step 3 resets
+    // without stepping: reward 0, no flag, the first observation again; 4 and 5 play the next one.
+    assert!(next[1].0.iter().all(|&(_, truncated, reset)| truncated && !reset));
+    assert_ne!(next[1].1, first);
+    assert!(next[2].0.iter().all(|&(reward, truncated, reset)| reward == 0.0 && !truncated && reset));
+    assert_eq!(next[2].1, first);
+    assert!(next[4].0.iter().all(|&(_, truncated, _)| truncated));
+    // The same step's episode under same-step autoreset, one step earlier; and the same bits on 2 threads.
+    let (_, same) = step_all(Autoreset::SameStep, 1);
+    assert_eq!(same[1].1, first);
+    assert_eq!(same[2].0[0].0, next[3].0[0].0);
+    assert_eq!(step_all(Autoreset::NextStep, 2).1, next);
 }
 
 fn args() -> EnvArgs {
