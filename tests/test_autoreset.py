@@ -43,14 +43,13 @@ def test_the_native_vector_env_steps_as_sync_vector_env_over_the_single_env(mode
     for a, b in zip(ours.reset(seed=3), theirs.reset(seed=3)):
         assert_same(a, b, "reset")
     rng = np.random.default_rng(0)
-    ended_steps, reset_steps = 0, 0
+    ended_steps = 0
     for t in range(9):
         actions = rng.uniform(-1, 1, (2, 4)).astype(np.float32)
         got, expected = ours.step(actions), theirs.step(actions)
         for name, a, b in zip(("obs", "rewards", "terminated", "truncated", "infos"), got, expected):
             assert_same(a, b, f"step {t} {name}")
         ended_steps += bool(expected[3].any())
-        reset_steps += bool(mode == AutoresetMode.NEXT_STEP and t % 4 == 3)
     # Three-step episodes: ends at steps 2, 5 (same step) or 2, 6 (next step: a step for the reset).
     assert ended_steps == (3 if mode == AutoresetMode.SAME_STEP else 2)
 
