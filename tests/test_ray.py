@@ -1,5 +1,5 @@
-"""RLlib on the native vector env (issue 16 item 2), on a local Ray started once for this module (two
-CPUs, a small object store, no dashboard), so no other test waits for it."""
+"""RLlib on the native vector env (issue 16 item 2) and sweeps on Ray (item 3), on a local Ray started once
+for this module (two CPUs, a small object store, no dashboard), so no other test waits for it."""
 
 from __future__ import annotations
 
@@ -14,9 +14,11 @@ import pytest
 ray = pytest.importorskip("ray", reason="the ray extra (pip install deepsea-gym[ray]); make test installs it")
 
 from deepsea_gym.vector import DeepSeaMiningVectorEnv  # noqa: E402
+from deepsea_gym import sweep  # noqa: E402
 from deepsea_training import rllib  # noqa: E402
 
 from conftest import CONFIGS, run_cli  # noqa: E402
+from test_sweep import kill_after_rows, run_in_process, write_sweep  # noqa: E402
 
 SMALL = {"num_env_runners": 2, "num_envs_per_env_runner": 2, "rollout_fragment_length": 32,
          "train_batch_size_per_learner": 128, "minibatch_size": 64, "num_epochs": 1, "fcnet_hiddens": [16, 16]}
@@ -74,6 +76,30 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
     assert summary["controller"] == "rllib:run" and summary["time_s"] > 0
     shutil.rmtree(out)
+
+
+def test_a_sweep_killed_on_ray_resumes_with_no_row_lost_or_duplicated(tmp_path):
+    # The CLI before this module's Ray is up: it starts its own, which the kill takes down with it.
+    file = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    kill_after_rows([], file, out)
+    done_before = len(sweep.read_results(out))
+    assert 3 <= done_before < 8
+    again = run_cli("sweep", file, "--out", out, "--config-dir", CONFIGS)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert f"{done_before} of 8 episodes already" in again.stdout and "Ray, 2 CPUs" in again.stdout
+    reference = tmp_path / "in_process"
+    run_in_process(file, reference)
+    assert sweep.read_results(out) == sweep.read_results(reference)
+
+
+def test_a_sweep_on_ray_gives_the_rows_of_the_in_process_batch(local_ray, tmp_path):
+    file = write_sweep(tmp_path)
+    on_ray = sweep.run(file, tmp_path / "ray", config_dir=CONFIGS, quiet=True, log=lambda _: None)
+    assert on_ray.engine.startswith("Ray, 2 CPUs, 4 tasks of up to 2") and on_ray.ran == 8
+    run_in_process(file, tmp_path / "in_process")
+    assert sweep.read_results(tmp_path / "ray") == sweep.read_results(tmp_path / "in_process")
+    assert ray.is_initialized(), "the sweep leaves a Ray it did not start running"
 
 
 def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp_path):

@@ -448,6 +448,55 @@ fn env_step_cap(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<
     })
 }
 
+
+/// The sweep file expanded (JSON text): its name, axes, value keys, the table's summary columns and every
+/// episode, resolved.
+#[pyfunction]
+#[pyo3(signature = (file, *, config_dir = None))]
+fn plan_sweep(py: Python<'_>, file: PathBuf, config_dir: Option<PathBuf>) -> PyResult<String> {
+    detached(py, move || {
+        let plan = deepsea_core::io::sweep::plan_sweep(&file, config_dir.as_deref())?;
+        let mut value = serde_json::to_value(&plan).expect("a plan always serialises");
+        value["summary_columns"] = serde_json::json!(deepsea_core::io::sweep::SUMMARY_COLUMNS);
+        Ok(value.to_string())
+    })
+}
+
+/// Runs sweep episodes (each the JSON text of one planned episode) on `threads` threads; `on_row` gets
+/// each finished row as JSON text, from the thread that ran it, as it finishes. An exception `on_row`
+/// raises stops the episodes still running and is raised here. Returns how many rows were given.
+#[pyfunction]
+#[pyo3(signature = (episodes, *, threads = 1, on_row))]
+fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: usize, on_row: Py<PyAny>) -> PyResult<usize> {
+    let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let given = detached(py, || {
+        let parsed = episodes
+            .iter()
+            .enumerate()
+            .map(|(i, text)| {
+                serde_json::from_str::<deepsea_core::io::sweep::SweepEpisode>(text).map_err(|e| {
+                    deepsea_core::error::ConfigError::single("<run_sweep_episodes>", format!("episodes[{i}]"), "", format!("is not a planned sweep episode: {e}")).into()
+                })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        let give = |row: serde_json::Value| {
+            Python::attach(|py| match on_row.call1(py, (row.to_string(),)) {
+                Ok(_) => true,
+                Err(e) => {
+                    raised.lock().expect("not poisoned").get_or_insert(e);
+                    false
+                }
+            })
+        };
+        deepsea_core::run::sweep::run_episodes(parsed, threads, &give, &stop)
+    })?;
+    if let Some(e) = raised.into_inner().expect("not poisoned") {
+        return Err(e);
+    }
+    Ok(given)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
@@ -463,6 +512,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench_system, m)?)?;
     m.add_function(wrap_pyfunction!(validate_closed_forms, m)?)?;
     m.add_function(wrap_pyfunction!(bench_static, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(run_sweep_episodes, m)?)?;
     m.add_class::<vec_env::VecEnvCore>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 import time
 from dataclasses import dataclass, field
@@ -148,16 +147,12 @@ def _ppo_config(cfg: RllibConfig):
 def start_ray(cfg: RllibConfig | None = None, address: str | None = None) -> None:
     """A local Ray of the config's size (no dashboard, a small object store), or the cluster at
     ``address``; the env creator is registered with it."""
-    import ray
     from ray.tune.registry import register_env
 
-    if not ray.is_initialized():
-        if address is not None:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            size = (cfg.ray if cfg is not None else {})
-            ray.init(num_cpus=size.get("num_cpus", os.cpu_count() or 1), include_dashboard=False,
-                     object_store_memory=size.get("object_store_memory_mb", 200) * 1024**2, log_to_driver=False)
+    from deepsea_gym.sweep import start_ray as start
+
+    size = cfg.ray if cfg is not None else {}
+    start(address, size.get("num_cpus"), size.get("object_store_memory_mb", 200))
     register_env(ENV_NAME, env_creator)
 
 

@@ -129,3 +129,42 @@ def bench_soak(steps: int = 1_000_000, config_dir: str | os.PathLike | None = No
             "steps_per_s": calls * num_envs / wall, "rss_mb_start": readings[0][1], "rss_mb_end": readings[-1][1],
             "rss_mb_per_100k_steps": slope, "threads_start": threads_start, "threads_end": _threads(),
             "episodes_ended": episodes, "simulations_failed": failures, "seed": seed}
+
+
+def bench_sweep(file: str | os.PathLike, episodes: int = 48, repeats: int = 1,
+                config_dir: str | os.PathLike | None = None) -> dict[str, Any]:
+    """Episodes per second of the same ``episodes`` episodes of the sweep in ``file`` (its longest, which
+    a sweep runs first) in this process on the rayon pool (the machine's cores) and as Ray tasks on a
+    local Ray of the same cores, in this one call; each the fastest of ``repeats``. Ray's start is timed
+    apart (a cluster pays it once, not per sweep). Also whether the two tables are the same."""
+    import tempfile
+
+    from . import sweep
+
+    for name, value, top in (("episodes", episodes, 10**6), ("repeats", repeats, 100)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= top:
+            raise ConfigError(f"{name} = {value!r}: must be an integer from 1 to {top}")
+    import ray
+
+    best = {"in_process": 0.0, "ray": 0.0}
+    same = True
+    start = time.perf_counter()
+    started = sweep.start_ray()
+    ray_start_s = time.perf_counter() - start
+    try:
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory(prefix="deepsea_bench_sweep_") as tmp:
+                outcomes = {}
+                for engine in ("in_process", "ray"):
+                    outcomes[engine] = sweep.run(file, os.path.join(tmp, engine), use_ray=engine == "ray", config_dir=config_dir,
+                                                 quiet=True, log=lambda _: None, limit=episodes)
+                    best[engine] = max(best[engine], outcomes[engine].episodes_per_s)
+                same = same and sweep.read_results(os.path.join(tmp, "ray")) == sweep.read_results(os.path.join(tmp, "in_process"))
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+    finally:
+        if started:
+            ray.shutdown()
+    return {"target": "sweep", "sweep_file": str(file), "episodes": outcomes["ray"].ran, "repeats": repeats,
+            "in_process_episodes_per_s": best["in_process"], "ray_episodes_per_s": best["ray"],
+            "ratio_ray_to_in_process": best["ray"] / best["in_process"], "ray_start_s": ray_start_s, "ray_cpus": cpus,
+            "threads": os.cpu_count(), "tables_identical": same, "ray_engine": outcomes["ray"].engine}

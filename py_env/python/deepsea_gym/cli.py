@@ -77,6 +77,26 @@ def views_line(views: dict[str, str]) -> str:
     return "views: " + ("; ".join(f"{names.get(k, k)} {v}" for k, v in views.items()) or "none")
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from . import sweep
+
+    for name in ("num_cpus", "threads"):
+        value = getattr(args, name)
+        if value is not None and not 1 <= value <= 4096:
+            raise ConfigError(f"--{name.replace('_', '-')} = {value}: must be 1 to 4096")
+    use_ray = not args.no_ray
+    if use_ray:
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise CliError("deepsea sweep runs on Ray, which is not installed: pip install 'deepsea-gym[ray]', "
+                           "or add --no-ray to run in this process", 2) from None
+    outcome = sweep.run(args.sweep_file, args.out, use_ray=use_ray, ray_address=args.ray_address, num_cpus=args.num_cpus,
+                        threads=args.threads, config_dir=args.config_dir, quiet=args.quiet)
+    print(sweep.summary_line(outcome))
+    return 0
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     from .replay import PAGE_FILE, Replay, write_page, write_video
 
@@ -128,6 +148,20 @@ def cmd_bench(args: argparse.Namespace) -> int:
                   f"{result['rss_mb_per_100k_steps']:+.2f} MB per 100k steps; threads {result['threads_start']} -> "
                   f"{result['threads_end']}; {result['episodes_ended']} episodes ended, "
                   f"{result['simulations_failed']} simulations failed")
+        return 0
+    if args.component == "sweep":
+        from .bench import bench_sweep
+
+        file = args.sweep_file if args.sweep_file is not None else config_dir / "sweeps" / "operation_modes.toml"
+        result = bench_sweep(file, episodes=args.episodes, repeats=args.repeats, config_dir=config_dir)
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(f"sweep: {result['episodes']} episodes of {file.name}: in this process on {result['threads']} threads "
+                  f"{result['in_process_episodes_per_s']:.3f} episodes/s; on a local Ray of {result['ray_cpus']} CPUs "
+                  f"{result['ray_episodes_per_s']:.3f} episodes/s ({result['ray_engine']}); Ray / in-process "
+                  f"{result['ratio_ray_to_in_process']:.3f}; Ray's start {result['ray_start_s']:.1f} s, not counted; "
+                  f"tables identical: {result['tables_identical']} (fastest of {result['repeats']})")
         return 0
     if args.component == "env":
         from .bench import bench_env
@@ -294,13 +328,14 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static", "train", "soak"],
+    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static", "train", "soak", "sweep"],
                    help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
                         "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
                         "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
                         "miner positions and yaws; train: PPO end to end on 16 native envs against a trivial numpy VecEnv "
                         "(needs the training package); soak: a randomised 16-env vector env for --steps env steps "
-                        "(default 1e6): rate, memory slope, threads")
+                        "(default 1e6): rate, memory slope, threads; sweep: --episodes of --sweep-file in this process "
+                        "and on a local Ray, episodes/s of each and their ratio")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
     p.add_argument("--steps", type=int, default=None, metavar="N",
@@ -309,9 +344,12 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
                    help="system: simulated seconds of each batch run (default 60)")
     p.add_argument("--timesteps", type=int, default=20480, metavar="N",
                    help="train: PPO steps per run (default 20480: five rollouts of 16 x 256)")
-    p.add_argument("--repeats", type=int, default=3, metavar="N", help="train: runs of each, the fastest kept (default 3)")
+    p.add_argument("--repeats", type=int, default=3, metavar="N", help="train, sweep: runs of each, the fastest kept (default 3)")
     p.add_argument("--draws", type=int, default=1000, metavar="N", help="static: random starts (default 1000)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="static: seed of the draws (default 0)")
+    p.add_argument("--sweep-file", type=Path, default=None, metavar="SWEEP.toml",
+                   help="sweep: the sweep (default configs/sweeps/operation_modes.toml)")
+    p.add_argument("--episodes", type=int, default=48, metavar="N", help="sweep: episodes run by each engine (default 48)")
     p.add_argument("--system", default="paper", help="system config name (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)
@@ -334,6 +372,22 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
                    help="simulated seconds between the frames of replay.npz, the video and the page (default 5)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("sweep", help="a grid or sample of operation settings (paths, tow strategies, sediments, currents, "
+                                     "seeds), every episode to its end; one row each in OUT/results.csv; resumable")
+    p.add_argument("sweep_file", type=Path, metavar="SWEEP.toml", help="the sweep (configs/sweeps/operation_modes.toml shows the format)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="output folder (created); run the same command again to resume a sweep that was stopped")
+    engine = p.add_mutually_exclusive_group()
+    engine.add_argument("--ray-address", default=None, metavar="ADDR",
+                        help="the Ray cluster to run on (ray://host:10001, or auto); default: a local Ray of --num-cpus")
+    engine.add_argument("--no-ray", action="store_true",
+                        help="run in this process on the rayon pool (--threads), without Ray")
+    p.add_argument("--num-cpus", type=int, default=None, metavar="N", help="the local Ray's CPUs (default: the machine's)")
+    p.add_argument("--threads", type=int, default=None, metavar="N", help="--no-ray: worker threads (default: the machine's cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
+    p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("view", help="the replay page (and a video) of a run deepsea evaluate wrote")
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder deepsea evaluate --out wrote (its replay.npz)")

@@ -8,6 +8,7 @@ pub mod lookup;
 pub mod packaged;
 pub mod path_file;
 pub mod scenario;
+pub mod sweep;
 pub mod system;
 pub mod toml;
 

@@ -5,4 +5,5 @@
 pub mod bench;
 pub mod evaluate;
 pub mod scenario;
+pub mod sweep;
 pub mod validation;

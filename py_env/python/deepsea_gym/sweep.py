@@ -1,0 +1,332 @@
+"""``deepsea sweep SWEEP.toml --out DIR``: a grid (or seeded sample) of operation settings, each episode run
+to its end under the baseline controller, one row per episode in ``DIR/results.csv``.
+
+The core plans the sweep (``_core.plan_sweep``: every episode resolved, so a worker needs no configs/
+folder) and runs episodes (``_core.run_sweep_episodes``: one Rust batch on a worker pool). This module
+schedules them: in-process on the rayon pool (``use_ray=False``), or as Ray tasks of
+``episodes_per_task`` episodes each on a local Ray or a cluster. Rows are appended as episodes finish
+(in finishing order; ``read_results`` sorts them), each flushed to disk, so a killed sweep loses only the
+episodes in flight, and the same command resumes it: finished episodes are not run again.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from . import ConfigError, _core
+from .outputs import check_out_folder, write_json
+
+RESULTS = "results.csv"
+PLAN = "sweep.json"
+LOCK = ".sweep.lock"
+FIGURE = "tradeoff.png"
+
+
+@dataclass
+class Plan:
+    """A sweep file expanded by the core."""
+
+    name: str
+    source: Path
+    episodes_per_task: int
+    axes: list[str]
+    value_keys: list[str]
+    summary_columns: list[str]
+    episodes: list[dict[str, Any]]
+    figure: dict[str, Any] | None
+
+    @property
+    def columns(self) -> list[str]:
+        """The table's columns: the episode's id and seed, each axis's level, each swept key's value (a
+        key axis's name is its key, one column), then the summary's figures."""
+        levels = [a for a in self.axes if a not in self.value_keys]
+        return ["episode_id", "seed", *levels, *self.value_keys, *self.summary_columns]
+
+    @property
+    def digest(self) -> str:
+        """What the sweep will run (every resolved episode), as a hash: a resumed sweep must be the same."""
+        text = json.dumps(self.episodes, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def plan(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -> Plan:
+    """The sweep in ``file``, expanded and checked (a ``ConfigError`` names the key, the value and what is
+    allowed, and the episode when one episode's settings are wrong)."""
+    file = Path(file)
+    raw = json.loads(_core.plan_sweep(file, config_dir=config_dir))
+    figure = raw.get("figure")
+    p = Plan(raw["name"], file, raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["summary_columns"],
+             raw["episodes"], figure)
+    if figure is not None:
+        extra = set(figure) - {"x", "y", "color", "marker", "title"}
+        if extra or "x" not in figure or not isinstance(figure.get("y"), list):
+            raise ConfigError(f"{file}: [figure] must have x and y (a list of columns) and may have color, marker, title; "
+                              f"got {sorted(figure)}")
+        for key in ("x", "color", "marker"):
+            if key in figure and figure[key] not in p.columns:
+                raise ConfigError(f"{file}: figure.{key} = {figure[key]!r}: must be a column of the results: {', '.join(p.columns)}")
+        for y in figure.get("y", []):
+            if y not in p.columns:
+                raise ConfigError(f"{file}: figure.y has {y!r}: must be a column of the results: {', '.join(p.columns)}")
+    return p
+
+
+@dataclass
+class SweepOutcome:
+    """What a call of :func:`run` did."""
+
+    out: Path
+    episodes: int
+    already_done: int
+    ran: int
+    failed: int
+    wall_s: float
+    episodes_per_s: float
+    engine: str
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        # repr is the shortest text that reads back as the same float: the table holds the exact bits.
+        return repr(value) if math.isfinite(value) else ""
+    return str(value)
+
+
+class _Table:
+    """``results.csv``, opened for appending: a torn last line (a kill mid-write) is cut off first, the
+    finished episodes' ids are read, and every row written is flushed and synced."""
+
+    def __init__(self, path: Path, columns: list[str]) -> None:
+        self.path, self.columns = path, columns
+        self.done: set[int] = set()
+        if path.exists():
+            with open(path, "rb+") as f:
+                data = f.read()
+                end = data.rfind(b"\n") + 1
+                if end < len(data):
+                    f.truncate(end)
+            with open(path, newline="", encoding="utf-8") as f:
+                reader = csv.reader(f)
+                header = next(reader, None)
+                if header is not None and header != columns:
+                    raise ConfigError(f"{path}: its columns differ from this sweep's; give another --out or remove the folder")
+                for row in reader:
+                    if len(row) == len(columns):
+                        self.done.add(int(row[0]))
+        new = not path.exists() or path.stat().st_size == 0
+        self.file = open(path, "a", newline="", encoding="utf-8")
+        self.writer = csv.writer(self.file)
+        if new:
+            self.writer.writerow(columns)
+            self._sync()
+
+    def _sync(self) -> None:
+        self.file.flush()
+        os.fsync(self.file.fileno())
+
+    def write(self, rows: list[dict[str, Any]]) -> None:
+        for row in rows:
+            self.writer.writerow([_cell(row.get(c)) for c in self.columns])
+            self.done.add(int(row["episode_id"]))
+        self._sync()
+
+    def close(self) -> None:
+        self.file.close()
+
+
+def read_results(out: str | os.PathLike) -> list[dict[str, str]]:
+    """The rows of ``out/results.csv``, in episode order (as text, the CSV's own)."""
+    with open(Path(out) / RESULTS, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    return sorted(rows, key=lambda r: int(r["episode_id"]))
+
+
+def start_ray(address: str | None = None, num_cpus: int | None = None, object_store_memory_mb: int = 200) -> bool:
+    """Ray at ``address``, or a local one of ``num_cpus`` CPUs (the machine's by default) with no
+    dashboard and a small object store; True when this call started it (and should shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    if address is not None:
+        ray.init(address=address, log_to_driver=False)
+    else:
+        ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False,
+                 object_store_memory=object_store_memory_mb * 1024**2, log_to_driver=False)
+    return True
+
+
+def run_task(episode_texts: list[str]) -> list[str]:
+    """One task: these episodes as one Rust batch on one thread; their rows as JSON text."""
+    from deepsea_gym import _core as core
+
+    rows: list[str] = []
+    core.run_sweep_episodes(episode_texts, threads=1, on_row=rows.append)
+    return rows
+
+
+def run(file: str | os.PathLike, out: str | os.PathLike, *, use_ray: bool = True, ray_address: str | None = None,
+        num_cpus: int | None = None, threads: int | None = None, config_dir: str | os.PathLike | None = None,
+        quiet: bool = False, log: Callable[[str], None] = print, limit: int | None = None) -> SweepOutcome:
+    """Runs (or resumes) the sweep in ``file`` into the folder ``out``. ``use_ray=False`` runs in this
+    process on ``threads`` threads (the machine's cores by default); otherwise on Ray at ``ray_address``
+    or a local Ray of ``num_cpus``. ``limit`` stops after that many episodes of this call (for tests)."""
+    p = plan(file, config_dir)
+    out = check_out_folder(out)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = open(out / LOCK, "w")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise ConfigError(f"--out = {str(out)!r}: another sweep is writing there now") from None
+    try:
+        return _run_locked(p, out, use_ray=use_ray, ray_address=ray_address, num_cpus=num_cpus, threads=threads,
+                           quiet=quiet, log=log, limit=limit)
+    finally:
+        lock.close()
+
+
+def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, quiet, log, limit) -> SweepOutcome:
+    meta = {"name": p.name, "sweep_file": str(p.source.resolve()), "episodes": len(p.episodes), "digest_sha256": p.digest,
+            "axes": p.axes, "value_keys": p.value_keys, "columns": p.columns}
+    previous = out / PLAN
+    if previous.exists():
+        try:
+            old = json.loads(previous.read_text())
+        except ValueError as e:
+            raise ConfigError(f"{previous}: is not a sweep's record ({e}); give another --out or remove it") from None
+        if old.get("digest_sha256") != p.digest:
+            raise ConfigError(f"--out = {str(out)!r}: holds the results of a different sweep ({old.get('name')!r}, "
+                              f"{old.get('episodes')} episodes; this one is {p.name!r}, {len(p.episodes)}); give another --out, "
+                              "or remove the folder to start again")
+    else:
+        write_json(meta, previous)
+    table = _Table(out / RESULTS, p.columns)
+    already = len(table.done)
+    # Longest first, so the last tasks are short and the workers finish together.
+    todo = sorted((e for e in p.episodes if e["episode_id"] not in table.done), key=lambda e: (-e["path_length_m"], e["episode_id"]))
+    if limit is not None:
+        todo = todo[:limit]
+    failed = 0
+
+    from .progress import bar
+
+    counter = bar(len(p.episodes), description=f"sweep {p.name}", unit="episode", quiet=quiet)
+    if counter is not None:
+        counter.update(already)
+    if already:
+        log(f"sweep {p.name}: {already} of {len(p.episodes)} episodes already in {out / RESULTS}; running the other {len(todo)}")
+
+    def record(rows: list[dict[str, Any]]) -> None:
+        nonlocal failed
+        table.write(rows)
+        failed += sum(r.get("status") == "failed" for r in rows)
+        if counter is not None:
+            counter.update(len(rows))
+
+    engine = "in-process"
+    start = time.perf_counter()
+    try:
+        if todo and not use_ray:
+            n = threads or os.cpu_count() or 1
+            engine = f"in-process, {n} threads"
+            _core.run_sweep_episodes([json.dumps(e) for e in todo], threads=n, on_row=lambda text: record([json.loads(text)]))
+        elif todo:
+            engine = _run_on_ray(p, todo, record, ray_address, num_cpus)
+    finally:
+        wall = time.perf_counter() - start
+        table.close()
+        if counter is not None:
+            counter.close()
+    ran = len(todo)
+    rate = ran / wall if wall > 0 else float("nan")
+    outcome = SweepOutcome(out, len(p.episodes), already, ran, failed, wall, rate, engine)
+    if len(table.done) == len(p.episodes) and p.figure is not None:
+        plot_tradeoff(p, out)
+    return outcome
+
+
+def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None, num_cpus: int | None) -> str:
+    import ray
+
+    started = start_ray(address, num_cpus)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=2)(run_task)
+        cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        # episodes_per_task is the most a task carries: fewer when there are too few episodes left for two
+        # tasks per CPU, so a short (or nearly finished) sweep still keeps every CPU busy.
+        per_task = max(1, min(p.episodes_per_task, math.ceil(len(todo) / (2 * cpus))))
+        chunks = [todo[i:i + per_task] for i in range(0, len(todo), per_task)]
+        # Two tasks per CPU in flight: every worker has its next task at hand, and a killed driver loses
+        # little beyond them.
+        waiting = [[json.dumps(e) for e in chunk] for chunk in chunks]
+        waiting.reverse()
+        running = []
+        while waiting or running:
+            while waiting and len(running) < 2 * cpus:
+                running.append(task.remote(waiting.pop()))
+            done, running = ray.wait(running, num_returns=1)
+            record([json.loads(text) for text in ray.get(done[0])])
+        return f"Ray, {cpus} CPUs, {len(chunks)} tasks of up to {per_task} episodes"
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def summary_line(o: SweepOutcome) -> str:
+    total = o.already_done + o.ran
+    failed = f", {o.failed} failed" if o.failed else ""
+    return (f"sweep: {o.ran} episodes in {o.wall_s:.1f} s ({o.episodes_per_s:.2f} episodes/s, {o.engine}){failed}; "
+            f"{total} of {o.episodes} in {o.out / RESULTS}")
+
+
+def plot_tradeoff(p: Plan, out: Path) -> Path | None:
+    """The sweep's ``[figure]``: each y column against x, one point per completed episode, coloured by one
+    column and marked by another."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig_spec = p.figure or {}
+    rows = [r for r in read_results(out) if r.get("path_completed") == "true"]
+    ys = list(fig_spec["y"])
+    fig, axes = plt.subplots(1, len(ys), figsize=(5.5 * len(ys), 4.5), squeeze=False)
+    color_key, marker_key = fig_spec.get("color"), fig_spec.get("marker")
+    colors = sorted({r[color_key] for r in rows}) if color_key else [None]
+    markers = sorted({r[marker_key] for r in rows}) if marker_key else [None]
+    shapes = "osD^v<>"
+    for ax, y in zip(axes[0], ys):
+        for ci, c in enumerate(colors):
+            for mi, m in enumerate(markers):
+                sel = [r for r in rows if (c is None or r[color_key] == c) and (m is None or r[marker_key] == m)]
+                if not sel:
+                    continue
+                label = ", ".join(str(v) for v in (c, m) if v is not None)
+                ax.scatter([float(r[fig_spec["x"]]) for r in sel], [float(r[y]) for r in sel], s=14, alpha=0.7,
+                           color=f"C{ci}", marker=shapes[mi % len(shapes)], label=label or None)
+        ax.set_xlabel(fig_spec["x"])
+        ax.set_ylabel(y)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(fig_spec.get("title", f"sweep {p.name}: {len(rows)} completed episodes"))
+    fig.tight_layout()
+    target = out / FIGURE
+    fig.savefig(target, dpi=120)
+    plt.close(fig)
+    return target

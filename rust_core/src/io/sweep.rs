@@ -1,0 +1,576 @@
+//! Sweep files (`deepsea sweep SWEEP.toml`): a grid of named levels over any settings, times seeds, with
+//! optional seeded draws, expanded into self-contained episodes. Each [`SweepEpisode`] carries its
+//! resolved system config, path and current, so a worker (a Ray node without the configs/ folder) needs
+//! nothing but the episode to run it.
+//!
+//! ```toml
+//! [sweep]
+//! name = "operation_modes"
+//! system = "paper"            # a name in configs/system/ or a file
+//! controller = "baseline"
+//! seeds = 10                  # seeds 0..9, or a list of seeds
+//! episodes_per_task = 6       # how many episodes one worker task runs (one Rust batch)
+//!
+//! [settings]                  # every episode
+//! "path.source" = "random"
+//!
+//! [[axes]]                    # levels that each set several keys
+//! name = "sediment"
+//!   [[axes.levels]]
+//!   name = "soft"
+//!   "sediment.phi_deg" = 4.0
+//!
+//! [[axes]]                    # or one key's values
+//! key = "ship.heave_amplitude_m"
+//! values = [0.5, 1.0]
+//!
+//! [sample]                    # per episode, uniform draws from its own seeded stream
+//! seed = 1
+//! ranges = { "sediment.cohesion_pa" = [3000.0, 5000.0] }
+//! ```
+//!
+//! Keys are a system key (dotted, as a scenario's `[overrides]`), or one of [`PATH_KEYS`],
+//! [`CURRENT_KEYS`] and [`INITIAL_KEYS`].
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::config::SystemConfig;
+use crate::error::{ConfigError, Problem};
+use crate::io::toml::{read_table, Override};
+use crate::io::{load_system, system_file};
+use crate::system::{LaneGeneratorSpec, PathSpec};
+
+/// The path: `path.source` is `random` (the lane generator of configs/paths/random.toml, drawn from the
+/// episode's seed, its ranges pinned or narrowed by the other keys), `mode_I`, `mode_II` or a path file.
+pub const PATH_KEYS: [&str; 7] =
+    ["path.source", "path.lanes", "path.lane_length_m", "path.lane_spacing_m", "path.turn_radius_m", "path.heading_deg", "path.cross_lane_length_m"];
+/// A current linear in depth between its surface and seafloor speeds; its direction is where it flows,
+/// degrees counter-clockwise from the path's initial heading (0: along the first lane, 90: across it
+/// from the right), turning by `turn_with_depth_deg` from the surface to the seafloor.
+pub const CURRENT_KEYS: [&str; 4] = ["current.surface_speed_m_s", "current.bottom_speed_m_s", "current.direction_deg", "current.turn_with_depth_deg"];
+/// The miner's start: metres left of the path's start, degrees turned from its heading.
+pub const INITIAL_KEYS: [&str; 2] = ["initial.cross_track_m", "initial.heading_deg"];
+
+/// The summary figures a row holds, in its column order after the episode's id, seed, levels and values.
+pub const SUMMARY_COLUMNS: [&str; 22] = [
+    "status",
+    "path_completed",
+    "time_s",
+    "path_length_m",
+    "path_s_reached_m",
+    "cross_track_rms_m",
+    "cross_track_max_m",
+    "lift_deflection_max_deg",
+    "lift_deflection_max_first_straight_deg",
+    "lift_deflection_max_from_first_turn_deg",
+    "hose_force_long_min_n",
+    "hose_force_long_max_n",
+    "hose_force_lat_absmax_n",
+    "hose_force_vert_mean_n",
+    "hose_force_vert_min_n",
+    "hose_force_vert_max_n",
+    "hose_max_tension_n",
+    "buffer_clearance_min_m",
+    "miner_unconverged_steps",
+    "miner_commands_clipped_steps",
+    "limit_violated",
+    "failure",
+];
+
+/// Bounds on a sweep, so a typo does not plan a billion episodes.
+pub const MAX_EPISODES: usize = 1_000_000;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum EpisodePath {
+    Fixed(PathSpec),
+    Generated { generator: LaneGeneratorSpec, seed: u64 },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CurrentSetting {
+    pub surface_speed_m_s: f64,
+    pub bottom_speed_m_s: f64,
+    pub direction_deg: f64,
+    pub turn_with_depth_deg: f64,
+}
+
+/// One episode of a sweep, everything resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepEpisode {
+    /// Its place in the sweep's expansion (cells in axis order, the last axis fastest, seeds innermost):
+    /// the key a resumed sweep skips finished episodes by.
+    pub episode_id: u64,
+    pub seed: u64,
+    /// Each axis's name and this episode's level of it, in axis order.
+    pub levels: Vec<(String, String)>,
+    /// Every key the sweep sets, with this episode's value (sorted by key).
+    pub values: BTreeMap<String, toml::Value>,
+    pub system: SystemConfig,
+    pub path: EpisodePath,
+    pub current: CurrentSetting,
+    pub initial_cross_track_m: f64,
+    pub initial_heading_deg: f64,
+    /// The path's length, m: the best guess of the episode's cost before it runs (a sweep hands out the
+    /// longest first, so the last tasks are short and the workers finish together).
+    pub path_length_m: f64,
+}
+
+/// A sweep file, expanded.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPlan {
+    pub name: String,
+    pub controller: String,
+    pub episodes_per_task: usize,
+    pub axes: Vec<String>,
+    /// Every key the sweep sets, sorted: a column each in the results.
+    pub value_keys: Vec<String>,
+    pub episodes: Vec<SweepEpisode>,
+    /// The `[figure]` table as written: the Python front draws it and checks its column names.
+    pub figure: Option<toml::Table>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Header {
+    name: String,
+    #[serde(default = "default_system")]
+    system: String,
+    #[serde(default = "default_controller")]
+    controller: String,
+    seeds: Seeds,
+    #[serde(default = "default_per_task")]
+    episodes_per_task: usize,
+}
+
+fn default_system() -> String {
+    "paper".into()
+}
+fn default_controller() -> String {
+    "baseline".into()
+}
+fn default_per_task() -> usize {
+    8
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum Seeds {
+    Count(u64),
+    List(Vec<u64>),
+}
+
+struct Axis {
+    name: String,
+    levels: Vec<(String, toml::Table)>,
+}
+
+/// Reads and expands the sweep file `file`; `config_dir` as everywhere (io::lookup).
+pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, ConfigError> {
+    let source = file.display().to_string();
+    let mut table = read_table(file, "sweep")?;
+    let mut problems = Vec::new();
+    let bad = |key: &str, value: String, allowed: &str| Problem { key: key.into(), value, allowed: allowed.into() };
+
+    let header: Header = match table.remove("sweep") {
+        Some(v) => crate::io::toml::deserialize(v, &source).map_err(|e| prefix(e, "sweep"))?,
+        None => return Err(ConfigError::single(&source, "sweep", "", "is missing: a [sweep] table with name and seeds")),
+    };
+    let settings = match table.remove("settings") {
+        None => toml::Table::new(),
+        Some(toml::Value::Table(t)) => t,
+        Some(v) => return Err(ConfigError::single(&source, "settings", v.to_string(), "must be a table of dotted keys")),
+    };
+    let axes = parse_axes(table.remove("axes"), &mut problems);
+    let sample = parse_sample(table.remove("sample"), &mut problems);
+    let figure = match table.remove("figure") {
+        None => None,
+        Some(toml::Value::Table(t)) => Some(t),
+        Some(v) => return Err(ConfigError::single(&source, "figure", v.to_string(), "must be a table (x, y, color, marker: columns of the results)")),
+    };
+    for key in table.keys() {
+        problems.push(bad(key, String::new(), "is not a sweep key; the tables are sweep, settings, axes, sample, figure"));
+    }
+
+    if header.controller != "baseline" {
+        problems.push(bad("sweep.controller", format!("\"{}\"", header.controller), "must be \"baseline\" (the Rust controller; its gains are keys like controller.buffer_trail_distance_m)"));
+    }
+    if !(1..=10_000).contains(&header.episodes_per_task) {
+        problems.push(bad("sweep.episodes_per_task", header.episodes_per_task.to_string(), "must be 1 to 10000"));
+    }
+    let seeds: Vec<u64> = match header.seeds {
+        Seeds::Count(n) if (1..=MAX_EPISODES as u64).contains(&n) => (0..n).collect(),
+        Seeds::Count(n) => {
+            problems.push(bad("sweep.seeds", n.to_string(), &format!("must be a count 1 to {MAX_EPISODES} or a list of seeds")));
+            Vec::new()
+        }
+        Seeds::List(list) => {
+            if list.is_empty() {
+                problems.push(bad("sweep.seeds", "[]".into(), "must hold at least one seed"));
+            }
+            list
+        }
+    };
+    let cells: usize = axes.iter().map(|a| a.levels.len().max(1)).product();
+    let total = cells.saturating_mul(seeds.len());
+    if total > MAX_EPISODES {
+        problems.push(bad("sweep.seeds", format!("{} seeds x {cells} cells = {total} episodes", seeds.len()), &format!("at most {MAX_EPISODES} episodes")));
+    }
+    // Every key a level, the settings or the draws set, checked once here: the path, current and initial
+    // keys by name, the rest when the system loads with them.
+    let mut value_keys: Vec<String> = settings.keys().cloned().collect();
+    for axis in &axes {
+        for (_, level) in &axis.levels {
+            value_keys.extend(level.keys().cloned());
+        }
+    }
+    if let Some(s) = &sample {
+        value_keys.extend(s.ranges.iter().map(|(k, _)| k.clone()));
+    }
+    value_keys.sort();
+    value_keys.dedup();
+    if !problems.is_empty() {
+        return Err(ConfigError { source_name: source, problems });
+    }
+
+    let (system_path, config_dir) = system_file(&header.system, file.parent().unwrap_or(Path::new(".")), config_dir, &source)?;
+    let generator_file = config_dir.as_ref().map(|d| d.join("paths").join("random.toml"));
+    let mut resolver = Resolver { system_path, config_dir, generator_file, systems: BTreeMap::new() };
+
+    let mut episodes = Vec::with_capacity(total);
+    let mut index = vec![0usize; axes.len()];
+    for _cell in 0..cells {
+        let mut values: BTreeMap<String, toml::Value> = settings.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+        let mut levels = Vec::with_capacity(axes.len());
+        for (axis, &i) in axes.iter().zip(&index) {
+            let (level_name, level) = &axis.levels[i];
+            levels.push((axis.name.clone(), level_name.clone()));
+            values.extend(level.iter().map(|(k, v)| (k.clone(), v.clone())));
+        }
+        for &seed in &seeds {
+            let mut values = values.clone();
+            if let Some(s) = &sample {
+                // Its own stream per seed, so an episode's draws do not depend on which others are planned.
+                let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+                rng.set_stream(seed);
+                for (key, [lo, hi]) in &s.ranges {
+                    let v = if hi > lo { rng.random_range(*lo..*hi) } else { *lo };
+                    values.insert(key.clone(), toml::Value::Float(v));
+                }
+            }
+            let what = format!("{source}: episode {} ({})", episodes.len(), describe(&levels, seed));
+            let mut episode = resolver.episode(episodes.len() as u64, seed, levels.clone(), values, &what)?;
+            fill_defaults(&mut episode, &value_keys);
+            episodes.push(episode);
+        }
+        // The last axis fastest.
+        for k in (0..axes.len()).rev() {
+            index[k] += 1;
+            if index[k] < axes[k].levels.len() {
+                break;
+            }
+            index[k] = 0;
+        }
+    }
+    Ok(SweepPlan {
+        name: header.name,
+        controller: header.controller,
+        episodes_per_task: header.episodes_per_task,
+        axes: axes.into_iter().map(|a| a.name).collect(),
+        value_keys,
+        episodes,
+        figure,
+    })
+}
+
+/// The value in force of every swept key an episode's levels leave alone (the system's, the generator's,
+/// or no current and a start on the path), so each row of the table says what it ran.
+fn fill_defaults(episode: &mut SweepEpisode, value_keys: &[String]) {
+    let system = serde_json::to_value(&episode.system).expect("a config always serialises");
+    let generator = match &episode.path {
+        EpisodePath::Generated { generator, .. } => Some(serde_json::to_value(generator).expect("a spec always serialises")),
+        EpisodePath::Fixed(_) => None,
+    };
+    for key in value_keys {
+        if episode.values.contains_key(key) {
+            continue;
+        }
+        let found: Option<serde_json::Value> = if key == "path.source" {
+            None
+        } else if let Some(k) = key.strip_prefix("path.") {
+            generator.as_ref().and_then(|g| g.get(k).cloned())
+        } else if CURRENT_KEYS.contains(&key.as_str()) || INITIAL_KEYS.contains(&key.as_str()) {
+            Some(serde_json::json!(0.0))
+        } else {
+            key.split('.').try_fold(&system, |v, part| v.get(part)).cloned()
+        };
+        if let Some(v) = found.and_then(|v| toml::Value::try_from(v).ok()) {
+            episode.values.insert(key.clone(), v);
+        }
+    }
+}
+
+fn describe(levels: &[(String, String)], seed: u64) -> String {
+    let mut parts: Vec<String> = levels.iter().map(|(a, l)| format!("{a} = {l}")).collect();
+    parts.push(format!("seed {seed}"));
+    parts.join(", ")
+}
+
+fn prefix(mut e: ConfigError, table: &str) -> ConfigError {
+    for p in &mut e.problems {
+        p.key = if p.key == "(file)" { table.to_string() } else { format!("{table}.{}", p.key) };
+    }
+    e
+}
+
+fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Axis> {
+    let Some(value) = value else { return Vec::new() };
+    let toml::Value::Array(items) = value else {
+        problems.push(Problem { key: "axes".into(), value: value.to_string(), allowed: "must be an array of tables ([[axes]])".into() });
+        return Vec::new();
+    };
+    let mut axes = Vec::new();
+    for (i, item) in items.into_iter().enumerate() {
+        let at = format!("axes[{i}]");
+        let toml::Value::Table(mut t) = item else {
+            problems.push(Problem { key: at, value: String::new(), allowed: "must be a table".into() });
+            continue;
+        };
+        let key = t.remove("key");
+        let key_name = key.as_ref().and_then(|k| k.as_str().map(String::from));
+        let name = t.remove("name").and_then(|v| v.as_str().map(String::from)).or_else(|| key.as_ref().and_then(|k| k.as_str().map(String::from)));
+        let levels = match (key, t.remove("values"), t.remove("levels")) {
+            (Some(toml::Value::String(key)), Some(toml::Value::Array(values)), None) => values
+                .into_iter()
+                .map(|v| {
+                    let label = match &v {
+                        toml::Value::String(s) => s.clone(),
+                        other => other.to_string(),
+                    };
+                    (label, toml::Table::from_iter([(key.clone(), v)]))
+                })
+                .collect::<Vec<_>>(),
+            (None, None, Some(toml::Value::Array(levels))) => {
+                let mut out = Vec::new();
+                for (j, level) in levels.into_iter().enumerate() {
+                    match level {
+                        toml::Value::Table(mut l) => match l.remove("name") {
+                            Some(toml::Value::String(n)) => out.push((n, l)),
+                            _ => problems.push(Problem { key: format!("{at}.levels[{j}].name"), value: String::new(), allowed: "must be the level's name (a string)".into() }),
+                        },
+                        _ => problems.push(Problem { key: format!("{at}.levels[{j}]"), value: String::new(), allowed: "must be a table ([[axes.levels]])".into() }),
+                    }
+                }
+                out
+            }
+            _ => {
+                problems.push(Problem {
+                    key: at.clone(),
+                    value: String::new(),
+                    allowed: "must have either key = \"dotted.key\" and values = [...], or name and [[axes.levels]] tables".into(),
+                });
+                continue;
+            }
+        };
+        for extra in t.keys() {
+            problems.push(Problem { key: format!("{at}.{extra}"), value: String::new(), allowed: "is not an axis key (name, key, values, levels)".into() });
+        }
+        let Some(name) = name else {
+            problems.push(Problem { key: format!("{at}.name"), value: String::new(), allowed: "is missing".into() });
+            continue;
+        };
+        if levels.is_empty() {
+            problems.push(Problem { key: format!("{at} ({name})"), value: "[]".into(), allowed: "needs at least one level".into() });
+        }
+        let mut names: Vec<&String> = levels.iter().map(|(n, _)| n).collect();
+        names.sort();
+        if names.windows(2).any(|w| w[0] == w[1]) {
+            problems.push(Problem { key: format!("{at} ({name})"), value: String::new(), allowed: "level names must differ".into() });
+        }
+        if ["episode_id", "seed"].contains(&name.as_str()) || SUMMARY_COLUMNS.contains(&name.as_str())
+            || (name.contains('.') && key_name.as_deref() != Some(name.as_str()))
+        {
+            problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "is a column of the results already (episode_id, seed, a summary figure, or a dotted key)".into() });
+        }
+        if axes.iter().any(|a: &Axis| a.name == name) {
+            problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "axis names must differ".into() });
+        }
+        axes.push(Axis { name, levels });
+    }
+    axes
+}
+
+struct Sample {
+    seed: u64,
+    ranges: Vec<(String, [f64; 2])>,
+}
+
+fn parse_sample(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Option<Sample> {
+    let toml::Value::Table(mut t) = value? else {
+        problems.push(Problem { key: "sample".into(), value: String::new(), allowed: "must be a table with seed and ranges".into() });
+        return None;
+    };
+    let seed = match t.remove("seed") {
+        Some(toml::Value::Integer(s)) if s >= 0 => s as u64,
+        other => {
+            problems.push(Problem { key: "sample.seed".into(), value: other.map(|v| v.to_string()).unwrap_or_default(), allowed: "must be an integer >= 0".into() });
+            0
+        }
+    };
+    let mut ranges = Vec::new();
+    match t.remove("ranges") {
+        Some(toml::Value::Table(r)) => {
+            for (key, v) in r {
+                let pair = v.as_array().filter(|a| a.len() == 2).and_then(|a| Some([number(&a[0])?, number(&a[1])?]));
+                match pair {
+                    Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi => ranges.push((key, [lo, hi])),
+                    _ => problems.push(Problem { key: format!("sample.ranges.{key}"), value: v.to_string(), allowed: "must be [min, max], finite, min <= max".into() }),
+                }
+            }
+        }
+        other => problems.push(Problem { key: "sample.ranges".into(), value: other.map(|v| v.to_string()).unwrap_or_default(), allowed: "must be a table of dotted keys to [min, max]".into() }),
+    }
+    for extra in t.keys() {
+        problems.push(Problem { key: format!("sample.{extra}"), value: String::new(), allowed: "is not a sample key (seed, ranges)".into() });
+    }
+    Some(Sample { seed, ranges })
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+struct Resolver {
+    system_path: PathBuf,
+    config_dir: Option<PathBuf>,
+    generator_file: Option<PathBuf>,
+    /// Systems already loaded, by their overrides' text: a grid repeats the same few many times.
+    systems: BTreeMap<String, SystemConfig>,
+}
+
+impl Resolver {
+    fn episode(&mut self, episode_id: u64, seed: u64, levels: Vec<(String, String)>, values: BTreeMap<String, toml::Value>, what: &str) -> Result<SweepEpisode, ConfigError> {
+        let mut problems = Vec::new();
+        let mut overrides: Vec<Override> = Vec::new();
+        let mut path_values = BTreeMap::new();
+        let mut current = CurrentSetting::default();
+        let (mut cross_track_m, mut heading_deg) = (0.0, 0.0);
+        for (key, v) in &values {
+            let mut float = |slot: &mut f64| match number(v) {
+                Some(x) if x.is_finite() => *slot = x,
+                _ => problems.push(Problem { key: key.clone(), value: v.to_string(), allowed: "must be a finite number".into() }),
+            };
+            match key.as_str() {
+                k if PATH_KEYS.contains(&k) => {
+                    path_values.insert(k.trim_start_matches("path.").to_string(), v.clone());
+                }
+                "current.surface_speed_m_s" => float(&mut current.surface_speed_m_s),
+                "current.bottom_speed_m_s" => float(&mut current.bottom_speed_m_s),
+                "current.direction_deg" => float(&mut current.direction_deg),
+                "current.turn_with_depth_deg" => float(&mut current.turn_with_depth_deg),
+                "initial.cross_track_m" => float(&mut cross_track_m),
+                "initial.heading_deg" => float(&mut heading_deg),
+                k if k.starts_with("path.") || k.starts_with("current.") || k.starts_with("initial.") => problems.push(Problem {
+                    key: key.clone(),
+                    value: v.to_string(),
+                    allowed: format!("is not a sweep key; known: {}", PATH_KEYS.iter().chain(&CURRENT_KEYS).chain(&INITIAL_KEYS).copied().collect::<Vec<_>>().join(", ")),
+                }),
+                _ => overrides.push((key.clone(), v.clone())),
+            }
+        }
+        for (key, value, lo, hi) in [
+            ("current.surface_speed_m_s", current.surface_speed_m_s, 0.0, 2.0),
+            ("current.bottom_speed_m_s", current.bottom_speed_m_s, 0.0, 2.0),
+            ("current.direction_deg", current.direction_deg, -360.0, 360.0),
+            ("current.turn_with_depth_deg", current.turn_with_depth_deg, -90.0, 90.0),
+            ("initial.cross_track_m", cross_track_m, -30.0, 30.0),
+            ("initial.heading_deg", heading_deg, -90.0, 90.0),
+        ] {
+            if !(lo..=hi).contains(&value) {
+                problems.push(Problem { key: key.into(), value: value.to_string(), allowed: format!("must be within [{lo}, {hi}]") });
+            }
+        }
+        if !problems.is_empty() {
+            return Err(ConfigError { source_name: what.to_string(), problems });
+        }
+        let overrides_key = format!("{overrides:?}");
+        let system = match self.systems.get(&overrides_key) {
+            Some(s) => s.clone(),
+            None => {
+                let s = load_system(&self.system_path, &overrides, what)?;
+                self.systems.insert(overrides_key, s.clone());
+                s
+            }
+        };
+        let path = self.path(path_values, seed, what)?;
+        let path_length_m = match &path {
+            EpisodePath::Fixed(spec) => crate::system::MiningPath::new(spec, what)?.length_m,
+            EpisodePath::Generated { generator, seed } => generator.generate(*seed, [0.0, 0.0]).length_m,
+        };
+        Ok(SweepEpisode {
+            episode_id,
+            seed,
+            levels,
+            values,
+            system,
+            path,
+            current,
+            initial_cross_track_m: cross_track_m,
+            initial_heading_deg: heading_deg,
+            path_length_m,
+        })
+    }
+
+    fn path(&self, mut values: BTreeMap<String, toml::Value>, seed: u64, what: &str) -> Result<EpisodePath, ConfigError> {
+        let source = match values.remove("source") {
+            None => "random".to_string(),
+            Some(toml::Value::String(s)) => s,
+            Some(v) => return Err(ConfigError::single(what, "path.source", v.to_string(), "must be \"random\", \"mode_I\", \"mode_II\" or a path file")),
+        };
+        if source != "random" {
+            if let Some(key) = values.keys().next() {
+                return Err(ConfigError::single(what, format!("path.{key}"), format!("with path.source = \"{source}\""), "sets the random lane generator's ranges: only with path.source = \"random\""));
+            }
+            let file = match source.as_str() {
+                "mode_I" | "I" | "mode_II" | "II" => {
+                    let name = if source.ends_with("II") { "mode_II" } else { "mode_I" };
+                    let dir = self.config_dir.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", format!("\"{source}\""), "cannot find a configs/ folder; set DEEPSEA_CONFIG_DIR or give a path file"))?;
+                    dir.join("paths").join(format!("{name}.toml"))
+                }
+                f => PathBuf::from(f),
+            };
+            let spec: PathSpec = crate::io::toml::read_typed(&file, "path")?;
+            return Ok(EpisodePath::Fixed(spec));
+        }
+        let file = self.generator_file.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
+        let mut table = read_table(file, "generator")?;
+        let random = match table.get_mut("random") {
+            Some(toml::Value::Table(t)) => t,
+            _ => return Err(ConfigError::single(file.display().to_string(), "random", "", "is missing")),
+        };
+        for (key, v) in values {
+            // A single value pins the range.
+            let range = match v {
+                toml::Value::Array(a) => toml::Value::Array(a),
+                other => toml::Value::Array(vec![other.clone(), other]),
+            };
+            random.insert(key, range);
+        }
+        let spec: LaneGeneratorSpec = crate::io::toml::deserialize(toml::Value::Table(random.clone()), what).map_err(|e| prefix(e, "path"))?;
+        let generator = LaneGeneratorSpec::checked(spec, what).map_err(|mut e| {
+            for p in &mut e.problems {
+                p.key = p.key.replacen("random.", "path.", 1);
+            }
+            e
+        })?;
+        Ok(EpisodePath::Generated { generator, seed })
+    }
+}

@@ -1,0 +1,94 @@
+//! A sweep's episodes run to their end under the baseline controller, one row each: the swept levels and
+//! values, and the figures of the run's `summary.json`. Each episode is one task of the worker pool and
+//! depends on nothing else, so its row is the same bit for bit whatever the thread count, the task it was
+//! grouped in, or the machine (io::sweep resolves everything before a worker sees it).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde_json::{json, Map, Value};
+
+use crate::error::Result;
+use crate::io::sweep::{EpisodePath, SweepEpisode, SUMMARY_COLUMNS};
+use crate::physics::CurrentProfile;
+use crate::run::evaluate::episode_summary;
+use crate::system::{Episode, MiningPath, WorkerPool};
+
+/// Pipeline steps between looks at the stop flag: a few milliseconds of work.
+const STEPS_PER_CHECK: usize = 200;
+
+/// Runs `episodes` on `threads` threads, handing each finished row to `on_row` (from the worker's thread,
+/// in finishing order). A false from `on_row`, or `stop` set, stops the episodes still running; their
+/// rows are not given. Returns how many rows were given.
+pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn Fn(Value) -> bool + Sync), stop: &AtomicBool) -> Result<usize> {
+    let mut pool = WorkerPool::new(threads)?;
+    let given = pool.map(episodes, |episode| {
+        if stop.load(Ordering::Relaxed) {
+            return false;
+        }
+        match run_episode(&episode, stop) {
+            Some(row) => {
+                if !on_row(row) {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                true
+            }
+            None => false,
+        }
+    })?;
+    Ok(given.into_iter().filter(|g| *g).count())
+}
+
+/// One episode to its end (None when `stop` was set before it ended). An episode whose start cannot be
+/// built or whose step blows up is a row with status "failed" and the reason: one bad corner of a sweep
+/// is a result, not the end of the sweep.
+pub fn run_episode(episode: &SweepEpisode, stop: &AtomicBool) -> Option<Value> {
+    let path = match &episode.path {
+        EpisodePath::Fixed(spec) => MiningPath::new(spec, "sweep").expect("checked when the sweep was planned"),
+        EpisodePath::Generated { generator, seed } => generator.generate(*seed, [0.0, 0.0]),
+    };
+    let c = &episode.current;
+    let current = if c.surface_speed_m_s > 0.0 || c.bottom_speed_m_s > 0.0 {
+        let (_, heading) = path.point_at(0.0);
+        CurrentProfile::linear_in_depth(c.surface_speed_m_s, c.bottom_speed_m_s, heading.to_degrees() + c.direction_deg, c.turn_with_depth_deg, episode.system.water.depth_m)
+    } else {
+        CurrentProfile::still()
+    };
+    let mut summary = match Episode::with_offset(&episode.system, path, current, episode.initial_cross_track_m, episode.initial_heading_deg.to_radians()) {
+        Ok(mut run) => {
+            while run.is_running() {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                for _ in 0..STEPS_PER_CHECK {
+                    if !run.is_running() {
+                        break;
+                    }
+                    let command = run.baseline_command();
+                    // A failure is kept in the episode's status.
+                    let _ = run.step(command);
+                }
+            }
+            episode_summary(&run)
+        }
+        Err(e) => json!({"status": "failed", "path_completed": false, "failure": format!("initial state: {e}")}),
+    };
+    let limit = summary["limit_violations"].as_array().and_then(|v| v.first()).map(|v| v["limit"].clone()).unwrap_or(Value::Null);
+    summary["limit_violated"] = limit;
+    Some(row(episode, &summary))
+}
+
+fn row(episode: &SweepEpisode, summary: &Value) -> Value {
+    let mut row = Map::new();
+    row.insert("episode_id".into(), json!(episode.episode_id));
+    row.insert("seed".into(), json!(episode.seed));
+    for (axis, level) in &episode.levels {
+        row.insert(axis.clone(), json!(level));
+    }
+    for (key, value) in &episode.values {
+        row.insert(key.clone(), serde_json::to_value(value).unwrap_or(Value::Null));
+    }
+    for key in SUMMARY_COLUMNS {
+        row.insert(key.into(), summary.get(key).cloned().unwrap_or(Value::Null));
+    }
+    Value::Object(row)
+}

@@ -1,0 +1,174 @@
+"""``deepsea sweep`` in this process (issue 16 item 3): the table, its columns and exact values, resuming a
+sweep that was killed mid-way with no row lost or duplicated, a torn last line, and the refusals. The Ray
+engine's tests are in test_ray.py, on its one local Ray."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from deepsea_gym import ConfigError, sweep
+
+from conftest import CONFIGS, run_cli
+
+# Short paths (a 30-40 m lane, a turn, a 20-30 m cross lane: about 200 s simulated, a fraction of a
+# second each) over two sediments and two currents.
+SMALL = """\
+[sweep]
+name = "small"
+seeds = {seeds}
+episodes_per_task = 3
+
+[settings]
+"path.source" = "random"
+"path.lanes" = 1
+"path.lane_length_m" = [30.0, 40.0]
+"path.cross_lane_length_m" = [20.0, 30.0]
+"path.turn_radius_m" = 10.0
+
+[[axes]]
+key = "sediment.phi_deg"
+values = [4.0, 5.6]
+
+[[axes]]
+name = "current"
+  [[axes.levels]]
+  name = "still"
+  [[axes.levels]]
+  name = "across"
+  "current.surface_speed_m_s" = 0.2
+  "current.bottom_speed_m_s" = 0.05
+  "current.direction_deg" = 90.0
+
+[figure]
+x = "time_s"
+y = ["lift_deflection_max_deg", "hose_max_tension_n"]
+color = "current"
+"""
+
+
+def write_sweep(folder: Path, seeds: int = 2) -> Path:
+    """A sweep of 4 x ``seeds`` short episodes, with the repository's configs/ beside it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    file = folder / "small.toml"
+    file.write_text(SMALL.format(seeds=seeds))
+    return file
+
+
+def kill_after_rows(engine: list[str], file: Path, out: Path, rows: int = 3) -> None:
+    """``deepsea sweep FILE --out OUT ENGINE...`` in its own session, killed (SIGKILL: no handler runs, as
+    when a machine dies) with its whole session (a local Ray it started, too) once ``rows`` rows are in."""
+    command = [sys.executable, "-m", "deepsea_gym.cli", "sweep", str(file), "--out", str(out), *engine, "--config-dir",
+               str(CONFIGS), "--quiet"]
+    proc = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    table = out / sweep.RESULTS
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if table.exists() and table.read_text().count("\n") >= rows + 1:  # and the header
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+def run_in_process(file: Path, out: Path, **kw) -> sweep.SweepOutcome:
+    return sweep.run(file, out, use_ray=False, config_dir=CONFIGS, quiet=True, log=lambda _: None, **kw)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> list[dict[str, str]]:
+    """The 8-episode sweep run once in this process, uninterrupted, on two threads."""
+    folder = tmp_path_factory.mktemp("reference")
+    outcome = run_in_process(write_sweep(folder), folder / "out", threads=2)
+    assert (outcome.ran, outcome.already_done, outcome.failed) == (8, 0, 0)
+    return sweep.read_results(folder / "out")
+
+
+def test_the_table_has_a_row_per_episode_with_levels_values_and_summary(reference, tmp_path):
+    assert [int(r["episode_id"]) for r in reference] == list(range(8))
+    first = reference[0]
+    assert (first["sediment.phi_deg"], first["current"], first["seed"]) == ("4.0", "still", "0")
+    # A level that sets nothing still shows the value in force.
+    assert first["current.surface_speed_m_s"] == "0.0"
+    assert reference[2]["current.surface_speed_m_s"] == "0.2"
+    assert all(r["status"] == "completed" and r["path_completed"] == "true" for r in reference)
+    assert all(150.0 < float(r["time_s"]) < 1000.0 for r in reference), [r["time_s"] for r in reference]
+    # Seeds draw the same path in every cell (common random numbers): same length, different runs.
+    assert reference[0]["path_length_m"] == reference[2]["path_length_m"] == reference[4]["path_length_m"]
+    assert reference[0]["lift_deflection_max_deg"] != reference[2]["lift_deflection_max_deg"]
+    # The floats are the core's exact bits (repr round-trips).
+    from deepsea_gym import _core
+
+    p = sweep.plan(write_sweep(tmp_path), CONFIGS)
+    rows = []
+    _core.run_sweep_episodes([json.dumps(p.episodes[1])], threads=1, on_row=lambda t: rows.append(json.loads(t)))
+    assert float(reference[1]["hose_force_vert_mean_n"]) == rows[0]["hose_force_vert_mean_n"]
+
+
+def test_one_thread_gives_the_rows_of_two(reference, tmp_path):
+    run_in_process(write_sweep(tmp_path), tmp_path / "out", threads=1)
+    assert sweep.read_results(tmp_path / "out") == reference
+    assert (tmp_path / "out" / sweep.FIGURE).stat().st_size > 10_000
+
+
+def test_a_killed_sweep_resumes_with_no_row_lost_or_duplicated(reference, tmp_path):
+    file = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    kill_after_rows(["--no-ray", "--threads", "1"], file, out)
+    done_before = len(sweep.read_results(out))
+    assert 3 <= done_before < 8
+    again = run_cli("sweep", file, "--out", out, "--no-ray", "--config-dir", CONFIGS)
+    assert again.returncode == 0, again.stderr
+    assert f"{done_before} of 8 episodes already" in again.stdout and f"sweep: {8 - done_before} episodes" in again.stdout
+    assert sweep.read_results(out) == reference
+    # A finished sweep run again runs nothing.
+    outcome = run_in_process(file, out)
+    assert (outcome.ran, outcome.already_done) == (0, 8)
+
+
+def test_a_torn_last_line_is_cut_and_its_episode_run_again(reference, tmp_path):
+    file = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    run_in_process(file, out, limit=3)
+    table = out / sweep.RESULTS
+    text = table.read_text()
+    lines = text.splitlines(keepends=True)
+    # The last row half written, as a kill during the write leaves it.
+    table.write_text("".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])
+    outcome = run_in_process(file, out)
+    assert (outcome.already_done, outcome.ran) == (2, 6)
+    assert sweep.read_results(out) == reference
+
+
+def test_a_different_sweep_is_refused_in_a_folder_that_holds_one(tmp_path):
+    file = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    run_in_process(file, out, limit=1)
+    before = (out / sweep.RESULTS).read_bytes()
+    other = write_sweep(tmp_path / "other", seeds=3)
+    with pytest.raises(ConfigError, match="holds the results of a different sweep"):
+        run_in_process(other, out)
+    assert (out / sweep.RESULTS).read_bytes() == before
+
+
+def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
+    file = write_sweep(tmp_path)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(file.read_text().replace('"sediment.phi_deg"', '"sediment.phi"'))
+    proc = run_cli("sweep", bad, "--out", tmp_path / "o", "--no-ray", "--config-dir", CONFIGS)
+    assert proc.returncode == 2 and "sediment.phi" in proc.stderr and "no such key" in proc.stderr, proc.stderr
+    assert not (tmp_path / "o").exists()
+    proc = run_cli("sweep", file, "--out", tmp_path / "o", "--no-ray", "--threads", "0", "--config-dir", CONFIGS)
+    assert proc.returncode == 2 and "--threads = 0" in proc.stderr
+    figure = tmp_path / "figure.toml"
+    figure.write_text(file.read_text().replace('x = "time_s"', 'x = "time"'))
+    with pytest.raises(ConfigError, match="figure.x = 'time'"):
+        sweep.plan(figure, CONFIGS)
