@@ -11,8 +11,8 @@
 //! - [`system`]: paths, the baseline controller, limits, an episode, the batch and its worker pool.
 //! - [`rl`]: actions, observations, reward terms, randomisation and the vector-env core.
 //! - [`io`]: text to typed values, once: TOML and overrides, system and env configs, name lookup and
-//!   the packaged default configs, scenario files, output columns.
-//! - [`run`]: the runners behind the commands: scenarios, evaluate, bench, validation.
+//!   the packaged default configs, scenario and sweep files, output columns.
+//! - [`run`]: the runners behind the commands: scenarios, evaluate, sweeps, bench, validation.
 
 pub mod config;
 pub mod error;

@@ -58,19 +58,35 @@ class Plan:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
+def resolve_sweep_file(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -> Path:
+    """A sweep file, or the name of one in the configs' ``sweeps/`` folder (``operation_modes``: the
+    checkout's, or the one packaged with an installed wheel)."""
+    from . import default_config_dir
+
+    path = Path(file)
+    if path.is_file():
+        return path
+    named = Path(config_dir if config_dir is not None else default_config_dir()) / "sweeps" / f"{path.name}.toml"
+    if path.suffix == "" and path.parent == Path(".") and named.is_file():
+        return named
+    known = sorted(p.stem for p in named.parent.glob("*.toml"))
+    raise ConfigError(f"sweep file {str(file)!r}: no such file; give a sweep file or the name of one in {named.parent}"
+                      f" ({', '.join(known) or 'none there'})")
+
+
 def plan(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -> Plan:
     """The sweep in ``file``, expanded and checked (a ``ConfigError`` names the key, the value and what is
     allowed, and the episode when one episode's settings are wrong)."""
-    file = Path(file)
+    file = resolve_sweep_file(file, config_dir)
     raw = json.loads(_core.plan_sweep(file, config_dir=config_dir))
     figure = raw.get("figure")
     p = Plan(raw["name"], file, raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["summary_columns"],
              raw["episodes"], figure)
     if figure is not None:
-        extra = set(figure) - {"x", "y", "color", "marker", "title"}
-        if extra or "x" not in figure or not isinstance(figure.get("y"), list):
-            raise ConfigError(f"{file}: [figure] must have x and y (a list of columns) and may have color, marker, title; "
-                              f"got {sorted(figure)}")
+        extra = set(figure) - {"x", "y", "color", "marker", "title", "x_log"}
+        if extra or "x" not in figure or not isinstance(figure.get("y"), list) or not isinstance(figure.get("x_log", False), bool):
+            raise ConfigError(f"{file}: [figure] must have x and y (a list of columns) and may have color, marker, title and "
+                              f"x_log (true or false); got {sorted(figure)}")
         for key in ("x", "color", "marker"):
             if key in figure and figure[key] not in p.columns:
                 raise ConfigError(f"{file}: figure.{key} = {figure[key]!r}: must be a column of the results: {', '.join(p.columns)}")
@@ -288,14 +304,16 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
 
 def summary_line(o: SweepOutcome) -> str:
     total = o.already_done + o.ran
+    if o.ran == 0:
+        return f"sweep: nothing left to run; {total} of {o.episodes} in {o.out / RESULTS}"
     failed = f", {o.failed} failed" if o.failed else ""
     return (f"sweep: {o.ran} episodes in {o.wall_s:.1f} s ({o.episodes_per_s:.2f} episodes/s, {o.engine}){failed}; "
             f"{total} of {o.episodes} in {o.out / RESULTS}")
 
 
 def plot_tradeoff(p: Plan, out: Path) -> Path | None:
-    """The sweep's ``[figure]``: each y column against x, one point per completed episode, coloured by one
-    column and marked by another."""
+    """The sweep's ``[figure]``: each y column against x (on a log scale with ``x_log``), one point per
+    completed episode, coloured by one column and marked by another."""
     try:
         import matplotlib
 
@@ -306,7 +324,7 @@ def plot_tradeoff(p: Plan, out: Path) -> Path | None:
     fig_spec = p.figure or {}
     rows = [r for r in read_results(out) if r.get("path_completed") == "true"]
     ys = list(fig_spec["y"])
-    fig, axes = plt.subplots(1, len(ys), figsize=(5.5 * len(ys), 4.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(ys), figsize=(4.8 * len(ys), 4.3), squeeze=False)
     color_key, marker_key = fig_spec.get("color"), fig_spec.get("marker")
     colors = sorted({r[color_key] for r in rows}) if color_key else [None]
     markers = sorted({r[marker_key] for r in rows}) if marker_key else [None]
@@ -320,6 +338,8 @@ def plot_tradeoff(p: Plan, out: Path) -> Path | None:
                 label = ", ".join(str(v) for v in (c, m) if v is not None)
                 ax.scatter([float(r[fig_spec["x"]]) for r in sel], [float(r[y]) for r in sel], s=14, alpha=0.7,
                            color=f"C{ci}", marker=shapes[mi % len(shapes)], label=label or None)
+        if fig_spec.get("x_log"):
+            ax.set_xscale("log")
         ax.set_xlabel(fig_spec["x"])
         ax.set_ylabel(y)
         ax.grid(alpha=0.3)

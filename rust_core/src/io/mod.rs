@@ -1,6 +1,6 @@
 //! Every conversion from text to typed values, once: TOML reading and dotted overrides, the system and
 //! env configs, the lookup of named systems and paths (with the defaults packaged in the build), scenario
-//! files, and the output columns.
+//! and sweep files, and the output columns.
 
 pub mod columns;
 pub mod env;
