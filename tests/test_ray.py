@@ -82,10 +82,10 @@ def test_a_sweep_killed_on_ray_resumes_with_no_row_lost_or_duplicated(tmp_path):
     # The CLI before this module's Ray is up: it starts its own, which the kill takes down with it.
     file = write_sweep(tmp_path)
     out = tmp_path / "out"
-    kill_after_rows([], file, out)
+    kill_after_rows(["--num-cpus", "2"], file, out)
     done_before = len(sweep.read_results(out))
     assert 3 <= done_before < 8
-    again = run_cli("sweep", file, "--out", out, "--config-dir", CONFIGS)
+    again = run_cli("sweep", file, "--out", out, "--num-cpus", "2", "--config-dir", CONFIGS)
     assert again.returncode == 0, again.stderr[-2000:]
     assert f"{done_before} of 8 episodes already" in again.stdout and "Ray, 2 CPUs" in again.stdout
     reference = tmp_path / "in_process"

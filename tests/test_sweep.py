@@ -172,3 +172,25 @@ def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
     figure.write_text(file.read_text().replace('x = "time_s"', 'x = "time"'))
     with pytest.raises(ConfigError, match="figure.x = 'time'"):
         sweep.plan(figure, CONFIGS)
+
+
+def test_ctrl_c_stops_a_sweep_on_two_threads_and_it_resumes(reference, tmp_path):
+    file = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "deepsea_gym.cli", "sweep", str(file), "--out", str(out), "--no-ray",
+                             "--threads", "2", "--config-dir", str(CONFIGS), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    table = out / sweep.RESULTS
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        if table.exists() and table.read_text().count("\n") >= 2:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep ended before it could be stopped"
+    proc.send_signal(signal.SIGINT)
+    # Python runs its handler on the main thread, which waits on the pool: it must look at signals itself.
+    _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and "run the same command to resume" in stderr, stderr
+    assert 1 <= len(sweep.read_results(out)) < 8
+    run_in_process(file, out)
+    assert sweep.read_results(out) == reference

@@ -464,7 +464,8 @@ fn plan_sweep(py: Python<'_>, file: PathBuf, config_dir: Option<PathBuf>) -> PyR
 
 /// Runs sweep episodes (each the JSON text of one planned episode) on `threads` threads; `on_row` gets
 /// each finished row as JSON text, from the thread that ran it, as it finishes. An exception `on_row`
-/// raises stops the episodes still running and is raised here. Returns how many rows were given.
+/// raises, or a signal's (a KeyboardInterrupt), stops the episodes still running (within a few
+/// milliseconds of stepping) and is raised here. Returns how many rows were given.
 #[pyfunction]
 #[pyo3(signature = (episodes, *, threads = 1, on_row))]
 fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: usize, on_row: Py<PyAny>) -> PyResult<usize> {
@@ -489,7 +490,19 @@ fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: usize, on_
                 }
             })
         };
-        deepsea_core::run::sweep::run_episodes(parsed, threads, &give, &stop)
+        // The episodes run on a thread of their own while this one looks for signals (a Ctrl-C) every
+        // 100 ms: Python runs its signal handlers only on the main thread, which is here, not in the pool.
+        std::thread::scope(|scope| {
+            let work = scope.spawn(|| deepsea_core::run::sweep::run_episodes(parsed, threads, &give, &stop));
+            while !work.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    raised.lock().expect("not poisoned").get_or_insert(e);
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+            work.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        })
     })?;
     if let Some(e) = raised.into_inner().expect("not poisoned") {
         return Err(e);

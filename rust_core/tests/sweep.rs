@@ -183,3 +183,28 @@ fn a_stop_ends_the_episodes_and_gives_no_row() {
     let given = run_episodes(p.episodes.clone(), 1, &give, &AtomicBool::new(false)).unwrap();
     assert_eq!((given, *count.lock().unwrap()), (1, 1));
 }
+
+#[test]
+fn keys_set_twice_duplicate_seeds_and_unbounded_draws_are_refused() {
+    let dir = temp_dir("refused");
+    let cases: [(&str, &[&str]); 5] = [
+        (
+            "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"sediment.phi_deg\" = 4.0\n[[axes]]\nkey = \"sediment.phi_deg\"\nvalues = [5.0]\n",
+            &["sediment.phi_deg", "is set by settings and axis sediment.phi_deg"],
+        ),
+        ("[sweep]\nname = \"x\"\nseeds = [1, 2, 1]\n", &["sweep.seeds", "lists seed 1 twice"]),
+        ("[sweep]\nname = \"x\"\nseeds = -1\n", &["sweep.seeds", "-1", "a count from 1"]),
+        ("[sweep]\nname = \"x\"\nseeds = 1\n[sample]\nseed = 0\nranges = { \"sediment.cohesion_pa\" = [-1e308, 1e308] }\n", &["sample.ranges.sediment.cohesion_pa", "finite"]),
+        ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"path.source\" = \"mode_i\"\n", &["path.source", "\"mode_i\"", "relative to the sweep file's folder"]),
+    ];
+    for (text, wanted) in cases {
+        let message = plan(&dir, text).unwrap_err().to_string();
+        for w in wanted {
+            assert!(message.contains(w), "{text}\n-> {message}\n(wanted {w:?})");
+        }
+    }
+    // Unquoted dotted keys are nested tables in TOML: they mean the same as quoted ones.
+    let nested = plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\nsediment.phi_deg = 4.2\npath.source = \"mode_I\"\n").unwrap();
+    assert_eq!(nested.episodes[0].system.sediment.phi_deg, 4.2);
+    assert!(matches!(nested.episodes[0].path, EpisodePath::Fixed(_)));
+}

@@ -85,16 +85,30 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         if value is not None and not 1 <= value <= 4096:
             raise ConfigError(f"--{name.replace('_', '-')} = {value}: must be 1 to 4096")
     use_ray = not args.no_ray
+    if use_ray and args.threads is not None:
+        raise ConfigError(f"--threads = {args.threads}: only with --no-ray (on Ray each task runs on one thread; "
+                          "--num-cpus sizes a local Ray)")
+    if args.ray_address is not None and args.num_cpus is not None:
+        raise ConfigError(f"--num-cpus = {args.num_cpus}: only for a local Ray (the cluster at --ray-address has its own)")
     if use_ray:
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise CliError("deepsea sweep runs on Ray, which is not installed: pip install 'deepsea-gym[ray]', "
-                           "or add --no-ray to run in this process", 2) from None
-    outcome = sweep.run(args.sweep_file, args.out, use_ray=use_ray, ray_address=args.ray_address, num_cpus=args.num_cpus,
-                        threads=args.threads, config_dir=args.config_dir, quiet=args.quiet)
+        require_ray("deepsea sweep", "or add --no-ray to run in this process")
+    try:
+        outcome = sweep.run(args.sweep_file, args.out, use_ray=use_ray, ray_address=args.ray_address, num_cpus=args.num_cpus,
+                            threads=args.threads, config_dir=args.config_dir, quiet=args.quiet)
+    except KeyboardInterrupt:
+        raise CliError(f"sweep stopped; the finished episodes are in {args.out / 'results.csv'}: run the same command to "
+                       "resume", 130) from None
     print(sweep.summary_line(outcome))
     return 0
+
+
+def require_ray(command: str, alternative: str = "") -> None:
+    """A clear line instead of an ImportError when the ray extra is not installed."""
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        raise CliError(f"{command} runs on Ray, which is not installed: pip install 'deepsea-gym[ray]'"
+                       f"{', ' + alternative if alternative else ''}", 2) from None
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -152,6 +166,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.component == "sweep":
         from .bench import bench_sweep
 
+        require_ray("deepsea bench sweep")
         file = args.sweep_file if args.sweep_file is not None else config_dir / "sweeps" / "operation_modes.toml"
         result = bench_sweep(file, episodes=args.episodes, repeats=args.repeats, config_dir=config_dir)
         if args.json:

@@ -6,7 +6,8 @@ folder) and runs episodes (``_core.run_sweep_episodes``: one Rust batch on a wor
 schedules them: in-process on the rayon pool (``use_ray=False``), or as Ray tasks of
 ``episodes_per_task`` episodes each on a local Ray or a cluster. Rows are appended as episodes finish
 (in finishing order; ``read_results`` sorts them), each flushed to disk, so a killed sweep loses only the
-episodes in flight, and the same command resumes it: finished episodes are not run again.
+work in flight (in-process, the episodes running; on Ray, the tasks not yet returned, whose rows come back
+together), and the same command resumes it: finished episodes are not run again.
 """
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ import hashlib
 import json
 import math
 import os
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from . import ConfigError, _core
+from . import ConfigError, SimulationError, _core
 from .outputs import check_out_folder, write_json
 
 RESULTS = "results.csv"
@@ -82,17 +84,19 @@ def plan(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -
     figure = raw.get("figure")
     p = Plan(raw["name"], file, raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["summary_columns"],
              raw["episodes"], figure)
+    numeric = set(p.value_keys) | set(p.summary_columns) - {"status", "path_completed", "limit_violated", "failure"}
     if figure is not None:
         extra = set(figure) - {"x", "y", "color", "marker", "title", "x_log"}
         if extra or "x" not in figure or not isinstance(figure.get("y"), list) or not isinstance(figure.get("x_log", False), bool):
             raise ConfigError(f"{file}: [figure] must have x and y (a list of columns) and may have color, marker, title and "
                               f"x_log (true or false); got {sorted(figure)}")
-        for key in ("x", "color", "marker"):
+        for key in ("color", "marker"):
             if key in figure and figure[key] not in p.columns:
                 raise ConfigError(f"{file}: figure.{key} = {figure[key]!r}: must be a column of the results: {', '.join(p.columns)}")
-        for y in figure.get("y", []):
-            if y not in p.columns:
-                raise ConfigError(f"{file}: figure.y has {y!r}: must be a column of the results: {', '.join(p.columns)}")
+        for key, name in [("x", figure["x"])] + [("y", y) for y in figure["y"]]:
+            if name not in numeric:
+                raise ConfigError(f"{file}: figure.{key} = {name!r}: must be a numeric column of the results: "
+                                  f"{', '.join(c for c in p.columns if c in numeric)}")
     return p
 
 
@@ -246,12 +250,17 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
     if already:
         log(f"sweep {p.name}: {already} of {len(p.episodes)} episodes already in {out / RESULTS}; running the other {len(todo)}")
 
+    # In-process, rows arrive from the pool's threads (each holding the GIL only while it calls here; the
+    # file's sync lets it go), so one at a time.
+    lock = threading.Lock()
+
     def record(rows: list[dict[str, Any]]) -> None:
         nonlocal failed
-        table.write(rows)
-        failed += sum(r.get("status") == "failed" for r in rows)
-        if counter is not None:
-            counter.update(len(rows))
+        with lock:
+            table.write(rows)
+            failed += sum(r.get("status") == "failed" for r in rows)
+            if counter is not None:
+                counter.update(len(rows))
 
     engine = "in-process"
     start = time.perf_counter()
@@ -271,7 +280,11 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
     rate = ran / wall if wall > 0 else float("nan")
     outcome = SweepOutcome(out, len(p.episodes), already, ran, failed, wall, rate, engine)
     if len(table.done) == len(p.episodes) and p.figure is not None:
-        plot_tradeoff(p, out)
+        try:
+            plot_tradeoff(p, out)
+        except (ValueError, OSError) as e:
+            # The table is the result; a figure that cannot be drawn does not fail the sweep.
+            log(f"sweep {p.name}: {FIGURE} not drawn: {e}")
     return outcome
 
 
@@ -291,12 +304,22 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
         waiting = [[json.dumps(e) for e in chunk] for chunk in chunks]
         waiting.reverse()
         running = []
+        failures: list[str] = []
         while waiting or running:
             while waiting and len(running) < 2 * cpus:
                 running.append(task.remote(waiting.pop()))
             done, running = ray.wait(running, num_returns=1)
-            record([json.loads(text) for text in ray.get(done[0])])
-        return f"Ray, {cpus} CPUs, {len(chunks)} tasks of up to {per_task} episodes"
+            try:
+                rows = ray.get(done[0])
+            except Exception as e:  # a task that failed after Ray's retries (a lost node, say): the others go on
+                failures.append(f"{type(e).__name__}: {str(e).strip().splitlines()[-1] if str(e).strip() else ''}")
+                continue
+            record([json.loads(text) for text in rows])
+        engine = f"Ray, {cpus} CPUs, {len(chunks)} tasks of up to {per_task} episodes"
+        if failures:
+            raise SimulationError(f"sweep {p.name}: {len(failures)} of {len(chunks)} Ray tasks failed ({failures[0]}); "
+                                  "the other tasks' rows are in the table: run the same command again to retry the rest")
+        return engine
     finally:
         if started:
             ray.shutdown()
@@ -322,7 +345,9 @@ def plot_tradeoff(p: Plan, out: Path) -> Path | None:
     except ImportError:
         return None
     fig_spec = p.figure or {}
-    rows = [r for r in read_results(out) if r.get("path_completed") == "true"]
+    columns = [fig_spec["x"], *fig_spec["y"]]
+    # Completed runs whose figures are all there (a non-finite value is a blank cell).
+    rows = [r for r in read_results(out) if r.get("path_completed") == "true" and all(r.get(c) for c in columns)]
     ys = list(fig_spec["y"])
     fig, axes = plt.subplots(1, len(ys), figsize=(4.8 * len(ys), 4.3), squeeze=False)
     color_key, marker_key = fig_spec.get("color"), fig_spec.get("marker")

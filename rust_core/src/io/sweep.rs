@@ -142,7 +142,7 @@ struct Header {
     system: String,
     #[serde(default = "default_controller")]
     controller: String,
-    seeds: Seeds,
+    seeds: toml::Value,
     #[serde(default = "default_per_task")]
     episodes_per_task: usize,
 }
@@ -155,13 +155,6 @@ fn default_controller() -> String {
 }
 fn default_per_task() -> usize {
     8
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
-enum Seeds {
-    Count(u64),
-    List(Vec<u64>),
 }
 
 struct Axis {
@@ -182,7 +175,7 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     };
     let settings = match table.remove("settings") {
         None => toml::Table::new(),
-        Some(toml::Value::Table(t)) => t,
+        Some(toml::Value::Table(t)) => dotted(&t),
         Some(v) => return Err(ConfigError::single(&source, "settings", v.to_string(), "must be a table of dotted keys")),
     };
     let axes = parse_axes(table.remove("axes"), &mut problems);
@@ -202,20 +195,25 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     if !(1..=10_000).contains(&header.episodes_per_task) {
         problems.push(bad("sweep.episodes_per_task", header.episodes_per_task.to_string(), "must be 1 to 10000"));
     }
-    let seeds: Vec<u64> = match header.seeds {
-        Seeds::Count(n) if (1..=MAX_EPISODES as u64).contains(&n) => (0..n).collect(),
-        Seeds::Count(n) => {
-            problems.push(bad("sweep.seeds", n.to_string(), &format!("must be a count 1 to {MAX_EPISODES} or a list of seeds")));
+    let seeds_allowed = format!("must be a count from 1 to {MAX_EPISODES} (seeds 0 to count - 1) or a list of different integers >= 0");
+    let seeds: Vec<u64> = match &header.seeds {
+        toml::Value::Integer(n) if (1..=MAX_EPISODES as i64).contains(n) => (0..*n as u64).collect(),
+        toml::Value::Array(list) if !list.is_empty() && list.iter().all(|v| v.as_integer().is_some_and(|i| i >= 0)) => {
+            let seeds: Vec<u64> = list.iter().map(|v| v.as_integer().expect("checked") as u64).collect();
+            let mut sorted = seeds.clone();
+            sorted.sort_unstable();
+            if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+                problems.push(bad("sweep.seeds", header.seeds.to_string(), &format!("lists seed {} twice; {seeds_allowed}", w[0])));
+            }
+            seeds
+        }
+        other => {
+            problems.push(bad("sweep.seeds", other.to_string(), &seeds_allowed));
             Vec::new()
         }
-        Seeds::List(list) => {
-            if list.is_empty() {
-                problems.push(bad("sweep.seeds", "[]".into(), "must hold at least one seed"));
-            }
-            list
-        }
     };
-    let cells: usize = axes.iter().map(|a| a.levels.len().max(1)).product();
+    // Checked: a product that wraps would plan an empty or truncated sweep.
+    let cells = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.levels.len().max(1))).unwrap_or(usize::MAX);
     let total = cells.saturating_mul(seeds.len());
     if total > MAX_EPISODES {
         problems.push(bad("sweep.seeds", format!("{} seeds x {cells} cells = {total} episodes", seeds.len()), &format!("at most {MAX_EPISODES} episodes")));
@@ -231,6 +229,27 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     if let Some(s) = &sample {
         value_keys.extend(s.ranges.iter().map(|(k, _)| k.clone()));
     }
+    // A key set in two places would be run with one value and labelled with the other's level.
+    let mut setters: BTreeMap<&str, Vec<String>> = BTreeMap::new();
+    for key in settings.keys() {
+        setters.entry(key).or_default().push("settings".into());
+    }
+    for axis in &axes {
+        let keys: std::collections::BTreeSet<&String> = axis.levels.iter().flat_map(|(_, l)| l.keys()).collect();
+        for key in keys {
+            setters.entry(key).or_default().push(format!("axis {}", axis.name));
+        }
+    }
+    if let Some(s) = &sample {
+        for (key, _) in &s.ranges {
+            setters.entry(key).or_default().push("sample.ranges".into());
+        }
+    }
+    for (key, by) in &setters {
+        if by.len() > 1 {
+            problems.push(bad(key, String::new(), &format!("is set by {}: set each key in one place", by.join(" and "))));
+        }
+    }
     value_keys.sort();
     value_keys.dedup();
     if !problems.is_empty() {
@@ -239,7 +258,8 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
 
     let (system_path, config_dir) = system_file(&header.system, file.parent().unwrap_or(Path::new(".")), config_dir, &source)?;
     let generator_file = config_dir.as_ref().map(|d| d.join("paths").join("random.toml"));
-    let mut resolver = Resolver { system_path, config_dir, generator_file, systems: BTreeMap::new() };
+    let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut resolver = Resolver { system_path, config_dir, generator_file, base_dir, systems: BTreeMap::new() };
 
     let mut episodes = Vec::with_capacity(total);
     let mut index = vec![0usize; axes.len()];
@@ -255,9 +275,11 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             let mut values = values.clone();
             if let Some(s) = &sample {
                 // Its own stream per seed, so an episode's draws do not depend on which others are planned.
-                let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-                rng.set_stream(seed);
                 for (key, [lo, hi]) in &s.ranges {
+                    // A stream per key and seed: adding a key changes no other key's draws, and no draw
+                    // shares the path generator's stream (seeded by the episode's seed alone).
+                    let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ key_hash(key));
+                    rng.set_stream(seed);
                     let v = if hi > lo { rng.random_range(*lo..*hi) } else { *lo };
                     values.insert(key.clone(), toml::Value::Float(v));
                 }
@@ -314,6 +336,11 @@ fn fill_defaults(episode: &mut SweepEpisode, value_keys: &[String]) {
     }
 }
 
+/// FNV-1a of a key: a fixed, platform-independent hash (std's hasher is seeded per process).
+fn key_hash(key: &str) -> u64 {
+    key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
 fn describe(levels: &[(String, String)], seed: u64) -> String {
     let mut parts: Vec<String> = levels.iter().map(|(a, l)| format!("{a} = {l}")).collect();
     parts.push(format!("seed {seed}"));
@@ -359,7 +386,7 @@ fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Ax
                 for (j, level) in levels.into_iter().enumerate() {
                     match level {
                         toml::Value::Table(mut l) => match l.remove("name") {
-                            Some(toml::Value::String(n)) => out.push((n, l)),
+                            Some(toml::Value::String(n)) => out.push((n, dotted(&l))),
                             _ => problems.push(Problem { key: format!("{at}.levels[{j}].name"), value: String::new(), allowed: "must be the level's name (a string)".into() }),
                         },
                         _ => problems.push(Problem { key: format!("{at}.levels[{j}]"), value: String::new(), allowed: "must be a table ([[axes.levels]])".into() }),
@@ -424,11 +451,12 @@ fn parse_sample(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Opti
     let mut ranges = Vec::new();
     match t.remove("ranges") {
         Some(toml::Value::Table(r)) => {
-            for (key, v) in r {
+            for (key, v) in dotted(&r) {
                 let pair = v.as_array().filter(|a| a.len() == 2).and_then(|a| Some([number(&a[0])?, number(&a[1])?]));
                 match pair {
-                    Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi => ranges.push((key, [lo, hi])),
-                    _ => problems.push(Problem { key: format!("sample.ranges.{key}"), value: v.to_string(), allowed: "must be [min, max], finite, min <= max".into() }),
+                    // Its width finite too: the uniform draw needs hi - lo.
+                    Some([lo, hi]) if lo <= hi && (hi - lo).is_finite() => ranges.push((key, [lo, hi])),
+                    _ => problems.push(Problem { key: format!("sample.ranges.{key}"), value: v.to_string(), allowed: "must be [min, max], finite, min <= max, with a finite width".into() }),
                 }
             }
         }
@@ -440,6 +468,12 @@ fn parse_sample(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Opti
     Some(Sample { seed, ranges })
 }
 
+/// `table` with nested tables flattened to dotted keys, so `sediment.phi_deg = 4.0` (a nested table in
+/// TOML) and `"sediment.phi_deg" = 4.0` mean the same, as in a scenario's `[overrides]`.
+fn dotted(table: &toml::Table) -> toml::Table {
+    crate::io::toml::flatten_dotted(table).into_iter().collect()
+}
+
 fn number(v: &toml::Value) -> Option<f64> {
     match v {
         toml::Value::Float(f) => Some(*f),
@@ -449,6 +483,8 @@ fn number(v: &toml::Value) -> Option<f64> {
 }
 
 struct Resolver {
+    /// The sweep file's folder: a relative path file is found from there, wherever the command runs.
+    base_dir: PathBuf,
     system_path: PathBuf,
     config_dir: Option<PathBuf>,
     generator_file: Option<PathBuf>,
@@ -545,7 +581,13 @@ impl Resolver {
                     let dir = self.config_dir.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", format!("\"{source}\""), "cannot find a configs/ folder; set DEEPSEA_CONFIG_DIR or give a path file"))?;
                     dir.join("paths").join(format!("{name}.toml"))
                 }
-                f => PathBuf::from(f),
+                f => {
+                    let file = self.base_dir.join(f);
+                    if !file.is_file() {
+                        return Err(ConfigError::single(what, "path.source", format!("\"{source}\""), format!("must be \"random\", \"mode_I\", \"mode_II\" or a path file (relative to the sweep file's folder, {}) that exists", self.base_dir.display())));
+                    }
+                    file
+                }
             };
             let spec: PathSpec = crate::io::toml::read_typed(&file, "path")?;
             return Ok(EpisodePath::Fixed(spec));

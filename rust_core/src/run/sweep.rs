@@ -1,7 +1,8 @@
 //! A sweep's episodes run to their end under the baseline controller, one row each: the swept levels and
 //! values, and the figures of the run's `summary.json`. Each episode is one task of the worker pool and
-//! depends on nothing else, so its row is the same bit for bit whatever the thread count, the task it was
-//! grouped in, or the machine (io::sweep resolves everything before a worker sees it).
+//! depends on nothing else, so its row is the same bit for bit whatever the thread count or the task it was
+//! grouped in; io::sweep resolves everything before a worker sees it, so a worker needs no files (nodes
+//! of another build or maths library could still differ in the last bits).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -11,7 +12,7 @@ use crate::error::Result;
 use crate::io::sweep::{EpisodePath, SweepEpisode, SUMMARY_COLUMNS};
 use crate::physics::CurrentProfile;
 use crate::run::evaluate::episode_summary;
-use crate::system::{Episode, MiningPath, WorkerPool};
+use crate::system::{Episode, LaneGeneratorSpec, MiningPath, WorkerPool};
 
 /// Pipeline steps between looks at the stop flag: a few milliseconds of work.
 const STEPS_PER_CHECK: usize = 200;
@@ -25,7 +26,13 @@ pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn F
         if stop.load(Ordering::Relaxed) {
             return false;
         }
-        match run_episode(&episode, stop) {
+        // A panic inside one episode (a bug) is that episode's failed row, not the end of the sweep, so a
+        // resumed sweep does not meet it again and again.
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_episode(&episode, stop))).unwrap_or_else(|panic| {
+            let message = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+            Some(row(&episode, &failed(format!("internal error in deepsea_core (please report): {message}"))))
+        });
+        match outcome {
             Some(row) => {
                 if !on_row(row) {
                     stop.store(true, Ordering::Relaxed);
@@ -42,9 +49,16 @@ pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn F
 /// built or whose step blows up is a row with status "failed" and the reason: one bad corner of a sweep
 /// is a result, not the end of the sweep.
 pub fn run_episode(episode: &SweepEpisode, stop: &AtomicBool) -> Option<Value> {
+    // An episode from another planner (a cluster node of another version, say) is checked again here.
     let path = match &episode.path {
-        EpisodePath::Fixed(spec) => MiningPath::new(spec, "sweep").expect("checked when the sweep was planned"),
-        EpisodePath::Generated { generator, seed } => generator.generate(*seed, [0.0, 0.0]),
+        EpisodePath::Fixed(spec) => MiningPath::new(spec, "the episode's path"),
+        EpisodePath::Generated { generator, seed } => {
+            LaneGeneratorSpec::checked(generator.clone(), "the episode's lane generator").map(|g| g.generate(*seed, [0.0, 0.0]))
+        }
+    };
+    let path = match path {
+        Ok(p) => p,
+        Err(e) => return Some(row(episode, &failed(format!("path: {e}")))),
     };
     let c = &episode.current;
     let current = if c.surface_speed_m_s > 0.0 || c.bottom_speed_m_s > 0.0 {
@@ -70,11 +84,15 @@ pub fn run_episode(episode: &SweepEpisode, stop: &AtomicBool) -> Option<Value> {
             }
             episode_summary(&run)
         }
-        Err(e) => json!({"status": "failed", "path_completed": false, "failure": format!("initial state: {e}")}),
+        Err(e) => failed(format!("initial state: {e}")),
     };
     let limit = summary["limit_violations"].as_array().and_then(|v| v.first()).map(|v| v["limit"].clone()).unwrap_or(Value::Null);
     summary["limit_violated"] = limit;
     Some(row(episode, &summary))
+}
+
+fn failed(message: String) -> Value {
+    json!({"status": "failed", "path_completed": false, "failure": message})
 }
 
 fn row(episode: &SweepEpisode, summary: &Value) -> Value {
