@@ -115,3 +115,31 @@ def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp
         assert action.shape == (4,) and np.all(np.abs(action) <= 1)
     finally:
         algo.stop()
+
+
+def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
+    from deepsea_gym import ConfigError
+    from deepsea_training.config import _ENV
+
+    base = {"algorithm": "rllib_ppo", "timesteps": 128, "env": {"path": "mode_I"}, "rllib": SMALL}
+    for bad, message in [({"log_std_init": 5}, "policy.log_std_init = 5: must be a number from -5 to 1"),
+                         ({"reward_scale": 0}, "policy.reward_scale = 0"), ({"lr": 1}, "policy.lr: not a key here")]:
+        with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
+            rllib.load({**base, "policy": bad}, "t.toml", None, _ENV)
+    cfg = rllib.load({**base, "policy": {"log_std_init": -1.5, "reward_scale": 0.5}}, "t.toml", None, _ENV)
+    spec = rllib._ppo_config(cfg).get_rl_module_spec()
+    single = rllib.env_creator({"path": "mode_I"})
+    spec.observation_space, spec.action_space = single.observation_space, single.action_space
+    module = spec.build()
+    import torch
+
+    inputs = module.forward_inference({"obs": torch.zeros((1, *module.observation_space.shape))})["action_dist_inputs"][0]
+    assert torch.allclose(inputs[4:], torch.full((4,), -1.5), atol=0.2), inputs
+    # The scale is the training env's only: rewards times 0.5, the observations untouched.
+    env = rllib.env_creator({"num_envs": 2, "path": "mode_I", "reward_scale": 0.5})
+    plain = rllib.env_creator({"num_envs": 2, "path": "mode_I"})
+    (o1, _), (o2, _) = env.reset(seed=3), plain.reset(seed=3)
+    action = np.zeros((2, 4), np.float32)
+    (o1, r1, *_), (o2, r2, *_) = env.step(action), plain.step(action)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_allclose(r1, 0.5 * r2, rtol=1e-6)

@@ -33,9 +33,15 @@ RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_le
               "train_batch_size_per_learner",
               "minibatch_size", "num_epochs", "lr", "gamma", "lambda_", "clip_param", "entropy_coeff", "vf_clip_param",
               "fcnet_hiddens"}
+# The [policy] table: what SB3's run has and RLlib's PPO does not. log_std_init: the Gaussian policy's
+# initial log standard deviation (SB3's log_std_init; RLlib's starts near 0, a standard deviation of 1,
+# which in the residual task drives the full correction at random); reward_scale: the training rewards'
+# factor (SB3's VecNormalize divides them by the running spread of the returns; the learning curve's
+# evaluation returns stay in the env's units).
+POLICY_KEYS = {"log_std_init", "reward_scale"}
 # The [ray] table: a local Ray's size (ignored with --ray-address, where the cluster has its own).
 RAY_KEYS = {"num_cpus", "object_store_memory_mb"}
-TOP_KEYS = {"algorithm", "timesteps", "seed", "torch_threads", "env", "rllib", "ray", "checkpoints", "evaluation"}
+TOP_KEYS = {"algorithm", "timesteps", "seed", "torch_threads", "env", "rllib", "policy", "ray", "checkpoints", "evaluation"}
 CHECKPOINT = "checkpoint"
 
 
@@ -47,10 +53,21 @@ def env_creator(context: Any):
 
     kwargs = dict(context)
     num_envs = kwargs.pop("num_envs", None)
+    scale = kwargs.pop("reward_scale", None)
     if num_envs is None:
-        return DeepSeaMiningEnv(**kwargs)
+        env = DeepSeaMiningEnv(**kwargs)
+        if scale is not None:
+            from gymnasium.wrappers import TransformReward
+
+            env = TransformReward(env, lambda r: scale * r)
+        return env
     # One runner is one Ray actor holding one CPU: its batch steps on one thread.
-    return DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs)
+    env = DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs)
+    if scale is not None:
+        from gymnasium.wrappers.vector import TransformReward as TransformVectorReward
+
+        env = TransformVectorReward(env, lambda r: scale * r)
+    return env
 
 
 @dataclass
@@ -62,6 +79,7 @@ class RllibConfig:
     env: dict[str, Any]
     rllib: dict[str, Any]
     ray: dict[str, Any]
+    policy: dict[str, Any]
     checkpoint_every: int
     eval_every: int
     eval_paths: list[str] = field(default_factory=list)
@@ -96,6 +114,12 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[
             whole(rl, key, "rllib.", 0 if key == "num_env_runners" else 1, 1)
         elif isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
             problems.append(f"rllib.{key} = {value!r}: must be a number >= 0")
+    policy = dict(raw.get("policy", {}))
+    unknown(policy, POLICY_KEYS, "policy.")
+    for key, value in policy.items():
+        low, high = (-5.0, 1.0) if key == "log_std_init" else (1e-6, 1e3)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+            problems.append(f"policy.{key} = {value!r}: must be a number from {low:g} to {high:g}")
     ray_table = dict(raw.get("ray", {}))
     unknown(ray_table, RAY_KEYS, "ray.")
     for key in ray_table:
@@ -113,7 +137,7 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[
         timesteps=timesteps if timesteps is not None else whole(raw, "timesteps", "", 1, 1),
         seed=whole(raw, "seed", "", 0, 0),
         torch_threads=whole(raw, "torch_threads", "", 1, 1),
-        env=env, rllib=rl, ray=ray_table,
+        env=env, rllib=rl, ray=ray_table, policy=policy,
         checkpoint_every=whole(checkpoints, "every_steps", "checkpoints.", 1, 100_000),
         eval_every=whole(evaluation, "every_steps", "evaluation.", 1, 50_000),
         eval_paths=paths,
@@ -128,18 +152,25 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[
 def _ppo_config(cfg: RllibConfig):
     from ray.rllib.algorithms.ppo import PPOConfig
 
+    from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+
+    from .rllib_module import ResidualPPOModule
+
     rl = cfg.rllib
+    model_config = {"fcnet_hiddens": rl.get("fcnet_hiddens", [64, 64])}
+    if "log_std_init" in cfg.policy:
+        model_config["log_std_init"] = cfg.policy["log_std_init"]
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     training_keys = ("train_batch_size_per_learner", "minibatch_size", "num_epochs", "lr", "gamma", "lambda_",
                      "clip_param", "entropy_coeff", "vf_clip_param")
     return (
         PPOConfig()
-        .environment(ENV_NAME, env_config=dict(cfg.env))
+        .environment(ENV_NAME, env_config={**cfg.env, **({"reward_scale": cfg.policy["reward_scale"]} if "reward_scale" in cfg.policy else {})})
         .env_runners(gym_env_vectorize_mode="vector_entry_point", num_cpus_per_env_runner=1,
                      **{k: rl[k] for k in runner_keys if k in rl})
         .training(**{k: rl[k] for k in training_keys if k in rl})
         .learners(num_learners=0)
-        .rl_module(model_config={"fcnet_hiddens": rl.get("fcnet_hiddens", [64, 64])})
+        .rl_module(rl_module_spec=RLModuleSpec(module_class=ResidualPPOModule, model_config=model_config))
         .debugging(seed=cfg.seed)
     )
 
