@@ -102,6 +102,18 @@ def test_a_sweep_on_ray_gives_the_rows_of_the_in_process_batch(local_ray, tmp_pa
     assert ray.is_initialized(), "the sweep leaves a Ray it did not start running"
 
 
+def test_a_trained_controller_s_sweep_rows_on_ray_are_the_in_process_rows(local_ray, tmp_path):
+    folder = tmp_path / "sweep"
+    file = write_sweep(folder, seeds=1)
+    file.write_text(file.read_text().replace("seeds = 1\n", 'seeds = 1\ncontrollers = ["pretrained"]\n'))
+    on_ray = sweep.run(file, tmp_path / "ray", config_dir=CONFIGS, quiet=True, log=lambda _: None)
+    assert on_ray.ran == 4 and on_ray.failed == 0
+    run_in_process(file, tmp_path / "in_process")
+    rows = sweep.read_results(tmp_path / "ray")
+    assert rows == sweep.read_results(tmp_path / "in_process")
+    assert {r["controller"] for r in rows} == {"pretrained"} and all(r["path_completed"] == "true" for r in rows)
+
+
 def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp_path):
     algo = rllib._ppo_config(_config(tmp_path)).build_algo()
     try:

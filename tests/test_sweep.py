@@ -194,3 +194,26 @@ def test_ctrl_c_stops_a_sweep_on_two_threads_and_it_resumes(reference, tmp_path)
     assert 1 <= len(sweep.read_results(out)) < 8
     run_in_process(file, out)
     assert sweep.read_results(out) == reference
+
+
+def test_a_trained_controller_runs_its_episodes_through_the_env_with_evaluates_figures(tmp_path):
+    pytest.importorskip("deepsea_training", reason="trained controllers come with the training package")
+    from deepsea_training.evaluate import Controller, run
+
+    file = tmp_path / "policy.toml"
+    file.write_text('[sweep]\nname = "policy"\nseeds = [0]\ncontrollers = ["pretrained", "baseline"]\n'
+                    '[settings]\n"path.source" = "mode_I"\n')
+    outcome = run_in_process(file, tmp_path / "out")
+    assert (outcome.ran, outcome.failed) == (2, 0)
+    rows = sweep.read_results(tmp_path / "out")
+    assert [r["controller"] for r in rows] == ["pretrained", "baseline"]
+    # The same policy on the same path through the single Gymnasium env (deepsea evaluate's route).
+    reference, _ = run(Controller("pretrained"), "mode_I", config_dir=CONFIGS)
+    for key in ("status", "time_s", "cross_track_rms_m", "lift_deflection_max_deg", "hose_force_long_min_n"):
+        assert rows[0][key] == sweep._cell(reference[key]), key
+    assert rows[0]["time_s"] != rows[1]["time_s"], "the policy drives otherwise than the baseline"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(file.read_text().replace('"pretrained"', '"no/such/model.zip"'))
+    with pytest.raises(ConfigError, match="no/such/model.zip"):
+        run_in_process(bad, tmp_path / "bad_out")
+    assert not (tmp_path / "bad_out" / sweep.RESULTS).exists()

@@ -462,6 +462,13 @@ fn plan_sweep(py: Python<'_>, file: PathBuf, config_dir: Option<PathBuf>) -> PyR
     })
 }
 
+/// The `i`-th planned sweep episode from its JSON text.
+pub(crate) fn parse_sweep_episode(i: usize, text: &str) -> Result<deepsea_core::io::sweep::SweepEpisode, Error> {
+    serde_json::from_str(text).map_err(|e| {
+        deepsea_core::error::ConfigError::single("<sweep episodes>", format!("episodes[{i}]"), "", format!("is not a planned sweep episode: {e}")).into()
+    })
+}
+
 /// Runs sweep episodes (each the JSON text of one planned episode) on `threads` threads; `on_row` gets
 /// each finished row as JSON text, from the thread that ran it, as it finishes. An exception `on_row`
 /// raises, or a signal's (a KeyboardInterrupt), stops the episodes still running (within a few
@@ -472,15 +479,7 @@ fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: usize, on_
     let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
     let stop = std::sync::atomic::AtomicBool::new(false);
     let given = detached(py, || {
-        let parsed = episodes
-            .iter()
-            .enumerate()
-            .map(|(i, text)| {
-                serde_json::from_str::<deepsea_core::io::sweep::SweepEpisode>(text).map_err(|e| {
-                    deepsea_core::error::ConfigError::single("<run_sweep_episodes>", format!("episodes[{i}]"), "", format!("is not a planned sweep episode: {e}")).into()
-                })
-            })
-            .collect::<Result<Vec<_>, Error>>()?;
+        let parsed = episodes.iter().enumerate().map(|(i, text)| parse_sweep_episode(i, text)).collect::<Result<Vec<_>, Error>>()?;
         let give = |row: serde_json::Value| {
             Python::attach(|py| match on_row.call1(py, (row.to_string(),)) {
                 Ok(_) => true,

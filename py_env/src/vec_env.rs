@@ -233,10 +233,41 @@ impl VecEnvCore {
         step_record(py, &self.inner, &results)
     }
 
+    /// Starts every env on a planned sweep episode (the JSON text of each, one per env), each reset
+    /// returning to it; resets them all and returns the observations. An episode whose start cannot be
+    /// built is an error naming it.
+    fn set_sweep_episodes<'py>(&mut self, py: Python<'py>, episodes: Vec<String>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let inner = &mut self.inner;
+        detached(py, move || {
+            let starts = episodes
+                .iter()
+                .enumerate()
+                .map(|(i, text)| {
+                    let planned = crate::parse_sweep_episode(i, text)?;
+                    deepsea_core::run::sweep::build_episode(&planned)
+                        .map_err(|m| deepsea_core::Error::Simulation(format!("sweep episode {}: {m}", planned.episode_id)))
+                })
+                .collect::<Result<Vec<_>, deepsea_core::Error>>()?;
+            inner.set_starts(starts)
+        })?;
+        Ok(observations(py, &self.inner))
+    }
+
+    /// The sweep row (JSON text) of env `index`'s episode as it stands, for the planned episode `episode`
+    /// (its JSON text) that env runs.
+    fn sweep_row(&self, index: usize, episode: String) -> PyResult<String> {
+        self.check_index(index)?;
+        let planned = crate::parse_sweep_episode(0, &episode).map_err(crate::to_py_err)?;
+        Ok(deepsea_core::run::sweep::finished_row(&planned, self.inner.episode(index)).to_string())
+    }
+
     /// Env `index`'s stream before its episode's reset (seed bytes, stream, word position) and its
     /// actions since: the state a pickle carries.
     fn record<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyAny>> {
         self.check_index(index)?;
+        if self.inner.has_fixed_starts() {
+            return Err(pyo3::exceptions::PyTypeError::new_err("an env running sweep episodes (set_sweep_episodes) cannot be pickled: its starts are not in its record"));
+        }
         let ((seed, stream, word), actions) = self.inner.record(index);
         let flat: Vec<f32> = actions.iter().flatten().copied().collect();
         let rows = actions.len();

@@ -75,6 +75,11 @@ name = "tow"
     );
     let p = plan(&dir, &text).unwrap();
     assert_eq!(p.episodes.len(), 2 * 3 * 2);
+    // Controllers outermost: a second one adds a block of ids after the first's.
+    let two = plan(&dir, &text.replace("seeds = [3, 7]", "seeds = [3, 7]\ncontrollers = [\"baseline\", \"pretrained\"]")).unwrap();
+    assert_eq!(two.episodes.len(), 2 * p.episodes.len());
+    assert_eq!(two.episodes[..12].iter().map(|e| (&e.controller, e.seed)).collect::<Vec<_>>(), p.episodes.iter().map(|e| (&e.controller, e.seed)).collect::<Vec<_>>());
+    assert!(two.episodes[12..].iter().all(|e| e.controller == "pretrained"));
     assert_eq!(p.axes, ["sediment.phi_deg", "tow"]);
     let e = &p.episodes;
     // The last axis fastest, seeds innermost.
@@ -118,7 +123,7 @@ fn bad_sweep_files_name_the_key_the_value_and_what_is_allowed() {
     let cases: [(&str, &[&str]); 8] = [
         ("[sweep]\nname = \"x\"\nseeds = 0\n", &["sweep.seeds", "must be a count"]),
         ("[sweep]\nname = \"x\"\nseeds = 1\nepisodes_per_task = 0\n", &["sweep.episodes_per_task", "1 to 10000"]),
-        ("[sweep]\nname = \"x\"\nseeds = 1\ncontroller = \"ppo\"\n", &["sweep.controller", "\"ppo\"", "baseline"]),
+        ("[sweep]\nname = \"x\"\nseeds = 1\ncontrollers = [\"baseline\", \"baseline\"]\n", &["sweep.controllers", "must be a list of different controllers"]),
         ("[sweep]\nname = \"x\"\nseeds = 1\n[grid]\n", &["grid", "is not a sweep key"]),
         ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"sediment.phi_degg\" = 4.0\n", &["sediment.phi_degg", "no such key"]),
         ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"current.speed_m_s\" = 0.1\n", &["current.speed_m_s", "current.surface_speed_m_s"]),
@@ -168,6 +173,15 @@ fn a_sweep_episode_gives_evaluates_figures_for_the_same_path_and_system() {
     for key in ["status", "time_s", "cross_track_rms_m", "lift_deflection_max_deg", "hose_force_long_min_n", "hose_force_vert_mean_n", "hose_max_tension_n"] {
         assert_eq!(row[key], reference[key], "{key}");
     }
+}
+
+#[test]
+fn a_trained_controllers_episode_is_not_run_as_the_baselines() {
+    let dir = temp_dir("trained");
+    let p = plan(&dir, &format!("[sweep]\nname = \"c\"\nseeds = 1\ncontrollers = [\"pretrained\"]\n{SHORT_PATHS}")).unwrap();
+    let row = &rows(&p, 1)[0];
+    assert_eq!((row["status"].as_str(), row["controller"].as_str()), (Some("failed"), Some("pretrained")));
+    assert!(row["failure"].as_str().unwrap().contains("run through the env"), "{row}");
 }
 
 #[test]

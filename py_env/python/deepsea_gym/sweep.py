@@ -2,7 +2,9 @@
 to its end under the baseline controller, one row per episode in ``DIR/results.csv``.
 
 The core plans the sweep (``_core.plan_sweep``: every episode resolved, so a worker needs no configs/
-folder) and runs episodes (``_core.run_sweep_episodes``: one Rust batch on a worker pool). This module
+folder) and runs the baseline's episodes (``_core.run_sweep_episodes``: one Rust batch on a worker pool);
+a trained controller's episodes run through the env core (``VecEnvCore.set_sweep_episodes``), the policy
+loaded by the training package (the ``deepsea.policies`` entry point). This module
 schedules them: in-process on the rayon pool (``use_ray=False``), or as Ray tasks of
 ``episodes_per_task`` episodes each on a local Ray or a cluster. Rows are appended as episodes finish
 (in finishing order; ``read_results`` sorts them), each flushed to disk, so a killed sweep loses only the
@@ -39,6 +41,7 @@ class Plan:
 
     name: str
     source: Path
+    controllers: list[str]
     episodes_per_task: int
     axes: list[str]
     value_keys: list[str]
@@ -51,7 +54,7 @@ class Plan:
         """The table's columns: the episode's id and seed, each axis's level, each swept key's value (a
         key axis's name is its key, one column), then the summary's figures."""
         levels = [a for a in self.axes if a not in self.value_keys]
-        return ["episode_id", "seed", *levels, *self.value_keys, *self.summary_columns]
+        return ["episode_id", "seed", "controller", *levels, *self.value_keys, *self.summary_columns]
 
     @property
     def digest(self) -> str:
@@ -82,7 +85,7 @@ def plan(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -
     file = resolve_sweep_file(file, config_dir)
     raw = json.loads(_core.plan_sweep(file, config_dir=config_dir))
     figure = raw.get("figure")
-    p = Plan(raw["name"], file, raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["summary_columns"],
+    p = Plan(raw["name"], file, raw["controllers"], raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["summary_columns"],
              raw["episodes"], figure)
     numeric = set(p.value_keys) | set(p.summary_columns) - {"status", "path_completed", "limit_violated", "failure"}
     if figure is not None:
@@ -189,13 +192,64 @@ def start_ray(address: str | None = None, num_cpus: int | None = None, object_st
     return True
 
 
-def run_task(episode_texts: list[str]) -> list[str]:
-    """One task: these episodes as one Rust batch on one thread; their rows as JSON text."""
+POLICIES_GROUP = "deepsea.policies"
+_LOADED: dict[str, Any] = {}
+
+
+def load_policy(spec: str) -> Any:
+    """A trained controller (``pretrained``, a run folder, a model or checkpoint): an object with
+    ``act(obs) -> action`` and ``env_kwargs()`` (how it was trained to act), made by the ``deepsea.policies``
+    entry point the training package declares, so this package imports no training code."""
+    from importlib.metadata import entry_points
+
+    found = sorted(entry_points(group=POLICIES_GROUP), key=lambda e: e.name)
+    if not found:
+        raise ConfigError(f"sweep.controllers has {spec!r}: trained controllers need the training package (pip install ./training)")
+    return found[0].load()(spec)
+
+
+def run_task(episode_texts: list[str], controller: str = "baseline", threads: int = 1) -> list[str]:
+    """One task: these episodes (one controller's) as one Rust batch on ``threads`` threads; their rows
+    as JSON text."""
     from deepsea_gym import _core as core
 
+    if controller != "baseline":
+        return run_policy_task(controller, episode_texts, threads)
     rows: list[str] = []
-    core.run_sweep_episodes(episode_texts, threads=1, on_row=rows.append)
+    core.run_sweep_episodes(episode_texts, threads=threads, on_row=rows.append)
     return rows
+
+
+def run_policy_task(controller: str, episode_texts: list[str], threads: int = 1, policy: Any = None) -> list[str]:
+    """A trained controller's episodes: one env batch (next-step autoreset, so an ended episode's figures
+    are read before its env starts again), each env started on its planned episode and stepped until its
+    episode ends by the same rules as the baseline's (path done, a limit, ``limits.time_cap_s``). The policy
+    acts on one observation at a time, so a row does not depend on which episodes shared its batch."""
+    import numpy as np
+    import torch
+
+    from .env import core_kwargs
+
+    torch.set_num_threads(1)
+    if policy is None:
+        # Loaded once per worker process: a Ray worker runs many tasks, and loading is seconds of torch.
+        policy = _LOADED.get(controller) or _LOADED.setdefault(controller, load_policy(controller))
+    kwargs = {k: v for k, v in policy.env_kwargs().items() if v is not None}
+    core = _core.VecEnvCore(num_envs=len(episode_texts), threads=threads, autoreset_mode="next_step",
+                            **core_kwargs(path="mode_I", **kwargs))
+    # The env's step cap no shorter than the episodes' own time cap, which ends them as it ends the baseline's.
+    cap_s = max(json.loads(t)["system"]["limits"]["time_cap_s"] for t in episode_texts)
+    core.max_episode_steps = int(math.ceil(cap_s / core.control_dt_s)) + 1
+    obs = core.set_sweep_episodes(episode_texts)
+    rows: list[str | None] = [None] * len(episode_texts)
+    while any(r is None for r in rows):
+        actions = np.stack([policy.act(o) for o in obs]).astype(np.float32)
+        record = core.step(actions)
+        obs = record["obs"]
+        for i in np.flatnonzero(record["terminated"] | record["truncated"]):
+            if rows[i] is None:
+                rows[i] = core.sweep_row(int(i), episode_texts[i])
+    return rows  # type: ignore[return-value]
 
 
 def run(file: str | os.PathLike, out: str | os.PathLike, *, use_ray: bool = True, ray_address: str | None = None,
@@ -234,6 +288,9 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
                               "or remove the folder to start again")
     else:
         write_json(meta, previous)
+    for controller in p.controllers:
+        if controller != "baseline":
+            load_policy(controller)  # a missing or unreadable model is refused before any episode runs
     table = _Table(out / RESULTS, p.columns)
     already = len(table.done)
     # Longest first, so the last tasks are short and the workers finish together.
@@ -268,7 +325,15 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
         if todo and not use_ray:
             n = threads or os.cpu_count() or 1
             engine = f"in-process, {n} threads"
-            _core.run_sweep_episodes([json.dumps(e) for e in todo], threads=n, on_row=lambda text: record([json.loads(text)]))
+            baseline = [e for e in todo if e["controller"] == "baseline"]
+            if baseline:
+                _core.run_sweep_episodes([json.dumps(e) for e in baseline], threads=n, on_row=lambda text: record([json.loads(text)]))
+            for controller in [c for c in p.controllers if c != "baseline"]:
+                mine = [json.dumps(e) for e in todo if e["controller"] == controller]
+                policy = load_policy(controller) if mine else None
+                for i in range(0, len(mine), p.episodes_per_task):
+                    texts = run_policy_task(controller, mine[i:i + p.episodes_per_task], threads=n, policy=policy)
+                    record([json.loads(t) for t in texts])
         elif todo:
             engine = _run_on_ray(p, todo, record, ray_address, num_cpus)
     finally:
@@ -298,16 +363,20 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
         # episodes_per_task is the most a task carries: fewer when there are too few episodes left for two
         # tasks per CPU, so a short (or nearly finished) sweep still keeps every CPU busy.
         per_task = max(1, min(p.episodes_per_task, math.ceil(len(todo) / (2 * cpus))))
-        chunks = [todo[i:i + per_task] for i in range(0, len(todo), per_task)]
+        chunks = []
+        for controller in p.controllers:
+            mine = [e for e in todo if e["controller"] == controller]
+            chunks += [(controller, mine[i:i + per_task]) for i in range(0, len(mine), per_task)]
         # Two tasks per CPU in flight: every worker has its next task at hand, and a killed driver loses
         # little beyond them.
-        waiting = [[json.dumps(e) for e in chunk] for chunk in chunks]
+        waiting = [(controller, [json.dumps(e) for e in chunk]) for controller, chunk in chunks]
         waiting.reverse()
         running = []
         failures: list[str] = []
         while waiting or running:
             while waiting and len(running) < 2 * cpus:
-                running.append(task.remote(waiting.pop()))
+                controller, texts = waiting.pop()
+                running.append(task.remote(texts, controller))
             done, running = ray.wait(running, num_returns=1)
             try:
                 rows = ray.get(done[0])

@@ -7,7 +7,7 @@
 //! [sweep]
 //! name = "operation_modes"
 //! system = "paper"            # a name in configs/system/ or a file
-//! controller = "baseline"
+//! controllers = ["baseline"]  # and trained ones: "pretrained", a run folder
 //! seeds = 10                  # seeds 0..9, or a list of seeds
 //! episodes_per_task = 6       # how many episodes one worker task runs (one Rust batch)
 //!
@@ -106,6 +106,9 @@ pub struct SweepEpisode {
     /// the key a resumed sweep skips finished episodes by.
     pub episode_id: u64,
     pub seed: u64,
+    /// Who drives: "baseline" (the Rust controller, run by run::sweep) or a trained controller the Python
+    /// front loads ("pretrained", a run folder, a model file) and drives through the env.
+    pub controller: String,
     /// Each axis's name and this episode's level of it, in axis order.
     pub levels: Vec<(String, String)>,
     /// Every key the sweep sets, with this episode's value (sorted by key).
@@ -124,7 +127,7 @@ pub struct SweepEpisode {
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepPlan {
     pub name: String,
-    pub controller: String,
+    pub controllers: Vec<String>,
     pub episodes_per_task: usize,
     pub axes: Vec<String>,
     /// Every key the sweep sets, sorted: a column each in the results.
@@ -140,8 +143,8 @@ struct Header {
     name: String,
     #[serde(default = "default_system")]
     system: String,
-    #[serde(default = "default_controller")]
-    controller: String,
+    #[serde(default = "default_controllers")]
+    controllers: Vec<String>,
     seeds: toml::Value,
     #[serde(default = "default_per_task")]
     episodes_per_task: usize,
@@ -150,9 +153,12 @@ struct Header {
 fn default_system() -> String {
     "paper".into()
 }
-fn default_controller() -> String {
-    "baseline".into()
+fn default_controllers() -> Vec<String> {
+    vec![BASELINE.into()]
 }
+
+/// The Rust baseline controller's name in `controllers`.
+pub const BASELINE: &str = "baseline";
 fn default_per_task() -> usize {
     8
 }
@@ -189,8 +195,14 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
         problems.push(bad(key, String::new(), "is not a sweep key; the tables are sweep, settings, axes, sample, figure"));
     }
 
-    if header.controller != "baseline" {
-        problems.push(bad("sweep.controller", format!("\"{}\"", header.controller), "must be \"baseline\" (the Rust controller; its gains are keys like controller.buffer_trail_distance_m)"));
+    let mut names = header.controllers.clone();
+    names.sort();
+    if header.controllers.is_empty() || names.iter().any(|c| c.trim().is_empty()) || names.windows(2).any(|w| w[0] == w[1]) {
+        problems.push(bad(
+            "sweep.controllers",
+            format!("{:?}", header.controllers),
+            "must be a list of different controllers: \"baseline\" (its gains are keys like controller.buffer_trail_distance_m), \"pretrained\", or a trained run's folder or model",
+        ));
     }
     if !(1..=10_000).contains(&header.episodes_per_task) {
         problems.push(bad("sweep.episodes_per_task", header.episodes_per_task.to_string(), "must be 1 to 10000"));
@@ -214,7 +226,7 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     };
     // Checked: a product that wraps would plan an empty or truncated sweep.
     let cells = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.levels.len().max(1))).unwrap_or(usize::MAX);
-    let total = cells.saturating_mul(seeds.len());
+    let total = cells.saturating_mul(seeds.len()).saturating_mul(header.controllers.len());
     if total > MAX_EPISODES {
         problems.push(bad("sweep.seeds", format!("{} seeds x {cells} cells = {total} episodes", seeds.len()), &format!("at most {MAX_EPISODES} episodes")));
     }
@@ -263,6 +275,8 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
 
     let mut episodes = Vec::with_capacity(total);
     let mut index = vec![0usize; axes.len()];
+    // Controllers outermost, so each one's episodes are a block of ids and the others' keep theirs.
+    for controller in &header.controllers {
     for _cell in 0..cells {
         let mut values: BTreeMap<String, toml::Value> = settings.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
         let mut levels = Vec::with_capacity(axes.len());
@@ -284,8 +298,8 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
                     values.insert(key.clone(), toml::Value::Float(v));
                 }
             }
-            let what = format!("{source}: episode {} ({})", episodes.len(), describe(&levels, seed));
-            let mut episode = resolver.episode(episodes.len() as u64, seed, levels.clone(), values, &what)?;
+            let what = format!("{source}: episode {} ({})", episodes.len(), describe(controller, &levels, seed));
+            let mut episode = resolver.episode(episodes.len() as u64, seed, controller, levels.clone(), values, &what)?;
             fill_defaults(&mut episode, &value_keys);
             episodes.push(episode);
         }
@@ -298,9 +312,10 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             index[k] = 0;
         }
     }
+    }
     Ok(SweepPlan {
         name: header.name,
-        controller: header.controller,
+        controllers: header.controllers,
         episodes_per_task: header.episodes_per_task,
         axes: axes.into_iter().map(|a| a.name).collect(),
         value_keys,
@@ -341,8 +356,9 @@ fn key_hash(key: &str) -> u64 {
     key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
-fn describe(levels: &[(String, String)], seed: u64) -> String {
-    let mut parts: Vec<String> = levels.iter().map(|(a, l)| format!("{a} = {l}")).collect();
+fn describe(controller: &str, levels: &[(String, String)], seed: u64) -> String {
+    let mut parts = vec![format!("controller {controller}")];
+    parts.extend(levels.iter().map(|(a, l)| format!("{a} = {l}")));
     parts.push(format!("seed {seed}"));
     parts.join(", ")
 }
@@ -418,10 +434,10 @@ fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Ax
         if names.windows(2).any(|w| w[0] == w[1]) {
             problems.push(Problem { key: format!("{at} ({name})"), value: String::new(), allowed: "level names must differ".into() });
         }
-        if ["episode_id", "seed"].contains(&name.as_str()) || SUMMARY_COLUMNS.contains(&name.as_str())
+        if ["episode_id", "seed", "controller"].contains(&name.as_str()) || SUMMARY_COLUMNS.contains(&name.as_str())
             || (name.contains('.') && key_name.as_deref() != Some(name.as_str()))
         {
-            problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "is a column of the results already (episode_id, seed, a summary figure, or a dotted key)".into() });
+            problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "is a column of the results already (episode_id, seed, controller, a summary figure, or a dotted key)".into() });
         }
         if axes.iter().any(|a: &Axis| a.name == name) {
             problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "axis names must differ".into() });
@@ -493,7 +509,7 @@ struct Resolver {
 }
 
 impl Resolver {
-    fn episode(&mut self, episode_id: u64, seed: u64, levels: Vec<(String, String)>, values: BTreeMap<String, toml::Value>, what: &str) -> Result<SweepEpisode, ConfigError> {
+    fn episode(&mut self, episode_id: u64, seed: u64, controller: &str, levels: Vec<(String, String)>, values: BTreeMap<String, toml::Value>, what: &str) -> Result<SweepEpisode, ConfigError> {
         let mut problems = Vec::new();
         let mut overrides: Vec<Override> = Vec::new();
         let mut path_values = BTreeMap::new();
@@ -554,6 +570,7 @@ impl Resolver {
         Ok(SweepEpisode {
             episode_id,
             seed,
+            controller: controller.to_string(),
             levels,
             values,
             system,

@@ -51,6 +51,8 @@ struct Slot {
     reset_redraw_reason: String,
     /// Next-step autoreset: the episode ended in the last step, the next one starts in the coming step.
     reset_pending: bool,
+    /// A start given from outside (a sweep's episode), which every reset of this env returns to.
+    fixed: Option<Box<Episode>>,
 }
 
 /// Where an environment's episode stands (the progress keys of the env's info).
@@ -174,6 +176,7 @@ impl VecEnvCore {
                     reset_redraws: 0,
                     reset_redraw_reason: String::new(),
                     reset_pending: false,
+                    fixed: None,
                 }
             })
             .collect();
@@ -190,6 +193,28 @@ impl VecEnvCore {
         // and the inputs (the static solve's message). A randomised one redraws (reset_slot).
         core.reset_all(None)?;
         Ok(core)
+    }
+
+    /// Gives env i the start `starts[i]` (a sweep's episode, built by the caller): every reset returns
+    /// to it, and all are reset now. Such envs do not pickle: a record replays from the env's stream,
+    /// which does not hold the start ([`VecEnvCore::has_fixed_starts`]).
+    pub fn set_starts(&mut self, starts: Vec<Episode>) -> Result<()> {
+        if starts.len() != self.num_envs() {
+            return Err(ConfigError::single("<set_starts>", "starts", starts.len().to_string(), format!("must give one start per env ({})", self.num_envs())).into());
+        }
+        for (slot, start) in self.slots.iter_mut().zip(starts) {
+            slot.fixed = Some(Box::new(start));
+        }
+        self.reset_all(None)
+    }
+
+    pub fn has_fixed_starts(&self) -> bool {
+        self.slots.iter().any(|s| s.fixed.is_some())
+    }
+
+    /// Env i's episode as it stands (its statistics, its status).
+    pub fn episode(&self, i: usize) -> &Episode {
+        &self.episodes[i]
     }
 
     pub fn spec(&self) -> &EnvSpec {
@@ -348,7 +373,10 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
     slot.previous_action = [0.0; ACT];
     slot.steps = 0;
     slot.episode_return = 0.0;
-    let episode = if let Some(e) = &shared.initial {
+    let episode = if let Some(e) = slot.fixed.as_deref() {
+        slot.episode_seed_path = None;
+        e.clone()
+    } else if let Some(e) = &shared.initial {
         slot.episode_seed_path = None;
         e.clone()
     } else {

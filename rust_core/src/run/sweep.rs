@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde_json::{json, Map, Value};
 
 use crate::error::Result;
-use crate::io::sweep::{EpisodePath, SweepEpisode, SUMMARY_COLUMNS};
+use crate::io::sweep::{EpisodePath, SweepEpisode, BASELINE, SUMMARY_COLUMNS};
 use crate::physics::CurrentProfile;
 use crate::run::evaluate::episode_summary;
 use crate::system::{Episode, LaneGeneratorSpec, MiningPath, WorkerPool};
@@ -49,25 +49,11 @@ pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn F
 /// built or whose step blows up is a row with status "failed" and the reason: one bad corner of a sweep
 /// is a result, not the end of the sweep.
 pub fn run_episode(episode: &SweepEpisode, stop: &AtomicBool) -> Option<Value> {
-    // An episode from another planner (a cluster node of another version, say) is checked again here.
-    let path = match &episode.path {
-        EpisodePath::Fixed(spec) => MiningPath::new(spec, "the episode's path"),
-        EpisodePath::Generated { generator, seed } => {
-            LaneGeneratorSpec::checked(generator.clone(), "the episode's lane generator").map(|g| g.generate(*seed, [0.0, 0.0]))
-        }
-    };
-    let path = match path {
-        Ok(p) => p,
-        Err(e) => return Some(row(episode, &failed(format!("path: {e}")))),
-    };
-    let c = &episode.current;
-    let current = if c.surface_speed_m_s > 0.0 || c.bottom_speed_m_s > 0.0 {
-        let (_, heading) = path.point_at(0.0);
-        CurrentProfile::linear_in_depth(c.surface_speed_m_s, c.bottom_speed_m_s, heading.to_degrees() + c.direction_deg, c.turn_with_depth_deg, episode.system.water.depth_m)
-    } else {
-        CurrentProfile::still()
-    };
-    let mut summary = match Episode::with_offset(&episode.system, path, current, episode.initial_cross_track_m, episode.initial_heading_deg.to_radians()) {
+    if episode.controller != BASELINE {
+        let message = format!("controller \"{}\" is not the baseline: its episodes run through the env (deepsea_gym.sweep)", episode.controller);
+        return Some(row(episode, &failed(message)));
+    }
+    let summary = match build_episode(episode) {
         Ok(mut run) => {
             while run.is_running() {
                 if stop.load(Ordering::Relaxed) {
@@ -82,13 +68,41 @@ pub fn run_episode(episode: &SweepEpisode, stop: &AtomicBool) -> Option<Value> {
                     let _ = run.step(command);
                 }
             }
-            episode_summary(&run)
+            return Some(finished_row(episode, &run));
         }
-        Err(e) => failed(format!("initial state: {e}")),
+        Err(message) => failed(message),
     };
+    Some(row(episode, &summary))
+}
+
+/// The episode's start: its path, current and offsets on its system, the pipeline in its static shape.
+/// An episode from another planner (a cluster node of another version, say) is checked again here; the
+/// error is the failed row's reason.
+pub fn build_episode(episode: &SweepEpisode) -> std::result::Result<Episode, String> {
+    let path = match &episode.path {
+        EpisodePath::Fixed(spec) => MiningPath::new(spec, "the episode's path"),
+        EpisodePath::Generated { generator, seed } => {
+            LaneGeneratorSpec::checked(generator.clone(), "the episode's lane generator").map(|g| g.generate(*seed, [0.0, 0.0]))
+        }
+    }
+    .map_err(|e| format!("path: {e}"))?;
+    let c = &episode.current;
+    let current = if c.surface_speed_m_s > 0.0 || c.bottom_speed_m_s > 0.0 {
+        let (_, heading) = path.point_at(0.0);
+        CurrentProfile::linear_in_depth(c.surface_speed_m_s, c.bottom_speed_m_s, heading.to_degrees() + c.direction_deg, c.turn_with_depth_deg, episode.system.water.depth_m)
+    } else {
+        CurrentProfile::still()
+    };
+    Episode::with_offset(&episode.system, path, current, episode.initial_cross_track_m, episode.initial_heading_deg.to_radians())
+        .map_err(|e| format!("initial state: {e}"))
+}
+
+/// The row of `episode` once `run` (its episode, under any controller) has ended.
+pub fn finished_row(episode: &SweepEpisode, run: &Episode) -> Value {
+    let mut summary = episode_summary(run);
     let limit = summary["limit_violations"].as_array().and_then(|v| v.first()).map(|v| v["limit"].clone()).unwrap_or(Value::Null);
     summary["limit_violated"] = limit;
-    Some(row(episode, &summary))
+    row(episode, &summary)
 }
 
 fn failed(message: String) -> Value {
@@ -99,6 +113,7 @@ fn row(episode: &SweepEpisode, summary: &Value) -> Value {
     let mut row = Map::new();
     row.insert("episode_id".into(), json!(episode.episode_id));
     row.insert("seed".into(), json!(episode.seed));
+    row.insert("controller".into(), json!(episode.controller));
     for (axis, level) in &episode.levels {
         row.insert(axis.clone(), json!(level));
     }
