@@ -179,7 +179,10 @@ def test_ctrl_c_stops_a_sweep_on_two_threads_and_it_resumes(reference, tmp_path)
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "deepsea_gym.cli", "sweep", str(file), "--out", str(out), "--no-ray",
                              "--threads", "2", "--config-dir", str(CONFIGS), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            # A shell's background job inherits SIGINT ignored, and Python then leaves it
+                            # ignored: the child gets the default, as a terminal's foreground command has.
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     table = out / sweep.RESULTS
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
