@@ -182,3 +182,32 @@ fn names_come_from_one_table_each() {
     assert_eq!(keys, expected);
     assert_eq!(RewardTerms::from_array(weights.to_array()), weights);
 }
+
+#[test]
+fn given_starts_are_where_every_reset_returns() {
+    let mut spec = mode_i_core("{}").spec().clone();
+    spec.env.max_episode_steps = 3;
+    let mut core = VecEnvCore::new(spec.clone(), 2, 1, Autoreset::NextStep, None).unwrap();
+    // Env 1 on a softer sediment and a random lane: its own start, not the env's path.
+    let mut soft = paper_config();
+    soft.sediment.phi_deg = 4.0;
+    let lane = LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap().generate(5, [0.0, 0.0]);
+    let starts = vec![
+        deepsea_core::system::Episode::new(&paper_config(), resolve_path("mode_I", 0, Some(&configs_dir())).unwrap(), Default::default()).unwrap(),
+        deepsea_core::system::Episode::new(&soft, lane.clone(), Default::default()).unwrap(),
+    ];
+    core.set_starts(starts).unwrap();
+    assert!(core.has_fixed_starts());
+    assert_eq!(core.episode(1).path, lane);
+    let first = core.observations.clone();
+    let mut observed = Vec::new();
+    for _ in 0..8 {
+        core.step(&[0.2; 2 * ACT]).unwrap();
+        observed.push(core.observations.clone());
+    }
+    // Three steps, the ending, a reset step back to the given starts, and the same three steps again.
+    assert_eq!(observed[3], first);
+    assert_eq!(observed[4..7], observed[0..3]);
+    assert_eq!(core.episode(1).path, lane);
+    assert!(VecEnvCore::new(spec, 2, 1, Autoreset::NextStep, None).unwrap().set_starts(Vec::new()).unwrap_err().to_string().contains("one start per env (2)"));
+}
