@@ -167,7 +167,8 @@ def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
     assert proc.returncode == 2 and "sediment.phi" in proc.stderr and "no such key" in proc.stderr, proc.stderr
     assert not (tmp_path / "o").exists()
     proc = run_cli("sweep", file, "--out", tmp_path / "o", "--no-ray", "--threads", "0", "--config-dir", CONFIGS)
-    assert proc.returncode == 2 and "--threads = 0" in proc.stderr
+    # The pool's own rule, from the core.
+    assert proc.returncode == 2 and "threads = 0: must be an integer from 1 to 1024" in proc.stderr, proc.stderr
     figure = tmp_path / "figure.toml"
     figure.write_text(file.read_text().replace('x = "time_s"', 'x = "time"'))
     with pytest.raises(ConfigError, match="figure.x = 'time'"):

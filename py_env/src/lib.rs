@@ -66,11 +66,7 @@ fn detached<T: Send>(py: Python<'_>, body: impl FnOnce() -> Result<T, Error> + S
     match outcome {
         Ok(result) => result.map_err(to_py_err),
         Err(panic) => {
-            let message = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".to_string());
+            let message = deepsea_core::error::panic_message(panic.as_ref());
             Err(PyRuntimeError::new_err(format!("internal error in deepsea_core (please report): {message}")))
         }
     }
@@ -448,17 +444,14 @@ fn env_step_cap(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<
     })
 }
 
-
-/// The sweep file expanded (JSON text): its name, axes, value keys, the table's summary columns and every
+/// The sweep file expanded (JSON text): its name, axes, value keys, the table's columns and every
 /// episode, resolved.
 #[pyfunction]
 #[pyo3(signature = (file, *, config_dir = None))]
 fn plan_sweep(py: Python<'_>, file: PathBuf, config_dir: Option<PathBuf>) -> PyResult<String> {
     detached(py, move || {
         let plan = deepsea_core::io::sweep::plan_sweep(&file, config_dir.as_deref())?;
-        let mut value = serde_json::to_value(&plan).expect("a plan always serialises");
-        value["summary_columns"] = serde_json::json!(deepsea_core::io::sweep::SUMMARY_COLUMNS);
-        Ok(value.to_string())
+        Ok(serde_json::to_string(&plan).expect("a plan always serialises"))
     })
 }
 
@@ -474,11 +467,13 @@ pub(crate) fn parse_sweep_episode(i: usize, text: &str) -> Result<deepsea_core::
 /// raises, or a signal's (a KeyboardInterrupt), stops the episodes still running (within a few
 /// milliseconds of stepping) and is raised here. Returns how many rows were given.
 #[pyfunction]
-#[pyo3(signature = (episodes, *, threads = 1, on_row))]
-fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: usize, on_row: Py<PyAny>) -> PyResult<usize> {
+#[pyo3(signature = (episodes, *, threads, on_row))]
+fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: &Bound<'_, PyAny>, on_row: Py<PyAny>) -> PyResult<usize> {
+    let threads = args::int_arg("threads", threads)?;
     let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
     let stop = std::sync::atomic::AtomicBool::new(false);
     let given = detached(py, || {
+        let threads = deepsea_core::io::env::count("threads", threads, deepsea_core::io::env::MAX_THREADS)?;
         let parsed = episodes.iter().enumerate().map(|(i, text)| parse_sweep_episode(i, text)).collect::<Result<Vec<_>, Error>>()?;
         let give = |row: serde_json::Value| {
             Python::attach(|py| match on_row.call1(py, (row.to_string(),)) {

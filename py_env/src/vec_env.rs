@@ -258,7 +258,7 @@ impl VecEnvCore {
     fn sweep_row(&self, index: usize, episode: String) -> PyResult<String> {
         self.check_index(index)?;
         let planned = crate::parse_sweep_episode(0, &episode).map_err(crate::to_py_err)?;
-        Ok(deepsea_core::run::sweep::finished_row(&planned, self.inner.episode(index)).to_string())
+        Ok(deepsea_core::run::sweep::finished_row(&planned, &self.inner.episodes[index]).to_string())
     }
 
     /// Env `index`'s stream before its episode's reset (seed bytes, stream, word position) and its

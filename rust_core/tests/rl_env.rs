@@ -198,7 +198,7 @@ fn given_starts_are_where_every_reset_returns() {
     ];
     core.set_starts(starts).unwrap();
     assert!(core.has_fixed_starts());
-    assert_eq!(core.episode(1).path, lane);
+    assert_eq!(core.episodes[1].path, lane);
     let first = core.observations.clone();
     let mut observed = Vec::new();
     for _ in 0..8 {
@@ -208,6 +208,6 @@ fn given_starts_are_where_every_reset_returns() {
     // Three steps, the ending, a reset step back to the given starts, and the same three steps again.
     assert_eq!(observed[3], first);
     assert_eq!(observed[4..7], observed[0..3]);
-    assert_eq!(core.episode(1).path, lane);
+    assert_eq!(core.episodes[1].path, lane);
     assert!(VecEnvCore::new(spec, 2, 1, Autoreset::NextStep, None).unwrap().set_starts(Vec::new()).unwrap_err().to_string().contains("one start per env (2)"));
 }

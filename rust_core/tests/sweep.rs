@@ -34,6 +34,16 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
     dir
 }
 
+/// Each sweep text is refused with a message holding every wanted piece.
+fn assert_refused(dir: &Path, cases: &[(&str, &[&str])]) {
+    for (text, wanted) in cases {
+        let message = plan(dir, text).unwrap_err().to_string();
+        for w in *wanted {
+            assert!(message.contains(w), "{text}\n-> {message}\n(wanted {w:?})");
+        }
+    }
+}
+
 fn rows(plan: &SweepPlan, threads: usize) -> Vec<Value> {
     let collected = Mutex::new(Vec::new());
     let give = |row: Value| {
@@ -130,12 +140,7 @@ fn bad_sweep_files_name_the_key_the_value_and_what_is_allowed() {
         ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"path.source\" = \"mode_I\"\n\"path.lanes\" = 2\n", &["path.lanes", "only with path.source = \"random\""]),
         ("[sweep]\nname = \"x\"\nseeds = 1\n[[axes]]\nname = \"seed\"\nkey = \"sediment.phi_deg\"\nvalues = [4.0]\n", &["axes[0].name", "\"seed\"", "a column of the results"]),
     ];
-    for (text, wanted) in cases {
-        let message = plan(&dir, text).unwrap_err().to_string();
-        for w in wanted {
-            assert!(message.contains(w), "{text}\n-> {message}\n(wanted {w:?})");
-        }
-    }
+    assert_refused(&dir, &cases);
     let message = plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"current.surface_speed_m_s\" = 9.0\n").unwrap_err().to_string();
     assert!(message.contains("current.surface_speed_m_s") && message.contains("9") && message.contains("[0, 2]") && message.contains("episode 0"), "{message}");
 }
@@ -211,12 +216,7 @@ fn keys_set_twice_duplicate_seeds_and_unbounded_draws_are_refused() {
         ("[sweep]\nname = \"x\"\nseeds = 1\n[sample]\nseed = 0\nranges = { \"sediment.cohesion_pa\" = [-1e308, 1e308] }\n", &["sample.ranges.sediment.cohesion_pa", "finite"]),
         ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"path.source\" = \"mode_i\"\n", &["path.source", "\"mode_i\"", "relative to the sweep file's folder"]),
     ];
-    for (text, wanted) in cases {
-        let message = plan(&dir, text).unwrap_err().to_string();
-        for w in wanted {
-            assert!(message.contains(w), "{text}\n-> {message}\n(wanted {w:?})");
-        }
-    }
+    assert_refused(&dir, &cases);
     // Unquoted dotted keys are nested tables in TOML: they mean the same as quoted ones.
     let nested = plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\nsediment.phi_deg = 4.2\npath.source = \"mode_I\"\n").unwrap();
     assert_eq!(nested.episodes[0].system.sediment.phi_deg, 4.2);

@@ -10,7 +10,8 @@ mode RLlib's runners assume. The run folder has the same shape as an SB3 run's w
 over the time in RLlib's training iterations) and
 ``learning_curve.csv`` (timesteps, eval_return_mean, eval_length_mean: deterministic episodes on the
 config's evaluation paths, as SB3's EvalCallback gives), then ``checkpoint/`` (the last) and
-``checkpoints/step_<N>/``. Ray (``pip install deepsea-gym[ray]``) is imported only here."""
+``checkpoints/step_<N>/``. Ray (``pip install deepsea-gym[ray]``) is imported only here and in
+``rllib_module`` (the policy module's class)."""
 
 from __future__ import annotations
 
@@ -151,7 +152,6 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[
 
 def _ppo_config(cfg: RllibConfig):
     from ray.rllib.algorithms.ppo import PPOConfig
-
     from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 
     from .rllib_module import ResidualPPOModule
@@ -160,12 +160,15 @@ def _ppo_config(cfg: RllibConfig):
     model_config = {"fcnet_hiddens": rl.get("fcnet_hiddens", [64, 64])}
     if "log_std_init" in cfg.policy:
         model_config["log_std_init"] = cfg.policy["log_std_init"]
+    env_config = dict(cfg.env)
+    if "reward_scale" in cfg.policy:
+        env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     training_keys = ("train_batch_size_per_learner", "minibatch_size", "num_epochs", "lr", "gamma", "lambda_",
                      "clip_param", "entropy_coeff", "vf_clip_param")
     return (
         PPOConfig()
-        .environment(ENV_NAME, env_config={**cfg.env, **({"reward_scale": cfg.policy["reward_scale"]} if "reward_scale" in cfg.policy else {})})
+        .environment(ENV_NAME, env_config=env_config)
         .env_runners(gym_env_vectorize_mode="vector_entry_point", num_cpus_per_env_runner=1,
                      **{k: rl[k] for k in runner_keys if k in rl})
         .training(**{k: rl[k] for k in training_keys if k in rl})
@@ -175,16 +178,17 @@ def _ppo_config(cfg: RllibConfig):
     )
 
 
-def start_ray(cfg: RllibConfig | None = None, address: str | None = None) -> None:
+def start_ray(cfg: RllibConfig | None = None, address: str | None = None) -> bool:
     """A local Ray of the config's size (no dashboard, a small object store), or the cluster at
-    ``address``; the env creator is registered with it."""
+    ``address``; the env creator is registered with it. True when this call started Ray."""
     from ray.tune.registry import register_env
 
     from deepsea_gym.sweep import start_ray as start
 
     size = cfg.ray if cfg is not None else {}
-    start(address, size.get("num_cpus"), size.get("object_store_memory_mb", 200))
+    started = start(address, size.get("num_cpus"), size.get("object_store_memory_mb", 200))
     register_env(ENV_NAME, env_creator)
+    return started
 
 
 def deterministic_action(module, obs: np.ndarray) -> np.ndarray:
@@ -245,16 +249,15 @@ def train(cfg: RllibConfig, out: Path, ray_address: str | None = None, overwrite
     out.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(cfg.source, out / "train_config.toml")
     torch.set_num_threads(cfg.torch_threads)
-    import ray
-
-    started_here = not ray.is_initialized()
-    start_ray(cfg, ray_address)
+    started_here = start_ray(cfg, ray_address)
     try:
         return _train(cfg, out, ray_address, log)
     finally:
         # A local Ray started for this run ends with it, also when the run fails (on SIGTERM Ray's own
         # handler, installed by ray.init, takes its processes down).
         if started_here:
+            import ray
+
             ray.shutdown()
 
 

@@ -80,10 +80,9 @@ def views_line(views: dict[str, str]) -> str:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from . import sweep
 
-    for name in ("num_cpus", "threads"):
-        value = getattr(args, name)
-        if value is not None and not 1 <= value <= 4096:
-            raise ConfigError(f"--{name.replace('_', '-')} = {value}: must be 1 to 4096")
+    # --threads is the core's to check (the pool's rule); --num-cpus is Ray's size, checked here.
+    if args.num_cpus is not None and not 1 <= args.num_cpus <= 4096:
+        raise ConfigError(f"--num-cpus = {args.num_cpus}: must be 1 to 4096")
     use_ray = not args.no_ray
     if use_ray and args.threads is not None:
         raise ConfigError(f"--threads = {args.threads}: only with --no-ray (on Ray each task runs on one thread; "

@@ -1,5 +1,5 @@
-"""``deepsea sweep SWEEP.toml --out DIR``: a grid (or seeded sample) of operation settings, each episode run
-to its end under the baseline controller, one row per episode in ``DIR/results.csv``.
+"""``deepsea sweep SWEEP.toml --out DIR``: a grid (or seeded sample) of operation settings times controllers,
+each episode run to its end, one row per episode in ``DIR/results.csv``.
 
 The core plans the sweep (``_core.plan_sweep``: every episode resolved, so a worker needs no configs/
 folder) and runs the baseline's episodes (``_core.run_sweep_episodes``: one Rust batch on a worker pool);
@@ -45,16 +45,10 @@ class Plan:
     episodes_per_task: int
     axes: list[str]
     value_keys: list[str]
+    columns: list[str]
     summary_columns: list[str]
     episodes: list[dict[str, Any]]
     figure: dict[str, Any] | None
-
-    @property
-    def columns(self) -> list[str]:
-        """The table's columns: the episode's id and seed, each axis's level, each swept key's value (a
-        key axis's name is its key, one column), then the summary's figures."""
-        levels = [a for a in self.axes if a not in self.value_keys]
-        return ["episode_id", "seed", "controller", *levels, *self.value_keys, *self.summary_columns]
 
     @property
     def digest(self) -> str:
@@ -85,8 +79,8 @@ def plan(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -
     file = resolve_sweep_file(file, config_dir)
     raw = json.loads(_core.plan_sweep(file, config_dir=config_dir))
     figure = raw.get("figure")
-    p = Plan(raw["name"], file, raw["controllers"], raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["summary_columns"],
-             raw["episodes"], figure)
+    p = Plan(raw["name"], file, raw["controllers"], raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["columns"],
+             raw["summary_columns"], raw["episodes"], figure)
     numeric = set(p.value_keys) | set(p.summary_columns) - {"status", "path_completed", "limit_violated", "failure"}
     if figure is not None:
         extra = set(figure) - {"x", "y", "color", "marker", "title", "x_log"}
@@ -199,28 +193,29 @@ _LOADED: dict[str, Any] = {}
 def load_policy(spec: str) -> Any:
     """A trained controller (``pretrained``, a run folder, a model or checkpoint): an object with
     ``act(obs) -> action`` and ``env_kwargs()`` (how it was trained to act), made by the ``deepsea.policies``
-    entry point the training package declares, so this package imports no training code."""
+    entry point the training package declares, so this package imports no training code. Loaded once per
+    process (a Ray worker runs many tasks, and loading is seconds of torch)."""
     from importlib.metadata import entry_points
 
-    found = sorted(entry_points(group=POLICIES_GROUP), key=lambda e: e.name)
-    if not found:
-        raise ConfigError(f"sweep.controllers has {spec!r}: trained controllers need the training package (pip install ./training)")
-    return found[0].load()(spec)
+    if spec not in _LOADED:
+        found = sorted(entry_points(group=POLICIES_GROUP), key=lambda e: e.name)
+        if not found:
+            raise ConfigError(f"sweep.controllers has {spec!r}: trained controllers need the training package (pip install ./training)")
+        _LOADED[spec] = found[0].load()(spec)
+    return _LOADED[spec]
 
 
 def run_task(episode_texts: list[str], controller: str = "baseline", threads: int = 1) -> list[str]:
     """One task: these episodes (one controller's) as one Rust batch on ``threads`` threads; their rows
     as JSON text."""
-    from deepsea_gym import _core as core
-
     if controller != "baseline":
         return run_policy_task(controller, episode_texts, threads)
     rows: list[str] = []
-    core.run_sweep_episodes(episode_texts, threads=threads, on_row=rows.append)
+    _core.run_sweep_episodes(episode_texts, threads=threads, on_row=rows.append)
     return rows
 
 
-def run_policy_task(controller: str, episode_texts: list[str], threads: int = 1, policy: Any = None) -> list[str]:
+def run_policy_task(controller: str, episode_texts: list[str], threads: int = 1) -> list[str]:
     """A trained controller's episodes: one env batch (next-step autoreset, so an ended episode's figures
     are read before its env starts again), each env started on its planned episode and stepped until its
     episode ends by the same rules as the baseline's (path done, a limit, ``limits.time_cap_s``). The policy
@@ -231,9 +226,7 @@ def run_policy_task(controller: str, episode_texts: list[str], threads: int = 1,
     from .env import core_kwargs
 
     torch.set_num_threads(1)
-    if policy is None:
-        # Loaded once per worker process: a Ray worker runs many tasks, and loading is seconds of torch.
-        policy = _LOADED.get(controller) or _LOADED.setdefault(controller, load_policy(controller))
+    policy = load_policy(controller)
     kwargs = {k: v for k, v in policy.env_kwargs().items() if v is not None}
     core = _core.VecEnvCore(num_envs=len(episode_texts), threads=threads, autoreset_mode="next_step",
                             **core_kwargs(path="mode_I", **kwargs))
@@ -328,12 +321,8 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
             baseline = [e for e in todo if e["controller"] == "baseline"]
             if baseline:
                 _core.run_sweep_episodes([json.dumps(e) for e in baseline], threads=n, on_row=lambda text: record([json.loads(text)]))
-            for controller in [c for c in p.controllers if c != "baseline"]:
-                mine = [json.dumps(e) for e in todo if e["controller"] == controller]
-                policy = load_policy(controller) if mine else None
-                for i in range(0, len(mine), p.episodes_per_task):
-                    texts = run_policy_task(controller, mine[i:i + p.episodes_per_task], threads=n, policy=policy)
-                    record([json.loads(t) for t in texts])
+            for controller, texts in _tasks(p, [e for e in todo if e["controller"] != "baseline"], p.episodes_per_task):
+                record([json.loads(t) for t in run_policy_task(controller, texts, threads=n)])
         elif todo:
             engine = _run_on_ray(p, todo, record, ray_address, num_cpus)
     finally:
@@ -363,14 +352,10 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
         # episodes_per_task is the most a task carries: fewer when there are too few episodes left for two
         # tasks per CPU, so a short (or nearly finished) sweep still keeps every CPU busy.
         per_task = max(1, min(p.episodes_per_task, math.ceil(len(todo) / (2 * cpus))))
-        chunks = []
-        for controller in p.controllers:
-            mine = [e for e in todo if e["controller"] == controller]
-            chunks += [(controller, mine[i:i + per_task]) for i in range(0, len(mine), per_task)]
         # Two tasks per CPU in flight: every worker has its next task at hand, and a killed driver loses
         # little beyond them.
-        waiting = [(controller, [json.dumps(e) for e in chunk]) for controller, chunk in chunks]
-        waiting.reverse()
+        chunks = _tasks(p, todo, per_task)
+        waiting = list(reversed(chunks))
         running = []
         failures: list[str] = []
         while waiting or running:
@@ -392,6 +377,16 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
     finally:
         if started:
             ray.shutdown()
+
+
+def _tasks(p: Plan, episodes: list[dict[str, Any]], per_task: int) -> list[tuple[str, list[str]]]:
+    """``episodes`` as tasks of at most ``per_task`` of one controller's each, in their order: (controller,
+    the episodes' JSON text)."""
+    tasks = []
+    for controller in p.controllers:
+        mine = [json.dumps(e) for e in episodes if e["controller"] == controller]
+        tasks += [(controller, mine[i:i + per_task]) for i in range(0, len(mine), per_task)]
+    return tasks
 
 
 def summary_line(o: SweepOutcome) -> str:

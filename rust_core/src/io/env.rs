@@ -17,16 +17,21 @@ const ARGS: &str = "<env kwargs>";
 /// The path names every path argument takes.
 const PATH_NAMES: &str = "I, II, mode_I, mode_II, random";
 
-/// A path by name: `I`/`mode_I`, `II`/`mode_II`, `random` (the generator's pattern for `seed`), or a
-/// path file. `deepsea evaluate` and the env both take their paths from here.
-pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::result::Result<MiningPath, ConfigError> {
-    let named = match choice {
+/// The file stem in `configs/paths/` a path name means (`I`, `mode_I`, `1` -> `mode_I`, ...), None for
+/// anything else (a path file).
+pub fn path_name(choice: &str) -> Option<&'static str> {
+    match choice {
         "I" | "mode_I" | "1" => Some("mode_I"),
         "II" | "mode_II" | "2" => Some("mode_II"),
         "random" => Some("random"),
         _ => None,
-    };
-    let Some(name) = named else {
+    }
+}
+
+/// A path by name: `I`/`mode_I`, `II`/`mode_II`, `random` (the generator's pattern for `seed`), or a
+/// path file. `deepsea evaluate` and the env both take their paths from here.
+pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::result::Result<MiningPath, ConfigError> {
+    let Some(name) = path_name(choice) else {
         let p = Path::new(choice);
         if !p.is_file() {
             return Err(ConfigError::single("<arguments>", "path", format!("\"{choice}\""), format!("must be {PATH_NAMES}, or a path file that exists")));

@@ -43,6 +43,7 @@ use crate::config::SystemConfig;
 use crate::error::{ConfigError, Problem};
 use crate::io::toml::{read_table, Override};
 use crate::io::{load_system, system_file};
+use crate::rl::{CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG};
 use crate::system::{LaneGeneratorSpec, PathSpec};
 
 /// The path: `path.source` is `random` (the lane generator of configs/paths/random.toml, drawn from the
@@ -56,7 +57,8 @@ pub const CURRENT_KEYS: [&str; 4] = ["current.surface_speed_m_s", "current.botto
 /// The miner's start: metres left of the path's start, degrees turned from its heading.
 pub const INITIAL_KEYS: [&str; 2] = ["initial.cross_track_m", "initial.heading_deg"];
 
-/// The summary figures a row holds, in its column order after the episode's id, seed, levels and values.
+/// The summary figures a row holds, in its column order after the episode's id, seed, controller, levels
+/// and values.
 pub const SUMMARY_COLUMNS: [&str; 22] = [
     "status",
     "path_completed",
@@ -132,6 +134,11 @@ pub struct SweepPlan {
     pub axes: Vec<String>,
     /// Every key the sweep sets, sorted: a column each in the results.
     pub value_keys: Vec<String>,
+    /// The results' columns, in order: `episode_id`, `seed`, `controller`, each axis's level (a key
+    /// axis's is its key's value column), each value key, then [`SUMMARY_COLUMNS`] (run::sweep's rows).
+    pub columns: Vec<String>,
+    /// The summary's figures among them ([`SUMMARY_COLUMNS`]).
+    pub summary_columns: &'static [&'static str],
     pub episodes: Vec<SweepEpisode>,
     /// The `[figure]` table as written: the Python front draws it and checks its column names.
     pub figure: Option<toml::Table>,
@@ -230,18 +237,9 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     if total > MAX_EPISODES {
         problems.push(bad("sweep.seeds", format!("{} seeds x {cells} cells = {total} episodes", seeds.len()), &format!("at most {MAX_EPISODES} episodes")));
     }
-    // Every key a level, the settings or the draws set, checked once here: the path, current and initial
-    // keys by name, the rest when the system loads with them.
-    let mut value_keys: Vec<String> = settings.keys().cloned().collect();
-    for axis in &axes {
-        for (_, level) in &axis.levels {
-            value_keys.extend(level.keys().cloned());
-        }
-    }
-    if let Some(s) = &sample {
-        value_keys.extend(s.ranges.iter().map(|(k, _)| k.clone()));
-    }
-    // A key set in two places would be run with one value and labelled with the other's level.
+    // Every key the settings, a level or the draws set, and where: a key set in two places would be run
+    // with one value and labelled with the other's level. (Keys are checked per episode: the path,
+    // current and initial keys by name, the rest when the system loads with them.)
     let mut setters: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for key in settings.keys() {
         setters.entry(key).or_default().push("settings".into());
@@ -262,8 +260,7 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             problems.push(bad(key, String::new(), &format!("is set by {}: set each key in one place", by.join(" and "))));
         }
     }
-    value_keys.sort();
-    value_keys.dedup();
+    let value_keys: Vec<String> = setters.keys().map(|k| k.to_string()).collect();
     if !problems.is_empty() {
         return Err(ConfigError { source_name: source, problems });
     }
@@ -271,13 +268,12 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     let (system_path, config_dir) = system_file(&header.system, file.parent().unwrap_or(Path::new(".")), config_dir, &source)?;
     let generator_file = config_dir.as_ref().map(|d| d.join("paths").join("random.toml"));
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut resolver = Resolver { system_path, config_dir, generator_file, base_dir, systems: BTreeMap::new() };
+    let mut resolver = Resolver { system_path, config_dir, generator_file, generator: None, base_dir, systems: BTreeMap::new() };
 
     let mut episodes = Vec::with_capacity(total);
     let mut index = vec![0usize; axes.len()];
     // Controllers outermost, so each one's episodes are a block of ids and the others' keep theirs.
-    for controller in &header.controllers {
-    for _cell in 0..cells {
+    for (controller, _cell) in header.controllers.iter().flat_map(|c| (0..cells).map(move |k| (c, k))) {
         let mut values: BTreeMap<String, toml::Value> = settings.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
         let mut levels = Vec::with_capacity(axes.len());
         for (axis, &i) in axes.iter().zip(&index) {
@@ -288,10 +284,10 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
         for &seed in &seeds {
             let mut values = values.clone();
             if let Some(s) = &sample {
-                // Its own stream per seed, so an episode's draws do not depend on which others are planned.
+                // A stream per key and seed: a draw does not depend on which other episodes are planned or
+                // which other keys are drawn, and shares no stream with the path generator (seeded by the
+                // episode's seed alone).
                 for (key, [lo, hi]) in &s.ranges {
-                    // A stream per key and seed: adding a key changes no other key's draws, and no draw
-                    // shares the path generator's stream (seeded by the episode's seed alone).
                     let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ key_hash(key));
                     rng.set_stream(seed);
                     let v = if hi > lo { rng.random_range(*lo..*hi) } else { *lo };
@@ -312,13 +308,22 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             index[k] = 0;
         }
     }
-    }
+    let levels = axes.iter().map(|a| &a.name).filter(|name| !value_keys.contains(name));
+    let columns = ["episode_id", "seed", "controller"]
+        .into_iter()
+        .map(String::from)
+        .chain(levels.cloned())
+        .chain(value_keys.iter().cloned())
+        .chain(SUMMARY_COLUMNS.iter().map(|c| c.to_string()))
+        .collect();
     Ok(SweepPlan {
         name: header.name,
         controllers: header.controllers,
         episodes_per_task: header.episodes_per_task,
         axes: axes.into_iter().map(|a| a.name).collect(),
         value_keys,
+        columns,
+        summary_columns: &SUMMARY_COLUMNS,
         episodes,
         figure,
     })
@@ -385,7 +390,7 @@ fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Ax
         };
         let key = t.remove("key");
         let key_name = key.as_ref().and_then(|k| k.as_str().map(String::from));
-        let name = t.remove("name").and_then(|v| v.as_str().map(String::from)).or_else(|| key.as_ref().and_then(|k| k.as_str().map(String::from)));
+        let name = t.remove("name").and_then(|v| v.as_str().map(String::from)).or_else(|| key_name.clone());
         let levels = match (key, t.remove("values"), t.remove("levels")) {
             (Some(toml::Value::String(key)), Some(toml::Value::Array(values)), None) => values
                 .into_iter()
@@ -504,6 +509,8 @@ struct Resolver {
     system_path: PathBuf,
     config_dir: Option<PathBuf>,
     generator_file: Option<PathBuf>,
+    /// configs/paths/random.toml's `[random]` table, read once.
+    generator: Option<toml::Table>,
     /// Systems already loaded, by their overrides' text: a grid repeats the same few many times.
     systems: BTreeMap<String, SystemConfig>,
 }
@@ -538,13 +545,14 @@ impl Resolver {
                 _ => overrides.push((key.clone(), v.clone())),
             }
         }
-        for (key, value, lo, hi) in [
-            ("current.surface_speed_m_s", current.surface_speed_m_s, 0.0, 2.0),
-            ("current.bottom_speed_m_s", current.bottom_speed_m_s, 0.0, 2.0),
-            ("current.direction_deg", current.direction_deg, -360.0, 360.0),
-            ("current.turn_with_depth_deg", current.turn_with_depth_deg, -90.0, 90.0),
-            ("initial.cross_track_m", cross_track_m, -30.0, 30.0),
-            ("initial.heading_deg", heading_deg, -90.0, 90.0),
+        // The env's randomisation bounds (rl::randomize): what the static start is verified for.
+        for (key, value, [lo, hi]) in [
+            ("current.surface_speed_m_s", current.surface_speed_m_s, CURRENT_SPEED_M_S),
+            ("current.bottom_speed_m_s", current.bottom_speed_m_s, CURRENT_SPEED_M_S),
+            ("current.direction_deg", current.direction_deg, CURRENT_DIRECTION_DEG),
+            ("current.turn_with_depth_deg", current.turn_with_depth_deg, CURRENT_TURN_WITH_DEPTH_DEG),
+            ("initial.cross_track_m", cross_track_m, INITIAL_CROSS_TRACK_M),
+            ("initial.heading_deg", heading_deg, INITIAL_HEADING_DEG),
         ] {
             if !(lo..=hi).contains(&value) {
                 problems.push(Problem { key: key.into(), value: value.to_string(), allowed: format!("must be within [{lo}, {hi}]") });
@@ -582,7 +590,18 @@ impl Resolver {
         })
     }
 
-    fn path(&self, mut values: BTreeMap<String, toml::Value>, seed: u64, what: &str) -> Result<EpisodePath, ConfigError> {
+    fn generator(&mut self, what: &str) -> Result<&toml::Table, ConfigError> {
+        if self.generator.is_none() {
+            let file = self.generator_file.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
+            match read_table(file, "generator")?.remove("random") {
+                Some(toml::Value::Table(t)) => self.generator = Some(t),
+                _ => return Err(ConfigError::single(file.display().to_string(), "random", "", "is missing")),
+            }
+        }
+        Ok(self.generator.as_ref().expect("read above"))
+    }
+
+    fn path(&mut self, mut values: BTreeMap<String, toml::Value>, seed: u64, what: &str) -> Result<EpisodePath, ConfigError> {
         let source = match values.remove("source") {
             None => "random".to_string(),
             Some(toml::Value::String(s)) => s,
@@ -592,14 +611,13 @@ impl Resolver {
             if let Some(key) = values.keys().next() {
                 return Err(ConfigError::single(what, format!("path.{key}"), format!("with path.source = \"{source}\""), "sets the random lane generator's ranges: only with path.source = \"random\""));
             }
-            let file = match source.as_str() {
-                "mode_I" | "I" | "mode_II" | "II" => {
-                    let name = if source.ends_with("II") { "mode_II" } else { "mode_I" };
+            let file = match crate::io::env::path_name(&source) {
+                Some(name) => {
                     let dir = self.config_dir.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", format!("\"{source}\""), "cannot find a configs/ folder; set DEEPSEA_CONFIG_DIR or give a path file"))?;
                     dir.join("paths").join(format!("{name}.toml"))
                 }
-                f => {
-                    let file = self.base_dir.join(f);
+                None => {
+                    let file = self.base_dir.join(&source);
                     if !file.is_file() {
                         return Err(ConfigError::single(what, "path.source", format!("\"{source}\""), format!("must be \"random\", \"mode_I\", \"mode_II\" or a path file (relative to the sweep file's folder, {}) that exists", self.base_dir.display())));
                     }
@@ -609,12 +627,7 @@ impl Resolver {
             let spec: PathSpec = crate::io::toml::read_typed(&file, "path")?;
             return Ok(EpisodePath::Fixed(spec));
         }
-        let file = self.generator_file.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
-        let mut table = read_table(file, "generator")?;
-        let random = match table.get_mut("random") {
-            Some(toml::Value::Table(t)) => t,
-            _ => return Err(ConfigError::single(file.display().to_string(), "random", "", "is missing")),
-        };
+        let mut random = self.generator(what)?.clone();
         for (key, v) in values {
             // A single value pins the range.
             let range = match v {
@@ -623,7 +636,7 @@ impl Resolver {
             };
             random.insert(key, range);
         }
-        let spec: LaneGeneratorSpec = crate::io::toml::deserialize(toml::Value::Table(random.clone()), what).map_err(|e| prefix(e, "path"))?;
+        let spec: LaneGeneratorSpec = crate::io::toml::deserialize(toml::Value::Table(random), what).map_err(|e| prefix(e, "path"))?;
         let generator = LaneGeneratorSpec::checked(spec, what).map_err(|mut e| {
             for p in &mut e.problems {
                 p.key = p.key.replacen("random.", "path.", 1);

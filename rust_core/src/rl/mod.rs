@@ -22,6 +22,6 @@ pub use actions::{ActionMode, ResidualScale, ACT};
 pub use config::{EnvConfig, EnvSpec, PathSource, MAX_EPISODE_STEPS_ALLOWED};
 pub use observation::{ObservationEntry, Scale, OBS, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES};
 pub(crate) use randomize::draw;
-pub use randomize::RandomizeRanges;
+pub use randomize::{RandomizeRanges, CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG};
 pub use reward::{HoseBand, RewardTerms, RewardWeights, REWARD_TERMS};
 pub use vec_env::{Autoreset, Progress, RngState, StepResult, VecEnvCore};

@@ -29,20 +29,28 @@ pub struct RandomizeRanges {
     pub current_turn_with_depth_deg: [f64; 2],
 }
 
+/// The widest current and start the env's randomisation may draw and a sweep (io::sweep) may set:
+/// [min, max]. The static start is verified (deepsea bench static) for turns with depth up to 90 degrees.
+pub const CURRENT_SPEED_M_S: [f64; 2] = [0.0, 2.0];
+pub const CURRENT_DIRECTION_DEG: [f64; 2] = [-360.0, 360.0];
+pub const CURRENT_TURN_WITH_DEPTH_DEG: [f64; 2] = [-90.0, 90.0];
+pub const INITIAL_CROSS_TRACK_M: [f64; 2] = [-20.0, 20.0];
+pub const INITIAL_HEADING_DEG: [f64; 2] = [-90.0, 90.0];
+
 impl RandomizeRanges {
     pub(super) fn check(&self, problems: &mut Vec<Problem>) {
         let r = self;
         check_range(problems, "randomize.sediment_phi_deg", r.sediment_phi_deg, 0.0, 44.0);
         check_range(problems, "randomize.sediment_cohesion_pa", r.sediment_cohesion_pa, 0.0, 1e6);
         check_range(problems, "randomize.sediment_k_phi_factor", r.sediment_k_phi_factor, 0.0, 100.0);
-        check_range(problems, "randomize.current_speed_m_s", r.current_speed_m_s, 0.0, 2.0);
+        let [speed_lo, speed_hi] = CURRENT_SPEED_M_S;
+        check_range(problems, "randomize.current_speed_m_s", r.current_speed_m_s, speed_lo, speed_hi);
         check_range(problems, "randomize.heave_amplitude_m", r.heave_amplitude_m, 0.0, 10.0);
-        check_range(problems, "randomize.initial_cross_track_m", r.initial_cross_track_m, -20.0, 20.0);
-        check_range(problems, "randomize.initial_heading_deg", r.initial_heading_deg, -90.0, 90.0);
-        check_range(problems, "randomize.current_bottom_speed_m_s", r.current_bottom_speed_m_s, 0.0, 2.0);
-        check_range(problems, "randomize.current_direction_deg", r.current_direction_deg, -360.0, 360.0);
-        // The static start is verified (deepsea bench static) for turns up to 90 degrees.
-        check_range(problems, "randomize.current_turn_with_depth_deg", r.current_turn_with_depth_deg, -90.0, 90.0);
+        check_range(problems, "randomize.initial_cross_track_m", r.initial_cross_track_m, INITIAL_CROSS_TRACK_M[0], INITIAL_CROSS_TRACK_M[1]);
+        check_range(problems, "randomize.initial_heading_deg", r.initial_heading_deg, INITIAL_HEADING_DEG[0], INITIAL_HEADING_DEG[1]);
+        check_range(problems, "randomize.current_bottom_speed_m_s", r.current_bottom_speed_m_s, speed_lo, speed_hi);
+        check_range(problems, "randomize.current_direction_deg", r.current_direction_deg, CURRENT_DIRECTION_DEG[0], CURRENT_DIRECTION_DEG[1]);
+        check_range(problems, "randomize.current_turn_with_depth_deg", r.current_turn_with_depth_deg, CURRENT_TURN_WITH_DEPTH_DEG[0], CURRENT_TURN_WITH_DEPTH_DEG[1]);
     }
 }
 

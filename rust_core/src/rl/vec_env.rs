@@ -212,11 +212,6 @@ impl VecEnvCore {
         self.slots.iter().any(|s| s.fixed.is_some())
     }
 
-    /// Env i's episode as it stands (its statistics, its status).
-    pub fn episode(&self, i: usize) -> &Episode {
-        &self.episodes[i]
-    }
-
     pub fn spec(&self) -> &EnvSpec {
         &self.shared.spec
     }
@@ -373,12 +368,11 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
     slot.previous_action = [0.0; ACT];
     slot.steps = 0;
     slot.episode_return = 0.0;
-    let episode = if let Some(e) = slot.fixed.as_deref() {
+    // A given start (a sweep's), else the env's one fixed start, else a draw.
+    let given = slot.fixed.as_deref().or(shared.initial.as_ref()).cloned();
+    let episode = if let Some(e) = given {
         slot.episode_seed_path = None;
-        e.clone()
-    } else if let Some(e) = &shared.initial {
-        slot.episode_seed_path = None;
-        e.clone()
+        e
     } else {
         // A randomised start whose static shape does not converge (about 1 in 1,000 over the widest
         // currents `deepsea bench static` draws) is drawn again from the env's own stream, so one rare

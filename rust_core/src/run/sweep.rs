@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde_json::{json, Map, Value};
 
-use crate::error::Result;
+use crate::error::{panic_message, Result};
 use crate::io::sweep::{EpisodePath, SweepEpisode, BASELINE, SUMMARY_COLUMNS};
 use crate::physics::CurrentProfile;
 use crate::run::evaluate::episode_summary;
@@ -29,8 +29,7 @@ pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn F
         // A panic inside one episode (a bug) is that episode's failed row, not the end of the sweep, so a
         // resumed sweep does not meet it again and again.
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_episode(&episode, stop))).unwrap_or_else(|panic| {
-            let message = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
-            Some(row(&episode, &failed(format!("internal error in deepsea_core (please report): {message}"))))
+            Some(row(&episode, &failed(format!("internal error in deepsea_core (please report): {}", panic_message(panic.as_ref())))))
         });
         match outcome {
             Some(row) => {
