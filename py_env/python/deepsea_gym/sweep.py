@@ -316,7 +316,8 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
     start = time.perf_counter()
     try:
         if todo and not use_ray:
-            n = threads or os.cpu_count() or 1
+            # None means the cores; anything else (0 too) goes to the core, which checks it.
+            n = threads if threads is not None else os.cpu_count() or 1
             engine = f"in-process, {n} threads"
             baseline = [e for e in todo if e["controller"] == "baseline"]
             if baseline:
