@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 import deepsea_gym
-from deepsea_gym.env import REWARD_TERMS, DeepSeaMiningEnv
+from deepsea_gym.env import COST_TERMS, REWARD_TERMS, DeepSeaMiningEnv
 from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
 
 KWARGS = dict(path="random", randomize=True, max_episode_steps=4)
-EVERY_STEP = {"reward_terms", "actions_clipped", "command_limited", "is_success", "time_s", "path_s_m",
+EVERY_STEP = {"reward_terms", "cost", "cost_terms", "actions_clipped", "command_limited", "is_success", "time_s", "path_s_m",
               "path_length_m", "path", "cross_track_m", "lift_deflection_deg", "status", "hose_force_body_n",
               "path_seed"}
 AT_EPISODE_END = {"episode", "limit_violations", "simulation_failed", "terminal_observation", "TimeLimit.truncated"}
@@ -64,6 +64,7 @@ def test_the_three_fronts_give_the_same_info_for_the_same_seeded_actions():
         from_vector = _step_entry(vec_infos, 0)
         assert set(info) == set(sb3_infos[0]) == set(from_vector)
         assert EVERY_STEP <= set(info) and set(info["reward_terms"]) == set(REWARD_TERMS)
+        assert set(info["cost_terms"]) == set(COST_TERMS) and info["cost"] == sum(info["cost_terms"].values())
         for key in info:
             assert _same(info[key], sb3_infos[0][key]), key
             assert _same(info[key], from_vector[key]), key

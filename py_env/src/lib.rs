@@ -444,6 +444,23 @@ fn env_step_cap(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<
     })
 }
 
+/// The registered variants of `config_dir`'s `env/variants.toml` (found in the core's lookup order) as
+/// JSON text (`[[id, {difficulty, description, success, max_episode_steps, kwargs}], ...]`), or None when
+/// there is no such file.
+#[pyfunction]
+#[pyo3(signature = (config_dir = None))]
+fn env_variants(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<String>> {
+    detached(py, move || {
+        let Some(dir) = find_config_dir(config_dir.as_deref(), Path::new(".")) else { return Ok(None) };
+        let file = dir.join("env").join("variants.toml");
+        if !file.is_file() {
+            return Ok(None);
+        }
+        let variants = deepsea_core::io::env::load_variants(&file)?;
+        Ok(Some(serde_json::to_string(&variants).expect("variants serialise")))
+    })
+}
+
 /// The sweep file expanded (JSON text): its name, axes, value keys, the table's columns and every
 /// episode, resolved.
 #[pyfunction]
@@ -510,6 +527,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add_function(wrap_pyfunction!(find_configs, m)?)?;
     m.add_function(wrap_pyfunction!(env_step_cap, m)?)?;
+    m.add_function(wrap_pyfunction!(env_variants, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(stream_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use deepsea_core::io::env::EnvArgs;
-use deepsea_core::rl::{Progress, StepResult, VecEnvCore as Core, ACT, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS, REWARD_TERMS};
+use deepsea_core::rl::{Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS, REWARD_TERMS};
 
 use crate::args::{float_arg, int_arg, str_arg};
 use crate::{detached, parse_overrides};
@@ -66,6 +66,12 @@ fn step_record<'py>(py: Python<'py>, core: &Core, results: &[StepResult]) -> PyR
         terms.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(&r.terms.to_array());
     }
     d.set_item("reward_terms", terms.into_pyarray(py))?;
+    d.set_item("cost", results.iter().map(|r| r.cost).collect::<Vec<f64>>().into_pyarray(py))?;
+    let mut costs = Array2::<f64>::zeros((results.len(), COST_TERMS.len()));
+    for (i, r) in results.iter().enumerate() {
+        costs.row_mut(i).as_slice_mut().expect("contiguous").copy_from_slice(&r.cost_terms.to_array());
+    }
+    d.set_item("cost_terms", costs.into_pyarray(py))?;
     d.set_item("actions_clipped", results.iter().map(|r| r.actions_clipped).collect::<Vec<u32>>().into_pyarray(py))?;
     d.set_item("command_limited", bools(|r| r.ship_speed_limited || r.tracks_limited))?;
     set_progress(py, &d, &results.iter().map(|r| &r.progress).collect::<Vec<_>>())?;
@@ -90,7 +96,7 @@ impl VecEnvCore {
     #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
         max_episode_steps = None, threads = None, autoreset_mode = None, action_mode = None,
-        residual_json = None, hose_band_json = None, seed = None))]
+        residual_json = None, hose_band_json = None, cost_json = None, seed = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -110,6 +116,7 @@ impl VecEnvCore {
         action_mode: Option<&Bound<'_, PyAny>>,
         residual_json: Option<String>,
         hose_band_json: Option<String>,
+        cost_json: Option<String>,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let args = EnvArgs {
@@ -126,6 +133,7 @@ impl VecEnvCore {
             randomize_json,
             residual_json,
             hose_band_json,
+            cost_json,
             control_dt_s: control_dt_s.map(|v| float_arg("control_dt_s", v)).transpose()?,
             max_episode_steps: max_episode_steps.map(|v| int_arg("max_episode_steps", v)).transpose()?,
             action_mode: action_mode.map(|v| str_arg("action_mode", v)).transpose()?.unwrap_or_else(|| "direct".into()),
@@ -181,6 +189,11 @@ impl VecEnvCore {
     #[staticmethod]
     fn reward_terms() -> Vec<&'static str> {
         REWARD_TERMS.to_vec()
+    }
+
+    #[staticmethod]
+    fn cost_terms() -> Vec<&'static str> {
+        COST_TERMS.to_vec()
     }
 
     /// The resolved env config (reward weights, bands, ranges) as JSON text.

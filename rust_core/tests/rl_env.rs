@@ -137,6 +137,7 @@ fn args() -> EnvArgs {
         randomize_json: None,
         residual_json: None,
         hose_band_json: None,
+        cost_json: None,
         control_dt_s: None,
         max_episode_steps: None,
         action_mode: "direct".into(),

@@ -26,6 +26,7 @@ class Train:
         p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml|NAME",
                        help="a training config file, or the name of one in the configs' train/ folder (ppo, sac, demo)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
+        p.add_argument("--seed", type=int, default=None, metavar="N", help="override the config's seed")
         p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
         p.add_argument("--resume", action="store_true",
                        help="continue the run in --out: an unfinished one to its planned steps (from its model.zip, "
@@ -45,7 +46,7 @@ class Train:
         if source.suffix != ".toml" and len(source.parts) == 1:
             # A name, as for systems and paths: found where the configs are (an installed package's own).
             source = default_config_dir() / "train" / f"{source}.toml"
-        cfg = config.load(source, timesteps=args.timesteps)
+        cfg = config.load(source, timesteps=args.timesteps, seed=args.seed)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
         if cfg.algorithm == config.RLLIB_ALGORITHM:
             from . import rllib
@@ -151,6 +152,46 @@ class Bundle:
         return 0
 
 
+class Benchmark:
+    help = "the reference results: PPO and SAC on each registered variant over seeds (configs/train/benchmark/)"
+    takes_config_dir = False
+
+    def add_arguments(self, p: argparse.ArgumentParser) -> None:
+        p.add_argument("--variants", nargs="+", default=None, metavar="ID",
+                       help="variant ids without the deepsea_gym/ namespace (default: every one with configs in "
+                            "configs/train/benchmark/)")
+        p.add_argument("--algorithms", nargs="+", default=None, metavar="A", help="ppo and/or sac (default both)")
+        p.add_argument("--seeds", type=int, default=3, metavar="N", help="seeds 0..N-1 per variant and algorithm (default 3)")
+        p.add_argument("--timesteps", type=int, default=None, metavar="N",
+                       help="every new run's steps instead of its config's (a smoke run; resumed runs keep theirs)")
+        p.add_argument("--jobs", type=int, default=1, metavar="N",
+                       help="training runs at once, each its own process (default 1; the configs use 1 env thread "
+                            "and 1 torch thread, so up to the machine's cores)")
+        p.add_argument("--out", type=Path, default=Path("runs/benchmark"), metavar="DIR",
+                       help="the set's folder (default runs/benchmark): runs/<variant>/<algorithm>/seed_<k>/, the "
+                            "tables, learning_curves.csv/.png and benchmark.json; a set already there is resumed")
+        p.add_argument("--random-paths", type=int, default=20, metavar="N",
+                       help="seeded random paths 0..N-1 beside modes I and II in each evaluation (default 20)")
+        p.add_argument("--evaluate-only", action="store_true", help="no training: the tables and curves from the runs in --out")
+
+    def run(self, args: argparse.Namespace) -> int:
+        from deepsea_gym.outputs import check_out_folder
+
+        from .benchmark import ALGORITHMS, format_table, run_benchmark
+
+        check_out_folder(args.out)
+        if args.timesteps is not None and args.timesteps < 1:
+            raise ConfigError(f"--timesteps {args.timesteps}: must be >= 1")
+        steps = None if args.timesteps is None else {a: args.timesteps for a in ALGORITHMS}
+        result = run_benchmark(args.out, args.variants, args.algorithms, args.seeds, steps, args.jobs,
+                               train=not args.evaluate_only, random_paths=args.random_paths, log=_log)
+        print(format_table(result))
+        print(f"-> {args.out}/benchmark_summary.csv, benchmark_runs.csv, learning_curves.csv, learning_curves.png, "
+              "benchmark.json")
+        return 1 if result["failed_runs"] else 0
+
+
 train = Train()
 compare = Compare()
 bundle = Bundle()
+benchmark = Benchmark()

@@ -13,8 +13,8 @@ from deepsea_gym.env import DeepSeaMiningEnv
 ALGORITHMS = ("ppo", "sac")
 # RLlib's PPO on a local Ray or a cluster (deepsea_training.rllib; its config's own keys).
 RLLIB_ALGORITHM = "rllib_ppo"
-_TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "env", "normalize", "ppo",
-        "sac", "checkpoints", "evaluation"}
+_TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "variant", "env", "normalize",
+        "ppo", "sac", "checkpoints", "evaluation"}
 # The [env] keys are the env's own keyword arguments (one owner: its signature), less the two a training run
 # sets itself.
 _ENV = set(inspect.signature(DeepSeaMiningEnv.__init__).parameters) - {"self", "render_mode", "config_dir"}
@@ -34,11 +34,14 @@ class TrainConfig:
     num_envs: int
     env_threads: int
     env: dict[str, Any]
+    """The env's keyword arguments: the variant's, with the config's [env] over them."""
     normalize: dict[str, Any]
     hyper: dict[str, Any]
     checkpoint_every: int
     eval_every: int
     eval_paths: list[str] = field(default_factory=list)
+    variant: str | None = None
+    """A registered variant's id (configs/env/variants.toml, without the deepsea_gym/ namespace), or None."""
 
 
 def _unknown(problems: list[str], table: dict, allowed: set[str], where: str) -> None:
@@ -55,9 +58,12 @@ def _int(problems: list[str], table: dict, key: str, where: str, lo: int) -> int
     return v
 
 
-def load(path: str | Path, timesteps: int | None = None):
+def load(path: str | Path, timesteps: int | None = None, seed: int | None = None):
     path = Path(path)
     raw = load_toml(path, "training config")
+    if seed is not None:
+        # --seed: the config's seed replaced, checked by the same rule.
+        raw["seed"] = seed
     if raw.get("algorithm") == RLLIB_ALGORITHM:
         # RLlib's own table of keys and checks (deepsea_training.rllib), Ray imported only to run it.
         from . import rllib
@@ -71,6 +77,18 @@ def load(path: str | Path, timesteps: int | None = None):
         algorithm = "ppo"
     env = dict(raw.get("env", {}))
     _unknown(problems, env, _ENV, "env.")
+    variant = raw.get("variant")
+    if variant is not None:
+        from deepsea_gym import variants
+
+        known = variants()
+        if variant not in known:
+            problems.append(f"variant = {variant!r}: must be one of {', '.join(known) or '(no configs/env/variants.toml found)'}")
+        else:
+            # The config's [env] keys replace the variant's (a table as a whole); the variant's step cap is the
+            # env's own in training (no TimeLimit wraps the native vector env).
+            cap = known[variant].get("max_episode_steps")
+            env = {**known[variant]["kwargs"], **({"max_episode_steps": cap} if cap else {}), **env}
     normalize = dict(raw.get("normalize", {}))
     _unknown(problems, normalize, _NORMALIZE, "normalize.")
     hyper = dict(raw.get(algorithm, {}))
@@ -105,6 +123,7 @@ def load(path: str | Path, timesteps: int | None = None):
         env=env, normalize=normalize, hyper=hyper,
         checkpoint_every=_int(problems, checkpoints, "every_steps", "checkpoints.", 1),
         eval_every=_int(problems, evaluation, "every_steps", "evaluation.", 1), eval_paths=eval_paths,
+        variant=variant,
     )
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))

@@ -235,7 +235,7 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     meta: dict[str, Any] = {
         "algorithm": cfg.algorithm, "timesteps": start_steps, "target_timesteps": target, "wall_s": None,
         "command": " ".join(["deepsea", "train", *sys.argv[2:]]) if len(sys.argv) > 1 else "",
-        "config": cfg.source, "env": env_kwargs(cfg), "num_envs": cfg.num_envs, "seed": cfg.seed,
+        "config": cfg.source, "variant": cfg.variant, "env": env_kwargs(cfg), "num_envs": cfg.num_envs, "seed": cfg.seed,
         "torch_threads": cfg.torch_threads, "learning_curve_end": [], "resumed": resume,
         "model_timesteps": previous.get("model_timesteps"), "finished": False, "interrupted": None,
     }

@@ -51,6 +51,7 @@ __all__ = [
     "simulate",
     "simulate_to",
     "trained_controller_evaluator",
+    "variants",
 ]
 
 PathLike = Union[str, os.PathLike]
@@ -313,25 +314,42 @@ def write_evaluation(result: SimulationResult, summary: dict[str, Any], out: Pat
         summary["views"] = views
 
 
+def variants(config_dir: PathLike | None = None) -> dict[str, dict[str, Any]]:
+    """The task's registered variants (``configs/env/variants.toml``), by id without the ``deepsea_gym/``
+    namespace: each a dict of ``difficulty``, ``description``, ``success``, ``max_episode_steps`` (None:
+    ``configs/env/mining.toml``'s) and ``kwargs`` (DeepSeaMiningEnv's keyword arguments). Bad entries
+    raise ConfigError naming the id and key."""
+    text = _core.env_variants(None if config_dir is None else os.fspath(config_dir))
+    return {} if text is None else {name: entry for name, entry in json.loads(text)}
+
+
 def _register() -> None:
-    """Registers ``deepsea_gym/DeepSeaMining-v0`` with Gymnasium (import-time; string entry points, so
-    nothing heavy is imported until an env is made)."""
+    """Registers every variant of ``configs/env/variants.toml`` as ``deepsea_gym/<id>`` with Gymnasium
+    (import-time; string entry points, so nothing heavy is imported until an env is made)."""
     import gymnasium
 
-    if "deepsea_gym/DeepSeaMining-v0" not in gymnasium.registry:
-        try:
-            cap = _core.env_step_cap(os.fspath(default_config_dir()))
-        except Exception:  # noqa: BLE001 - a broken env config is reported when an env is made, not at import
-            cap = None
+    try:
+        config_dir = os.fspath(default_config_dir())
+        cap = _core.env_step_cap(config_dir)
+        found = variants(config_dir)
+    except Exception:  # noqa: BLE001 - a broken env config is reported when an env is made, not at import
+        cap, found = None, {}
+    # Without a variants file (an old configs/ folder of the user's), the original registration alone.
+    found = found or {"DeepSeaMining-v0": {"kwargs": {}, "max_episode_steps": None}}
+    for name, variant in found.items():
+        env_id = f"deepsea_gym/{name}"
+        if env_id in gymnasium.registry:
+            continue
         gymnasium.register(
-            id="deepsea_gym/DeepSeaMining-v0",
-            # The one step cap under gym.make is Gymnasium's TimeLimit: its number is read from
-            # configs/env/mining.toml here (no second copy), gym.make(max_episode_steps=N) replaces it, and
-            # the registered entry point lifts the env's own cap (deepsea_gym.env.registered_env). make_vec
-            # hands the same number to the native vector env, which truncates itself.
+            id=env_id,
+            # The one step cap under gym.make is Gymnasium's TimeLimit: its number is the variant's, else
+            # configs/env/mining.toml's (read here, no second copy); gym.make(max_episode_steps=N) replaces
+            # it, and the registered entry point lifts the env's own cap (deepsea_gym.env.registered_env).
+            # make_vec hands the same number to the native vector env, which truncates itself.
             entry_point="deepsea_gym.env:registered_env",
             vector_entry_point="deepsea_gym.vector:make_gymnasium_vector_env",
-            max_episode_steps=cap,
+            max_episode_steps=variant.get("max_episode_steps") or cap,
+            kwargs=dict(variant["kwargs"]),
         )
 
 

@@ -243,6 +243,10 @@ class _StepRecord(_Progress):
     is_success: npt.NDArray[np.bool_]
     reward_terms: npt.NDArray[np.float64]
     """Shape (num_envs, len(reward_terms())): every weighted term."""
+    cost: npt.NDArray[np.float64]
+    """The constraint cost: how many constraints the step's end state breaks (0 when all hold)."""
+    cost_terms: npt.NDArray[np.float64]
+    """Shape (num_envs, len(cost_terms())): each constraint's indicator, 1 broken or 0."""
     actions_clipped: npt.NDArray[np.uint32]
     command_limited: npt.NDArray[np.bool_]
     """The ship's speed or (residual actions) a track's was held to its limit."""
@@ -308,6 +312,8 @@ class VecEnvCore:
         action_mode: str | None = None,
         residual_json: str | None = None,
         hose_band_json: str | None = None,
+        cost_json: str | None = None,
+        seed: int | None = None,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...
@@ -323,9 +329,11 @@ class VecEnvCore:
     def observation_bound() -> float: ...
     @staticmethod
     def reward_terms() -> list[str]: ...
+    @staticmethod
+    def cost_terms() -> list[str]: ...
     def env_config_json(self) -> str:
         """JSON text: the resolved env config (control_dt_s, max_episode_steps, reward, hose_band, randomize,
-        residual), the keys of configs/env/mining.toml."""
+        residual, cost), the keys of configs/env/mining.toml."""
     def reset(self, seeds: list[int] | None = None) -> npt.NDArray[np.float32]:
         """Shape (num_envs, observations)."""
     def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...
@@ -345,4 +353,8 @@ def find_configs(config_dir: str | None = None, start: str | None = None) -> "st
 
 def env_step_cap(config_dir: str | None = None) -> int | None:
     """The step cap of ``env/mining.toml`` in the configs found (the core's lookup order), or None."""
+    ...
+def env_variants(config_dir: str | None = None) -> str | None:
+    """JSON text: ``[[id, {difficulty, description, success, max_episode_steps, kwargs}], ...]`` from
+    ``env/variants.toml`` in the configs found (the core's lookup order), or None when there is none."""
     ...

@@ -302,7 +302,7 @@ COMMANDS_GROUP = "deepsea.commands"
 BENCHMARKS_GROUP = "deepsea.benchmarks"
 # Named only to say where they come from when they are missing (the one line `deepsea train` prints
 # without the training package); the commands themselves are found in COMMANDS_GROUP.
-TRAINING_COMMANDS = ("train", "compare", "bundle")
+TRAINING_COMMANDS = ("train", "compare", "bundle", "benchmark")
 INSTALL_TRAINING = "pip install -e training"
 
 

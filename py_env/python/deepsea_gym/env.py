@@ -26,6 +26,7 @@ from . import ConfigError, to_json, default_config_dir
 
 OBSERVATION_NAMES: tuple[str, ...] = tuple(_core.VecEnvCore.observation_names())
 REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
+COST_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.cost_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
 
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
@@ -33,7 +34,7 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
                 reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
                 max_episode_steps: int | None = None, action_mode: str = "direct",
                 residual: Mapping[str, float] | None = None,
-                hose_band: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The env keyword arguments as the core's: tables as JSON text. The core checks every value (and
     names the argument); only what cannot cross to it is checked here."""
     if isinstance(randomize, Mapping):
@@ -44,13 +45,13 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
         raise ConfigError(f"randomize = {randomize!r}: must be True, False or a dict of ranges by name")
     tables = {name: None if value is None else to_json(value, name)
               for name, value in (("overrides", overrides), ("reward", reward), ("residual", residual),
-                                  ("hose_band", hose_band))}
+                                  ("hose_band", hose_band), ("cost", cost))}
     return dict(
         path=path, system=system, overrides_json=tables["overrides"],
         config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
         reward_json=tables["reward"], randomize=randomize_on, randomize_json=randomize_json,
         control_dt_s=control_dt_s, max_episode_steps=max_episode_steps, action_mode=action_mode,
-        residual_json=tables["residual"], hose_band_json=tables["hose_band"],
+        residual_json=tables["residual"], hose_band_json=tables["hose_band"], cost_json=tables["cost"],
     )
 
 
@@ -120,6 +121,8 @@ def _info_columns(rec: Mapping[str, Any]) -> dict[str, tuple[Any, np.ndarray]]:
     terms = rec["reward_terms"]
     columns: dict[str, tuple[Any, np.ndarray]] = {
         "reward_terms": ({name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}, stepped),
+        "cost": (rec["cost"], stepped),
+        "cost_terms": ({name: rec["cost_terms"][:, k] for k, name in enumerate(COST_TERMS)}, stepped),
         "actions_clipped": (rec["actions_clipped"].astype(np.int64), stepped),
         "command_limited": (rec["command_limited"], stepped),
         "is_success": (rec["is_success"], stepped),
@@ -215,7 +218,10 @@ class DeepSeaMiningEnv(gym.Env):
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
     ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
     ("direct", or "residual": corrections to the baseline controller's command), ``residual`` (its scales
-    by name) and ``hose_band`` (the hose force's cost-free band by name).
+    by name), ``hose_band`` (the hose force's band that the reward does not penalise, by name) and ``cost``
+    (the constraint cost's thresholds by name, and ``penalize_in_reward``: False takes the reward's
+    lift_deflection and hose_force terms out). Every step's ``info["cost"]`` (Safety-Gymnasium's
+    convention: 0 when every constraint holds) counts the constraints broken, ``info["cost_terms"]`` names them.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -225,12 +231,12 @@ class DeepSeaMiningEnv(gym.Env):
                  reward: Mapping[str, float] | None = None, render_mode: str | None = None,
                  config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
                  action_mode: str = "direct", residual: Mapping[str, float] | None = None,
-                 hose_band: Mapping[str, Any] | None = None) -> None:
+                 hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
                             max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
-                            hose_band=hose_band)
+                            hose_band=hose_band, cost=cost)
         self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset_mode="disabled",
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode

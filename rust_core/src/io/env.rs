@@ -1,5 +1,5 @@
 //! The RL environment's inputs, from text and loose values to typed ones, each checked once here: the
-//! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`), the
+//! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`, `cost`), the
 //! path names, and the env's arguments (num_envs, threads, control_dt_s, max_episode_steps, action_mode,
 //! seeds). The bindings convert Python values into [`EnvArgs`] and check nothing this module checks.
 
@@ -70,7 +70,7 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
 }
 
 /// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
-/// `hose_band`: JSON objects of names to values) and the top-level values `control_dt_s` and
+/// `hose_band`, `cost`: JSON objects of names to values) and the top-level values `control_dt_s` and
 /// `max_episode_steps` when given, and checks the result.
 pub fn load_env_config(
     path: &Path,
@@ -104,6 +104,11 @@ pub fn load_env_config(
         }
     }
     let mut config: EnvConfig = deserialize(toml::Value::Table(table), &source)?;
+    if !config.cost.penalize_in_reward {
+        // The weights in force: what env_config_json and the env's reward_weights then show.
+        config.reward.lift_deflection = 0.0;
+        config.reward.hose_force = 0.0;
+    }
     // The arguments replace the file's values and are checked by the same rules; a problem is named under
     // the arguments when the arguments set that value (a `randomize` range given as a keyword is the
     // caller's, not the file's).
@@ -202,6 +207,7 @@ pub struct EnvArgs {
     pub randomize_json: Option<String>,
     pub residual_json: Option<String>,
     pub hose_band_json: Option<String>,
+    pub cost_json: Option<String>,
     pub control_dt_s: Option<f64>,
     pub max_episode_steps: Option<i64>,
     pub action_mode: String,
@@ -228,6 +234,7 @@ impl EnvArgs {
                 ("randomize", self.randomize_json.as_deref()),
                 ("residual", self.residual_json.as_deref()),
                 ("hose_band", self.hose_band_json.as_deref()),
+                ("cost", self.cost_json.as_deref()),
             ],
             self.control_dt_s,
             self.max_episode_steps,
@@ -257,4 +264,39 @@ impl EnvArgs {
         let autoreset = autoreset_mode(&self.autoreset)?;
         VecEnvCore::new(self.spec()?, num_envs, threads, autoreset, seed)
     }
+}
+
+/// A registered variant of the task (`configs/env/variants.toml`): the env's keyword arguments, its step
+/// cap, and what it is for.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    pub difficulty: String,
+    pub description: String,
+    pub success: String,
+    /// Gymnasium's TimeLimit for it; None: the env config's `max_episode_steps`.
+    #[serde(default)]
+    pub max_episode_steps: Option<i64>,
+    /// DeepSeaMiningEnv's keyword arguments (checked when an env is made, like any others).
+    pub kwargs: toml::Table,
+}
+
+/// The variants in `path`, sorted by id, each step cap checked by the env's rule.
+pub fn load_variants(path: &Path) -> std::result::Result<Vec<(String, Variant)>, ConfigError> {
+    let source = path.display().to_string();
+    let table = read_table(path, "variants file")?;
+    let mut variants = Vec::with_capacity(table.len());
+    for (id, value) in table {
+        let variant: Variant = deserialize(value, &source).map_err(|mut e| {
+            for p in &mut e.problems {
+                p.key = if p.key.is_empty() { format!("\"{id}\"") } else { format!("\"{id}\".{}", p.key) };
+            }
+            e
+        })?;
+        if let Some(cap) = variant.max_episode_steps {
+            episode_step_cap(cap).map_err(|_| ConfigError::single(&source, format!("\"{id}\".max_episode_steps"), cap.to_string(), MAX_EPISODE_STEPS_ALLOWED))?;
+        }
+        variants.push((id, variant));
+    }
+    Ok(variants)
 }

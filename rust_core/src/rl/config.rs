@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::actions::{ActionMode, ResidualScale};
+use super::cost::CostConfig;
 use super::randomize::RandomizeRanges;
 use super::reward::{HoseBand, RewardWeights};
 use crate::config::SystemConfig;
@@ -18,6 +19,7 @@ pub struct EnvConfig {
     pub hose_band: HoseBand,
     pub randomize: RandomizeRanges,
     pub residual: ResidualScale,
+    pub cost: CostConfig,
 }
 
 /// What `max_episode_steps` may be (it counts steps in a u32).
@@ -44,6 +46,7 @@ impl EnvConfig {
         self.hose_band.check(&mut problems);
         self.randomize.check(&mut problems);
         self.residual.check(&mut problems);
+        self.cost.check(&mut problems);
         problems
     }
 }

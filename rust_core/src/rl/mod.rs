@@ -8,17 +8,20 @@
 //! - `actions`: what an action means ([`ActionMode`], [`ResidualScale`]), clipping, the drives' limits.
 //! - `observation`: the observation table ([`OBSERVATION`]: name, unit, scale of every entry).
 //! - `reward`: the reward's named terms and weights ([`RewardTerms`]), the hose's cost-free band.
+//! - `cost`: the constraint cost's named terms ([`CostTerms`]) and thresholds ([`CostConfig`]).
 //! - `randomize`: the randomisation ranges and the per-episode draws.
 //! - `vec_env`: [`VecEnvCore`], the N environments, their streams, steps and resets.
 
 mod actions;
 mod config;
+mod cost;
 mod observation;
 mod randomize;
 mod reward;
 mod vec_env;
 
 pub use actions::{ActionMode, ResidualScale, ACT};
+pub use cost::{CostConfig, CostTerms, COST_TERMS};
 pub use config::{EnvConfig, EnvSpec, PathSource, MAX_EPISODE_STEPS_ALLOWED};
 pub use observation::{ObservationEntry, Scale, OBS, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES};
 pub(crate) use randomize::draw;

@@ -9,6 +9,7 @@ use super::actions::{clip, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
 use super::randomize::{draw_episode, draw_path};
+use super::cost::{cost, CostInputs, CostTerms};
 use super::reward::{reward, RewardInputs, RewardTerms};
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::CurrentProfile;
@@ -99,6 +100,9 @@ fn progress(e: &Episode, slot: &Slot) -> Progress {
 pub struct StepResult {
     pub reward: f64,
     pub terms: RewardTerms,
+    /// The constraint cost (the number of constraints the step's end state breaks) and its terms.
+    pub cost: f64,
+    pub cost_terms: CostTerms,
     pub terminated: bool,
     pub truncated: bool,
     pub is_success: bool,
@@ -432,6 +436,10 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
     slot.steps += 1;
 
     let completed = e.status == Status::Completed;
+    let hose = {
+        let f = e.system.hose_force_body_n();
+        [f.x, f.y, f.z]
+    };
     let (total, terms) = reward(
         &spec.env.reward,
         &spec.env.hose_band,
@@ -442,10 +450,7 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
             heading_error_rad: e.heading_error_rad(),
             lift_deflection_deg: e.reading.lift_deflection_deg,
             lift_deflection_max_deg: spec.system.limits.lift_deflection_max_deg,
-            hose_force_body_n: {
-                let f = e.system.hose_force_body_n();
-                [f.x, f.y, f.z]
-            },
+            hose_force_body_n: hose,
             action_change_sq: (0..ACT).map(|k| (clipped[k] - slot.previous_action[k]).powi(2)).sum::<f64>(),
             limit_broken: matches!(e.status, Status::LimitBroken | Status::Failed(_)),
             completed,
@@ -453,6 +458,16 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
     );
     r.reward = total;
     r.terms = terms;
+    r.cost_terms = cost(
+        &spec.env.cost,
+        &CostInputs {
+            lift_deflection_deg: e.reading.lift_deflection_deg,
+            lift_deflection_max_deg: spec.system.limits.lift_deflection_max_deg,
+            hose_force_body_n: hose,
+            buffer_clearance_m: e.reading.buffer_clearance_m,
+        },
+    );
+    r.cost = r.cost_terms.total();
     slot.episode_return += r.reward;
     slot.previous_action = clipped;
     slot.previous_s_m = e.at.s_m;
