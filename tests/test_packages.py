@@ -63,7 +63,7 @@ def test_with_the_training_package_its_commands_are_listed():
     proc = run_cli("--help")
     assert proc.returncode == 0
     listed = re.findall(r"^ {4}(\w+) ", proc.stdout, re.M)
-    assert sorted(listed) == sorted(["simulate", "bench", "sweep", "evaluate", "view", "compare", "bundle", "train", "validate", "demo"])
+    assert sorted(listed) == sorted(["simulate", "bench", "sweep", "evaluate", "view", "compare", "bundle", "train", "benchmark", "validate", "demo"])
 
 
 def test_one_toml_reader_names_the_file(tmp_path):

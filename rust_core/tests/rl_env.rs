@@ -212,3 +212,82 @@ fn given_starts_are_where_every_reset_returns() {
     assert_eq!(core.episodes[1].path, lane);
     assert!(VecEnvCore::new(spec, 2, 1, Autoreset::NextStep, None).unwrap().set_starts(Vec::new()).unwrap_err().to_string().contains("one start per env (2)"));
 }
+
+#[test]
+fn the_packaged_variants_load_and_a_bad_entry_is_named_by_id_and_key() {
+    use deepsea_core::io::env::load_variants;
+    let variants = load_variants(&configs_dir().join("env").join("variants.toml")).expect("the repository's variants load");
+    let ids: Vec<&str> = variants.iter().map(|(id, _)| id.as_str()).collect();
+    for needed in ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"] {
+        assert!(ids.contains(&needed), "{needed} not in {ids:?}");
+    }
+    let dir = std::env::temp_dir().join(format!("deepsea_variants_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("variants.toml");
+    for (text, named) in [
+        ("[\"X-v1\"]\ndifficulty = \"easy\"\ndescription = \"d\"\nsuccess = \"s\"\nlevel = 3\n[\"X-v1\".kwargs]\n", ["\"X-v1\"", "level"]),
+        ("[\"X-v1\"]\ndifficulty = \"easy\"\ndescription = \"d\"\nsuccess = \"s\"\nmax_episode_steps = 0\n[\"X-v1\".kwargs]\n", ["\"X-v1\".max_episode_steps", "0"]),
+        ("[\"X-v1\"]\ndescription = \"d\"\nsuccess = \"s\"\n[\"X-v1\".kwargs]\n", ["\"X-v1\"", "difficulty"]),
+    ] {
+        std::fs::write(&file, text).unwrap();
+        let message = load_variants(&file).expect_err("refused").to_string();
+        for part in named {
+            assert!(message.contains(part), "{part} not in {message}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_cost_counts_the_constraints_the_steps_end_state_breaks() {
+    // A deflection threshold inside what the baseline reaches early in mode I, so the term takes both
+    // values; checked against the deflection the same step reports.
+    let config = load_env_config(&configs_dir().join("env").join("mining.toml"), &[("cost", Some("{\"lift_deflection_fraction\": 0.02}"))], None, None).unwrap();
+    let limit_deg = paper_config().limits.lift_deflection_max_deg;
+    let path = resolve_path("mode_I", 0, Some(&configs_dir())).unwrap();
+    let spec = EnvSpec { system: paper_config(), path: PathSource::Fixed(path), env: config, randomize: false, action_mode: ActionMode::Residual };
+    let mut core = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, None).unwrap();
+    let mut seen = [false; 2];
+    for _ in 0..60 {
+        let r = core.step(&[0.0; ACT]).unwrap().remove(0);
+        let broken = r.progress.lift_deflection_deg > 0.02 * limit_deg;
+        assert_eq!(r.cost_terms.lift_deflection, if broken { 1.0 } else { 0.0 });
+        assert_eq!(r.cost, r.cost_terms.to_array().iter().sum::<f64>());
+        seen[usize::from(broken)] = true;
+    }
+    assert_eq!(seen, [true, true], "the threshold should be crossed in the first 60 s");
+}
+
+/// The baseline's command at the start of each 1 s control step as a steering action: the tracks' mean,
+/// a turn demand of ±1 when the baseline runs a turning pair, the ship's velocity in the path frame.
+fn baseline_as_steer(core: &mut VecEnvCore) -> [f32; ACT] {
+    let e = &mut core.episodes[0];
+    let [l, r, vx, vy] = e.baseline_command();
+    let heading = e.at.heading_rad;
+    let (along, across) = (vx * heading.cos() + vy * heading.sin(), -vx * heading.sin() + vy * heading.cos());
+    let turn = if (r - l).abs() > 0.1 { (r - l).signum() } else { 0.0 };
+    [(0.5 * (l + r)) as f32, turn as f32, along as f32, across as f32]
+}
+
+#[test]
+fn the_steering_action_expresses_the_baselines_turns_at_the_control_step() {
+    // The baseline's relay, sampled once a control step instead of every 0.1 s, driven through the
+    // steering parametrisation: it completes mode I with no limit broken, so that action space can
+    // follow the path; it cannot be the reason a policy does not.
+    let path = resolve_path("mode_I", 0, Some(&configs_dir())).unwrap();
+    let env = load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).unwrap();
+    let spec = EnvSpec { system: paper_config(), path: PathSource::Fixed(path), env, randomize: false, action_mode: ActionMode::Steer };
+    let mut core = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, None).unwrap();
+    let mut last = None;
+    for _ in 0..4000 {
+        let a = baseline_as_steer(&mut core);
+        let r = core.step(&a).unwrap().remove(0);
+        let done = r.terminated || r.truncated;
+        last = Some(r);
+        if done {
+            break;
+        }
+    }
+    let r = last.unwrap();
+    assert!(r.is_success, "steering the baseline's way: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
+}

@@ -1,7 +1,7 @@
 """The ``deepsea`` command: run scenarios and coupled evaluations to CSV/JSON/PNG, benchmark, validate, run the demo.
 
 Other packages add commands through one registration point, the ``deepsea.commands`` entry-point group
-(the training package declares ``train``, ``compare`` and ``bundle`` in training/pyproject.toml), so this
+(the training package declares ``train``, ``compare``, ``bundle`` and ``benchmark`` in training/pyproject.toml), so this
 package imports none of them. An entry's name is the command; its object has
 
 - ``help``: one line for ``deepsea --help``;

@@ -4,7 +4,9 @@ The action is ``Box(-1, 1, (4,), float32)``: left track speed, right track speed
 ``miner.drive.max_speed_m_s``), and the ship's velocity along and across the path at the miner's
 projection (times ``ship.max_speed_m_s``; a combined speed beyond it is scaled down and flagged in
 ``info["command_limited"]``). With ``action_mode="residual"`` the action instead corrects the baseline
-controller's command (by up to ``configs/env/mining.toml [residual]``), so a zero action is the baseline. Components outside the box are clipped and counted in
+controller's command (by up to ``configs/env/mining.toml [residual]``), so a zero action is the baseline;
+with ``action_mode="steer"`` the first component is the tracks' mean speed and the second a turn demand
+(beyond +-1/3 the tracks switch to the baseline relay's firm turning pair). Components outside the box are clipped and counted in
 ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
 vector in the path frame (``OBSERVATION_NAMES``; the README's table gives units and scales). The reward is a
 sum of named weighted terms, each in ``info["reward_terms"]``.
@@ -217,7 +219,8 @@ class DeepSeaMiningEnv(gym.Env):
     file), ``overrides`` (dotted system keys), ``control_dt_s`` (default: ``configs/env/mining.toml``'s), ``randomize`` (True for the
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
     ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
-    ("direct", or "residual": corrections to the baseline controller's command), ``residual`` (its scales
+    ("direct"; "residual": corrections to the baseline controller's command; "steer": the tracks' mean speed
+    and a turn demand through a relay), ``residual`` (its scales
     by name), ``hose_band`` (the hose force's band that the reward does not penalise, by name) and ``cost``
     (the constraint cost's thresholds by name, and ``penalize_in_reward``: False takes the reward's
     lift_deflection and hose_force terms out). Every step's ``info["cost"]`` (Safety-Gymnasium's

@@ -135,7 +135,8 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
     match name {
         "direct" => Ok(ActionMode::Direct),
         "residual" => Ok(ActionMode::Residual),
-        other => Err(ConfigError::single(ARGS, "action_mode", format!("\"{other}\""), "must be \"direct\" or \"residual\"")),
+        "steer" => Ok(ActionMode::Steer),
+        other => Err(ConfigError::single(ARGS, "action_mode", format!("\"{other}\""), "must be \"direct\", \"residual\" or \"steer\"")),
     }
 }
 

@@ -20,7 +20,18 @@ pub enum ActionMode {
     /// the ship (path frame) × `residual.ship_along_m_s` / `ship_across_m_s`; the sum is held to the
     /// drives' limits (flagged in `ship_speed_limited` / `tracks_limited`). A zero action is the baseline.
     Residual,
+    /// The tracks as a pair: a[0] their mean speed × the drive's top speed, a[1] a turn demand through a
+    /// relay. |a[1]| ≤ [`STEER_TURN_THRESHOLD`] runs them equal; beyond it they switch to the firm turning
+    /// pair of the baseline's relay (the mean ∓ half of `controller.turn_track_difference_m_s`, left for a[1]
+    /// > 0). Why: driving forward, a track difference of up to ±0.3 m/s hardly turns the miner in this
+    /// sediment (0.4–3° in 60 s from mode I's start), while a clear switch to a firm difference breaks it
+    /// into a turn, so the direct action's turns need a step change that Gaussian exploration around a
+    /// driving mean rarely makes. The ship's components are the direct action's.
+    Steer,
 }
+
+/// The turn demand of a steering action beyond which the tracks switch to the turning pair.
+pub const STEER_TURN_THRESHOLD: f64 = 1.0 / 3.0;
 
 /// How far a residual action of 1 moves the baseline's command, m/s.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -92,6 +103,11 @@ impl Drive {
         let max_ship_m_s = system.ship.max_speed_m_s;
         let (tracks_m_s, ship_scale) = match mode {
             ActionMode::Direct => ([a[0] * max_track_m_s, a[1] * max_track_m_s], [max_ship_m_s, max_ship_m_s]),
+            ActionMode::Steer => {
+                let mean = a[0] * max_track_m_s;
+                let half = if a[1].abs() > STEER_TURN_THRESHOLD { 0.5 * system.controller.turn_track_difference_m_s * a[1].signum() } else { 0.0 };
+                ([mean - half, mean + half], [max_ship_m_s, max_ship_m_s])
+            }
             ActionMode::Residual => {
                 let mean = 0.5 * (a[0] + a[1]) * residual.track_mean_m_s;
                 let half_difference = 0.5 * (a[1] - a[0]) * residual.track_difference_m_s;
@@ -107,6 +123,13 @@ impl Drive {
         let [along, across] = self.ship_path_m_s;
         let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
         let mut tracks = self.tracks_m_s;
+        if self.mode == ActionMode::Steer {
+            for t in &mut tracks {
+                let wanted = *t;
+                *t = wanted.clamp(-self.max_track_m_s, self.max_track_m_s);
+                limited.tracks |= *t != wanted;
+            }
+        }
         if self.mode == ActionMode::Residual {
             let base = e.baseline_command();
             for k in 0..2 {

@@ -1,0 +1,70 @@
+"""``deepsea benchmark``: a smoke run of every variant and algorithm (2,000 steps asked; PPO's smallest run is
+one rollout of 16 envs x 256 steps, 4,096), their evaluation against the baseline, the tables and curves,
+and a second call that keeps the finished runs. The reference results themselves are not part of the tests."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+import deepsea_gym
+from conftest import run_cli
+from deepsea_gym import ConfigError
+
+VARIANTS = ["DeepSeaMining-v1", "DeepSeaMiningRandomized-v1", "DeepSeaMiningResidual-v1"]
+
+
+def test_a_smoke_run_of_every_variant_and_algorithm(tmp_path):
+    out = tmp_path / "bench"
+    proc = run_cli("benchmark", "--seeds", "1", "--timesteps", "2000", "--random-paths", "0", "--jobs", "2", "--out", out)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for v in VARIANTS:
+        for algorithm in ("ppo", "sac"):
+            run = out / "runs" / v / algorithm / "seed_0"
+            meta = json.loads((run / "meta.json").read_text())
+            assert meta["finished"] and meta["timesteps"] >= 2000 and meta["seed"] == 0 and meta["variant"] == v
+            # The run's env is the variant's (the config adds nothing to [env]).
+            assert meta["env"] == {**deepsea_gym.variants()[v]["kwargs"]}
+            assert (run / "evaluation" / "comparison.json").is_file()
+    with open(out / "benchmark_summary.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["variant"], r["algorithm"]) for r in rows][0] == ("(any)", "baseline")
+    assert {(r["variant"], r["algorithm"]) for r in rows[1:]} == {(v, a) for v in VARIANTS for a in ("ppo", "sac")}
+    assert float(rows[0]["success_rate_mean"]) == 1.0  # the baseline completes modes I and II
+    assert (out / "learning_curves.png").stat().st_size > 0 and (out / "benchmark_runs.csv").is_file()
+    assert "| DeepSeaMiningResidual-v1 | ppo | 1 |" in proc.stdout
+    # Again: every run is kept, only the tables are made anew.
+    again = run_cli("benchmark", "--seeds", "1", "--random-paths", "0", "--algorithms", "ppo", "--variants",
+                    "DeepSeaMining-v1", "--out", out)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert "trained" not in again.stdout and "evaluated" not in again.stdout
+
+
+@pytest.mark.parametrize("args, named", [
+    (["--variants", "Nope-v1"], ["--variants Nope-v1", "DeepSeaMining-v1"]),
+    (["--algorithms", "dqn"], ["--algorithms dqn", "ppo, sac"]),
+    (["--seeds", "0"], ["--seeds 0", ">= 1"]),
+    (["--jobs", "0"], ["--jobs 0", ">= 1"]),
+])
+def test_bad_benchmark_arguments_are_named(tmp_path, args, named):
+    proc = run_cli("benchmark", "--out", tmp_path / "b", *args)
+    assert proc.returncode == 2
+    for part in named:
+        assert part in proc.stderr, (part, proc.stderr)
+
+
+def test_a_training_config_takes_a_variants_kwargs_under_its_own_env_table(tmp_path):
+    from deepsea_training import config
+
+    base = tmp_path / "c.toml"
+    base.write_text('algorithm = "ppo"\ntimesteps = 10\nseed = 0\ntorch_threads = 1\nnum_envs = 1\nenv_threads = 1\n'
+                    'variant = "DeepSeaMiningResidual-v1"\n[env]\nreward = { progress = 2.0 }\n'
+                    '[checkpoints]\nevery_steps = 10\n[evaluation]\nevery_steps = 10\n')
+    cfg = config.load(base, seed=5)
+    assert cfg.seed == 5 and cfg.variant == "DeepSeaMiningResidual-v1"
+    assert cfg.env["action_mode"] == "residual" and cfg.env["reward"] == {"progress": 2.0}
+    base.write_text(base.read_text().replace("DeepSeaMiningResidual-v1", "Nope-v3"))
+    with pytest.raises(ConfigError, match="variant = 'Nope-v3': must be one of .*DeepSeaMining-v1"):
+        config.load(base)
