@@ -62,7 +62,8 @@ def test_without_the_training_package_the_baseline_evaluates_and_trained_control
 def test_with_the_training_package_its_commands_are_listed():
     proc = run_cli("--help")
     assert proc.returncode == 0
-    listed = re.findall(r"^ {4}(\w+) ", proc.stdout, re.M)
+    # A name longer than the column puts its help on the next line.
+    listed = re.findall(r"^ {4}(\w+)(?: |$)", proc.stdout, re.M)
     assert sorted(listed) == sorted(["simulate", "bench", "sweep", "evaluate", "view", "compare", "bundle", "train", "benchmark", "validate", "demo"])
 
 

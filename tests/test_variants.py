@@ -69,3 +69,20 @@ def test_a_bad_variants_file_names_the_id_and_key(tmp_path):
     (dst / "env" / "variants.toml").write_text(text.replace('difficulty = "easy"', 'difficulty = "easy"\nmax_episode_steps = 0', 1))
     with pytest.raises(ConfigError, match=r"DeepSeaMiningResidual-v1.*max_episode_steps.*0"):
         _core.env_variants(str(dst))
+
+
+def test_a_broken_variants_file_warns_at_import_and_keeps_the_original_id(tmp_path):
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    dst = tmp_path / "configs"
+    shutil.copytree(deepsea_gym.default_config_dir(), dst)
+    (dst / "env" / "variants.toml").write_text('["X-v1"]\ndifficulty = 3\n')
+    code = "import gymnasium, deepsea_gym; print(sorted(k for k in gymnasium.registry if k.startswith('deepsea_gym/')))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "DEEPSEA_CONFIG_DIR": str(dst)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "['deepsea_gym/DeepSeaMining-v0']"
+    assert "X-v1" in proc.stderr and "only deepsea_gym/DeepSeaMining-v0 is registered" in proc.stderr

@@ -328,12 +328,19 @@ def _register() -> None:
     (import-time; string entry points, so nothing heavy is imported until an env is made)."""
     import gymnasium
 
+    config_dir = os.fspath(default_config_dir())
     try:
-        config_dir = os.fspath(default_config_dir())
         cap = _core.env_step_cap(config_dir)
-        found = variants(config_dir)
     except Exception:  # noqa: BLE001 - a broken env config is reported when an env is made, not at import
-        cap, found = None, {}
+        cap = None
+    try:
+        found = variants(config_dir)
+    except ConfigError as e:
+        # Importing must not fail on it, but an id that is missing for this reason should say why.
+        import warnings
+
+        warnings.warn(f"deepsea_gym: {e}; only deepsea_gym/DeepSeaMining-v0 is registered", stacklevel=2)
+        found = {}
     # Without a variants file (an old configs/ folder of the user's), the original registration alone.
     found = found or {"DeepSeaMining-v0": {"kwargs": {}, "max_episode_steps": None}}
     for name, variant in found.items():
