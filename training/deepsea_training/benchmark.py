@@ -24,6 +24,7 @@ from deepsea_gym import ConfigError, default_config_dir, variants
 from deepsea_gym.outputs import replacing, write_json
 
 from .compare import METRICS, paths_for
+from .config import load as load_config
 from .train import META, MODEL
 
 ALGORITHMS = ("ppo", "sac")
@@ -201,7 +202,8 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
     failed = [o for o in outcomes if o["status"].startswith("failed")]
     runs, curves, baselines = [], [], {}
     for v in chosen:
-        eval_paths = ["mode_I", "mode_II"]
+        # The learning curves' paths (the configs' [evaluation]; the same for both algorithms here).
+        eval_paths = load_config(config_file(v, algorithms[0], config_dir)).eval_paths
         baselines[v] = baseline_returns(v, config_dir, eval_paths)
         for a in algorithms:
             curves += learning_curves(out, v, a, seed_list)
@@ -261,8 +263,8 @@ def _write_csv(path: Path, rows: list[dict[str, Any]], columns: list[str] | None
 
 
 def figure(curves: list[dict[str, Any]], baselines: dict[str, float], path: Path) -> Path:
-    """One panel per variant: each algorithm's mean evaluation return over the seeds, its min-max band,
-    and the baseline controller's return under the variant's reward (dashed)."""
+    """One panel per variant: each algorithm's mean evaluation return over the seeds (the configs' evaluation
+    paths: mode I), its min-max band, and the baseline controller's return under the variant's reward (dashed)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -284,7 +286,7 @@ def figure(curves: list[dict[str, Any]], baselines: dict[str, float], path: Path
         ax.set_title(v, fontsize="medium")
         ax.set_xlabel("env steps [thousands]")
         ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("evaluation return (modes I and II, mean)")
+    axes[0].set_ylabel("evaluation return (deterministic, on mode I)")
     axes[0].legend(fontsize="small")
     fig.savefig(path, dpi=110)
     return path
@@ -293,7 +295,7 @@ def figure(curves: list[dict[str, Any]], baselines: dict[str, float], path: Path
 def format_table(result: dict[str, Any]) -> str:
     """The printed (and README) table: per variant and algorithm, mean ± std over the seeds."""
     lines = [f"| variant | algorithm | seeds | success ({len(result['paths'])} paths) | cross-track rms [m] | deflection max [deg] | "
-             "hose long min [kN] | hose lat abs max [kN] | time mean [s] | wall per run [s] |",
+             "hose long min [kN] | hose lat abs max [kN] | time mean [s] | training wall time per run [s] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
 
     def pm(row: dict[str, Any], key: str, scale: float = 1.0, digits: int = 2) -> str:
