@@ -435,13 +435,16 @@ fn find_configs(config_dir: Option<PathBuf>, start: Option<PathBuf>) -> Option<P
 #[pyo3(signature = (config_dir = None))]
 fn env_step_cap(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<u32>> {
     detached(py, move || {
-        let Some(dir) = find_config_dir(config_dir.as_deref(), Path::new(".")) else { return Ok(None) };
-        let file = dir.join("env").join("mining.toml");
-        if !file.is_file() {
-            return Ok(None);
-        }
+        let Some(file) = env_file(config_dir.as_deref(), "mining.toml") else { return Ok(None) };
         Ok(Some(deepsea_core::io::env::load_env_config(&file, &[], None, None)?.max_episode_steps))
     })
+}
+
+/// `env/<name>` of the configs found in the core's lookup order, if that file exists: the one lookup of
+/// the registration's two readers.
+fn env_file(config_dir: Option<&Path>, name: &str) -> Option<PathBuf> {
+    let file = find_config_dir(config_dir, Path::new("."))?.join("env").join(name);
+    file.is_file().then_some(file)
 }
 
 /// The registered variants of `config_dir`'s `env/variants.toml` (found in the core's lookup order) as
@@ -451,11 +454,7 @@ fn env_step_cap(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<
 #[pyo3(signature = (config_dir = None))]
 fn env_variants(py: Python<'_>, config_dir: Option<PathBuf>) -> PyResult<Option<String>> {
     detached(py, move || {
-        let Some(dir) = find_config_dir(config_dir.as_deref(), Path::new(".")) else { return Ok(None) };
-        let file = dir.join("env").join("variants.toml");
-        if !file.is_file() {
-            return Ok(None);
-        }
+        let Some(file) = env_file(config_dir.as_deref(), "variants.toml") else { return Ok(None) };
         let variants = deepsea_core::io::env::load_variants(&file)?;
         Ok(Some(serde_json::to_string(&variants).expect("variants serialise")))
     })

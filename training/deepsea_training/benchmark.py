@@ -24,10 +24,9 @@ from deepsea_gym import ConfigError, default_config_dir, variants
 from deepsea_gym.outputs import replacing, write_json
 
 from .compare import METRICS, paths_for
-from .config import load as load_config
+from .config import ALGORITHMS, load as load_config
 from .train import META, MODEL
 
-ALGORITHMS = ("ppo", "sac")
 # The summary's figures each run is judged on beside the success rate (compare's table, one value per run).
 FIGURES = [key for key, *_ in METRICS]
 RANDOM_PATHS = 20
