@@ -204,40 +204,93 @@ pub struct PointLoad {
     pub point_body_m: Vector3<f64>,
 }
 
-/// Generalized force on u = [v_world; ω_body] and its Jacobian ∂F/∂u.
+/// Generalized force on u = [v_world; ω_body], and what its Jacobian ∂F/∂u is made from.
+///
+/// The Jacobian is made only when Newton's method asks for it (`jacobian`): in a step under changing
+/// commands about half of the assemblies are a line search's rejected trials or the losing start, whose
+/// Jacobians were never used, and the 6×6 (each point's frame change and lever) was half of an assembly.
 struct Assembly {
     force: Vector6<f64>,
-    jacobian: Matrix6<f64>,
+    stiffness: StiffnessTerms,
 }
 
-impl Assembly {
-    fn zero() -> Self {
-        Assembly { force: Vector6::zeros(), jacobian: Matrix6::zeros() }
-    }
+/// ∂f/∂v_point of one point load, in the frame it was computed in.
+#[derive(Clone, Copy)]
+enum PointStiffness {
+    /// In the ground frame: `basis` k `basis`ᵀ in the world.
+    Ground(Matrix3<f64>),
+    /// In the body frame: R k Rᵀ in the world.
+    Body(Matrix3<f64>),
+    World(Matrix3<f64>),
+}
 
-    /// Adds a world force acting at body point `r` and its velocity Jacobian `k_world` (∂f/∂v_point).
-    fn add_point(&mut self, rotation: &Matrix3<f64>, r: &Vector3<f64>, f_world: &Vector3<f64>, k_world: &Matrix3<f64>) {
-        let f_body = rotation.transpose() * f_world;
-        let torque = r.cross(&f_body);
-        self.force[0] += f_world.x;
-        self.force[1] += f_world.y;
-        self.force[2] += f_world.z;
-        self.force[3] += torque.x;
-        self.force[4] += torque.y;
-        self.force[5] += torque.z;
-        // v_point = v + R (ω × r) = [I, -R [r]×] u; its transpose maps the force to [f; r × Rᵀ f].
-        let b_rot = -rotation * r.cross_matrix();
-        let k_v = k_world;
-        let k_w = k_world * b_rot;
-        let top_left = k_v;
-        let top_right = k_w;
-        let bottom_left = b_rot.transpose() * k_v;
-        let bottom_right = b_rot.transpose() * k_w;
-        self.jacobian.fixed_view_mut::<3, 3>(0, 0).add_assign(top_left);
-        self.jacobian.fixed_view_mut::<3, 3>(0, 3).add_assign(&top_right);
-        self.jacobian.fixed_view_mut::<3, 3>(3, 0).add_assign(&bottom_left);
-        self.jacobian.fixed_view_mut::<3, 3>(3, 3).add_assign(&bottom_right);
+#[derive(Clone, Copy)]
+struct PointTerm {
+    r: Vector3<f64>,
+    k: PointStiffness,
+}
+
+/// The point loads' stiffnesses, in the order the 6×6 sums them: the left track's points, the right's,
+/// then the body's own (drag, the external load).
+struct StiffnessTerms {
+    rotation: Matrix3<f64>,
+    basis: Matrix3<f64>,
+    basis_t: Matrix3<f64>,
+    points: Vec<PointTerm>,
+    /// How many of `points` are the left track's and the right's.
+    track_points: [usize; 2],
+}
+
+impl StiffnessTerms {
+    /// ∂F/∂u: each track summed on its own and the two added, then the body's points (as the force).
+    fn jacobian(&self) -> Matrix6<f64> {
+        let world = |k: &PointStiffness| match k {
+            PointStiffness::Ground(k) => self.basis * k * self.basis_t,
+            PointStiffness::Body(k) => self.rotation * k * self.rotation.transpose(),
+            PointStiffness::World(k) => *k,
+        };
+        let (left, rest) = self.points.split_at(self.track_points[LEFT]);
+        let (right, body) = rest.split_at(self.track_points[RIGHT]);
+        let mut per_track = [Matrix6::zeros(), Matrix6::zeros()];
+        for (sum, points) in per_track.iter_mut().zip([left, right]) {
+            for p in points {
+                add_point_stiffness(sum, &self.rotation, &p.r, &world(&p.k));
+            }
+        }
+        let mut total = per_track[LEFT] + per_track[RIGHT];
+        for p in body {
+            add_point_stiffness(&mut total, &self.rotation, &p.r, &world(&p.k));
+        }
+        total
     }
+}
+
+/// Adds the velocity Jacobian `k_world` (∂f/∂v_point) of a force at body point `r` to ∂F/∂u.
+fn add_point_stiffness(jacobian: &mut Matrix6<f64>, rotation: &Matrix3<f64>, r: &Vector3<f64>, k_world: &Matrix3<f64>) {
+    // v_point = v + R (ω × r) = [I, -R [r]×] u; its transpose maps the force to [f; r × Rᵀ f].
+    let b_rot = -rotation * r.cross_matrix();
+    let k_v = k_world;
+    let k_w = k_world * b_rot;
+    let top_left = k_v;
+    let top_right = k_w;
+    let bottom_left = b_rot.transpose() * k_v;
+    let bottom_right = b_rot.transpose() * k_w;
+    jacobian.fixed_view_mut::<3, 3>(0, 0).add_assign(top_left);
+    jacobian.fixed_view_mut::<3, 3>(0, 3).add_assign(&top_right);
+    jacobian.fixed_view_mut::<3, 3>(3, 0).add_assign(&bottom_left);
+    jacobian.fixed_view_mut::<3, 3>(3, 3).add_assign(&bottom_right);
+}
+
+/// Adds a world force acting at body point `r` to the generalized force [f; r × Rᵀ f].
+fn add_point_force(force: &mut Vector6<f64>, rotation: &Matrix3<f64>, r: &Vector3<f64>, f_world: &Vector3<f64>) {
+    let f_body = rotation.transpose() * f_world;
+    let torque = r.cross(&f_body);
+    force[0] += f_world.x;
+    force[1] += f_world.y;
+    force[2] += f_world.z;
+    force[3] += torque.x;
+    force[4] += torque.y;
+    force[5] += torque.z;
 }
 
 use std::ops::AddAssign;
@@ -425,7 +478,7 @@ impl Miner {
         let mut iterations = 0;
         while iterations < MAX_NEWTON_ITERATIONS {
             iterations += 1;
-            let mut system = -assembly.jacobian * dt_s;
+            let mut system = -assembly.stiffness.jacobian() * dt_s;
             for i in 0..6 {
                 system[(i, i)] += mass[i];
             }
@@ -505,7 +558,6 @@ impl Miner {
         let sed = &p.sediment;
         let s = &self.state;
         let rotation = *s.orientation.to_rotation_matrix().matrix();
-        let mut total = Assembly::zero();
         // Reuse the element buffer across steps; every other field is recomputed from zero.
         let mut elements = std::mem::take(&mut loads.elements);
         elements.clear();
@@ -521,11 +573,13 @@ impl Miner {
         let frame = ground_frame(&body_forward, &floor.normal());
         let basis = Matrix3::from_columns(&frame);
         let basis_t = basis.transpose();
+        let mut stiffness = StiffnessTerms { rotation, basis, basis_t, points: Vec::with_capacity(2 * p.elements_per_track + 4), track_points: [0, 0] };
         // Each track is summed on its own and the two are added last, so swapping the tracks' commands
         // mirrors the motion to round-off.
-        let mut per_track = [Assembly::zero(), Assembly::zero()];
+        let mut per_track = [Vector6::zeros(), Vector6::zeros()];
         for track in [LEFT, RIGHT] {
             let acc = &mut per_track[track];
+            let points_before = stiffness.points.len();
             let y = p.track_y_m[track];
             let track_speed = s.track_speed_m_s[track];
             let mut track_load = TrackLoad::default();
@@ -554,8 +608,8 @@ impl Miner {
                         element.normal_n,
                     );
                     let f_world = basis * force_local;
-                    let k_world = basis * k_local * basis_t;
-                    acc.add_point(&rotation, &r, &f_world, &k_world);
+                    add_point_force(acc, &rotation, &r, &f_world);
+                    stiffness.points.push(PointTerm { r, k: PointStiffness::Ground(k_local) });
                     track_load.thrust_n += element.longitudinal_n + element.grouser_n;
                     track_load.load_n += element.normal_n;
                     if element.normal_n > 0.0 {
@@ -613,19 +667,21 @@ impl Miner {
             let d_load_d_vn = -sed.damping_pa_s_per_m * damped_area;
             let k_world = frame[0] * frame[0].transpose() * (-resisting * ground_sign_slope)
                 + frame[0] * frame[2].transpose() * (d_along_d_load * d_load_d_vn);
-            acc.add_point(&rotation, &r_mid, &f_world, &k_world);
+            add_point_force(acc, &rotation, &r_mid, &f_world);
+            stiffness.points.push(PointTerm { r: r_mid, k: PointStiffness::World(k_world) });
+            stiffness.track_points[track] = stiffness.points.len() - points_before;
             loads.resistance_total_n += resisting * ground_sign;
             loads.tracks[track] = track_load;
         }
-        total.force = per_track[LEFT].force + per_track[RIGHT].force;
-        total.jacobian = per_track[LEFT].jacobian + per_track[RIGHT].jacobian;
+        let mut force = per_track[LEFT] + per_track[RIGHT];
 
         // Drag (13) per body axis on its projected area, at the mass centre; added mass is in the inertia.
         let relative_body = rotation.transpose() * (self.current_m_s - s.velocity_m_s);
         let drag_body = p.drag_factor_kg_m.component_mul(&relative_body.component_mul(&relative_body.abs()));
         let drag_slope_body = Matrix3::from_diagonal(&(-2.0 * p.drag_factor_kg_m.component_mul(&relative_body.abs())));
         let centre = Vector3::zeros();
-        total.add_point(&rotation, &centre, &(rotation * drag_body), &(rotation * drag_slope_body * rotation.transpose()));
+        add_point_force(&mut force, &rotation, &centre, &(rotation * drag_body));
+        stiffness.points.push(PointTerm { r: centre, k: PointStiffness::Body(drag_slope_body) });
         loads.drag_body_n = drag_body;
         // Drag's power on the motion through the water (the ground motion in still water).
         resistance_power_w -= drag_body.dot(&relative_body);
@@ -633,15 +689,16 @@ impl Miner {
         loads.resistance_total_n -= drag_body.x;
 
         // Weight in water at the mass centre (buoyancy centre assumed at the mass centre).
-        total.force[2] -= p.submerged_weight_n;
+        force[2] -= p.submerged_weight_n;
 
         if let Some(ext) = &self.external {
-            total.add_point(&rotation, &ext.point_body_m, &ext.force_world_n, &Matrix3::zeros());
+            add_point_force(&mut force, &rotation, &ext.point_body_m, &ext.force_world_n);
+            stiffness.points.push(PointTerm { r: ext.point_body_m, k: PointStiffness::World(Matrix3::zeros()) });
         }
 
         loads.elements_in_contact = contact_count;
         loads.mean_sinkage_m = if contact_count > 0 { sinkage_sum / contact_count as f64 } else { 0.0 };
-        total
+        Assembly { force, stiffness }
     }
 }
 
@@ -802,7 +859,7 @@ mod tests {
         miner.state.angular_velocity_rad_s = Vector3::new(0.0002, -0.0001, 0.0001);
         miner.state.orientation = UnitQuaternion::from_euler_angles(0.001, -0.0005, 0.3);
         let mut loads = MinerLoads::default();
-        let analytic = miner.assemble(&floor, &mut loads).jacobian;
+        let analytic = miner.assemble(&floor, &mut loads).stiffness.jacobian();
         let h = 1e-7;
         for col in 0..6 {
             let mut plus = miner.clone();
