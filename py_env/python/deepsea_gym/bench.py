@@ -15,7 +15,9 @@ from . import ConfigError
 def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> dict[str, Any]:
     """Env-steps per second of the native vector env at 1, 16 and 64 envs, and of SB3's DummyVecEnv over
     the single env at 16, in this one call, on mode I with the tracks and the ship at half speed ahead
-    (a straight tow: no episode ends, so no reset is timed); each the fastest of 3 repeats."""
+    (a straight tow: no episode ends, so no reset is timed); and of the native env at 16 under uniform
+    random actions (what an untrained direct-action policy sends: the tracks are never commanded alike,
+    so the miner takes its turning step throughout); each the fastest of 3 repeats."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from .env import DeepSeaMiningEnv
@@ -25,15 +27,18 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
         raise ConfigError(f"steps = {steps!r}: must be an integer >= 1")
     kwargs = {"path": "mode_I", "config_dir": config_dir}
 
-    def timed(venv, n: int) -> float:
+    def timed(venv, n: int, random_actions: bool = False) -> float:
         # The fastest of 3 repeats from the same reset, as `bench system`: this machine's wall times vary.
-        action = np.tile(np.array([0.5, 0.5, 0.5, 0.0], np.float32), (n, 1))
+        ahead = np.tile(np.array([0.5, 0.5, 0.5, 0.0], np.float32), (n, 1))
         best = 0.0
         for _ in range(3):
             venv.seed(0)
             venv.reset()
+            # Drawn before the clock starts, the same in every repeat.
+            rng = np.random.default_rng(0)
+            actions = [rng.uniform(-1.0, 1.0, ahead.shape).astype(np.float32) if random_actions else ahead for _ in range(steps)]
             start = time.perf_counter()
-            for _ in range(steps):
+            for action in actions:
                 venv.step(action)
             best = max(best, n * steps / (time.perf_counter() - start))
         return best
@@ -43,9 +48,11 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
         venv = DeepSeaMiningVecEnv(n, seed=0, **kwargs)
         control_dt_s = venv.control_dt_s
         native.append({"num_envs": n, "steps_per_s": timed(venv, n)})
+    random_16 = timed(DeepSeaMiningVecEnv(16, seed=0, **kwargs), 16, random_actions=True)
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
-    return {"target": "env", "native": native, "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
+    return {"target": "env", "native": native, "native_16_random_actions_steps_per_s": random_16,
+            "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
             "threads": default_threads(None), "control_dt_s": control_dt_s, "steps": steps,
             "render_ms_per_frame": _render_ms(kwargs)}
 

@@ -187,6 +187,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
             for row in result["native"]:
                 print(f"env: native vector env, {row['num_envs']:>2} envs on {result['threads']} threads: "
                       f"{row['steps_per_s']:7.0f} env-steps/s")
+            print(f"env: native vector env, 16 envs on {result['threads']} threads, uniform random actions: "
+                  f"{result['native_16_random_actions_steps_per_s']:7.0f} env-steps/s (the miner turning throughout)")
             print(f"env: SB3 DummyVecEnv over the single env, 16 envs: {result['dummy_vec_env_16_steps_per_s']:7.0f} "
                   f"env-steps/s; native / dummy at 16: {result['ratio_16']:.1f}x "
                   f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")

@@ -21,6 +21,16 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     v.cross_matrix()
 }
 
+/// diag(`k`) v, as the product with the diagonal matrix gives it (its zero terms add nothing).
+fn diagonal_times(k: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(k.x * v.x, k.y * v.y, k.z * v.z)
+}
+
+/// diag(`k`) M: M's rows scaled, as the product with the diagonal matrix gives it.
+fn scale_rows(k: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| k[i] * m[(i, j)])
+}
+
 /// ∂(|w| w)/∂w, the quadratic drag law's derivative (zero at rest, where it is not differentiable).
 fn quadratic_drag_derivative(w: &Vector3<f64>) -> Matrix3<f64> {
     let norm = w.norm();
@@ -71,12 +81,6 @@ fn spring_moment_derivative(phi: &Vector3<f64>, k: [f64; 3], h: f64) -> Matrix3<
 struct Columns {
     translation: Matrix3<f64>,
     rotation: Matrix3<f64>,
-}
-
-impl Columns {
-    fn zero() -> Self {
-        Columns { translation: Matrix3::zeros(), rotation: Matrix3::zeros() }
-    }
 }
 
 /// The blocks being assembled: rows [force (world); moment (world, about the centre)] until `finish`.
@@ -291,7 +295,6 @@ impl Chain {
         let (ia, ib) = (ci, ci + 1);
         let (ra, rb) = (&rotations[ia], &rotations[ib]);
         let e1 = Vector3::x();
-        let identity = Matrix3::identity();
         let ya = e1 * (0.5 * self.bodies[ia].length_m);
         let yb = -e1 * (0.5 * self.bodies[ib].length_m);
         let (xa, xb) = (state.position_m[ia], state.position_m[ib]);
@@ -307,69 +310,67 @@ impl Chain {
         let rab = ra_t * rb;
         let dphi = rab * wb - wa;
         let (k, c) = (&self.connectors[ci].stiffness, &self.connectors[ci].damping);
-        let kt = Matrix3::from_diagonal(&Vector3::new(k[0], k[1], k[2]));
-        let ct = Matrix3::from_diagonal(&Vector3::new(c[0], c[1], c[2]));
-        let cr = Matrix3::from_diagonal(&Vector3::new(c[3], c[4], c[5]));
+        let (kt, ct, cr) = (Vector3::new(k[0], k[1], k[2]), Vector3::new(c[0], c[1], c[2]), Vector3::new(c[3], c[4], c[5]));
         let kr = [k[3], k[4], k[5]];
-        let f_local = kt * d + ct * dd;
-        let m_local = super::loads::rotational_spring_moment_first_frame(&phi, kr) + cr * dphi;
+        let f_local = diagonal_times(&kt, &d) + diagonal_times(&ct, &dd);
+        let m_local = super::loads::rotational_spring_moment_first_frame(&phi, kr) + diagonal_times(&cr, &dphi);
         let f = ra * f_local;
         let mc = ra * m_local;
         let dg = spring_moment_derivative(&phi, kr, 0.5);
 
-        // Local derivatives, columns [x_a, θ_a, x_b, θ_b] and [v_a, ω_a, v_b, ω_b].
-        let z = Matrix3::zeros();
-        let d_pos = [-ra_t, skew(&ya) + skew(&d), ra_t, -rab * skew(&yb)];
-        let dd_pos = [z, skew(&wa_y) + skew(&dd), z, -rab * skew(&wb_y)];
-        let dd_vel = [-ra_t, skew(&ya), ra_t, -rab * skew(&yb)];
-        let phi_pos = [z, -log_jacobian_inverse(&phi, -0.5), z, log_jacobian_inverse(&phi, 0.5)];
-        let dphi_pos = [z, skew(&(rab * wb)), z, -rab * skew(&wb)];
-        let dphi_vel = [z, -identity, z, rab];
+        // Columns [x_a, θ_a, x_b, θ_b] and [v_a, ω_a, v_b, ω_b] of the local force and moment, turned into
+        // the world (df, dmc), and of the moments about each body's centre (dma, dmb). Written out per
+        // column: half of the local derivatives are zero or ±identity, and their full 3×3 products were
+        // most of a refresh. Every term kept is the same product in the same order (same bits).
         let rho_a = pb - xa;
         let d_arm_b = -rb * skew(&yb);
-        let rho_a_pos = [-identity, z, identity, d_arm_b];
-        let rho_b_pos = [z, z, z, d_arm_b];
         let (s_f, s_rho_a, s_rho_b) = (skew(&f), skew(&rho_a), skew(&arm_b));
+        let minus_s_rho_b = -s_rho_b;
+        let rab_yb = -rab * skew(&yb);
+        // The moments of a column with no local moment: ρ_a × and −(arm_b ×) of the force's column (for x_a and
+        // x_b the change of ρ_a adds ±[f]× to the first).
+        let translation_only = |df: Matrix3<f64>| (s_rho_a * df, minus_s_rho_b * df);
 
-        for velocity in [false, true] {
-            // [row body a, row body b][column body a, column body b]
-            let mut forces = [[Columns::zero(); 2]; 2];
-            let mut moments = [[Columns::zero(); 2]; 2];
-            for col in 0..4 {
-                let (df_local, dm_local) = if velocity {
-                    (ct * dd_vel[col], cr * dphi_vel[col])
-                } else {
-                    (kt * d_pos[col] + ct * dd_pos[col], dg * phi_pos[col] + cr * dphi_pos[col])
-                };
-                let mut df = ra * df_local;
-                let mut dmc = ra * dm_local;
-                if !velocity && col == 1 {
-                    // The spring and damper are held in a's frame, which turns with θ_a.
-                    df -= ra * skew(&f_local);
-                    dmc -= ra * skew(&m_local);
-                }
-                let (dma, dmb) = if velocity {
-                    (s_rho_a * df + dmc, -s_rho_b * df - dmc)
-                } else {
-                    (s_rho_a * df - s_f * rho_a_pos[col] + dmc, -s_rho_b * df + s_f * rho_b_pos[col] - dmc)
-                };
-                let body = col / 2;
-                let set = |c: &mut Columns, m: Matrix3<f64>| {
-                    if col % 2 == 0 {
-                        c.translation = m
-                    } else {
-                        c.rotation = m
-                    }
-                };
-                set(&mut forces[0][body], df);
-                set(&mut forces[1][body], -df);
-                set(&mut moments[0][body], dma);
-                set(&mut moments[1][body], dmb);
-            }
+        // ∂/∂x: x_a, θ_a, x_b, θ_b.
+        let df0 = ra * scale_rows(&kt, &(-ra_t));
+        let (m, mb0) = translation_only(df0);
+        let dma0 = m + s_f;
+        let mut df1 = ra * (scale_rows(&kt, &(skew(&ya) + skew(&d))) + scale_rows(&ct, &(skew(&wa_y) + skew(&dd))));
+        let mut dmc1 = ra * (dg * -log_jacobian_inverse(&phi, -0.5) + scale_rows(&cr, &skew(&(rab * wb))));
+        // The spring and damper are held in a's frame, which turns with θ_a.
+        df1 -= ra * skew(&f_local);
+        dmc1 -= ra * skew(&m_local);
+        let (dma1, dmb1) = (s_rho_a * df1 + dmc1, minus_s_rho_b * df1 - dmc1);
+        let df2 = ra * scale_rows(&kt, &ra_t);
+        let (m, mb2) = translation_only(df2);
+        let dma2 = m - s_f;
+        let df3 = ra * (scale_rows(&kt, &rab_yb) + scale_rows(&ct, &(-rab * skew(&wb_y))));
+        let dmc3 = ra * (dg * log_jacobian_inverse(&phi, 0.5) + scale_rows(&cr, &(-rab * skew(&wb))));
+        let dma3 = s_rho_a * df3 - s_f * d_arm_b + dmc3;
+        let dmb3 = minus_s_rho_b * df3 + s_f * d_arm_b - dmc3;
+        let position = ([df0, df1, df2, df3], [dma0, dma1, dma2, dma3], [mb0, dmb1, mb2, dmb3]);
+
+        // ∂/∂u: v_a, ω_a, v_b, ω_b.
+        let dv0 = ra * scale_rows(&ct, &(-ra_t));
+        let (va0, vb0) = translation_only(dv0);
+        let dv1 = ra * scale_rows(&ct, &skew(&ya));
+        let dmv1 = ra * Matrix3::from_diagonal(&(-cr));
+        let (va1, vb1) = (s_rho_a * dv1 + dmv1, minus_s_rho_b * dv1 - dmv1);
+        let dv2 = ra * scale_rows(&ct, &ra_t);
+        let (va2, vb2) = translation_only(dv2);
+        let dv3 = ra * scale_rows(&ct, &rab_yb);
+        let dmv3 = ra * scale_rows(&cr, &rab);
+        let (va3, vb3) = (s_rho_a * dv3 + dmv3, minus_s_rho_b * dv3 - dmv3);
+        let velocity_columns = ([dv0, dv1, dv2, dv3], [va0, va1, va2, va3], [vb0, vb1, vb2, vb3]);
+
+        for (velocity, (df, dma, dmb)) in [(false, position), (true, velocity_columns)] {
+            let pair = |a: &[Matrix3<f64>; 4], body: usize| Columns { translation: a[2 * body], rotation: a[2 * body + 1] };
+            let minus = df.map(|m| -m);
             for (row, row_body) in [ia, ib].into_iter().enumerate() {
                 for (col, col_body) in [ia, ib].into_iter().enumerate() {
-                    jac.add(row_body, false, col_body, velocity, &forces[row][col]);
-                    jac.add(row_body, true, col_body, velocity, &moments[row][col]);
+                    let (forces, moments) = if row == 0 { (&df, &dma) } else { (&minus, &dmb) };
+                    jac.add(row_body, false, col_body, velocity, &pair(forces, col));
+                    jac.add(row_body, true, col_body, velocity, &pair(moments, col));
                 }
             }
         }
