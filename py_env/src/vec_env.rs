@@ -96,7 +96,7 @@ impl VecEnvCore {
     #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
         max_episode_steps = None, threads = None, autoreset_mode = None, action_mode = None,
-        residual_json = None, hose_band_json = None, cost_json = None, seed = None))]
+        residual_json = None, hose_band_json = None, cost_json = None, termination_json = None, seed = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -117,6 +117,7 @@ impl VecEnvCore {
         residual_json: Option<String>,
         hose_band_json: Option<String>,
         cost_json: Option<String>,
+        termination_json: Option<String>,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let args = EnvArgs {
@@ -134,6 +135,7 @@ impl VecEnvCore {
             residual_json,
             hose_band_json,
             cost_json,
+            termination_json,
             control_dt_s: control_dt_s.map(|v| float_arg("control_dt_s", v)).transpose()?,
             max_episode_steps: max_episode_steps.map(|v| int_arg("max_episode_steps", v)).transpose()?,
             action_mode: action_mode.map(|v| str_arg("action_mode", v)).transpose()?.unwrap_or_else(|| "direct".into()),

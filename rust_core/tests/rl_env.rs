@@ -138,6 +138,7 @@ fn args() -> EnvArgs {
         residual_json: None,
         hose_band_json: None,
         cost_json: None,
+        termination_json: None,
         control_dt_s: None,
         max_episode_steps: None,
         action_mode: "direct".into(),
@@ -158,6 +159,10 @@ fn every_bad_argument_is_named_with_its_value_and_what_is_allowed() {
         (EnvArgs { path: "nowhere".into(), ..args() }, ["path", "nowhere", "mode_I"]),
         (EnvArgs { path: "random:x".into(), ..args() }, ["path", "random:x", "N >= 0"]),
         (EnvArgs { reward_json: Some(r#"{"speed": 1}"#.into()), ..args() }, ["reward", "speed", "progress"]),
+        (EnvArgs { termination_json: Some(r#"{"stall_time_s": -1}"#.into()), ..args() }, ["termination.stall_time_s", "-1", "0 (off)"]),
+        (EnvArgs { termination_json: Some(r#"{"stall_progress_m": 5}"#.into()), ..args() }, ["termination.stall_time_s", "0", "together with"]),
+        (EnvArgs { termination_json: Some(r#"{"cross_track_max_m": 40}"#.into()), ..args() }, ["termination.cross_track_max_m", "40", "(0, 30]"]),
+        (EnvArgs { termination_json: Some(r#"{"stall_m": 5}"#.into()), ..args() }, ["termination", "stall_m", "stall_progress_m"]),
     ];
     for (a, words) in cases {
         let message = a.build().err().expect("refused").to_string();

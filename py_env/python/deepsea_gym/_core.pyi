@@ -313,6 +313,7 @@ class VecEnvCore:
         residual_json: str | None = None,
         hose_band_json: str | None = None,
         cost_json: str | None = None,
+        termination_json: str | None = None,
         seed: int | None = None,
     ) -> None: ...
     @property

@@ -36,7 +36,8 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
                 reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
                 max_episode_steps: int | None = None, action_mode: str = "direct",
                 residual: Mapping[str, float] | None = None,
-                hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None) -> dict[str, Any]:
+                hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None,
+                termination: Mapping[str, float] | None = None) -> dict[str, Any]:
     """The env keyword arguments as the core's: tables as JSON text. The core checks every value (and
     names the argument); only what cannot cross to it is checked here."""
     if isinstance(randomize, Mapping):
@@ -47,13 +48,14 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
         raise ConfigError(f"randomize = {randomize!r}: must be True, False or a dict of ranges by name")
     tables = {name: None if value is None else to_json(value, name)
               for name, value in (("overrides", overrides), ("reward", reward), ("residual", residual),
-                                  ("hose_band", hose_band), ("cost", cost))}
+                                  ("hose_band", hose_band), ("cost", cost), ("termination", termination))}
     return dict(
         path=path, system=system, overrides_json=tables["overrides"],
         config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
         reward_json=tables["reward"], randomize=randomize_on, randomize_json=randomize_json,
         control_dt_s=control_dt_s, max_episode_steps=max_episode_steps, action_mode=action_mode,
         residual_json=tables["residual"], hose_band_json=tables["hose_band"], cost_json=tables["cost"],
+        termination_json=tables["termination"],
     )
 
 
@@ -223,7 +225,8 @@ class DeepSeaMiningEnv(gym.Env):
     and a turn demand through a relay), ``residual`` (its scales
     by name), ``hose_band`` (the hose force's band that the reward does not penalise, by name) and ``cost``
     (the constraint cost's thresholds by name, and ``penalize_in_reward``: False takes the reward's
-    lift_deflection and hose_force terms out). Every step's ``info["cost"]`` (Safety-Gymnasium's
+    lift_deflection and hose_force terms out), and ``termination`` (the episode's own endings by name:
+    ``stall_progress_m`` over ``stall_time_s``, ``cross_track_max_m``; 0 is off). Every step's ``info["cost"]`` (Safety-Gymnasium's
     convention: 0 when every constraint holds) counts the constraints broken, ``info["cost_terms"]`` names them.
     """
 
@@ -234,12 +237,13 @@ class DeepSeaMiningEnv(gym.Env):
                  reward: Mapping[str, float] | None = None, render_mode: str | None = None,
                  config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
                  action_mode: str = "direct", residual: Mapping[str, float] | None = None,
-                 hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None) -> None:
+                 hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None,
+                 termination: Mapping[str, float] | None = None) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
                             max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
-                            hose_band=hose_band, cost=cost)
+                            hose_band=hose_band, cost=cost, termination=termination)
         self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset_mode="disabled",
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode

@@ -1,5 +1,6 @@
 //! The RL environment's inputs, from text and loose values to typed ones, each checked once here: the
-//! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`, `cost`), the
+//! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`, `cost`,
+//! `termination`), the
 //! path names, and the env's arguments (num_envs, threads, control_dt_s, max_episode_steps, action_mode,
 //! seeds). The bindings convert Python values into [`EnvArgs`] and check nothing this module checks.
 
@@ -70,7 +71,7 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
 }
 
 /// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
-/// `hose_band`, `cost`: JSON objects of names to values) and the top-level values `control_dt_s` and
+/// `hose_band`, `cost`, `termination`: JSON objects of names to values) and the top-level values `control_dt_s` and
 /// `max_episode_steps` when given, and checks the result.
 pub fn load_env_config(
     path: &Path,
@@ -209,6 +210,7 @@ pub struct EnvArgs {
     pub residual_json: Option<String>,
     pub hose_band_json: Option<String>,
     pub cost_json: Option<String>,
+    pub termination_json: Option<String>,
     pub control_dt_s: Option<f64>,
     pub max_episode_steps: Option<i64>,
     pub action_mode: String,
@@ -236,6 +238,7 @@ impl EnvArgs {
                 ("residual", self.residual_json.as_deref()),
                 ("hose_band", self.hose_band_json.as_deref()),
                 ("cost", self.cost_json.as_deref()),
+                ("termination", self.termination_json.as_deref()),
             ],
             self.control_dt_s,
             self.max_episode_steps,
@@ -251,6 +254,10 @@ impl EnvArgs {
                 format!("must be a whole number of pipeline steps: k × solver.pipe_dt_s ({pipe_dt_s} s) for k = 1, 2, 3, ..."),
             )
             .into());
+        }
+        if let Some(problem) = env.termination.check_against_system(system.limits.cross_track_max_m) {
+            let source = if self.termination_json.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
+            return Err(ConfigError { source_name: source, problems: vec![problem] }.into());
         }
         let path = path_source(&self.path, dir.as_deref())?;
         let action_mode = action_mode(&self.action_mode)?;

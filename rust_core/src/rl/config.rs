@@ -6,6 +6,7 @@ use super::actions::{ActionMode, ResidualScale};
 use super::cost::CostConfig;
 use super::randomize::RandomizeRanges;
 use super::reward::{HoseBand, RewardWeights};
+use super::termination::TerminationConfig;
 use crate::config::SystemConfig;
 use crate::error::Problem;
 use crate::system::{LaneGeneratorSpec, MiningPath};
@@ -20,6 +21,9 @@ pub struct EnvConfig {
     pub randomize: RandomizeRanges,
     pub residual: ResidualScale,
     pub cost: CostConfig,
+    /// The episode's own endings; absent from a file: all off.
+    #[serde(default)]
+    pub termination: TerminationConfig,
 }
 
 /// What `max_episode_steps` may be (it counts steps in a u32).
@@ -47,6 +51,7 @@ impl EnvConfig {
         self.randomize.check(&mut problems);
         self.residual.check(&mut problems);
         self.cost.check(&mut problems);
+        self.termination.check(&mut problems);
         problems
     }
 }

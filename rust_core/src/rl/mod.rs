@@ -10,6 +10,7 @@
 //! - `reward`: the reward's named terms and weights ([`RewardTerms`]), the hose's cost-free band.
 //! - `cost`: the constraint cost's named terms ([`CostTerms`]) and thresholds ([`CostConfig`]).
 //! - `randomize`: the randomisation ranges and the per-episode draws.
+//! - `termination`: the episode's own endings (stall, a tighter off-path band; [`TerminationConfig`]).
 //! - `vec_env`: [`VecEnvCore`], the N environments, their streams, steps and resets.
 
 mod actions;
@@ -18,6 +19,7 @@ mod cost;
 mod observation;
 mod randomize;
 mod reward;
+mod termination;
 mod vec_env;
 
 pub use actions::{ActionMode, ResidualScale, ACT};
@@ -27,4 +29,5 @@ pub use observation::{ObservationEntry, Scale, OBS, OBSERVATION, OBSERVATION_BOU
 pub(crate) use randomize::draw;
 pub use randomize::{RandomizeRanges, CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG};
 pub use reward::{HoseBand, RewardTerms, RewardWeights, REWARD_TERMS};
+pub use termination::{TerminationConfig, OFF_PATH, STALL};
 pub use vec_env::{Autoreset, Progress, RngState, StepResult, VecEnvCore};

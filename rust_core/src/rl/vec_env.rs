@@ -11,6 +11,7 @@ use super::observation::{observe, Scales, OBS};
 use super::randomize::{draw_episode, draw_path};
 use super::cost::{cost, CostInputs, CostTerms};
 use super::reward::{reward, RewardInputs, RewardTerms};
+use super::termination::StallWindow;
 use crate::error::{ConfigError, Error, Result};
 use crate::physics::CurrentProfile;
 use crate::system::WorkerPool;
@@ -43,6 +44,8 @@ struct Slot {
     previous_action: [f64; ACT],
     steps: u32,
     previous_s_m: f64,
+    /// The arc length over the last `termination.stall_time_s`.
+    stall_window: StallWindow,
     previous_deflection_deg: f64,
     episode_return: f64,
     episode_seed_path: Option<u64>,
@@ -174,6 +177,7 @@ impl VecEnvCore {
                     previous_action: [0.0; ACT],
                     steps: 0,
                     previous_s_m: 0.0,
+                    stall_window: StallWindow::default(),
                     previous_deflection_deg: 0.0,
                     episode_return: 0.0,
                     episode_seed_path: None,
@@ -408,6 +412,7 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
         }
     };
     slot.previous_s_m = episode.at.s_m;
+    slot.stall_window.reset(episode.system.elapsed_s(), episode.at.s_m);
     slot.previous_deflection_deg = episode.reading.lift_deflection_deg;
     let obs = observe(spec, &shared.scales, &episode, &mut slot.previous_deflection_deg);
     Ok((episode, obs))
@@ -434,6 +439,14 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
     r.ship_speed_limited = limited.ship_speed;
     r.tracks_limited = limited.tracks;
     slot.steps += 1;
+    // The env's own endings (configs/env/mining.toml [termination]) end a running episode as a broken
+    // limit does, after the system's own checks of the step.
+    if e.is_running() {
+        if let Some(v) = slot.stall_window.check(&spec.env.termination, e.system.elapsed_s(), e.at.s_m, e.at.cross_track_m) {
+            e.violations.push(v);
+            e.status = Status::LimitBroken;
+        }
+    }
 
     let completed = e.status == Status::Completed;
     let hose = {
