@@ -22,7 +22,7 @@ pub struct LimitReading {
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Violation {
-    /// One of [`LIMIT_NAMES`].
+    /// One of [`LIMIT_NAMES`], or of the RL env's own endings (`crate::rl::STALL`, `crate::rl::OFF_PATH`).
     pub limit: &'static str,
     pub time_s: f64,
     pub value: f64,
