@@ -13,7 +13,7 @@ import deepsea_gym
 from conftest import run_cli
 from deepsea_gym import ConfigError
 
-VARIANTS = ["DeepSeaMining-v1", "DeepSeaMiningRandomized-v1", "DeepSeaMiningResidual-v1"]
+VARIANTS = ["DeepSeaMining-v1", "DeepSeaMining-v2", "DeepSeaMiningRandomized-v1", "DeepSeaMiningResidual-v1"]
 
 
 def test_a_smoke_run_of_every_variant_and_algorithm(tmp_path):
