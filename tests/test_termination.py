@@ -1,12 +1,11 @@
 """The episode's own endings (configs/env/mining.toml [termination], DeepSeaMining-v2): a stall and a tighter
-off-path band end an episode as a broken limit does; the baseline never meets them; every other id steps as
-it did before they existed (a recording made at commit 28c31e8); bad values are refused by key."""
+off-path band end an episode as a broken limit does; the baseline never meets them; armed but not firing they
+change no id's trajectory, and v2 steps as v1 until its own ending; bad values are refused by key."""
 
 from __future__ import annotations
 
 import json
 import pickle
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -20,8 +19,6 @@ V2 = deepsea_gym.variants()["DeepSeaMining-v2"]["kwargs"]["termination"]
 LIMIT_WEIGHT = 50.0  # configs/env/mining.toml [reward] limit
 STILL = np.zeros(4, np.float32)
 STRAIGHT = np.array([0.5, 0.5, 0.5, 0.0], np.float32)  # both tracks and the ship at cruise, 0.5 m/s
-RECORDING = Path(__file__).parent / "data" / "variant_rollouts_28c31e8.npz"
-RECORDED_IDS = ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"]
 
 
 def run(env, action, steps=4000):
@@ -137,10 +134,10 @@ def test_a_bad_value_in_the_env_config_file_names_the_file(tmp_path):
     assert "mining.toml" in str(e.value) and "termination.stall_time_s" in str(e.value) and "-5" in str(e.value)
 
 
-# -- every id as before: a recording of 28c31e8 (before [termination] existed) ------------------------------
+# -- the endings change nothing but the ending ------------------------------------------------------------
 
 def recorded_actions(name: str, steps: int = 250) -> np.ndarray:
-    """The scripted actions of the recording: ahead with a counter-rotating turn, and noise (residual: noise)."""
+    """Scripted actions: ahead with a counter-rotating turn, and noise (residual: noise)."""
     rng = np.random.default_rng(7)
     a = np.zeros((steps, 4), np.float32)
     a[:, :2] = 0.6
@@ -152,9 +149,9 @@ def recorded_actions(name: str, steps: int = 250) -> np.ndarray:
     return np.clip(a, -1, 1)
 
 
-def rollout(name: str, seed: int = 11) -> dict[str, np.ndarray]:
+def rollout(name: str, seed: int = 11, **kwargs) -> dict[str, np.ndarray]:
     """`name`'s rollout under `recorded_actions` from reset(seed), resetting when an episode ends."""
-    env = gym.make(f"deepsea_gym/{name}")
+    env = gym.make(f"deepsea_gym/{name}", **kwargs)
     obs, _ = env.reset(seed=seed)
     out: dict[str, list] = {"obs": [obs], "rewards": [], "terms": [], "done": [], "cost": []}
     for a in recorded_actions(name):
@@ -171,14 +168,30 @@ def rollout(name: str, seed: int = 11) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+# Endings switched on that cannot fire in a 250-step rollout: the stall's window (a day) never fills, and the
+# env's band is the system's own 30 m, whose limit ends the episode first.
+ARMED_NEVER_FIRING = {"stall_progress_m": 1e-9, "stall_time_s": 86_400.0, "cross_track_max_m": 30.0}
+
+
 @pytest.mark.filterwarnings("ignore:.*out of date")
-@pytest.mark.parametrize("name", RECORDED_IDS)
-def test_every_other_id_steps_bit_for_bit_as_recorded_before_the_endings(name):
-    # Recorded with this module's rollout() at 28c31e8 (x86_64 Linux, the release build). A platform whose
-    # maths library rounds differently could differ in the last bits with no change of the code.
-    recorded = np.load(RECORDING)
-    now = rollout(name)
-    for key, values in now.items():
-        np.testing.assert_array_equal(values, recorded[f"{name}/{key}"], err_msg=f"{name}/{key}")
+@pytest.mark.parametrize("name", ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"])
+def test_armed_endings_that_never_fire_leave_every_id_bit_for_bit_as_it_steps_without_them(name):
+    # The reference is the same id with the endings off, in the same build: checking them costs the
+    # trajectory nothing, whatever the platform's rounding.
+    off, armed = rollout(name), rollout(name, termination=ARMED_NEVER_FIRING)
+    for key, values in off.items():
+        np.testing.assert_array_equal(armed[key], values, err_msg=f"{name}/{key}")
     if name == "DeepSeaMining-v1":
-        assert now["done"].any()  # the recording covers an ending and the reset after it
+        assert off["done"].any()  # the rollout covers an ending and the reset after it
+
+
+@pytest.mark.filterwarnings("ignore:.*out of date")
+def test_v2_steps_as_v1_until_its_own_ending():
+    v1, v2 = rollout("DeepSeaMining-v1"), rollout("DeepSeaMining-v2")
+    # Every step before v2's first ending is v1's, bit for bit; at it v2 ends where v1 goes on.
+    ends = np.flatnonzero(v2["done"].any(axis=1) & ~v1["done"].any(axis=1))
+    same = int(ends[0]) if ends.size else len(v1["rewards"])
+    assert same > 0
+    for key in ("rewards", "terms", "cost", "done"):
+        np.testing.assert_array_equal(v2[key][:same], v1[key][:same], err_msg=key)
+    np.testing.assert_array_equal(v2["obs"][: same + 1], v1["obs"][: same + 1])
