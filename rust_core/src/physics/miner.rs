@@ -552,7 +552,8 @@ impl Miner {
         info
     }
 
-    /// Every load at the current state: fills `loads` and returns the generalized force and Jacobian.
+    /// Every load at the current state: fills `loads` and returns the generalized force, with the points'
+    /// stiffnesses its Jacobian is made from on demand ([`StiffnessTerms::jacobian`]).
     fn assemble(&self, floor: &Seafloor, loads: &mut MinerLoads) -> Assembly {
         let p = &self.params;
         let sed = &p.sediment;

@@ -320,8 +320,9 @@ impl Chain {
 
         // Columns [x_a, θ_a, x_b, θ_b] and [v_a, ω_a, v_b, ω_b] of the local force and moment, turned into
         // the world (df, dmc), and of the moments about each body's centre (dma, dmb). Written out per
-        // column: half of the local derivatives are zero or ±identity, and their full 3×3 products were
-        // most of a refresh. Every term kept is the same product in the same order (same bits).
+        // column: half of the local derivatives are zero, ±identity or diagonal, and taking them as full 3×3
+        // products cost about a tenth of a refresh. Every term kept is the same product in the same order
+        // (same bits).
         let rho_a = pb - xa;
         let d_arm_b = -rb * skew(&yb);
         let (s_f, s_rho_a, s_rho_b) = (skew(&f), skew(&rho_a), skew(&arm_b));
