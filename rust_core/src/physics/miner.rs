@@ -214,6 +214,32 @@ struct Assembly {
     stiffness: StiffnessTerms,
 }
 
+/// What an assembly needs of the pose alone. Every assembly of one implicit step (the start, the guess,
+/// each Newton iterate and line-search trial) is at the step's start pose, since only the velocities are
+/// solved for, so these are made once per step: they were the rotation, the ground frame and, per element,
+/// the world point, its sinkage and the Bekker pressure's `powf`, repeated about four times a step.
+struct PoseTerms {
+    rotation: Matrix3<f64>,
+    frame: [Vector3<f64>; 3],
+    basis: Matrix3<f64>,
+    basis_t: Matrix3<f64>,
+    /// Per element, the left track's then the right's, in `element_s_m` order.
+    elements: Vec<ElementPose>,
+    /// Every point load's [`point_lever`]: the elements' (as `elements`), the two tracks' contact
+    /// centres, the mass centre, then the external load's point if there is one. Made once a step, they
+    /// were a quarter of each Jacobian's work.
+    levers: Vec<Matrix3<f64>>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ElementPose {
+    sinkage_m: f64,
+    /// The static part of the normal force (7), sinkage only: Bekker's pressure times the area, N.
+    static_normal_n: f64,
+    /// Side bulldozing's blade force before its sign (12), N.
+    blade_n: f64,
+}
+
 /// ∂f/∂v_point of one point load, in the frame it was computed in.
 #[derive(Clone, Copy)]
 enum PointStiffness {
@@ -226,16 +252,14 @@ enum PointStiffness {
 
 #[derive(Clone, Copy)]
 struct PointTerm {
-    r: Vector3<f64>,
+    /// Which of the pose's `levers` is this point's.
+    lever: usize,
     k: PointStiffness,
 }
 
 /// The point loads' stiffnesses, in the order the 6×6 sums them: the left track's points, the right's,
 /// then the body's own (drag, the external load).
 struct StiffnessTerms {
-    rotation: Matrix3<f64>,
-    basis: Matrix3<f64>,
-    basis_t: Matrix3<f64>,
     points: Vec<PointTerm>,
     /// How many of `points` are the left track's and the right's.
     track_points: [usize; 2],
@@ -243,10 +267,10 @@ struct StiffnessTerms {
 
 impl StiffnessTerms {
     /// ∂F/∂u: each track summed on its own and the two added, then the body's points (as the force).
-    fn jacobian(&self) -> Matrix6<f64> {
+    fn jacobian(&self, pose: &PoseTerms) -> Matrix6<f64> {
         let world = |k: &PointStiffness| match k {
-            PointStiffness::Ground(k) => self.basis * k * self.basis_t,
-            PointStiffness::Body(k) => self.rotation * k * self.rotation.transpose(),
+            PointStiffness::Ground(k) => pose.basis * k * pose.basis_t,
+            PointStiffness::Body(k) => pose.rotation * k * pose.rotation.transpose(),
             PointStiffness::World(k) => *k,
         };
         let (left, rest) = self.points.split_at(self.track_points[LEFT]);
@@ -254,21 +278,26 @@ impl StiffnessTerms {
         let mut per_track = [Matrix6::zeros(), Matrix6::zeros()];
         for (sum, points) in per_track.iter_mut().zip([left, right]) {
             for p in points {
-                add_point_stiffness(sum, &self.rotation, &p.r, &world(&p.k));
+                add_point_stiffness(sum, &pose.levers[p.lever], &world(&p.k));
             }
         }
         let mut total = per_track[LEFT] + per_track[RIGHT];
         for p in body {
-            add_point_stiffness(&mut total, &self.rotation, &p.r, &world(&p.k));
+            add_point_stiffness(&mut total, &pose.levers[p.lever], &world(&p.k));
         }
         total
     }
 }
 
-/// Adds the velocity Jacobian `k_world` (∂f/∂v_point) of a force at body point `r` to ∂F/∂u.
-fn add_point_stiffness(jacobian: &mut Matrix6<f64>, rotation: &Matrix3<f64>, r: &Vector3<f64>, k_world: &Matrix3<f64>) {
-    // v_point = v + R (ω × r) = [I, -R [r]×] u; its transpose maps the force to [f; r × Rᵀ f].
-    let b_rot = -rotation * r.cross_matrix();
+/// ∂v_point/∂ω of body point `r`: v_point = v + R (ω × r) = [I, -R [r]×] u, and the transpose of
+/// [I, -R [r]×] maps the point's force to [f; r × Rᵀ f].
+fn point_lever(rotation: &Matrix3<f64>, r: &Vector3<f64>) -> Matrix3<f64> {
+    -rotation * r.cross_matrix()
+}
+
+/// Adds the velocity Jacobian `k_world` (∂f/∂v_point) of a force at the body point of `b_rot`
+/// ([`point_lever`]) to ∂F/∂u.
+fn add_point_stiffness(jacobian: &mut Matrix6<f64>, b_rot: &Matrix3<f64>, k_world: &Matrix3<f64>) {
     let k_v = k_world;
     let k_w = k_world * b_rot;
     let top_left = k_v;
@@ -352,6 +381,8 @@ pub struct Miner {
     pub current_m_s: Vector3<f64>,
     pub external: Option<PointLoad>,
     loads: MinerLoads,
+    /// The allocations of the last step's `PoseTerms::elements` and `levers`, reused.
+    pose_buffer: (Vec<ElementPose>, Vec<Matrix3<f64>>),
 }
 
 impl Miner {
@@ -364,7 +395,8 @@ impl Miner {
             angular_velocity_rad_s: Vector3::zeros(),
             track_speed_m_s: [0.0; 2],
         };
-        let mut miner = Miner { params, state, current_m_s: Vector3::zeros(), external: None, loads: MinerLoads::default() };
+        let mut miner =
+            Miner { params, state, current_m_s: Vector3::zeros(), external: None, loads: MinerLoads::default(), pose_buffer: Default::default() };
         miner.place_at_rest(&Seafloor::flat_at_depth(config.water.depth_m), 0.0, 0.0, 0.0);
         miner
     }
@@ -390,7 +422,8 @@ impl Miner {
     /// Loads at the current state, without stepping.
     pub fn evaluate(&self, floor: &Seafloor) -> MinerLoads {
         let mut loads = MinerLoads::default();
-        self.assemble(floor, &mut loads);
+        let pose = self.pose_terms(floor, Default::default());
+        self.assemble(&pose, &mut loads);
         loads
     }
 
@@ -448,7 +481,9 @@ impl Miner {
             (mass.component_mul(&(u - u_start)) - (assembly.force + gyroscopic) * dt_s).component_div(&mass)
         };
         let mut u = u_start;
-        let mut assembly = self.assemble(floor, &mut loads);
+        let buffer = std::mem::take(&mut self.pose_buffer);
+        let pose = self.pose_terms(floor, buffer);
+        let mut assembly = self.assemble(&pose, &mut loads);
         let mut g = residual(&u, &assembly);
         // Where the drive changed speed, a body that keeps its slip follows it: start Newton there if that
         // is closer, so it begins on the rising side of the traction hump rather than past the peak.
@@ -467,7 +502,7 @@ impl Miner {
             guess[2] += dv.z;
             guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
             set_generalized_velocity(&mut self.state, &guess);
-            let guess_assembly = self.assemble(floor, &mut loads);
+            let guess_assembly = self.assemble(&pose, &mut loads);
             let guess_g = residual(&guess, &guess_assembly);
             if guess_g.norm() < g.norm() {
                 (u, assembly, g) = (guess, guess_assembly, guess_g);
@@ -478,7 +513,7 @@ impl Miner {
         let mut iterations = 0;
         while iterations < MAX_NEWTON_ITERATIONS {
             iterations += 1;
-            let mut system = -assembly.stiffness.jacobian() * dt_s;
+            let mut system = -assembly.stiffness.jacobian(&pose) * dt_s;
             for i in 0..6 {
                 system[(i, i)] += mass[i];
             }
@@ -496,7 +531,7 @@ impl Miner {
             loop {
                 let trial = u + du * fraction;
                 set_generalized_velocity(&mut self.state, &trial);
-                let trial_assembly = self.assemble(floor, &mut loads);
+                let trial_assembly = self.assemble(&pose, &mut loads);
                 let trial_g = residual(&trial, &trial_assembly);
                 if trial_g.norm() < g.norm() || fraction <= MIN_LINE_SEARCH_FRACTION {
                     (u, assembly, g) = (trial, trial_assembly, trial_g);
@@ -515,6 +550,7 @@ impl Miner {
         let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s * dt_s);
         s.orientation = UnitQuaternion::new_normalize(s.orientation.into_inner() * turn.into_inner());
         self.loads = loads;
+        self.pose_buffer = (pose.elements, pose.levers);
         Ok(info)
     }
 
@@ -554,11 +590,53 @@ impl Miner {
 
     /// Every load at the current state: fills `loads` and returns the generalized force, with the points'
     /// stiffnesses its Jacobian is made from on demand ([`StiffnessTerms::jacobian`]).
-    fn assemble(&self, floor: &Seafloor, loads: &mut MinerLoads) -> Assembly {
+    /// The pose's share of an assembly at the current pose, its element list in `buffer`'s allocation.
+    fn pose_terms(&self, floor: &Seafloor, (mut buffer, mut lever_buffer): (Vec<ElementPose>, Vec<Matrix3<f64>>)) -> PoseTerms {
+        let p = &self.params;
+        let s = &self.state;
+        let rotation = *s.orientation.to_rotation_matrix().matrix();
+        let body_forward = rotation.column(0).into_owned();
+        // The seafloor is one plane, so every element and track centre shares one ground frame: made once
+        // per assembly instead of a normalisation and two 3x3 products per element.
+        let frame = ground_frame(&body_forward, &floor.normal());
+        let basis = Matrix3::from_columns(&frame);
+        let basis_t = basis.transpose();
+        buffer.clear();
+        for track in [LEFT, RIGHT] {
+            let y = p.track_y_m[track];
+            buffer.extend(p.element_s_m.iter().map(|&s_m| {
+                let r = Vector3::new(s_m, y, p.track_bottom_z_m);
+                let world_point = s.position_m + rotation * r;
+                let sinkage_m = floor.height_at(world_point.x, world_point.y) - world_point.z;
+                let (static_normal_n, blade_n) = if sinkage_m > 0.0 {
+                    (
+                        p.sediment.pressure_pa(sinkage_m, p.track_width_m) * p.element_area_m2,
+                        p.element_length_m * p.sediment.bulldozing_per_width_n_m(sinkage_m),
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+                ElementPose { sinkage_m, static_normal_n, blade_n }
+            }));
+        }
+        let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
+        let mut levers = std::mem::take(&mut lever_buffer);
+        levers.clear();
+        for track in [LEFT, RIGHT] {
+            let y = p.track_y_m[track];
+            levers.extend(p.element_s_m.iter().map(|&s_m| point_lever(&rotation, &Vector3::new(s_m, y, p.track_bottom_z_m))));
+        }
+        levers.extend([LEFT, RIGHT].map(|track| point_lever(&rotation, &Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m))));
+        levers.push(point_lever(&rotation, &Vector3::zeros()));
+        levers.extend(self.external.iter().map(|ext| point_lever(&rotation, &ext.point_body_m)));
+        PoseTerms { rotation, frame, basis, basis_t, elements: buffer, levers }
+    }
+
+    fn assemble(&self, pose: &PoseTerms, loads: &mut MinerLoads) -> Assembly {
         let p = &self.params;
         let sed = &p.sediment;
         let s = &self.state;
-        let rotation = *s.orientation.to_rotation_matrix().matrix();
+        let PoseTerms { rotation, frame, basis, .. } = *pose;
         // Reuse the element buffer across steps; every other field is recomputed from zero.
         let mut elements = std::mem::take(&mut loads.elements);
         elements.clear();
@@ -568,13 +646,7 @@ impl Miner {
         let mut contact_count = 0usize;
         let mut sinkage_sum = 0.0;
         let mut resistance_power_w = 0.0;
-        let body_forward = rotation.column(0).into_owned();
-        // The seafloor is one plane, so every element and track centre shares one ground frame: made once
-        // per assembly instead of a normalisation and two 3x3 products per element.
-        let frame = ground_frame(&body_forward, &floor.normal());
-        let basis = Matrix3::from_columns(&frame);
-        let basis_t = basis.transpose();
-        let mut stiffness = StiffnessTerms { rotation, basis, basis_t, points: Vec::with_capacity(2 * p.elements_per_track + 4), track_points: [0, 0] };
+        let mut stiffness = StiffnessTerms { points: Vec::with_capacity(2 * p.elements_per_track + 4), track_points: [0, 0] };
         // Each track is summed on its own and the two are added last, so swapping the tracks' commands
         // mirrors the motion to round-off.
         let mut per_track = [Vector6::zeros(), Vector6::zeros()];
@@ -588,11 +660,11 @@ impl Miner {
             let mut forward_travel = true;
             // Contact area whose normal force responds to the sinkage rate (not clamped at zero).
             let mut damped_area = 0.0;
-            for &s_m in &p.element_s_m {
+            let element_poses = &pose.elements[track * p.element_s_m.len()..(track + 1) * p.element_s_m.len()];
+            for (k, (&s_m, element_pose)) in p.element_s_m.iter().zip(element_poses).enumerate() {
                 let r = Vector3::new(s_m, y, p.track_bottom_z_m);
-                let world_point = s.position_m + rotation * r;
                 let point_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r);
-                let sinkage = floor.height_at(world_point.x, world_point.y) - world_point.z;
+                let sinkage = element_pose.sinkage_m;
                 let mut element = ElementLoad { s_m, sinkage_m: sinkage, ..Default::default() };
                 if sinkage > 0.0 {
                     contact_count += 1;
@@ -600,7 +672,7 @@ impl Miner {
                     let (v_long, v_lat, v_norm) =
                         (point_velocity.dot(&frame[0]), point_velocity.dot(&frame[1]), point_velocity.dot(&frame[2]));
                     let mut k_local = Matrix3::zeros();
-                    element_loads(p, track_speed, v_long, v_lat, v_norm, sinkage, &mut element, &mut k_local);
+                    element_loads(p, track_speed, v_long, v_lat, v_norm, element_pose, &mut element, &mut k_local);
                     resistance_power_w += element.side_bulldozing_n * v_lat;
                     forward_travel = travel_is_forward(track_speed, v_long);
                     let force_local = Vector3::new(
@@ -610,7 +682,7 @@ impl Miner {
                     );
                     let f_world = basis * force_local;
                     add_point_force(acc, &rotation, &r, &f_world);
-                    stiffness.points.push(PointTerm { r, k: PointStiffness::Ground(k_local) });
+                    stiffness.points.push(PointTerm { lever: track * p.element_s_m.len() + k, k: PointStiffness::Ground(k_local) });
                     track_load.thrust_n += element.longitudinal_n + element.grouser_n;
                     track_load.load_n += element.normal_n;
                     if element.normal_n > 0.0 {
@@ -669,7 +741,7 @@ impl Miner {
             let k_world = frame[0] * frame[0].transpose() * (-resisting * ground_sign_slope)
                 + frame[0] * frame[2].transpose() * (d_along_d_load * d_load_d_vn);
             add_point_force(acc, &rotation, &r_mid, &f_world);
-            stiffness.points.push(PointTerm { r: r_mid, k: PointStiffness::World(k_world) });
+            stiffness.points.push(PointTerm { lever: 2 * p.element_s_m.len() + track, k: PointStiffness::World(k_world) });
             stiffness.track_points[track] = stiffness.points.len() - points_before;
             loads.resistance_total_n += resisting * ground_sign;
             loads.tracks[track] = track_load;
@@ -682,7 +754,7 @@ impl Miner {
         let drag_slope_body = Matrix3::from_diagonal(&(-2.0 * p.drag_factor_kg_m.component_mul(&relative_body.abs())));
         let centre = Vector3::zeros();
         add_point_force(&mut force, &rotation, &centre, &(rotation * drag_body));
-        stiffness.points.push(PointTerm { r: centre, k: PointStiffness::Body(drag_slope_body) });
+        stiffness.points.push(PointTerm { lever: 2 * p.element_s_m.len() + 2, k: PointStiffness::Body(drag_slope_body) });
         loads.drag_body_n = drag_body;
         // Drag's power on the motion through the water (the ground motion in still water).
         resistance_power_w -= drag_body.dot(&relative_body);
@@ -694,7 +766,7 @@ impl Miner {
 
         if let Some(ext) = &self.external {
             add_point_force(&mut force, &rotation, &ext.point_body_m, &ext.force_world_n);
-            stiffness.points.push(PointTerm { r: ext.point_body_m, k: PointStiffness::World(Matrix3::zeros()) });
+            stiffness.points.push(PointTerm { lever: 2 * p.element_s_m.len() + 3, k: PointStiffness::World(Matrix3::zeros()) });
         }
 
         loads.elements_in_contact = contact_count;
@@ -733,7 +805,7 @@ fn element_loads(
     v_long: f64,
     v_lat: f64,
     v_norm: f64,
-    sinkage: f64,
+    pose: &ElementPose,
     element: &mut ElementLoad,
     k_local: &mut Matrix3<f64>,
 ) {
@@ -742,7 +814,7 @@ fn element_loads(
     let dx = p.element_length_m;
 
     // Normal (7) with soil damping; the soil cannot pull.
-    let static_normal = sed.pressure_pa(sinkage, p.track_width_m) * area;
+    let static_normal = pose.static_normal_n;
     let damping = sed.damping_pa_s_per_m * area;
     let normal = static_normal - damping * v_norm;
     if normal <= 0.0 {
@@ -807,7 +879,7 @@ fn element_loads(
 
     // Side bulldozing (12) with Δx as the blade, on the side facing a lateral slide.
     let (lat_sign, lat_sign_slope) = sed.smooth_sign(v_lat);
-    let blade = dx * sed.bulldozing_per_width_n_m(sinkage);
+    let blade = pose.blade_n;
     element.side_bulldozing_n = -blade * lat_sign;
     k_local[(1, 1)] += -blade * lat_sign_slope;
 }
@@ -860,7 +932,9 @@ mod tests {
         miner.state.angular_velocity_rad_s = Vector3::new(0.0002, -0.0001, 0.0001);
         miner.state.orientation = UnitQuaternion::from_euler_angles(0.001, -0.0005, 0.3);
         let mut loads = MinerLoads::default();
-        let analytic = miner.assemble(&floor, &mut loads).stiffness.jacobian();
+        // Only velocities are perturbed below, so every assembly shares this pose.
+        let pose = miner.pose_terms(&floor, Default::default());
+        let analytic = miner.assemble(&pose, &mut loads).stiffness.jacobian(&pose);
         let h = 1e-7;
         for col in 0..6 {
             let mut plus = miner.clone();
@@ -872,8 +946,8 @@ mod tests {
                 plus.state.angular_velocity_rad_s[col - 3] += h;
                 minus.state.angular_velocity_rad_s[col - 3] -= h;
             }
-            let fp = plus.assemble(&floor, &mut loads).force;
-            let fm = minus.assemble(&floor, &mut loads).force;
+            let fp = plus.assemble(&pose, &mut loads).force;
+            let fm = minus.assemble(&pose, &mut loads).force;
             let numeric = (fp - fm) / (2.0 * h);
             for row in 0..6 {
                 let a = analytic[(row, col)];
