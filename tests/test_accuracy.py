@@ -1,8 +1,8 @@
 """The default steps against a converged small-step run of the same model (the speed issue's "same
-answers"): modes I and II under the baseline, the pipeline at 0.01 s instead of 0.1 s and the miner at
-0.001 s instead of 0.01 s (0.05 s cruising), the controller held at its own 0.1 s in both. Every summary
-figure below stays within 3 % of the reference or the issue's floor (0.1 deg, 0.3 kN, 0.02 m), whichever
-is larger; the tolerance is the issue's, fixed before the run. About 30 s.
+answers"): modes I and II under the baseline, the pipeline at 0.01 s instead of 0.1 s and the miner in
+fixed 0.001 s steps instead of adaptive ones (and 0.05 s cruising), the controller held at its own 0.1 s in
+both. Every summary figure below stays within 3 % of the reference or the issue's floor (0.1 deg, 0.3 kN,
+0.02 m), whichever is larger; the tolerance is the issue's, fixed before the run. About 30 s.
 
 The issue named a 0.02 s / 0.002 s reference; it is not converged in the hose force's extremes, which ring:
 mode II's most negative longitudinal force is -9,638 N at 0.02 s and -10,003 N at 0.01 s (365 N apart, more
@@ -14,7 +14,8 @@ import pytest
 
 import deepsea_gym
 
-REFERENCE = {"solver.pipe_dt_s": 0.01, "solver.dt_s": 0.001, "solver.miner_cruise_dt_s": 0.001}
+REFERENCE = {"solver.pipe_dt_s": 0.01, "solver.dt_s": 0.001, "solver.miner_cruise_dt_s": 0.001,
+             "solver.miner_step_tolerance_m_s": 0.0}
 FLOORS = {
     "cross_track_rms_m": 0.02,
     "lift_deflection_max_deg": 0.1,

@@ -104,3 +104,43 @@ fn controller_command_is_held_for_its_update_interval() {
     assert!(!held_changes.is_empty() && held_changes.iter().all(|k| k % 3 == 0), "held command changed at steps {held_changes:?}");
     assert!(every_changes > held_changes.len(), "every-step control changed {every_changes} times, held {}", held_changes.len());
 }
+
+/// Whether the run's turn ended with a track spinning: slip over 50 % for more than 10 s on end (the
+/// baseline's turns slip that much for under 2 s).
+fn completion_and_spin(config: &deepsea_core::config::SystemConfig, lateral_m: f64) -> (f64, f64) {
+    let path = MiningPath::from_file(&configs_dir().join("paths").join("mode_I.toml")).unwrap();
+    let mut e = Episode::with_offset(config, path, CurrentProfile::still(), lateral_m, 0.0).unwrap();
+    let (mut spinning_s, mut longest_s) = (0.0f64, 0.0f64);
+    while e.is_running() {
+        let c = e.baseline_command();
+        e.step(c).unwrap();
+        let tracks = &e.system.miner.loads().tracks;
+        spinning_s = if tracks.iter().any(|t| t.slip.abs() > 0.5) { spinning_s + e.system.dt_s() } else { 0.0 };
+        longest_s = longest_s.max(spinning_s);
+    }
+    assert_eq!(e.status, Status::Completed);
+    (e.time_s(), longest_s)
+}
+
+/// Mode I's first turn can end with the outer track spinning, a state the model keeps; which way it goes
+/// hangs on the turn's transient. From starts moved a few millimetres sideways (the five offsets of twelve
+/// where fixed 0.01 s miner steps ended spinning, for 136-789 s), the default steps end the turn as the
+/// converged reference does: a 0.001 s miner and a 0.01 s pipeline from the same start. About a minute.
+#[test]
+fn mode_i_turn_ends_as_the_converged_reference_does_from_perturbed_starts() {
+    let default = paper_config();
+    let mut reference = paper_config();
+    reference.solver.dt_s = 0.001;
+    reference.solver.miner_cruise_dt_s = 0.001;
+    reference.solver.miner_step_tolerance_m_s = 0.0;
+    reference.solver.pipe_dt_s = 0.01;
+    for lateral_m in [1e-3, 2e-3, 3e-3, 5e-3, -1e-2] {
+        let (reference_s, reference_spin_s) = completion_and_spin(&reference, lateral_m);
+        let (default_s, default_spin_s) = completion_and_spin(&default, lateral_m);
+        println!("offset {lateral_m} m: completed in {default_s:.1} s (reference {reference_s:.1} s), longest spin {default_spin_s:.1} s (reference {reference_spin_s:.1} s)");
+        assert!(reference_spin_s < 10.0, "the reference itself spun for {reference_spin_s} s at offset {lateral_m} m");
+        assert!(default_spin_s < 10.0, "offset {lateral_m} m: a track spun for {default_spin_s} s");
+        // A spin costs 100-600 s; without one the two runs finish within 0.3 % of each other.
+        assert!((default_s - reference_s).abs() < 0.01 * reference_s, "offset {lateral_m} m: {default_s} s against {reference_s} s");
+    }
+}

@@ -2,7 +2,7 @@
 //! kinematic turning, mirror symmetry and a converged small-step run.
 
 use deepsea_core::config::SystemConfig;
-use deepsea_core::physics::{Miner, LEFT, RIGHT};
+use deepsea_core::physics::{AdaptiveStep, Miner, StepTally, LEFT, RIGHT};
 use deepsea_core::physics::Seafloor;
 use deepsea_core::test_support::paper_config;
 use deepsea_core::run::validation;
@@ -245,4 +245,63 @@ fn weak_sediment_with_spinning_belts_stays_put() {
     println!("after 60 s: ground speed {:.3e} m/s, slip {:.4}", last.0, last.1);
     assert!(last.0 >= -VELOCITY_RESOLUTION_M_S, "ground speed {}", last.0);
     assert!(last.1 <= 1.0 + VELOCITY_RESOLUTION_M_S / 0.4, "slip {} beyond 1 means going backwards", last.1);
+}
+
+/// The coupled miner's adaptive steps (`solver.miner_step_tolerance_m_s`, from `miner_min_dt_s` to
+/// `miner_cruise_dt_s`, as the coupling calls them: one 0.1 s pipeline step at a time) against a converged
+/// 0.5 ms run: a steady turn, a counter-rotation, and commands that change every second as an untrained
+/// policy's do. Tolerances are the fixed default step's test's (0.05 m, 0.1 deg after a 100 s turn), and
+/// for the random commands 0.05 m and 0.5 deg (a tenth of a track's width; the fixed 0.01 s step is off by
+/// 0.02 m and 0.34 deg there).
+#[test]
+fn adaptive_steps_agree_with_a_converged_small_step_run() {
+    let c = paper_config();
+    let control = AdaptiveStep {
+        min_dt_s: c.solver.miner_min_dt_s.unwrap_or(c.solver.dt_s),
+        max_dt_s: c.solver.miner_cruise_dt_s,
+        tolerance_m_s: c.solver.miner_step_tolerance_m_s,
+    };
+    assert!(control.tolerance_m_s > 0.0, "the default adapts");
+    let f = floor(&c);
+    // Each command held for 1 s; (x, y, yaw) after each.
+    let trajectory = |commands: &[[f64; 2]], fixed_dt: Option<f64>| {
+        let mut miner = Miner::new(&c);
+        let mut tally = StepTally::default();
+        commands
+            .iter()
+            .map(|command| {
+                match fixed_dt {
+                    Some(dt) => run(&mut miner, &f, *command, 1.0, dt),
+                    None => (0..10).for_each(|_| miner.advance(&f, *command, 0.1, &control, &mut tally).unwrap()),
+                }
+                let s = miner.state;
+                (s.position_m.x, s.position_m.y, s.orientation.euler_angles().2)
+            })
+            .collect::<Vec<_>>()
+    };
+    let mut state = 0x9e3779b97f4a7c15u64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let random: Vec<[f64; 2]> = (0..120).map(|_| [0.6 * uniform(), 0.6 * uniform()]).collect();
+    let turn: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([0.3, 0.5], 90)).collect();
+    let counter: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([-0.3, 0.3], 60)).collect();
+    for (name, commands, position_tolerance_m, yaw_tolerance_deg) in
+        [("steady turn", &turn, 0.05, 0.1), ("counter-rotation", &counter, 0.05, 0.1), ("random commands", &random, 0.05, 0.5)]
+    {
+        let adaptive = trajectory(commands, None);
+        let reference = trajectory(commands, Some(0.0005));
+        let (mut position_m, mut yaw_deg) = (0.0f64, 0.0f64);
+        for (a, r) in adaptive.iter().zip(&reference) {
+            position_m = position_m.max((a.0 - r.0).hypot(a.1 - r.1));
+            let turn = (a.2 - r.2).rem_euclid(std::f64::consts::TAU);
+            yaw_deg = yaw_deg.max(turn.min(std::f64::consts::TAU - turn).to_degrees());
+        }
+        println!("{name}: adaptive steps against 0.5 ms, worst position {position_m:.4} m, yaw {yaw_deg:.3} deg");
+        assert!(position_m < position_tolerance_m, "{name}: position {position_m} m");
+        assert!(yaw_deg < yaw_tolerance_deg, "{name}: yaw {yaw_deg} deg");
+    }
 }

@@ -185,7 +185,16 @@ pub struct SolverConfig {
     /// Miner step, s.
     pub dt_s: f64,
     /// Miner step while it cruises (both tracks commanded alike and at that speed), s: at least `dt_s`.
+    /// Also the longest step the coupled miner takes when its steps adapt.
     pub miner_cruise_dt_s: f64,
+    /// Local error per step that the coupled miner's steps keep under while it does not cruise, m/s: its
+    /// steps then adapt from `miner_min_dt_s` to `miner_cruise_dt_s`. 0 (the default when the key is
+    /// absent) takes fixed `dt_s` steps, as the miner alone always does.
+    #[serde(default)]
+    pub miner_step_tolerance_m_s: f64,
+    /// The shortest adaptive miner step, s: at most `dt_s` (absent: `dt_s`).
+    #[serde(default)]
+    pub miner_min_dt_s: Option<f64>,
     /// Pipeline (ship, lift pipe, buffer, hose) step, s.
     pub pipe_dt_s: f64,
     /// How often the pipeline's Jacobian is recomputed and refactored, s of simulated time.
@@ -336,6 +345,12 @@ impl SystemConfig {
                 self.solver.miner_cruise_dt_s,
                 format!("must be in [solver.dt_s = {}, {MAX_DT_S}] s", self.solver.dt_s),
             );
+        }
+        c.non_negative("solver.miner_step_tolerance_m_s", self.solver.miner_step_tolerance_m_s);
+        if let Some(min) = self.solver.miner_min_dt_s {
+            if !(min > 0.0 && min <= self.solver.dt_s) {
+                c.fail("solver.miner_min_dt_s", min, format!("must be in (0, solver.dt_s = {}] s", self.solver.dt_s));
+            }
         }
         c.within("solver.pipe_dt_s", self.solver.pipe_dt_s, 0.0, false, MAX_PIPE_DT_S, true);
         c.positive("solver.pipe_jacobian_refresh_s", self.solver.pipe_jacobian_refresh_s);

@@ -1,7 +1,8 @@
 //! The coupled mining system (MODEL.md §4): ship, lift pipe, buffer and hose, with the hose's lower end
 //! attached to the miner at `coupling.attachment_body_m`.
 //!
-//! Each pipeline step (`solver.pipe_dt_s`) first moves the miner through miner steps (`solver.dt_s`)
+//! Each pipeline step (`solver.pipe_dt_s`) first moves the miner through miner steps (`solver.dt_s`
+//! fixed, `solver.miner_cruise_dt_s` while it cruises, or adaptive ones with `solver.miner_step_tolerance_m_s`)
 //! under the hose's force from the step's start, then moves the ship and the pipeline with the hose's end
 //! at the miner's new attachment point. The force on the miner is, by construction, the force on the
 //! hose's end with the opposite sign. The hose's torsion moment on the miner is left out (assumption: it
@@ -11,7 +12,7 @@ use nalgebra::Vector3;
 
 use crate::config::SystemConfig;
 use crate::error::Result;
-use crate::physics::{Miner, PointLoad, StepTally};
+use crate::physics::{AdaptiveStep, Miner, PointLoad, StepTally};
 use crate::physics::CurrentProfile;
 use crate::physics::{static_pipeline, Chain, Integrator, PipelineLayout};
 use crate::physics::Ship;
@@ -43,6 +44,9 @@ pub struct CoupledSystem {
     cruise_substeps: usize,
     pipe_dt_s: f64,
     integrator: Integrator,
+    /// The miner's steps while it does not cruise, when they adapt (`solver.miner_step_tolerance_m_s` > 0):
+    /// from `solver.miner_min_dt_s` to `solver.miner_cruise_dt_s`.
+    adaptive: Option<AdaptiveStep>,
 }
 
 /// How close both tracks must be to a common command for the miner to cruise, m/s.
@@ -86,6 +90,11 @@ impl CoupledSystem {
             cruise_substeps,
             pipe_dt_s,
             integrator: Integrator::from_solver(&config.solver),
+            adaptive: (config.solver.miner_step_tolerance_m_s > 0.0).then_some(AdaptiveStep {
+                min_dt_s: config.solver.miner_min_dt_s.unwrap_or(config.solver.dt_s),
+                max_dt_s: config.solver.miner_cruise_dt_s,
+                tolerance_m_s: config.solver.miner_step_tolerance_m_s,
+            }),
         };
         system.refresh_hose_force();
         Ok(system)
@@ -135,11 +144,12 @@ impl CoupledSystem {
         self.pipe_dt_s
     }
 
-    /// Steps from now on with pipeline step `pipe_dt_s` and `integrator`, the miner's step no longer than
-    /// `miner_dt_s`, cruising too (for converged small-step references of the same model).
+    /// Steps from now on with pipeline step `pipe_dt_s` and `integrator`, the miner's steps fixed and no
+    /// longer than `miner_dt_s`, cruising too (for converged small-step references of the same model).
     pub fn set_stepping(&mut self, pipe_dt_s: f64, miner_dt_s: f64, integrator: Integrator) {
         self.pipe_dt_s = pipe_dt_s;
         self.miner_substeps = substeps(pipe_dt_s, miner_dt_s);
+        self.adaptive = None;
         self.cruise_substeps = self.miner_substeps;
         self.integrator = integrator;
     }
@@ -165,8 +175,13 @@ impl CoupledSystem {
         let substeps = if cruising { self.cruise_substeps } else { self.miner_substeps };
         let miner_dt = self.pipe_dt_s / substeps as f64;
         let mut tally = StepTally::default();
-        for _ in 0..substeps {
-            tally.add(&self.miner.step(&self.floor, track_command_m_s, miner_dt)?);
+        match self.adaptive {
+            Some(control) if !cruising => self.miner.advance(&self.floor, track_command_m_s, self.pipe_dt_s, &control, &mut tally)?,
+            _ => {
+                for _ in 0..substeps {
+                    tally.add(&self.miner.step(&self.floor, track_command_m_s, miner_dt)?);
+                }
+            }
         }
         self.ship.advance(ship_command_m_s, self.pipe_dt_s);
         self.time_s += self.pipe_dt_s;

@@ -373,6 +373,36 @@ fn set_generalized_velocity(s: &mut MinerState, u: &Vector6<f64>) {
     s.angular_velocity_rad_s = u.fixed_rows::<3>(3).into_owned();
 }
 
+/// Steps of varying length over an interval ([`Miner::advance`]): each backward-Euler step's local error
+/// is estimated from how far its velocities land from the straight extrapolation of the step before, and
+/// the next step is sized to keep that estimate under `tolerance_m_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveStep {
+    pub min_dt_s: f64,
+    pub max_dt_s: f64,
+    /// Largest accepted local error of a step: of the mass centre's velocity, m/s, and of the angular
+    /// velocity times `ADAPTIVE_LEVER_M` (a point at the tracks' edge).
+    pub tolerance_m_s: f64,
+}
+
+/// The lever that turns an angular velocity error into a point velocity error in the adaptive step's
+/// measure, m: about the distance from the mass centre to a track's edge.
+const ADAPTIVE_LEVER_M: f64 = 2.0;
+
+/// The last accepted step of [`Miner::advance`]: what the next one's error estimate extrapolates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StepHistory {
+    /// The velocities the step ended with: a history is only used from exactly these (a state set by
+    /// hand, a placement or a fixed step in between make it stale).
+    velocity_end: Vector6<f64>,
+    /// The step's change of the velocities.
+    velocity_change: Vector6<f64>,
+    dt_s: f64,
+    /// The external load during the step: the hose's force changes between pipeline steps, a jump in
+    /// acceleration that the extrapolation takes into account instead of reading it as an error.
+    external: Option<PointLoad>,
+}
+
 /// The miner: parameters, state, and the loads of its last evaluation.
 #[derive(Debug, Clone)]
 pub struct Miner {
@@ -383,6 +413,14 @@ pub struct Miner {
     loads: MinerLoads,
     /// The allocations of the last step's `PoseTerms::elements` and `levers`, reused.
     pose_buffer: (Vec<ElementPose>, Vec<Matrix3<f64>>),
+    history: Option<StepHistory>,
+    /// A start for the next implicit solve's Newton iterations besides the step's start (taken by it).
+    newton_hint: Option<Vector6<f64>>,
+    /// The step the next [`Miner::advance`] starts with, s (0 until the first).
+    next_dt_s: f64,
+    /// Steps [`Miner::advance`] took and redid (for benchmarks and tuning).
+    pub adaptive_steps_accepted: u64,
+    pub adaptive_steps_rejected: u64,
 }
 
 impl Miner {
@@ -395,8 +433,19 @@ impl Miner {
             angular_velocity_rad_s: Vector3::zeros(),
             track_speed_m_s: [0.0; 2],
         };
-        let mut miner =
-            Miner { params, state, current_m_s: Vector3::zeros(), external: None, loads: MinerLoads::default(), pose_buffer: Default::default() };
+        let mut miner = Miner {
+            params,
+            state,
+            current_m_s: Vector3::zeros(),
+            external: None,
+            loads: MinerLoads::default(),
+            pose_buffer: Default::default(),
+            history: None,
+            newton_hint: None,
+            next_dt_s: 0.0,
+            adaptive_steps_accepted: 0,
+            adaptive_steps_rejected: 0,
+        };
         miner.place_at_rest(&Seafloor::flat_at_depth(config.water.depth_m), 0.0, 0.0, 0.0);
         miner
     }
@@ -441,6 +490,67 @@ impl Miner {
         self.step_with_halving(floor, command_m_s, dt_s, 0, &mut info)?;
         self.check_finite()?;
         Ok(info)
+    }
+
+    /// Advances by `duration_s` in backward-Euler steps (each as [`Self::step`]) of between
+    /// `control.min_dt_s` and `control.max_dt_s`, each kept within `control.tolerance_m_s` of local
+    /// error; the steps end exactly at `duration_s`. A step whose estimate is over the tolerance is redone
+    /// shorter, down to `min_dt_s`, which is always taken. The first step after a placement, a state set
+    /// by hand or a fixed step has nothing to extrapolate: it is `min_dt_s` long.
+    ///
+    /// The estimate: backward Euler's local error is −h²/2 u'' to leading order; the velocities at the
+    /// end of a step of h land (h² + h h₋)/2 u'' from the straight extrapolation of the step before
+    /// (length h₋), so the error is h/(h + h₋) times that distance. The extrapolation adds the change of
+    /// the external load since that step (the hose's force changes between pipeline steps: an exact jump
+    /// in acceleration, not an error), and it is one of the starts Newton's iterations may take.
+    pub fn advance(&mut self, floor: &Seafloor, command_m_s: [f64; 2], duration_s: f64, control: &AdaptiveStep, tally: &mut StepTally) -> Result<()> {
+        let mut elapsed = 0.0;
+        let end = duration_s * (1.0 - 1e-12);
+        while elapsed < end {
+            let start_velocity = generalized_velocity(&self.state);
+            let history = self.history.filter(|h| h.velocity_end == start_velocity);
+            let planned = if history.is_some() { self.next_dt_s.clamp(control.min_dt_s, control.max_dt_s) } else { control.min_dt_s };
+            // Equal steps over what is left, none longer than planned, so the last one is not a sliver.
+            let remaining = duration_s - elapsed;
+            let dt = remaining / (remaining / planned - 1e-9).ceil().max(1.0);
+            let before = self.state;
+            let predicted = history.map(|h| {
+                let mut jump = Vector6::zeros();
+                let rotation = *before.orientation.to_rotation_matrix().matrix();
+                if let Some(e) = &self.external {
+                    add_point_force(&mut jump, &rotation, &e.point_body_m, &e.force_world_n);
+                }
+                if let Some(e) = &h.external {
+                    add_point_force(&mut jump, &rotation, &e.point_body_m, &(-e.force_world_n));
+                }
+                start_velocity + h.velocity_change * (dt / h.dt_s) + jump.component_div(&self.params.generalized_mass()) * dt
+            });
+            self.newton_hint = predicted;
+            let outcome = self.step(floor, command_m_s, dt);
+            self.newton_hint = None;
+            let info = outcome?;
+            let end_velocity = generalized_velocity(&self.state);
+            let error_ratio = history.zip(predicted).map_or(0.0, |(h, predicted)| {
+                let error = (end_velocity - predicted) * (dt / (dt + h.dt_s));
+                error.fixed_rows::<3>(0).amax().max(ADAPTIVE_LEVER_M * error.fixed_rows::<3>(3).amax()) / control.tolerance_m_s
+            });
+            // Backward Euler's local error grows as h²: the step that meets the tolerance with a 0.9 margin.
+            let resize = 0.9 / error_ratio.max(1e-12).sqrt();
+            if error_ratio > 1.0 && dt > control.min_dt_s * (1.0 + 1e-9) {
+                self.state = before;
+                self.adaptive_steps_rejected += 1;
+                self.next_dt_s = (dt * resize.max(0.2)).max(control.min_dt_s);
+                self.history = history;
+                continue;
+            }
+            self.adaptive_steps_accepted += 1;
+            tally.add(&info);
+            elapsed += dt;
+            self.history =
+                Some(StepHistory { velocity_end: end_velocity, velocity_change: end_velocity - start_velocity, dt_s: dt, external: self.external });
+            self.next_dt_s = (dt * resize.min(2.0)).clamp(control.min_dt_s, control.max_dt_s);
+        }
+        Ok(())
     }
 
     fn step_with_halving(
@@ -506,6 +616,16 @@ impl Miner {
             let guess_g = residual(&guess, &guess_assembly);
             if guess_g.norm() < g.norm() {
                 (u, assembly, g) = (guess, guess_assembly, guess_g);
+            }
+        }
+        // The adaptive steps' extrapolation (`advance`): the longer the step, the further its start is from
+        // the solution, and the more iterations and line-search trials it took.
+        if let Some(hint) = self.newton_hint.take() {
+            set_generalized_velocity(&mut self.state, &hint);
+            let hint_assembly = self.assemble(&pose, &mut loads);
+            let hint_g = residual(&hint, &hint_assembly);
+            if hint_g.norm() < g.norm() {
+                (u, assembly, g) = (hint, hint_assembly, hint_g);
             }
         }
         // At least one Newton step, so even forces too small to matter for convergence act on the body.

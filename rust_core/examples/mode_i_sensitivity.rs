@@ -1,0 +1,47 @@
+//! Mode I under the baseline is ill-conditioned at its first turn: whether the outer track ends up
+//! spinning (the "turn that does not turn") depends on perturbations far below any tolerance, the step
+//! sizes included. Runs mode I to the end under each stepping and start offset given and prints its
+//! completion time, the longest the outer track slipped over 50 % and the summary's figures.
+//! (`--mode II` first: mode II.)
+//!   cargo run --release -p deepsea_core --example mode_i_sensitivity -- 0.01:0.05:0.1:0:0 0.001:0.001:0.01:0:0.001
+//! Each argument: solver.dt_s : solver.miner_cruise_dt_s : solver.pipe_dt_s : solver.miner_step_tolerance_m_s :
+//! the miner's lateral start offset (m).
+use deepsea_core::physics::{CurrentProfile, LEFT, RIGHT};
+use deepsea_core::system::Episode;
+use deepsea_core::test_support::{configs_dir, paper_config};
+
+fn main() {
+    // `--mode II` first runs mode II instead.
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mode = if args.first().is_some_and(|a| a == "--mode") { args.remove(0); args.remove(0) } else { "I".to_string() };
+    for arg in args {
+        let v: Vec<f64> = arg.split(':').map(|x| x.parse().expect("a number")).collect();
+        let [dt, cruise, pipe, tolerance, lateral] = v[..] else { panic!("dt:cruise:pipe:tolerance:lateral, got {arg}") };
+        let mut config = paper_config();
+        config.solver.dt_s = dt;
+        config.solver.miner_cruise_dt_s = cruise;
+        config.solver.pipe_dt_s = pipe;
+        config.solver.miner_step_tolerance_m_s = tolerance;
+        let path = deepsea_core::io::env::resolve_path(&mode, 0, Some(&configs_dir())).expect("the mode resolves");
+        let mut e = Episode::with_offset(&config, path, CurrentProfile::still(), lateral, 0.0).expect("the start converges");
+        let (mut spinning_s, mut longest_s) = (0.0f64, 0.0f64);
+        let t = std::time::Instant::now();
+        while e.is_running() {
+            let c = e.baseline_command();
+            e.step(c).expect("the run does not fail");
+            let tracks = &e.system.miner.loads().tracks;
+            if tracks[LEFT].slip.abs().max(tracks[RIGHT].slip.abs()) > 0.5 {
+                spinning_s += e.system.dt_s();
+                longest_s = longest_s.max(spinning_s);
+            } else {
+                spinning_s = 0.0;
+            }
+        }
+        let s = deepsea_core::run::evaluate::episode_summary(&e);
+        println!(
+            "dt {dt} cruise {cruise} pipe {pipe} tolerance {tolerance} offset {lateral:e} m: completed {} in {:.1} s; longest slip > 50 % {longest_s:.1} s; cross-track rms {:.3} m; hose long min {:.0} N, vert max {:.0} N; wall {:.1} s",
+            s["path_completed"], s["time_s"].as_f64().unwrap(), s["cross_track_rms_m"].as_f64().unwrap(),
+            s["hose_force_long_min_n"].as_f64().unwrap(), s["hose_force_vert_max_n"].as_f64().unwrap(), t.elapsed().as_secs_f64()
+        );
+    }
+}
