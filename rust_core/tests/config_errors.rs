@@ -280,8 +280,10 @@ fn cruise_step_must_not_be_shorter_than_the_miner_step() {
 
 #[test]
 fn adaptive_miner_steps_are_checked() {
-    let text = paper_text().replace("miner_min_dt_s = 0.001", "miner_min_dt_s = 0.02");
-    assert_mentions(&system_error(&text), &["solver.miner_min_dt_s", "0.02", "solver.dt_s = 0.01"]);
+    let text = paper_text().replace("miner_min_dt_s = 0.001", "miner_min_dt_s = 0.2");
+    assert_mentions(&system_error(&text), &["solver.miner_min_dt_s", "0.2", "solver.miner_cruise_dt_s = 0.05"]);
+    let text = paper_text().replace("miner_min_dt_s = 0.001", "miner_min_dt_s = 0");
+    assert_mentions(&system_error(&text), &["solver.miner_min_dt_s", "0", "(0, "]);
     let text = paper_text().replace("miner_step_tolerance_m_s = 3e-5", "miner_step_tolerance_m_s = -1e-5");
     assert_mentions(&system_error(&text), &["solver.miner_step_tolerance_m_s", "-0.00001", ">= 0"]);
 }

@@ -192,7 +192,7 @@ pub struct SolverConfig {
     /// absent) takes fixed `dt_s` steps, as the miner alone always does.
     #[serde(default)]
     pub miner_step_tolerance_m_s: f64,
-    /// The shortest adaptive miner step, s: at most `dt_s` (absent: `dt_s`).
+    /// The shortest adaptive miner step, s: at most `miner_cruise_dt_s` (absent: `dt_s`).
     #[serde(default)]
     pub miner_min_dt_s: Option<f64>,
     /// Pipeline (ship, lift pipe, buffer, hose) step, s.
@@ -348,8 +348,13 @@ impl SystemConfig {
         }
         c.non_negative("solver.miner_step_tolerance_m_s", self.solver.miner_step_tolerance_m_s);
         if let Some(min) = self.solver.miner_min_dt_s {
-            if !(min > 0.0 && min <= self.solver.dt_s) {
-                c.fail("solver.miner_min_dt_s", min, format!("must be in (0, solver.dt_s = {}] s", self.solver.dt_s));
+            // Not tied to dt_s: a fixed-step reference may set dt_s below it (with the tolerance at 0).
+            if !(min > 0.0 && min <= self.solver.miner_cruise_dt_s) {
+                c.fail(
+                    "solver.miner_min_dt_s",
+                    min,
+                    format!("must be in (0, solver.miner_cruise_dt_s = {}] s (the longest adaptive step)", self.solver.miner_cruise_dt_s),
+                );
             }
         }
         c.within("solver.pipe_dt_s", self.solver.pipe_dt_s, 0.0, false, MAX_PIPE_DT_S, true);
