@@ -84,6 +84,8 @@ class _SystemBenchOutput(TypedDict):
     pipe_dt_s: float
     miner_dt_s: float
     miner_cruise_dt_s: float
+    miner_step_tolerance_m_s: float
+    miner_min_dt_s: float
     miner_cruising_share: float
     warm_up_s: float
     repeats: int

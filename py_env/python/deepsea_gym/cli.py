@@ -217,9 +217,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps(result))
         else:
+            miner_steps = (f"dt {result['miner_dt_s']:g} s" if result["miner_step_tolerance_m_s"] == 0 else
+                           f"steps {result['miner_min_dt_s']:g}-{result['miner_cruise_dt_s']:g} s at "
+                           f"{result['miner_step_tolerance_m_s']:g} m/s")
             print(f"system: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s ({result['components']}, "
                   f"path {result['path']} from t = {result['warm_up_s']:.0f} s for {result['sim_duration_s']:.0f} s, "
-                  f"pipe dt {result['pipe_dt_s']:g} s, miner dt {result['miner_dt_s']:g} s "
+                  f"pipe dt {result['pipe_dt_s']:g} s, miner {miner_steps} "
                   f"({result['miner_cruise_dt_s']:g} s cruising, {100 * result['miner_cruising_share']:.0f} % of steps), 1 thread)")
             for row in result["batch"]:
                 print(f"  batch of {row['n']:>2} on {row['threads']} thread{'s' if row['threads'] != 1 else ' '}: "

@@ -163,6 +163,10 @@ pub struct SystemBenchReport {
     pub miner_dt_s: f64,
     /// The miner's step while it cruises (`solver.miner_cruise_dt_s`).
     pub miner_cruise_dt_s: f64,
+    /// The local error the miner's steps keep under while it does not cruise (0: fixed `miner_dt_s`
+    /// steps), and the shortest of those steps (`solver.miner_min_dt_s`).
+    pub miner_step_tolerance_m_s: f64,
+    pub miner_min_dt_s: f64,
     /// The share of the timed pipeline steps in which the miner cruised.
     pub miner_cruising_share: f64,
     /// Simulated time run untimed first, past the start ramp and the first Jacobians.
@@ -281,6 +285,8 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         pipe_dt_s: dt,
         miner_dt_s: config.solver.dt_s,
         miner_cruise_dt_s: config.solver.miner_cruise_dt_s,
+        miner_step_tolerance_m_s: config.solver.miner_step_tolerance_m_s,
+        miner_min_dt_s: config.solver.miner_min_dt_s.unwrap_or(config.solver.dt_s),
         miner_cruising_share: cruising as f64 / taken.max(1) as f64,
         warm_up_s: warm.time_s(),
         repeats: REPEATS,
