@@ -5,7 +5,8 @@
 //! (`--mode II` first: mode II.)
 //!   cargo run --release -p deepsea_core --example mode_i_sensitivity -- 0.01:0.05:0.1:0:0 0.001:0.001:0.01:0:0.001
 //! Each argument: solver.dt_s : solver.miner_cruise_dt_s : solver.pipe_dt_s : solver.miner_step_tolerance_m_s :
-//! the miner's lateral start offset (m).
+//! the miner's lateral start offset (m). Without the offset, the twelve offsets of OFFSETS_M and a count of
+//! those that spun: `-- 0.01:0.05:0.1:0` (fixed 0.01 s steps) gives 5 of 12, `-- 0.01:0.05:0.1:3e-5` 0.
 use deepsea_core::physics::{CurrentProfile, LEFT, RIGHT};
 use deepsea_core::system::Episode;
 use deepsea_core::test_support::{configs_dir, paper_config};
@@ -14,9 +15,22 @@ fn main() {
     // `--mode II` first runs mode II instead.
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mode = if args.first().is_some_and(|a| a == "--mode") { args.remove(0); args.remove(0) } else { "I".to_string() };
-    for arg in args {
-        let v: Vec<f64> = arg.split(':').map(|x| x.parse().expect("a number")).collect();
-        let [dt, cruise, pipe, tolerance, lateral] = v[..] else { panic!("dt:cruise:pipe:tolerance:lateral, got {arg}") };
+    // Four fields (no offset): the twelve offsets of the note's table, and how many of them spun.
+    let runs: Vec<(Vec<f64>, bool)> = args
+        .iter()
+        .flat_map(|arg| {
+            let v: Vec<f64> = arg.split(':').map(|x| x.parse().expect("a number")).collect();
+            match v.len() {
+                5 => vec![(v, false)],
+                4 => OFFSETS_M.iter().map(|&o| ([&v[..], &[o]].concat(), true)).collect(),
+                _ => panic!("dt:cruise:pipe:tolerance[:lateral], got {arg}"),
+            }
+        })
+        .collect();
+    let mut spun = 0;
+    let mut in_ensemble = 0;
+    for (v, ensemble) in runs {
+        let [dt, cruise, pipe, tolerance, lateral] = v[..] else { unreachable!() };
         let mut config = paper_config();
         config.solver.dt_s = dt;
         config.solver.miner_cruise_dt_s = cruise;
@@ -43,5 +57,19 @@ fn main() {
             s["path_completed"], s["time_s"].as_f64().unwrap(), s["cross_track_rms_m"].as_f64().unwrap(),
             s["hose_force_long_min_n"].as_f64().unwrap(), s["hose_force_vert_max_n"].as_f64().unwrap(), t.elapsed().as_secs_f64()
         );
+        if ensemble {
+            in_ensemble += 1;
+            spun += usize::from(longest_s > SPIN_S);
+            if in_ensemble == OFFSETS_M.len() {
+                println!("dt {dt} cruise {cruise} pipe {pipe} tolerance {tolerance}: {spun} of {in_ensemble} starts spun (slip > 50 % for over {SPIN_S} s)");
+                (spun, in_ensemble) = (0, 0);
+            }
+        }
     }
 }
+
+/// The start offsets of the note's table, m.
+const OFFSETS_M: [f64; 12] = [5e-4, -5e-4, 1e-3, -1e-3, 2e-3, -2e-3, 3e-3, -3e-3, 5e-3, -5e-3, 1e-2, -1e-2];
+/// A run counts as spun when a track slipped over 50 % for longer than this on end, s (the baseline's
+/// turns slip that much for under 2 s).
+const SPIN_S: f64 = 10.0;
