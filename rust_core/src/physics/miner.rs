@@ -225,10 +225,13 @@ struct PoseTerms {
     basis_t: Matrix3<f64>,
     /// Per element, the left track's then the right's, in `element_s_m` order.
     elements: Vec<ElementPose>,
-    /// Every point load's [`point_lever`]: the elements' (as `elements`), the two tracks' contact
-    /// centres, the mass centre, then the external load's point if there is one. Made once a step, they
-    /// were a quarter of each Jacobian's work.
+    /// Every point load's [`point_lever`]: the elements' (as `elements`), then the points below. Made
+    /// once a step, they were a quarter of each Jacobian's work.
     levers: Vec<Matrix3<f64>>,
+    /// Where in `levers` each track's contact centre, the mass centre and the external load's point are.
+    mid_levers: [usize; 2],
+    centre_lever: usize,
+    external_lever: Option<usize>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -540,7 +543,6 @@ impl Miner {
                 self.state = before;
                 self.adaptive_steps_rejected += 1;
                 self.next_dt_s = (dt * resize.max(0.2)).max(control.min_dt_s);
-                self.history = history;
                 continue;
             }
             self.adaptive_steps_accepted += 1;
@@ -708,23 +710,23 @@ impl Miner {
         info
     }
 
-    /// Every load at the current state: fills `loads` and returns the generalized force, with the points'
-    /// stiffnesses its Jacobian is made from on demand ([`StiffnessTerms::jacobian`]).
-    /// The pose's share of an assembly at the current pose, its element list in `buffer`'s allocation.
-    fn pose_terms(&self, floor: &Seafloor, (mut buffer, mut lever_buffer): (Vec<ElementPose>, Vec<Matrix3<f64>>)) -> PoseTerms {
+    /// The pose's share of the assemblies at the current pose, in the allocations of `buffers` (the last
+    /// step's `elements` and `levers`).
+    fn pose_terms(&self, floor: &Seafloor, (mut elements, mut levers): (Vec<ElementPose>, Vec<Matrix3<f64>>)) -> PoseTerms {
         let p = &self.params;
         let s = &self.state;
         let rotation = *s.orientation.to_rotation_matrix().matrix();
         let body_forward = rotation.column(0).into_owned();
-        // The seafloor is one plane, so every element and track centre shares one ground frame: made once
-        // per assembly instead of a normalisation and two 3x3 products per element.
+        // The seafloor is one plane, so every element and track centre shares one ground frame: one
+        // normalisation and two 3x3 products a step instead of per element and assembly.
         let frame = ground_frame(&body_forward, &floor.normal());
         let basis = Matrix3::from_columns(&frame);
         let basis_t = basis.transpose();
-        buffer.clear();
+        elements.clear();
+        levers.clear();
         for track in [LEFT, RIGHT] {
             let y = p.track_y_m[track];
-            buffer.extend(p.element_s_m.iter().map(|&s_m| {
+            for &s_m in &p.element_s_m {
                 let r = Vector3::new(s_m, y, p.track_bottom_z_m);
                 let world_point = s.position_m + rotation * r;
                 let sinkage_m = floor.height_at(world_point.x, world_point.y) - world_point.z;
@@ -736,22 +738,24 @@ impl Miner {
                 } else {
                     (0.0, 0.0)
                 };
-                ElementPose { sinkage_m, static_normal_n, blade_n }
-            }));
+                elements.push(ElementPose { sinkage_m, static_normal_n, blade_n });
+                levers.push(point_lever(&rotation, &r));
+            }
         }
+        let mut push = |r: &Vector3<f64>| {
+            levers.push(point_lever(&rotation, r));
+            levers.len() - 1
+        };
         let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
-        let mut levers = std::mem::take(&mut lever_buffer);
-        levers.clear();
-        for track in [LEFT, RIGHT] {
-            let y = p.track_y_m[track];
-            levers.extend(p.element_s_m.iter().map(|&s_m| point_lever(&rotation, &Vector3::new(s_m, y, p.track_bottom_z_m))));
-        }
-        levers.extend([LEFT, RIGHT].map(|track| point_lever(&rotation, &Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m))));
-        levers.push(point_lever(&rotation, &Vector3::zeros()));
-        levers.extend(self.external.iter().map(|ext| point_lever(&rotation, &ext.point_body_m)));
-        PoseTerms { rotation, frame, basis, basis_t, elements: buffer, levers }
+        let mid_levers = [LEFT, RIGHT].map(|track| push(&Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m)));
+        let centre_lever = push(&Vector3::zeros());
+        let external_lever = self.external.as_ref().map(|ext| push(&ext.point_body_m));
+        PoseTerms { rotation, frame, basis, basis_t, elements, levers, mid_levers, centre_lever, external_lever }
     }
 
+    /// Every load at the current state, whose pose `pose` was made at: fills `loads` and returns the
+    /// generalized force, with the points' stiffnesses its Jacobian is made from on demand
+    /// ([`StiffnessTerms::jacobian`]).
     fn assemble(&self, pose: &PoseTerms, loads: &mut MinerLoads) -> Assembly {
         let p = &self.params;
         let sed = &p.sediment;
@@ -861,7 +865,7 @@ impl Miner {
             let k_world = frame[0] * frame[0].transpose() * (-resisting * ground_sign_slope)
                 + frame[0] * frame[2].transpose() * (d_along_d_load * d_load_d_vn);
             add_point_force(acc, &rotation, &r_mid, &f_world);
-            stiffness.points.push(PointTerm { lever: 2 * p.element_s_m.len() + track, k: PointStiffness::World(k_world) });
+            stiffness.points.push(PointTerm { lever: pose.mid_levers[track], k: PointStiffness::World(k_world) });
             stiffness.track_points[track] = stiffness.points.len() - points_before;
             loads.resistance_total_n += resisting * ground_sign;
             loads.tracks[track] = track_load;
@@ -874,7 +878,7 @@ impl Miner {
         let drag_slope_body = Matrix3::from_diagonal(&(-2.0 * p.drag_factor_kg_m.component_mul(&relative_body.abs())));
         let centre = Vector3::zeros();
         add_point_force(&mut force, &rotation, &centre, &(rotation * drag_body));
-        stiffness.points.push(PointTerm { lever: 2 * p.element_s_m.len() + 2, k: PointStiffness::Body(drag_slope_body) });
+        stiffness.points.push(PointTerm { lever: pose.centre_lever, k: PointStiffness::Body(drag_slope_body) });
         loads.drag_body_n = drag_body;
         // Drag's power on the motion through the water (the ground motion in still water).
         resistance_power_w -= drag_body.dot(&relative_body);
@@ -884,9 +888,9 @@ impl Miner {
         // Weight in water at the mass centre (buoyancy centre assumed at the mass centre).
         force[2] -= p.submerged_weight_n;
 
-        if let Some(ext) = &self.external {
+        if let (Some(ext), Some(lever)) = (&self.external, pose.external_lever) {
             add_point_force(&mut force, &rotation, &ext.point_body_m, &ext.force_world_n);
-            stiffness.points.push(PointTerm { lever: 2 * p.element_s_m.len() + 3, k: PointStiffness::World(Matrix3::zeros()) });
+            stiffness.points.push(PointTerm { lever, k: PointStiffness::World(Matrix3::zeros()) });
         }
 
         loads.elements_in_contact = contact_count;
