@@ -3,25 +3,18 @@
 //!   cargo run --release -p deepsea_core --example coupled_random_study -- 120
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::system::Episode;
-use deepsea_core::test_support::{configs_dir, paper_config};
-
-fn next(state: &mut u64) -> f64 {
-    *state ^= *state << 13;
-    *state ^= *state >> 7;
-    *state ^= *state << 17;
-    ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-}
+use deepsea_core::test_support::{configs_dir, paper_config, Uniform};
 
 fn main() {
     let seconds: usize = std::env::args().nth(1).map_or(120, |s| s.parse().unwrap());
     let config = paper_config();
     let path = deepsea_core::io::env::resolve_path("I", 0, Some(&configs_dir())).unwrap();
     let mut e = Episode::new(&config, path, CurrentProfile::still()).unwrap();
-    let mut st = 0x9e3779b97f4a7c15u64;
+    let mut uniform = Uniform(0x9e3779b97f4a7c15);
     let t = std::time::Instant::now();
     let mut unconverged = 0;
     for _ in 0..seconds {
-        let cmd = [0.6 * next(&mut st), 0.6 * next(&mut st)];
+        let cmd = [0.6 * uniform.sample(), 0.6 * uniform.sample()];
         for _ in 0..10 {
             let tally = e.system.step(cmd, [0.0, 0.0]).unwrap();
             unconverged += tally.unconverged;

@@ -2,14 +2,7 @@
 //! 0.5 ms run: worst position, yaw and thrust differences sampled each second, and the steps taken.
 //!   cargo run --release -p deepsea_core --example miner_step_study -- 0.01 0.02 a3e-5/0.001
 use deepsea_core::physics::{AdaptiveStep, Miner, Seafloor, StepTally, LEFT, RIGHT};
-use deepsea_core::test_support::paper_config;
-
-fn next(state: &mut u64) -> f64 {
-    *state ^= *state << 13;
-    *state ^= *state >> 7;
-    *state ^= *state << 17;
-    ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-}
+use deepsea_core::test_support::{paper_config, Uniform};
 
 /// Samples every 1 s: x, y, yaw, thrust left, thrust right.
 fn run(commands: &[[f64; 2]], dt: f64, adaptive: Option<AdaptiveStep>) -> (Vec<[f64; 5]>, u64) {
@@ -57,9 +50,9 @@ fn main() {
     }
     cases.push(("relay 5 s", relay));
     for seed in 1..=3u64 {
-        let mut st = 0x9e3779b97f4a7c15u64 ^ seed;
+        let mut uniform = Uniform(0x9e3779b97f4a7c15u64 ^ seed);
         // The env's direct actions: each track in [-max, max], held for the 1 s control step.
-        let cmds: Vec<[f64; 2]> = (0..200).map(|_| [0.6 * next(&mut st), 0.6 * next(&mut st)]).collect();
+        let cmds: Vec<[f64; 2]> = (0..200).map(|_| [0.6 * uniform.sample(), 0.6 * uniform.sample()]).collect();
         cases.push((["random 1", "random 2", "random 3"][seed as usize - 1], cmds));
     }
     // "0.01" a fixed step; "a3e-4" adaptive from 0.01 to 0.05 s with that tolerance, "a3e-5/0.001" from 0.001 s.

@@ -7,9 +7,9 @@
 //! Each argument: solver.dt_s : solver.miner_cruise_dt_s : solver.pipe_dt_s : solver.miner_step_tolerance_m_s :
 //! the miner's lateral start offset (m). Without the offset, the twelve offsets of OFFSETS_M and a count of
 //! those that spun: `-- 0.01:0.05:0.1:0` (fixed 0.01 s steps) gives 5 of 12, `-- 0.01:0.05:0.1:3e-5` 0.
-use deepsea_core::physics::{CurrentProfile, LEFT, RIGHT};
+use deepsea_core::physics::CurrentProfile;
 use deepsea_core::system::Episode;
-use deepsea_core::test_support::{configs_dir, paper_config};
+use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch, SPIN_S};
 
 fn main() {
     // `--mode II` first runs mode II instead.
@@ -38,19 +38,14 @@ fn main() {
         config.solver.miner_step_tolerance_m_s = tolerance;
         let path = deepsea_core::io::env::resolve_path(&mode, 0, Some(&configs_dir())).expect("the mode resolves");
         let mut e = Episode::with_offset(&config, path, CurrentProfile::still(), lateral, 0.0).expect("the start converges");
-        let (mut spinning_s, mut longest_s) = (0.0f64, 0.0f64);
+        let mut spin = SpinWatch::default();
         let t = std::time::Instant::now();
         while e.is_running() {
             let c = e.baseline_command();
             e.step(c).expect("the run does not fail");
-            let tracks = &e.system.miner.loads().tracks;
-            if tracks[LEFT].slip.abs().max(tracks[RIGHT].slip.abs()) > 0.5 {
-                spinning_s += e.system.dt_s();
-                longest_s = longest_s.max(spinning_s);
-            } else {
-                spinning_s = 0.0;
-            }
+            spin.observe(&e.system.miner.loads().tracks, e.system.dt_s());
         }
+        let longest_s = spin.longest_s;
         let s = deepsea_core::run::evaluate::episode_summary(&e);
         println!(
             "dt {dt} cruise {cruise} pipe {pipe} tolerance {tolerance} offset {lateral:e} m: completed {} in {:.1} s; longest slip > 50 % {longest_s:.1} s; cross-track rms {:.3} m; hose long min {:.0} N, vert max {:.0} N; wall {:.1} s",
@@ -59,9 +54,9 @@ fn main() {
         );
         if ensemble {
             in_ensemble += 1;
-            spun += usize::from(longest_s > SPIN_S);
+            spun += usize::from(spin.spun());
             if in_ensemble == OFFSETS_M.len() {
-                println!("dt {dt} cruise {cruise} pipe {pipe} tolerance {tolerance}: {spun} of {in_ensemble} starts spun (slip > 50 % for over {SPIN_S} s)");
+                println!("dt {dt} cruise {cruise} pipe {pipe} tolerance {tolerance}: {spun} of {in_ensemble} starts spun (slip > 50 % for {SPIN_S} s or more)");
                 (spun, in_ensemble) = (0, 0);
             }
         }
@@ -70,6 +65,3 @@ fn main() {
 
 /// The start offsets of the note's table, m.
 const OFFSETS_M: [f64; 12] = [5e-4, -5e-4, 1e-3, -1e-3, 2e-3, -2e-3, 3e-3, -3e-3, 5e-3, -5e-3, 1e-2, -1e-2];
-/// A run counts as spun when a track slipped over 50 % for longer than this on end, s (the baseline's
-/// turns slip that much for under 2 s).
-const SPIN_S: f64 = 10.0;

@@ -42,4 +42,41 @@ pub mod test_support {
     pub fn paper_config() -> SystemConfig {
         SystemConfig::from_file(&configs_dir().join("system").join("paper.toml")).expect("paper.toml loads")
     }
+
+    /// A fixed xorshift64 stream of numbers uniform in [-1, 1), the same on every machine and build (the
+    /// random track commands of the tests and studies).
+    pub struct Uniform(pub u64);
+
+    impl Uniform {
+        pub fn sample(&mut self) -> f64 {
+            let s = &mut self.0;
+            *s ^= *s << 13;
+            *s ^= *s >> 7;
+            *s ^= *s << 17;
+            ((*s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A track "spins" when its slip stays over `SPIN_SLIP` for `SPIN_S` or more on end: the turn that
+    /// does not turn, which the baseline's normal turns (under 2 s over 50 %) never reach.
+    pub const SPIN_SLIP: f64 = 0.5;
+    pub const SPIN_S: f64 = 10.0;
+
+    /// The longest stretch in which a track slipped over `SPIN_SLIP`, fed one step at a time.
+    #[derive(Debug, Default)]
+    pub struct SpinWatch {
+        spinning_s: f64,
+        pub longest_s: f64,
+    }
+
+    impl SpinWatch {
+        pub fn observe(&mut self, tracks: &[crate::physics::TrackLoad], dt_s: f64) {
+            self.spinning_s = if tracks.iter().any(|t| t.slip.abs() > SPIN_SLIP) { self.spinning_s + dt_s } else { 0.0 };
+            self.longest_s = self.longest_s.max(self.spinning_s);
+        }
+
+        pub fn spun(&self) -> bool {
+            self.longest_s >= SPIN_S
+        }
+    }
 }

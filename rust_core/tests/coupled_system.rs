@@ -4,7 +4,7 @@
 use deepsea_core::system::{Episode, Status};
 use deepsea_core::physics::{CurrentPoint, CurrentProfile};
 use deepsea_core::system::MiningPath;
-use deepsea_core::test_support::{configs_dir, paper_config};
+use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch};
 use deepsea_core::run::validation;
 
 fn run_mode(name: &str) -> Episode {
@@ -105,21 +105,19 @@ fn controller_command_is_held_for_its_update_interval() {
     assert!(every_changes > held_changes.len(), "every-step control changed {every_changes} times, held {}", held_changes.len());
 }
 
-/// Whether the run's turn ended with a track spinning: slip over 50 % for more than 10 s on end (the
-/// baseline's turns slip that much for under 2 s).
-fn completion_and_spin(config: &deepsea_core::config::SystemConfig, lateral_m: f64) -> (f64, f64) {
+/// Mode I from `lateral_m` beside its start to the end: its completion time and its longest stretch of
+/// a track slipping over 50 %.
+fn completion_and_spin(config: &deepsea_core::config::SystemConfig, lateral_m: f64) -> (f64, SpinWatch) {
     let path = MiningPath::from_file(&configs_dir().join("paths").join("mode_I.toml")).unwrap();
     let mut e = Episode::with_offset(config, path, CurrentProfile::still(), lateral_m, 0.0).unwrap();
-    let (mut spinning_s, mut longest_s) = (0.0f64, 0.0f64);
+    let mut spin = SpinWatch::default();
     while e.is_running() {
         let c = e.baseline_command();
         e.step(c).unwrap();
-        let tracks = &e.system.miner.loads().tracks;
-        spinning_s = if tracks.iter().any(|t| t.slip.abs() > 0.5) { spinning_s + e.system.dt_s() } else { 0.0 };
-        longest_s = longest_s.max(spinning_s);
+        spin.observe(&e.system.miner.loads().tracks, e.system.dt_s());
     }
     assert_eq!(e.status, Status::Completed);
-    (e.time_s(), longest_s)
+    (e.time_s(), spin)
 }
 
 /// Mode I's first turn can end with the outer track spinning, a state the model keeps; which way it goes
@@ -135,11 +133,12 @@ fn mode_i_turn_ends_as_the_converged_reference_does_from_perturbed_starts() {
     reference.solver.miner_step_tolerance_m_s = 0.0;
     reference.solver.pipe_dt_s = 0.01;
     for lateral_m in [1e-3, 2e-3, 3e-3, 5e-3, -1e-2] {
-        let (reference_s, reference_spin_s) = completion_and_spin(&reference, lateral_m);
-        let (default_s, default_spin_s) = completion_and_spin(&default, lateral_m);
+        let (reference_s, reference_spin) = completion_and_spin(&reference, lateral_m);
+        let (default_s, default_spin) = completion_and_spin(&default, lateral_m);
+        let (reference_spin_s, default_spin_s) = (reference_spin.longest_s, default_spin.longest_s);
         println!("offset {lateral_m} m: completed in {default_s:.1} s (reference {reference_s:.1} s), longest spin {default_spin_s:.1} s (reference {reference_spin_s:.1} s)");
-        assert!(reference_spin_s < 10.0, "the reference itself spun for {reference_spin_s} s at offset {lateral_m} m");
-        assert!(default_spin_s < 10.0, "offset {lateral_m} m: a track spun for {default_spin_s} s");
+        assert!(!reference_spin.spun(), "the reference itself spun for {reference_spin_s} s at offset {lateral_m} m");
+        assert!(!default_spin.spun(), "offset {lateral_m} m: a track spun for {default_spin_s} s");
         // A spin costs 100-600 s; without one the two runs finish within 0.3 % of each other.
         assert!((default_s - reference_s).abs() < 0.01 * reference_s, "offset {lateral_m} m: {default_s} s against {reference_s} s");
     }

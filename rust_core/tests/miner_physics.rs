@@ -4,7 +4,7 @@
 use deepsea_core::config::SystemConfig;
 use deepsea_core::physics::{AdaptiveStep, Miner, StepTally, LEFT, RIGHT};
 use deepsea_core::physics::Seafloor;
-use deepsea_core::test_support::paper_config;
+use deepsea_core::test_support::{paper_config, Uniform};
 use deepsea_core::run::validation;
 
 fn config_with_elements(n: u32) -> SystemConfig {
@@ -256,12 +256,7 @@ fn weak_sediment_with_spinning_belts_stays_put() {
 #[test]
 fn adaptive_steps_agree_with_a_converged_small_step_run() {
     let c = paper_config();
-    let control = AdaptiveStep {
-        min_dt_s: c.solver.miner_min_dt_s.unwrap_or(c.solver.dt_s),
-        max_dt_s: c.solver.miner_cruise_dt_s,
-        tolerance_m_s: c.solver.miner_step_tolerance_m_s,
-    };
-    assert!(control.tolerance_m_s > 0.0, "the default adapts");
+    let control = AdaptiveStep::from_solver(&c.solver).expect("the default adapts");
     let f = floor(&c);
     // Each command held for 1 s; (x, y, yaw) after each.
     let trajectory = |commands: &[[f64; 2]], fixed_dt: Option<f64>| {
@@ -279,14 +274,8 @@ fn adaptive_steps_agree_with_a_converged_small_step_run() {
             })
             .collect::<Vec<_>>()
     };
-    let mut state = 0x9e3779b97f4a7c15u64;
-    let mut uniform = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
-    let random: Vec<[f64; 2]> = (0..120).map(|_| [0.6 * uniform(), 0.6 * uniform()]).collect();
+    let mut uniform = Uniform(0x9e3779b97f4a7c15);
+    let random: Vec<[f64; 2]> = (0..120).map(|_| [0.6 * uniform.sample(), 0.6 * uniform.sample()]).collect();
     let turn: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([0.3, 0.5], 90)).collect();
     let counter: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([-0.3, 0.3], 60)).collect();
     for (name, commands, position_tolerance_m, yaw_tolerance_deg) in

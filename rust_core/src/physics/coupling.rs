@@ -90,11 +90,7 @@ impl CoupledSystem {
             cruise_substeps,
             pipe_dt_s,
             integrator: Integrator::from_solver(&config.solver),
-            adaptive: (config.solver.miner_step_tolerance_m_s > 0.0).then_some(AdaptiveStep {
-                min_dt_s: config.solver.miner_min_dt_s.unwrap_or(config.solver.dt_s),
-                max_dt_s: config.solver.miner_cruise_dt_s,
-                tolerance_m_s: config.solver.miner_step_tolerance_m_s,
-            }),
+            adaptive: AdaptiveStep::from_solver(&config.solver),
         };
         system.refresh_hose_force();
         Ok(system)

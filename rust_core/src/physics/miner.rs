@@ -388,6 +388,17 @@ pub struct AdaptiveStep {
     pub tolerance_m_s: f64,
 }
 
+impl AdaptiveStep {
+    /// The coupled miner's adaptive steps of `[solver]`, or None when its tolerance is 0 (fixed steps).
+    pub fn from_solver(solver: &crate::config::SolverConfig) -> Option<Self> {
+        (solver.miner_step_tolerance_m_s > 0.0).then_some(AdaptiveStep {
+            min_dt_s: solver.miner_min_dt_s.unwrap_or(solver.dt_s),
+            max_dt_s: solver.miner_cruise_dt_s,
+            tolerance_m_s: solver.miner_step_tolerance_m_s,
+        })
+    }
+}
+
 /// The lever that turns an angular velocity error into a point velocity error in the adaptive step's
 /// measure, m: about the distance from the mass centre to a track's edge.
 const ADAPTIVE_LEVER_M: f64 = 2.0;

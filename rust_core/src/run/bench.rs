@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use crate::config::SystemConfig;
 use crate::error::{ConfigError, Result};
-use crate::physics::Miner;
+use crate::physics::{AdaptiveStep, Miner};
 use crate::physics::Seafloor;
 
 /// One benchmark's outcome.
@@ -163,8 +163,8 @@ pub struct SystemBenchReport {
     pub miner_dt_s: f64,
     /// The miner's step while it cruises (`solver.miner_cruise_dt_s`).
     pub miner_cruise_dt_s: f64,
-    /// The local error the miner's steps keep under while it does not cruise (0: fixed `miner_dt_s`
-    /// steps), and the shortest of those steps (`solver.miner_min_dt_s`).
+    /// The local error the miner's steps keep under while it does not cruise, and the shortest of those
+    /// steps; both 0 with fixed `miner_dt_s` steps.
     pub miner_step_tolerance_m_s: f64,
     pub miner_min_dt_s: f64,
     /// The share of the timed pipeline steps in which the miner cruised.
@@ -276,6 +276,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     let b64_row = rows.iter().find(|r| r.n == 64 && r.threads == 2);
     let b64 = b64_row.map_or(0.0, |r| r.ratio_to_one_run_one_thread);
     let b64_scaling = b64_row.map_or(0.0, |r| r.ratio_to_same_batch_one_thread);
+    let adaptive = AdaptiveStep::from_solver(&config.solver);
     Ok(SystemBenchReport {
         target: "system",
         components: "ship + lift_pipe + buffer + hose + miner, baseline controller",
@@ -285,8 +286,8 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         pipe_dt_s: dt,
         miner_dt_s: config.solver.dt_s,
         miner_cruise_dt_s: config.solver.miner_cruise_dt_s,
-        miner_step_tolerance_m_s: config.solver.miner_step_tolerance_m_s,
-        miner_min_dt_s: config.solver.miner_min_dt_s.unwrap_or(config.solver.dt_s),
+        miner_step_tolerance_m_s: adaptive.map_or(0.0, |a| a.tolerance_m_s),
+        miner_min_dt_s: adaptive.map_or(0.0, |a| a.min_dt_s),
         miner_cruising_share: cruising as f64 / taken.max(1) as f64,
         warm_up_s: warm.time_s(),
         repeats: REPEATS,
