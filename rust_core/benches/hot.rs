@@ -83,7 +83,8 @@ fn miner(c: &mut Criterion) {
 
 fn system(c: &mut Criterion) {
     // 30 s at one speed: the tracks' lag has settled, so the miner cruises (its 0.05 s step); then the
-    // same system turning (tracks apart: its 0.01 s step).
+    // same system turning (tracks apart: its adaptive steps, short while the drive's lag changes the slip,
+    // longer once the turn is steady).
     let mut cruising = coupled();
     for _ in 0..300 {
         cruising.step([0.5, 0.5], [0.5, 0.0]).expect("steps");
