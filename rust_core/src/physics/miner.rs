@@ -363,6 +363,12 @@ const NEWTON_TOLERANCE_M_S: f64 = 1e-5;
 /// A step whose residual is above this after the last iteration is flagged as not converged.
 const NEWTON_RESIDUAL_ACCEPT_M_S: f64 = 1e-5;
 const MAX_NEWTON_ITERATIONS: usize = 12;
+/// An extrapolated Newton start ([`Miner::advance`]) whose residual is below this, m/s, is taken without
+/// evaluating the step's start and the drive's guess beside it. Of the steps whose extrapolation was this
+/// close, one of the other two was closer still in 56 of 11,950 (mode I's first 750 s under the baseline)
+/// and 16 of 13,713 (120 s of random commands held 1 s each), and evaluating them there was 27 % and 39 %
+/// of all the miner's load evaluations.
+const TRUSTED_HINT_RESIDUAL_M_S: f64 = 1e-4;
 const MIN_LINE_SEARCH_FRACTION: f64 = 1.0 / 64.0;
 const MAX_STEP_HALVINGS: u32 = 4;
 
@@ -427,6 +433,8 @@ pub struct Miner {
     loads: MinerLoads,
     /// The allocations of the last step's `PoseTerms::elements` and `levers`, reused.
     pose_buffer: (Vec<ElementPose>, Vec<Matrix3<f64>>),
+    /// A second loads buffer for the implicit step's Newton starts, reused.
+    spare_loads: MinerLoads,
     history: Option<StepHistory>,
     /// A start for the next implicit solve's Newton iterations besides the step's start (taken by it).
     newton_hint: Option<Vector6<f64>>,
@@ -454,6 +462,7 @@ impl Miner {
             external: None,
             loads: MinerLoads::default(),
             pose_buffer: Default::default(),
+            spare_loads: MinerLoads::default(),
             history: None,
             newton_hint: None,
             next_dt_s: 0.0,
@@ -603,44 +612,62 @@ impl Miner {
         let residual = |u: &Vector6<f64>, assembly: &Assembly| {
             (mass.component_mul(&(u - u_start)) - (assembly.force + gyroscopic) * dt_s).component_div(&mass)
         };
-        let mut u = u_start;
         let buffer = std::mem::take(&mut self.pose_buffer);
         let pose = self.pose_terms(floor, buffer);
-        let mut assembly = self.assemble(&pose, &mut loads);
-        let mut g = residual(&u, &assembly);
-        // Where the drive changed speed, a body that keeps its slip follows it: start Newton there if that
-        // is closer, so it begins on the rising side of the traction hump rather than past the peak.
-        let change = [
-            self.state.track_speed_m_s[LEFT] - track_speed_before[LEFT],
-            self.state.track_speed_m_s[RIGHT] - track_speed_before[RIGHT],
-        ];
-        if change != [0.0, 0.0] {
-            let rotation = start.orientation.to_rotation_matrix();
-            let forward = rotation * Vector3::x();
-            let spacing = self.params.track_y_m[LEFT] - self.params.track_y_m[RIGHT];
-            let mut guess = u;
-            let dv = forward * (0.5 * (change[LEFT] + change[RIGHT]));
-            guess[0] += dv.x;
-            guess[1] += dv.y;
-            guess[2] += dv.z;
-            guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
-            set_generalized_velocity(&mut self.state, &guess);
-            let guess_assembly = self.assemble(&pose, &mut loads);
-            let guess_g = residual(&guess, &guess_assembly);
-            if guess_g.norm() < g.norm() {
-                (u, assembly, g) = (guess, guess_assembly, guess_g);
-            }
-        }
-        // The adaptive steps' extrapolation (`advance`): the longer the step, the further its start is from
-        // the solution, and the more iterations and line-search trials it took.
-        if let Some(hint) = self.newton_hint.take() {
+        // The adaptive steps' extrapolation (`advance`) first: where it is already this close to the
+        // solution, the step's start and the drive's guess are not evaluated (see `TRUSTED_HINT_RESIDUAL_M_S`).
+        let hinted = self.newton_hint.take().map(|hint| {
             set_generalized_velocity(&mut self.state, &hint);
             let hint_assembly = self.assemble(&pose, &mut loads);
             let hint_g = residual(&hint, &hint_assembly);
-            if hint_g.norm() < g.norm() {
-                (u, assembly, g) = (hint, hint_assembly, hint_g);
+            (hint, hint_assembly, hint_g)
+        });
+        let (mut u, mut assembly, mut g) = match hinted {
+            Some(trusted) if trusted.2.amax() < TRUSTED_HINT_RESIDUAL_M_S => trusted,
+            hinted => {
+                // The hint's loads are set aside and put back: the step leaves the loads of the last start it
+                // evaluated in the order start, guess, hint, as it did before the hint came first.
+                let mut hint_loads = std::mem::take(&mut self.spare_loads);
+                if hinted.is_some() {
+                    std::mem::swap(&mut loads, &mut hint_loads);
+                }
+                set_generalized_velocity(&mut self.state, &u_start);
+                let start_assembly = self.assemble(&pose, &mut loads);
+                let start_g = residual(&u_start, &start_assembly);
+                let mut best = (u_start, start_assembly, start_g);
+                // Where the drive changed speed, a body that keeps its slip follows it: start Newton there if
+                // that is closer, so it begins on the rising side of the traction hump rather than past the peak.
+                let change = [
+                    self.state.track_speed_m_s[LEFT] - track_speed_before[LEFT],
+                    self.state.track_speed_m_s[RIGHT] - track_speed_before[RIGHT],
+                ];
+                if change != [0.0, 0.0] {
+                    let rotation = start.orientation.to_rotation_matrix();
+                    let forward = rotation * Vector3::x();
+                    let spacing = self.params.track_y_m[LEFT] - self.params.track_y_m[RIGHT];
+                    let mut guess = u_start;
+                    let dv = forward * (0.5 * (change[LEFT] + change[RIGHT]));
+                    guess[0] += dv.x;
+                    guess[1] += dv.y;
+                    guess[2] += dv.z;
+                    guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
+                    set_generalized_velocity(&mut self.state, &guess);
+                    let guess_assembly = self.assemble(&pose, &mut loads);
+                    let guess_g = residual(&guess, &guess_assembly);
+                    if guess_g.norm() < best.2.norm() {
+                        best = (guess, guess_assembly, guess_g);
+                    }
+                }
+                if let Some(hint) = hinted {
+                    std::mem::swap(&mut loads, &mut hint_loads);
+                    if hint.2.norm() < best.2.norm() {
+                        best = hint;
+                    }
+                }
+                self.spare_loads = hint_loads;
+                best
             }
-        }
+        };
         // At least one Newton step, so even forces too small to matter for convergence act on the body.
         let mut converged = false;
         let mut iterations = 0;
