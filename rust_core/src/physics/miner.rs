@@ -614,8 +614,9 @@ impl Miner {
         };
         let buffer = std::mem::take(&mut self.pose_buffer);
         let pose = self.pose_terms(floor, buffer);
-        // The adaptive steps' extrapolation (`advance`) first: where it is already this close to the
-        // solution, the step's start and the drive's guess are not evaluated (see `TRUSTED_HINT_RESIDUAL_M_S`).
+        // The adaptive steps' extrapolation (`advance`), without which the longer steps started further from
+        // the solution and took more iterations and line-search trials. It comes first: where it is already
+        // this close, the step's start and the drive's guess are not evaluated (`TRUSTED_HINT_RESIDUAL_M_S`).
         let hinted = self.newton_hint.take().map(|hint| {
             set_generalized_velocity(&mut self.state, &hint);
             let hint_assembly = self.assemble(&pose, &mut loads);
