@@ -433,8 +433,8 @@ pub struct Miner {
     loads: MinerLoads,
     /// The allocations of the last step's `PoseTerms::elements` and `levers`, reused.
     pose_buffer: (Vec<ElementPose>, Vec<Matrix3<f64>>),
-    /// A second loads buffer for the implicit step's Newton starts, reused.
-    spare_loads: MinerLoads,
+    /// Loads buffers for the implicit step's other Newton starts (the step's start, the drive's guess), reused.
+    spare_loads: [MinerLoads; 2],
     history: Option<StepHistory>,
     /// A start for the next implicit solve's Newton iterations besides the step's start (taken by it).
     newton_hint: Option<Vector6<f64>>,
@@ -462,7 +462,7 @@ impl Miner {
             external: None,
             loads: MinerLoads::default(),
             pose_buffer: Default::default(),
-            spare_loads: MinerLoads::default(),
+            spare_loads: Default::default(),
             history: None,
             newton_hint: None,
             next_dt_s: 0.0,
@@ -626,16 +626,14 @@ impl Miner {
         let (mut u, mut assembly, mut g) = match hinted {
             Some(trusted) if trusted.2.amax() < TRUSTED_HINT_RESIDUAL_M_S => trusted,
             hinted => {
-                // The hint's loads are set aside and put back: the step leaves the loads of the last start it
-                // evaluated in the order start, guess, hint, as it did before the hint came first.
-                let mut hint_loads = std::mem::take(&mut self.spare_loads);
-                if hinted.is_some() {
-                    std::mem::swap(&mut loads, &mut hint_loads);
-                }
+                // Each start is evaluated into its own loads, and the step keeps the winner's: where Newton's
+                // first correction is already below the tolerance, they are the loads the step ends with.
+                let [mut start_loads, mut guess_loads] = std::mem::take(&mut self.spare_loads);
                 set_generalized_velocity(&mut self.state, &u_start);
-                let start_assembly = self.assemble(&pose, &mut loads);
+                let start_assembly = self.assemble(&pose, &mut start_loads);
                 let start_g = residual(&u_start, &start_assembly);
                 let mut best = (u_start, start_assembly, start_g);
+                let mut best_loads = &mut start_loads;
                 // Where the drive changed speed, a body that keeps its slip follows it: start Newton there if
                 // that is closer, so it begins on the rising side of the traction hump rather than past the peak.
                 let change = [
@@ -653,19 +651,19 @@ impl Miner {
                     guess[2] += dv.z;
                     guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
                     set_generalized_velocity(&mut self.state, &guess);
-                    let guess_assembly = self.assemble(&pose, &mut loads);
+                    let guess_assembly = self.assemble(&pose, &mut guess_loads);
                     let guess_g = residual(&guess, &guess_assembly);
                     if guess_g.norm() < best.2.norm() {
                         best = (guess, guess_assembly, guess_g);
+                        best_loads = &mut guess_loads;
                     }
                 }
-                if let Some(hint) = hinted {
-                    std::mem::swap(&mut loads, &mut hint_loads);
-                    if hint.2.norm() < best.2.norm() {
-                        best = hint;
-                    }
+                // `loads` holds the hint's, if there was one.
+                match hinted {
+                    Some(hint) if hint.2.norm() < best.2.norm() => best = hint,
+                    _ => std::mem::swap(&mut loads, best_loads),
                 }
-                self.spare_loads = hint_loads;
+                self.spare_loads = [start_loads, guess_loads];
                 best
             }
         };
@@ -1118,6 +1116,40 @@ mod tests {
                 let scale = analytic.column(col).amax().max(numeric.amax());
                 assert!((a - n).abs() <= 1e-4 * scale, "J[{row},{col}] analytic {a} vs numeric {n} (scale {scale})");
             }
+        }
+    }
+
+    /// The loads a step leaves (the outputs', the limits' and the observation's) are those of the velocities
+    /// it solved for, whichever Newton start won: here a start far off is offered as the extrapolation and
+    /// loses to the step's start.
+    #[test]
+    fn a_step_leaves_the_loads_of_its_solution_whichever_start_won() {
+        let c = paper_config();
+        let floor = Seafloor::flat_at_depth(c.water.depth_m);
+        let mut miner = Miner::new(&c);
+        miner.place_at_rest(&floor, 0.0, 0.0, 0.0);
+        for _ in 0..600 {
+            miner.step(&floor, [0.3, 0.3], 0.01).unwrap();
+        }
+        let before = miner.state;
+        let mut far_off = generalized_velocity(&before);
+        far_off[0] += 0.2;
+        miner.newton_hint = Some(far_off);
+        miner.step(&floor, [0.3, 0.3], 0.01).unwrap();
+        // Backward Euler's loads: at the step's start pose, with the velocities it ended with.
+        let mut solved = miner.clone();
+        solved.state = MinerState { position_m: before.position_m, orientation: before.orientation, ..miner.state };
+        let pose = solved.pose_terms(&floor, Default::default());
+        let mut expected = MinerLoads::default();
+        let jacobian = solved.assemble(&pose, &mut expected).stiffness.jacobian(&pose);
+        // The step ends one Newton correction (under NEWTON_TOLERANCE_M_S in every component) past the
+        // velocities its loads were evaluated at; a track's thrust, a share of the force, moves by at most
+        // the largest row sum of the force's rows of ∂F/∂u times that, taken twice as a margin.
+        let row_sum = (0..3).map(|r| jacobian.row(r).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        let allowed_n = 2.0 * row_sum * NEWTON_TOLERANCE_M_S;
+        for k in [LEFT, RIGHT] {
+            let (got, want) = (miner.loads().tracks[k].thrust_n, expected.tracks[k].thrust_n);
+            assert!((got - want).abs() <= allowed_n, "track {k}: thrust {got} N against {want} N at the solution (allowed {allowed_n} N)");
         }
     }
 }
