@@ -207,15 +207,15 @@ pub struct PointLoad {
 /// Generalized force on u = [v_world; ω_body], and what its Jacobian ∂F/∂u is made from.
 ///
 /// The Jacobian is made only when Newton's method asks for it (`jacobian`): in a step under changing
-/// commands about half of the assemblies are a line search's rejected trials or the losing start, whose
+/// commands about half of the assemblies are a line search's rejected trials or the losing starts, whose
 /// Jacobians were never used, and the 6×6 (each point's frame change and lever) was half of an assembly.
 struct Assembly {
     force: Vector6<f64>,
     stiffness: StiffnessTerms,
 }
 
-/// What an assembly needs of the pose alone. Every assembly of one implicit step (the start, the guess,
-/// each Newton iterate and line-search trial) is at the step's start pose, since only the velocities are
+/// What an assembly needs of the pose alone. Every assembly of one implicit step (the extrapolation, the
+/// start, the guess, each Newton iterate and line-search trial) is at the step's start pose, since only the velocities are
 /// solved for, so these are made once per step: they were the rotation, the ground frame and, per element,
 /// the world point, its sinkage and the Bekker pressure's `powf`, repeated about four times a step.
 struct PoseTerms {
@@ -363,11 +363,12 @@ const NEWTON_TOLERANCE_M_S: f64 = 1e-5;
 /// A step whose residual is above this after the last iteration is flagged as not converged.
 const NEWTON_RESIDUAL_ACCEPT_M_S: f64 = 1e-5;
 const MAX_NEWTON_ITERATIONS: usize = 12;
-/// An extrapolated Newton start ([`Miner::advance`]) whose residual is below this, m/s, is taken without
-/// evaluating the step's start and the drive's guess beside it. Of the steps whose extrapolation was this
-/// close, one of the other two was closer still in 56 of 11,950 (mode I's first 750 s under the baseline)
-/// and 16 of 13,713 (120 s of random commands held 1 s each), and evaluating them there was 27 % and 39 %
-/// of all the miner's load evaluations.
+/// An extrapolated Newton start ([`Miner::advance`]) whose residual is below this in every component, m/s
+/// (rad/s for the turn rates), is taken without evaluating the step's start and the drive's guess beside
+/// it. Ten Newton tolerances: of the steps whose extrapolation was this close, one of the other two was
+/// closer still in 56 of 11,950 (mode I's first 750 s under the baseline) and 16 of 13,713 (120 s of random
+/// commands held 1 s each), while those two evaluations in such steps were 27 % and 39 % of all the miner's
+/// load evaluations. At 3e-4, 194 of 14,607 steps of mode I had a closer start.
 const TRUSTED_HINT_RESIDUAL_M_S: f64 = 1e-4;
 const MIN_LINE_SEARCH_FRACTION: f64 = 1.0 / 64.0;
 const MAX_STEP_HALVINGS: u32 = 4;
@@ -423,7 +424,7 @@ struct StepHistory {
     external: Option<PointLoad>,
 }
 
-/// The miner: parameters, state, and the loads of its last evaluation.
+/// The miner: parameters, state, and the loads of its last step's solution (or placement).
 #[derive(Debug, Clone)]
 pub struct Miner {
     pub params: MinerParams,
@@ -436,7 +437,8 @@ pub struct Miner {
     /// Loads buffers for the implicit step's other Newton starts (the step's start, the drive's guess), reused.
     spare_loads: [MinerLoads; 2],
     history: Option<StepHistory>,
-    /// A start for the next implicit solve's Newton iterations besides the step's start (taken by it).
+    /// A start for the next implicit solve's Newton iterations besides the step's start (taken by it): tried
+    /// first, and taken alone when its residual is under `TRUSTED_HINT_RESIDUAL_M_S`.
     newton_hint: Option<Vector6<f64>>,
     /// The step the next [`Miner::advance`] starts with, s (0 until the first).
     next_dt_s: f64,
@@ -615,8 +617,9 @@ impl Miner {
         let buffer = std::mem::take(&mut self.pose_buffer);
         let pose = self.pose_terms(floor, buffer);
         // The adaptive steps' extrapolation (`advance`), without which the longer steps started further from
-        // the solution and took more iterations and line-search trials. It comes first: where it is already
-        // this close, the step's start and the drive's guess are not evaluated (`TRUSTED_HINT_RESIDUAL_M_S`).
+        // the solution and took more iterations and line-search trials. It comes first: where every component
+        // of its residual is under `TRUSTED_HINT_RESIDUAL_M_S`, the step's start and the drive's guess are not
+        // evaluated.
         let hinted = self.newton_hint.take().map(|hint| {
             set_generalized_velocity(&mut self.state, &hint);
             let hint_assembly = self.assemble(&pose, &mut loads);
@@ -624,8 +627,9 @@ impl Miner {
             (hint, hint_assembly, hint_g)
         });
         let (mut u, mut assembly, mut g) = match hinted {
-            Some(trusted) if trusted.2.amax() < TRUSTED_HINT_RESIDUAL_M_S => trusted,
-            hinted => {
+            // Every component compared, so a NaN in the residual (which `amax` can skip) is never trusted.
+            Some(trusted) if trusted.2.iter().all(|r| r.abs() < TRUSTED_HINT_RESIDUAL_M_S) => trusted,
+            untrusted => {
                 // Each start is evaluated into its own loads, and the step keeps the winner's: where Newton's
                 // first correction is already below the tolerance, they are the loads the step ends with.
                 let [mut start_loads, mut guess_loads] = std::mem::take(&mut self.spare_loads);
@@ -659,7 +663,7 @@ impl Miner {
                     }
                 }
                 // `loads` holds the hint's, if there was one.
-                match hinted {
+                match untrusted {
                     Some(hint) if hint.2.norm() < best.2.norm() => best = hint,
                     _ => std::mem::swap(&mut loads, best_loads),
                 }
@@ -1120,36 +1124,62 @@ mod tests {
     }
 
     /// The loads a step leaves (the outputs', the limits' and the observation's) are those of the velocities
-    /// it solved for, whichever Newton start won: here a start far off is offered as the extrapolation and
-    /// loses to the step's start.
+    /// it solved for, not those of a losing Newton start: a start 0.2 m/s off is offered as the extrapolation
+    /// and loses, to the step's start on a steady straight (the drive not changing, so no guess), and to the
+    /// drive's guess when the command has just stepped up.
     #[test]
-    fn a_step_leaves_the_loads_of_its_solution_whichever_start_won() {
+    fn a_step_leaves_the_loads_of_its_solution_not_of_a_losing_start() {
         let c = paper_config();
         let floor = Seafloor::flat_at_depth(c.water.depth_m);
-        let mut miner = Miner::new(&c);
-        miner.place_at_rest(&floor, 0.0, 0.0, 0.0);
-        for _ in 0..600 {
-            miner.step(&floor, [0.3, 0.3], 0.01).unwrap();
-        }
-        let before = miner.state;
-        let mut far_off = generalized_velocity(&before);
-        far_off[0] += 0.2;
-        miner.newton_hint = Some(far_off);
-        miner.step(&floor, [0.3, 0.3], 0.01).unwrap();
-        // Backward Euler's loads: at the step's start pose, with the velocities it ended with.
-        let mut solved = miner.clone();
-        solved.state = MinerState { position_m: before.position_m, orientation: before.orientation, ..miner.state };
-        let pose = solved.pose_terms(&floor, Default::default());
-        let mut expected = MinerLoads::default();
-        let jacobian = solved.assemble(&pose, &mut expected).stiffness.jacobian(&pose);
-        // The step ends one Newton correction (under NEWTON_TOLERANCE_M_S in every component) past the
-        // velocities its loads were evaluated at; a track's thrust, a share of the force, moves by at most
-        // the largest row sum of the force's rows of ∂F/∂u times that, taken twice as a margin.
-        let row_sum = (0..3).map(|r| jacobian.row(r).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
-        let allowed_n = 2.0 * row_sum * NEWTON_TOLERANCE_M_S;
-        for k in [LEFT, RIGHT] {
-            let (got, want) = (miner.loads().tracks[k].thrust_n, expected.tracks[k].thrust_n);
-            assert!((got - want).abs() <= allowed_n, "track {k}: thrust {got} N against {want} N at the solution (allowed {allowed_n} N)");
+        for (case, command) in [("steady", [0.3, 0.3]), ("command stepped up", [0.301, 0.301])] {
+            let mut miner = Miner::new(&c);
+            for _ in 0..600 {
+                miner.step(&floor, [0.3, 0.3], 0.01).unwrap();
+            }
+            // Exactly at the command, so the steady case's drive does not change within the step.
+            miner.state.track_speed_m_s = [0.3, 0.3];
+            let before = miner.state;
+            let mut far_off = generalized_velocity(&before);
+            far_off[0] += 0.2;
+            miner.newton_hint = Some(far_off);
+            let info = miner.step(&floor, command, 0.01).unwrap();
+            // The old bug showed only where the winner needed no line-search trial (a trial's loads are
+            // the last evaluated either way): that is what this case must be.
+            assert_eq!((info.newton_iterations, info.substeps), (1, 1), "{case}: the step's first correction converged");
+            // Backward Euler's loads: at the step's start pose, with the velocities the step ended with.
+            let mut solved = miner.clone();
+            solved.state = MinerState { position_m: before.position_m, orientation: before.orientation, ..miner.state };
+            let pose = solved.pose_terms(&floor, Default::default());
+            let thrust_at = |u: &Vector6<f64>| {
+                let mut probe = solved.clone();
+                set_generalized_velocity(&mut probe.state, u);
+                let mut loads = MinerLoads::default();
+                probe.assemble(&pose, &mut loads);
+                [loads.tracks[LEFT].thrust_n, loads.tracks[RIGHT].thrust_n]
+            };
+            let u_end = generalized_velocity(&miner.state);
+            let want = thrust_at(&u_end);
+            // The loads were evaluated one Newton correction (under NEWTON_TOLERANCE_M_S in every component)
+            // before the end: each track's thrust moves by at most the sum of its changes over a tolerance in
+            // each component, taken twice for the curvature over so short a range.
+            let mut allowed_n = [0.0; 2];
+            for j in 0..6 {
+                let mut u = u_end;
+                u[j] += NEWTON_TOLERANCE_M_S;
+                let moved = thrust_at(&u);
+                for k in [LEFT, RIGHT] {
+                    allowed_n[k] += 2.0 * (moved[k] - want[k]).abs();
+                }
+            }
+            for k in [LEFT, RIGHT] {
+                let got = miner.loads().tracks[k].thrust_n;
+                assert!(
+                    (got - want[k]).abs() <= allowed_n[k],
+                    "{case}, track {k}: thrust {got} N against {} N at the solution (allowed {} N)",
+                    want[k],
+                    allowed_n[k]
+                );
+            }
         }
     }
 }
