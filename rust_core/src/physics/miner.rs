@@ -206,18 +206,20 @@ pub struct PointLoad {
 
 /// Generalized force on u = [v_world; ω_body], and what its Jacobian ∂F/∂u is made from.
 ///
-/// The Jacobian is made only when Newton's method asks for it (`jacobian`): in a step under changing
-/// commands about half of the assemblies are a line search's rejected trials or the losing starts, whose
-/// Jacobians were never used, and the 6×6 (each point's frame change and lever) was half of an assembly.
+/// The Jacobian is made only when Newton's method asks for it (`jacobian`): the losing Newton starts and a
+/// line search's rejected trials never use theirs (about half of all assemblies under changing commands,
+/// before a close extrapolation was taken alone), and the 6×6 (each point's frame change and lever) was
+/// half of an assembly.
 struct Assembly {
     force: Vector6<f64>,
     stiffness: StiffnessTerms,
 }
 
 /// What an assembly needs of the pose alone. Every assembly of one implicit step (the extrapolation, the
-/// start, the guess, each Newton iterate and line-search trial) is at the step's start pose, since only the velocities are
-/// solved for, so these are made once per step: they were the rotation, the ground frame and, per element,
-/// the world point, its sinkage and the Bekker pressure's `powf`, repeated about four times a step.
+/// start, the guess, each Newton iterate and line-search trial) is at the step's start pose, since only
+/// the velocities are solved for, so these are made once per step: they were the rotation, the ground
+/// frame and, per element, the world point, its sinkage and the Bekker pressure's `powf`, repeated with
+/// each of the step's assemblies.
 struct PoseTerms {
     rotation: Matrix3<f64>,
     frame: [Vector3<f64>; 3],
