@@ -227,13 +227,15 @@ struct PoseTerms {
     basis_t: Matrix3<f64>,
     /// Per element, the left track's then the right's, in `element_s_m` order.
     elements: Vec<ElementPose>,
-    /// Every point load's [`point_lever`]: the elements' (as `elements`), then the points below. Made
-    /// once a step, they were a quarter of each Jacobian's work.
-    levers: Vec<Matrix3<f64>>,
-    /// Where in `levers` each track's contact centre, the mass centre and the external load's point are.
-    mid_levers: [usize; 2],
-    centre_lever: usize,
-    external_lever: Option<usize>,
+    /// A track element's [`point_lever`] is affine in its distance s along the track, `track_levers` +
+    /// s `lever_per_s_m` (each track's points share y and z), so a track's stiffness needs only the sums
+    /// of its points' k, s k and s² k ([`TrackStiffness`]).
+    track_levers: [Matrix3<f64>; 2],
+    lever_per_s_m: Matrix3<f64>,
+    /// The [`point_lever`]s of each track's contact centre, the mass centre and the external load's point.
+    mid_levers: [Matrix3<f64>; 2],
+    centre_lever: Matrix3<f64>,
+    external_lever: Option<Matrix3<f64>>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -245,50 +247,82 @@ struct ElementPose {
     blade_n: f64,
 }
 
-/// ∂f/∂v_point of one point load, in the frame it was computed in.
+/// ∂f/∂v_point of one point load, in the frame it was computed in (the track elements' are summed in
+/// [`TrackStiffness`]).
 #[derive(Clone, Copy)]
 enum PointStiffness {
-    /// In the ground frame: `basis` k `basis`ᵀ in the world.
-    Ground(Matrix3<f64>),
     /// In the body frame: R k Rᵀ in the world.
     Body(Matrix3<f64>),
     World(Matrix3<f64>),
 }
 
+/// A track's elements' ground-frame stiffnesses k (∂f/∂v_point), summed plain and weighted by each
+/// element's distance s along the track and its square: with the lever L(s) = A + s B
+/// ([`PoseTerms::track_levers`]), Σ Lᵀ k L = Aᵀ(K₀A + K₁B) + Bᵀ(K₁A + K₂B) and likewise for the other
+/// blocks, so an element costs three 3×3 sums instead of two frame changes and three lever products
+/// (those were most of the miner's Jacobian, itself a sixth of a step under changing commands).
 #[derive(Clone, Copy)]
-struct PointTerm {
-    /// Which of the pose's `levers` is this point's.
-    lever: usize,
-    k: PointStiffness,
+struct TrackStiffness {
+    k: Matrix3<f64>,
+    s_k: Matrix3<f64>,
+    s2_k: Matrix3<f64>,
 }
 
-/// The point loads' stiffnesses, in the order the 6×6 sums them: the left track's points, the right's,
-/// then the body's own (drag, the external load).
+impl TrackStiffness {
+    fn zeros() -> Self {
+        TrackStiffness { k: Matrix3::zeros(), s_k: Matrix3::zeros(), s2_k: Matrix3::zeros() }
+    }
+
+    fn add(&mut self, s_m: f64, k_local: &Matrix3<f64>) {
+        let s_k = k_local * s_m;
+        self.k += k_local;
+        self.s_k += s_k;
+        self.s2_k += s_k * s_m;
+    }
+
+    /// The track's elements' share of ∂F/∂u.
+    fn jacobian(&self, pose: &PoseTerms, track: usize) -> Matrix6<f64> {
+        let world = |k: &Matrix3<f64>| pose.basis * k * pose.basis_t;
+        let (k0, k1, k2) = (world(&self.k), world(&self.s_k), world(&self.s2_k));
+        let (a, b) = (&pose.track_levers[track], &pose.lever_per_s_m);
+        let top_right = k0 * a + k1 * b;
+        let bottom_left = a.transpose() * k0 + b.transpose() * k1;
+        let bottom_right = a.transpose() * top_right + b.transpose() * (k1 * a + k2 * b);
+        let mut jacobian = Matrix6::zeros();
+        jacobian.fixed_view_mut::<3, 3>(0, 0).copy_from(&k0);
+        jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&top_right);
+        jacobian.fixed_view_mut::<3, 3>(3, 0).copy_from(&bottom_left);
+        jacobian.fixed_view_mut::<3, 3>(3, 3).copy_from(&bottom_right);
+        jacobian
+    }
+}
+
+/// The loads' stiffnesses, in the order the 6×6 sums them: each track's elements and then its contact
+/// centre (its resistances), the two tracks added, then the body's own points (drag, the external load).
 struct StiffnessTerms {
-    points: Vec<PointTerm>,
-    /// How many of `points` are the left track's and the right's.
-    track_points: [usize; 2],
+    tracks: [TrackStiffness; 2],
+    mid: [PointStiffness; 2],
+    centre: PointStiffness,
+    /// Only where there is an external load.
+    external: Option<PointStiffness>,
 }
 
 impl StiffnessTerms {
     /// ∂F/∂u: each track summed on its own and the two added, then the body's points (as the force).
     fn jacobian(&self, pose: &PoseTerms) -> Matrix6<f64> {
         let world = |k: &PointStiffness| match k {
-            PointStiffness::Ground(k) => pose.basis * k * pose.basis_t,
             PointStiffness::Body(k) => pose.rotation * k * pose.rotation.transpose(),
             PointStiffness::World(k) => *k,
         };
-        let (left, rest) = self.points.split_at(self.track_points[LEFT]);
-        let (right, body) = rest.split_at(self.track_points[RIGHT]);
-        let mut per_track = [Matrix6::zeros(), Matrix6::zeros()];
-        for (sum, points) in per_track.iter_mut().zip([left, right]) {
-            for p in points {
-                add_point_stiffness(sum, &pose.levers[p.lever], &world(&p.k));
-            }
-        }
+        let per_track = [LEFT, RIGHT].map(|track| {
+            let mut sum = self.tracks[track].jacobian(pose, track);
+            add_point_stiffness(&mut sum, &pose.mid_levers[track], &world(&self.mid[track]));
+            sum
+        });
         let mut total = per_track[LEFT] + per_track[RIGHT];
-        for p in body {
-            add_point_stiffness(&mut total, &pose.levers[p.lever], &world(&p.k));
+        add_point_stiffness(&mut total, &pose.centre_lever, &world(&self.centre));
+        if let (Some(k), Some(lever)) = (&self.external, &pose.external_lever) {
+            add_point_stiffness(&mut total, lever, &world(k));
         }
         total
     }
@@ -434,8 +468,8 @@ pub struct Miner {
     pub current_m_s: Vector3<f64>,
     pub external: Option<PointLoad>,
     loads: MinerLoads,
-    /// The allocations of the last step's `PoseTerms::elements` and `levers`, reused.
-    pose_buffer: (Vec<ElementPose>, Vec<Matrix3<f64>>),
+    /// The allocation of the last step's `PoseTerms::elements`, reused.
+    pose_buffer: Vec<ElementPose>,
     /// Loads buffers for the implicit step's other Newton starts (the step's start, the drive's guess), reused.
     spare_loads: [MinerLoads; 2],
     history: Option<StepHistory>,
@@ -715,7 +749,7 @@ impl Miner {
         let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s * dt_s);
         s.orientation = UnitQuaternion::new_normalize(s.orientation.into_inner() * turn.into_inner());
         self.loads = loads;
-        self.pose_buffer = (pose.elements, pose.levers);
+        self.pose_buffer = pose.elements;
         Ok(info)
     }
 
@@ -755,7 +789,7 @@ impl Miner {
 
     /// The pose's share of the assemblies at the current pose, in the allocations of `buffers` (the last
     /// step's `elements` and `levers`).
-    fn pose_terms(&self, floor: &Seafloor, (mut elements, mut levers): (Vec<ElementPose>, Vec<Matrix3<f64>>)) -> PoseTerms {
+    fn pose_terms(&self, floor: &Seafloor, mut elements: Vec<ElementPose>) -> PoseTerms {
         let p = &self.params;
         let s = &self.state;
         let rotation = *s.orientation.to_rotation_matrix().matrix();
@@ -766,7 +800,6 @@ impl Miner {
         let basis = Matrix3::from_columns(&frame);
         let basis_t = basis.transpose();
         elements.clear();
-        levers.clear();
         for track in [LEFT, RIGHT] {
             let y = p.track_y_m[track];
             for &s_m in &p.element_s_m {
@@ -782,18 +815,16 @@ impl Miner {
                     (0.0, 0.0)
                 };
                 elements.push(ElementPose { sinkage_m, static_normal_n, blade_n });
-                levers.push(point_lever(&rotation, &r));
             }
         }
-        let mut push = |r: &Vector3<f64>| {
-            levers.push(point_lever(&rotation, r));
-            levers.len() - 1
-        };
+        let lever = |r: &Vector3<f64>| point_lever(&rotation, r);
+        let track_levers = [LEFT, RIGHT].map(|track| lever(&Vector3::new(0.0, p.track_y_m[track], p.track_bottom_z_m)));
+        let lever_per_s_m = lever(&Vector3::x());
         let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
-        let mid_levers = [LEFT, RIGHT].map(|track| push(&Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m)));
-        let centre_lever = push(&Vector3::zeros());
-        let external_lever = self.external.as_ref().map(|ext| push(&ext.point_body_m));
-        PoseTerms { rotation, frame, basis, basis_t, elements, levers, mid_levers, centre_lever, external_lever }
+        let mid_levers = [LEFT, RIGHT].map(|track| lever(&Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m)));
+        let centre_lever = lever(&Vector3::zeros());
+        let external_lever = self.external.as_ref().map(|ext| lever(&ext.point_body_m));
+        PoseTerms { rotation, frame, basis, basis_t, elements, track_levers, lever_per_s_m, mid_levers, centre_lever, external_lever }
     }
 
     /// Every load at the current state, whose pose `pose` was made at: fills `loads` and returns the
@@ -813,13 +844,13 @@ impl Miner {
         let mut contact_count = 0usize;
         let mut sinkage_sum = 0.0;
         let mut resistance_power_w = 0.0;
-        let mut stiffness = StiffnessTerms { points: Vec::with_capacity(2 * p.elements_per_track + 4), track_points: [0, 0] };
+        let mut tracks = [TrackStiffness::zeros(); 2];
+        let mut mid = [PointStiffness::World(Matrix3::zeros()); 2];
         // Each track is summed on its own and the two are added last, so swapping the tracks' commands
         // mirrors the motion to round-off.
         let mut per_track = [Vector6::zeros(), Vector6::zeros()];
         for track in [LEFT, RIGHT] {
             let acc = &mut per_track[track];
-            let points_before = stiffness.points.len();
             let y = p.track_y_m[track];
             let track_speed = s.track_speed_m_s[track];
             let mut track_load = TrackLoad::default();
@@ -828,7 +859,7 @@ impl Miner {
             // Contact area whose normal force responds to the sinkage rate (not clamped at zero).
             let mut damped_area = 0.0;
             let element_poses = &pose.elements[track * p.element_s_m.len()..(track + 1) * p.element_s_m.len()];
-            for (k, (&s_m, element_pose)) in p.element_s_m.iter().zip(element_poses).enumerate() {
+            for (&s_m, element_pose) in p.element_s_m.iter().zip(element_poses) {
                 let r = Vector3::new(s_m, y, p.track_bottom_z_m);
                 let point_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r);
                 let sinkage = element_pose.sinkage_m;
@@ -849,7 +880,7 @@ impl Miner {
                     );
                     let f_world = basis * force_local;
                     add_point_force(acc, &rotation, &r, &f_world);
-                    stiffness.points.push(PointTerm { lever: track * p.element_s_m.len() + k, k: PointStiffness::Ground(k_local) });
+                    tracks[track].add(s_m, &k_local);
                     track_load.thrust_n += element.longitudinal_n + element.grouser_n;
                     track_load.load_n += element.normal_n;
                     if element.normal_n > 0.0 {
@@ -908,8 +939,7 @@ impl Miner {
             let k_world = frame[0] * frame[0].transpose() * (-resisting * ground_sign_slope)
                 + frame[0] * frame[2].transpose() * (d_along_d_load * d_load_d_vn);
             add_point_force(acc, &rotation, &r_mid, &f_world);
-            stiffness.points.push(PointTerm { lever: pose.mid_levers[track], k: PointStiffness::World(k_world) });
-            stiffness.track_points[track] = stiffness.points.len() - points_before;
+            mid[track] = PointStiffness::World(k_world);
             loads.resistance_total_n += resisting * ground_sign;
             loads.tracks[track] = track_load;
         }
@@ -921,7 +951,7 @@ impl Miner {
         let drag_slope_body = Matrix3::from_diagonal(&(-2.0 * p.drag_factor_kg_m.component_mul(&relative_body.abs())));
         let centre = Vector3::zeros();
         add_point_force(&mut force, &rotation, &centre, &(rotation * drag_body));
-        stiffness.points.push(PointTerm { lever: pose.centre_lever, k: PointStiffness::Body(drag_slope_body) });
+        let centre = PointStiffness::Body(drag_slope_body);
         loads.drag_body_n = drag_body;
         // Drag's power on the motion through the water (the ground motion in still water).
         resistance_power_w -= drag_body.dot(&relative_body);
@@ -931,14 +961,15 @@ impl Miner {
         // Weight in water at the mass centre (buoyancy centre assumed at the mass centre).
         force[2] -= p.submerged_weight_n;
 
-        if let (Some(ext), Some(lever)) = (&self.external, pose.external_lever) {
+        // The external load does not follow the miner's velocity within a step.
+        let external = self.external.as_ref().map(|ext| {
             add_point_force(&mut force, &rotation, &ext.point_body_m, &ext.force_world_n);
-            stiffness.points.push(PointTerm { lever, k: PointStiffness::World(Matrix3::zeros()) });
-        }
+            PointStiffness::World(Matrix3::zeros())
+        });
 
         loads.elements_in_contact = contact_count;
         loads.mean_sinkage_m = if contact_count > 0 { sinkage_sum / contact_count as f64 } else { 0.0 };
-        Assembly { force, stiffness }
+        Assembly { force, stiffness: StiffnessTerms { tracks, mid, centre, external } }
     }
 }
 
