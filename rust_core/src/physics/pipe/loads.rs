@@ -51,6 +51,18 @@ pub(super) fn spring_moment(phi: &Vector3<f64>, k: [f64; 3], h: f64) -> Vector3<
     kphi + cross * h + phi.cross(&cross) * c
 }
 
+/// A body's rotation matrix and its angular velocity in the world, as the loads read them.
+pub(super) struct BodyFrame {
+    rotation: Matrix3<f64>,
+    angular_velocity_world: Vector3<f64>,
+}
+
+/// Adds `v` to the three rows of `loads` from `row` (0 the force's, 3 the moment's).
+fn add_rows(loads: &mut Vector6<f64>, row: usize, v: &Vector3<f64>) {
+    loads[row] += v.x;
+    loads[row + 1] += v.y;
+    loads[row + 2] += v.z;
+}
 
 impl Chain {
     /// Mass matrix block of body i: translational (world) and rotational (body) parts.
@@ -81,30 +93,42 @@ impl Chain {
     pub(super) fn assemble_with_tensions(&self, state: &ChainState, out: &mut [Vector6<f64>], mut tensions: Option<&mut Vec<f64>>) -> JointForces {
         let n = self.bodies.len();
         let rho = self.ocean.density_kg_m3;
-        let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
-        let mut force = vec![Vector3::zeros(); n];
-        let mut moment = vec![Vector3::zeros(); n]; // world frame, about the body centre
-        let point_velocity = |i: usize, r_world: &Vector3<f64>| {
-            state.velocity_m_s[i] + (rotations[i] * state.angular_velocity_rad_s[i]).cross(r_world)
-        };
+        // Each body's rotation and its angular velocity in the world, made once: its connectors on both
+        // sides, its attachments and its contacts all read them.
+        let frames: Vec<BodyFrame> = state
+            .orientation
+            .iter()
+            .zip(&state.angular_velocity_rad_s)
+            .map(|(q, w)| {
+                let rotation = *q.to_rotation_matrix().matrix();
+                BodyFrame { rotation, angular_velocity_world: rotation * w }
+            })
+            .collect();
+        // Forces and moments (world frame, about the body centre) are summed in `out` itself, the force in
+        // its first three rows and the moment in its last, and the moments turned into the body frame at
+        // the end.
+        let out = &mut out[..n];
+        let point_velocity = |i: usize, r_world: &Vector3<f64>| state.velocity_m_s[i] + frames[i].angular_velocity_world.cross(r_world);
 
         for i in 0..n {
             let b = &self.bodies[i];
             let x = &state.position_m[i];
             let v = &state.velocity_m_s[i];
-            let a = rotations[i].column(0).into_owned();
-            force[i].z -= b.net_weight_n;
+            let a = frames[i].rotation.column(0).into_owned();
+            let mut force = Vector3::zeros();
+            let mut moment = Vector3::zeros();
+            force.z -= b.net_weight_n;
             let relative = self.ocean.current.at(x.z) - v;
             match b.drag {
                 Drag::Cylinder { diameter_m, cd_normal, cd_tangential } => {
                     let along = a * relative.dot(&a);
                     let normal = relative - along;
                     let half_rho_l = 0.5 * rho * b.length_m;
-                    force[i] += normal * (half_rho_l * cd_normal * diameter_m * normal.norm());
-                    force[i] += along * (half_rho_l * cd_tangential * std::f64::consts::PI * diameter_m * along.norm());
+                    force += normal * (half_rho_l * cd_normal * diameter_m * normal.norm());
+                    force += along * (half_rho_l * cd_tangential * std::f64::consts::PI * diameter_m * along.norm());
                 }
                 Drag::Bluff { cd_area_m2 } => {
-                    force[i] += relative * (0.5 * rho * cd_area_m2 * relative.norm());
+                    force += relative * (0.5 * rho * cd_area_m2 * relative.norm());
                 }
             }
             for att in &b.attachments {
@@ -112,8 +136,8 @@ impl Chain {
                 let p = x + r;
                 let rel = self.ocean.current.at(p.z) - point_velocity(i, &r);
                 let f = Vector3::z() * att.net_buoyancy_n + rel * (0.5 * rho * att.cd_area_m2 * rel.norm());
-                force[i] += f;
-                moment[i] += r.cross(&f);
+                force += f;
+                moment += r.cross(&f);
             }
             // Seafloor contact at both ends, each standing for half the body.
             if self.contact.stiffness_n_m2 > 0.0 {
@@ -129,32 +153,33 @@ impl Chain {
                         let s = self.contact.friction_speed_scale_m_s;
                         let friction = -vh * (self.contact.friction_coefficient * normal / (vh.norm_squared() + s * s).sqrt());
                         let f = Vector3::z() * normal + friction;
-                        force[i] += f;
-                        moment[i] += r.cross(&f);
+                        force += f;
+                        moment += r.cross(&f);
                     }
                 }
             }
+            out[i] = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
         }
 
         // Connectors between neighbours.
         for i in 0..self.connectors.len() {
             let j = i + 1;
-            let (f, m, pb) = self.connector_load(state, &rotations[i], &rotations[j], i);
+            let (f, m, pb) = self.connector_load(state, &frames[i], &frames[j], i);
             if let Some(t) = tensions.as_deref_mut() {
                 t[i] = f.norm();
             }
-            force[i] += f;
+            add_rows(&mut out[i], 0, &f);
             // Both halves act at the lower joint point: with the spring held in body i's frame, the force
             // on i at its own end would leave a net moment d × f in every sheared connector (angular
             // momentum not conserved, and a towed pipe fluttered at ~60 rad/s whatever the step).
-            moment[i] += (pb - state.position_m[i]).cross(&f) + m;
-            force[j] -= f;
-            moment[j] += (pb - state.position_m[j]).cross(&(-f)) - m;
+            add_rows(&mut out[i], 3, &((pb - state.position_m[i]).cross(&f) + m));
+            add_rows(&mut out[j], 0, &-f);
+            add_rows(&mut out[j], 3, &((pb - state.position_m[j]).cross(&(-f)) - m));
         }
 
         // End joints: translation and torsion, no bending moment.
         let mut joints = JointForces::default();
-        let end_joint = |joint: &EndJoint, i: usize, arm: Vector3<f64>, force: &mut Vector3<f64>, moment: &mut Vector3<f64>| {
+        let end_joint = |joint: &EndJoint, i: usize, arm: Vector3<f64>, loads: &mut Vector6<f64>| {
             let p = state.position_m[i] + arm;
             let vp = point_velocity(i, &arm);
             let f = -(p - joint.point_m) * joint.stiffness_n_m - (vp - joint.velocity_m_s) * joint.damping_n_s_m;
@@ -164,26 +189,27 @@ impl Chain {
             // the body, in its frame, −J_r⁻ᵀ(φ) K φ (see `rotational_spring_moment`); the damper per axis.
             let spring = rotational_spring_moment(&phi, [joint.torsion_n_m_rad, joint.bending_n_m_rad, joint.bending_n_m_rad]);
             let m_body = -spring - Vector3::new(joint.torsion_damping * w.x, 0.0, 0.0);
-            let m = rotations[i] * m_body;
-            *force += f;
-            *moment += arm.cross(&f) + m;
+            let m = frames[i].rotation * m_body;
+            add_rows(loads, 0, &f);
+            add_rows(loads, 3, &(arm.cross(&f) + m));
             -f
         };
-        let top_arm = -rotations[0].column(0) * (0.5 * self.bodies[0].length_m);
-        joints.top_on_ship_n = end_joint(&self.top, 0, top_arm, &mut force[0], &mut moment[0]);
+        let top_arm = -frames[0].rotation.column(0) * (0.5 * self.bodies[0].length_m);
+        joints.top_on_ship_n = end_joint(&self.top, 0, top_arm, &mut out[0]);
         if let Some(bottom) = &self.bottom {
             let last = n - 1;
-            let arm = rotations[last].column(0) * (0.5 * self.bodies[last].length_m);
-            joints.bottom_on_anchor_n = end_joint(bottom, last, arm, &mut force[last], &mut moment[last]);
+            let arm = frames[last].rotation.column(0) * (0.5 * self.bodies[last].length_m);
+            joints.bottom_on_anchor_n = end_joint(bottom, last, arm, &mut out[last]);
         }
 
-        for i in 0..n {
+        for (i, loads) in out.iter_mut().enumerate() {
             let b = &self.bodies[i];
             let w = state.angular_velocity_rad_s[i];
             let inertia = Vector3::new(b.inertia_axial_kg_m2, b.inertia_transverse_kg_m2, b.inertia_transverse_kg_m2);
             let gyro = -w.cross(&inertia.component_mul(&w));
-            let body_moment = rotations[i].transpose() * moment[i] + gyro;
-            out[i] = Vector6::new(force[i].x, force[i].y, force[i].z, body_moment.x, body_moment.y, body_moment.z);
+            let moment = Vector3::new(loads[3], loads[4], loads[5]);
+            let body_moment = frames[i].rotation.transpose() * moment + gyro;
+            loads.fixed_rows_mut::<3>(3).copy_from(&body_moment);
         }
         joints
     }
@@ -215,29 +241,27 @@ impl Chain {
 
     /// World force in connector `i` (between bodies i and i+1), as it acts on body i+1, N.
     pub fn connector_force_n(&self, i: usize) -> Vector3<f64> {
-        let rotation = |b: usize| *self.state.orientation[b].to_rotation_matrix().matrix();
-        -self.connector_load(&self.state, &rotation(i), &rotation(i + 1), i).0
+        let frame = |b: usize| {
+            let rotation = *self.state.orientation[b].to_rotation_matrix().matrix();
+            BodyFrame { rotation, angular_velocity_world: rotation * self.state.angular_velocity_rad_s[b] }
+        };
+        -self.connector_load(&self.state, &frame(i), &frame(i + 1), i).0
     }
 
     /// Force (on body i, world), moment (on body i, world) and the lower joint point of connector i:
     /// the six springs and dampers in body i's frame.
-    pub(super) fn connector_load(
-        &self,
-        state: &ChainState,
-        ra: &Matrix3<f64>,
-        rb: &Matrix3<f64>,
-        i: usize,
-    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    pub(super) fn connector_load(&self, state: &ChainState, a: &BodyFrame, b: &BodyFrame, i: usize) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let j = i + 1;
+        let (ra, rb) = (&a.rotation, &b.rotation);
         let arm_a = ra.column(0) * (0.5 * self.bodies[i].length_m);
         let arm_b = -rb.column(0) * (0.5 * self.bodies[j].length_m);
         let pb = state.position_m[j] + arm_b;
-        let va = state.velocity_m_s[i] + (ra * state.angular_velocity_rad_s[i]).cross(&arm_a);
-        let vb = state.velocity_m_s[j] + (rb * state.angular_velocity_rad_s[j]).cross(&arm_b);
+        let va = state.velocity_m_s[i] + a.angular_velocity_world.cross(&arm_a);
+        let vb = state.velocity_m_s[j] + b.angular_velocity_world.cross(&arm_b);
         let d = ra.transpose() * (pb - state.position_m[i] - arm_a);
         let dd = ra.transpose() * (vb - va);
         let phi = rotation_vector(&(state.orientation[i].inverse() * state.orientation[j]));
-        let dphi = ra.transpose() * (rb * state.angular_velocity_rad_s[j]) - state.angular_velocity_rad_s[i];
+        let dphi = ra.transpose() * b.angular_velocity_world - state.angular_velocity_rad_s[i];
         let (k, c) = (&self.connectors[i].stiffness, &self.connectors[i].damping);
         let f_local = Vector3::new(k[0] * d.x + c[0] * dd.x, k[1] * d.y + c[1] * dd.y, k[2] * d.z + c[2] * dd.z);
         // The spring is the gradient of ½ φᵀ K φ (see `rotational_spring_moment`), here in body i's frame; the
