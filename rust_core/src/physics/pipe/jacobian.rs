@@ -44,7 +44,7 @@ fn quadratic_drag_derivative(w: &Vector3<f64>) -> Matrix3<f64> {
 /// `spring_moment` uses (so the derivative is that of the function evaluated).
 fn log_jacobian_coefficient(t2: f64) -> (f64, f64) {
     if t2 < 1e-2 {
-        (1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 / 30240.0), 1.0 / 720.0 + t2 / 15120.0)
+        (1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0)), 1.0 / 720.0 + t2 * (1.0 / 15120.0))
     } else {
         // c = 1/θ² − cot(θ/2)/(2θ); dc/dθ = −2/θ³ + (θ csc²(θ/2) + 2 cot(θ/2))/(4θ²).
         let t = t2.sqrt();

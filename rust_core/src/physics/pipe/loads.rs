@@ -7,13 +7,17 @@ use super::*;
 /// which leaves ~3e-8 rad of noise near identity: the size of the finite-difference perturbations).
 pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
-    let s = v.norm();
-    // Connector angles are mostly tiny: atan(x)/x = 1 − x²/3 + x⁴/5 is exact to 1e-17 for x < 1e-3.
-    let x = s / w;
-    if x < 1e-3 {
-        let x2 = x * x;
-        return v * (2.0 / w * (1.0 - x2 / 3.0 + x2 * x2 / 5.0));
+    let s2 = v.norm_squared();
+    // Connector angles are mostly tiny: atan(x)/x = 1 − x²/3 + x⁴/5 is exact to 1e-17 for x = |v|/w
+    // < 1e-3, and needs only x², so no square root; one division (with the series' constants as
+    // products) where there were four, since this runs for every connector and end joint at every load
+    // evaluation.
+    let inverse_w = 1.0 / w;
+    let x2 = s2 * inverse_w * inverse_w;
+    if x2 < 1e-6 {
+        return v * (2.0 * inverse_w * (1.0 - x2 * (1.0 / 3.0) + x2 * x2 * (1.0 / 5.0)));
     }
+    let s = s2.sqrt();
     v * (2.0 * s.atan2(w) / s)
 }
 
@@ -42,7 +46,7 @@ pub(super) fn spring_moment(phi: &Vector3<f64>, k: [f64; 3], h: f64) -> Vector3<
     // c = 1/12 + θ²/720 + θ⁴/30240 + O(θ⁶) (from the Laurent series of cot(θ/2)); the closed form loses
     // digits to cancellation below θ ~ 0.1, where the series' next term is below 1e-12 of c.
     let c = if t2 < 1e-2 {
-        1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 / 30240.0)
+        1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0))
     } else {
         let t = t2.sqrt();
         1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
