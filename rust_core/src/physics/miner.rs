@@ -225,6 +225,8 @@ struct PoseTerms {
     frame: [Vector3<f64>; 3],
     basis: Matrix3<f64>,
     basis_t: Matrix3<f64>,
+    /// Rᵀ `basis`: a ground-frame force in the body frame.
+    body_from_ground: Matrix3<f64>,
     /// Per element, the left track's then the right's, in `element_s_m` order.
     elements: Vec<ElementPose>,
     /// A track element's [`point_lever`] is affine in its distance s along the track, `track_levers` +
@@ -824,7 +826,8 @@ impl Miner {
         let mid_levers = [LEFT, RIGHT].map(|track| lever(&Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m)));
         let centre_lever = lever(&Vector3::zeros());
         let external_lever = self.external.as_ref().map(|ext| lever(&ext.point_body_m));
-        PoseTerms { rotation, frame, basis, basis_t, elements, track_levers, lever_per_s_m, mid_levers, centre_lever, external_lever }
+        let body_from_ground = rotation.transpose() * basis;
+        PoseTerms { rotation, frame, basis, basis_t, body_from_ground, elements, track_levers, lever_per_s_m, mid_levers, centre_lever, external_lever }
     }
 
     /// Every load at the current state, whose pose `pose` was made at: fills `loads` and returns the
@@ -834,7 +837,7 @@ impl Miner {
         let p = &self.params;
         let sed = &p.sediment;
         let s = &self.state;
-        let PoseTerms { rotation, frame, basis, .. } = *pose;
+        let PoseTerms { rotation, frame, basis, basis_t, body_from_ground, .. } = *pose;
         // Reuse the element buffer across steps; every other field is recomputed from zero.
         let mut elements = std::mem::take(&mut loads.elements);
         elements.clear();
@@ -859,16 +862,23 @@ impl Miner {
             // Contact area whose normal force responds to the sinkage rate (not clamped at zero).
             let mut damped_area = 0.0;
             let element_poses = &pose.elements[track * p.element_s_m.len()..(track + 1) * p.element_s_m.len()];
+            // An element's point r = r0 + s e1 lies on the track's line, so its velocity v + R (ω × r) is
+            // affine in s, and so are its ground-frame components; and the elements' forces need only
+            // their sum and their first moment in s for the track's force and torque. An element then
+            // costs its own loads and a few multiplications, not three frame changes and a cross product.
+            let r0 = Vector3::new(0.0, y, p.track_bottom_z_m);
+            let ground_velocity_at_r0 = basis_t * (s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r0));
+            let ground_velocity_per_s = basis_t * (rotation * s.angular_velocity_rad_s.cross(&Vector3::x()));
+            let mut ground_force_n = Vector3::zeros();
+            let mut ground_force_moment_n_m = Vector3::zeros();
             for (&s_m, element_pose) in p.element_s_m.iter().zip(element_poses) {
-                let r = Vector3::new(s_m, y, p.track_bottom_z_m);
-                let point_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r);
                 let sinkage = element_pose.sinkage_m;
                 let mut element = ElementLoad { s_m, sinkage_m: sinkage, ..Default::default() };
                 if sinkage > 0.0 {
                     contact_count += 1;
                     sinkage_sum += sinkage;
-                    let (v_long, v_lat, v_norm) =
-                        (point_velocity.dot(&frame[0]), point_velocity.dot(&frame[1]), point_velocity.dot(&frame[2]));
+                    let ground_velocity = ground_velocity_at_r0 + ground_velocity_per_s * s_m;
+                    let (v_long, v_lat, v_norm) = (ground_velocity.x, ground_velocity.y, ground_velocity.z);
                     let mut k_local = Matrix3::zeros();
                     element_loads(p, track_speed, v_long, v_lat, v_norm, element_pose, &mut element, &mut k_local);
                     resistance_power_w += element.side_bulldozing_n * v_lat;
@@ -878,8 +888,8 @@ impl Miner {
                         element.lateral_n + element.side_bulldozing_n,
                         element.normal_n,
                     );
-                    let f_world = basis * force_local;
-                    add_point_force(acc, &rotation, &r, &f_world);
+                    ground_force_n += force_local;
+                    ground_force_moment_n_m += force_local * s_m;
                     tracks[track].add(s_m, &k_local);
                     track_load.thrust_n += element.longitudinal_n + element.grouser_n;
                     track_load.load_n += element.normal_n;
@@ -889,6 +899,10 @@ impl Miner {
                 }
                 loads.elements.push(element);
             }
+            // Σ r × Rᵀ basis f over the elements = r0 × (Rᵀ basis Σ f) + e1 × (Rᵀ basis Σ s f).
+            let torque = r0.cross(&(body_from_ground * ground_force_n)) + Vector3::x().cross(&(body_from_ground * ground_force_moment_n_m));
+            let elements_force = basis * ground_force_n;
+            *acc += Vector6::new(elements_force.x, elements_force.y, elements_force.z, torque.x, torque.y, torque.z);
             // Leading element: the front one when travelling forward.
             let first = loads.elements.len() - p.elements_per_track;
             let lead = if forward_travel { loads.elements.last() } else { loads.elements.get(first) };
