@@ -208,8 +208,8 @@ pub struct PointLoad {
 ///
 /// The Jacobian is made only when Newton's method asks for it (`jacobian`): the losing Newton starts and a
 /// line search's rejected trials never use theirs (about half of all assemblies under changing commands,
-/// before a close extrapolation was taken alone), and the 6×6 (each point's frame change and lever) was
-/// half of an assembly.
+/// before a close extrapolation was taken alone), and the 6×6 (then each point's frame change and lever;
+/// now per track, see [`TrackStiffness`]) was half of an assembly.
 struct Assembly {
     force: Vector6<f64>,
     stiffness: StiffnessTerms,
@@ -263,6 +263,8 @@ enum PointStiffness {
 /// ([`PoseTerms::track_levers`]), Σ Lᵀ k L = Aᵀ(K₀A + K₁B) + Bᵀ(K₁A + K₂B) and likewise for the other
 /// blocks, so an element costs three 3×3 sums instead of two frame changes and three lever products
 /// (those were most of the miner's Jacobian, itself a sixth of a step under changing commands).
+///
+/// Units: `k` N·s/m, `s_k` N·s, `s2_k` N·s·m.
 #[derive(Clone, Copy)]
 struct TrackStiffness {
     k: Matrix3<f64>,
@@ -789,8 +791,7 @@ impl Miner {
         info
     }
 
-    /// The pose's share of the assemblies at the current pose, in the allocations of `buffers` (the last
-    /// step's `elements` and `levers`).
+    /// The pose's share of the assemblies at the current pose, with `elements` the last step's allocation.
     fn pose_terms(&self, floor: &Seafloor, mut elements: Vec<ElementPose>) -> PoseTerms {
         let p = &self.params;
         let s = &self.state;
@@ -867,8 +868,8 @@ impl Miner {
             // their sum and their first moment in s for the track's force and torque. An element then
             // costs its own loads and a few multiplications, not three frame changes and a cross product.
             let r0 = Vector3::new(0.0, y, p.track_bottom_z_m);
-            let ground_velocity_at_r0 = basis_t * (s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r0));
-            let ground_velocity_per_s = basis_t * (rotation * s.angular_velocity_rad_s.cross(&Vector3::x()));
+            let ground_velocity_at_r0_m_s = basis_t * (s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r0));
+            let ground_velocity_per_s_m = basis_t * (rotation * s.angular_velocity_rad_s.cross(&Vector3::x()));
             let mut ground_force_n = Vector3::zeros();
             let mut ground_force_moment_n_m = Vector3::zeros();
             for (&s_m, element_pose) in p.element_s_m.iter().zip(element_poses) {
@@ -877,8 +878,8 @@ impl Miner {
                 if sinkage > 0.0 {
                     contact_count += 1;
                     sinkage_sum += sinkage;
-                    let ground_velocity = ground_velocity_at_r0 + ground_velocity_per_s * s_m;
-                    let (v_long, v_lat, v_norm) = (ground_velocity.x, ground_velocity.y, ground_velocity.z);
+                    let ground_velocity_m_s = ground_velocity_at_r0_m_s + ground_velocity_per_s_m * s_m;
+                    let (v_long, v_lat, v_norm) = (ground_velocity_m_s.x, ground_velocity_m_s.y, ground_velocity_m_s.z);
                     let mut k_local = Matrix3::zeros();
                     element_loads(p, track_speed, v_long, v_lat, v_norm, element_pose, &mut element, &mut k_local);
                     resistance_power_w += element.side_bulldozing_n * v_lat;
@@ -1168,6 +1169,53 @@ mod tests {
                 assert!((a - n).abs() <= 1e-4 * scale, "J[{row},{col}] analytic {a} vs numeric {n} (scale {scale})");
             }
         }
+    }
+
+    /// The generalized force is the sum of its point loads, each element's taken at its own point: rebuilt
+    /// here from the loads the assembly reports, as [f; r × Rᵀ f] point by point, it checks the
+    /// assembly's per-track sums in s (and the finite-difference test above, whose two sides share those
+    /// sums, cannot). With every element in contact, sliding sideways and an external load at an
+    /// off-centre point.
+    #[test]
+    fn generalized_force_is_the_sum_of_its_point_loads() {
+        let c = paper_config();
+        let floor = Seafloor::flat_at_depth(c.water.depth_m);
+        let mut miner = Miner::new(&c);
+        miner.state.track_speed_m_s = [0.6, 0.3];
+        miner.state.velocity_m_s = Vector3::new(0.35, 0.12, 0.001);
+        miner.state.angular_velocity_rad_s = Vector3::new(0.003, -0.002, 0.04);
+        miner.state.orientation = UnitQuaternion::from_euler_angles(0.002, -0.001, 0.7);
+        miner.external = Some(PointLoad { force_world_n: Vector3::new(1500.0, -800.0, 9000.0), point_body_m: Vector3::new(1.2, 0.3, 1.8) });
+        let p = &miner.params;
+        let pose = miner.pose_terms(&floor, Default::default());
+        let mut loads = MinerLoads::default();
+        let force = miner.assemble(&pose, &mut loads).force;
+        assert_eq!(loads.elements_in_contact, 2 * p.elements_per_track, "every element in contact");
+
+        let rotation = pose.rotation;
+        let mut expected = Vector6::zeros();
+        let per_track = [LEFT, RIGHT].map(|track| {
+            let mut sum = Vector6::zeros();
+            for e in &loads.elements[track * p.elements_per_track..(track + 1) * p.elements_per_track] {
+                let r = Vector3::new(e.s_m, p.track_y_m[track], p.track_bottom_z_m);
+                let local = Vector3::new(e.longitudinal_n + e.grouser_n, e.lateral_n + e.side_bulldozing_n, e.normal_n);
+                add_point_force(&mut sum, &rotation, &r, &(pose.basis * local));
+            }
+            let t = &loads.tracks[track];
+            let along = -(t.compaction_n + t.front_bulldozing_n + t.internal_n) * p.sediment.smooth_sign(t.ground_speed_m_s).0;
+            let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
+            add_point_force(&mut sum, &rotation, &Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m), &(pose.frame[0] * along));
+            sum
+        });
+        expected += per_track[LEFT] + per_track[RIGHT];
+        add_point_force(&mut expected, &rotation, &Vector3::zeros(), &(rotation * loads.drag_body_n));
+        expected[2] -= p.submerged_weight_n;
+        let ext = miner.external.expect("set above");
+        add_point_force(&mut expected, &rotation, &ext.point_body_m, &ext.force_world_n);
+        // The sums in s reorder a few dozen products of forces of up to 1e5 N at levers of a few metres.
+        let scale = expected.amax();
+        assert!((force - expected).amax() <= 1e-12 * scale, "assembled {force:?} against point by point {expected:?}");
+        assert!(per_track[LEFT][5].abs() > 1e3 && per_track[LEFT][3].abs() > 1e2, "the tracks carry torques about every axis: {per_track:?}");
     }
 
     /// The loads a step leaves (the outputs', the limits' and the observation's) are those of the velocities

@@ -58,7 +58,7 @@ pub(super) fn spring_moment(phi: &Vector3<f64>, k: [f64; 3], h: f64) -> Vector3<
 /// A body's rotation matrix and its angular velocity in the world, as the loads read them.
 pub(super) struct BodyFrame {
     rotation: Matrix3<f64>,
-    angular_velocity_world: Vector3<f64>,
+    angular_velocity_world_rad_s: Vector3<f64>,
 }
 
 /// Adds `v` to the three rows of `loads` from `row` (0 the force's, 3 the moment's).
@@ -105,14 +105,14 @@ impl Chain {
             .zip(&state.angular_velocity_rad_s)
             .map(|(q, w)| {
                 let rotation = *q.to_rotation_matrix().matrix();
-                BodyFrame { rotation, angular_velocity_world: rotation * w }
+                BodyFrame { rotation, angular_velocity_world_rad_s: rotation * w }
             })
             .collect();
         // Forces and moments (world frame, about the body centre) are summed in `out` itself, the force in
         // its first three rows and the moment in its last, and the moments turned into the body frame at
         // the end.
         let out = &mut out[..n];
-        let point_velocity = |i: usize, r_world: &Vector3<f64>| state.velocity_m_s[i] + frames[i].angular_velocity_world.cross(r_world);
+        let point_velocity = |i: usize, r_world: &Vector3<f64>| state.velocity_m_s[i] + frames[i].angular_velocity_world_rad_s.cross(r_world);
 
         for i in 0..n {
             let b = &self.bodies[i];
@@ -247,7 +247,7 @@ impl Chain {
     pub fn connector_force_n(&self, i: usize) -> Vector3<f64> {
         let frame = |b: usize| {
             let rotation = *self.state.orientation[b].to_rotation_matrix().matrix();
-            BodyFrame { rotation, angular_velocity_world: rotation * self.state.angular_velocity_rad_s[b] }
+            BodyFrame { rotation, angular_velocity_world_rad_s: rotation * self.state.angular_velocity_rad_s[b] }
         };
         -self.connector_load(&self.state, &frame(i), &frame(i + 1), i).0
     }
@@ -260,12 +260,12 @@ impl Chain {
         let arm_a = ra.column(0) * (0.5 * self.bodies[i].length_m);
         let arm_b = -rb.column(0) * (0.5 * self.bodies[j].length_m);
         let pb = state.position_m[j] + arm_b;
-        let va = state.velocity_m_s[i] + a.angular_velocity_world.cross(&arm_a);
-        let vb = state.velocity_m_s[j] + b.angular_velocity_world.cross(&arm_b);
+        let va = state.velocity_m_s[i] + a.angular_velocity_world_rad_s.cross(&arm_a);
+        let vb = state.velocity_m_s[j] + b.angular_velocity_world_rad_s.cross(&arm_b);
         let d = ra.transpose() * (pb - state.position_m[i] - arm_a);
         let dd = ra.transpose() * (vb - va);
         let phi = rotation_vector(&(state.orientation[i].inverse() * state.orientation[j]));
-        let dphi = ra.transpose() * b.angular_velocity_world - state.angular_velocity_rad_s[i];
+        let dphi = ra.transpose() * b.angular_velocity_world_rad_s - state.angular_velocity_rad_s[i];
         let (k, c) = (&self.connectors[i].stiffness, &self.connectors[i].damping);
         let f_local = Vector3::new(k[0] * d.x + c[0] * dd.x, k[1] * d.y + c[1] * dd.y, k[2] * d.z + c[2] * dd.z);
         // The spring is the gradient of ½ φᵀ K φ (see `rotational_spring_moment`), here in body i's frame; the
