@@ -332,9 +332,12 @@ impl Chain {
         // x_b the change of ρ_a adds ±[f]× to the first).
         let translation_only = |df: Matrix3<f64>| (s_rho_a * df, minus_s_rho_b * df);
 
-        // ∂/∂x: x_a, θ_a, x_b, θ_b.
-        let df0 = ra * scale_rows(&kt, &(-ra_t));
-        let (m, mb0) = translation_only(df0);
+        // ∂/∂x: x_a, θ_a, x_b, θ_b. Moving a is moving b backwards for the springs: x_a's column is x_b's
+        // negated, which negating every product gives to the bit (IEEE rounding is symmetric).
+        let df2 = ra * scale_rows(&kt, &ra_t);
+        let (m2, mb2) = translation_only(df2);
+        let df0 = -df2;
+        let (m, mb0) = (-m2, -mb2);
         let dma0 = m + s_f;
         let mut df1 = ra * (scale_rows(&kt, &(skew(&ya) + skew(&d))) + scale_rows(&ct, &(skew(&wa_y) + skew(&dd))));
         let mut dmc1 = ra * (dg * -log_jacobian_inverse(&phi, -0.5) + scale_rows(&cr, &skew(&(rab * wb))));
@@ -342,23 +345,21 @@ impl Chain {
         df1 -= ra * skew(&f_local);
         dmc1 -= ra * skew(&m_local);
         let (dma1, dmb1) = (s_rho_a * df1 + dmc1, minus_s_rho_b * df1 - dmc1);
-        let df2 = ra * scale_rows(&kt, &ra_t);
-        let (m, mb2) = translation_only(df2);
-        let dma2 = m - s_f;
+        let dma2 = m2 - s_f;
         let df3 = ra * (scale_rows(&kt, &rab_yb) + scale_rows(&ct, &(-rab * skew(&wb_y))));
         let dmc3 = ra * (dg * log_jacobian_inverse(&phi, 0.5) + scale_rows(&cr, &(-rab * skew(&wb))));
         let dma3 = s_rho_a * df3 - s_f * d_arm_b + dmc3;
         let dmb3 = minus_s_rho_b * df3 + s_f * d_arm_b - dmc3;
         let position = ([df0, df1, df2, df3], [dma0, dma1, dma2, dma3], [mb0, dmb1, mb2, dmb3]);
 
-        // ∂/∂u: v_a, ω_a, v_b, ω_b.
-        let dv0 = ra * scale_rows(&ct, &(-ra_t));
-        let (va0, vb0) = translation_only(dv0);
+        // ∂/∂u: v_a, ω_a, v_b, ω_b (v_a's column v_b's negated, as for x).
+        let dv2 = ra * scale_rows(&ct, &ra_t);
+        let (va2, vb2) = translation_only(dv2);
+        let dv0 = -dv2;
+        let (va0, vb0) = (-va2, -vb2);
         let dv1 = ra * scale_rows(&ct, &skew(&ya));
         let dmv1 = ra * Matrix3::from_diagonal(&(-cr));
         let (va1, vb1) = (s_rho_a * dv1 + dmv1, minus_s_rho_b * dv1 - dmv1);
-        let dv2 = ra * scale_rows(&ct, &ra_t);
-        let (va2, vb2) = translation_only(dv2);
         let dv3 = ra * scale_rows(&ct, &rab_yb);
         let dmv3 = ra * scale_rows(&cr, &rab);
         let (va3, vb3) = (s_rho_a * dv3 + dmv3, minus_s_rho_b * dv3 - dmv3);
