@@ -750,7 +750,7 @@ impl Miner {
         *s = MinerState { track_speed_m_s: s.track_speed_m_s, ..start };
         set_generalized_velocity(s, &u);
         s.position_m += s.velocity_m_s * dt_s;
-        let turn = UnitQuaternion::from_scaled_axis(s.angular_velocity_rad_s * dt_s);
+        let turn = crate::math::quaternion_from_rotation_vector(&(s.angular_velocity_rad_s * dt_s));
         s.orientation = UnitQuaternion::new_normalize(s.orientation.into_inner() * turn.into_inner());
         self.loads = loads;
         self.pose_buffer = pose.elements;

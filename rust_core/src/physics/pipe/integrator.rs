@@ -275,7 +275,7 @@ impl Chain {
                 w += (self.start_angular_velocities[i] - w) * start_weight;
             }
             s.position_m[i] += v * dt_s;
-            let turn = UnitQuaternion::from_scaled_axis(w * dt_s);
+            let turn = crate::math::quaternion_from_rotation_vector(&(w * dt_s));
             s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
         }
         Ok(())

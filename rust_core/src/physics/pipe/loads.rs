@@ -17,6 +17,13 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     if x2 < 1e-6 {
         return v * (2.0 * inverse_w * (1.0 - x2 * (1.0 / 3.0) + x2 * x2 * (1.0 / 5.0)));
     }
+    // Up to x = 0.032 (a relative rotation of 3.6°; in mode I about half the connectors at every load
+    // evaluation are past the branch above), the series to x¹⁰, whose next term is below 1e-19 of it,
+    // instead of `atan2`.
+    if x2 < 1e-3 {
+        let series = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
+        return v * (2.0 * inverse_w * series);
+    }
     let s = s2.sqrt();
     v * (2.0 * s.atan2(w) / s)
 }
