@@ -3,31 +3,6 @@
 
 use super::*;
 
-/// Rotation vector of `q`, precise for small angles (nalgebra's goes through acos of the scalar part,
-/// which leaves ~3e-8 rad of noise near identity: the size of the finite-difference perturbations).
-pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
-    let s2 = v.norm_squared();
-    // Connector angles are mostly tiny: atan(x)/x = 1 − x²/3 + x⁴/5 is exact to 1e-17 for x = |v|/w
-    // < 1e-3, and needs only x², so no square root; one division (with the series' constants as
-    // products) where there were four, since this runs for every connector and end joint at every load
-    // evaluation.
-    let inverse_w = 1.0 / w;
-    let x2 = s2 * inverse_w * inverse_w;
-    if x2 < 1e-6 {
-        return v * (2.0 * inverse_w * (1.0 - x2 * (1.0 / 3.0) + x2 * x2 * (1.0 / 5.0)));
-    }
-    // Up to x = 0.032 (a relative rotation of 3.6°; in mode I about half the connectors at every load
-    // evaluation are past the branch above), the series to x¹⁰, whose next term is below 1e-19 of it,
-    // instead of `atan2`.
-    if x2 < 1e-3 {
-        let series = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
-        return v * (2.0 * inverse_w * series);
-    }
-    let s = s2.sqrt();
-    v * (2.0 * s.atan2(w) / s)
-}
-
 /// J_r⁻ᵀ(φ) K φ: the rotational spring's moment for the energy E = ½ φᵀ K φ of the relative rotation
 /// φ = log(R_aᵀ R_b) (components in the common frame, R_ab φ = φ), K = diag(`k`). Turning b by δ in its
 /// own frame changes φ by J_r⁻¹(φ) δ (the right Jacobian's inverse of SO(3)), so −∂E/∂δ = −J_r⁻ᵀ K φ is

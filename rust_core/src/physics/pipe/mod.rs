@@ -42,7 +42,8 @@ pub use self::build::{
     attach_hose_end, build_pipeline, element_layout, hanging_orientation, pipe_bodies, pipe_connector, prestretch_hanging, PipeSection,
     PipelineLayout,
 };
-pub use self::loads::{rotation_vector, rotational_spring_moment};
+pub use self::loads::rotational_spring_moment;
+pub use crate::math::rotation_vector;
 pub use self::statics::{cable_shape, solve_static_to_anchor, static_pipeline, CableShape};
 
 /// A body's axis, its local x, in the world frame: from its top joint towards its bottom.

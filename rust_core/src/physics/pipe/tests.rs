@@ -342,21 +342,3 @@ fn partial_jacobian_rows_equal_the_full_ones() {
         }
     }
 }
-
-/// `rotation_vector` against the closed form 2 atan2(|v|, w) v/|v| on both sides of its two series'
-/// switches (relative rotations of 2 mrad and 3.6°) and at large angles; 1e-15 relative is about four
-/// ulps, the closed form's own rounding (`atan2`, a norm and a division) included.
-#[test]
-fn rotation_vector_matches_the_closed_form() {
-    for d in [Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.3, -0.8, 0.52), Vector3::new(-0.1, 0.2, -0.97)] {
-        let d = d.normalize();
-        for angle in [1e-9, 1e-4, 1.99e-3, 2.0e-3, 2.01e-3, 0.01, 0.03, 0.0632, 0.0633, 0.0634, 0.2, 1.5, 3.0] {
-            let q = UnitQuaternion::from_scaled_axis(d * angle);
-            let (w, v): (f64, Vector3<f64>) = (q.w, q.imag());
-            let closed = v * (2.0 * v.norm().atan2(w) / v.norm());
-            let ours = super::loads::rotation_vector(&q);
-            assert!((ours - closed).norm() <= 1e-15 * angle, "angle {angle}: {ours:?} against {closed:?}");
-            assert!((ours - d * angle).norm() <= 1e-15 * angle.max(1.0), "angle {angle}: {ours:?}");
-        }
-    }
-}
