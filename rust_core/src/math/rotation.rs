@@ -10,8 +10,8 @@ const SERIES_BELOW_RAD2: f64 = 0.05 * 0.05;
 /// The unit quaternion exp(φ/2) of the rotation vector `phi_rad` (axis times angle), as
 /// `UnitQuaternion::from_scaled_axis` makes it. Below 0.05 rad it comes from the series of cos(θ/2) and
 /// sin(θ/2)/θ in θ² = |φ|², to five terms each (the next are below 3e-23 of them), so it needs no square
-/// root, division or sine: every pipe body and the miner turn once a step, and the square root, the
-/// axis's three divisions and the `sincos` were about 4 % of a coupled step.
+/// root, division or sine: every pipe body and the miner turn once a step, and `sincos` alone was
+/// 3.5 % of a coupled step's time through mode I (`perf record` of `mode_i_steps 600`).
 pub fn quaternion_from_rotation_vector(phi_rad: &Vector3<f64>) -> UnitQuaternion<f64> {
     let t2 = phi_rad.norm_squared();
     if t2 >= SERIES_BELOW_RAD2 {
