@@ -1,7 +1,7 @@
 //! Block-tridiagonal linear systems with 6×6 blocks: the shape of a chain of rigid bodies whose
 //! connectors couple only neighbours.
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Matrix3, Matrix6, Vector6};
 
 /// A block-tridiagonal matrix: `diag[i]` = block (i, i), `lower[i]` = block (i, i-1) (unused at 0),
 /// `upper[i]` = block (i, i+1) (unused at the last row).
@@ -48,7 +48,7 @@ impl BlockTridiagonal {
         let mut g = Vec::with_capacity(n);
         for i in 0..n {
             let schur = if i == 0 { self.diag[0] } else { self.diag[i] - self.lower[i] * g[i - 1] };
-            let d_inv = schur.try_inverse()?;
+            let d_inv = invert_pivot(&schur)?;
             if i + 1 < n {
                 g.push(d_inv * self.upper[i]);
             } else {
@@ -75,6 +75,57 @@ impl BlockTridiagonal {
     }
 }
 
+/// A pivot block's inverse: from its 3×3 blocks where they are well conditioned, else nalgebra's
+/// pivoted LU. Factor and refactor share it, so a refactor from row 0 is a factor's arithmetic.
+fn invert_pivot(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    inverse_by_blocks(m).or_else(|| m.try_inverse())
+}
+
+/// The inverse of a 6×6 matrix [A B; C D] (3×3 blocks) through the Schur complement S = D − C A⁻¹ B:
+/// [A⁻¹ + A⁻¹B S⁻¹ C A⁻¹, −A⁻¹B S⁻¹; −S⁻¹ C A⁻¹, S⁻¹], or None where A or S is close to singular
+/// (|det| under 1e-9 of the cube of its largest entry) or the result is not finite.
+///
+/// Why: the general 6×6 inverse (an LU with partial pivoting, then six triangular solves) divides 51
+/// times and branches on every pivot search; it was 4.9 % of a coupled step's wall time (perf, mode I),
+/// for the pipeline's pivot blocks, whose translational block A is mass plus spring stiffness, positive
+/// definite and never near singular. This takes two closed-form 3×3 inverses (a division each) and
+/// seven 3×3 products. Without pivoting, a block that is near singular where the whole is not would lose
+/// digits; the determinant test sends those (a static solver's indefinite stiffness, say) to the pivoted
+/// inverse.
+pub fn inverse_by_blocks(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    let a: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+    let b: Matrix3<f64> = m.fixed_view::<3, 3>(0, 3).into_owned();
+    let c: Matrix3<f64> = m.fixed_view::<3, 3>(3, 0).into_owned();
+    let d: Matrix3<f64> = m.fixed_view::<3, 3>(3, 3).into_owned();
+    let a_inv = well_conditioned_inverse(&a)?;
+    let a_inv_b = a_inv * b;
+    let c_a_inv = c * a_inv;
+    let s_inv = well_conditioned_inverse(&(d - c * a_inv_b))?;
+    let upper_right = -(a_inv_b * s_inv);
+    let lower_left = -(s_inv * c_a_inv);
+    let upper_left = a_inv - upper_right * c_a_inv;
+    let mut inverse = Matrix6::zeros();
+    inverse.fixed_view_mut::<3, 3>(0, 0).copy_from(&upper_left);
+    inverse.fixed_view_mut::<3, 3>(0, 3).copy_from(&upper_right);
+    inverse.fixed_view_mut::<3, 3>(3, 0).copy_from(&lower_left);
+    inverse.fixed_view_mut::<3, 3>(3, 3).copy_from(&s_inv);
+    inverse.iter().all(|x| x.is_finite()).then_some(inverse)
+}
+
+/// A 3×3 inverse by cofactors and one reciprocal of the determinant, or None when |det| is under 1e-9
+/// of the cube of the largest entry.
+fn well_conditioned_inverse(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let scale = m.amax();
+    // Column j of the adjugate is the cross product of the other two rows: adj = [r1×r2, r2×r0, r0×r1]ᵀ.
+    let (r0, r1, r2) = (m.row(0).transpose(), m.row(1).transpose(), m.row(2).transpose());
+    let (c0, c1, c2) = (r1.cross(&r2), r2.cross(&r0), r0.cross(&r1));
+    let det = r0.dot(&c0);
+    if !(det.abs() > 1e-9 * scale * scale * scale) {
+        return None;
+    }
+    Some(Matrix3::from_columns(&[c0, c1, c2]) * (1.0 / det))
+}
+
 #[derive(Debug, Clone)]
 pub struct BlockFactorization {
     inv: Vec<Matrix6<f64>>,
@@ -91,7 +142,7 @@ impl BlockFactorization {
         debug_assert_eq!(a.len(), n);
         for i in first..n {
             let schur = if i == 0 { a.diag[0] } else { a.diag[i] - a.lower[i] * self.g[i - 1] };
-            let Some(d_inv) = schur.try_inverse() else { return false };
+            let Some(d_inv) = invert_pivot(&schur) else { return false };
             self.g[i] = if i + 1 < n { d_inv * a.upper[i] } else { Matrix6::zeros() };
             self.inv[i] = d_inv;
             self.lower[i] = a.lower[i];
@@ -116,6 +167,45 @@ impl BlockFactorization {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inverse by blocks against nalgebra's pivoted LU, on matrices shaped as the pipeline's pivots
+    /// (a stiff, positive translational block; rotational rows four orders softer; coupling between them)
+    /// and on general ones with a well-conditioned leading block: M M⁻¹ = I to 1e-12 of M's scale times
+    /// its inverse's (the residual bound of any backward-stable inverse, with room for the conditioning of
+    /// these matrices, under 1e6); and None where the leading block is singular.
+    #[test]
+    fn inverse_by_blocks_matches_the_pivoted_inverse() {
+        for seed in 0..200 {
+            let entry = |r: usize, c: usize| ((r * 13 + c * 7 + seed * 31) as f64 * 0.37).sin();
+            let mut m = Matrix6::from_fn(entry);
+            if seed % 2 == 0 {
+                for k in 0..3 {
+                    m[(k, k)] += 3e6;
+                    m[(k + 3, k + 3)] += 2e2 + 50.0 * k as f64;
+                }
+                m.fixed_view_mut::<3, 3>(0, 3).scale_mut(1e3);
+                m.fixed_view_mut::<3, 3>(3, 0).scale_mut(1e3);
+            } else {
+                for k in 0..6 {
+                    m[(k, k)] += 4.0;
+                }
+            }
+            let blocks = inverse_by_blocks(&m).expect("well conditioned");
+            let pivoted = m.try_inverse().expect("invertible");
+            let residual = (m * blocks - Matrix6::identity()).amax();
+            let bound = 1e-12 * m.amax() * pivoted.amax();
+            assert!(residual < bound, "seed {seed}: |M M⁻¹ − I| = {residual:e}, bound {bound:e}");
+            assert!((blocks - pivoted).amax() < 1e-10 * pivoted.amax(), "seed {seed}");
+        }
+        let mut singular_leading = Matrix6::identity();
+        singular_leading[(0, 0)] = 0.0;
+        singular_leading[(0, 3)] = 1.0;
+        singular_leading[(3, 0)] = 1.0;
+        assert!(inverse_by_blocks(&singular_leading).is_none());
+        // The pivoted fallback still inverts it.
+        let inverse = invert_pivot(&singular_leading).expect("invertible as a whole");
+        assert!((singular_leading * inverse - Matrix6::identity()).amax() < 1e-15);
+    }
 
     /// Refactoring from a row gives the factors of the whole changed matrix, to the bit.
     #[test]

@@ -721,9 +721,16 @@ impl Miner {
                 system[(i, i)] += mass[i];
             }
             let rhs = -g.component_mul(&mass);
-            let du = system.lu().solve(&rhs).ok_or_else(|| {
-                Error::Simulation(format!("miner: the implicit step matrix is singular at {:?}", start.position_m))
-            })?;
+            let Some(du) = system.lu().solve(&rhs) else {
+                // The loads and the pose buffer go back first: taken for the step, they would be lost with it,
+                // and `loads()` would read empty after the error.
+                self.loads = loads;
+                self.pose_buffer = pose.elements;
+                return Err(Error::Simulation(format!(
+                    "miner: the implicit step matrix is singular in a step of {dt_s} s at position {:?} m",
+                    start.position_m.as_slice()
+                )));
+            };
             if du.amax() < NEWTON_TOLERANCE_M_S {
                 // So small a correction is exact to first order: take it without re-evaluating.
                 u += du;

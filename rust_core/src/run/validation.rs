@@ -790,7 +790,8 @@ pub fn steady_tow_vs_static(config: &SystemConfig) -> Result<Case> {
     let (top, _) = s.ship.hang_off(s.time_s);
     let (attachment, _) = s.attachment_world();
     let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: v, direction_deg: 180.0 }]);
-    let (chain, _) = static_pipeline(&config, top - top, current, Some(attachment - top))?;
+    // The static shape with the hang-off at the origin and the attachment where it is relative to it.
+    let (chain, _) = static_pipeline(&config, Vector3::zeros(), current, Some(attachment - top))?;
     let fixed = chain.joint_forces().bottom_on_anchor_n;
     let source = "static solve of the same pipeline in a uniform current -U (Galilean equivalence)";
     // Steady: after 1800 s the ship and the miner move together to 1 mm/s.

@@ -364,8 +364,9 @@ impl Chain {
         for (i, (x, v)) in self.state.position_m.iter().zip(&self.state.velocity_m_s).enumerate() {
             let w = &self.state.angular_velocity_rad_s[i];
             let bad = !x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite());
-            // A pipe element at 30 m/s or spinning at 50 rad/s has left the model's domain.
-            if bad || v.norm() > 30.0 || w.norm() > 50.0 {
+            // A pipe element at 30 m/s or spinning at 50 rad/s has left the model's domain (squared: no
+            // square roots for 121 bodies every step).
+            if bad || v.norm_squared() > 30.0 * 30.0 || w.norm_squared() > 50.0 * 50.0 {
                 return Err(Error::Simulation(format!(
                     "pipe body {i} ({:?}) blew up at t = {:.3} s: position {:?} m, velocity {:?} m/s",
                     self.bodies[i].part,
