@@ -398,8 +398,15 @@ impl StepTally {
     }
 }
 
-/// Newton stops when the velocity correction is below this, m/s (or rad/s).
-const NEWTON_TOLERANCE_M_S: f64 = 1e-5;
+/// Newton stops when the velocity correction is below this, m/s (or rad/s), and takes that correction
+/// without evaluating the loads again. The error left is the next correction, a small fraction of this one
+/// where Newton converges quadratically; 3e-5 is the coupled miner's step tolerance
+/// (`solver.miner_step_tolerance_m_s`), so an adaptive step's Newton error stays under its own error bound.
+/// At 1e-5 nearly every step needed a second evaluation: its extrapolated start is off by about the step's
+/// local error, 1-5e-5 (issue 13: 6.0 % of mode I's instructions and 8.3 % under random actions). Under the
+/// baseline with the start moved 0.5-10 mm sideways, 0 of 12 runs spun at the first turn in mode I and in
+/// mode II at 3e-5, as at 1e-5; at 1e-4, 1 of 12 spun in mode I (`examples/mode_i_sensitivity.rs`).
+const NEWTON_TOLERANCE_M_S: f64 = 3e-5;
 /// A step whose residual is above this after the last iteration is flagged as not converged.
 const NEWTON_RESIDUAL_ACCEPT_M_S: f64 = 1e-5;
 const MAX_NEWTON_ITERATIONS: usize = 12;
