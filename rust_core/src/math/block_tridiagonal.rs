@@ -92,7 +92,7 @@ fn invert_pivot(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
 /// seven 3×3 products. Without pivoting, a block that is near singular where the whole is not would lose
 /// digits; the determinant test sends those (a static solver's indefinite stiffness, say) to the pivoted
 /// inverse.
-pub fn inverse_by_blocks(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+fn inverse_by_blocks(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     let a: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
     let b: Matrix3<f64> = m.fixed_view::<3, 3>(0, 3).into_owned();
     let c: Matrix3<f64> = m.fixed_view::<3, 3>(3, 0).into_owned();

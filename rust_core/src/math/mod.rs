@@ -7,4 +7,4 @@ mod rotation;
 
 pub use angle::{tilt_from_vertical_deg, unwrap_rad, wrap_angle_rad};
 pub use block_tridiagonal::{BlockFactorization, BlockTridiagonal};
-pub use rotation::{quaternion_from_rotation_vector, rotation_vector};
+pub use rotation::{quaternion_from_rotation_vector, rotation_vector, turned_by};

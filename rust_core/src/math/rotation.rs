@@ -24,6 +24,13 @@ pub fn quaternion_from_rotation_vector(phi_rad: &Vector3<f64>) -> UnitQuaternion
     UnitQuaternion::new_unchecked(Quaternion::new(cos_half, v.x, v.y, v.z))
 }
 
+/// `q` turned by the rotation vector `phi_rad` in its own frame, q exp(φ/2), renormalised: a body's
+/// orientation after a step with body-frame angular velocity ω is `turned_by(q, ω dt)`, for the pipe's
+/// bodies and the miner alike.
+pub fn turned_by(q: &UnitQuaternion<f64>, phi_rad: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_normalize(q.into_inner() * quaternion_from_rotation_vector(phi_rad).into_inner())
+}
+
 /// Rotation vector of `q`, precise for small angles (nalgebra's goes through acos of the scalar part,
 /// which leaves ~3e-8 rad of noise near identity: the size of the finite-difference perturbations).
 pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {

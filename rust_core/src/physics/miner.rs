@@ -720,6 +720,7 @@ impl Miner {
         };
         // At least one Newton step, so even forces too small to matter for convergence act on the body.
         let mut converged = false;
+        let mut singular = false;
         let mut iterations = 0;
         while iterations < MAX_NEWTON_ITERATIONS {
             iterations += 1;
@@ -729,14 +730,8 @@ impl Miner {
             }
             let rhs = -g.component_mul(&mass);
             let Some(du) = system.lu().solve(&rhs) else {
-                // The loads and the pose buffer go back first: taken for the step, they would be lost with it,
-                // and `loads()` would read empty after the error.
-                self.loads = loads;
-                self.pose_buffer = pose.elements;
-                return Err(Error::Simulation(format!(
-                    "miner: the implicit step matrix is singular in a step of {dt_s} s at position {:?} m",
-                    start.position_m.as_slice()
-                )));
+                singular = true;
+                break;
             };
             if du.amax() < NEWTON_TOLERANCE_M_S {
                 // So small a correction is exact to first order: take it without re-evaluating.
@@ -757,6 +752,16 @@ impl Miner {
                 fraction *= 0.5;
             }
         }
+        // The loads and the pose buffer go back whatever the outcome: taken for the step, they would be lost
+        // with an error, and `loads()` would read empty after it.
+        self.loads = loads;
+        self.pose_buffer = pose.elements;
+        if singular {
+            return Err(Error::Simulation(format!(
+                "miner: the implicit step matrix is singular in a step of {dt_s} s at position {:?} m",
+                start.position_m.as_slice()
+            )));
+        }
         info.newton_iterations = iterations;
         info.converged = converged || g.amax() < NEWTON_RESIDUAL_ACCEPT_M_S;
 
@@ -764,10 +769,7 @@ impl Miner {
         *s = MinerState { track_speed_m_s: s.track_speed_m_s, ..start };
         set_generalized_velocity(s, &u);
         s.position_m += s.velocity_m_s * dt_s;
-        let turn = crate::math::quaternion_from_rotation_vector(&(s.angular_velocity_rad_s * dt_s));
-        s.orientation = UnitQuaternion::new_normalize(s.orientation.into_inner() * turn.into_inner());
-        self.loads = loads;
-        self.pose_buffer = pose.elements;
+        s.orientation = crate::math::turned_by(&s.orientation, &(s.angular_velocity_rad_s * dt_s));
         Ok(info)
     }
 

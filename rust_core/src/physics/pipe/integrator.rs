@@ -275,8 +275,7 @@ impl Chain {
                 w += (self.start_angular_velocities[i] - w) * start_weight;
             }
             s.position_m[i] += v * dt_s;
-            let turn = crate::math::quaternion_from_rotation_vector(&(w * dt_s));
-            s.orientation[i] = UnitQuaternion::new_normalize(s.orientation[i].into_inner() * turn.into_inner());
+            s.orientation[i] = crate::math::turned_by(&s.orientation[i], &(w * dt_s));
         }
         Ok(())
     }
