@@ -47,7 +47,8 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     }
     // Up to x = 0.032 (a relative rotation of 3.6°; in mode I about half the connectors at every load
     // evaluation are past the branch above), the series to x¹⁰, whose next term is below 1e-19 of it,
-    // instead of `atan2`.
+    // instead of `atan2`. It would serve the branch above too, but the short series is the common case:
+    // this one alone cost 0.9 % more instructions through mode I and under random actions (callgrind).
     if x2 < 1e-3 {
         let series = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
         return v * (2.0 * inverse_w * series);
