@@ -400,8 +400,9 @@ impl StepTally {
 
 /// Newton stops when the velocity correction is below this, m/s (or rad/s), and takes that correction
 /// without evaluating the loads again. The error left is the next correction, a small fraction of this one
-/// where Newton converges quadratically; 3e-5 is the coupled miner's step tolerance
-/// (`solver.miner_step_tolerance_m_s`), so an adaptive step's Newton error stays under its own error bound.
+/// where Newton converges quadratically. 3e-5 is the default step tolerance of the coupled miner's adaptive
+/// steps (`solver.miner_step_tolerance_m_s` in configs/system/paper.toml), but it does not follow that key:
+/// a config with a tighter step tolerance keeps this one.
 /// At 1e-5 nearly every step needed a second evaluation: its extrapolated start is off by about the step's
 /// local error, 1-5e-5 (issue 13: 6.0 % of mode I's instructions and 8.3 % under random actions). Under the
 /// baseline with the start moved 0.5-10 mm sideways, 0 of 12 runs spun at the first turn in mode I and in
