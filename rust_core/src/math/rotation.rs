@@ -27,6 +27,9 @@ pub fn quaternion_from_rotation_vector(phi_rad: &Vector3<f64>) -> UnitQuaternion
 /// `q` turned by the rotation vector `phi_rad` in its own frame, q exp(φ/2), renormalised: a body's
 /// orientation after a step with body-frame angular velocity ω is `turned_by(q, ω dt)`, for the pipe's
 /// bodies and the miner alike.
+// Always inlined: it runs once per body and step, and as a call (LLVM declined a plain `#[inline]`) it
+// cost 0.4 % more instructions through mode I.
+#[inline(always)]
 pub fn turned_by(q: &UnitQuaternion<f64>, phi_rad: &Vector3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(q.into_inner() * quaternion_from_rotation_vector(phi_rad).into_inner())
 }
