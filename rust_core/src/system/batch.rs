@@ -28,6 +28,11 @@ pub struct Batch {
 /// The one worker pool of the batches and the vector env: one task per item, results in the items'
 /// order. On one thread no pool is used at all; a pool inherited through fork (which has no threads
 /// behind it in the child) is rebuilt before its first use there.
+///
+/// The calling thread is one of the `threads`: it takes items beside `threads` − 1 pool workers, each
+/// taking the next untaken item until none is left. Handing the whole map to a pool of `threads` (rayon's
+/// `install`) left the caller asleep and cost two wake-ups a call on this machine's virtual cores, 0.1 to
+/// 0.3 ms, where a call of the 16-env vector env is about 4 ms of work per thread.
 pub struct WorkerPool {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
@@ -47,7 +52,7 @@ impl WorkerPool {
             return Ok(None);
         }
         rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
+            .num_threads(threads - 1)
             .build()
             .map(Some)
             .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))
@@ -67,11 +72,37 @@ impl WorkerPool {
         Ok(match &self.pool {
             None => items.into_iter().map(f).collect(),
             Some(pool) => {
-                use rayon::prelude::*;
-                pool.install(|| items.into_par_iter().map(f).collect())
+                use std::sync::atomic::{AtomicUsize, Ordering};
+                use std::sync::Mutex;
+                let count = items.len();
+                let taken = AtomicUsize::new(0);
+                // A mutex per item and per result: each is locked once, by the one thread that drew its
+                // index, so they never wait; they only hand the item over and the result back safely.
+                let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|item| Mutex::new(Some(item))).collect();
+                let outputs: Vec<Mutex<Option<R>>> = (0..count).map(|_| Mutex::new(None)).collect();
+                let work = || loop {
+                    let i = taken.fetch_add(1, Ordering::Relaxed);
+                    if i >= count {
+                        break;
+                    }
+                    let item = lock(&inputs[i]).take().expect("each index is drawn once");
+                    *lock(&outputs[i]) = Some(f(item));
+                };
+                pool.in_place_scope(|scope| {
+                    for _ in 0..pool.current_num_threads() {
+                        scope.spawn(|_| work());
+                    }
+                    work();
+                });
+                outputs.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every index was drawn")).collect()
             }
         })
     }
+}
+
+/// A mutex that a panicking task left poisoned still holds what it held: the scope re-raises that panic.
+fn lock<V>(m: &std::sync::Mutex<V>) -> std::sync::MutexGuard<'_, V> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Batch {
