@@ -94,6 +94,7 @@ class _SystemBenchOutput(TypedDict):
     batch: list[_BatchBench]
     batch_64_on_2_threads_over_one_thread: float
     batch_64_on_2_threads_over_batch_64_on_1_thread: float
+    batch_64_on_2_threads_over_batch_64_on_1_thread_by_round: list[float]
 
 class _StaticDrawRanges(TypedDict):
     """[min, max] of each draw."""

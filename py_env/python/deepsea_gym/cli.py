@@ -229,6 +229,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
                       f"{row['system_s_per_wall_s']:7.0f} system-s per wall-s "
                       f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, "
                       f"{row['ratio_to_same_batch_one_thread']:.2f}x this batch on 1 thread, {row['sim_duration_s']:.0f} s each)")
+            by_round = ", ".join(f"{r:.2f}x" for r in result["batch_64_on_2_threads_over_batch_64_on_1_thread_by_round"])
+            print(f"  batch of 64, 2 threads over 1, within each round of repeats: {by_round}")
         return 0
     if args.component == "pipe":
         result = _core.bench_pipe(sim_duration_s=args.duration, system=args.system,

@@ -182,6 +182,9 @@ pub struct SystemBenchReport {
     /// The 64-run batch on 2 threads over the same batch on 1 thread: how well the second thread scales
     /// (issue 13's target: 1.9).
     pub batch_64_on_2_threads_over_batch_64_on_1_thread: f64,
+    /// The same ratio within each round of repeats, the two timed one after the other (a ratio of
+    /// fastests can pair a fast minute with a slow one).
+    pub batch_64_on_2_threads_over_batch_64_on_1_thread_by_round: Vec<f64>,
 }
 
 /// Each system measurement is the fastest of this many repeats: on this shared 2-core machine the same
@@ -239,39 +242,53 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     let batch_steps = (batch_duration_s / dt).ceil().max(1.0) as usize;
     // As the RL environment steps: one call per 1 s control interval.
     let per_call = ((1.0 / dt).round() as usize).max(1);
-    let mut rows: Vec<BatchBench> = Vec::new();
-    for n in [1usize, 8, 64] {
-        for threads in [1usize, 2] {
-            let mut simulated = 0.0;
-            let wall = best_of(REPEATS, || {
-                let mut batch = Batch::new(vec![warm.clone(); n], threads)?;
-                let start = Instant::now();
-                let mut done = 0;
-                while done < batch_steps {
-                    let k = per_call.min(batch_steps - done);
-                    batch.advance(None, k)?;
-                    done += k;
-                }
-                let wall = start.elapsed().as_secs_f64();
-                if let Some(message) = batch.failures().into_iter().flatten().next() {
-                    return Err(crate::error::Error::Simulation(format!("bench system: a run failed: {message}")));
-                }
-                simulated = batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum();
-                Ok(wall)
-            })?;
-            let rate = simulated / wall.max(1e-12);
-            let reference = rows.first().map_or(rate, |r| r.system_s_per_wall_s);
-            let same_batch = rows.iter().find(|r| r.n == n && r.threads == 1).map_or(rate, |r| r.system_s_per_wall_s);
-            rows.push(BatchBench {
-                n,
-                threads,
-                system_s_per_wall_s: rate,
-                ratio_to_one_run_one_thread: rate / reference,
-                ratio_to_same_batch_one_thread: rate / same_batch,
-                sim_duration_s: batch_steps as f64 * dt,
-                wall_s: wall,
-            });
+    let time_batch = |n: usize, threads: usize| -> Result<(f64, f64)> {
+        let mut batch = Batch::new(vec![warm.clone(); n], threads)?;
+        let start = Instant::now();
+        let mut done = 0;
+        while done < batch_steps {
+            let k = per_call.min(batch_steps - done);
+            batch.advance(None, k)?;
+            done += k;
         }
+        let wall = start.elapsed().as_secs_f64();
+        if let Some(message) = batch.failures().into_iter().flatten().next() {
+            return Err(crate::error::Error::Simulation(format!("bench system: a run failed: {message}")));
+        }
+        Ok((wall, batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum()))
+    };
+    // The repeats go round every row in turn, rather than one row's repeats back to back, so a slow minute
+    // on this shared machine (the same work here varies by up to 40 %) lands on every row alike, and each
+    // round's 64 runs on 1 and on 2 threads are timed one right after the other.
+    const LAYOUT: [(usize, usize); 6] = [(1, 1), (1, 2), (8, 1), (8, 2), (64, 1), (64, 2)];
+    let mut best = [(f64::INFINITY, 0.0); LAYOUT.len()];
+    let row_of = |n: usize, threads: usize| LAYOUT.iter().position(|&r| r == (n, threads)).expect("in the layout");
+    let mut b64_scaling_by_round = Vec::with_capacity(REPEATS);
+    for _ in 0..REPEATS {
+        let mut walls = [0.0; LAYOUT.len()];
+        for (k, &(n, threads)) in LAYOUT.iter().enumerate() {
+            let (wall, simulated) = time_batch(n, threads)?;
+            walls[k] = wall;
+            if wall < best[k].0 {
+                best[k] = (wall, simulated);
+            }
+        }
+        b64_scaling_by_round.push(walls[row_of(64, 1)] / walls[row_of(64, 2)].max(1e-12));
+    }
+    let mut rows: Vec<BatchBench> = Vec::new();
+    for (&(n, threads), &(wall, simulated)) in LAYOUT.iter().zip(&best) {
+        let rate = simulated / wall.max(1e-12);
+        let reference = rows.first().map_or(rate, |r| r.system_s_per_wall_s);
+        let same_batch = rows.iter().find(|r| r.n == n && r.threads == 1).map_or(rate, |r| r.system_s_per_wall_s);
+        rows.push(BatchBench {
+            n,
+            threads,
+            system_s_per_wall_s: rate,
+            ratio_to_one_run_one_thread: rate / reference,
+            ratio_to_same_batch_one_thread: rate / same_batch,
+            sim_duration_s: batch_steps as f64 * dt,
+            wall_s: wall,
+        });
     }
     let b64_row = rows.iter().find(|r| r.n == 64 && r.threads == 2);
     let b64 = b64_row.map_or(0.0, |r| r.ratio_to_one_run_one_thread);
@@ -296,6 +313,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         batch: rows,
         batch_64_on_2_threads_over_one_thread: b64,
         batch_64_on_2_threads_over_batch_64_on_1_thread: b64_scaling,
+        batch_64_on_2_threads_over_batch_64_on_1_thread_by_round: b64_scaling_by_round,
     })
 }
 
