@@ -1,9 +1,11 @@
 //! How a batch of copies of the warmed-up mode I run (the workload of `deepsea bench system`'s batch rows)
 //! scales from one thread to two, and what one call costs:
-//!   batch_scaling N SECONDS THREADS [CALL_S]
-//! steps N copies for SECONDS each, CALL_S simulated seconds per call (default 1, as the bench and the RL
-//! env step), and prints the wall time without the warm-up. Two processes of N/2 copies on one thread each
-//! give the machine's own scaling for the same work, which no thread pool can beat.
+//!   batch_scaling [N [SECONDS [THREADS [CALL_S]]]]     (defaults 8, 60, 2, 1)
+//! steps N copies for SECONDS each, CALL_S simulated seconds per call (as the bench and the RL env step),
+//! and prints the wall time without the warm-up, and the simulated seconds per wall second.
+//! Two processes of N/2 copies on one thread each give the machine's own scaling for the same work, which
+//! no thread pool can beat; time them together and take the slower one's wall time:
+//!   (batch_scaling 32 60 1 & batch_scaling 32 60 1; wait)   against   batch_scaling 64 60 1
 //! Build: `cargo build --release -p deepsea_core --example batch_scaling`.
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::run::bench::SYSTEM_WARM_UP_S;
@@ -12,25 +14,30 @@ use deepsea_core::test_support::{configs_dir, paper_config};
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let n: usize = args.next().map_or(8, |s| s.parse().unwrap());
-    let seconds: f64 = args.next().map_or(60.0, |s| s.parse().unwrap());
-    let threads: usize = args.next().map_or(2, |s| s.parse().unwrap());
-    let call_s: f64 = args.next().map_or(1.0, |s| s.parse().unwrap());
+    let mut next = |name: &str, default: f64| -> f64 { args.next().map_or(default, |s| s.parse().unwrap_or_else(|_| panic!("{name} is a number, not {s:?}"))) };
+    let n = next("N", 8.0) as usize;
+    let seconds = next("SECONDS", 60.0);
+    let threads = next("THREADS", 2.0) as usize;
+    let call_s = next("CALL_S", 1.0);
     let config = paper_config();
-    let path = deepsea_core::io::env::resolve_path("I", 0, Some(&configs_dir())).unwrap();
-    let mut warm = Episode::new(&config, path, CurrentProfile::still()).unwrap();
+    let path = deepsea_core::io::env::resolve_path("I", 0, Some(&configs_dir())).expect("mode I resolves");
+    let mut warm = Episode::new(&config, path, CurrentProfile::still()).expect("the start converges");
     let dt = warm.system.dt_s();
     for _ in 0..(SYSTEM_WARM_UP_S / dt).round() as u64 {
         let c = warm.baseline_command();
-        warm.step(c).unwrap();
+        warm.step(c).expect("the warm-up does not fail");
     }
-    let mut batch = Batch::new(vec![warm.clone(); n], threads).unwrap();
-    let per_call = (call_s / dt).round() as usize;
-    let calls = (seconds / call_s).round() as usize;
+    let mut batch = Batch::new(vec![warm.clone(); n], threads).expect("the pool starts");
+    let per_call = ((call_s / dt).round() as usize).max(1);
+    let calls = ((seconds / (per_call as f64 * dt)).round() as usize).max(1);
     let start = std::time::Instant::now();
     for _ in 0..calls {
-        batch.advance(None, per_call).unwrap();
+        batch.advance(None, per_call).expect("the commands fit the batch");
     }
-    let wall = start.elapsed().as_secs_f64();
-    println!("n {n} threads {threads}: {:.3} s wall, {:.0} sim-s/wall-s", wall, n as f64 * seconds / wall);
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(message) = batch.failures().into_iter().flatten().next() {
+        panic!("a run failed: {message}");
+    }
+    let simulated_s: f64 = batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum();
+    println!("n {n} threads {threads}: {wall_s:.3} s wall, {:.0} sim-s/wall-s", simulated_s / wall_s);
 }

@@ -242,6 +242,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     let batch_steps = (batch_duration_s / dt).ceil().max(1.0) as usize;
     // As the RL environment steps: one call per 1 s control interval.
     let per_call = ((1.0 / dt).round() as usize).max(1);
+    // (wall-clock s, simulated s summed over the runs) of one timed batch.
     let time_batch = |n: usize, threads: usize| -> Result<(f64, f64)> {
         let mut batch = Batch::new(vec![warm.clone(); n], threads)?;
         let start = Instant::now();
@@ -251,32 +252,39 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
             batch.advance(None, k)?;
             done += k;
         }
-        let wall = start.elapsed().as_secs_f64();
+        let wall_s = start.elapsed().as_secs_f64();
         if let Some(message) = batch.failures().into_iter().flatten().next() {
             return Err(crate::error::Error::Simulation(format!("bench system: a run failed: {message}")));
         }
-        Ok((wall, batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum()))
+        Ok((wall_s, batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum()))
     };
-    // The repeats go round every row in turn, rather than one row's repeats back to back, so a slow minute
-    // on this shared machine (the same work here varies by up to 40 %) lands on every row alike, and each
-    // round's 64 runs on 1 and on 2 threads are timed one right after the other.
+    // The repeats go round every row in turn, rather than one row's repeats back to back, so a slow spell
+    // on this shared machine (the same work here varies by up to 40 % from run to run) lands on every row
+    // alike, and each round's 64 runs on 1 and on 2 threads are timed one right after the other: forwards
+    // in even rounds and backwards in odd ones, so a drift within a round leans neither way throughout.
     const LAYOUT: [(usize, usize); 6] = [(1, 1), (1, 2), (8, 1), (8, 2), (64, 1), (64, 2)];
-    let mut best = [(f64::INFINITY, 0.0); LAYOUT.len()];
     let row_of = |n: usize, threads: usize| LAYOUT.iter().position(|&r| r == (n, threads)).expect("in the layout");
+    // Per row: the fastest repeat's (wall s, simulated s).
+    let mut fastest = [(f64::INFINITY, 0.0); LAYOUT.len()];
     let mut b64_scaling_by_round = Vec::with_capacity(REPEATS);
-    for _ in 0..REPEATS {
-        let mut walls = [0.0; LAYOUT.len()];
-        for (k, &(n, threads)) in LAYOUT.iter().enumerate() {
-            let (wall, simulated) = time_batch(n, threads)?;
-            walls[k] = wall;
-            if wall < best[k].0 {
-                best[k] = (wall, simulated);
+    for round in 0..REPEATS {
+        let mut walls_s = [0.0; LAYOUT.len()];
+        let mut order: Vec<usize> = (0..LAYOUT.len()).collect();
+        if round % 2 == 1 {
+            order.reverse();
+        }
+        for k in order {
+            let (n, threads) = LAYOUT[k];
+            let (wall_s, simulated_s) = time_batch(n, threads)?;
+            walls_s[k] = wall_s;
+            if wall_s < fastest[k].0 {
+                fastest[k] = (wall_s, simulated_s);
             }
         }
-        b64_scaling_by_round.push(walls[row_of(64, 1)] / walls[row_of(64, 2)].max(1e-12));
+        b64_scaling_by_round.push(walls_s[row_of(64, 1)] / walls_s[row_of(64, 2)].max(1e-12));
     }
     let mut rows: Vec<BatchBench> = Vec::new();
-    for (&(n, threads), &(wall, simulated)) in LAYOUT.iter().zip(&best) {
+    for (&(n, threads), &(wall, simulated)) in LAYOUT.iter().zip(&fastest) {
         let rate = simulated / wall.max(1e-12);
         let reference = rows.first().map_or(rate, |r| r.system_s_per_wall_s);
         let same_batch = rows.iter().find(|r| r.n == n && r.threads == 1).map_or(rate, |r| r.system_s_per_wall_s);

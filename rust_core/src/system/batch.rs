@@ -1,5 +1,5 @@
-//! Batches of independent mining runs ([`Episode`]s) stepped together on a rayon pool: one run per task
-//! and no reduction across runs, so every run's trajectory is the same bit for bit whatever the thread
+//! Batches of independent mining runs ([`Episode`]s) stepped together on a worker pool: each run stepped
+//! whole by whichever thread draws it, and no reduction across runs, so every run's trajectory is the same bit for bit whatever the thread
 //! count. Each run has its own config (overrides), path and state. A run that blows up is stopped and
 //! reported alone; the others go on.
 
@@ -25,14 +25,15 @@ pub struct Batch {
     pool: WorkerPool,
 }
 
-/// The one worker pool of the batches and the vector env: one task per item, results in the items'
-/// order. On one thread no pool is used at all; a pool inherited through fork (which has no threads
-/// behind it in the child) is rebuilt before its first use there.
+/// The one worker pool of the batches, the sweeps and the vector env: every item mapped whole by one
+/// thread, results in the items' order. On one thread no pool is used at all; a pool inherited through
+/// fork (which has no threads behind it in the child) is rebuilt before its first use there.
 ///
-/// The calling thread is one of the `threads`: it takes items beside `threads` − 1 pool workers, each
-/// taking the next untaken item until none is left. Handing the whole map to a pool of `threads` (rayon's
-/// `install`) left the caller asleep and cost two wake-ups a call on this machine's virtual cores, 0.1 to
-/// 0.3 ms, where a call of the 16-env vector env is about 4 ms of work per thread.
+/// The calling thread is one of the `threads`: it takes items beside `threads` − 1 rayon workers, each
+/// thread taking the next untaken item until none is left. Handing the whole map to a pool of `threads`
+/// (rayon's `install`) left the caller asleep through every call, and its wake-ups cost 0.1 to 0.3 ms a
+/// call on this machine's virtual cores, where a call of the 16-env vector env is about 4 ms of work per
+/// thread.
 pub struct WorkerPool {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
@@ -55,52 +56,59 @@ impl WorkerPool {
             .num_threads(threads - 1)
             .build()
             .map(Some)
-            .map_err(|e| Error::Simulation(format!("cannot start {threads} worker threads: {e}")))
+            .map_err(|e| Error::Simulation(format!("cannot start {} worker threads beside the caller: {e}", threads - 1)))
     }
 
     pub fn threads(&self) -> usize {
         self.threads
     }
 
-    /// `f` of every item, each item one task.
+    /// `f` of every item, each item mapped whole by one thread.
     pub fn map<T: Send, R: Send>(&mut self, items: Vec<T>, f: impl Fn(T) -> R + Sync + Send) -> Result<Vec<R>> {
         let pid = std::process::id();
         if pid != self.pid {
+            // The inherited pool is forgotten, not dropped: dropping it would take its workers' sleep
+            // locks, and one that a parent's worker held at the fork stays locked in the child forever.
+            std::mem::forget(self.pool.take());
             self.pool = Self::build(self.threads)?;
             self.pid = pid;
         }
+        let count = items.len();
         Ok(match &self.pool {
-            None => items.into_iter().map(f).collect(),
-            Some(pool) => {
+            // A spawned job runs even when no item is left for it, and the caller waits for it: one item
+            // or none is mapped here, without waking a worker.
+            Some(pool) if count > 1 => {
                 use std::sync::atomic::{AtomicUsize, Ordering};
                 use std::sync::Mutex;
-                let count = items.len();
-                let taken = AtomicUsize::new(0);
+                let next_index = AtomicUsize::new(0);
                 // A mutex per item and per result: each is locked once, by the one thread that drew its
                 // index, so they never wait; they only hand the item over and the result back safely.
                 let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|item| Mutex::new(Some(item))).collect();
                 let outputs: Vec<Mutex<Option<R>>> = (0..count).map(|_| Mutex::new(None)).collect();
                 let work = || loop {
-                    let i = taken.fetch_add(1, Ordering::Relaxed);
+                    let i = next_index.fetch_add(1, Ordering::Relaxed);
                     if i >= count {
                         break;
                     }
                     let item = lock(&inputs[i]).take().expect("each index is drawn once");
-                    *lock(&outputs[i]) = Some(f(item));
+                    let result = f(item);
+                    *lock(&outputs[i]) = Some(result);
                 };
                 pool.in_place_scope(|scope| {
-                    for _ in 0..pool.current_num_threads() {
+                    for _ in 0..pool.current_num_threads().min(count - 1) {
                         scope.spawn(|_| work());
                     }
                     work();
                 });
                 outputs.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every index was drawn")).collect()
             }
+            _ => items.into_iter().map(f).collect(),
         })
     }
 }
 
-/// A mutex that a panicking task left poisoned still holds what it held: the scope re-raises that panic.
+/// No lock is held while `f` runs, so none is poisoned by its panic (which the scope re-raises in the
+/// caller); taking the value out of a poisoned one anyway only keeps this free of a second panic.
 fn lock<V>(m: &std::sync::Mutex<V>) -> std::sync::MutexGuard<'_, V> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -145,10 +153,10 @@ impl Batch {
         self.advance(None, 1).expect("no commands to count");
     }
 
-    /// `steps` pipeline steps of every running run, each run in one task: holding `commands[i]`, or under
-    /// its own baseline (recomputed every step) when `commands` is None. A run that ends stops there.
-    /// Handing each task many steps at once keeps the pool's wake-ups (tens of microseconds each on this
-    /// machine, as long as a step) off the per-step cost.
+    /// `steps` pipeline steps of every running run, each run's steps taken by one thread: holding
+    /// `commands[i]`, or under its own baseline (recomputed every step) when `commands` is None. A run that
+    /// ends stops there. Handing each run many steps at once keeps the pool's hand-outs (0.1 to 0.3 ms a
+    /// call on this machine, several steps' worth) off the per-step cost.
     pub fn advance(&mut self, commands: Option<&[Command]>, steps: usize) -> Result<()> {
         if let Some(c) = commands {
             if c.len() != self.episodes.len() {
@@ -185,6 +193,30 @@ impl Batch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pool_maps_every_item_once_in_order_on_any_thread_count() {
+        for threads in [1, 2, 3] {
+            let mut pool = WorkerPool::new(threads).unwrap();
+            for count in [0usize, 1, 2, 5, 1000] {
+                let items: Vec<usize> = (0..count).collect();
+                let squares = pool.map(items, |i| i * i).unwrap();
+                assert_eq!(squares, (0..count).map(|i| i * i).collect::<Vec<_>>(), "{threads} threads, {count} items");
+            }
+        }
+    }
+
+    #[test]
+    fn a_panicking_item_reaches_the_caller_as_that_panic() {
+        let mut pool = WorkerPool::new(2).unwrap();
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            pool.map((0..64).collect(), |i: usize| if i == 37 { panic!("item {i} failed") } else { i })
+        }));
+        let payload = outcome.expect_err("the panic is re-raised");
+        assert_eq!(crate::error::panic_message(payload.as_ref()), "item 37 failed");
+        // The pool still works afterwards.
+        assert_eq!(pool.map((0..8).collect(), |i: usize| i + 1).unwrap(), (1..9).collect::<Vec<_>>());
+    }
 
     fn specs(count: usize) -> Vec<EpisodeSpec> {
         let path = crate::system::MiningPath::from_file(&crate::test_support::configs_dir().join("paths").join("mode_I.toml")).unwrap();
