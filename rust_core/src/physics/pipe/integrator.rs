@@ -194,7 +194,7 @@ impl Chain {
             *b = start;
         }
         // The cache stays (its buffers are reused); the step's move makes it stale.
-        let reusable = self.loads_now.as_ref().filter(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
+        let reusable = self.loads_now.as_ref().filter(|c| c.state.same_bits(&self.state) && c.top == self.top && c.bottom == self.bottom);
         match reusable {
             Some(c) => forces.copy_from_slice(&c.forces),
             None => {

@@ -203,7 +203,7 @@ impl Chain {
     /// Loads at the current state and end joints, evaluated once and kept until the state or the end
     /// joints change; the next step reuses them when it starts from exactly this state.
     pub fn loads_now(&mut self) -> &LoadsNow {
-        let fresh = self.loads_now.as_ref().is_some_and(|c| c.state == self.state && c.top == self.top && c.bottom == self.bottom);
+        let fresh = self.loads_now.as_ref().is_some_and(|c| c.state.same_bits(&self.state) && c.top == self.top && c.bottom == self.bottom);
         if !fresh {
             // Into the stale entry's buffers: this runs once a step.
             let (mut state, mut forces, mut tensions) = match self.loads_now.take() {

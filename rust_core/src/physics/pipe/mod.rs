@@ -129,6 +129,21 @@ pub struct ChainState {
     pub angular_velocity_rad_s: Vec<Vector3<f64>>,
 }
 
+impl ChainState {
+    /// Every coordinate the same to the bit: whether loads cached at `other` hold at `self`. As bytes, one
+    /// comparison per field: compared float by float this was 1.1-1.4 % of a coupled step's time, since
+    /// the cache is checked at every step's start, where the state nearly always is the cached one.
+    pub(crate) fn same_bits(&self, other: &ChainState) -> bool {
+        fn bytes<T: bytemuck::Pod>(v: &[T]) -> &[u8] {
+            bytemuck::cast_slice(v)
+        }
+        bytes(&self.position_m) == bytes(&other.position_m)
+            && bytes(&self.orientation) == bytes(&other.orientation)
+            && bytes(&self.velocity_m_s) == bytes(&other.velocity_m_s)
+            && bytes(&self.angular_velocity_rad_s) == bytes(&other.angular_velocity_rad_s)
+    }
+}
+
 impl Clone for ChainState {
     fn clone(&self) -> Self {
         ChainState {
