@@ -7,9 +7,7 @@
 //! no thread pool can beat; time them together and take the slower one's wall time:
 //!   (batch_scaling 32 60 1 & batch_scaling 32 60 1; wait)   against   batch_scaling 64 60 1
 //! Build: `cargo build --release -p deepsea_core --example batch_scaling`.
-use deepsea_core::physics::CurrentProfile;
-use deepsea_core::run::bench::SYSTEM_WARM_UP_S;
-use deepsea_core::system::{Batch, Episode};
+use deepsea_core::run::bench::{time_batch_of_copies, warmed_up_run};
 use deepsea_core::test_support::{configs_dir, paper_config};
 
 fn main() {
@@ -19,25 +17,11 @@ fn main() {
     let seconds = next("SECONDS", 60.0);
     let threads = next("THREADS", 2.0) as usize;
     let call_s = next("CALL_S", 1.0);
-    let config = paper_config();
     let path = deepsea_core::io::env::resolve_path("I", 0, Some(&configs_dir())).expect("mode I resolves");
-    let mut warm = Episode::new(&config, path, CurrentProfile::still()).expect("the start converges");
+    let warm = warmed_up_run(&paper_config(), &path).expect("the warm-up does not fail");
     let dt = warm.system.dt_s();
-    for _ in 0..(SYSTEM_WARM_UP_S / dt).round() as u64 {
-        let c = warm.baseline_command();
-        warm.step(c).expect("the warm-up does not fail");
-    }
-    let mut batch = Batch::new(vec![warm.clone(); n], threads).expect("the pool starts");
-    let per_call = ((call_s / dt).round() as usize).max(1);
-    let calls = ((seconds / (per_call as f64 * dt)).round() as usize).max(1);
-    let start = std::time::Instant::now();
-    for _ in 0..calls {
-        batch.advance(None, per_call).expect("the commands fit the batch");
-    }
-    let wall_s = start.elapsed().as_secs_f64();
-    if let Some(message) = batch.failures().into_iter().flatten().next() {
-        panic!("a run failed: {message}");
-    }
-    let simulated_s: f64 = batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum();
+    let per_call = (call_s / dt).round() as usize;
+    let steps = ((seconds / dt).round() as usize).max(1);
+    let (wall_s, simulated_s) = time_batch_of_copies(&warm, n, threads, steps, per_call).expect("no run fails");
     println!("n {n} threads {threads}: {wall_s:.3} s wall, {:.0} sim-s/wall-s", simulated_s / wall_s);
 }

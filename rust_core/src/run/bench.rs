@@ -203,23 +203,46 @@ fn best_of(repeats: usize, mut measure: impl FnMut() -> Result<f64>) -> Result<f
 /// first pipeline Jacobians are not what a long run spends its time on.
 pub const SYSTEM_WARM_UP_S: f64 = 150.0;
 
+/// The run every system benchmark starts from: `path` under the baseline, stepped untimed for
+/// [`SYSTEM_WARM_UP_S`].
+pub fn warmed_up_run(config: &SystemConfig, path: &crate::system::MiningPath) -> Result<crate::system::Episode> {
+    let mut warm = crate::system::Episode::new(config, path.clone(), crate::physics::CurrentProfile::still())?;
+    let warm_steps = (SYSTEM_WARM_UP_S / warm.system.dt_s()).round() as u64;
+    for _ in 0..warm_steps {
+        let c = warm.baseline_command();
+        warm.step(c)?;
+    }
+    Ok(warm)
+}
+
+/// `n` copies of `warm` in one batch on `threads` threads, stepped `steps` pipeline steps under their
+/// baselines, `per_call` steps per call: (wall-clock s, simulated s summed over the runs). A run that
+/// fails fails the measurement.
+pub fn time_batch_of_copies(warm: &crate::system::Episode, n: usize, threads: usize, steps: usize, per_call: usize) -> Result<(f64, f64)> {
+    let mut batch = crate::system::Batch::new(vec![warm.clone(); n], threads)?;
+    let start = Instant::now();
+    let mut done = 0;
+    while done < steps {
+        let k = per_call.max(1).min(steps - done);
+        batch.advance(None, k)?;
+        done += k;
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(message) = batch.failures().into_iter().flatten().next() {
+        return Err(crate::error::Error::Simulation(format!("bench system: a run failed: {message}")));
+    }
+    Ok((wall_s, batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum()))
+}
+
 /// The full coupled default system (ship, lift pipe, buffer, hose, miner) on `path` under the baseline
 /// controller, warmed up for [`SYSTEM_WARM_UP_S`]: alone on one thread for `sim_duration_s`, then copies of
 /// it in batches of 1, 8 and 64 on 1 and 2 threads for `batch_duration_s` each.
 pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
     check_duration("sim_duration_s", sim_duration_s)?;
     check_duration("batch_duration_s", batch_duration_s)?;
-    use crate::system::Batch;
-    use crate::system::Episode;
-    use crate::physics::CurrentProfile;
 
-    let mut warm = Episode::new(config, path.clone(), CurrentProfile::still())?;
+    let warm = warmed_up_run(config, path)?;
     let dt = warm.system.dt_s();
-    let warm_steps = (SYSTEM_WARM_UP_S / dt).round() as u64;
-    for _ in 0..warm_steps {
-        let c = warm.baseline_command();
-        warm.step(c)?;
-    }
 
     let steps = (sim_duration_s / dt).ceil().max(1.0) as u64;
     let mut taken = 0u64;
@@ -242,22 +265,6 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     let batch_steps = (batch_duration_s / dt).ceil().max(1.0) as usize;
     // As the RL environment steps: one call per 1 s control interval.
     let per_call = ((1.0 / dt).round() as usize).max(1);
-    // (wall-clock s, simulated s summed over the runs) of one timed batch.
-    let time_batch = |n: usize, threads: usize| -> Result<(f64, f64)> {
-        let mut batch = Batch::new(vec![warm.clone(); n], threads)?;
-        let start = Instant::now();
-        let mut done = 0;
-        while done < batch_steps {
-            let k = per_call.min(batch_steps - done);
-            batch.advance(None, k)?;
-            done += k;
-        }
-        let wall_s = start.elapsed().as_secs_f64();
-        if let Some(message) = batch.failures().into_iter().flatten().next() {
-            return Err(crate::error::Error::Simulation(format!("bench system: a run failed: {message}")));
-        }
-        Ok((wall_s, batch.episodes.iter().map(|e| e.time_s() - warm.time_s()).sum()))
-    };
     // The repeats go round every row in turn, rather than one row's repeats back to back, so a slow spell
     // on this shared machine (the same work here varies by up to 40 % from run to run) lands on every row
     // alike, and each round's 64 runs on 1 and on 2 threads are timed one right after the other: forwards
@@ -275,7 +282,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
         }
         for k in order {
             let (n, threads) = LAYOUT[k];
-            let (wall_s, simulated_s) = time_batch(n, threads)?;
+            let (wall_s, simulated_s) = time_batch_of_copies(&warm, n, threads, batch_steps, per_call)?;
             walls_s[k] = wall_s;
             if wall_s < fastest[k].0 {
                 fastest[k] = (wall_s, simulated_s);

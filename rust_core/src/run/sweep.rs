@@ -18,8 +18,8 @@ use crate::system::{Episode, LaneGeneratorSpec, MiningPath, WorkerPool};
 const STEPS_PER_CHECK: usize = 200;
 
 /// Runs `episodes` on `threads` threads, handing each finished row to `on_row` (from the thread that ran
-/// it, a pool worker or the caller's, in finishing order). A false from `on_row`, or `stop` set, stops the episodes still running; their
-/// rows are not given. Returns how many rows were given.
+/// it, a pool worker or the caller's, in finishing order). A false from `on_row`, or `stop` set, stops the
+/// episodes still running; their rows are not given. Returns how many rows were given.
 pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn Fn(Value) -> bool + Sync), stop: &AtomicBool) -> Result<usize> {
     let mut pool = WorkerPool::new(threads)?;
     let given = pool.map(episodes, |episode| {

@@ -1,6 +1,6 @@
 //! Batches of independent mining runs ([`Episode`]s) stepped together on a worker pool: each run stepped
-//! whole by whichever thread draws it, and no reduction across runs, so every run's trajectory is the same bit for bit whatever the thread
-//! count. Each run has its own config (overrides), path and state. A run that blows up is stopped and
+//! whole by whichever thread draws it, and no reduction across runs, so every run's trajectory is the same
+//! bit for bit whatever the thread count. Each run has its own config (overrides), path and state. A run that blows up is stopped and
 //! reported alone; the others go on.
 
 use crate::config::SystemConfig;
@@ -90,9 +90,9 @@ impl WorkerPool {
                     if i >= count {
                         break;
                     }
-                    let item = lock(&inputs[i]).take().expect("each index is drawn once");
+                    let item = inputs[i].lock().expect(UNPOISONED).take().expect("each index is drawn once");
                     let result = f(item);
-                    *lock(&outputs[i]) = Some(result);
+                    *outputs[i].lock().expect(UNPOISONED) = Some(result);
                 };
                 pool.in_place_scope(|scope| {
                     for _ in 0..pool.current_num_threads().min(count - 1) {
@@ -100,18 +100,15 @@ impl WorkerPool {
                     }
                     work();
                 });
-                outputs.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every index was drawn")).collect()
+                outputs.into_iter().map(|m| m.into_inner().expect(UNPOISONED).expect("every index was drawn")).collect()
             }
             _ => items.into_iter().map(f).collect(),
         })
     }
 }
 
-/// No lock is held while `f` runs, so none is poisoned by its panic (which the scope re-raises in the
-/// caller); taking the value out of a poisoned one anyway only keeps this free of a second panic.
-fn lock<V>(m: &std::sync::Mutex<V>) -> std::sync::MutexGuard<'_, V> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
-}
+/// No lock is held while `f` runs, so its panic (which the scope re-raises in the caller) poisons none.
+const UNPOISONED: &str = "no lock is held while an item is mapped";
 
 impl Batch {
     pub fn new(episodes: Vec<Episode>, threads: usize) -> Result<Self> {

@@ -120,7 +120,7 @@ pub struct EndJoint {
     pub velocity_m_s: Vector3<f64>,
 }
 
-#[derive(Debug, PartialEq)]
+#[derive(Debug)]
 pub struct ChainState {
     pub position_m: Vec<Vector3<f64>>,
     pub orientation: Vec<UnitQuaternion<f64>>,
