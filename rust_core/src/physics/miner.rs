@@ -62,6 +62,17 @@ pub struct MinerParams {
 }
 
 impl MinerParams {
+    /// The point `s_m` along track `track`'s line (the bottom of its centre line), body frame, m: where
+    /// its elements, contact centre and levers sit.
+    pub fn track_point_m(&self, track: usize, s_m: f64) -> Vector3<f64> {
+        Vector3::new(s_m, self.track_y_m[track], self.track_bottom_z_m)
+    }
+
+    /// The contact's centre along a track, where its resistances act, m.
+    pub fn contact_centre_s_m(&self) -> f64 {
+        0.5 * (self.contact_rear_s_m + self.contact_front_s_m)
+    }
+
     pub fn new(config: &SystemConfig) -> Self {
         let m = &config.miner;
         let w = &config.water;
@@ -821,9 +832,8 @@ impl Miner {
         let basis_t = basis.transpose();
         elements.clear();
         for track in [LEFT, RIGHT] {
-            let y = p.track_y_m[track];
             for &s_m in &p.element_s_m {
-                let r = Vector3::new(s_m, y, p.track_bottom_z_m);
+                let r = p.track_point_m(track, s_m);
                 let world_point = s.position_m + rotation * r;
                 let sinkage_m = floor.height_at(world_point.x, world_point.y) - world_point.z;
                 let (static_normal_n, blade_n) = if sinkage_m > 0.0 {
@@ -838,10 +848,9 @@ impl Miner {
             }
         }
         let lever = |r: &Vector3<f64>| point_lever(&rotation, r);
-        let track_levers = [LEFT, RIGHT].map(|track| lever(&Vector3::new(0.0, p.track_y_m[track], p.track_bottom_z_m)));
+        let track_levers = [LEFT, RIGHT].map(|track| lever(&p.track_point_m(track, 0.0)));
         let lever_per_s_m = lever(&Vector3::x());
-        let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
-        let mid_levers = [LEFT, RIGHT].map(|track| lever(&Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m)));
+        let mid_levers = [LEFT, RIGHT].map(|track| lever(&p.track_point_m(track, p.contact_centre_s_m())));
         let centre_lever = lever(&Vector3::zeros());
         let external_lever = self.external.as_ref().map(|ext| lever(&ext.point_body_m));
         let body_from_ground = rotation.transpose() * basis;
@@ -872,7 +881,6 @@ impl Miner {
         let mut per_track = [Vector6::zeros(), Vector6::zeros()];
         for track in [LEFT, RIGHT] {
             let acc = &mut per_track[track];
-            let y = p.track_y_m[track];
             let track_speed = s.track_speed_m_s[track];
             let mut track_load = TrackLoad::default();
             let mut lead_sinkage = 0.0;
@@ -884,7 +892,7 @@ impl Miner {
             // affine in s, and so are its ground-frame components; and the elements' forces need only
             // their sum and their first moment in s for the track's force and torque. An element then
             // costs its own loads and a few multiplications, not three frame changes and a cross product.
-            let r0 = Vector3::new(0.0, y, p.track_bottom_z_m);
+            let r0 = p.track_point_m(track, 0.0);
             let ground_velocity_at_r0_m_s = basis_t * (s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r0));
             let ground_velocity_per_s_m = basis_t * (rotation * s.angular_velocity_rad_s.cross(&Vector3::x()));
             let mut ground_force_n = Vector3::zeros();
@@ -929,8 +937,7 @@ impl Miner {
             }
 
             // Per-track resistances act along the track at its contact centre.
-            let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
-            let r_mid = Vector3::new(s_mid, y, p.track_bottom_z_m);
+            let r_mid = p.track_point_m(track, p.contact_centre_s_m());
             let mid_velocity = s.velocity_m_s + rotation * s.angular_velocity_rad_s.cross(&r_mid);
             let ground_speed = mid_velocity.dot(&frame[0]);
             track_load.ground_speed_m_s = ground_speed;
