@@ -43,6 +43,14 @@ pub(super) struct BodyFrame {
     angular_velocity_world_rad_s: Vector3<f64>,
 }
 
+impl BodyFrame {
+    /// Body `i`'s frame at `state`.
+    fn at(state: &ChainState, i: usize) -> Self {
+        let rotation = *state.orientation[i].to_rotation_matrix().matrix();
+        BodyFrame { rotation, angular_velocity_world_rad_s: rotation * state.angular_velocity_rad_s[i] }
+    }
+}
+
 /// Adds `v` to the three rows of `loads` from `row` (0 the force's, 3 the moment's).
 fn add_rows(loads: &mut Vector6<f64>, row: usize, v: &Vector3<f64>) {
     loads[row] += v.x;
@@ -81,15 +89,7 @@ impl Chain {
         let rho = self.ocean.density_kg_m3;
         // Each body's rotation and its angular velocity in the world, made once: its connectors on both
         // sides, its attachments and its contacts all read them.
-        let frames: Vec<BodyFrame> = state
-            .orientation
-            .iter()
-            .zip(&state.angular_velocity_rad_s)
-            .map(|(q, w)| {
-                let rotation = *q.to_rotation_matrix().matrix();
-                BodyFrame { rotation, angular_velocity_world_rad_s: rotation * w }
-            })
-            .collect();
+        let frames: Vec<BodyFrame> = (0..n).map(|i| BodyFrame::at(state, i)).collect();
         // Forces and moments (world frame, about the body centre) are summed in `out` itself, the force in
         // its first three rows and the moment in its last, and the moments turned into the body frame at
         // the end.
@@ -227,11 +227,7 @@ impl Chain {
 
     /// World force in connector `i` (between bodies i and i+1), as it acts on body i+1, N.
     pub fn connector_force_n(&self, i: usize) -> Vector3<f64> {
-        let frame = |b: usize| {
-            let rotation = *self.state.orientation[b].to_rotation_matrix().matrix();
-            BodyFrame { rotation, angular_velocity_world_rad_s: rotation * self.state.angular_velocity_rad_s[b] }
-        };
-        -self.connector_load(&self.state, &frame(i), &frame(i + 1), i).0
+        -self.connector_load(&self.state, &BodyFrame::at(&self.state, i), &BodyFrame::at(&self.state, i + 1), i).0
     }
 
     /// Force (on body i, world), moment (on body i, world) and the lower joint point of connector i:
