@@ -216,8 +216,8 @@ pub fn warmed_up_run(config: &SystemConfig, path: &crate::system::MiningPath) ->
 }
 
 /// `n` copies of `warm` in one batch on `threads` threads, stepped `steps` pipeline steps under their
-/// baselines, `per_call` steps per call: (wall-clock s, simulated s summed over the runs). A run that
-/// fails fails the measurement.
+/// baselines, `per_call` steps per call (at least one): (wall-clock s, simulated s summed over the runs).
+/// A run that fails fails the measurement.
 pub fn time_batch_of_copies(warm: &crate::system::Episode, n: usize, threads: usize, steps: usize, per_call: usize) -> Result<(f64, f64)> {
     let mut batch = crate::system::Batch::new(vec![warm.clone(); n], threads)?;
     let start = Instant::now();
@@ -263,8 +263,9 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     let single = taken as f64 * dt / wall_s.max(1e-12);
 
     let batch_steps = (batch_duration_s / dt).ceil().max(1.0) as usize;
-    // As the RL environment steps: one call per 1 s control interval.
-    let per_call = ((1.0 / dt).round() as usize).max(1);
+    // As the RL environment steps: one call per 1 s control interval (`time_batch_of_copies` takes at
+    // least one step a call).
+    let per_call = (1.0 / dt).round() as usize;
     // The repeats go round every row in turn, rather than one row's repeats back to back, so a slow spell
     // on this shared machine (the same work here varies by up to 40 % from run to run) lands on every row
     // alike, and each round's 64 runs on 1 and on 2 threads are timed one right after the other: forwards

@@ -1,7 +1,7 @@
 //! Batches of independent mining runs ([`Episode`]s) stepped together on a worker pool: each run stepped
 //! whole by whichever thread draws it, and no reduction across runs, so every run's trajectory is the same
-//! bit for bit whatever the thread count. Each run has its own config (overrides), path and state. A run that blows up is stopped and
-//! reported alone; the others go on.
+//! bit for bit whatever the thread count. Each run has its own config (overrides), path and state. A run
+//! that blows up is stopped and reported alone; the others go on.
 
 use crate::config::SystemConfig;
 use crate::system::{Episode, Status};
