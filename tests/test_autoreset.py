@@ -14,8 +14,8 @@ import deepsea_gym
 from deepsea_gym.env import DeepSeaMiningEnv
 from deepsea_gym.vector import DeepSeaMiningVectorEnv
 
-# A fixed path without randomisation: every episode of every env starts alike, so the single envs'
-# streams (stream 0 each) and the batch's (one per env) draw nothing that could tell them apart.
+# A fixed path without randomisation: every episode of every env starts alike (test_vector_equals_single.py
+# compares them on random paths and drawn conditions).
 KWARGS = dict(path="mode_I", max_episode_steps=3)
 
 

@@ -19,16 +19,17 @@ pub struct VecEnvCore {
     inner: Core,
 }
 
-fn rows<'py, const N: usize>(py: Python<'py>, rows: impl ExactSizeIterator<Item = [f32; N]>) -> Bound<'py, PyArray2<f32>> {
-    let mut a = Array2::<f32>::zeros((rows.len(), N));
+/// The rows' first `width` entries as a (rows, width) array.
+fn rows<'py, const N: usize>(py: Python<'py>, rows: impl ExactSizeIterator<Item = [f32; N]>, width: usize) -> Bound<'py, PyArray2<f32>> {
+    let mut a = Array2::<f32>::zeros((rows.len(), width));
     for (i, o) in rows.enumerate() {
-        a.row_mut(i).as_slice_mut().expect("rows are contiguous").copy_from_slice(&o);
+        a.row_mut(i).as_slice_mut().expect("rows are contiguous").copy_from_slice(&o[..width]);
     }
     a.into_pyarray(py)
 }
 
 fn observations<'py>(py: Python<'py>, core: &Core) -> Bound<'py, PyArray2<f32>> {
-    rows(py, core.observations.iter().copied())
+    rows(py, core.observations.iter().copied(), core.observation_len())
 }
 
 /// Where episodes stand, one array (or list) per key over the envs: the progress keys of the env's info.
@@ -77,7 +78,7 @@ fn step_record<'py>(py: Python<'py>, core: &Core, results: &[StepResult]) -> PyR
     set_progress(py, &d, &results.iter().map(|r| &r.progress).collect::<Vec<_>>())?;
     d.set_item("ended", bools(|r| r.final_observation.is_some()))?;
     d.set_item("reset_step", bools(|r| r.reset_step))?;
-    d.set_item("final_observation", rows(py, results.iter().map(|r| r.final_observation.unwrap_or([0.0; OBS]))))?;
+    d.set_item("final_observation", rows(py, results.iter().map(|r| r.final_observation.unwrap_or([0.0; OBS])), core.observation_len()))?;
     d.set_item("episode_return", results.iter().map(|r| r.episode_return).collect::<Vec<f64>>().into_pyarray(py))?;
     d.set_item("episode_length", results.iter().map(|r| r.episode_length).collect::<Vec<u32>>().into_pyarray(py))?;
     let violations = PyList::empty(py);
@@ -96,7 +97,7 @@ impl VecEnvCore {
     #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
         max_episode_steps = None, threads = None, autoreset_mode = None, action_mode = None,
-        residual_json = None, hose_band_json = None, cost_json = None, termination_json = None, seed = None))]
+        residual_json = None, hose_band_json = None, cost_json = None, termination_json = None, task_json = None, seed = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -118,6 +119,7 @@ impl VecEnvCore {
         hose_band_json: Option<String>,
         cost_json: Option<String>,
         termination_json: Option<String>,
+        task_json: Option<String>,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let args = EnvArgs {
@@ -136,6 +138,7 @@ impl VecEnvCore {
             hose_band_json,
             cost_json,
             termination_json,
+            task_json,
             control_dt_s: control_dt_s.map(|v| float_arg("control_dt_s", v)).transpose()?,
             max_episode_steps: max_episode_steps.map(|v| int_arg("max_episode_steps", v)).transpose()?,
             action_mode: action_mode.map(|v| str_arg("action_mode", v)).transpose()?.unwrap_or_else(|| "direct".into()),
@@ -177,9 +180,16 @@ impl VecEnvCore {
         (self.inner.spec().system.miner.drive.max_speed_m_s, self.inner.spec().system.ship.max_speed_m_s)
     }
 
+    /// Every observation entry's name, the turn entries last (an env has the first `observation_len`).
     #[staticmethod]
     fn observation_names() -> Vec<&'static str> {
         OBSERVATION_NAMES.to_vec()
+    }
+
+    /// The entries of this env's observation.
+    #[getter]
+    fn observation_len(&self) -> usize {
+        self.inner.observation_len()
     }
 
     /// Every observation entry lies in +-this.
@@ -228,7 +238,7 @@ impl VecEnvCore {
             let seed = given.map(|g| deepsea_core::io::env::seeds("seed", &[g]).map(|s| s[0])).transpose()?;
             inner.reset_one(index, seed)
         })?;
-        Ok(self.inner.observations[index].to_vec().into_pyarray(py))
+        Ok(self.inner.observations[index][..self.inner.observation_len()].to_vec().into_pyarray(py))
     }
 
     /// Steps every env with `actions` (num_envs x 4, float32); returns the step's record, named arrays

@@ -139,6 +139,7 @@ fn args() -> EnvArgs {
         hose_band_json: None,
         cost_json: None,
         termination_json: None,
+        task_json: None,
         control_dt_s: None,
         max_episode_steps: None,
         action_mode: "direct".into(),
@@ -163,6 +164,8 @@ fn every_bad_argument_is_named_with_its_value_and_what_is_allowed() {
         (EnvArgs { termination_json: Some(r#"{"stall_progress_m": 5}"#.into()), ..args() }, ["termination.stall_time_s", "0", "together with"]),
         (EnvArgs { termination_json: Some(r#"{"cross_track_max_m": 40}"#.into()), ..args() }, ["termination.cross_track_max_m", "40", "(0, 30]"]),
         (EnvArgs { termination_json: Some(r#"{"stall_m": 5}"#.into()), ..args() }, ["termination", "stall_m", "stall_progress_m"]),
+        (EnvArgs { task_json: Some(r#"{"penalty_cap": -1}"#.into()), ..args() }, ["task.penalty_cap", "-1", "0 (no cap)"]),
+        (EnvArgs { task_json: Some(r#"{"turn_observation": 1}"#.into()), ..args() }, ["task", "turn_observation", "bool"]),
     ];
     for (a, words) in cases {
         let message = a.build().err().expect("refused").to_string();

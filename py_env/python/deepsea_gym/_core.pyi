@@ -317,6 +317,7 @@ class VecEnvCore:
         hose_band_json: str | None = None,
         cost_json: str | None = None,
         termination_json: str | None = None,
+        task_json: str | None = None,
         seed: int | None = None,
     ) -> None: ...
     @property
@@ -329,6 +330,8 @@ class VecEnvCore:
     def action_scale(self) -> tuple[float, float]: ...
     @staticmethod
     def observation_names() -> list[str]: ...
+    @property
+    def observation_len(self) -> int: ...
     @staticmethod
     def observation_bound() -> float: ...
     @staticmethod

@@ -26,7 +26,11 @@ from gymnasium import spaces
 from . import _core
 from . import ConfigError, to_json, default_config_dir
 
-OBSERVATION_NAMES: tuple[str, ...] = tuple(_core.VecEnvCore.observation_names())
+# Every entry's name, the turn entries last: an env has the first ``observation_len`` of them (the base
+# OBSERVATION_NAMES, or all with ``task={"turn_observation": True}``).
+ALL_OBSERVATION_NAMES: tuple[str, ...] = tuple(_core.VecEnvCore.observation_names())
+TURN_OBSERVATION_NAMES: tuple[str, ...] = ALL_OBSERVATION_NAMES[ALL_OBSERVATION_NAMES.index("next_turn_distance"):]
+OBSERVATION_NAMES: tuple[str, ...] = ALL_OBSERVATION_NAMES[:len(ALL_OBSERVATION_NAMES) - len(TURN_OBSERVATION_NAMES)]
 REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
 COST_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.cost_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
@@ -37,7 +41,8 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
                 max_episode_steps: int | None = None, action_mode: str = "direct",
                 residual: Mapping[str, float] | None = None,
                 hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None,
-                termination: Mapping[str, float] | None = None) -> dict[str, Any]:
+                termination: Mapping[str, float] | None = None,
+                task: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The env keyword arguments as the core's: tables as JSON text. The core checks every value (and
     names the argument); only what cannot cross to it is checked here."""
     if isinstance(randomize, Mapping):
@@ -48,22 +53,24 @@ def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[
         raise ConfigError(f"randomize = {randomize!r}: must be True, False or a dict of ranges by name")
     tables = {name: None if value is None else to_json(value, name)
               for name, value in (("overrides", overrides), ("reward", reward), ("residual", residual),
-                                  ("hose_band", hose_band), ("cost", cost), ("termination", termination))}
+                                  ("hose_band", hose_band), ("cost", cost), ("termination", termination),
+                                  ("task", task))}
     return dict(
         path=path, system=system, overrides_json=tables["overrides"],
         config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
         reward_json=tables["reward"], randomize=randomize_on, randomize_json=randomize_json,
         control_dt_s=control_dt_s, max_episode_steps=max_episode_steps, action_mode=action_mode,
         residual_json=tables["residual"], hose_band_json=tables["hose_band"], cost_json=tables["cost"],
-        termination_json=tables["termination"],
+        termination_json=tables["termination"], task_json=tables["task"],
     )
 
 
 OBSERVATION_BOUND: float = _core.VecEnvCore.observation_bound()
 
 
-def observation_space() -> spaces.Box:
-    return spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (len(OBSERVATION_NAMES),), np.float32)
+def observation_space(entries: int = len(OBSERVATION_NAMES)) -> spaces.Box:
+    """The observation's box for an env of ``entries`` entries (its core's ``observation_len``)."""
+    return spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (entries,), np.float32)
 
 
 def action_space() -> spaces.Box:
@@ -175,6 +182,15 @@ def _masked_array(values: Any, mask: np.ndarray) -> Any:
         return out
     if isinstance(values, np.ndarray) and values.dtype != object:
         return np.where(mask.reshape(-1, *([1] * (values.ndim - 1))), values, np.zeros_like(values))
+    present = np.flatnonzero(mask)
+    first = values[present[0]] if present.size else None
+    if type(first) in (int, float, bool):
+        # Gymnasium's vector envs give a key the dtype of its first env's value: an int (a drawn path's
+        # seed) makes an int64 array, None (a fixed path) an object one.
+        out = np.zeros(len(mask), dtype=type(first))
+        for i in present:
+            out[i] = values[i]
+        return out
     out_obj = np.full(len(mask), None, dtype=object)
     for i in np.flatnonzero(mask):
         out_obj[i] = values[i]
@@ -226,7 +242,10 @@ class DeepSeaMiningEnv(gym.Env):
     by name), ``hose_band`` (the hose force's band that the reward does not penalise, by name) and ``cost``
     (the constraint cost's thresholds by name, and ``penalize_in_reward``: False takes the reward's
     lift_deflection and hose_force terms out), and ``termination`` (the episode's own endings by name:
-    ``stall_progress_m`` over ``stall_time_s``, ``cross_track_max_m``; 0 is off). Every step's ``info["cost"]`` (Safety-Gymnasium's
+    ``stall_progress_m`` over ``stall_time_s``, ``cross_track_max_m``; 0 is off), and ``task`` (the
+    path-following task's additions by name: ``turn_observation`` appends the turn entries,
+    ``TURN_OBSERVATION_NAMES``; ``penalty_cap`` holds the penalty terms together to at most that per step).
+    The env's own entries are ``env.observation_names``. Every step's ``info["cost"]`` (Safety-Gymnasium's
     convention: 0 when every constraint holds) counts the constraints broken, ``info["cost_terms"]`` names them.
     """
 
@@ -238,16 +257,17 @@ class DeepSeaMiningEnv(gym.Env):
                  config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
                  action_mode: str = "direct", residual: Mapping[str, float] | None = None,
                  hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None,
-                 termination: Mapping[str, float] | None = None) -> None:
+                 termination: Mapping[str, float] | None = None, task: Mapping[str, Any] | None = None) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
                             max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
-                            hose_band=hose_band, cost=cost, termination=termination)
+                            hose_band=hose_band, cost=cost, termination=termination, task=task)
         self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset_mode="disabled",
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode
-        self.observation_space = observation_space()
+        self.observation_names: tuple[str, ...] = ALL_OBSERVATION_NAMES[:self._core.observation_len]
+        self.observation_space = observation_space(self._core.observation_len)
         self.action_space = action_space()
         self.reward_weights: dict[str, float] = json.loads(self._core.env_config_json())["reward"]
         self._needs_reset = True

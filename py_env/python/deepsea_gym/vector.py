@@ -82,7 +82,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         self.render_mode = render_mode
         self._env_attrs: list[dict[str, Any]] = [{} for _ in range(n)]
         self._actions: np.ndarray | None = None
-        super().__init__(n, observation_space(), action_space())
+        super().__init__(n, observation_space(self._core.observation_len), action_space())
         self.last_reward_terms = np.zeros((n, len(REWARD_TERMS)))
         if seed is not None:
             self.seed(seed)
@@ -200,7 +200,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.num_envs = n
         self.render_mode = render_mode
-        self.single_observation_space = observation_space()
+        self.single_observation_space = observation_space(self._core.observation_len)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)

@@ -1,6 +1,6 @@
 //! The RL environment's inputs, from text and loose values to typed ones, each checked once here: the
 //! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`, `cost`,
-//! `termination`), the
+//! `termination`, `task`), the
 //! path names, and the env's arguments (num_envs, threads, control_dt_s, max_episode_steps, action_mode,
 //! seeds). The bindings convert Python values into [`EnvArgs`] and check nothing this module checks.
 
@@ -71,7 +71,7 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
 }
 
 /// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
-/// `hose_band`, `cost`, `termination`: JSON objects of names to values) and the top-level values `control_dt_s` and
+/// `hose_band`, `cost`, `termination`, `task`: JSON objects of names to values) and the top-level values `control_dt_s` and
 /// `max_episode_steps` when given, and checks the result.
 pub fn load_env_config(
     path: &Path,
@@ -211,6 +211,7 @@ pub struct EnvArgs {
     pub hose_band_json: Option<String>,
     pub cost_json: Option<String>,
     pub termination_json: Option<String>,
+    pub task_json: Option<String>,
     pub control_dt_s: Option<f64>,
     pub max_episode_steps: Option<i64>,
     pub action_mode: String,
@@ -239,6 +240,7 @@ impl EnvArgs {
                 ("hose_band", self.hose_band_json.as_deref()),
                 ("cost", self.cost_json.as_deref()),
                 ("termination", self.termination_json.as_deref()),
+                ("task", self.task_json.as_deref()),
             ],
             self.control_dt_s,
             self.max_episode_steps,

@@ -24,6 +24,35 @@ pub struct EnvConfig {
     /// The episode's own endings; absent from a file: all off.
     #[serde(default)]
     pub termination: TerminationConfig,
+    /// What the task gives the learner beyond the base observation and reward; absent from a file: nothing.
+    #[serde(default)]
+    pub task: TaskConfig,
+}
+
+/// `configs/env/mining.toml [task]`: the path-following task's additions, off by default so that the
+/// older ids step as they did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TaskConfig {
+    /// Append the turn entries to the observation ([`super::observation::TURN_ENTRIES`]): the distance to
+    /// the next turn and its signed angle, the curvature ahead and the metres left.
+    pub turn_observation: bool,
+    /// The most the penalty terms (cross_track, heading, lift_deflection, hose_force, action_rate) take
+    /// together in one step, in reward units after their weights; beyond it they are scaled down together
+    /// (each keeps its share in `info["reward_terms"]`). 0: no cap.
+    pub penalty_cap: f64,
+}
+
+/// The largest penalty cap, in reward units per step.
+const PENALTY_CAP_MAX: f64 = 1e6;
+
+impl TaskConfig {
+    fn check(&self, problems: &mut Vec<Problem>) {
+        let c = self.penalty_cap;
+        if !(c.is_finite() && (0.0..=PENALTY_CAP_MAX).contains(&c)) {
+            problems.push(Problem { key: "task.penalty_cap".into(), value: c.to_string(), allowed: format!("must be 0 (no cap) or in (0, {PENALTY_CAP_MAX}] per step") });
+        }
+    }
 }
 
 /// What `max_episode_steps` may be (it counts steps in a u32).
@@ -52,6 +81,7 @@ impl EnvConfig {
         self.residual.check(&mut problems);
         self.cost.check(&mut problems);
         self.termination.check(&mut problems);
+        self.task.check(&mut problems);
         problems
     }
 }
@@ -71,4 +101,15 @@ pub struct EnvSpec {
     pub env: EnvConfig,
     pub randomize: bool,
     pub action_mode: ActionMode,
+}
+
+impl EnvSpec {
+    /// The observation's entries: the base ones, and the turn entries where `[task]` asks for them.
+    pub fn observation_len(&self) -> usize {
+        if self.env.task.turn_observation {
+            super::observation::OBS
+        } else {
+            super::observation::OBS_BASE
+        }
+    }
 }

@@ -4,7 +4,8 @@
 //! (reading the env config and its arguments is [`crate::io::env`]'s); `deepsea_gym` puts the Gymnasium
 //! and Stable-Baselines3 front-ends on it.
 //!
-//! - `config`: [`EnvConfig`] (the typed `configs/env/mining.toml`) and its allowed ranges, [`EnvSpec`].
+//! - `config`: [`EnvConfig`] (the typed `configs/env/mining.toml`) and its allowed ranges, [`EnvSpec`],
+//!   [`TaskConfig`] (the path-following task's turn observation and penalty cap).
 //! - `actions`: what an action means ([`ActionMode`], [`ResidualScale`]), clipping, the drives' limits.
 //! - `observation`: the observation table ([`OBSERVATION`]: name, unit, scale of every entry).
 //! - `reward`: the reward's named terms and weights ([`RewardTerms`]), the hose's cost-free band.
@@ -24,8 +25,8 @@ mod vec_env;
 
 pub use actions::{ActionMode, ResidualScale, ACT};
 pub use cost::{CostConfig, CostTerms, COST_TERMS};
-pub use config::{EnvConfig, EnvSpec, PathSource, MAX_EPISODE_STEPS_ALLOWED};
-pub use observation::{ObservationEntry, Scale, OBS, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES};
+pub use config::{EnvConfig, EnvSpec, PathSource, TaskConfig, MAX_EPISODE_STEPS_ALLOWED};
+pub use observation::{ObservationEntry, Scale, OBS, OBS_BASE, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES, TURN_ENTRIES};
 pub(crate) use randomize::draw;
 pub use randomize::{RandomizeRanges, CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG};
 pub use reward::{HoseBand, RewardTerms, RewardWeights, REWARD_TERMS};

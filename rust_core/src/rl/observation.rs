@@ -1,6 +1,7 @@
 //! The observation: [`OBSERVATION`], one table of named entries (unit and the scale that brings each to
 //! order one; the README's observation table is this one), and [`observe`], which measures every entry
-//! in the path frame at the miner's projection.
+//! in the path frame at the miner's projection. The first [`OBS_BASE`] entries are every id's; the last
+//! [`TURN_ENTRIES`] are appended where `[task] turn_observation` is on.
 
 use super::config::EnvSpec;
 use crate::system::Episode;
@@ -27,8 +28,13 @@ pub struct ObservationEntry {
     pub scale: Scale,
 }
 
-/// Entries of the observation vector.
-pub const OBS: usize = 30;
+/// Entries of the base observation (every id's), and of the longest one (with the turn entries that
+/// `[task] turn_observation` appends).
+pub const OBS_BASE: usize = 30;
+pub const OBS: usize = OBS_BASE + TURN_ENTRIES;
+/// The turn entries: what a learner needs to anticipate a turn that the base entries give only at the
+/// projection or as a fraction of a path whose length varies 2-4 times between patterns.
+pub const TURN_ENTRIES: usize = 6;
 /// Every observation entry lies in ±this (entries are scaled to order one; the bound only catches states
 /// far outside the model's domain, whose episodes a limit ends anyway).
 pub const OBSERVATION_BOUND: f64 = 100.0;
@@ -93,6 +99,17 @@ pub const OBSERVATION: [ObservationEntry; OBS] = [
     entry("hose_top_tension", "N", by(50_000.0)),
     // Arc length reached over the path's length.
     entry("progress", "-", by(1.0)),
+    // The turn entries ([task] turn_observation). Arc length from the projection to where the next turn
+    // starts (0 inside a turn; with no turn left, to the path's end).
+    entry("next_turn_distance", "m", by(50.0)),
+    // That turn's signed sweep, + left (0 with none left): ±1 for the patterns' 90° corners.
+    entry("next_turn_angle", "rad", by(std::f64::consts::FRAC_PI_2)),
+    // The path's curvature PREVIEW_M ahead of the projection (+ left).
+    entry("curvature_5m_ahead", "1/m", Scale::Times(20.0)),
+    entry("curvature_15m_ahead", "1/m", Scale::Times(20.0)),
+    entry("curvature_30m_ahead", "1/m", Scale::Times(20.0)),
+    // Arc length left to the path's end.
+    entry("path_remaining", "m", by(100.0)),
 ];
 
 /// The entries' names, in order.
@@ -129,8 +146,9 @@ impl Scales {
     }
 }
 
-/// The observation of episode `e`; `previous_deflection_deg` (the deflection one control step ago) is
-/// moved on to now. Entries that a blown-up state leaves non-finite are written as 0.
+/// The observation of episode `e` (all [`OBS`] entries; an env without the turn entries hands out the
+/// first [`OBS_BASE`]); `previous_deflection_deg` (the deflection one control step ago) is moved on to now.
+/// Entries that a blown-up state leaves non-finite are written as 0.
 pub(super) fn observe(spec: &EnvSpec, scales: &Scales, e: &Episode, previous_deflection_deg: &mut f64) -> [f32; OBS] {
     let s = &e.system;
     let m = &s.miner.state;
@@ -160,6 +178,11 @@ pub(super) fn observe(spec: &EnvSpec, scales: &Scales, e: &Episode, previous_def
     let deflection_rate = (deflection - *previous_deflection_deg) / spec.env.control_dt_s;
     *previous_deflection_deg = deflection;
     let f = s.hose_force_body_n();
+    let remaining_m = e.path.length_m - e.at.s_m;
+    let (next_turn_m, next_turn_rad) = match e.path.next_turn(e.at.s_m) {
+        Some((start_m, sweep_rad)) => ((start_m - e.at.s_m).max(0.0), sweep_rad),
+        None => (remaining_m, 0.0),
+    };
     // In the order of OBSERVATION.
     let values: [f64; OBS] = [
         e.at.cross_track_m,
@@ -192,6 +215,12 @@ pub(super) fn observe(spec: &EnvSpec, scales: &Scales, e: &Episode, previous_def
         f.z,
         s.hose_top_tension_n(),
         e.at.s_m / e.path.length_m,
+        next_turn_m,
+        next_turn_rad,
+        e.path.curvature_at(e.at.s_m + PREVIEW_M[0]),
+        e.path.curvature_at(e.at.s_m + PREVIEW_M[1]),
+        e.path.curvature_at(e.at.s_m + PREVIEW_M[2]),
+        remaining_m,
     ];
     let mut out = [0.0f32; OBS];
     for ((o, v), scale) in out.iter_mut().zip(values).zip(&scales.0) {

@@ -111,9 +111,14 @@ pub(super) struct RewardInputs {
     pub completed: bool,
 }
 
-/// The step's weighted terms and their sum. A state that blew up gives no usable reward: then the
-/// reward is −|limit weight|, all in the `limit` term (the failure says why).
-pub(super) fn reward(w: &RewardWeights, band: &HoseBand, i: &RewardInputs) -> (f64, RewardTerms) {
+/// The terms that `[task] penalty_cap` holds together, by index in [`REWARD_TERMS`]: every term but
+/// progress, limit and completion.
+const PENALTY_TERMS: [usize; 5] = [1, 2, 3, 4, 5];
+
+/// The step's weighted terms and their sum. Where `penalty_cap` > 0 and the penalty terms take more than
+/// it together, they are scaled down by one factor to take exactly it. A state that blew up gives no
+/// usable reward: then the reward is −|limit weight|, all in the `limit` term (the failure says why).
+pub(super) fn reward(w: &RewardWeights, band: &HoseBand, penalty_cap: f64, i: &RewardInputs) -> (f64, RewardTerms) {
     let x = i.lift_deflection_deg / i.lift_deflection_max_deg;
     let outside = |v: f64, b: [f64; 2]| if v < b[0] { b[0] - v } else if v > b[1] { v - b[1] } else { 0.0 };
     let f = i.hose_force_body_n;
@@ -135,10 +140,67 @@ pub(super) fn reward(w: &RewardWeights, band: &HoseBand, i: &RewardInputs) -> (f
     for k in 0..terms.len() {
         terms[k] = weights[k] * raw[k];
     }
+    if penalty_cap > 0.0 {
+        let taken = -PENALTY_TERMS.iter().map(|&k| terms[k]).sum::<f64>();
+        if taken > penalty_cap {
+            let factor = penalty_cap / taken;
+            for k in PENALTY_TERMS {
+                terms[k] *= factor;
+            }
+        }
+    }
     let total: f64 = terms.iter().sum();
     if !total.is_finite() {
         let limit = -w.limit.abs();
         return (limit, RewardTerms { limit, ..RewardTerms::default() });
     }
     (total, RewardTerms::from_array(terms))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs() -> RewardInputs {
+        RewardInputs {
+            progress_m: 0.5,
+            cruise_step_m: 0.5,
+            cross_track_m: 4.0,
+            heading_error_rad: 0.3,
+            lift_deflection_deg: 6.0,
+            lift_deflection_max_deg: 8.0,
+            hose_force_body_n: [-16_000.0, 0.0, 17_500.0],
+            action_change_sq: 1.0,
+            limit_broken: false,
+            completed: true,
+        }
+    }
+
+    fn band() -> HoseBand {
+        HoseBand { long_n: [-10_000.0, 5_000.0], lat_n: [-5_000.0, 5_000.0], vert_n: [12_500.0, 22_500.0] }
+    }
+
+    #[test]
+    fn the_cap_holds_the_penalties_together_and_leaves_the_rest() {
+        assert_eq!(PENALTY_TERMS.map(|k| REWARD_TERMS[k]), ["cross_track", "heading", "lift_deflection", "hose_force", "action_rate"]);
+        let w = RewardWeights { progress: 1.0, cross_track: 0.5, heading: 0.1, lift_deflection: 1.0, hose_force: 0.2, action_rate: 0.05, limit: 50.0, completion: 50.0 };
+        let (free_total, free) = reward(&w, &band(), 0.0, &inputs());
+        let (total, capped) = reward(&w, &band(), 0.5, &inputs());
+        let (f, c) = (free.to_array(), capped.to_array());
+        let taken: f64 = PENALTY_TERMS.iter().map(|&k| -f[k]).sum();
+        // By hand: 0.5 (4/2)^2 + 0.1 (0.3/0.2)^2 + 0.75^2/0.25 + 0.2 (6/5)^2 + 0.05/4.
+        let by_hand = 2.0 + 0.225 + 2.25 + 0.288 + 0.0125;
+        assert!((taken - by_hand).abs() < 1e-12, "{taken} vs {by_hand}");
+        let capped_taken: f64 = PENALTY_TERMS.iter().map(|&k| -c[k]).sum();
+        assert!((capped_taken - 0.5).abs() < 1e-12);
+        for k in PENALTY_TERMS {
+            assert!((c[k] / f[k] - 0.5 / taken).abs() < 1e-12, "{} keeps its share", REWARD_TERMS[k]);
+        }
+        for k in [0, 6, 7] {
+            assert_eq!(c[k], f[k], "{}", REWARD_TERMS[k]);
+        }
+        assert!((total - c.iter().sum::<f64>()).abs() < 1e-12 && total > free_total);
+        // Under the cap nothing changes, bit for bit.
+        assert_eq!(reward(&w, &band(), 10.0, &inputs()), (free_total, free));
+    }
 }

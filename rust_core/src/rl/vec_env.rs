@@ -1,6 +1,7 @@
 //! N environments stepped together on the system's [`WorkerPool`], one task per environment. Every
-//! environment has its own ChaCha8 stream (seeded from its seed, stream = its index), advanced by its
-//! resets only: results are the same bit for bit whatever the thread count.
+//! environment has its own ChaCha8 generator, seeded from its seed alone and advanced by its resets
+//! only: env i of a vector env seeded s runs as a single env seeded s + i, bit for bit, whatever the
+//! thread count.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -8,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use super::actions::{clip, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
+
 use super::randomize::{draw_episode, draw_path};
 use super::cost::{cost, CostInputs, CostTerms};
 use super::reward::{reward, RewardInputs, RewardTerms};
@@ -150,16 +152,16 @@ pub struct VecEnvCore {
     pub autoreset: Autoreset,
 }
 
-/// Env `index`'s stream for `seed`: one ChaCha8 stream per env, so envs never share draws.
-fn env_stream(seed: u64, index: usize) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(index as u64);
-    rng
+/// An env's generator for `seed`. The seed alone decides it (not the env's index), so a vector env's env
+/// i seeded s + i draws the paths and conditions of a single env seeded s + i (Gymnasium's convention).
+/// Envs seeded apart never share draws; envs given the same seed run the same episodes, as they should.
+fn env_stream(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
 }
 
 impl VecEnvCore {
     /// `num_envs` environments on `threads` worker threads (both at least 1: [`crate::io::env`] checks
-    /// them for the bindings), reset from `seed`'s streams (stream 0's seed when None).
+    /// them for the bindings), env i reset from seed + i (from i when None).
     pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: Autoreset, seed: Option<u64>) -> Result<Self> {
         let substeps = (spec.env.control_dt_s / spec.system.solver.pipe_dt_s).round().max(1.0) as usize;
         let initial = match (&spec.path, spec.randomize) {
@@ -168,8 +170,8 @@ impl VecEnvCore {
         };
         let slots = (0..num_envs)
             .map(|i| {
-                // With a seed, env i starts from seed + i, as a first reset(seed) would restart it.
-                let rng = env_stream(seed.map_or(0, |s| s.wrapping_add(i as u64)), i);
+                // Env i starts from seed + i (from i without a seed), as a first reset(seed) would restart it.
+                let rng = env_stream(seed.unwrap_or(0).wrapping_add(i as u64));
                 Slot {
                     rng_at_reset: rng.clone(),
                     rng,
@@ -234,6 +236,11 @@ impl VecEnvCore {
         self.slots.len()
     }
 
+    /// The entries of this env's observation: the first this many of every [`OBS`]-long observation.
+    pub fn observation_len(&self) -> usize {
+        self.shared.spec.observation_len()
+    }
+
     pub fn threads(&self) -> usize {
         self.pool.threads()
     }
@@ -247,7 +254,7 @@ impl VecEnvCore {
         }
         for (i, slot) in self.slots.iter_mut().enumerate() {
             if let Some(s) = seeds {
-                slot.rng = env_stream(s[i], i);
+                slot.rng = env_stream(s[i]);
             }
         }
         let shared = &self.shared;
@@ -266,7 +273,7 @@ impl VecEnvCore {
     pub fn reset_one(&mut self, i: usize, seed: Option<u64>) -> Result<()> {
         let slot = &mut self.slots[i];
         if let Some(s) = seed {
-            slot.rng = env_stream(s, i);
+            slot.rng = env_stream(s);
         }
         let (e, obs) = reset_slot(&self.shared, slot)?;
         self.episodes[i] = e;
@@ -456,6 +463,7 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
     let (total, terms) = reward(
         &spec.env.reward,
         &spec.env.hose_band,
+        spec.env.task.penalty_cap,
         &RewardInputs {
             progress_m: e.at.s_m - slot.previous_s_m,
             cruise_step_m: spec.system.controller.cruise_speed_m_s * spec.env.control_dt_s,

@@ -217,6 +217,15 @@ impl MiningPath {
             .map_or(f64::INFINITY, |(_, start)| *start)
     }
 
+    /// The turn the miner is in or comes to next from arc length `s_m`: (arc length at which it starts,
+    /// its signed sweep, rad, positive turning left); None when no turn is left.
+    pub fn next_turn(&self, s_m: f64) -> Option<(f64, f64)> {
+        self.segments.iter().zip(&self.starts_m).find_map(|(seg, start)| match *seg {
+            Segment::Arc { sweep_rad, .. } if start + seg.length() > s_m => Some((*start, sweep_rad)),
+            _ => None,
+        })
+    }
+
     /// The largest |curvature| on [from_m, to_m], 1/m.
     pub fn max_abs_curvature_between(&self, from_m: f64, to_m: f64) -> f64 {
         self.segments
@@ -453,6 +462,24 @@ mod tests {
         assert!((p.first_turn_start_m() - 285.0).abs() < 1e-9, "the first corner's fillet starts r tan 45° = 15 m early");
         assert!((p.max_abs_curvature_between(250.0, 290.0) - 1.0 / 15.0).abs() < 1e-12);
         assert_eq!(p.max_abs_curvature_between(10.0, 200.0), 0.0);
+    }
+
+    #[test]
+    fn next_turn_is_the_one_the_miner_is_in_or_comes_to() {
+        use std::f64::consts::FRAC_PI_2;
+        // Mode I: the 90° left corner at (300, 0), radius 20 m, starts 20 m early and sweeps 20π/2 m.
+        let p = mode("mode_I");
+        let arc_end = 280.0 + 20.0 * FRAC_PI_2;
+        for s in [0.0, 150.0, 279.9, 280.0, arc_end - 0.1] {
+            let (start, sweep) = p.next_turn(s).expect("the corner is ahead or under the miner");
+            assert!((start - 280.0).abs() < 1e-9 && (sweep - FRAC_PI_2).abs() < 1e-12, "s {s}: {start} {sweep}");
+        }
+        assert_eq!(p.next_turn(arc_end + 0.1), None);
+        // Mode II's second corner turns the same way as its first (a U-turn of two left corners).
+        let q = mode("mode_II");
+        let (first, a) = q.next_turn(0.0).unwrap();
+        let (second, b) = q.next_turn(first + 15.0 * FRAC_PI_2 + 0.1).unwrap();
+        assert!(second > first && a == b, "{first} {a} {second} {b}");
     }
 
     #[test]
