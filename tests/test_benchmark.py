@@ -1,6 +1,7 @@
-"""``deepsea benchmark``: a smoke run of every variant and algorithm (2,000 steps asked; PPO's smallest run is
-one rollout of 16 envs x 256 steps, 4,096), their evaluation against the baseline, the tables and curves,
-and a second call that keeps the finished runs. The reference results themselves are not part of the tests."""
+"""``deepsea benchmark``: a smoke run of the default task with both algorithms (2,000 steps asked; PPO's smallest
+run is one rollout of 16 envs x 256 steps, 4,096), their evaluation against the baseline, the tables and
+curves, and a second call that keeps the finished runs. The reference results themselves are not part of the
+tests."""
 
 from __future__ import annotations
 
@@ -13,10 +14,11 @@ import deepsea_gym
 from conftest import run_cli
 from deepsea_gym import ConfigError
 
-VARIANTS = ["DeepSeaMining-v1", "DeepSeaMining-v2", "DeepSeaMiningRandomized-v1", "DeepSeaMiningResidual-v1"]
+# What `deepsea benchmark` runs by default: the default task (`--variants all` runs every variant with configs).
+VARIANTS = ["DeepSeaPathFollowing-v0"]
 
 
-def test_a_smoke_run_of_every_variant_and_algorithm(tmp_path):
+def test_a_smoke_run_of_the_default_task_with_both_algorithms(tmp_path):
     out = tmp_path / "bench"
     proc = run_cli("benchmark", "--seeds", "1", "--timesteps", "2000", "--random-paths", "0", "--jobs", "2", "--out", out)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -34,10 +36,10 @@ def test_a_smoke_run_of_every_variant_and_algorithm(tmp_path):
     assert {(r["variant"], r["algorithm"]) for r in rows[1:]} == {(v, a) for v in VARIANTS for a in ("ppo", "sac")}
     assert float(rows[0]["success_rate_mean"]) == 1.0  # the baseline completes modes I and II
     assert (out / "learning_curves.png").stat().st_size > 0 and (out / "benchmark_runs.csv").is_file()
-    assert "| DeepSeaMiningResidual-v1 | ppo | 1 |" in proc.stdout
+    assert "| DeepSeaPathFollowing-v0 | ppo | 1 |" in proc.stdout
     # Again: every run is kept, only the tables are made anew.
     again = run_cli("benchmark", "--seeds", "1", "--random-paths", "0", "--algorithms", "ppo", "--variants",
-                    "DeepSeaMining-v1", "--out", out)
+                    "DeepSeaPathFollowing-v0", "--out", out)
     assert again.returncode == 0, again.stdout + again.stderr
     assert "trained" not in again.stdout and "evaluated" not in again.stdout
 

@@ -129,7 +129,9 @@ HOPELESS = {"current_speed_m_s": [1.5, 1.5], "current_bottom_speed_m_s": [1.5, 1
 
 
 def test_a_start_that_cannot_be_drawn_falls_back_and_says_so_without_failing_its_neighbours():
-    venv = DeepSeaMiningVecEnv(2, seed=3, path="mode_I", randomize=HOPELESS, max_episode_steps=2)
+    # Seeds 2 and 3: in this current every one of their 8 draws fails (seed 4's first draw starts: the current's
+    # direction is drawn, and along the lane the static shape is found).
+    venv = DeepSeaMiningVecEnv(2, seed=2, path="mode_I", randomize=HOPELESS, max_episode_steps=2)
     venv.reset()
     for info in venv.reset_infos:
         assert info["reset_redraws"] == 8

@@ -52,3 +52,15 @@ def test_no_failure_keeps_what_going_on_earns_and_the_penalties_stay_bounded(res
         # going on from there earns the rest of the path and the completion bonus: more, on every path.
         assert got["lane_then_stop"]["return"] < got["clumsy_turn"]["return"] - task["reward"]["limit"]
     assert GAMMA ** 200 > 0.8  # the training discount sees a whole turn (140-260 steps)
+
+
+@pytest.mark.parametrize("algorithm", ["ppo", "sac"])
+def test_the_default_training_configs_are_the_benchmarks_of_the_default_task(algorithm):
+    from deepsea_gym import default_config_dir
+    from deepsea_gym.env import DEFAULT_TASK
+    from deepsea_training.config import load
+
+    train = default_config_dir() / "train"
+    named, bench = load(train / f"{algorithm}.toml"), load(train / "benchmark" / f"{DEFAULT_TASK}_{algorithm}.toml")
+    assert named.variant == DEFAULT_TASK
+    assert {k: v for k, v in vars(named).items() if k != "source"} == {k: v for k, v in vars(bench).items() if k != "source"}

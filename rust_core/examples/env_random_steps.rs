@@ -29,7 +29,8 @@ fn measured_env_steps(core: &mut VecEnvCore, steps: usize, hash: &mut u64) -> us
         let action: Vec<f32> = (0..ACT).map(|_| next_action(&mut stream)).collect();
         let r = core.step(&action).expect("the workload does not fail");
         mix(r[0].reward);
-        core.observations[0].iter().for_each(|&o| mix(o as f64));
+        let entries = core.observation_len();
+        core.observations[0][..entries].iter().for_each(|&o| mix(o as f64));
         if r[0].terminated || r[0].truncated {
             return k + 1;
         }

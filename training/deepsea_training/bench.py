@@ -3,7 +3,7 @@ VecEnv with the same spaces, in one command. The trivial env costs next to nothi
 the learner alone allows; the ratio of the two is the share of that rate the simulator leaves, and one
 minus it the share of training time the environment still costs.
 
-Both runs use the bundled training config (configs/train/ppo.toml: its env, VecNormalize and PPO
+Both runs use the bundled training config (configs/train/ppo_residual.toml: its env, VecNormalize and PPO
 settings), torch on the config's one thread, and the fastest of ``repeats`` runs. Reached through the
 ``deepsea.benchmarks`` entry point (training/pyproject.toml), like the package's commands."""
 
@@ -93,7 +93,7 @@ def run(*, timesteps: int, repeats: int, config_dir: Path) -> dict[str, Any]:
         raise ConfigError(f"--timesteps = {timesteps}: must be at least 1")
     if repeats < 1:
         raise ConfigError(f"--repeats = {repeats}: must be at least 1")
-    source = Path(config_dir) / "train" / "ppo.toml"
+    source = Path(config_dir) / "train" / "ppo_residual.toml"
     cfg = config.load(source)
     if cfg.algorithm != "ppo":
         raise ConfigError(f"{source}: algorithm = {cfg.algorithm!r}; the training benchmark runs PPO")

@@ -30,8 +30,9 @@ from .train import META, MODEL
 # The summary's figures each run is judged on beside the success rate (compare's table, one value per run).
 FIGURES = [key for key, *_ in METRICS]
 RANDOM_PATHS = 20
-CURVE_COLUMNS = ["variant", "algorithm", "timesteps", "seeds", "eval_return_mean", "eval_return_std",
-                 "eval_return_min", "eval_return_max", "eval_success_rate"]
+CURVE_COLUMNS = ["variant", "algorithm", "timesteps", "seeds", "eval_success_rate_mean", "eval_success_rate_std",
+                 "eval_success_rate_min", "eval_success_rate_max", "eval_return_mean", "eval_return_std",
+                 "eval_return_min", "eval_return_max"]
 
 
 def config_file(variant: str, algorithm: str, config_dir: Path | None = None) -> Path:
@@ -75,8 +76,9 @@ def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | 
 
 
 def learning_curves(out: Path, variant: str, algorithm: str, seeds: list[int]) -> list[dict[str, Any]]:
-    """Mean and spread over the seeds of the evaluation return (mean over the evaluation paths) at each
-    evaluation step that every seed reached."""
+    """Mean and spread over the seeds of the evaluation's success rate (paths completed with no limit broken,
+    over the config's evaluation paths) and return (mean over those paths) at each evaluation step that every
+    seed reached."""
     per_seed = []
     for seed in seeds:
         f = run_folder(out, variant, algorithm, seed) / "eval" / "evaluations.npz"
@@ -90,11 +92,12 @@ def learning_curves(out: Path, variant: str, algorithm: str, seeds: list[int]) -
     rows = []
     for k in range(steps):
         returns = np.array([r[k] for _, r, _ in per_seed])
-        successes = [s[k] for _, _, s in per_seed if s is not None]
+        successes = np.array([s[k] for _, _, s in per_seed if s is not None])
+        spread = {f"eval_success_rate_{name}": (float(f(successes)) if successes.size else None)
+                  for name, f in (("mean", np.mean), ("std", np.std), ("min", np.min), ("max", np.max))}
         rows.append({"variant": variant, "algorithm": algorithm, "timesteps": int(per_seed[0][0][k]), "seeds": len(per_seed),
-                     "eval_return_mean": float(returns.mean()), "eval_return_std": float(returns.std()),
-                     "eval_return_min": float(returns.min()), "eval_return_max": float(returns.max()),
-                     "eval_success_rate": float(np.mean(successes)) if successes else None})
+                     **spread, "eval_return_mean": float(returns.mean()), "eval_return_std": float(returns.std()),
+                     "eval_return_min": float(returns.min()), "eval_return_max": float(returns.max())})
     return rows
 
 
@@ -161,7 +164,9 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
     if not known:
         raise ConfigError(f"no variant has benchmark configs (train/benchmark/<variant>_ppo.toml and _sac.toml) in "
                           f"{config_dir or default_config_dir()}")
-    chosen = variants_ or known
+    from deepsea_gym.env import DEFAULT_TASK
+
+    chosen = known if variants_ == ["all"] else variants_ or [DEFAULT_TASK]
     for v in chosen:
         if v not in known:
             raise ConfigError(f"--variants {v}: must be one of {', '.join(known)} (the variants with configs in "
@@ -262,31 +267,41 @@ def _write_csv(path: Path, rows: list[dict[str, Any]], columns: list[str] | None
 
 
 def figure(curves: list[dict[str, Any]], baselines: dict[str, float], path: Path) -> Path:
-    """One panel per variant: each algorithm's mean evaluation return over the seeds (the configs' evaluation
-    paths: mode I), its min-max band, and the baseline controller's return under the variant's reward (dashed)."""
+    """One column per variant: above, each algorithm's success rate on the configs' evaluation paths (mean over
+    the seeds, min-max band); below, its evaluation return, with the baseline controller's return under the
+    variant's reward (dashed)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     names = list(baselines)
-    fig = Figure(figsize=(4.2 * max(len(names), 1), 3.6), layout="constrained")
+    fig = Figure(figsize=(4.2 * max(len(names), 1), 6.4), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = np.atleast_1d(fig.subplots(1, max(len(names), 1), squeeze=False)[0])
-    for ax, v in zip(axes, names):
+    axes = fig.subplots(2, max(len(names), 1), squeeze=False, sharex="col")
+    for col, v in enumerate(names):
+        top, bottom = axes[0][col], axes[1][col]
         for k, a in enumerate(ALGORITHMS):
             rows = [r for r in curves if r["variant"] == v and r["algorithm"] == a]
             if not rows:
                 continue
             t = np.array([r["timesteps"] for r in rows]) / 1e3
-            m = np.array([r["eval_return_mean"] for r in rows])
-            ax.plot(t, m, color=f"C{k}", label=f"{a.upper()} (mean of {rows[0]['seeds']} seeds)")
-            ax.fill_between(t, [r["eval_return_min"] for r in rows], [r["eval_return_max"] for r in rows],
-                            color=f"C{k}", alpha=0.2, lw=0)
-        ax.axhline(baselines[v], color="k", ls="--", lw=1, label="baseline controller")
-        ax.set_title(v, fontsize="medium")
-        ax.set_xlabel("env steps [thousands]")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("evaluation return (deterministic, on mode I)")
-    axes[0].legend(fontsize="small")
+            label = f"{a.upper()} (mean of {rows[0]['seeds']} seeds, min-max)"
+            if rows[0]["eval_success_rate_mean"] is not None:
+                top.plot(t, [100 * r["eval_success_rate_mean"] for r in rows], color=f"C{k}", label=label)
+                top.fill_between(t, [100 * r["eval_success_rate_min"] for r in rows],
+                                 [100 * r["eval_success_rate_max"] for r in rows], color=f"C{k}", alpha=0.2, lw=0)
+            bottom.plot(t, [r["eval_return_mean"] for r in rows], color=f"C{k}", label=label)
+            bottom.fill_between(t, [r["eval_return_min"] for r in rows], [r["eval_return_max"] for r in rows],
+                                color=f"C{k}", alpha=0.2, lw=0)
+        bottom.axhline(baselines[v], color="k", ls="--", lw=1, label="baseline controller")
+        top.set_title(v, fontsize="medium")
+        top.set_ylim(-3, 103)
+        bottom.set_xlabel("env steps [thousands]")
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("success on the evaluation paths [%]")
+    axes[1][0].set_ylabel("evaluation return (deterministic)")
+    axes[0][0].legend(fontsize="small")
+    axes[1][0].legend(fontsize="small")
     fig.savefig(path, dpi=110)
     return path
 

@@ -1,6 +1,6 @@
 """``deepsea bundle MODEL``: makes a trained model (a run's model.zip, best model or checkpoint) the bundled
 policy, with its normalisation, its run's meta.json (plus where it came from and why), learning curve and
-training config, so that ``--controller pretrained`` uses it."""
+training config, so that ``--controller pretrained`` (or ``pretrained-direct``, ``--as``) uses it."""
 
 from __future__ import annotations
 

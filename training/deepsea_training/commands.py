@@ -101,8 +101,9 @@ class Compare:
     takes_config_dir = True
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument("--controllers", nargs="+", default=["baseline", "pretrained"], metavar="C",
-                       help="baseline, pretrained or MODEL.zip (default: baseline pretrained)")
+        p.add_argument("--controllers", nargs="+", default=None, metavar="C",
+                       help="baseline, pretrained, pretrained-direct or MODEL.zip (default: the baseline and every "
+                            "bundled policy)")
         p.add_argument("--random", type=int, default=20, metavar="N", help="seeded random paths 0..N-1 (default 20)")
         p.add_argument("--first-random", type=int, default=0, metavar="K",
                        help="start the random seeds at K: K..K+N-1 (default 0; e.g. 100 to choose among checkpoints "
@@ -122,10 +123,14 @@ class Compare:
             raise ConfigError(f"--random {args.random}: must be >= 0")
         if args.first_random < 0:
             raise ConfigError(f"--first-random {args.first_random}: must be >= 0")
+        from . import BUNDLED
+        from .train import MODEL
+
+        controllers = args.controllers or ["baseline"] + [name for name, d in BUNDLED.items() if (d / MODEL).is_file()]
         # compare logs one line per run (modes I and II and the random paths, for each controller).
-        with counted_lines(len(args.controllers) * (2 + args.random), description="compare", unit="run",
+        with counted_lines(len(controllers) * (2 + args.random), description="compare", unit="run",
                            quiet=args.quiet, plain=_log) as log:
-            result = compare(args.controllers, random_paths=args.random, out=args.out, config_dir=args.config_dir,
+            result = compare(controllers, random_paths=args.random, out=args.out, config_dir=args.config_dir,
                              log=log, first_random=args.first_random)
         print(format_table(result))
         print(f"-> {args.out}/comparison.csv, comparison.json, comparison.png")
@@ -133,19 +138,25 @@ class Compare:
 
 
 class Bundle:
-    help = "make a trained model the bundled policy (--controller pretrained)"
+    help = "make a trained model a bundled policy (--controller pretrained or pretrained-direct)"
     takes_config_dir = False
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint")
         p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
+        p.add_argument("--as", dest="name", default="pretrained", choices=["pretrained", "pretrained-direct"],
+                       help="the controller name it is bundled as (default pretrained: the residual policy; "
+                            "pretrained-direct: the path-following task's direct policy)")
         p.add_argument("--into", type=Path, default=None, metavar="DIR",
-                       help="folder to write (default: the package's policies/pretrained, training/deepsea_training/policies/pretrained in a checkout)")
+                       help="folder to write (default: the package's policies/<name>, in a checkout under "
+                            "training/deepsea_training/policies/)")
 
     def run(self, args: argparse.Namespace) -> int:
         from .bundle import bundle
 
-        kwargs = {} if args.into is None else {"into": args.into}
+        from . import BUNDLED
+
+        kwargs = {"into": BUNDLED[args.name] if args.into is None else args.into}
         meta = bundle(str(args.model), args.why, **kwargs)
         print(f"bundled {meta['bundled_from']} ({meta['bundled_model_timesteps']} steps)"
               + ("" if args.into is None else f" into {args.into}"))
@@ -158,8 +169,8 @@ class Benchmark:
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--variants", nargs="+", default=None, metavar="ID",
-                       help="variant ids without the deepsea_gym/ namespace (default: every one with configs in "
-                            "configs/train/benchmark/)")
+                       help="variant ids without the deepsea_gym/ namespace, or all (every one with configs in "
+                            "configs/train/benchmark/; default: the default task, DeepSeaPathFollowing-v0)")
         p.add_argument("--algorithms", nargs="+", default=None, metavar="A", help="ppo and/or sac (default both)")
         p.add_argument("--seeds", type=int, default=3, metavar="N", help="seeds 0..N-1 per variant and algorithm (default 3)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N",

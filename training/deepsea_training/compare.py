@@ -24,6 +24,7 @@ METRICS = [
     ("hose_force_long_max_n", "hose long max [N]", "max", "lower"),
     ("hose_force_lat_absmax_n", "hose lat |max| [N]", "max", "lower"),
     ("time_s", "completion time mean [s]", "mean", "lower"),
+    ("cost_step_share", "steps with cost > 0 (mean share)", "mean", "lower"),
 ]
 
 # What a trained controller must do against the baseline to be worth bundling: complete every path with no

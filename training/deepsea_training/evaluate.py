@@ -14,7 +14,7 @@ import numpy as np
 
 from deepsea_gym import ConfigError, SimulationResult
 
-from . import PRETRAINED
+from . import BUNDLED
 from .train import META, MODEL, NORMALIZATION
 
 # A CheckpointCallback file: <algorithm>_<steps>_steps.zip, its statistics <algorithm>_vecnormalize_<steps>_steps.pkl.
@@ -34,12 +34,12 @@ def locate_model(spec: str) -> tuple[Path, Path, Path | None]:
     folder, its model.zip or best/best_model.zip (statistics beside, as vecnormalize.pkl), or one of its
     checkpoints/<algo>_<K>_steps.zip (statistics <algo>_vecnormalize_<K>_steps.pkl beside). The meta
     is beside the model or in the run folder above it."""
-    p = PRETRAINED / MODEL if spec == "pretrained" else Path(spec)
+    p = BUNDLED[spec] / MODEL if spec in BUNDLED else Path(spec)
     if p.is_dir():
         p = p / MODEL
     if not p.is_file() or p.suffix != ".zip":
-        raise ConfigError(f"controller = {spec!r}: must be baseline, pretrained, an SB3 model .zip or an RLlib run (or checkpoint) "
-                          "folder that exists")
+        raise ConfigError(f"controller = {spec!r}: must be baseline, {', '.join(BUNDLED)}, an SB3 model .zip or an RLlib run "
+                          "(or checkpoint) folder that exists")
     norm = p.parent / NORMALIZATION
     checkpoint = CHECKPOINT.fullmatch(p.stem)
     if checkpoint and not norm.is_file():
@@ -64,7 +64,7 @@ class Controller:
             return
         from . import rllib
 
-        found = rllib.locate_checkpoint(spec) if spec != "pretrained" else None
+        found = rllib.locate_checkpoint(spec) if spec not in BUNDLED else None
         if found is not None:
             checkpoint, meta_file = found
             self.meta = rllib.read_meta(meta_file)
@@ -72,7 +72,7 @@ class Controller:
             self.name = f"rllib:{Path(spec).name}"
             return
         model_file, norm, meta_file = locate_model(spec)
-        self.name = "pretrained" if spec == "pretrained" else model_file.stem
+        self.name = spec if spec in BUNDLED else model_file.stem
         if meta_file is not None:
             self.meta = json.loads(meta_file.read_text())
         from stable_baselines3 import PPO, SAC
@@ -86,12 +86,14 @@ class Controller:
         self.normalization.training = False
 
     def env_kwargs(self) -> dict[str, Any]:
-        """How the controller was trained to act: the action mode, control step and residual scales (the
-        reward and randomisation do not change what a controller does)."""
+        """How the controller was trained to act and what it sees: the action mode, control step, residual
+        scales and the task's additions (the turn observation; its penalty cap changes only the reward).
+        The reward, endings and randomisation do not change what a controller does."""
         env = self.meta.get("env", {})
         kw = {"action_mode": env.get("action_mode", "residual"), "control_dt_s": env.get("control_dt_s")}
-        if "residual" in env:
-            kw["residual"] = env["residual"]
+        for key in ("residual", "task"):
+            if key in env:
+                kw[key] = env[key]
         return kw
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -114,8 +116,10 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
     env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **controller.env_kwargs())
     obs, _ = env.reset(seed=seed)
     rows, shapes, modules = [], [], []
+    costly_steps = 0
     while True:
         obs, _, terminated, truncated, info = env.step(controller.act(obs))
+        costly_steps += info["cost"] > 0
         d = env.render_data()
         f = info["hose_force_body_n"]
         m, ship, b, c = d["miner_m"], d["ship_m"], d["buffer_m"], d["command_m_s"]
@@ -128,7 +132,10 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
             break
     summary = env.episode_summary()
     summary.update({"controller": controller.name, "path_argument": path, "seed": seed,
-                    "truncated_by_step_cap": bool(truncated and not terminated)})
+                    "truncated_by_step_cap": bool(truncated and not terminated),
+                    # The constraint cost's view (info["cost"], configs/env/mining.toml [cost]): the share of
+                    # env steps that broke any of its constraints.
+                    "cost_step_share": costly_steps / len(rows)})
     series = SimulationResult(SERIES, np.array(rows), {"controller": controller.name, "path": path},
                               {"pipe_shape_m": np.array(shapes), "pipe_modules_m": np.array(modules).reshape(len(rows), -1, 3)})
     series.scene = {k: d[k] for k in SCENE}

@@ -239,7 +239,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     """Drive the coupled system along a path until it is done, a limit is broken or the time cap passes.
 
     ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file;
-    ``controller`` the baseline, or ``"pretrained"`` / an SB3 model, evaluated by the training package
+    ``controller`` the baseline, or ``"pretrained"`` / ``"pretrained-direct"`` / an SB3 model, evaluated by the training package
     (see :func:`trained_controller_evaluator`), whose time series has one row per env step.
     Returns the summary dict (``path_completed``, ``cross_track_rms_m``, ``lift_deflection_max_deg``,
     hose-force extremes, ``limit_violations``, ``paper_comparison``, ...) with the time series under

@@ -378,8 +378,9 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p = sub.add_parser("evaluate", help="drive the coupled system along a path; write timeseries.csv, summary.json, figures")
     p.add_argument("--mode", required=True, metavar="I|II|random|PATH.toml",
                    help="mode I, mode II, the random lane generator's path for --seed, or a path file")
-    p.add_argument("--controller", default="baseline", metavar="baseline|pretrained|MODEL.zip",
-                   help="who drives: the baseline controller (default), the bundled policy, or a trained SB3 model")
+    p.add_argument("--controller", default="baseline", metavar="baseline|pretrained|pretrained-direct|MODEL.zip",
+                   help="who drives: the baseline controller (default), a bundled policy (pretrained: the residual "
+                        "one; pretrained-direct: the path-following task's, which steers itself), or a trained SB3 model")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random path (default 0)")
     p.add_argument("--system", default="paper", help="system config name or file (default paper)")

@@ -34,6 +34,9 @@ OBSERVATION_NAMES: tuple[str, ...] = ALL_OBSERVATION_NAMES[:len(ALL_OBSERVATION_
 REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
 COST_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.cost_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
+# The default task (configs/env/variants.toml): the README's first example, `deepsea train --config ppo` and
+# `deepsea benchmark` make it.
+DEFAULT_TASK = "DeepSeaPathFollowing-v0"
 
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
                 control_dt_s: float | None = None, randomize: bool | Mapping[str, Any] = False,
