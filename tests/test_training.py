@@ -64,6 +64,18 @@ def test_bad_training_configs_name_the_key(tmp_path):
     assert proc.returncode == 2 and "no such training config" in proc.stderr
 
 
+def test_gsde_keys_are_taken_and_checked(tmp_path):
+    from deepsea_training import config
+
+    good = tmp_path / "sde.toml"
+    good.write_text(DEMO.read_text().replace("[ppo]", "[ppo]\nuse_sde = true\nsde_sample_freq = 16"))
+    assert config.load(good).hyper["use_sde"] is True
+    bad = tmp_path / "bad_sde.toml"
+    bad.write_text(DEMO.read_text().replace("[ppo]", "[ppo]\nuse_sde = 1"))
+    with pytest.raises(deepsea_gym.ConfigError, match=r"ppo.use_sde = 1: must be true or false"):
+        config.load(bad)
+
+
 def test_the_bundled_policy_completes_mode_i():
     summary = deepsea_gym.evaluate("I", controller="pretrained")
     assert summary["path_completed"] is True

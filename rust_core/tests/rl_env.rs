@@ -299,3 +299,18 @@ fn the_steering_action_expresses_the_baselines_turns_at_the_control_step() {
     let r = last.unwrap();
     assert!(r.is_success, "steering the baseline's way: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
 }
+
+#[test]
+fn a_lane_generator_file_or_its_name_draws_a_new_pattern_from_its_ranges() {
+    use deepsea_core::io::env::path_source;
+    let dir = configs_dir();
+    let file = dir.join("paths").join("random_short_lanes.toml");
+    for choice in ["random_short_lanes".to_string(), file.display().to_string()] {
+        let Ok(PathSource::Random(g)) = path_source(&choice, Some(&dir)) else { panic!("{choice}: a generator") };
+        assert_eq!(g.lane_length_m, [60.0, 120.0], "{choice}");
+    }
+    // A waypoint file by bare name is a fixed path, as by its file name.
+    assert!(matches!(path_source("mode_II", Some(&dir)), Ok(PathSource::Fixed(_))));
+    let err = path_source("no_such_paths", Some(&dir)).err().expect("refused").to_string();
+    assert!(err.contains("no_such_paths") && err.contains("lane generator"), "{err}");
+}

@@ -20,7 +20,10 @@ _TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_thre
 _ENV = set(inspect.signature(DeepSeaMiningEnv.__init__).parameters) - {"self", "render_mode", "config_dir"}
 _NORMALIZE = {"observations", "rewards", "clip_observations"}
 _PPO = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
-        "log_std_init", "net_arch"}
+        "log_std_init", "net_arch", "use_sde", "sde_sample_freq"}
+# Keys that take true or false (gSDE: exploration noise that is a function of the state, held for
+# sde_sample_freq steps, so that it is correlated in time).
+_BOOLEAN = {"use_sde"}
 _SAC = {"learning_rate", "buffer_size", "batch_size", "learning_starts", "gamma", "tau", "net_arch"}
 
 
@@ -97,7 +100,10 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
         if name in raw:
             _unknown(problems, raw[name], _PPO if name == "ppo" else _SAC, f"{name}.")
     for key, value in hyper.items():
-        if key == "net_arch":
+        if key in _BOOLEAN:
+            if not isinstance(value, bool):
+                problems.append(f"{algorithm}.{key} = {value!r}: must be true or false")
+        elif key == "net_arch":
             if not (isinstance(value, list) and value and all(isinstance(x, int) and x > 0 for x in value)):
                 problems.append(f"{algorithm}.net_arch = {value!r}: must be a list of layer sizes > 0")
         elif isinstance(value, bool) or not isinstance(value, (int, float)):

@@ -51,19 +51,30 @@ pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::
 }
 
 /// The env's path argument: as [`resolve_path`], except that `random` is a new pattern every episode
-/// (drawn from the env's stream) and `random:N` the generator's pattern for seed N, every episode.
+/// (drawn from the env's stream), `random:N` the generator's pattern for seed N, every episode, and a lane
+/// generator's file (a `[random]` table of ranges) a new pattern from its ranges every episode. A bare
+/// name that is a file of `configs/paths/` (`random_short_lanes`) means that file.
 pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Result<PathSource, ConfigError> {
     if choice == "random" {
         let dir = config_dir.ok_or_else(|| ConfigError::single(ARGS, "path", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
         return Ok(PathSource::Random(LaneGeneratorSpec::from_file(&dir.join("paths").join("random.toml"))?));
     }
+    // A bare name of a file in configs/paths/ (random_short_lanes) is that file.
+    let named = config_dir.map(|d| d.join("paths").join(format!("{choice}.toml"))).filter(|f| path_name(choice).is_none() && !choice.contains(['/', '.']) && f.is_file());
+    let file = named.as_deref().unwrap_or(Path::new(choice));
+    if file.is_file() && read_table(file, "path").is_ok_and(|t| t.contains_key("random")) {
+        // A lane generator's file (a [random] table, as configs/paths/random.toml): a new pattern from its
+        // ranges every episode, e.g. short lanes for a curriculum of turns.
+        return Ok(PathSource::Random(LaneGeneratorSpec::from_file(file)?));
+    }
     if let Some(seed) = choice.strip_prefix("random:") {
         let seed: u64 = seed.parse().map_err(|_| ConfigError::single(ARGS, "path", format!("\"{choice}\""), "random:N needs an integer seed N >= 0"))?;
         return Ok(PathSource::Fixed(resolve_path("random", seed, config_dir)?));
     }
+    let choice = named.as_deref().and_then(Path::to_str).unwrap_or(choice);
     resolve_path(choice, 0, config_dir).map(PathSource::Fixed).map_err(|e| {
         if e.problems.first().is_some_and(|p| p.key == "path" && p.allowed.starts_with("must be")) {
-            ConfigError::single(ARGS, "path", format!("\"{choice}\""), format!("must be {PATH_NAMES}, random:N (the lane generator's pattern for seed N, every episode) or a path file that exists"))
+            ConfigError::single(ARGS, "path", format!("\"{choice}\""), format!("must be {PATH_NAMES}, random:N (the lane generator's pattern for seed N, every episode), a path file or a lane generator's file that exists"))
         } else {
             e
         }
