@@ -314,3 +314,50 @@ fn a_lane_generator_file_or_its_name_draws_a_new_pattern_from_its_ranges() {
     let err = path_source("no_such_paths", Some(&dir)).err().expect("refused").to_string();
     assert!(err.contains("no_such_paths") && err.contains("lane generator"), "{err}");
 }
+
+#[test]
+fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
+    use deepsea_core::rl::YAW_RATE_DEMAND_MAX_RAD_S;
+    let spec = |path: &str| EnvSpec {
+        system: paper_config(),
+        path: PathSource::Fixed(resolve_path(path, 0, Some(&configs_dir())).unwrap()),
+        env: load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).unwrap(),
+        randomize: false,
+        action_mode: ActionMode::YawRate,
+    };
+    // Held demands on a straight start: the miner's heading after 60 s against demand x 60 s (after a first
+    // 30 s at cruise). The loop is a relay on a stick-slip turn, so the tolerance is a third of the demand.
+    for demand in [-0.5f32, 0.3, 0.6] {
+        let mut core = VecEnvCore::new(spec("mode_I"), 1, 1, Autoreset::Disabled, None).unwrap();
+        for _ in 0..30 {
+            core.step(&[0.5, 0.0, 0.5, 0.0]).unwrap();
+        }
+        let yaw = |c: &VecEnvCore| c.episodes[0].yaw_unwrapped_rad;
+        let before = yaw(&core);
+        for _ in 0..60 {
+            core.step(&[0.3, demand, 0.3, 0.0]).unwrap();
+        }
+        let turned = yaw(&core) - before;
+        let wanted = demand as f64 * YAW_RATE_DEMAND_MAX_RAD_S * 60.0;
+        assert!((turned - wanted).abs() < wanted.abs() / 3.0, "demand {demand}: turned {turned:.3} rad, wanted {wanted:.3}");
+    }
+    // A path follower through the demand (the path's rate at the speed, less the heading and cross-track
+    // errors) completes mode I with no limit broken: the action space can follow the path.
+    let mut core = VecEnvCore::new(spec("mode_I"), 1, 1, Autoreset::Disabled, None).unwrap();
+    let mut last = None;
+    for _ in 0..4000 {
+        let [_, _, along, across] = baseline_as_steer(&mut core);
+        let e = &core.episodes[0];
+        let speed = 0.3;
+        let rate = speed * e.path.curvature_at(e.at.s_m + 3.0) - 0.05 * e.heading_error_rad() - 0.01 * e.at.cross_track_m;
+        let a = [speed as f32, (rate / YAW_RATE_DEMAND_MAX_RAD_S) as f32, along, across];
+        let r = core.step(&a).unwrap().remove(0);
+        let done = r.terminated || r.truncated;
+        last = Some(r);
+        if done {
+            break;
+        }
+    }
+    let r = last.unwrap();
+    assert!(r.is_success, "following through yaw-rate demands: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
+}

@@ -6,7 +6,8 @@ projection (times ``ship.max_speed_m_s``; a combined speed beyond it is scaled d
 ``info["command_limited"]``). With ``action_mode="residual"`` the action instead corrects the baseline
 controller's command (by up to ``configs/env/mining.toml [residual]``), so a zero action is the baseline;
 with ``action_mode="steer"`` the first component is the tracks' mean speed and the second a turn demand
-(beyond +-1/3 the tracks switch to the baseline relay's firm turning pair). Components outside the box are clipped and counted in
+(beyond +-1/3 the tracks switch to the baseline relay's firm turning pair); with ``action_mode="yaw_rate"``
+the second is a yaw-rate demand (x 0.1 rad/s) that an inner loop holds every 0.1 s with that pair. Components outside the box are clipped and counted in
 ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
 vector in the path frame (``OBSERVATION_NAMES``; the README's table gives units and scales). The reward is a
 sum of named weighted terms, each in ``info["reward_terms"]``.
@@ -241,7 +242,8 @@ class DeepSeaMiningEnv(gym.Env):
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
     ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
     ("direct"; "residual": corrections to the baseline controller's command; "steer": the tracks' mean speed
-    and a turn demand through a relay), ``residual`` (its scales
+    and a turn demand through a relay; "yaw_rate": their mean speed and a yaw-rate demand held by an inner
+    loop), ``residual`` (its scales
     by name), ``hose_band`` (the hose force's band that the reward does not penalise, by name) and ``cost``
     (the constraint cost's thresholds by name, and ``penalize_in_reward``: False takes the reward's
     lift_deflection and hose_force terms out), and ``termination`` (the episode's own endings by name:

@@ -148,7 +148,8 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
         "direct" => Ok(ActionMode::Direct),
         "residual" => Ok(ActionMode::Residual),
         "steer" => Ok(ActionMode::Steer),
-        other => Err(ConfigError::single(ARGS, "action_mode", format!("\"{other}\""), "must be \"direct\", \"residual\" or \"steer\"")),
+        "yaw_rate" => Ok(ActionMode::YawRate),
+        other => Err(ConfigError::single(ARGS, "action_mode", format!("\"{other}\""), "must be \"direct\", \"residual\", \"steer\" or \"yaw_rate\"")),
     }
 }
 

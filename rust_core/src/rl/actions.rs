@@ -28,7 +28,22 @@ pub enum ActionMode {
     /// into a turn, so the direct action's turns need a step change that Gaussian exploration around a
     /// driving mean rarely makes. The ship's components are the direct action's.
     Steer,
+    /// The tracks as a speed and yaw-rate demand with an inner loop: a[0] their mean speed × the drive's
+    /// top speed, a[1] a yaw rate × [`YAW_RATE_DEMAND_MAX_RAD_S`] (+ left). Every pipeline step the loop
+    /// compares the demand with the miner's yaw rate: more than [`YAW_RATE_BAND_RAD_S`] short of it, the
+    /// tracks take the firm turning pair of the baseline's relay towards it (the mean ∓ half of
+    /// `controller.turn_track_difference_m_s`); within the band they run equal. Why: unlike `Steer`'s dead
+    /// zone, every demand away from the measured rate acts, so exploring around zero turns the miner one
+    /// way or the other, and the loop holds a turn of the demanded rate through the sediment's stick-slip.
+    /// The ship's components are the direct action's.
+    YawRate,
 }
+
+/// The yaw rate a demand of 1 asks for, rad/s: the baseline relay's firm pair turns the miner at about
+/// 0.1 rad/s (a 3 m radius at 0.3 m/s), the patterns' arcs need 0.012-0.033 rad/s at 0.3-0.5 m/s.
+pub const YAW_RATE_DEMAND_MAX_RAD_S: f64 = 0.1;
+/// How far the miner's yaw rate may fall short of the demand before the loop turns the tracks, rad/s.
+pub const YAW_RATE_BAND_RAD_S: f64 = 0.005;
 
 /// The turn demand of a steering action beyond which the tracks switch to the turning pair.
 pub const STEER_TURN_THRESHOLD: f64 = 1.0 / 3.0;
@@ -82,6 +97,9 @@ pub(super) fn clip(a: &[f32; ACT]) -> ([f64; ACT], u32) {
 /// A clipped action turned into speeds, held for a control step.
 pub(super) struct Drive {
     mode: ActionMode,
+    /// YawRate: the demanded yaw rate, rad/s, and half the turning pair's difference, m/s.
+    yaw_rate_demand_rad_s: f64,
+    turn_half_difference_m_s: f64,
     /// The tracks' part of the command (residual: a correction to add), m/s.
     tracks_m_s: [f64; 2],
     /// The ship's action along and across the path, m/s (residual: a correction to add).
@@ -108,13 +126,22 @@ impl Drive {
                 let half = if a[1].abs() > STEER_TURN_THRESHOLD { 0.5 * system.controller.turn_track_difference_m_s * a[1].signum() } else { 0.0 };
                 ([mean - half, mean + half], [max_ship_m_s, max_ship_m_s])
             }
+            ActionMode::YawRate => ([a[0] * max_track_m_s; 2], [max_ship_m_s, max_ship_m_s]),
             ActionMode::Residual => {
                 let mean = 0.5 * (a[0] + a[1]) * residual.track_mean_m_s;
                 let half_difference = 0.5 * (a[1] - a[0]) * residual.track_difference_m_s;
                 ([mean - half_difference, mean + half_difference], [residual.ship_along_m_s, residual.ship_across_m_s])
             }
         };
-        Drive { mode, tracks_m_s, ship_path_m_s: [a[2] * ship_scale[0], a[3] * ship_scale[1]], max_track_m_s, max_ship_m_s }
+        Drive {
+            mode,
+            yaw_rate_demand_rad_s: a[1] * YAW_RATE_DEMAND_MAX_RAD_S,
+            turn_half_difference_m_s: 0.5 * system.controller.turn_track_difference_m_s,
+            tracks_m_s,
+            ship_path_m_s: [a[2] * ship_scale[0], a[3] * ship_scale[1]],
+            max_track_m_s,
+            max_ship_m_s,
+        }
     }
 
     /// This pipeline step's command (left, right track, ship vx, vy) for episode `e`, held to the drives.
@@ -123,7 +150,20 @@ impl Drive {
         let [along, across] = self.ship_path_m_s;
         let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
         let mut tracks = self.tracks_m_s;
-        if self.mode == ActionMode::Steer {
+        if self.mode == ActionMode::YawRate {
+            let m = &e.system.miner.state;
+            let yaw_rate_rad_s = (m.orientation.to_rotation_matrix() * m.angular_velocity_rad_s).z;
+            let short_rad_s = self.yaw_rate_demand_rad_s - yaw_rate_rad_s;
+            let half = if short_rad_s > YAW_RATE_BAND_RAD_S {
+                self.turn_half_difference_m_s
+            } else if short_rad_s < -YAW_RATE_BAND_RAD_S {
+                -self.turn_half_difference_m_s
+            } else {
+                0.0
+            };
+            tracks = [tracks[0] - half, tracks[1] + half];
+        }
+        if matches!(self.mode, ActionMode::Steer | ActionMode::YawRate) {
             for t in &mut tracks {
                 let wanted = *t;
                 *t = wanted.clamp(-self.max_track_m_s, self.max_track_m_s);

@@ -23,7 +23,7 @@ mod reward;
 mod termination;
 mod vec_env;
 
-pub use actions::{ActionMode, ResidualScale, ACT};
+pub use actions::{ActionMode, ResidualScale, ACT, YAW_RATE_BAND_RAD_S, YAW_RATE_DEMAND_MAX_RAD_S};
 pub use cost::{CostConfig, CostTerms, COST_TERMS};
 pub use config::{EnvConfig, EnvSpec, PathSource, TaskConfig, MAX_EPISODE_STEPS_ALLOWED};
 pub use observation::{ObservationEntry, Scale, OBS, OBS_BASE, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES, TURN_ENTRIES};
