@@ -277,6 +277,18 @@ fn baseline_as_steer(core: &mut VecEnvCore) -> [f32; ACT] {
     [(0.5 * (l + r)) as f32, turn as f32, along as f32, across as f32]
 }
 
+/// Env 0 of `core` under `act` until its episode ends (at most 4,000 steps): the last step's result.
+fn until_done(core: &mut VecEnvCore, mut act: impl FnMut(&mut VecEnvCore) -> [f32; ACT]) -> deepsea_core::rl::StepResult {
+    for _ in 0..4000 {
+        let a = act(core);
+        let r = core.step(&a).unwrap().remove(0);
+        if r.terminated || r.truncated {
+            return r;
+        }
+    }
+    panic!("no ending in 4,000 steps")
+}
+
 #[test]
 fn the_steering_action_expresses_the_baselines_turns_at_the_control_step() {
     // The baseline's relay, sampled once a control step instead of every 0.1 s, driven through the
@@ -286,17 +298,7 @@ fn the_steering_action_expresses_the_baselines_turns_at_the_control_step() {
     let env = load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).unwrap();
     let spec = EnvSpec { system: paper_config(), path: PathSource::Fixed(path), env, randomize: false, action_mode: ActionMode::Steer };
     let mut core = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, None).unwrap();
-    let mut last = None;
-    for _ in 0..4000 {
-        let a = baseline_as_steer(&mut core);
-        let r = core.step(&a).unwrap().remove(0);
-        let done = r.terminated || r.truncated;
-        last = Some(r);
-        if done {
-            break;
-        }
-    }
-    let r = last.unwrap();
+    let r = until_done(&mut core, baseline_as_steer);
     assert!(r.is_success, "steering the baseline's way: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
 }
 
@@ -344,20 +346,12 @@ fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
     // A path follower through the demand (the path's rate at the speed, less the heading and cross-track
     // errors) completes mode I with no limit broken: the action space can follow the path.
     let mut core = VecEnvCore::new(spec("mode_I"), 1, 1, Autoreset::Disabled, None).unwrap();
-    let mut last = None;
-    for _ in 0..4000 {
-        let [_, _, along, across] = baseline_as_steer(&mut core);
+    let r = until_done(&mut core, |core| {
+        let [_, _, along, across] = baseline_as_steer(core);
         let e = &core.episodes[0];
         let speed = 0.3;
         let rate = speed * e.path.curvature_at(e.at.s_m + 3.0) - 0.05 * e.heading_error_rad() - 0.01 * e.at.cross_track_m;
-        let a = [speed as f32, (rate / YAW_RATE_DEMAND_MAX_RAD_S) as f32, along, across];
-        let r = core.step(&a).unwrap().remove(0);
-        let done = r.terminated || r.truncated;
-        last = Some(r);
-        if done {
-            break;
-        }
-    }
-    let r = last.unwrap();
+        [speed as f32, (rate / YAW_RATE_DEMAND_MAX_RAD_S) as f32, along, across]
+    });
     assert!(r.is_success, "following through yaw-rate demands: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
 }
