@@ -18,6 +18,14 @@ def _log(line: str) -> None:
     print(line, flush=True)
 
 
+def bundled_controllers() -> list[str]:
+    """The baseline and every bundled policy that holds a model: what compare and the demo set side by side."""
+    from . import BUNDLED
+    from .train import MODEL
+
+    return ["baseline"] + [name for name, folder in BUNDLED.items() if (folder / MODEL).is_file()]
+
+
 class Train:
     help = "train PPO or SAC (SB3), or RLlib's PPO on Ray, on the native vector env (code in training/)"
     takes_config_dir = False
@@ -74,24 +82,25 @@ class Train:
         return 0
 
     def demo(self, out: Path, config_dir: Path) -> None:
-        """The demo's training part: the bundled policy on modes I and II, a short training run, and the
-        baseline and the bundled policy compared on modes I, II and 20 seeded random paths."""
+        """The demo's training part: the bundled policies on modes I and II, a short training run, and the
+        baseline and the bundled policies compared on modes I, II and 20 seeded random paths."""
         from . import config, train
         from .compare import compare, format_table
         from .evaluate import evaluate_to
 
-        for mode in ("I", "II"):
-            out_dir = out / f"mode_{mode}_pretrained"
-            summary = evaluate_to("pretrained", mode, out_dir, config_dir=config_dir)
-            _log(evaluation_line(summary, out_dir))
+        for name in bundled_controllers()[1:]:
+            for mode in ("I", "II"):
+                out_dir = out / f"mode_{mode}_{name.replace('-', '_')}"
+                summary = evaluate_to(name, mode, out_dir, config_dir=config_dir)
+                _log(evaluation_line(summary, out_dir))
         demo_config = config_dir / "train" / "demo.toml"
         _log(f"short training run ({demo_config}) -> {out / 'train_demo'}")
         # The demo's own folder: a second demo replaces its run.
         meta = train.train(config.load(demo_config), out / "train_demo", overwrite=True)
         _log(f"trained {meta['algorithm']} for {meta['timesteps']} steps in {meta['wall_s']:.0f} s")
-        _log("comparing baseline and pretrained on modes I, II and 20 seeded random paths:")
-        result = compare(["baseline", "pretrained"], random_paths=20, out=out / "comparison",
-                         config_dir=config_dir, log=_log)
+        controllers = bundled_controllers()
+        _log(f"comparing {', '.join(controllers)} on modes I, II and 20 seeded random paths:")
+        result = compare(controllers, random_paths=20, out=out / "comparison", config_dir=config_dir, log=_log)
         _log(format_table(result))
         _log(f"-> {out / 'comparison'}")
 
@@ -123,10 +132,7 @@ class Compare:
             raise ConfigError(f"--random {args.random}: must be >= 0")
         if args.first_random < 0:
             raise ConfigError(f"--first-random {args.first_random}: must be >= 0")
-        from . import BUNDLED
-        from .train import MODEL
-
-        controllers = args.controllers or ["baseline"] + [name for name, d in BUNDLED.items() if (d / MODEL).is_file()]
+        controllers = args.controllers or bundled_controllers()
         # compare logs one line per run (modes I and II and the random paths, for each controller).
         with counted_lines(len(controllers) * (2 + args.random), description="compare", unit="run",
                            quiet=args.quiet, plain=_log) as log:
