@@ -332,12 +332,12 @@ fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
     for demand in [-0.5f32, 0.3, 0.6] {
         let mut core = VecEnvCore::new(spec("mode_I"), 1, 1, Autoreset::Disabled, None).unwrap();
         for _ in 0..30 {
-            core.step(&[0.5, 0.0, 0.5, 0.0]).unwrap();
+            core.step(&[0.5, 0.0, 0.0, 0.0]).unwrap();
         }
         let yaw = |c: &VecEnvCore| c.episodes[0].yaw_unwrapped_rad;
         let before = yaw(&core);
         for _ in 0..60 {
-            core.step(&[0.3, demand, 0.3, 0.0]).unwrap();
+            core.step(&[0.3, demand, 0.0, 0.0]).unwrap();
         }
         let turned = yaw(&core) - before;
         let wanted = demand as f64 * YAW_RATE_DEMAND_MAX_RAD_S * 60.0;
@@ -347,7 +347,8 @@ fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
     // errors) completes mode I with no limit broken: the action space can follow the path.
     let mut core = VecEnvCore::new(spec("mode_I"), 1, 1, Autoreset::Disabled, None).unwrap();
     let r = until_done(&mut core, |core| {
-        let [_, _, along, across] = baseline_as_steer(core);
+        // The ship: a zero correction, the baseline's trailing law.
+        let (along, across) = (0.0, 0.0);
         let e = &core.episodes[0];
         let speed = 0.3;
         let rate = speed * e.path.curvature_at(e.at.s_m + 3.0) - 0.05 * e.heading_error_rad() - 0.01 * e.at.cross_track_m;

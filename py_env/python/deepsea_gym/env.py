@@ -7,7 +7,8 @@ projection (times ``ship.max_speed_m_s``; a combined speed beyond it is scaled d
 controller's command (by up to ``configs/env/mining.toml [residual]``), so a zero action is the baseline;
 with ``action_mode="steer"`` the first component is the tracks' mean speed and the second a turn demand
 (beyond +-1/3 the tracks switch to the baseline relay's firm turning pair); with ``action_mode="yaw_rate"``
-the second is a yaw-rate demand (x 0.1 rad/s) that an inner loop holds every 0.1 s with that pair. Components outside the box are clipped and counted in
+the second is a yaw-rate demand (x 0.1 rad/s) that an inner loop holds every 0.1 s with that pair, and
+the ship's two correct the baseline's ship law (residual's ship scales). Components outside the box are clipped and counted in
 ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
 vector in the path frame (``OBSERVATION_NAMES``; the README's table gives units and scales). The reward is a
 sum of named weighted terms, each in ``info["reward_terms"]``.

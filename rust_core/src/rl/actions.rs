@@ -35,7 +35,11 @@ pub enum ActionMode {
     /// `controller.turn_track_difference_m_s`); within the band they run equal. Why: unlike `Steer`'s dead
     /// zone, every demand away from the measured rate acts, so exploring around zero turns the miner one
     /// way or the other, and the loop holds a turn of the demanded rate through the sediment's stick-slip.
-    /// The ship's components are the direct action's.
+    /// The ship's components correct the baseline's ship law (the buffer trailing the miner), as the
+    /// residual action's do (× `residual.ship_along_m_s` / `ship_across_m_s`), so a zero ship action tows
+    /// as the baseline does. Why: with the ship's velocity direct, PPO's ship did not follow the miner
+    /// round its first turn (it moved out of the turn at 0.3 m/s), and the hose's pull of 6-8 kN with the
+    /// outer track at full slip held the miner there until the stall ended the episode.
     YawRate,
 }
 
@@ -126,7 +130,7 @@ impl Drive {
                 let half = if a[1].abs() > STEER_TURN_THRESHOLD { 0.5 * system.controller.turn_track_difference_m_s * a[1].signum() } else { 0.0 };
                 ([mean - half, mean + half], [max_ship_m_s, max_ship_m_s])
             }
-            ActionMode::YawRate => ([a[0] * max_track_m_s; 2], [max_ship_m_s, max_ship_m_s]),
+            ActionMode::YawRate => ([a[0] * max_track_m_s; 2], [residual.ship_along_m_s, residual.ship_across_m_s]),
             ActionMode::Residual => {
                 let mean = 0.5 * (a[0] + a[1]) * residual.track_mean_m_s;
                 let half_difference = 0.5 * (a[1] - a[0]) * residual.track_difference_m_s;
@@ -169,6 +173,10 @@ impl Drive {
                 *t = wanted.clamp(-self.max_track_m_s, self.max_track_m_s);
                 limited.tracks |= *t != wanted;
             }
+        }
+        if self.mode == ActionMode::YawRate {
+            let base = e.baseline_command();
+            ship = [base[2] + ship[0], base[3] + ship[1]];
         }
         if self.mode == ActionMode::Residual {
             let base = e.baseline_command();
