@@ -15,7 +15,7 @@ from conftest import run_cli
 from deepsea_gym import ConfigError
 
 # What `deepsea benchmark` runs by default: the default task (`--variants all` runs every variant with configs).
-VARIANTS = ["DeepSeaPathFollowing-v0"]
+VARIANTS = ["DeepSeaPathFollowingYawRate-v0"]
 
 
 def test_a_smoke_run_of_the_default_task_with_both_algorithms(tmp_path):
@@ -36,10 +36,10 @@ def test_a_smoke_run_of_the_default_task_with_both_algorithms(tmp_path):
     assert {(r["variant"], r["algorithm"]) for r in rows[1:]} == {(v, a) for v in VARIANTS for a in ("ppo", "sac")}
     assert float(rows[0]["success_rate_mean"]) == 1.0  # the baseline completes modes I and II
     assert (out / "learning_curves.png").stat().st_size > 0 and (out / "benchmark_runs.csv").is_file()
-    assert "| DeepSeaPathFollowing-v0 | ppo | 1 |" in proc.stdout
+    assert "| DeepSeaPathFollowingYawRate-v0 | ppo | 1 |" in proc.stdout
     # Again: every run is kept, only the tables are made anew.
     again = run_cli("benchmark", "--seeds", "1", "--random-paths", "0", "--algorithms", "ppo", "--variants",
-                    "DeepSeaPathFollowing-v0", "--out", out)
+                    "DeepSeaPathFollowingYawRate-v0", "--out", out)
     assert again.returncode == 0, again.stdout + again.stderr
     assert "trained" not in again.stdout and "evaluated" not in again.stdout
 

@@ -37,8 +37,9 @@ REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
 COST_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.cost_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
 # The default task (configs/env/variants.toml): the README's first example, `deepsea train --config ppo` and
-# `deepsea benchmark` make it.
-DEFAULT_TASK = "DeepSeaPathFollowing-v0"
+# `deepsea benchmark` make it. The path-following task with the speed and yaw-rate demand: PPO learnt it from
+# scratch where the direct actions of DeepSeaPathFollowing-v0 did not (the README's benchmark section).
+DEFAULT_TASK = "DeepSeaPathFollowingYawRate-v0"
 
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
                 control_dt_s: float | None = None, randomize: bool | Mapping[str, Any] = False,
