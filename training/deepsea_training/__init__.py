@@ -9,5 +9,6 @@ from pathlib import Path
 POLICIES = Path(__file__).resolve().parent / "policies"
 PRETRAINED = POLICIES / "pretrained"
 # The bundled policies by controller name: the residual PPO on the baseline controller (DeepSeaMiningResidual-v1's
-# task), and the direct PPO of the path-following task (DeepSeaPathFollowing-v0), which steers by itself.
+# task), and the path-following task's PPO (DeepSeaPathFollowingYawRate-v0, the default task), which steers by
+# itself: its actions are the miner's speed and yaw rate, held by an inner loop on the two tracks, and the ship.
 BUNDLED = {"pretrained": PRETRAINED, "pretrained-direct": POLICIES / "pretrained_direct"}

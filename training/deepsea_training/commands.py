@@ -152,7 +152,7 @@ class Bundle:
         p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
         p.add_argument("--as", dest="name", default="pretrained", choices=["pretrained", "pretrained-direct"],
                        help="the controller name it is bundled as (default pretrained: the residual policy; "
-                            "pretrained-direct: the path-following task's direct policy)")
+                            "pretrained-direct: the path-following task's policy, which steers itself)")
         p.add_argument("--into", type=Path, default=None, metavar="DIR",
                        help="folder to write (default: the package's policies/<name>, in a checkout under "
                             "training/deepsea_training/policies/)")
@@ -176,7 +176,7 @@ class Benchmark:
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
         p.add_argument("--variants", nargs="+", default=None, metavar="ID",
                        help="variant ids without the deepsea_gym/ namespace, or all (every one with configs in "
-                            "configs/train/benchmark/; default: the default task, DeepSeaPathFollowing-v0)")
+                            "configs/train/benchmark/; default: the default task, DeepSeaPathFollowingYawRate-v0)")
         p.add_argument("--algorithms", nargs="+", default=None, metavar="A", help="ppo and/or sac (default both)")
         p.add_argument("--seeds", type=int, default=3, metavar="N", help="seeds 0..N-1 per variant and algorithm (default 3)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N",

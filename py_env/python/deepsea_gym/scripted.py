@@ -7,7 +7,8 @@ by name; the baseline is the same env with ``action_mode="residual"`` and a zero
 turn entries (``task={"turn_observation": True}``), which every ``DeepSeaPathFollowing`` id has.
 
 ``python -m deepsea_gym.scripted [--paths mode_I mode_II random:0 ...]`` prints their returns under
-``DeepSeaPathFollowing-v0``'s reward, undiscounted and discounted from 15 m before the first turn.
+``DeepSeaPathFollowing-v0``'s reward (the path-following task's, shared by its yaw-rate and steer ids),
+undiscounted and discounted from 15 m before the first turn.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ import numpy as np
 POLICIES = ("still", "lane_then_stop", "clumsy_turn", "baseline")
 # The reward terms that [task] penalty_cap holds together.
 PENALTY_TERMS = ("cross_track", "heading", "lift_deflection", "hose_force", "action_rate")
-# The task's id whose reward the ranking checks, and the training discount it is seen with
-# (configs/train/benchmark/DeepSeaPathFollowing-v0_ppo.toml).
+# The task's id whose reward the ranking checks (the direct one: the scripted policies act on the tracks), and
+# the training discount it is seen with (configs/train/ppo.toml).
 TASK = "DeepSeaPathFollowing-v0"
 GAMMA = 0.999
 # Where the learner's view of a turn is taken: this far before the first turn starts, m.
