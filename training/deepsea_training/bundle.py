@@ -21,11 +21,13 @@ def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
     model_file, normalization, meta_file = locate_model(model)
     if meta_file is None:
         raise ConfigError(f"bundle {model!r}: no {META} beside it or in its run folder: it says how the policy acts")
-    run = meta_file.parent
+    # The run's folder (its curve and config): above best/ and checkpoints/, which hold models only.
+    run = model_file.parent.parent if model_file.parent.name in ("best", "checkpoints") else meta_file.parent
     meta = json.loads(meta_file.read_text())
     checkpoint = CHECKPOINT.fullmatch(model_file.stem)
     meta["bundled_from"] = str(model_file)
-    meta["bundled_model_timesteps"] = int(checkpoint["steps"]) if checkpoint else meta.get("timesteps")
+    meta["bundled_model_timesteps"] = (int(checkpoint["steps"]) if checkpoint else
+                                       _best_model_timesteps(run) if model_file.parent.name == "best" else meta.get("timesteps"))
     meta["selected"] = why
     into.mkdir(parents=True, exist_ok=True)
     for source, name in [(model_file, MODEL), (normalization, NORMALIZATION)] + [
@@ -34,3 +36,15 @@ def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
             shutil.copyfile(source, tmp)
     write_json(meta, into / META)
     return meta
+
+
+def _best_model_timesteps(run: Path) -> int | None:
+    """The step count of a run's best model: SB3's EvalCallback keeps the evaluation of the highest mean return
+    (the first such, as it replaces only on a higher one)."""
+    import numpy as np
+
+    f = run / "eval" / "evaluations.npz"
+    if not f.is_file():
+        return None
+    d = np.load(f)
+    return int(d["timesteps"][int(np.argmax(d["results"].mean(axis=1)))])
