@@ -83,6 +83,14 @@ def test_the_bundled_policy_completes_mode_i():
     assert summary["lift_deflection_max_deg"] < 8.0
 
 
+def test_the_bundled_direct_policy_steers_an_unseen_random_path_to_its_end():
+    # random:31: a pattern no training run drew (they draw 63-bit seeds) and neither the choice of the bundled
+    # model (random:100-119) nor the reported comparison (random:0-19) used.
+    summary = deepsea_gym.evaluate("random", seed=31, controller="pretrained-direct")
+    assert summary["path_completed"] is True and summary["limit_violations"] == []
+    assert summary["cost_step_share"] == 0.0
+
+
 def test_compare_puts_controllers_side_by_side(tmp_path):
     proc = run_cli("compare", "--controllers", "baseline", "pretrained", "--random", "1", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
