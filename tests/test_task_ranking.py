@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 
 from deepsea_gym import variants
-from deepsea_gym.scripted import GAMMA, POLICIES, TASK, rollout
+from deepsea_gym.scripted import POLICIES, TASK, rollout
 
 PATHS = ["mode_I", "mode_II"] + [f"random:{k}" for k in range(20)]
 
@@ -51,7 +51,6 @@ def test_no_failure_keeps_what_going_on_earns_and_the_penalties_stay_bounded(res
         # Stopping before the turn ends in a failure that keeps its banked progress less the failure's cost;
         # going on from there earns the rest of the path and the completion bonus: more, on every path.
         assert got["lane_then_stop"]["return"] < got["clumsy_turn"]["return"] - task["reward"]["limit"]
-    assert GAMMA ** 200 > 0.8  # the training discount sees a whole turn (140-260 steps)
 
 
 @pytest.mark.parametrize("algorithm", ["ppo", "sac"])

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use deepsea_core::io::env::EnvArgs;
-use deepsea_core::rl::{Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS, REWARD_TERMS};
+use deepsea_core::rl::{Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS, PENALTY_TERM_NAMES, REWARD_TERMS};
 
 use crate::args::{float_arg, int_arg, str_arg};
 use crate::{detached, parse_overrides};
@@ -201,6 +201,12 @@ impl VecEnvCore {
     #[staticmethod]
     fn reward_terms() -> Vec<&'static str> {
         REWARD_TERMS.to_vec()
+    }
+
+    /// The reward terms that `task={"penalty_cap": C}` holds together.
+    #[staticmethod]
+    fn penalty_terms() -> Vec<&'static str> {
+        PENALTY_TERM_NAMES.to_vec()
     }
 
     #[staticmethod]

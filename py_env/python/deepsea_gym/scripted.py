@@ -21,8 +21,6 @@ from typing import Any
 import numpy as np
 
 POLICIES = ("still", "lane_then_stop", "clumsy_turn", "baseline")
-# The reward terms that [task] penalty_cap holds together.
-PENALTY_TERMS = ("cross_track", "heading", "lift_deflection", "hose_force", "action_rate")
 # The task's id whose reward the ranking checks (the direct one: the scripted policies act on the tracks), and
 # the training discount it is seen with (configs/train/ppo.toml).
 TASK = "DeepSeaPathFollowing-v0"
@@ -100,9 +98,10 @@ def rollout(name: str, path: str, env_id: str = TASK, gamma: float = GAMMA,
             env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """One episode of policy ``name`` on ``path`` under ``env_id``'s reward: its return, its discounted
     return from BEFORE_TURN_M before the first turn (None if it never got there), its length and ending."""
-    from . import variants
+    from . import _core, variants
     from .env import DeepSeaMiningEnv
 
+    penalty_terms = set(_core.VecEnvCore.penalty_terms())
     kwargs = {**variants()[env_id]["kwargs"], **(env_kwargs or {}), "path": path}
     if name == "baseline":
         kwargs.update(action_mode="residual")
@@ -117,7 +116,7 @@ def rollout(name: str, path: str, env_id: str = TASK, gamma: float = GAMMA,
             view_from = len(rewards)
         obs, r, terminated, truncated, info = env.step(act(obs))
         rewards.append(r)
-        most_penalty = max(most_penalty, -sum(v for k, v in info["reward_terms"].items() if k in PENALTY_TERMS))
+        most_penalty = max(most_penalty, -sum(v for k, v in info["reward_terms"].items() if k in penalty_terms))
         done = terminated or truncated
     env.close()
     r = np.asarray(rewards)
@@ -128,10 +127,6 @@ def rollout(name: str, path: str, env_id: str = TASK, gamma: float = GAMMA,
     return {"policy": name, "path": path, "return": float(r.sum()), "discounted_from_turn": discounted,
             "steps": len(r), "completed": bool(info.get("is_success")), "status": info["status"],
             "most_penalty_per_step": most_penalty}
-
-
-def ranking(paths: Sequence[str], env_id: str = TASK, gamma: float = GAMMA) -> list[dict[str, Any]]:
-    return [rollout(p_name, path, env_id, gamma) for path in paths for p_name in POLICIES]
 
 
 def main(argv: Sequence[str] | None = None) -> None:

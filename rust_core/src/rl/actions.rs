@@ -37,14 +37,13 @@ pub enum ActionMode {
     /// way or the other, and the loop holds a turn of the demanded rate through the sediment's stick-slip.
     /// The ship's components correct the baseline's ship law (the buffer trailing the miner), as the
     /// residual action's do (× `residual.ship_along_m_s` / `ship_across_m_s`), so a zero ship action tows
-    /// as the baseline does. Why: with the ship's velocity direct, PPO's ship did not follow the miner
-    /// round its first turn (it moved out of the turn at 0.3 m/s), and the hose's pull of 6-8 kN with the
-    /// outer track at full slip held the miner there until the stall ended the episode.
+    /// as the baseline does. Why: with the ship direct, a learnt ship that does not follow the miner round a
+    /// turn lets the hose hold the miner in it (the README's benchmark section).
     YawRate,
 }
 
-/// The yaw rate a demand of 1 asks for, rad/s: the baseline relay's firm pair turns the miner at about
-/// 0.1 rad/s (a 3 m radius at 0.3 m/s), the patterns' arcs need 0.012-0.033 rad/s at 0.3-0.5 m/s.
+/// The yaw rate a demand of 1 asks for, rad/s: about what the baseline relay's firm pair turns the miner at
+/// (a 3 m radius at 0.3 m/s), several times what the patterns' 15-25 m arcs need at cruise.
 pub const YAW_RATE_DEMAND_MAX_RAD_S: f64 = 0.1;
 /// How far the miner's yaw rate may fall short of the demand before the loop turns the tracks, rad/s.
 pub const YAW_RATE_BAND_RAD_S: f64 = 0.005;

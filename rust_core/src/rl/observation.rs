@@ -178,11 +178,17 @@ pub(super) fn observe(spec: &EnvSpec, scales: &Scales, e: &Episode, previous_def
     let deflection_rate = (deflection - *previous_deflection_deg) / spec.env.control_dt_s;
     *previous_deflection_deg = deflection;
     let f = s.hose_force_body_n();
-    let remaining_m = e.path.length_m - e.at.s_m;
-    let (next_turn_m, next_turn_rad) = match e.path.next_turn(e.at.s_m) {
-        Some((start_m, sweep_rad)) => ((start_m - e.at.s_m).max(0.0), sweep_rad),
-        None => (remaining_m, 0.0),
-    };
+    // The turn entries only where the env hands them out (an older id's observation stops before them).
+    let mut turn = [0.0; TURN_ENTRIES];
+    if spec.observation_len() == OBS {
+        let remaining_m = e.path.length_m - e.at.s_m;
+        let (next_turn_m, next_turn_rad) = match e.path.next_turn(e.at.s_m) {
+            Some((start_m, sweep_rad)) => ((start_m - e.at.s_m).max(0.0), sweep_rad),
+            None => (remaining_m, 0.0),
+        };
+        let ahead = |d: f64| e.path.curvature_at(e.at.s_m + d);
+        turn = [next_turn_m, next_turn_rad, ahead(PREVIEW_M[0]), ahead(PREVIEW_M[1]), ahead(PREVIEW_M[2]), remaining_m];
+    }
     // In the order of OBSERVATION.
     let values: [f64; OBS] = [
         e.at.cross_track_m,
@@ -215,12 +221,12 @@ pub(super) fn observe(spec: &EnvSpec, scales: &Scales, e: &Episode, previous_def
         f.z,
         s.hose_top_tension_n(),
         e.at.s_m / e.path.length_m,
-        next_turn_m,
-        next_turn_rad,
-        e.path.curvature_at(e.at.s_m + PREVIEW_M[0]),
-        e.path.curvature_at(e.at.s_m + PREVIEW_M[1]),
-        e.path.curvature_at(e.at.s_m + PREVIEW_M[2]),
-        remaining_m,
+        turn[0],
+        turn[1],
+        turn[2],
+        turn[3],
+        turn[4],
+        turn[5],
     ];
     let mut out = [0.0f32; OBS];
     for ((o, v), scale) in out.iter_mut().zip(values).zip(&scales.0) {

@@ -115,6 +115,17 @@ pub(super) struct RewardInputs {
 /// progress, limit and completion.
 const PENALTY_TERMS: [usize; 5] = [1, 2, 3, 4, 5];
 
+/// The names of the terms that `[task] penalty_cap` holds together.
+pub const PENALTY_TERM_NAMES: [&str; PENALTY_TERMS.len()] = {
+    let mut names = [""; PENALTY_TERMS.len()];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = REWARD_TERMS[PENALTY_TERMS[i]];
+        i += 1;
+    }
+    names
+};
+
 /// The step's weighted terms and their sum. Where `penalty_cap` > 0 and the penalty terms take more than
 /// it together, they are scaled down by one factor to take exactly it. A state that blew up gives no
 /// usable reward: then the reward is −|limit weight|, all in the `limit` term (the failure says why).
@@ -182,7 +193,7 @@ mod tests {
 
     #[test]
     fn the_cap_holds_the_penalties_together_and_leaves_the_rest() {
-        assert_eq!(PENALTY_TERMS.map(|k| REWARD_TERMS[k]), ["cross_track", "heading", "lift_deflection", "hose_force", "action_rate"]);
+        assert_eq!(PENALTY_TERM_NAMES, ["cross_track", "heading", "lift_deflection", "hose_force", "action_rate"]);
         let w = RewardWeights { progress: 1.0, cross_track: 0.5, heading: 0.1, lift_deflection: 1.0, hose_force: 0.2, action_rate: 0.05, limit: 50.0, completion: 50.0 };
         let (free_total, free) = reward(&w, &band(), 0.0, &inputs());
         let (total, capped) = reward(&w, &band(), 0.5, &inputs());
