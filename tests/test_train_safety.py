@@ -92,6 +92,9 @@ def test_a_signal_saves_a_state_that_resume_finishes(config, tmp_path, sig):
     after = json.loads((run / "meta.json").read_text())
     assert after["finished"] is True and after["resumed"] is True
     assert after["timesteps"] >= meta["target_timesteps"] and after["timesteps"] < meta["target_timesteps"] + 8 * 64
+    # The wall time is the whole run's: the part before the stop and the part after.
+    assert after["wall_s_parts"][0] == meta["wall_s"] and len(after["wall_s_parts"]) == 2
+    assert after["wall_s"] == sum(after["wall_s_parts"])
 
 
 def test_a_killed_run_resumes_from_its_newest_whole_checkpoint(config, tmp_path):

@@ -244,11 +244,14 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     with stop:
         model.learn(total_timesteps=max(target - start_steps, 0), callback=callbacks, progress_bar=progress_bar,
                     reset_num_timesteps=not resume, tb_log_name=cfg.algorithm)
-    wall_s = time.perf_counter() - start
+    # A resumed run's wall time is the whole run's: the part before each stop is kept (meta "wall_s_parts").
+    parts = [*previous.get("wall_s_parts", [previous["wall_s"]] if previous.get("wall_s") else []),
+             time.perf_counter() - start]
+    wall_s = float(sum(parts))
     _save_model(model, venv, out)
     curve = _learning_curve(out)
     meta.update({"timesteps": int(model.num_timesteps), "model_timesteps": int(model.num_timesteps), "wall_s": wall_s,
-                 "learning_curve_end": curve[-3:] if curve else [], "finished": stop.signal_name is None,
+                 "wall_s_parts": parts, "learning_curve_end": curve[-3:] if curve else [], "finished": stop.signal_name is None,
                  "interrupted": stop.signal_name})
     write_json(meta, out / META)
     if (out / "best" / "best_model.zip").is_file():
