@@ -37,9 +37,7 @@ def _config(tmp_path: Path, **rl) -> rllib.RllibConfig:
            "rllib": {**SMALL, **rl}, "evaluation": {"every_steps": 10**6, "paths": ["mode_I"]}}
     source = tmp_path / "rllib.toml"
     source.write_text("# written by the test\n")
-    from deepsea_training.config import _ENV
-
-    return rllib.load(raw, str(source), None, _ENV)
+    return rllib.load(raw, str(source), None, dict(raw["env"]), [])
 
 
 def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset():
@@ -66,8 +64,11 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     assert meta["algorithm"] == "rllib_ppo" and meta["timesteps"] >= 256 and meta["env_steps_per_s"] > 0
     with open(out / "learning_curve.csv") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["timesteps", "eval_return_mean", "eval_length_mean"] and int(rows[-1]["timesteps"]) >= 256
+    assert list(rows[0]) == ["timesteps", "eval_return_mean", "eval_length_mean", "eval_success_rate"] and int(rows[-1]["timesteps"]) >= 256
     assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
+    # The config standardises observations: the filter's statistics, of every step sampled, beside the checkpoint.
+    saved = json.loads((out / "checkpoint" / rllib.OBSERVATION_FILTER_FILE).read_text())
+    assert saved["count"] >= 256 and len(saved["mean"]) == len(saved["std"]) == 36 and saved["clip"] == 10.0
     # Again into the same folder: refused without --overwrite, nothing of the run touched.
     again = run_cli("train", "--config", config, "--timesteps", "256", "--out", out)
     assert again.returncode == 2 and "--overwrite" in again.stderr
@@ -131,14 +132,14 @@ def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp
 
 def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
     from deepsea_gym import ConfigError
-    from deepsea_training.config import _ENV
 
     base = {"algorithm": "rllib_ppo", "timesteps": 128, "env": {"path": "mode_I"}, "rllib": SMALL}
     for bad, message in [({"log_std_init": 5}, "policy.log_std_init = 5: must be a number from -5 to 1"),
-                         ({"reward_scale": 0}, "policy.reward_scale = 0"), ({"lr": 1}, "policy.lr: not a key here")]:
+                         ({"reward_scale": 0}, "policy.reward_scale = 0"), ({"lr": 1}, "policy.lr: not a key here"),
+                         ({"observation_filter": 1}, "policy.observation_filter = 1: must be true or false")]:
         with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
-            rllib.load({**base, "policy": bad}, "t.toml", None, _ENV)
-    cfg = rllib.load({**base, "policy": {"log_std_init": -1.5, "reward_scale": 0.5}}, "t.toml", None, _ENV)
+            rllib.load({**base, "policy": bad}, "t.toml", None, dict(base["env"]), [])
+    cfg = rllib.load({**base, "policy": {"log_std_init": -1.5, "reward_scale": 0.5}}, "t.toml", None, dict(base["env"]), [])
     spec = rllib._ppo_config(cfg).get_rl_module_spec()
     single = rllib.env_creator({"path": "mode_I"})
     spec.observation_space, spec.action_space = single.observation_space, single.action_space
@@ -155,3 +156,18 @@ def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
     (o1, r1, *_), (o2, r2, *_) = env.step(action), plain.step(action)
     np.testing.assert_array_equal(o1, o2)
     np.testing.assert_allclose(r1, 0.5 * r2, rtol=1e-6)
+
+
+def test_the_saved_observation_filter_standardises_as_rllib_s_own():
+    from ray.rllib.utils.filter import MeanStdFilter, RunningStat
+
+    rng = np.random.default_rng(0)
+    own = MeanStdFilter((3,), clip=10.0)
+    for x in rng.normal([1.0, -2.0, 0.0], [0.5, 3.0, 1e-3], size=(200, 3)):
+        own(x)
+    stats = RunningStat.from_state(own.running_stats.to_state())
+    frozen = rllib.ObservationFilter(stats.mean, stats.std, 10.0, stats.num_pushes)
+    obs = np.array([[1.2, 4.0, 0.5], [0.0, -2.0, -0.001]])
+    for o in obs:
+        assert np.allclose(frozen(o), own(o, update=False), rtol=1e-6, atol=1e-6)
+    assert frozen(obs[0])[2] == 10.0  # 500 spreads out: clipped, as RLlib clips

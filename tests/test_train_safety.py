@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import run_cli
@@ -131,3 +132,25 @@ def test_outputs_are_written_whole(tmp_path):
             tmp.write_text("half")
             raise RuntimeError("killed")
     assert target.read_text() == "old" and list(tmp_path.iterdir()) == [target]
+
+
+def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
+    # Evaluations and checkpoints every 512 steps, episodes cut to 30 steps, so that they are cheap.
+    config = tmp_path / "evals.toml"
+    config.write_text(DEMO.read_text().replace("every_steps = 25000", "every_steps = 512")
+                      .replace("every_steps = 10000", "every_steps = 512")
+                      .replace("control_dt_s = 1.0", "control_dt_s = 1.0\nmax_episode_steps = 30"))
+    run = tmp_path / "run"
+    assert train_cli(config, run, "--timesteps", "1024").returncode == 0
+    before = dict(np.load(run / "eval" / "evaluations.npz"))
+    assert list(before["timesteps"]) == [512, 1024]
+    best_before = (run / "best" / "best_model.zip").read_bytes()
+    proc = train_cli(config, run, "--timesteps", "1024", "--resume")
+    assert proc.returncode == 0, proc.stderr
+    after = dict(np.load(run / "eval" / "evaluations.npz"))
+    assert list(after["timesteps"]) == [512, 1024, 1536, 2048], "on the whole run's grid, the first two kept"
+    assert np.array_equal(after["results"][:2], before["results"]) and np.array_equal(after["ep_lengths"][:2], before["ep_lengths"])
+    means = after["results"].mean(axis=1)
+    if means[2:].max() <= means[:2].max():
+        assert (run / "best" / "best_model.zip").read_bytes() == best_before, "the best model replaced by a worse one"
+    assert sorted(int(p.stem.split("_")[1]) for p in run.glob("checkpoints/ppo_*_steps.zip")) == [512, 1024, 1536, 2048]

@@ -78,7 +78,7 @@ def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | 
 def learning_curves(out: Path, variant: str, algorithm: str, seeds: list[int]) -> list[dict[str, Any]]:
     """Mean and spread over the seeds of the evaluation's success rate (paths completed with no limit broken,
     over the config's evaluation paths) and return (mean over those paths) at each evaluation step that every
-    seed reached."""
+    seed was evaluated at."""
     per_seed = []
     for seed in seeds:
         f = run_folder(out, variant, algorithm, seed) / "eval" / "evaluations.npz"
@@ -88,14 +88,16 @@ def learning_curves(out: Path, variant: str, algorithm: str, seeds: list[int]) -
             per_seed.append((d["timesteps"], d["results"].mean(axis=1), success))
     if not per_seed:
         return []
-    steps = min(len(t) for t, _, _ in per_seed)
+    # The steps every seed was evaluated at (an evaluation off the grid, or past a seed's end, is left out).
+    common = sorted(set.intersection(*(set(int(x) for x in t) for t, _, _ in per_seed)))
     rows = []
-    for k in range(steps):
-        returns = np.array([r[k] for _, r, _ in per_seed])
-        successes = np.array([s[k] for _, _, s in per_seed if s is not None])
+    for step in common:
+        at = [list(t).index(step) for t, _, _ in per_seed]
+        returns = np.array([r[k] for (_, r, _), k in zip(per_seed, at)])
+        successes = np.array([s[k] for (_, _, s), k in zip(per_seed, at) if s is not None])
         spread = {f"eval_success_rate_{name}": (float(f(successes)) if successes.size else None)
                   for name, f in (("mean", np.mean), ("std", np.std), ("min", np.min), ("max", np.max))}
-        rows.append({"variant": variant, "algorithm": algorithm, "timesteps": int(per_seed[0][0][k]), "seeds": len(per_seed),
+        rows.append({"variant": variant, "algorithm": algorithm, "timesteps": step, "seeds": len(per_seed),
                      **spread, "eval_return_mean": float(returns.mean()), "eval_return_std": float(returns.std()),
                      "eval_return_min": float(returns.min()), "eval_return_max": float(returns.max())})
     return rows

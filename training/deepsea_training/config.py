@@ -67,17 +67,7 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
     if seed is not None:
         # --seed: the config's seed replaced, checked by the same rule.
         raw["seed"] = seed
-    if raw.get("algorithm") == RLLIB_ALGORITHM:
-        # RLlib's own table of keys and checks (deepsea_training.rllib), Ray imported only to run it.
-        from . import rllib
-
-        return rllib.load(raw, str(path), timesteps, _ENV)
     problems: list[str] = []
-    _unknown(problems, raw, _TOP, "")
-    algorithm = raw.get("algorithm")
-    if algorithm not in ALGORITHMS:
-        problems.append(f"algorithm = {algorithm!r}: must be one of {', '.join(ALGORITHMS + (RLLIB_ALGORITHM,))}")
-        algorithm = "ppo"
     env = dict(raw.get("env", {}))
     _unknown(problems, env, _ENV, "env.")
     variant = raw.get("variant")
@@ -92,6 +82,16 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
             # env's own in training (no TimeLimit wraps the native vector env).
             cap = known[variant].get("max_episode_steps")
             env = {**known[variant]["kwargs"], **({"max_episode_steps": cap} if cap else {}), **env}
+    if raw.get("algorithm") == RLLIB_ALGORITHM:
+        # RLlib's own table of keys and checks (deepsea_training.rllib), Ray imported only to run it.
+        from . import rllib
+
+        return rllib.load(raw, str(path), timesteps, env, problems)
+    _unknown(problems, raw, _TOP, "")
+    algorithm = raw.get("algorithm")
+    if algorithm not in ALGORITHMS:
+        problems.append(f"algorithm = {algorithm!r}: must be one of {', '.join(ALGORITHMS + (RLLIB_ALGORITHM,))}")
+        algorithm = "ppo"
     normalize = dict(raw.get("normalize", {}))
     _unknown(problems, normalize, _NORMALIZE, "normalize.")
     hyper = dict(raw.get(algorithm, {}))

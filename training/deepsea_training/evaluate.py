@@ -57,6 +57,7 @@ class Controller:
         self.spec = spec
         self.model = None
         self.rllib_module = None
+        self.rllib_filter = None
         self.normalization = None
         self.meta: dict[str, Any] = {"env": {"action_mode": "residual"}}
         if spec == "baseline":
@@ -69,6 +70,7 @@ class Controller:
             checkpoint, meta_file = found
             self.meta = rllib.read_meta(meta_file)
             self.rllib_module = rllib.load_module(checkpoint)
+            self.rllib_filter = rllib.load_filter(checkpoint)
             self.name = f"rllib:{Path(spec).name}"
             return
         model_file, norm, meta_file = locate_model(spec)
@@ -100,7 +102,7 @@ class Controller:
         if self.rllib_module is not None:
             from .rllib import deterministic_action
 
-            return deterministic_action(self.rllib_module, obs)
+            return deterministic_action(self.rllib_module, obs, self.rllib_filter)
         if self.model is None:
             return np.zeros(4, np.float32)
         o = self.normalization.normalize_obs(obs[None, :].astype(np.float32))

@@ -8,14 +8,13 @@ creator below returns a :class:`~deepsea_gym.vector.DeepSeaMiningVectorEnv` with
 mode RLlib's runners assume. The run folder has the same shape as an SB3 run's where the two meet:
 ``train_config.toml``, ``meta.json`` (algorithm ``rllib_ppo``, the env's keywords, ``env_steps_per_s``
 over the time in RLlib's training iterations) and
-``learning_curve.csv`` (timesteps, eval_return_mean, eval_length_mean: deterministic episodes on the
-config's evaluation paths, as SB3's EvalCallback gives), then ``checkpoint/`` (the last) and
+``learning_curve.csv`` (``curve.CURVE_COLUMNS``: deterministic episodes on the config's evaluation paths,
+as SB3's EvalCallback gives), then ``checkpoint/`` (the last) and
 ``checkpoints/step_<N>/``. Ray (``pip install deepsea-gym[ray]``) is imported only here and in
 ``rllib_module`` (the policy module's class)."""
 
 from __future__ import annotations
 
-import csv
 import json
 import shutil
 import time
@@ -26,6 +25,8 @@ from typing import Any
 import numpy as np
 
 from deepsea_gym import ConfigError
+
+from .curve import write_curve
 
 ENV_NAME = "deepsea_mining"
 ALGORITHM = "rllib_ppo"
@@ -38,11 +39,16 @@ RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_le
 # initial log standard deviation (SB3's log_std_init; RLlib's starts near 0, a standard deviation of 1,
 # which in the residual task drives the full correction at random); reward_scale: the training rewards'
 # factor (SB3's VecNormalize divides them by the running spread of the returns; the learning curve's
-# evaluation returns stay in the env's units).
-POLICY_KEYS = {"log_std_init", "reward_scale"}
+# evaluation returns stay in the env's units); observation_filter: RLlib's MeanStdFilter connector on the
+# runners' observations (SB3's VecNormalize of the observations, clipped at the same 10 spreads).
+POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter"}
+OBSERVATION_CLIP = 10.0
+# The filter's statistics as the policy last saw them, beside each checkpoint: plain JSON (mean, std,
+# clip, count), so that evaluation applies the same standardisation without RLlib's runner state.
+OBSERVATION_FILTER_FILE = "observation_filter.json"
 # The [ray] table: a local Ray's size (ignored with --ray-address, where the cluster has its own).
 RAY_KEYS = {"num_cpus", "object_store_memory_mb"}
-TOP_KEYS = {"algorithm", "timesteps", "seed", "torch_threads", "env", "rllib", "policy", "ray", "checkpoints", "evaluation"}
+TOP_KEYS = {"algorithm", "timesteps", "seed", "torch_threads", "variant", "env", "rllib", "policy", "ray", "checkpoints", "evaluation"}
 CHECKPOINT = "checkpoint"
 
 
@@ -87,9 +93,10 @@ class RllibConfig:
     algorithm: str = ALGORITHM
 
 
-def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[str]) -> RllibConfig:
-    """The checked ``rllib_ppo`` config (``config.load`` hands it the table); every problem named."""
-    problems: list[str] = []
+def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str, Any],
+         problems: list[str]) -> RllibConfig:
+    """The checked ``rllib_ppo`` config (``config.load`` hands it the table, the env's keywords it resolved
+    from ``variant`` and ``[env]``, and the problems it found there); every problem named."""
 
     def unknown(table: dict, allowed: set[str], where: str) -> None:
         problems.extend(f"{where}{k}: not a key here; known: {', '.join(sorted(allowed))}" for k in table if k not in allowed)
@@ -102,8 +109,6 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[
         return v
 
     unknown(raw, TOP_KEYS, "")
-    env = dict(raw.get("env", {}))
-    unknown(env, env_keys, "env.")
     rl = dict(raw.get("rllib", {}))
     unknown(rl, RLLIB_KEYS, "rllib.")
     for key, value in rl.items():
@@ -118,6 +123,10 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env_keys: set[
     policy = dict(raw.get("policy", {}))
     unknown(policy, POLICY_KEYS, "policy.")
     for key, value in policy.items():
+        if key == "observation_filter":
+            if not isinstance(value, bool):
+                problems.append(f"policy.observation_filter = {value!r}: must be true or false")
+            continue
         low, high = (-5.0, 1.0) if key == "log_std_init" else (1e-6, 1e3)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
             problems.append(f"policy.{key} = {value!r}: must be a number from {low:g} to {high:g}")
@@ -164,12 +173,18 @@ def _ppo_config(cfg: RllibConfig):
     if "reward_scale" in cfg.policy:
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
+    connectors = {}
+    if cfg.policy.get("observation_filter"):
+        from ray.rllib.connectors.env_to_module import MeanStdFilter
+
+        connectors["env_to_module_connector"] = lambda env, spaces=None, device=None: MeanStdFilter(
+            clip_by_value=OBSERVATION_CLIP)
     training_keys = ("train_batch_size_per_learner", "minibatch_size", "num_epochs", "lr", "gamma", "lambda_",
                      "clip_param", "entropy_coeff", "vf_clip_param")
     return (
         PPOConfig()
         .environment(ENV_NAME, env_config=env_config)
-        .env_runners(gym_env_vectorize_mode="vector_entry_point", num_cpus_per_env_runner=1,
+        .env_runners(gym_env_vectorize_mode="vector_entry_point", num_cpus_per_env_runner=1, **connectors,
                      **{k: rl[k] for k in runner_keys if k in rl})
         .training(**{k: rl[k] for k in training_keys if k in rl})
         .learners(num_learners=0)
@@ -191,41 +206,85 @@ def start_ray(cfg: RllibConfig | None = None, address: str | None = None) -> boo
     return started
 
 
-def deterministic_action(module, obs: np.ndarray) -> np.ndarray:
-    """The policy's mean action (its Gaussian's first half), clipped to the action box."""
+@dataclass
+class ObservationFilter:
+    """A MeanStdFilter's statistics, frozen: the standardisation the policy was trained behind."""
+
+    mean: np.ndarray
+    std: np.ndarray
+    clip: float
+    count: int
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        # RLlib's MeanStdFilter without its update: (x - mean) / (std + 1e-6), clipped.
+        return np.clip((obs - self.mean) / (self.std + 1e-6), -self.clip, self.clip).astype(np.float32)
+
+    def save(self, folder: Path) -> None:
+        from deepsea_gym.outputs import write_json
+
+        write_json({"mean": self.mean.tolist(), "std": self.std.tolist(), "clip": self.clip, "count": self.count},
+                   folder / OBSERVATION_FILTER_FILE)
+
+
+def observation_filter(algo) -> ObservationFilter | None:
+    """The algorithm's observation filter as its runners last merged it, or None without one."""
+    from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
+    from ray.rllib.utils.filter import RunningStat
+
+    runner = algo.env_runner
+    if runner is None:
+        return None
+    state = runner.get_state(components=COMPONENT_ENV_TO_MODULE_CONNECTOR).get(COMPONENT_ENV_TO_MODULE_CONNECTOR, {})
+    if "MeanStdFilter" not in state:
+        return None
+    agent = state["MeanStdFilter"][None]
+    stats = RunningStat.from_state(agent["running_stats"][0])
+    return ObservationFilter(np.asarray(stats.mean, np.float64), np.asarray(stats.std, np.float64),
+                             float(agent["clip_by_value"]), int(stats.num_pushes))
+
+
+def load_filter(checkpoint: Path) -> ObservationFilter | None:
+    """The observation filter saved beside an RLlib checkpoint, or None (a run without one)."""
+    f = checkpoint / OBSERVATION_FILTER_FILE
+    if not f.is_file():
+        return None
+    d = json.loads(f.read_text())
+    return ObservationFilter(np.asarray(d["mean"], np.float64), np.asarray(d["std"], np.float64), float(d["clip"]),
+                             int(d["count"]))
+
+
+def deterministic_action(module, obs: np.ndarray, obs_filter: ObservationFilter | None = None) -> np.ndarray:
+    """The policy's mean action (its Gaussian's first half), clipped to the action box; the observation
+    standardised first when the policy was trained behind a filter."""
     import torch
 
+    if obs_filter is not None:
+        obs = obs_filter(np.asarray(obs, np.float64))
     with torch.no_grad():
         out = module.forward_inference({"obs": torch.as_tensor(np.asarray(obs, np.float32)[None])})
     inputs = out["action_dist_inputs"][0].numpy()
     return np.clip(inputs[: len(inputs) // 2], -1.0, 1.0).astype(np.float32)
 
 
-def evaluate_module(module, env_kwargs: dict[str, Any], paths: list[str], config_dir=None) -> tuple[float, float]:
-    """Mean return and length of one deterministic episode on each path (SB3's EvalCallback's figures)."""
+def evaluate_module(module, env_kwargs: dict[str, Any], paths: list[str], config_dir=None,
+                    obs_filter: ObservationFilter | None = None) -> tuple[float, float, float]:
+    """Mean return, length and success rate of one deterministic episode on each path (SB3's
+    EvalCallback's figures)."""
     from deepsea_gym.env import DeepSeaMiningEnv
 
-    returns, lengths = [], []
+    returns, lengths, successes = [], [], []
     kwargs = {k: v for k, v in env_kwargs.items() if k != "path"}
     for path in paths:
         env = DeepSeaMiningEnv(path=path, config_dir=config_dir, **kwargs)
         obs, _ = env.reset(seed=0)
         total, steps, done = 0.0, 0, False
         while not done:
-            obs, reward, terminated, truncated, _ = env.step(deterministic_action(module, obs))
+            obs, reward, terminated, truncated, info = env.step(deterministic_action(module, obs, obs_filter))
             total, steps, done = total + reward, steps + 1, terminated or truncated
         returns.append(total)
         lengths.append(steps)
-    return float(np.mean(returns)), float(np.mean(lengths))
-
-
-def _write_curve(out: Path, rows: list[dict[str, float]]) -> None:
-    from deepsea_gym.outputs import replacing
-
-    with replacing(out / "learning_curve.csv") as tmp, open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["timesteps", "eval_return_mean", "eval_length_mean"])
-        w.writeheader()
-        w.writerows(rows)
+        successes.append(bool(info.get("is_success")))
+    return float(np.mean(returns)), float(np.mean(lengths)), float(np.mean(successes))
 
 
 RUN_FILES = ("meta.json", "train_config.toml", "learning_curve.csv", CHECKPOINT, "checkpoints")
@@ -278,15 +337,18 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
             training_s += time.perf_counter() - t
             steps = int(result["env_runners"]["num_env_steps_sampled_lifetime"])
             if steps >= next_eval or steps >= cfg.timesteps:
-                ret, length = evaluate_module(algo.get_module(), cfg.env, cfg.eval_paths)
-                curve.append({"timesteps": steps, "eval_return_mean": ret, "eval_length_mean": length})
-                _write_curve(out, curve)
-                log(f"{steps} steps in {time.perf_counter() - started:.0f} s: eval return {ret:.1f}, length {length:.0f}")
+                ret, length, success = evaluate_module(algo.get_module(), cfg.env, cfg.eval_paths,
+                                                       obs_filter=observation_filter(algo))
+                curve.append({"timesteps": steps, "eval_return_mean": ret, "eval_length_mean": length,
+                              "eval_success_rate": success})
+                write_curve(out, curve)
+                log(f"{steps} steps in {time.perf_counter() - started:.0f} s: eval return {ret:.1f}, length {length:.0f}, "
+                    f"success {success:.0%}")
                 next_eval += cfg.eval_every
             if steps >= next_checkpoint:
-                algo.save_to_path(str((out / "checkpoints" / f"step_{steps}").resolve()))
+                _save(algo, out / "checkpoints" / f"step_{steps}")
                 next_checkpoint += cfg.checkpoint_every
-        algo.save_to_path(str((out / CHECKPOINT).resolve()))
+        _save(algo, out / CHECKPOINT)
     finally:
         wall_s = time.perf_counter() - started
         algo.stop()
@@ -295,6 +357,13 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
                  "learning_curve_end": curve[-3:], "interrupted": None})
     write_json(meta, out / "meta.json")
     return meta
+
+
+def _save(algo, folder: Path) -> None:
+    algo.save_to_path(str(folder.resolve()))
+    obs_filter = observation_filter(algo)
+    if obs_filter is not None:
+        obs_filter.save(folder)
 
 
 def locate_checkpoint(spec: str | Path) -> tuple[Path, Path | None] | None:

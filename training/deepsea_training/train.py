@@ -3,7 +3,6 @@ fixed paths that keeps the best model, TensorBoard logs, SB3's progress bar, and
 
 from __future__ import annotations
 
-import csv
 import json
 import shutil
 import sys
@@ -14,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .config import TrainConfig
+from .curve import write_curve
 
 MODEL = "model.zip"
 NORMALIZATION = "vecnormalize.pkl"
@@ -220,14 +220,21 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
 
     eval_env = _eval_env(cfg)
     per_env = lambda steps: max(steps // cfg.num_envs, 1)  # noqa: E731 - SB3 counts calls, not env steps
+    evaluation = EvalCallback(eval_env, n_eval_episodes=len(cfg.eval_paths), eval_freq=per_env(cfg.eval_every),
+                              best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True,
+                              callback_on_new_best=SaveNormalization(), verbose=0)
     callbacks = [
         StopOnSignal(),
         CheckpointCallback(save_freq=per_env(cfg.checkpoint_every), save_path=str(out / "checkpoints"),
                            name_prefix=cfg.algorithm, save_vecnormalize=True),
-        EvalCallback(eval_env, n_eval_episodes=len(cfg.eval_paths), eval_freq=per_env(cfg.eval_every),
-                     best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True,
-                     callback_on_new_best=SaveNormalization(), verbose=0),
+        evaluation,
     ]
+    if resume:
+        _continue_evaluations(evaluation, out / "eval" / "evaluations.npz", start_steps, (out / "best" / "best_model.zip").is_file())
+        # SB3's callbacks count their calls from this learn() call: started at the run's count, the
+        # evaluations and checkpoints fall on the whole run's grid (every 100k steps, not 100k after the resume).
+        for callback in callbacks:
+            callback.n_calls = start_steps // cfg.num_envs
     # How the policy acts (env kwargs, algorithm) is known now: written first so that checkpoints and best
     # models of a run still going, or stopped, can be evaluated.
     with replacing(out / "train_config.toml") as tmp:
@@ -259,19 +266,31 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     return meta
 
 
+def _continue_evaluations(evaluation, history: Path, start_steps: int, has_best: bool) -> None:
+    """A resumed run's EvalCallback continues its evaluations.npz (the evaluations up to the resumed step;
+    SB3's callback would start it afresh) and its best model (replaced only by a better one)."""
+    if not history.is_file():
+        return
+    data = np.load(history)
+    keep = [k for k, t in enumerate(data["timesteps"]) if t <= start_steps]
+    evaluation.evaluations_timesteps = [int(data["timesteps"][k]) for k in keep]
+    evaluation.evaluations_results = [list(data["results"][k]) for k in keep]
+    evaluation.evaluations_length = [list(data["ep_lengths"][k]) for k in keep]
+    if "successes" in data.files and len(data["successes"]):
+        evaluation.evaluations_successes = [list(data["successes"][k]) for k in keep]
+    if has_best and keep:
+        evaluation.best_mean_reward = float(max(np.mean(r) for r in evaluation.evaluations_results))
+
+
 def _learning_curve(out: Path) -> list[dict[str, float]]:
-    """The evaluation callback's results as rows (timesteps, mean return over the eval paths), also
-    written to learning_curve.csv."""
+    """The evaluation callback's results as rows, also written to learning_curve.csv."""
     path = out / "eval" / "evaluations.npz"
     if not path.is_file():
         return []
     data = np.load(path)
-    rows = [{"timesteps": int(t), "eval_return_mean": float(np.mean(r)), "eval_length_mean": float(np.mean(le))}
-            for t, r, le in zip(data["timesteps"], data["results"], data["ep_lengths"])]
-    from deepsea_gym.outputs import replacing
-
-    with replacing(out / "learning_curve.csv") as tmp, open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["timesteps", "eval_return_mean", "eval_length_mean"])
-        w.writeheader()
-        w.writerows(rows)
+    successes = data["successes"] if "successes" in data.files and data["successes"].size else [None] * len(data["timesteps"])
+    rows = [{"timesteps": int(t), "eval_return_mean": float(np.mean(r)), "eval_length_mean": float(np.mean(le)),
+             "eval_success_rate": None if ok is None else float(np.mean(ok))}
+            for t, r, le, ok in zip(data["timesteps"], data["results"], data["ep_lengths"], successes)]
+    write_curve(out, rows)
     return rows
