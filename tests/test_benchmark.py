@@ -70,3 +70,31 @@ def test_a_training_config_takes_a_variants_kwargs_under_its_own_env_table(tmp_p
     base.write_text(base.read_text().replace("DeepSeaMiningResidual-v1", "Nope-v3"))
     with pytest.raises(ConfigError, match="variant = 'Nope-v3': must be one of .*DeepSeaMining-v1"):
         config.load(base)
+
+
+def test_ctrl_c_stops_the_set_with_nothing_unfinished_evaluated(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "bench"
+    cmd = [sys.executable, "-m", "deepsea_gym.cli", "benchmark", "--seeds", "2", "--algorithms", "ppo", "--timesteps",
+           "200000", "--random-paths", "0", "--jobs", "1", "--out", str(out)]
+    # Its own process group, as a terminal gives it: Ctrl-C reaches the set and its running training.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    first = out / "runs" / VARIANTS[0] / "ppo" / "seed_0"
+    deadline = time.monotonic() + 120
+    while not (first / "meta.json").is_file() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    time.sleep(2.0)  # into its learning loop, where SIGINT saves a resumable state
+    os.killpg(proc.pid, signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=180)
+    assert proc.returncode == 130, stdout + stderr
+    assert "benchmark: stopped" in stderr and "run the same command to resume" in stderr
+    meta = json.loads((first / "meta.json").read_text())
+    assert meta["finished"] is False and meta["interrupted"] == "SIGINT"
+    # Nothing unfinished was evaluated, and the second seed was never started.
+    assert not (first / "evaluation").exists() and not (out / "runs" / VARIANTS[0] / "ppo" / "seed_1").exists()
+    assert not (out / "benchmark.json").exists()

@@ -13,6 +13,7 @@ import csv
 import json
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -48,6 +49,11 @@ def run_folder(out: Path, variant: str, algorithm: str, seed: int) -> Path:
     return out / "runs" / variant / algorithm / f"seed_{seed}"
 
 
+# A run's exit codes when SIGINT or SIGTERM stopped it (deepsea train saves a resumable state first), or when
+# a signal killed it outright.
+INTERRUPTED = {130, 143, -2, -9, -15}
+
+
 def _finished(run: Path) -> bool:
     meta = run / META
     return meta.is_file() and json.loads(meta.read_text()).get("finished") is True and (run / MODEL).is_file()
@@ -70,6 +76,9 @@ def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | 
     with open(run / "train.log", "a") as logfile:
         code = subprocess.run(cmd, stdout=logfile, stderr=subprocess.STDOUT).returncode
     wall = time.perf_counter() - start
+    if code in INTERRUPTED:
+        log(f"  {variant} {algorithm} seed {seed}: stopped by a signal after {wall:.0f} s, its state saved")
+        return {"run": str(run), "status": "interrupted"}
     status = "trained" if code == 0 else f"failed (exit {code}, see {run / 'train.log'})"
     log(f"  {variant} {algorithm} seed {seed}: {status} in {wall:.0f} s")
     return {"run": str(run), "status": status}
@@ -189,10 +198,18 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
     start = time.perf_counter()
     evaluations: dict[tuple[str, str, int], dict[str, Any] | None] = {}
 
+    stopping = threading.Event()
+
     def job(task: tuple[str, str, int]) -> dict[str, Any]:
         """Train (unless --evaluate-only) and evaluate one run: the final model, not the best one, since the
-        best is chosen on modes I and II, which the evaluation reports on."""
+        best is chosen on modes I and II, which the evaluation reports on. Once a run is stopped by a signal
+        (Ctrl-C reaches every run), the set stops: no run is started or evaluated unfinished."""
+        if stopping.is_set():
+            return {"status": "interrupted"}
         outcome = _train(*task, out, (timesteps or {}).get(task[1]), config_dir, log) if train else {"status": "kept"}
+        if outcome["status"] == "interrupted":
+            stopping.set()
+            return outcome
         run = run_folder(out, *task)
         evaluations[task] = _evaluate(str(run / MODEL), run / "evaluation", random_paths, config_dir, log)
         return outcome
@@ -203,6 +220,8 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
         baseline_future = pool.submit(_evaluate, "baseline", out / "baseline", random_paths, config_dir, log)
         outcomes = list(pool.map(job, tasks))
         base_entry = baseline_future.result()
+    if stopping.is_set():
+        raise KeyboardInterrupt
     if base_entry is None:
         raise ConfigError(f"the baseline's evaluation failed: see {out / 'baseline' / 'compare.log'}")
     failed = [o for o in outcomes if o["status"].startswith("failed")]

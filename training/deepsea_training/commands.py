@@ -200,8 +200,15 @@ class Benchmark:
         if args.timesteps is not None and args.timesteps < 1:
             raise ConfigError(f"--timesteps {args.timesteps}: must be >= 1")
         steps = None if args.timesteps is None else {a: args.timesteps for a in ALGORITHMS}
-        result = run_benchmark(args.out, args.variants, args.algorithms, args.seeds, steps, args.jobs,
-                               train=not args.evaluate_only, random_paths=args.random_paths, log=_log)
+        try:
+            result = run_benchmark(args.out, args.variants, args.algorithms, args.seeds, steps, args.jobs,
+                                   train=not args.evaluate_only, random_paths=args.random_paths, log=_log)
+        except KeyboardInterrupt:
+            import sys
+
+            print(f"deepsea benchmark: stopped; each stopped run saved its state in {args.out / 'runs'}: run the same "
+                  "command to resume", file=sys.stderr)
+            return 130
         print(format_table(result))
         print(f"-> {args.out}/benchmark_summary.csv, benchmark_runs.csv, learning_curves.csv, learning_curves.png, "
               "benchmark.json")
