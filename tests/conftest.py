@@ -8,6 +8,11 @@ from pathlib import Path
 
 import pytest
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10, as the package does (deepsea_gym.load_toml)
+    import tomli as tomllib  # noqa: F401 - the tests' TOML reader
+
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "configs"
 SCENARIOS = CONFIGS / "scenarios"

@@ -11,8 +11,8 @@ import pytest
 
 import deepsea_gym
 from conftest import CONFIGS, CONTROLS, SCENARIO_HEAD, run_cli
+from conftest import tomllib
 
-tomllib = pytest.importorskip("tomllib")
 
 
 def config_error(call, *args, **kwargs) -> str:

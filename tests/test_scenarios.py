@@ -10,8 +10,8 @@ import pytest
 
 import deepsea_gym
 from conftest import CONTROLS, REQUIRED_COLUMNS, SCENARIO_HEAD, SCENARIOS, run_cli
+from conftest import tomllib
 
-tomllib = pytest.importorskip("tomllib")
 
 SHIPPED = ["straight", "turn_left", "stop_and_go", "soft_sediment"]
 PIPELINE_SHIPPED = ["pipe_tow_in_current", "pipe_hose_lazy_wave"]

@@ -13,9 +13,9 @@ import pytest
 
 import deepsea_gym
 from conftest import CONTROLS, SCENARIO_HEAD, SCENARIOS
+from conftest import tomllib
 from deepsea_gym.outputs import write_timeseries_csv
 
-tomllib = pytest.importorskip("tomllib")
 
 
 @pytest.mark.parametrize("name", ["turn_left", "pipe_hose_lazy_wave"])

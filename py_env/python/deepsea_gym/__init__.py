@@ -71,7 +71,10 @@ def default_config_dir(scenario: PathLike | None = None) -> Path:
 def load_toml(path: PathLike, what: str) -> dict[str, Any]:
     """The table in the TOML file ``path`` (a ``what``, e.g. "training config", named in the errors): the
     one Python reader of TOML files; a missing file or bad TOML raises ConfigError naming the file."""
-    import tomllib  # Python 3.11+; imported here so that the package itself still imports on 3.10
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10: tomli, the same reader (tomllib is tomli, taken into 3.11)
+        import tomli as tomllib
 
     path = Path(os.fspath(path))
     try:
