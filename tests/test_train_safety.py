@@ -134,14 +134,20 @@ def test_outputs_are_written_whole(tmp_path):
     assert target.read_text() == "old" and list(tmp_path.iterdir()) == [target]
 
 
-def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
-    # Evaluations and checkpoints every 512 steps, episodes cut to 30 steps, so that they are cheap.
+def _evaluated_run(tmp_path):
+    """A run of 1,024 steps with evaluations and checkpoints every 512, its episodes cut to 30 steps so that
+    they are cheap."""
     config = tmp_path / "evals.toml"
     config.write_text(DEMO.read_text().replace("every_steps = 25000", "every_steps = 512")
                       .replace("every_steps = 10000", "every_steps = 512")
                       .replace("control_dt_s = 1.0", "control_dt_s = 1.0\nmax_episode_steps = 30"))
     run = tmp_path / "run"
     assert train_cli(config, run, "--timesteps", "1024").returncode == 0
+    return config, run
+
+
+def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
+    config, run = _evaluated_run(tmp_path)
     before = dict(np.load(run / "eval" / "evaluations.npz"))
     assert list(before["timesteps"]) == [512, 1024]
     best_before = (run / "best" / "best_model.zip").read_bytes()
@@ -154,3 +160,18 @@ def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
     if means[2:].max() <= means[:2].max():
         assert (run / "best" / "best_model.zip").read_bytes() == best_before, "the best model replaced by a worse one"
     assert sorted(int(p.stem.split("_")[1]) for p in run.glob("checkpoints/ppo_*_steps.zip")) == [512, 1024, 1536, 2048]
+
+
+def test_checkpoints_evaluated_afterwards_equal_the_run_s_own_evaluations(tmp_path):
+    config, run = _evaluated_run(tmp_path)
+    recorded = dict(np.load(run / "eval" / "evaluations.npz"))
+    # Lost, as a resume of an older version lost them: the file with its second evaluation only.
+    np.savez(run / "eval" / "evaluations.npz", **{k: v[1:] for k, v in recorded.items()})
+    proc = train_cli(config, run, "--evaluate-checkpoints")
+    assert proc.returncode == 0, proc.stderr
+    assert "evaluated 1 checkpoints" in proc.stdout
+    restored = dict(np.load(run / "eval" / "evaluations.npz"))
+    assert set(restored) == set(recorded)
+    for key in recorded:
+        assert np.array_equal(restored[key], recorded[key]), key
+    assert (run / "learning_curve.csv").read_text().splitlines()[0].endswith("eval_success_rate")

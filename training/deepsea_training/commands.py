@@ -42,6 +42,9 @@ class Train:
         p.add_argument("--overwrite", action="store_true",
                        help="replace the run in --out (its model, statistics, meta, curve, best/, checkpoints/, eval/, tb/)")
         p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
+        p.add_argument("--evaluate-checkpoints", action="store_true",
+                       help="no training: evaluate the checkpoints of the run in --out at steps its evaluations "
+                            "lack (as its evaluation callback does) and write them into its learning curve")
         p.add_argument("--ray-address", default=None, metavar="ADDR",
                        help="rllib_ppo configs: the Ray cluster to run on (default: a local Ray of the config's [ray] size)")
 
@@ -67,6 +70,12 @@ class Train:
             return 0
         if args.ray_address is not None:
             raise ConfigError(f"--ray-address {args.ray_address}: only for rllib_ppo configs (this is {cfg.algorithm})")
+        if args.evaluate_checkpoints:
+            if not (out / "checkpoints").is_dir():
+                raise ConfigError(f"--evaluate-checkpoints: {str(out)!r} holds no checkpoints/ folder")
+            done = train.evaluate_checkpoints(cfg, out, log=_log)
+            print(f"evaluated {len(done)} checkpoints -> {out / 'eval' / 'evaluations.npz'}, {out / 'learning_curve.csv'}")
+            return 0
         meta = train.train(cfg, out, resume=args.resume, overwrite=args.overwrite,
                            progress_bar=not args.no_progress_bar)
         end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None

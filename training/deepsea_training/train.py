@@ -282,6 +282,58 @@ def _continue_evaluations(evaluation, history: Path, start_steps: int, has_best:
         evaluation.best_mean_reward = float(max(np.mean(r) for r in evaluation.evaluations_results))
 
 
+def evaluate_checkpoints(cfg: TrainConfig, out: Path, log=print) -> list[int]:
+    """Evaluates the run's checkpoints at steps its eval/evaluations.npz lacks, as its EvalCallback
+    evaluates (deterministic episodes on the config's paths, the observations standardised by the
+    checkpoint's statistics), merges them in step order and rewrites learning_curve.csv; returns the
+    steps evaluated. For a run whose evaluations were lost or never made."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    history = out / "eval" / "evaluations.npz"
+    rows: dict[int, tuple] = {}
+    if history.is_file():
+        data = np.load(history)
+        has_successes = "successes" in data.files and len(data["successes"])
+        for k, t in enumerate(data["timesteps"]):
+            rows[int(t)] = (list(data["results"][k]), list(data["ep_lengths"][k]),
+                            list(data["successes"][k]) if has_successes else None)
+    prefix = f"{cfg.algorithm}_"
+    found = {int(p.stem[len(prefix):-len("_steps")]): p for p in (out / "checkpoints").glob(f"{prefix}*_steps.zip")
+             if p.stem[len(prefix):-len("_steps")].isdigit()}
+    missing = sorted(t for t in found if t not in rows
+                     and (out / "checkpoints" / f"{cfg.algorithm}_vecnormalize_{t}_steps.pkl").is_file())
+    for t in missing:
+        eval_env = _eval_env(cfg)
+        stats = VecNormalize.load(str(out / "checkpoints" / f"{cfg.algorithm}_vecnormalize_{t}_steps.pkl"), eval_env.venv)
+        eval_env.obs_rms = stats.obs_rms
+        model = algorithm_class(cfg.algorithm).load(str(found[t]), device="cpu")
+        successes: list[bool] = []
+
+        def record(local: dict, _globals: dict) -> None:
+            # What EvalCallback's success buffer records: info["is_success"] at each episode's end.
+            if local["done"] and local["info"].get("is_success") is not None:
+                successes.append(bool(local["info"]["is_success"]))
+
+        returns, lengths = evaluate_policy(model, eval_env, n_eval_episodes=len(cfg.eval_paths), deterministic=True,
+                                           return_episode_rewards=True, warn=False, callback=record)
+        rows[t] = (list(returns), list(lengths), successes or None)
+        log(f"checkpoint at {t} steps: return {np.mean(returns):.1f}"
+            + (f", success {np.mean(successes):.0%}" if successes else ""))
+    if missing:
+        steps = sorted(rows)
+        extra = {"successes": [rows[t][2] for t in steps]} if all(rows[t][2] is not None for t in steps) else {}
+        from deepsea_gym.outputs import replacing
+
+        history.parent.mkdir(parents=True, exist_ok=True)
+        with replacing(history) as tmp:
+            with open(tmp, "wb") as f:
+                np.savez(f, timesteps=steps, results=[rows[t][0] for t in steps],
+                         ep_lengths=[rows[t][1] for t in steps], **extra)
+        _learning_curve(out)
+    return missing
+
+
 def _learning_curve(out: Path) -> list[dict[str, float]]:
     """The evaluation callback's results as rows, also written to learning_curve.csv."""
     path = out / "eval" / "evaluations.npz"
