@@ -1,11 +1,12 @@
 # deepsea-gym: build, test and demo. Needs only python3 (3.10+, with pip and venv) and cargo.
 #   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
-#   make build   build the Rust extension (release) and install the package editable, with its test, views and
-#                ray extras (numpy, matplotlib, pytest, plotly, RLlib, ...)
+#   make build   build the Rust extension (release) and install the package editable, with its test, views,
+#                ray and docs extras (numpy, matplotlib, pytest, plotly, RLlib, MkDocs, ...)
 #   make test    build (and Debian's Chromium for the replay page's test), then the Rust tests and the Python
 #                tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
+#   make docs    build, then the docs' generated tables (docs/gen_tables.py) and the site into site/
 #   make bench   build, then the miner, pipeline, coupled-system and training benchmarks, and the hot functions
 #                one by one (criterion, rust_core/benches/hot.rs; quick mode)
 #   make clean   remove .venv, out/, cargo's target/ and the built extension
@@ -15,7 +16,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.deps-stamp
 
-.PHONY: venv build browser test demo bench clean
+.PHONY: venv build browser test demo docs bench clean
 
 venv: $(STAMP)
 
@@ -28,7 +29,7 @@ $(STAMP): pyproject.toml
 # cargo is incremental, so maturin runs every time; it also installs the package's and the test extra's
 # dependencies, which pip skips when they are already satisfied.
 build: $(STAMP)
-	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views,ray
+	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views,ray,docs
 	$(VPY) -m pip install --quiet -e training
 
 # The replay page's test opens it in a real headless browser: Debian's Chromium, installed once.
@@ -45,6 +46,10 @@ test: build browser
 demo: build
 	$(VENV)/bin/deepsea demo --out out
 
+docs: build
+	$(VPY) docs/gen_tables.py
+	$(VENV)/bin/mkdocs build --strict
+
 bench: build
 	$(VENV)/bin/deepsea bench miner
 	$(VENV)/bin/deepsea bench pipe
@@ -53,7 +58,7 @@ bench: build
 	cargo bench -p deepsea_core --bench hot -- --quick
 
 clean:
-	rm -rf $(VENV) out .pytest_cache
+	rm -rf $(VENV) out site .pytest_cache
 	cargo clean
 	find py_env/python -name '*.so' -delete
 	find py_env tests -name __pycache__ -type d -prune -exec rm -rf {} +

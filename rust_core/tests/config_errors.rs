@@ -209,7 +209,7 @@ fn pipeline_scenario_runs_from_its_static_shape() {
 fn bad_pipe_and_ship_values_are_named() {
     let text = paper_text()
         .replace("inner_diameter_m = 0.187", "inner_diameter_m = 0.3")
-        .replace("element_length_m = 10.0       # assumption (MODEL.md §2): elements of about 10 m", "element_length_m = 900.0")
+        .replace("element_length_m = 10.0       # assumption (docs/model.md#pipeline-parameters): elements of about 10 m", "element_length_m = 900.0")
         .replace("arc_length_m = 267.0", "arc_length_m = 450.0")
         .replace("heave_period_s = 8.0", "heave_period_s = -8.0")
         .replace("cd_tangential = 0.008         # on the wetted perimeter pi D, as MoorDyn does", "cd_tangential = -0.1");
@@ -250,8 +250,8 @@ ship_vx_m_s = 0.1
     let prepared = prepare(spec, "h.toml", &configs_dir().join("scenarios"), None).unwrap();
     let out = prepared.run(false).unwrap();
     let vert = out.column("hose_force_vert_n").unwrap();
-    // The tether below the modules pulls its end up by some kN (MODEL.md: about 17.5 kN on the miner,
-    // which the default hose weight is tuned for).
+    // The tether below the modules pulls its end up by some kN (docs/model.md#hose-weight-tuning: about
+    // 17.5 kN on the miner, which the default hose weight is tuned for).
     assert!(vert.iter().all(|f| *f > 5e3 && *f < 3e4), "{vert:?}");
     let top = out.column("hose_top_tension_n").unwrap();
     assert!(top.iter().all(|t| *t > 1e3), "{top:?}");

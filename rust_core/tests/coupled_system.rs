@@ -35,7 +35,8 @@ fn check_mode(name: &str) {
     assert!(st.lift_deflection_max_deg < 8.0, "{name}: {}", st.lift_deflection_max_deg);
     assert!(st.cross_track_max_m < 2.0, "{name} follows its path: {}", st.cross_track_max_m);
     assert_eq!(st.miner_unconverged_steps, 0);
-    // The hose's static tuning (MODEL.md §4: about 17.5 kN on the miner) holds through the run.
+    // The hose's static tuning (docs/model.md#hose-weight-tuning: about 17.5 kN on the miner) holds through
+    // the run.
     let vertical = st.hose_force_mean_n()[2];
     assert!((vertical / 17_500.0 - 1.0).abs() < 0.05, "{name}: mean vertical pull {vertical}");
 }

@@ -1,5 +1,5 @@
-//! The miner against independent references: MODEL.md §1's closed forms, hand-computed resistances,
-//! kinematic turning, mirror symmetry and a converged small-step run.
+//! The miner against independent references: the closed forms of docs/model.md#miner-closed-forms,
+//! hand-computed resistances, kinematic turning, mirror symmetry and a converged small-step run.
 
 use deepsea_core::config::SystemConfig;
 use deepsea_core::physics::{AdaptiveStep, Miner, StepTally, LEFT, RIGHT};

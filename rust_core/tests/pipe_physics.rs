@@ -1,5 +1,5 @@
-//! The discrete-element pipe against closed forms (MODEL.md §2): hanging-chain frequencies, cantilever,
-//! axial stretch, inextensible catenary, and a weighted pipe in uniform current.
+//! The discrete-element pipe against closed forms (docs/model.md#pipeline-closed-forms): hanging-chain
+//! frequencies, cantilever, axial stretch, inextensible catenary, and a weighted pipe in uniform current.
 
 use deepsea_core::test_support::paper_config;
 use deepsea_core::run::validation;

@@ -23,7 +23,7 @@ pub struct SystemConfig {
     pub limits: LimitsConfig,
 }
 
-/// Where the hose's lower end joins the miner (MODEL.md §4).
+/// Where the hose's lower end joins the miner (docs/model.md#coupled-system).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingConfig {
@@ -92,7 +92,8 @@ pub struct ContentsConfig {
     pub density_kg_m3: f64,
 }
 
-/// One pipe: a chain of rigid elements joined by six-spring connectors (MODEL.md §2, the paper's (14)).
+/// One pipe: a chain of rigid elements joined by six-spring connectors (docs/model.md#pipeline-structure, the
+/// paper's (14)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PipeConfig {

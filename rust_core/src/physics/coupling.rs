@@ -1,5 +1,5 @@
-//! The coupled mining system (MODEL.md §4): ship, lift pipe, buffer and hose, with the hose's lower end
-//! attached to the miner at `coupling.attachment_body_m`.
+//! The coupled mining system (docs/model.md#coupled-system): ship, lift pipe, buffer and hose, with the
+//! hose's lower end attached to the miner at `coupling.attachment_body_m`.
 //!
 //! Each pipeline step (`solver.pipe_dt_s`) first moves the miner through miner steps (`solver.dt_s`
 //! fixed, `solver.miner_cruise_dt_s` while it cruises, or adaptive ones with `solver.miner_step_tolerance_m_s`)

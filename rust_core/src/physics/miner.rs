@@ -1,7 +1,7 @@
-//! The seafloor tracked miner (MODEL.md §1, the paper's §2): one 6-DOF rigid body on two tracks whose
-//! ground contact is cut into mesh elements, each carrying normal (7), shear (8)–(10) and side
-//! bulldozing (12) forces, plus per-track compaction (11), front bulldozing (12) and internal resistance,
-//! and hydrodynamic drag with added mass (13).
+//! The seafloor tracked miner (docs/model.md#miner-body, the paper's §2): one 6-DOF rigid body on two tracks
+//! whose ground contact is cut into mesh elements, each carrying normal (7), shear (8)–(10) and side
+//! bulldozing (12) forces, plus per-track compaction (11), front bulldozing (12) and internal resistance, and
+//! hydrodynamic drag with added mass (13).
 //!
 //! Integration is linearly implicit in the velocities: the soil's shear forces depend on slip velocity
 //! so steeply (about 2e7 N/(m/s) near the traction peak, a 3 ms time constant on a 52 t body) that an

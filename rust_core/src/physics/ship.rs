@@ -1,6 +1,6 @@
-//! The mining ship (MODEL.md §3, the paper's §4): kinematic. Heave (16) z = z_a sin(2πt/T); surge and sway
-//! follow the commanded horizontal velocity through the dynamic-positioning system, modelled as a
-//! first-order lag with speed and acceleration limits. Roll, pitch and yaw are not modelled.
+//! The mining ship (docs/model.md#mining-ship, the paper's §4): kinematic. Heave (16) z = z_a sin(2πt/T);
+//! surge and sway follow the commanded horizontal velocity through the dynamic-positioning system, modelled
+//! as a first-order lag with speed and acceleration limits. Roll, pitch and yaw are not modelled.
 
 use nalgebra::Vector3;
 

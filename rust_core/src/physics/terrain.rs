@@ -1,4 +1,6 @@
-//! The seafloor: its geometry and the sediment's terramechanics (MODEL.md §1, the paper's (7)–(12)).
+//! The seafloor: its geometry and the sediment's terramechanics (the paper's (7)–(12):
+//! docs/model.md#normal-force to docs/model.md#motion-resistances, parameters in
+//! docs/model.md#sediment-parameters).
 //!
 //! Functions here are per unit area or per element and know nothing of the vehicle, so tests can check
 //! them against the closed forms one by one.

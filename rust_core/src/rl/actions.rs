@@ -60,7 +60,8 @@ pub struct ResidualScale {
     pub track_mean_m_s: f64,
     /// ... and their half difference, (a_right - a_left) / 2 × this (turns it). Equal scales make it a
     /// plain per-track correction; separate ones because in this sediment a small track difference does
-    /// not turn the miner at all (MODEL.md's lateral shear), while a change of the pair's speed is safe.
+    /// not turn the miner at all (docs/model.md#shear-displacement-and-shear-force), while a change of the
+    /// pair's speed is safe.
     pub track_difference_m_s: f64,
     /// The ship's velocity along the path at the miner's projection.
     pub ship_along_m_s: f64,

@@ -1,6 +1,6 @@
 //! `deepsea evaluate`: the coupled system driven along a mining path by the baseline controller until the
 //! path is done, a limit is broken or the time cap passes; its time series, its summary and the paper's
-//! reported values beside ours (MODEL.md §4).
+//! reported values beside ours (docs/model.md#results-reported-by-the-paper).
 
 use std::path::PathBuf;
 
@@ -64,7 +64,8 @@ pub fn scene(episode: &Episode, config: &crate::config::SystemConfig, config_dir
     })
 }
 
-/// The paper's reported values (MODEL.md §4, the paper's Figs. 14 and 15) and our summary's key for each.
+/// The paper's reported values (docs/model.md#results-reported-by-the-paper, the paper's Figs. 14 and 15) and
+/// our summary's key for each.
 const PAPER: [(&str, &str, f64, &str); 6] = [
     ("hose force on the miner, longitudinal, min", "hose_force_long_min_n", -5000.0, "N"),
     ("hose force on the miner, longitudinal, max", "hose_force_long_max_n", 10000.0, "N"),

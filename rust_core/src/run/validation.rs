@@ -1,7 +1,8 @@
-//! Level 1 of `deepsea validate`: the model against closed forms (MODEL.md §1–§2, §4), one function per
-//! case, each returning rows of (quantity, reference, ours, error, tolerance, source) and, where a curve
-//! says more than a number, the curves to plot. The Rust tests assert on these same rows, so each closed
-//! form and each tolerance is written once, here.
+//! Level 1 of `deepsea validate`: the model against closed forms (docs/model.md#miner-closed-forms,
+//! docs/model.md#pipeline-closed-forms), one function per case, each returning rows of (quantity,
+//! reference, ours, error, tolerance, source) and, where a curve says more than a number, the curves to
+//! plot. The Rust tests assert on these same rows, so each closed form and each tolerance is written once,
+//! here.
 //!
 //! The closed forms take the paper's table values by hand (the `PAPER_*` constants), not from the
 //! configuration: a reference read through the code it checks would not be independent. One exception,
@@ -164,7 +165,7 @@ pub fn run_json(config: &SystemConfig, quick: bool) -> Result<String> {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// Closed forms (MODEL.md §1), with the paper's table values by hand.
+// Closed forms (docs/model.md#miner-closed-forms), with the paper's table values by hand.
 
 /// W = 11.7 t · 9.81 (the miner's mass in water), N.
 pub const PAPER_WEIGHT_IN_WATER_N: f64 = 11_700.0 * 9.81;
@@ -181,7 +182,7 @@ pub const PAPER_GROUSER_HEIGHT_M: f64 = 0.13;
 pub const PAPER_K_R: f64 = 0.28;
 pub const PAPER_K_OMEGA_M: f64 = 0.035;
 
-/// MODEL.md §1: z0 = (W / (2 D L1 (k_c/D + k_phi)))^(1/n), about 8.6 mm.
+/// docs/model.md#miner-closed-forms: z0 = (W / (2 D L1 (k_c/D + k_phi)))^(1/n), about 8.6 mm.
 pub fn closed_form_static_sinkage_m() -> f64 {
     (PAPER_WEIGHT_IN_WATER_N / (2.0 * PAPER_TRACK_WIDTH_M * PAPER_CONTACT_LENGTH_M * PAPER_BEKKER_MODULUS)).powf(1.0 / PAPER_SINKAGE_EXPONENT)
 }
@@ -215,8 +216,9 @@ pub fn closed_form_pitch_trim() -> (f64, f64) {
     (theta, solve_h(theta) + 0.5 * (rear + front) * theta.sin())
 }
 
-/// MODEL.md §1: F = [A c + W tan φ + 2 L1 h c + (2/π) W tan φ (h/b) arccot(h/b)] · s̄(i), with
-/// s̄ = (K_r/U)[U - (1 - e^-U) + a e ((1 - e^-U) - (1 - e^-2U)/2)], U = i L1/K_ω, a = 1/(K_r(1 - 1/e)) - 1.
+/// docs/model.md#miner-closed-forms: F = [A c + W tan φ + 2 L1 h c + (2/π) W tan φ (h/b) arccot(h/b)] · s̄(i),
+/// with s̄ = (K_r/U)[U - (1 - e^-U) + a e ((1 - e^-U) - (1 - e^-2U)/2)], U = i L1/K_ω,
+/// a = 1/(K_r(1 - 1/e)) - 1.
 pub fn closed_form_thrust_n(slip: f64, track_load_n: f64) -> f64 {
     let (c, tan_phi, h, k_r, k_w) = (PAPER_COHESION_PA, PAPER_PHI_DEG.to_radians().tan(), PAPER_GROUSER_HEIGHT_M, PAPER_K_R, PAPER_K_OMEGA_M);
     let (d, l1) = (PAPER_TRACK_WIDTH_M, PAPER_CONTACT_LENGTH_M);
@@ -228,14 +230,14 @@ pub fn closed_form_thrust_n(slip: f64, track_load_n: f64) -> f64 {
     (d * l1 * c + track_load_n * tan_phi + grouser) * s_bar
 }
 
-/// MODEL.md §1 (12): bulldozing per metre of blade, 0.67 c z K_c + ½ z² γ K_γ, with K_c = 7.177572 and
-/// K_γ = 12.562497 worked on paper for φ = 5°, N_c = 7.32, N_γ = 0.51, γ = 175 · 9.81 N/m³.
+/// docs/model.md#motion-resistances (12): bulldozing per metre of blade, 0.67 c z K_c + ½ z² γ K_γ, with
+/// K_c = 7.177572 and K_γ = 12.562497 worked on paper for φ = 5°, N_c = 7.32, N_γ = 0.51, γ = 175 · 9.81 N/m³.
 pub fn closed_form_bulldozing_n_m(z_m: f64) -> f64 {
     0.67 * PAPER_COHESION_PA * z_m * 7.177_572 + 0.5 * z_m * z_m * 1716.75 * 12.562_497
 }
 
-/// MODEL.md §1 (11) at W/2 per track, 8 road wheels of 0.45 m at a 0.25 m pitch: worked step by step in
-/// a separate calculator session, N.
+/// docs/model.md#motion-resistances (11) at W/2 per track, 8 road wheels of 0.45 m at a 0.25 m pitch: worked
+/// step by step in a separate calculator session, N.
 pub const PAPER_COMPACTION_PER_TRACK_N: f64 = 145.769;
 
 /// ½ ρ C_d A u² with the miner's 5.2 m × 3 m frontal area, C_d 1.2 and ρ 1025, N.
@@ -243,14 +245,15 @@ pub fn closed_form_miner_drag_n(speed_m_s: f64) -> f64 {
     0.5 * 1.2 * 1025.0 * 15.6 * speed_m_s * speed_m_s
 }
 
-/// The internal (running gear) resistance: 0.05 W (MODEL.md §1), N. It stays in the body's balance, as in
-/// the paper's (6), opposing the ground motion (issue 11's decision, paper.toml), so a steady forward run
-/// carries all of it.
+/// The internal (running gear) resistance: 0.05 W (docs/model.md#motion-resistances), N. It stays in the
+/// body's balance, as in the paper's (6), opposing the ground motion (issue 11's decision, paper.toml), so a
+/// steady forward run carries all of it.
 pub fn closed_form_internal_resistance_n() -> f64 {
     0.05 * PAPER_WEIGHT_IN_WATER_N
 }
 
-/// ω_n = (α_n / 2) sqrt(g / L) of a uniform hanging chain, α_n the zeros of J0 (MODEL.md §2), rad/s.
+/// ω_n = (α_n / 2) sqrt(g / L) of a uniform hanging chain, α_n the zeros of J0
+/// (docs/model.md#pipeline-closed-forms), rad/s.
 pub const BESSEL_J0_ZEROS: [f64; 3] = [2.404_826, 5.520_078, 8.653_728];
 
 pub fn closed_form_hanging_chain_rad_s(mode: usize, gravity_m_s2: f64, length_m: f64) -> f64 {
@@ -279,9 +282,9 @@ fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// The miner (MODEL.md §1).
+// The miner (docs/model.md#miner-closed-forms).
 
-const MODEL_1: &str = "MODEL.md §1 (paper eqs. 5-12), table values by hand";
+const MODEL_1: &str = "docs/model.md#miner-closed-forms (paper eqs. 5-12), table values by hand";
 
 fn config_with_elements(config: &SystemConfig, n: u32) -> SystemConfig {
     let mut c = config.clone();
@@ -299,8 +302,9 @@ fn run_miner(miner: &mut Miner, floor: &Seafloor, command: [f64; 2], seconds: f6
 pub fn static_sinkage(config: &SystemConfig) -> Result<Case> {
     let mut case = Case::new("static_sinkage", "Static sinkage of the miner at rest (Bekker)");
     let z0 = closed_form_static_sinkage_m();
-    // MODEL.md quotes "about 8.6 mm": two significant figures, so half the last digit.
-    case.row(Absolute, "closed form z0 against MODEL.md's quoted 8.6 mm", "m", 0.0086, z0, 0.000_05, "MODEL.md §1", "checks the hand table values");
+    // docs/model.md#miner-closed-forms quotes "about 8.6 mm": two significant figures, so half the last
+    // digit.
+    case.row(Absolute, "closed form z0 against the quoted 8.6 mm", "m", 0.0086, z0, 0.000_05, "docs/model.md#miner-closed-forms", "checks the hand table values");
     for n in [8, 400] {
         let c = config_with_elements(config, n);
         let floor = Seafloor::flat_at_depth(c.water.depth_m);
@@ -331,7 +335,7 @@ pub fn pitch_trim(config: &SystemConfig) -> Result<Case> {
         let mut miner = Miner::new(&c);
         run_miner(&mut miner, &floor, [0.0, 0.0], 20.0, c.solver.dt_s)?;
         let (_, pitch, _) = miner.state.orientation.euler_angles();
-        case.row(Relative, &format!("pitch, {n} elements per track"), "rad", theta_ref, pitch, tolerance, "moment balance of the continuous patch (MODEL.md §1)", "negative: nose up");
+        case.row(Relative, &format!("pitch, {n} elements per track"), "rad", theta_ref, pitch, tolerance, "moment balance of the continuous patch (docs/model.md#miner-closed-forms)", "negative: nose up");
         // The normal forces' moment about the mass centre vanishes: Σ x_i F_i = 0 with x_i the world
         // horizontal lever, relative to the weight's scale W·L1.
         let rotation = miner.state.orientation.to_rotation_matrix();
@@ -381,12 +385,13 @@ pub fn thrust_slip(config: &SystemConfig) -> Result<Case> {
     // 1 %: 400 elements sample the shear displacement along the track (midpoint rule) where the closed
     // form integrates it exactly.
     case.row(Absolute, "worst |thrust / closed form - 1| over 0.1-50 % slip, 400 elements", "-", 0.0, worst, 0.01, MODEL_1, "61 slips on a log grid");
-    // MODEL.md: "the peak near 0.8 % slip" (one significant figure; the grid's spacing is 11 %).
-    case.row(Absolute, "slip at the thrust peak", "-", 0.008, peak.0, 0.002, "MODEL.md §1", "on the 61-point grid");
+    // docs/model.md#miner-closed-forms: "near 0.8 % slip" (one significant figure; the grid's spacing is
+    // 11 %).
+    case.row(Absolute, "slip at the thrust peak", "-", 0.008, peak.0, 0.002, "docs/model.md#miner-closed-forms", "on the 61-point grid");
     let (_, load) = thrust_at_slip(&mut miner, &floor, peak.0, 0.5);
     let s_bar = closed_form_thrust_n(peak.0, load) / closed_form_thrust_n(1e6, load) * PAPER_K_R;
-    // MODEL.md: s̄ at the peak "about 0.85".
-    case.row(Absolute, "mean shear factor s̄ at the peak", "-", 0.85, s_bar, 0.02, "MODEL.md §1", "");
+    // docs/model.md#miner-closed-forms: s̄ at the peak "about 0.85".
+    case.row(Absolute, "mean shear factor s̄ at the peak", "-", 0.85, s_bar, 0.02, "docs/model.md#miner-closed-forms", "");
     let to_percent: Vec<f64> = slips.iter().map(|s| 100.0 * s).collect();
     let kn = |v: &[f64]| v.iter().map(|x| 1e-3 * x).collect::<Vec<f64>>();
     case.curves.push(Curve {
@@ -395,7 +400,7 @@ pub fn thrust_slip(config: &SystemConfig) -> Result<Case> {
         y_label: "thrust [kN]".into(),
         log_x: true,
         series: vec![
-            Series { label: "closed form (MODEL.md §1)".into(), x: to_percent.clone(), y: kn(&reference), points: false },
+            Series { label: "closed form (docs/model.md#miner-closed-forms)".into(), x: to_percent.clone(), y: kn(&reference), points: false },
             Series { label: "ours".into(), x: to_percent, y: kn(&ours), points: true },
         ],
     });
@@ -406,8 +411,9 @@ pub fn resistance_terms(config: &SystemConfig) -> Result<Case> {
     let mut case = Case::new("resistance_terms", "Sediment resistance terms and earth-pressure coefficients");
     let s = Sediment::new(&config.sediment, &config.water);
     let phi = PAPER_PHI_DEG.to_radians();
-    // Worked on paper from MODEL.md's formulas; the rows check the code's evaluation to round-off.
-    let by_hand = "MODEL.md §1, worked on paper";
+    // Worked on paper from the formulas of docs/model.md#motion-resistances; the rows check the code's
+    // evaluation to round-off.
+    let by_hand = "docs/model.md#motion-resistances, worked on paper";
     case.row(Absolute, "buoyant unit weight (ρ_s - ρ_w) g", "N/m³", 175.0 * 9.81, s.unit_weight_n_m3, 1e-9, by_hand, "");
     case.row(Absolute, "K_c = (N_c - tan φ) cos²φ", "-", (7.32 - phi.tan()) * phi.cos().powi(2), s.earth_k_c, 1e-12, by_hand, "");
     case.row(Relative, "K_c, hand value", "-", 7.177_572, s.earth_k_c, 1e-6, by_hand, "");
@@ -464,9 +470,9 @@ pub fn steady_straight_run(config: &SystemConfig) -> Result<Case> {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// The discrete-element pipe (MODEL.md §2).
+// The discrete-element pipe (docs/model.md#pipeline-closed-forms).
 
-const MODEL_2: &str = "MODEL.md §2, closed form";
+const MODEL_2: &str = "docs/model.md#pipeline-closed-forms, closed form";
 
 fn vacuum(g: f64) -> Ocean {
     Ocean { density_kg_m3: 0.0, gravity_m_s2: g, depth_m: 1e6, current: CurrentProfile::still() }
@@ -768,7 +774,7 @@ pub fn seabed_contact_creep(_config: &SystemConfig) -> Result<Case> {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// The coupled system (MODEL.md §4).
+// The coupled system (docs/model.md#coupled-system).
 
 pub fn steady_tow_vs_static(config: &SystemConfig) -> Result<Case> {
     let mut case = Case::new("steady_tow_vs_static", "Steady straight tow at 0.3 m/s against the static pipeline in the equivalent current");

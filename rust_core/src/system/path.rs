@@ -1,6 +1,7 @@
-//! Mining paths (MODEL.md §4): straight lanes joined by circular turns, from waypoints with a turn
-//! radius at each corner; projection (arc length reached, cross-track error, path heading, curvature)
-//! for the controller and the reward; and a seeded generator of random lane patterns for training.
+//! Mining paths (docs/model.md#operation-modes-and-paths): straight lanes joined by circular turns, from
+//! waypoints with a turn radius at each corner; projection (arc length reached, cross-track error, path
+//! heading, curvature) for the controller and the reward; and a seeded generator of random lane patterns for
+//! training.
 
 
 use serde::{Deserialize, Serialize};

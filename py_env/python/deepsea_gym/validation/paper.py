@@ -1,5 +1,6 @@
 """L3: modes I and II under the baseline controller against the paper's reported results (Dai et al.,
-§5, Figs. 13-15; MODEL.md §4), from ``deepsea evaluate``'s own ``paper_comparison`` (not recomputed here).
+§5, Figs. 13-15; docs/model.md#results-reported-by-the-paper), from ``deepsea evaluate``'s own
+``paper_comparison`` (not recomputed here).
 
 The paper's values are read from its text ("about -5 ÷ 10 kN", "around 17.5 kN", "about 5 kN", "about
 2.7°", "about 1.3°"), which reads them off its figures by eye, from an ADAMS model whose hose layout, tow
@@ -15,7 +16,7 @@ from typing import Any
 from .. import default_config_dir, evaluate
 from . import make_row
 
-SOURCE = "Dai et al. §5 text on Figs. 14-15 (MODEL.md §4)"
+SOURCE = "Dai et al. §5 text on Figs. 14-15 (docs/model.md#results-reported-by-the-paper)"
 
 # The longitudinal range is compared with our sign reversed: ours is +forward in the miner's body frame,
 # so the trailing hose's pull is negative; the paper states no convention, and a hose that trails the
@@ -23,7 +24,8 @@ SOURCE = "Dai et al. §5 text on Figs. 14-15 (MODEL.md §4)"
 FORCE_ROUNDING_N = 2500.0
 # "around 17.5 kN all the time" read off a fluctuating curve: 5 %, the band the coupled-system test
 # already holds the mean vertical pull to (rust_core/tests/coupled_system.rs). Our hose's weight is
-# tuned to this static pull (MODEL.md §4 allows it), so this row checks the tuning survives the run.
+# tuned to this static pull (docs/model.md#hose-weight-tuning), so this row checks the tuning survives the
+# run.
 VERTICAL_RELATIVE = 0.05
 # "about 2.7°" and "about 1.3°": read by eye off Fig. 15, whose axis spans several degrees: ±0.3°.
 DEFLECTION_DEG = 0.3

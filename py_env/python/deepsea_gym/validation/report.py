@@ -11,7 +11,8 @@ from typing import Any
 from . import LEVELS, outcome
 
 INTRO = {
-    "L1": "The model against closed forms (MODEL.md §1-§2, §4), run through the core's public APIs "
+    "L1": "The model against closed forms (docs/model.md#miner-closed-forms, "
+          "docs/model.md#pipeline-closed-forms), run through the core's public APIs "
           "(`rust_core/src/run/validation.rs`; the Rust tests assert the same rows).",
     "L2": "The model beside MoorDyn (the `moordyn` package, through its Python API) at matched "
           "discretisation.",

@@ -1,10 +1,10 @@
-//! The mining pipeline (MODEL.md §2, the paper's §3): lift pipe, buffer and hose as one chain of rigid
-//! bodies (6 DOF each) joined by six-spring connectors with the stiffnesses of (14) and
-//! stiffness-proportional structural damping. Loads: weight, buoyancy and contents, Morison drag split
-//! into normal and tangential parts with normal added mass (15), current from a depth profile, buoyancy
-//! modules, and seafloor contact with friction. The top hangs from the ship through a joint that passes
-//! force and torsion but no bending moment; the bottom either hangs free or is held at a kinematic point
-//! by the same kind of joint.
+//! The mining pipeline (docs/model.md#pipeline-structure, the paper's §3): lift pipe, buffer and hose as one
+//! chain of rigid bodies (6 DOF each) joined by six-spring connectors with the stiffnesses of (14) and
+//! stiffness-proportional structural damping. Loads: weight, buoyancy and contents, Morison drag split into
+//! normal and tangential parts with normal added mass (15), current from a depth profile, buoyancy modules,
+//! and seafloor contact with friction. The top hangs from the ship through a joint that passes force and
+//! torsion but no bending moment; the bottom either hangs free or is held at a kinematic point by the same
+//! kind of joint.
 //!
 //! The files: [`build`] makes the bodies and connectors from the config (lift pipe, buffer, hose,
 //! buoyancy modules) and the pipeline from the ship down; [`loads`] evaluates the loads on every body
