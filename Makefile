@@ -5,6 +5,7 @@
 #   make test    build (and Debian's Chromium for the replay page's test), then the Rust tests and the Python
 #                tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
+#   make test-quick  build, then the Rust unit tests and the Python tests not marked slow (about 30 s warm)
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
 #   make docs    build, then the docs' generated tables (docs/gen_tables.py) and the site into site/
 #   make bench   build, then the miner, pipeline, coupled-system and training benchmarks, and the hot functions
@@ -16,7 +17,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.deps-stamp
 
-.PHONY: venv build browser test demo docs bench clean
+.PHONY: venv build browser test test-quick demo docs bench clean
 
 venv: $(STAMP)
 
@@ -26,11 +27,19 @@ $(STAMP): pyproject.toml
 	$(VPY) -m pip install "maturin>=1.8,<2"
 	touch $@
 
-# cargo is incremental, so maturin runs every time; it also installs the package's and the test extra's
-# dependencies, which pip skips when they are already satisfied.
-build: $(STAMP)
+# What the extension is built from: a change to any of these rebuilds it (rust_core/build.rs embeds the
+# configs). The Python packages are installed editable, so their edits need no build. maturin also
+# installs the package's and the extras' dependencies.
+EXT_INPUTS := $(shell find rust_core/src rust_core/build.rs py_env/src configs -type f) \
+	Cargo.toml Cargo.lock rust_core/Cargo.toml py_env/Cargo.toml pyproject.toml training/pyproject.toml
+EXT_STAMP := $(VENV)/.ext-stamp
+
+build: $(EXT_STAMP)
+
+$(EXT_STAMP): $(STAMP) $(EXT_INPUTS)
 	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views,ray,docs
 	$(VPY) -m pip install --quiet -e training
+	touch $@
 
 # The replay page's test opens it in a real headless browser: Debian's Chromium, installed once.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
@@ -42,6 +51,11 @@ browser:
 test: build browser
 	cargo test --release -p deepsea_core
 	DEEPSEA_REQUIRE_BROWSER=1 $(VPY) -m pytest -q
+
+# The everyday loop: the Rust unit tests and the Python tests not marked slow (pyproject.toml's markers).
+test-quick: build
+	cargo test --release -p deepsea_core --lib
+	$(VPY) -m pytest -q -m "not slow"
 
 demo: build
 	$(VENV)/bin/deepsea demo --out out

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of the env API and the scenario files (issue 15 item 6), run by tests/test_fuzz.py
+"""Property-based fuzzing of the env API and the scenario files, run by tests/test_fuzz.py
 in a subprocess per group, so that a crash in native code (an abort, a segfault) is seen as the process
 dying rather than taking pytest down.
 

@@ -14,6 +14,9 @@ import pytest
 
 import deepsea_gym
 
+# More than a second each on a quiet machine: `make test-quick` leaves them out.
+pytestmark = pytest.mark.slow
+
 REFERENCE = {"solver.pipe_dt_s": 0.01, "solver.dt_s": 0.001, "solver.miner_cruise_dt_s": 0.001,
              "solver.miner_step_tolerance_m_s": 0.0}
 FLOORS = {

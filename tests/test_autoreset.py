@@ -1,4 +1,4 @@
-"""The Gymnasium vector env's two autoreset modes (issue 16 item 1), step for step against Gymnasium's
+"""The Gymnasium vector env's two autoreset modes, step for step against Gymnasium's
 own SyncVectorEnv over the single env: observations, rewards, both flags and every info key and mask."""
 
 from __future__ import annotations
@@ -97,6 +97,7 @@ def test_an_autoreset_mode_it_does_not_offer_is_refused_by_name(bad):
         DeepSeaMiningVectorEnv(num_envs=1, autoreset_mode=bad)
 
 
+@pytest.mark.slow
 def test_gymnasiums_own_vector_envs_take_random_paths_whose_seeds_fit_an_int64():
     # Gymnasium's vector envs put each info value into an array of its type: a path seed above 2**63
     # failed SyncVectorEnv's step with "Python int too large to convert to C long".

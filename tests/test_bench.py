@@ -68,6 +68,7 @@ def test_bench_static_rejects_bad_draws():
     assert proc.returncode == 2 and "draws = 0" in proc.stderr
 
 
+@pytest.mark.slow
 def test_bench_train_json():
     # The training package's benchmark, found through the deepsea.benchmarks entry point: both rates and
     # their ratio in one object (a short run; no timing assertions).
@@ -80,11 +81,13 @@ def test_bench_train_json():
     assert abs(result["env_share_of_training_time"] - (1 - result["native_over_trivial"])) < 1e-12
 
 
+@pytest.mark.slow
 def test_bench_train_rejects_bad_repeats():
     proc = run_cli("bench", "train", "--repeats", "0")
     assert proc.returncode == 2 and "--repeats = 0" in proc.stderr
 
 
+@pytest.mark.slow
 def test_soak_reports_rate_memory_and_threads():
     from deepsea_gym.bench import bench_soak
 

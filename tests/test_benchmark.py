@@ -18,6 +18,7 @@ from deepsea_gym import ConfigError
 VARIANTS = ["DeepSeaPathFollowingYawRate-v0"]
 
 
+@pytest.mark.slow
 def test_a_smoke_run_of_the_default_task_with_both_algorithms(tmp_path):
     out = tmp_path / "bench"
     proc = run_cli("benchmark", "--seeds", "1", "--timesteps", "2000", "--random-paths", "0", "--jobs", "2", "--out", out)
@@ -72,6 +73,7 @@ def test_a_training_config_takes_a_variants_kwargs_under_its_own_env_table(tmp_p
         config.load(base)
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_set_with_nothing_unfinished_evaluated(tmp_path):
     import os
     import signal

@@ -18,6 +18,7 @@ from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
 AHEAD = np.array([0.5, 0.5, 0.5, 0.0], np.float32)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kwargs", [{"path": "mode_I"}, {"path": "mode_II"}, {"path": "random"},
                                     {"path": "random", "randomize": True}])
 def test_gymnasium_and_sb3_checkers_pass(kwargs):
@@ -58,6 +59,7 @@ def test_step_returns_every_reward_term_and_they_sum_to_the_reward():
     assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
 
 
+@pytest.mark.slow
 def test_same_seed_same_observations_and_rewards():
     def run(seed):
         env = DeepSeaMiningEnv(path="random", randomize=True)
@@ -107,6 +109,7 @@ def test_bad_kwargs_name_the_argument(kwargs, words):
         assert w in str(e.value), (w, str(e.value))
 
 
+@pytest.mark.slow
 def test_a_pickled_env_steps_identically():
     env = DeepSeaMiningEnv(path="random", randomize=True)
     env.reset(seed=4)
@@ -144,6 +147,7 @@ def test_rgb_array_frames():
         render.frame(data, size=(100, 100))
 
 
+@pytest.mark.slow
 def test_record_video_records_an_episode(tmp_path):
     # Gymnasium's RecordVideo over the env's rgb_array frames (a short episode: a 60 s time cap).
     from gymnasium.wrappers import RecordVideo
@@ -161,6 +165,7 @@ def test_record_video_records_an_episode(tmp_path):
     assert len(videos) == 1 and videos[0].stat().st_size > 10_000, videos
 
 
+@pytest.mark.slow
 def test_sb3_vec_env_is_thread_count_independent_and_autoresets_in_the_same_step():
     def run(threads):
         venv = DeepSeaMiningVecEnv(3, seed=11, threads=threads, path="random", randomize=True, max_episode_steps=4)
@@ -204,6 +209,7 @@ def test_sb3_vec_env_seed_and_attr_contract():
     np.testing.assert_array_equal(o1, o2)
 
 
+@pytest.mark.slow
 def test_ppo_runs_a_few_updates_on_the_native_vec_env():
     import torch
     from stable_baselines3 import PPO
@@ -232,6 +238,7 @@ def test_gymnasium_vector_env_same_step_autoreset():
     assert "reward_terms" not in infos and infos["time_s"].tolist() == [0.0, 0.0]
 
 
+@pytest.mark.slow
 def test_bench_env_reports_native_and_dummy_throughput():
     proc = run_cli("bench", "env", "--json", "--steps", "2")
     assert proc.returncode == 0, proc.stderr
@@ -242,6 +249,7 @@ def test_bench_env_reports_native_and_dummy_throughput():
     assert report["render_ms_per_frame"] > 0
 
 
+@pytest.mark.slow
 def test_a_zero_residual_action_drives_like_the_baseline():
     env = DeepSeaMiningEnv(path="mode_I", action_mode="residual")
     env.reset(seed=0)
@@ -257,6 +265,7 @@ def test_a_zero_residual_action_drives_like_the_baseline():
     assert baseline["time_s"] <= steps <= baseline["time_s"] + 1.0
 
 
+@pytest.mark.slow
 def test_episodes_start_yawed_and_in_a_current():
     """The static shape every episode starts from is solved with the miner yawed and in a current (its
     direction and turn with depth from configs/env/mining.toml: any direction, so mostly across the

@@ -47,6 +47,7 @@ def _actions(steps: int, n: int) -> np.ndarray:
     return np.random.default_rng(4).uniform(-1.2, 1.2, (steps, n, 4)).astype(np.float32)
 
 
+@pytest.mark.slow
 def test_the_three_fronts_give_the_same_info_for_the_same_seeded_actions():
     actions = _actions(10, 1)
     single = DeepSeaMiningEnv(**KWARGS)
@@ -111,6 +112,7 @@ def test_bad_counts_and_seeds_are_named():
         DeepSeaMiningVecEnv(2, seed=-1, path="mode_I")
 
 
+@pytest.mark.slow
 def test_the_three_fronts_reset_with_the_same_progress_keys():
     env = DeepSeaMiningEnv(**KWARGS)
     _, single = env.reset(seed=7)
@@ -123,11 +125,12 @@ def test_the_three_fronts_reset_with_the_same_progress_keys():
     assert _same(single, sb3.reset_infos[0]) and _same(single, _vector_entry(infos, 0))
 
 
-# -- issue 15 item 4: isolated resets --------------------------------------------------------------
+# -- isolated resets -----------------------------------------------------------------------------------------
 
 HOPELESS = {"current_speed_m_s": [1.5, 1.5], "current_bottom_speed_m_s": [1.5, 1.5]}
 
 
+@pytest.mark.slow
 def test_a_start_that_cannot_be_drawn_falls_back_and_says_so_without_failing_its_neighbours():
     # Seeds 2 and 3: in this current every one of their 8 draws fails (seed 4's first draw starts: the current's
     # direction is drawn, and along the lane the static shape is found).
@@ -144,6 +147,7 @@ def test_a_start_that_cannot_be_drawn_falls_back_and_says_so_without_failing_its
     assert len(infos) == 2 and all(i["reset_redraws"] >= 1 and i["reset_redraw_reason"] for i in infos)
 
 
+@pytest.mark.slow
 def test_a_start_that_draws_at_once_reports_no_redraws():
     venv = DeepSeaMiningVecEnv(2, seed=3, path="mode_I", randomize=True)
     venv.reset()

@@ -172,7 +172,7 @@ def test_config_error_records_every_problem():
                                "message": "somewhere: something"}]
 
 
-# -- issue 15 item 1: nothing changed silently ---------------------------------------------------------
+# -- nothing changed silently --------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("dt", [0.01, 0.25, 0.05, 1.05])
 def test_a_control_step_that_is_not_whole_pipeline_steps_is_refused(dt):
@@ -225,7 +225,7 @@ def test_numpy_scalars_are_numbers():
     assert DeepSeaMiningVecEnv(np.int64(2)).num_envs == 2
 
 
-# -- issue 15 item 2: bounded runs ----------------------------------------------------------------------
+# -- bounded runs --------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("duration, interval, limit", [("1e9", "1.0", "at most 2 GiB of samples in memory"),
                                                      ("1e308", "1.0", "at most 1e12"),

@@ -58,6 +58,7 @@ def test_random_paths_are_seeded():
     assert a["path_length_m"] != c["path_length_m"]
 
 
+@pytest.mark.slow
 def test_cli_evaluate_writes_series_summary_and_figures(tmp_path):
     out = tmp_path / "mode_II"
     proc = run_cli("evaluate", "--mode", "II", "--controller", "baseline", "--out", out)

@@ -1,4 +1,4 @@
-"""Fuzzing in the tests (issue 15 item 6): Hypothesis generates env keyword arguments, actions (dtypes,
+"""Fuzzing in the tests: Hypothesis generates env keyword arguments, actions (dtypes,
 shapes, values), call orders, vector-env batches and mutated scenario files (tests/fuzz_driver.py), each
 group in its own process, so that a crash in native code shows as that process dying. Asserted for every
 case: no crash, no hang, the documented exception type, a one-line message naming the argument or key."""
@@ -11,6 +11,9 @@ import sys
 from pathlib import Path
 
 import pytest
+
+# More than a second each on a quiet machine: `make test-quick` leaves them out.
+pytestmark = pytest.mark.slow
 
 pytest.importorskip("hypothesis")
 DRIVER = Path(__file__).with_name("fuzz_driver.py")

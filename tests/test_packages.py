@@ -51,6 +51,7 @@ def test_without_the_training_package_train_says_how_to_install_it():
     assert "train PPO" not in proc.stdout
 
 
+@pytest.mark.slow
 def test_without_the_training_package_the_baseline_evaluates_and_trained_controllers_say_why_not(tmp_path):
     proc = without_training("evaluate", "--mode", "I", "--out", tmp_path / "b", "--no-plot")
     assert proc.returncode == 0, proc.stderr

@@ -13,6 +13,8 @@ import termios
 import threading
 from pathlib import Path
 
+import pytest
+
 from conftest import run_cli
 
 
@@ -43,6 +45,7 @@ def run_in_terminal(tmp_path, *args: str) -> tuple[int, str]:
     return proc.returncode, b"".join(chunks).decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_evaluate_draws_a_bar_on_a_terminal_only(tmp_path):
     code, text = run_in_terminal(tmp_path, "evaluate", "--mode", "I", "--out", "on_terminal", "--no-plot")
     assert code == 0, text
@@ -71,6 +74,7 @@ def test_progress_callable_sees_the_path_and_can_stop_the_run():
     assert all(b[1] >= a[1] for a, b in zip(seen, seen[1:]))
 
 
+@pytest.mark.slow
 def test_simulate_shows_simulated_time_and_the_time_left_on_a_terminal_only(tmp_path):
     scenario = str(Path(__file__).resolve().parents[1] / "configs" / "scenarios" / "pipe_tow_in_current.toml")
     code, text = run_in_terminal(tmp_path, "simulate", scenario, "--out", "on_terminal")

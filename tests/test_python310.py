@@ -1,6 +1,6 @@
 """Python 3.10, which pyproject.toml's requires-python allows: the packages' code is 3.10 syntax, uses no
-standard-library name 3.11 added, and reads TOML through tomli where tomllib is missing. This machine has
-no 3.10; the checks stand in for one: the syntax by the parser's 3.10 grammar, the missing tomllib by
+standard-library name 3.11 added, and reads TOML through tomli where tomllib is missing. The test machine
+has no 3.10; the checks stand in for one: the syntax by the parser's 3.10 grammar, the missing tomllib by
 blocking its import in a fresh process."""
 
 from __future__ import annotations

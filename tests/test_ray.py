@@ -1,4 +1,4 @@
-"""RLlib on the native vector env (issue 16 item 2) and sweeps on Ray (item 3), on a local Ray started once
+"""RLlib on the native vector env and sweeps on Ray (item 3), on a local Ray started once
 for this module (two CPUs, a small object store, no dashboard), so no other test waits for it."""
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ def _config(tmp_path: Path, **rl) -> rllib.RllibConfig:
     return rllib.load(raw, str(source), None, dict(raw["env"]), [])
 
 
+@pytest.mark.slow
 def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset():
     env = rllib.env_creator({"num_envs": 3, "path": "mode_I"})
     assert isinstance(env, DeepSeaMiningVectorEnv) and env.num_envs == 3
@@ -48,6 +49,7 @@ def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset()
     assert single.observation_space == env.single_observation_space
 
 
+@pytest.mark.slow
 def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     # The CLI in its own process, before this module's Ray is up: it starts (and ends) its own.
     config = tmp_path / "tiny.toml"
@@ -79,6 +81,7 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     shutil.rmtree(out)
 
 
+@pytest.mark.slow
 def test_a_sweep_killed_on_ray_resumes_with_no_row_lost_or_duplicated(tmp_path):
     # The CLI before this module's Ray is up: it starts its own, which the kill takes down with it.
     file = write_sweep(tmp_path)
@@ -94,6 +97,7 @@ def test_a_sweep_killed_on_ray_resumes_with_no_row_lost_or_duplicated(tmp_path):
     assert sweep.read_results(out) == sweep.read_results(reference)
 
 
+@pytest.mark.slow
 def test_a_sweep_on_ray_gives_the_rows_of_the_in_process_batch(local_ray, tmp_path):
     file = write_sweep(tmp_path)
     on_ray = sweep.run(file, tmp_path / "ray", config_dir=CONFIGS, quiet=True, log=lambda _: None)
@@ -103,6 +107,7 @@ def test_a_sweep_on_ray_gives_the_rows_of_the_in_process_batch(local_ray, tmp_pa
     assert ray.is_initialized(), "the sweep leaves a Ray it did not start running"
 
 
+@pytest.mark.slow
 def test_a_trained_controller_s_sweep_rows_on_ray_are_the_in_process_rows(local_ray, tmp_path):
     folder = tmp_path / "sweep"
     file = write_sweep(folder, seeds=1)
@@ -115,6 +120,7 @@ def test_a_trained_controller_s_sweep_rows_on_ray_are_the_in_process_rows(local_
     assert {r["controller"] for r in rows} == {"pretrained"} and all(r["path_completed"] == "true" for r in rows)
 
 
+@pytest.mark.slow
 def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp_path):
     algo = rllib._ppo_config(_config(tmp_path)).build_algo()
     try:
@@ -130,6 +136,7 @@ def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp
         algo.stop()
 
 
+@pytest.mark.slow
 def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
     from deepsea_gym import ConfigError
 
@@ -158,6 +165,7 @@ def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
     np.testing.assert_allclose(r1, 0.5 * r2, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_the_saved_observation_filter_standardises_as_rllib_s_own():
     from ray.rllib.utils.filter import MeanStdFilter, RunningStat
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 import warnings
 
+import pytest
+
 import deepsea_gym
 from conftest import REPO, SCENARIOS
 
@@ -47,6 +49,7 @@ def test_python_example_runs(monkeypatch):
     assert namespace["cfg"]["miner"]["elements_per_track"] == 40
 
 
+@pytest.mark.slow
 def test_readme_example_runs(monkeypatch):
     """The README's example makes the default task, steps it, and builds both vector envs of it."""
     code = re.search(r"```python\n(.*?)```", README, re.S).group(1)

@@ -117,6 +117,7 @@ def test_load_system_returns_the_resolved_config():
     assert cfg["sediment"]["phi_deg"] == pytest.approx(4.5)
 
 
+@pytest.mark.slow
 def test_cli_simulate_writes_csv_and_summary(tmp_path, write_scenario):
     out = tmp_path / "out"
     scenario = write_scenario()
@@ -145,6 +146,7 @@ def test_cli_simulate_writes_csv_and_summary(tmp_path, write_scenario):
     assert not any(out.glob("*.png"))
 
 
+@pytest.mark.slow
 def test_cli_simulate_plot_writes_three_pngs(tmp_path):
     out = tmp_path / "straight"
     proc = run_cli("simulate", SCENARIOS / "straight.toml", "--out", out, "--plot")
@@ -154,6 +156,7 @@ def test_cli_simulate_plot_writes_three_pngs(tmp_path):
         assert data.startswith(b"\x89PNG") and len(data) > 10_000, name
 
 
+@pytest.mark.slow
 def test_cli_demo_runs_every_scenario(tmp_path):
     proc = run_cli("demo", "--out", tmp_path, "--no-training")
     assert proc.returncode == 0, proc.stderr
@@ -184,12 +187,14 @@ def test_pipeline_scenario_tows_the_buffer_behind_the_ship():
     assert np.max(np.abs(res["ship_z_m"])) == pytest.approx(1.0, abs=0.01)  # the heave of [waves]
 
 
+@pytest.mark.slow
 def test_pipeline_plot(tmp_path):
     proc = run_cli("simulate", str(SCENARIOS / "pipe_tow_in_current.toml"), "--out", str(tmp_path), "--plot")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "pipeline.png").read_bytes().startswith(b"\x89PNG")
 
 
+@pytest.mark.slow
 def test_hose_scenario_follows_its_end_and_reports_the_end_force(tmp_path):
     res = deepsea_gym.simulate(SCENARIOS / "pipe_hose_lazy_wave.toml")
     for c in ["hose_top_tension_n", "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"]:

@@ -1,4 +1,4 @@
-"""Streamed scenario runs (issue 15 item 2): ``deepsea simulate`` and ``deepsea_gym.simulate_to`` write
+"""Streamed scenario runs: ``deepsea simulate`` and ``deepsea_gym.simulate_to`` write
 ``timeseries.csv`` as the run goes, in bounded memory, with the same bytes as a held run."""
 
 from __future__ import annotations
@@ -63,6 +63,7 @@ def _traced_peak_mb(scenario: dict, out) -> float:
         tracemalloc.stop()
 
 
+@pytest.mark.slow
 def test_a_streamed_runs_memory_does_not_grow_with_its_length(tmp_path):
     scenario = tomllib.loads((SCENARIOS / "pipe_tow_in_current.toml").read_text())
     scenario["sample_interval_s"] = 0.1

@@ -1,4 +1,4 @@
-"""``deepsea sweep`` in this process (issue 16 item 3): the table, its columns and exact values, resuming a
+"""``deepsea sweep`` in this process: the table, its columns and exact values, resuming a
 sweep that was killed mid-way with no row lost or duplicated, a torn last line, and the refusals. The Ray
 engine's tests are in test_ray.py, on its one local Ray."""
 
@@ -92,6 +92,7 @@ def reference(tmp_path_factory) -> list[dict[str, str]]:
     return sweep.read_results(folder / "out")
 
 
+@pytest.mark.slow
 def test_the_table_has_a_row_per_episode_with_levels_values_and_summary(reference, tmp_path):
     assert [int(r["episode_id"]) for r in reference] == list(range(8))
     first = reference[0]
@@ -113,12 +114,14 @@ def test_the_table_has_a_row_per_episode_with_levels_values_and_summary(referenc
     assert float(reference[1]["hose_force_vert_mean_n"]) == rows[0]["hose_force_vert_mean_n"]
 
 
+@pytest.mark.slow
 def test_one_thread_gives_the_rows_of_two(reference, tmp_path):
     run_in_process(write_sweep(tmp_path), tmp_path / "out", threads=1)
     assert sweep.read_results(tmp_path / "out") == reference
     assert (tmp_path / "out" / sweep.FIGURE).stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_with_no_row_lost_or_duplicated(reference, tmp_path):
     file = write_sweep(tmp_path)
     out = tmp_path / "out"
@@ -134,6 +137,7 @@ def test_a_killed_sweep_resumes_with_no_row_lost_or_duplicated(reference, tmp_pa
     assert (outcome.ran, outcome.already_done) == (0, 8)
 
 
+@pytest.mark.slow
 def test_a_torn_last_line_is_cut_and_its_episode_run_again(reference, tmp_path):
     file = write_sweep(tmp_path)
     out = tmp_path / "out"
@@ -159,6 +163,7 @@ def test_a_different_sweep_is_refused_in_a_folder_that_holds_one(tmp_path):
     assert (out / sweep.RESULTS).read_bytes() == before
 
 
+@pytest.mark.slow
 def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
     file = write_sweep(tmp_path)
     bad = tmp_path / "bad.toml"
@@ -175,6 +180,7 @@ def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
         sweep.plan(figure, CONFIGS)
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_a_sweep_on_two_threads_and_it_resumes(reference, tmp_path):
     file = write_sweep(tmp_path)
     out = tmp_path / "out"
@@ -200,6 +206,7 @@ def test_ctrl_c_stops_a_sweep_on_two_threads_and_it_resumes(reference, tmp_path)
     assert sweep.read_results(out) == reference
 
 
+@pytest.mark.slow
 def test_a_trained_controller_runs_its_episodes_through_the_env_with_evaluates_figures(tmp_path):
     pytest.importorskip("deepsea_training", reason="trained controllers come with the training package")
     from deepsea_training.evaluate import Controller, run

@@ -1,9 +1,9 @@
-"""The default task's reward ranks behaviours as a user would, before anything trains on it (issue 32
-item 2): on modes I, II and random:0-19, standing still < driving the first lane and stopping before its
-turn < a clumsy turn that completes < the baseline controller, by clear margins, for the return and for
-the discounted return (at the training discount) from 15 m before the first turn, which is what a learner
-sees there. The margins were set before the run from what the ranking is for: giving up must cost far more
-than any turn (a quarter of the baseline's return), and accuracy must still pay over clumsiness (5 %)."""
+"""The default task's reward ranks behaviours as a user would, before anything trains on it: on modes I, II
+and random:0-19, standing still < driving the first lane and stopping before its turn < a clumsy turn that
+completes < the baseline controller, by clear margins, for the return and for the discounted return (at the
+training discount) from 15 m before the first turn, which is what a learner sees there. The margins were
+set before the run from what the ranking is for: giving up must cost far more than any turn (a quarter of
+the baseline's return), and accuracy must still pay over clumsiness (5 %)."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ def results():
     return {path: {p: rollout(p, path) for p in POLICIES} for path in PATHS}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", PATHS)
 def test_the_returns_rank_the_scripted_policies_as_a_user_would(results, path):
     r = {p: v["return"] for p, v in results[path].items()}
@@ -32,6 +33,7 @@ def test_the_returns_rank_the_scripted_policies_as_a_user_would(results, path):
     assert got["clumsy_turn"]["completed"] and got["baseline"]["completed"], {p: v["status"] for p, v in got.items()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", PATHS)
 def test_from_before_the_first_turn_the_discounted_returns_rank_them_alike(results, path):
     d = {p: v["discounted_from_turn"] for p, v in results[path].items() if p != "still"}
@@ -40,6 +42,7 @@ def test_from_before_the_first_turn_the_discounted_returns_rank_them_alike(resul
     assert d["clumsy_turn"] + 0.05 * base < base, d
 
 
+@pytest.mark.slow
 def test_no_failure_keeps_what_going_on_earns_and_the_penalties_stay_bounded(results):
     task = variants()[TASK]["kwargs"]
     cap = task["task"]["penalty_cap"]

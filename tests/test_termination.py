@@ -63,6 +63,7 @@ def test_driving_slowly_above_the_stall_rate_does_not_stall():
     assert steps == 240
 
 
+@pytest.mark.slow
 def test_missing_the_first_turn_ends_at_the_envs_band_not_the_systems():
     env = DeepSeaMiningEnv(path="mode_I", termination=V2)
     env.reset(seed=0)
@@ -79,6 +80,7 @@ def test_missing_the_first_turn_ends_at_the_envs_band_not_the_systems():
     assert abs(info["cross_track_m"]) > 30.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", ["mode_I", "mode_II", "random:0", "random:4"])
 def test_the_baseline_completes_with_the_endings_on(path):
     # random:4 has the baseline's slowest minute of random:0-19 (6.0 m gained; variants.toml).
@@ -173,6 +175,7 @@ def rollout(name: str, seed: int = 11, **kwargs) -> dict[str, np.ndarray]:
 ARMED_NEVER_FIRING = {"stall_progress_m": 1e-9, "stall_time_s": 86_400.0, "cross_track_max_m": 30.0}
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*out of date")
 @pytest.mark.parametrize("name", ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"])
 def test_armed_endings_that_never_fire_leave_every_id_bit_for_bit_as_it_steps_without_them(name):
@@ -185,6 +188,7 @@ def test_armed_endings_that_never_fire_leave_every_id_bit_for_bit_as_it_steps_wi
         assert off["done"].any()  # the rollout covers an ending and the reset after it
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*out of date")
 def test_v2_steps_as_v1_until_its_own_ending():
     v1, v2 = rollout("DeepSeaMining-v1"), rollout("DeepSeaMining-v2")

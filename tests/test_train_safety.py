@@ -1,4 +1,4 @@
-"""Training loses nothing (issue 15 item 5): --out into a run refuses without --resume or --overwrite, a
+"""Training loses nothing: --out into a run refuses without --resume or --overwrite, a
 SIGINT or SIGTERM saves a state --resume continues, a run killed outright resumes from its newest whole
 checkpoint, and files are written whole."""
 
@@ -35,6 +35,7 @@ def train_cli(config, out, *extra):
     return run_cli("train", "--config", config, "--out", out, "--no-progress-bar", *extra)
 
 
+@pytest.mark.slow
 def test_a_run_is_not_written_over(config, tmp_path):
     run = tmp_path / "run"
     assert train_cli(config, run, "--timesteps", "256").returncode == 0
@@ -70,6 +71,7 @@ def _wait_for_checkpoint(run: Path, proc, timeout_s=240.0):
     pytest.fail("no checkpoint in time")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_saves_a_state_that_resume_finishes(config, tmp_path, sig):
     run = tmp_path / "run"
@@ -98,6 +100,7 @@ def test_a_signal_saves_a_state_that_resume_finishes(config, tmp_path, sig):
     assert after["wall_s"] == sum(after["wall_s_parts"])
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_from_its_newest_whole_checkpoint(config, tmp_path):
     run = tmp_path / "run"
     proc = _start_training(config, run, 200_000)
@@ -146,6 +149,7 @@ def _evaluated_run(tmp_path):
     return config, run
 
 
+@pytest.mark.slow
 def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
     config, run = _evaluated_run(tmp_path)
     before = dict(np.load(run / "eval" / "evaluations.npz"))
@@ -162,6 +166,7 @@ def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
     assert sorted(int(p.stem.split("_")[1]) for p in run.glob("checkpoints/ppo_*_steps.zip")) == [512, 1024, 1536, 2048]
 
 
+@pytest.mark.slow
 def test_checkpoints_evaluated_afterwards_equal_the_run_s_own_evaluations(tmp_path):
     config, run = _evaluated_run(tmp_path)
     recorded = dict(np.load(run / "eval" / "evaluations.npz"))

@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DEMO = ROOT / "configs" / "train" / "demo.toml"
 
 
+@pytest.mark.slow
 def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
     run = tmp_path / "run"
     config = tmp_path / "demo.toml"
@@ -54,6 +55,7 @@ def test_a_short_training_run_saves_a_model_that_loads_and_evaluates(tmp_path):
     assert Controller(str(bundled)).env_kwargs()["residual"]["ship_along_m_s"] == 0.25
 
 
+@pytest.mark.slow
 def test_bad_training_configs_name_the_key(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(DEMO.read_text().replace('algorithm = "ppo"', 'algorithm = "dqn"') + "\nlearning_rat = 1\n")
@@ -76,6 +78,7 @@ def test_gsde_keys_are_taken_and_checked(tmp_path):
         config.load(bad)
 
 
+@pytest.mark.slow
 def test_the_bundled_policy_completes_mode_i():
     summary = deepsea_gym.evaluate("I", controller="pretrained")
     assert summary["path_completed"] is True
@@ -83,6 +86,7 @@ def test_the_bundled_policy_completes_mode_i():
     assert summary["lift_deflection_max_deg"] < 8.0
 
 
+@pytest.mark.slow
 def test_the_bundled_direct_policy_steers_an_unseen_random_path_to_its_end():
     # random:31: a pattern no training run drew (they draw 63-bit seeds) and neither the choice of the bundled
     # model (random:100-119) nor the reported comparison (random:0-19) used.
@@ -91,6 +95,7 @@ def test_the_bundled_direct_policy_steers_an_unseen_random_path_to_its_end():
     assert summary["cost_step_share"] == 0.0
 
 
+@pytest.mark.slow
 def test_compare_puts_controllers_side_by_side(tmp_path):
     proc = run_cli("compare", "--controllers", "baseline", "pretrained", "--random", "1", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr

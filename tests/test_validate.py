@@ -19,6 +19,7 @@ def quick_report(tmp_path_factory):
     return out, done
 
 
+@pytest.mark.slow
 def test_quick_validation_passes_and_writes_its_files(quick_report):
     out, done = quick_report
     assert done.returncode == 0, done.stdout + done.stderr
@@ -46,6 +47,7 @@ def test_quick_validation_passes_and_writes_its_files(quick_report):
     assert "| L1: closed forms |" in done.stdout
 
 
+@pytest.mark.slow
 def test_l2_has_rows_when_moordyn_is_installed(quick_report):
     out, _ = quick_report
     report = json.loads((out / "validation.json").read_text(encoding="utf-8"))

@@ -8,6 +8,9 @@ pytest.importorskip("moordyn")
 
 from deepsea_gym.validation import ROW_KEYS, moordyn_cases  # noqa: E402
 
+# More than a second each on a quiet machine: `make test-quick` leaves them out.
+pytestmark = pytest.mark.slow
+
 
 def test_quick_rows_pass_and_are_complete(tmp_path):
     rows = moordyn_cases.rows(quick=True, out_dir=tmp_path)

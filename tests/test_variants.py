@@ -24,6 +24,7 @@ def test_every_variant_is_registered_with_its_entry():
         assert spec.reward_threshold is None  # the return grows with the path's length (variants.toml)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(VARIANTS))
 def test_each_variant_passes_the_env_checker_and_acts_as_its_kwargs_say(name):
     env = gym.make(f"deepsea_gym/{name}")

@@ -1,4 +1,4 @@
-"""Every env of a vector env is the single env with its seed (issue 32 item 1): on random paths and drawn
+"""Every env of a vector env is the single env with its seed: on random paths and drawn
 conditions, through autoresets, SB3's DeepSeaMiningVecEnv and the Gymnasium vector env (both autoreset
 modes) give the observations, rewards, flags and infos of single envs seeded seed + i, entry by entry.
 Before, env i > 0 drew its paths from another stream than the single env seeded alike, so on random
@@ -14,6 +14,9 @@ from deepsea_gym.env import DeepSeaMiningEnv
 from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
 
 from test_autoreset import assert_same
+
+# More than a second each on a quiet machine: `make test-quick` leaves them out.
+pytestmark = pytest.mark.slow
 
 # Random lane patterns with every randomised condition drawn, short episodes so that each env autoresets
 # onto new draws twice; the turn entries on, so the path's geometry ahead is in the observation too.

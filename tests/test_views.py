@@ -1,4 +1,4 @@
-"""Views of a run (issue 14 items 3 and 4): the replay record an evaluation keeps, its video and its 3D
+"""Views of a run: the replay record an evaluation keeps, its video and its 3D
 replay page, the page checked in a real headless browser (Debian's Chromium)."""
 
 import os
@@ -111,6 +111,7 @@ def test_bad_view_arguments_are_named(tmp_path, run_dir):
     assert not (tmp_path / "broken.mp4").exists() and not list(tmp_path.glob(".broken*"))
 
 
+@pytest.mark.slow
 def test_view_command_writes_the_page(run_dir, tmp_path):
     deepsea = Path(sys.executable).parent / "deepsea"
     page = tmp_path / "page.html"
@@ -129,12 +130,13 @@ def _browser(*args: str) -> subprocess.CompletedProcess:
         if os.environ.get("DEEPSEA_REQUIRE_BROWSER"):
             pytest.fail("no chromium on PATH, and make test installs it (DEEPSEA_REQUIRE_BROWSER is set)")
         pytest.skip("no chromium on PATH (make test installs Debian's)")
-    # Software WebGL (SwiftShader): this machine has no GPU; the page's 3D view needs WebGL.
+    # Software WebGL (SwiftShader), for machines without a GPU: the page's 3D view needs WebGL.
     return subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
                            "--enable-unsafe-swiftshader", "--hide-scrollbars", "--window-size=1400,800",
                            "--virtual-time-budget=20000", *args], capture_output=True, text=True, timeout=180)
 
 
+@pytest.mark.slow
 def test_page_loads_offline_without_errors_and_moves_with_the_slider(run_dir, tmp_path):
     from PIL import Image
 
@@ -165,6 +167,7 @@ def test_page_loads_offline_without_errors_and_moves_with_the_slider(run_dir, tm
     assert (a[:, : int(0.55 * width)] < 200).any(axis=2).mean() > 0.01
 
 
+@pytest.mark.slow
 def test_a_trained_controller_run_keeps_the_same_record(tmp_path):
     pytest.importorskip("deepsea_training")
     out = tmp_path / "pretrained"

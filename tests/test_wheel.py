@@ -13,6 +13,9 @@ from pathlib import Path
 
 import pytest
 
+# More than a second each on a quiet machine: `make test-quick` leaves them out.
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
