@@ -1,7 +1,7 @@
 //! The workload of `deepsea bench system` without the clock: the paper system on mode I under the
 //! baseline, warmed up 150 s, then `SECONDS` (default 600) more, one thread. Prints a checksum of the
 //! final state's bits (a change meant to give the same numbers must leave it unchanged) and the pipe's
-//! counters. For instruction counts, which this shared machine's noise leaves alone:
+//! counters. For instruction counts, which other load on the machine leaves alone (wall times do not):
 //!   valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*measured_steps_outer*' \
 //!     target/release/examples/mode_i_steps 100
 //! Build: `cargo build --release -p deepsea_core --example mode_i_steps`.

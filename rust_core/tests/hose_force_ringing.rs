@@ -93,7 +93,7 @@ fn rms_difference(a: &[[f64; 3]], b: &[[f64; 3]], k: usize) -> f64 {
 /// default step's hose force on the miner stay within 2 % (rms, of the mean vertical force) of a
 /// converged 1 ms explicit run driven by the same commands from the same state. The reference's own
 /// uncertainty, its difference from a 0.5 ms run over the turn's most excited 30 s, is checked to be
-/// below 0.1 % (it is about 0.01 %), so the tolerance is the 2 % criterion itself. Backward Euler
+/// below 0.1 % (it is about 0.01 %), so the tolerance is the 2 % criterion itself. Backward Euler
 /// (θ = 1, the step before this test) is checked to fail it: the test tells the numerical damping of that
 /// mode from the physics. The whole turn, not a shorter segment: the error is not uniform along it (the
 /// most excited 30 s, 40 m into the turn, alone give 2.7 %, backward Euler 5.1 %), and the 1 ms

@@ -185,11 +185,11 @@ fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut ea
     }
 }
 
-/// Issue 11: on a weak sediment the belts spin past the shear peak; the internal resistance then acted
-/// with the belt's sign and drove the miner backwards (to -0.19 m/s at slip 1.48). A resistance can only
-/// take energy out of the body's motion, so over a grid of sediments and commands (both belts the same
-/// way), from rest and from cruise, the ground speed never opposes both commands, and the resistances'
-/// summed power on the body is never positive.
+/// On a weak sediment the belts spin past the shear peak; an internal resistance acting with the belt's
+/// sign would drive the miner backwards (to -0.19 m/s at slip 1.48). A resistance can only take energy
+/// out of the body's motion, so over a grid of sediments and commands (both belts the same way), from
+/// rest and from cruise, the ground speed never opposes both commands, and the resistances' summed power
+/// on the body is never positive.
 #[test]
 fn resistances_never_drive_the_miner() {
     let cohesions_pa = [100.0, 300.0, 1000.0, 6000.0];
@@ -233,7 +233,7 @@ fn resistances_never_drive_the_miner() {
     );
 }
 
-/// The issue's case: 300 Pa cohesion, both belts at 0.4 m/s. Past the shear peak the thrust falls to
+/// The weak-sediment case: 300 Pa cohesion, both belts at 0.4 m/s. Past the shear peak the thrust falls to
 /// K_r of the soil's strength, below the resistances; the miner must then stand still with slipping belts
 /// (slip 1), not creep backwards.
 #[test]

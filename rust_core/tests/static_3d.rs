@@ -1,4 +1,4 @@
-//! The static pipeline in three dimensions (issue 11 item 2): the diagnostics of why Newton's method
+//! The static pipeline in three dimensions: the diagnostics of why Newton's method
 //! does not converge out of the ship-miner plane (run with `-- --ignored --nocapture`), and the start in
 //! a cross and a turning current, with its references (rotational symmetry, dynamic relaxation).
 //!
@@ -228,7 +228,7 @@ fn diagnose_continuation() {
     }
 }
 
-/// The issue's target: the default pipeline starts (its static shape converges) in a 90 deg cross
+/// The target: the default pipeline starts (its static shape converges) in a 90 deg cross
 /// current and in a current that turns by 90 deg with depth (surface along the plane, seafloor across).
 #[test]
 fn cross_and_turning_currents_start() {
@@ -276,7 +276,7 @@ fn cross_current_shape_turns_with_the_problem() {
 /// body pushed 0.5 m further across (a smooth bump along the hose, so no joint opens), run by the
 /// dynamic model in the same current with extra damping (velocities relaxed at 0.05 1/s each step,
 /// which changes no equilibrium) until it stops, must come back to the static shape. Seafloor contact
-/// is off in both, as in the static solve. Tolerances (the issue's): 0.05 m in position, 0.5 % in top
+/// is off in both, as in the static solve. Tolerances: 0.05 m in position, 0.5 % in top
 /// tension and hose force on the miner. The run stops when no body moves more than 1e-4 m in 10 s;
 /// the slowest mode decays at ~0.005 1/s then (turning current; 0.3 1/s of damping overdamped it to
 /// 0.0015 1/s), so what is left is ~1e-4 m / (0.005 1/s x 10 s) ~ 2e-3 m, well inside 0.05 m.

@@ -28,7 +28,7 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     kwargs = {"path": "mode_I", "config_dir": config_dir}
 
     def timed(venv, n: int, random_actions: bool = False) -> float:
-        # The fastest of 3 repeats from the same reset, as `bench system`: this machine's wall times vary.
+        # The fastest of 3 repeats from the same reset, as `bench system`: wall times vary with other load.
         ahead = np.tile(np.array([0.5, 0.5, 0.5, 0.0], np.float32), (n, 1))
         best = 0.0
         for _ in range(3):

@@ -1,4 +1,4 @@
-"""The output names before issue 12's renames (units in every name, one lowercase ``_n`` for newtons), and
+"""The output names before the renames (units in every name, one lowercase ``_n`` for newtons), and
 reading by an old name for one release: ``result["miner_x"]`` still gives ``result["miner_x_m"]``, with a
 ``DeprecationWarning``. The README's "Output columns" table lists the same renames."""
 

@@ -45,8 +45,8 @@ def _font(size: int) -> ImageFont.FreeTypeFont | ImageFont.ImageFont:
 
 @lru_cache(maxsize=1024)
 def _glyph(font: ImageFont.FreeTypeFont, ch: str) -> tuple[Image.Image, float]:
-    """One character as an anti-aliased mask and its advance, px: rendering a string with FreeType costs
-    about 0.6 ms here, pasting its cached glyphs a tenth of that, and a frame has a dozen strings."""
+    """One character as an anti-aliased mask and its advance, px: pasting cached glyphs is far cheaper than
+    rendering each string with FreeType (docs/performance.md#rendering), and a frame has a dozen strings."""
     ascent, descent = font.getmetrics()
     advance = font.getlength(ch)
     mask = Image.new("L", (int(advance) + 3, ascent + descent))

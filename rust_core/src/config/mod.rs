@@ -64,7 +64,7 @@ pub struct ControllerConfig {
     pub update_interval_s: f64,
 }
 
-/// Operating limits (the coupled-system issue): checked every pipeline step; breaking one ends a run.
+/// Operating limits: checked every pipeline step; breaking one ends a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsConfig {

@@ -165,7 +165,7 @@ pub fn autoreset_mode(name: &str) -> std::result::Result<crate::rl::Autoreset, C
 }
 
 /// The most envs one vector env holds: each is a whole coupled system (~0.3 MB with its matrices), and
-/// more than this on one machine is a typo (2**40 envs aborted the process asking for 800 TB).
+/// more than this on one machine is a typo (2**40 envs would ask for 800 TB and abort the process).
 pub const MAX_ENVS: usize = 65_536;
 /// The most worker threads of a vector env's pool.
 pub const MAX_THREADS: usize = 1_024;

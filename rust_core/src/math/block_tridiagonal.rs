@@ -86,12 +86,12 @@ fn invert_pivot(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
 /// (|det| under 1e-9 of the cube of its largest entry) or the result is not finite.
 ///
 /// Why: the general 6×6 inverse (an LU with partial pivoting, then six triangular solves) divides 51
-/// times and branches on every pivot search; it was 4.9 % of a coupled step's wall time (perf, mode I),
-/// for the pipeline's pivot blocks, whose translational block A is mass plus spring stiffness, positive
-/// definite and never near singular. This takes two closed-form 3×3 inverses (a division each) and
-/// seven 3×3 products. Without pivoting, a block that is near singular where the whole is not would lose
-/// digits; the determinant test sends those (a static solver's indefinite stiffness, say) to the pivoted
-/// inverse.
+/// times and branches on every pivot search, a visible share of a coupled step's time
+/// (docs/performance.md#block-tridiagonal-pivots), for the pipeline's pivot blocks, whose translational
+/// block A is mass plus spring stiffness, positive definite and never near singular. This takes two
+/// closed-form 3×3 inverses (a division each) and seven 3×3 products. Without pivoting, a block that is
+/// near singular where the whole is not would lose digits; the determinant test sends those (a static
+/// solver's indefinite stiffness, say) to the pivoted inverse.
 fn inverse_by_blocks(m: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     let a: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
     let b: Matrix3<f64> = m.fixed_view::<3, 3>(0, 3).into_owned();

@@ -10,8 +10,8 @@ const SERIES_BELOW_RAD2: f64 = 0.05 * 0.05;
 /// The unit quaternion exp(φ/2) of the rotation vector `phi_rad` (axis times angle), as
 /// `UnitQuaternion::from_scaled_axis` makes it. Below 0.05 rad it comes from the series of cos(θ/2) and
 /// sin(θ/2)/θ in θ² = |φ|², to five terms each (the next are below 3e-23 of them), so it needs no square
-/// root, division or sine: every pipe body and the miner turn once a step, and `sincos` alone was
-/// 3.5 % of a coupled step's time through mode I (`perf record` of `mode_i_steps 600`).
+/// root, division or sine: every pipe body and the miner turn once a step, which made `sincos` a
+/// visible share of a coupled step's time (docs/performance.md#rotations).
 pub fn quaternion_from_rotation_vector(phi_rad: &Vector3<f64>) -> UnitQuaternion<f64> {
     let t2 = phi_rad.norm_squared();
     if t2 >= SERIES_BELOW_RAD2 {
@@ -27,8 +27,8 @@ pub fn quaternion_from_rotation_vector(phi_rad: &Vector3<f64>) -> UnitQuaternion
 /// `q` turned by the rotation vector `phi_rad` in its own frame, q exp(φ/2), renormalised: a body's
 /// orientation after a step with body-frame angular velocity ω is `turned_by(q, ω dt)`, for the pipe's
 /// bodies and the miner alike.
-// Always inlined: it runs once per body and step, and as a call (LLVM declined a plain `#[inline]`) it
-// cost 0.4 % more instructions through mode I.
+// Always inlined: it runs once per body and step, and LLVM declines a plain `#[inline]`, so as a call it
+// costs measurably more (docs/performance.md#rotations).
 #[inline(always)]
 pub fn turned_by(q: &UnitQuaternion<f64>, phi_rad: &Vector3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::new_normalize(q.into_inner() * quaternion_from_rotation_vector(phi_rad).into_inner())
@@ -50,8 +50,8 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     }
     // Up to x = 0.032 (a relative rotation of 3.6°; in mode I about half the connectors at every load
     // evaluation are past the branch above), the series to x¹⁰, whose next term is below 1e-19 of it,
-    // instead of `atan2`. It would serve the branch above too, but the short series is the common case:
-    // this one alone cost 0.9 % more instructions through mode I and under random actions (callgrind).
+    // instead of `atan2`. It would serve the branch above too, but the short series is the common case
+    // and cheaper there (docs/performance.md#rotations).
     if x2 < 1e-3 {
         let series = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
         return v * (2.0 * inverse_w * series);

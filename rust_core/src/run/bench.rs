@@ -143,8 +143,8 @@ pub struct BatchBench {
     /// This row's throughput over the one-run batch on one thread (the same stretch of the same run).
     pub ratio_to_one_run_one_thread: f64,
     /// This row's throughput over the same batch on one thread: the threads' scaling alone. The ratio
-    /// above also holds the cache's cost of many runs (64 runs on one thread go ~9 % slower than one:
-    /// their chains and matrices, ~0.25 MB each, outgrow the core's cache).
+    /// above also holds the cache's cost of many runs (64 runs on one thread go slower than one: their
+    /// chains and matrices, ~0.25 MB each, outgrow the core's cache; docs/performance.md#the-coupled-system).
     pub ratio_to_same_batch_one_thread: f64,
     pub sim_duration_s: f64,
     pub wall_s: f64,
@@ -179,16 +179,15 @@ pub struct SystemBenchReport {
     pub batch: Vec<BatchBench>,
     /// The 64-run batch on 2 threads over the one-run batch on 1 thread.
     pub batch_64_on_2_threads_over_one_thread: f64,
-    /// The 64-run batch on 2 threads over the same batch on 1 thread: how well the second thread scales
-    /// (issue 13's target: 1.9).
+    /// The 64-run batch on 2 threads over the same batch on 1 thread: how well the second thread scales.
     pub batch_64_on_2_threads_over_batch_64_on_1_thread: f64,
     /// The same ratio within each round of repeats, the two timed one after the other (a ratio of
     /// fastests can pair a fast minute with a slow one).
     pub batch_64_on_2_threads_over_batch_64_on_1_thread_by_round: Vec<f64>,
 }
 
-/// Each system measurement is the fastest of this many repeats: on this shared 2-core machine the same
-/// computation's wall time varies by up to 40 % from run to run, and the fastest is the reproducible one.
+/// Each system measurement is the fastest of this many repeats: on a shared machine the same
+/// computation's wall time varies from run to run, and the fastest is the reproducible one.
 pub const REPEATS: usize = 3;
 
 fn best_of(repeats: usize, mut measure: impl FnMut() -> Result<f64>) -> Result<f64> {
@@ -267,7 +266,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     // least one step a call).
     let per_call = (1.0 / dt).round() as usize;
     // The repeats go round every row in turn, rather than one row's repeats back to back, so a slow spell
-    // on this shared machine (the same work here varies by up to 40 % from run to run) lands on every row
+    // of a shared machine (the same work can vary by tens of % from run to run) lands on every row
     // alike, and each round's 64 runs on 1 and on 2 threads are timed one right after the other: forwards
     // in even rounds and backwards in odd ones, so a drift within a round leans neither way throughout.
     const LAYOUT: [(usize, usize); 6] = [(1, 1), (1, 2), (8, 1), (8, 2), (64, 1), (64, 2)];
@@ -333,7 +332,7 @@ pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim
     })
 }
 
-/// The ranges `bench static` draws from (issue 11 item 2): current speed at the surface and at the
+/// The ranges `bench static` draws from: current speed at the surface and at the
 /// seafloor, its direction at the surface (any) and how far it turns by the seafloor, the miner's
 /// distance and bearing from the ship and its yaw (any).
 #[derive(Debug, Clone, serde::Serialize)]
@@ -347,7 +346,7 @@ pub struct StaticDrawRanges {
     pub yaw_deg: [f64; 2],
 }
 
-/// The issue's ranges; the miner 20–100 m from the ship (the baseline holds the buffer 50 m behind it).
+/// The static start's test ranges; the miner 20–100 m from the ship (the baseline holds the buffer 50 m behind it).
 pub fn static_draw_ranges() -> StaticDrawRanges {
     StaticDrawRanges {
         surface_speed_m_s: [0.0, 0.5],

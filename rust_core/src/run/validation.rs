@@ -246,8 +246,8 @@ pub fn closed_form_miner_drag_n(speed_m_s: f64) -> f64 {
 }
 
 /// The internal (running gear) resistance: 0.05 W (docs/model.md#motion-resistances), N. It stays in the
-/// body's balance, as in the paper's (6), opposing the ground motion (issue 11's decision, paper.toml), so a
-/// steady forward run carries all of it.
+/// body's balance, as in the paper's (6), opposing the ground motion (the decision in paper.toml's
+/// [miner]), so a steady forward run carries all of it.
 pub fn closed_form_internal_resistance_n() -> f64 {
     0.05 * PAPER_WEIGHT_IN_WATER_N
 }

@@ -31,9 +31,8 @@ pub struct Batch {
 ///
 /// The calling thread is one of the `threads`: it takes items beside `threads` − 1 rayon workers, each
 /// thread taking the next untaken item until none is left. Handing the whole map to a pool of `threads`
-/// (rayon's `install`) left the caller asleep through every call, and its wake-ups cost 0.1 to 0.3 ms a
-/// call on this machine's virtual cores, where a call of the 16-env vector env is about 4 ms of work per
-/// thread.
+/// (rayon's `install`) left the caller asleep through every call, and its wake-ups cost a noticeable
+/// part of a call of the 16-env vector env (docs/performance.md#the-worker-pool).
 pub struct WorkerPool {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
@@ -152,8 +151,8 @@ impl Batch {
 
     /// `steps` pipeline steps of every running run, each run's steps taken by one thread: holding
     /// `commands[i]`, or under its own baseline (recomputed every step) when `commands` is None. A run that
-    /// ends stops there. Handing each run many steps at once keeps the pool's hand-outs (0.1 to 0.3 ms a
-    /// call on this machine, several steps' worth) off the per-step cost.
+    /// ends stops there. Handing each run many steps at once keeps the pool's hand-outs (several steps'
+    /// worth each, docs/performance.md#the-worker-pool) off the per-step cost.
     pub fn advance(&mut self, commands: Option<&[Command]>, steps: usize) -> Result<()> {
         if let Some(c) = commands {
             if c.len() != self.episodes.len() {

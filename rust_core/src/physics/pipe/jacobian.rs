@@ -150,8 +150,9 @@ impl Chain {
     }
 
     /// As [`Self::analytic_jacobians_from`], into matrices of the chain's size that the caller keeps
-    /// (the time step's, remade every few steps: two fresh 104 kB matrices each time were 5 % of a
-    /// coupled step). The rows from `first` − 1 on are cleared first, those above are left as they are.
+    /// (the time step's, remade every few steps: allocating two fresh 104 kB matrices each time was a
+    /// visible share of a coupled step, docs/performance.md#pipeline-buffers-and-the-load-cache). The rows
+    /// from `first` − 1 on are cleared first, those above are left as they are.
     pub(super) fn analytic_jacobians_into(&self, state: &ChainState, first: usize, stiffness: &mut BlockTridiagonal, damping: &mut BlockTridiagonal) {
         let n = self.len();
         let rho = self.ocean.density_kg_m3;

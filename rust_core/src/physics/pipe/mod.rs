@@ -131,8 +131,9 @@ pub struct ChainState {
 
 impl ChainState {
     /// Every coordinate the same to the bit: whether loads cached at `other` hold at `self`. As bytes, one
-    /// comparison per field: compared float by float this was 1.1-1.4 % of a coupled step's time, since
-    /// the cache is checked at every step's start, where the state nearly always is the cached one.
+    /// comparison per field, cheaper than float by float where it counts: the cache is checked at every
+    /// step's start, where the state nearly always is the cached one
+    /// (docs/performance.md#pipeline-buffers-and-the-load-cache).
     pub(crate) fn same_bits(&self, other: &ChainState) -> bool {
         fn bytes<T: bytemuck::Pod>(v: &[T]) -> &[u8] {
             bytemuck::cast_slice(v)
