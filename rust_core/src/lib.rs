@@ -38,6 +38,17 @@ pub mod test_support {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("configs")
     }
 
+    /// The hose's lower end of the default system: 50 m from the ship, 3 m above the seafloor.
+    pub fn default_hose_anchor(config: &SystemConfig) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0)
+    }
+
+    /// A uniform current of `speed_m_s` across the ship-miner plane (towards +y).
+    pub fn cross_current(speed_m_s: f64) -> crate::physics::CurrentProfile {
+        use crate::physics::{CurrentPoint, CurrentProfile};
+        CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s, direction_deg: 90.0 }])
+    }
+
     /// `configs/system/paper.toml`, loaded and checked.
     pub fn paper_config() -> SystemConfig {
         SystemConfig::from_file(&configs_dir().join("system").join("paper.toml")).expect("paper.toml loads")

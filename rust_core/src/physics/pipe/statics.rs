@@ -181,7 +181,8 @@ fn static_pipeline_unnamed(
     // (Newton's method keeps an exactly planar shape planar), then turned into place. The current's
     // part across the plane then moves the shape out of it, solved in 3D by pseudo-transient
     // continuation: the in-plane shape is an equilibrium but not a stable one (a lateral swing of the
-    // hose's arch grows at 0.12 1/s; rust_core/tests/static_3d.rs), so plain Newton from it wanders.
+    // hose's arch grows at 0.12 1/s: the in_plane_stability study of rust_core/examples/
+    // static_3d_studies.rs), so plain Newton from it wanders.
     let (azimuth_rad, anchor_in_plane) = match hose_end {
         Some(end) => {
             let d = end - ship_point;
@@ -330,7 +331,7 @@ impl Chain {
     /// The static balance by pseudo-transient continuation: (D/τ + S) Δx = F with S = −∂F/∂x the static
     /// stiffness and D the mass blocks of the bodies from `shifted_from` on (where the unstable
     /// directions are; 0 for all). Where S is indefinite (near the in-plane shape, a saddle of the
-    /// model: the hose's arch swings sideways at 0.12 1/s; rust_core/tests/static_3d.rs) τ (s²) is kept
+    /// model: the hose's arch swings sideways at 0.12 1/s; rust_core/examples/static_3d_studies.rs) τ (s²) is kept
     /// small enough that D/τ + S is positive definite, checked by the inertia of its block
     /// factorization: the step is then a heavily damped implicit time step, which moves downhill in
     /// energy off the saddle towards a stable shape, where Newton's step would go to the saddle. τ
