@@ -299,13 +299,5 @@ const STUDIES: &[(&str, fn())] = &[
 ];
 
 fn main() {
-    let wanted = std::env::args().nth(1);
-    match STUDIES.iter().find(|(name, _)| Some(*name) == wanted.as_deref()) {
-        Some((_, study)) => study(),
-        None => {
-            let names: Vec<&str> = STUDIES.iter().map(|(name, _)| *name).collect();
-            eprintln!("usage: static_3d_studies <study>; one of: {}", names.join(", "));
-            std::process::exit(2);
-        }
-    }
+    deepsea_core::test_support::run_study("static_3d_studies", STUDIES);
 }

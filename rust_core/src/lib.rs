@@ -49,6 +49,19 @@ pub mod test_support {
         CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s, direction_deg: 90.0 }])
     }
 
+    /// An example of studies' `main`: runs the study its first argument names, or lists them and exits 2.
+    pub fn run_study(example: &str, studies: &[(&str, fn())]) {
+        let wanted = std::env::args().nth(1);
+        match studies.iter().find(|(name, _)| Some(*name) == wanted.as_deref()) {
+            Some((_, study)) => study(),
+            None => {
+                let names: Vec<&str> = studies.iter().map(|(name, _)| *name).collect();
+                eprintln!("usage: {example} <study>; one of: {}", names.join(", "));
+                std::process::exit(2);
+            }
+        }
+    }
+
     /// `configs/system/paper.toml`, loaded and checked.
     pub fn paper_config() -> SystemConfig {
         SystemConfig::from_file(&configs_dir().join("system").join("paper.toml")).expect("paper.toml loads")
