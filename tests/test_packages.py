@@ -95,3 +95,13 @@ def test_a_command_package_that_cannot_be_imported_is_left_out_with_one_line(mon
     assert cli.discover_commands() == {}
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "command 'train' from no_such_package.commands:train is left out" in err
+
+
+def test_the_version_is_the_installed_distribution_s():
+    from importlib.metadata import version
+
+    import deepsea_gym
+
+    assert deepsea_gym.__version__ == version("deepsea-gym")
+    proc = run_cli("--version")
+    assert proc.returncode == 0 and proc.stdout.strip() == f"deepsea {deepsea_gym.__version__}", proc.stdout + proc.stderr

@@ -74,7 +74,8 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     # Again into the same folder: refused without --overwrite, nothing of the run touched.
     again = run_cli("train", "--config", config, "--timesteps", "256", "--out", out)
     assert again.returncode == 2 and "--overwrite" in again.stderr
-    evaluated = run_cli("evaluate", "--mode", "I", "--controller", out, "--out", tmp_path / "eval", "--no-plot")
+    # A relative path, as a user types it from the run's parent folder.
+    evaluated = run_cli("evaluate", "--mode", "I", "--controller", "run", "--out", tmp_path / "eval", "--no-plot", cwd=tmp_path)
     assert evaluated.returncode == 0, evaluated.stderr[-2000:]
     summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
     assert summary["controller"] == "rllib:run" and summary["time_s"] > 0

@@ -369,7 +369,8 @@ def _save(algo, folder: Path) -> None:
 def locate_checkpoint(spec: str | Path) -> tuple[Path, Path | None] | None:
     """The RLlib checkpoint and the run's meta.json for ``spec`` (a run folder, its ``checkpoint/`` or one
     of its ``checkpoints/step_<N>/``); None if ``spec`` is no RLlib checkpoint."""
-    p = Path(spec)
+    # Resolved where the user stands: RLlib reads a relative path as a URI with no scheme.
+    p = Path(spec).expanduser().resolve()
     if (p / CHECKPOINT / "rllib_checkpoint.json").is_file():
         p = p / CHECKPOINT
     if not (p / "rllib_checkpoint.json").is_file():

@@ -21,6 +21,18 @@ import numpy as np
 
 from . import _core
 from ._core import ConfigError, SimulationError
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("deepsea-gym")
+    except PackageNotFoundError:  # imported from a source tree that was never installed
+        return "0+unknown"
+
+
+__version__ = _version()
 from .names import RenamedKeys
 
 

@@ -335,6 +335,9 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     plugins = discover_commands() if plugins is None else plugins
     parser = argparse.ArgumentParser(prog=PROG, description="Deep-ocean mining system simulator and RL environment (deepsea-gym).")
     parser.set_defaults(plugins=plugins)
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     parser.add_argument("--verbose", action="store_true",
                         help="on an error with several problems, also list them one per line")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
