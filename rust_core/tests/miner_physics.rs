@@ -157,7 +157,7 @@ fn braking_to_rest_and_reversing_match_a_converged_small_step_run() {
     assert!(worst_x < 0.01, "{worst_x}");
 }
 
-/// Newton's stopping tolerance on the velocities (miner.rs, 1e-5 m/s): a speed is only known to this.
+/// Newton's stopping tolerance on the velocities (physics/miner/integrator.rs, 1e-5 m/s): a speed is only known to this.
 const VELOCITY_RESOLUTION_M_S: f64 = 1e-5;
 
 /// How a run starts: at rest, or cruising straight at the commands' mean with the belts at their commands.
