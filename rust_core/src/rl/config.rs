@@ -34,7 +34,7 @@ pub struct EnvConfig {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TaskConfig {
-    /// Append the turn entries to the observation ([`super::observation::TURN_ENTRIES`]): the distance to
+    /// Append the turn entries to the observation ([`TURN_ENTRIES`](crate::rl::TURN_ENTRIES)): the distance to
     /// the next turn and its signed angle, the curvature ahead and the metres left.
     pub turn_observation: bool,
     /// The most the penalty terms (cross_track, heading, lift_deflection, hose_force, action_rate) take
@@ -57,13 +57,6 @@ impl TaskConfig {
 
 /// What `max_episode_steps` may be (it counts steps in a u32).
 pub const MAX_EPISODE_STEPS_ALLOWED: &str = "must be an integer from 1 to 4294967295";
-
-/// A `[min, max]` range inside `[lo, hi]`.
-pub(super) fn check_range(problems: &mut Vec<Problem>, key: &str, r: [f64; 2], lo: f64, hi: f64) {
-    if !(r[0] >= lo && r[1] >= r[0] && r[1] <= hi) {
-        problems.push(Problem { key: key.into(), value: format!("{r:?}"), allowed: format!("must be [min, max] with {lo} <= min <= max <= {hi}") });
-    }
-}
 
 impl EnvConfig {
     /// Every value outside its allowed range, by dotted key.
@@ -101,15 +94,4 @@ pub struct EnvSpec {
     pub env: EnvConfig,
     pub randomize: bool,
     pub action_mode: ActionMode,
-}
-
-impl EnvSpec {
-    /// The observation's entries: the base ones, and the turn entries where `[task]` asks for them.
-    pub fn observation_len(&self) -> usize {
-        if self.env.task.turn_observation {
-            super::observation::OBS
-        } else {
-            super::observation::OBS_BASE
-        }
-    }
 }

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::check_range;
+use super::check::check_range;
 use crate::error::Problem;
 
 /// Declares [`CostTerms`] and [`COST_TERMS`] from one list of names, in order.

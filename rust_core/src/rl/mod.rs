@@ -10,13 +10,17 @@
 //! - `observation`: the observation table ([`OBSERVATION`]: name, unit, scale of every entry).
 //! - `reward`: the reward's named terms and weights ([`RewardTerms`]), the hose's cost-free band.
 //! - `cost`: the constraint cost's named terms ([`CostTerms`]) and thresholds ([`CostConfig`]).
-//! - `randomize`: the randomisation ranges and the per-episode draws.
+//! - `randomize`: the randomisation ranges and the uniform draw.
+//! - `episode`: an episode's path and conditions drawn from the spec and the env's stream.
+//! - `check`: the range check the config's sections share.
 //! - `termination`: the episode's own endings (stall, a tighter off-path band; [`TerminationConfig`]).
 //! - `vec_env`: [`VecEnvCore`], the N environments, their streams, steps and resets.
 
 mod actions;
+mod check;
 mod config;
 mod cost;
+mod episode;
 mod observation;
 mod randomize;
 mod reward;

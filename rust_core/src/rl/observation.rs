@@ -6,6 +6,17 @@
 use super::config::EnvSpec;
 use crate::system::Episode;
 
+impl EnvSpec {
+    /// The observation's entries: the base ones, and the turn entries where `[task]` asks for them.
+    pub fn observation_len(&self) -> usize {
+        if self.env.task.turn_observation {
+            OBS
+        } else {
+            OBS_BASE
+        }
+    }
+}
+
 /// How an entry's measured value becomes its observation.
 #[derive(Debug, Clone, Copy)]
 pub enum Scale {

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::check_range;
+use super::check::check_range;
 use crate::error::Problem;
 
 /// Declares [`RewardTerms`] and [`REWARD_TERMS`] from one list of names, in order.

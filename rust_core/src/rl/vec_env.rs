@@ -10,7 +10,7 @@ use super::actions::{clip, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
 
-use super::randomize::{draw_episode, draw_path};
+use super::episode::{draw_episode, draw_path};
 use super::cost::{cost, CostInputs, CostTerms};
 use super::reward::{reward, RewardInputs, RewardTerms};
 use super::termination::StallWindow;
