@@ -26,7 +26,7 @@ from deepsea_gym.outputs import replacing, write_json
 
 from .compare import METRICS, paths_for
 from .config import ALGORITHMS, load as load_config
-from .train import META, MODEL
+from .run_files import META, MODEL
 
 # The summary's figures each run is judged on beside the success rate (compare's table, one value per run).
 FIGURES = [key for key, *_ in METRICS]

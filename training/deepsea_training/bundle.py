@@ -13,8 +13,8 @@ from deepsea_gym import ConfigError
 from deepsea_gym.outputs import replacing, write_json
 
 from . import PRETRAINED
-from .evaluate import CHECKPOINT, locate_model
-from .train import META, MODEL, NORMALIZATION
+from .evaluate import locate_model
+from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION
 
 
 def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:

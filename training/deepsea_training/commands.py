@@ -21,7 +21,7 @@ def _log(line: str) -> None:
 def bundled_controllers() -> list[str]:
     """The baseline and every bundled policy that holds a model: what compare and the demo set side by side."""
     from . import BUNDLED
-    from .train import MODEL
+    from .run_files import MODEL
 
     return ["baseline"] + [name for name, folder in BUNDLED.items() if (folder / MODEL).is_file()]
 

@@ -6,7 +6,6 @@ same as ``deepsea evaluate --controller baseline`` writes."""
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 from typing import Any
 
@@ -15,10 +14,7 @@ import numpy as np
 from deepsea_gym import ConfigError, SimulationResult
 
 from . import BUNDLED
-from .train import META, MODEL, NORMALIZATION
-
-# A CheckpointCallback file: <algorithm>_<steps>_steps.zip, its statistics <algorithm>_vecnormalize_<steps>_steps.pkl.
-CHECKPOINT = re.compile(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps")
+from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION
 
 SERIES = ["t_s", "miner_x_m", "miner_y_m", "miner_z_m", "miner_yaw_deg", "ship_x_m", "ship_y_m", "ship_z_m",
           "buffer_x_m", "buffer_y_m", "buffer_z_m", "lift_deflection_deg", "hose_force_long_n", "hose_force_lat_n",

@@ -14,10 +14,7 @@ import numpy as np
 
 from .config import TrainConfig
 from .curve import write_curve
-
-MODEL = "model.zip"
-NORMALIZATION = "vecnormalize.pkl"
-META = "meta.json"
+from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION
 
 
 def env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
@@ -92,8 +89,6 @@ def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
     """What ``--resume`` starts from: the run's model.zip and vecnormalize.pkl, or its newest checkpoint
     when that is further on (a run killed before it could save), with the step count each holds."""
     from deepsea_gym import ConfigError
-
-    from .evaluate import CHECKPOINT
 
     candidates = []
     meta = json.loads((out / META).read_text()) if (out / META).is_file() else {}

@@ -1,0 +1,12 @@
+"""The names of a training run's files, which training writes and evaluation, bundling and benchmarks read."""
+
+from __future__ import annotations
+
+import re
+
+MODEL = "model.zip"
+NORMALIZATION = "vecnormalize.pkl"
+META = "meta.json"
+
+# A CheckpointCallback file: <algorithm>_<steps>_steps.zip, its statistics <algorithm>_vecnormalize_<steps>_steps.pkl.
+CHECKPOINT = re.compile(r"(?P<algo>[a-z]+)_(?P<steps>\d+)_steps")
