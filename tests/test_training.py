@@ -123,3 +123,14 @@ def test_evaluate_refuses_an_unknown_controller(tmp_path, controller):
     proc = run_cli("evaluate", "--mode", "I", "--controller", controller, "--out", tmp_path)
     assert proc.returncode == 2
     assert controller in proc.stderr and "pretrained" in proc.stderr
+
+
+def test_a_trained_controller_acts_on_one_torch_thread():
+    # Its actions, and so an evaluation's trajectory, are then the same on every machine whatever its cores.
+    import torch
+
+    from deepsea_training.evaluate import Controller
+
+    torch.set_num_threads(2)
+    Controller("pretrained-direct")
+    assert torch.get_num_threads() == 1

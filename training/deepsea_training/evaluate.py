@@ -59,6 +59,12 @@ class Controller:
         if spec == "baseline":
             self.name = "baseline"
             return
+        import torch
+
+        # A policy acts on one observation at a time. One thread makes its actions, and so the trajectory, the
+        # same on every machine: torch's sums differ in the last bits with the thread count, and a turn in
+        # this sediment can grow such a difference into another outcome.
+        torch.set_num_threads(1)
         from . import rllib
 
         found = rllib.locate_checkpoint(spec) if spec not in BUNDLED else None

@@ -282,9 +282,12 @@ def evaluate_checkpoints(cfg: TrainConfig, out: Path, log=print) -> list[int]:
     evaluates (deterministic episodes on the config's paths, the observations standardised by the
     checkpoint's statistics), merges them in step order and rewrites learning_curve.csv; returns the
     steps evaluated. For a run whose evaluations were lost or never made."""
+    import torch
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import VecNormalize
 
+    # The run's threads, as its EvalCallback evaluated with: the policy's actions depend on them in the last bits.
+    torch.set_num_threads(cfg.torch_threads)
     history = out / "eval" / "evaluations.npz"
     rows: dict[int, tuple] = {}
     if history.is_file():
