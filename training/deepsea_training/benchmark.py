@@ -328,7 +328,7 @@ def figure(curves: list[dict[str, Any]], baselines: dict[str, float], path: Path
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """The printed (and README) table: per variant and algorithm, mean ± std over the seeds."""
+    """The printed (and docs/benchmark.md) table: per variant and algorithm, mean ± std over the seeds."""
     lines = [f"| variant | algorithm | seeds | success ({len(result['paths'])} paths) | cross-track rms [m] | deflection max [deg] | "
              "hose long min [kN] | hose lat abs max [kN] | time mean [s] | training wall time per run [s] |",
              "|---|---|---|---|---|---|---|---|---|---|"]

@@ -10,8 +10,8 @@ with ``action_mode="steer"`` the first component is the tracks' mean speed and t
 the second is a yaw-rate demand (x 0.1 rad/s) that an inner loop holds every 0.1 s with that pair, and
 the ship's two correct the baseline's ship law (residual's ship scales). Components outside the box are clipped and counted in
 ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
-vector in the path frame (``OBSERVATION_NAMES``; the README's table gives units and scales). The reward is a
-sum of named weighted terms, each in ``info["reward_terms"]``.
+vector in the path frame (``OBSERVATION_NAMES``; docs/environment.md#observation gives units and scales).
+The reward is a sum of named weighted terms, each in ``info["reward_terms"]``.
 """
 
 from __future__ import annotations
@@ -36,9 +36,9 @@ OBSERVATION_NAMES: tuple[str, ...] = ALL_OBSERVATION_NAMES[:len(ALL_OBSERVATION_
 REWARD_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.reward_terms())
 COST_TERMS: tuple[str, ...] = tuple(_core.VecEnvCore.cost_terms())
 ENV_ID = "deepsea_gym/DeepSeaMining-v0"
-# The default task (configs/env/variants.toml): the README's first example, `deepsea train --config ppo` and
+# The default task (configs/env/variants.toml): the docs' first example, `deepsea train --config ppo` and
 # `deepsea benchmark` make it. The path-following task with the speed and yaw-rate demand: PPO learnt it from
-# scratch where the direct actions of DeepSeaPathFollowing-v0 did not (the README's benchmark section).
+# scratch where the direct actions of DeepSeaPathFollowing-v0 did not (docs/benchmark.md).
 DEFAULT_TASK = "DeepSeaPathFollowingYawRate-v0"
 
 def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
@@ -237,7 +237,7 @@ def vector_progress_info(core: Any, num_envs: int) -> dict[str, Any]:
 
 
 class DeepSeaMiningEnv(gym.Env):
-    """The coupled mining system on a path; see the module's docstring and the README's tables.
+    """The coupled mining system on a path; see the module's docstring and docs/environment.md.
 
     Keyword arguments: ``path`` ("mode_I", "mode_II", "random" or a path file), ``system`` (config name or
     file), ``overrides`` (dotted system keys), ``control_dt_s`` (default: ``configs/env/mining.toml``'s), ``randomize`` (True for the

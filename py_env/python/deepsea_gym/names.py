@@ -1,6 +1,6 @@
 """The output names before the renames (units in every name, one lowercase ``_n`` for newtons), and
 reading by an old name for one release: ``result["miner_x"]`` still gives ``result["miner_x_m"]``, with a
-``DeprecationWarning``. The README's "Output columns" table lists the same renames."""
+``DeprecationWarning``. docs/changelog.md lists the same renames."""
 
 from __future__ import annotations
 

@@ -38,7 +38,7 @@ pub enum ActionMode {
     /// The ship's components correct the baseline's ship law (the buffer trailing the miner), as the
     /// residual action's do (× `residual.ship_along_m_s` / `ship_across_m_s`), so a zero ship action tows
     /// as the baseline does. Why: with the ship direct, a learnt ship that does not follow the miner round a
-    /// turn lets the hose hold the miner in it (the README's benchmark section).
+    /// turn lets the hose hold the miner in it (docs/benchmark.md).
     YawRate,
 }
 

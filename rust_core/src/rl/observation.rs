@@ -1,5 +1,5 @@
 //! The observation: [`OBSERVATION`], one table of named entries (unit and the scale that brings each to
-//! order one; the README's observation table is this one), and [`observe`], which measures every entry
+//! order one; docs/environment.md#observation is generated from this one), and [`observe`], which measures every entry
 //! in the path frame at the miner's projection. The first [`OBS_BASE`] entries are every id's; the last
 //! [`TURN_ENTRIES`] are appended where `[task] turn_observation` is on.
 
@@ -22,7 +22,7 @@ impl EnvSpec {
 pub enum Scale {
     /// (value − offset) / by.
     By { offset: f64, by: f64 },
-    /// value × factor: where the README's scale is a reciprocal without an exact binary value (1/20 m),
+    /// value × factor: where the documented scale is a reciprocal without an exact binary value (1/20 m),
     /// so the product the trained policies saw stays the same bits.
     Times(f64),
     /// (value − offset) / by with (offset, by) taken from the configs, where the scale repeats a value

@@ -52,7 +52,7 @@ def _cell(text: str) -> str:
 
 
 def summary_table(report: dict[str, Any]) -> str:
-    """The summary by level as a Markdown table (also what the README shows)."""
+    """The summary by level as a Markdown table (also what docs/validation.md shows)."""
     lines = ["| level | rows | passed | explained exceptions | failed |", "|---|---|---|---|---|"]
     for level in LEVELS:
         s = report["summary"][level]
