@@ -2,9 +2,10 @@
 #   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
 #   make build   build the Rust extension (release) and install the package editable, with its test, views,
 #                ray and docs extras (numpy, matplotlib, pytest, plotly, RLlib, MkDocs, ...)
-#   make test    build (and Debian's Chromium for the replay page's test), then the Rust tests and the Python
-#                tests, among them the quick validation report
+#   make test    build (and Debian's Chromium for the replay page's test), then the lint, the Rust tests and the
+#                Python tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
+#   make lint    cargo fmt --check, cargo clippy (every target, warnings are errors) and ruff
 #   make test-quick  build, then the Rust unit tests and the Python tests not marked slow (about 30 s warm)
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
 #   make docs    build, then the docs' generated tables (docs/gen_tables.py) and the site into site/
@@ -17,7 +18,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.deps-stamp
 
-.PHONY: venv build browser test test-quick demo docs bench clean
+.PHONY: venv build browser lint test test-quick demo docs bench clean
 
 venv: $(STAMP)
 
@@ -48,7 +49,14 @@ browser:
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium || \
 	  ($(SUDO) apt-get update -q && $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium)
 
-test: build browser
+# Format and lint first: they answer in seconds (clippy's first build in a minute or two) and fail before the
+# long tests. The lints' allowances and their reasons are in Cargo.toml and pyproject.toml.
+lint: build
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check .
+
+test: build browser lint
 	cargo test --release -p deepsea_core
 	DEEPSEA_REQUIRE_BROWSER=1 $(VPY) -m pytest -q
 

@@ -99,7 +99,9 @@ def observation_table() -> list[dict]:
     body = src[src.index("pub const OBSERVATION:"):]
     body = body[: body.index("\n];")]
     entries = []
-    for m in re.finditer(r'entry\(\s*"(\w+)",\s*"([^"]*)",\s*(by\(([^)]*)\)|Scale::Times\(([^)]*)\)|Scale::FromConfig)', body):
+    for m in re.finditer(
+        r'entry\(\s*"(\w+)",\s*"([^"]*)",\s*(by\(([^)]*)\)|Scale::Times\(([^)]*)\)|Scale::FromConfig)', body
+    ):
         name, unit = m.group(1), m.group(2)
         if m.group(4) is not None:
             arg = m.group(4).strip()
@@ -118,7 +120,10 @@ def observation_table() -> list[dict]:
         entries.append({"name": name, "unit": "–" if unit == "-" else unit, "scale": scale})
     names = tuple(e["name"] for e in entries)
     if names != ALL_OBSERVATION_NAMES:
-        raise SystemExit(f"gen_tables: the core's OBSERVATION table as read {names} is not ALL_OBSERVATION_NAMES {ALL_OBSERVATION_NAMES}")
+        raise SystemExit(
+            f"gen_tables: the core's OBSERVATION table as read {names} is not ALL_OBSERVATION_NAMES "
+            f"{ALL_OBSERVATION_NAMES}"
+        )
     for i, e in enumerate(entries):
         e["turn"] = i >= len(OBSERVATION_NAMES)
     return entries
@@ -149,7 +154,8 @@ OBSERVATION_QUANTITY = {
     "hose_force_vert": "hose force on the miner, body z (+ up)",
     "hose_top_tension": "the hose's tension below the buffer",
     "progress": "arc length reached over the path's length",
-    "next_turn_distance": "arc length from the projection to the start of the next turn (0 inside one; with none left, to the path's end)",
+    "next_turn_distance": "arc length from the projection to the start of the next turn (0 inside one; with none "
+                          "left, to the path's end)",
     "next_turn_angle": "that turn's signed sweep, + left (0 with none left)",
     "path_remaining": "arc length left to the path's end",
 }
@@ -180,7 +186,10 @@ def observation_scale(entry: dict, config: dict, system: dict) -> str:
     if entry["name"] == "hose_force_vert":
         lo, hi = config["hose_band"]["vert_n"]
         return f"(x − {num((lo + hi) / 2)}) / {num((hi - lo) / 2)} (centre and half-width of `hose_band.vert_n`)"
-    raise SystemExit(f"gen_tables: observation entry {entry['name']!r} takes its scale from the configs, and this script does not know how")
+    raise SystemExit(
+        f"gen_tables: observation entry {entry['name']!r} takes its scale from the configs, and this script does not "
+        "know how"
+    )
 
 
 @lru_cache(None)
@@ -194,7 +203,11 @@ def system_config() -> dict:
 def core_terms() -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
     from deepsea_gym import _core
 
-    return (tuple(_core.VecEnvCore.reward_terms()), tuple(_core.VecEnvCore.penalty_terms()), tuple(_core.VecEnvCore.cost_terms()))
+    return (
+        tuple(_core.VecEnvCore.reward_terms()),
+        tuple(_core.VecEnvCore.penalty_terms()),
+        tuple(_core.VecEnvCore.cost_terms()),
+    )
 
 
 @lru_cache(None)
@@ -242,7 +255,13 @@ def gen_observation(vid: str | None = None) -> str:
         entries = observation_table()[: env.observation_space.shape[0]]
     rows = []
     for i, e in enumerate(entries):
-        row = [str(i), f"`{e['name']}`", observation_quantity(e["name"]), e["unit"], observation_scale(e, config, system_config())]
+        row = [
+            str(i),
+            f"`{e['name']}`",
+            observation_quantity(e["name"]),
+            e["unit"],
+            observation_scale(e, config, system_config()),
+        ]
         if vid is None:
             row.append("turn entries" if e["turn"] else "every id")
         rows.append(row)
@@ -263,11 +282,24 @@ def _action_rows(mode: str, config: dict) -> list[list[str]]:
     res = config["residual"]
     ship_direct = [
         ["2", "ship velocity along the path at the miner's projection", f"× `ship.max_speed_m_s` ({num(ship)} m/s)"],
-        ["3", "ship velocity across the path (+ left)", f"× `ship.max_speed_m_s` ({num(ship)} m/s); a combined speed above it is scaled down (`info[\"command_limited\"]`)"],
+        [
+            "3",
+            "ship velocity across the path (+ left)",
+            f'× `ship.max_speed_m_s` ({num(ship)} m/s); a combined speed above it is scaled down '
+            '(`info["command_limited"]`)',
+        ],
     ]
     ship_correction = [
-        ["2", "correction of the baseline's ship law (the buffer trailing the miner), along the path", f"× `residual.ship_along_m_s` ({num(res['ship_along_m_s'])} m/s)"],
-        ["3", "the same, across the path (+ left)", f"× `residual.ship_across_m_s` ({num(res['ship_across_m_s'])} m/s)"],
+        [
+            "2",
+            "correction of the baseline's ship law (the buffer trailing the miner), along the path",
+            f"× `residual.ship_along_m_s` ({num(res['ship_along_m_s'])} m/s)",
+        ],
+        [
+            "3",
+            "the same, across the path (+ left)",
+            f"× `residual.ship_across_m_s` ({num(res['ship_across_m_s'])} m/s)",
+        ],
     ]
     if mode == "direct":
         return [
@@ -276,18 +308,38 @@ def _action_rows(mode: str, config: dict) -> list[list[str]]:
         ] + ship_direct
     if mode == "residual":
         return [
-            ["0", "left track: correction of the baseline's command (recomputed every 0.1 s)", f"the pair's mean (a0 + a1)/2 × `residual.track_mean_m_s` ({num(res['track_mean_m_s'])} m/s)"],
-            ["1", "right track: the same", f"the half difference (a1 − a0)/2 × `residual.track_difference_m_s` ({num(res['track_difference_m_s'])} m/s)"],
+            [
+                "0",
+                "left track: correction of the baseline's command (recomputed every 0.1 s)",
+                f"the pair's mean (a0 + a1)/2 × `residual.track_mean_m_s` ({num(res['track_mean_m_s'])} m/s)",
+            ],
+            [
+                "1",
+                "right track: the same",
+                "the half difference (a1 − a0)/2 × `residual.track_difference_m_s` "
+                f"({num(res['track_difference_m_s'])} m/s)",
+            ],
         ] + ship_correction
     if mode == "steer":
         return [
             ["0", "the tracks' mean speed", f"× `miner.drive.max_speed_m_s` ({num(track)} m/s)"],
-            ["1", f"turn demand: within ±{steer} the tracks run equal; beyond, the baseline relay's firm pair, the mean ∓ {num(pair)} m/s (left for a1 > 0)", f"half of `controller.turn_track_difference_m_s` ({num(2 * pair)} m/s)"],
+            [
+                "1",
+                f"turn demand: within ±{steer} the tracks run equal; beyond, the baseline relay's firm pair, the mean "
+                f"∓ {num(pair)} m/s (left for a1 > 0)",
+                f"half of `controller.turn_track_difference_m_s` ({num(2 * pair)} m/s)",
+            ],
         ] + ship_direct
     if mode == "yaw_rate":
         return [
             ["0", "the tracks' mean speed", f"× `miner.drive.max_speed_m_s` ({num(track)} m/s)"],
-            ["1", f"yaw-rate demand (+ left), held by an inner loop: every 0.1 s, with the miner's yaw rate more than {num(yaw_band)} rad/s short of it, the tracks take the relay's firm pair (the mean ∓ {num(pair)} m/s) towards it, else they run equal", f"× {num(yaw_max)} rad/s"],
+            [
+                "1",
+                "yaw-rate demand (+ left), held by an inner loop: every 0.1 s, with the miner's yaw rate more than "
+                f"{num(yaw_band)} rad/s short of it, the tracks take the relay's firm pair (the mean ∓ {num(pair)} "
+                "m/s) towards it, else they run equal",
+                f"× {num(yaw_max)} rad/s",
+            ],
         ] + ship_correction
     raise SystemExit(f"gen_tables: action mode {mode!r} (the core's) has no rows here")
 
@@ -296,7 +348,9 @@ def gen_actions(vid: str | None = None) -> str:
     if vid is not None:
         env, config, spec = variant_env(vid)
         mode = spec.kwargs.get("action_mode", "direct")
-        return f"`{env.action_space}`, action mode `{mode}`:\n\n" + table(["#", "component", "a = 1 means"], _action_rows(mode, config))
+        return f"`{env.action_space}`, action mode `{mode}`:\n\n" + table(
+            ["#", "component", "a = 1 means"], _action_rows(mode, config)
+        )
     _, config, _ = variant_env("DeepSeaMining-v1")  # mining.toml's residual scales
     out = []
     for mode in action_modes():
@@ -317,7 +371,8 @@ def _reward_rows(config: dict) -> list[list[str]]:
         "cross_track": f"−(e / {num(ct)} m)², at most {num(cap)} in size",
         "heading": f"−(heading error / {num(hd)} rad)², at most {num(cap)}",
         "lift_deflection": f"−x² / max(1 − x, {num(floor)}), x = deflection / {num(limit)}°: steep towards the limit",
-        "hose_force": f"−Σ (distance outside the band / {num(hose / 1000)} kN)² over long {kn(band['long_n'])}, lat {kn(band['lat_n'])}, vert {kn(band['vert_n'])}",
+        "hose_force": f"−Σ (distance outside the band / {num(hose / 1000)} kN)² over long {kn(band['long_n'])}, lat "
+                      f"{kn(band['lat_n'])}, vert {kn(band['vert_n'])}",
         "action_rate": "−‖a − a_previous‖² / 4",
         "limit": "−1 on the step a limit ends the episode (or the simulation fails)",
         "completion": "+1 on the step the path is completed",
@@ -340,11 +395,18 @@ def gen_cost(vid: str | None = None) -> str:
     c = config["cost"]
     limit = system_config()["limits"]["lift_deflection_max_deg"]
     what = {
-        "lift_deflection": ("the lift pipe's deflection is above a share of `limits.lift_deflection_max_deg`",
-                            f"{num(c['lift_deflection_fraction'])} × {num(limit)}° = {num(c['lift_deflection_fraction'] * limit)}°"),
-        "hose_force": ("the hose's force on the miner (body frame) is outside its band on any component",
-                       f"long {kn(c['hose_long_n'])}, lat {kn(c['hose_lat_n'])}, vert {kn(c['hose_vert_n'])}"),
-        "buffer_clearance": ("the buffer's lower joint is closer to the seafloor than this", f"{num(c['buffer_clearance_m'])} m"),
+        "lift_deflection": (
+            "the lift pipe's deflection is above a share of `limits.lift_deflection_max_deg`",
+            f"{num(c['lift_deflection_fraction'])} × {num(limit)}° = {num(c['lift_deflection_fraction'] * limit)}°",
+        ),
+        "hose_force": (
+            "the hose's force on the miner (body frame) is outside its band on any component",
+            f"long {kn(c['hose_long_n'])}, lat {kn(c['hose_lat_n'])}, vert {kn(c['hose_vert_n'])}",
+        ),
+        "buffer_clearance": (
+            "the buffer's lower joint is closer to the seafloor than this",
+            f"{num(c['buffer_clearance_m'])} m",
+        ),
     }
     _, _, terms = core_terms()
     if set(what) != set(terms):
@@ -355,7 +417,11 @@ def gen_cost(vid: str | None = None) -> str:
 
 # ---------------------------------------------------------------- variants
 
-PATHS = {"random": "a new random lane pattern every episode", "mode_I": "mode I every episode", "mode_II": "mode II every episode"}
+PATHS = {
+    "random": "a new random lane pattern every episode",
+    "mode_I": "mode I every episode",
+    "mode_II": "mode II every episode",
+}
 
 
 def _randomised(spec, config) -> str:
@@ -386,7 +452,19 @@ def gen_variants() -> str:
         rows.append([name, v["difficulty"], f"`{spec.kwargs.get('action_mode', 'direct')}`",
                      PATHS.get(spec.kwargs.get("path"), f"`{spec.kwargs.get('path')}`"), _randomised(spec, config),
                      _endings(config), str(env.observation_space.shape[0]), num(spec.max_episode_steps)])
-    return table(["id", "difficulty", "actions", "paths", "randomised", "own endings (stall; off path)", "observation", "step cap"], rows)
+    return table(
+        [
+            "id",
+            "difficulty",
+            "actions",
+            "paths",
+            "randomised",
+            "own endings (stall; off path)",
+            "observation",
+            "step cap",
+        ],
+        rows,
+    )
 
 
 def gen_summary(vid: str) -> str:
@@ -411,7 +489,11 @@ def gen_starting_state(vid: str) -> str:
     text = f"Path: `{path}`, {PATHS.get(path, 'as the path argument says')}.\n"
     r = spec.kwargs.get("randomize", False)
     if not r:
-        return text + "\nNothing is randomised: the system's nominal sediment and sea state, still water, the miner at rest at the path's start.\n"
+        return (
+            text
+            + "\nNothing is randomised: the system's nominal sediment and sea state, still water, the miner at rest "
+              "at the path's start.\n"
+        )
     rows = [[f"`{k}`", rng(v)] for k, v in config["randomize"].items() if r is True or v[0] != v[1]]
     off = [f"`{k}` = {num(v[0])}" for k, v in config["randomize"].items() if r is not True and v[0] == v[1]]
     text += "\nDrawn per episode (`randomize`):\n\n" + table(["range", "drawn from"], rows)
@@ -425,16 +507,32 @@ def gen_episode_end(vid: str) -> str:
     lim = system_config()["limits"]
     t = config["termination"]
     rows = [
-        ["terminated, success", "the path completed (`info[\"is_success\"] = True`)"],
-        ["terminated, failure", f"a limit broken: lift-pipe deflection above {num(lim['lift_deflection_max_deg'])}°, hose tension above {num(lim['hose_tension_rating_n'] / 1000)} kN, "
-                                f"the hose stretched to {num(lim['hose_stretch_max_fraction'] * 100)} % of its length, the miner stuck (both slips above {num(lim['stuck_slip'])} for {num(lim['stuck_time_s'])} s), "
-                                f"the buffer's lower joint less than {num(lim['buffer_clearance_min_m'])} m above the seafloor, the miner more than {num(lim['cross_track_max_m'])} m off its path; or the simulation failed"],
+        ["terminated, success", 'the path completed (`info["is_success"] = True`)'],
+        [
+            "terminated, failure",
+            f"a limit broken: lift-pipe deflection above {num(lim['lift_deflection_max_deg'])}°, hose tension above "
+            f"{num(lim['hose_tension_rating_n'] / 1000)} kN, "
+            f"the hose stretched to {num(lim['hose_stretch_max_fraction'] * 100)} % of its length, the miner stuck "
+            f"(both slips above {num(lim['stuck_slip'])} for {num(lim['stuck_time_s'])} s), "
+            f"the buffer's lower joint less than {num(lim['buffer_clearance_min_m'])} m above the seafloor, the miner "
+            f"more than {num(lim['cross_track_max_m'])} m off its path; or the simulation failed",
+        ],
     ]
     if t["stall_progress_m"]:
-        rows.append(["terminated, failure (`stalled`)", f"less than {num(t['stall_progress_m'])} m of path gained over {num(t['stall_time_s'])} s"])
+        rows.append(
+            [
+                "terminated, failure (`stalled`)",
+                f"less than {num(t['stall_progress_m'])} m of path gained over {num(t['stall_time_s'])} s",
+            ]
+        )
     if t["cross_track_max_m"]:
         rows.append(["terminated, failure (`off_path_env`)", f"more than {num(t['cross_track_max_m'])} m off the path"])
-    rows.append(["truncated", f"{num(spec.max_episode_steps)} steps (the step cap), or `limits.time_cap_s` = {num(lim['time_cap_s'])} s"])
+    rows.append(
+        [
+            "truncated",
+            f"{num(spec.max_episode_steps)} steps (the step cap), or `limits.time_cap_s` = {num(lim['time_cap_s'])} s",
+        ]
+    )
     return table(["ending", "when"], rows)
 
 
@@ -452,21 +550,41 @@ MINER_COLUMNS = [
     (["t_s"], "s", "time of the sample"),
     (["miner_x_m", "miner_y_m", "miner_z_m"], "m", "mass centre in the world frame"),
     (["miner_roll_deg", "miner_pitch_deg", "miner_yaw_deg"], "deg", "attitude, Z-Y-X as above"),
-    (["miner_u_m_s", "miner_v_m_s", "miner_w_m_s"], "m/s", "mass-centre velocity along body x (forward), y (left) and z (up)"),
+    (
+        ["miner_u_m_s", "miner_v_m_s", "miner_w_m_s"],
+        "m/s",
+        "mass-centre velocity along body x (forward), y (left) and z (up)",
+    ),
     (["miner_yaw_rate_deg_s"], "deg/s", "rate of turn about world z, counter-clockwise positive"),
     (["miner_sinkage_m"], "m", "mean sinkage of the mesh elements in contact"),
     (["slip_left", "slip_right"], "–", "track slip, 1 − ground speed / track speed (0 while the track stands)"),
-    (["track_speed_left_m_s", "track_speed_right_m_s"], "m/s", "track (sprocket) speed after the drive's lag and limits"),
+    (
+        ["track_speed_left_m_s", "track_speed_right_m_s"],
+        "m/s",
+        "track (sprocket) speed after the drive's lag and limits",
+    ),
     (["track_command_left_m_s", "track_command_right_m_s"], "m/s", "commanded track speed in force at the sample"),
-    (["thrust_left_n", "thrust_right_n"], "N", "longitudinal traction of each track: soil shear plus grouser side shear"),
-    (["resistance_total_n"], "N", "compaction + bulldozing + internal resistance + longitudinal drag, positive when opposing forward travel"),
+    (
+        ["thrust_left_n", "thrust_right_n"],
+        "N",
+        "longitudinal traction of each track: soil shear plus grouser side shear",
+    ),
+    (
+        ["resistance_total_n"],
+        "N",
+        "compaction + bulldozing + internal resistance + longitudinal drag, positive when opposing forward travel",
+    ),
     (["load_left_n", "load_right_n"], "N", "sum of the normal forces on the track's elements"),
     (["drag_long_n"], "N", "hydrodynamic drag force along body x (negative while moving forward in still water)"),
     (["elements_in_contact"], "–", "number of mesh elements (both tracks) touching the seafloor"),
     (["command_clipped"], "–", "1 if the drive clipped a command since the previous sample, else 0"),
     (["solver_iterations_max"], "–", "most Newton iterations one step took since the previous sample"),
     (["solver_substeps_max"], "–", "most implicit solves one step was split into (1 unless a solve needed halving)"),
-    (["solver_unconverged_steps"], "–", "steps since the previous sample whose implicit solve missed its tolerance (0 in every shipped scenario)"),
+    (
+        ["solver_unconverged_steps"],
+        "–",
+        "steps since the previous sample whose implicit solve missed its tolerance (0 in every shipped scenario)",
+    ),
 ]
 PIPELINE_COLUMNS = [
     (["t_s"], "s", "time of the sample"),
@@ -474,19 +592,31 @@ PIPELINE_COLUMNS = [
     (["ship_vx_m_s", "ship_vy_m_s"], "m/s", "the ship's horizontal velocity"),
     (["ship_command_vx_m_s", "ship_command_vy_m_s"], "m/s", "the ship's commanded horizontal velocity"),
     (["buffer_x_m", "buffer_y_m", "buffer_z_m"], "m", "buffer centre"),
-    (["lift_deflection_deg"], "deg", "angle from vertical of the chord from the lift pipe's top joint to its bottom joint"),
+    (
+        ["lift_deflection_deg"],
+        "deg",
+        "angle from vertical of the chord from the lift pipe's top joint to its bottom joint",
+    ),
     (["lift_max_tilt_deg"], "deg", "largest element tilt"),
     (["lift_top_tension_n"], "N", "the force at the hang-off"),
     (["hose_top_tension_n"], "N", "with the hose: its tension at the buffer"),
-    (["hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"], "N",
-     "with the hose: the force the hose exerts on its end's attachment, in that attachment's frame: x along its heading, y left, z up"),
+    (
+        ["hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"],
+        "N",
+        "with the hose: the force the hose exerts on its end's attachment, in that attachment's frame: x along its "
+        "heading, y left, z up",
+    ),
 ]
 PATH_COLUMNS = [
     (["path_s_m"], "m", "arc length of the miner's projection on the path"),
     (["cross_track_m"], "m", "the miner's distance left of the path"),
     (["heading_error_deg"], "deg", "miner heading − path heading"),
     (["hose_max_tension_n"], "N", "the largest tension along the hose"),
-    (["hose_stretch_fraction"], "–", "the hose's end-to-end distance over its length (`limits.hose_stretch_max_fraction`)"),
+    (
+        ["hose_stretch_fraction"],
+        "–",
+        "the hose's end-to-end distance over its length (`limits.hose_stretch_max_fraction`)",
+    ),
     (["buffer_clearance_m"], "m", "height of the buffer's lower joint above the seafloor"),
     (["lift_deflection_limit_fraction"], "–", "lift-pipe deflection over `limits.lift_deflection_max_deg`"),
     (["limits_broken"], "–", "the number of limits broken so far"),
@@ -498,11 +628,26 @@ def run_columns() -> dict[str, list[str]]:
     import deepsea_gym
 
     cfg = REPO / "configs"
-    miner = deepsea_gym.simulate({"system": "paper", "components": ["miner"], "duration_s": 1.0, "sample_interval_s": 0.5,
-                                  "controls": [{"t_s": 0.0, "left_track_m_s": 0.5, "right_track_m_s": 0.5}]}, config_dir=cfg)
-    pipe = deepsea_gym.simulate({"system": "paper", "components": ["ship", "lift_pipe", "buffer", "hose"], "duration_s": 1.0,
-                                 "sample_interval_s": 0.5, "hose_end": {"x_m": 50.0, "y_m": 0.0, "height_above_seafloor_m": 3.0}},
-                                config_dir=cfg)
+    miner = deepsea_gym.simulate(
+        {
+            "system": "paper",
+            "components": ["miner"],
+            "duration_s": 1.0,
+            "sample_interval_s": 0.5,
+            "controls": [{"t_s": 0.0, "left_track_m_s": 0.5, "right_track_m_s": 0.5}],
+        },
+        config_dir=cfg,
+    )
+    pipe = deepsea_gym.simulate(
+        {
+            "system": "paper",
+            "components": ["ship", "lift_pipe", "buffer", "hose"],
+            "duration_s": 1.0,
+            "sample_interval_s": 0.5,
+            "hose_end": {"x_m": 50.0, "y_m": 0.0, "height_above_seafloor_m": 3.0},
+        },
+        config_dir=cfg,
+    )
     coupled = deepsea_gym.evaluate("I", overrides={"limits.time_cap_s": 1.0}, config_dir=cfg, plot=False)
     return {"miner": list(miner.columns), "pipeline": list(pipe.columns), "coupled": list(coupled["result"].columns)}
 
@@ -525,10 +670,16 @@ def gen_columns_pipeline() -> str:
 def gen_columns_coupled() -> str:
     c = run_columns()
     tail = c["coupled"][len(c["miner"]) + len(c["pipeline"]) - 1:]
-    if c["coupled"][: len(c["miner"])] != c["miner"] or c["coupled"][len(c["miner"]): len(c["miner"]) + len(c["pipeline"]) - 1] != c["pipeline"][1:]:
+    if (
+        c["coupled"][: len(c["miner"])] != c["miner"]
+        or c["coupled"][len(c["miner"]) : len(c["miner"]) + len(c["pipeline"]) - 1] != c["pipeline"][1:]
+    ):
         raise SystemExit("gen_tables: evaluate's columns no longer start with the miner's and the pipeline's")
-    return ("The miner's columns, the pipeline's and the hose's (without a second `t_s`; the hose force in the miner's body frame), then:\n\n"
-            + _columns(PATH_COLUMNS, tail, "coupled run's own"))
+    return (
+        "The miner's columns, the pipeline's and the hose's (without a second `t_s`; the hose force in the miner's "
+        "body frame), then:\n\n"
+        + _columns(PATH_COLUMNS, tail, "coupled run's own")
+    )
 
 
 def gen_renamed() -> str:
@@ -589,7 +740,9 @@ def main(argv: list[str] | None = None) -> int:
         rel = path.relative_to(REPO)
         if args.check:
             stale.append(str(rel))
-            sys.stdout.writelines(difflib.unified_diff(old.splitlines(True), new.splitlines(True), f"{rel} (now)", f"{rel} (generated)"))
+            sys.stdout.writelines(
+                difflib.unified_diff(old.splitlines(True), new.splitlines(True), f"{rel} (now)", f"{rel} (generated)")
+            )
         else:
             path.write_text(new, encoding="utf-8")
             print(f"wrote {rel}")

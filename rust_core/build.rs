@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
     println!("cargo:rerun-if-changed={}", dir.display());
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir).expect("configs/ is readable").map(|e| e.expect("a readable entry").path()).collect();
+    let mut entries: Vec<PathBuf> =
+        std::fs::read_dir(dir).expect("configs/ is readable").map(|e| e.expect("a readable entry").path()).collect();
     entries.sort();
     for path in entries {
         if path.is_dir() {

@@ -44,24 +44,54 @@ NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(
                     st.builds(np.float32, st.floats(-10, 10, width=32)), st.booleans())
 OVERRIDE_KEYS = ["miner.mass_air_kg", "solver.dt_s", "water.depth_m", "limits.time_cap_s", "bogus.key",
                  "miner", "controller.update_interval_s", "lift_pipe.length_m", ""]
-ENV_KWARGS = st.fixed_dictionaries({}, optional={
-    "path": st.one_of(st.sampled_from(["mode_I", "mode_II", "random", "nope", "", "random:3", "random:-1",
-                                       "random:x", "../paths/mode_I", "random_short_lanes", "paper"]),
-                     st.text(max_size=8)),
-    "control_dt_s": NUMBERS,
-    "max_episode_steps": st.one_of(st.integers(-5, 2**70), st.floats(allow_nan=True), st.none()),
-    "action_mode": st.one_of(st.sampled_from(["direct", "residual", "Residual", "steer", "yaw_rate"]), st.text(max_size=5)),
-    "randomize": st.one_of(st.booleans(), st.dictionaries(st.sampled_from(["sediment", "current", "bogus"]),
-                                                          st.one_of(st.floats(), st.lists(st.floats(), max_size=3)),
-                                                          max_size=2)),
-    "reward": st.one_of(st.none(), st.dictionaries(st.sampled_from(["progress", "bogus", "cross_track"]), NUMBERS,
-                                                   max_size=2)),
-    "overrides": st.one_of(st.none(), st.dictionaries(st.sampled_from(OVERRIDE_KEYS), NUMBERS, max_size=2)),
-    "hose_band": st.one_of(st.none(), st.dictionaries(st.sampled_from(["vert_n", "long_n", "x"]),
-                                                      st.lists(NUMBERS, max_size=3), max_size=1)),
-    "task": st.one_of(st.none(), st.dictionaries(st.sampled_from(["turn_observation", "penalty_cap", "bogus"]),
-                                                 NUMBERS, max_size=2)),
-})
+ENV_KWARGS = st.fixed_dictionaries(
+    {},
+    optional={
+        "path": st.one_of(
+            st.sampled_from(
+                [
+                    "mode_I",
+                    "mode_II",
+                    "random",
+                    "nope",
+                    "",
+                    "random:3",
+                    "random:-1",
+                    "random:x",
+                    "../paths/mode_I",
+                    "random_short_lanes",
+                    "paper",
+                ]
+            ),
+            st.text(max_size=8),
+        ),
+        "control_dt_s": NUMBERS,
+        "max_episode_steps": st.one_of(st.integers(-5, 2**70), st.floats(allow_nan=True), st.none()),
+        "action_mode": st.one_of(
+            st.sampled_from(["direct", "residual", "Residual", "steer", "yaw_rate"]), st.text(max_size=5)
+        ),
+        "randomize": st.one_of(
+            st.booleans(),
+            st.dictionaries(
+                st.sampled_from(["sediment", "current", "bogus"]),
+                st.one_of(st.floats(), st.lists(st.floats(), max_size=3)),
+                max_size=2,
+            ),
+        ),
+        "reward": st.one_of(
+            st.none(), st.dictionaries(st.sampled_from(["progress", "bogus", "cross_track"]), NUMBERS, max_size=2)
+        ),
+        "overrides": st.one_of(st.none(), st.dictionaries(st.sampled_from(OVERRIDE_KEYS), NUMBERS, max_size=2)),
+        "hose_band": st.one_of(
+            st.none(),
+            st.dictionaries(st.sampled_from(["vert_n", "long_n", "x"]), st.lists(NUMBERS, max_size=3), max_size=1),
+        ),
+        "task": st.one_of(
+            st.none(),
+            st.dictionaries(st.sampled_from(["turn_observation", "penalty_cap", "bogus"]), NUMBERS, max_size=2),
+        ),
+    },
+)
 
 
 def group_env_kwargs(examples: int, at_seed: int) -> None:

@@ -29,7 +29,11 @@ def assert_same(ours, theirs, where=""):
         for k, (a, b) in enumerate(zip(ours, theirs)):
             assert_same(a, b, f"{where}[{k}]")
     elif isinstance(theirs, np.ndarray):
-        assert isinstance(ours, np.ndarray) and ours.dtype == theirs.dtype, (where, getattr(ours, "dtype", None), theirs.dtype)
+        assert isinstance(ours, np.ndarray) and ours.dtype == theirs.dtype, (
+            where,
+            getattr(ours, "dtype", None),
+            theirs.dtype,
+        )
         np.testing.assert_array_equal(ours, theirs, err_msg=where)
     else:
         assert ours == theirs, (where, ours, theirs)

@@ -60,7 +60,10 @@ def test_bench_static_json():
     assert result["converged_fraction"] == result["converged_count"] / 3
     assert result["median_solve_s"] > 0 and result["max_solve_s"] >= result["median_solve_s"]
     assert len(result["failures"]) == 3 - result["converged_count"]
-    assert result["ranges"]["surface_speed_m_s"] == [0.0, 0.5] and result["ranges"]["turn_with_depth_deg"] == [-90.0, 90.0]
+    assert result["ranges"]["surface_speed_m_s"] == [0.0, 0.5] and result["ranges"]["turn_with_depth_deg"] == [
+        -90.0,
+        90.0,
+    ]
 
 
 def test_bench_static_rejects_bad_draws():

@@ -21,7 +21,9 @@ VARIANTS = ["DeepSeaPathFollowingYawRate-v0"]
 @pytest.mark.slow
 def test_a_smoke_run_of_the_default_task_with_both_algorithms(tmp_path):
     out = tmp_path / "bench"
-    proc = run_cli("benchmark", "--seeds", "1", "--timesteps", "2000", "--random-paths", "0", "--jobs", "2", "--out", out)
+    proc = run_cli(
+        "benchmark", "--seeds", "1", "--timesteps", "2000", "--random-paths", "0", "--jobs", "2", "--out", out
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     for v in VARIANTS:
         for algorithm in ("ppo", "sac"):

@@ -36,7 +36,9 @@ def test_registered_with_its_step_cap_and_vector_entry_point():
     # The step cap has one owner, configs/env/mining.toml: the registration reads its number (for
     # gym.make's TimeLimit, the one cap there: the env's own is lifted) rather than holding a copy.
     spec = gym.spec("deepsea_gym/DeepSeaMining-v0")
-    cap = deepsea_gym.load_toml(deepsea_gym.default_config_dir() / "env" / "mining.toml", "env config")["max_episode_steps"]
+    cap = deepsea_gym.load_toml(deepsea_gym.default_config_dir() / "env" / "mining.toml", "env config")[
+        "max_episode_steps"
+    ]
     assert spec.max_episode_steps == cap
     env = gym.make("deepsea_gym/DeepSeaMining-v0", path="mode_II")
     assert env.spec.max_episode_steps == cap and env.unwrapped.max_episode_steps == 2**32 - 1

@@ -11,9 +11,23 @@ from deepsea_gym.env import COST_TERMS, REWARD_TERMS, DeepSeaMiningEnv
 from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
 
 KWARGS = dict(path="random", randomize=True, max_episode_steps=4)
-EVERY_STEP = {"reward_terms", "cost", "cost_terms", "actions_clipped", "command_limited", "is_success", "time_s", "path_s_m",
-              "path_length_m", "path", "cross_track_m", "lift_deflection_deg", "status", "hose_force_body_n",
-              "path_seed"}
+EVERY_STEP = {
+    "reward_terms",
+    "cost",
+    "cost_terms",
+    "actions_clipped",
+    "command_limited",
+    "is_success",
+    "time_s",
+    "path_s_m",
+    "path_length_m",
+    "path",
+    "cross_track_m",
+    "lift_deflection_deg",
+    "status",
+    "hose_force_body_n",
+    "path_seed",
+}
 AT_EPISODE_END = {"episode", "limit_violations", "simulation_failed", "terminal_observation", "TimeLimit.truncated"}
 
 
@@ -72,7 +86,9 @@ def test_the_three_fronts_give_the_same_info_for_the_same_seeded_actions():
         if te or tr:
             ends += 1
             assert AT_EPISODE_END <= set(info)
-            assert vec_infos["_final_obs"][0] and np.array_equal(vec_infos["final_obs"][0], info["terminal_observation"])
+            assert vec_infos["_final_obs"][0] and np.array_equal(
+                vec_infos["final_obs"][0], info["terminal_observation"]
+            )
             single.reset()
         else:
             assert not AT_EPISODE_END & set(info)
@@ -100,7 +116,10 @@ def test_the_vector_infos_are_arrays_with_masks_matching_the_sb3_dicts():
 
 
 def test_bad_counts_and_seeds_are_named():
-    for kwargs, words in [({"num_envs": 0}, ["num_envs", "0", "from 1 to 65536"]), ({"num_envs": 2, "threads": 0}, ["threads", "0"])]:
+    for kwargs, words in [
+        ({"num_envs": 0}, ["num_envs", "0", "from 1 to 65536"]),
+        ({"num_envs": 2, "threads": 0}, ["threads", "0"]),
+    ]:
         with pytest.raises(deepsea_gym.ConfigError) as e:
             DeepSeaMiningVecEnv(path="mode_I", **kwargs)
         assert all(w in str(e.value) for w in words), str(e.value)

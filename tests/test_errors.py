@@ -209,8 +209,14 @@ def test_actions_that_are_not_real_numbers_are_refused(action):
     assert_names(config_error(venv.step, np.stack([action, action])), "action", "must be real numbers")
 
 
-@pytest.mark.parametrize("name, value, allowed", [("num_envs", 2**40, "from 1 to 65536"), ("num_envs", 0, "from 1 to 65536"),
-                                                  ("num_envs", 2**70, "fits in 64 bits")])
+@pytest.mark.parametrize(
+    "name, value, allowed",
+    [
+        ("num_envs", 2**40, "from 1 to 65536"),
+        ("num_envs", 0, "from 1 to 65536"),
+        ("num_envs", 2**70, "fits in 64 bits"),
+    ],
+)
 def test_env_counts_have_a_named_range(name, value, allowed):
     from deepsea_gym.vector import DeepSeaMiningVecEnv
 
@@ -239,9 +245,16 @@ def test_a_run_too_large_to_hold_is_refused_before_it_starts(write_scenario, dur
     assert len(message) < 400
 
 
-@pytest.mark.parametrize("command", [["evaluate", "--mode", "I", "--no-plot"], ["simulate", str(CONFIGS / "scenarios" / "straight.toml")],
-                                     ["compare", "--random", "0", "--controllers", "baseline"], ["validate", "--quick"]],
-                         ids=["evaluate", "simulate", "compare", "validate"])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["evaluate", "--mode", "I", "--no-plot"],
+        ["simulate", str(CONFIGS / "scenarios" / "straight.toml")],
+        ["compare", "--random", "0", "--controllers", "baseline"],
+        ["validate", "--quick"],
+    ],
+    ids=["evaluate", "simulate", "compare", "validate"],
+)
 def test_an_output_folder_that_is_a_file_is_bad_input(tmp_path, command):
     existing = tmp_path / "taken"
     existing.write_text("a user's file")

@@ -37,8 +37,18 @@ def test_mode_i_completes_within_limits_and_reports_against_the_paper(mode_i):
 
 def test_the_time_series_carries_path_and_hose_columns_consistent_with_the_summary(mode_i):
     res = mode_i["result"]
-    for name in ("t_s", "miner_x_m", "ship_x_m", "buffer_x_m", "lift_deflection_deg", "hose_force_long_n", "hose_force_lat_n",
-                 "hose_force_vert_n", "path_s_m", "cross_track_m"):
+    for name in (
+        "t_s",
+        "miner_x_m",
+        "ship_x_m",
+        "buffer_x_m",
+        "lift_deflection_deg",
+        "hose_force_long_n",
+        "hose_force_lat_n",
+        "hose_force_vert_n",
+        "path_s_m",
+        "cross_track_m",
+    ):
         assert name in res.columns, name
     assert np.all(np.diff(res["t_s"]) > 0)
     assert res["path_s_m"][-1] >= mode_i["path_length_m"] - 1.0

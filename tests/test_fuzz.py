@@ -27,7 +27,9 @@ def test_fuzzed_inputs_get_the_documented_errors(group, tmp_path):
     proc = subprocess.run([sys.executable, str(DRIVER), group, str(GROUPS[group]), str(SEED)], capture_output=True,
                           text=True, timeout=300, cwd=tmp_path)
     # A negative code is a signal: an abort or a segfault in native code.
-    assert proc.returncode >= 0, f"the {group} cases crashed the process (signal {-proc.returncode}): {proc.stderr[-3000:]}"
+    assert proc.returncode >= 0, (
+        f"the {group} cases crashed the process (signal {-proc.returncode}): {proc.stderr[-3000:]}"
+    )
     assert proc.stdout.strip(), proc.stderr[-3000:]
     report = json.loads(proc.stdout.strip().splitlines()[-1])
     assert proc.returncode == 0 and "failed" not in report, report.get("failed", proc.stderr[-3000:])

@@ -6,7 +6,6 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -65,7 +64,21 @@ def test_with_the_training_package_its_commands_are_listed():
     assert proc.returncode == 0
     # A name longer than the column puts its help on the next line.
     listed = re.findall(r"^ {4}(\w+)(?: |$)", proc.stdout, re.M)
-    assert sorted(listed) == sorted(["simulate", "bench", "sweep", "evaluate", "view", "compare", "bundle", "train", "benchmark", "validate", "demo"])
+    assert sorted(listed) == sorted(
+        [
+            "simulate",
+            "bench",
+            "sweep",
+            "evaluate",
+            "view",
+            "compare",
+            "bundle",
+            "train",
+            "benchmark",
+            "validate",
+            "demo",
+        ]
+    )
 
 
 def test_one_toml_reader_names_the_file(tmp_path):
@@ -91,7 +104,9 @@ def test_a_command_package_that_cannot_be_imported_is_left_out_with_one_line(mon
     from deepsea_gym import cli
 
     broken = importlib.metadata.EntryPoint("train", "no_such_package.commands:train", cli.COMMANDS_GROUP)
-    monkeypatch.setattr(importlib.metadata, "entry_points", lambda group=None: [broken] if group == cli.COMMANDS_GROUP else [])
+    monkeypatch.setattr(
+        importlib.metadata, "entry_points", lambda group=None: [broken] if group == cli.COMMANDS_GROUP else []
+    )
     assert cli.discover_commands() == {}
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "command 'train' from no_such_package.commands:train is left out" in err
@@ -104,4 +119,6 @@ def test_the_version_is_the_installed_distribution_s():
 
     assert deepsea_gym.__version__ == version("deepsea-gym")
     proc = run_cli("--version")
-    assert proc.returncode == 0 and proc.stdout.strip() == f"deepsea {deepsea_gym.__version__}", proc.stdout + proc.stderr
+    assert proc.returncode == 0 and proc.stdout.strip() == f"deepsea {deepsea_gym.__version__}", (
+        proc.stdout + proc.stderr
+    )

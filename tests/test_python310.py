@@ -15,7 +15,9 @@ import pytest
 from conftest import CONFIGS, REPO
 
 PACKAGES = [REPO / "py_env" / "python" / "deepsea_gym", REPO / "training" / "deepsea_training", REPO / "tests"]
-SOURCES = sorted(p for d in PACKAGES for p in d.rglob("*.py") if "build" not in p.parts and p.name != "test_python310.py")
+SOURCES = sorted(
+    p for d in PACKAGES for p in d.rglob("*.py") if "build" not in p.parts and p.name != "test_python310.py"
+)
 # What 3.11 added to the standard library that code here might reach for.
 NEW_IN_311 = re.compile(r"\b(typing\.Self|import Self\b|StrEnum|datetime\.UTC|ExceptionGroup|TaskGroup|"
                         r"LiteralString|NotRequired|\.add_note\(|except\*)")

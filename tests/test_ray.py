@@ -54,9 +54,16 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     # The CLI in its own process, before this module's Ray is up: it starts (and ends) its own.
     config = tmp_path / "tiny.toml"
     text = (CONFIGS / "train" / "rllib_ppo.toml").read_text()
-    for key, value in {"num_envs_per_env_runner": "2", "rollout_fragment_length": "32", "train_batch_size_per_learner": "128",
-                       "minibatch_size": "64", "num_epochs": "1"}.items():
-        text = "\n".join(f"{key} = {value}" if line.split("=")[0].strip() == key else line for line in text.splitlines())
+    for key, value in {
+        "num_envs_per_env_runner": "2",
+        "rollout_fragment_length": "32",
+        "train_batch_size_per_learner": "128",
+        "minibatch_size": "64",
+        "num_epochs": "1",
+    }.items():
+        text = "\n".join(
+            f"{key} = {value}" if line.split("=")[0].strip() == key else line for line in text.splitlines()
+        )
     text = text.replace('paths = ["mode_I", "mode_II"]', 'paths = ["mode_I"]')
     config.write_text(text)
     out = tmp_path / "run"
@@ -66,7 +73,10 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     assert meta["algorithm"] == "rllib_ppo" and meta["timesteps"] >= 256 and meta["env_steps_per_s"] > 0
     with open(out / "learning_curve.csv") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["timesteps", "eval_return_mean", "eval_length_mean", "eval_success_rate"] and int(rows[-1]["timesteps"]) >= 256
+    assert (
+        list(rows[0]) == ["timesteps", "eval_return_mean", "eval_length_mean", "eval_success_rate"]
+        and int(rows[-1]["timesteps"]) >= 256
+    )
     assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
     # The config standardises observations: the filter's statistics, of every step sampled, beside the checkpoint.
     saved = json.loads((out / "checkpoint" / rllib.OBSERVATION_FILTER_FILE).read_text())
@@ -75,7 +85,9 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     again = run_cli("train", "--config", config, "--timesteps", "256", "--out", out)
     assert again.returncode == 2 and "--overwrite" in again.stderr
     # A relative path, as a user types it from the run's parent folder.
-    evaluated = run_cli("evaluate", "--mode", "I", "--controller", "run", "--out", tmp_path / "eval", "--no-plot", cwd=tmp_path)
+    evaluated = run_cli(
+        "evaluate", "--mode", "I", "--controller", "run", "--out", tmp_path / "eval", "--no-plot", cwd=tmp_path
+    )
     assert evaluated.returncode == 0, evaluated.stderr[-2000:]
     summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
     assert summary["controller"] == "rllib:run" and summary["time_s"] > 0
@@ -131,7 +143,9 @@ def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp
         kinds = algo.env_runner_group.foreach_env_runner(lambda runner: type(runner.env.unwrapped).__name__,
                                                          local_env_runner=False)
         assert kinds == ["DeepSeaMiningVectorEnv", "DeepSeaMiningVectorEnv"]
-        action = rllib.deterministic_action(algo.get_module(), np.zeros(algo.get_module().observation_space.shape, np.float32))
+        action = rllib.deterministic_action(
+            algo.get_module(), np.zeros(algo.get_module().observation_space.shape, np.float32)
+        )
         assert action.shape == (4,) and np.all(np.abs(action) <= 1)
     finally:
         algo.stop()
@@ -147,14 +161,18 @@ def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
                          ({"observation_filter": 1}, "policy.observation_filter = 1: must be true or false")]:
         with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
             rllib.load({**base, "policy": bad}, "t.toml", None, dict(base["env"]), [])
-    cfg = rllib.load({**base, "policy": {"log_std_init": -1.5, "reward_scale": 0.5}}, "t.toml", None, dict(base["env"]), [])
+    cfg = rllib.load(
+        {**base, "policy": {"log_std_init": -1.5, "reward_scale": 0.5}}, "t.toml", None, dict(base["env"]), []
+    )
     spec = rllib._ppo_config(cfg).get_rl_module_spec()
     single = rllib.env_creator({"path": "mode_I"})
     spec.observation_space, spec.action_space = single.observation_space, single.action_space
     module = spec.build()
     import torch
 
-    inputs = module.forward_inference({"obs": torch.zeros((1, *module.observation_space.shape))})["action_dist_inputs"][0]
+    inputs = module.forward_inference({"obs": torch.zeros((1, *module.observation_space.shape))})["action_dist_inputs"][
+        0
+    ]
     assert torch.allclose(inputs[4:], torch.full((4,), -1.5), atol=0.2), inputs
     # The scale is the training env's only: rewards times 0.5, the observations untouched.
     env = rllib.env_creator({"num_envs": 2, "path": "mode_I", "reward_scale": 0.5})

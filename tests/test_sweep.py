@@ -130,7 +130,9 @@ def test_a_killed_sweep_resumes_with_no_row_lost_or_duplicated(reference, tmp_pa
     assert 3 <= done_before < 8
     again = run_cli("sweep", file, "--out", out, "--no-ray", "--config-dir", CONFIGS)
     assert again.returncode == 0, again.stderr
-    assert f"{done_before} of 8 episodes already" in again.stdout and f"sweep: {8 - done_before} episodes" in again.stdout
+    assert (
+        f"{done_before} of 8 episodes already" in again.stdout and f"sweep: {8 - done_before} episodes" in again.stdout
+    )
     assert sweep.read_results(out) == reference
     # A finished sweep run again runs nothing.
     outcome = run_in_process(file, out)

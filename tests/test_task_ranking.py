@@ -65,4 +65,6 @@ def test_the_default_training_configs_are_the_benchmarks_of_the_default_task(alg
     train = default_config_dir() / "train"
     named, bench = load(train / f"{algorithm}.toml"), load(train / "benchmark" / f"{DEFAULT_TASK}_{algorithm}.toml")
     assert named.variant == DEFAULT_TASK
-    assert {k: v for k, v in vars(named).items() if k != "source"} == {k: v for k, v in vars(bench).items() if k != "source"}
+    assert {k: v for k, v in vars(named).items() if k != "source"} == {
+        k: v for k, v in vars(bench).items() if k != "source"
+    }

@@ -108,15 +108,24 @@ def test_a_vector_env_autoresets_a_stalled_episode_and_a_pickle_ends_where_the_o
     assert (k1, t1) == (k2, t2) == (30, True) and r1 == r2 and i1["limit_violations"] == i2["limit_violations"]
 
 
-@pytest.mark.parametrize("termination, words", [
-    ({"stall_time_s": -1}, ["<env kwargs>", "termination.stall_time_s", "-1", "0 (off)"]),
-    ({"stall_progress_m": 3.0}, ["<env kwargs>", "termination.stall_time_s", "0", "together with termination.stall_progress_m"]),
-    ({"cross_track_max_m": -1}, ["<env kwargs>", "termination.cross_track_max_m", "-1", "distance > 0"]),
-    ({"cross_track_max_m": 40}, ["<env kwargs>", "termination.cross_track_max_m", "40", "(0, 30]", "limits.cross_track_max_m"]),
-    ({"stall_m": 5}, ["<env kwargs>", "termination", "stall_m", "stall_progress_m"]),
-    # Refused before the core, as every table's non-finite number is.
-    ({"stall_progress_m": float("nan"), "stall_time_s": 60}, ["termination", "stall_progress_m", "nan", "finite"]),
-])
+@pytest.mark.parametrize(
+    "termination, words",
+    [
+        ({"stall_time_s": -1}, ["<env kwargs>", "termination.stall_time_s", "-1", "0 (off)"]),
+        (
+            {"stall_progress_m": 3.0},
+            ["<env kwargs>", "termination.stall_time_s", "0", "together with termination.stall_progress_m"],
+        ),
+        ({"cross_track_max_m": -1}, ["<env kwargs>", "termination.cross_track_max_m", "-1", "distance > 0"]),
+        (
+            {"cross_track_max_m": 40},
+            ["<env kwargs>", "termination.cross_track_max_m", "40", "(0, 30]", "limits.cross_track_max_m"],
+        ),
+        ({"stall_m": 5}, ["<env kwargs>", "termination", "stall_m", "stall_progress_m"]),
+        # Refused before the core, as every table's non-finite number is.
+        ({"stall_progress_m": float("nan"), "stall_time_s": 60}, ["termination", "stall_progress_m", "nan", "finite"]),
+    ],
+)
 def test_bad_termination_values_are_refused_naming_the_key(termination, words):
     with pytest.raises(ConfigError) as e:
         DeepSeaMiningEnv(termination=termination)
@@ -177,7 +186,9 @@ ARMED_NEVER_FIRING = {"stall_progress_m": 1e-9, "stall_time_s": 86_400.0, "cross
 
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*out of date")
-@pytest.mark.parametrize("name", ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"])
+@pytest.mark.parametrize(
+    "name", ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"]
+)
 def test_armed_endings_that_never_fire_leave_every_id_bit_for_bit_as_it_steps_without_them(name):
     # The reference is the same id with the endings off, in the same build: checking them costs the
     # trajectory nothing, whatever the platform's rounding.

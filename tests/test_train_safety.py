@@ -5,7 +5,6 @@ checkpoint, and files are written whole."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -55,9 +54,24 @@ def test_a_run_is_not_written_over(config, tmp_path):
 
 
 def _start_training(config, out, timesteps):
-    return subprocess.Popen([sys.executable, "-m", "deepsea_gym.cli", "train", "--config", str(config), "--out", str(out),
-                             "--no-progress-bar", "--timesteps", str(timesteps)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "deepsea_gym.cli",
+            "train",
+            "--config",
+            str(config),
+            "--out",
+            str(out),
+            "--no-progress-bar",
+            "--timesteps",
+            str(timesteps),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _wait_for_checkpoint(run: Path, proc, timeout_s=240.0):
@@ -159,7 +173,9 @@ def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
     assert proc.returncode == 0, proc.stderr
     after = dict(np.load(run / "eval" / "evaluations.npz"))
     assert list(after["timesteps"]) == [512, 1024, 1536, 2048], "on the whole run's grid, the first two kept"
-    assert np.array_equal(after["results"][:2], before["results"]) and np.array_equal(after["ep_lengths"][:2], before["ep_lengths"])
+    assert np.array_equal(after["results"][:2], before["results"]) and np.array_equal(
+        after["ep_lengths"][:2], before["ep_lengths"]
+    )
     means = after["results"].mean(axis=1)
     if means[2:].max() <= means[:2].max():
         assert (run / "best" / "best_model.zip").read_bytes() == best_before, "the best model replaced by a worse one"

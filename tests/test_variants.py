@@ -16,7 +16,9 @@ MINING_STEP_CAP = 4000  # configs/env/mining.toml max_episode_steps
 
 
 def test_every_variant_is_registered_with_its_entry():
-    assert {"DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"} <= set(VARIANTS)
+    assert {"DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"} <= set(
+        VARIANTS
+    )
     for name, v in VARIANTS.items():
         spec = gym.spec(f"deepsea_gym/{name}")
         assert spec.kwargs == v["kwargs"] and spec.max_episode_steps == (v["max_episode_steps"] or MINING_STEP_CAP)
@@ -67,7 +69,9 @@ def test_a_bad_variants_file_names_the_id_and_key(tmp_path):
     with pytest.raises(ConfigError) as e:
         deepsea_gym.variants(dst)
     assert '"DeepSeaMiningResidual-v1"' in str(e.value) and "level" in str(e.value)
-    (dst / "env" / "variants.toml").write_text(text.replace('difficulty = "easy"', 'difficulty = "easy"\nmax_episode_steps = 0', 1))
+    (dst / "env" / "variants.toml").write_text(
+        text.replace('difficulty = "easy"', 'difficulty = "easy"\nmax_episode_steps = 0', 1)
+    )
     with pytest.raises(ConfigError, match=r"DeepSeaMiningResidual-v1.*max_episode_steps.*0"):
         _core.env_variants(str(dst))
 

@@ -115,7 +115,9 @@ def test_bad_view_arguments_are_named(tmp_path, run_dir):
 def test_view_command_writes_the_page(run_dir, tmp_path):
     deepsea = Path(sys.executable).parent / "deepsea"
     page = tmp_path / "page.html"
-    r = subprocess.run([deepsea, "view", str(run_dir[0]), "--out", str(page)], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run(
+        [deepsea, "view", str(run_dir[0]), "--out", str(page)], capture_output=True, text=True, cwd=tmp_path
+    )
     assert r.returncode == 0, r.stderr
     assert "replay page" in r.stdout and page.is_file()
 

@@ -9,15 +9,20 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use deepsea_core::io::{find_config_dir, load_system as core_load_system, Override};
 use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
+use deepsea_core::io::{find_config_dir, load_system as core_load_system, Override};
 use deepsea_core::{run::bench, Error};
 
 mod args;
 mod vec_env;
 
 create_exception!(_core, ConfigError, PyValueError, "A configuration or scenario value that cannot be used; the message names the file, the key, the value and what is allowed.");
-create_exception!(_core, SimulationError, PyRuntimeError, "A simulation that blew up (non-finite or runaway state); the message says when.");
+create_exception!(
+    _core,
+    SimulationError,
+    PyRuntimeError,
+    "A simulation that blew up (non-finite or runaway state); the message says when."
+);
 
 /// A seed argument (default 0): converted here, checked by the core's one seed rule.
 fn seed_arg(seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
@@ -101,7 +106,8 @@ fn to_py<'py>(py: Python<'py>, report: &impl serde::Serialize) -> PyResult<Bound
             }
         })
     }
-    let value = serde_json::to_value(report).map_err(|e| PyRuntimeError::new_err(format!("a report does not serialise: {e}")))?;
+    let value = serde_json::to_value(report)
+        .map_err(|e| PyRuntimeError::new_err(format!("a report does not serialise: {e}")))?;
     convert(py, &value)
 }
 
@@ -122,9 +128,10 @@ fn run_scenario<'py>(
     record_elements: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let output = run_prepared(py, ScenarioSource { source, is_json, base_dir, config_dir }, progress, |prepared, tell, _| {
-        prepared.run_with_progress(record_elements, tell)
-    })?;
+    let output =
+        run_prepared(py, ScenarioSource { source, is_json, base_dir, config_dir }, progress, |prepared, tell, _| {
+            prepared.run_with_progress(record_elements, tell)
+        })?;
     output_dict(py, output)
 }
 
@@ -161,7 +168,12 @@ fn run_prepared<T: Send>(
     py: Python<'_>,
     scenario: ScenarioSource,
     progress: Option<Py<PyAny>>,
-    body: impl FnOnce(&deepsea_core::io::scenario::PreparedScenario, &mut dyn FnMut(f64, f64) -> bool, &Raised) -> Result<T, Error> + Send,
+    body: impl FnOnce(
+            &deepsea_core::io::scenario::PreparedScenario,
+            &mut dyn FnMut(f64, f64) -> bool,
+            &Raised,
+        ) -> Result<T, Error>
+        + Send,
 ) -> PyResult<T> {
     let raised: Raised = std::sync::Mutex::new(None);
     let outcome = detached(py, || {
@@ -190,7 +202,7 @@ struct PySink<'a> {
 
 impl PySink<'_> {
     fn call(&self, body: impl FnOnce(Python<'_>) -> PyResult<()>) -> deepsea_core::Result<()> {
-        Python::attach(|py| body(py)).map_err(|e| {
+        Python::attach(body).map_err(|e| {
             *self.raised.lock().expect("not poisoned") = Some(e);
             Error::Simulation("stopped by the sample sink".to_string())
         })
@@ -239,9 +251,12 @@ fn stream_scenario<'py>(
     chunk_rows: usize,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let run = run_prepared(py, ScenarioSource { source, is_json, base_dir, config_dir }, progress, |prepared, tell, raised| {
-        prepared.stream(chunk_rows, &mut PySink { sink: &sink, raised }, tell)
-    })?;
+    let run = run_prepared(
+        py,
+        ScenarioSource { source, is_json, base_dir, config_dir },
+        progress,
+        |prepared, tell, raised| prepared.stream(chunk_rows, &mut PySink { sink: &sink, raised }, tell),
+    )?;
     let dict = PyDict::new(py);
     dict.set_item("columns", run.columns)?;
     dict.set_item("rows", run.rows)?;
@@ -343,7 +358,12 @@ fn evaluate<'py>(
 /// The resolved, validated system configuration as JSON text.
 #[pyfunction]
 #[pyo3(signature = (system, *, overrides_json = None, config_dir = None))]
-fn load_system(py: Python<'_>, system: String, overrides_json: Option<String>, config_dir: Option<PathBuf>) -> PyResult<String> {
+fn load_system(
+    py: Python<'_>,
+    system: String,
+    overrides_json: Option<String>,
+    config_dir: Option<PathBuf>,
+) -> PyResult<String> {
     detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let overrides = parse_overrides(overrides_json.as_deref())?;
@@ -372,7 +392,12 @@ fn bench_miner<'py>(
 /// Simulated seconds per wall-clock second of ship + lift pipe + buffer, one thread.
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, system = "paper".to_string(), config_dir = None))]
-fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
+fn bench_pipe(
+    py: Python<'_>,
+    sim_duration_s: f64,
+    system: String,
+    config_dir: Option<PathBuf>,
+) -> PyResult<Bound<'_, PyAny>> {
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
@@ -384,7 +409,13 @@ fn bench_pipe(py: Python<'_>, sim_duration_s: f64, system: String, config_dir: O
 /// The full coupled system on mode I under the baseline, one thread, and batches on 1 and 2 threads.
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, batch_duration_s = 60.0, system = "paper".to_string(), config_dir = None))]
-fn bench_system(py: Python<'_>, sim_duration_s: f64, batch_duration_s: f64, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'_, PyAny>> {
+fn bench_system(
+    py: Python<'_>,
+    sim_duration_s: f64,
+    batch_duration_s: f64,
+    system: String,
+    config_dir: Option<PathBuf>,
+) -> PyResult<Bound<'_, PyAny>> {
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
         let config = core_load_system(&path, &[], "")?;
@@ -412,7 +443,13 @@ fn validate_closed_forms(py: Python<'_>, quick: bool, config_dir: Option<PathBuf
 /// one thread.
 #[pyfunction]
 #[pyo3(signature = (*, draws = 1000, seed = None, system = "paper".to_string(), config_dir = None))]
-fn bench_static<'py>(py: Python<'py>, draws: usize, seed: Option<&Bound<'py, PyAny>>, system: String, config_dir: Option<PathBuf>) -> PyResult<Bound<'py, PyAny>> {
+fn bench_static<'py>(
+    py: Python<'py>,
+    draws: usize,
+    seed: Option<&Bound<'py, PyAny>>,
+    system: String,
+    config_dir: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
     let seed = seed_arg(seed)?;
     let report = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
@@ -474,7 +511,13 @@ fn plan_sweep(py: Python<'_>, file: PathBuf, config_dir: Option<PathBuf>) -> PyR
 /// The `i`-th planned sweep episode from its JSON text.
 pub(crate) fn parse_sweep_episode(i: usize, text: &str) -> Result<deepsea_core::io::sweep::SweepEpisode, Error> {
     serde_json::from_str(text).map_err(|e| {
-        deepsea_core::error::ConfigError::single("<sweep episodes>", format!("episodes[{i}]"), "", format!("is not a planned sweep episode: {e}")).into()
+        deepsea_core::error::ConfigError::single(
+            "<sweep episodes>",
+            format!("episodes[{i}]"),
+            "",
+            format!("is not a planned sweep episode: {e}"),
+        )
+        .into()
     })
 }
 
@@ -484,13 +527,22 @@ pub(crate) fn parse_sweep_episode(i: usize, text: &str) -> Result<deepsea_core::
 /// milliseconds of stepping) and is raised here. Returns how many rows were given.
 #[pyfunction]
 #[pyo3(signature = (episodes, *, threads, on_row))]
-fn run_sweep_episodes(py: Python<'_>, episodes: Vec<String>, threads: &Bound<'_, PyAny>, on_row: Py<PyAny>) -> PyResult<usize> {
+fn run_sweep_episodes(
+    py: Python<'_>,
+    episodes: Vec<String>,
+    threads: &Bound<'_, PyAny>,
+    on_row: Py<PyAny>,
+) -> PyResult<usize> {
     let threads = args::int_arg("threads", threads)?;
     let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
     let stop = std::sync::atomic::AtomicBool::new(false);
     let given = detached(py, || {
         let threads = deepsea_core::io::env::count("threads", threads, deepsea_core::io::env::MAX_THREADS)?;
-        let parsed = episodes.iter().enumerate().map(|(i, text)| parse_sweep_episode(i, text)).collect::<Result<Vec<_>, Error>>()?;
+        let parsed = episodes
+            .iter()
+            .enumerate()
+            .map(|(i, text)| parse_sweep_episode(i, text))
+            .collect::<Result<Vec<_>, Error>>()?;
         let give = |row: serde_json::Value| {
             Python::attach(|py| match on_row.call1(py, (row.to_string(),)) {
                 Ok(_) => true,

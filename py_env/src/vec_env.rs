@@ -9,7 +9,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use deepsea_core::io::env::EnvArgs;
-use deepsea_core::rl::{Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS, PENALTY_TERM_NAMES, REWARD_TERMS};
+use deepsea_core::rl::{
+    Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBS, OBSERVATION_BOUND, OBSERVATION_NAMES,
+    PENALTY_TERM_NAMES, REWARD_TERMS,
+};
 
 use crate::args::{float_arg, int_arg, str_arg};
 use crate::{detached, parse_overrides};
@@ -20,7 +23,11 @@ pub struct VecEnvCore {
 }
 
 /// The rows' first `width` entries as a (rows, width) array.
-fn rows<'py, const N: usize>(py: Python<'py>, rows: impl ExactSizeIterator<Item = [f32; N]>, width: usize) -> Bound<'py, PyArray2<f32>> {
+fn rows<'py, const N: usize>(
+    py: Python<'py>,
+    rows: impl ExactSizeIterator<Item = [f32; N]>,
+    width: usize,
+) -> Bound<'py, PyArray2<f32>> {
     let mut a = Array2::<f32>::zeros((rows.len(), width));
     for (i, o) in rows.enumerate() {
         a.row_mut(i).as_slice_mut().expect("rows are contiguous").copy_from_slice(&o[..width]);
@@ -48,7 +55,10 @@ fn set_progress<'py>(py: Python<'py>, d: &Bound<'py, PyDict>, progress: &[&Progr
     }
     d.set_item("hose_force_body_n", f.into_pyarray(py))?;
     d.set_item("path_seed", progress.iter().map(|p| p.path_seed).collect::<Vec<_>>())?;
-    d.set_item("reset_redraws", progress.iter().map(|p| i64::from(p.reset_redraws)).collect::<Vec<i64>>().into_pyarray(py))?;
+    d.set_item(
+        "reset_redraws",
+        progress.iter().map(|p| i64::from(p.reset_redraws)).collect::<Vec<i64>>().into_pyarray(py),
+    )?;
     d.set_item("reset_redraw_reason", progress.iter().map(|p| p.reset_redraw_reason.clone()).collect::<Vec<_>>())?;
     Ok(())
 }
@@ -78,7 +88,10 @@ fn step_record<'py>(py: Python<'py>, core: &Core, results: &[StepResult]) -> PyR
     set_progress(py, &d, &results.iter().map(|r| &r.progress).collect::<Vec<_>>())?;
     d.set_item("ended", bools(|r| r.final_observation.is_some()))?;
     d.set_item("reset_step", bools(|r| r.reset_step))?;
-    d.set_item("final_observation", rows(py, results.iter().map(|r| r.final_observation.unwrap_or([0.0; OBS])), core.observation_len()))?;
+    d.set_item(
+        "final_observation",
+        rows(py, results.iter().map(|r| r.final_observation.unwrap_or([0.0; OBS])), core.observation_len()),
+    )?;
     d.set_item("episode_return", results.iter().map(|r| r.episode_return).collect::<Vec<f64>>().into_pyarray(py))?;
     d.set_item("episode_length", results.iter().map(|r| r.episode_length).collect::<Vec<u32>>().into_pyarray(py))?;
     let violations = PyList::empty(py);
@@ -98,7 +111,6 @@ impl VecEnvCore {
         env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
         max_episode_steps = None, threads = None, autoreset_mode = None, action_mode = None,
         residual_json = None, hose_band_json = None, cost_json = None, termination_json = None, task_json = None, seed = None))]
-    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         num_envs: &Bound<'_, PyAny>,
@@ -125,7 +137,10 @@ impl VecEnvCore {
         let args = EnvArgs {
             num_envs: int_arg("num_envs", num_envs)?,
             threads: threads.map(|t| int_arg("threads", t)).transpose()?.unwrap_or(1),
-            autoreset: autoreset_mode.map(|v| str_arg("autoreset_mode", v)).transpose()?.unwrap_or_else(|| "same_step".into()),
+            autoreset: autoreset_mode
+                .map(|v| str_arg("autoreset_mode", v))
+                .transpose()?
+                .unwrap_or_else(|| "same_step".into()),
             path: str_arg("path", path)?,
             system: system.map(|s| str_arg("system", s)).transpose()?.unwrap_or_else(|| "paper".into()),
             overrides: Vec::new(),
@@ -221,7 +236,11 @@ impl VecEnvCore {
 
     /// Resets every env (with one seed per env, or continuing their streams); returns the observations.
     #[pyo3(signature = (seeds = None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seeds: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let given = match seeds {
             None => None,
             Some(list) => Some(list.try_iter()?.map(|s| int_arg("seed", &s?)).collect::<PyResult<Vec<i64>>>()?),
@@ -236,7 +255,12 @@ impl VecEnvCore {
 
     /// Resets env `index` alone; returns its observation.
     #[pyo3(signature = (index, seed = None))]
-    fn reset_one<'py>(&mut self, py: Python<'py>, index: usize, seed: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn reset_one<'py>(
+        &mut self,
+        py: Python<'py>,
+        index: usize,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         self.check_index(index)?;
         let given = seed.map(|s| int_arg("seed", s)).transpose()?;
         let inner = &mut self.inner;
@@ -267,7 +291,11 @@ impl VecEnvCore {
     /// Starts every env on a planned sweep episode (the JSON text of each, one per env), each reset
     /// returning to it; resets them all and returns the observations. An episode whose start cannot be
     /// built is an error naming it.
-    fn set_sweep_episodes<'py>(&mut self, py: Python<'py>, episodes: Vec<String>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn set_sweep_episodes<'py>(
+        &mut self,
+        py: Python<'py>,
+        episodes: Vec<String>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let inner = &mut self.inner;
         detached(py, move || {
             let starts = episodes
@@ -275,8 +303,9 @@ impl VecEnvCore {
                 .enumerate()
                 .map(|(i, text)| {
                     let planned = crate::parse_sweep_episode(i, text)?;
-                    deepsea_core::run::sweep::build_episode(&planned)
-                        .map_err(|m| deepsea_core::Error::Simulation(format!("sweep episode {}: {m}", planned.episode_id)))
+                    deepsea_core::run::sweep::build_episode(&planned).map_err(|m| {
+                        deepsea_core::Error::Simulation(format!("sweep episode {}: {m}", planned.episode_id))
+                    })
                 })
                 .collect::<Result<Vec<_>, deepsea_core::Error>>()?;
             inner.set_starts(starts)
@@ -307,10 +336,21 @@ impl VecEnvCore {
     }
 
     /// Rebuilds env `index` from a `record`.
-    fn restore(&mut self, py: Python<'_>, index: usize, seed: Vec<u8>, stream: u64, word_pos: String, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+    fn restore(
+        &mut self,
+        py: Python<'_>,
+        index: usize,
+        seed: Vec<u8>,
+        stream: u64,
+        word_pos: String,
+        actions: PyReadonlyArray2<'_, f32>,
+    ) -> PyResult<()> {
         self.check_index(index)?;
-        let seed: [u8; 32] = seed.try_into().map_err(|_| pyo3::exceptions::PyValueError::new_err("restore: the seed must be 32 bytes"))?;
-        let word: u128 = word_pos.parse().map_err(|_| pyo3::exceptions::PyValueError::new_err("restore: bad word position"))?;
+        let seed: [u8; 32] = seed
+            .try_into()
+            .map_err(|_| pyo3::exceptions::PyValueError::new_err("restore: the seed must be 32 bytes"))?;
+        let word: u128 =
+            word_pos.parse().map_err(|_| pyo3::exceptions::PyValueError::new_err("restore: bad word position"))?;
         let a = actions.as_array();
         let list: Vec<[f32; ACT]> = a.rows().into_iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
         let inner = &mut self.inner;
@@ -390,9 +430,11 @@ impl VecEnvCore {
 impl VecEnvCore {
     fn check_index(&self, index: usize) -> PyResult<()> {
         if index >= self.inner.num_envs() {
-            return Err(pyo3::exceptions::PyIndexError::new_err(format!("env index {index}: there are {} envs", self.inner.num_envs())));
+            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "env index {index}: there are {} envs",
+                self.inner.num_envs()
+            )));
         }
         Ok(())
     }
 }
-

@@ -15,7 +15,8 @@ use nalgebra::Vector6;
 fn coupled() -> CoupledSystem {
     let config = paper_config();
     // The miner 50 m ahead of the ship, as a mode I episode starts.
-    CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still()).expect("the static start converges")
+    CoupledSystem::new(&config, [50.0, 0.0], 0.0, [0.0, 0.0], CurrentProfile::still())
+        .expect("the static start converges")
 }
 
 fn pipeline(c: &mut Criterion) {
@@ -24,7 +25,9 @@ fn pipeline(c: &mut Criterion) {
     let n = chain.len();
     c.bench_function(&format!("pipe: load evaluation ({n} bodies)"), |b| b.iter(|| black_box(chain.joint_forces())));
     c.bench_function("pipe: closed-form Jacobians (K and C)", |b| b.iter(|| black_box(chain.tangent_jacobians())));
-    c.bench_function("pipe: finite-difference stiffness (central, the tests' reference)", |b| b.iter(|| black_box(chain.stiffness_matrix())));
+    c.bench_function("pipe: finite-difference stiffness (central, the tests' reference)", |b| {
+        b.iter(|| black_box(chain.stiffness_matrix()))
+    });
 
     // The step matrix's shape: mass blocks on the diagonal plus dt^2 times the stiffness.
     let dt = paper_config().solver.pipe_dt_s;

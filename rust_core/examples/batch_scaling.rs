@@ -12,7 +12,9 @@ use deepsea_core::test_support::{configs_dir, paper_config};
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let mut next = |name: &str, default: f64| -> f64 { args.next().map_or(default, |s| s.parse().unwrap_or_else(|_| panic!("{name} is a number, not {s:?}"))) };
+    let mut next = |name: &str, default: f64| -> f64 {
+        args.next().map_or(default, |s| s.parse().unwrap_or_else(|_| panic!("{name} is a number, not {s:?}")))
+    };
     let n = next("N", 8.0) as usize;
     let seconds = next("SECONDS", 60.0);
     let threads = next("THREADS", 2.0) as usize;

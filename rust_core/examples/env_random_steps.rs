@@ -40,7 +40,8 @@ fn measured_env_steps(core: &mut VecEnvCore, steps: usize, hash: &mut u64) -> us
 
 fn main() {
     let steps: usize = std::env::args().nth(1).map_or(120, |s| s.parse().expect("STEPS is a count"));
-    let env = load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).expect("mining.toml loads");
+    let env =
+        load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).expect("mining.toml loads");
     let spec = EnvSpec {
         system: paper_config(),
         path: PathSource::Fixed(resolve_path("mode_I", 0, Some(&configs_dir())).expect("mode I resolves")),

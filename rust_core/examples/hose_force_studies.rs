@@ -21,12 +21,18 @@ fn experiment_write_series() {
     if std::env::var("RINGING_SPLIT").is_ok() {
         series.push(("lagged_explicit_1ms".into(), replay_lagged(&start, &commands)));
         for h in [0.05, 0.02, 0.01] {
-            series.push((format!("implicit_{}ms", h * 1e3), replay(&start, &commands, h, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta: 1.0 }))));
+            series.push((
+                format!("implicit_{}ms", h * 1e3),
+                replay(&start, &commands, h, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta: 1.0 })),
+            ));
         }
     }
     let thetas = std::env::var("RINGING_THETAS").unwrap_or_default();
     for theta in thetas.split(',').filter_map(|v| v.parse::<f64>().ok()) {
-        series.push((format!("theta_{theta}"), replay(&start, &commands, 0.1, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta }))));
+        series.push((
+            format!("theta_{theta}"),
+            replay(&start, &commands, 0.1, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta })),
+        ));
     }
     for h in [1e-3, 5e-4] {
         let t = std::time::Instant::now();
@@ -38,7 +44,14 @@ fn experiment_write_series() {
     let mean_vert = reference.iter().map(|f| f[2]).sum::<f64>() / reference.len() as f64;
     for (name, s) in &series {
         let d: Vec<f64> = (0..3).map(|k| rms_difference(s, reference, k)).collect();
-        eprintln!("{name}: rms diff long {:.1} lat {:.1} vert {:.1} N = {:.2} % of mean vert {:.0} N", d[0], d[1], d[2], 100.0 * d[2] / mean_vert, mean_vert);
+        eprintln!(
+            "{name}: rms diff long {:.1} lat {:.1} vert {:.1} N = {:.2} % of mean vert {:.0} N",
+            d[0],
+            d[1],
+            d[2],
+            100.0 * d[2] / mean_vert,
+            mean_vert
+        );
     }
     let out = std::env::var("RINGING_OUT").unwrap_or_else(|_| "/tmp/ringing_series.csv".into());
     let mut text = String::from("t_s");
@@ -77,8 +90,18 @@ fn experiment_fine_reference() {
             let ours = if k == 99 { closed[i][2] } else { f64::NAN };
             text += &format!(
                 "{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                s.time_s, c[0], c[1], c[2], c[3], f.x, f.y, f.z, ours, pitch.to_degrees(),
-                s.miner.state.angular_velocity_rad_s.z.to_degrees(), v.z
+                s.time_s,
+                c[0],
+                c[1],
+                c[2],
+                c[3],
+                f.x,
+                f.y,
+                f.z,
+                ours,
+                pitch.to_degrees(),
+                s.miner.state.angular_velocity_rad_s.z.to_degrees(),
+                v.z
             );
         }
     }

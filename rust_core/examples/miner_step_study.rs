@@ -30,7 +30,13 @@ fn run(commands: &[[f64; 2]], dt: f64, adaptive: Option<AdaptiveStep>) -> (Vec<[
         }
         let s = m.state;
         let (_, _, yaw) = s.orientation.euler_angles();
-        out.push([s.position_m.x, s.position_m.y, yaw.to_degrees(), m.loads().tracks[LEFT].thrust_n, m.loads().tracks[RIGHT].thrust_n]);
+        out.push([
+            s.position_m.x,
+            s.position_m.y,
+            yaw.to_degrees(),
+            m.loads().tracks[LEFT].thrust_n,
+            m.loads().tracks[RIGHT].thrust_n,
+        ]);
     }
     (out, steps + m.adaptive_steps_accepted + m.adaptive_steps_rejected)
 }
@@ -61,7 +67,15 @@ fn main() {
         .map(|a| match a.strip_prefix('a') {
             Some(t) => {
                 let (tol, min) = t.split_once('/').unwrap_or((t, "0.01"));
-                (a.clone(), 0.01, Some(AdaptiveStep { min_dt_s: min.parse().unwrap(), max_dt_s: 0.05, tolerance_m_s: tol.parse().unwrap() }))
+                (
+                    a.clone(),
+                    0.01,
+                    Some(AdaptiveStep {
+                        min_dt_s: min.parse().unwrap(),
+                        max_dt_s: 0.05,
+                        tolerance_m_s: tol.parse().unwrap(),
+                    }),
+                )
             }
             None => (a.clone(), a.parse().unwrap(), None),
         })
@@ -74,7 +88,9 @@ fn main() {
             for (a, b) in r.iter().zip(&reference) {
                 pos = pos.max((a[0] - b[0]).hypot(a[1] - b[1]));
                 let mut dy = (a[2] - b[2]).abs();
-                if dy > 180.0 { dy = 360.0 - dy; }
+                if dy > 180.0 {
+                    dy = 360.0 - dy;
+                }
                 yaw = yaw.max(dy);
                 thrust = thrust.max((a[3] - b[3]).abs()).max((a[4] - b[4]).abs());
             }

@@ -14,7 +14,12 @@ use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch, SPIN_S};
 fn main() {
     // `--mode II` first runs mode II instead.
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let mode = if args.first().is_some_and(|a| a == "--mode") { args.remove(0); args.remove(0) } else { "I".to_string() };
+    let mode = if args.first().is_some_and(|a| a == "--mode") {
+        args.remove(0);
+        args.remove(0)
+    } else {
+        "I".to_string()
+    };
     // Four fields (no offset): the twelve offsets of the note's table, and how many of them spun.
     let runs: Vec<(Vec<f64>, bool)> = args
         .iter()
@@ -37,7 +42,8 @@ fn main() {
         config.solver.pipe_dt_s = pipe;
         config.solver.miner_step_tolerance_m_s = tolerance;
         let path = deepsea_core::io::env::resolve_path(&mode, 0, Some(&configs_dir())).expect("the mode resolves");
-        let mut e = Episode::with_offset(&config, path, CurrentProfile::still(), lateral, 0.0).expect("the start converges");
+        let mut e =
+            Episode::with_offset(&config, path, CurrentProfile::still(), lateral, 0.0).expect("the start converges");
         let mut spin = SpinWatch::default();
         let t = std::time::Instant::now();
         while e.is_running() {

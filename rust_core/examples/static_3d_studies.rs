@@ -91,7 +91,12 @@ fn diagnose_static_stiffness() {
         for j in 0..6 * n {
             dof_share[j % 6] += v[j] * v[j];
         }
-        println!("sigma {:.3e}  dof shares {:?}  {}", svd.singular_values[s], dof_share.map(|x| (x * 100.0).round() / 100.0), desc.join(" "));
+        println!(
+            "sigma {:.3e}  dof shares {:?}  {}",
+            svd.singular_values[s],
+            dof_share.map(|x| (x * 100.0).round() / 100.0),
+            desc.join(" ")
+        );
     }
 }
 
@@ -135,8 +140,14 @@ fn diagnose_indefinite_directions() {
             }
             let mut parts: Vec<(usize, f64)> = (0..6 * n).map(|j| (j, v[j].abs())).collect();
             parts.sort_by(|a, b| b.1.total_cmp(&a.1));
-            let desc: Vec<String> = parts.iter().take(6).map(|(j, a)| format!("b{}d{}:{:.2}", j / 6, j % 6, a)).collect();
-            println!("  lambda {:.3e} shares {:?} {}", eig.eigenvalues[s], share.map(|x| (x * 100.0).round() / 100.0), desc.join(" "));
+            let desc: Vec<String> =
+                parts.iter().take(6).map(|(j, a)| format!("b{}d{}:{:.2}", j / 6, j % 6, a)).collect();
+            println!(
+                "  lambda {:.3e} shares {:?} {}",
+                eig.eigenvalues[s],
+                share.map(|x| (x * 100.0).round() / 100.0),
+                desc.join(" ")
+            );
         }
     };
     report(&chain, "laid-out start");
@@ -160,7 +171,16 @@ fn diagnose_asymmetry() {
     }
     entries.sort_by(|x, y| y.2.total_cmp(&x.2));
     for (r, c, v) in entries.iter().take(16) {
-        println!("K[b{} d{}, b{} d{}] - transpose = {:.3e} (K {:.3e}, {:.3e})", r / 6, r % 6, c / 6, c % 6, v, k[(*r, *c)], k[(*c, *r)]);
+        println!(
+            "K[b{} d{}, b{} d{}] - transpose = {:.3e} (K {:.3e}, {:.3e})",
+            r / 6,
+            r % 6,
+            c / 6,
+            c % 6,
+            v,
+            k[(*r, *c)],
+            k[(*c, *r)]
+        );
     }
 }
 
@@ -183,7 +203,10 @@ fn diagnose_isotropic_connectors() {
         let asym = (&k - k.transpose()).abs().max();
         let eig = ((&k + k.transpose()) * 0.5).symmetric_eigen();
         let negatives = eig.eigenvalues.iter().filter(|l| **l <= 0.0).count();
-        println!("{label}: solve {r:?}, asymmetry {asym:.2e}, non-positive {negatives}, min eig {:.3e}", eig.eigenvalues.min());
+        println!(
+            "{label}: solve {r:?}, asymmetry {asym:.2e}, non-positive {negatives}, min eig {:.3e}",
+            eig.eigenvalues.min()
+        );
     }
 }
 
@@ -192,7 +215,9 @@ fn diagnose_isotropic_connectors() {
 fn diagnose_continuation() {
     let config = deepsea_core::test_support::paper_config();
     let anchor = default_anchor(&config);
-    for (speed_top, speed_bottom, steps) in [(0.1, 0.05, 1usize), (0.1, 0.05, 4), (0.5, 0.2, 1), (0.5, 0.2, 4), (0.5, 0.2, 10)] {
+    for (speed_top, speed_bottom, steps) in
+        [(0.1, 0.05, 1usize), (0.1, 0.05, 4), (0.5, 0.2, 1), (0.5, 0.2, 4), (0.5, 0.2, 10)]
+    {
         let (mut chain, _) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
         let mut outcome = Ok(0);
         for k in 1..=steps {
@@ -219,21 +244,34 @@ fn diagnose_in_plane_stability() {
         let mut config = deepsea_core::test_support::paper_config();
         config.hose.element_length_m = element;
         let anchor = default_anchor(&config);
-        let (mut chain, layout) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
+        let (mut chain, layout) =
+            static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
         let n = chain.len();
         let k = -dense(&chain.stiffness_matrix());
         let k = (&k + k.transpose()) * 0.5;
         let mut w = DMatrix::zeros(6 * n, 6 * n);
         for (i, m) in chain.mass_matrix().iter().enumerate() {
             let e = m.symmetric_eigen();
-            let inv_sqrt = &e.eigenvectors * nalgebra::Matrix6::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt())) * e.eigenvectors.transpose();
+            let inv_sqrt = e.eigenvectors
+                * nalgebra::Matrix6::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt()))
+                * e.eigenvectors.transpose();
             w.view_mut((6 * i, 6 * i), (6, 6)).copy_from(&inv_sqrt);
         }
         let a = &w * k * &w;
         let eig = a.symmetric_eigen();
         let mut ls: Vec<f64> = eig.eigenvalues.iter().copied().collect();
         ls.sort_by(f64::total_cmp);
-        let rates: Vec<String> = ls.iter().take(4).map(|l| if *l < 0.0 { format!("growth {:.4} 1/s", (-l).sqrt()) } else { format!("omega {:.4} rad/s", l.sqrt()) }).collect();
+        let rates: Vec<String> = ls
+            .iter()
+            .take(4)
+            .map(|l| {
+                if *l < 0.0 {
+                    format!("growth {:.4} 1/s", (-l).sqrt())
+                } else {
+                    format!("omega {:.4} rad/s", l.sqrt())
+                }
+            })
+            .collect();
         println!("hose elements {element} m ({} bodies): {}", layout.hose_elements, rates.join(", "));
         if element == 10.0 {
             let first = layout.buffer_index + 1;
@@ -250,7 +288,11 @@ fn diagnose_in_plane_stability() {
                 if t >= next {
                     let off = (first..n).map(|i| (chain.state.position_m[i].y - start[i]).abs()).fold(0.0, f64::max);
                     let twist = (first..n - 1)
-                        .map(|i| rotation_vector(&(chain.state.orientation[i].inverse() * chain.state.orientation[i + 1])).x.abs())
+                        .map(|i| {
+                            rotation_vector(&(chain.state.orientation[i].inverse() * chain.state.orientation[i + 1]))
+                                .x
+                                .abs()
+                        })
                         .fold(0.0, f64::max);
                     println!("  t {t:6.1} s: max sideways offset {off:.4e} m, max connector twist {twist:.3e} rad");
                     next += 20.0;
@@ -267,7 +309,10 @@ fn diagnose_bench_static() {
     let config = deepsea_core::test_support::paper_config();
     let draws = std::env::var("STATIC_DRAWS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
     let r = deepsea_core::run::bench::bench_static(&config, draws, 0).unwrap();
-    println!("converged {} / {}, median {:.4} s, p95 {:.4} s, max {:.4} s", r.converged_count, r.draws, r.median_solve_s, r.p95_solve_s, r.max_solve_s);
+    println!(
+        "converged {} / {}, median {:.4} s, p95 {:.4} s, max {:.4} s",
+        r.converged_count, r.draws, r.median_solve_s, r.p95_solve_s, r.max_solve_s
+    );
     for f in &r.failures {
         println!("  {f:?}");
     }
@@ -282,7 +327,10 @@ fn diagnose_hose_end_force() {
         let anchor = Vector3::new(distance, 0.0, -config.water.depth_m + 3.0);
         let (chain, _) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();
         let on_anchor = chain.joint_forces().bottom_on_anchor_n;
-        println!("distance {distance} m: hose force on the miner along ship->miner {:.1} N, vertical {:.1} N", on_anchor.x, on_anchor.z);
+        println!(
+            "distance {distance} m: hose force on the miner along ship->miner {:.1} N, vertical {:.1} N",
+            on_anchor.x, on_anchor.z
+        );
     }
 }
 

@@ -95,7 +95,8 @@ pub mod test_support {
 
     impl SpinWatch {
         pub fn observe(&mut self, tracks: &[crate::physics::TrackLoad], dt_s: f64) {
-            self.spinning_s = if tracks.iter().any(|t| t.slip.abs() > SPIN_SLIP) { self.spinning_s + dt_s } else { 0.0 };
+            self.spinning_s =
+                if tracks.iter().any(|t| t.slip.abs() > SPIN_SLIP) { self.spinning_s + dt_s } else { 0.0 };
             self.longest_s = self.longest_s.max(self.spinning_s);
         }
 

@@ -209,10 +209,16 @@ fn pipeline_scenario_runs_from_its_static_shape() {
 fn bad_pipe_and_ship_values_are_named() {
     let text = paper_text()
         .replace("inner_diameter_m = 0.187", "inner_diameter_m = 0.3")
-        .replace("element_length_m = 10.0       # assumption (docs/model.md#pipeline-parameters): elements of about 10 m", "element_length_m = 900.0")
+        .replace(
+            "element_length_m = 10.0       # assumption (docs/model.md#pipeline-parameters): elements of about 10 m",
+            "element_length_m = 900.0",
+        )
         .replace("arc_length_m = 267.0", "arc_length_m = 450.0")
         .replace("heave_period_s = 8.0", "heave_period_s = -8.0")
-        .replace("cd_tangential = 0.008         # on the wetted perimeter pi D, as MoorDyn does", "cd_tangential = -0.1");
+        .replace(
+            "cd_tangential = 0.008         # on the wetted perimeter pi D, as MoorDyn does",
+            "cd_tangential = -0.1",
+        );
     assert_mentions(
         &system_error(&text),
         &[

@@ -1,11 +1,11 @@
 //! The coupled system (ship, lift pipe, buffer, hose, miner) on the paper's two operation modes under the
 //! baseline controller, and a steady straight tow against a static solve of the same pipeline.
 
-use deepsea_core::system::{Episode, Status};
 use deepsea_core::physics::{CurrentPoint, CurrentProfile};
-use deepsea_core::system::MiningPath;
-use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch};
 use deepsea_core::run::validation;
+use deepsea_core::system::MiningPath;
+use deepsea_core::system::{Episode, Status};
+use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch};
 
 fn run_mode(name: &str) -> Episode {
     let path = MiningPath::from_file(&configs_dir().join("paths").join(format!("{name}.toml"))).unwrap();
@@ -67,11 +67,16 @@ fn a_yawed_miner_in_a_current_starts_from_the_turned_static_shape() {
     let config = paper_config();
     let (_, heading) = path.point_at(0.0);
     let current = |yaw_deg: f64| {
-        CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.05, direction_deg: heading.to_degrees() + yaw_deg }])
+        CurrentProfile::new(&[CurrentPoint {
+            depth_m: 0.0,
+            speed_m_s: 0.05,
+            direction_deg: heading.to_degrees() + yaw_deg,
+        }])
     };
     let straight = Episode::with_offset(&config, path.clone(), current(0.0), 0.0, 0.0).unwrap();
     for yaw_deg in [0.5, -8.0, 20.0] {
-        let yawed = Episode::with_offset(&config, path.clone(), current(yaw_deg), 0.0, f64::to_radians(yaw_deg)).unwrap();
+        let yawed =
+            Episode::with_offset(&config, path.clone(), current(yaw_deg), 0.0, f64::to_radians(yaw_deg)).unwrap();
         let (a, b) = (straight.system.hose_force_body_n(), yawed.system.hose_force_body_n());
         assert!((a - b).norm() < 1e-3 * a.norm(), "yaw {yaw_deg} deg: {b:?} against {a:?}");
     }
@@ -102,8 +107,15 @@ fn controller_command_is_held_for_its_update_interval() {
         last_every = Some(c);
         every.step(c).unwrap();
     }
-    assert!(!held_changes.is_empty() && held_changes.iter().all(|k| k % 3 == 0), "held command changed at steps {held_changes:?}");
-    assert!(every_changes > held_changes.len(), "every-step control changed {every_changes} times, held {}", held_changes.len());
+    assert!(
+        !held_changes.is_empty() && held_changes.iter().all(|k| k % 3 == 0),
+        "held command changed at steps {held_changes:?}"
+    );
+    assert!(
+        every_changes > held_changes.len(),
+        "every-step control changed {every_changes} times, held {}",
+        held_changes.len()
+    );
 }
 
 /// Mode I from `lateral_m` beside its start to the end: its completion time and its longest stretch of
@@ -141,6 +153,9 @@ fn mode_i_turn_ends_as_the_converged_reference_does_from_perturbed_starts() {
         assert!(!reference_spin.spun(), "the reference itself spun for {reference_spin_s} s at offset {lateral_m} m");
         assert!(!default_spin.spun(), "offset {lateral_m} m: a track spun for {default_spin_s} s");
         // A spin costs 100-600 s; without one the two runs finish within 0.3 % of each other.
-        assert!((default_s - reference_s).abs() < 0.01 * reference_s, "offset {lateral_m} m: {default_s} s against {reference_s} s");
+        assert!(
+            (default_s - reference_s).abs() < 0.01 * reference_s,
+            "offset {lateral_m} m: {default_s} s against {reference_s} s"
+        );
     }
 }

@@ -30,11 +30,13 @@ fn hose_force_on_the_miner_matches_a_converged_small_step_run_over_a_turn() {
     }
     let window_fine = replay(&window_start, &commands[window..window + length], 1e-3, Some(Integrator::Explicit));
     let window_finer = replay(&window_start, &commands[window..window + length], 5e-4, Some(Integrator::Explicit));
-    let backward_euler = replay(&start, &commands, 0.1, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta: 1.0 }));
+    let backward_euler =
+        replay(&start, &commands, 0.1, Some(Integrator::LinearlyImplicit { refresh_s: 5.0, theta: 1.0 }));
     // Its magnitude: a sign would turn every "within" below into a pass.
     let mean_vertical_n = (fine.iter().map(|f| f[2]).sum::<f64>() / fine.len() as f64).abs();
     let percent = |a: &[[f64; 3]], k: usize| 100.0 * rms_difference(a, &fine, k) / mean_vertical_n;
-    let uncertainty = (0..3).map(|k| 100.0 * rms_difference(&window_finer, &window_fine, k) / mean_vertical_n).fold(0.0, f64::max);
+    let uncertainty =
+        (0..3).map(|k| 100.0 * rms_difference(&window_finer, &window_fine, k) / mean_vertical_n).fold(0.0, f64::max);
     println!(
         "mean vertical {mean_vertical_n:.0} N; rms difference, % of it (long, lat, vert): default {:.2} {:.2} {:.2}, backward Euler {:.2} {:.2} {:.2}; reference halving {uncertainty:.3}",
         percent(&ours, 0), percent(&ours, 1), percent(&ours, 2), percent(&backward_euler, 0), percent(&backward_euler, 1), percent(&backward_euler, 2)
@@ -43,5 +45,9 @@ fn hose_force_on_the_miner_matches_a_converged_small_step_run_over_a_turn() {
     for k in 0..3 {
         assert!(percent(&ours, k) <= 2.0, "component {k}: {} % of the mean vertical force", percent(&ours, k));
     }
-    assert!(percent(&backward_euler, 2) > 2.0, "backward Euler no longer rings off the reference: {}", percent(&backward_euler, 2));
+    assert!(
+        percent(&backward_euler, 2) > 2.0,
+        "backward Euler no longer rings off the reference: {}",
+        percent(&backward_euler, 2)
+    );
 }

@@ -2,10 +2,10 @@
 //! hand-computed resistances, kinematic turning, mirror symmetry and a converged small-step run.
 
 use deepsea_core::config::SystemConfig;
-use deepsea_core::physics::{AdaptiveStep, Miner, StepTally, LEFT, RIGHT};
 use deepsea_core::physics::Seafloor;
-use deepsea_core::test_support::{paper_config, Uniform};
+use deepsea_core::physics::{AdaptiveStep, Miner, StepTally, LEFT, RIGHT};
 use deepsea_core::run::validation;
+use deepsea_core::test_support::{paper_config, Uniform};
 
 fn config_with_elements(n: u32) -> SystemConfig {
     let mut c = paper_config();
@@ -128,7 +128,13 @@ fn stop_and_reverse(c: &SystemConfig, dt: f64) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     for sample in 0..120 {
         let t = sample as f64 * 0.5;
-        let command = if t < 20.0 { [0.5, 0.5] } else if t < 40.0 { [0.0, 0.0] } else { [-0.3, -0.3] };
+        let command = if t < 20.0 {
+            [0.5, 0.5]
+        } else if t < 40.0 {
+            [0.0, 0.0]
+        } else {
+            [-0.3, -0.3]
+        };
         for _ in 0..per_sample {
             let info = miner.step(&f, command, dt).unwrap();
             assert!(info.converged, "every implicit solve converges (t = {t})");
@@ -169,7 +175,13 @@ enum Start {
 
 /// Steps the miner on flat ground with fixed commands and calls `each` with its forward ground speed and
 /// the loads after every step.
-fn drive(c: &SystemConfig, command: [f64; 2], start: Start, seconds: f64, mut each: impl FnMut(f64, &deepsea_core::physics::MinerLoads)) {
+fn drive(
+    c: &SystemConfig,
+    command: [f64; 2],
+    start: Start,
+    seconds: f64,
+    mut each: impl FnMut(f64, &deepsea_core::physics::MinerLoads),
+) {
     let f = floor(c);
     let mut miner = Miner::new(c);
     if let Start::Cruise = start {
@@ -277,10 +289,13 @@ fn adaptive_steps_agree_with_a_converged_small_step_run() {
     let mut uniform = Uniform(0x9e3779b97f4a7c15);
     let random: Vec<[f64; 2]> = (0..120).map(|_| [0.6 * uniform.sample(), 0.6 * uniform.sample()]).collect();
     let turn: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([0.3, 0.5], 90)).collect();
-    let counter: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([-0.3, 0.3], 60)).collect();
-    for (name, commands, position_tolerance_m, yaw_tolerance_deg) in
-        [("steady turn", &turn, 0.05, 0.1), ("counter-rotation", &counter, 0.05, 0.1), ("random commands", &random, 0.05, 0.5)]
-    {
+    let counter: Vec<[f64; 2]> =
+        std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([-0.3, 0.3], 60)).collect();
+    for (name, commands, position_tolerance_m, yaw_tolerance_deg) in [
+        ("steady turn", &turn, 0.05, 0.1),
+        ("counter-rotation", &counter, 0.05, 0.1),
+        ("random commands", &random, 0.05, 0.5),
+    ] {
         let adaptive = trajectory(commands, None);
         let reference = trajectory(commands, Some(0.0005));
         let (mut position_m, mut yaw_deg) = (0.0f64, 0.0f64);

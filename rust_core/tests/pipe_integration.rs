@@ -3,8 +3,8 @@
 //! buffer position within 0.1 m, lift-pipe deflection within 0.05°.
 
 use deepsea_core::physics::CurrentProfile;
-use deepsea_core::physics::*;
 use deepsea_core::physics::Ship;
+use deepsea_core::physics::*;
 use nalgebra::Vector3;
 
 const SAMPLE_S: f64 = 0.1;
@@ -26,7 +26,8 @@ fn heave_and_tow(dt: f64, integrator: Integrator, seconds: f64) -> Vec<Sample> {
 fn heave_and_tow_system(dt: f64, integrator: Integrator, seconds: f64, hose: bool) -> Vec<Sample> {
     let config = deepsea_core::test_support::paper_config();
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
-    let (mut chain, layout) = static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), hose.then_some(anchor)).unwrap();
+    let (mut chain, layout) =
+        static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), hose.then_some(anchor)).unwrap();
     let mut ship = Ship::new(&config.ship, 0.0, 0.0);
     let steps_per_sample = (SAMPLE_S / dt).round() as usize;
     let samples = (seconds / SAMPLE_S).round() as usize;
@@ -85,11 +86,7 @@ fn amplitude(samples: &[Sample]) -> f64 {
 fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
     let config = deepsea_core::test_support::paper_config();
     let seconds = 32.0;
-    let default = heave_and_tow(
-        config.solver.pipe_dt_s,
-        Integrator::from_solver(&config.solver),
-        seconds,
-    );
+    let default = heave_and_tow(config.solver.pipe_dt_s, Integrator::from_solver(&config.solver), seconds);
     let reference = heave_and_tow(2.5e-4, Integrator::Explicit, seconds);
     let finer = heave_and_tow(1.25e-4, Integrator::Explicit, seconds);
     // The reference is converged: halving its step changes nothing visible.
@@ -100,7 +97,8 @@ fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
     assert!(halving.abs() < 1e-3 && halving_buffer < 1e-3, "the reference is not converged");
     let amp_err = amplitude(&default) / ref_amp - 1.0;
     let buffer_err = default.iter().zip(&reference).map(|(a, b)| (a.buffer - b.buffer).norm()).fold(0.0, f64::max);
-    let deflection_err = default.iter().zip(&reference).map(|(a, b)| (a.deflection_deg - b.deflection_deg).abs()).fold(0.0, f64::max);
+    let deflection_err =
+        default.iter().zip(&reference).map(|(a, b)| (a.deflection_deg - b.deflection_deg).abs()).fold(0.0, f64::max);
     let max_deflection = reference.iter().map(|s| s.deflection_deg).fold(0.0, f64::max);
     println!(
         "heave + tow, dt {} s vs explicit 0.25 ms: top tension amplitude {:.0} N vs {:.0} N ({:+.3} %), buffer within {:.4} m, deflection within {:.4} deg (max {:.3} deg)",
@@ -117,8 +115,6 @@ fn default_step_matches_converged_explicit_run_on_heave_and_tow() {
     assert!(buffer_err < 0.1, "{buffer_err}");
 }
 
-
-
 #[test]
 fn full_system_with_hose_matches_converged_explicit_run() {
     let config = deepsea_core::test_support::paper_config();
@@ -127,8 +123,11 @@ fn full_system_with_hose_matches_converged_explicit_run() {
     let default = heave_and_tow_system(config.solver.pipe_dt_s, implicit, seconds, true);
     let reference = heave_and_tow_system(2.5e-4, Integrator::Explicit, seconds, true);
     let finer = heave_and_tow_system(1.25e-4, Integrator::Explicit, seconds, true);
-    let worst = |a: &[Sample], b: &[Sample], f: &dyn Fn(&Sample) -> f64| a.iter().zip(b).map(|(x, y)| (f(x) - f(y)).abs()).fold(0.0, f64::max);
-    let buffer = |a: &[Sample], b: &[Sample]| a.iter().zip(b).map(|(x, y)| (x.buffer - y.buffer).norm()).fold(0.0, f64::max);
+    let worst = |a: &[Sample], b: &[Sample], f: &dyn Fn(&Sample) -> f64| {
+        a.iter().zip(b).map(|(x, y)| (f(x) - f(y)).abs()).fold(0.0, f64::max)
+    };
+    let buffer =
+        |a: &[Sample], b: &[Sample]| a.iter().zip(b).map(|(x, y)| (x.buffer - y.buffer).norm()).fold(0.0, f64::max);
     // The end force rings at the joint spring's own frequency (hundreds of rad/s), so sampled values
     // differ run to run; its mean over the last two heave periods is what the comparison is about.
     let mean_force = |a: &[Sample]| {
@@ -136,7 +135,11 @@ fn full_system_with_hose_matches_converged_explicit_run() {
         tail.iter().map(|s| s.hose_end_force).sum::<Vector3<f64>>() / tail.len() as f64
     };
     let end_force = |a: &[Sample], b: &[Sample]| (mean_force(a) - mean_force(b)).norm();
-    println!("explicit halving: buffer {:.5} m, end force {:.1} N", buffer(&finer, &reference), end_force(&finer, &reference));
+    println!(
+        "explicit halving: buffer {:.5} m, end force {:.1} N",
+        buffer(&finer, &reference),
+        end_force(&finer, &reference)
+    );
     assert!(buffer(&finer, &reference) < 1e-3 && end_force(&finer, &reference) < 50.0, "the reference is converged");
     let amp_err = amplitude(&default) / amplitude(&reference) - 1.0;
     let buffer_err = buffer(&default, &reference);

@@ -1,8 +1,8 @@
 //! The discrete-element pipe against closed forms (docs/model.md#pipeline-closed-forms): hanging-chain
 //! frequencies, cantilever, axial stretch, inextensible catenary, and a weighted pipe in uniform current.
 
-use deepsea_core::test_support::paper_config;
 use deepsea_core::run::validation;
+use deepsea_core::test_support::paper_config;
 
 // The closed-form cases (hanging chain, cantilever, axial stretch, catenary, pipe in current, seabed
 // contact and creep) live in `deepsea_core::run::validation` with their tolerances, so that `deepsea validate`
@@ -44,15 +44,16 @@ fn pipe_on_the_seafloor_rests_at_its_contact_sinkage_and_creeps_under_a_current(
 /// anywhere else (a yawed miner, a ship off the lane's line) is solved at all.
 #[test]
 fn static_pipeline_turned_about_the_ship_is_the_turned_shape() {
-    use deepsea_core::physics::{CurrentPoint, CurrentProfile};
     use deepsea_core::physics::static_pipeline;
+    use deepsea_core::physics::{CurrentPoint, CurrentProfile};
     use nalgebra::{UnitQuaternion, Vector3};
 
     let config = deepsea_core::test_support::paper_config();
     let ship = Vector3::new(-50.0, 3.0, 0.0);
     let end = Vector3::new(-4.5, 3.0, -997.0);
     // A current in the plane of the shape, turned with it.
-    let current = |direction_deg: f64| CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.05, direction_deg }]);
+    let current =
+        |direction_deg: f64| CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.05, direction_deg }]);
     let (reference, _) = static_pipeline(&config, ship, current(0.0), Some(end)).unwrap();
     for angle_deg in [0.5f64, 30.0, 135.0, -100.0] {
         let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle_deg.to_radians());

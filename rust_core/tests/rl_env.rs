@@ -2,12 +2,16 @@
 //! batch of seeded environments gives the same bits on one and two threads.
 
 use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs};
-use deepsea_core::rl::{ActionMode, Autoreset, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION, OBSERVATION_NAMES, REWARD_TERMS};
+use deepsea_core::rl::{
+    ActionMode, Autoreset, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION,
+    OBSERVATION_NAMES, REWARD_TERMS,
+};
 use deepsea_core::system::LaneGeneratorSpec;
 use deepsea_core::test_support::{configs_dir, paper_config};
 
 fn env_config(residual_json: &str) -> EnvConfig {
-    load_env_config(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(residual_json))], None, None).unwrap()
+    load_env_config(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(residual_json))], None, None)
+        .unwrap()
 }
 
 fn mode_i_core(residual_json: &str) -> VecEnvCore {
@@ -38,7 +42,8 @@ fn track_commands(residual_json: &str, action: [f32; ACT], steps: usize) -> Vec<
 fn a_zero_difference_scale_makes_opposite_track_actions_the_baseline() {
     // Mean scale only: a_left = +1, a_right = -1 has mean 0, so the tracks get no correction at all and
     // the run is the baseline's, bit for bit.
-    let mean_only = r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.0, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
+    let mean_only =
+        r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.0, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
     let opposite = track_commands(mean_only, [1.0, -1.0, 0.7, -0.3], 40);
     let zero = track_commands(mean_only, [0.0; ACT], 40);
     assert_eq!(opposite, zero);
@@ -48,7 +53,8 @@ fn a_zero_difference_scale_makes_opposite_track_actions_the_baseline() {
 fn the_mean_scale_moves_both_tracks_and_the_difference_scale_turns() {
     // With one pipeline step per env step, the step's command is the baseline's at the known initial
     // state plus the correction: compare with that command given to the episode directly.
-    let scales = r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.2, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
+    let scales =
+        r#"{"track_mean_m_s": 0.1, "track_difference_m_s": 0.2, "ship_along_m_s": 0.0, "ship_across_m_s": 0.0}"#;
     let mut spec = mode_i_core(scales).spec().clone();
     spec.env.control_dt_s = spec.system.solver.pipe_dt_s;
     for (action, correction) in [
@@ -72,7 +78,9 @@ fn the_mean_scale_moves_both_tracks_and_the_difference_scale_turns() {
 fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
     let spec = EnvSpec {
         system: paper_config(),
-        path: PathSource::Random(LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap()),
+        path: PathSource::Random(
+            LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap(),
+        ),
         env: env_config(r#"{"track_mean_m_s": 0.2, "track_difference_m_s": 0.2}"#),
         randomize: true,
         action_mode: ActionMode::Residual,
@@ -103,7 +111,10 @@ fn next_step_autoreset_ends_with_the_last_observation_and_resets_in_the_followin
         let mut steps = Vec::new();
         for _ in 0..5 {
             let r = core.step(&[0.5; 2 * ACT]).unwrap();
-            steps.push((r.iter().map(|r| (r.reward, r.truncated, r.reset_step)).collect::<Vec<_>>(), core.observations.clone()));
+            steps.push((
+                r.iter().map(|r| (r.reward, r.truncated, r.reset_step)).collect::<Vec<_>>(),
+                core.observations.clone(),
+            ));
         }
         (first, steps)
     };
@@ -160,12 +171,30 @@ fn every_bad_argument_is_named_with_its_value_and_what_is_allowed() {
         (EnvArgs { path: "nowhere".into(), ..args() }, ["path", "nowhere", "mode_I"]),
         (EnvArgs { path: "random:x".into(), ..args() }, ["path", "random:x", "N >= 0"]),
         (EnvArgs { reward_json: Some(r#"{"speed": 1}"#.into()), ..args() }, ["reward", "speed", "progress"]),
-        (EnvArgs { termination_json: Some(r#"{"stall_time_s": -1}"#.into()), ..args() }, ["termination.stall_time_s", "-1", "0 (off)"]),
-        (EnvArgs { termination_json: Some(r#"{"stall_progress_m": 5}"#.into()), ..args() }, ["termination.stall_time_s", "0", "together with"]),
-        (EnvArgs { termination_json: Some(r#"{"cross_track_max_m": 40}"#.into()), ..args() }, ["termination.cross_track_max_m", "40", "(0, 30]"]),
-        (EnvArgs { termination_json: Some(r#"{"stall_m": 5}"#.into()), ..args() }, ["termination", "stall_m", "stall_progress_m"]),
-        (EnvArgs { task_json: Some(r#"{"penalty_cap": -1}"#.into()), ..args() }, ["task.penalty_cap", "-1", "0 (no cap)"]),
-        (EnvArgs { task_json: Some(r#"{"turn_observation": 1}"#.into()), ..args() }, ["task", "turn_observation", "bool"]),
+        (
+            EnvArgs { termination_json: Some(r#"{"stall_time_s": -1}"#.into()), ..args() },
+            ["termination.stall_time_s", "-1", "0 (off)"],
+        ),
+        (
+            EnvArgs { termination_json: Some(r#"{"stall_progress_m": 5}"#.into()), ..args() },
+            ["termination.stall_time_s", "0", "together with"],
+        ),
+        (
+            EnvArgs { termination_json: Some(r#"{"cross_track_max_m": 40}"#.into()), ..args() },
+            ["termination.cross_track_max_m", "40", "(0, 30]"],
+        ),
+        (
+            EnvArgs { termination_json: Some(r#"{"stall_m": 5}"#.into()), ..args() },
+            ["termination", "stall_m", "stall_progress_m"],
+        ),
+        (
+            EnvArgs { task_json: Some(r#"{"penalty_cap": -1}"#.into()), ..args() },
+            ["task.penalty_cap", "-1", "0 (no cap)"],
+        ),
+        (
+            EnvArgs { task_json: Some(r#"{"turn_observation": 1}"#.into()), ..args() },
+            ["task", "turn_observation", "bool"],
+        ),
     ];
     for (a, words) in cases {
         let message = a.build().err().expect("refused").to_string();
@@ -200,9 +229,15 @@ fn given_starts_are_where_every_reset_returns() {
     // Env 1 on a softer sediment and a random lane: its own start, not the env's path.
     let mut soft = paper_config();
     soft.sediment.phi_deg = 4.0;
-    let lane = LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap().generate(5, [0.0, 0.0]);
+    let lane =
+        LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap().generate(5, [0.0, 0.0]);
     let starts = vec![
-        deepsea_core::system::Episode::new(&paper_config(), resolve_path("mode_I", 0, Some(&configs_dir())).unwrap(), Default::default()).unwrap(),
+        deepsea_core::system::Episode::new(
+            &paper_config(),
+            resolve_path("mode_I", 0, Some(&configs_dir())).unwrap(),
+            Default::default(),
+        )
+        .unwrap(),
         deepsea_core::system::Episode::new(&soft, lane.clone(), Default::default()).unwrap(),
     ];
     core.set_starts(starts).unwrap();
@@ -218,13 +253,19 @@ fn given_starts_are_where_every_reset_returns() {
     assert_eq!(observed[3], first);
     assert_eq!(observed[4..7], observed[0..3]);
     assert_eq!(core.episodes[1].path, lane);
-    assert!(VecEnvCore::new(spec, 2, 1, Autoreset::NextStep, None).unwrap().set_starts(Vec::new()).unwrap_err().to_string().contains("one start per env (2)"));
+    assert!(VecEnvCore::new(spec, 2, 1, Autoreset::NextStep, None)
+        .unwrap()
+        .set_starts(Vec::new())
+        .unwrap_err()
+        .to_string()
+        .contains("one start per env (2)"));
 }
 
 #[test]
 fn the_packaged_variants_load_and_a_bad_entry_is_named_by_id_and_key() {
     use deepsea_core::io::env::load_variants;
-    let variants = load_variants(&configs_dir().join("env").join("variants.toml")).expect("the repository's variants load");
+    let variants =
+        load_variants(&configs_dir().join("env").join("variants.toml")).expect("the repository's variants load");
     let ids: Vec<&str> = variants.iter().map(|(id, _)| id.as_str()).collect();
     for needed in ["DeepSeaMining-v0", "DeepSeaMining-v1", "DeepSeaMiningResidual-v1", "DeepSeaMiningRandomized-v1"] {
         assert!(ids.contains(&needed), "{needed} not in {ids:?}");
@@ -250,10 +291,22 @@ fn the_packaged_variants_load_and_a_bad_entry_is_named_by_id_and_key() {
 fn the_cost_counts_the_constraints_the_steps_end_state_breaks() {
     // A deflection threshold inside what the baseline reaches early in mode I, so the term takes both
     // values; checked against the deflection the same step reports.
-    let config = load_env_config(&configs_dir().join("env").join("mining.toml"), &[("cost", Some("{\"lift_deflection_fraction\": 0.02}"))], None, None).unwrap();
+    let config = load_env_config(
+        &configs_dir().join("env").join("mining.toml"),
+        &[("cost", Some("{\"lift_deflection_fraction\": 0.02}"))],
+        None,
+        None,
+    )
+    .unwrap();
     let limit_deg = paper_config().limits.lift_deflection_max_deg;
     let path = resolve_path("mode_I", 0, Some(&configs_dir())).unwrap();
-    let spec = EnvSpec { system: paper_config(), path: PathSource::Fixed(path), env: config, randomize: false, action_mode: ActionMode::Residual };
+    let spec = EnvSpec {
+        system: paper_config(),
+        path: PathSource::Fixed(path),
+        env: config,
+        randomize: false,
+        action_mode: ActionMode::Residual,
+    };
     let mut core = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, None).unwrap();
     let mut seen = [false; 2];
     for _ in 0..60 {
@@ -278,7 +331,10 @@ fn baseline_as_steer(core: &mut VecEnvCore) -> [f32; ACT] {
 }
 
 /// Env 0 of `core` under `act` until its episode ends (at most 4,000 steps): the last step's result.
-fn until_done(core: &mut VecEnvCore, mut act: impl FnMut(&mut VecEnvCore) -> [f32; ACT]) -> deepsea_core::rl::StepResult {
+fn until_done(
+    core: &mut VecEnvCore,
+    mut act: impl FnMut(&mut VecEnvCore) -> [f32; ACT],
+) -> deepsea_core::rl::StepResult {
     for _ in 0..4000 {
         let a = act(core);
         let r = core.step(&a).unwrap().remove(0);
@@ -296,10 +352,20 @@ fn the_steering_action_expresses_the_baselines_turns_at_the_control_step() {
     // follow the path; it cannot be the reason a policy does not.
     let path = resolve_path("mode_I", 0, Some(&configs_dir())).unwrap();
     let env = load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).unwrap();
-    let spec = EnvSpec { system: paper_config(), path: PathSource::Fixed(path), env, randomize: false, action_mode: ActionMode::Steer };
+    let spec = EnvSpec {
+        system: paper_config(),
+        path: PathSource::Fixed(path),
+        env,
+        randomize: false,
+        action_mode: ActionMode::Steer,
+    };
     let mut core = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, None).unwrap();
     let r = until_done(&mut core, baseline_as_steer);
-    assert!(r.is_success, "steering the baseline's way: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
+    assert!(
+        r.is_success,
+        "steering the baseline's way: {} at {:.0} of {:.0} m, violations {:?}",
+        r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations
+    );
 }
 
 #[test]
@@ -313,7 +379,7 @@ fn a_lane_generator_file_or_its_name_draws_a_new_pattern_from_its_ranges() {
     }
     // A waypoint file by bare name is a fixed path, as by its file name.
     assert!(matches!(path_source("mode_II", Some(&dir)), Ok(PathSource::Fixed(_))));
-    let err = path_source("no_such_paths", Some(&dir)).err().expect("refused").to_string();
+    let err = path_source("no_such_paths", Some(&dir)).expect_err("refused").to_string();
     assert!(err.contains("no_such_paths") && err.contains("lane generator"), "{err}");
 }
 
@@ -341,7 +407,10 @@ fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
         }
         let turned = yaw(&core) - before;
         let wanted = demand as f64 * YAW_RATE_DEMAND_MAX_RAD_S * 60.0;
-        assert!((turned - wanted).abs() < wanted.abs() / 3.0, "demand {demand}: turned {turned:.3} rad, wanted {wanted:.3}");
+        assert!(
+            (turned - wanted).abs() < wanted.abs() / 3.0,
+            "demand {demand}: turned {turned:.3} rad, wanted {wanted:.3}"
+        );
     }
     // A path follower through the demand (the path's rate at the speed, less the heading and cross-track
     // errors) completes mode I with no limit broken: the action space can follow the path.
@@ -351,8 +420,13 @@ fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
         let (along, across) = (0.0, 0.0);
         let e = &core.episodes[0];
         let speed = 0.3;
-        let rate = speed * e.path.curvature_at(e.at.s_m + 3.0) - 0.05 * e.heading_error_rad() - 0.01 * e.at.cross_track_m;
+        let rate =
+            speed * e.path.curvature_at(e.at.s_m + 3.0) - 0.05 * e.heading_error_rad() - 0.01 * e.at.cross_track_m;
         [speed as f32, (rate / YAW_RATE_DEMAND_MAX_RAD_S) as f32, along, across]
     });
-    assert!(r.is_success, "following through yaw-rate demands: {} at {:.0} of {:.0} m, violations {:?}", r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations);
+    assert!(
+        r.is_success,
+        "following through yaw-rate demands: {} at {:.0} of {:.0} m, violations {:?}",
+        r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations
+    );
 }

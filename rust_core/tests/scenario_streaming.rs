@@ -44,15 +44,23 @@ fn streamed_equals_held(file: &str, chunk_rows: usize) {
     let (columns, samples, points) = sink.plan.clone().unwrap();
     assert_eq!((columns, samples), (held.columns.clone(), held.rows));
     assert!(sink.chunk_rows.iter().all(|&r| r >= 1 && r <= chunk_rows), "{:?}", sink.chunk_rows);
-    assert!(sink.chunk_rows[..sink.chunk_rows.len() - 1].iter().all(|&r| r == chunk_rows), "only the last chunk is short");
+    assert!(
+        sink.chunk_rows[..sink.chunk_rows.len() - 1].iter().all(|&r| r == chunk_rows),
+        "only the last chunk is short"
+    );
     assert_eq!(sink.chunk_rows.iter().sum::<usize>(), held.rows);
     // Bit for bit: the same run, only kept differently.
-    assert!(sink.data.iter().zip(&held.data).all(|(a, b)| a.to_bits() == b.to_bits()) && sink.data.len() == held.data.len());
+    assert!(
+        sink.data.iter().zip(&held.data).all(|(a, b)| a.to_bits() == b.to_bits()) && sink.data.len() == held.data.len()
+    );
     match held.pipe_shape_m {
         Some((held_points, shape)) => {
             assert_eq!(points, held_points);
             assert_eq!(streamed.shape_points, held_points);
-            assert!(sink.shape.iter().zip(&shape).all(|(a, b)| a.to_bits() == b.to_bits()) && sink.shape.len() == shape.len());
+            assert!(
+                sink.shape.iter().zip(&shape).all(|(a, b)| a.to_bits() == b.to_bits())
+                    && sink.shape.len() == shape.len()
+            );
         }
         None => assert!(points == 0 && sink.shape.is_empty()),
     }

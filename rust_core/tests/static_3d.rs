@@ -2,11 +2,10 @@
 //! references (rotational symmetry, dynamic relaxation). Why the 3D start needs its pseudo-transient
 //! solve is worked out by the studies of `examples/static_3d_studies.rs`.
 
-use deepsea_core::physics::{CurrentPoint, CurrentProfile};
 use deepsea_core::physics::*;
+use deepsea_core::physics::{CurrentPoint, CurrentProfile};
 use deepsea_core::test_support::{cross_current, default_hose_anchor as default_anchor};
 use nalgebra::Vector3;
-
 
 /// The target: the default pipeline starts (its static shape converges) in a 90 deg cross
 /// current and in a current that turns by 90 deg with depth (surface along the plane, seafloor across).
@@ -37,13 +36,24 @@ fn turning_current(config: &deepsea_core::config::SystemConfig) -> CurrentProfil
 fn cross_current_shape_turns_with_the_problem() {
     let config = deepsea_core::test_support::paper_config();
     let depth = config.water.depth_m;
-    let (base, _) = static_pipeline(&config, Vector3::zeros(), cross_current(0.2), Some(Vector3::new(50.0, 0.0, -depth + 3.0))).unwrap();
+    let (base, _) =
+        static_pipeline(&config, Vector3::zeros(), cross_current(0.2), Some(Vector3::new(50.0, 0.0, -depth + 3.0)))
+            .unwrap();
     for angle_deg in [37.0f64, 200.0] {
         let a = angle_deg.to_radians();
         let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), a);
-        let current = CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.2, direction_deg: 90.0 + angle_deg }]);
-        let (turned, _) = static_pipeline(&config, Vector3::zeros(), current, Some(turn * Vector3::new(50.0, 0.0, -depth + 3.0))).unwrap();
-        let worst = base.state.position_m.iter().zip(&turned.state.position_m).map(|(p, q)| (turn * p - q).norm()).fold(0.0, f64::max);
+        let current =
+            CurrentProfile::new(&[CurrentPoint { depth_m: 0.0, speed_m_s: 0.2, direction_deg: 90.0 + angle_deg }]);
+        let (turned, _) =
+            static_pipeline(&config, Vector3::zeros(), current, Some(turn * Vector3::new(50.0, 0.0, -depth + 3.0)))
+                .unwrap();
+        let worst = base
+            .state
+            .position_m
+            .iter()
+            .zip(&turned.state.position_m)
+            .map(|(p, q)| (turn * p - q).norm())
+            .fold(0.0, f64::max);
         assert!(worst < 1e-4, "turned by {angle_deg} deg: largest body position difference {worst:.3e} m");
     }
 }
@@ -94,14 +104,20 @@ fn dynamic_relaxation_settles_on_the_static_shape() {
             }
         }
         assert!(settled, "{label}: the damped dynamic run did not settle in {t:.0} s");
-        let off = chain.state.position_m.iter().zip(&statics.state.position_m).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+        let off = chain
+            .state
+            .position_m
+            .iter()
+            .zip(&statics.state.position_m)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
         let forces = chain.joint_forces();
         let top = (forces.top_on_ship_n.norm() - reference.top_on_ship_n.norm()).abs() / reference.top_on_ship_n.norm();
-        let miner = (forces.bottom_on_anchor_n - reference.bottom_on_anchor_n).norm() / reference.bottom_on_anchor_n.norm();
+        let miner =
+            (forces.bottom_on_anchor_n - reference.bottom_on_anchor_n).norm() / reference.bottom_on_anchor_n.norm();
         println!("{label}: settled at {t:.0} s: largest position difference {off:.3e} m, top tension {top:.2e}, force on miner {miner:.2e} (relative)");
         assert!(off < 0.05, "{label}: largest position difference from the static shape {off:.3e} m");
         assert!(top < 5e-3, "{label}: top tension differs by {:.3} %", top * 100.0);
         assert!(miner < 5e-3, "{label}: hose force on the miner differs by {:.3} %", miner * 100.0);
     }
 }
-

@@ -86,9 +86,14 @@ name = "tow"
     let p = plan(&dir, &text).unwrap();
     assert_eq!(p.episodes.len(), 2 * 3 * 2);
     // Controllers outermost: a second one adds a block of ids after the first's.
-    let two = plan(&dir, &text.replace("seeds = [3, 7]", "seeds = [3, 7]\ncontrollers = [\"baseline\", \"pretrained\"]")).unwrap();
+    let two =
+        plan(&dir, &text.replace("seeds = [3, 7]", "seeds = [3, 7]\ncontrollers = [\"baseline\", \"pretrained\"]"))
+            .unwrap();
     assert_eq!(two.episodes.len(), 2 * p.episodes.len());
-    assert_eq!(two.episodes[..12].iter().map(|e| (&e.controller, e.seed)).collect::<Vec<_>>(), p.episodes.iter().map(|e| (&e.controller, e.seed)).collect::<Vec<_>>());
+    assert_eq!(
+        two.episodes[..12].iter().map(|e| (&e.controller, e.seed)).collect::<Vec<_>>(),
+        p.episodes.iter().map(|e| (&e.controller, e.seed)).collect::<Vec<_>>()
+    );
     assert!(two.episodes[12..].iter().all(|e| e.controller == "pretrained"));
     assert_eq!(p.axes, ["sediment.phi_deg", "tow"]);
     let e = &p.episodes;
@@ -100,7 +105,10 @@ name = "tow"
     assert_eq!(e[0].system.controller.buffer_trail_distance_m, 25.0);
     // A level that leaves a key alone shows the value in force: the system's, or no current.
     let paper = deepsea_core::test_support::paper_config();
-    assert_eq!(e[2].values["controller.buffer_trail_distance_m"].as_float(), Some(paper.controller.buffer_trail_distance_m));
+    assert_eq!(
+        e[2].values["controller.buffer_trail_distance_m"].as_float(),
+        Some(paper.controller.buffer_trail_distance_m)
+    );
     assert_eq!(e[2].values["current.surface_speed_m_s"].as_float(), Some(0.0));
     assert_eq!((e[4].current.surface_speed_m_s, e[4].current.direction_deg), (0.2, 90.0));
     // The generator's ranges pinned or narrowed; the seed draws within them.
@@ -110,7 +118,11 @@ name = "tow"
         }
         other => panic!("{other:?}"),
     }
-    assert!(e.iter().all(|x| (40.0..=120.0).contains(&x.path_length_m)), "{:?}", e.iter().map(|x| x.path_length_m).collect::<Vec<_>>());
+    assert!(
+        e.iter().all(|x| (40.0..=120.0).contains(&x.path_length_m)),
+        "{:?}",
+        e.iter().map(|x| x.path_length_m).collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -133,16 +145,39 @@ fn bad_sweep_files_name_the_key_the_value_and_what_is_allowed() {
     let cases: [(&str, &[&str]); 8] = [
         ("[sweep]\nname = \"x\"\nseeds = 0\n", &["sweep.seeds", "must be a count"]),
         ("[sweep]\nname = \"x\"\nseeds = 1\nepisodes_per_task = 0\n", &["sweep.episodes_per_task", "1 to 10000"]),
-        ("[sweep]\nname = \"x\"\nseeds = 1\ncontrollers = [\"baseline\", \"baseline\"]\n", &["sweep.controllers", "must be a list of different controllers"]),
+        (
+            "[sweep]\nname = \"x\"\nseeds = 1\ncontrollers = [\"baseline\", \"baseline\"]\n",
+            &["sweep.controllers", "must be a list of different controllers"],
+        ),
         ("[sweep]\nname = \"x\"\nseeds = 1\n[grid]\n", &["grid", "is not a sweep key"]),
-        ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"sediment.phi_degg\" = 4.0\n", &["sediment.phi_degg", "no such key"]),
-        ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"current.speed_m_s\" = 0.1\n", &["current.speed_m_s", "current.surface_speed_m_s"]),
-        ("[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"path.source\" = \"mode_I\"\n\"path.lanes\" = 2\n", &["path.lanes", "only with path.source = \"random\""]),
-        ("[sweep]\nname = \"x\"\nseeds = 1\n[[axes]]\nname = \"seed\"\nkey = \"sediment.phi_deg\"\nvalues = [4.0]\n", &["axes[0].name", "\"seed\"", "a column of the results"]),
+        (
+            "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"sediment.phi_degg\" = 4.0\n",
+            &["sediment.phi_degg", "no such key"],
+        ),
+        (
+            "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"current.speed_m_s\" = 0.1\n",
+            &["current.speed_m_s", "current.surface_speed_m_s"],
+        ),
+        (
+            "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"path.source\" = \"mode_I\"\n\"path.lanes\" = 2\n",
+            &["path.lanes", "only with path.source = \"random\""],
+        ),
+        (
+            "[sweep]\nname = \"x\"\nseeds = 1\n[[axes]]\nname = \"seed\"\nkey = \"sediment.phi_deg\"\nvalues = [4.0]\n",
+            &["axes[0].name", "\"seed\"", "a column of the results"],
+        ),
     ];
     assert_refused(&dir, &cases);
-    let message = plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"current.surface_speed_m_s\" = 9.0\n").unwrap_err().to_string();
-    assert!(message.contains("current.surface_speed_m_s") && message.contains("9") && message.contains("[0, 2]") && message.contains("episode 0"), "{message}");
+    let message = plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\n\"current.surface_speed_m_s\" = 9.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("current.surface_speed_m_s")
+            && message.contains("9")
+            && message.contains("[0, 2]")
+            && message.contains("episode 0"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -156,7 +191,10 @@ fn rows_are_the_same_bits_on_one_thread_or_two() {
     let two = rows(&p, 2);
     assert_eq!(one.len(), 8);
     // JSON text carries every f64 exactly (shortest round-trip digits).
-    assert_eq!(one.iter().map(Value::to_string).collect::<Vec<_>>(), two.iter().map(Value::to_string).collect::<Vec<_>>());
+    assert_eq!(
+        one.iter().map(Value::to_string).collect::<Vec<_>>(),
+        two.iter().map(Value::to_string).collect::<Vec<_>>()
+    );
     assert!(one.iter().all(|r| r["status"] == "completed"), "{one:?}");
     assert_ne!(one[0]["lift_deflection_max_deg"], one[3]["lift_deflection_max_deg"], "a current changes the run");
 }
@@ -164,7 +202,11 @@ fn rows_are_the_same_bits_on_one_thread_or_two() {
 #[test]
 fn a_sweep_episode_gives_evaluates_figures_for_the_same_path_and_system() {
     let dir = temp_dir("evaluate");
-    let p = plan(&dir, "[sweep]\nname = \"e\"\nseeds = [0]\n[settings]\n\"path.source\" = \"mode_I\"\n\"sediment.phi_deg\" = 4.6\n").unwrap();
+    let p = plan(
+        &dir,
+        "[sweep]\nname = \"e\"\nseeds = [0]\n[settings]\n\"path.source\" = \"mode_I\"\n\"sediment.phi_deg\" = 4.6\n",
+    )
+    .unwrap();
     let row = &rows(&p, 1)[0];
     let reference = evaluate(&EvaluateRequest {
         path: "mode_I".into(),
@@ -175,7 +217,15 @@ fn a_sweep_episode_gives_evaluates_figures_for_the_same_path_and_system() {
     })
     .unwrap()
     .summary;
-    for key in ["status", "time_s", "cross_track_rms_m", "lift_deflection_max_deg", "hose_force_long_min_n", "hose_force_vert_mean_n", "hose_max_tension_n"] {
+    for key in [
+        "status",
+        "time_s",
+        "cross_track_rms_m",
+        "lift_deflection_max_deg",
+        "hose_force_long_min_n",
+        "hose_force_vert_mean_n",
+        "hose_max_tension_n",
+    ] {
         assert_eq!(row[key], reference[key], "{key}");
     }
 }
@@ -183,7 +233,8 @@ fn a_sweep_episode_gives_evaluates_figures_for_the_same_path_and_system() {
 #[test]
 fn a_trained_controllers_episode_is_not_run_as_the_baselines() {
     let dir = temp_dir("trained");
-    let p = plan(&dir, &format!("[sweep]\nname = \"c\"\nseeds = 1\ncontrollers = [\"pretrained\"]\n{SHORT_PATHS}")).unwrap();
+    let p = plan(&dir, &format!("[sweep]\nname = \"c\"\nseeds = 1\ncontrollers = [\"pretrained\"]\n{SHORT_PATHS}"))
+        .unwrap();
     let row = &rows(&p, 1)[0];
     assert_eq!((row["status"].as_str(), row["controller"].as_str()), (Some("failed"), Some("pretrained")));
     assert!(row["failure"].as_str().unwrap().contains("run through the env"), "{row}");
@@ -218,7 +269,9 @@ fn keys_set_twice_duplicate_seeds_and_unbounded_draws_are_refused() {
     ];
     assert_refused(&dir, &cases);
     // Unquoted dotted keys are nested tables in TOML: they mean the same as quoted ones.
-    let nested = plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\nsediment.phi_deg = 4.2\npath.source = \"mode_I\"\n").unwrap();
+    let nested =
+        plan(&dir, "[sweep]\nname = \"x\"\nseeds = 1\n[settings]\nsediment.phi_deg = 4.2\npath.source = \"mode_I\"\n")
+            .unwrap();
     assert_eq!(nested.episodes[0].system.sediment.phi_deg, 4.2);
     assert!(matches!(nested.episodes[0].path, EpisodePath::Fixed(_)));
 }

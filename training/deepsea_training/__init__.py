@@ -1,6 +1,7 @@
 """Training, evaluation and comparison of deepsea-gym controllers with Stable-Baselines3.
 
-``deepsea train``, ``deepsea evaluate --controller MODEL.zip|pretrained|pretrained-direct`` and ``deepsea compare`` call in
+``deepsea train``, ``deepsea evaluate --controller MODEL.zip|pretrained|pretrained-direct`` and ``deepsea compare``
+call in
 here; the environment itself is ``deepsea_gym``.
 """
 

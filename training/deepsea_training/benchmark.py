@@ -149,8 +149,19 @@ def _evaluate(controller: str, folder: Path, random_paths: int, config_dir: Path
     else:
         if controller != "baseline" and not source.is_file():
             return None
-        cmd = [sys.executable, "-m", "deepsea_gym", "compare", "--controllers", controller, "--random", str(random_paths),
-               "--out", str(folder), "--quiet"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "deepsea_gym",
+            "compare",
+            "--controllers",
+            controller,
+            "--random",
+            str(random_paths),
+            "--out",
+            str(folder),
+            "--quiet",
+        ]
         if config_dir is not None:
             cmd[4:4] = ["--config-dir", str(config_dir)]
         folder.mkdir(parents=True, exist_ok=True)
@@ -329,9 +340,12 @@ def figure(curves: list[dict[str, Any]], baselines: dict[str, float], path: Path
 
 def format_table(result: dict[str, Any]) -> str:
     """The printed (and docs/benchmark.md) table: per variant and algorithm, mean ± std over the seeds."""
-    lines = [f"| variant | algorithm | seeds | success ({len(result['paths'])} paths) | cross-track rms [m] | deflection max [deg] | "
-             "hose long min [kN] | hose lat abs max [kN] | time mean [s] | training wall time per run [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"| variant | algorithm | seeds | success ({len(result['paths'])} paths) | cross-track rms [m] | deflection "
+        "max [deg] | "
+        "hose long min [kN] | hose lat abs max [kN] | time mean [s] | training wall time per run [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
 
     def pm(row: dict[str, Any], key: str, scale: float = 1.0, digits: int = 2) -> str:
         m, s = row.get(f"{key}_mean"), row.get(f"{key}_std")
@@ -341,8 +355,10 @@ def format_table(result: dict[str, Any]) -> str:
 
     for row in result["summary"]:
         wall = row.get("wall_s_mean")
-        lines.append(f"| {row['variant']} | {row['algorithm']} | {row['seeds']} | {pm(row, 'success_rate', 100, 0)} % | "
-                     f"{pm(row, 'cross_track_rms_m')} | {pm(row, 'lift_deflection_max_deg')} | "
-                     f"{pm(row, 'hose_force_long_min_n', 1e-3)} | {pm(row, 'hose_force_lat_absmax_n', 1e-3)} | "
-                     f"{pm(row, 'time_s', 1, 0)} | {'-' if wall is None else f'{wall:.0f}'} |")
+        lines.append(
+            f"| {row['variant']} | {row['algorithm']} | {row['seeds']} | {pm(row, 'success_rate', 100, 0)} % | "
+            f"{pm(row, 'cross_track_rms_m')} | {pm(row, 'lift_deflection_max_deg')} | "
+            f"{pm(row, 'hose_force_long_min_n', 1e-3)} | {pm(row, 'hose_force_lat_absmax_n', 1e-3)} | "
+            f"{pm(row, 'time_s', 1, 0)} | {'-' if wall is None else f'{wall:.0f}'} |"
+        )
     return "\n".join(lines)

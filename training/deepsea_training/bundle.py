@@ -26,8 +26,13 @@ def bundle(model: str, why: str, into: Path = PRETRAINED) -> dict[str, Any]:
     meta = json.loads(meta_file.read_text())
     checkpoint = CHECKPOINT.fullmatch(model_file.stem)
     meta["bundled_from"] = str(model_file)
-    meta["bundled_model_timesteps"] = (int(checkpoint["steps"]) if checkpoint else
-                                       _best_model_timesteps(run) if model_file.parent.name == "best" else meta.get("timesteps"))
+    meta["bundled_model_timesteps"] = (
+        int(checkpoint["steps"])
+        if checkpoint
+        else _best_model_timesteps(run)
+        if model_file.parent.name == "best"
+        else meta.get("timesteps")
+    )
     meta["selected"] = why
     into.mkdir(parents=True, exist_ok=True)
     for source, name in [(model_file, MODEL), (normalization, NORMALIZATION)] + [

@@ -39,14 +39,21 @@ class Train:
         p.add_argument("--resume", action="store_true",
                        help="continue the run in --out: an unfinished one to its planned steps (from its model.zip, "
                             "or its newest checkpoint if further on), a finished one for --timesteps more")
-        p.add_argument("--overwrite", action="store_true",
-                       help="replace the run in --out (its model, statistics, meta, curve, best/, checkpoints/, eval/, tb/)")
+        p.add_argument(
+            "--overwrite",
+            action="store_true",
+            help="replace the run in --out (its model, statistics, meta, curve, best/, checkpoints/, eval/, tb/)",
+        )
         p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
         p.add_argument("--evaluate-checkpoints", action="store_true",
                        help="no training: evaluate the checkpoints of the run in --out at steps its evaluations "
                             "lack (as its evaluation callback does) and write them into its learning curve")
-        p.add_argument("--ray-address", default=None, metavar="ADDR",
-                       help="rllib_ppo configs: the Ray cluster to run on (default: a local Ray of the config's [ray] size)")
+        p.add_argument(
+            "--ray-address",
+            default=None,
+            metavar="ADDR",
+            help="rllib_ppo configs: the Ray cluster to run on (default: a local Ray of the config's [ray] size)",
+        )
 
     def run(self, args: argparse.Namespace) -> int:
         from . import config, train
@@ -74,7 +81,9 @@ class Train:
             if not (out / "checkpoints").is_dir():
                 raise ConfigError(f"--evaluate-checkpoints: {str(out)!r} holds no checkpoints/ folder")
             done = train.evaluate_checkpoints(cfg, out, log=_log)
-            print(f"evaluated {len(done)} checkpoints -> {out / 'eval' / 'evaluations.npz'}, {out / 'learning_curve.csv'}")
+            print(
+                f"evaluated {len(done)} checkpoints -> {out / 'eval' / 'evaluations.npz'}, {out / 'learning_curve.csv'}"
+            )
             return 0
         meta = train.train(cfg, out, resume=args.resume, overwrite=args.overwrite,
                            progress_bar=not args.no_progress_bar)
@@ -127,7 +136,9 @@ class Compare:
                        help="start the random seeds at K: K..K+N-1 (default 0; e.g. 100 to choose among checkpoints "
                             "on paths other than the reported ones)")
         p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
-        p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
+        p.add_argument(
+            "--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)"
+        )
 
     def run(self, args: argparse.Namespace) -> int:
         from deepsea_gym.progress import counted_lines
@@ -157,7 +168,9 @@ class Bundle:
     takes_config_dir = False
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument("model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint")
+        p.add_argument(
+            "model", type=Path, metavar="MODEL.zip", help="a run's model.zip, best/best_model.zip or a checkpoint"
+        )
         p.add_argument("--why", required=True, metavar="TEXT", help="how it was chosen (kept in its meta.json)")
         p.add_argument("--as", dest="name", default="pretrained", choices=["pretrained", "pretrained-direct"],
                        help="the controller name it is bundled as (default pretrained: the residual policy; "
@@ -187,7 +200,9 @@ class Benchmark:
                        help="variant ids without the deepsea_gym/ namespace, or all (every one with configs in "
                             "configs/train/benchmark/; default: the default task, DeepSeaPathFollowingYawRate-v0)")
         p.add_argument("--algorithms", nargs="+", default=None, metavar="A", help="ppo and/or sac (default both)")
-        p.add_argument("--seeds", type=int, default=3, metavar="N", help="seeds 0..N-1 per variant and algorithm (default 3)")
+        p.add_argument(
+            "--seeds", type=int, default=3, metavar="N", help="seeds 0..N-1 per variant and algorithm (default 3)"
+        )
         p.add_argument("--timesteps", type=int, default=None, metavar="N",
                        help="every new run's steps instead of its config's (a smoke run; resumed runs keep theirs)")
         p.add_argument("--jobs", type=int, default=1, metavar="N",
@@ -198,7 +213,9 @@ class Benchmark:
                             "tables, learning_curves.csv/.png and benchmark.json; a set already there is resumed")
         p.add_argument("--random-paths", type=int, default=20, metavar="N",
                        help="seeded random paths 0..N-1 beside modes I and II in each evaluation (default 20)")
-        p.add_argument("--evaluate-only", action="store_true", help="no training: the tables and curves from the runs in --out")
+        p.add_argument(
+            "--evaluate-only", action="store_true", help="no training: the tables and curves from the runs in --out"
+        )
 
     def run(self, args: argparse.Namespace) -> int:
         from deepsea_gym.outputs import check_out_folder

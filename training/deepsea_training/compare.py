@@ -4,7 +4,6 @@ patterns), side by side in one table and one figure."""
 from __future__ import annotations
 
 import csv
-import json
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -132,7 +131,9 @@ def format_table(result: dict[str, Any]) -> str:
         lines.append("(%: change in magnitude from the baseline; smaller is better on every row)")
     if verdicts:
         lines.append("bar: every path completed with no limit broken; better on 2 of cross-track rms, deflection max")
-        lines.append(f"and hose-force extremes (none larger, one smaller), no more than {WORSE_ALLOWED:.0%} worse on the other")
+        lines.append(
+            f"and hose-force extremes (none larger, one smaller), no more than {WORSE_ALLOWED:.0%} worse on the other"
+        )
     return "\n".join(lines)
 
 
@@ -144,7 +145,7 @@ def figure(table: dict[str, Any], path: Path) -> Path:
     fig = Figure(figsize=(11, 4.5), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(METRICS))
-    for ax, (key, label, _, better) in zip(axes, METRICS):
+    for ax, (key, label, _, _better) in zip(axes, METRICS):
         values = [abs(table[n][key]) for n in names]
         ax.bar(range(len(names)), values, color=[f"C{i}" for i in range(len(names))])
         ax.set_xticks(range(len(names)), names, rotation=45, ha="right", fontsize="small")

@@ -76,7 +76,9 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
 
         known = variants()
         if variant not in known:
-            problems.append(f"variant = {variant!r}: must be one of {', '.join(known) or '(no configs/env/variants.toml found)'}")
+            problems.append(
+                f"variant = {variant!r}: must be one of {', '.join(known) or '(no configs/env/variants.toml found)'}"
+            )
         else:
             # The config's [env] keys replace the variant's (a table as a whole); the variant's step cap is the
             # env's own in training (no TimeLimit wraps the native vector env).

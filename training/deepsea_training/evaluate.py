@@ -34,8 +34,10 @@ def locate_model(spec: str) -> tuple[Path, Path, Path | None]:
     if p.is_dir():
         p = p / MODEL
     if not p.is_file() or p.suffix != ".zip":
-        raise ConfigError(f"controller = {spec!r}: must be baseline, {', '.join(BUNDLED)}, an SB3 model .zip or an RLlib run "
-                          "(or checkpoint) folder that exists")
+        raise ConfigError(
+            f"controller = {spec!r}: must be baseline, {', '.join(BUNDLED)}, an SB3 model .zip or an RLlib run "
+            "(or checkpoint) folder that exists"
+        )
     norm = p.parent / NORMALIZATION
     checkpoint = CHECKPOINT.fullmatch(p.stem)
     if checkpoint and not norm.is_file():
@@ -127,9 +129,31 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
         d = env.render_data()
         f = info["hose_force_body_n"]
         m, ship, b, c = d["miner_m"], d["ship_m"], d["buffer_m"], d["command_m_s"]
-        rows.append([d["time_s"], m[0], m[1], m[2], np.degrees(d["miner_yaw_rad"]), ship[0], ship[1], ship[2], b[0], b[1],
-                     b[2], d["lift_deflection_deg"], f[0], f[1], f[2], d["cross_track_m"], d["path_s_m"], c[0], c[1], c[2],
-                     c[3]])
+        rows.append(
+            [
+                d["time_s"],
+                m[0],
+                m[1],
+                m[2],
+                np.degrees(d["miner_yaw_rad"]),
+                ship[0],
+                ship[1],
+                ship[2],
+                b[0],
+                b[1],
+                b[2],
+                d["lift_deflection_deg"],
+                f[0],
+                f[1],
+                f[2],
+                d["cross_track_m"],
+                d["path_s_m"],
+                c[0],
+                c[1],
+                c[2],
+                c[3],
+            ]
+        )
         shapes.append(d["pipe_m"])
         modules.append(d["modules_m"])
         if terminated or truncated:
@@ -140,8 +164,12 @@ def run(controller: Controller, path: str, seed: int = 0, config_dir=None) -> tu
                     # The constraint cost's view (info["cost"], configs/env/mining.toml [cost]): the share of
                     # env steps that broke any of its constraints.
                     "cost_step_share": costly_steps / len(rows)})
-    series = SimulationResult(SERIES, np.array(rows), {"controller": controller.name, "path": path},
-                              {"pipe_shape_m": np.array(shapes), "pipe_modules_m": np.array(modules).reshape(len(rows), -1, 3)})
+    series = SimulationResult(
+        SERIES,
+        np.array(rows),
+        {"controller": controller.name, "path": path},
+        {"pipe_shape_m": np.array(shapes), "pipe_modules_m": np.array(modules).reshape(len(rows), -1, 3)},
+    )
     series.scene = {k: d[k] for k in SCENE}
     series.scene["path_xy_m"] = np.asarray(d["path_xy_m"]).tolist()
     return summary, series

@@ -48,7 +48,19 @@ OBSERVATION_CLIP = 10.0
 OBSERVATION_FILTER_FILE = "observation_filter.json"
 # The [ray] table: a local Ray's size (ignored with --ray-address, where the cluster has its own).
 RAY_KEYS = {"num_cpus", "object_store_memory_mb"}
-TOP_KEYS = {"algorithm", "timesteps", "seed", "torch_threads", "variant", "env", "rllib", "policy", "ray", "checkpoints", "evaluation"}
+TOP_KEYS = {
+    "algorithm",
+    "timesteps",
+    "seed",
+    "torch_threads",
+    "variant",
+    "env",
+    "rllib",
+    "policy",
+    "ray",
+    "checkpoints",
+    "evaluation",
+}
 CHECKPOINT = "checkpoint"
 
 
@@ -99,7 +111,9 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
     from ``variant`` and ``[env]``, and the problems it found there); every problem named."""
 
     def unknown(table: dict, allowed: set[str], where: str) -> None:
-        problems.extend(f"{where}{k}: not a key here; known: {', '.join(sorted(allowed))}" for k in table if k not in allowed)
+        problems.extend(
+            f"{where}{k}: not a key here; known: {', '.join(sorted(allowed))}" for k in table if k not in allowed
+        )
 
     def whole(table: dict, key: str, where: str, lo: int, default: int) -> int:
         v = table.get(key, default)
@@ -113,7 +127,11 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
     unknown(rl, RLLIB_KEYS, "rllib.")
     for key, value in rl.items():
         if key == "fcnet_hiddens":
-            if not (isinstance(value, list) and value and all(isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in value)):
+            if not (
+                isinstance(value, list)
+                and value
+                and all(isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in value)
+            ):
                 problems.append(f"rllib.fcnet_hiddens = {value!r}: must be a list of layer sizes > 0")
         elif key in {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length",
                      "train_batch_size_per_learner", "minibatch_size", "num_epochs"}:
@@ -342,8 +360,11 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
                 curve.append({"timesteps": steps, "eval_return_mean": ret, "eval_length_mean": length,
                               "eval_success_rate": success})
                 write_curve(out, curve)
-                log(f"{steps} steps in {time.perf_counter() - started:.0f} s: eval return {ret:.1f}, length {length:.0f}, "
-                    f"success {success:.0%}")
+                log(
+                    f"{steps} steps in {time.perf_counter() - started:.0f} s: eval return {ret:.1f}, length "
+                    f"{length:.0f}, "
+                    f"success {success:.0%}"
+                )
                 next_eval += cfg.eval_every
             if steps >= next_checkpoint:
                 _save(algo, out / "checkpoints" / f"step_{steps}")

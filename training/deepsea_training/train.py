@@ -93,7 +93,9 @@ def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
     candidates = []
     meta = json.loads((out / META).read_text()) if (out / META).is_file() else {}
     if (out / MODEL).is_file() and (out / NORMALIZATION).is_file():
-        candidates.append((int(meta.get("model_timesteps", meta.get("timesteps", 0)) or 0), out / MODEL, out / NORMALIZATION))
+        candidates.append(
+            (int(meta.get("model_timesteps", meta.get("timesteps", 0)) or 0), out / MODEL, out / NORMALIZATION)
+        )
     for ckpt in (out / "checkpoints").glob(f"{algorithm}_*_steps.zip"):
         m = CHECKPOINT.fullmatch(ckpt.stem)
         norm = ckpt.parent / f"{algorithm}_vecnormalize_{m['steps']}_steps.pkl" if m else None
@@ -225,7 +227,9 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
         evaluation,
     ]
     if resume:
-        _continue_evaluations(evaluation, out / "eval" / "evaluations.npz", start_steps, (out / "best" / "best_model.zip").is_file())
+        _continue_evaluations(
+            evaluation, out / "eval" / "evaluations.npz", start_steps, (out / "best" / "best_model.zip").is_file()
+        )
         # SB3's callbacks count their calls from this learn() call: started at the run's count, the
         # evaluations and checkpoints fall on the whole run's grid (every 100k steps, not 100k after the resume).
         for callback in callbacks:
@@ -235,11 +239,22 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     with replacing(out / "train_config.toml") as tmp:
         shutil.copyfile(cfg.source, tmp)
     meta: dict[str, Any] = {
-        "algorithm": cfg.algorithm, "timesteps": start_steps, "target_timesteps": target, "wall_s": None,
+        "algorithm": cfg.algorithm,
+        "timesteps": start_steps,
+        "target_timesteps": target,
+        "wall_s": None,
         "command": " ".join(["deepsea", "train", *sys.argv[2:]]) if len(sys.argv) > 1 else "",
-        "config": cfg.source, "variant": cfg.variant, "env": env_kwargs(cfg), "num_envs": cfg.num_envs, "seed": cfg.seed,
-        "torch_threads": cfg.torch_threads, "learning_curve_end": [], "resumed": resume,
-        "model_timesteps": previous.get("model_timesteps"), "finished": False, "interrupted": None,
+        "config": cfg.source,
+        "variant": cfg.variant,
+        "env": env_kwargs(cfg),
+        "num_envs": cfg.num_envs,
+        "seed": cfg.seed,
+        "torch_threads": cfg.torch_threads,
+        "learning_curve_end": [],
+        "resumed": resume,
+        "model_timesteps": previous.get("model_timesteps"),
+        "finished": False,
+        "interrupted": None,
     }
     write_json(meta, out / META)
     start = time.perf_counter()
@@ -252,9 +267,17 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     wall_s = float(sum(parts))
     _save_model(model, venv, out)
     curve = _learning_curve(out)
-    meta.update({"timesteps": int(model.num_timesteps), "model_timesteps": int(model.num_timesteps), "wall_s": wall_s,
-                 "wall_s_parts": parts, "learning_curve_end": curve[-3:] if curve else [], "finished": stop.signal_name is None,
-                 "interrupted": stop.signal_name})
+    meta.update(
+        {
+            "timesteps": int(model.num_timesteps),
+            "model_timesteps": int(model.num_timesteps),
+            "wall_s": wall_s,
+            "wall_s_parts": parts,
+            "learning_curve_end": curve[-3:] if curve else [],
+            "finished": stop.signal_name is None,
+            "interrupted": stop.signal_name,
+        }
+    )
     write_json(meta, out / META)
     if (out / "best" / "best_model.zip").is_file():
         write_json(meta, out / "best" / META)
@@ -303,12 +326,14 @@ def evaluate_checkpoints(cfg: TrainConfig, out: Path, log=print) -> list[int]:
                      and (out / "checkpoints" / f"{cfg.algorithm}_vecnormalize_{t}_steps.pkl").is_file())
     for t in missing:
         eval_env = _eval_env(cfg)
-        stats = VecNormalize.load(str(out / "checkpoints" / f"{cfg.algorithm}_vecnormalize_{t}_steps.pkl"), eval_env.venv)
+        stats = VecNormalize.load(
+            str(out / "checkpoints" / f"{cfg.algorithm}_vecnormalize_{t}_steps.pkl"), eval_env.venv
+        )
         eval_env.obs_rms = stats.obs_rms
         model = algorithm_class(cfg.algorithm).load(str(found[t]), device="cpu")
         successes: list[bool] = []
 
-        def record(local: dict, _globals: dict) -> None:
+        def record(local: dict, _globals: dict, successes: list[bool] = successes) -> None:
             # What EvalCallback's success buffer records: info["is_success"] at each episode's end.
             if local["done"] and local["info"].get("is_success") is not None:
                 successes.append(bool(local["info"]["is_success"]))
@@ -338,7 +363,9 @@ def _learning_curve(out: Path) -> list[dict[str, float]]:
     if not path.is_file():
         return []
     data = np.load(path)
-    successes = data["successes"] if "successes" in data.files and data["successes"].size else [None] * len(data["timesteps"])
+    successes = (
+        data["successes"] if "successes" in data.files and data["successes"].size else [None] * len(data["timesteps"])
+    )
     rows = [{"timesteps": int(t), "eval_return_mean": float(np.mean(r)), "eval_length_mean": float(np.mean(le)),
              "eval_success_rate": None if ok is None else float(np.mean(ok))}
             for t, r, le, ok in zip(data["timesteps"], data["results"], data["ep_lengths"], successes)]

@@ -21,6 +21,7 @@ import numpy as np
 
 from . import _core
 from ._core import ConfigError, SimulationError
+from .names import RenamedKeys
 
 
 def _version() -> str:
@@ -33,7 +34,6 @@ def _version() -> str:
 
 
 __version__ = _version()
-from .names import RenamedKeys
 
 
 def _config_error_records(self: ConfigError) -> list[dict[str, Any]]:
@@ -178,7 +178,9 @@ def _scenario_source(scenario: PathLike | Mapping[str, Any], config_dir: PathLik
     path = Path(os.fspath(scenario))
     if not path.is_file():
         raise ConfigError(f"scenario file '{path}' does not exist")
-    return os.fspath(path), {"config_dir": os.fspath(config_dir if config_dir is not None else default_config_dir(path))}
+    return os.fspath(path), {
+        "config_dir": os.fspath(config_dir if config_dir is not None else default_config_dir(path))
+    }
 
 
 def simulate(scenario: PathLike | Mapping[str, Any], *, config_dir: PathLike | None = None,
@@ -254,7 +256,8 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     """Drive the coupled system along a path until it is done, a limit is broken or the time cap passes.
 
     ``mode`` is ``"I"``, ``"II"``, ``"random"`` (the lane generator's pattern for ``seed``) or a path file;
-    ``controller`` the baseline, or ``"pretrained"`` / ``"pretrained-direct"`` / an SB3 model, evaluated by the training package
+    ``controller`` the baseline, or ``"pretrained"`` / ``"pretrained-direct"`` / an SB3 model, evaluated by the
+    training package
     (see :func:`trained_controller_evaluator`), whose time series has one row per env step.
     Returns the summary dict (``path_completed``, ``cross_track_rms_m``, ``lift_deflection_max_deg``,
     hose-force extremes, ``limit_violations``, ``paper_comparison``, ...) with the time series under

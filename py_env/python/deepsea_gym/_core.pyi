@@ -182,7 +182,11 @@ def bench_pipe(
     *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None
 ) -> _PipeBenchOutput: ...
 def bench_system(
-    *, sim_duration_s: float = 600.0, batch_duration_s: float = 60.0, system: str = "paper", config_dir: str | None = None
+    *,
+    sim_duration_s: float = 600.0,
+    batch_duration_s: float = 60.0,
+    system: str = "paper",
+    config_dir: str | None = None,
 ) -> _SystemBenchOutput: ...
 def bench_static(
     *, draws: int = 1000, seed: int = 0, system: str = "paper", config_dir: str | None = None
@@ -349,7 +353,9 @@ class VecEnvCore:
     def step(self, actions: npt.NDArray[np.float32]) -> _StepRecord:
         """``actions`` of shape (num_envs, 4)."""
     def record(self, index: int) -> tuple[list[int], int, str, npt.NDArray[np.float32]]: ...
-    def restore(self, index: int, seed: list[int], stream: int, word_pos: str, actions: npt.NDArray[np.float32]) -> None: ...
+    def restore(
+        self, index: int, seed: list[int], stream: int, word_pos: str, actions: npt.NDArray[np.float32]
+    ) -> None: ...
     def render_data(self, index: int) -> _RenderData: ...
     def progress(self, index: int) -> _Progress:
         """Env ``index`` alone (each entry over one env)."""

@@ -36,7 +36,10 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
             venv.reset()
             # Drawn before the clock starts, the same in every repeat.
             rng = np.random.default_rng(0)
-            actions = [rng.uniform(-1.0, 1.0, ahead.shape).astype(np.float32) if random_actions else ahead for _ in range(steps)]
+            actions = [
+                rng.uniform(-1.0, 1.0, ahead.shape).astype(np.float32) if random_actions else ahead
+                for _ in range(steps)
+            ]
             start = time.perf_counter()
             for action in actions:
                 venv.step(action)
@@ -163,10 +166,19 @@ def bench_sweep(file: str | os.PathLike, episodes: int = 48, repeats: int = 1,
             with tempfile.TemporaryDirectory(prefix="deepsea_bench_sweep_") as tmp:
                 outcomes = {}
                 for engine in ("in_process", "ray"):
-                    outcomes[engine] = sweep.run(file, os.path.join(tmp, engine), use_ray=engine == "ray", config_dir=config_dir,
-                                                 quiet=True, log=lambda _: None, limit=episodes)
+                    outcomes[engine] = sweep.run(
+                        file,
+                        os.path.join(tmp, engine),
+                        use_ray=engine == "ray",
+                        config_dir=config_dir,
+                        quiet=True,
+                        log=lambda _: None,
+                        limit=episodes,
+                    )
                     best[engine] = max(best[engine], outcomes[engine].episodes_per_s)
-                same = same and sweep.read_results(os.path.join(tmp, "ray")) == sweep.read_results(os.path.join(tmp, "in_process"))
+                same = same and sweep.read_results(os.path.join(tmp, "ray")) == sweep.read_results(
+                    os.path.join(tmp, "in_process")
+                )
         cpus = int(ray.cluster_resources().get("CPU", 1))
     finally:
         if started:

@@ -88,15 +88,27 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ConfigError(f"--threads = {args.threads}: only with --no-ray (on Ray each task runs on one thread; "
                           "--num-cpus sizes a local Ray)")
     if args.ray_address is not None and args.num_cpus is not None:
-        raise ConfigError(f"--num-cpus = {args.num_cpus}: only for a local Ray (the cluster at --ray-address has its own)")
+        raise ConfigError(
+            f"--num-cpus = {args.num_cpus}: only for a local Ray (the cluster at --ray-address has its own)"
+        )
     if use_ray:
         require_ray("deepsea sweep", "or add --no-ray to run in this process")
     try:
-        outcome = sweep.run(args.sweep_file, args.out, use_ray=use_ray, ray_address=args.ray_address, num_cpus=args.num_cpus,
-                            threads=args.threads, config_dir=args.config_dir, quiet=args.quiet)
+        outcome = sweep.run(
+            args.sweep_file,
+            args.out,
+            use_ray=use_ray,
+            ray_address=args.ray_address,
+            num_cpus=args.num_cpus,
+            threads=args.threads,
+            config_dir=args.config_dir,
+            quiet=args.quiet,
+        )
     except KeyboardInterrupt:
-        raise CliError(f"sweep stopped; the finished episodes are in {args.out / 'results.csv'}: run the same command to "
-                       "resume", 130) from None
+        raise CliError(
+            f"sweep stopped; the finished episodes are in {args.out / 'results.csv'}: run the same command to resume",
+            130,
+        ) from None
     print(sweep.summary_line(outcome))
     return 0
 
@@ -171,11 +183,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps(result))
         else:
-            print(f"sweep: {result['episodes']} episodes of {file.name}: in this process on {result['threads']} threads "
-                  f"{result['in_process_episodes_per_s']:.3f} episodes/s; on a local Ray of {result['ray_cpus']} CPUs "
-                  f"{result['ray_episodes_per_s']:.3f} episodes/s ({result['ray_engine']}); Ray / in-process "
-                  f"{result['ratio_ray_to_in_process']:.3f}; Ray's start {result['ray_start_s']:.1f} s, not counted; "
-                  f"tables identical: {result['tables_identical']} (fastest of {result['repeats']})")
+            print(
+                f"sweep: {result['episodes']} episodes of {file.name}: in this process on {result['threads']} threads "
+                f"{result['in_process_episodes_per_s']:.3f} episodes/s; on a local Ray of {result['ray_cpus']} CPUs "
+                f"{result['ray_episodes_per_s']:.3f} episodes/s ({result['ray_engine']}); Ray / in-process "
+                f"{result['ratio_ray_to_in_process']:.3f}; Ray's start {result['ray_start_s']:.1f} s, not counted; "
+                f"tables identical: {result['tables_identical']} (fastest of {result['repeats']})"
+            )
         return 0
     if args.component == "env":
         from .bench import bench_env
@@ -220,16 +234,24 @@ def cmd_bench(args: argparse.Namespace) -> int:
             miner_steps = (f"dt {result['miner_dt_s']:g} s" if result["miner_step_tolerance_m_s"] == 0 else
                            f"steps {result['miner_min_dt_s']:g}-{result['miner_cruise_dt_s']:g} s at "
                            f"{result['miner_step_tolerance_m_s']:g} m/s")
-            print(f"system: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s ({result['components']}, "
-                  f"path {result['path']} from t = {result['warm_up_s']:.0f} s for {result['sim_duration_s']:.0f} s, "
-                  f"pipe dt {result['pipe_dt_s']:g} s, miner {miner_steps} "
-                  f"({result['miner_cruise_dt_s']:g} s cruising, {100 * result['miner_cruising_share']:.0f} % of steps), 1 thread)")
+            print(
+                f"system: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s ({result['components']}, "
+                f"path {result['path']} from t = {result['warm_up_s']:.0f} s for {result['sim_duration_s']:.0f} s, "
+                f"pipe dt {result['pipe_dt_s']:g} s, miner {miner_steps} "
+                f"({result['miner_cruise_dt_s']:g} s cruising, {100 * result['miner_cruising_share']:.0f} % of "
+                "steps), 1 thread)"
+            )
             for row in result["batch"]:
-                print(f"  batch of {row['n']:>2} on {row['threads']} thread{'s' if row['threads'] != 1 else ' '}: "
-                      f"{row['system_s_per_wall_s']:7.0f} system-s per wall-s "
-                      f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, "
-                      f"{row['ratio_to_same_batch_one_thread']:.2f}x this batch on 1 thread, {row['sim_duration_s']:.0f} s each)")
-            by_round = ", ".join(f"{r:.2f}x" for r in result["batch_64_on_2_threads_over_batch_64_on_1_thread_by_round"])
+                print(
+                    f"  batch of {row['n']:>2} on {row['threads']} thread{'s' if row['threads'] != 1 else ' '}: "
+                    f"{row['system_s_per_wall_s']:7.0f} system-s per wall-s "
+                    f"({row['ratio_to_one_run_one_thread']:.2f}x one run on 1 thread, "
+                    f"{row['ratio_to_same_batch_one_thread']:.2f}x this batch on 1 thread, "
+                    f"{row['sim_duration_s']:.0f} s each)"
+                )
+            by_round = ", ".join(
+                f"{r:.2f}x" for r in result["batch_64_on_2_threads_over_batch_64_on_1_thread_by_round"]
+            )
             print(f"  batch of 64, 2 threads over 1, within each round of repeats: {by_round}")
         return 0
     if args.component == "pipe":
@@ -333,7 +355,9 @@ def discover_commands() -> dict[str, Any]:
 def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentParser:
     """The argument parser: this package's commands and ``plugins`` (by default those discovered)."""
     plugins = discover_commands() if plugins is None else plugins
-    parser = argparse.ArgumentParser(prog=PROG, description="Deep-ocean mining system simulator and RL environment (deepsea-gym).")
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Deep-ocean mining system simulator and RL environment (deepsea-gym)."
+    )
     parser.set_defaults(plugins=plugins)
     from . import __version__
 
@@ -341,7 +365,8 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     parser.add_argument("--verbose", action="store_true",
                         help="on an error with several problems, also list them one per line")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    config_help = "the configs/ folder holding system/<name>.toml (default: $DEEPSEA_CONFIG_DIR, else found upward from the scenario or the working directory, else the checkout built from)"
+    config_help = ("the configs/ folder holding system/<name>.toml (default: $DEEPSEA_CONFIG_DIR, else found upward "
+                   "from the scenario or the working directory, else the checkout built from)")
 
     p = sub.add_parser("simulate", help="run one scenario file, write timeseries.csv and summary.json")
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
@@ -352,14 +377,17 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="measure simulated seconds per wall-clock second")
-    p.add_argument("component", choices=["miner", "pipe", "system", "env", "static", "train", "soak", "sweep"],
-                   help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
-                        "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
-                        "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
-                        "miner positions and yaws; train: PPO end to end on 16 native envs against a trivial numpy VecEnv "
-                        "(needs the training package); soak: a randomised 16-env vector env for --steps env steps "
-                        "(default 1e6): rate, memory slope, threads; sweep: --episodes of --sweep-file in this process "
-                        "and on a local Ray, episodes/s of each and their ratio")
+    p.add_argument(
+        "component",
+        choices=["miner", "pipe", "system", "env", "static", "train", "soak", "sweep"],
+        help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
+        "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
+        "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
+        "miner positions and yaws; train: PPO end to end on 16 native envs against a trivial numpy VecEnv "
+        "(needs the training package); soak: a randomised 16-env vector env for --steps env steps "
+        "(default 1e6): rate, memory slope, threads; sweep: --episodes of --sweep-file in this process "
+        "and on a local Ray, episodes/s of each and their ratio",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
     p.add_argument("--steps", type=int, default=None, metavar="N",
@@ -368,22 +396,32 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
                    help="system: simulated seconds of each batch run (default 60)")
     p.add_argument("--timesteps", type=int, default=20480, metavar="N",
                    help="train: PPO steps per run (default 20480: five rollouts of 16 x 256)")
-    p.add_argument("--repeats", type=int, default=3, metavar="N", help="train, sweep: runs of each, the fastest kept (default 3)")
+    p.add_argument(
+        "--repeats", type=int, default=3, metavar="N", help="train, sweep: runs of each, the fastest kept (default 3)"
+    )
     p.add_argument("--draws", type=int, default=1000, metavar="N", help="static: random starts (default 1000)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="static: seed of the draws (default 0)")
     p.add_argument("--sweep-file", type=Path, default=None, metavar="SWEEP.toml",
                    help="sweep: the sweep (default configs/sweeps/operation_modes.toml)")
-    p.add_argument("--episodes", type=int, default=48, metavar="N", help="sweep: episodes run by each engine (default 48)")
+    p.add_argument(
+        "--episodes", type=int, default=48, metavar="N", help="sweep: episodes run by each engine (default 48)"
+    )
     p.add_argument("--system", default="paper", help="system config name (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("evaluate", help="drive the coupled system along a path; write timeseries.csv, summary.json, figures")
+    p = sub.add_parser(
+        "evaluate", help="drive the coupled system along a path; write timeseries.csv, summary.json, figures"
+    )
     p.add_argument("--mode", required=True, metavar="I|II|random|PATH.toml",
                    help="mode I, mode II, the random lane generator's path for --seed, or a path file")
-    p.add_argument("--controller", default="baseline", metavar="baseline|pretrained|pretrained-direct|MODEL.zip",
-                   help="who drives: the baseline controller (default), a bundled policy (pretrained: the residual "
-                        "one; pretrained-direct: the path-following task's, which steers itself), or a trained SB3 model")
+    p.add_argument(
+        "--controller",
+        default="baseline",
+        metavar="baseline|pretrained|pretrained-direct|MODEL.zip",
+        help="who drives: the baseline controller (default), a bundled policy (pretrained: the residual "
+        "one; pretrained-direct: the path-following task's, which steers itself), or a trained SB3 model",
+    )
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (created)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random path (default 0)")
     p.add_argument("--system", default="paper", help="system config name or file (default paper)")
@@ -398,24 +436,42 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("sweep", help="a grid or sample of operation settings (paths, tow strategies, sediments, currents, "
-                                     "seeds), every episode to its end; one row each in OUT/results.csv; resumable")
-    p.add_argument("sweep_file", type=Path, metavar="SWEEP.toml", help="the sweep (configs/sweeps/operation_modes.toml shows the format)")
+    p = sub.add_parser(
+        "sweep",
+        help="a grid or sample of operation settings (paths, tow strategies, sediments, currents, "
+        "seeds), every episode to its end; one row each in OUT/results.csv; resumable",
+    )
+    p.add_argument(
+        "sweep_file",
+        type=Path,
+        metavar="SWEEP.toml",
+        help="the sweep (configs/sweeps/operation_modes.toml shows the format)",
+    )
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="output folder (created); run the same command again to resume a sweep that was stopped")
     engine = p.add_mutually_exclusive_group()
-    engine.add_argument("--ray-address", default=None, metavar="ADDR",
-                        help="the Ray cluster to run on (ray://host:10001, or auto); default: a local Ray of --num-cpus")
+    engine.add_argument(
+        "--ray-address",
+        default=None,
+        metavar="ADDR",
+        help="the Ray cluster to run on (ray://host:10001, or auto); default: a local Ray of --num-cpus",
+    )
     engine.add_argument("--no-ray", action="store_true",
                         help="run in this process on the rayon pool (--threads), without Ray")
-    p.add_argument("--num-cpus", type=int, default=None, metavar="N", help="the local Ray's CPUs (default: the machine's)")
-    p.add_argument("--threads", type=int, default=None, metavar="N", help="--no-ray: worker threads (default: the machine's cores)")
+    p.add_argument(
+        "--num-cpus", type=int, default=None, metavar="N", help="the local Ray's CPUs (default: the machine's)"
+    )
+    p.add_argument(
+        "--threads", type=int, default=None, metavar="N", help="--no-ray: worker threads (default: the machine's cores)"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("view", help="the replay page (and a video) of a run deepsea evaluate wrote")
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder deepsea evaluate --out wrote (its replay.npz)")
+    p.add_argument(
+        "run_dir", type=Path, metavar="RUN_DIR", help="a folder deepsea evaluate --out wrote (its replay.npz)"
+    )
     p.add_argument("--out", type=Path, default=None, metavar="FILE.html", help="the page (default RUN_DIR/replay.html)")
     p.add_argument("--video", type=Path, default=None, metavar="FILE.mp4", help="also the video of the run's frames")
     p.add_argument("--no-page", action="store_true", help="only the video")

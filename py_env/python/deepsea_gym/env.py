@@ -8,7 +8,8 @@ controller's command (by up to ``configs/env/mining.toml [residual]``), so a zer
 with ``action_mode="steer"`` the first component is the tracks' mean speed and the second a turn demand
 (beyond +-1/3 the tracks switch to the baseline relay's firm turning pair); with ``action_mode="yaw_rate"``
 the second is a yaw-rate demand (x 0.1 rad/s) that an inner loop holds every 0.1 s with that pair, and
-the ship's two correct the baseline's ship law (residual's ship scales). Components outside the box are clipped and counted in
+the ship's two correct the baseline's ship law (residual's ship scales). Components outside the box are clipped and
+counted in
 ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
 vector in the path frame (``OBSERVATION_NAMES``; docs/environment.md#observation gives units and scales).
 The reward is a sum of named weighted terms, each in ``info["reward_terms"]``.
@@ -109,8 +110,11 @@ def as_actions(actions: Any, num_envs: int) -> np.ndarray:
     if a.ndim != 2:
         # Only the rank is checked here: an array of another rank cannot cross into the bindings, which
         # check the shape of every 2-D one.
-        raise ConfigError(f"action: shape {tuple(np.shape(raw))}: must be ({num_envs}, 4)"
-                          + (" or (4,)" if num_envs == 1 else "") + " (left track, right track, ship along, ship across)")
+        raise ConfigError(
+            f"action: shape {tuple(np.shape(raw))}: must be ({num_envs}, 4)"
+            + (" or (4,)" if num_envs == 1 else "")
+            + " (left track, right track, ship along, ship across)"
+        )
     return a
 
 
@@ -240,7 +244,8 @@ class DeepSeaMiningEnv(gym.Env):
     """The coupled mining system on a path; see the module's docstring and docs/environment.md.
 
     Keyword arguments: ``path`` ("mode_I", "mode_II", "random" or a path file), ``system`` (config name or
-    file), ``overrides`` (dotted system keys), ``control_dt_s`` (default: ``configs/env/mining.toml``'s), ``randomize`` (True for the
+    file), ``overrides`` (dotted system keys), ``control_dt_s`` (default: ``configs/env/mining.toml``'s), ``randomize``
+    (True for the
     ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
     ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
     ("direct"; "residual": corrections to the baseline controller's command; "steer": the tracks' mean speed
@@ -298,7 +303,13 @@ class DeepSeaMiningEnv(gym.Env):
             self._needs_reset = True
         if self.render_mode == "human":
             self.render()
-        return np.array(rec["obs"][0], dtype=np.float32), float(rec["rewards"][0]), done_terminated, done_truncated, info
+        return (
+            np.array(rec["obs"][0], dtype=np.float32),
+            float(rec["rewards"][0]),
+            done_terminated,
+            done_truncated,
+            info,
+        )
 
     @property
     def control_dt_s(self) -> float:
@@ -363,8 +374,13 @@ class DeepSeaMiningEnv(gym.Env):
     # steps on exactly as the original would.
     def __getstate__(self) -> dict[str, Any]:
         seed, stream, word, actions = self._core.record(0)
-        return {"kwargs": self._kwargs, "render_mode": self.render_mode, "record": (seed, stream, word, np.array(actions)),
-                "needs_reset": self._needs_reset, "np_random": self._np_random}
+        return {
+            "kwargs": self._kwargs,
+            "render_mode": self.render_mode,
+            "record": (seed, stream, word, np.array(actions)),
+            "needs_reset": self._needs_reset,
+            "np_random": self._np_random,
+        }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(render_mode=state["render_mode"], **state["kwargs"])

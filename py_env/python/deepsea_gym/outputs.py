@@ -268,8 +268,10 @@ def comparison_table(summary: dict) -> str:
     lines = [f"{'quantity':<52} {'paper':>10} {'ours':>10} {'difference':>11}"]
     for row in summary["paper_comparison"]:
         scale, unit = (1e-3, "kN") if row["unit"] == "N" else (1.0, row["unit"])
-        lines.append(f"{row['quantity']:<52} {scale * row['paper']:>7.1f} {unit:<2} {scale * row['ours']:>7.2f} {unit:<2} "
-                     f"{scale * row['difference']:>+8.2f} {unit}")
+        lines.append(
+            f"{row['quantity']:<52} {scale * row['paper']:>7.1f} {unit:<2} {scale * row['ours']:>7.2f} {unit:<2} "
+            f"{scale * row['difference']:>+8.2f} {unit}"
+        )
     return "\n".join(lines)
 
 
@@ -277,10 +279,14 @@ def evaluation_line(summary: dict, out_dir: Path | None) -> str:
     """One line on an evaluation's summary (``deepsea evaluate``, ``deepsea demo``)."""
     v = summary["limit_violations"]
     broken = ", ".join(f"{x['limit']} at {x['time_s']:.0f} s" for x in v) or "none"
-    return (f"{summary['path']} ({summary['controller']}): {summary['status']} in {summary['time_s']:.0f} s, "
-            f"{summary['path_s_reached_m']:.0f} of {summary['path_length_m']:.0f} m; cross-track rms "
-            f"{summary['cross_track_rms_m']:.2f} m max {summary['cross_track_max_m']:.2f} m; deflection max "
-            f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_n']:.1f} to "
-            f"{1e-3 * summary['hose_force_long_max_n']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_n']:.1f} kN, "
-            f"vert mean {1e-3 * summary['hose_force_vert_mean_n']:.1f} kN; limits broken: {broken}"
-            + (f" -> {out_dir}" if out_dir is not None else ""))
+    return (
+        f"{summary['path']} ({summary['controller']}): {summary['status']} in {summary['time_s']:.0f} s, "
+        f"{summary['path_s_reached_m']:.0f} of {summary['path_length_m']:.0f} m; cross-track rms "
+        f"{summary['cross_track_rms_m']:.2f} m max {summary['cross_track_max_m']:.2f} m; deflection max "
+        f"{summary['lift_deflection_max_deg']:.2f} deg; hose force long {1e-3 * summary['hose_force_long_min_n']:.1f} "
+        "to "
+        f"{1e-3 * summary['hose_force_long_max_n']:.1f} kN, lat |max| {1e-3 * summary['hose_force_lat_absmax_n']:.1f} "
+        "kN, "
+        f"vert mean {1e-3 * summary['hose_force_vert_mean_n']:.1f} kN; limits broken: {broken}"
+        + (f" -> {out_dir}" if out_dir is not None else "")
+    )

@@ -201,16 +201,33 @@ def evaluation_figures(res: Series, summary: Mapping, out_dir: Path) -> list[Pat
     paper = {row["key"]: row["paper"] / (1e3 if row["unit"] == "N" else 1.0) for row in summary["paper_comparison"]}
     fig, axes = _figure(3, 2.2)
     for ax, key, label, band in (
-        (axes[0], "hose_force_long_n", "longitudinal [kN]", (paper["hose_force_long_min_n"], paper["hose_force_long_max_n"])),
-        (axes[1], "hose_force_lat_n", "lateral [kN]", (-paper["hose_force_lat_absmax_n"], paper["hose_force_lat_absmax_n"])),
-        (axes[2], "hose_force_vert_n", "vertical [kN]", (paper["hose_force_vert_mean_n"] - 0.5, paper["hose_force_vert_mean_n"] + 0.5)),
+        (
+            axes[0],
+            "hose_force_long_n",
+            "longitudinal [kN]",
+            (paper["hose_force_long_min_n"], paper["hose_force_long_max_n"]),
+        ),
+        (
+            axes[1],
+            "hose_force_lat_n",
+            "lateral [kN]",
+            (-paper["hose_force_lat_absmax_n"], paper["hose_force_lat_absmax_n"]),
+        ),
+        (
+            axes[2],
+            "hose_force_vert_n",
+            "vertical [kN]",
+            (paper["hose_force_vert_mean_n"] - 0.5, paper["hose_force_vert_mean_n"] + 0.5),
+        ),
     ):
         _paper_band(ax, *band, "paper's reported range")
         ax.plot(t, res[key] / 1e3, label="this run")
         ax.set_ylabel(label)
         _legend(ax)
     _time_axes(axes, t)
-    paths.append(_save(fig, out_dir / "hose_force.png", f"{title}: hose force on the miner, body frame (paper Fig. 14)"))
+    paths.append(
+        _save(fig, out_dir / "hose_force.png", f"{title}: hose force on the miner, body frame (paper Fig. 14)")
+    )
 
     fig, axes = _figure(2, 2.4)
     axes[0].plot(t, res["lift_deflection_deg"], label="chord from vertical")

@@ -224,7 +224,7 @@ def _display(draw: ImageDraw.ImageDraw, data: Mapping, box: tuple[int, int, int,
         # The value on a scale from the band's edges widened by half the band each side.
         span = hi - lo
         a, b = lo - 0.5 * span, hi + 0.5 * span
-        to_px = lambda v: bar_x + bar_w * (min(max(v, a), b) - a) / (b - a)  # noqa: E731
+        to_px = lambda v, a=a, b=b: bar_x + bar_w * (min(max(v, a), b) - a) / (b - a)  # noqa: E731
         draw.rectangle([to_px(lo), y + 3, to_px(hi), y + 11], fill=(200, 220, 200))
         draw.line([(to_px(value), y + 1), (to_px(value), y + 13)], fill=colour, width=3)
         y += 15

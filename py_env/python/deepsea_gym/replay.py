@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -347,16 +346,52 @@ def page_figure(replay: Replay):
     title = (f"{shown('path')} ({shown('controller')}): {shown('status')} in "
              f"{float(replay.meta.get('time_s') or f['t_s'][-1]):.0f} s; a frame every {interval:g} s")
     fig.update_layout(
-        title={"text": title, "x": 0.01}, height=760, margin={"l": 10, "r": 10, "t": 60, "b": 10},
-        legend={"orientation": "h", "y": -0.02, "x": 0.0}, template="plotly_white",
-        sliders=[{"active": 0, "steps": steps, "x": 0.08, "len": 0.9, "y": 0.0, "yanchor": "top",
-                  "currentvalue": {"prefix": "t = ", "suffix": " s"}, "pad": {"t": 40}}],
-        updatemenus=[{"type": "buttons", "x": 0.0, "y": 0.0, "yanchor": "top", "pad": {"t": 40},
-                      "buttons": [{"label": "play", "method": "animate",
-                                   "args": [None, {"frame": {"duration": 100, "redraw": True}, "fromcurrent": True,
-                                                   "transition": {"duration": 0}}]},
-                                  {"label": "pause", "method": "animate",
-                                   "args": [[None], {"frame": {"duration": 0, "redraw": False}, "mode": "immediate"}]}]}])
+        title={"text": title, "x": 0.01},
+        height=760,
+        margin={"l": 10, "r": 10, "t": 60, "b": 10},
+        legend={"orientation": "h", "y": -0.02, "x": 0.0},
+        template="plotly_white",
+        sliders=[
+            {
+                "active": 0,
+                "steps": steps,
+                "x": 0.08,
+                "len": 0.9,
+                "y": 0.0,
+                "yanchor": "top",
+                "currentvalue": {"prefix": "t = ", "suffix": " s"},
+                "pad": {"t": 40},
+            }
+        ],
+        updatemenus=[
+            {
+                "type": "buttons",
+                "x": 0.0,
+                "y": 0.0,
+                "yanchor": "top",
+                "pad": {"t": 40},
+                "buttons": [
+                    {
+                        "label": "play",
+                        "method": "animate",
+                        "args": [
+                            None,
+                            {
+                                "frame": {"duration": 100, "redraw": True},
+                                "fromcurrent": True,
+                                "transition": {"duration": 0},
+                            },
+                        ],
+                    },
+                    {
+                        "label": "pause",
+                        "method": "animate",
+                        "args": [[None], {"frame": {"duration": 0, "redraw": False}, "mode": "immediate"}],
+                    },
+                ],
+            }
+        ],
+    )
     return fig
 
 

@@ -135,12 +135,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--env-id", default=TASK)
     ap.add_argument("--gamma", type=float, default=GAMMA)
     a = ap.parse_args(argv)
-    print(f"| path | {' | '.join(POLICIES)} | discounted from {BEFORE_TURN_M:.0f} m before the first turn (gamma {a.gamma}) |")
+    print(
+        f"| path | {' | '.join(POLICIES)} | discounted from {BEFORE_TURN_M:.0f} m before the first turn (gamma "
+        f"{a.gamma}) |"
+    )
     print("|---|" + "---|" * (len(POLICIES) + 1))
     for path in a.paths:
         rows = [rollout(p, path, a.env_id, a.gamma) for p in POLICIES]
         cells = [f"{r['return']:.0f} ({r['steps']} steps, {'done' if r['completed'] else r['status']})" for r in rows]
-        disc = " / ".join("-" if r["discounted_from_turn"] is None else f"{r['discounted_from_turn']:.0f}" for r in rows)
+        disc = " / ".join(
+            "-" if r["discounted_from_turn"] is None else f"{r['discounted_from_turn']:.0f}" for r in rows
+        )
         print(f"| {path} | {' | '.join(cells)} | {disc} |", flush=True)
 
 

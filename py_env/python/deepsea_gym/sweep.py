@@ -79,17 +79,36 @@ def plan(file: str | os.PathLike, config_dir: str | os.PathLike | None = None) -
     file = resolve_sweep_file(file, config_dir)
     raw = json.loads(_core.plan_sweep(file, config_dir=config_dir))
     figure = raw.get("figure")
-    p = Plan(raw["name"], file, raw["controllers"], raw["episodes_per_task"], raw["axes"], raw["value_keys"], raw["columns"],
-             raw["summary_columns"], raw["episodes"], figure)
+    p = Plan(
+        raw["name"],
+        file,
+        raw["controllers"],
+        raw["episodes_per_task"],
+        raw["axes"],
+        raw["value_keys"],
+        raw["columns"],
+        raw["summary_columns"],
+        raw["episodes"],
+        figure,
+    )
     numeric = set(p.value_keys) | set(p.summary_columns) - {"status", "path_completed", "limit_violated", "failure"}
     if figure is not None:
         extra = set(figure) - {"x", "y", "color", "marker", "title", "x_log"}
-        if extra or "x" not in figure or not isinstance(figure.get("y"), list) or not isinstance(figure.get("x_log", False), bool):
-            raise ConfigError(f"{file}: [figure] must have x and y (a list of columns) and may have color, marker, title and "
-                              f"x_log (true or false); got {sorted(figure)}")
+        if (
+            extra
+            or "x" not in figure
+            or not isinstance(figure.get("y"), list)
+            or not isinstance(figure.get("x_log", False), bool)
+        ):
+            raise ConfigError(
+                f"{file}: [figure] must have x and y (a list of columns) and may have color, marker, title and "
+                f"x_log (true or false); got {sorted(figure)}"
+            )
         for key in ("color", "marker"):
             if key in figure and figure[key] not in p.columns:
-                raise ConfigError(f"{file}: figure.{key} = {figure[key]!r}: must be a column of the results: {', '.join(p.columns)}")
+                raise ConfigError(
+                    f"{file}: figure.{key} = {figure[key]!r}: must be a column of the results: {', '.join(p.columns)}"
+                )
         for key, name in [("x", figure["x"])] + [("y", y) for y in figure["y"]]:
             if name not in numeric:
                 raise ConfigError(f"{file}: figure.{key} = {name!r}: must be a numeric column of the results: "
@@ -139,7 +158,9 @@ class _Table:
                 reader = csv.reader(f)
                 header = next(reader, None)
                 if header is not None and header != columns:
-                    raise ConfigError(f"{path}: its columns differ from this sweep's; give another --out or remove the folder")
+                    raise ConfigError(
+                        f"{path}: its columns differ from this sweep's; give another --out or remove the folder"
+                    )
                 for row in reader:
                     if len(row) == len(columns):
                         self.done.add(int(row[0]))
@@ -200,7 +221,10 @@ def load_policy(spec: str) -> Any:
     if spec not in _LOADED:
         found = sorted(entry_points(group=POLICIES_GROUP), key=lambda e: e.name)
         if not found:
-            raise ConfigError(f"sweep.controllers has {spec!r}: trained controllers need the training package (pip install ./training)")
+            raise ConfigError(
+                f"sweep.controllers has {spec!r}: trained controllers need the training package (pip install "
+                "./training)"
+            )
         _LOADED[spec] = found[0].load()(spec)
     return _LOADED[spec]
 
@@ -267,8 +291,15 @@ def run(file: str | os.PathLike, out: str | os.PathLike, *, use_ray: bool = True
 
 
 def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, quiet, log, limit) -> SweepOutcome:
-    meta = {"name": p.name, "sweep_file": str(p.source.resolve()), "episodes": len(p.episodes), "digest_sha256": p.digest,
-            "axes": p.axes, "value_keys": p.value_keys, "columns": p.columns}
+    meta = {
+        "name": p.name,
+        "sweep_file": str(p.source.resolve()),
+        "episodes": len(p.episodes),
+        "digest_sha256": p.digest,
+        "axes": p.axes,
+        "value_keys": p.value_keys,
+        "columns": p.columns,
+    }
     previous = out / PLAN
     if previous.exists():
         try:
@@ -276,9 +307,11 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
         except ValueError as e:
             raise ConfigError(f"{previous}: is not a sweep's record ({e}); give another --out or remove it") from None
         if old.get("digest_sha256") != p.digest:
-            raise ConfigError(f"--out = {str(out)!r}: holds the results of a different sweep ({old.get('name')!r}, "
-                              f"{old.get('episodes')} episodes; this one is {p.name!r}, {len(p.episodes)}); give another --out, "
-                              "or remove the folder to start again")
+            raise ConfigError(
+                f"--out = {str(out)!r}: holds the results of a different sweep ({old.get('name')!r}, "
+                f"{old.get('episodes')} episodes; this one is {p.name!r}, {len(p.episodes)}); give another --out, "
+                "or remove the folder to start again"
+            )
     else:
         write_json(meta, previous)
     for controller in p.controllers:
@@ -287,7 +320,10 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
     table = _Table(out / RESULTS, p.columns)
     already = len(table.done)
     # Longest first, so the last tasks are short and the workers finish together.
-    todo = sorted((e for e in p.episodes if e["episode_id"] not in table.done), key=lambda e: (-e["path_length_m"], e["episode_id"]))
+    todo = sorted(
+        (e for e in p.episodes if e["episode_id"] not in table.done),
+        key=lambda e: (-e["path_length_m"], e["episode_id"]),
+    )
     if limit is not None:
         todo = todo[:limit]
     failed = 0
@@ -298,7 +334,10 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
     if counter is not None:
         counter.update(already)
     if already:
-        log(f"sweep {p.name}: {already} of {len(p.episodes)} episodes already in {out / RESULTS}; running the other {len(todo)}")
+        log(
+            f"sweep {p.name}: {already} of {len(p.episodes)} episodes already in {out / RESULTS}; running the other "
+            f"{len(todo)}"
+        )
 
     # In-process, rows arrive from the pool's threads (each holding the GIL only while it calls here; the
     # file's sync lets it go), so one at a time.
@@ -321,7 +360,9 @@ def _run_locked(p: Plan, out: Path, *, use_ray, ray_address, num_cpus, threads, 
             engine = f"in-process, {n} threads"
             baseline = [e for e in todo if e["controller"] == "baseline"]
             if baseline:
-                _core.run_sweep_episodes([json.dumps(e) for e in baseline], threads=n, on_row=lambda text: record([json.loads(text)]))
+                _core.run_sweep_episodes(
+                    [json.dumps(e) for e in baseline], threads=n, on_row=lambda text: record([json.loads(text)])
+                )
             for controller, texts in _tasks(p, [e for e in todo if e["controller"] != "baseline"], p.episodes_per_task):
                 record([json.loads(t) for t in run_policy_task(controller, texts, threads=n)])
         elif todo:
@@ -372,8 +413,10 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
             record([json.loads(text) for text in rows])
         engine = f"Ray, {cpus} CPUs, {len(chunks)} tasks of up to {per_task} episodes"
         if failures:
-            raise SimulationError(f"sweep {p.name}: {len(failures)} of {len(chunks)} Ray tasks failed ({failures[0]}); "
-                                  "the other tasks' rows are in the table: run the same command again to retry the rest")
+            raise SimulationError(
+                f"sweep {p.name}: {len(failures)} of {len(chunks)} Ray tasks failed ({failures[0]}); "
+                "the other tasks' rows are in the table: run the same command again to retry the rest"
+            )
         return engine
     finally:
         if started:

@@ -11,7 +11,7 @@ per env, Gymnasium's as arrays with ``_key`` masks.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -193,7 +193,11 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         if autoreset_mode == AutoresetMode.DISABLED or autoreset_mode == "disabled":
             raise ConfigError(f"autoreset_mode = {autoreset_mode!r}: must be \"same_step\" or \"next_step\" "
                               "(a disabled autoreset needs reset masks, which this env does not take)")
-        name = _AUTORESET_NAMES.get(autoreset_mode, autoreset_mode) if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
+        name = (
+            _AUTORESET_NAMES.get(autoreset_mode, autoreset_mode)
+            if isinstance(autoreset_mode, AutoresetMode)
+            else autoreset_mode
+        )
         n = self._make_core(num_envs, threads, dict(env_kwargs, max_episode_steps=max_episode_steps),
                             autoreset_mode=name)
         self.autoreset_mode = AutoresetMode.NEXT_STEP if name == "next_step" else AutoresetMode.SAME_STEP
@@ -226,7 +230,9 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         infos = vector_info(rec, envs=~ended)
         step_infos = env_infos(rec)
         for i in np.flatnonzero(ended):
-            infos = self._add_info(infos, {"final_obs": rec["final_observation"][i].copy(), "final_info": step_infos[i]}, i)
+            infos = self._add_info(
+                infos, {"final_obs": rec["final_observation"][i].copy(), "final_info": step_infos[i]}, i
+            )
             infos = self._add_info(infos, progress_info(self._core, i), i)
         return rec["obs"], rec["rewards"], rec["terminated"], rec["truncated"], infos
 

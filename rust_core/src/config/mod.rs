@@ -269,14 +269,22 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
     c.positive(&key("outer_diameter_m"), p.outer_diameter_m);
     c.non_negative(&key("inner_diameter_m"), p.inner_diameter_m);
     if p.inner_diameter_m >= p.outer_diameter_m {
-        c.fail(&key("inner_diameter_m"), p.inner_diameter_m, format!("must be below {name}.outer_diameter_m = {}", p.outer_diameter_m));
+        c.fail(
+            &key("inner_diameter_m"),
+            p.inner_diameter_m,
+            format!("must be below {name}.outer_diameter_m = {}", p.outer_diameter_m),
+        );
     }
     c.positive(&key("density_kg_m3"), p.density_kg_m3);
     c.positive(&key("youngs_modulus_pa"), p.youngs_modulus_pa);
     c.positive(&key("shear_modulus_pa"), p.shear_modulus_pa);
     c.positive(&key("element_length_m"), p.element_length_m);
     if p.element_length_m > p.length_m {
-        c.fail(&key("element_length_m"), p.element_length_m, format!("must not exceed {name}.length_m = {}", p.length_m));
+        c.fail(
+            &key("element_length_m"),
+            p.element_length_m,
+            format!("must not exceed {name}.length_m = {}", p.length_m),
+        );
     } else if p.element_length_m > 0.0 && (p.length_m / p.element_length_m).round() > MAX_PIPE_ELEMENTS as f64 {
         c.fail(&key("element_length_m"), p.element_length_m, format!("gives more than {MAX_PIPE_ELEMENTS} elements"));
     }
@@ -354,7 +362,10 @@ impl SystemConfig {
                 c.fail(
                     "solver.miner_min_dt_s",
                     min,
-                    format!("must be in (0, solver.miner_cruise_dt_s = {}] s (the longest adaptive step)", self.solver.miner_cruise_dt_s),
+                    format!(
+                        "must be in (0, solver.miner_cruise_dt_s = {}] s (the longest adaptive step)",
+                        self.solver.miner_cruise_dt_s
+                    ),
                 );
             }
         }
@@ -377,7 +388,10 @@ impl SystemConfig {
             c.fail(
                 "miner.mass_water_kg",
                 m.mass_water_kg,
-                format!("must not exceed miner.mass_air_kg = {} (the displaced volume would be negative)", m.mass_air_kg),
+                format!(
+                    "must not exceed miner.mass_air_kg = {} (the displaced volume would be negative)",
+                    m.mass_air_kg
+                ),
             );
         }
         for (key, v) in [
@@ -395,7 +409,11 @@ impl SystemConfig {
         }
         c.non_negative("miner.grouser_height_m", m.grouser_height_m);
         if m.contact_length_m > m.length_m {
-            c.fail("miner.contact_length_m", m.contact_length_m, format!("must not exceed miner.length_m = {}", m.length_m));
+            c.fail(
+                "miner.contact_length_m",
+                m.contact_length_m,
+                format!("must not exceed miner.length_m = {}", m.length_m),
+            );
         }
         if m.track_spacing_m < m.track_width_m {
             c.fail(
@@ -408,10 +426,7 @@ impl SystemConfig {
             c.fail(
                 "miner.track_spacing_m",
                 m.track_spacing_m,
-                format!(
-                    "plus miner.track_width_m = {} must not exceed miner.width_m = {}",
-                    m.track_width_m, m.width_m
-                ),
+                format!("plus miner.track_width_m = {} must not exceed miner.width_m = {}", m.track_width_m, m.width_m),
             );
         }
         c.within("miner.cg_from_contact_rear_m", m.cg_from_contact_rear_m, 0.0, false, m.contact_length_m, false);
@@ -484,7 +499,14 @@ impl SystemConfig {
         for (i, v) in self.coupling.attachment_body_m.iter().enumerate() {
             let half = [m.length_m, m.width_m, m.height_m][i];
             if !(v.is_finite() && v.abs() <= half) {
-                c.fail(&format!("coupling.attachment_body_m[{i}]"), v, format!("must be a finite coordinate within ±{half} m of the mass centre (the miner's {})", ["length", "width", "height"][i]));
+                c.fail(
+                    &format!("coupling.attachment_body_m[{i}]"),
+                    v,
+                    format!(
+                        "must be a finite coordinate within ±{half} m of the mass centre (the miner's {})",
+                        ["length", "width", "height"][i]
+                    ),
+                );
             }
         }
         let k = &self.controller;
@@ -495,7 +517,14 @@ impl SystemConfig {
         c.within("controller.max_intercept_angle_deg", k.max_intercept_angle_deg, 0.0, true, 90.0, false);
         c.non_negative("controller.heading_lead_m", k.heading_lead_m);
         c.within("controller.heading_deadband_deg", k.heading_deadband_deg, 0.0, true, 90.0, false);
-        c.within("controller.turn_track_difference_m_s", k.turn_track_difference_m_s, 0.0, false, 2.0 * m.drive.max_speed_m_s, true);
+        c.within(
+            "controller.turn_track_difference_m_s",
+            k.turn_track_difference_m_s,
+            0.0,
+            false,
+            2.0 * m.drive.max_speed_m_s,
+            true,
+        );
         c.non_negative("controller.start_ramp_s", k.start_ramp_s);
         c.within("controller.update_interval_s", k.update_interval_s, 0.0, false, 60.0, true);
         if !is_whole_number_of_steps(k.update_interval_s, self.solver.pipe_dt_s) {

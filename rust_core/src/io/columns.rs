@@ -65,14 +65,25 @@ pub fn check_sample_count(
     Err(too_many_samples(source, duration, interval, format!("{samples:.3e} samples: at most {MAX_SAMPLES:e}")))
 }
 
-fn too_many_samples(source: &str, duration: (&str, f64), interval: (&str, f64), count: String) -> crate::error::ConfigError {
+fn too_many_samples(
+    source: &str,
+    duration: (&str, f64),
+    interval: (&str, f64),
+    count: String,
+) -> crate::error::ConfigError {
     // 1e308 spelled out is 309 digits.
     let shown = |v: f64| if v.abs() >= 1e15 || (v != 0.0 && v.abs() < 1e-6) { format!("{v:e}") } else { v.to_string() };
     crate::error::ConfigError::single(
         source,
         duration.0,
         shown(duration.1),
-        format!("with {} = {} s that is {count}; shorten {} or lengthen {}", interval.0, shown(interval.1), duration.0, interval.0),
+        format!(
+            "with {} = {} s that is {count}; shorten {} or lengthen {}",
+            interval.0,
+            shown(interval.1),
+            duration.0,
+            interval.0
+        ),
     )
 }
 
@@ -150,7 +161,8 @@ pub const PIPELINE_COLUMNS: [&str; 14] = [
 ];
 
 /// Columns a pipeline scenario with the hose adds.
-pub const HOSE_COLUMNS: [&str; 4] = ["hose_top_tension_n", "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"];
+pub const HOSE_COLUMNS: [&str; 4] =
+    ["hose_top_tension_n", "hose_force_long_n", "hose_force_lat_n", "hose_force_vert_n"];
 
 pub(crate) fn record_hose_row(
     chain: &crate::physics::Chain,
@@ -202,7 +214,14 @@ pub(crate) fn record_pipeline_row(
     data.extend_from_slice(&row);
 }
 
-pub(crate) fn record_row(miner: &Miner, t: f64, command: [f64; 2], yaw_unwrapped: f64, tally: &crate::physics::StepTally, data: &mut Vec<f64>) {
+pub(crate) fn record_row(
+    miner: &Miner,
+    t: f64,
+    command: [f64; 2],
+    yaw_unwrapped: f64,
+    tally: &crate::physics::StepTally,
+    data: &mut Vec<f64>,
+) {
     let s = &miner.state;
     let loads = miner.loads();
     let rotation = s.orientation.to_rotation_matrix();
@@ -271,7 +290,13 @@ pub const PATH_COLUMNS: [&str; 8] = [
 /// Every column of a coupled run: the miner's, then the pipeline's (without its repeated `t`), the
 /// hose's (force on the miner in the miner's body frame), then the path's.
 pub fn coupled_columns() -> Vec<&'static str> {
-    COLUMNS.iter().chain(&PIPELINE_COLUMNS[1..]).chain(HOSE_COLUMNS.iter()).chain(PATH_COLUMNS.iter()).copied().collect()
+    COLUMNS
+        .iter()
+        .chain(&PIPELINE_COLUMNS[1..])
+        .chain(HOSE_COLUMNS.iter())
+        .chain(PATH_COLUMNS.iter())
+        .copied()
+        .collect()
 }
 
 pub(crate) fn record_coupled_shape(e: &Episode, shape: &mut Vec<f64>, modules: &mut Vec<f64>) {

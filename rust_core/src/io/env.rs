@@ -6,9 +6,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::{ConfigError, Result};
 use crate::io::toml::{deserialize, read_table};
 use crate::io::{load_system, system_file, working_dir, Override};
-use crate::error::{ConfigError, Result};
 use crate::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
 use crate::system::{LaneGeneratorSpec, MiningPath};
 
@@ -31,16 +31,30 @@ pub fn path_name(choice: &str) -> Option<&'static str> {
 
 /// A path by name: `I`/`mode_I`, `II`/`mode_II`, `random` (the generator's pattern for `seed`), or a
 /// path file. `deepsea evaluate` and the env both take their paths from here.
-pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::result::Result<MiningPath, ConfigError> {
+pub fn resolve_path(
+    choice: &str,
+    seed: u64,
+    config_dir: Option<&Path>,
+) -> std::result::Result<MiningPath, ConfigError> {
     let Some(name) = path_name(choice) else {
         let p = Path::new(choice);
         if !p.is_file() {
-            return Err(ConfigError::single("<arguments>", "path", format!("\"{choice}\""), format!("must be {PATH_NAMES}, or a path file that exists")));
+            return Err(ConfigError::single(
+                "<arguments>",
+                "path",
+                format!("\"{choice}\""),
+                format!("must be {PATH_NAMES}, or a path file that exists"),
+            ));
         }
         return MiningPath::from_file(p);
     };
     let dir = config_dir.ok_or_else(|| {
-        ConfigError::single("<arguments>", "path", format!("\"{choice}\""), "cannot find a configs/ folder for the named paths; set DEEPSEA_CONFIG_DIR or give a path file")
+        ConfigError::single(
+            "<arguments>",
+            "path",
+            format!("\"{choice}\""),
+            "cannot find a configs/ folder for the named paths; set DEEPSEA_CONFIG_DIR or give a path file",
+        )
     })?;
     let file = dir.join("paths").join(format!("{name}.toml"));
     if name == "random" {
@@ -56,11 +70,20 @@ pub fn resolve_path(choice: &str, seed: u64, config_dir: Option<&Path>) -> std::
 /// name that is a file of `configs/paths/` (`random_short_lanes`) means that file.
 pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Result<PathSource, ConfigError> {
     if choice == "random" {
-        let dir = config_dir.ok_or_else(|| ConfigError::single(ARGS, "path", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
+        let dir = config_dir.ok_or_else(|| {
+            ConfigError::single(
+                ARGS,
+                "path",
+                "\"random\"",
+                "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR",
+            )
+        })?;
         return Ok(PathSource::Random(LaneGeneratorSpec::from_file(&dir.join("paths").join("random.toml"))?));
     }
     // A bare name of a file in configs/paths/ (random_short_lanes) is that file.
-    let named = config_dir.map(|d| d.join("paths").join(format!("{choice}.toml"))).filter(|f| path_name(choice).is_none() && !choice.contains(['/', '.']) && f.is_file());
+    let named = config_dir
+        .map(|d| d.join("paths").join(format!("{choice}.toml")))
+        .filter(|f| path_name(choice).is_none() && !choice.contains(['/', '.']) && f.is_file());
     let file = named.as_deref().unwrap_or(Path::new(choice));
     if file.is_file() && read_table(file, "path").is_ok_and(|t| t.contains_key("random")) {
         // A lane generator's file (a [random] table, as configs/paths/random.toml): a new pattern from its
@@ -68,7 +91,9 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
         return Ok(PathSource::Random(LaneGeneratorSpec::from_file(file)?));
     }
     if let Some(seed) = choice.strip_prefix("random:") {
-        let seed: u64 = seed.parse().map_err(|_| ConfigError::single(ARGS, "path", format!("\"{choice}\""), "random:N needs an integer seed N >= 0"))?;
+        let seed: u64 = seed.parse().map_err(|_| {
+            ConfigError::single(ARGS, "path", format!("\"{choice}\""), "random:N needs an integer seed N >= 0")
+        })?;
         return Ok(PathSource::Fixed(resolve_path("random", seed, config_dir)?));
     }
     let choice = named.as_deref().and_then(Path::to_str).unwrap_or(choice);
@@ -103,13 +128,23 @@ pub fn load_env_config(
             if !target.contains_key(&name) {
                 let mut known: Vec<&str> = target.keys().map(String::as_str).collect();
                 known.sort();
-                return Err(ConfigError::single(ARGS, format!("{section}[\"{name}\"]"), value.to_string(), format!("is not a {section} name; known: {}", known.join(", "))));
+                return Err(ConfigError::single(
+                    ARGS,
+                    format!("{section}[\"{name}\"]"),
+                    value.to_string(),
+                    format!("is not a {section} name; known: {}", known.join(", ")),
+                ));
             }
-            let v: toml::Value = serde_json::from_value(value.clone())
-                .map_err(|e| ConfigError::single(ARGS, format!("{section}[\"{name}\"]"), value.to_string(), e.to_string()))?;
+            let v: toml::Value = serde_json::from_value(value.clone()).map_err(|e| {
+                ConfigError::single(ARGS, format!("{section}[\"{name}\"]"), value.to_string(), e.to_string())
+            })?;
             let v = match v {
                 toml::Value::Integer(i) => toml::Value::Float(i as f64),
-                toml::Value::Array(a) => toml::Value::Array(a.into_iter().map(|x| if let toml::Value::Integer(i) = x { toml::Value::Float(i as f64) } else { x }).collect()),
+                toml::Value::Array(a) => toml::Value::Array(
+                    a.into_iter()
+                        .map(|x| if let toml::Value::Integer(i) = x { toml::Value::Float(i as f64) } else { x })
+                        .collect(),
+                ),
                 other => other,
             };
             target.insert(name, v);
@@ -124,7 +159,8 @@ pub fn load_env_config(
     // The arguments replace the file's values and are checked by the same rules; a problem is named under
     // the arguments when the arguments set that value (a `randomize` range given as a keyword is the
     // caller's, not the file's).
-    let mut given: Vec<String> = sections.iter().filter(|(_, json)| json.is_some()).map(|(name, _)| format!("{name}.")).collect();
+    let mut given: Vec<String> =
+        sections.iter().filter(|(_, json)| json.is_some()).map(|(name, _)| format!("{name}.")).collect();
     if let Some(dt) = control_dt_s {
         config.control_dt_s = dt;
         given.push("control_dt_s".into());
@@ -135,7 +171,9 @@ pub fn load_env_config(
     }
     let problems = config.validate();
     if !problems.is_empty() {
-        let from_arguments = problems.iter().all(|p| given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str()))));
+        let from_arguments = problems
+            .iter()
+            .all(|p| given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str()))));
         let source_name = if from_arguments { ARGS.to_string() } else { source };
         return Err(ConfigError { source_name, problems });
     }
@@ -149,7 +187,12 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
         "residual" => Ok(ActionMode::Residual),
         "steer" => Ok(ActionMode::Steer),
         "yaw_rate" => Ok(ActionMode::YawRate),
-        other => Err(ConfigError::single(ARGS, "action_mode", format!("\"{other}\""), "must be \"direct\", \"residual\", \"steer\" or \"yaw_rate\"")),
+        other => Err(ConfigError::single(
+            ARGS,
+            "action_mode",
+            format!("\"{other}\""),
+            "must be \"direct\", \"residual\", \"steer\" or \"yaw_rate\"",
+        )),
     }
 }
 
@@ -160,7 +203,12 @@ pub fn autoreset_mode(name: &str) -> std::result::Result<crate::rl::Autoreset, C
         "same_step" => Ok(Autoreset::SameStep),
         "next_step" => Ok(Autoreset::NextStep),
         "disabled" => Ok(Autoreset::Disabled),
-        other => Err(ConfigError::single(ARGS, "autoreset_mode", format!("\"{other}\""), "must be \"same_step\", \"next_step\" or \"disabled\"")),
+        other => Err(ConfigError::single(
+            ARGS,
+            "autoreset_mode",
+            format!("\"{other}\""),
+            "must be \"same_step\", \"next_step\" or \"disabled\"",
+        )),
     }
 }
 
@@ -238,10 +286,14 @@ impl EnvArgs {
         let system = load_system(&system_path, &self.overrides, "<overrides>")?;
         let env_file = match &self.env_config {
             Some(p) => p.clone(),
-            None => dir
-                .as_ref()
-                .map(|d| d.join("env").join("mining.toml"))
-                .ok_or_else(|| ConfigError::single(ARGS, "env_config", "", "cannot find configs/env/mining.toml; set DEEPSEA_CONFIG_DIR or pass env_config"))?,
+            None => dir.as_ref().map(|d| d.join("env").join("mining.toml")).ok_or_else(|| {
+                ConfigError::single(
+                    ARGS,
+                    "env_config",
+                    "",
+                    "cannot find configs/env/mining.toml; set DEEPSEA_CONFIG_DIR or pass env_config",
+                )
+            })?,
         };
         let env = load_env_config(
             &env_file,
@@ -270,7 +322,8 @@ impl EnvArgs {
             .into());
         }
         if let Some(problem) = env.termination.check_against_system(system.limits.cross_track_max_m) {
-            let source = if self.termination_json.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
+            let source =
+                if self.termination_json.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
             return Err(ConfigError { source_name: source, problems: vec![problem] }.into());
         }
         let path = path_source(&self.path, dir.as_deref())?;
@@ -316,7 +369,14 @@ pub fn load_variants(path: &Path) -> std::result::Result<Vec<(String, Variant)>,
             e
         })?;
         if let Some(cap) = variant.max_episode_steps {
-            episode_step_cap(cap).map_err(|_| ConfigError::single(&source, format!("\"{id}\".max_episode_steps"), cap.to_string(), MAX_EPISODE_STEPS_ALLOWED))?;
+            episode_step_cap(cap).map_err(|_| {
+                ConfigError::single(
+                    &source,
+                    format!("\"{id}\".max_episode_steps"),
+                    cap.to_string(),
+                    MAX_EPISODE_STEPS_ALLOWED,
+                )
+            })?;
         }
         variants.push((id, variant));
     }

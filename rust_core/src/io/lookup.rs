@@ -8,7 +8,12 @@ use crate::io::packaged::packaged_config_dir;
 /// The system file `system` means, and the `configs/` folder found on the way ([`find_config_dir`] from
 /// `base_dir`: a scenario's folder, else the working directory); the error names `source` and `system`.
 /// Every command and the env look systems up through this.
-pub fn system_file(system: &str, base_dir: &Path, config_dir: Option<&Path>, source: &str) -> Result<(PathBuf, Option<PathBuf>), ConfigError> {
+pub fn system_file(
+    system: &str,
+    base_dir: &Path,
+    config_dir: Option<&Path>,
+    source: &str,
+) -> Result<(PathBuf, Option<PathBuf>), ConfigError> {
     let dir = find_config_dir(config_dir, base_dir);
     let file = resolve_system_path(system, base_dir, dir.as_deref())
         .map_err(|allowed| ConfigError::single(source, "system", format!("\"{system}\""), allowed))?;

@@ -75,14 +75,25 @@ mod tests {
     #[test]
     fn carries_every_default_and_writes_them_out_as_they_are() {
         let names: Vec<&str> = FILES.iter().map(|(p, _)| *p).collect();
-        for needed in ["system/paper.toml", "paths/mode_I.toml", "paths/mode_II.toml", "paths/random.toml", "env/mining.toml", "train/ppo.toml"] {
+        for needed in [
+            "system/paper.toml",
+            "paths/mode_I.toml",
+            "paths/mode_II.toml",
+            "paths/random.toml",
+            "env/mining.toml",
+            "train/ppo.toml",
+        ] {
             assert!(names.contains(&needed), "{needed} not packaged: {names:?}");
         }
         let dir = packaged_config_dir().expect("a writable cache or temporary folder");
         for (path, text) in FILES {
             assert_eq!(std::fs::read_to_string(dir.join(path)).unwrap(), *text, "{path}");
         }
-        let checkout = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("configs").join("system").join("paper.toml");
-        assert_eq!(std::fs::read_to_string(checkout).unwrap(), std::fs::read_to_string(dir.join("system/paper.toml")).unwrap());
+        let checkout =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("configs").join("system").join("paper.toml");
+        assert_eq!(
+            std::fs::read_to_string(checkout).unwrap(),
+            std::fs::read_to_string(dir.join("system/paper.toml")).unwrap()
+        );
     }
 }

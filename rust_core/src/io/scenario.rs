@@ -7,14 +7,15 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
+use crate::error::{ConfigError, Problem, Result};
 use crate::io::toml::{deserialize, flatten_dotted, parse_table, read_text};
 use crate::io::{load_system, system_file, Override};
-use crate::error::{ConfigError, Problem, Result};
 
 /// Components a scenario may name.
 pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
 /// The component sets a scenario may simulate together.
-pub const COMPONENT_SETS: [&[&str]; 3] = [&["miner"], &["ship", "lift_pipe", "buffer"], &["ship", "lift_pipe", "buffer", "hose"]];
+pub const COMPONENT_SETS: [&[&str]; 3] =
+    [&["miner"], &["ship", "lift_pipe", "buffer"], &["ship", "lift_pipe", "buffer", "hose"]];
 
 /// What a scenario simulates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,7 +93,11 @@ impl HoseEnd {
                     return ([a.x_m, a.y_m], fixed.1);
                 }
                 let f = if b.t_s > a.t_s { (t_s - a.t_s) / (b.t_s - a.t_s) } else { 1.0 };
-                let heading = if (b.x_m - a.x_m).hypot(b.y_m - a.y_m) > 1e-9 { (b.y_m - a.y_m).atan2(b.x_m - a.x_m) } else { fixed.1 };
+                let heading = if (b.x_m - a.x_m).hypot(b.y_m - a.y_m) > 1e-9 {
+                    (b.y_m - a.y_m).atan2(b.x_m - a.x_m)
+                } else {
+                    fixed.1
+                };
                 return ([a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m)], heading);
             }
         }
@@ -170,10 +175,16 @@ pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedSc
 /// Checks a scenario and binds it to its system; `base_dir` resolves relative system paths. Four steps:
 /// the scenario's own values, the system it names, the command schedule against that system's drives,
 /// and the time grid.
-pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
+pub fn prepare(
+    spec: ScenarioSpec,
+    source_name: &str,
+    base_dir: &Path,
+    config_dir: Option<&Path>,
+) -> Result<PreparedScenario> {
     let kind = check_spec(&spec).map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
     let (system_path, system) = bind_system(&spec, source_name, base_dir, config_dir)?;
-    let schedule = command_schedule(&spec, &system).map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
+    let schedule = command_schedule(&spec, &system)
+        .map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
     let base_dt = match kind {
         ScenarioKind::Miner => system.solver.dt_s,
         ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => system.solver.pipe_dt_s,
@@ -182,7 +193,12 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
     let dt_s = spec.sample_interval_s / steps_per_sample as f64;
     let samples_f = (spec.duration_s / spec.sample_interval_s + 1e-9).floor() + 1.0;
     // Before the count is cast; a run that holds its samples checks their bytes when it knows its row.
-    crate::io::columns::check_sample_count(source_name, samples_f, ("duration_s", spec.duration_s), ("sample_interval_s", spec.sample_interval_s))?;
+    crate::io::columns::check_sample_count(
+        source_name,
+        samples_f,
+        ("duration_s", spec.duration_s),
+        ("sample_interval_s", spec.sample_interval_s),
+    )?;
     let samples = samples_f as usize;
     let current = spec.current.as_ref().map(|c| crate::physics::CurrentProfile::new(&c.profile)).unwrap_or_default();
     Ok(PreparedScenario {
@@ -198,7 +214,6 @@ pub fn prepare(spec: ScenarioSpec, source_name: &str, base_dir: &Path, config_di
         schedule,
     })
 }
-
 
 /// The scenario's own values, and what it simulates; every problem at once.
 fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Problem>> {
@@ -246,7 +261,10 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
         fail(
             "components".into(),
             format!("{:?}", spec.components),
-            format!("must be one of the sets {:?} (the miner coupled to the pipeline runs along a path: deepsea evaluate)", COMPONENT_SETS),
+            format!(
+                "must be one of the sets {:?} (the miner coupled to the pipeline runs along a path: deepsea evaluate)",
+                COMPONENT_SETS
+            ),
         );
     }
     let kind = kind.unwrap_or(ScenarioKind::Miner);
@@ -286,7 +304,11 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
             if !(p.depth_m >= 0.0 && p.depth_m.is_finite()) {
                 fail(key("depth_m"), p.depth_m.to_string(), "must be a finite depth >= 0 (positive down)".into());
             } else if p.depth_m <= previous {
-                fail(key("depth_m"), p.depth_m.to_string(), format!("depths must increase down the profile, but the previous is {previous}"));
+                fail(
+                    key("depth_m"),
+                    p.depth_m.to_string(),
+                    format!("depths must increase down the profile, but the previous is {previous}"),
+                );
             }
             previous = previous.max(p.depth_m);
             if !(p.speed_m_s >= 0.0 && p.speed_m_s.is_finite()) {
@@ -346,9 +368,15 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
             if let Some(v) = v {
                 if !v.is_finite() {
                     fail(format!("controls[{i}].{side}"), v.to_string(), "must be a finite speed".into());
-                } else if for_kind != kind && !(for_kind == ScenarioKind::Pipeline && kind == ScenarioKind::PipelineWithHose) {
+                } else if for_kind != kind
+                    && !(for_kind == ScenarioKind::Pipeline && kind == ScenarioKind::PipelineWithHose)
+                {
                     let needs = if for_kind == ScenarioKind::Miner { "the miner" } else { "the ship" };
-                    fail(format!("controls[{i}].{side}"), v.to_string(), format!("commands {needs}, which is not in components"));
+                    fail(
+                        format!("controls[{i}].{side}"),
+                        v.to_string(),
+                        format!("commands {needs}, which is not in components"),
+                    );
                 }
             }
         }
@@ -361,14 +389,22 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
 }
 
 /// The system the scenario names, with its overrides and [waves] applied.
-fn bind_system(spec: &ScenarioSpec, source_name: &str, base_dir: &Path, config_dir: Option<&Path>) -> Result<(PathBuf, SystemConfig)> {
+fn bind_system(
+    spec: &ScenarioSpec,
+    source_name: &str,
+    base_dir: &Path,
+    config_dir: Option<&Path>,
+) -> Result<(PathBuf, SystemConfig)> {
     let (system_path, _) = system_file(&spec.system, base_dir, config_dir, source_name)?;
     let system = load_system(&system_path, &spec.dotted_overrides(), source_name)?;
     Ok((system_path, system))
 }
 
 /// The piecewise-constant commands, each refused if it asks a drive for more than its limit.
-fn command_schedule(spec: &ScenarioSpec, system: &SystemConfig) -> std::result::Result<Vec<(f64, [f64; 4])>, Vec<Problem>> {
+fn command_schedule(
+    spec: &ScenarioSpec,
+    system: &SystemConfig,
+) -> std::result::Result<Vec<(f64, [f64; 4])>, Vec<Problem>> {
     // Commands beyond a drive's limit would be clipped; a scenario says what it means, so refuse them.
     let max_track = system.miner.drive.max_speed_m_s;
     let max_ship = system.ship.max_speed_m_s;
@@ -405,7 +441,6 @@ fn command_schedule(spec: &ScenarioSpec, system: &SystemConfig) -> std::result::
     } else {
         Err(problems)
     }
-
 }
 
 impl ScenarioSpec {

@@ -43,17 +43,27 @@ use crate::config::SystemConfig;
 use crate::error::{ConfigError, Problem};
 use crate::io::toml::{read_table, Override};
 use crate::io::{load_system, system_file};
-use crate::rl::{CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG};
+use crate::rl::{
+    CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG,
+};
 use crate::system::{LaneGeneratorSpec, PathSpec};
 
 /// The path: `path.source` is `random` (the lane generator of configs/paths/random.toml, drawn from the
 /// episode's seed, its ranges pinned or narrowed by the other keys), `mode_I`, `mode_II` or a path file.
-pub const PATH_KEYS: [&str; 7] =
-    ["path.source", "path.lanes", "path.lane_length_m", "path.lane_spacing_m", "path.turn_radius_m", "path.heading_deg", "path.cross_lane_length_m"];
+pub const PATH_KEYS: [&str; 7] = [
+    "path.source",
+    "path.lanes",
+    "path.lane_length_m",
+    "path.lane_spacing_m",
+    "path.turn_radius_m",
+    "path.heading_deg",
+    "path.cross_lane_length_m",
+];
 /// A current linear in depth between its surface and seafloor speeds; its direction is where it flows,
 /// degrees counter-clockwise from the path's initial heading (0: along the first lane, 90: across it
 /// from the right), turning by `turn_with_depth_deg` from the surface to the seafloor.
-pub const CURRENT_KEYS: [&str; 4] = ["current.surface_speed_m_s", "current.bottom_speed_m_s", "current.direction_deg", "current.turn_with_depth_deg"];
+pub const CURRENT_KEYS: [&str; 4] =
+    ["current.surface_speed_m_s", "current.bottom_speed_m_s", "current.direction_deg", "current.turn_with_depth_deg"];
 /// The miner's start: metres left of the path's start, degrees turned from its heading.
 pub const INITIAL_KEYS: [&str; 2] = ["initial.cross_track_m", "initial.heading_deg"];
 
@@ -184,27 +194,45 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
 
     let header: Header = match table.remove("sweep") {
         Some(v) => crate::io::toml::deserialize(v, &source).map_err(|e| prefix(e, "sweep"))?,
-        None => return Err(ConfigError::single(&source, "sweep", "", "is missing: a [sweep] table with name and seeds")),
+        None => {
+            return Err(ConfigError::single(&source, "sweep", "", "is missing: a [sweep] table with name and seeds"))
+        }
     };
     let settings = match table.remove("settings") {
         None => toml::Table::new(),
         Some(toml::Value::Table(t)) => dotted(&t),
-        Some(v) => return Err(ConfigError::single(&source, "settings", v.to_string(), "must be a table of dotted keys")),
+        Some(v) => {
+            return Err(ConfigError::single(&source, "settings", v.to_string(), "must be a table of dotted keys"))
+        }
     };
     let axes = parse_axes(table.remove("axes"), &mut problems);
     let sample = parse_sample(table.remove("sample"), &mut problems);
     let figure = match table.remove("figure") {
         None => None,
         Some(toml::Value::Table(t)) => Some(t),
-        Some(v) => return Err(ConfigError::single(&source, "figure", v.to_string(), "must be a table (x, y, color, marker: columns of the results)")),
+        Some(v) => {
+            return Err(ConfigError::single(
+                &source,
+                "figure",
+                v.to_string(),
+                "must be a table (x, y, color, marker: columns of the results)",
+            ))
+        }
     };
     for key in table.keys() {
-        problems.push(bad(key, String::new(), "is not a sweep key; the tables are sweep, settings, axes, sample, figure"));
+        problems.push(bad(
+            key,
+            String::new(),
+            "is not a sweep key; the tables are sweep, settings, axes, sample, figure",
+        ));
     }
 
     let mut names = header.controllers.clone();
     names.sort();
-    if header.controllers.is_empty() || names.iter().any(|c| c.trim().is_empty()) || names.windows(2).any(|w| w[0] == w[1]) {
+    if header.controllers.is_empty()
+        || names.iter().any(|c| c.trim().is_empty())
+        || names.windows(2).any(|w| w[0] == w[1])
+    {
         problems.push(bad(
             "sweep.controllers",
             format!("{:?}", header.controllers),
@@ -214,7 +242,8 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     if !(1..=10_000).contains(&header.episodes_per_task) {
         problems.push(bad("sweep.episodes_per_task", header.episodes_per_task.to_string(), "must be 1 to 10000"));
     }
-    let seeds_allowed = format!("must be a count from 1 to {MAX_EPISODES} (seeds 0 to count - 1) or a list of different integers >= 0");
+    let seeds_allowed =
+        format!("must be a count from 1 to {MAX_EPISODES} (seeds 0 to count - 1) or a list of different integers >= 0");
     let seeds: Vec<u64> = match &header.seeds {
         toml::Value::Integer(n) if (1..=MAX_EPISODES as i64).contains(n) => (0..*n as u64).collect(),
         toml::Value::Array(list) if !list.is_empty() && list.iter().all(|v| v.as_integer().is_some_and(|i| i >= 0)) => {
@@ -222,7 +251,11 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             let mut sorted = seeds.clone();
             sorted.sort_unstable();
             if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-                problems.push(bad("sweep.seeds", header.seeds.to_string(), &format!("lists seed {} twice; {seeds_allowed}", w[0])));
+                problems.push(bad(
+                    "sweep.seeds",
+                    header.seeds.to_string(),
+                    &format!("lists seed {} twice; {seeds_allowed}", w[0]),
+                ));
             }
             seeds
         }
@@ -235,7 +268,11 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     let cells = axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.levels.len().max(1))).unwrap_or(usize::MAX);
     let total = cells.saturating_mul(seeds.len()).saturating_mul(header.controllers.len());
     if total > MAX_EPISODES {
-        problems.push(bad("sweep.seeds", format!("{} seeds x {cells} cells = {total} episodes", seeds.len()), &format!("at most {MAX_EPISODES} episodes")));
+        problems.push(bad(
+            "sweep.seeds",
+            format!("{} seeds x {cells} cells = {total} episodes", seeds.len()),
+            &format!("at most {MAX_EPISODES} episodes"),
+        ));
     }
     // Every key the settings, a level or the draws set, and where: a key set in two places would be run
     // with one value and labelled with the other's level. (Keys are checked per episode: the path,
@@ -257,7 +294,11 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     }
     for (key, by) in &setters {
         if by.len() > 1 {
-            problems.push(bad(key, String::new(), &format!("is set by {}: set each key in one place", by.join(" and "))));
+            problems.push(bad(
+                key,
+                String::new(),
+                &format!("is set by {}: set each key in one place", by.join(" and ")),
+            ));
         }
     }
     let value_keys: Vec<String> = setters.keys().map(|k| k.to_string()).collect();
@@ -265,10 +306,12 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
         return Err(ConfigError { source_name: source, problems });
     }
 
-    let (system_path, config_dir) = system_file(&header.system, file.parent().unwrap_or(Path::new(".")), config_dir, &source)?;
+    let (system_path, config_dir) =
+        system_file(&header.system, file.parent().unwrap_or(Path::new(".")), config_dir, &source)?;
     let generator_file = config_dir.as_ref().map(|d| d.join("paths").join("random.toml"));
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut resolver = Resolver { system_path, config_dir, generator_file, generator: None, base_dir, systems: BTreeMap::new() };
+    let mut resolver =
+        Resolver { system_path, config_dir, generator_file, generator: None, base_dir, systems: BTreeMap::new() };
 
     let mut episodes = Vec::with_capacity(total);
     let mut index = vec![0usize; axes.len()];
@@ -295,7 +338,8 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
                 }
             }
             let what = format!("{source}: episode {} ({})", episodes.len(), describe(controller, &levels, seed));
-            let mut episode = resolver.episode(episodes.len() as u64, seed, controller, levels.clone(), values, &what)?;
+            let mut episode =
+                resolver.episode(episodes.len() as u64, seed, controller, levels.clone(), values, &what)?;
             fill_defaults(&mut episode, &value_keys);
             episodes.push(episode);
         }
@@ -334,7 +378,9 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
 fn fill_defaults(episode: &mut SweepEpisode, value_keys: &[String]) {
     let system = serde_json::to_value(&episode.system).expect("a config always serialises");
     let generator = match &episode.path {
-        EpisodePath::Generated { generator, .. } => Some(serde_json::to_value(generator).expect("a spec always serialises")),
+        EpisodePath::Generated { generator, .. } => {
+            Some(serde_json::to_value(generator).expect("a spec always serialises"))
+        }
         EpisodePath::Fixed(_) => None,
     };
     for key in value_keys {
@@ -378,7 +424,11 @@ fn prefix(mut e: ConfigError, table: &str) -> ConfigError {
 fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Axis> {
     let Some(value) = value else { return Vec::new() };
     let toml::Value::Array(items) = value else {
-        problems.push(Problem { key: "axes".into(), value: value.to_string(), allowed: "must be an array of tables ([[axes]])".into() });
+        problems.push(Problem {
+            key: "axes".into(),
+            value: value.to_string(),
+            allowed: "must be an array of tables ([[axes]])".into(),
+        });
         return Vec::new();
     };
     let mut axes = Vec::new();
@@ -408,9 +458,17 @@ fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Ax
                     match level {
                         toml::Value::Table(mut l) => match l.remove("name") {
                             Some(toml::Value::String(n)) => out.push((n, dotted(&l))),
-                            _ => problems.push(Problem { key: format!("{at}.levels[{j}].name"), value: String::new(), allowed: "must be the level's name (a string)".into() }),
+                            _ => problems.push(Problem {
+                                key: format!("{at}.levels[{j}].name"),
+                                value: String::new(),
+                                allowed: "must be the level's name (a string)".into(),
+                            }),
                         },
-                        _ => problems.push(Problem { key: format!("{at}.levels[{j}]"), value: String::new(), allowed: "must be a table ([[axes.levels]])".into() }),
+                        _ => problems.push(Problem {
+                            key: format!("{at}.levels[{j}]"),
+                            value: String::new(),
+                            allowed: "must be a table ([[axes.levels]])".into(),
+                        }),
                     }
                 }
                 out
@@ -419,33 +477,52 @@ fn parse_axes(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Vec<Ax
                 problems.push(Problem {
                     key: at.clone(),
                     value: String::new(),
-                    allowed: "must have either key = \"dotted.key\" and values = [...], or name and [[axes.levels]] tables".into(),
+                    allowed:
+                        "must have either key = \"dotted.key\" and values = [...], or name and [[axes.levels]] tables"
+                            .into(),
                 });
                 continue;
             }
         };
         for extra in t.keys() {
-            problems.push(Problem { key: format!("{at}.{extra}"), value: String::new(), allowed: "is not an axis key (name, key, values, levels)".into() });
+            problems.push(Problem {
+                key: format!("{at}.{extra}"),
+                value: String::new(),
+                allowed: "is not an axis key (name, key, values, levels)".into(),
+            });
         }
         let Some(name) = name else {
             problems.push(Problem { key: format!("{at}.name"), value: String::new(), allowed: "is missing".into() });
             continue;
         };
         if levels.is_empty() {
-            problems.push(Problem { key: format!("{at} ({name})"), value: "[]".into(), allowed: "needs at least one level".into() });
+            problems.push(Problem {
+                key: format!("{at} ({name})"),
+                value: "[]".into(),
+                allowed: "needs at least one level".into(),
+            });
         }
         let mut names: Vec<&String> = levels.iter().map(|(n, _)| n).collect();
         names.sort();
         if names.windows(2).any(|w| w[0] == w[1]) {
-            problems.push(Problem { key: format!("{at} ({name})"), value: String::new(), allowed: "level names must differ".into() });
+            problems.push(Problem {
+                key: format!("{at} ({name})"),
+                value: String::new(),
+                allowed: "level names must differ".into(),
+            });
         }
-        if ["episode_id", "seed", "controller"].contains(&name.as_str()) || SUMMARY_COLUMNS.contains(&name.as_str())
+        if ["episode_id", "seed", "controller"].contains(&name.as_str())
+            || SUMMARY_COLUMNS.contains(&name.as_str())
             || (name.contains('.') && key_name.as_deref() != Some(name.as_str()))
         {
             problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "is a column of the results already (episode_id, seed, controller, a summary figure, or a dotted key)".into() });
         }
         if axes.iter().any(|a: &Axis| a.name == name) {
-            problems.push(Problem { key: format!("{at}.name"), value: format!("\"{name}\""), allowed: "axis names must differ".into() });
+            problems.push(Problem {
+                key: format!("{at}.name"),
+                value: format!("\"{name}\""),
+                allowed: "axis names must differ".into(),
+            });
         }
         axes.push(Axis { name, levels });
     }
@@ -459,13 +536,21 @@ struct Sample {
 
 fn parse_sample(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Option<Sample> {
     let toml::Value::Table(mut t) = value? else {
-        problems.push(Problem { key: "sample".into(), value: String::new(), allowed: "must be a table with seed and ranges".into() });
+        problems.push(Problem {
+            key: "sample".into(),
+            value: String::new(),
+            allowed: "must be a table with seed and ranges".into(),
+        });
         return None;
     };
     let seed = match t.remove("seed") {
         Some(toml::Value::Integer(s)) if s >= 0 => s as u64,
         other => {
-            problems.push(Problem { key: "sample.seed".into(), value: other.map(|v| v.to_string()).unwrap_or_default(), allowed: "must be an integer >= 0".into() });
+            problems.push(Problem {
+                key: "sample.seed".into(),
+                value: other.map(|v| v.to_string()).unwrap_or_default(),
+                allowed: "must be an integer >= 0".into(),
+            });
             0
         }
     };
@@ -477,14 +562,26 @@ fn parse_sample(value: Option<toml::Value>, problems: &mut Vec<Problem>) -> Opti
                 match pair {
                     // Its width finite too: the uniform draw needs hi - lo.
                     Some([lo, hi]) if lo <= hi && (hi - lo).is_finite() => ranges.push((key, [lo, hi])),
-                    _ => problems.push(Problem { key: format!("sample.ranges.{key}"), value: v.to_string(), allowed: "must be [min, max], finite, min <= max, with a finite width".into() }),
+                    _ => problems.push(Problem {
+                        key: format!("sample.ranges.{key}"),
+                        value: v.to_string(),
+                        allowed: "must be [min, max], finite, min <= max, with a finite width".into(),
+                    }),
                 }
             }
         }
-        other => problems.push(Problem { key: "sample.ranges".into(), value: other.map(|v| v.to_string()).unwrap_or_default(), allowed: "must be a table of dotted keys to [min, max]".into() }),
+        other => problems.push(Problem {
+            key: "sample.ranges".into(),
+            value: other.map(|v| v.to_string()).unwrap_or_default(),
+            allowed: "must be a table of dotted keys to [min, max]".into(),
+        }),
     }
     for extra in t.keys() {
-        problems.push(Problem { key: format!("sample.{extra}"), value: String::new(), allowed: "is not a sample key (seed, ranges)".into() });
+        problems.push(Problem {
+            key: format!("sample.{extra}"),
+            value: String::new(),
+            allowed: "is not a sample key (seed, ranges)".into(),
+        });
     }
     Some(Sample { seed, ranges })
 }
@@ -516,7 +613,15 @@ struct Resolver {
 }
 
 impl Resolver {
-    fn episode(&mut self, episode_id: u64, seed: u64, controller: &str, levels: Vec<(String, String)>, values: BTreeMap<String, toml::Value>, what: &str) -> Result<SweepEpisode, ConfigError> {
+    fn episode(
+        &mut self,
+        episode_id: u64,
+        seed: u64,
+        controller: &str,
+        levels: Vec<(String, String)>,
+        values: BTreeMap<String, toml::Value>,
+        what: &str,
+    ) -> Result<SweepEpisode, ConfigError> {
         let mut problems = Vec::new();
         let mut overrides: Vec<Override> = Vec::new();
         let mut path_values = BTreeMap::new();
@@ -525,7 +630,11 @@ impl Resolver {
         for (key, v) in &values {
             let mut float = |slot: &mut f64| match number(v) {
                 Some(x) if x.is_finite() => *slot = x,
-                _ => problems.push(Problem { key: key.clone(), value: v.to_string(), allowed: "must be a finite number".into() }),
+                _ => problems.push(Problem {
+                    key: key.clone(),
+                    value: v.to_string(),
+                    allowed: "must be a finite number".into(),
+                }),
             };
             match key.as_str() {
                 k if PATH_KEYS.contains(&k) => {
@@ -537,11 +646,22 @@ impl Resolver {
                 "current.turn_with_depth_deg" => float(&mut current.turn_with_depth_deg),
                 "initial.cross_track_m" => float(&mut cross_track_m),
                 "initial.heading_deg" => float(&mut heading_deg),
-                k if k.starts_with("path.") || k.starts_with("current.") || k.starts_with("initial.") => problems.push(Problem {
-                    key: key.clone(),
-                    value: v.to_string(),
-                    allowed: format!("is not a sweep key; known: {}", PATH_KEYS.iter().chain(&CURRENT_KEYS).chain(&INITIAL_KEYS).copied().collect::<Vec<_>>().join(", ")),
-                }),
+                k if k.starts_with("path.") || k.starts_with("current.") || k.starts_with("initial.") => {
+                    problems.push(Problem {
+                        key: key.clone(),
+                        value: v.to_string(),
+                        allowed: format!(
+                            "is not a sweep key; known: {}",
+                            PATH_KEYS
+                                .iter()
+                                .chain(&CURRENT_KEYS)
+                                .chain(&INITIAL_KEYS)
+                                .copied()
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    })
+                }
                 _ => overrides.push((key.clone(), v.clone())),
             }
         }
@@ -555,7 +675,11 @@ impl Resolver {
             ("initial.heading_deg", heading_deg, INITIAL_HEADING_DEG),
         ] {
             if !(lo..=hi).contains(&value) {
-                problems.push(Problem { key: key.into(), value: value.to_string(), allowed: format!("must be within [{lo}, {hi}]") });
+                problems.push(Problem {
+                    key: key.into(),
+                    value: value.to_string(),
+                    allowed: format!("must be within [{lo}, {hi}]"),
+                });
             }
         }
         if !problems.is_empty() {
@@ -592,7 +716,14 @@ impl Resolver {
 
     fn generator(&mut self, what: &str) -> Result<&toml::Table, ConfigError> {
         if self.generator.is_none() {
-            let file = self.generator_file.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", "\"random\"", "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR"))?;
+            let file = self.generator_file.as_ref().ok_or_else(|| {
+                ConfigError::single(
+                    what,
+                    "path.source",
+                    "\"random\"",
+                    "cannot find configs/paths/random.toml; set DEEPSEA_CONFIG_DIR",
+                )
+            })?;
             match read_table(file, "generator")?.remove("random") {
                 Some(toml::Value::Table(t)) => self.generator = Some(t),
                 _ => return Err(ConfigError::single(file.display().to_string(), "random", "", "is missing")),
@@ -601,19 +732,43 @@ impl Resolver {
         Ok(self.generator.as_ref().expect("read above"))
     }
 
-    fn path(&mut self, mut values: BTreeMap<String, toml::Value>, seed: u64, what: &str) -> Result<EpisodePath, ConfigError> {
+    fn path(
+        &mut self,
+        mut values: BTreeMap<String, toml::Value>,
+        seed: u64,
+        what: &str,
+    ) -> Result<EpisodePath, ConfigError> {
         let source = match values.remove("source") {
             None => "random".to_string(),
             Some(toml::Value::String(s)) => s,
-            Some(v) => return Err(ConfigError::single(what, "path.source", v.to_string(), "must be \"random\", \"mode_I\", \"mode_II\" or a path file")),
+            Some(v) => {
+                return Err(ConfigError::single(
+                    what,
+                    "path.source",
+                    v.to_string(),
+                    "must be \"random\", \"mode_I\", \"mode_II\" or a path file",
+                ))
+            }
         };
         if source != "random" {
             if let Some(key) = values.keys().next() {
-                return Err(ConfigError::single(what, format!("path.{key}"), format!("with path.source = \"{source}\""), "sets the random lane generator's ranges: only with path.source = \"random\""));
+                return Err(ConfigError::single(
+                    what,
+                    format!("path.{key}"),
+                    format!("with path.source = \"{source}\""),
+                    "sets the random lane generator's ranges: only with path.source = \"random\"",
+                ));
             }
             let file = match crate::io::env::path_name(&source) {
                 Some(name) => {
-                    let dir = self.config_dir.as_ref().ok_or_else(|| ConfigError::single(what, "path.source", format!("\"{source}\""), "cannot find a configs/ folder; set DEEPSEA_CONFIG_DIR or give a path file"))?;
+                    let dir = self.config_dir.as_ref().ok_or_else(|| {
+                        ConfigError::single(
+                            what,
+                            "path.source",
+                            format!("\"{source}\""),
+                            "cannot find a configs/ folder; set DEEPSEA_CONFIG_DIR or give a path file",
+                        )
+                    })?;
                     dir.join("paths").join(format!("{name}.toml"))
                 }
                 None => {
@@ -636,7 +791,8 @@ impl Resolver {
             };
             random.insert(key, range);
         }
-        let spec: LaneGeneratorSpec = crate::io::toml::deserialize(toml::Value::Table(random), what).map_err(|e| prefix(e, "path"))?;
+        let spec: LaneGeneratorSpec =
+            crate::io::toml::deserialize(toml::Value::Table(random), what).map_err(|e| prefix(e, "path"))?;
         let generator = LaneGeneratorSpec::checked(spec, what).map_err(|mut e| {
             for p in &mut e.problems {
                 p.key = p.key.replacen("random.", "path.", 1);

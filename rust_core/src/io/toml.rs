@@ -12,8 +12,9 @@ pub type Override = (String, toml::Value);
 
 /// The text of `path`; `what` names the kind of file in the error ("system", "path", ...).
 pub fn read_text(path: &Path, what: &str) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path)
-        .map_err(|e| ConfigError::single(path.display().to_string(), "(file)", "", format!("cannot read the {what} file: {e}")))
+    std::fs::read_to_string(path).map_err(|e| {
+        ConfigError::single(path.display().to_string(), "(file)", "", format!("cannot read the {what} file: {e}"))
+    })
 }
 
 /// `text` as a TOML table; `source_name` names it in the error.
@@ -25,7 +26,12 @@ pub fn parse_table(text: &str, source_name: &str) -> Result<toml::Table, ConfigE
             let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
             format!(" at line {line}, column {column}")
         });
-        ConfigError::single(source_name, "(file)", "", format!("is not valid TOML{}: {}", at.unwrap_or_default(), e.message().trim()))
+        ConfigError::single(
+            source_name,
+            "(file)",
+            "",
+            format!("is not valid TOML{}: {}", at.unwrap_or_default(), e.message().trim()),
+        )
     })
 }
 
@@ -79,8 +85,9 @@ pub fn flatten_dotted(table: &toml::Table) -> Vec<Override> {
 /// tables to values, flattened to dotted keys; none when `text` is None.
 pub fn overrides_from_json(text: Option<&str>) -> Result<Vec<Override>, ConfigError> {
     let Some(text) = text else { return Ok(Vec::new()) };
-    let table: toml::Table = serde_json::from_str(text)
-        .map_err(|e| ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}")))?;
+    let table: toml::Table = serde_json::from_str(text).map_err(|e| {
+        ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}"))
+    })?;
     Ok(flatten_dotted(&table))
 }
 

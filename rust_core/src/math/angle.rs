@@ -25,7 +25,14 @@ mod tests {
 
     #[test]
     fn wraps_into_the_half_open_interval() {
-        for (a, want) in [(0.0, 0.0), (PI, -PI), (-PI, -PI), (3.0 * PI / 2.0, -PI / 2.0), (-5.0 * PI / 2.0, -PI / 2.0), (10.0 * TAU + 0.5, 0.5)] {
+        for (a, want) in [
+            (0.0, 0.0),
+            (PI, -PI),
+            (-PI, -PI),
+            (3.0 * PI / 2.0, -PI / 2.0),
+            (-5.0 * PI / 2.0, -PI / 2.0),
+            (10.0 * TAU + 0.5, 0.5),
+        ] {
             assert!((wrap_angle_rad(a) - want).abs() < 1e-12, "wrap({a}) = {} != {want}", wrap_angle_rad(a));
         }
     }

@@ -14,7 +14,11 @@ pub struct BlockTridiagonal {
 
 impl BlockTridiagonal {
     pub fn zeros(n: usize) -> Self {
-        BlockTridiagonal { diag: vec![Matrix6::zeros(); n], lower: vec![Matrix6::zeros(); n], upper: vec![Matrix6::zeros(); n] }
+        BlockTridiagonal {
+            diag: vec![Matrix6::zeros(); n],
+            lower: vec![Matrix6::zeros(); n],
+            upper: vec![Matrix6::zeros(); n],
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -211,7 +215,9 @@ mod tests {
     #[test]
     fn refactoring_the_lower_rows_equals_factoring_anew() {
         let n = 7;
-        let block = |i: usize, k: f64| Matrix6::from_fn(|r, c| ((r * 7 + c * 3 + i) as f64 * k).sin() + if r == c { 8.0 } else { 0.0 });
+        let block = |i: usize, k: f64| {
+            Matrix6::from_fn(|r, c| ((r * 7 + c * 3 + i) as f64 * k).sin() + if r == c { 8.0 } else { 0.0 })
+        };
         let mut a = BlockTridiagonal::zeros(n);
         for i in 0..n {
             a.diag[i] = block(i, 0.3);
@@ -245,7 +251,10 @@ mod tests {
                 m.lower[i] = Matrix6::identity() * b;
                 m.upper[i] = Matrix6::identity() * b;
             }
-            let expected = 6 * (1..=n).filter(|k| a + 2.0 * b * (*k as f64 * std::f64::consts::PI / (n + 1) as f64).cos() < 0.0).count();
+            let expected = 6
+                * (1..=n)
+                    .filter(|k| a + 2.0 * b * (*k as f64 * std::f64::consts::PI / (n + 1) as f64).cos() < 0.0)
+                    .count();
             let (_, negatives) = m.factor_with_inertia().unwrap();
             assert_eq!(negatives, expected, "a {a}, b {b}");
         }

@@ -19,7 +19,8 @@ pub fn quaternion_from_rotation_vector(phi_rad: &Vector3<f64>) -> UnitQuaternion
     }
     let h2 = 0.25 * t2;
     let cos_half = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0 - h2 * (1.0 / 720.0 - h2 * (1.0 / 40320.0))));
-    let sin_half_over_angle = 0.5 * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0)))));
+    let sin_half_over_angle =
+        0.5 * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 * (1.0 / 5040.0 - h2 * (1.0 / 362880.0)))));
     let v = phi_rad * sin_half_over_angle;
     UnitQuaternion::new_unchecked(Quaternion::new(cos_half, v.x, v.y, v.z))
 }
@@ -53,7 +54,8 @@ pub fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     // instead of `atan2`. It would serve the branch above too, but the short series is the common case
     // and cheaper there (docs/performance.md#rotations).
     if x2 < 1e-3 {
-        let series = 1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
+        let series =
+            1.0 - x2 * (1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0)))));
         return v * (2.0 * inverse_w * series);
     }
     let s = s2.sqrt();

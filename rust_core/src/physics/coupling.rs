@@ -12,11 +12,11 @@ use nalgebra::Vector3;
 
 use crate::config::SystemConfig;
 use crate::error::Result;
-use crate::physics::{AdaptiveStep, Miner, PointLoad, StepTally};
 use crate::physics::CurrentProfile;
-use crate::physics::{static_pipeline, Chain, Integrator, PipelineLayout};
-use crate::physics::Ship;
 use crate::physics::Seafloor;
+use crate::physics::Ship;
+use crate::physics::{static_pipeline, Chain, Integrator, PipelineLayout};
+use crate::physics::{AdaptiveStep, Miner, PointLoad, StepTally};
 
 #[derive(Debug, Clone)]
 pub struct CoupledSystem {
@@ -60,7 +60,13 @@ fn substeps(pipe_dt_s: f64, miner_dt_s: f64) -> usize {
 impl CoupledSystem {
     /// The miner at rest at (x, y) heading `yaw_rad`, the ship at (ship_x, ship_y), the pipeline in its
     /// static shape with the hose's end at the miner's attachment point.
-    pub fn new(config: &SystemConfig, miner_xy_m: [f64; 2], yaw_rad: f64, ship_xy_m: [f64; 2], current: CurrentProfile) -> Result<Self> {
+    pub fn new(
+        config: &SystemConfig,
+        miner_xy_m: [f64; 2],
+        yaw_rad: f64,
+        ship_xy_m: [f64; 2],
+        current: CurrentProfile,
+    ) -> Result<Self> {
         let attachment_body_m = Vector3::from(config.coupling.attachment_body_m);
         let floor = Seafloor::flat_at_depth(config.water.depth_m);
         let mut miner = Miner::new(config);
@@ -132,7 +138,8 @@ impl CoupledSystem {
         self.hose_max_tension_n =
             loads.connector_tension_n[first_hose_connector..].iter().copied().fold(self.hose_force_n.norm(), f64::max);
         self.hose_top_tension_n = loads.connector_tension_n[first_hose_connector];
-        self.miner.external = Some(PointLoad { force_world_n: self.hose_force_n, point_body_m: self.attachment_body_m });
+        self.miner.external =
+            Some(PointLoad { force_world_n: self.hose_force_n, point_body_m: self.attachment_body_m });
     }
 
     /// The pipeline step, s.
@@ -154,7 +161,12 @@ impl CoupledSystem {
     /// `CRUISE_SPEED_TOLERANCE_M_S` of it, so its step can be `solver.miner_cruise_dt_s`.
     fn cruising(&self, track_command_m_s: [f64; 2]) -> bool {
         track_command_m_s[0] == track_command_m_s[1]
-            && self.miner.state.track_speed_m_s.iter().all(|v| (v - track_command_m_s[0]).abs() <= CRUISE_SPEED_TOLERANCE_M_S)
+            && self
+                .miner
+                .state
+                .track_speed_m_s
+                .iter()
+                .all(|v| (v - track_command_m_s[0]).abs() <= CRUISE_SPEED_TOLERANCE_M_S)
     }
 
     /// The time since the start as steps × dt, s: exact where the running clock `time_s` has summed
@@ -172,7 +184,9 @@ impl CoupledSystem {
         let miner_dt = self.pipe_dt_s / substeps as f64;
         let mut tally = StepTally::default();
         match self.adaptive {
-            Some(control) if !cruising => self.miner.advance(&self.floor, track_command_m_s, self.pipe_dt_s, &control, &mut tally)?,
+            Some(control) if !cruising => {
+                self.miner.advance(&self.floor, track_command_m_s, self.pipe_dt_s, &control, &mut tally)?
+            }
             _ => {
                 for _ in 0..substeps {
                     tally.add(&self.miner.step(&self.floor, track_command_m_s, miner_dt)?);

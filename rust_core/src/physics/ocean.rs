@@ -41,7 +41,13 @@ impl CurrentProfile {
     /// A current linear in its velocity vector from `surface_speed_m_s` towards `direction_deg` at the
     /// surface to `bottom_speed_m_s` at `depth_m`, its direction turned by `turn_with_depth_deg` there (so a
     /// turning current is slower at mid-depth than the straight line between its speeds).
-    pub fn linear_in_depth(surface_speed_m_s: f64, bottom_speed_m_s: f64, direction_deg: f64, turn_with_depth_deg: f64, depth_m: f64) -> Self {
+    pub fn linear_in_depth(
+        surface_speed_m_s: f64,
+        bottom_speed_m_s: f64,
+        direction_deg: f64,
+        turn_with_depth_deg: f64,
+        depth_m: f64,
+    ) -> Self {
         Self::new(&[
             CurrentPoint { depth_m: 0.0, speed_m_s: surface_speed_m_s, direction_deg },
             CurrentPoint { depth_m, speed_m_s: bottom_speed_m_s, direction_deg: direction_deg + turn_with_depth_deg },
@@ -52,7 +58,11 @@ impl CurrentProfile {
     /// seen from above).
     pub fn turned(&self, angle_rad: f64) -> Self {
         let (sin, cos) = angle_rad.sin_cos();
-        let points = self.points.iter().map(|(d, v)| (*d, Vector3::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y, v.z))).collect();
+        let points = self
+            .points
+            .iter()
+            .map(|(d, v)| (*d, Vector3::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y, v.z)))
+            .collect();
         CurrentProfile { points }
     }
 

@@ -17,11 +17,7 @@ pub struct Ship {
 
 impl Ship {
     pub fn new(c: &ShipConfig, x_m: f64, y_m: f64) -> Self {
-        Ship {
-            config: c.clone(),
-            horizontal_m: [x_m, y_m],
-            velocity_m_s: [0.0, 0.0],
-        }
+        Ship { config: c.clone(), horizontal_m: [x_m, y_m], velocity_m_s: [0.0, 0.0] }
     }
 
     /// The ramp's envelope r(t) = (1 − cos(π t / T_r)) / 2 until T_r, then 1, and its rate. Starting the
@@ -59,7 +55,11 @@ impl Ship {
         let clipped = norm > self.config.max_speed_m_s;
         let scale = if clipped { self.config.max_speed_m_s / norm } else { 1.0 };
         let target = [command_m_s[0] * scale, command_m_s[1] * scale];
-        let blend = if self.config.dp_time_constant_s > 0.0 { 1.0 - (-dt_s / self.config.dp_time_constant_s).exp() } else { 1.0 };
+        let blend = if self.config.dp_time_constant_s > 0.0 {
+            1.0 - (-dt_s / self.config.dp_time_constant_s).exp()
+        } else {
+            1.0
+        };
         let mut change = [(target[0] - self.velocity_m_s[0]) * blend, (target[1] - self.velocity_m_s[1]) * blend];
         let change_norm = change[0].hypot(change[1]);
         let max_change = self.config.max_acceleration_m_s2 * dt_s;

@@ -132,7 +132,14 @@ impl Sediment {
 
     /// The same with arccot(h/b) from `grouser_arccot`, which a miner computes once: it is constant,
     /// and it was two of the miner step's transcendental calls per element.
-    pub fn grouser_bracket_with_arccot_n(&self, dx_m: f64, grouser_h_m: f64, b_m: f64, arccot: f64, normal_n: f64) -> f64 {
+    pub fn grouser_bracket_with_arccot_n(
+        &self,
+        dx_m: f64,
+        grouser_h_m: f64,
+        b_m: f64,
+        arccot: f64,
+        normal_n: f64,
+    ) -> f64 {
         if grouser_h_m <= 0.0 {
             return 0.0;
         }
@@ -150,7 +157,14 @@ impl Sediment {
 
     /// Compaction resistance (11) of one track of width `b_m` carrying `load_n` on `road_wheels` wheels
     /// of diameter `wheel_d_m` with track pitch `pitch_m`.
-    pub fn compaction_resistance_n(&self, b_m: f64, load_n: f64, road_wheels: u32, pitch_m: f64, wheel_d_m: f64) -> f64 {
+    pub fn compaction_resistance_n(
+        &self,
+        b_m: f64,
+        load_n: f64,
+        road_wheels: u32,
+        pitch_m: f64,
+        wheel_d_m: f64,
+    ) -> f64 {
         if load_n <= 0.0 {
             return 0.0;
         }

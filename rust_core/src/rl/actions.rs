@@ -22,8 +22,8 @@ pub enum ActionMode {
     Residual,
     /// The tracks as a pair: a[0] their mean speed × the drive's top speed, a[1] a turn demand through a
     /// relay. |a[1]| ≤ [`STEER_TURN_THRESHOLD`] runs them equal; beyond it they switch to the firm turning
-    /// pair of the baseline's relay (the mean ∓ half of `controller.turn_track_difference_m_s`, left for a[1]
-    /// > 0). Why: driving forward, a track difference of up to ±0.3 m/s hardly turns the miner in this
+    /// pair of the baseline's relay (the mean ∓ half of `controller.turn_track_difference_m_s`, left for
+    /// a[1] > 0). Why: driving forward, a track difference of up to ±0.3 m/s hardly turns the miner in this
     /// sediment (0.4–3° in 60 s from mode I's start), while a clear switch to a firm difference breaks it
     /// into a turn, so the direct action's turns need a step change that Gaussian exploration around a
     /// driving mean rarely makes. The ship's components are the direct action's.
@@ -77,8 +77,12 @@ impl ResidualScale {
             ("residual.ship_along_m_s", self.ship_along_m_s),
             ("residual.ship_across_m_s", self.ship_across_m_s),
         ] {
-            if !(v >= 0.0 && v <= 2.0) {
-                problems.push(Problem { key: name.into(), value: v.to_string(), allowed: "must be in [0, 2] m/s".into() });
+            if !(0.0..=2.0).contains(&v) {
+                problems.push(Problem {
+                    key: name.into(),
+                    value: v.to_string(),
+                    allowed: "must be in [0, 2] m/s".into(),
+                });
             }
         }
     }
@@ -127,7 +131,11 @@ impl Drive {
             ActionMode::Direct => ([a[0] * max_track_m_s, a[1] * max_track_m_s], [max_ship_m_s, max_ship_m_s]),
             ActionMode::Steer => {
                 let mean = a[0] * max_track_m_s;
-                let half = if a[1].abs() > STEER_TURN_THRESHOLD { 0.5 * system.controller.turn_track_difference_m_s * a[1].signum() } else { 0.0 };
+                let half = if a[1].abs() > STEER_TURN_THRESHOLD {
+                    0.5 * system.controller.turn_track_difference_m_s * a[1].signum()
+                } else {
+                    0.0
+                };
                 ([mean - half, mean + half], [max_ship_m_s, max_ship_m_s])
             }
             ActionMode::YawRate => ([a[0] * max_track_m_s; 2], [residual.ship_along_m_s, residual.ship_across_m_s]),

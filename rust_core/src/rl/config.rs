@@ -50,7 +50,11 @@ impl TaskConfig {
     fn check(&self, problems: &mut Vec<Problem>) {
         let c = self.penalty_cap;
         if !(c.is_finite() && (0.0..=PENALTY_CAP_MAX).contains(&c)) {
-            problems.push(Problem { key: "task.penalty_cap".into(), value: c.to_string(), allowed: format!("must be 0 (no cap) or in (0, {PENALTY_CAP_MAX}] per step") });
+            problems.push(Problem {
+                key: "task.penalty_cap".into(),
+                value: c.to_string(),
+                allowed: format!("must be 0 (no cap) or in (0, {PENALTY_CAP_MAX}] per step"),
+            });
         }
     }
 }
@@ -63,10 +67,18 @@ impl EnvConfig {
     pub fn validate(&self) -> Vec<Problem> {
         let mut problems = Vec::new();
         if !(self.control_dt_s > 0.0 && self.control_dt_s <= 60.0) {
-            problems.push(Problem { key: "control_dt_s".into(), value: self.control_dt_s.to_string(), allowed: "must be in (0, 60] s".into() });
+            problems.push(Problem {
+                key: "control_dt_s".into(),
+                value: self.control_dt_s.to_string(),
+                allowed: "must be in (0, 60] s".into(),
+            });
         }
         if self.max_episode_steps == 0 {
-            problems.push(Problem { key: "max_episode_steps".into(), value: "0".into(), allowed: MAX_EPISODE_STEPS_ALLOWED.into() });
+            problems.push(Problem {
+                key: "max_episode_steps".into(),
+                value: "0".into(),
+                allowed: MAX_EPISODE_STEPS_ALLOWED.into(),
+            });
         }
         self.reward.check(&mut problems);
         self.hose_band.check(&mut problems);

@@ -70,11 +70,17 @@ impl CostConfig {
                 allowed: "must be in (0, 1] (a share of limits.lift_deflection_max_deg)".into(),
             });
         }
-        for (name, r) in [("hose_long_n", self.hose_long_n), ("hose_lat_n", self.hose_lat_n), ("hose_vert_n", self.hose_vert_n)] {
+        for (name, r) in
+            [("hose_long_n", self.hose_long_n), ("hose_lat_n", self.hose_lat_n), ("hose_vert_n", self.hose_vert_n)]
+        {
             check_range(problems, &format!("cost.{name}"), r, -1e7, 1e7);
         }
         if !(self.buffer_clearance_m.is_finite() && self.buffer_clearance_m >= 0.0) {
-            problems.push(Problem { key: "cost.buffer_clearance_m".into(), value: self.buffer_clearance_m.to_string(), allowed: "must be a height >= 0 m".into() });
+            problems.push(Problem {
+                key: "cost.buffer_clearance_m".into(),
+                value: self.buffer_clearance_m.to_string(),
+                allowed: "must be a height >= 0 m".into(),
+            });
         }
     }
 }
@@ -95,7 +101,9 @@ pub(super) fn cost(c: &CostConfig, i: &CostInputs) -> CostTerms {
     CostTerms {
         // Written so that a NaN reading (a blown-up state) counts as broken.
         lift_deflection: indicator(!(i.lift_deflection_deg <= c.lift_deflection_fraction * i.lift_deflection_max_deg)),
-        hose_force: indicator(outside(f[0], c.hose_long_n) || outside(f[1], c.hose_lat_n) || outside(f[2], c.hose_vert_n)),
+        hose_force: indicator(
+            outside(f[0], c.hose_long_n) || outside(f[1], c.hose_lat_n) || outside(f[2], c.hose_vert_n),
+        ),
         buffer_clearance: indicator(!(i.buffer_clearance_m >= c.buffer_clearance_m)),
     }
 }
@@ -116,7 +124,12 @@ mod tests {
     }
 
     fn inside() -> CostInputs {
-        CostInputs { lift_deflection_deg: 5.9, lift_deflection_max_deg: 8.0, hose_force_body_n: [-9e3, 4e3, 17e3], buffer_clearance_m: 190.0 }
+        CostInputs {
+            lift_deflection_deg: 5.9,
+            lift_deflection_max_deg: 8.0,
+            hose_force_body_n: [-9e3, 4e3, 17e3],
+            buffer_clearance_m: 190.0,
+        }
     }
 
     #[test]
@@ -131,7 +144,12 @@ mod tests {
         }
         let low = CostInputs { buffer_clearance_m: 39.0, ..deflected };
         assert_eq!(cost(&c, &low).total(), 2.0);
-        let blown = CostInputs { lift_deflection_deg: f64::NAN, hose_force_body_n: [f64::NAN; 3], buffer_clearance_m: f64::NAN, ..inside() };
+        let blown = CostInputs {
+            lift_deflection_deg: f64::NAN,
+            hose_force_body_n: [f64::NAN; 3],
+            buffer_clearance_m: f64::NAN,
+            ..inside()
+        };
         assert_eq!(cost(&c, &blown).total(), 3.0);
     }
 

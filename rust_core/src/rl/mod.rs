@@ -28,11 +28,16 @@ mod termination;
 mod vec_env;
 
 pub use actions::{ActionMode, ResidualScale, ACT, YAW_RATE_BAND_RAD_S, YAW_RATE_DEMAND_MAX_RAD_S};
-pub use cost::{CostConfig, CostTerms, COST_TERMS};
 pub use config::{EnvConfig, EnvSpec, PathSource, TaskConfig, MAX_EPISODE_STEPS_ALLOWED};
-pub use observation::{ObservationEntry, Scale, OBS, OBS_BASE, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES, TURN_ENTRIES};
+pub use cost::{CostConfig, CostTerms, COST_TERMS};
+pub use observation::{
+    ObservationEntry, Scale, OBS, OBSERVATION, OBSERVATION_BOUND, OBSERVATION_NAMES, OBS_BASE, TURN_ENTRIES,
+};
 pub(crate) use randomize::draw;
-pub use randomize::{RandomizeRanges, CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M, INITIAL_HEADING_DEG};
+pub use randomize::{
+    RandomizeRanges, CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M,
+    INITIAL_HEADING_DEG,
+};
 pub use reward::{HoseBand, RewardTerms, RewardWeights, PENALTY_TERM_NAMES, REWARD_TERMS};
 pub use termination::{TerminationConfig, OFF_PATH, STALL};
 pub use vec_env::{Autoreset, Progress, RngState, StepResult, VecEnvCore};

@@ -102,10 +102,14 @@ pub const OBSERVATION: [ObservationEntry; OBS] = [
     entry("hose_force_lat", "N", by(5_000.0)),
     // Vertical: its place in the band that costs nothing (12.5-22.5 kN: the centre 17.5 kN, over the
     // half-width 5 kN).
-    entry("hose_force_vert", "N", Scale::FromConfig(|s| {
-        let [lo, hi] = s.env.hose_band.vert_n;
-        ((lo + hi) / 2.0, (hi - lo) / 2.0)
-    })),
+    entry(
+        "hose_force_vert",
+        "N",
+        Scale::FromConfig(|s| {
+            let [lo, hi] = s.env.hose_band.vert_n;
+            ((lo + hi) / 2.0, (hi - lo) / 2.0)
+        }),
+    ),
     // The tension below the buffer.
     entry("hose_top_tension", "N", by(50_000.0)),
     // Arc length reached over the path's length.

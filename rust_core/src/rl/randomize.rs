@@ -44,11 +44,35 @@ impl RandomizeRanges {
         let [speed_lo, speed_hi] = CURRENT_SPEED_M_S;
         check_range(problems, "randomize.current_speed_m_s", r.current_speed_m_s, speed_lo, speed_hi);
         check_range(problems, "randomize.heave_amplitude_m", r.heave_amplitude_m, 0.0, 10.0);
-        check_range(problems, "randomize.initial_cross_track_m", r.initial_cross_track_m, INITIAL_CROSS_TRACK_M[0], INITIAL_CROSS_TRACK_M[1]);
-        check_range(problems, "randomize.initial_heading_deg", r.initial_heading_deg, INITIAL_HEADING_DEG[0], INITIAL_HEADING_DEG[1]);
+        check_range(
+            problems,
+            "randomize.initial_cross_track_m",
+            r.initial_cross_track_m,
+            INITIAL_CROSS_TRACK_M[0],
+            INITIAL_CROSS_TRACK_M[1],
+        );
+        check_range(
+            problems,
+            "randomize.initial_heading_deg",
+            r.initial_heading_deg,
+            INITIAL_HEADING_DEG[0],
+            INITIAL_HEADING_DEG[1],
+        );
         check_range(problems, "randomize.current_bottom_speed_m_s", r.current_bottom_speed_m_s, speed_lo, speed_hi);
-        check_range(problems, "randomize.current_direction_deg", r.current_direction_deg, CURRENT_DIRECTION_DEG[0], CURRENT_DIRECTION_DEG[1]);
-        check_range(problems, "randomize.current_turn_with_depth_deg", r.current_turn_with_depth_deg, CURRENT_TURN_WITH_DEPTH_DEG[0], CURRENT_TURN_WITH_DEPTH_DEG[1]);
+        check_range(
+            problems,
+            "randomize.current_direction_deg",
+            r.current_direction_deg,
+            CURRENT_DIRECTION_DEG[0],
+            CURRENT_DIRECTION_DEG[1],
+        );
+        check_range(
+            problems,
+            "randomize.current_turn_with_depth_deg",
+            r.current_turn_with_depth_deg,
+            CURRENT_TURN_WITH_DEPTH_DEG[0],
+            CURRENT_TURN_WITH_DEPTH_DEG[1],
+        );
     }
 }
 

@@ -71,7 +71,11 @@ impl RewardWeights {
     pub(super) fn check(&self, problems: &mut Vec<Problem>) {
         for (name, v) in REWARD_TERMS.iter().zip(self.to_array()) {
             if !v.is_finite() {
-                problems.push(Problem { key: format!("reward.{name}"), value: v.to_string(), allowed: "must be a finite weight".into() });
+                problems.push(Problem {
+                    key: format!("reward.{name}"),
+                    value: v.to_string(),
+                    allowed: "must be a finite weight".into(),
+                });
             }
         }
     }
@@ -131,7 +135,15 @@ pub const PENALTY_TERM_NAMES: [&str; PENALTY_TERMS.len()] = {
 /// usable reward: then the reward is −|limit weight|, all in the `limit` term (the failure says why).
 pub(super) fn reward(w: &RewardWeights, band: &HoseBand, penalty_cap: f64, i: &RewardInputs) -> (f64, RewardTerms) {
     let x = i.lift_deflection_deg / i.lift_deflection_max_deg;
-    let outside = |v: f64, b: [f64; 2]| if v < b[0] { b[0] - v } else if v > b[1] { v - b[1] } else { 0.0 };
+    let outside = |v: f64, b: [f64; 2]| {
+        if v < b[0] {
+            b[0] - v
+        } else if v > b[1] {
+            v - b[1]
+        } else {
+            0.0
+        }
+    };
     let f = i.hose_force_body_n;
     let raw = RewardTerms {
         progress: i.progress_m / i.cruise_step_m,
@@ -194,7 +206,16 @@ mod tests {
     #[test]
     fn the_cap_holds_the_penalties_together_and_leaves_the_rest() {
         assert_eq!(PENALTY_TERM_NAMES, ["cross_track", "heading", "lift_deflection", "hose_force", "action_rate"]);
-        let w = RewardWeights { progress: 1.0, cross_track: 0.5, heading: 0.1, lift_deflection: 1.0, hose_force: 0.2, action_rate: 0.05, limit: 50.0, completion: 50.0 };
+        let w = RewardWeights {
+            progress: 1.0,
+            cross_track: 0.5,
+            heading: 0.1,
+            lift_deflection: 1.0,
+            hose_force: 0.2,
+            action_rate: 0.05,
+            limit: 50.0,
+            completion: 50.0,
+        };
         let (free_total, free) = reward(&w, &band(), 0.0, &inputs());
         let (total, capped) = reward(&w, &band(), 0.5, &inputs());
         let (f, c) = (free.to_array(), capped.to_array());

@@ -37,10 +37,18 @@ impl TerminationConfig {
     pub(super) fn check(&self, problems: &mut Vec<Problem>) {
         let (p, t) = (self.stall_progress_m, self.stall_time_s);
         if !(p.is_finite() && p >= 0.0) {
-            problems.push(Problem { key: "termination.stall_progress_m".into(), value: p.to_string(), allowed: "must be 0 (off) or a distance > 0 m".into() });
+            problems.push(Problem {
+                key: "termination.stall_progress_m".into(),
+                value: p.to_string(),
+                allowed: "must be 0 (off) or a distance > 0 m".into(),
+            });
         }
         if !(t.is_finite() && (0.0..=STALL_TIME_MAX_S).contains(&t)) {
-            problems.push(Problem { key: "termination.stall_time_s".into(), value: t.to_string(), allowed: format!("must be 0 (off) or in (0, {STALL_TIME_MAX_S}] s") });
+            problems.push(Problem {
+                key: "termination.stall_time_s".into(),
+                value: t.to_string(),
+                allowed: format!("must be 0 (off) or in (0, {STALL_TIME_MAX_S}] s"),
+            });
         } else if p.is_finite() && p >= 0.0 && (p > 0.0) != (t > 0.0) {
             problems.push(Problem {
                 key: "termination.stall_time_s".into(),
@@ -50,7 +58,11 @@ impl TerminationConfig {
         }
         let c = self.cross_track_max_m;
         if !(c.is_finite() && c >= 0.0) {
-            problems.push(Problem { key: "termination.cross_track_max_m".into(), value: c.to_string(), allowed: "must be 0 (the system's limits.cross_track_max_m) or a distance > 0 m".into() });
+            problems.push(Problem {
+                key: "termination.cross_track_max_m".into(),
+                value: c.to_string(),
+                allowed: "must be 0 (the system's limits.cross_track_max_m) or a distance > 0 m".into(),
+            });
         }
     }
 
@@ -84,7 +96,12 @@ impl StallWindow {
     /// Records the step's end and returns the episode's ending, if the step brings one.
     pub fn check(&mut self, c: &TerminationConfig, time_s: f64, s_m: f64, cross_track_m: f64) -> Option<Violation> {
         if c.cross_track_max_m > 0.0 && !(cross_track_m.abs() <= c.cross_track_max_m) {
-            return Some(Violation { limit: OFF_PATH, time_s, value: cross_track_m, allowed: format!("within ±termination.cross_track_max_m = {}", c.cross_track_max_m) });
+            return Some(Violation {
+                limit: OFF_PATH,
+                time_s,
+                value: cross_track_m,
+                allowed: format!("within ±termination.cross_track_max_m = {}", c.cross_track_max_m),
+            });
         }
         if !c.stall_on() {
             return None;
@@ -101,7 +118,10 @@ impl StallWindow {
             limit: STALL,
             time_s,
             value: gained,
-            allowed: format!("termination.stall_progress_m = {} of arc length gained over termination.stall_time_s = {}", c.stall_progress_m, c.stall_time_s),
+            allowed: format!(
+                "termination.stall_progress_m = {} of arc length gained over termination.stall_time_s = {}",
+                c.stall_progress_m, c.stall_time_s
+            ),
         })
     }
 }
@@ -165,6 +185,12 @@ mod tests {
         assert_eq!(keys(TerminationConfig { stall_time_s: 0.0, ..config() }), ["termination.stall_time_s"]);
         assert_eq!(keys(TerminationConfig { cross_track_max_m: -2.0, ..config() }), ["termination.cross_track_max_m"]);
         assert!(config().check_against_system(30.0).is_none());
-        assert_eq!(TerminationConfig { cross_track_max_m: 31.0, ..config() }.check_against_system(30.0).map(|p| p.key).as_deref(), Some("termination.cross_track_max_m"));
+        assert_eq!(
+            TerminationConfig { cross_track_max_m: 31.0, ..config() }
+                .check_against_system(30.0)
+                .map(|p| p.key)
+                .as_deref(),
+            Some("termination.cross_track_max_m")
+        );
     }
 }

@@ -10,8 +10,8 @@ use super::actions::{clip, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
 
-use super::episode::{draw_episode, draw_path};
 use super::cost::{cost, CostInputs, CostTerms};
+use super::episode::{draw_episode, draw_path};
 use super::reward::{reward, RewardInputs, RewardTerms};
 use super::termination::StallWindow;
 use crate::error::{ConfigError, Error, Result};
@@ -162,7 +162,13 @@ fn env_stream(seed: u64) -> ChaCha8Rng {
 impl VecEnvCore {
     /// `num_envs` environments on `threads` worker threads (both at least 1: [`crate::io::env`] checks
     /// them for the bindings), env i reset from seed + i (from i when None).
-    pub fn new(spec: EnvSpec, num_envs: usize, threads: usize, autoreset: Autoreset, seed: Option<u64>) -> Result<Self> {
+    pub fn new(
+        spec: EnvSpec,
+        num_envs: usize,
+        threads: usize,
+        autoreset: Autoreset,
+        seed: Option<u64>,
+    ) -> Result<Self> {
         let substeps = (spec.env.control_dt_s / spec.system.solver.pipe_dt_s).round().max(1.0) as usize;
         let initial = match (&spec.path, spec.randomize) {
             (PathSource::Fixed(p), false) => Some(Episode::new(&spec.system, p.clone(), CurrentProfile::still())?),
@@ -210,7 +216,13 @@ impl VecEnvCore {
     /// which does not hold the start ([`VecEnvCore::has_fixed_starts`]).
     pub fn set_starts(&mut self, starts: Vec<Episode>) -> Result<()> {
         if starts.len() != self.num_envs() {
-            return Err(ConfigError::single("<set_starts>", "starts", starts.len().to_string(), format!("must give one start per env ({})", self.num_envs())).into());
+            return Err(ConfigError::single(
+                "<set_starts>",
+                "starts",
+                starts.len().to_string(),
+                format!("must give one start per env ({})", self.num_envs()),
+            )
+            .into());
         }
         for (slot, start) in self.slots.iter_mut().zip(starts) {
             slot.fixed = Some(Box::new(start));
@@ -249,7 +261,13 @@ impl VecEnvCore {
     pub fn reset_all(&mut self, seeds: Option<&[u64]>) -> Result<()> {
         if let Some(s) = seeds {
             if s.len() != self.num_envs() {
-                return Err(ConfigError::single("<reset>", "seed", format!("{} seeds", s.len()), format!("must give one seed per env ({})", self.num_envs())).into());
+                return Err(ConfigError::single(
+                    "<reset>",
+                    "seed",
+                    format!("{} seeds", s.len()),
+                    format!("must give one seed per env ({})", self.num_envs()),
+                )
+                .into());
             }
         }
         for (i, slot) in self.slots.iter_mut().enumerate() {
@@ -286,14 +304,31 @@ impl VecEnvCore {
     pub fn step(&mut self, actions: &[f32]) -> Result<Vec<StepResult>> {
         let n = self.num_envs();
         if actions.len() != n * ACT {
-            return Err(ConfigError::single("<step>", "actions", format!("{} values", actions.len()), format!("must be num_envs x 4 = {} values", n * ACT)).into());
+            return Err(ConfigError::single(
+                "<step>",
+                "actions",
+                format!("{} values", actions.len()),
+                format!("must be num_envs x 4 = {} values", n * ACT),
+            )
+            .into());
         }
         if let Some(k) = actions.iter().position(|a| !a.is_finite()) {
-            return Err(ConfigError::single("<step>", format!("actions[{}][{}]", k / ACT, k % ACT), actions[k].to_string(), "must be a finite number (the action box is [-1, 1])").into());
+            return Err(ConfigError::single(
+                "<step>",
+                format!("actions[{}][{}]", k / ACT, k % ACT),
+                actions[k].to_string(),
+                "must be a finite number (the action box is [-1, 1])",
+            )
+            .into());
         }
         let shared = &self.shared;
         let autoreset = self.autoreset;
-        let items: Vec<_> = self.episodes.iter_mut().zip(self.slots.iter_mut()).zip(self.observations.iter_mut().zip(actions.chunks(ACT))).collect();
+        let items: Vec<_> = self
+            .episodes
+            .iter_mut()
+            .zip(self.slots.iter_mut())
+            .zip(self.observations.iter_mut().zip(actions.chunks(ACT)))
+            .collect();
         let results = self.pool.map(items, |((e, slot), (obs, a))| {
             if slot.reset_pending {
                 let mut r = StepResult { reset_step: true, ..StepResult::default() };
@@ -405,7 +440,8 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
                     // Out of draws: the env starts from the config's own system on a path of the stream, so
                     // one env's bad luck never fails its neighbours' step; the info says so.
                     slot.reset_redraws += 1;
-                    slot.reset_redraw_reason = format!("{MAX_RESET_DRAWS} randomised starts failed, started unrandomised; the last: {msg}");
+                    slot.reset_redraw_reason =
+                        format!("{MAX_RESET_DRAWS} randomised starts failed, started unrandomised; the last: {msg}");
                     let (path, path_seed) = draw_path(spec, &mut slot.rng);
                     slot.episode_seed_path = path_seed;
                     break Episode::new(&spec.system, path, CurrentProfile::still())?;
@@ -449,7 +485,9 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
     // The env's own endings (configs/env/mining.toml [termination]) end a running episode as a broken
     // limit does, after the system's own checks of the step.
     if e.is_running() {
-        if let Some(v) = slot.stall_window.check(&spec.env.termination, e.system.elapsed_s(), e.at.s_m, e.at.cross_track_m) {
+        if let Some(v) =
+            slot.stall_window.check(&spec.env.termination, e.system.elapsed_s(), e.at.s_m, e.at.cross_track_m)
+        {
             e.violations.push(v);
             e.status = Status::LimitBroken;
         }
@@ -496,7 +534,11 @@ fn step_one(shared: &Shared, e: &mut Episode, slot: &mut Slot, a: &[f32; ACT]) -
     r.is_success = completed;
     r.terminated = !e.is_running() && e.status != Status::TimeCapped;
     r.truncated = !r.terminated && (slot.steps >= spec.env.max_episode_steps || e.status == Status::TimeCapped);
-    r.violations = e.violations.iter().map(|v| format!("{} = {:.4} at t = {:.1} s (allowed: {})", v.limit, v.value, v.time_s, v.allowed)).collect();
+    r.violations = e
+        .violations
+        .iter()
+        .map(|v| format!("{} = {:.4} at t = {:.1} s (allowed: {})", v.limit, v.value, v.time_s, v.allowed))
+        .collect();
     if let Status::Failed(m) = &e.status {
         r.failure = Some(m.clone());
     }

@@ -4,8 +4,8 @@ use std::time::Instant;
 
 use crate::config::SystemConfig;
 use crate::error::{ConfigError, Result};
-use crate::physics::{AdaptiveStep, Miner};
 use crate::physics::Seafloor;
+use crate::physics::{AdaptiveStep, Miner};
 
 /// One benchmark's outcome.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -64,8 +64,8 @@ pub fn bench_miner(config: &SystemConfig, sim_duration_s: f64) -> Result<BenchRe
 pub fn bench_pipe(config: &SystemConfig, sim_duration_s: f64) -> Result<PipeBenchReport> {
     check_duration("sim_duration_s", sim_duration_s)?;
     use crate::physics::CurrentProfile;
-    use crate::physics::{static_pipeline, Chain, Integrator};
     use crate::physics::Ship;
+    use crate::physics::{static_pipeline, Chain, Integrator};
     use nalgebra::Vector3;
 
     let anchor = Vector3::new(50.0, 0.0, -config.water.depth_m + 3.0);
@@ -217,7 +217,13 @@ pub fn warmed_up_run(config: &SystemConfig, path: &crate::system::MiningPath) ->
 /// `n` copies of `warm` in one batch on `threads` threads, stepped `steps` pipeline steps under their
 /// baselines, `per_call` steps per call (at least one): (wall-clock s, simulated s summed over the runs).
 /// A run that fails fails the measurement.
-pub fn time_batch_of_copies(warm: &crate::system::Episode, n: usize, threads: usize, steps: usize, per_call: usize) -> Result<(f64, f64)> {
+pub fn time_batch_of_copies(
+    warm: &crate::system::Episode,
+    n: usize,
+    threads: usize,
+    steps: usize,
+    per_call: usize,
+) -> Result<(f64, f64)> {
     let mut batch = crate::system::Batch::new(vec![warm.clone(); n], threads)?;
     let start = Instant::now();
     let mut done = 0;
@@ -236,7 +242,12 @@ pub fn time_batch_of_copies(warm: &crate::system::Episode, n: usize, threads: us
 /// The full coupled default system (ship, lift pipe, buffer, hose, miner) on `path` under the baseline
 /// controller, warmed up for [`SYSTEM_WARM_UP_S`]: alone on one thread for `sim_duration_s`, then copies of
 /// it in batches of 1, 8 and 64 on 1 and 2 threads for `batch_duration_s` each.
-pub fn bench_system(config: &SystemConfig, path: &crate::system::MiningPath, sim_duration_s: f64, batch_duration_s: f64) -> Result<SystemBenchReport> {
+pub fn bench_system(
+    config: &SystemConfig,
+    path: &crate::system::MiningPath,
+    sim_duration_s: f64,
+    batch_duration_s: f64,
+) -> Result<SystemBenchReport> {
     check_duration("sim_duration_s", sim_duration_s)?;
     check_duration("batch_duration_s", batch_duration_s)?;
 

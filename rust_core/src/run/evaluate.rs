@@ -6,12 +6,12 @@ use std::path::PathBuf;
 
 use serde_json::{json, Value};
 
-use crate::io::{load_system, system_file, working_dir, Override};
-use crate::system::{Episode, Status};
 use crate::error::{ConfigError, Error, Result};
-use crate::physics::CurrentProfile;
 use crate::io::columns::{check_output_size, coupled_columns, record_coupled_row, record_coupled_shape, RunOutput};
 use crate::io::env::resolve_path;
+use crate::io::{load_system, system_file, working_dir, Override};
+use crate::physics::CurrentProfile;
+use crate::system::{Episode, Status};
 
 #[derive(Debug, Clone)]
 pub struct EvaluateRequest {
@@ -26,7 +26,14 @@ pub struct EvaluateRequest {
 
 impl Default for EvaluateRequest {
     fn default() -> Self {
-        EvaluateRequest { path: "I".into(), seed: 0, system: "paper".into(), overrides: Vec::new(), config_dir: None, sample_interval_s: 1.0 }
+        EvaluateRequest {
+            path: "I".into(),
+            seed: 0,
+            system: "paper".into(),
+            overrides: Vec::new(),
+            config_dir: None,
+            sample_interval_s: 1.0,
+        }
     }
 }
 
@@ -51,7 +58,9 @@ pub fn scene(episode: &Episode, config: &crate::config::SystemConfig, config_dir
         .map(|d| d.join("env").join("mining.toml"))
         .filter(|f| f.is_file())
         .and_then(|f| crate::io::env::load_env_config(&f, &[], None, None).ok())
-        .map(|env| json!({"long_n": env.hose_band.long_n, "lat_n": env.hose_band.lat_n, "vert_n": env.hose_band.vert_n}));
+        .map(
+            |env| json!({"long_n": env.hose_band.long_n, "lat_n": env.hose_band.lat_n, "vert_n": env.hose_band.vert_n}),
+        );
     json!({
         "hose_band_n": band,
         "path_xy_m": episode.path.sampled_xy(PATH_DRAW_INTERVALS),
@@ -89,11 +98,21 @@ pub fn evaluate(request: &EvaluateRequest) -> Result<Evaluation> {
 
 /// [`evaluate`], telling `progress` at every recorded sample how far it got; the run stops early (an
 /// error) when `progress` returns false (a Ctrl-C in the caller, say).
-pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMut(Progress) -> bool) -> Result<Evaluation> {
+pub fn evaluate_with_progress(
+    request: &EvaluateRequest,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<Evaluation> {
     if !(request.sample_interval_s > 0.0 && request.sample_interval_s.is_finite()) {
-        return Err(ConfigError::single("<evaluate>", "sample_interval_s", request.sample_interval_s.to_string(), "must be a finite number > 0").into());
+        return Err(ConfigError::single(
+            "<evaluate>",
+            "sample_interval_s",
+            request.sample_interval_s.to_string(),
+            "must be a finite number > 0",
+        )
+        .into());
     }
-    let (system_path, config_dir) = system_file(&request.system, &working_dir(), request.config_dir.as_deref(), "<evaluate>")?;
+    let (system_path, config_dir) =
+        system_file(&request.system, &working_dir(), request.config_dir.as_deref(), "<evaluate>")?;
     let config = load_system(&system_path, &request.overrides, "<evaluate overrides>")?;
     let path = resolve_path(&request.path, request.seed, config_dir.as_deref())?;
     let mut episode = Episode::new(&config, path, CurrentProfile::still())
@@ -118,13 +137,20 @@ pub fn evaluate_with_progress(request: &EvaluateRequest, progress: &mut dyn FnMu
     let mut rows = 0;
     let mut step = 0usize;
     loop {
-        if step % steps_per_sample == 0 || !episode.is_running() {
+        if step.is_multiple_of(steps_per_sample) || !episode.is_running() {
             record_coupled_row(&episode, &mut data);
             record_coupled_shape(&episode, &mut shape, &mut modules);
             rows += 1;
-            let at = Progress { time_s: episode.system.elapsed_s(), path_s_m: episode.s_reached_m, path_length_m: episode.path.length_m };
+            let at = Progress {
+                time_s: episode.system.elapsed_s(),
+                path_s_m: episode.s_reached_m,
+                path_length_m: episode.path.length_m,
+            };
             if !progress(at) {
-                return Err(Error::Simulation(format!("evaluate {}: stopped by the caller at t = {:.1} s", request.path, at.time_s)));
+                return Err(Error::Simulation(format!(
+                    "evaluate {}: stopped by the caller at t = {:.1} s",
+                    request.path, at.time_s
+                )));
             }
         }
         if !episode.is_running() {
@@ -192,8 +218,11 @@ pub fn episode_summary(episode: &Episode) -> Value {
             json!({"quantity": quantity, "key": key, "unit": unit, "paper": paper, "ours": v, "difference": v - paper})
         })
         .collect();
-    let violations: Vec<Value> =
-        episode.violations.iter().map(|v| json!({"limit": v.limit, "time_s": v.time_s, "value": v.value, "allowed": v.allowed})).collect();
+    let violations: Vec<Value> = episode
+        .violations
+        .iter()
+        .map(|v| json!({"limit": v.limit, "time_s": v.time_s, "value": v.value, "allowed": v.allowed}))
+        .collect();
     let failure = match &episode.status {
         Status::Failed(m) => Value::String(m.clone()),
         _ => Value::Null,

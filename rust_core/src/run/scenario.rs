@@ -36,7 +36,11 @@ impl PreparedScenario {
     /// [`Self::run`], telling `progress` (simulated time, duration, s) at every sample; the run stops
     /// (an error) when it returns false (a Ctrl-C in the caller). Refused before it allocates when its
     /// samples would take more than [`MAX_OUTPUT_BYTES`].
-    pub fn run_with_progress(&self, record_elements: bool, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<RunOutput> {
+    pub fn run_with_progress(
+        &self,
+        record_elements: bool,
+        progress: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<RunOutput> {
         let mut samples = Samples::held(record_elements);
         let (columns, points) = self.drive(&mut samples, progress)?;
         let Samples { data, shape, elements, rows_total, .. } = samples;
@@ -54,7 +58,12 @@ impl PreparedScenario {
     /// Runs the scenario handing its samples to `sink` `chunk_rows` at a time (the last chunk may be
     /// shorter), holding no more than one chunk: the memory limit of [`Self::run`] does not apply, the
     /// sink decides what it can take (`SampleSink::begin`).
-    pub fn stream(&self, chunk_rows: usize, sink: &mut dyn SampleSink, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<StreamedRun> {
+    pub fn stream(
+        &self,
+        chunk_rows: usize,
+        sink: &mut dyn SampleSink,
+        progress: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<StreamedRun> {
         let mut samples = Samples::streamed(chunk_rows.max(1), sink);
         let (columns, points) = self.drive(&mut samples, progress)?;
         samples.flush()?;
@@ -62,7 +71,11 @@ impl PreparedScenario {
     }
 
     /// Steps the scenario into `out`; returns its columns and the pipe's point count (0 for the miner).
-    fn drive(&self, out: &mut Samples, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<(Vec<&'static str>, usize)> {
+    fn drive(
+        &self,
+        out: &mut Samples,
+        progress: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<(Vec<&'static str>, usize)> {
         match self.kind {
             ScenarioKind::Miner => self.run_miner(out, progress),
             ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => self.run_pipeline(out, progress),
@@ -77,9 +90,13 @@ impl PreparedScenario {
         }
     }
 
-    fn run_pipeline(&self, out: &mut Samples, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<(Vec<&'static str>, usize)> {
-        use crate::physics::{static_pipeline, Integrator};
+    fn run_pipeline(
+        &self,
+        out: &mut Samples,
+        progress: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<(Vec<&'static str>, usize)> {
         use crate::physics::Ship;
+        use crate::physics::{static_pipeline, Integrator};
         let mut ship = Ship::new(&self.system.ship, self.spec.initial.ship_x_m, self.spec.initial.ship_y_m);
         let (top, _) = ship.hang_off(0.0);
         let hose_end = self.spec.hose_end.as_ref().filter(|_| self.kind == ScenarioKind::PipelineWithHose);
@@ -90,10 +107,14 @@ impl PreparedScenario {
                 (nalgebra::Vector3::new(x, y, floor_z + end.height_above_seafloor_m), heading)
             })
         };
-        let (mut chain, layout) = static_pipeline(&self.system, top, self.current.clone(), anchor_at(0.0).map(|(p, _)| p))
-            .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
-        let columns: Vec<&'static str> =
-            if hose_end.is_some() { PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect() } else { PIPELINE_COLUMNS.to_vec() };
+        let (mut chain, layout) =
+            static_pipeline(&self.system, top, self.current.clone(), anchor_at(0.0).map(|(p, _)| p))
+                .map_err(|e| Error::Simulation(format!("{}: initial static shape: {e}", self.source_name)))?;
+        let columns: Vec<&'static str> = if hose_end.is_some() {
+            PIPELINE_COLUMNS.iter().chain(HOSE_COLUMNS.iter()).copied().collect()
+        } else {
+            PIPELINE_COLUMNS.to_vec()
+        };
         let integrator = Integrator::from_solver(&self.system.solver);
         let points = chain.len() + 1;
         out.begin(self, &columns, points)?;
@@ -144,10 +165,19 @@ impl PreparedScenario {
         )?)
     }
 
-    fn run_miner(&self, out: &mut Samples, progress: &mut dyn FnMut(f64, f64) -> bool) -> Result<(Vec<&'static str>, usize)> {
+    fn run_miner(
+        &self,
+        out: &mut Samples,
+        progress: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<(Vec<&'static str>, usize)> {
         let floor = Seafloor::flat_at_depth(self.system.water.depth_m);
         let mut miner = Miner::new(&self.system);
-        miner.place_at_rest(&floor, self.spec.initial.x_m, self.spec.initial.y_m, self.spec.initial.yaw_deg.to_radians());
+        miner.place_at_rest(
+            &floor,
+            self.spec.initial.x_m,
+            self.spec.initial.y_m,
+            self.spec.initial.yaw_deg.to_radians(),
+        );
         if let Some(rec) = out.elements.as_mut() {
             rec.elements_per_track = miner.params.elements_per_track;
         }
@@ -226,11 +256,25 @@ struct Samples<'s> {
 
 impl<'s> Samples<'s> {
     fn held(record_elements: bool) -> Self {
-        Samples { data: Vec::new(), shape: Vec::new(), elements: record_elements.then(ElementRecord::default), rows_held: 0, rows_total: 0, sink: None }
+        Samples {
+            data: Vec::new(),
+            shape: Vec::new(),
+            elements: record_elements.then(ElementRecord::default),
+            rows_held: 0,
+            rows_total: 0,
+            sink: None,
+        }
     }
 
     fn streamed(chunk_rows: usize, sink: &'s mut dyn SampleSink) -> Self {
-        Samples { data: Vec::new(), shape: Vec::new(), elements: None, rows_held: 0, rows_total: 0, sink: Some((chunk_rows, sink)) }
+        Samples {
+            data: Vec::new(),
+            shape: Vec::new(),
+            elements: None,
+            rows_held: 0,
+            rows_total: 0,
+            sink: Some((chunk_rows, sink)),
+        }
     }
 
     /// Before the first step: a held run checks its whole output against the memory limit and reserves

@@ -20,7 +20,12 @@ const STEPS_PER_CHECK: usize = 200;
 /// Runs `episodes` on `threads` threads, handing each finished row to `on_row` (from the thread that ran
 /// it, a pool worker or the caller's, in finishing order). A false from `on_row`, or `stop` set, stops the
 /// episodes still running; their rows are not given. Returns how many rows were given.
-pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn Fn(Value) -> bool + Sync), stop: &AtomicBool) -> Result<usize> {
+pub fn run_episodes(
+    episodes: Vec<SweepEpisode>,
+    threads: usize,
+    on_row: &(dyn Fn(Value) -> bool + Sync),
+    stop: &AtomicBool,
+) -> Result<usize> {
     let mut pool = WorkerPool::new(threads)?;
     let given = pool.map(episodes, |episode| {
         if stop.load(Ordering::Relaxed) {
@@ -28,9 +33,16 @@ pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn F
         }
         // A panic inside one episode (a bug) is that episode's failed row, not the end of the sweep, so a
         // resumed sweep does not meet it again and again.
-        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_episode(&episode, stop))).unwrap_or_else(|panic| {
-            Some(row(&episode, &failed(format!("internal error in deepsea_core (please report): {}", panic_message(panic.as_ref())))))
-        });
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_episode(&episode, stop)))
+            .unwrap_or_else(|panic| {
+                Some(row(
+                    &episode,
+                    &failed(format!(
+                        "internal error in deepsea_core (please report): {}",
+                        panic_message(panic.as_ref())
+                    )),
+                ))
+            });
         match outcome {
             Some(row) => {
                 if !on_row(row) {
@@ -49,7 +61,10 @@ pub fn run_episodes(episodes: Vec<SweepEpisode>, threads: usize, on_row: &(dyn F
 /// is a result, not the end of the sweep.
 pub fn run_episode(episode: &SweepEpisode, stop: &AtomicBool) -> Option<Value> {
     if episode.controller != BASELINE {
-        let message = format!("controller \"{}\" is not the baseline: its episodes run through the env (deepsea_gym.sweep)", episode.controller);
+        let message = format!(
+            "controller \"{}\" is not the baseline: its episodes run through the env (deepsea_gym.sweep)",
+            episode.controller
+        );
         return Some(row(episode, &failed(message)));
     }
     let summary = match build_episode(episode) {
@@ -81,25 +96,42 @@ pub fn build_episode(episode: &SweepEpisode) -> std::result::Result<Episode, Str
     let path = match &episode.path {
         EpisodePath::Fixed(spec) => MiningPath::new(spec, "the episode's path"),
         EpisodePath::Generated { generator, seed } => {
-            LaneGeneratorSpec::checked(generator.clone(), "the episode's lane generator").map(|g| g.generate(*seed, [0.0, 0.0]))
+            LaneGeneratorSpec::checked(generator.clone(), "the episode's lane generator")
+                .map(|g| g.generate(*seed, [0.0, 0.0]))
         }
     }
     .map_err(|e| format!("path: {e}"))?;
     let c = &episode.current;
     let current = if c.surface_speed_m_s > 0.0 || c.bottom_speed_m_s > 0.0 {
         let (_, heading) = path.point_at(0.0);
-        CurrentProfile::linear_in_depth(c.surface_speed_m_s, c.bottom_speed_m_s, heading.to_degrees() + c.direction_deg, c.turn_with_depth_deg, episode.system.water.depth_m)
+        CurrentProfile::linear_in_depth(
+            c.surface_speed_m_s,
+            c.bottom_speed_m_s,
+            heading.to_degrees() + c.direction_deg,
+            c.turn_with_depth_deg,
+            episode.system.water.depth_m,
+        )
     } else {
         CurrentProfile::still()
     };
-    Episode::with_offset(&episode.system, path, current, episode.initial_cross_track_m, episode.initial_heading_deg.to_radians())
-        .map_err(|e| format!("initial state: {e}"))
+    Episode::with_offset(
+        &episode.system,
+        path,
+        current,
+        episode.initial_cross_track_m,
+        episode.initial_heading_deg.to_radians(),
+    )
+    .map_err(|e| format!("initial state: {e}"))
 }
 
 /// The row of `episode` once `run` (its episode, under any controller) has ended.
 pub fn finished_row(episode: &SweepEpisode, run: &Episode) -> Value {
     let mut summary = episode_summary(run);
-    let limit = summary["limit_violations"].as_array().and_then(|v| v.first()).map(|v| v["limit"].clone()).unwrap_or(Value::Null);
+    let limit = summary["limit_violations"]
+        .as_array()
+        .and_then(|v| v.first())
+        .map(|v| v["limit"].clone())
+        .unwrap_or(Value::Null);
     summary["limit_violated"] = limit;
     row(episode, &summary)
 }

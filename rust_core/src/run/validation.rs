@@ -22,15 +22,15 @@ use nalgebra::{DMatrix, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::config::SystemConfig;
-use crate::physics::CoupledSystem;
 use crate::error::Result;
-use crate::physics::{Miner, LEFT, RIGHT};
-use crate::physics::{CurrentPoint, CurrentProfile, Ocean};
+use crate::physics::CoupledSystem;
 use crate::physics::{
-    build_pipeline, hanging_orientation, prestretch_hanging, static_pipeline, Attachment, Body, Chain, Connector, ContactModel, Drag, EndJoint,
-    Integrator, Part,
+    build_pipeline, hanging_orientation, prestretch_hanging, static_pipeline, Attachment, Body, Chain, Connector,
+    ContactModel, Drag, EndJoint, Integrator, Part,
 };
-use crate::physics::{Sediment, Seafloor};
+use crate::physics::{CurrentPoint, CurrentProfile, Ocean};
+use crate::physics::{Miner, LEFT, RIGHT};
+use crate::physics::{Seafloor, Sediment};
 use ErrorKind::{Absolute, Relative};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -93,7 +93,17 @@ impl Case {
 
     /// A row of `kind` (relative: ours / reference − 1; absolute: ours − reference, in `unit`), passed
     /// when its error is within `tolerance`.
-    fn row(&mut self, kind: ErrorKind, quantity: &str, unit: &str, reference: f64, ours: f64, tolerance: f64, source: &str, note: &str) {
+    fn row(
+        &mut self,
+        kind: ErrorKind,
+        quantity: &str,
+        unit: &str,
+        reference: f64,
+        ours: f64,
+        tolerance: f64,
+        source: &str,
+        note: &str,
+    ) {
         let error = match kind {
             ErrorKind::Relative => ours / reference - 1.0,
             ErrorKind::Absolute => ours - reference,
@@ -140,8 +150,17 @@ pub type CaseFn = fn(&SystemConfig) -> Result<Case>;
 
 /// The quick subset, in report order: every case but the 1800 s coupled tow.
 pub const QUICK_CASES: [CaseFn; 11] = [
-    static_sinkage, pitch_trim, thrust_slip, resistance_terms, steady_straight_run, hanging_chain_modes, cantilever, axial_stretch, catenary,
-    pipe_in_current, seabed_contact_creep,
+    static_sinkage,
+    pitch_trim,
+    thrust_slip,
+    resistance_terms,
+    steady_straight_run,
+    hanging_chain_modes,
+    cantilever,
+    axial_stretch,
+    catenary,
+    pipe_in_current,
+    seabed_contact_creep,
 ];
 /// What the full report adds.
 pub const FULL_ONLY_CASES: [CaseFn; 1] = [steady_tow_vs_static];
@@ -184,7 +203,8 @@ pub const PAPER_K_OMEGA_M: f64 = 0.035;
 
 /// docs/model.md#miner-closed-forms: z0 = (W / (2 D L1 (k_c/D + k_phi)))^(1/n), about 8.6 mm.
 pub fn closed_form_static_sinkage_m() -> f64 {
-    (PAPER_WEIGHT_IN_WATER_N / (2.0 * PAPER_TRACK_WIDTH_M * PAPER_CONTACT_LENGTH_M * PAPER_BEKKER_MODULUS)).powf(1.0 / PAPER_SINKAGE_EXPONENT)
+    (PAPER_WEIGHT_IN_WATER_N / (2.0 * PAPER_TRACK_WIDTH_M * PAPER_CONTACT_LENGTH_M * PAPER_BEKKER_MODULUS))
+        .powf(1.0 / PAPER_SINKAGE_EXPONENT)
 }
 
 /// Pitch trim from the continuous moment balance: (pitch rad, mean sinkage m). Sinkage along the track is
@@ -220,7 +240,8 @@ pub fn closed_form_pitch_trim() -> (f64, f64) {
 /// with s̄ = (K_r/U)[U - (1 - e^-U) + a e ((1 - e^-U) - (1 - e^-2U)/2)], U = i L1/K_ω,
 /// a = 1/(K_r(1 - 1/e)) - 1.
 pub fn closed_form_thrust_n(slip: f64, track_load_n: f64) -> f64 {
-    let (c, tan_phi, h, k_r, k_w) = (PAPER_COHESION_PA, PAPER_PHI_DEG.to_radians().tan(), PAPER_GROUSER_HEIGHT_M, PAPER_K_R, PAPER_K_OMEGA_M);
+    let (c, tan_phi, h, k_r, k_w) =
+        (PAPER_COHESION_PA, PAPER_PHI_DEG.to_radians().tan(), PAPER_GROUSER_HEIGHT_M, PAPER_K_R, PAPER_K_OMEGA_M);
     let (d, l1) = (PAPER_TRACK_WIDTH_M, PAPER_CONTACT_LENGTH_M);
     let a = 1.0 / (k_r * (1.0 - 1.0 / E)) - 1.0;
     let u = slip * l1 / k_w;
@@ -267,8 +288,19 @@ pub fn catenary_parameter_m(length_m: f64, span_m: f64) -> f64 {
 
 /// The creep speed v of a pipe on the floor where the regularised friction μ w v / sqrt(v² + s²) balances
 /// the normal drag ½ ρ C_d D (U − v)², m/s.
-pub fn closed_form_creep_m_s(current_m_s: f64, mu: f64, w_n_m: f64, speed_scale_m_s: f64, rho: f64, cd: f64, d_m: f64) -> f64 {
-    bisect(0.0, current_m_s, |v| mu * w_n_m * v / (v * v + speed_scale_m_s * speed_scale_m_s).sqrt() - 0.5 * rho * cd * d_m * (current_m_s - v).powi(2))
+pub fn closed_form_creep_m_s(
+    current_m_s: f64,
+    mu: f64,
+    w_n_m: f64,
+    speed_scale_m_s: f64,
+    rho: f64,
+    cd: f64,
+    d_m: f64,
+) -> f64 {
+    bisect(0.0, current_m_s, |v| {
+        mu * w_n_m * v / (v * v + speed_scale_m_s * speed_scale_m_s).sqrt()
+            - 0.5 * rho * cd * d_m * (current_m_s - v).powi(2)
+    })
 }
 
 /// The root of `f` in [lo, hi] (f changes sign there) by bisection to machine precision.
@@ -276,7 +308,11 @@ fn bisect(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
     let f_lo = f(lo);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if (f(mid) > 0.0) == (f_lo > 0.0) { lo = mid } else { hi = mid }
+        if (f(mid) > 0.0) == (f_lo > 0.0) {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     0.5 * (lo + hi)
 }
@@ -304,7 +340,16 @@ pub fn static_sinkage(config: &SystemConfig) -> Result<Case> {
     let z0 = closed_form_static_sinkage_m();
     // docs/model.md#miner-closed-forms quotes "about 8.6 mm": two significant figures, so half the last
     // digit.
-    case.row(Absolute, "closed form z0 against the quoted 8.6 mm", "m", 0.0086, z0, 0.000_05, "docs/model.md#miner-closed-forms", "checks the hand table values");
+    case.row(
+        Absolute,
+        "closed form z0 against the quoted 8.6 mm",
+        "m",
+        0.0086,
+        z0,
+        0.000_05,
+        "docs/model.md#miner-closed-forms",
+        "checks the hand table values",
+    );
     for n in [8, 400] {
         let c = config_with_elements(config, n);
         let floor = Seafloor::flat_at_depth(c.water.depth_m);
@@ -315,12 +360,39 @@ pub fn static_sinkage(config: &SystemConfig) -> Result<Case> {
         let loads = miner.loads();
         // 1 %: the closed form is for a level track; the miner trims nose up by 0.03° (its mass centre is
         // 0.1 m behind the patch middle), which moves the mean sinkage by well under that.
-        case.row(Relative, &format!("mean sinkage, {n} elements per track"), "m", z0, loads.mean_sinkage_m, 0.01, MODEL_1, "after 20 s settling from 5 mm above");
+        case.row(
+            Relative,
+            &format!("mean sinkage, {n} elements per track"),
+            "m",
+            z0,
+            loads.mean_sinkage_m,
+            0.01,
+            MODEL_1,
+            "after 20 s settling from 5 mm above",
+        );
         let total: f64 = loads.tracks.iter().map(|t| t.load_n).sum();
         // At rest the soil carries the weight exactly; 1e-4 is the settling transient's residue.
-        case.row(Relative, &format!("soil reaction / weight, {n} elements"), "N", PAPER_WEIGHT_IN_WATER_N, total, 1e-4, "vertical balance", "");
+        case.row(
+            Relative,
+            &format!("soil reaction / weight, {n} elements"),
+            "N",
+            PAPER_WEIGHT_IN_WATER_N,
+            total,
+            1e-4,
+            "vertical balance",
+            "",
+        );
         // Settled: the residual speed of the damped settling after 20 s.
-        case.row(Absolute, &format!("residual speed at rest, {n} elements"), "m/s", 0.0, miner.state.velocity_m_s.norm(), 1e-5, "at rest", "");
+        case.row(
+            Absolute,
+            &format!("residual speed at rest, {n} elements"),
+            "m/s",
+            0.0,
+            miner.state.velocity_m_s.norm(),
+            1e-5,
+            "at rest",
+            "",
+        );
     }
     Ok(case)
 }
@@ -335,7 +407,16 @@ pub fn pitch_trim(config: &SystemConfig) -> Result<Case> {
         let mut miner = Miner::new(&c);
         run_miner(&mut miner, &floor, [0.0, 0.0], 20.0, c.solver.dt_s)?;
         let (_, pitch, _) = miner.state.orientation.euler_angles();
-        case.row(Relative, &format!("pitch, {n} elements per track"), "rad", theta_ref, pitch, tolerance, "moment balance of the continuous patch (docs/model.md#miner-closed-forms)", "negative: nose up");
+        case.row(
+            Relative,
+            &format!("pitch, {n} elements per track"),
+            "rad",
+            theta_ref,
+            pitch,
+            tolerance,
+            "moment balance of the continuous patch (docs/model.md#miner-closed-forms)",
+            "negative: nose up",
+        );
         // The normal forces' moment about the mass centre vanishes: Σ x_i F_i = 0 with x_i the world
         // horizontal lever, relative to the weight's scale W·L1.
         let rotation = miner.state.orientation.to_rotation_matrix();
@@ -347,8 +428,26 @@ pub fn pitch_trim(config: &SystemConfig) -> Result<Case> {
         }
         let scale = PAPER_WEIGHT_IN_WATER_N * PAPER_CONTACT_LENGTH_M;
         // The settled state's residue, at round-off of the contact sum.
-        case.row(Absolute, &format!("residual pitch moment / (W L1), {n} elements"), "-", 0.0, moment / scale, 1e-6, "moment balance", "");
-        case.row(Relative, &format!("mean sinkage, trimmed, {n} elements"), "m", mean_sinkage_ref, miner.loads().mean_sinkage_m, 0.01, "moment balance of the continuous patch", "");
+        case.row(
+            Absolute,
+            &format!("residual pitch moment / (W L1), {n} elements"),
+            "-",
+            0.0,
+            moment / scale,
+            1e-6,
+            "moment balance",
+            "",
+        );
+        case.row(
+            Relative,
+            &format!("mean sinkage, trimmed, {n} elements"),
+            "m",
+            mean_sinkage_ref,
+            miner.loads().mean_sinkage_m,
+            0.01,
+            "moment balance of the continuous patch",
+            "",
+        );
     }
     Ok(case)
 }
@@ -384,14 +483,41 @@ pub fn thrust_slip(config: &SystemConfig) -> Result<Case> {
     }
     // 1 %: 400 elements sample the shear displacement along the track (midpoint rule) where the closed
     // form integrates it exactly.
-    case.row(Absolute, "worst |thrust / closed form - 1| over 0.1-50 % slip, 400 elements", "-", 0.0, worst, 0.01, MODEL_1, "61 slips on a log grid");
+    case.row(
+        Absolute,
+        "worst |thrust / closed form - 1| over 0.1-50 % slip, 400 elements",
+        "-",
+        0.0,
+        worst,
+        0.01,
+        MODEL_1,
+        "61 slips on a log grid",
+    );
     // docs/model.md#miner-closed-forms: "near 0.8 % slip" (one significant figure; the grid's spacing is
     // 11 %).
-    case.row(Absolute, "slip at the thrust peak", "-", 0.008, peak.0, 0.002, "docs/model.md#miner-closed-forms", "on the 61-point grid");
+    case.row(
+        Absolute,
+        "slip at the thrust peak",
+        "-",
+        0.008,
+        peak.0,
+        0.002,
+        "docs/model.md#miner-closed-forms",
+        "on the 61-point grid",
+    );
     let (_, load) = thrust_at_slip(&mut miner, &floor, peak.0, 0.5);
     let s_bar = closed_form_thrust_n(peak.0, load) / closed_form_thrust_n(1e6, load) * PAPER_K_R;
     // docs/model.md#miner-closed-forms: s̄ at the peak "about 0.85".
-    case.row(Absolute, "mean shear factor s̄ at the peak", "-", 0.85, s_bar, 0.02, "docs/model.md#miner-closed-forms", "");
+    case.row(
+        Absolute,
+        "mean shear factor s̄ at the peak",
+        "-",
+        0.85,
+        s_bar,
+        0.02,
+        "docs/model.md#miner-closed-forms",
+        "",
+    );
     let to_percent: Vec<f64> = slips.iter().map(|s| 100.0 * s).collect();
     let kn = |v: &[f64]| v.iter().map(|x| 1e-3 * x).collect::<Vec<f64>>();
     case.curves.push(Curve {
@@ -400,7 +526,12 @@ pub fn thrust_slip(config: &SystemConfig) -> Result<Case> {
         y_label: "thrust [kN]".into(),
         log_x: true,
         series: vec![
-            Series { label: "closed form (docs/model.md#miner-closed-forms)".into(), x: to_percent.clone(), y: kn(&reference), points: false },
+            Series {
+                label: "closed form (docs/model.md#miner-closed-forms)".into(),
+                x: to_percent.clone(),
+                y: kn(&reference),
+                points: false,
+            },
             Series { label: "ours".into(), x: to_percent, y: kn(&ours), points: true },
         ],
     });
@@ -414,27 +545,108 @@ pub fn resistance_terms(config: &SystemConfig) -> Result<Case> {
     // Worked on paper from the formulas of docs/model.md#motion-resistances; the rows check the code's
     // evaluation to round-off.
     let by_hand = "docs/model.md#motion-resistances, worked on paper";
-    case.row(Absolute, "buoyant unit weight (ρ_s - ρ_w) g", "N/m³", 175.0 * 9.81, s.unit_weight_n_m3, 1e-9, by_hand, "");
-    case.row(Absolute, "K_c = (N_c - tan φ) cos²φ", "-", (7.32 - phi.tan()) * phi.cos().powi(2), s.earth_k_c, 1e-12, by_hand, "");
+    case.row(
+        Absolute,
+        "buoyant unit weight (ρ_s - ρ_w) g",
+        "N/m³",
+        175.0 * 9.81,
+        s.unit_weight_n_m3,
+        1e-9,
+        by_hand,
+        "",
+    );
+    case.row(
+        Absolute,
+        "K_c = (N_c - tan φ) cos²φ",
+        "-",
+        (7.32 - phi.tan()) * phi.cos().powi(2),
+        s.earth_k_c,
+        1e-12,
+        by_hand,
+        "",
+    );
     case.row(Relative, "K_c, hand value", "-", 7.177_572, s.earth_k_c, 1e-6, by_hand, "");
-    case.row(Absolute, "K_γ = (2 N_γ / tan φ + 1) cos²φ, hand value", "-", 12.562_497, s.earth_k_gamma, 1e-5, by_hand, "");
-    case.row(Relative, "bulldozing (12) on a 1.7 m blade at z = 1 cm", "N", 1.7 * closed_form_bulldozing_n_m(0.01), 1.7 * s.bulldozing_per_width_n_m(0.01), 1e-5, by_hand, "");
-    case.row(Relative, "bulldozing (12), hand value 328.843 N", "N", 328.843, 1.7 * s.bulldozing_per_width_n_m(0.01), 1e-5, by_hand, "");
+    case.row(
+        Absolute,
+        "K_γ = (2 N_γ / tan φ + 1) cos²φ, hand value",
+        "-",
+        12.562_497,
+        s.earth_k_gamma,
+        1e-5,
+        by_hand,
+        "",
+    );
+    case.row(
+        Relative,
+        "bulldozing (12) on a 1.7 m blade at z = 1 cm",
+        "N",
+        1.7 * closed_form_bulldozing_n_m(0.01),
+        1.7 * s.bulldozing_per_width_n_m(0.01),
+        1e-5,
+        by_hand,
+        "",
+    );
+    case.row(
+        Relative,
+        "bulldozing (12), hand value 328.843 N",
+        "N",
+        328.843,
+        1.7 * s.bulldozing_per_width_n_m(0.01),
+        1e-5,
+        by_hand,
+        "",
+    );
     let compaction = s.compaction_resistance_n(1.7, 57_388.5, 8, 0.25, 0.45);
     // (11) for a 57.4 kN track: b/((n+1)(k_c/b+k_phi)^(1/n)) (1.26 W/(2 n_w b sqrt(p d)))^((n+1)/n), the
     // Bekker modulus 77941.18 worked on paper.
     let lead = 1.7 / (1.56 * 77_941.176_f64.powf(1.0 / 0.56));
     let term = 1.26 * 57_388.5 / (2.0 * 8.0 * 1.7 * (0.25f64 * 0.45).sqrt());
-    case.row(Relative, "compaction (11) of a 57.4 kN track, formula", "N", lead * term.powf(1.56 / 0.56), compaction, 1e-6, by_hand, "");
-    case.row(Relative, "compaction (11) of a 57.4 kN track", "N", PAPER_COMPACTION_PER_TRACK_N, compaction, 1e-5, by_hand, "");
+    case.row(
+        Relative,
+        "compaction (11) of a 57.4 kN track, formula",
+        "N",
+        lead * term.powf(1.56 / 0.56),
+        compaction,
+        1e-6,
+        by_hand,
+        "",
+    );
+    case.row(
+        Relative,
+        "compaction (11) of a 57.4 kN track",
+        "N",
+        PAPER_COMPACTION_PER_TRACK_N,
+        compaction,
+        1e-5,
+        by_hand,
+        "",
+    );
     case.row(Absolute, "hump curve τ/τ_max at j = 0", "-", 0.0, s.shear_curve(0.0).0, 0.0, "Wong's hump curve (8)", "");
     let (at_k, _) = s.shear_curve(s.k_omega_m);
     case.row(Absolute, "hump curve τ/τ_max at j = K_ω", "-", 1.0, at_k, 1e-12, "Wong's hump curve (8)", "");
     // As written, (8) is not stationary at K_ω: its maximum, 1.0303 at j = 0.02714 m for K_r = 0.28, comes a
     // little earlier (worked by a fine scan, and by hand from (8)'s derivative).
     let scan_max = (1..20_000).map(|i| s.shear_curve(i as f64 * 1e-5).0).fold(0.0, f64::max);
-    case.row(Absolute, "hump curve maximum τ/τ_max", "-", 1.030_323, scan_max, 1e-5, "Wong's hump curve (8)", "scan in 10 µm steps");
-    case.row(Absolute, "hump curve τ/τ_max far past the peak", "-", PAPER_K_R, s.shear_curve(100.0 * s.k_omega_m).0, 1e-12, "Wong's hump curve (8): tends to K_r", "");
+    case.row(
+        Absolute,
+        "hump curve maximum τ/τ_max",
+        "-",
+        1.030_323,
+        scan_max,
+        1e-5,
+        "Wong's hump curve (8)",
+        "scan in 10 µm steps",
+    );
+    case.row(
+        Absolute,
+        "hump curve τ/τ_max far past the peak",
+        "-",
+        PAPER_K_R,
+        s.shear_curve(100.0 * s.k_omega_m).0,
+        1e-12,
+        "Wong's hump curve (8): tends to K_r",
+        "",
+    );
     Ok(case)
 }
 
@@ -447,25 +659,67 @@ pub fn steady_straight_run(config: &SystemConfig) -> Result<Case> {
     let thrust = loads.tracks[LEFT].thrust_n + loads.tracks[RIGHT].thrust_n;
     let u = miner.state.velocity_m_s.x;
     // Kinematics: the ground speed is the track speed times (1 - slip), to the solver's round-off.
-    case.row(Absolute, "ground speed - track speed (1 - slip)", "m/s", 0.0, u - 0.5 * (1.0 - loads.tracks[LEFT].slip), 1e-6, "definition of slip", "");
+    case.row(
+        Absolute,
+        "ground speed - track speed (1 - slip)",
+        "m/s",
+        0.0,
+        u - 0.5 * (1.0 - loads.tracks[LEFT].slip),
+        1e-6,
+        "definition of slip",
+        "",
+    );
     // Steady: the remaining acceleration after 60 s is below 1e-4 of the balance.
-    case.row(Relative, "thrust / total resistance", "N", loads.resistance_total_n, thrust, 1e-4, "steady force balance", "");
+    case.row(
+        Relative,
+        "thrust / total resistance",
+        "N",
+        loads.resistance_total_n,
+        thrust,
+        1e-4,
+        "steady force balance",
+        "",
+    );
     // Resistances by hand: drag, internal 0.05·W, compaction (11) per track at W/2, bulldozing (12) on the
     // 1.7 m front at each leading element's sinkage (thrust below the mass centre trims the running miner
     // differently from the static one, so the sinkage is read from the run).
     let n = miner.params.elements_per_track;
-    let bulldozing: f64 = [n - 1, 2 * n - 1].iter().map(|&i| PAPER_TRACK_WIDTH_M * closed_form_bulldozing_n_m(loads.elements[i].sinkage_m)).sum();
-    let hand = closed_form_miner_drag_n(u) + closed_form_internal_resistance_n() + 2.0 * PAPER_COMPACTION_PER_TRACK_N + bulldozing;
+    let bulldozing: f64 = [n - 1, 2 * n - 1]
+        .iter()
+        .map(|&i| PAPER_TRACK_WIDTH_M * closed_form_bulldozing_n_m(loads.elements[i].sinkage_m))
+        .sum();
+    let hand = closed_form_miner_drag_n(u)
+        + closed_form_internal_resistance_n()
+        + 2.0 * PAPER_COMPACTION_PER_TRACK_N
+        + bulldozing;
     // 0.1 %: the compaction's hand value is at exactly W/2 per track; the running miner's track loads
     // differ from W/2 by its pitch trim.
-    case.row(Relative, "total resistance against the hand sum (drag + internal + compaction + bulldozing)", "N", hand, loads.resistance_total_n, 0.001, MODEL_1, "");
+    case.row(
+        Relative,
+        "total resistance against the hand sum (drag + internal + compaction + bulldozing)",
+        "N",
+        hand,
+        loads.resistance_total_n,
+        0.001,
+        MODEL_1,
+        "",
+    );
     let target = loads.resistance_total_n;
     let w = 0.5 * PAPER_WEIGHT_IN_WATER_N;
     let slip_ref = bisect(1e-7, 0.008, |s| 2.0 * closed_form_thrust_n(s, w) - target);
     let slip = 0.5 * (loads.tracks[LEFT].slip + loads.tracks[RIGHT].slip);
     // 3 %: the closed form assumes W/2 on each track and uniform pressure; the running miner's trim moves
     // load between its rear and front, which the thrust integral weighs by shear displacement.
-    case.row(Relative, "steady slip against the closed-form thrust = resistance", "-", slip_ref, slip, 0.03, MODEL_1, "8 elements per track");
+    case.row(
+        Relative,
+        "steady slip against the closed-form thrust = resistance",
+        "-",
+        slip_ref,
+        slip,
+        0.03,
+        MODEL_1,
+        "8 elements per track",
+    );
     Ok(case)
 }
 
@@ -533,7 +787,11 @@ pub fn hanging_chain_modes(_config: &SystemConfig) -> Result<Case> {
     let mut kd = DMatrix::<f64>::zeros(dim, dim);
     let mut minv_sqrt = DMatrix::<f64>::zeros(dim, dim);
     for i in 0..n {
-        for (j, block) in [(i as isize - 1, &stiffness.lower[i]), (i as isize, &stiffness.diag[i]), (i as isize + 1, &stiffness.upper[i])] {
+        for (j, block) in [
+            (i as isize - 1, &stiffness.lower[i]),
+            (i as isize, &stiffness.diag[i]),
+            (i as isize + 1, &stiffness.upper[i]),
+        ] {
             if j >= 0 && (j as usize) < n {
                 kd.view_mut((6 * i, 6 * j as usize), (6, 6)).copy_from(block);
             }
@@ -555,11 +813,29 @@ pub fn hanging_chain_modes(_config: &SystemConfig) -> Result<Case> {
         worst_split = worst_split.max((omegas[2 * m] - omegas[2 * m + 1]).abs() / omegas[2 * m]);
     }
     // The two swing planes are the same problem turned by 90°: equal to the eigen solver's round-off.
-    case.row(Absolute, "largest split between the two swing planes' frequencies (relative)", "-", 0.0, worst_split, 1e-6, "symmetry", "");
+    case.row(
+        Absolute,
+        "largest split between the two swing planes' frequencies (relative)",
+        "-",
+        0.0,
+        worst_split,
+        1e-6,
+        "symmetry",
+        "",
+    );
     let reference: Vec<f64> = (0..modes).map(|m| closed_form_hanging_chain_rad_s(m, g, length)).collect();
     // 3 %: 60 links resolve a mode of n half-waves with an error growing as (n/N)².
     for m in 0..modes {
-        case.row(Relative, &format!("mode {} frequency", m + 1), "rad/s", reference[m], measured[m], 0.03, MODEL_2, "ω_n = (α_n/2) sqrt(g/L), α_n zeros of J0");
+        case.row(
+            Relative,
+            &format!("mode {} frequency", m + 1),
+            "rad/s",
+            reference[m],
+            measured[m],
+            0.03,
+            MODEL_2,
+            "ω_n = (α_n/2) sqrt(g/L), α_n zeros of J0",
+        );
     }
     let index: Vec<f64> = (1..=modes).map(|m| m as f64).collect();
     case.curves.push(Curve {
@@ -589,7 +865,10 @@ pub fn cantilever(_config: &SystemConfig) -> Result<Case> {
     // F L³ / (3 E I) with EI/l rotational and 12 EI/l³ shear springs; weightless, horizontal.
     let (n, length, ei, force) = (150, 30.0, 2.0e5, 1.0);
     let l = length / n as f64;
-    let c = Connector { stiffness: [1e9, 12.0 * ei / l.powi(3), 12.0 * ei / l.powi(3), 1e5, ei / l, ei / l], damping: [0.0; 6] };
+    let c = Connector {
+        stiffness: [1e9, 12.0 * ei / l.powi(3), 12.0 * ei / l.powi(3), 1e5, ei / l, ei / l],
+        damping: [0.0; 6],
+    };
     let along_x = UnitQuaternion::identity();
     let mut chain = rods_with_tip_load(n, l, c, joint(1e9, 1e5, 1e9, Vector3::zeros(), along_x), 0.0, force);
     for i in 0..n {
@@ -600,7 +879,16 @@ pub fn cantilever(_config: &SystemConfig) -> Result<Case> {
     let tip = chain.bottom_point(n - 1);
     // 2 %: the rigid-body-spring beam converges as 1/N to Euler-Bernoulli; a small load keeps the closed
     // form linear (tip deflection 0.15 % of the length).
-    case.row(Relative, "tip deflection, 150 elements", "m", force * length.powi(3) / (3.0 * ei), -tip.z, 0.02, "F L³ / (3 EI)", "");
+    case.row(
+        Relative,
+        "tip deflection, 150 elements",
+        "m",
+        force * length.powi(3) / (3.0 * ei),
+        -tip.z,
+        0.02,
+        "F L³ / (3 EI)",
+        "",
+    );
     Ok(case)
 }
 
@@ -631,7 +919,13 @@ pub fn catenary(_config: &SystemConfig) -> Result<Case> {
     let k = 1e8;
     let start = Vector3::new(0.0, 0.0, 0.0);
     let end = Vector3::new(span, 0.0, 0.0);
-    let mut chain = Chain::hanging(bodies, vec![pin(k, 1e3); n - 1], joint(k, 1e3, 0.0, start, hanging_orientation()), vacuum(g), no_contact());
+    let mut chain = Chain::hanging(
+        bodies,
+        vec![pin(k, 1e3); n - 1],
+        joint(k, 1e3, 0.0, start, hanging_orientation()),
+        vacuum(g),
+        no_contact(),
+    );
     // Start from a parabola of the right length, not from the answer.
     let parabola_length = |sag: f64| {
         let m = 2000;
@@ -663,7 +957,9 @@ pub fn catenary(_config: &SystemConfig) -> Result<Case> {
     let mut previous = hanging_orientation();
     for i in 0..n {
         let dir = (points[i + 1] - points[i]).normalize();
-        let q = UnitQuaternion::rotation_between(&(previous * Vector3::x()), &dir).expect("the catenary never turns back on itself") * previous;
+        let q = UnitQuaternion::rotation_between(&(previous * Vector3::x()), &dir)
+            .expect("the catenary never turns back on itself")
+            * previous;
         chain.state.orientation[i] = q;
         chain.state.position_m[i] = 0.5 * (points[i] + points[i + 1]);
         previous = q;
@@ -682,7 +978,16 @@ pub fn catenary(_config: &SystemConfig) -> Result<Case> {
     }
     // 1 % of the span: 80 straight links against the smooth curve (the chord's sag between nodes) and the
     // connectors' 1e-5 stretch.
-    case.row(Absolute, "worst node height error / span", "-", 0.0, worst / span, 0.01, "z = a cosh((x - S/2)/a) - a cosh(S/(2a)), L = 2a sinh(S/(2a))", "80 links, 120 m over an 80 m span");
+    case.row(
+        Absolute,
+        "worst node height error / span",
+        "-",
+        0.0,
+        worst / span,
+        0.01,
+        "z = a cosh((x - S/2)/a) - a cosh(S/(2a)), L = 2a sinh(S/(2a))",
+        "80 links, 120 m over an 80 m span",
+    );
     let fine: Vec<f64> = (0..=200).map(|k| span * k as f64 / 200.0).collect();
     case.curves.push(Curve {
         title: "Catenary, 120 m chain over an 80 m span".into(),
@@ -718,14 +1023,33 @@ pub fn pipe_in_current(config: &SystemConfig) -> Result<Case> {
     let source = "global balance tan θ = (F_b + q L) / (W_b + w L)";
     // 2 %: the closed form takes the normal drag at the vertical pipe's full speed and no tangential drag;
     // the inclined pipe sees cos θ of it (θ ≈ 3°: 0.1 %) and a little tangential drag.
-    case.row(Relative, "top force angle from vertical", "deg", reference, (top.x.hypot(top.y) / -top.z).atan().to_degrees(), 0.02, source, "");
+    case.row(
+        Relative,
+        "top force angle from vertical",
+        "deg",
+        reference,
+        (top.x.hypot(top.y) / -top.z).atan().to_degrees(),
+        0.02,
+        source,
+        "",
+    );
     // The top element carries its own drag and weight on top of the joint's: 2 % as well.
-    case.row(Relative, "top element angle from vertical", "deg", reference, (axis.x.hypot(axis.y) / -axis.z).atan().to_degrees(), 0.02, source, "");
+    case.row(
+        Relative,
+        "top element angle from vertical",
+        "deg",
+        reference,
+        (axis.x.hypot(axis.y) / -axis.z).atan().to_degrees(),
+        0.02,
+        source,
+        "",
+    );
     Ok(case)
 }
 
 pub fn seabed_contact_creep(_config: &SystemConfig) -> Result<Case> {
-    let mut case = Case::new("seabed_contact_creep", "Pipe on the seafloor: contact penetration and creep in a current");
+    let mut case =
+        Case::new("seabed_contact_creep", "Pipe on the seafloor: contact penetration and creep in a current");
     // A 20 m pipe of 10 kg/m lying along y on the floor, a 0.3 m/s current along x. Closed forms: the
     // contact carries w per metre at penetration w/k; the regularised friction μ N v/sqrt(v² + s²) balances
     // the normal drag q = ½ ρ C_d D (U − v)² at the creep speed v.
@@ -769,7 +1093,16 @@ pub fn seabed_contact_creep(_config: &SystemConfig) -> Result<Case> {
     // 1 %: averages over the last 10 s of an explicit run whose contact oscillation has decayed; the
     // closed forms are exact for the model's contact and friction laws.
     case.row(Relative, "penetration", "m", w / k, penetration, 0.01, "w / k (contact spring)", "");
-    case.row(Relative, "creep speed", "m/s", closed_form_creep_m_s(speed, mu, w, s, rho, cd, d), creep, 0.01, "μ w v / sqrt(v² + s²) = ½ ρ C_d D (U − v)²", "");
+    case.row(
+        Relative,
+        "creep speed",
+        "m/s",
+        closed_form_creep_m_s(speed, mu, w, s, rho, cd, d),
+        creep,
+        0.01,
+        "μ w v / sqrt(v² + s²) = ½ ρ C_d D (U − v)²",
+        "",
+    );
     Ok(case)
 }
 
@@ -777,7 +1110,10 @@ pub fn seabed_contact_creep(_config: &SystemConfig) -> Result<Case> {
 // The coupled system (docs/model.md#coupled-system).
 
 pub fn steady_tow_vs_static(config: &SystemConfig) -> Result<Case> {
-    let mut case = Case::new("steady_tow_vs_static", "Steady straight tow at 0.3 m/s against the static pipeline in the equivalent current");
+    let mut case = Case::new(
+        "steady_tow_vs_static",
+        "Steady straight tow at 0.3 m/s against the static pipeline in the equivalent current",
+    );
     // A steady straight tow at speed U in still water is, in the frame moving with it, the static pipeline
     // in a uniform current U the other way, with its ends where the tow holds them: the same hose force on
     // the miner. No heave, so the tow really is steady.
@@ -803,7 +1139,16 @@ pub fn steady_tow_vs_static(config: &SystemConfig) -> Result<Case> {
     // Steady: after 1800 s the ship and the miner move together to 1 mm/s.
     case.row(Absolute, "ship speed - miner speed", "m/s", 0.0, s.ship.velocity_m_s[0] - v, 1e-3, "steady tow", "");
     // 0.5 % of the force: what remains of the tow's slowest transient (the buffer's pendulum) after 1800 s.
-    case.row(Absolute, "|hose force on the miner - static| / |static|", "-", 0.0, (dynamic - fixed).norm() / fixed.norm(), 0.005, source, "");
+    case.row(
+        Absolute,
+        "|hose force on the miner - static| / |static|",
+        "-",
+        0.0,
+        (dynamic - fixed).norm() / fixed.norm(),
+        0.005,
+        source,
+        "",
+    );
     // 50 N on the longitudinal part, the one the tow sets (a few % of it).
     case.row(Absolute, "hose force on the miner, longitudinal (world x)", "N", fixed.x, dynamic.x, 50.0, source, "");
     Ok(case)

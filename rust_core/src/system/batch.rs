@@ -4,10 +4,10 @@
 //! that blows up is stopped and reported alone; the others go on.
 
 use crate::config::SystemConfig;
-use crate::system::{Episode, Status};
 use crate::error::{Error, Result};
 use crate::physics::CurrentProfile;
 use crate::system::MiningPath;
+use crate::system::{Episode, Status};
 
 /// Commands of one run for one step: left track, right track (m/s), ship vx, vy (m/s).
 pub type Command = [f64; 4];
@@ -51,11 +51,9 @@ impl WorkerPool {
         if threads == 1 {
             return Ok(None);
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads - 1)
-            .build()
-            .map(Some)
-            .map_err(|e| Error::Simulation(format!("cannot start {} worker threads beside the caller: {e}", threads - 1)))
+        rayon::ThreadPoolBuilder::new().num_threads(threads - 1).build().map(Some).map_err(|e| {
+            Error::Simulation(format!("cannot start {} worker threads beside the caller: {e}", threads - 1))
+        })
     }
 
     pub fn threads(&self) -> usize {
@@ -119,7 +117,8 @@ impl Batch {
         let mut pool = WorkerPool::new(threads)?;
         let episodes = pool
             .map(specs.iter().enumerate().collect(), |(i, s)| {
-                Episode::new(&s.config, s.path.clone(), s.current.clone()).map_err(|e| Error::Simulation(format!("batch run {i}: initial state: {e}")))
+                Episode::new(&s.config, s.path.clone(), s.current.clone())
+                    .map_err(|e| Error::Simulation(format!("batch run {i}: initial state: {e}")))
             })?
             .into_iter()
             .collect::<Result<Vec<_>>>()?;
@@ -156,7 +155,11 @@ impl Batch {
     pub fn advance(&mut self, commands: Option<&[Command]>, steps: usize) -> Result<()> {
         if let Some(c) = commands {
             if c.len() != self.episodes.len() {
-                return Err(Error::Simulation(format!("batch step: {} commands for {} runs", c.len(), self.episodes.len())));
+                return Err(Error::Simulation(format!(
+                    "batch step: {} commands for {} runs",
+                    c.len(),
+                    self.episodes.len()
+                )));
             }
         }
         let run = |e: &mut Episode, command: Option<&Command>| {
@@ -215,7 +218,9 @@ mod tests {
     }
 
     fn specs(count: usize) -> Vec<EpisodeSpec> {
-        let path = crate::system::MiningPath::from_file(&crate::test_support::configs_dir().join("paths").join("mode_I.toml")).unwrap();
+        let path =
+            crate::system::MiningPath::from_file(&crate::test_support::configs_dir().join("paths").join("mode_I.toml"))
+                .unwrap();
         (0..count)
             .map(|k| {
                 let mut config = crate::test_support::paper_config();
@@ -229,7 +234,13 @@ mod tests {
     fn fingerprint(e: &Episode) -> Vec<u64> {
         let s = &e.system;
         let m = &s.miner.state;
-        let mut bits: Vec<u64> = m.position_m.iter().chain(m.velocity_m_s.iter()).chain(m.orientation.coords.iter()).map(|v| v.to_bits()).collect();
+        let mut bits: Vec<u64> = m
+            .position_m
+            .iter()
+            .chain(m.velocity_m_s.iter())
+            .chain(m.orientation.coords.iter())
+            .map(|v| v.to_bits())
+            .collect();
         for (p, q) in s.chain.state.position_m.iter().zip(&s.chain.state.orientation) {
             bits.extend(p.iter().chain(q.coords.iter()).map(|v| v.to_bits()));
         }

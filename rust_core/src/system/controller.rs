@@ -15,8 +15,8 @@
 //! ship's velocity is the miner's plus a proportional pull of the buffer towards that point, capped at the
 //! ship's speed.
 
-use crate::math::wrap_angle_rad;
 use crate::config::{ControllerConfig, SystemConfig};
+use crate::math::wrap_angle_rad;
 use crate::physics::CoupledSystem;
 use crate::system::{MiningPath, Projection};
 
@@ -54,7 +54,13 @@ impl BaselineController {
     /// (a zero-order hold at `controller.update_interval_s`), and at once when the path is finished. The
     /// controller's rate is its own setting, so a smaller pipeline step refines the integration without
     /// making the relay switch more often.
-    pub fn command_held(&mut self, system: &CoupledSystem, path: &MiningPath, at: &Projection, finished: bool) -> [f64; 4] {
+    pub fn command_held(
+        &mut self,
+        system: &CoupledSystem,
+        path: &MiningPath,
+        at: &Projection,
+        finished: bool,
+    ) -> [f64; 4] {
         if let Some((command, since)) = self.held {
             if !finished && system.steps >= since && system.steps < since + self.hold_steps {
                 return command;
@@ -68,11 +74,7 @@ impl BaselineController {
     /// Commands (left track, right track, ship vx, ship vy) for the system at `at` on `path`; a finished
     /// path stops the miner and holds the ship over the buffer's trailing point.
     pub fn command(&self, system: &CoupledSystem, path: &MiningPath, at: &Projection, finished: bool) -> [f64; 4] {
-        let (left, right) = if finished {
-            (0.0, 0.0)
-        } else {
-            self.tracks(self.guidance(system, path, at))
-        };
+        let (left, right) = if finished { (0.0, 0.0) } else { self.tracks(self.guidance(system, path, at)) };
         let ship = self.ship(system);
         [left, right, ship[0], ship[1]]
     }

@@ -2,13 +2,13 @@
 //! batch, `deepsea evaluate` and the RL environment all step this; it knows nothing of rewards.
 
 use crate::config::SystemConfig;
-use crate::math::{unwrap_rad, wrap_angle_rad};
-use crate::system::BaselineController;
-use crate::physics::CoupledSystem;
 use crate::error::{Error, Result};
-use crate::system::{read_limits, LimitMonitor, LimitReading, Violation};
-use crate::physics::StepTally;
+use crate::math::{unwrap_rad, wrap_angle_rad};
+use crate::physics::CoupledSystem;
 use crate::physics::CurrentProfile;
+use crate::physics::StepTally;
+use crate::system::BaselineController;
+use crate::system::{read_limits, LimitMonitor, LimitReading, Violation};
 use crate::system::{MiningPath, Projection};
 
 #[derive(Debug, Clone, PartialEq)]
@@ -127,7 +127,13 @@ impl Episode {
 
     /// As [`Episode::new`], with the miner `lateral_m` to the left of the path's start and turned
     /// `heading_offset_rad` from it (the ship and buffer trail the miner along the path's heading).
-    pub fn with_offset(config: &SystemConfig, path: MiningPath, current: CurrentProfile, lateral_m: f64, heading_offset_rad: f64) -> Result<Self> {
+    pub fn with_offset(
+        config: &SystemConfig,
+        path: MiningPath,
+        current: CurrentProfile,
+        lateral_m: f64,
+        heading_offset_rad: f64,
+    ) -> Result<Self> {
         let (start, heading) = path.point_at(0.0);
         let miner_xy = [start[0] - lateral_m * heading.sin(), start[1] + lateral_m * heading.cos()];
         let trail = config.controller.buffer_trail_distance_m;
@@ -170,7 +176,11 @@ impl Episode {
 
     fn project(&self) -> Projection {
         let p = self.system.miner.state.position_m;
-        self.path.project_within([p.x, p.y], self.s_reached_m - PROJECTION_WINDOW_M, self.s_reached_m + PROJECTION_WINDOW_M)
+        self.path.project_within(
+            [p.x, p.y],
+            self.s_reached_m - PROJECTION_WINDOW_M,
+            self.s_reached_m + PROJECTION_WINDOW_M,
+        )
     }
 
     /// The baseline controller's command for the current state.
@@ -187,7 +197,10 @@ impl Episode {
     /// One pipeline step; then progress, limits and statistics. A run that is over refuses to step.
     pub fn step(&mut self, command: [f64; 4]) -> Result<()> {
         if !self.is_running() {
-            return Err(Error::Simulation(format!("the run is over ({}); reset it before stepping", self.status.name())));
+            return Err(Error::Simulation(format!(
+                "the run is over ({}); reset it before stepping",
+                self.status.name()
+            )));
         }
         let tally = match self.system.step([command[0], command[1]], [command[2], command[3]]) {
             Ok(t) => t,
@@ -211,7 +224,9 @@ impl Episode {
         if !broken.is_empty() {
             self.violations.extend(broken);
             self.status = Status::LimitBroken;
-        } else if self.at.s_m >= self.path.length_m - self.completion_tolerance_m && self.at.cross_track_m.abs() <= self.completion_cross_track_m {
+        } else if self.at.s_m >= self.path.length_m - self.completion_tolerance_m
+            && self.at.cross_track_m.abs() <= self.completion_cross_track_m
+        {
             self.status = Status::Completed;
         } else if self.system.time_s >= self.time_cap_s - 1e-9 {
             self.status = Status::TimeCapped;

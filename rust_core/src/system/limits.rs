@@ -30,7 +30,8 @@ pub struct Violation {
     pub allowed: String,
 }
 
-pub const LIMIT_NAMES: [&str; 6] = ["lift_deflection", "hose_tension", "hose_stretched", "miner_stuck", "buffer_clearance", "off_path"];
+pub const LIMIT_NAMES: [&str; 6] =
+    ["lift_deflection", "hose_tension", "hose_stretched", "miner_stuck", "buffer_clearance", "off_path"];
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct LimitMonitor {
@@ -64,23 +65,44 @@ impl LimitMonitor {
     pub fn check(&mut self, r: &LimitReading, driving: bool, time_s: f64, dt_s: f64) -> Vec<Violation> {
         let c = &self.config;
         let mut out = Vec::new();
-        let mut v = |limit: &'static str, value: f64, allowed: String| out.push(Violation { limit, time_s, value, allowed });
+        let mut v =
+            |limit: &'static str, value: f64, allowed: String| out.push(Violation { limit, time_s, value, allowed });
         if !(r.lift_deflection_deg <= c.lift_deflection_max_deg) {
-            v("lift_deflection", r.lift_deflection_deg, format!("limits.lift_deflection_max_deg = {}", c.lift_deflection_max_deg));
+            v(
+                "lift_deflection",
+                r.lift_deflection_deg,
+                format!("limits.lift_deflection_max_deg = {}", c.lift_deflection_max_deg),
+            );
         }
         if !(r.hose_max_tension_n <= c.hose_tension_rating_n) {
-            v("hose_tension", r.hose_max_tension_n, format!("limits.hose_tension_rating_n = {}", c.hose_tension_rating_n));
+            v(
+                "hose_tension",
+                r.hose_max_tension_n,
+                format!("limits.hose_tension_rating_n = {}", c.hose_tension_rating_n),
+            );
         }
         if !(r.hose_stretch_fraction < c.hose_stretch_max_fraction) {
-            v("hose_stretched", r.hose_stretch_fraction, format!("limits.hose_stretch_max_fraction = {}", c.hose_stretch_max_fraction));
+            v(
+                "hose_stretched",
+                r.hose_stretch_fraction,
+                format!("limits.hose_stretch_max_fraction = {}", c.hose_stretch_max_fraction),
+            );
         }
         self.stuck_for_s = if driving && r.slip_min > c.stuck_slip { self.stuck_for_s + dt_s } else { 0.0 };
         // The tolerance keeps a sum of equal steps from missing the limit by round-off.
         if self.stuck_for_s >= c.stuck_time_s - 1e-9 * c.stuck_time_s {
-            v("miner_stuck", self.stuck_for_s, format!("slip above limits.stuck_slip = {} for limits.stuck_time_s = {}", c.stuck_slip, c.stuck_time_s));
+            v(
+                "miner_stuck",
+                self.stuck_for_s,
+                format!("slip above limits.stuck_slip = {} for limits.stuck_time_s = {}", c.stuck_slip, c.stuck_time_s),
+            );
         }
         if !(r.buffer_clearance_m >= c.buffer_clearance_min_m) {
-            v("buffer_clearance", r.buffer_clearance_m, format!("limits.buffer_clearance_min_m = {}", c.buffer_clearance_min_m));
+            v(
+                "buffer_clearance",
+                r.buffer_clearance_m,
+                format!("limits.buffer_clearance_min_m = {}", c.buffer_clearance_min_m),
+            );
         }
         if !(r.cross_track_m.abs() <= c.cross_track_max_m) {
             v("off_path", r.cross_track_m, format!("within ±limits.cross_track_max_m = {}", c.cross_track_max_m));
@@ -98,14 +120,22 @@ mod tests {
     }
 
     fn fine() -> LimitReading {
-        LimitReading { lift_deflection_deg: 2.0, hose_max_tension_n: 5e4, hose_stretch_fraction: 0.5, slip_min: 0.05, buffer_clearance_m: 190.0, cross_track_m: 1.0 }
+        LimitReading {
+            lift_deflection_deg: 2.0,
+            hose_max_tension_n: 5e4,
+            hose_stretch_fraction: 0.5,
+            slip_min: 0.05,
+            buffer_clearance_m: 190.0,
+            cross_track_m: 1.0,
+        }
     }
 
     #[test]
     fn each_limit_trips_alone_and_nan_trips_too() {
         let mut m = monitor();
         assert!(m.check(&fine(), true, 0.0, 0.1).is_empty());
-        let cases: [(&str, fn(&mut LimitReading)); 6] = [
+        type Spoil = fn(&mut LimitReading);
+        let cases: [(&str, Spoil); 6] = [
             ("lift_deflection", |r| r.lift_deflection_deg = 8.5),
             ("hose_tension", |r| r.hose_max_tension_n = 3.1e5),
             ("hose_stretched", |r| r.hose_stretch_fraction = 0.96),

@@ -3,7 +3,6 @@
 //! heading, curvature) for the controller and the reward; and a seeded generator of random lane patterns for
 //! training.
 
-
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ConfigError, Problem};
@@ -27,9 +26,17 @@ pub struct Waypoint {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Segment {
-    Line { start: [f64; 2], end: [f64; 2] },
+    Line {
+        start: [f64; 2],
+        end: [f64; 2],
+    },
     /// Counter-clockwise positive `sweep_rad` from `start_angle_rad` around `centre`.
-    Arc { centre: [f64; 2], radius_m: f64, start_angle_rad: f64, sweep_rad: f64 },
+    Arc {
+        centre: [f64; 2],
+        radius_m: f64,
+        start_angle_rad: f64,
+        sweep_rad: f64,
+    },
 }
 
 impl Segment {
@@ -99,14 +106,26 @@ impl MiningPath {
         let w = &spec.waypoints;
         let mut problems = Vec::new();
         if w.len() < 2 {
-            problems.push(Problem { key: "waypoints".into(), value: w.len().to_string(), allowed: "need at least 2 waypoints".into() });
+            problems.push(Problem {
+                key: "waypoints".into(),
+                value: w.len().to_string(),
+                allowed: "need at least 2 waypoints".into(),
+            });
         }
         for (i, p) in w.iter().enumerate() {
             if !(p.x_m.is_finite() && p.y_m.is_finite()) {
-                problems.push(Problem { key: format!("waypoints[{i}]"), value: format!("({}, {})", p.x_m, p.y_m), allowed: "must be finite".into() });
+                problems.push(Problem {
+                    key: format!("waypoints[{i}]"),
+                    value: format!("({}, {})", p.x_m, p.y_m),
+                    allowed: "must be finite".into(),
+                });
             }
             if !(p.turn_radius_m >= 0.0 && p.turn_radius_m.is_finite()) {
-                problems.push(Problem { key: format!("waypoints[{i}].turn_radius_m"), value: p.turn_radius_m.to_string(), allowed: "must be a finite radius >= 0".into() });
+                problems.push(Problem {
+                    key: format!("waypoints[{i}].turn_radius_m"),
+                    value: p.turn_radius_m.to_string(),
+                    allowed: "must be a finite radius >= 0".into(),
+                });
             }
         }
         if !problems.is_empty() {
@@ -121,7 +140,11 @@ impl MiningPath {
             let b = (w[i + 1].y_m - w[i].y_m).atan2(w[i + 1].x_m - w[i].x_m);
             let theta = crate::math::wrap_angle_rad(b - a);
             if theta.abs() > std::f64::consts::PI - 1e-6 {
-                problems.push(Problem { key: format!("waypoints[{i}]"), value: "".into(), allowed: "reverses the path; split a U-turn into two corners".into() });
+                problems.push(Problem {
+                    key: format!("waypoints[{i}]"),
+                    value: "".into(),
+                    allowed: "reverses the path; split a U-turn into two corners".into(),
+                });
                 continue;
             }
             turn[i] = theta;
@@ -133,7 +156,10 @@ impl MiningPath {
                 problems.push(Problem {
                     key: format!("waypoints[{}]", i + 1),
                     value: format!("leg of {leg:.2} m"),
-                    allowed: format!("the turns at its ends need {:.2} m; make the leg longer or the radii smaller", cut[i] + cut[i + 1]),
+                    allowed: format!(
+                        "the turns at its ends need {:.2} m; make the leg longer or the radii smaller",
+                        cut[i] + cut[i + 1]
+                    ),
                 });
             }
         }
@@ -187,7 +213,10 @@ impl MiningPath {
             Segment::Line { start, end } => {
                 let len = (end[0] - start[0]).hypot(end[1] - start[1]);
                 let f = if len > 0.0 { (local / len).min(1.0) } else { 0.0 };
-                ([start[0] + f * (end[0] - start[0]), start[1] + f * (end[1] - start[1])], (end[1] - start[1]).atan2(end[0] - start[0]))
+                (
+                    [start[0] + f * (end[0] - start[0]), start[1] + f * (end[1] - start[1])],
+                    (end[1] - start[1]).atan2(end[0] - start[0]),
+                )
             }
             Segment::Arc { centre, radius_m, start_angle_rad, sweep_rad } => {
                 let a = start_angle_rad + sweep_rad.signum() * (local / radius_m).min(sweep_rad.abs());
@@ -298,7 +327,11 @@ impl LaneGeneratorSpec {
         let mut problems = Vec::new();
         let mut range = |key: &str, r: [f64; 2], lo: f64| {
             if !(r[0] >= lo && r[1] >= r[0] && r[1].is_finite()) {
-                problems.push(Problem { key: format!("random.{key}"), value: format!("{r:?}"), allowed: format!("must be [min, max] with {lo} <= min <= max, finite") });
+                problems.push(Problem {
+                    key: format!("random.{key}"),
+                    value: format!("{r:?}"),
+                    allowed: format!("must be [min, max] with {lo} <= min <= max, finite"),
+                });
             }
         };
         range("lane_length_m", spec.lane_length_m, 1.0);
@@ -307,13 +340,20 @@ impl LaneGeneratorSpec {
         range("heading_deg", spec.heading_deg, -360.0);
         range("cross_lane_length_m", spec.cross_lane_length_m, 1.0);
         if !(spec.lanes[0] >= 1 && spec.lanes[1] >= spec.lanes[0] && spec.lanes[1] <= 50) {
-            problems.push(Problem { key: "random.lanes".into(), value: format!("{:?}", spec.lanes), allowed: "must be [min, max] with 1 <= min <= max <= 50".into() });
+            problems.push(Problem {
+                key: "random.lanes".into(),
+                value: format!("{:?}", spec.lanes),
+                allowed: "must be [min, max] with 1 <= min <= max <= 50".into(),
+            });
         }
         if problems.is_empty() && spec.turn_radius_m[0] > spec.lane_spacing_m[0] / 2.0 {
             problems.push(Problem {
                 key: "random.turn_radius_m".into(),
                 value: format!("{:?}", spec.turn_radius_m),
-                allowed: format!("the smallest radius must be at most half the smallest lane spacing ({})", spec.lane_spacing_m[0] / 2.0),
+                allowed: format!(
+                    "the smallest radius must be at most half the smallest lane spacing ({})",
+                    spec.lane_spacing_m[0] / 2.0
+                ),
             });
         }
         if problems.is_empty() && spec.turn_radius_m[1] * 2.0 > spec.lane_length_m[0].min(spec.cross_lane_length_m[0]) {
@@ -404,7 +444,10 @@ mod tests {
         assert!((mid.cross_track_m + 1.0).abs() < 1e-9, "outside a left turn is to the right: {mid:?}");
         assert!((mid.heading_rad - std::f64::consts::FRAC_PI_4).abs() < 1e-9);
         let on_last = p.project([299.0, 200.0]);
-        assert!((on_last.heading_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && (on_last.cross_track_m - 1.0).abs() < 1e-9);
+        assert!(
+            (on_last.heading_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12
+                && (on_last.cross_track_m - 1.0).abs() < 1e-9
+        );
     }
 
     #[test]
@@ -423,7 +466,8 @@ mod tests {
             let (q, h) = p.point_at(s);
             let back = p.project(q);
             assert!((back.s_m - s).abs() < 1e-6 && back.cross_track_m.abs() < 1e-6, "s {s}: {back:?}");
-            let dh = (back.heading_rad - h + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let dh =
+                (back.heading_rad - h + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
             assert!(dh.abs() < 1e-9);
         }
     }
@@ -460,7 +504,10 @@ mod tests {
         let global = p.project([150.0, 16.0]);
         assert!((global.heading_rad.abs() - std::f64::consts::PI).abs() < 1e-9, "globally the second lane is nearer");
         assert!((p.curvature_at(300.0) - 1.0 / 15.0).abs() < 1e-12 && p.curvature_at(100.0) == 0.0);
-        assert!((p.first_turn_start_m() - 285.0).abs() < 1e-9, "the first corner's fillet starts r tan 45° = 15 m early");
+        assert!(
+            (p.first_turn_start_m() - 285.0).abs() < 1e-9,
+            "the first corner's fillet starts r tan 45° = 15 m early"
+        );
         assert!((p.max_abs_curvature_between(250.0, 290.0) - 1.0 / 15.0).abs() < 1e-12);
         assert_eq!(p.max_abs_curvature_between(10.0, 200.0), 0.0);
     }
@@ -494,6 +541,9 @@ mod tests {
             ],
         };
         let message = MiningPath::new(&spec, "bad.toml").unwrap_err().to_string();
-        assert!(message.contains("bad.toml") && message.contains("waypoints[1]") && message.contains("need 50.00 m"), "{message}");
+        assert!(
+            message.contains("bad.toml") && message.contains("waypoints[1]") && message.contains("need 50.00 m"),
+            "{message}"
+        );
     }
 }

@@ -30,7 +30,12 @@ pub fn mode_ii_turn(before_turn_m: f64, duration_s: f64) -> (CoupledSystem, Vec<
 
 /// The hose force on the miner (body frame) at the end of each 0.1 s command interval, the system stepped
 /// with `pipe_dt_s` and `integrator` (the miner's step at most 0.01 s).
-pub fn replay(start: &CoupledSystem, commands: &[[f64; 4]], pipe_dt_s: f64, integrator: Option<Integrator>) -> Vec<[f64; 3]> {
+pub fn replay(
+    start: &CoupledSystem,
+    commands: &[[f64; 4]],
+    pipe_dt_s: f64,
+    integrator: Option<Integrator>,
+) -> Vec<[f64; 3]> {
     let mut s = start.clone();
     let interval = s.dt_s();
     if let Some(integrator) = integrator {

@@ -344,25 +344,63 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
     ax[1].plot(t_md_a, buffer_md_a - buffer_md_a[0], "--", label="MoorDyn")
     ax[1].set_ylabel("buffer heave (m)")
     ax[1].set_xlabel("t (s)")
-    _save(plt, fig, out_dir / plot, f"L2 case 1: lift pipe + buffer, ship heave {HEAVE_AMPLITUDE_M} m, T {HEAVE_PERIOD_S} s")
+    _save(
+        plt,
+        fig,
+        out_dir / plot,
+        f"L2 case 1: lift pipe + buffer, ship heave {HEAVE_AMPLITUDE_M} m, T {HEAVE_PERIOD_S} s",
+    )
 
     case = "heaving lift pipe with the buffer"
-    source = (f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, coupled top point on the "
-              f"prescribed heave, buffer as a free point; first harmonic over the last {window_s:g} s of {duration_s:g} s")
+    source = (
+        f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, coupled top point on the "
+        f"prescribed heave, buffer as a free point; first harmonic over the last {window_s:g} s of {duration_s:g} s"
+    )
     rows = [
-        _row(case, "top tension, mean", "N", mean_r, mean_o, "relative", 0.002, source,
-             "Both equal the submerged weight (pipe with slurry and buffer, 665.3 kN); tolerance 0.2 %: the "
-             "mean of the quadratic drag over a cycle and the fit window, both far below it.", plot),
-        _row(case, "top tension, amplitude", "N", amp_r, amp_o, "relative", 0.015, source,
-             "Mostly the inertia of 102 t (pipe, contents, buffer and its added mass) at the heave's 0.62 m/s2, "
-             "slightly amplified by the axial mode. MoorDyn's value has its top node's inertia added back "
-             "(see the code). Tolerance 1.5 %: our 0.1 s step (with backward Euler the amplitude fell by 0.1 % "
-             "towards 0.01 s; the default θ = 0.52 damps less), the top half-segment's inertia (0.5 %, corrected, so its residue), lumped vs "
-             "rigid mass distribution in the axial mode's amplification (under 0.1 % of the 1.4 % "
-             "amplification).", plot),
-        _row(case, "buffer heave amplitude", "m", heave_r, heave_o, "relative", 0.005, source,
-             "The ship's 1 m times the axial mode's amplification (1.4 %); tolerance 0.5 %, a third of "
-             "the amplification, for the two mass and time discretisations.", plot),
+        _row(
+            case,
+            "top tension, mean",
+            "N",
+            mean_r,
+            mean_o,
+            "relative",
+            0.002,
+            source,
+            "Both equal the submerged weight (pipe with slurry and buffer, 665.3 kN); tolerance 0.2 %: the "
+            "mean of the quadratic drag over a cycle and the fit window, both far below it.",
+            plot,
+        ),
+        _row(
+            case,
+            "top tension, amplitude",
+            "N",
+            amp_r,
+            amp_o,
+            "relative",
+            0.015,
+            source,
+            "Mostly the inertia of 102 t (pipe, contents, buffer and its added mass) at the heave's 0.62 m/s2, "
+            "slightly amplified by the axial mode. MoorDyn's value has its top node's inertia added back "
+            "(see the code). Tolerance 1.5 %: our 0.1 s step (with backward Euler the amplitude fell by 0.1 % "
+            "towards 0.01 s; the default θ = 0.52 damps less), the top half-segment's inertia (0.5 %, corrected, so "
+            "its residue), lumped vs "
+            "rigid mass distribution in the axial mode's amplification (under 0.1 % of the 1.4 % "
+            "amplification).",
+            plot,
+        ),
+        _row(
+            case,
+            "buffer heave amplitude",
+            "m",
+            heave_r,
+            heave_o,
+            "relative",
+            0.005,
+            source,
+            "The ship's 1 m times the axial mode's amplification (1.4 %); tolerance 0.5 %, a third of "
+            "the amplification, for the two mass and time discretisations.",
+            plot,
+        ),
     ]
     speed = {"sim_s": duration_s, "ours_wall_s": ours_wall_s, "moordyn_wall_s": md_wall_s,
              "moordyn_init_wall_s": md.init_wall_s, "n_seg": n_seg, "ours_dt_s": ours.config["dt_s"]}
@@ -680,9 +718,12 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
 
     arcs_text = ", ".join(f"{b['arc_length_m']:g}" for b in modules)
     case = f"buoyed hose, static shape ({label}: {arcs_text} m)"
-    source = (f"{source_base}, {n_hose} segments in {len(lines)} lines ({'/'.join(str(cuts[i + 1] - cuts[i]) for i in range(len(lines)))}) "
-              "joined by free points for the modules, ends fixed at our static solve's buffer bottom joint and "
-              "hose end, dynamic relaxation IC (CdScaleIC 20, threshIC 1e-6)")
+    source = (
+        f"{source_base}, {n_hose} segments in {len(lines)} lines "
+        f"({'/'.join(str(cuts[i + 1] - cuts[i]) for i in range(len(lines)))}) "
+        "joined by free points for the modules, ends fixed at our static solve's buffer bottom joint and "
+        "hose end, dynamic relaxation IC (CdScaleIC 20, threshIC 1e-6)"
+    )
     # Tolerances, from MoorDyn's own spread (measured on both placements, MoorDyn alone, before these rows
     # existed: 40 -> 80 segments, EI -> EI/2, EI -> EI/100): module depths moved by at most 0.4 m, the
     # vertical force by at most 0.9 %, the horizontal force by 60 N (segments), 310 N (EI/2) and 750 N
@@ -723,7 +764,8 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
 def rows(quick: bool, out_dir: Path, *, config_dir: Any = None) -> list[dict]:
     """The L2 rows (ours against MoorDyn) and one PNG per case in ``out_dir``, our side on the paper system
     of ``config_dir`` (the ``configs/`` folder; found as ``simulate`` finds it by default); raises
-    ImportError without MoorDyn. ``quick`` shortens the dynamic runs and stops the tow in its transient (about 15 s in all;
+    ImportError without MoorDyn. ``quick`` shortens the dynamic runs and stops the tow in its transient (about 15 s in
+    all;
     the full set about 35 s)."""
     _moordyn()
     out_dir = Path(out_dir)

@@ -3,7 +3,6 @@ links to the figures) and ``validation.json`` (every row and the summary)."""
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -78,7 +77,9 @@ def level_table(rows: list[dict[str, Any]]) -> str:
 
 
 def markdown(report: dict[str, Any]) -> str:
-    subset = "the quick subset (`deepsea validate --quick`)" if report["quick"] else "the full report (`deepsea validate`)"
+    subset = (
+        "the quick subset (`deepsea validate --quick`)" if report["quick"] else "the full report (`deepsea validate`)"
+    )
     parts = [
         "# Validation report",
         "",

@@ -61,13 +61,24 @@ impl Miner {
     /// (length h₋), so the error is h/(h + h₋) times that distance. The extrapolation adds the change of
     /// the external load since that step (the hose's force changes between pipeline steps: an exact jump
     /// in acceleration, not an error), and it is one of the starts Newton's iterations may take.
-    pub fn advance(&mut self, floor: &Seafloor, command_m_s: [f64; 2], duration_s: f64, control: &AdaptiveStep, tally: &mut StepTally) -> Result<()> {
+    pub fn advance(
+        &mut self,
+        floor: &Seafloor,
+        command_m_s: [f64; 2],
+        duration_s: f64,
+        control: &AdaptiveStep,
+        tally: &mut StepTally,
+    ) -> Result<()> {
         let mut elapsed = 0.0;
         let end = duration_s * (1.0 - 1e-12);
         while elapsed < end {
             let start_velocity = generalized_velocity(&self.state);
             let history = self.history.filter(|h| h.velocity_end == start_velocity);
-            let planned = if history.is_some() { self.next_dt_s.clamp(control.min_dt_s, control.max_dt_s) } else { control.min_dt_s };
+            let planned = if history.is_some() {
+                self.next_dt_s.clamp(control.min_dt_s, control.max_dt_s)
+            } else {
+                control.min_dt_s
+            };
             // Equal steps over what is left, none longer than planned, so the last one is not a sliver.
             let remaining = duration_s - elapsed;
             let dt = remaining / (remaining / planned - 1e-9).ceil().max(1.0);
@@ -81,7 +92,9 @@ impl Miner {
                 if let Some(e) = &h.external {
                     add_point_force(&mut jump, &rotation, &e.point_body_m, &(-e.force_world_n));
                 }
-                start_velocity + h.velocity_change * (dt / h.dt_s) + jump.component_div(&self.params.generalized_mass()) * dt
+                start_velocity
+                    + h.velocity_change * (dt / h.dt_s)
+                    + jump.component_div(&self.params.generalized_mass()) * dt
             });
             self.newton_hint = predicted;
             let outcome = self.step(floor, command_m_s, dt);
@@ -90,7 +103,8 @@ impl Miner {
             let end_velocity = generalized_velocity(&self.state);
             let error_ratio = history.zip(predicted).map_or(0.0, |(h, predicted)| {
                 let error = (end_velocity - predicted) * (dt / (dt + h.dt_s));
-                error.fixed_rows::<3>(0).amax().max(ADAPTIVE_LEVER_M * error.fixed_rows::<3>(3).amax()) / control.tolerance_m_s
+                error.fixed_rows::<3>(0).amax().max(ADAPTIVE_LEVER_M * error.fixed_rows::<3>(3).amax())
+                    / control.tolerance_m_s
             });
             // Backward Euler's local error grows as h²: the step that meets the tolerance with a 0.9 margin.
             let resize = 0.9 / error_ratio.max(1e-12).sqrt();
@@ -103,8 +117,12 @@ impl Miner {
             self.adaptive_steps_accepted += 1;
             tally.add(&info);
             elapsed += dt;
-            self.history =
-                Some(StepHistory { velocity_end: end_velocity, velocity_change: end_velocity - start_velocity, dt_s: dt, external: self.external });
+            self.history = Some(StepHistory {
+                velocity_end: end_velocity,
+                velocity_change: end_velocity - start_velocity,
+                dt_s: dt,
+                external: self.external,
+            });
             self.next_dt_s = (dt * resize.min(2.0)).clamp(control.min_dt_s, control.max_dt_s);
         }
         Ok(())

@@ -17,7 +17,12 @@ pub(super) struct Assembly {
 }
 
 /// Adds a world force acting at body point `r` to the generalized force [f; r × Rᵀ f].
-pub(super) fn add_point_force(force: &mut Vector6<f64>, rotation: &Matrix3<f64>, r: &Vector3<f64>, f_world: &Vector3<f64>) {
+pub(super) fn add_point_force(
+    force: &mut Vector6<f64>,
+    rotation: &Matrix3<f64>,
+    r: &Vector3<f64>,
+    f_world: &Vector3<f64>,
+) {
     let f_body = rotation.transpose() * f_world;
     let torque = r.cross(&f_body);
     force[0] += f_world.x;
@@ -96,7 +101,8 @@ impl Miner {
                 loads.elements.push(element);
             }
             // Σ r × Rᵀ basis f over the elements = r0 × (Rᵀ basis Σ f) + e1 × (Rᵀ basis Σ s f).
-            let torque = r0.cross(&(body_from_ground * ground_force_n)) + Vector3::x().cross(&(body_from_ground * ground_force_moment_n_m));
+            let torque = r0.cross(&(body_from_ground * ground_force_n))
+                + Vector3::x().cross(&(body_from_ground * ground_force_moment_n_m));
             let elements_force = basis * ground_force_n;
             *acc += Vector6::new(elements_force.x, elements_force.y, elements_force.z, torque.x, torque.y, torque.z);
             // Leading element: the front one when travelling forward.

@@ -4,9 +4,7 @@
 use nalgebra::{Vector3, Vector6};
 
 use super::assembly::Assembly;
-use super::{
-    generalized_velocity, set_generalized_velocity, Miner, MinerState, StepInfo, LEFT, RIGHT,
-};
+use super::{generalized_velocity, set_generalized_velocity, Miner, MinerState, StepInfo, LEFT, RIGHT};
 use crate::error::{Error, Result};
 use crate::physics::Seafloor;
 

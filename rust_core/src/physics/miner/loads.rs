@@ -138,12 +138,8 @@ pub(super) fn element_loads(
     } else {
         0.0
     };
-    let d_j_d_v = nalgebra::Matrix2::new(
-        -lever + (track_speed - v_long) * d_lever_d_vx,
-        0.0,
-        -v_lat * d_lever_d_vx,
-        -lever,
-    );
+    let d_j_d_v =
+        nalgebra::Matrix2::new(-lever + (track_speed - v_long) * d_lever_d_vx, 0.0, -v_lat * d_lever_d_vx, -lever);
     let d_force_d_v = d_force_d_j * d_j_d_v;
     k_local[(0, 0)] = d_force_d_v[(0, 0)];
     k_local[(0, 1)] = d_force_d_v[(0, 1)];

@@ -86,6 +86,18 @@ impl Miner {
         let centre_lever = lever(&Vector3::zeros());
         let external_lever = self.external.as_ref().map(|ext| lever(&ext.point_body_m));
         let body_from_ground = rotation.transpose() * basis;
-        PoseTerms { rotation, frame, basis, basis_t, body_from_ground, elements, track_levers, lever_per_s_m, mid_levers, centre_lever, external_lever }
+        PoseTerms {
+            rotation,
+            frame,
+            basis,
+            basis_t,
+            body_from_ground,
+            elements,
+            track_levers,
+            lever_per_s_m,
+            mid_levers,
+            centre_lever,
+            external_lever,
+        }
     }
 }

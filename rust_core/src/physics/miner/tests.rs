@@ -83,7 +83,10 @@ fn generalized_force_is_the_sum_of_its_point_loads() {
     miner.state.velocity_m_s = Vector3::new(0.35, 0.12, 0.001);
     miner.state.angular_velocity_rad_s = Vector3::new(0.003, -0.002, 0.04);
     miner.state.orientation = UnitQuaternion::from_euler_angles(0.002, -0.001, 0.7);
-    miner.external = Some(PointLoad { force_world_n: Vector3::new(1500.0, -800.0, 9000.0), point_body_m: Vector3::new(1.2, 0.3, 1.8) });
+    miner.external = Some(PointLoad {
+        force_world_n: Vector3::new(1500.0, -800.0, 9000.0),
+        point_body_m: Vector3::new(1.2, 0.3, 1.8),
+    });
     let p = &miner.params;
     let pose = miner.pose_terms(&floor, Default::default());
     let mut loads = MinerLoads::default();
@@ -100,9 +103,15 @@ fn generalized_force_is_the_sum_of_its_point_loads() {
             add_point_force(&mut sum, &rotation, &r, &(pose.basis * local));
         }
         let t = &loads.tracks[track];
-        let along = -(t.compaction_n + t.front_bulldozing_n + t.internal_n) * p.sediment.smooth_sign(t.ground_speed_m_s).0;
+        let along =
+            -(t.compaction_n + t.front_bulldozing_n + t.internal_n) * p.sediment.smooth_sign(t.ground_speed_m_s).0;
         let s_mid = 0.5 * (p.contact_rear_s_m + p.contact_front_s_m);
-        add_point_force(&mut sum, &rotation, &Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m), &(pose.frame[0] * along));
+        add_point_force(
+            &mut sum,
+            &rotation,
+            &Vector3::new(s_mid, p.track_y_m[track], p.track_bottom_z_m),
+            &(pose.frame[0] * along),
+        );
         sum
     });
     expected += per_track[LEFT] + per_track[RIGHT];
@@ -113,7 +122,10 @@ fn generalized_force_is_the_sum_of_its_point_loads() {
     // The sums in s reorder a few dozen products of forces of up to 1e5 N at levers of a few metres.
     let scale = expected.amax();
     assert!((force - expected).amax() <= 1e-12 * scale, "assembled {force:?} against point by point {expected:?}");
-    assert!(per_track[LEFT][5].abs() > 1e3 && per_track[LEFT][3].abs() > 1e2, "the tracks carry torques about every axis: {per_track:?}");
+    assert!(
+        per_track[LEFT][5].abs() > 1e3 && per_track[LEFT][3].abs() > 1e2,
+        "the tracks carry torques about every axis: {per_track:?}"
+    );
 }
 
 /// The loads a step leaves are those of the velocities it solved for, not of a losing Newton start: a hint

@@ -44,14 +44,7 @@ pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
         crate::config::ConnectorShear::Beam => 12.0 * ei / l_m.powi(3),
         crate::config::ConnectorShear::Pinned => axial,
     };
-    let stiffness = [
-        axial,
-        shear,
-        shear,
-        g * s.polar_moment_m4 / l_m,
-        ei / l_m,
-        ei / l_m,
-    ];
+    let stiffness = [axial, shear, shear, g * s.polar_moment_m4 / l_m, ei / l_m, ei / l_m];
     let damping = stiffness.map(|k| k * p.structural_damping_s);
     Connector { stiffness, damping }
 }
@@ -65,7 +58,9 @@ pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Oc
     let displaced = rho_w * s.outer_area_m2 * l;
     let added_normal = p.ca_normal * rho_w * s.outer_area_m2 * l;
     // Torsion: wall and contents turn together (assumption; only the torsional modes' speed depends on it).
-    let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4 + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0) * l;
+    let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4
+        + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0)
+        * l;
     let inertia_transverse = (mass + added_normal) * l * l / 12.0 + 0.5 * inertia_axial;
     let mut bodies: Vec<Body> = (0..n)
         .map(|_| Body {
@@ -77,7 +72,11 @@ pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Oc
             inertia_axial_kg_m2: inertia_axial,
             inertia_transverse_kg_m2: inertia_transverse,
             net_weight_n: (mass - displaced) * water.gravity_m_s2,
-            drag: Drag::Cylinder { diameter_m: p.outer_diameter_m, cd_normal: p.cd_normal, cd_tangential: p.cd_tangential },
+            drag: Drag::Cylinder {
+                diameter_m: p.outer_diameter_m,
+                cd_normal: p.cd_normal,
+                cd_tangential: p.cd_tangential,
+            },
             attachments: Vec::new(),
             contact_radius_m: 0.5 * p.outer_diameter_m,
         })
@@ -91,7 +90,11 @@ pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Oc
         b.added_mass_normal_kg += m.added_mass_kg;
         b.added_mass_axial_kg += m.added_mass_kg;
         b.inertia_transverse_kg_m2 += (m.mass_kg + m.added_mass_kg) * offset * offset;
-        b.attachments.push(Attachment { offset_m: offset, net_buoyancy_n: m.net_buoyancy_n, cd_area_m2: m.cd * m.drag_area_m2 });
+        b.attachments.push(Attachment {
+            offset_m: offset,
+            net_buoyancy_n: m.net_buoyancy_n,
+            cd_area_m2: m.cd * m.drag_area_m2,
+        });
     }
     bodies
 }
@@ -111,7 +114,12 @@ pub struct PipelineLayout {
 
 /// Builds the pipeline chain hanging straight from the ship at `ship_point`; with `hose` the hose follows
 /// the buffer. The shape is a straight drop: call [`place_hose`] and [`Chain::solve_static`] next.
-pub fn build_pipeline(config: &SystemConfig, ship_point: Vector3<f64>, current: CurrentProfile, hose: bool) -> (Chain, PipelineLayout) {
+pub fn build_pipeline(
+    config: &SystemConfig,
+    ship_point: Vector3<f64>,
+    current: CurrentProfile,
+    hose: bool,
+) -> (Chain, PipelineLayout) {
     let ocean = Ocean {
         density_kg_m3: config.water.density_kg_m3,
         gravity_m_s2: config.water.gravity_m_s2,
@@ -148,7 +156,7 @@ pub fn build_pipeline(config: &SystemConfig, ship_point: Vector3<f64>, current: 
         hose_n = n;
         connectors.push(pipe_connector(&config.hose, l));
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
-        connectors.extend(std::iter::repeat(pipe_connector(&config.hose, l)).take(n - 1));
+        connectors.extend(std::iter::repeat_n(pipe_connector(&config.hose, l), n - 1));
     }
     // The hang-off's translational spring stands for the first element's elasticity (so N springs for N
     // elements); it carries no damper, as the ship's gimbal is rigid and undamped.
@@ -200,7 +208,12 @@ pub fn prestretch_hanging(chain: &mut Chain, count: usize, extra_n: f64) {
 /// hose ends (a little short of the anchor); [`solve_static_to_anchor`] then moves it to the anchor.
 /// Newton from this start alone does not converge on the default hose (the bending-free shape kinks
 /// sharply at the modules), which is why the move to the anchor is a continuation of static solves.
-pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &SystemConfig, anchor_m: Vector3<f64>) -> Result<()> {
+pub fn attach_hose_end(
+    chain: &mut Chain,
+    layout: &PipelineLayout,
+    config: &SystemConfig,
+    anchor_m: Vector3<f64>,
+) -> Result<()> {
     let (n, l) = element_layout(&config.hose);
     let first = layout.buffer_index + 1;
     let weight_per_m = chain.bodies[first..first + n]
@@ -209,7 +222,8 @@ pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &Syst
         .map(|b| b.net_weight_n / b.length_m)
         .next()
         .unwrap_or(chain.bodies[first].net_weight_n / l);
-    let lifts: Vec<(f64, f64)> = config.hose.buoyancy_modules.iter().map(|m| (m.arc_length_m, m.net_buoyancy_n)).collect();
+    let lifts: Vec<(f64, f64)> =
+        config.hose.buoyancy_modules.iter().map(|m| (m.arc_length_m, m.net_buoyancy_n)).collect();
     let top = chain.bottom_point(layout.buffer_index);
     let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, n)?;
     let points = &shape.points;
@@ -226,7 +240,8 @@ pub fn attach_hose_end(chain: &mut Chain, layout: &PipelineLayout, config: &Syst
     let mut joint = points[0] + offset;
     for k in 0..n {
         let direction = (points[k + 1] + offset - joint).normalize();
-        let turn = UnitQuaternion::rotation_between(&axis(&previous), &direction).unwrap_or_else(UnitQuaternion::identity);
+        let turn =
+            UnitQuaternion::rotation_between(&axis(&previous), &direction).unwrap_or_else(UnitQuaternion::identity);
         let q = turn * previous;
         chain.state.orientation[first + k] = q;
         chain.state.position_m[first + k] = joint + direction * (0.5 * l);

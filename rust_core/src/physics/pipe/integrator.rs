@@ -31,7 +31,7 @@ pub(super) fn perturb(s: &mut ChainState, i: usize, dof: usize, eps: f64, veloci
     } else {
         let mut w = Vector3::zeros();
         w[dof - 3] = eps;
-        s.orientation[i] = s.orientation[i] * UnitQuaternion::from_scaled_axis(w);
+        s.orientation[i] *= UnitQuaternion::from_scaled_axis(w);
     }
 }
 
@@ -120,7 +120,8 @@ impl Chain {
             system.lower[i] = -damping.lower[i] * h - stiffness.lower[i] * h2;
             system.upper[i] = -damping.upper[i] * h - stiffness.upper[i] * h2;
         }
-        let singular = || Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s));
+        let singular =
+            || Error::Simulation(format!("pipe: the implicit step matrix is singular at t = {:.3} s", self.time_s));
         let outcome = match self.jacobian.as_mut() {
             Some(stored) if first > 0 => {
                 if stored.factors.refactor_from(system, first) {
@@ -194,7 +195,10 @@ impl Chain {
             *b = start;
         }
         // The cache stays (its buffers are reused); the step's move makes it stale.
-        let reusable = self.loads_now.as_ref().filter(|c| c.state.same_bits(&self.state) && c.top == self.top && c.bottom == self.bottom);
+        let reusable = self
+            .loads_now
+            .as_ref()
+            .filter(|c| c.state.same_bits(&self.state) && c.top == self.top && c.bottom == self.bottom);
         match reusable {
             Some(c) => forces.copy_from_slice(&c.forces),
             None => {
@@ -205,7 +209,8 @@ impl Chain {
             // The step's force is (1 − θ) of the start's and θ of the end's, whose joints have moved
             // (spring and damper).
             let change = |e: &EndJoint, s: &EndJoint| {
-                ((e.point_m - s.point_m) * s.stiffness_n_m + (e.velocity_m_s - s.velocity_m_s) * s.damping_n_s_m) * theta
+                ((e.point_m - s.point_m) * s.stiffness_n_m + (e.velocity_m_s - s.velocity_m_s) * s.damping_n_s_m)
+                    * theta
             };
             let top_change = change(&top_end, &self.top);
             let bottom_change = bottom_end.zip(self.bottom).map(|(e, s)| change(&e, &s));
@@ -253,7 +258,9 @@ impl Chain {
                 // `refresh_s`; else those of the bodies that turned too far and their upper neighbours.
                 let remake = match &self.jacobian {
                     None => Some(0),
-                    Some(j) if j.dt_s != dt_s || j.theta != theta || self.time_s - j.made_at_s >= refresh_s - 1e-9 => Some(0),
+                    Some(j) if j.dt_s != dt_s || j.theta != theta || self.time_s - j.made_at_s >= refresh_s - 1e-9 => {
+                        Some(0)
+                    }
                     Some(j) => self.first_turned_too_far(j).map(|i| self.refresh_boundary(j, i)),
                 };
                 if let Some(first) = remake {
@@ -282,7 +289,12 @@ impl Chain {
 
     /// Adds the load change that moving an end joint's point makes on its body, `top` and `bottom` the
     /// force changes at the joints, N (with the moment about the body's centre).
-    pub(super) fn add_joint_motion(&self, forces: &mut [Vector6<f64>], top: Vector3<f64>, bottom: Option<Vector3<f64>>) {
+    pub(super) fn add_joint_motion(
+        &self,
+        forces: &mut [Vector6<f64>],
+        top: Vector3<f64>,
+        bottom: Option<Vector3<f64>>,
+    ) {
         let n = self.len();
         let mut apply = |i: usize, arm_sign: f64, f: Vector3<f64>| {
             let q = self.state.orientation[i];
@@ -330,7 +342,10 @@ impl Chain {
         let ImplicitScratch { mut turns, mut u_local, mut ku, mut delta } = std::mem::take(&mut self.implicit_scratch);
         turns.clear();
         turns.extend(
-            jac.orientations.iter().zip(&self.state.orientation).map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix()),
+            jac.orientations
+                .iter()
+                .zip(&self.state.orientation)
+                .map(|(then, now)| *(now * then.inverse()).to_rotation_matrix().matrix()),
         );
         let to_local = |i: usize, v: &Vector6<f64>| {
             let t = turns[i].transpose() * v.fixed_rows::<3>(0);

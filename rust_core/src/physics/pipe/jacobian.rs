@@ -116,7 +116,15 @@ impl Assembly<'_> {
     /// A load `f` at arm `arm_m` from body `i`'s centre (arm fixed in the body, `arm_body_m` in its frame):
     /// adds its force rows and the moment rows of arm × f, given ∂f for body i's own coordinates and
     /// velocities.
-    fn add_point_load(&mut self, i: usize, rotation: &Matrix3<f64>, arm_body_m: &Vector3<f64>, f: &Vector3<f64>, df: &Columns, dfv: &Columns) {
+    fn add_point_load(
+        &mut self,
+        i: usize,
+        rotation: &Matrix3<f64>,
+        arm_body_m: &Vector3<f64>,
+        f: &Vector3<f64>,
+        df: &Columns,
+        dfv: &Columns,
+    ) {
         let arm = rotation * arm_body_m;
         let d_arm = -rotation * skew(arm_body_m);
         let s_arm = skew(&arm);
@@ -142,7 +150,11 @@ impl Chain {
 
     /// As [`Self::analytic_jacobians`], the block rows from `first` on only (those above are not to be
     /// read): the loads on bodies from `first`, and the connector above `first`, which acts on it too.
-    pub(super) fn analytic_jacobians_from(&self, state: &ChainState, first: usize) -> (BlockTridiagonal, BlockTridiagonal) {
+    pub(super) fn analytic_jacobians_from(
+        &self,
+        state: &ChainState,
+        first: usize,
+    ) -> (BlockTridiagonal, BlockTridiagonal) {
         let n = self.len();
         let (mut stiffness, mut damping) = (BlockTridiagonal::zeros(n), BlockTridiagonal::zeros(n));
         self.analytic_jacobians_into(state, first, &mut stiffness, &mut damping);
@@ -153,7 +165,13 @@ impl Chain {
     /// (the time step's, remade every few steps: allocating two fresh 104 kB matrices each time was a
     /// visible share of a coupled step, docs/performance.md#pipeline-buffers-and-the-load-cache). The rows
     /// from `first` − 1 on are cleared first, those above are left as they are.
-    pub(super) fn analytic_jacobians_into(&self, state: &ChainState, first: usize, stiffness: &mut BlockTridiagonal, damping: &mut BlockTridiagonal) {
+    pub(super) fn analytic_jacobians_into(
+        &self,
+        state: &ChainState,
+        first: usize,
+        stiffness: &mut BlockTridiagonal,
+        damping: &mut BlockTridiagonal,
+    ) {
         let n = self.len();
         let rho = self.ocean.density_kg_m3;
         let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
@@ -190,7 +208,8 @@ impl Chain {
                     let normal = relative - along;
                     let half_rho_l = 0.5 * rho * b.length_m;
                     let g_normal = quadratic_drag_derivative(&normal) * (half_rho_l * cd_normal * diameter_m);
-                    let g_along = quadratic_drag_derivative(&along) * (half_rho_l * cd_tangential * std::f64::consts::PI * diameter_m);
+                    let g_along = quadratic_drag_derivative(&along)
+                        * (half_rho_l * cd_tangential * std::f64::consts::PI * diameter_m);
                     let aat = a * a.transpose();
                     let d_along_dtheta = d_axis * along_speed + a * (relative.transpose() * d_axis);
                     let df_dtheta = (g_along - g_normal) * d_along_dtheta;
@@ -245,7 +264,10 @@ impl Chain {
                     let dn_dx = -ez.transpose() * k_normal;
                     let dn_dtheta = -(ez.transpose() * d_arm) * k_normal;
                     let friction = d_slide * (-mu * normal);
-                    let df = Columns { translation: df_dnormal * dn_dx, rotation: df_dnormal * dn_dtheta + friction * (-r * skew(&wy)) };
+                    let df = Columns {
+                        translation: df_dnormal * dn_dx,
+                        rotation: df_dnormal * dn_dtheta + friction * (-r * skew(&wy)),
+                    };
                     let dfv = Columns { translation: friction, rotation: friction * d_arm };
                     jac.add_point_load(i, r, &y, &f, &df, &dfv);
                     moment[i] += arm.cross(&f);
@@ -263,7 +285,15 @@ impl Chain {
         }
         if let Some(bottom) = &self.bottom {
             let last = n - 1;
-            self.end_joint_jacobian(state, &rotations, bottom, last, e1 * (0.5 * self.bodies[last].length_m), &mut jac, &mut moment);
+            self.end_joint_jacobian(
+                state,
+                &rotations,
+                bottom,
+                last,
+                e1 * (0.5 * self.bodies[last].length_m),
+                &mut jac,
+                &mut moment,
+            );
         }
 
         // Moments into the body frame, and the gyroscopic term.
@@ -284,7 +314,11 @@ impl Chain {
             frame += skew(&(rt * moment[i]));
             let b = &self.bodies[i];
             let w = state.angular_velocity_rad_s[i];
-            let inertia = Matrix3::from_diagonal(&Vector3::new(b.inertia_axial_kg_m2, b.inertia_transverse_kg_m2, b.inertia_transverse_kg_m2));
+            let inertia = Matrix3::from_diagonal(&Vector3::new(
+                b.inertia_axial_kg_m2,
+                b.inertia_transverse_kg_m2,
+                b.inertia_transverse_kg_m2,
+            ));
             let mut gyro = damping.diag[i].fixed_view_mut::<3, 3>(3, 3);
             gyro += skew(&(inertia * w)) - skew(&w) * inertia;
         }
@@ -292,7 +326,14 @@ impl Chain {
 
     /// Connector `ci`'s blocks: the six springs and dampers in body a's frame (`connector_load`), with
     /// the moments about each body's centre of the force at the lower joint point.
-    fn connector_jacobian(&self, state: &ChainState, rotations: &[Matrix3<f64>], ci: usize, jac: &mut Assembly, moment: &mut [Vector3<f64>]) {
+    fn connector_jacobian(
+        &self,
+        state: &ChainState,
+        rotations: &[Matrix3<f64>],
+        ci: usize,
+        jac: &mut Assembly,
+        moment: &mut [Vector3<f64>],
+    ) {
         let (ia, ib) = (ci, ci + 1);
         let (ra, rb) = (&rotations[ia], &rotations[ib]);
         let e1 = Vector3::x();
@@ -311,7 +352,8 @@ impl Chain {
         let rab = ra_t * rb;
         let dphi = rab * wb - wa;
         let (k, c) = (&self.connectors[ci].stiffness, &self.connectors[ci].damping);
-        let (kt, ct, cr) = (Vector3::new(k[0], k[1], k[2]), Vector3::new(c[0], c[1], c[2]), Vector3::new(c[3], c[4], c[5]));
+        let (kt, ct, cr) =
+            (Vector3::new(k[0], k[1], k[2]), Vector3::new(c[0], c[1], c[2]), Vector3::new(c[3], c[4], c[5]));
         let kr = [k[3], k[4], k[5]];
         let f_local = diagonal_times(&kt, &d) + diagonal_times(&ct, &dd);
         let m_local = super::loads::rotational_spring_moment_first_frame(&phi, kr) + diagonal_times(&cr, &dphi);
@@ -367,7 +409,8 @@ impl Chain {
         let velocity_columns = ([dv0, dv1, dv2, dv3], [va0, va1, va2, va3], [vb0, vb1, vb2, vb3]);
 
         for (velocity, (df, dma, dmb)) in [(false, position), (true, velocity_columns)] {
-            let pair = |a: &[Matrix3<f64>; 4], body: usize| Columns { translation: a[2 * body], rotation: a[2 * body + 1] };
+            let pair =
+                |a: &[Matrix3<f64>; 4], body: usize| Columns { translation: a[2 * body], rotation: a[2 * body + 1] };
             let minus = df.map(|m| -m);
             for (row, row_body) in [ia, ib].into_iter().enumerate() {
                 for (col, col_body) in [ia, ib].into_iter().enumerate() {
@@ -383,7 +426,6 @@ impl Chain {
 
     /// An end joint's blocks on body `i` (`arm_body_m`: the joint point from the centre, body frame):
     /// translational spring and damper at the point, torsion (and bending) spring, torsion damper.
-    #[allow(clippy::too_many_arguments)]
     fn end_joint_jacobian(
         &self,
         state: &ChainState,
@@ -407,7 +449,10 @@ impl Chain {
             translation: -identity * joint.stiffness_n_m,
             rotation: -d_arm * joint.stiffness_n_m + r * skew(&wy) * joint.damping_n_s_m,
         };
-        let dfv = Columns { translation: -identity * joint.damping_n_s_m, rotation: r * skew(&arm_body_m) * joint.damping_n_s_m };
+        let dfv = Columns {
+            translation: -identity * joint.damping_n_s_m,
+            rotation: r * skew(&arm_body_m) * joint.damping_n_s_m,
+        };
         jac.add_point_load(i, r, &arm_body_m, &f, &df, &dfv);
         moment[i] += arm.cross(&f);
 

@@ -64,7 +64,8 @@ impl Chain {
         let b = &self.bodies[i];
         let a = axis(&self.state.orientation[i]);
         let aat = a * a.transpose();
-        let trans = Matrix3::identity() * (b.mass_kg + b.added_mass_normal_kg) + aat * (b.added_mass_axial_kg - b.added_mass_normal_kg);
+        let trans = Matrix3::identity() * (b.mass_kg + b.added_mass_normal_kg)
+            + aat * (b.added_mass_axial_kg - b.added_mass_normal_kg);
         let mut m = Matrix6::zeros();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&trans);
         m[(3, 3)] = b.inertia_axial_kg_m2;
@@ -84,7 +85,12 @@ impl Chain {
     }
 
     /// [`Self::assemble`], also writing each connector's tension into `tensions`.
-    pub(super) fn assemble_with_tensions(&self, state: &ChainState, out: &mut [Vector6<f64>], mut tensions: Option<&mut Vec<f64>>) -> JointForces {
+    pub(super) fn assemble_with_tensions(
+        &self,
+        state: &ChainState,
+        out: &mut [Vector6<f64>],
+        mut tensions: Option<&mut Vec<f64>>,
+    ) -> JointForces {
         let n = self.bodies.len();
         let rho = self.ocean.density_kg_m3;
         // Each body's rotation and its angular velocity in the world, made once: its connectors on both
@@ -94,7 +100,9 @@ impl Chain {
         // its first three rows and the moment in its last, and the moments turned into the body frame at
         // the end.
         let out = &mut out[..n];
-        let point_velocity = |i: usize, r_world: &Vector3<f64>| state.velocity_m_s[i] + frames[i].angular_velocity_world_rad_s.cross(r_world);
+        let point_velocity = |i: usize, r_world: &Vector3<f64>| {
+            state.velocity_m_s[i] + frames[i].angular_velocity_world_rad_s.cross(r_world)
+        };
 
         for i in 0..n {
             let b = &self.bodies[i];
@@ -137,7 +145,8 @@ impl Chain {
                         let vp = point_velocity(i, &r);
                         let vh = Vector3::new(vp.x, vp.y, 0.0);
                         let s = self.contact.friction_speed_scale_m_s;
-                        let friction = -vh * (self.contact.friction_coefficient * normal / (vh.norm_squared() + s * s).sqrt());
+                        let friction =
+                            -vh * (self.contact.friction_coefficient * normal / (vh.norm_squared() + s * s).sqrt());
                         let f = Vector3::z() * normal + friction;
                         force += f;
                         moment += r.cross(&f);
@@ -173,7 +182,8 @@ impl Chain {
             let w = state.angular_velocity_rad_s[i];
             // The torsion (and any bending) spring as the gradient of ½ φᵀ K φ, φ = log(reference⁻¹ q): on
             // the body, in its frame, −J_r⁻ᵀ(φ) K φ (see `rotational_spring_moment`); the damper per axis.
-            let spring = rotational_spring_moment(&phi, [joint.torsion_n_m_rad, joint.bending_n_m_rad, joint.bending_n_m_rad]);
+            let spring =
+                rotational_spring_moment(&phi, [joint.torsion_n_m_rad, joint.bending_n_m_rad, joint.bending_n_m_rad]);
             let m_body = -spring - Vector3::new(joint.torsion_damping * w.x, 0.0, 0.0);
             let m = frames[i].rotation * m_body;
             add_rows(loads, 0, &f);
@@ -203,7 +213,10 @@ impl Chain {
     /// Loads at the current state and end joints, evaluated once and kept until the state or the end
     /// joints change; the next step reuses them when it starts from exactly this state.
     pub fn loads_now(&mut self) -> &LoadsNow {
-        let fresh = self.loads_now.as_ref().is_some_and(|c| c.state.same_bits(&self.state) && c.top == self.top && c.bottom == self.bottom);
+        let fresh = self
+            .loads_now
+            .as_ref()
+            .is_some_and(|c| c.state.same_bits(&self.state) && c.top == self.top && c.bottom == self.bottom);
         if !fresh {
             // Into the stale entry's buffers: this runs once a step.
             let (mut state, mut forces, mut tensions) = match self.loads_now.take() {
@@ -214,7 +227,14 @@ impl Chain {
             tensions.resize(self.connectors.len(), 0.0);
             let joints = self.assemble_with_tensions(&self.state, &mut forces, Some(&mut tensions));
             state.clone_from(&self.state);
-            self.loads_now = Some(LoadsNow { state, top: self.top, bottom: self.bottom, forces, joints, connector_tension_n: tensions });
+            self.loads_now = Some(LoadsNow {
+                state,
+                top: self.top,
+                bottom: self.bottom,
+                forces,
+                joints,
+                connector_tension_n: tensions,
+            });
         }
         self.loads_now.as_ref().expect("just filled")
     }
@@ -232,7 +252,13 @@ impl Chain {
 
     /// Force (on body i, world), moment (on body i, world) and the lower joint point of connector i:
     /// the six springs and dampers in body i's frame.
-    pub(super) fn connector_load(&self, state: &ChainState, a: &BodyFrame, b: &BodyFrame, i: usize) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    pub(super) fn connector_load(
+        &self,
+        state: &ChainState,
+        a: &BodyFrame,
+        b: &BodyFrame,
+        i: usize,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let j = i + 1;
         let (ra, rb) = (&a.rotation, &b.rotation);
         let arm_a = ra.column(0) * (0.5 * self.bodies[i].length_m);

@@ -39,12 +39,12 @@ mod statics;
 mod tests;
 
 pub use self::build::{
-    attach_hose_end, build_pipeline, element_layout, hanging_orientation, pipe_bodies, pipe_connector, prestretch_hanging, PipeSection,
-    PipelineLayout,
+    attach_hose_end, build_pipeline, element_layout, hanging_orientation, pipe_bodies, pipe_connector,
+    prestretch_hanging, PipeSection, PipelineLayout,
 };
 pub use self::loads::rotational_spring_moment;
-pub use crate::math::rotation_vector;
 pub use self::statics::{cable_shape, solve_static_to_anchor, static_pipeline, CableShape};
+pub use crate::math::rotation_vector;
 
 /// A body's axis, its local x, in the world frame: from its top joint towards its bottom.
 fn axis(q: &UnitQuaternion<f64>) -> Vector3<f64> {
@@ -305,7 +305,9 @@ impl Chain {
     /// The joint points from the top down: every body's top, then the last body's bottom (the shape the
     /// outputs, the render and the limits read).
     pub fn joint_points(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
-        (0..self.len()).map(|i| self.top_point(i)).chain(self.bodies.len().checked_sub(1).map(|last| self.bottom_point(last)))
+        (0..self.len())
+            .map(|i| self.top_point(i))
+            .chain(self.bodies.len().checked_sub(1).map(|last| self.bottom_point(last)))
     }
 
     /// Turns the chain, its end joints (points, velocities and torsion references) and the current by

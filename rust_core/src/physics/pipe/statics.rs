@@ -10,7 +10,14 @@ pub(super) const PTC_MAX_TAU_S2: f64 = 1e6;
 /// Shape of an inextensible, bending-free cable of weight `w_n_m` per metre (positive down) with point
 /// forces `lifts` = (arc length from the top, upward force) hanging from `top` to `bottom`: the starting
 /// guess for the hose's static solve. Returns points at arc lengths `0, l, 2l, … L` from the top.
-pub fn cable_shape(top: Vector3<f64>, bottom: Vector3<f64>, length_m: f64, w_n_m: f64, lifts: &[(f64, f64)], segments: usize) -> Result<CableShape> {
+pub fn cable_shape(
+    top: Vector3<f64>,
+    bottom: Vector3<f64>,
+    length_m: f64,
+    w_n_m: f64,
+    lifts: &[(f64, f64)],
+    segments: usize,
+) -> Result<CableShape> {
     let span = bottom - top;
     let horizontal = Vector3::new(span.x, span.y, 0.0);
     let h_dist = horizontal.norm();
@@ -105,7 +112,9 @@ pub fn cable_shape(top: Vector3<f64>, bottom: Vector3<f64>, length_m: f64, w_n_m
     let path: Vec<(f64, f64, f64)> = path;
     let miss_m = (end.0 - h_dist).hypot(end.1 - rise);
     if miss_m > 1e-3 * length_m {
-        return Err(Error::Simulation(format!("the hose's starting shape did not converge (misses its top by {miss_m:.2} m)")));
+        return Err(Error::Simulation(format!(
+            "the hose's starting shape did not converge (misses its top by {miss_m:.2} m)"
+        )));
     }
     // Points at arc lengths from the top; the path runs from the bottom towards the top, along -e_h.
     let points = (0..=segments)
@@ -151,7 +160,12 @@ pub fn static_pipeline(
 
 /// The inputs that make a static shape hard to find, for the error when it is not found: the current at
 /// the surface and at the seafloor, the lengths, the buffer, where the hose's end is held.
-fn static_inputs(config: &SystemConfig, ship_point: Vector3<f64>, current: &CurrentProfile, hose_end: Option<Vector3<f64>>) -> String {
+fn static_inputs(
+    config: &SystemConfig,
+    ship_point: Vector3<f64>,
+    current: &CurrentProfile,
+    hose_end: Option<Vector3<f64>>,
+) -> String {
     let speed = |z: f64| current.at(z).xy().norm();
     let mut text = format!(
         "current {:.2} m/s at the surface and {:.2} m/s at the seafloor, lift_pipe.length_m = {}, hose.length_m = {}, \
@@ -165,7 +179,8 @@ fn static_inputs(config: &SystemConfig, ship_point: Vector3<f64>, current: &Curr
     );
     if let Some(end) = hose_end {
         let d = end - ship_point;
-        text += &format!(", the hose's end {:.0} m from the ship horizontally and {:.0} m below it", d.x.hypot(d.y), -d.z);
+        text +=
+            &format!(", the hose's end {:.0} m from the ship horizontally and {:.0} m below it", d.x.hypot(d.y), -d.z);
     }
     text
 }
@@ -233,8 +248,14 @@ pub(super) const STATIC_3D_ITERATIONS: usize = 1500;
 
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
 /// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.
-pub fn solve_static_to_anchor(chain: &mut Chain, anchor_m: Vector3<f64>, steps: usize, max_iterations: usize) -> Result<usize> {
-    let start = chain.bottom.as_ref().map(|b| b.point_m).ok_or_else(|| Error::Simulation("pipe: no bottom joint".into()))?;
+pub fn solve_static_to_anchor(
+    chain: &mut Chain,
+    anchor_m: Vector3<f64>,
+    steps: usize,
+    max_iterations: usize,
+) -> Result<usize> {
+    let start =
+        chain.bottom.as_ref().map(|b| b.point_m).ok_or_else(|| Error::Simulation("pipe: no bottom joint".into()))?;
     let contact = chain.contact;
     chain.contact.stiffness_n_m2 = 0.0;
     let mut total = 0;
@@ -298,9 +319,8 @@ impl Chain {
         for iteration in 1..=max_iterations {
             self.assemble(&self.state, &mut f);
             let k = self.finite_difference_jacobian(false);
-            let factors = k
-                .factor()
-                .ok_or_else(|| Error::Simulation("pipe: the static stiffness matrix is singular".into()))?;
+            let factors =
+                k.factor().ok_or_else(|| Error::Simulation("pipe: the static stiffness matrix is singular".into()))?;
             let mut dx: Vec<Vector6<f64>> = f.iter().map(|v| -v).collect();
             factors.solve_in_place(&mut dx);
             let dx_size = size(&dx);
@@ -388,7 +408,11 @@ impl Chain {
                 match a.factor_with_inertia() {
                     Some((factors, 0)) => break factors,
                     _ if tau > 1e-8 => tau *= 0.25,
-                    _ => return Err(Error::Simulation("pipe: the 3D static solve found no positive-definite pseudo-transient step".into())),
+                    _ => {
+                        return Err(Error::Simulation(
+                            "pipe: the 3D static solve found no positive-definite pseudo-transient step".into(),
+                        ))
+                    }
                 }
             };
             let dx = solve(&factors, &f);
@@ -419,7 +443,7 @@ impl Chain {
         for (i, d) in dx.iter().enumerate() {
             self.state.position_m[i] += d.fixed_rows::<3>(0) * fraction;
             let w: Vector3<f64> = d.fixed_rows::<3>(3) * fraction;
-            self.state.orientation[i] = self.state.orientation[i] * UnitQuaternion::from_scaled_axis(w);
+            self.state.orientation[i] *= UnitQuaternion::from_scaled_axis(w);
         }
     }
 }

@@ -58,7 +58,8 @@ fn potential_energy(chain: &Chain, s: &ChainState) -> f64 {
     let joint = |j: &EndJoint, i: usize, sign: f64| {
         let gap = s.position_m[i] + ax(i) * (sign * half(i)) - j.point_m;
         let phi = rotation_vector(&(j.reference.inverse() * s.orientation[i]));
-        0.5 * j.stiffness_n_m * gap.norm_squared() + quadratic(&[j.torsion_n_m_rad, j.bending_n_m_rad, j.bending_n_m_rad], &phi)
+        0.5 * j.stiffness_n_m * gap.norm_squared()
+            + quadratic(&[j.torsion_n_m_rad, j.bending_n_m_rad, j.bending_n_m_rad], &phi)
     };
     e += joint(&chain.top, 0, -1.0);
     if let Some(b) = &chain.bottom {
@@ -104,7 +105,11 @@ fn loads_are_the_energy_gradient() {
             perturb(&mut up, i, dof, h, false);
             perturb(&mut down, i, dof, -h, false);
             let numeric = -(potential_energy(&chain, &up) - potential_energy(&chain, &down)) / (2.0 * h);
-            assert!((numeric - f[i][dof]).abs() < 1e-2, "body {i} dof {dof}: -dE = {numeric:.6e}, load {:.6e}", f[i][dof]);
+            assert!(
+                (numeric - f[i][dof]).abs() < 1e-2,
+                "body {i} dof {dof}: -dE = {numeric:.6e}, load {:.6e}",
+                f[i][dof]
+            );
         }
     }
 }
@@ -168,7 +173,15 @@ fn static_stiffness_is_symmetric_at_a_3d_equilibrium() {
             }
         }
     }
-    assert!(worst.0 < 1.0, "K - K^T = {:.3e} at (b{} d{}, b{} d{})", worst.0, worst.1 / 6, worst.1 % 6, worst.2 / 6, worst.2 % 6);
+    assert!(
+        worst.0 < 1.0,
+        "K - K^T = {:.3e} at (b{} d{}, b{} d{})",
+        worst.0,
+        worst.1 / 6,
+        worst.1 % 6,
+        worst.2 / 6,
+        worst.2 % 6
+    );
 }
 
 /// The implicit step's matrix M − dt C − dt² K equals the Jacobian of its residual
@@ -222,14 +235,23 @@ fn implicit_matrix_is_the_residual_jacobian() {
             for row in body.saturating_sub(1)..(body + 2).min(n) {
                 let numeric = (g1[row] - g0[row]) / h;
                 let block = |m: &BlockTridiagonal| {
-                    if row == body { m.diag[row] } else if row + 1 == body { m.upper[row] } else { m.lower[row] }
+                    if row == body {
+                        m.diag[row]
+                    } else if row + 1 == body {
+                        m.upper[row]
+                    } else {
+                        m.lower[row]
+                    }
                 };
                 let mut a = -block(&c).column(dof) * dt - block(&k).column(dof) * (dt * dt);
                 if row == body {
                     a += masses[row].column(dof);
                 }
                 let scale = numeric.amax().max(a.amax()).max(1.0);
-                assert!((numeric - a).amax() < 1e-3 * scale, "row {row} body {body} dof {dof}: numeric {numeric:?} vs {a:?}");
+                assert!(
+                    (numeric - a).amax() < 1e-3 * scale,
+                    "row {row} body {body} dof {dof}: numeric {numeric:?} vs {a:?}"
+                );
             }
         }
     }
@@ -250,11 +272,21 @@ fn worst_jacobian_mismatch(analytic: &BlockTridiagonal, numeric: &BlockTridiagon
     }
     let mut worst = (0.0, String::new());
     for i in 0..n {
-        for (name, (a, f)) in ["diag", "lower", "upper"].iter().zip(blocks(analytic, i).into_iter().zip(blocks(numeric, i))) {
+        for (name, (a, f)) in
+            ["diag", "lower", "upper"].iter().zip(blocks(analytic, i).into_iter().zip(blocks(numeric, i)))
+        {
             for (r, c) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                let e = (a.fixed_view::<3, 3>(3 * r, 3 * c) - f.fixed_view::<3, 3>(3 * r, 3 * c)).amax() / scale[r][c].max(1e-300);
+                let e = (a.fixed_view::<3, 3>(3 * r, 3 * c) - f.fixed_view::<3, 3>(3 * r, 3 * c)).amax()
+                    / scale[r][c].max(1e-300);
                 if e > worst.0 {
-                    worst = (e, format!("{name}[{i}] part ({r},{c}): analytic {} numeric {}", a.fixed_view::<3, 3>(3 * r, 3 * c), f.fixed_view::<3, 3>(3 * r, 3 * c)));
+                    worst = (
+                        e,
+                        format!(
+                            "{name}[{i}] part ({r},{c}): analytic {} numeric {}",
+                            a.fixed_view::<3, 3>(3 * r, 3 * c),
+                            f.fixed_view::<3, 3>(3 * r, 3 * c)
+                        ),
+                    );
                 }
             }
         }
@@ -337,7 +369,11 @@ fn partial_jacobian_rows_equal_the_full_ones() {
         let (kp, cp) = chain.analytic_jacobians_from(&chain.state, first);
         for i in first..chain.len() {
             for (full, part) in [(&k, &kp), (&c, &cp)] {
-                assert_eq!((full.diag[i], full.lower[i], full.upper[i]), (part.diag[i], part.lower[i], part.upper[i]), "row {i} from {first}");
+                assert_eq!(
+                    (full.diag[i], full.lower[i], full.upper[i]),
+                    (part.diag[i], part.lower[i], part.upper[i]),
+                    "row {i} from {first}"
+                );
             }
         }
     }
