@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import difflib
-import json
 import math
 import re
 import sys
@@ -240,7 +239,7 @@ def variant_env(vid: str):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         env = gym.make("deepsea_gym/" + vid)
-    config = json.loads(env.unwrapped._core.env_config_json())
+    config = env.unwrapped._core.env_config()
     return env, config, env.spec
 
 
@@ -544,6 +543,24 @@ def gen_arguments(vid: str) -> str:
             "```python\nkwargs = {\n" + "\n".join(lines) + "\n}\n```\n")
 
 
+def gen_keyword_arguments() -> str:
+    """The env's and the vector envs' keyword arguments, from the core's one declaration of them."""
+    from deepsea_gym.env import ENV_ARGUMENTS
+
+    def mark(a: dict, front: str) -> str:
+        return "✓" if front in a["fronts"] else ""
+
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")  # a pipe inside a table cell, even in code, ends the cell
+
+    rows = [[f"`{a['name']}`", cell(f"`{a['python_type']}`"), f"`{a['default']!r}`", mark(a, "env"),
+             mark(a, "vec_env"), mark(a, "vector_env"), cell(a["meaning"])] for a in ENV_ARGUMENTS]
+    return ("Declared once, in the core (`deepsea_core::io::env::ENV_ARGUMENTS`, in Python "
+            "`deepsea_gym.env.ENV_ARGUMENTS`): env is `DeepSeaMiningEnv` (and `gymnasium.make`), VecEnv SB3's "
+            "`DeepSeaMiningVecEnv`, VectorEnv Gymnasium's `DeepSeaMiningVectorEnv` (`gymnasium.make_vec`).\n\n"
+            + table(["argument", "type", "default", "env", "VecEnv", "VectorEnv", "meaning"], rows))
+
+
 # ---------------------------------------------------------------- output columns
 
 MINER_COLUMNS = [
@@ -691,7 +708,8 @@ def gen_renamed() -> str:
 GENERATORS = {
     "observation": gen_observation, "actions": gen_actions, "reward": gen_reward, "cost": gen_cost,
     "variants": gen_variants, "summary": gen_summary, "starting-state": gen_starting_state,
-    "episode-end": gen_episode_end, "arguments": gen_arguments, "columns-miner": gen_columns_miner,
+    "episode-end": gen_episode_end, "arguments": gen_arguments,
+    "keyword-arguments": gen_keyword_arguments, "columns-miner": gen_columns_miner,
     "columns-pipeline": gen_columns_pipeline, "columns-coupled": gen_columns_coupled, "renamed": gen_renamed,
 }
 PER_VARIANT = ("summary", "actions", "observation", "reward", "cost", "starting-state", "episode-end", "arguments")

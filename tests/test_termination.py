@@ -4,7 +4,6 @@ change no id's trajectory, and v2 steps as v1 until its own ending; bad values a
 
 from __future__ import annotations
 
-import json
 import pickle
 
 import gymnasium as gym
@@ -35,7 +34,7 @@ def test_v2_is_v1_with_the_endings_and_v1_has_them_off():
     v1, v2 = variants["DeepSeaMining-v1"]["kwargs"], variants["DeepSeaMining-v2"]["kwargs"]
     assert {k: v for k, v in v2.items() if k != "termination"} == v1
     assert V2 == {"stall_progress_m": 3.0, "stall_time_s": 60.0, "cross_track_max_m": 10.0}
-    off = json.loads(gym.make("deepsea_gym/DeepSeaMining-v1").unwrapped._core.env_config_json())["termination"]
+    off = gym.make("deepsea_gym/DeepSeaMining-v1").unwrapped._core.env_config()["termination"]
     assert off == {"stall_progress_m": 0.0, "stall_time_s": 0.0, "cross_track_max_m": 0.0}
 
 

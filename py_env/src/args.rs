@@ -5,6 +5,8 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyString};
 
+use deepsea_core::io::env::LooseTable;
+
 use crate::ConfigError;
 
 fn wrong(name: &str, value: &Bound<'_, PyAny>, what: &str) -> PyErr {
@@ -42,4 +44,12 @@ pub fn str_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<String> {
         }
     }
     Err(wrong(name, value, "a string (a name) or a path"))
+}
+
+/// A table argument (a dict of names to numbers, strings, booleans, lists and dicts) as the core's loose
+/// table; what its names and values may be is the core's to check.
+pub fn table_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<LooseTable> {
+    pythonize::depythonize::<LooseTable>(value).map_err(|e| {
+        wrong(name, value, &format!("a dict of names to numbers, strings, booleans, lists and dicts ({e})"))
+    })
 }

@@ -297,9 +297,9 @@ fn output_dict(py: Python<'_>, output: deepsea_core::io::columns::RunOutput) -> 
     Ok(dict)
 }
 
-/// The `overrides_json` argument, parsed by the core (io::toml).
-fn parse_overrides(overrides_json: Option<&str>) -> Result<Vec<Override>, Error> {
-    Ok(deepsea_core::io::overrides_from_json(overrides_json)?)
+/// The `overrides` argument, read by the core (io::toml).
+fn parse_overrides(overrides: Option<&deepsea_core::io::env::LooseTable>) -> Result<Vec<Override>, Error> {
+    Ok(deepsea_core::io::overrides_from_table(overrides)?)
 }
 
 fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {
@@ -307,20 +307,22 @@ fn resolve(system: &str, config_dir: Option<&Path>) -> Result<PathBuf, Error> {
 }
 
 /// Runs the coupled system along a path with the baseline controller; returns the columns, the pipe's
-/// shape and the summary (JSON text).
+/// shape and the summary and scene (dicts).
 #[pyfunction]
-#[pyo3(signature = (path, *, seed = None, system = "paper".to_string(), overrides_json = None, config_dir = None, sample_interval_s = 1.0, progress = None))]
+#[pyo3(signature = (path, *, seed = None, system = None, overrides = None, config_dir = None, sample_interval_s = 1.0, progress = None))]
 fn evaluate<'py>(
     py: Python<'py>,
     path: String,
     seed: Option<&Bound<'py, PyAny>>,
-    system: String,
-    overrides_json: Option<String>,
+    system: Option<String>,
+    overrides: Option<&Bound<'py, PyAny>>,
     config_dir: Option<PathBuf>,
     sample_interval_s: f64,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let seed = seed_arg(seed)?;
+    let system = system.unwrap_or_else(|| deepsea_core::io::env::DEFAULT_SYSTEM.into());
+    let overrides = overrides.map(|v| args::table_arg("overrides", v)).transpose()?;
     // An exception the progress callable raised (a KeyboardInterrupt, say): it stops the run and is
     // raised in its place.
     let raised: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
@@ -329,7 +331,7 @@ fn evaluate<'py>(
             path,
             seed,
             system,
-            overrides: parse_overrides(overrides_json.as_deref())?,
+            overrides: parse_overrides(overrides.as_ref())?,
             config_dir,
             sample_interval_s,
         };
@@ -350,26 +352,27 @@ fn evaluate<'py>(
     }
     let evaluation = outcome?;
     let dict = output_dict(py, evaluation.output)?;
-    dict.set_item("summary", evaluation.summary.to_string())?;
-    dict.set_item("scene", evaluation.scene.to_string())?;
+    dict.set_item("summary", to_py(py, &evaluation.summary)?)?;
+    dict.set_item("scene", to_py(py, &evaluation.scene)?)?;
     Ok(dict)
 }
 
-/// The resolved, validated system configuration as JSON text.
+/// The resolved, validated system configuration as a dict.
 #[pyfunction]
-#[pyo3(signature = (system, *, overrides_json = None, config_dir = None))]
-fn load_system(
-    py: Python<'_>,
+#[pyo3(signature = (system, *, overrides = None, config_dir = None))]
+fn load_system<'py>(
+    py: Python<'py>,
     system: String,
-    overrides_json: Option<String>,
+    overrides: Option<&Bound<'py, PyAny>>,
     config_dir: Option<PathBuf>,
-) -> PyResult<String> {
-    detached(py, move || {
+) -> PyResult<Bound<'py, PyAny>> {
+    let overrides = overrides.map(|v| args::table_arg("overrides", v)).transpose()?;
+    let config = detached(py, move || {
         let path = resolve(&system, config_dir.as_deref())?;
-        let overrides = parse_overrides(overrides_json.as_deref())?;
-        let config = core_load_system(&path, &overrides, "<overrides>")?;
-        Ok(serde_json::to_string(&config).expect("a config always serialises"))
-    })
+        let overrides = parse_overrides(overrides.as_ref())?;
+        Ok(core_load_system(&path, &overrides, "<overrides>")?)
+    })?;
+    to_py(py, &config)
 }
 
 /// Simulated seconds per wall-clock second of the miner alone, one thread.

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyList};
 
 use deepsea_core::io::env::EnvArgs;
 use deepsea_core::rl::{
@@ -14,7 +14,7 @@ use deepsea_core::rl::{
     PENALTY_TERM_NAMES, REWARD_TERMS,
 };
 
-use crate::args::{float_arg, int_arg, str_arg};
+use crate::args::{float_arg, int_arg, str_arg, table_arg};
 use crate::{detached, parse_overrides};
 
 #[pyclass(module = "deepsea_gym._core")]
@@ -105,65 +105,89 @@ fn step_record<'py>(py: Python<'py>, core: &Core, results: &[StepResult]) -> PyR
 
 #[pymethods]
 impl VecEnvCore {
-    /// The env's arguments are converted here and checked in `deepsea_core::io::env`.
+    /// The env's arguments are converted here and checked in `deepsea_core::io::env`; one not given
+    /// (or None) takes `EnvArgs::default()`'s value, the default `ENV_ARGUMENTS` declares.
     #[new]
-    #[pyo3(signature = (*, num_envs, path, system = None, overrides_json = None, config_dir = None,
-        env_config = None, reward_json = None, randomize = false, randomize_json = None, control_dt_s = None,
-        max_episode_steps = None, threads = None, autoreset_mode = None, action_mode = None,
-        residual_json = None, hose_band_json = None, cost_json = None, termination_json = None, task_json = None, seed = None))]
+    #[pyo3(signature = (*, num_envs = None, path = None, system = None, overrides = None, config_dir = None,
+        env_config = None, reward = None, randomize = None, control_dt_s = None, max_episode_steps = None,
+        threads = None, autoreset_mode = None, action_mode = None, residual = None, hose_band = None, cost = None,
+        termination = None, task = None, seed = None))]
     fn new(
         py: Python<'_>,
-        num_envs: &Bound<'_, PyAny>,
-        path: &Bound<'_, PyAny>,
+        num_envs: Option<&Bound<'_, PyAny>>,
+        path: Option<&Bound<'_, PyAny>>,
         system: Option<&Bound<'_, PyAny>>,
-        overrides_json: Option<String>,
+        overrides: Option<&Bound<'_, PyAny>>,
         config_dir: Option<PathBuf>,
         env_config: Option<PathBuf>,
-        reward_json: Option<String>,
-        randomize: bool,
-        randomize_json: Option<String>,
+        reward: Option<&Bound<'_, PyAny>>,
+        randomize: Option<&Bound<'_, PyAny>>,
         control_dt_s: Option<&Bound<'_, PyAny>>,
         max_episode_steps: Option<&Bound<'_, PyAny>>,
         threads: Option<&Bound<'_, PyAny>>,
         autoreset_mode: Option<&Bound<'_, PyAny>>,
         action_mode: Option<&Bound<'_, PyAny>>,
-        residual_json: Option<String>,
-        hose_band_json: Option<String>,
-        cost_json: Option<String>,
-        termination_json: Option<String>,
-        task_json: Option<String>,
+        residual: Option<&Bound<'_, PyAny>>,
+        hose_band: Option<&Bound<'_, PyAny>>,
+        cost: Option<&Bound<'_, PyAny>>,
+        termination: Option<&Bound<'_, PyAny>>,
+        task: Option<&Bound<'_, PyAny>>,
         seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let table = |name: &str, value: Option<&Bound<'_, PyAny>>| value.map(|v| table_arg(name, v)).transpose();
+        let defaults = EnvArgs::default();
+        let (randomize, randomize_ranges) = match randomize {
+            None => (defaults.randomize, None),
+            Some(v) if v.is_instance_of::<PyBool>() => (v.extract::<bool>()?, None),
+            Some(v) => (true, Some(table_arg("randomize", v)?)),
+        };
+        let overrides = table("overrides", overrides)?;
         let args = EnvArgs {
-            num_envs: int_arg("num_envs", num_envs)?,
-            threads: threads.map(|t| int_arg("threads", t)).transpose()?.unwrap_or(1),
+            num_envs: num_envs.map(|v| int_arg("num_envs", v)).transpose()?.unwrap_or(defaults.num_envs),
+            threads: threads.map(|t| int_arg("threads", t)).transpose()?.unwrap_or(defaults.threads),
             autoreset: autoreset_mode
                 .map(|v| str_arg("autoreset_mode", v))
                 .transpose()?
-                .unwrap_or_else(|| "same_step".into()),
-            path: str_arg("path", path)?,
-            system: system.map(|s| str_arg("system", s)).transpose()?.unwrap_or_else(|| "paper".into()),
-            overrides: Vec::new(),
+                .unwrap_or_else(|| defaults.autoreset.clone()),
+            path: path.map(|v| str_arg("path", v)).transpose()?.unwrap_or_else(|| defaults.path.clone()),
+            system: system.map(|s| str_arg("system", s)).transpose()?.unwrap_or_else(|| defaults.system.clone()),
             config_dir,
             env_config,
-            reward_json,
+            reward: table("reward", reward)?,
             randomize,
-            randomize_json,
-            residual_json,
-            hose_band_json,
-            cost_json,
-            termination_json,
-            task_json,
+            randomize_ranges,
+            residual: table("residual", residual)?,
+            hose_band: table("hose_band", hose_band)?,
+            cost: table("cost", cost)?,
+            termination: table("termination", termination)?,
+            task: table("task", task)?,
             control_dt_s: control_dt_s.map(|v| float_arg("control_dt_s", v)).transpose()?,
             max_episode_steps: max_episode_steps.map(|v| int_arg("max_episode_steps", v)).transpose()?,
-            action_mode: action_mode.map(|v| str_arg("action_mode", v)).transpose()?.unwrap_or_else(|| "direct".into()),
+            action_mode: action_mode
+                .map(|v| str_arg("action_mode", v))
+                .transpose()?
+                .unwrap_or_else(|| defaults.action_mode.clone()),
             seed: seed.map(|v| int_arg("seed", v)).transpose()?,
+            ..defaults
         };
         let inner = detached(py, move || {
-            let args = EnvArgs { overrides: parse_overrides(overrides_json.as_deref())?, ..args };
+            let args = EnvArgs { overrides: parse_overrides(overrides.as_ref())?, ..args };
             args.build()
         })?;
         Ok(VecEnvCore { inner })
+    }
+
+    /// Every keyword argument of the env and the vector envs (`deepsea_core::io::env::ENV_ARGUMENTS`):
+    /// name, python_type, default, fronts, core, meaning.
+    #[staticmethod]
+    fn env_arguments(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+        Ok(pythonize::pythonize(py, &deepsea_core::io::env::ENV_ARGUMENTS)?)
+    }
+
+    /// Worker threads stepping the batch.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.inner.threads()
     }
 
     #[getter]
@@ -229,9 +253,11 @@ impl VecEnvCore {
         COST_TERMS.to_vec()
     }
 
-    /// The resolved env config (reward weights, bands, ranges) as JSON text.
-    fn env_config_json(&self) -> String {
-        serde_json::to_string(&self.inner.spec().env).expect("an env config serialises")
+    /// The resolved env config (reward weights, bands, ranges, endings) as a dict.
+    fn env_config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        // Straight from the struct (not through a JSON value, whose maps sort their keys): the sections and
+        // names in the config's own order.
+        Ok(pythonize::pythonize(py, &self.inner.spec().env)?)
     }
 
     /// Resets every env (with one seed per env, or continuing their streams); returns the observations.

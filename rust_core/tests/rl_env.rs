@@ -1,7 +1,7 @@
 //! The RL environment core (`rl/`) from Rust: what a residual action does to the commands, and that a
 //! batch of seeded environments gives the same bits on one and two threads.
 
-use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs};
+use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs, LooseTable};
 use deepsea_core::rl::{
     ActionMode, Autoreset, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION,
     OBSERVATION_NAMES, REWARD_TERMS,
@@ -9,8 +9,8 @@ use deepsea_core::rl::{
 use deepsea_core::system::LaneGeneratorSpec;
 use deepsea_core::test_support::{configs_dir, paper_config};
 
-fn env_config(residual_json: &str) -> EnvConfig {
-    load_env_config(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(residual_json))], None, None)
+fn env_config(residual: &str) -> EnvConfig {
+    load_env_config(&configs_dir().join("env").join("mining.toml"), &[("residual", Some(&table(residual)))], None, None)
         .unwrap()
 }
 
@@ -134,28 +134,12 @@ fn next_step_autoreset_ends_with_the_last_observation_and_resets_in_the_followin
 }
 
 fn args() -> EnvArgs {
-    EnvArgs {
-        num_envs: 1,
-        threads: 1,
-        autoreset: "same_step".into(),
-        path: "mode_I".into(),
-        system: "paper".into(),
-        overrides: Vec::new(),
-        config_dir: Some(configs_dir()),
-        env_config: None,
-        reward_json: None,
-        randomize: false,
-        randomize_json: None,
-        residual_json: None,
-        hose_band_json: None,
-        cost_json: None,
-        termination_json: None,
-        task_json: None,
-        control_dt_s: None,
-        max_episode_steps: None,
-        action_mode: "direct".into(),
-        seed: None,
-    }
+    EnvArgs { threads: 1, config_dir: Some(configs_dir()), ..EnvArgs::default() }
+}
+
+/// A table argument as the bindings hand it over.
+fn table(json: &str) -> LooseTable {
+    serde_json::from_str(json).expect("a JSON object")
 }
 
 #[test]
@@ -170,31 +154,25 @@ fn every_bad_argument_is_named_with_its_value_and_what_is_allowed() {
         (EnvArgs { action_mode: "sideways".into(), ..args() }, ["action_mode", "sideways", "residual"]),
         (EnvArgs { path: "nowhere".into(), ..args() }, ["path", "nowhere", "mode_I"]),
         (EnvArgs { path: "random:x".into(), ..args() }, ["path", "random:x", "N >= 0"]),
-        (EnvArgs { reward_json: Some(r#"{"speed": 1}"#.into()), ..args() }, ["reward", "speed", "progress"]),
+        (EnvArgs { reward: Some(table(r#"{"speed": 1}"#)), ..args() }, ["reward", "speed", "progress"]),
         (
-            EnvArgs { termination_json: Some(r#"{"stall_time_s": -1}"#.into()), ..args() },
+            EnvArgs { termination: Some(table(r#"{"stall_time_s": -1}"#)), ..args() },
             ["termination.stall_time_s", "-1", "0 (off)"],
         ),
         (
-            EnvArgs { termination_json: Some(r#"{"stall_progress_m": 5}"#.into()), ..args() },
+            EnvArgs { termination: Some(table(r#"{"stall_progress_m": 5}"#)), ..args() },
             ["termination.stall_time_s", "0", "together with"],
         ),
         (
-            EnvArgs { termination_json: Some(r#"{"cross_track_max_m": 40}"#.into()), ..args() },
+            EnvArgs { termination: Some(table(r#"{"cross_track_max_m": 40}"#)), ..args() },
             ["termination.cross_track_max_m", "40", "(0, 30]"],
         ),
         (
-            EnvArgs { termination_json: Some(r#"{"stall_m": 5}"#.into()), ..args() },
+            EnvArgs { termination: Some(table(r#"{"stall_m": 5}"#)), ..args() },
             ["termination", "stall_m", "stall_progress_m"],
         ),
-        (
-            EnvArgs { task_json: Some(r#"{"penalty_cap": -1}"#.into()), ..args() },
-            ["task.penalty_cap", "-1", "0 (no cap)"],
-        ),
-        (
-            EnvArgs { task_json: Some(r#"{"turn_observation": 1}"#.into()), ..args() },
-            ["task", "turn_observation", "bool"],
-        ),
+        (EnvArgs { task: Some(table(r#"{"penalty_cap": -1}"#)), ..args() }, ["task.penalty_cap", "-1", "0 (no cap)"]),
+        (EnvArgs { task: Some(table(r#"{"turn_observation": 1}"#)), ..args() }, ["task", "turn_observation", "bool"]),
     ];
     for (a, words) in cases {
         let message = a.build().err().expect("refused").to_string();
@@ -293,7 +271,7 @@ fn the_cost_counts_the_constraints_the_steps_end_state_breaks() {
     // values; checked against the deflection the same step reports.
     let config = load_env_config(
         &configs_dir().join("env").join("mining.toml"),
-        &[("cost", Some("{\"lift_deflection_fraction\": 0.02}"))],
+        &[("cost", Some(&table(r#"{"lift_deflection_fraction": 0.02}"#)))],
         None,
         None,
     )

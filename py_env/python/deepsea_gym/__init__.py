@@ -164,8 +164,16 @@ def _plain(value: Any, key: str, what: str) -> Any:
                       "(use numbers, strings, booleans, lists and tables)")
 
 
+def plain(table: Mapping[str, Any], what: str) -> dict[str, Any]:
+    """``table`` as plain Python data (dicts, lists, numbers, strings, booleans), numpy values and paths
+    converted, what cannot cross to the core refused naming its key; the core checks the rest."""
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"{what} = {table!r}: must be a dict of names to values")
+    return _plain(table, "", what)
+
+
 def to_json(table: Mapping[str, Any], what: str) -> str:
-    return json.dumps(_plain(table, "", what), allow_nan=False)
+    return json.dumps(plain(table, what), allow_nan=False)
 
 
 def _scenario_source(scenario: PathLike | Mapping[str, Any], config_dir: PathLike | None) -> tuple[str, dict[str, Any]]:
@@ -221,10 +229,8 @@ def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = 
                 config_dir: PathLike | None = None) -> dict[str, Any]:
     """The resolved, validated system configuration ``system`` (looked up as
     ``<config_dir>/system/<system>.toml``), with ``overrides`` of dotted keys applied."""
-    overrides_json = None if overrides is None else to_json(overrides, "overrides")
-    text = _core.load_system(system, overrides_json=overrides_json,
+    return _core.load_system(system, overrides=None if overrides is None else plain(overrides, "overrides"),
                              config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()))
-    return json.loads(text)
 
 
 CONTROLLERS_GROUP = "deepsea.controllers"
@@ -291,13 +297,13 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
         return trained_controller_evaluator(controller)(controller, os.fspath(mode), out, seed=seed, plot=plot,
                                                         config_dir=config_dir, frame_interval_s=frame_interval_s,
                                                         video=video, html=html)
-    overrides_json = None if overrides is None else to_json(overrides, "overrides")
-    raw = _core.evaluate(os.fspath(mode), seed=seed, system=system, overrides_json=overrides_json,
+    raw = _core.evaluate(os.fspath(mode), seed=seed, system=system,
+                         overrides=None if overrides is None else plain(overrides, "overrides"),
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
                          sample_interval_s=float(sample_interval_s), progress=progress)
     result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])
-    result.scene = json.loads(raw["scene"])
-    summary = RenamedKeys(json.loads(raw["summary"]))
+    result.scene = raw["scene"]
+    summary = RenamedKeys(raw["summary"])
     write_evaluation(result, summary, out, plot=plot, frame_interval_s=frame_interval_s, video=video, html=html)
     summary["result"] = result
     return summary

@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Callable
-from typing import Protocol, TypedDict
+from typing import Any, Protocol, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -174,7 +174,9 @@ def stream_scenario(
     ``shape_m`` rows x points x 3 or None); ``begin`` is told the plan before the first step. An exception
     either raises stops the run and is raised in its place."""
 
-def load_system(system: str, *, overrides_json: str | None = None, config_dir: str | None = None) -> str: ...
+def load_system(
+    system: str, *, overrides: dict[str, Any] | None = None, config_dir: str | None = None
+) -> dict[str, Any]: ...
 def bench_miner(
     *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None
 ) -> _BenchOutput: ...
@@ -200,10 +202,10 @@ def validate_closed_forms(*, quick: bool = False, config_dir: str | None = None)
     ...
 
 class _EvaluateOutput(_RunOutput):
-    summary: str
-    """JSON text of the evaluation's summary (see deepsea_gym.evaluate)."""
-    scene: str
-    """JSON text of what stays fixed through the run, for frames and replays: ``path_xy_m`` (the path
+    summary: dict[str, Any]
+    """The evaluation's summary (see deepsea_gym.evaluate)."""
+    scene: dict[str, Any]
+    """What stays fixed through the run, for frames and replays: ``path_xy_m`` (the path
     sampled), ``path_length_m``, ``seafloor_z_m``, ``buffer_index``, ``lift_deflection_limit_deg``,
     ``miner_size_m`` (length, width), ``miner_tracks_m`` (track width, spacing)."""
 
@@ -211,8 +213,8 @@ def evaluate(
     path: str,
     *,
     seed: int = 0,
-    system: str = "paper",
-    overrides_json: str | None = None,
+    system: str | None = None,
+    overrides: dict[str, Any] | None = None,
     config_dir: str | None = None,
     sample_interval_s: float = 1.0,
     progress: Callable[[float, float, float], object] | None = None,
@@ -296,6 +298,17 @@ class _RenderData(TypedDict):
     miner_tracks_m: list[float]
     """Track width and track centre-line spacing, m."""
 
+class _EnvArgument(TypedDict):
+    name: str
+    python_type: str
+    """The annotation the Python fronts' signatures write."""
+    default: str | bool | int | None
+    fronts: list[str]
+    """"env", "vec_env", "vector_env": the fronts that take it."""
+    core: bool
+    """The core takes it (render_mode is the Python fronts' own)."""
+    meaning: str
+
 class VecEnvCore:
     """N environments of DeepSeaMining-v0 stepped together in Rust (the GIL released while they run).
     Every argument is checked by the core (deepsea_core::io::env); a bad one raises ConfigError naming it."""
@@ -303,27 +316,32 @@ class VecEnvCore:
     def __init__(
         self,
         *,
-        num_envs: int,
-        path: str | os.PathLike[str],
+        num_envs: int | None = None,
+        path: str | os.PathLike[str] | None = None,
         system: str | os.PathLike[str] | None = None,
-        overrides_json: str | None = None,
+        overrides: dict[str, Any] | None = None,
         config_dir: str | None = None,
         env_config: str | None = None,
-        reward_json: str | None = None,
-        randomize: bool = False,
-        randomize_json: str | None = None,
+        reward: dict[str, Any] | None = None,
+        randomize: bool | dict[str, Any] | None = None,
         control_dt_s: float | None = None,
         max_episode_steps: int | None = None,
         threads: int | None = None,
         autoreset_mode: str | None = None,
         action_mode: str | None = None,
-        residual_json: str | None = None,
-        hose_band_json: str | None = None,
-        cost_json: str | None = None,
-        termination_json: str | None = None,
-        task_json: str | None = None,
+        residual: dict[str, Any] | None = None,
+        hose_band: dict[str, Any] | None = None,
+        cost: dict[str, Any] | None = None,
+        termination: dict[str, Any] | None = None,
+        task: dict[str, Any] | None = None,
         seed: int | None = None,
-    ) -> None: ...
+    ) -> None:
+        """Every argument not given (or None) takes the default ENV_ARGUMENTS declares."""
+    @staticmethod
+    def env_arguments() -> list[_EnvArgument]:
+        """Every keyword argument of the env and the vector envs, declared once in the core."""
+    @property
+    def threads(self) -> int: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -344,9 +362,9 @@ class VecEnvCore:
     def penalty_terms() -> list[str]: ...
     @staticmethod
     def cost_terms() -> list[str]: ...
-    def env_config_json(self) -> str:
-        """JSON text: the resolved env config (control_dt_s, max_episode_steps, reward, hose_band, randomize,
-        residual, cost), the keys of configs/env/mining.toml."""
+    def env_config(self) -> dict[str, Any]:
+        """The resolved env config (control_dt_s, max_episode_steps, reward, hose_band, randomize,
+        residual, cost, termination, task), the keys of configs/env/mining.toml."""
     def reset(self, seeds: list[int] | None = None) -> npt.NDArray[np.float32]:
         """Shape (num_envs, observations)."""
     def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...

@@ -21,7 +21,7 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from .env import DeepSeaMiningEnv
-    from .vector import DeepSeaMiningVecEnv, default_threads
+    from .vector import DeepSeaMiningVecEnv
 
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ConfigError(f"steps = {steps!r}: must be an integer >= 1")
@@ -49,14 +49,14 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     native, control_dt_s = [], None
     for n in (1, 16, 64):
         venv = DeepSeaMiningVecEnv(n, seed=0, **kwargs)
-        control_dt_s = venv.control_dt_s
+        control_dt_s, threads = venv.control_dt_s, venv._core.threads
         native.append({"num_envs": n, "steps_per_s": timed(venv, n)})
     random_16 = timed(DeepSeaMiningVecEnv(16, seed=0, **kwargs), 16, random_actions=True)
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
     return {"target": "env", "native": native, "native_16_random_actions_steps_per_s": random_16,
             "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
-            "threads": default_threads(None), "control_dt_s": control_dt_s, "steps": steps,
+            "threads": threads, "control_dt_s": control_dt_s, "steps": steps,
             "render_ms_per_frame": _render_ms(kwargs)}
 
 

@@ -8,11 +8,10 @@ controller's command (by up to ``configs/env/mining.toml [residual]``), so a zer
 with ``action_mode="steer"`` the first component is the tracks' mean speed and the second a turn demand
 (beyond +-1/3 the tracks switch to the baseline relay's firm turning pair); with ``action_mode="yaw_rate"``
 the second is a yaw-rate demand (x 0.1 rad/s) that an inner loop holds every 0.1 s with that pair, and
-the ship's two correct the baseline's ship law (residual's ship scales). Components outside the box are clipped and
-counted in
-``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The observation is a float32
-vector in the path frame (``OBSERVATION_NAMES``; docs/environment.md#observation gives units and scales).
-The reward is a sum of named weighted terms, each in ``info["reward_terms"]``.
+the ship's two correct the baseline's ship law (residual's ship scales). Components outside the box are
+clipped and counted in ``info["actions_clipped"]``; NaN or infinite actions raise ``ValueError``. The
+observation is a float32 vector in the path frame (``OBSERVATION_NAMES``; docs/environment.md#observation
+gives units and scales). The reward is a sum of named weighted terms, each in ``info["reward_terms"]``.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from . import ConfigError, to_json, default_config_dir
+from . import ConfigError, default_config_dir, plain
 
 # Every entry's name, the turn entries last: an env has the first ``observation_len`` of them (the base
 # OBSERVATION_NAMES, or all with ``task={"turn_observation": True}``).
@@ -42,34 +41,42 @@ ENV_ID = "deepsea_gym/DeepSeaMining-v0"
 # scratch where the direct actions of DeepSeaPathFollowing-v0 did not (docs/benchmark.md).
 DEFAULT_TASK = "DeepSeaPathFollowingYawRate-v0"
 
-def core_kwargs(path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
-                control_dt_s: float | None = None, randomize: bool | Mapping[str, Any] = False,
-                reward: Mapping[str, float] | None = None, config_dir: str | os.PathLike | None = None,
-                max_episode_steps: int | None = None, action_mode: str = "direct",
-                residual: Mapping[str, float] | None = None,
-                hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None,
-                termination: Mapping[str, float] | None = None,
-                task: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The env keyword arguments as the core's: tables as JSON text. The core checks every value (and
-    names the argument); only what cannot cross to it is checked here."""
+# Every keyword argument of the env and the vector envs, declared once in the core
+# (deepsea_core::io::env::ENV_ARGUMENTS): name, python_type, default, fronts ("env", "vec_env",
+# "vector_env"), core (the core takes it) and meaning. The fronts' signatures are checked against it
+# (tests/test_env_arguments.py); the docstrings' argument lists and the docs' table are made from it.
+ENV_ARGUMENTS: tuple[dict[str, Any], ...] = tuple(_core.VecEnvCore.env_arguments())
+# The table arguments: dicts that cross to the core as they are (after `plain`).
+_TABLES = ("overrides", "reward", "residual", "hose_band", "cost", "termination", "task")
+
+
+def arguments_doc(front: str) -> str:
+    """The keyword arguments ``front`` takes ("env", "vec_env", "vector_env"), one paragraph each, for its
+    docstring."""
+    return "\n".join(f"- ``{a['name']}`` (``{a['python_type']}``, default ``{a['default']!r}``): {a['meaning']}."
+                     for a in ENV_ARGUMENTS if front in a["fronts"])
+
+
+def core_kwargs(**kwargs: Any) -> dict[str, Any]:
+    """The env keyword arguments as the core takes them: the tables as plain dicts, ``config_dir`` found
+    when not given. The core checks every value (and names the argument); only what cannot cross to it is
+    refused here."""
+    out = dict(kwargs)
+    for name in _TABLES:
+        if out.get(name) is not None:
+            out[name] = plain(out[name], name)
+    randomize = out.get("randomize")
     if isinstance(randomize, Mapping):
-        randomize_json, randomize_on = to_json(randomize, "randomize"), True
-    elif isinstance(randomize, (bool, np.bool_)):
-        randomize_json, randomize_on = None, bool(randomize)
-    else:
+        out["randomize"] = plain(randomize, "randomize")
+    elif isinstance(randomize, np.bool_):
+        out["randomize"] = bool(randomize)
+    elif randomize is not None and not isinstance(randomize, bool):
         raise ConfigError(f"randomize = {randomize!r}: must be True, False or a dict of ranges by name")
-    tables = {name: None if value is None else to_json(value, name)
-              for name, value in (("overrides", overrides), ("reward", reward), ("residual", residual),
-                                  ("hose_band", hose_band), ("cost", cost), ("termination", termination),
-                                  ("task", task))}
-    return dict(
-        path=path, system=system, overrides_json=tables["overrides"],
-        config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
-        reward_json=tables["reward"], randomize=randomize_on, randomize_json=randomize_json,
-        control_dt_s=control_dt_s, max_episode_steps=max_episode_steps, action_mode=action_mode,
-        residual_json=tables["residual"], hose_band_json=tables["hose_band"], cost_json=tables["cost"],
-        termination_json=tables["termination"], task_json=tables["task"],
-    )
+    config_dir = out.get("config_dir")
+    out["config_dir"] = os.fspath(config_dir if config_dir is not None else default_config_dir())
+    if out.get("env_config") is not None:
+        out["env_config"] = os.fspath(out["env_config"])
+    return out
 
 
 OBSERVATION_BOUND: float = _core.VecEnvCore.observation_bound()
@@ -243,45 +250,37 @@ def vector_progress_info(core: Any, num_envs: int) -> dict[str, Any]:
 class DeepSeaMiningEnv(gym.Env):
     """The coupled mining system on a path; see the module's docstring and docs/environment.md.
 
-    Keyword arguments: ``path`` ("mode_I", "mode_II", "random" or a path file), ``system`` (config name or
-    file), ``overrides`` (dotted system keys), ``control_dt_s`` (default: ``configs/env/mining.toml``'s), ``randomize``
-    (True for the
-    ranges of ``configs/env/mining.toml``, or a dict of ranges by name), ``reward`` (weights by term name),
-    ``render_mode`` ("rgb_array" or "human"), ``config_dir``, ``max_episode_steps``, ``action_mode``
-    ("direct"; "residual": corrections to the baseline controller's command; "steer": the tracks' mean speed
-    and a turn demand through a relay; "yaw_rate": their mean speed and a yaw-rate demand held by an inner
-    loop), ``residual`` (its scales
-    by name), ``hose_band`` (the hose force's band that the reward does not penalise, by name) and ``cost``
-    (the constraint cost's thresholds by name, and ``penalize_in_reward``: False takes the reward's
-    lift_deflection and hose_force terms out), and ``termination`` (the episode's own endings by name:
-    ``stall_progress_m`` over ``stall_time_s``, ``cross_track_max_m``; 0 is off), and ``task`` (the
-    path-following task's additions by name: ``turn_observation`` appends the turn entries,
-    ``TURN_OBSERVATION_NAMES``; ``penalty_cap`` holds the penalty terms together to at most that per step).
-    The env's own entries are ``env.observation_names``. Every step's ``info["cost"]`` (Safety-Gymnasium's
-    convention: 0 when every constraint holds) counts the constraints broken, ``info["cost_terms"]`` names them.
+    The env's own observation entries are ``env.observation_names``. Every step's ``info["cost"]``
+    (Safety-Gymnasium's convention: 0 when every constraint holds) counts the constraints broken,
+    ``info["cost_terms"]`` names them.
+
+    Keyword arguments (declared in the core, ``ENV_ARGUMENTS``):
+
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
-    def __init__(self, path: str = "mode_I", system: str = "paper", overrides: Mapping[str, Any] | None = None,
-                 control_dt_s: float | None = None, randomize: bool | Mapping[str, Any] = False,
-                 reward: Mapping[str, float] | None = None, render_mode: str | None = None,
-                 config_dir: str | os.PathLike | None = None, max_episode_steps: int | None = None,
-                 action_mode: str = "direct", residual: Mapping[str, float] | None = None,
-                 hose_band: Mapping[str, Any] | None = None, cost: Mapping[str, Any] | None = None,
-                 termination: Mapping[str, float] | None = None, task: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, path: str | os.PathLike = "mode_I", system: str | os.PathLike = "paper",
+                 overrides: Mapping[str, Any] | None = None, control_dt_s: float | None = None,
+                 randomize: bool | Mapping[str, Any] = False, reward: Mapping[str, float] | None = None,
+                 render_mode: str | None = None, config_dir: str | os.PathLike | None = None,
+                 max_episode_steps: int | None = None, action_mode: str = "direct",
+                 residual: Mapping[str, float] | None = None, hose_band: Mapping[str, Any] | None = None,
+                 cost: Mapping[str, Any] | None = None, termination: Mapping[str, float] | None = None,
+                 task: Mapping[str, Any] | None = None, env_config: str | os.PathLike | None = None) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
         self._kwargs = dict(path=path, system=system, overrides=overrides, control_dt_s=control_dt_s,
                             randomize=randomize, reward=reward, config_dir=config_dir,
                             max_episode_steps=max_episode_steps, action_mode=action_mode, residual=residual,
-                            hose_band=hose_band, cost=cost, termination=termination, task=task)
+                            hose_band=hose_band, cost=cost, termination=termination, task=task,
+                            env_config=env_config)
         self._core = _core.VecEnvCore(num_envs=1, threads=1, autoreset_mode="disabled",
                                       **core_kwargs(**self._kwargs))
         self.render_mode = render_mode
         self.observation_names: tuple[str, ...] = ALL_OBSERVATION_NAMES[:self._core.observation_len]
         self.observation_space = observation_space(self._core.observation_len)
         self.action_space = action_space()
-        self.reward_weights: dict[str, float] = json.loads(self._core.env_config_json())["reward"]
+        self.reward_weights: dict[str, float] = self._core.env_config()["reward"]
         self._needs_reset = True
         self._window = None
 
@@ -408,3 +407,8 @@ def registered_env(**kwargs: Any) -> DeepSeaMiningEnv:
 
 # Read by gym.make for its render-mode check, as it reads a class's.
 registered_env.metadata = DeepSeaMiningEnv.metadata  # type: ignore[attr-defined]
+
+
+# The argument list, made from the core's declaration rather than written a second time.
+DeepSeaMiningEnv.__doc__ = DeepSeaMiningEnv.__doc__.rstrip() + "\n" + "\n".join(
+    "    " + line for line in arguments_doc("env").splitlines()) + "\n"

@@ -10,7 +10,6 @@ per env, Gymnasium's as arrays with ``_key`` masks.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -20,18 +19,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import ConfigError, _core
-from .env import (REWARD_TERMS, action_space, as_actions, check_render_mode, core_kwargs, env_infos, observation_space,
-                  progress_info, vector_info, vector_progress_info)
+from .env import (REWARD_TERMS, action_space, arguments_doc, as_actions, check_render_mode, core_kwargs, env_infos,
+                  observation_space, progress_info, vector_info, vector_progress_info)
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
 except ImportError:  # pragma: no cover - SB3 is a dependency; this keeps the Gymnasium front importable
     _SB3VecEnv = object  # type: ignore[assignment,misc]
-
-
-def default_threads(threads: int | None) -> Any:
-    """The default thread count (the machine's cores, at most 2); a given one is the core's to check."""
-    return max(1, min(2, os.cpu_count() or 1)) if threads is None else threads
 
 
 class _Batched:
@@ -47,9 +41,10 @@ class _Batched:
         """Builds the core (which checks every argument) and returns its number of envs; with ``seed`` its
         first reset already draws from seed + i, as the reset that follows will."""
         self._env_kwargs = dict(env_kwargs)
-        self._threads = default_threads(threads)
-        self._core = _core.VecEnvCore(num_envs=num_envs, threads=self._threads, autoreset_mode=autoreset_mode,
+        self._core = _core.VecEnvCore(num_envs=num_envs, threads=threads, autoreset_mode=autoreset_mode,
                                       seed=seed, **core_kwargs(**env_kwargs))
+        # The count in force (None took the core's default), so that a pickled env is rebuilt with it.
+        self._threads = self._core.threads
         return self._core.num_envs
 
     def _frame(self, i: int) -> np.ndarray:
@@ -68,14 +63,14 @@ class _Batched:
 class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
     """An SB3 ``VecEnv`` of ``num_envs`` DeepSeaMining-v0 envs backed by the Rust batch.
 
-    ``DeepSeaMiningVecEnv(num_envs, seed=None, threads=None, render_mode=None, **env_kwargs)``: the env
-    keyword arguments are those of :class:`deepsea_gym.env.DeepSeaMiningEnv`; ``threads`` defaults to the
-    machine's cores (at most 2). Same-step autoreset: ``infos[i]["terminal_observation"]`` holds the last
-    observation of an episode that ended, ``infos[i]["TimeLimit.truncated"]`` says whether it was cut by the
-    step cap, and ``infos[i]["episode"]`` its return and length.
+    ``DeepSeaMiningVecEnv(num_envs=1, seed=None, threads=None, render_mode=None, **env_kwargs)``: the env
+    keyword arguments are those of :class:`deepsea_gym.env.DeepSeaMiningEnv` (listed below). Same-step
+    autoreset: ``infos[i]["terminal_observation"]`` holds the last observation of an episode that ended,
+    ``infos[i]["TimeLimit.truncated"]`` says whether it was cut by the step cap, and ``infos[i]["episode"]``
+    its return and length.
     """
 
-    def __init__(self, num_envs: int, seed: int | None = None, threads: int | None = None,
+    def __init__(self, num_envs: int = 1, seed: int | None = None, threads: int | None = None,
                  render_mode: str | None = None, **env_kwargs: Any) -> None:
         check_render_mode(render_mode, ["rgb_array", "human"])
         n = self._make_core(num_envs, threads, env_kwargs, seed)
@@ -261,3 +256,9 @@ def make_gymnasium_vector_env(num_envs: int = 1, max_episode_steps: int | None =
     """The registration's ``vector_entry_point``: ``gym.make_vec(..., vectorization_mode="vector_entry_point",
     autoreset_mode="next_step")`` passes its keywords here."""
     return DeepSeaMiningVectorEnv(num_envs=num_envs, max_episode_steps=max_episode_steps, **kwargs)
+
+
+# The argument lists, made from the core's declaration (deepsea_gym.env.ENV_ARGUMENTS).
+for _front, _cls in (("vec_env", DeepSeaMiningVecEnv), ("vector_env", DeepSeaMiningVectorEnv)):
+    _cls.__doc__ = _cls.__doc__.rstrip() + "\n\n    Keyword arguments:\n\n" + "\n".join(
+        "    " + line for line in arguments_doc(_front).splitlines()) + "\n"

@@ -1,8 +1,9 @@
-//! The RL environment's inputs, from text and loose values to typed ones, each checked once here: the
-//! env config file with its sections given as JSON (`reward`, `randomize`, `residual`, `hose_band`, `cost`,
-//! `termination`, `task`), the
-//! path names, and the env's arguments (num_envs, threads, control_dt_s, max_episode_steps, action_mode,
-//! seeds). The bindings convert Python values into [`EnvArgs`] and check nothing this module checks.
+//! The RL environment's inputs, from loose values to typed ones, each checked once here: the env config
+//! file with its sections given as tables (`reward`, `randomize`, `residual`, `hose_band`, `cost`,
+//! `termination`, `task`), the path names, and the env's arguments (num_envs, threads, control_dt_s,
+//! max_episode_steps, action_mode, seeds). [`ENV_ARGUMENTS`] declares every keyword argument of the env and
+//! the vector envs once; the bindings convert Python values into [`EnvArgs`] and check nothing this module
+//! checks.
 
 use std::path::{Path, PathBuf};
 
@@ -107,25 +108,23 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
 }
 
 /// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
-/// `hose_band`, `cost`, `termination`, `task`: JSON objects of names to values) and the top-level values `control_dt_s` and
+/// `hose_band`, `cost`, `termination`, `task`: tables of names to values) and the top-level values `control_dt_s` and
 /// `max_episode_steps` when given, and checks the result.
 pub fn load_env_config(
     path: &Path,
-    sections: &[(&str, Option<&str>)],
+    sections: &[(&str, Option<&LooseTable>)],
     control_dt_s: Option<f64>,
     max_episode_steps: Option<i64>,
 ) -> std::result::Result<EnvConfig, ConfigError> {
     let source = path.display().to_string();
     let mut table = read_table(path, "env config")?;
-    for &(section, json) in sections {
-        let Some(json) = json else { continue };
-        let given: serde_json::Map<String, serde_json::Value> = serde_json::from_str(json)
-            .map_err(|e| ConfigError::single(ARGS, section, json, format!("must be a dict of names to values: {e}")))?;
+    for &(section, given) in sections {
+        let Some(given) = given else { continue };
         let Some(toml::Value::Table(target)) = table.get_mut(section) else {
             return Err(ConfigError::single(&source, section, "", "is missing"));
         };
         for (name, value) in given {
-            if !target.contains_key(&name) {
+            if !target.contains_key(name) {
                 let mut known: Vec<&str> = target.keys().map(String::as_str).collect();
                 known.sort();
                 return Err(ConfigError::single(
@@ -147,7 +146,7 @@ pub fn load_env_config(
                 ),
                 other => other,
             };
-            target.insert(name, v);
+            target.insert(name.clone(), v);
         }
     }
     let mut config: EnvConfig = deserialize(toml::Value::Table(table), &source)?;
@@ -160,7 +159,7 @@ pub fn load_env_config(
     // the arguments when the arguments set that value (a `randomize` range given as a keyword is the
     // caller's, not the file's).
     let mut given: Vec<String> =
-        sections.iter().filter(|(_, json)| json.is_some()).map(|(name, _)| format!("{name}.")).collect();
+        sections.iter().filter(|(_, given)| given.is_some()).map(|(name, _)| format!("{name}.")).collect();
     if let Some(dt) = control_dt_s {
         config.control_dt_s = dt;
         given.push("control_dt_s".into());
@@ -250,7 +249,228 @@ fn seed_in(source: &str, name: &str, value: i64) -> std::result::Result<u64, Con
     u64::try_from(value).map_err(|_| ConfigError::single(source, name, value.to_string(), "must be an integer >= 0"))
 }
 
-/// The env's arguments as the bindings hand them over: converted from Python, not yet checked.
+/// A table argument as it crosses from Python: names to plain values (numbers, strings, booleans, lists,
+/// tables), not yet checked.
+pub type LooseTable = serde_json::Map<String, serde_json::Value>;
+
+/// The fronts that take an argument: the single env, SB3's vector env, Gymnasium's vector env.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Front {
+    /// `DeepSeaMiningEnv` (and `gymnasium.make`).
+    Env,
+    /// `DeepSeaMiningVecEnv`, SB3's `VecEnv`.
+    VecEnv,
+    /// `DeepSeaMiningVectorEnv` (`gymnasium.make_vec`).
+    VectorEnv,
+}
+
+/// An argument's default, as Python writes it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum ArgumentDefault {
+    /// `None`: the meaning says what it stands for (most often the env config's or the system's value).
+    None,
+    Bool(bool),
+    Int(i64),
+    Str(&'static str),
+}
+
+/// One keyword argument of the env and the vector envs.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EnvArgument {
+    pub name: &'static str,
+    /// The annotation the Python signatures write.
+    pub python_type: &'static str,
+    pub default: ArgumentDefault,
+    pub fronts: &'static [Front],
+    /// The core takes it (`render_mode` is the Python fronts' own).
+    pub core: bool,
+    pub meaning: &'static str,
+}
+
+pub const DEFAULT_PATH: &str = "mode_I";
+pub const DEFAULT_SYSTEM: &str = "paper";
+pub const DEFAULT_ACTION_MODE: &str = "direct";
+pub const DEFAULT_AUTORESET_MODE: &str = "same_step";
+pub const DEFAULT_NUM_ENVS: i64 = 1;
+/// The most threads a vector env takes by default: the machine's cores, at most this many.
+pub const DEFAULT_THREADS_MAX: usize = 2;
+
+const EVERY: &[Front] = &[Front::Env, Front::VecEnv, Front::VectorEnv];
+const VECTORS: &[Front] = &[Front::VecEnv, Front::VectorEnv];
+
+const fn arg(
+    name: &'static str,
+    python_type: &'static str,
+    default: ArgumentDefault,
+    fronts: &'static [Front],
+    meaning: &'static str,
+) -> EnvArgument {
+    EnvArgument { name, python_type, default, fronts, core: true, meaning }
+}
+
+/// Every keyword argument of the env and the vector envs, in the single env's order (the vector envs'
+/// own first): the one declaration of each. The Python signatures, the bindings' and the stub's are
+/// checked against it (tests/test_env_arguments.py); the env's docstring and the docs' table are made
+/// from it.
+pub const ENV_ARGUMENTS: &[EnvArgument] = &[
+    arg("num_envs", "int", ArgumentDefault::Int(DEFAULT_NUM_ENVS), VECTORS, "how many envs the batch steps"),
+    arg(
+        "seed",
+        "int | None",
+        ArgumentDefault::None,
+        &[Front::VecEnv],
+        "the seed env i starts from is seed + i (None: each env's own stream 0); Gymnasium's vector env and the \
+         single env take theirs at reset",
+    ),
+    arg(
+        "threads",
+        "int | None",
+        ArgumentDefault::None,
+        VECTORS,
+        "worker threads stepping the batch (None: the machine's cores, at most 2); the trajectories are the \
+         same bits for any count",
+    ),
+    arg(
+        "autoreset_mode",
+        "str | AutoresetMode",
+        ArgumentDefault::Str(DEFAULT_AUTORESET_MODE),
+        &[Front::VectorEnv],
+        "\"same_step\" or \"next_step\" (Gymnasium's AutoresetMode too); SB3's vector env always resets in the \
+         same step",
+    ),
+    arg(
+        "path",
+        "str | os.PathLike",
+        ArgumentDefault::Str(DEFAULT_PATH),
+        EVERY,
+        "\"mode_I\", \"mode_II\", \"random\" (a new seeded lane pattern every episode), \"random:N\" (the pattern of \
+         seed N every episode), a path file, or a lane generator's file (a [random] table of ranges, as \
+         configs/paths/random.toml: a new pattern from its ranges every episode); a bare name of a file in \
+         configs/paths/ means that file (\"random_short_lanes\": lanes of 60-120 m, a curriculum of turns)",
+    ),
+    arg(
+        "system",
+        "str | os.PathLike",
+        ArgumentDefault::Str(DEFAULT_SYSTEM),
+        EVERY,
+        "a system config's name in configs/system/, or a file",
+    ),
+    arg(
+        "overrides",
+        "Mapping[str, Any] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "system values by dotted key (\"soil.cohesion_pa\": 3000.0), over the system config",
+    ),
+    arg(
+        "control_dt_s",
+        "float | None",
+        ArgumentDefault::None,
+        EVERY,
+        "simulated seconds per step, a whole number of pipeline steps (solver.pipe_dt_s), refused otherwise, \
+         not rounded (None: the env config's, 1.0 s)",
+    ),
+    arg(
+        "randomize",
+        "bool | Mapping[str, Any]",
+        ArgumentDefault::Bool(false),
+        EVERY,
+        "True draws each episode's sediment, sea state and start from the env config's [randomize] ranges; a \
+         dict of ranges by name replaces those ranges (and turns it on)",
+    ),
+    arg(
+        "reward",
+        "Mapping[str, float] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "reward weights by term name, over the env config's [reward]",
+    ),
+    EnvArgument {
+        core: false,
+        ..arg(
+            "render_mode",
+            "str | None",
+            ArgumentDefault::None,
+            EVERY,
+            "\"rgb_array\" (or \"human\" for the single env): the frames of render()",
+        )
+    },
+    arg(
+        "config_dir",
+        "str | os.PathLike | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the configs/ folder the names resolve in (None: $DEEPSEA_CONFIG_DIR, else found upward from the \
+         working directory, else the packaged defaults)",
+    ),
+    arg(
+        "max_episode_steps",
+        "int | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the step cap (None: the env config's; a registered id's own, through Gymnasium's TimeLimit)",
+    ),
+    arg(
+        "action_mode",
+        "str",
+        ArgumentDefault::Str(DEFAULT_ACTION_MODE),
+        EVERY,
+        "\"direct\" (the two track speeds and the ship's velocity), \"residual\" (corrections to the baseline \
+         controller's command), \"steer\" (the tracks' mean speed and a turn demand through the baseline's relay) \
+         or \"yaw_rate\" (their mean speed and a yaw-rate demand held by an inner loop); see Actions",
+    ),
+    arg(
+        "residual",
+        "Mapping[str, float] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the residual and yaw-rate actions' scales by name (track_mean_m_s, track_difference_m_s, \
+         ship_along_m_s, ship_across_m_s), over the env config's [residual]",
+    ),
+    arg(
+        "hose_band",
+        "Mapping[str, Any] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the hose force's band that the reward does not penalise, by component (long_n, lat_n, vert_n: [low, high])",
+    ),
+    arg(
+        "cost",
+        "Mapping[str, Any] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the constraint cost's thresholds by name, and penalize_in_reward (False takes the reward's \
+         lift_deflection and hose_force terms out)",
+    ),
+    arg(
+        "termination",
+        "Mapping[str, float] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the episode's own endings (0 is off): stall_progress_m over stall_time_s ends an episode whose arc \
+         length grows less than that, cross_track_max_m one farther off the path (tighter than the system's)",
+    ),
+    arg(
+        "task",
+        "Mapping[str, Any] | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the path-following task's additions: turn_observation (the turn entries appended to the observation) \
+         and penalty_cap (the penalty terms together at most that per step)",
+    ),
+    arg(
+        "env_config",
+        "str | os.PathLike | None",
+        ArgumentDefault::None,
+        EVERY,
+        "the env config file the table arguments apply over (None: configs/env/mining.toml of config_dir)",
+    ),
+];
+
+/// The env's arguments as the bindings hand them over: converted from Python, not yet checked. Its
+/// `Default` holds [`ENV_ARGUMENTS`]' defaults.
 #[derive(Debug, Clone)]
 pub struct EnvArgs {
     pub num_envs: i64,
@@ -264,19 +484,48 @@ pub struct EnvArgs {
     pub config_dir: Option<PathBuf>,
     /// The env config file; default `configs/env/mining.toml`.
     pub env_config: Option<PathBuf>,
-    pub reward_json: Option<String>,
+    pub reward: Option<LooseTable>,
     pub randomize: bool,
-    pub randomize_json: Option<String>,
-    pub residual_json: Option<String>,
-    pub hose_band_json: Option<String>,
-    pub cost_json: Option<String>,
-    pub termination_json: Option<String>,
-    pub task_json: Option<String>,
+    /// Ranges replacing the env config's `[randomize]` ones.
+    pub randomize_ranges: Option<LooseTable>,
+    pub residual: Option<LooseTable>,
+    pub hose_band: Option<LooseTable>,
+    pub cost: Option<LooseTable>,
+    pub termination: Option<LooseTable>,
+    pub task: Option<LooseTable>,
     pub control_dt_s: Option<f64>,
     pub max_episode_steps: Option<i64>,
     pub action_mode: String,
     /// The seed the envs start from (env i from seed + i); None: stream 0.
     pub seed: Option<i64>,
+}
+
+impl Default for EnvArgs {
+    fn default() -> Self {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        EnvArgs {
+            num_envs: DEFAULT_NUM_ENVS,
+            threads: cores.min(DEFAULT_THREADS_MAX) as i64,
+            autoreset: DEFAULT_AUTORESET_MODE.into(),
+            path: DEFAULT_PATH.into(),
+            system: DEFAULT_SYSTEM.into(),
+            overrides: Vec::new(),
+            config_dir: None,
+            env_config: None,
+            reward: None,
+            randomize: false,
+            randomize_ranges: None,
+            residual: None,
+            hose_band: None,
+            cost: None,
+            termination: None,
+            task: None,
+            control_dt_s: None,
+            max_episode_steps: None,
+            action_mode: DEFAULT_ACTION_MODE.into(),
+            seed: None,
+        }
+    }
 }
 
 impl EnvArgs {
@@ -298,13 +547,13 @@ impl EnvArgs {
         let env = load_env_config(
             &env_file,
             &[
-                ("reward", self.reward_json.as_deref()),
-                ("randomize", self.randomize_json.as_deref()),
-                ("residual", self.residual_json.as_deref()),
-                ("hose_band", self.hose_band_json.as_deref()),
-                ("cost", self.cost_json.as_deref()),
-                ("termination", self.termination_json.as_deref()),
-                ("task", self.task_json.as_deref()),
+                ("reward", self.reward.as_ref()),
+                ("randomize", self.randomize_ranges.as_ref()),
+                ("residual", self.residual.as_ref()),
+                ("hose_band", self.hose_band.as_ref()),
+                ("cost", self.cost.as_ref()),
+                ("termination", self.termination.as_ref()),
+                ("task", self.task.as_ref()),
             ],
             self.control_dt_s,
             self.max_episode_steps,
@@ -322,8 +571,7 @@ impl EnvArgs {
             .into());
         }
         if let Some(problem) = env.termination.check_against_system(system.limits.cross_track_max_m) {
-            let source =
-                if self.termination_json.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
+            let source = if self.termination.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
             return Err(ConfigError { source_name: source, problems: vec![problem] }.into());
         }
         let path = path_source(&self.path, dir.as_deref())?;
@@ -381,4 +629,32 @@ pub fn load_variants(path: &Path) -> std::result::Result<Vec<(String, Variant)>,
         variants.push((id, variant));
     }
     Ok(variants)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_argument_is_declared_once_and_the_defaults_agree_with_env_args() {
+        let mut names: Vec<&str> = ENV_ARGUMENTS.iter().map(|a| a.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), ENV_ARGUMENTS.len(), "an argument declared twice");
+        let find = |name: &str| ENV_ARGUMENTS.iter().find(|a| a.name == name).unwrap().default;
+        let d = EnvArgs::default();
+        assert_eq!(find("num_envs"), ArgumentDefault::Int(d.num_envs));
+        assert_eq!(find("path"), ArgumentDefault::Str(DEFAULT_PATH));
+        assert_eq!(d.path, DEFAULT_PATH);
+        assert_eq!(find("system"), ArgumentDefault::Str(DEFAULT_SYSTEM));
+        assert_eq!(d.system, DEFAULT_SYSTEM);
+        assert_eq!(find("action_mode"), ArgumentDefault::Str(DEFAULT_ACTION_MODE));
+        assert_eq!(d.action_mode, DEFAULT_ACTION_MODE);
+        assert_eq!(find("autoreset_mode"), ArgumentDefault::Str(DEFAULT_AUTORESET_MODE));
+        assert_eq!(d.autoreset, DEFAULT_AUTORESET_MODE);
+        assert_eq!(find("randomize"), ArgumentDefault::Bool(d.randomize));
+        let threads = ENV_ARGUMENTS.iter().find(|a| a.name == "threads").unwrap();
+        assert!(threads.meaning.contains(&format!("at most {DEFAULT_THREADS_MAX}")), "{}", threads.meaning);
+        assert!((1..=DEFAULT_THREADS_MAX as i64).contains(&d.threads));
+    }
 }

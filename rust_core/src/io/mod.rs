@@ -14,4 +14,4 @@ pub mod toml;
 
 pub use self::lookup::{find_config_dir, resolve_system_path, system_file, working_dir};
 pub use self::system::load_system;
-pub use self::toml::{flatten_dotted, overrides_from_json, Override};
+pub use self::toml::{flatten_dotted, overrides_from_table, Override};

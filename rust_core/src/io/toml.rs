@@ -81,12 +81,18 @@ pub fn flatten_dotted(table: &toml::Table) -> Vec<Override> {
     out
 }
 
-/// Overrides given as JSON text (the Python fronts' `overrides=` dict): a table of dotted keys or nested
-/// tables to values, flattened to dotted keys; none when `text` is None.
-pub fn overrides_from_json(text: Option<&str>) -> Result<Vec<Override>, ConfigError> {
-    let Some(text) = text else { return Ok(Vec::new()) };
-    let table: toml::Table = serde_json::from_str(text).map_err(|e| {
-        ConfigError::single("<overrides>", "overrides", text, format!("must be a table of dotted keys to values: {e}"))
+/// The `overrides` argument: a table of dotted system keys (or nested tables) to values, as it crosses
+/// from Python; checked against the system's schema when applied.
+pub fn overrides_from_table(table: Option<&crate::io::env::LooseTable>) -> Result<Vec<Override>, ConfigError> {
+    let Some(table) = table else { return Ok(Vec::new()) };
+    let given = serde_json::Value::Object(table.clone());
+    let table: toml::Table = serde_json::from_value(given.clone()).map_err(|e| {
+        ConfigError::single(
+            "<overrides>",
+            "overrides",
+            given.to_string(),
+            format!("must be a table of dotted keys to values: {e}"),
+        )
     })?;
     Ok(flatten_dotted(&table))
 }
