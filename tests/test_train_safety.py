@@ -151,21 +151,33 @@ def test_outputs_are_written_whole(tmp_path):
     assert target.read_text() == "old" and list(tmp_path.iterdir()) == [target]
 
 
-def _evaluated_run(tmp_path):
+@pytest.fixture(scope="module")
+def _evaluated_source(tmp_path_factory):
     """A run of 1,024 steps with evaluations and checkpoints every 512, its episodes cut to 30 steps so that
-    they are cheap."""
-    config = tmp_path / "evals.toml"
+    they are cheap; trained once for the tests that each take a copy."""
+    tmp = tmp_path_factory.mktemp("evaluated")
+    config = tmp / "evals.toml"
     config.write_text(DEMO.read_text().replace("every_steps = 25000", "every_steps = 512")
                       .replace("every_steps = 10000", "every_steps = 512")
                       .replace("control_dt_s = 1.0", "control_dt_s = 1.0\nmax_episode_steps = 30"))
-    run = tmp_path / "run"
+    run = tmp / "run"
     assert train_cli(config, run, "--timesteps", "1024").returncode == 0
     return config, run
 
 
+@pytest.fixture
+def evaluated_run(_evaluated_source, tmp_path):
+    import shutil
+
+    config, source = _evaluated_source
+    run = tmp_path / "run"
+    shutil.copytree(source, run)
+    return config, run
+
+
 @pytest.mark.slow
-def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
-    config, run = _evaluated_run(tmp_path)
+def test_a_resumed_run_keeps_its_evaluations_and_their_grid(evaluated_run):
+    config, run = evaluated_run
     before = dict(np.load(run / "eval" / "evaluations.npz"))
     assert list(before["timesteps"]) == [512, 1024]
     best_before = (run / "best" / "best_model.zip").read_bytes()
@@ -183,8 +195,8 @@ def test_a_resumed_run_keeps_its_evaluations_and_their_grid(tmp_path):
 
 
 @pytest.mark.slow
-def test_checkpoints_evaluated_afterwards_equal_the_run_s_own_evaluations(tmp_path):
-    config, run = _evaluated_run(tmp_path)
+def test_checkpoints_evaluated_afterwards_equal_the_run_s_own_evaluations(evaluated_run):
+    config, run = evaluated_run
     recorded = dict(np.load(run / "eval" / "evaluations.npz"))
     # Lost, as a resume of an older version lost them: the file with its second evaluation only.
     np.savez(run / "eval" / "evaluations.npz", **{k: v[1:] for k, v in recorded.items()})

@@ -129,7 +129,7 @@ def _chromium() -> str | None:
 def _browser(*args: str) -> subprocess.CompletedProcess:
     exe = _chromium()
     if exe is None:
-        if os.environ.get("DEEPSEA_REQUIRE_BROWSER"):
+        if os.environ.get("DEEPSEA_REQUIRE_BROWSER", "") not in ("", "0"):
             pytest.fail("no chromium on PATH, and make test installs it (DEEPSEA_REQUIRE_BROWSER is set)")
         pytest.skip("no chromium on PATH (make test installs Debian's)")
     # Software WebGL (SwiftShader), for machines without a GPU: the page's 3D view needs WebGL.

@@ -175,6 +175,8 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     ``resume`` continues the run in ``out``: an unfinished one (stopped by a signal, or killed: then from
     its newest checkpoint) up to the step count it was started for, a finished one for ``cfg.timesteps``
     more."""
+    # The folder's rule first: a refusal answers in a second, before torch and SB3 are imported.
+    check_out(out, resume, overwrite)
     import torch
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
@@ -182,7 +184,6 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     from deepsea_gym.outputs import replacing, write_json
     from deepsea_gym.vector import DeepSeaMiningVecEnv
 
-    check_out(out, resume, overwrite)
     torch.set_num_threads(cfg.torch_threads)
     out.mkdir(parents=True, exist_ok=True)
     raw = DeepSeaMiningVecEnv(cfg.num_envs, seed=cfg.seed, threads=cfg.env_threads, **env_kwargs(cfg))
