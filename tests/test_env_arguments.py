@@ -86,3 +86,27 @@ def test_an_argument_left_out_takes_the_declared_default_in_the_core():
     assert core.num_envs == BY_NAME["num_envs"]["default"]
     assert core.observation_len == env.observation_space.shape[0]
     assert core.env_config() == env._core.env_config()
+
+
+def test_gym_make_refuses_unknown_keywords_at_once_naming_the_closest():
+    import gymnasium as gym
+
+    from deepsea_gym import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        gym.make("deepsea_gym/DeepSeaPathFollowingYawRate-v0", rewrd={"progress": 1.0}, colour=1)
+    assert "'rewrd' is not an argument (did you mean 'reward'?)" in str(e.value)
+    assert "'colour' is not an argument" in str(e.value)
+    with pytest.raises(ConfigError, match=r"'thread' is not an argument \(did you mean 'threads'\?\)"):
+        gym.make_vec("deepsea_gym/DeepSeaPathFollowingYawRate-v0", num_envs=2,
+                     vectorization_mode="vector_entry_point", thread=2)
+
+
+def test_a_type_error_in_a_table_argument_blames_the_arguments_with_the_value():
+    from deepsea_gym import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        DeepSeaMiningEnv(reward={"progress": "high"})
+    [problem] = e.value.problems
+    assert problem["source"] == "<env kwargs>" and problem["key"] == "reward.progress"
+    assert problem["value"] == '"high"'

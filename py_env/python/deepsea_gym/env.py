@@ -57,6 +57,23 @@ def arguments_doc(front: str) -> str:
                      for a in ENV_ARGUMENTS if front in a["fronts"])
 
 
+def check_argument_names(kwargs: Mapping[str, Any], front: str) -> None:
+    """Refuses keywords that ``front`` does not take ("env", "vec_env", "vector_env"), every one at once and
+    each with the closest declared name: what ``gym.make`` and ``gym.make_vec`` raise instead of a bare
+    TypeError from the constructor."""
+    import difflib
+
+    known = [a["name"] for a in ENV_ARGUMENTS if front in a["fronts"]]
+    unknown = [k for k in kwargs if k not in known]
+    if not unknown:
+        return
+    parts = []
+    for k in unknown:
+        close = difflib.get_close_matches(k, known, n=1)
+        parts.append(f"{k!r} is not an argument" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    raise ConfigError(f"<env kwargs>: {'; '.join(parts)}; the arguments are {', '.join(known)}")
+
+
 def core_kwargs(**kwargs: Any) -> dict[str, Any]:
     """The env keyword arguments as the core takes them: the tables as plain dicts, ``config_dir`` found
     when not given. The core checks every value (and names the argument); only what cannot cross to it is
@@ -400,6 +417,7 @@ def registered_env(**kwargs: Any) -> DeepSeaMiningEnv:
     ``max_episode_steps``) or the one ``gym.make(..., max_episode_steps=N)`` gives, so the env's own cap is
     lifted; with ``max_episode_steps=-1`` (Gymnasium's "no TimeLimit") there is none. A
     ``DeepSeaMiningEnv(...)`` made directly keeps its own cap."""
+    check_argument_names(kwargs, "env")
     env = DeepSeaMiningEnv(**kwargs)
     env.max_episode_steps = NO_STEP_CAP
     return env

@@ -19,8 +19,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import ConfigError, _core
-from .env import (REWARD_TERMS, action_space, arguments_doc, as_actions, check_render_mode, core_kwargs, env_infos,
-                  observation_space, progress_info, vector_info, vector_progress_info)
+from .env import (REWARD_TERMS, action_space, arguments_doc, as_actions, check_argument_names, check_render_mode,
+                  core_kwargs, env_infos, observation_space, progress_info, vector_info, vector_progress_info)
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
@@ -255,6 +255,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
 def make_gymnasium_vector_env(num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> VectorEnv:
     """The registration's ``vector_entry_point``: ``gym.make_vec(..., vectorization_mode="vector_entry_point",
     autoreset_mode="next_step")`` passes its keywords here."""
+    check_argument_names({"num_envs": num_envs, "max_episode_steps": max_episode_steps, **kwargs}, "vector_env")
     return DeepSeaMiningVectorEnv(num_envs=num_envs, max_episode_steps=max_episode_steps, **kwargs)
 
 

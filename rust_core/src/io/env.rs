@@ -107,6 +107,24 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
     })
 }
 
+/// A type error in a value the arguments set is the arguments' (named `<env kwargs>`, with the value given),
+/// not the env config file's the value was merged into.
+fn blame_arguments(mut e: ConfigError, sections: &[(&str, Option<&LooseTable>)]) -> ConfigError {
+    let given = |key: &str| {
+        let (section, name) = key.split_once('.')?;
+        sections.iter().find(|(s, _)| *s == section)?.1?.get(name)
+    };
+    if !e.problems.is_empty() && e.problems.iter().all(|p| given(&p.key).is_some()) {
+        for p in &mut e.problems {
+            if p.value.is_empty() {
+                p.value = given(&p.key).map(|v| v.to_string()).unwrap_or_default();
+            }
+        }
+        e.source_name = ARGS.to_string();
+    }
+    e
+}
+
 /// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
 /// `hose_band`, `cost`, `termination`, `task`: tables of names to values) and the top-level values `control_dt_s` and
 /// `max_episode_steps` when given, and checks the result.
@@ -149,7 +167,8 @@ pub fn load_env_config(
             target.insert(name.clone(), v);
         }
     }
-    let mut config: EnvConfig = deserialize(toml::Value::Table(table), &source)?;
+    let mut config: EnvConfig =
+        deserialize(toml::Value::Table(table), &source).map_err(|e| blame_arguments(e, sections))?;
     if !config.cost.penalize_in_reward {
         // The weights in force: what env_config_json and the env's reward_weights then show.
         config.reward.lift_deflection = 0.0;
