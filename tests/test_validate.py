@@ -78,3 +78,17 @@ def test_bad_arguments_exit_2(tmp_path):
     done = run_cli("validate", "--out", a_file)
     assert done.returncode == 2 and "deepsea: error: --out" in done.stderr
     assert run_cli("validate", "--fast").returncode == 2
+
+
+def test_without_moordyn_validate_refuses_before_the_run_unless_l2_is_skipped(tmp_path, monkeypatch, capsys):
+    from deepsea_gym import cli, validation
+
+    monkeypatch.setattr(validation, "moordyn_available", lambda: False)
+    ran = []
+    monkeypatch.setattr(validation, "run", lambda *a, **kw: ran.append(kw) or {"wall_s": 0.0, "failed": []})
+    monkeypatch.setattr("deepsea_gym.validation.report.summary_table", lambda report: "")
+    assert cli.main(["validate", "--quick", "--out", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err
+    assert "MoorDyn" in err and "--skip-l2" in err and not ran
+    assert cli.main(["validate", "--quick", "--skip-l2", "--out", str(tmp_path / "v")]) == 0
+    assert ran and ran[0]["skip_l2"] is True

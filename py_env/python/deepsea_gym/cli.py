@@ -311,11 +311,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from .progress import counted_lines
 
     check_out_folder(args.out)
+    # Asked before any work: a report without its peer-code level must not pass for a whole one.
+    if not args.skip_l2 and not validation.moordyn_available():
+        raise ConfigError("deepsea validate: MoorDyn, the peer code of level L2, is not installed: "
+                          "pip install 'moordyn>=2.7,<3' (the test extra has it), or --skip-l2 for L1 and L3 alone")
 
     # validation.run logs one line per level.
     with counted_lines(len(validation.LEVELS), description="validate", unit="level", quiet=args.quiet,
                        plain=lambda line: print(line, flush=True)) as log:
-        report = validation.run(args.out, quick=args.quick, config_dir=args.config_dir, log=log)
+        report = validation.run(args.out, quick=args.quick, config_dir=args.config_dir, log=log, skip_l2=args.skip_l2)
     print(summary_table(report))
     print(f"-> {args.out / 'VALIDATION.md'}, validation.json ({report['wall_s']:.0f} s)")
     if report["failed"]:
@@ -489,6 +493,8 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument("--out", type=Path, default=Path("out/validation"), metavar="DIR",
                    help="output folder for VALIDATION.md, validation.json and the PNGs (default out/validation)")
     p.add_argument("--quick", action="store_true", help="the quick subset (under a minute; what `make test` runs)")
+    p.add_argument("--skip-l2", action="store_true",
+                   help="leave out level L2 (MoorDyn); without it a missing MoorDyn is refused before the run")
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none unless stderr is a terminal)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_validate)

@@ -81,6 +81,13 @@ def make_row(level: str, case: str, quantity: str, unit: str, reference: float, 
     return check_row(row)
 
 
+def moordyn_available() -> bool:
+    """Whether L2's peer code, the ``moordyn`` package, can be imported (looked up, not imported)."""
+    import importlib.util
+
+    return importlib.util.find_spec("moordyn") is not None
+
+
 def _l2(quick: bool, out_dir: Path, config_dir: Path | str | None) -> tuple[list[dict[str, Any]], str]:
     from . import moordyn_cases
 
@@ -92,11 +99,11 @@ def _l2(quick: bool, out_dir: Path, config_dir: Path | str | None) -> tuple[list
 
 
 def run(out_dir: Path | str, quick: bool = False, *, config_dir: Path | str | None = None,
-        log: Callable[[str], None] | None = None) -> dict[str, Any]:
+        log: Callable[[str], None] | None = None, skip_l2: bool = False) -> dict[str, Any]:
     """Runs every level (or the quick subset), writes ``VALIDATION.md``, ``validation.json`` and the PNGs
     into ``out_dir`` (created), and returns the report: ``rows``, ``summary`` per level, ``levels``
     (each's note and wall time), ``quick``, ``wall_s``, and ``failed`` (the rows outside their tolerance
-    without an explained exception)."""
+    without an explained exception). ``skip_l2`` leaves MoorDyn's level out, saying so in its note."""
     from . import closed_forms, paper, report
 
     out_dir = Path(out_dir)
@@ -107,7 +114,7 @@ def run(out_dir: Path | str, quick: bool = False, *, config_dir: Path | str | No
     start = time.perf_counter()
     for level, runner in (
         ("L1", lambda: (closed_forms.rows(quick, out_dir, config_dir=config_dir), "")),
-        ("L2", lambda: _l2(quick, out_dir, config_dir)),
+        ("L2", lambda: ([], "skipped (--skip-l2)") if skip_l2 else _l2(quick, out_dir, config_dir)),
         ("L3", lambda: (paper.rows(quick, out_dir, config_dir=config_dir), "")),
     ):
         t0 = time.perf_counter()

@@ -1,0 +1,58 @@
+"""The docs' figure of RLlib's PPO beside SB3's on the default task: the success rate and the return on the
+training evaluation (modes I, II, random:1000-1007) against env steps, SB3's as the mean and min-max of its
+three seeds (``docs/path_following_learning_curves.csv``, written by ``deepsea benchmark``), RLlib's one run
+(its ``learning_curve.csv``, written by ``deepsea train --config rllib_ppo``).
+
+    python docs/rllib_vs_sb3.py RLLIB_RUN_DIR    # -> docs/rllib_vs_sb3.png, docs/rllib_ppo_learning_curve.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import shutil
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run", type=Path, help="the RLlib run folder (holds learning_curve.csv)")
+    args = ap.parse_args(argv)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    sb3 = [r for r in _rows(DOCS / "path_following_learning_curves.csv") if r["algorithm"] == "ppo"]
+    rllib = _rows(args.run / "learning_curve.csv")
+    shutil.copyfile(args.run / "learning_curve.csv", DOCS / "rllib_ppo_learning_curve.csv")
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 2)
+    for ax, key, label, scale in ((axes[0], "eval_success_rate", "success rate [%]", 100.0),
+                                  (axes[1], "eval_return", "return", 1.0)):
+        steps = [int(r["timesteps"]) / 1e6 for r in sb3]
+        ax.plot(steps, [scale * float(r[f"{key}_mean"]) for r in sb3], "C0-o", ms=3, label="SB3 PPO, mean of 3 seeds")
+        ax.fill_between(steps, [scale * float(r[f"{key}_min"]) for r in sb3],
+                        [scale * float(r[f"{key}_max"]) for r in sb3], color="C0", alpha=0.2, label="SB3 min-max")
+        column = key if key == "eval_success_rate" else "eval_return_mean"
+        ax.plot([int(r["timesteps"]) / 1e6 for r in rllib], [scale * float(r[column]) for r in rllib], "C3-s", ms=3,
+                label="RLlib PPO, seed 0")
+        ax.set_xlabel("env steps [millions]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylim(-5, 105)
+    axes[0].legend(loc="lower right", fontsize="small")
+    fig.suptitle("DeepSeaPathFollowingYawRate-v0: training evaluation (modes I, II, random:1000-1007)")
+    fig.savefig(DOCS / "rllib_vs_sb3.png", dpi=110)
+    print(f"-> {DOCS / 'rllib_vs_sb3.png'}, {DOCS / 'rllib_ppo_learning_curve.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
