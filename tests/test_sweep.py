@@ -230,3 +230,23 @@ def test_a_trained_controller_runs_its_episodes_through_the_env_with_evaluates_f
     with pytest.raises(ConfigError, match="no/such/model.zip"):
         run_in_process(bad, tmp_path / "bad_out")
     assert not (tmp_path / "bad_out" / sweep.RESULTS).exists()
+
+
+def test_the_sweep_engine_is_ray_when_installed_and_this_process_otherwise(monkeypatch, capsys):
+    import argparse
+
+    from deepsea_gym import ConfigError
+    from deepsea_gym.cli import CliError, sweep_engine_is_ray
+
+    def args(**given):
+        return argparse.Namespace(**{"no_ray": False, "threads": None, "ray_address": None, "num_cpus": None, **given})
+
+    assert sweep_engine_is_ray(args(no_ray=True)) is False and sweep_engine_is_ray(args(threads=2)) is False
+    with pytest.raises(ConfigError, match="--num-cpus with --threads"):
+        sweep_engine_is_ray(args(threads=2, num_cpus=2))
+    monkeypatch.setitem(sys.modules, "ray", None)  # as on a plain install: `import ray` raises ImportError
+    capsys.readouterr()
+    assert sweep_engine_is_ray(args()) is False
+    assert "Ray is not installed, so the episodes run in this process" in capsys.readouterr().err
+    with pytest.raises(CliError, match="runs on Ray, which is not installed"):
+        sweep_engine_is_ray(args(num_cpus=2))

@@ -83,16 +83,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     # --threads is the core's to check (the pool's rule); --num-cpus is Ray's size, checked here.
     if args.num_cpus is not None and not 1 <= args.num_cpus <= 4096:
         raise ConfigError(f"--num-cpus = {args.num_cpus}: must be 1 to 4096")
-    use_ray = not args.no_ray
-    if use_ray and args.threads is not None:
-        raise ConfigError(f"--threads = {args.threads}: only with --no-ray (on Ray each task runs on one thread; "
-                          "--num-cpus sizes a local Ray)")
-    if args.ray_address is not None and args.num_cpus is not None:
-        raise ConfigError(
-            f"--num-cpus = {args.num_cpus}: only for a local Ray (the cluster at --ray-address has its own)"
-        )
-    if use_ray:
-        require_ray("deepsea sweep", "or add --no-ray to run in this process")
+    use_ray = sweep_engine_is_ray(args)
     try:
         outcome = sweep.run(
             args.sweep_file,
@@ -111,6 +102,27 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         ) from None
     print(sweep.summary_line(outcome))
     return 0
+
+
+def sweep_engine_is_ray(args: argparse.Namespace) -> bool:
+    """The sweep's engine: Ray when it is asked for (--ray-address, --num-cpus) or installed, this process
+    otherwise (--no-ray, --threads, or no Ray), said on stderr when the choice was not the user's."""
+    ray_asked = args.ray_address is not None or args.num_cpus is not None
+    if args.no_ray or args.threads is not None:
+        if ray_asked:
+            given = "--ray-address" if args.ray_address is not None else "--num-cpus"
+            raise ConfigError(f"{given} with {'--no-ray' if args.no_ray else '--threads'}: {given} is Ray's, "
+                              "--no-ray and --threads run in this process; give one engine")
+        return False
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        if ray_asked:
+            require_ray("deepsea sweep", "or add --no-ray to run in this process")
+        print("deepsea sweep: Ray is not installed, so the episodes run in this process on the rayon pool "
+              "(pip install 'deepsea-gym[ray]' for Ray; --no-ray says so and quiets this line)", file=sys.stderr)
+        return False
+    return True
 
 
 def require_ray(command: str, alternative: str = "") -> None:
@@ -461,7 +473,8 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
         help="the Ray cluster to run on (ray://host:10001, or auto); default: a local Ray of --num-cpus",
     )
     engine.add_argument("--no-ray", action="store_true",
-                        help="run in this process on the rayon pool (--threads), without Ray")
+                        help="run in this process on the rayon pool (--threads), without Ray (the engine also "
+                             "when --threads is given or Ray is not installed)")
     p.add_argument(
         "--num-cpus", type=int, default=None, metavar="N", help="the local Ray's CPUs (default: the machine's)"
     )
