@@ -1,7 +1,7 @@
 # deepsea-gym: build, test and demo. Needs only python3 (3.10+, with pip and venv) and cargo.
 #   make venv    .venv with pip and maturin (redone only when pyproject.toml changes)
 #   make build   build the Rust extension (release) and install the package editable, with its test, views,
-#                ray and docs extras (numpy, matplotlib, pytest, plotly, RLlib, MkDocs, ...)
+#                ray, docs and sb3 extras (numpy, matplotlib, pytest, plotly, RLlib, MkDocs, ...)
 #   make test    build (and Debian's Chromium for the replay page's test), then the lint, the Rust tests and the
 #                Python tests, among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
@@ -38,7 +38,7 @@ EXT_STAMP := $(VENV)/.ext-stamp
 build: $(EXT_STAMP)
 
 $(EXT_STAMP): $(STAMP) $(EXT_INPUTS)
-	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views,ray,docs
+	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release --extras test,views,ray,docs,sb3
 	$(VPY) -m pip install --quiet -e training
 	touch $@
 

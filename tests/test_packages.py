@@ -122,3 +122,46 @@ def test_the_version_is_the_installed_distribution_s():
     assert proc.returncode == 0 and proc.stdout.strip() == f"deepsea {deepsea_gym.__version__}", (
         proc.stdout + proc.stderr
     )
+
+
+# The base install, as `pip install deepsea-gym` gives it: no SB3, no torch (the sb3 extra brings them).
+WITHOUT_SB3 = """
+import sys
+sys.modules["stable_baselines3"] = None
+sys.modules["torch"] = None
+import gymnasium as gym
+import deepsea_gym
+from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
+env = gym.make("deepsea_gym/DeepSeaPathFollowingYawRate-v0")
+env.reset(seed=0)
+env.step(env.action_space.sample())
+vec = gym.make_vec("deepsea_gym/DeepSeaPathFollowingYawRate-v0", num_envs=2, vectorization_mode="vector_entry_point")
+vec.reset(seed=0)
+try:
+    DeepSeaMiningVecEnv(2)
+except ImportError as e:
+    print("refused:", e)
+"""
+
+
+@pytest.mark.slow
+def test_the_base_install_works_without_sb3_and_torch_and_says_what_sb3s_vec_env_needs():
+    proc = subprocess.run([sys.executable, "-c", WITHOUT_SB3], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "refused: DeepSeaMiningVecEnv is SB3's VecEnv" in proc.stdout
+    assert "pip install 'deepsea-gym[sb3]'" in proc.stdout
+
+
+def test_the_views_an_evaluation_asks_for_are_checked_before_it_runs(monkeypatch, tmp_path):
+    import importlib.util
+
+    from deepsea_gym import ConfigError
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name in ("plotly", "imageio_ffmpeg") else real(name, *a))
+    with pytest.raises(ConfigError) as e:
+        deepsea_gym.evaluate("I", out=tmp_path / "run", video=tmp_path / "run.mp4", html=True)
+    assert "a video needs imageio-ffmpeg; a replay page needs plotly" in str(e.value)
+    assert 'pip install "deepsea-gym[views]"' in str(e.value)
+    assert not (tmp_path / "run").exists(), "refused before the run, nothing written"

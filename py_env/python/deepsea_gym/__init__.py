@@ -274,7 +274,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
     every sample with (time_s, path_s_m, path_length_m); an exception it raises (a KeyboardInterrupt)
     stops the run.
     """
-    from .replay import check_frame_interval, check_video_file
+    from .replay import check_frame_interval, check_video_file, check_views_installed
 
     # Arguments checked before a run that may take minutes.
     from .outputs import check_out_folder
@@ -286,6 +286,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
         check_video_file(Path(os.fspath(video)), "video")
     if html and out is None:
         raise ConfigError("html = True: the page is written into out; give out")
+    check_views_installed(video is not None, html)
     if controller != "baseline":
         # A trained controller acts on the system it was trained on; nothing given here is ignored silently.
         if system != "paper":

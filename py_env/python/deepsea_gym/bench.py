@@ -18,7 +18,11 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     (a straight tow: no episode ends, so no reset is timed); and of the native env at 16 under uniform
     random actions (what an untrained direct-action policy sends: the tracks are never commanded alike,
     so the miner takes its turning step throughout); each the fastest of 3 repeats."""
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    try:
+        from stable_baselines3.common.vec_env import DummyVecEnv
+    except ImportError:
+        raise ConfigError("deepsea bench env times SB3's DummyVecEnv beside the native one and needs "
+                          "stable-baselines3, which is not installed: pip install 'deepsea-gym[sb3]'") from None
 
     from .env import DeepSeaMiningEnv
     from .vector import DeepSeaMiningVecEnv

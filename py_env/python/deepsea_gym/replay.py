@@ -168,6 +168,18 @@ def _need(module: str, what: str):
         raise ConfigError(f"{what} needs {module}: {INSTALL_VIEWS}") from None
 
 
+def check_views_installed(video: bool, html: bool) -> None:
+    """Before a run: the modules the asked-for views need (a video: imageio-ffmpeg; a replay page: plotly),
+    every missing one in one message with the one install command, so that no run is made for nothing."""
+    import importlib.util
+
+    needed = ([("imageio_ffmpeg", "a video")] if video else []) + ([("plotly", "a replay page")] if html else [])
+    missing = [(m, what) for m, what in needed if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ConfigError("; ".join(f"{what} needs {m.replace('_', '-')}" for m, what in missing)
+                          + f", which is not installed: {INSTALL_VIEWS}")
+
+
 def check_video_file(path: Path, name: str = "--video") -> Path:
     path = Path(path)
     if path.suffix.lower() not in VIDEO_SUFFIXES:

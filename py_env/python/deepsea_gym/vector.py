@@ -24,8 +24,13 @@ from .env import (REWARD_TERMS, action_space, arguments_doc, as_actions, check_a
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
-except ImportError:  # pragma: no cover - SB3 is a dependency; this keeps the Gymnasium front importable
-    _SB3VecEnv = object  # type: ignore[assignment,misc]
+except ImportError:  # the base install: no SB3 (the sb3 extra); the Gymnasium front works without it
+
+    class _SB3VecEnv:  # type: ignore[no-redef]
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            raise ImportError("DeepSeaMiningVecEnv is SB3's VecEnv and needs stable-baselines3, which is not "
+                              "installed: pip install 'deepsea-gym[sb3]' (DeepSeaMiningVectorEnv, Gymnasium's, "
+                              "needs nothing more)")
 
 
 class _Batched:
