@@ -42,7 +42,7 @@ def test_deepsea_gym_imports_no_training_code():
 def test_without_the_training_package_train_says_how_to_install_it():
     proc = without_training("train", "--config", "configs/train/demo.toml")
     assert proc.returncode == 2
-    assert proc.stderr.count("\n") == 1 and "pip install -e training" in proc.stderr, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "pip install deepsea-training" in proc.stderr, proc.stderr
     proc = without_training("--help")
     assert proc.returncode == 0
     for name in ("simulate", "bench", "evaluate", "view", "validate", "demo"):
@@ -56,7 +56,7 @@ def test_without_the_training_package_the_baseline_evaluates_and_trained_control
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "b" / "summary.json").is_file()
     proc = without_training("evaluate", "--mode", "I", "--controller", "pretrained", "--out", tmp_path / "p")
-    assert proc.returncode == 2 and "pip install -e training" in proc.stderr, proc.stderr
+    assert proc.returncode == 2 and "pip install deepsea-training" in proc.stderr, proc.stderr
 
 
 def test_with_the_training_package_its_commands_are_listed():

@@ -234,6 +234,8 @@ def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = 
 
 
 CONTROLLERS_GROUP = "deepsea.controllers"
+# How every message says to get the training package (its commands, trained controllers).
+INSTALL_TRAINING = "pip install deepsea-training (from the source: pip install ./training)"
 
 
 def trained_controller_evaluator(controller: str) -> Callable[..., dict[str, Any]]:
@@ -246,8 +248,8 @@ def trained_controller_evaluator(controller: str) -> Callable[..., dict[str, Any
 
     found = sorted(entry_points(group=CONTROLLERS_GROUP), key=lambda e: e.name)
     if not found:
-        raise ConfigError(f"controller = {controller!r}: trained controllers need the training package "
-                          "(pip install -e training)")
+        raise ConfigError(f"controller = {controller!r}: trained controllers need the training package: "
+                          f"{INSTALL_TRAINING}")
     if len(found) > 1:
         raise ConfigError(f"controller = {controller!r}: several packages evaluate trained controllers "
                           f"({', '.join(f'{e.name} = {e.value}' for e in found)}); install one")

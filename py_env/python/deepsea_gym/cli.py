@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import ConfigError, SimulationError, _core, default_config_dir, simulate_to
+from . import INSTALL_TRAINING, ConfigError, SimulationError, _core, default_config_dir, simulate_to
 from .outputs import comparison_table, evaluation_line, summary_line
 
 PROG = "deepsea"
@@ -160,8 +160,7 @@ def discover_benchmark(name: str) -> Any:
 
     found = [e for e in entry_points(group=BENCHMARKS_GROUP) if e.name == name]
     if not found:
-        raise CliError(f"bench {name}: no package provides it (the training package does: "
-                       "pip install -e training)", 2)
+        raise CliError(f"bench {name}: no package provides it (the training package does: {INSTALL_TRAINING})", 2)
     return found[0].load()
 
 
@@ -348,7 +347,6 @@ BENCHMARKS_GROUP = "deepsea.benchmarks"
 # Named only to say where they come from when they are missing (the one line `deepsea train` prints
 # without the training package); the commands themselves are found in COMMANDS_GROUP.
 TRAINING_COMMANDS = ("train", "compare", "bundle", "benchmark")
-INSTALL_TRAINING = "pip install -e training"
 
 
 def discover_commands() -> dict[str, Any]:
@@ -382,7 +380,7 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
                         help="on an error with several problems, also list them one per line")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     config_help = ("the configs/ folder holding system/<name>.toml (default: $DEEPSEA_CONFIG_DIR, else found upward "
-                   "from the scenario or the working directory, else the checkout built from)")
+                   "from the scenario or the working directory, else the defaults packaged with deepsea-gym)")
 
     p = sub.add_parser("simulate", help="run one scenario file, write timeseries.csv and summary.json")
     p.add_argument("scenario", type=Path, metavar="SCENARIO.toml")

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from . import ConfigError, SimulationError, _core
+from . import INSTALL_TRAINING, ConfigError, SimulationError, _core
 from .outputs import check_out_folder, write_json
 
 RESULTS = "results.csv"
@@ -222,8 +222,7 @@ def load_policy(spec: str) -> Any:
         found = sorted(entry_points(group=POLICIES_GROUP), key=lambda e: e.name)
         if not found:
             raise ConfigError(
-                f"sweep.controllers has {spec!r}: trained controllers need the training package (pip install "
-                "./training)"
+                f"sweep.controllers has {spec!r}: trained controllers need the training package: {INSTALL_TRAINING}"
             )
         _LOADED[spec] = found[0].load()(spec)
     return _LOADED[spec]
