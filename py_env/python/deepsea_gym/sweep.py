@@ -410,7 +410,9 @@ def _run_on_ray(p: Plan, todo: list[dict[str, Any]], record, address: str | None
                 failures.append(f"{type(e).__name__}: {str(e).strip().splitlines()[-1] if str(e).strip() else ''}")
                 continue
             record([json.loads(text) for text in rows])
-        engine = f"Ray, {cpus} CPUs, {len(chunks)} tasks of up to {per_task} episodes"
+        engine = f"Ray, {cpus} CPUs, {len(chunks)} tasks of up to {per_task} episode{'' if per_task == 1 else 's'}" + (
+            f" (fewer than episodes_per_task = {p.episodes_per_task}, so that every CPU has two tasks)"
+            if per_task < p.episodes_per_task else "")
         if failures:
             raise SimulationError(
                 f"sweep {p.name}: {len(failures)} of {len(chunks)} Ray tasks failed ({failures[0]}); "
