@@ -38,7 +38,21 @@ fn from_table(
             ConfigError::single(src, format!("overrides.\"{key}\""), value.to_string(), allowed)
         })?;
     }
-    let config: SystemConfig = deserialize(toml::Value::Table(table), source_name)?;
+    let config: SystemConfig = deserialize(toml::Value::Table(table), source_name).map_err(|mut e| {
+        // A type error in a value an override set is the overrides' (the scenario file, the env's
+        // arguments), shown with the value given, not the system file's it was merged into.
+        let given = |key: &str| overrides.iter().find(|(k, _)| k == key).map(|(_, v)| v);
+        if !overrides_source.is_empty() && !e.problems.is_empty() && e.problems.iter().all(|p| given(&p.key).is_some())
+        {
+            for p in &mut e.problems {
+                if p.value.is_empty() {
+                    p.value = given(&p.key).map(|v| v.to_string()).unwrap_or_default();
+                }
+            }
+            e.source_name = overrides_source.to_string();
+        }
+        e
+    })?;
     let mut problems = config.validate();
     if !problems.is_empty() {
         let overridden: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
