@@ -92,3 +92,36 @@ def test_without_moordyn_validate_refuses_before_the_run_unless_l2_is_skipped(tm
     assert "MoorDyn" in err and "--skip-l2" in err and not ran
     assert cli.main(["validate", "--quick", "--skip-l2", "--out", str(tmp_path / "v")]) == 0
     assert ran and ran[0]["skip_l2"] is True
+
+
+@pytest.mark.slow
+def test_the_docs_table_of_modes_i_and_ii_is_the_runs(quick_report):
+    """docs/coupled-system.md's table against the paper holds the figures of deepsea evaluate's runs (level L3
+    runs the same evaluations), formatted as the table shows them."""
+    from conftest import REPO
+
+    out, _ = quick_report
+    page = (REPO / "docs" / "coupled-system.md").read_text(encoding="utf-8")
+    section = page[page.index("## Modes I and II against the paper"):]
+    table = section[section.index("| quantity"):section.index("\n\n", section.index("| quantity"))]
+    rows = {cells[0]: cells[1:] for cells in ([c.strip() for c in line.split("|")[1:-1]]
+                                                for line in table.splitlines()[2:])}
+
+    def kn(n: float, digits: int = 1) -> str:
+        return f"{n / 1000:.{digits}f}".replace("-", "−")
+
+    for column, mode in ((1, "I"), (2, "II")):
+        s = json.loads((out / f"L3_mode_{mode}" / "summary.json").read_text(encoding="utf-8"))
+        assert s["path_completed"] and s["status"] == "completed"
+        expected = {
+            "completed, limits broken": f"yes ({s['time_s']:.0f} s), none",
+            "cross-track rms / max": f"{s['cross_track_rms_m']:.2f} / {s['cross_track_max_m']:.2f} m",
+            "hose force on the miner, longitudinal":
+                f"{kn(s['hose_force_long_min_n'])} to {kn(s['hose_force_long_max_n'])} kN",
+            "lateral, largest magnitude": f"{kn(s['hose_force_lat_absmax_n'])} kN",
+            "vertical, mean": f"{kn(s['hose_force_vert_mean_n'])} kN",
+            "lift-pipe deflection, first straight": f"{s['lift_deflection_max_first_straight_deg']:.2f}°",
+            "lift-pipe deflection, from the first turn on": f"{s['lift_deflection_max_from_first_turn_deg']:.2f}°",
+        }
+        for quantity, text in expected.items():
+            assert rows[quantity][column] == text, (mode, quantity, rows[quantity][column], text)
