@@ -92,12 +92,12 @@ fn overrides_are_checked_like_file_values() {
     assert_mentions(&err, &["paper.toml", "sediment.n = 3", "(0, 2]", "set by [overrides] in s.toml"]);
     let err = load_system(&path, &[("miner".into(), toml::Value::Float(3.0))], "s.toml").unwrap_err().to_string();
     assert_mentions(&err, &["is a section"]);
-    // A value of the wrong type is the overrides' error, with the value given, not the system file's.
+    // A value of the wrong type is marked as the overrides', with the value given, as a range error is.
     let four = toml::Value::String("four".into());
     let err = load_system(&path, &[("sediment.phi_deg".into(), four)], "s.toml").unwrap_err();
-    assert_eq!(err.source_name, "s.toml");
     assert_eq!(err.problems[0].key, "sediment.phi_deg");
     assert_eq!(err.problems[0].value, "\"four\"");
+    assert_mentions(&err.to_string(), &["sediment.phi_deg = \"four\"", "set by [overrides] in s.toml"]);
 }
 
 const GOOD_SCENARIO: &str = r#"

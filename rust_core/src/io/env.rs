@@ -107,24 +107,6 @@ pub fn path_source(choice: &str, config_dir: Option<&Path>) -> std::result::Resu
     })
 }
 
-/// A type error in a value the arguments set is the arguments' (named `<env kwargs>`, with the value given),
-/// not the env config file's the value was merged into.
-fn blame_arguments(mut e: ConfigError, sections: &[(&str, Option<&LooseTable>)]) -> ConfigError {
-    let given = |key: &str| {
-        let (section, name) = key.split_once('.')?;
-        sections.iter().find(|(s, _)| *s == section)?.1?.get(name)
-    };
-    if !e.problems.is_empty() && e.problems.iter().all(|p| given(&p.key).is_some()) {
-        for p in &mut e.problems {
-            if p.value.is_empty() {
-                p.value = given(&p.key).map(|v| v.to_string()).unwrap_or_default();
-            }
-        }
-        e.source_name = ARGS.to_string();
-    }
-    e
-}
-
 /// Reads the env config at `path`, then applies `sections` (`reward`, `randomize`, `residual`,
 /// `hose_band`, `cost`, `termination`, `task`: tables of names to values) and the top-level values `control_dt_s` and
 /// `max_episode_steps` when given, and checks the result.
@@ -167,32 +149,49 @@ pub fn load_env_config(
             target.insert(name.clone(), v);
         }
     }
-    let mut config: EnvConfig =
-        deserialize(toml::Value::Table(table), &source).map_err(|e| blame_arguments(e, sections))?;
+    // The arguments replace the file's values and are checked by the same rules; a problem is named under
+    // the arguments when the arguments set that value (a `randomize` range given as a keyword is the
+    // caller's, not the file's), a type error at deserialisation as a range error at validation.
+    let mut given: Vec<String> =
+        sections.iter().filter(|(_, given)| given.is_some()).map(|(name, _)| format!("{name}.")).collect();
+    given.extend(control_dt_s.map(|_| "control_dt_s".to_string()));
+    given.extend(max_episode_steps.map(|_| "max_episode_steps".to_string()));
+    let set_by_arguments = |problems: &[crate::error::Problem]| {
+        !problems.is_empty()
+            && problems
+                .iter()
+                .all(|p| given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str()))))
+    };
+    let mut config: EnvConfig = deserialize(toml::Value::Table(table), &source).map_err(|mut e| {
+        if set_by_arguments(&e.problems) {
+            for p in &mut e.problems {
+                // serde names the key, not the value: the one given.
+                let value = p
+                    .key
+                    .split_once('.')
+                    .and_then(|(section, name)| sections.iter().find(|(s, _)| *s == section)?.1?.get(name));
+                if let (true, Some(v)) = (p.value.is_empty(), value) {
+                    p.value = v.to_string();
+                }
+            }
+            e.source_name = ARGS.to_string();
+        }
+        e
+    })?;
     if !config.cost.penalize_in_reward {
-        // The weights in force: what env_config_json and the env's reward_weights then show.
+        // The weights in force: what env_config() and the env's reward_weights then show.
         config.reward.lift_deflection = 0.0;
         config.reward.hose_force = 0.0;
     }
-    // The arguments replace the file's values and are checked by the same rules; a problem is named under
-    // the arguments when the arguments set that value (a `randomize` range given as a keyword is the
-    // caller's, not the file's).
-    let mut given: Vec<String> =
-        sections.iter().filter(|(_, given)| given.is_some()).map(|(name, _)| format!("{name}.")).collect();
     if let Some(dt) = control_dt_s {
         config.control_dt_s = dt;
-        given.push("control_dt_s".into());
     }
     if let Some(m) = max_episode_steps {
         config.max_episode_steps = episode_step_cap(m)?;
-        given.push("max_episode_steps".into());
     }
     let problems = config.validate();
     if !problems.is_empty() {
-        let from_arguments = problems
-            .iter()
-            .all(|p| given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str()))));
-        let source_name = if from_arguments { ARGS.to_string() } else { source };
+        let source_name = if set_by_arguments(&problems) { ARGS.to_string() } else { source };
         return Err(ConfigError { source_name, problems });
     }
     Ok(config)
@@ -389,7 +388,7 @@ pub const ENV_ARGUMENTS: &[EnvArgument] = &[
         ArgumentDefault::None,
         EVERY,
         "simulated seconds per step, a whole number of pipeline steps (solver.pipe_dt_s), refused otherwise, \
-         not rounded (None: the env config's, 1.0 s)",
+         not rounded (None: the env config's)",
     ),
     arg(
         "randomize",

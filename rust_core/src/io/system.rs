@@ -38,29 +38,25 @@ fn from_table(
             ConfigError::single(src, format!("overrides.\"{key}\""), value.to_string(), allowed)
         })?;
     }
-    let config: SystemConfig = deserialize(toml::Value::Table(table), source_name).map_err(|mut e| {
-        // A type error in a value an override set is the overrides' (the scenario file, the env's
-        // arguments), shown with the value given, not the system file's it was merged into.
-        let given = |key: &str| overrides.iter().find(|(k, _)| k == key).map(|(_, v)| v);
-        if !overrides_source.is_empty() && !e.problems.is_empty() && e.problems.iter().all(|p| given(&p.key).is_some())
-        {
-            for p in &mut e.problems {
+    // A problem with a value an override set (of type at deserialisation, of range at validation) says so,
+    // with the value given: the overrides (a scenario file, the env's arguments) wrote it, not the file.
+    let mark = |problems: &mut [crate::error::Problem]| {
+        for p in problems {
+            if let Some((_, v)) = overrides.iter().find(|(k, _)| *k == p.key) {
                 if p.value.is_empty() {
-                    p.value = given(&p.key).map(|v| v.to_string()).unwrap_or_default();
+                    p.value = v.to_string();
                 }
+                p.allowed.push_str(&format!(" (set by [overrides] in {overrides_source})"));
             }
-            e.source_name = overrides_source.to_string();
         }
+    };
+    let config: SystemConfig = deserialize(toml::Value::Table(table), source_name).map_err(|mut e| {
+        mark(&mut e.problems);
         e
     })?;
     let mut problems = config.validate();
     if !problems.is_empty() {
-        let overridden: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
-        for p in &mut problems {
-            if overridden.contains(&p.key.as_str()) {
-                p.allowed.push_str(&format!(" (set by [overrides] in {overrides_source})"));
-            }
-        }
+        mark(&mut problems);
         return Err(ConfigError { source_name: source_name.to_string(), problems });
     }
     Ok(config)
