@@ -53,3 +53,14 @@ pub fn table_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<LooseTable> {
         wrong(name, value, &format!("a dict of names to numbers, strings, booleans, lists and dicts ({e})"))
     })
 }
+
+/// The `randomize` argument: a bool (the env config's ranges on or off), or a dict of ranges replacing them
+/// (which turns it on).
+pub fn randomize_arg(value: &Bound<'_, PyAny>) -> PyResult<(bool, Option<LooseTable>)> {
+    if value.is_instance_of::<PyBool>() {
+        return Ok((value.extract()?, None));
+    }
+    pythonize::depythonize::<LooseTable>(value)
+        .map(|ranges| (true, Some(ranges)))
+        .map_err(|e| wrong("randomize", value, &format!("True, False or a dict of ranges by name ({e})")))
+}

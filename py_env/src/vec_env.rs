@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyList};
+use pyo3::types::{PyDict, PyList};
 
 use deepsea_core::io::env::EnvArgs;
 use deepsea_core::rl::{
@@ -14,7 +14,7 @@ use deepsea_core::rl::{
     PENALTY_TERM_NAMES, REWARD_TERMS,
 };
 
-use crate::args::{float_arg, int_arg, str_arg, table_arg};
+use crate::args::{float_arg, int_arg, randomize_arg, str_arg, table_arg};
 use crate::{detached, parse_overrides};
 
 #[pyclass(module = "deepsea_gym._core")]
@@ -136,11 +136,8 @@ impl VecEnvCore {
     ) -> PyResult<Self> {
         let table = |name: &str, value: Option<&Bound<'_, PyAny>>| value.map(|v| table_arg(name, v)).transpose();
         let defaults = EnvArgs::default();
-        let (randomize, randomize_ranges) = match randomize {
-            None => (defaults.randomize, None),
-            Some(v) if v.is_instance_of::<PyBool>() => (v.extract::<bool>()?, None),
-            Some(v) => (true, Some(table_arg("randomize", v)?)),
-        };
+        let (randomize, randomize_ranges) =
+            randomize.map(randomize_arg).transpose()?.unwrap_or((defaults.randomize, None));
         let overrides = table("overrides", overrides)?;
         let args = EnvArgs {
             num_envs: num_envs.map(|v| int_arg("num_envs", v)).transpose()?.unwrap_or(defaults.num_envs),

@@ -164,16 +164,14 @@ def _plain(value: Any, key: str, what: str) -> Any:
                       "(use numbers, strings, booleans, lists and tables)")
 
 
-def plain(table: Mapping[str, Any], what: str) -> dict[str, Any]:
-    """``table`` as plain Python data (dicts, lists, numbers, strings, booleans), numpy values and paths
-    converted, what cannot cross to the core refused naming its key; the core checks the rest."""
-    if not isinstance(table, Mapping):
-        raise ConfigError(f"{what} = {table!r}: must be a dict of names to values")
-    return _plain(table, "", what)
+def _plain_if_dict(value: Any, what: str) -> Any:
+    """A dict argument as plain Python data (numpy values and paths converted, what cannot cross refused
+    naming its key); anything else goes to the bindings as it is, which refuse it by name."""
+    return _plain(value, "", what) if isinstance(value, Mapping) else value
 
 
 def to_json(table: Mapping[str, Any], what: str) -> str:
-    return json.dumps(plain(table, what), allow_nan=False)
+    return json.dumps(_plain(table, "", what), allow_nan=False)
 
 
 def _scenario_source(scenario: PathLike | Mapping[str, Any], config_dir: PathLike | None) -> tuple[str, dict[str, Any]]:
@@ -229,7 +227,7 @@ def load_system(system: str = "paper", *, overrides: Mapping[str, Any] | None = 
                 config_dir: PathLike | None = None) -> dict[str, Any]:
     """The resolved, validated system configuration ``system`` (looked up as
     ``<config_dir>/system/<system>.toml``), with ``overrides`` of dotted keys applied."""
-    return _core.load_system(system, overrides=None if overrides is None else plain(overrides, "overrides"),
+    return _core.load_system(system, overrides=_plain_if_dict(overrides, "overrides"),
                              config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()))
 
 
@@ -301,7 +299,7 @@ def evaluate(mode: str = "I", *, controller: str = "baseline", seed: int = 0, sy
                                                         config_dir=config_dir, frame_interval_s=frame_interval_s,
                                                         video=video, html=html)
     raw = _core.evaluate(os.fspath(mode), seed=seed, system=system,
-                         overrides=None if overrides is None else plain(overrides, "overrides"),
+                         overrides=_plain_if_dict(overrides, "overrides"),
                          config_dir=os.fspath(config_dir if config_dir is not None else default_config_dir()),
                          sample_interval_s=float(sample_interval_s), progress=progress)
     result = SimulationResult(raw["columns"], raw["data"], json.loads(raw["resolved"]), raw["elements"])

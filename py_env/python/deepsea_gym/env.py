@@ -26,7 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from . import ConfigError, default_config_dir, plain
+from . import ConfigError, _plain_if_dict, default_config_dir
 
 # Every entry's name, the turn entries last: an env has the first ``observation_len`` of them (the base
 # OBSERVATION_NAMES, or all with ``task={"turn_observation": True}``).
@@ -46,8 +46,8 @@ DEFAULT_TASK = "DeepSeaPathFollowingYawRate-v0"
 # "vector_env"), core (the core takes it) and meaning. The fronts' signatures are checked against it
 # (tests/test_env_arguments.py); the docstrings' argument lists and the docs' table are made from it.
 ENV_ARGUMENTS: tuple[dict[str, Any], ...] = tuple(_core.VecEnvCore.env_arguments())
-# The table arguments: dicts that cross to the core as they are (after `plain`).
-_TABLES = ("overrides", "reward", "residual", "hose_band", "cost", "termination", "task")
+# The arguments that take a dict (randomize too): made plain Python data before they cross to the core.
+_TABLES = tuple(a["name"] for a in ENV_ARGUMENTS if "Mapping" in a["python_type"])
 
 
 def arguments_doc(front: str) -> str:
@@ -75,20 +75,16 @@ def check_argument_names(kwargs: Mapping[str, Any], front: str) -> None:
 
 
 def core_kwargs(**kwargs: Any) -> dict[str, Any]:
-    """The env keyword arguments as the core takes them: the tables as plain dicts, ``config_dir`` found
-    when not given. The core checks every value (and names the argument); only what cannot cross to it is
-    refused here."""
+    """The env keyword arguments as the core takes them: dicts as plain Python data (numpy values and paths
+    converted), ``config_dir`` found when not given. The bindings refuse a value of the wrong type and the
+    core checks the rest, each naming the argument; here only what cannot cross is refused (a NaN, an
+    object inside a dict)."""
     out = dict(kwargs)
     for name in _TABLES:
-        if out.get(name) is not None:
-            out[name] = plain(out[name], name)
-    randomize = out.get("randomize")
-    if isinstance(randomize, Mapping):
-        out["randomize"] = plain(randomize, "randomize")
-    elif isinstance(randomize, np.bool_):
-        out["randomize"] = bool(randomize)
-    elif randomize is not None and not isinstance(randomize, bool):
-        raise ConfigError(f"randomize = {randomize!r}: must be True, False or a dict of ranges by name")
+        if name in out:
+            out[name] = _plain_if_dict(out[name], name)
+    if isinstance(out.get("randomize"), np.bool_):
+        out["randomize"] = bool(out["randomize"])
     config_dir = out.get("config_dir")
     out["config_dir"] = os.fspath(config_dir if config_dir is not None else default_config_dir())
     if out.get("env_config") is not None:
