@@ -77,38 +77,12 @@ fn detached<T: Send>(py: Python<'_>, body: impl FnOnce() -> Result<T, Error> + S
     }
 }
 
-/// A report (any serialisable value) as plain Python values: dicts, lists, numbers, strings, None.
+/// A report (any serialisable value) as plain Python values: dicts, lists, numbers, strings, None. Through
+/// a JSON value, as the reports are written to files: a non-finite float is None, as in their JSON.
 fn to_py<'py>(py: Python<'py>, report: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
-    fn convert<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
-        use serde_json::Value;
-        Ok(match v {
-            Value::Null => py.None().into_bound(py),
-            Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
-            Value::Number(n) => match (n.as_i64(), n.as_u64()) {
-                (Some(i), _) => i.into_pyobject(py)?.into_any(),
-                (None, Some(u)) => u.into_pyobject(py)?.into_any(),
-                _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
-            },
-            Value::String(s) => s.into_pyobject(py)?.into_any(),
-            Value::Array(a) => {
-                let list = pyo3::types::PyList::empty(py);
-                for x in a {
-                    list.append(convert(py, x)?)?;
-                }
-                list.into_any()
-            }
-            Value::Object(o) => {
-                let d = PyDict::new(py);
-                for (k, x) in o {
-                    d.set_item(k, convert(py, x)?)?;
-                }
-                d.into_any()
-            }
-        })
-    }
     let value = serde_json::to_value(report)
         .map_err(|e| PyRuntimeError::new_err(format!("a report does not serialise: {e}")))?;
-    convert(py, &value)
+    Ok(pythonize::pythonize(py, &value)?)
 }
 
 fn column_array<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
