@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import shutil
 from pathlib import Path
 
@@ -30,6 +31,7 @@ def main(argv: list[str] | None = None) -> int:
 
     sb3 = [r for r in _rows(DOCS / "path_following_learning_curves.csv") if r["algorithm"] == "ppo"]
     rllib = _rows(args.run / "learning_curve.csv")
+    seed = json.loads((args.run / "meta.json").read_text()).get("seed", "?")
     shutil.copyfile(args.run / "learning_curve.csv", DOCS / "rllib_ppo_learning_curve.csv")
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     FigureCanvasAgg(fig)
@@ -42,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
                         [scale * float(r[f"{key}_max"]) for r in sb3], color="C0", alpha=0.2, label="SB3 min-max")
         column = key if key == "eval_success_rate" else "eval_return_mean"
         ax.plot([int(r["timesteps"]) / 1e6 for r in rllib], [scale * float(r[column]) for r in rllib], "C3-s", ms=3,
-                label="RLlib PPO, seed 0")
+                label=f"RLlib PPO, seed {seed}")
         ax.set_xlabel("env steps [millions]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
