@@ -78,6 +78,64 @@ def test_gsde_keys_are_taken_and_checked(tmp_path):
         config.load(bad)
 
 
+def test_sac_keys_are_taken_and_checked(tmp_path):
+    from deepsea_training import config
+
+    good = tmp_path / "sac.toml"
+    sac = 'algorithm = "sac"'
+    good.write_text(DEMO.read_text().replace('algorithm = "ppo"', sac)
+                    .replace("[sac]", '[sac]\nent_coef = "auto_0.1"\nuse_sde = true\nlog_std_init = -2.0\n'
+                                      'gradient_steps = 2'))
+    hyper = config.load(good).hyper
+    assert hyper["ent_coef"] == "auto_0.1" and hyper["use_sde"] is True and hyper["gradient_steps"] == 2
+    bad = tmp_path / "bad.toml"
+    bad.write_text(DEMO.read_text().replace('algorithm = "ppo"', sac).replace("[sac]", '[sac]\nent_coef = "auto0.1"'))
+    with pytest.raises(deepsea_gym.ConfigError, match=r"sac.ent_coef = 'auto0.1': must be a number, \"auto\""):
+        config.load(bad)
+    # A learnt temperature is SAC's; PPO's entropy coefficient is a number.
+    bad.write_text(DEMO.read_text().replace("ent_coef = 0.0", 'ent_coef = "auto"'))
+    with pytest.raises(deepsea_gym.ConfigError, match=r"ppo.ent_coef = 'auto': must be a number$"):
+        config.load(bad)
+
+
+@pytest.mark.slow
+def test_sac_resumes_with_its_replay_buffer(tmp_path):
+    config = tmp_path / "sac.toml"
+    config.write_text(DEMO.read_text().replace('algorithm = "ppo"', 'algorithm = "sac"')
+                      .replace("learning_starts = 2000", "learning_starts = 64").replace("num_envs = 8", "num_envs = 2")
+                      .replace("every_steps = 25000", "every_steps = 128")
+                      .replace("every_steps = 10000", "every_steps = 100000"))
+    run = tmp_path / "run"
+    proc = run_cli("train", "--config", config, "--timesteps", "400", "--out", run, "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr
+    assert (run / "replay_buffer.pkl").is_file()
+    # The checkpoints keep the newest replay buffer only (each is as big as the buffer is full).
+    assert [p.name for p in (run / "checkpoints").glob("sac_replay_buffer_*")] == ["sac_replay_buffer_384_steps.pkl"]
+    proc = run_cli("train", "--config", config, "--timesteps", "128", "--out", run, "--resume", "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr
+    assert "empty one" not in proc.stderr
+    import pickle
+
+    with open(run / "replay_buffer.pkl", "rb") as f:
+        assert pickle.load(f).size() * 2 >= 528  # transitions of both parts (size() counts per env)
+
+
+@pytest.mark.slow
+def test_init_fine_tunes_a_trained_model_with_the_config_s_hyperparameters(tmp_path):
+    from stable_baselines3 import PPO
+
+    run = tmp_path / "run"
+    proc = run_cli("train", "--config", "ppo_finetune_direct", "--init", "pretrained-direct", "--timesteps", "4096",
+                   "--out", run, "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr
+    meta = json.loads((run / "meta.json").read_text())
+    assert meta["initialised_from"].endswith("pretrained_direct/model.zip") and meta["timesteps"] == 4096
+    assert PPO.load(run / "model.zip", device="cpu").learning_rate == 1e-4  # the config's, not the model's 3e-4
+    # A model that acts otherwise is refused, naming why.
+    proc = run_cli("train", "--config", "ppo_finetune_direct", "--init", "pretrained", "--out", tmp_path / "r2")
+    assert proc.returncode == 2 and "action_mode is 'residual', the config's 'yaw_rate'" in proc.stderr
+
+
 @pytest.mark.slow
 def test_the_bundled_policy_completes_mode_i():
     summary = deepsea_gym.evaluate("I", controller="pretrained")

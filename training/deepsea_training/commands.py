@@ -44,6 +44,10 @@ class Train:
             action="store_true",
             help="replace the run in --out (its model, statistics, meta, curve, best/, checkpoints/, eval/, tb/)",
         )
+        p.add_argument("--init", default=None, metavar="MODEL",
+                       help="start from a trained model's weights and observation statistics (a run folder, its "
+                            "model.zip, a best model or checkpoint, or a bundled policy's name) instead of a fresh "
+                            "network: fine-tuning, with this config's env, reward and hyperparameters but net_arch")
         p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (logs only)")
         p.add_argument("--evaluate-checkpoints", action="store_true",
                        help="no training: evaluate the checkpoints of the run in --out at steps its evaluations "
@@ -86,7 +90,7 @@ class Train:
             )
             return 0
         meta = train.train(cfg, out, resume=args.resume, overwrite=args.overwrite,
-                           progress_bar=not args.no_progress_bar)
+                           progress_bar=not args.no_progress_bar, init=args.init)
         end = meta["learning_curve_end"][-1] if meta["learning_curve_end"] else None
         if meta["interrupted"]:
             print(f"stopped by {meta['interrupted']} at {meta['timesteps']} of {meta['target_timesteps']} steps; "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,8 @@ _PPO = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lamb
 # Keys that take true or false (gSDE: exploration noise that is a function of the state, held for
 # sde_sample_freq steps, so that it is correlated in time).
 _BOOLEAN = {"use_sde"}
-_SAC = {"learning_rate", "buffer_size", "batch_size", "learning_starts", "gamma", "tau", "net_arch"}
+_SAC = {"learning_rate", "buffer_size", "batch_size", "learning_starts", "gamma", "tau", "net_arch", "train_freq",
+        "gradient_steps", "ent_coef", "target_entropy", "use_sde", "sde_sample_freq", "log_std_init"}
 
 
 @dataclass
@@ -105,6 +107,11 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
         if key in _BOOLEAN:
             if not isinstance(value, bool):
                 problems.append(f"{algorithm}.{key} = {value!r}: must be true or false")
+        elif key == "ent_coef" and isinstance(value, str):
+            # SAC's temperature: a number, "auto" (learnt, from 1) or "auto_<start>" (learnt, from start).
+            if not re.fullmatch(r"auto(_[0-9]*\.?[0-9]+([eE]-?[0-9]+)?)?", value) or algorithm != "sac":
+                problems.append(f"{algorithm}.ent_coef = {value!r}: must be a number"
+                                + (', "auto" or "auto_<start>" (such as "auto_0.1")' if algorithm == "sac" else ""))
         elif key == "net_arch":
             if not (isinstance(value, list) and value and all(isinstance(x, int) and x > 0 for x in value)):
                 problems.append(f"{algorithm}.net_arch = {value!r}: must be a list of layer sizes > 0")

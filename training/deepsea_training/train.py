@@ -14,7 +14,7 @@ import numpy as np
 
 from .config import TrainConfig
 from .curve import write_curve
-from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION
+from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION, REPLAY_BUFFER
 
 
 def env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
@@ -61,7 +61,7 @@ def new_model(cfg: TrainConfig, raw, tensorboard_log: str | None = None):
 
 
 # What a run folder holds: files written by `deepsea train`, the ones --overwrite may remove.
-RUN_FILES = (MODEL, NORMALIZATION, META, "train_config.toml", "learning_curve.csv")
+RUN_FILES = (MODEL, NORMALIZATION, META, REPLAY_BUFFER, "train_config.toml", "learning_curve.csv")
 RUN_FOLDERS = ("best", "checkpoints", "eval", "tb")
 
 
@@ -87,7 +87,8 @@ def check_out(out: Path, resume: bool, overwrite: bool) -> None:
 
 def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
     """What ``--resume`` starts from: the run's model.zip and vecnormalize.pkl, or its newest checkpoint
-    when that is further on (a run killed before it could save), with the step count each holds."""
+    when that is further on (a run killed before it could save), with the step count each holds.
+    (`replay_buffer_beside` names the replay buffer saved with it.)"""
     from deepsea_gym import ConfigError
 
     candidates = []
@@ -111,6 +112,15 @@ def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
             return model, norm, steps
         print(f"deepsea train: --resume: {model} is not a whole model file (cut short?), skipped", file=sys.stderr)
     raise ConfigError(f"--resume: no whole model file in {str(out)!r} to resume from")
+
+
+def replay_buffer_beside(model: Path) -> Path:
+    """The replay buffer saved with a model file: replay_buffer.pkl beside model.zip, or a checkpoint's
+    <algorithm>_replay_buffer_<steps>_steps.pkl (SB3's CheckpointCallback's name)."""
+    m = CHECKPOINT.fullmatch(model.stem)
+    if model.name == MODEL or not m:
+        return model.parent / REPLAY_BUFFER
+    return model.parent / f"{m['algo']}_replay_buffer_{m['steps']}_steps.pkl"
 
 
 def _whole_zip(path: Path) -> bool:
@@ -165,10 +175,42 @@ def _save_model(model, venv, out: Path) -> None:
         model.save(str(tmp))
     with replacing(out / NORMALIZATION) as tmp:
         venv.save(str(tmp))
+    if hasattr(model, "replay_buffer"):
+        with replacing(out / REPLAY_BUFFER) as tmp:
+            model.save_replay_buffer(str(tmp))
+
+
+def init_model(cfg: TrainConfig, raw, spec: str, tensorboard_log: str):
+    """``--init``: the model ``spec`` names (as ``--controller`` does) with its observation statistics over
+    ``raw``, to train on with ``cfg``'s hyperparameters (its network stays the model's)."""
+    from deepsea_gym import ConfigError
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from .evaluate import locate_model
+
+    model_file, norm_file, meta_file = locate_model(spec)
+    source = json.loads(meta_file.read_text()) if meta_file else {}
+    problems = []
+    if source.get("algorithm", cfg.algorithm) != cfg.algorithm:
+        problems.append(f"it was trained by {source['algorithm']}, the config is {cfg.algorithm}")
+    mode = cfg.env.get("action_mode")
+    if source.get("env", {}).get("action_mode", mode) != mode:
+        problems.append(f"its action_mode is {source['env']['action_mode']!r}, the config's {mode!r}")
+    if problems:
+        raise ConfigError(f"--init {spec}: " + "; ".join(problems))
+    venv = VecNormalize.load(str(norm_file), raw)
+    venv.training = True
+    venv.norm_reward = cfg.normalize.get("rewards", True)
+    # The config's hyperparameters replace the saved ones (SB3 rebuilds its schedules from them on load).
+    hyper = {k: v for k, v in cfg.hyper.items() if k not in ("net_arch", "log_std_init")}
+    model = algorithm_class(cfg.algorithm).load(str(model_file), env=venv, device="cpu", custom_objects=hyper,
+                                                tensorboard_log=tensorboard_log, seed=cfg.seed)
+    model.num_timesteps = 0
+    return venv, model, str(model_file)
 
 
 def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool = True,
-          overwrite: bool = False) -> dict[str, Any]:
+          overwrite: bool = False, init: str | None = None) -> dict[str, Any]:
     """Trains per ``cfg`` into ``out`` (model.zip, vecnormalize.pkl, best/, checkpoints/, tb/, meta.json,
     learning_curve.csv); returns the meta data (``interrupted``: the signal that stopped it, or None).
 
@@ -177,6 +219,10 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     more."""
     # The folder's rule first: a refusal answers in a second, before torch and SB3 are imported.
     check_out(out, resume, overwrite)
+    if init is not None and resume:
+        from deepsea_gym import ConfigError
+
+        raise ConfigError("--init and --resume: give one (a resumed run continues its own model)")
     import torch
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
@@ -194,6 +240,15 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
         venv = VecNormalize.load(str(norm_file), raw)
         venv.training = True
         model = algorithm.load(str(model_file), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
+        if hasattr(model, "replay_buffer"):
+            buffer = replay_buffer_beside(model_file)
+            if buffer.is_file():
+                model.load_replay_buffer(str(buffer))
+            else:
+                print(f"deepsea train: --resume: no replay buffer beside {model_file} ({buffer.name}): {cfg.algorithm} "
+                      "continues with an empty one, so the run is not the one it would have been", file=sys.stderr)
+    elif init is not None:
+        venv, model, initialised_from = init_model(cfg, raw, init, tensorboard_log=str(out / "tb"))
     else:
         venv, model = new_model(cfg, raw, tensorboard_log=str(out / "tb"))
     start_steps = int(model.num_timesteps)
@@ -210,6 +265,19 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
                 venv.save(str(tmp))
             return True
 
+    class NewestReplayBuffer(CheckpointCallback):
+        """SB3's checkpoints, with an off-policy run's replay buffer kept at the newest checkpoint only (a
+        whole buffer is up to 200 MB; --resume takes the newest checkpoint)."""
+
+        def _on_step(self) -> bool:
+            going = super()._on_step()
+            if self.save_replay_buffer and self.n_calls % self.save_freq == 0:
+                newest = self._checkpoint_path("replay_buffer_", extension="pkl")
+                for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*_steps.pkl"):
+                    if old != Path(newest):
+                        old.unlink()
+            return going
+
     stop = StopRequests()
 
     class StopOnSignal(BaseCallback):
@@ -223,8 +291,9 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
                               callback_on_new_best=SaveNormalization(), verbose=0)
     callbacks = [
         StopOnSignal(),
-        CheckpointCallback(save_freq=per_env(cfg.checkpoint_every), save_path=str(out / "checkpoints"),
-                           name_prefix=cfg.algorithm, save_vecnormalize=True),
+        NewestReplayBuffer(save_freq=per_env(cfg.checkpoint_every), save_path=str(out / "checkpoints"),
+                           name_prefix=cfg.algorithm, save_vecnormalize=True,
+                           save_replay_buffer=hasattr(model, "replay_buffer")),
         evaluation,
     ]
     if resume:
@@ -253,6 +322,7 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
         "torch_threads": cfg.torch_threads,
         "learning_curve_end": [],
         "resumed": resume,
+        "initialised_from": initialised_from if init is not None else previous.get("initialised_from"),
         "model_timesteps": previous.get("model_timesteps"),
         "finished": False,
         "interrupted": None,
