@@ -172,6 +172,32 @@ def test_config_error_records_every_problem():
                                "message": "somewhere: something"}]
 
 
+def test_every_problem_of_a_scenario_file_is_listed_at_once(tmp_path, write_scenario):
+    # Four faults that different stages find: an unknown key, a system value its override sets out of range,
+    # a control after the end and a command beyond the drive's limit. serde alone stops at the first.
+    controls = CONTROLS.replace("left_track_m_s = 0.5", "left_track_m_s = 1.5")
+    path = write_scenario('colour = "red"\n' + SCENARIO_HEAD + controls
+                          + '[[controls]]\nt_s = 220.0\n[overrides]\n"sediment.phi_deg" = -4.0\n')
+    proc = run_cli("--verbose", "simulate", path, "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    assert_names(proc.stderr, "4 problems", "colour: unknown field", "controls[1].t_s = 220",
+                 "sediment.phi_deg = -4", "set by [overrides]", "controls[0].left_track_m_s = 1.5")
+    # --verbose: each problem on its own line, as the one-line message words it.
+    assert "\n  colour: unknown field" in proc.stderr
+
+
+def test_every_problem_of_the_env_arguments_is_listed_at_once():
+    import gymnasium as gym
+
+    env_id = "deepsea_gym/DeepSeaPathFollowingYawRate-v0"
+    message = config_error(gym.make, env_id, reward={"bogus": 1.0, "progress": "high"},
+                           termination={"stall_time_s": "long"})
+    assert_names(message, "<env kwargs>: 3 problems", 'reward["bogus"]', 'reward.progress = "high": invalid type',
+                 'termination.stall_time_s = "long": invalid type')
+    message = config_error(gym.make, env_id, reward={"bogus": 1.0}, termination={"stall_time_s": -5.0})
+    assert_names(message, "<env kwargs>: 2 problems", 'reward["bogus"]', "termination.stall_time_s = -5")
+
+
 # -- nothing changed silently --------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("dt", [0.01, 0.25, 0.05, 1.05])

@@ -116,10 +116,15 @@ fn scenario_error(text: &str) -> String {
     let result = ScenarioSpec::from_toml_str(text, "s.toml")
         .map_err(Error::from)
         .and_then(|spec| prepare(spec, "s.toml", &base, None));
+    rejection(result.map(|_| ()), text)
+}
+
+/// The message of a scenario's rejection (a config error, not a simulation's).
+fn rejection(result: Result<(), Error>, text: &str) -> String {
     match result {
         Err(Error::Config(e)) => e.to_string(),
         Err(other) => panic!("expected a config error, got {other}"),
-        Ok(_) => panic!("scenario should be rejected:\n{text}"),
+        Ok(()) => panic!("scenario should be rejected:\n{text}"),
     }
 }
 
@@ -298,4 +303,67 @@ fn adaptive_miner_steps_are_checked() {
     assert_mentions(&system_error(&text), &["solver.miner_min_dt_s", "0", "(0, "]);
     let text = paper_text().replace("miner_step_tolerance_m_s = 3e-5", "miner_step_tolerance_m_s = -1e-5");
     assert_mentions(&system_error(&text), &["solver.miner_step_tolerance_m_s", "-0.00001", ">= 0"]);
+}
+
+fn scenario_file_error(text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("deepsea_all_problems_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.toml");
+    std::fs::write(&path, text).unwrap();
+    let result = prepare_file(&path, Some(&configs_dir()));
+    std::fs::remove_dir_all(&dir).ok();
+    rejection(result.map(|_| ()), text)
+}
+
+#[test]
+fn every_problem_of_a_scenario_file_is_reported_at_once() {
+    // Four faults of different stages in one file: an unknown key (deserialisation), a system value that an
+    // override sets out of range (the system's validation), a control after the end (the scenario's own rule)
+    // and a command beyond the drive's limit (the commands against the system).
+    let text = format!(
+        "colour = \"red\"\n{}\n[[controls]]\nt_s = 202.0\n[overrides]\n\"sediment.phi_deg\" = -4.0\n",
+        GOOD_SCENARIO.replace("left_track_m_s = 0.5", "left_track_m_s = 1.5")
+    );
+    let message = scenario_file_error(&text);
+    assert_mentions(
+        &message,
+        &[
+            "4 problems",
+            "colour: unknown field",
+            "sediment.phi_deg = -4",
+            "set by [overrides]",
+            "controls[1].t_s = 202: must not be after duration_s = 2",
+            "controls[0].left_track_m_s = 1.5",
+        ],
+    );
+    // Two type errors and an unknown key: each named, none hiding the others, and no "missing field" for
+    // the keys they took out.
+    let text =
+        GOOD_SCENARIO.replace("duration_s = 2.0", "duration_s = \"two\"").replace("t_s = 0.0", "t_s = []\nspeed = 1")
+            + "[overrides]\n\"sediment.n\" = \"soft\"\n";
+    let message = scenario_file_error(&text);
+    assert_mentions(
+        &message,
+        &["duration_s: invalid type", "controls[0].t_s: invalid type", "controls[0].speed: unknown field"],
+    );
+    assert!(!message.contains("missing field"), "{message}");
+}
+
+#[test]
+fn every_problem_of_a_system_file_is_reported_at_once() {
+    let wings = paper_text().replace("grouser_height_m = 0.13", "grouser_height_m = 0.13\nwings = 2");
+    // Unknown keys beside values of the wrong type, all of them.
+    let text = wings.replace("n = 0.56", "n = \"soft\"").replace("k_r = 0.28", "k_r = [1]");
+    let message = system_error(&text);
+    assert_mentions(
+        &message,
+        &["3 problems", "miner.wings: unknown field", "sediment.n: invalid type", "sediment.k_r: invalid type"],
+    );
+    // Unknown keys beside range errors. (Ranges are checked once every value has its type: a placeholder
+    // for a wrong one would be no value to check.)
+    let message = system_error(&wings.replace("phi_deg = 5.0", "phi_deg = 45.0").replace("n = 0.56", "n = 2.5"));
+    assert_mentions(
+        &message,
+        &["3 problems", "miner.wings: unknown field", "sediment.phi_deg = 45", "sediment.n = 2.5"],
+    );
 }

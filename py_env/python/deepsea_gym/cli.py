@@ -534,7 +534,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         code, message = 2, str(e)
         if args.verbose and len(e.errors()) > 1:
             # The one line, then each problem on its own.
-            message += "".join(f"\n  {r['key']} = {r['value']}: {r['allowed']}" for r in e.errors())
+            message += "".join(f"\n  {r['message']}" for r in e.errors())
     except SimulationError as e:
         code, message = 1, str(e)
     except CliError as e:

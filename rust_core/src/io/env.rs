@@ -7,8 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{ConfigError, Result};
-use crate::io::toml::{deserialize, read_table};
+use crate::error::{ConfigError, Problem, Result};
+use crate::io::toml::{deserialize, deserialize_collecting, read_table};
 use crate::io::{load_system, system_file, working_dir, Override};
 use crate::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
 use crate::system::{LaneGeneratorSpec, MiningPath};
@@ -118,25 +118,35 @@ pub fn load_env_config(
 ) -> std::result::Result<EnvConfig, ConfigError> {
     let source = path.display().to_string();
     let mut table = read_table(path, "env config")?;
+    // Every argument's problem at once: names a section does not have and values of no TOML type.
+    let mut argument_problems = Vec::new();
     for &(section, given) in sections {
         let Some(given) = given else { continue };
         let Some(toml::Value::Table(target)) = table.get_mut(section) else {
             return Err(ConfigError::single(&source, section, "", "is missing"));
         };
+        let mut known: Vec<String> = target.keys().cloned().collect();
+        known.sort();
         for (name, value) in given {
-            if !target.contains_key(name) {
-                let mut known: Vec<&str> = target.keys().map(String::as_str).collect();
-                known.sort();
-                return Err(ConfigError::single(
-                    ARGS,
-                    format!("{section}[\"{name}\"]"),
-                    value.to_string(),
-                    format!("is not a {section} name; known: {}", known.join(", ")),
-                ));
+            if !known.contains(name) {
+                argument_problems.push(Problem {
+                    key: format!("{section}[\"{name}\"]"),
+                    value: value.to_string(),
+                    allowed: format!("is not a {section} name; known: {}", known.join(", ")),
+                });
+                continue;
             }
-            let v: toml::Value = serde_json::from_value(value.clone()).map_err(|e| {
-                ConfigError::single(ARGS, format!("{section}[\"{name}\"]"), value.to_string(), e.to_string())
-            })?;
+            let v: toml::Value = match serde_json::from_value(value.clone()) {
+                Ok(v) => v,
+                Err(e) => {
+                    argument_problems.push(Problem {
+                        key: format!("{section}[\"{name}\"]"),
+                        value: value.to_string(),
+                        allowed: e.to_string(),
+                    });
+                    continue;
+                }
+            };
             let v = match v {
                 toml::Value::Integer(i) => toml::Value::Float(i as f64),
                 toml::Value::Array(a) => toml::Value::Array(
@@ -156,28 +166,33 @@ pub fn load_env_config(
         sections.iter().filter(|(_, given)| given.is_some()).map(|(name, _)| format!("{name}.")).collect();
     given.extend(control_dt_s.map(|_| "control_dt_s".to_string()));
     given.extend(max_episode_steps.map(|_| "max_episode_steps".to_string()));
-    let set_by_arguments = |problems: &[crate::error::Problem]| {
-        !problems.is_empty()
-            && problems
-                .iter()
-                .all(|p| given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str()))))
-    };
-    let mut config: EnvConfig = deserialize(toml::Value::Table(table), &source).map_err(|mut e| {
-        if set_by_arguments(&e.problems) {
-            for p in &mut e.problems {
-                // serde names the key, not the value: the one given.
-                let value = p
-                    .key
-                    .split_once('.')
-                    .and_then(|(section, name)| sections.iter().find(|(s, _)| *s == section)?.1?.get(name));
-                if let (true, Some(v)) = (p.value.is_empty(), value) {
-                    p.value = v.to_string();
-                }
-            }
-            e.source_name = ARGS.to_string();
+    // Problems all with values the arguments set (or with the arguments themselves) are named under them.
+    let source_of = |problems: &[Problem]| {
+        let by_arguments = problems.iter().all(|p| {
+            p.key.contains("[\"")
+                || given.iter().any(|g| p.key == *g || (g.ends_with('.') && p.key.starts_with(g.as_str())))
+        });
+        if by_arguments {
+            ARGS.to_string()
+        } else {
+            source.clone()
         }
-        e
-    })?;
+    };
+    let (config, mut problems) = deserialize_collecting::<EnvConfig>(toml::Value::Table(table), &source);
+    // serde names the key, not the value: the one given.
+    for p in &mut problems {
+        let value = p
+            .key
+            .split_once('.')
+            .and_then(|(section, name)| sections.iter().find(|(s, _)| *s == section)?.1?.get(name));
+        if let (true, Some(v)) = (p.value.is_empty(), value) {
+            p.value = v.to_string();
+        }
+    }
+    let Some(mut config) = config else {
+        problems.splice(0..0, argument_problems);
+        return Err(ConfigError { source_name: source_of(&problems), problems });
+    };
     if !config.cost.penalize_in_reward {
         // The weights in force: what env_config() and the env's reward_weights then show.
         config.reward.lift_deflection = 0.0;
@@ -189,10 +204,10 @@ pub fn load_env_config(
     if let Some(m) = max_episode_steps {
         config.max_episode_steps = episode_step_cap(m)?;
     }
-    let problems = config.validate();
+    problems.extend(config.validate());
+    problems.splice(0..0, argument_problems);
     if !problems.is_empty() {
-        let source_name = if set_by_arguments(&problems) { ARGS.to_string() } else { source };
-        return Err(ConfigError { source_name, problems });
+        return Err(ConfigError { source_name: source_of(&problems), problems });
     }
     Ok(config)
 }

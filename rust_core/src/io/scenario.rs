@@ -8,8 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
 use crate::error::{ConfigError, Problem, Result};
-use crate::io::toml::{deserialize, flatten_dotted, parse_table, read_text};
-use crate::io::{load_system, system_file, Override};
+use crate::io::system::load_system_with_problems;
+use crate::io::toml::{deserialize, deserialize_collecting, flatten_dotted, parse_table, read_text};
+use crate::io::{system_file, Override};
 
 /// Components a scenario may name.
 pub const KNOWN_COMPONENTS: [&str; 5] = ["miner", "ship", "lift_pipe", "buffer", "hose"];
@@ -167,9 +168,11 @@ pub struct PreparedScenario {
 pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedScenario> {
     let source_name = path.display().to_string();
     let text = read_text(path, "scenario")?;
-    let spec = ScenarioSpec::from_toml_str(&text, &source_name)?;
+    let (spec, problems) =
+        deserialize_collecting::<ScenarioSpec>(toml::Value::Table(parse_table(&text, &source_name)?), &source_name);
+    let Some(spec) = spec else { return Err(ConfigError { source_name, problems }.into()) };
     let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-    prepare(spec, &source_name, &base, config_dir)
+    prepare_with(spec, problems, &source_name, &base, config_dir)
 }
 
 /// Checks a scenario and binds it to its system; `base_dir` resolves relative system paths. Four steps:
@@ -181,10 +184,34 @@ pub fn prepare(
     base_dir: &Path,
     config_dir: Option<&Path>,
 ) -> Result<PreparedScenario> {
-    let kind = check_spec(&spec).map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
-    let (system_path, system) = bind_system(&spec, source_name, base_dir, config_dir)?;
-    let schedule = command_schedule(&spec, &system)
-        .map_err(|problems| ConfigError { source_name: source_name.to_string(), problems })?;
+    prepare_with(spec, Vec::new(), source_name, base_dir, config_dir)
+}
+
+/// [`prepare`] after the problems already found in the file (unknown keys, types): every problem of the
+/// scenario is reported at once, its own beside those of the values its overrides set and of its commands.
+fn prepare_with(
+    spec: ScenarioSpec,
+    mut problems: Vec<Problem>,
+    source_name: &str,
+    base_dir: &Path,
+    config_dir: Option<&Path>,
+) -> Result<PreparedScenario> {
+    let kind = check_spec(&spec).map_err(|found| problems.extend(found)).ok();
+    let (system_path, _) = system_file(&spec.system, base_dir, config_dir, source_name)?;
+    let overrides = spec.dotted_overrides();
+    let (system, system_problems) = load_system_with_problems(&system_path, &overrides, source_name)?;
+    if system_problems.iter().all(|p| overrides.iter().any(|(k, _)| *k == p.key)) {
+        // The values this scenario's overrides set: its own problems.
+        problems.extend(system_problems);
+    } else {
+        // A fault of the system file itself is that file's, reported under its name.
+        return Err(ConfigError { source_name: system_path.display().to_string(), problems: system_problems }.into());
+    }
+    let schedule =
+        system.as_ref().and_then(|system| command_schedule(&spec, system).map_err(|found| problems.extend(found)).ok());
+    let (Some(kind), Some(system), Some(schedule), true) = (kind, system, schedule, problems.is_empty()) else {
+        return Err(ConfigError { source_name: source_name.to_string(), problems }.into());
+    };
     let base_dt = match kind {
         ScenarioKind::Miner => system.solver.dt_s,
         ScenarioKind::Pipeline | ScenarioKind::PipelineWithHose => system.solver.pipe_dt_s,
@@ -386,18 +413,6 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
     } else {
         Err(problems)
     }
-}
-
-/// The system the scenario names, with its overrides and [waves] applied.
-fn bind_system(
-    spec: &ScenarioSpec,
-    source_name: &str,
-    base_dir: &Path,
-    config_dir: Option<&Path>,
-) -> Result<(PathBuf, SystemConfig)> {
-    let (system_path, _) = system_file(&spec.system, base_dir, config_dir, source_name)?;
-    let system = load_system(&system_path, &spec.dotted_overrides(), source_name)?;
-    Ok((system_path, system))
 }
 
 /// The piecewise-constant commands, each refused if it asks a drive for more than its limit.

@@ -4,8 +4,9 @@
 use std::path::Path;
 
 use serde::de::DeserializeOwned;
+use serde_path_to_error::Segment;
 
-use crate::error::ConfigError;
+use crate::error::{ConfigError, Problem};
 
 /// A dotted-key override, e.g. (`sediment.phi_deg`, 4.0).
 pub type Override = (String, toml::Value);
@@ -48,6 +49,90 @@ where
     D::Error: std::fmt::Display,
 {
     serde_path_to_error::deserialize(value).map_err(|e| serde_problem(source_name, &e))
+}
+
+/// `value` deserialized into `T` with every unknown key and every value of the wrong type found, not only
+/// serde's first: an unknown key is recorded and taken out, a wrong value recorded and replaced by one of the
+/// type serde expected (or taken out), and the rest deserialized again. The `T` is `None` when a value was of
+/// the wrong type (a placeholder is no value to check ranges on) or a required key is missing.
+pub fn deserialize_collecting<T: DeserializeOwned>(
+    mut value: toml::Value,
+    source_name: &str,
+) -> (Option<T>, Vec<Problem>) {
+    let mut problems: Vec<Problem> = Vec::new();
+    let mut mistyped = false;
+    loop {
+        let e = match serde_path_to_error::deserialize::<_, T>(value.clone()) {
+            Ok(t) => return (if mistyped { None } else { Some(t) }, problems),
+            Err(e) => e,
+        };
+        let problem = serde_problem(source_name, &e).problems.swap_remove(0);
+        let segments: Vec<Segment> = e.path().iter().cloned().collect();
+        let unknown_key = problem.allowed.starts_with("unknown field");
+        let replacement = if unknown_key { None } else { placeholder(&problem.allowed) };
+        let stop = problem.allowed.starts_with("missing field") || (!unknown_key && replacement.is_none());
+        problems.push(problem);
+        // At most one problem a key: a placeholder serde refuses again is taken out instead.
+        let again = problems.len() > 1 && problems[problems.len() - 2].key == problems[problems.len() - 1].key;
+        if again {
+            problems.pop();
+        }
+        mistyped |= !unknown_key;
+        let fixed = match replacement {
+            Some(v) if !again => put_at(&mut value, &segments, Some(v)),
+            _ => put_at(&mut value, &segments, None),
+        };
+        if (stop && !again) || !fixed {
+            return (None, problems);
+        }
+    }
+}
+
+/// A value of the type a serde message expects ("invalid type: string \"soft\", expected f64"), or the first
+/// of the variants it lists, to stand in for a wrong one so that deserialisation goes on to the other keys.
+fn placeholder(message: &str) -> Option<toml::Value> {
+    if let Some(variants) = message.split_once("expected one of `").map(|(_, rest)| rest) {
+        return variants.split('`').next().map(|v| toml::Value::String(v.to_string()));
+    }
+    let expected = message.rsplit_once("expected ")?.1.trim();
+    Some(match expected {
+        "f64" | "f32" => toml::Value::Float(0.0),
+        "u8" | "u16" | "u32" | "u64" | "usize" | "i8" | "i16" | "i32" | "i64" | "isize" => toml::Value::Integer(0),
+        "a boolean" => toml::Value::Boolean(false),
+        "a string" => toml::Value::String(String::new()),
+        "a sequence" => toml::Value::Array(Vec::new()),
+        e if e.starts_with("struct ") || e == "a map" => toml::Value::Table(toml::Table::new()),
+        _ => return None,
+    })
+}
+
+/// Puts `new` at `path` in `value`, or takes out what is there (`None`); false when the path does not lead
+/// to a key or an element.
+fn put_at(value: &mut toml::Value, path: &[Segment], new: Option<toml::Value>) -> bool {
+    let Some((last, parents)) = path.split_last() else { return false };
+    let mut at = value;
+    for segment in parents {
+        at = match (segment, at) {
+            (Segment::Map { key }, toml::Value::Table(t)) => match t.get_mut(key) {
+                Some(v) => v,
+                None => return false,
+            },
+            (Segment::Seq { index }, toml::Value::Array(a)) => match a.get_mut(*index) {
+                Some(v) => v,
+                None => return false,
+            },
+            _ => return false,
+        };
+    }
+    match (last, at, new) {
+        (Segment::Map { key }, toml::Value::Table(t), Some(v)) => t.insert(key.clone(), v).is_some(),
+        (Segment::Map { key }, toml::Value::Table(t), None) => t.remove(key).is_some(),
+        (Segment::Seq { index }, toml::Value::Array(a), Some(v)) if *index < a.len() => {
+            a[*index] = v;
+            true
+        }
+        _ => false,
+    }
 }
 
 /// The TOML file `path` as a `T`.
