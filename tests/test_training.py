@@ -125,7 +125,10 @@ def test_init_fine_tunes_a_trained_model_with_the_config_s_hyperparameters(tmp_p
     from stable_baselines3 import PPO
 
     run = tmp_path / "run"
-    proc = run_cli("train", "--config", "ppo_finetune_direct", "--init", "pretrained-direct", "--timesteps", "4096",
+    config = tmp_path / "finetune.toml"
+    config.write_text((ROOT / "configs" / "train" / "ppo_finetune_direct.toml").read_text()
+                      .replace("learning_rate = 0.0003", "learning_rate = 0.0001"))
+    proc = run_cli("train", "--config", config, "--init", "pretrained-direct", "--timesteps", "4096",
                    "--out", run, "--no-progress-bar")
     assert proc.returncode == 0, proc.stderr
     meta = json.loads((run / "meta.json").read_text())
