@@ -99,7 +99,7 @@ def test_a_signal_saves_a_state_that_resume_finishes(config, tmp_path, sig):
     assert meta["finished"] is False and meta["interrupted"] == signal.Signals(sig).name
     assert 0 < meta["timesteps"] < 200_000 and meta["model_timesteps"] == meta["timesteps"]
     assert (run / "model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
-    assert not [p for p in run.iterdir() if p.name.startswith(".")], "no temporary files left"
+    assert not [p for p in run.iterdir() if p.name.startswith(".") and p.name != ".deepsea.lock"], "no temporary files"
     # Resumed, the run goes on to the 200,000 steps it was started for: shortened here by editing its
     # target, as a user would not, to keep the test short.
     meta["target_timesteps"] = meta["timesteps"] + 256
@@ -137,6 +137,112 @@ def test_a_killed_run_resumes_from_its_newest_whole_checkpoint(config, tmp_path)
     assert "not a whole model file" in proc.stderr
     after = json.loads((run / "meta.json").read_text())
     assert after["finished"] is True and newest < after["timesteps"] <= newest + 256 + 8 * 64
+
+
+@pytest.mark.slow
+def test_a_checkpoint_cut_at_any_length_is_skipped_and_resume_finishes(config, tmp_path):
+    import zipfile
+
+    from deepsea_training.train import whole_model
+
+    run = tmp_path / "run"
+    assert train_cli(config, run, "--timesteps", "512").returncode == 0
+    whole = (run / "checkpoints" / "ppo_512_steps.zip").read_bytes()
+    assert whole_model(run / "checkpoints" / "ppo_512_steps.zip")
+    # Every 256th prefix of a real checkpoint, as a kill during its write leaves it: none counts as a model.
+    # The old rule (the archive opens and its checksums hold) took some, because a prefix that ends after an
+    # inner torch archive opens as that archive.
+    cut = tmp_path / "cut.zip"
+    fooled_old_rule = []
+    for length in range(0, len(whole), 256):
+        cut.write_bytes(whole[:length])
+        assert not whole_model(cut), length
+        try:
+            with zipfile.ZipFile(cut) as z:
+                if z.testzip() is None:
+                    fooled_old_rule.append(length)
+        except zipfile.BadZipFile:
+            pass
+    assert fooled_old_rule, "the cut lengths include some the old rule took for whole files"
+    # Resumed with the newest checkpoint cut (at a length the old rule took, the shortest and the longest):
+    # each skips it, naming it, and finishes from the one before.
+    for length in (fooled_old_rule[0], 100, len(whole) - 1):
+        trial = tmp_path / f"run_{length}"
+        import shutil
+
+        shutil.copytree(run, trial)
+        (trial / "model.zip").unlink()
+        (trial / "checkpoints" / "ppo_512_steps.zip").write_bytes(whole[:length])
+        meta = json.loads((trial / "meta.json").read_text())
+        meta.update(finished=False, target_timesteps=768)
+        (trial / "meta.json").write_text(json.dumps(meta))
+        proc = train_cli(config, trial, "--resume")
+        assert proc.returncode == 0, proc.stderr
+        assert "ppo_512_steps.zip is not a whole model file" in proc.stderr
+        after = json.loads((trial / "meta.json").read_text())
+        assert after["finished"] is True and 256 < after["timesteps"] <= 768 + 8 * 64
+
+
+@pytest.mark.slow
+def test_two_writers_are_refused_and_a_dead_one_s_lock_is_taken_over(config, tmp_path):
+    run = tmp_path / "run"
+    first = _start_training(config, run, 200_000)
+    _wait_for_checkpoint(run, first)
+    proc = train_cli(config, run, "--resume")
+    assert proc.returncode == 2
+    assert "another run writes there (deepsea train, pid" in proc.stderr and str(first.pid) in proc.stderr
+    for command in (["evaluate", "--mode", "I", "--out", run], ["sweep", "none.toml", "--out", run]):
+        proc = run_cli(*command)
+        assert proc.returncode == 2 and "another run writes there" in proc.stderr, proc.stderr
+    first.kill()
+    first.communicate(timeout=60)
+    meta = json.loads((run / "meta.json").read_text())
+    meta["target_timesteps"] = 512
+    (run / "meta.json").write_text(json.dumps(meta))
+    proc = train_cli(config, run, "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert f"took over the lock of a run that ended without releasing it (deepsea train, pid {first.pid}" in proc.stderr
+    assert (run / ".deepsea.lock").read_text() == "", "released at the end"
+
+
+def test_a_run_folder_that_cannot_be_written_is_refused_before_training(config, tmp_path):
+    (tmp_path / "file").write_text("")
+    proc = train_cli(config, tmp_path / "file" / "run", "--timesteps", "256")
+    assert proc.returncode == 2 and "--out" in proc.stderr and "file" in proc.stderr, proc.stderr
+
+
+@pytest.mark.slow
+def test_a_model_that_cannot_be_saved_names_the_newest_whole_checkpoint(config, tmp_path, monkeypatch):
+    from deepsea_training import config as train_config
+    from deepsea_training import train
+
+    def full_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    run = tmp_path / "run"
+    cfg = train_config.load(config, timesteps=512)
+    monkeypatch.setattr(train, "save_set", full_disk)
+    with pytest.raises(OSError, match="stopped at 256 steps: cannot write a checkpoint .No space left on device.; cannot "
+                                      "save the model into .*: No space left on device; no whole checkpoint is left"):
+        train.train(cfg, run, progress_bar=False)
+    assert not (run / "model.zip").exists()
+    # A set written partly leaves none of it: the statistics are not replaced when the model fails.
+    monkeypatch.undo()
+    assert train_cli(config, run, "--timesteps", "512", "--overwrite").returncode == 0
+    statistics = (run / "vecnormalize.pkl").read_bytes()
+
+    class Broken:
+        def save(self, path):
+            raise OSError(28, "No space left on device")
+
+    class Statistics:
+        def save(self, path):
+            Path(path).write_bytes(b"new statistics")
+
+    with pytest.raises(OSError, match=r"the newest whole checkpoint, at 512 steps, is in .*checkpoints"):
+        train._save_model(Broken(), Statistics(), run)
+    assert (run / "vecnormalize.pkl").read_bytes() == statistics
+    assert not [p for p in run.iterdir() if p.name.startswith(".vecnormalize")], "temporary files removed"
 
 
 def test_outputs_are_written_whole(tmp_path):

@@ -230,9 +230,12 @@ class Benchmark:
         if args.timesteps is not None and args.timesteps < 1:
             raise ConfigError(f"--timesteps {args.timesteps}: must be >= 1")
         steps = None if args.timesteps is None else {a: args.timesteps for a in ALGORITHMS}
+        from deepsea_gym.outputs import RunLock
+
         try:
-            result = run_benchmark(args.out, args.variants, args.algorithms, args.seeds, steps, args.jobs,
-                                   train=not args.evaluate_only, random_paths=args.random_paths, log=_log)
+            with RunLock(args.out, "deepsea benchmark"):
+                result = run_benchmark(args.out, args.variants, args.algorithms, args.seeds, steps, args.jobs,
+                                       train=not args.evaluate_only, random_paths=args.random_paths, log=_log)
         except KeyboardInterrupt:
             import sys
 

@@ -108,7 +108,7 @@ def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
     # SB3 writes its checkpoints in place: one a killed run was writing can be cut short. The newest whole
     # one is taken.
     for steps, model, norm in sorted(candidates, key=lambda c: c[0], reverse=True):
-        if _whole_zip(model) and norm.stat().st_size > 0:
+        if whole_model(model) and norm.stat().st_size > 0:
             return model, norm, steps
         print(f"deepsea train: --resume: {model} is not a whole model file (cut short?), skipped", file=sys.stderr)
     raise ConfigError(f"--resume: no whole model file in {str(out)!r} to resume from")
@@ -123,13 +123,26 @@ def replay_buffer_beside(model: Path) -> Path:
     return model.parent / f"{m['algo']}_replay_buffer_{m['steps']}_steps.pkl"
 
 
-def _whole_zip(path: Path) -> bool:
+def whole_model(path: Path) -> bool:
+    """Whether ``path`` is a whole SB3 model file: its archive opens with SB3's members (``data``, the
+    policy's ``policy.pth``), every member's checksum holds, ``data`` is JSON and each inner torch archive
+    is whole too. A file cut short can open as one of its inner archives, so opening it is not enough."""
+    import io
     import zipfile
 
     try:
         with zipfile.ZipFile(path) as z:
-            return z.testzip() is None
-    except (OSError, zipfile.BadZipFile):
+            names = set(z.namelist())
+            if not {"data", "policy.pth"} <= names or z.testzip() is not None:
+                return False
+            json.loads(z.read("data"))
+            for name in names:
+                if name.endswith(".pth"):
+                    with zipfile.ZipFile(io.BytesIO(z.read(name))) as inner:
+                        if inner.testzip() is not None:
+                            return False
+        return True
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError):
         return False
 
 
@@ -167,17 +180,34 @@ class StopRequests:
             signal.signal(sig, handler)
 
 
-def _save_model(model, venv, out: Path) -> None:
-    """model.zip and vecnormalize.pkl, each written whole (a temporary name renamed into place)."""
-    from deepsea_gym.outputs import replacing
+def save_set(model, venv, model_file: Path, normalization: Path, replay_buffer: Path | None) -> None:
+    """A model with its statistics (and an off-policy model's replay buffer): all written to temporary
+    names, the model checked to load, then all renamed into place, or none."""
+    from deepsea_gym.outputs import replacing_all
 
-    with replacing(out / MODEL) as tmp:
-        model.save(str(tmp))
-    with replacing(out / NORMALIZATION) as tmp:
-        venv.save(str(tmp))
-    if hasattr(model, "replay_buffer"):
-        with replacing(out / REPLAY_BUFFER) as tmp:
-            model.save_replay_buffer(str(tmp))
+    targets = [normalization, model_file] + ([replay_buffer] if replay_buffer is not None else [])
+    with replacing_all(targets) as tmp:
+        venv.save(str(tmp[0]))
+        model.save(str(tmp[1]))
+        if replay_buffer is not None:
+            model.save_replay_buffer(str(tmp[2]))
+        if not whole_model(tmp[1]):
+            raise OSError(f"{model_file}: the model written does not read back whole")
+
+
+def _save_model(model, venv, out: Path) -> None:
+    """model.zip, vecnormalize.pkl (and replay_buffer.pkl) as one set; on a failure, an OSError that names
+    the newest whole checkpoint, which --resume takes."""
+    try:
+        save_set(model, venv, out / MODEL, out / NORMALIZATION,
+                 out / REPLAY_BUFFER if hasattr(model, "replay_buffer") else None)
+    except OSError as e:
+        try:
+            _, _, steps = resume_source(out, type(model).__name__.lower())
+            kept = f"the newest whole checkpoint, at {steps} steps, is in {out / 'checkpoints'} (--resume continues it)"
+        except Exception:
+            kept = "no whole checkpoint is left"
+        raise OSError(e.errno, f"deepsea train: cannot save the model into {out}: {e.strerror or e}; {kept}") from e
 
 
 def init_model(cfg: TrainConfig, raw, spec: str, tensorboard_log: str):
@@ -211,6 +241,16 @@ def init_model(cfg: TrainConfig, raw, spec: str, tensorboard_log: str):
 
 def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool = True,
           overwrite: bool = False, init: str | None = None) -> dict[str, Any]:
+    """Trains per ``cfg`` into ``out``, holding the folder's lock (one writer per run folder): see
+    :func:`_train`."""
+    from deepsea_gym.outputs import RunLock
+
+    with RunLock(out, "deepsea train"):
+        return _train(cfg, out, resume, progress_bar, overwrite, init)
+
+
+def _train(cfg: TrainConfig, out: Path, resume: bool, progress_bar: bool, overwrite: bool,
+           init: str | None) -> dict[str, Any]:
     """Trains per ``cfg`` into ``out`` (model.zip, vecnormalize.pkl, best/, checkpoints/, tb/, meta.json,
     learning_curve.csv); returns the meta data (``interrupted``: the signal that stopped it, or None).
 
@@ -231,7 +271,6 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     from deepsea_gym.vector import DeepSeaMiningVecEnv
 
     torch.set_num_threads(cfg.torch_threads)
-    out.mkdir(parents=True, exist_ok=True)
     raw = DeepSeaMiningVecEnv(cfg.num_envs, seed=cfg.seed, threads=cfg.env_threads, **env_kwargs(cfg))
     algorithm = algorithm_class(cfg.algorithm)
     previous = json.loads((out / META).read_text()) if resume and (out / META).is_file() else {}
@@ -265,18 +304,28 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
                 venv.save(str(tmp))
             return True
 
-    class NewestReplayBuffer(CheckpointCallback):
-        """SB3's checkpoints, with an off-policy run's replay buffer kept at the newest checkpoint only (a
-        whole buffer is up to 200 MB; --resume takes the newest checkpoint)."""
+    class VerifiedCheckpoints(CheckpointCallback):
+        """SB3's checkpoints written as a set that counts only once the model reads back whole (statistics
+        and replay buffer first, the model last), an off-policy run's replay buffer kept at the newest one
+        only (a full buffer is up to 200 MB). A checkpoint it cannot write stops the run, which says why."""
+
+        failure: OSError | None = None
 
         def _on_step(self) -> bool:
-            going = super()._on_step()
-            if self.save_replay_buffer and self.n_calls % self.save_freq == 0:
-                newest = self._checkpoint_path("replay_buffer_", extension="pkl")
-                for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*_steps.pkl"):
-                    if old != Path(newest):
-                        old.unlink()
-            return going
+            if self.n_calls % self.save_freq:
+                return True
+            off_policy = hasattr(self.model, "replay_buffer")
+            replay = Path(self._checkpoint_path("replay_buffer_", extension="pkl")) if off_policy else None
+            try:
+                save_set(self.model, venv, Path(self._checkpoint_path(extension="zip")),
+                         Path(self._checkpoint_path("vecnormalize_", extension="pkl")), replay)
+            except OSError as e:
+                self.failure = e
+                return False
+            for old in Path(self.save_path).glob(f"{self.name_prefix}_replay_buffer_*_steps.pkl"):
+                if old != replay:
+                    old.unlink()
+            return True
 
     stop = StopRequests()
 
@@ -289,13 +338,9 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     evaluation = EvalCallback(eval_env, n_eval_episodes=len(cfg.eval_paths), eval_freq=per_env(cfg.eval_every),
                               best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True,
                               callback_on_new_best=SaveNormalization(), verbose=0)
-    callbacks = [
-        StopOnSignal(),
-        NewestReplayBuffer(save_freq=per_env(cfg.checkpoint_every), save_path=str(out / "checkpoints"),
-                           name_prefix=cfg.algorithm, save_vecnormalize=True,
-                           save_replay_buffer=hasattr(model, "replay_buffer")),
-        evaluation,
-    ]
+    checkpoints = VerifiedCheckpoints(save_freq=per_env(cfg.checkpoint_every), save_path=str(out / "checkpoints"),
+                                      name_prefix=cfg.algorithm)
+    callbacks = [StopOnSignal(), checkpoints, evaluation]
     if resume:
         _continue_evaluations(
             evaluation, out / "eval" / "evaluations.npz", start_steps, (out / "best" / "best_model.zip").is_file()
@@ -336,6 +381,16 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress_bar: bool 
     parts = [*previous.get("wall_s_parts", [previous["wall_s"]] if previous.get("wall_s") else []),
              time.perf_counter() - start]
     wall_s = float(sum(parts))
+    if checkpoints.failure is not None:
+        # The run stopped at a checkpoint it could not write: the model in memory is saved if it can be.
+        e = checkpoints.failure
+        try:
+            _save_model(model, venv, out)
+            saved = f"the model at {model.num_timesteps} steps is saved in {out}"
+        except OSError as again:
+            saved = (again.strerror or str(again)).removeprefix("deepsea train: ")
+        raise OSError(e.errno, f"deepsea train: stopped at {model.num_timesteps} steps: cannot write a checkpoint "
+                               f"({e.strerror or e}); {saved}")
     _save_model(model, venv, out)
     curve = _learning_curve(out)
     meta.update(

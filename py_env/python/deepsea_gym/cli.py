@@ -55,6 +55,13 @@ def run_one(scenario: Path, out_dir: Path, *, plot: bool, config_dir: Path | Non
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from .outputs import RunLock
+
+    with RunLock(args.out, "deepsea evaluate"):
+        return _evaluate(args)
+
+
+def _evaluate(args: argparse.Namespace) -> int:
     from . import evaluate
     from .progress import PathProgress
 
@@ -84,17 +91,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.num_cpus is not None and not 1 <= args.num_cpus <= 4096:
         raise ConfigError(f"--num-cpus = {args.num_cpus}: must be 1 to 4096")
     use_ray = sweep_engine_is_ray(args)
+    from .outputs import RunLock
+
     try:
-        outcome = sweep.run(
-            args.sweep_file,
-            args.out,
-            use_ray=use_ray,
-            ray_address=args.ray_address,
-            num_cpus=args.num_cpus,
-            threads=args.threads,
-            config_dir=args.config_dir,
-            quiet=args.quiet,
-        )
+        with RunLock(args.out, "deepsea sweep"):
+            outcome = sweep.run(args.sweep_file, args.out, use_ray=use_ray, ray_address=args.ray_address,
+                                num_cpus=args.num_cpus, threads=args.threads, config_dir=args.config_dir,
+                                quiet=args.quiet)
     except KeyboardInterrupt:
         raise CliError(
             f"sweep stopped; the finished episodes are in {args.out / 'results.csv'}: run the same command to resume",

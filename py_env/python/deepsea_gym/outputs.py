@@ -41,6 +41,85 @@ class replacing:
             self.tmp.unlink(missing_ok=True)
 
 
+class replacing_all:
+    """``with replacing_all([a, b]) as (tmp_a, tmp_b):`` as :class:`replacing` for a set of files that belong
+    together (a model and its statistics): none of the targets changes unless every one was written."""
+
+    def __init__(self, targets) -> None:
+        self.parts = [replacing(t) for t in targets]
+
+    def __enter__(self) -> list[Path]:
+        return [part.__enter__() for part in self.parts]
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        for part in self.parts:
+            part.__exit__(exc_type, exc, tb)
+
+
+class RunLock:
+    """``with RunLock(folder, "deepsea train"):`` one writer per output folder: an exclusive lock on
+    ``folder/.deepsea.lock`` (which holds the owner's pid, host, command and start) for the block. A second
+    writer is refused naming the holder. The operating system frees the lock of a process that died, so a
+    stale file is taken over, with a line naming the pid it had. A folder it cannot make or write into is
+    refused before the work starts."""
+
+    NAME = ".deepsea.lock"
+
+    def __init__(self, folder, command: str, name: str = "--out") -> None:
+        self.folder, self.command, self.name = Path(folder), command, name
+        self.fd: int | None = None
+
+    def __enter__(self) -> RunLock:
+        import fcntl
+        import socket
+        import sys
+        import time
+
+        from . import ConfigError
+
+        check_out_folder(self.folder, self.name)
+        path = self.folder / self.NAME
+        try:
+            # Made before any work: a folder that cannot be written is refused up front, not after the run.
+            self.folder.mkdir(parents=True, exist_ok=True)
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as e:
+            raise ConfigError(f"{self.name} {str(self.folder)!r}: cannot write there ({e.strerror or e})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _lock_holder(path)
+            os.close(fd)
+            raise ConfigError(f"{self.name} {str(self.folder)!r}: another run writes there ({holder}); wait for it "
+                              "to end, or give another folder") from None
+        previous = _lock_holder(path, default="")
+        if previous:
+            print(f"{self.command}: {self.name} {self.folder}: took over the lock of a run that ended without "
+                  f"releasing it ({previous})", file=sys.stderr)
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "command": self.command,
+                                 "since": time.strftime("%Y-%m-%dT%H:%M:%S%z")}).encode())
+        self.fd = fd
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import fcntl
+
+        if self.fd is not None:
+            # The file stays (an empty one is a free folder): removing it could let two writers lock two files.
+            os.ftruncate(self.fd, 0)
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            os.close(self.fd)
+            self.fd = None
+
+
+def _lock_holder(path: Path, default: str = "a process whose lock file says nothing") -> str:
+    try:
+        h = json.loads(path.read_text() or "null")
+        return f"{h['command']}, pid {h['pid']} on {h['host']} since {h['since']}" if h else default
+    except (OSError, ValueError, KeyError, TypeError):
+        return default
+
 
 def check_out_folder(path, name: str = "--out") -> Path:
     """The one rule for an output folder: a folder or nothing yet (created when written); an existing
