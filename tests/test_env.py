@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import warnings
 
@@ -209,6 +210,55 @@ def test_sb3_vec_env_seed_and_attr_contract():
     o1, r1, *_ = venv.step(np.tile(AHEAD, (2, 1)))
     o2, r2, *_ = copy.step(np.tile(AHEAD, (2, 1)))
     np.testing.assert_array_equal(o1, o2)
+
+
+def test_vec_env_misuse_is_refused_at_the_call():
+    import warnings
+
+    venv = DeepSeaMiningVecEnv(2, path="mode_I")
+    venv.reset()
+    # Indices: negative ones from the end, as DummyVecEnv's list takes them; past the end, one clear line.
+    assert venv.env_method("progress", indices=-1)[0]["path"] == "mode_I"
+    for call in (lambda: venv.get_attr("render_mode", indices=5), lambda: venv.set_attr("x", 1, indices=[0, 2]),
+                 lambda: venv.env_method("progress", indices=-3)):
+        with pytest.raises(IndexError, match=r"is not an env index; there are 2 envs, 0 to 1"):
+            call()
+    # Seeds and shapes at the call that gives them, not at the reset or step_wait after.
+    with pytest.raises(deepsea_gym.ConfigError, match="seed = -1: must be an integer >= 0"):
+        venv.seed(-1)
+    with pytest.raises(deepsea_gym.ConfigError, match="seed = 1180591620717411303424"):
+        venv.seed(2**70)
+    assert venv.seed(np.int64(5)) == [5, 6]
+    with pytest.raises(ValueError, match=r"shape \[3, 4\], but must be \(num_envs, 4\) = \(2, 4\)"):
+        venv.step_async(np.zeros((3, 4), np.float32))
+    venv.close()
+    for call in (venv.reset, lambda: venv.step(np.zeros((2, 4), np.float32)), lambda: venv.get_attr("render_mode")):
+        with pytest.raises(RuntimeError, match="DeepSeaMiningVecEnv is closed"):
+            call()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        DeepSeaMiningVecEnv(1, threads=(os.cpu_count() or 1) + 1)
+    assert any("more than this machine's" in str(w.message) for w in caught)
+
+
+def test_a_reset_refused_leaves_the_env_as_it_was_and_a_closed_env_refuses_calls():
+    env = gym.make("deepsea_gym/DeepSeaMining-v0")
+    env.reset(seed=np.int64(4))  # a numpy integer, as Python's (Gymnasium alone refuses it)
+    obs, *_ = env.step(AHEAD)
+    with pytest.raises(deepsea_gym.ConfigError, match="seed = -1"):
+        env.reset(seed=-1)
+    twin = gym.make("deepsea_gym/DeepSeaMining-v0")
+    twin.reset(seed=4)
+    twin.step(AHEAD)
+    np.testing.assert_array_equal(env.step(AHEAD)[0], twin.step(AHEAD)[0])
+    env.close()
+    with pytest.raises(RuntimeError, match="the env is closed"):
+        env.reset()
+    vector = gym.make_vec("deepsea_gym/DeepSeaMining-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    vector.reset(seed=np.int64(3))
+    vector.close()
+    with pytest.raises(RuntimeError, match="DeepSeaMiningVectorEnv is closed"):
+        vector.step(np.zeros((2, 4), np.float32))
 
 
 @pytest.mark.slow

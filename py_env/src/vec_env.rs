@@ -15,7 +15,7 @@ use deepsea_core::rl::{
 };
 
 use crate::args::{float_arg, int_arg, randomize_arg, str_arg, table_arg};
-use crate::{detached, parse_overrides};
+use crate::{detached, parse_overrides, to_py_err};
 
 #[pyclass(module = "deepsea_gym._core")]
 pub struct VecEnvCore {
@@ -297,6 +297,16 @@ impl VecEnvCore {
     /// Steps every env with `actions` (num_envs x 4, float32); returns the step's record, named arrays
     /// over the envs (`_StepRecord` in `_core.pyi`).
     fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'py, f32>) -> PyResult<Bound<'py, PyDict>> {
+        self.check_actions(actions.clone())?;
+        let flat: Vec<f32> = actions.as_array().iter().copied().collect();
+        let inner = &mut self.inner;
+        let results = detached(py, move || inner.step(&flat))?;
+        step_record(py, &self.inner, &results)
+    }
+
+    /// Checks an action batch's shape as `step` does, without stepping: SB3's `step_async` refuses a wrong
+    /// one at its call, not at `step_wait`'s.
+    fn check_actions(&self, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
         let shape = actions.as_array().shape().to_vec();
         if shape.len() != 2 || shape[0] != self.inner.num_envs() || shape[1] != ACT {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
@@ -305,10 +315,15 @@ impl VecEnvCore {
                 self.inner.num_envs()
             )));
         }
-        let flat: Vec<f32> = actions.as_array().iter().copied().collect();
-        let inner = &mut self.inner;
-        let results = detached(py, move || inner.step(&flat))?;
-        step_record(py, &self.inner, &results)
+        Ok(())
+    }
+
+    /// Checks seeds as `reset` does, without resetting: SB3's `seed()` keeps them for the next reset and
+    /// refuses a bad one at its call.
+    fn check_seeds(&self, seeds: &Bound<'_, PyAny>) -> PyResult<()> {
+        let given = seeds.try_iter()?.map(|s| int_arg("seed", &s?)).collect::<PyResult<Vec<i64>>>()?;
+        deepsea_core::io::env::seeds("seed", &given).map_err(|e| to_py_err(e.into()))?;
+        Ok(())
     }
 
     /// Starts every env on a planned sweep episode (the JSON text of each, one per env), each reset

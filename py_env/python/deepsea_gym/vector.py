@@ -10,6 +10,9 @@ per env, Gymnasium's as arrays with ``_key`` masks.
 
 from __future__ import annotations
 
+import operator
+import os
+import warnings
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -50,7 +53,16 @@ class _Batched:
                                       seed=seed, **core_kwargs(**env_kwargs))
         # The count in force (None took the core's default), so that a pickled env is rebuilt with it.
         self._threads = self._core.threads
+        self._closed = False
+        cores = os.cpu_count() or 1
+        if self._threads > cores:
+            warnings.warn(f"threads = {self._threads}: more than this machine's {cores} cores; every step waits for "
+                          "threads that share them (many times slower); threads=None takes the cores", stacklevel=3)
         return self._core.num_envs
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError(f"{type(self).__name__} is closed: make a new one")
 
     def _frame(self, i: int) -> np.ndarray:
         from .render import frame
@@ -88,7 +100,28 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
             self.seed(seed)
 
     # -- the VecEnv contract --------------------------------------------------------------------------
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """SB3's rule (env i takes seed + i at the next reset), the seeds checked now as the reset would."""
+        self._check_open()
+        if seed is not None:
+            self._core.check_seeds([operator.index(seed) + i if _is_integer(seed) else seed
+                                    for i in range(self.num_envs)])
+        return super().seed(None if seed is None else int(seed))
+
+    def _get_indices(self, indices) -> list[int]:
+        """SB3's indices (None: every env, an int, or an iterable of them), each checked, negative ones
+        counted from the end as DummyVecEnv's list does."""
+        self._check_open()
+        n = self.num_envs
+        given = range(n) if indices is None else [indices] if _is_integer(indices) else list(indices)
+        bad = [i for i in given if not _is_integer(i) or not -n <= i < n]
+        if bad:
+            raise IndexError(f"indices = {indices!r}: {bad[0]!r} is not an env index; there are {n} envs, "
+                             f"0 to {n - 1} (or -{n} to -1 from the end)")
+        return [operator.index(i) % n for i in given]
+
     def reset(self):
+        self._check_open()
         seeds = self._seeds
         if all(s is not None for s in seeds):
             obs = self._core.reset(list(seeds))
@@ -104,9 +137,13 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = as_actions(actions, self.num_envs)
+        self._check_open()
+        a = as_actions(actions, self.num_envs)
+        self._core.check_actions(a)
+        self._actions = a
 
     def step_wait(self):
+        self._check_open()
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async(): call step(actions)")
         rec = self._core.step(self._actions)
@@ -116,7 +153,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         return rec["obs"], rec["rewards"].astype(np.float32), dones, env_infos(rec)
 
     def close(self) -> None:
-        pass
+        self._closed = True
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         out = []
@@ -152,6 +189,7 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         return [False for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
+        self._check_open()
         return [self._frame(i) for i in range(self.num_envs)]
 
     def __getstate__(self) -> dict[str, Any]:
@@ -163,6 +201,11 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
                       **state["env_kwargs"])
         self._restore(state["records"])
         self._env_attrs = state["env_attrs"]
+
+
+def _is_integer(value: Any) -> bool:
+    """An int or a numpy integer, not a bool (which Python counts as an int)."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 _AUTORESET_NAMES = {AutoresetMode.SAME_STEP: "same_step", AutoresetMode.NEXT_STEP: "next_step"}
@@ -210,16 +253,20 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         self.action_space = batch_space(self.single_action_space, n)
 
     def reset(self, *, seed: int | Iterable[int] | None = None, options: dict[str, Any] | None = None):
+        self._check_open()
         if isinstance(seed, Iterable) and not isinstance(seed, (str, bytes)):
-            seeds = list(seed)
+            seeds = [int(s) if _is_integer(s) else s for s in seed]
         else:
-            seeds = None if seed is None else [seed + i for i in range(self.num_envs)]
-        # The core checks the seeds (their count, each >= 0) before Gymnasium's generator takes the first.
+            first = int(seed) if _is_integer(seed) else seed
+            seeds = None if seed is None else [first + i for i in range(self.num_envs)]
+        # The core checks the seeds (their count, each >= 0) before Gymnasium's generator takes the first
+        # (numpy integers as Python ones: Gymnasium refuses them, after the core would have reset).
         obs = self._core.reset(seeds)
         super().reset(seed=seeds[0] if seeds else None)
         return obs, vector_progress_info(self._core, self.num_envs)
 
     def step(self, actions):
+        self._check_open()
         a = as_actions(actions, self.num_envs)
         rec = self._core.step(a)
         ended = rec["ended"]
@@ -254,7 +301,7 @@ class DeepSeaMiningVectorEnv(_Batched, VectorEnv):
         self._restore(state["records"])
 
     def close_extras(self, **kwargs: Any) -> None:
-        pass
+        self._closed = True
 
 
 def make_gymnasium_vector_env(num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> VectorEnv:
