@@ -370,6 +370,10 @@ class VecEnvCore:
     def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...
     def step(self, actions: npt.NDArray[np.float32]) -> _StepRecord:
         """``actions`` of shape (num_envs, 4)."""
+    def check_actions(self, actions: npt.NDArray[np.float32]) -> None:
+        """``step``'s shape rule without stepping (ValueError)."""
+    def check_seeds(self, seeds: list[int]) -> None:
+        """``reset``'s seed rule without resetting (ConfigError)."""
     def record(self, index: int) -> tuple[list[int], int, str, npt.NDArray[np.float32]]: ...
     def restore(
         self, index: int, seed: list[int], stream: int, word_pos: str, actions: npt.NDArray[np.float32]
