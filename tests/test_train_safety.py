@@ -222,8 +222,9 @@ def test_a_model_that_cannot_be_saved_names_the_newest_whole_checkpoint(config, 
     run = tmp_path / "run"
     cfg = train_config.load(config, timesteps=512)
     monkeypatch.setattr(train, "save_set", full_disk)
-    with pytest.raises(OSError, match="stopped at 256 steps: cannot write a checkpoint .No space left on device.; cannot "
-                                      "save the model into .*: No space left on device; no whole checkpoint is left"):
+    with pytest.raises(OSError, match="stopped at 256 steps: cannot write a checkpoint .No space left on device.; "
+                                      "cannot save the model into .*: No space left on device; no whole checkpoint "
+                                      "is left"):
         train.train(cfg, run, progress_bar=False)
     assert not (run / "model.zip").exists()
     # A set written partly leaves none of it: the statistics are not replaced when the model fails.

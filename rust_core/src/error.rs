@@ -39,11 +39,56 @@ impl ConfigError {
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.value.is_empty() {
-            write!(f, "{}: {}", self.key, self.allowed)
+            write!(f, "{}: {}", one_line(&self.key), self.allowed)
         } else {
-            write!(f, "{} = {}: {}", self.key, self.value, self.allowed)
+            write!(f, "{} = {}: {}", one_line(&self.key), shown(&self.value), self.allowed)
         }
     }
+}
+
+/// Longest value a message shows whole; a longer one is cut, with its length.
+const SHOWN_CHARS: usize = 80;
+
+/// A value as a message shows it: a number to 6 significant digits (`1e+300`, not 301 digits), a long
+/// text cut with its length, on one line. The records keep the value as given.
+pub fn shown(value: &str) -> String {
+    if let Ok(x) = value.parse::<f64>() {
+        // An integer is shown whole up to 64 bits' digits (a count or a seed is read digit by digit).
+        let integer = value.trim_start_matches('-').bytes().all(|b| b.is_ascii_digit());
+        if x.is_finite() && value.len() > if integer { 20 } else { 12 } {
+            return significant(x);
+        }
+    }
+    let line = one_line(value);
+    let count = line.chars().count();
+    if count <= SHOWN_CHARS {
+        return line;
+    }
+    let head: String = line.chars().take(SHOWN_CHARS - 20).collect();
+    format!("{head}... ({count} characters)")
+}
+
+/// `x` to 6 significant digits, trailing zeros dropped; in exponent form outside [1e-4, 1e6).
+fn significant(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && !(1e-4..1e6).contains(&a) {
+        let s = format!("{x:.5e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        return format!("{mantissa}e{exponent}");
+    }
+    let digits = (5 - a.log10().floor().max(-5.0) as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Text kept on one line: line breaks shown as `\n`, so that an error stays the one line the CLI prints.
+fn one_line(text: &str) -> String {
+    text.replace('\r', "\\r").replace('\n', "\\n")
 }
 
 impl fmt::Display for ConfigError {
@@ -85,4 +130,26 @@ pub fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
         .cloned()
         .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
         .unwrap_or_else(|| "unknown panic".to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shown;
+
+    #[test]
+    fn values_are_shown_short_and_on_one_line() {
+        assert_eq!(shown("1e300"), "1e300");
+        assert_eq!(shown(&1e300.to_string()), "1e300");
+        assert_eq!(shown("754.4000000000001"), "754.4");
+        assert_eq!(shown("0.30000000000000004"), "0.3");
+        assert_eq!(shown("-123456.78901234"), "-123457");
+        assert_eq!(shown("0.000012345678901"), "1.23457e-5");
+        assert_eq!(shown("42"), "42");
+        assert_eq!(shown("1099511627776"), "1099511627776");
+        assert_eq!(shown("1180591620717411303424"), "1.18059e21");
+        assert_eq!(shown("a\nb"), "a\\nb");
+        let long = "x".repeat(200_000);
+        let s = shown(&long);
+        assert!(s.ends_with("... (200000 characters)") && s.len() < 100, "{s}");
+    }
 }

@@ -367,3 +367,32 @@ fn every_problem_of_a_system_file_is_reported_at_once() {
         &["3 problems", "miner.wings: unknown field", "sediment.phi_deg = 45", "sediment.n = 2.5"],
     );
 }
+
+#[test]
+fn physically_absurd_values_are_refused_naming_the_key_and_the_range() {
+    // Values that ran before (a 219 m pipe, gravity of 5e-324, a 1e12 kg miner, ...), each refused with its
+    // range and where the range comes from.
+    let path = configs_dir().join("system").join("paper.toml");
+    let cases: &[(&str, f64, &str)] = &[
+        ("lift_pipe.outer_diameter_m", 219.0, "under 2 m across"),
+        ("water.gravity_m_s2", 5e-324, "Earth's"),
+        ("water.gravity_m_s2", 1e300, "Earth's"),
+        ("water.density_kg_m3", 1e-9, "seawater"),
+        ("sediment.cohesion_pa", 1e12, "stiff clay"),
+        ("lift_pipe.youngs_modulus_pa", 1e20, "steel"),
+        ("miner.mass_air_kg", 1e12, "seafloor vehicle"),
+        ("ship.heave_period_s", 0.01, "10 pipeline steps"),
+        ("ship.heave_amplitude_m", 500.0, "roughest seas"),
+        ("water.depth_m", 10.0, "the buffer would be in the seafloor"),
+    ];
+    for (key, value, reason) in cases {
+        let err = load_system(&path, &[(key.to_string(), toml::Value::Float(*value))], "s.toml").unwrap_err();
+        let message = err.to_string();
+        assert_mentions(&message, &[key, reason, "set by [overrides] in s.toml"]);
+    }
+    let text = format!("{GOOD_SCENARIO}\n[initial]\nyaw_deg = 1e9\n[current]\nprofile = [{{ depth_m = 0.0, speed_m_s = 0.1, direction_deg = 1e308 }}]\n");
+    assert_mentions(
+        &scenario_error(&text),
+        &["initial.yaw_deg = 1000000000: must be an angle in [-360, 360]", "current.profile[0].direction_deg = 1e308"],
+    );
+}

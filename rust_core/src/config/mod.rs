@@ -267,6 +267,7 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
     let key = |k: &str| format!("{name}.{k}");
     c.positive(&key("length_m"), p.length_m);
     c.positive(&key("outer_diameter_m"), p.outer_diameter_m);
+    c.physical(&key("outer_diameter_m"), p.outer_diameter_m, 0.0, 2.0, "risers and hoses are under 2 m across");
     c.non_negative(&key("inner_diameter_m"), p.inner_diameter_m);
     if p.inner_diameter_m >= p.outer_diameter_m {
         c.fail(
@@ -276,8 +277,11 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         );
     }
     c.positive(&key("density_kg_m3"), p.density_kg_m3);
+    c.physical(&key("density_kg_m3"), p.density_kg_m3, 100.0, 20_000.0, "pipe materials, syntactic foam to tungsten");
     c.positive(&key("youngs_modulus_pa"), p.youngs_modulus_pa);
+    c.physical(&key("youngs_modulus_pa"), p.youngs_modulus_pa, 1.0e6, 5.0e11, "rubber composites to steel's 206 GPa");
     c.positive(&key("shear_modulus_pa"), p.shear_modulus_pa);
+    c.physical(&key("shear_modulus_pa"), p.shear_modulus_pa, 1.0e5, 2.0e11, "rubber composites to steel's 79 GPa");
     c.positive(&key("element_length_m"), p.element_length_m);
     if p.element_length_m > p.length_m {
         c.fail(
@@ -328,6 +332,14 @@ impl Checker {
             self.fail(key, v, "must be a finite number >= 0");
         }
     }
+    /// A value inside its physical range, `reason` saying where the bounds come from; not said twice for a
+    /// key an earlier check of the same value refused.
+    fn physical(&mut self, key: &str, v: f64, lo: f64, hi: f64, reason: &str) {
+        let inside = (lo..=hi).contains(&v);
+        if !inside && !self.problems.iter().any(|p| p.key == key) {
+            self.fail(key, v, format!("must be in [{lo}, {hi}] ({reason})"));
+        }
+    }
     fn within(&mut self, key: &str, v: f64, lo: f64, lo_inclusive: bool, hi: f64, hi_inclusive: bool) {
         let above = if lo_inclusive { v >= lo } else { v > lo };
         let below = if hi_inclusive { v <= hi } else { v < hi };
@@ -345,8 +357,17 @@ impl SystemConfig {
         let mut c = Checker { problems: Vec::new() };
         let w = &self.water;
         c.positive("water.density_kg_m3", w.density_kg_m3);
+        c.physical(
+            "water.density_kg_m3",
+            w.density_kg_m3,
+            990.0,
+            1100.0,
+            "fresh water to dense brine; seawater about 1,025",
+        );
         c.positive("water.depth_m", w.depth_m);
+        c.physical("water.depth_m", w.depth_m, 10.0, 11_000.0, "the ocean's deepest is under 11 km");
         c.positive("water.gravity_m_s2", w.gravity_m_s2);
+        c.physical("water.gravity_m_s2", w.gravity_m_s2, 9.7, 9.9, "Earth's, 9.78 at the equator to 9.83 at the poles");
         c.within("solver.dt_s", self.solver.dt_s, 0.0, false, MAX_DT_S, true);
         if !(self.solver.miner_cruise_dt_s >= self.solver.dt_s && self.solver.miner_cruise_dt_s <= MAX_DT_S) {
             c.fail(
@@ -383,6 +404,13 @@ impl SystemConfig {
             );
         }
         c.positive("miner.mass_air_kg", m.mass_air_kg);
+        c.physical(
+            "miner.mass_air_kg",
+            m.mass_air_kg,
+            100.0,
+            1.0e6,
+            "a seafloor vehicle: the paper's 32 t, the largest built a few hundred t",
+        );
         c.positive("miner.mass_water_kg", m.mass_water_kg);
         if m.mass_water_kg > m.mass_air_kg {
             c.fail(
@@ -393,6 +421,9 @@ impl SystemConfig {
                     m.mass_air_kg
                 ),
             );
+        }
+        for (key, v) in [("miner.length_m", m.length_m), ("miner.width_m", m.width_m), ("miner.height_m", m.height_m)] {
+            c.physical(key, v, 0.1, 50.0, "a seafloor vehicle's size, the paper's 9.2 x 5.2 x 3 m");
         }
         for (key, v) in [
             ("miner.length_m", m.length_m),
@@ -439,10 +470,12 @@ impl SystemConfig {
         c.non_negative("miner.added_mass_coefficient", m.added_mass_coefficient);
         c.non_negative("miner.drive.time_constant_s", m.drive.time_constant_s);
         c.positive("miner.drive.max_speed_m_s", m.drive.max_speed_m_s);
+        c.physical("miner.drive.max_speed_m_s", m.drive.max_speed_m_s, 0.0, 5.0, "a tracked vehicle on soft sediment");
         c.positive("miner.drive.max_acceleration_m_s2", m.drive.max_acceleration_m_s2);
 
         let s = &self.sediment;
         c.positive("sediment.density_kg_m3", s.density_kg_m3);
+        c.physical("sediment.density_kg_m3", s.density_kg_m3, 0.0, 3000.0, "a soil's grains are about 2,650 kg/m^3");
         if s.density_kg_m3 < w.density_kg_m3 {
             c.fail(
                 "sediment.density_kg_m3",
@@ -457,6 +490,13 @@ impl SystemConfig {
         }
         c.within("sediment.n", s.n, 0.0, false, 2.0, true);
         c.non_negative("sediment.cohesion_pa", s.cohesion_pa);
+        c.physical(
+            "sediment.cohesion_pa",
+            s.cohesion_pa,
+            0.0,
+            1.0e6,
+            "up to a very stiff clay; seafloor sediments a few kPa",
+        );
         c.within("sediment.phi_deg", s.phi_deg, 0.0, true, 45.0, false);
         c.positive("sediment.k_omega_m", s.k_omega_m);
         c.within("sediment.k_r", s.k_r, 0.0, false, 1.0, false);
@@ -477,8 +517,20 @@ impl SystemConfig {
         for (name, pipe) in [("lift_pipe", &self.lift_pipe), ("hose", &self.hose)] {
             check_pipe(&mut c, name, pipe);
         }
+        // The buffer hangs from the lift pipe's lower end: it must stay above the seafloor.
+        let hanging_m = self.lift_pipe.length_m + self.buffer.height_m;
+        if hanging_m >= w.depth_m && !c.problems.iter().any(|p| p.key == "water.depth_m") {
+            c.fail(
+                "water.depth_m",
+                w.depth_m,
+                format!(
+                    "must exceed lift_pipe.length_m + buffer.height_m = {hanging_m} m (the buffer would be in the seafloor)"
+                ),
+            );
+        }
         let b = &self.buffer;
         c.positive("buffer.mass_kg", b.mass_kg);
+        c.physical("buffer.mass_kg", b.mass_kg, 0.0, 1.0e6, "a subsea buffer: the paper's 12 t");
         c.non_negative("buffer.volume_m3", b.volume_m3);
         c.non_negative("buffer.cd", b.cd);
         c.non_negative("buffer.drag_area_m2", b.drag_area_m2);
@@ -486,10 +538,20 @@ impl SystemConfig {
         c.positive("buffer.height_m", b.height_m);
         let sh = &self.ship;
         c.non_negative("ship.heave_amplitude_m", sh.heave_amplitude_m);
+        c.physical("ship.heave_amplitude_m", sh.heave_amplitude_m, 0.0, 15.0, "a ship's heave in the roughest seas");
         c.positive("ship.heave_period_s", sh.heave_period_s);
+        let shortest = (10.0 * self.solver.pipe_dt_s).max(2.0);
+        c.physical(
+            "ship.heave_period_s",
+            sh.heave_period_s,
+            shortest,
+            60.0,
+            "ocean waves of 2-30 s; at least 10 pipeline steps (solver.pipe_dt_s) a period",
+        );
         c.non_negative("ship.heave_ramp_s", sh.heave_ramp_s);
         c.non_negative("ship.dp_time_constant_s", sh.dp_time_constant_s);
         c.positive("ship.max_speed_m_s", sh.max_speed_m_s);
+        c.physical("ship.max_speed_m_s", sh.max_speed_m_s, 0.0, 10.0, "a ship towing a lift pipe");
         c.positive("ship.max_acceleration_m_s2", sh.max_acceleration_m_s2);
         let pc = &self.pipe_contact;
         c.non_negative("pipe_contact.stiffness_n_m2", pc.stiffness_n_m2);

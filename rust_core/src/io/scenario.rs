@@ -341,8 +341,15 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
             if !(p.speed_m_s >= 0.0 && p.speed_m_s.is_finite()) {
                 fail(key("speed_m_s"), p.speed_m_s.to_string(), "must be a finite speed >= 0".into());
             }
-            if !p.direction_deg.is_finite() {
-                fail(key("direction_deg"), p.direction_deg.to_string(), "must be a finite angle".into());
+            if !(p.direction_deg.abs() <= 360.0) {
+                fail(key("direction_deg"), p.direction_deg.to_string(), "must be an angle in [-360, 360] deg".into());
+            }
+            if p.speed_m_s > 3.0 {
+                fail(
+                    key("speed_m_s"),
+                    p.speed_m_s.to_string(),
+                    "must be at most 3 m/s (the strongest ocean currents)".into(),
+                );
             }
         }
     }
@@ -367,6 +374,10 @@ fn check_spec(spec: &ScenarioSpec) -> std::result::Result<ScenarioKind, Vec<Prob
     ] {
         if !v.is_finite() {
             fail(name.into(), v.to_string(), "must be a finite number".into());
+        } else if name == "initial.yaw_deg" && v.abs() > 360.0 {
+            fail(name.into(), v.to_string(), "must be an angle in [-360, 360] deg".into());
+        } else if name != "initial.yaw_deg" && v.abs() > 1.0e5 {
+            fail(name.into(), v.to_string(), "must be within 100 km of the origin".into());
         }
     }
     let mut previous_t = f64::NEG_INFINITY;
