@@ -198,6 +198,23 @@ def test_every_problem_of_the_env_arguments_is_listed_at_once():
     assert_names(message, "<env kwargs>: 2 problems", 'reward["bogus"]', "termination.stall_time_s = -5")
 
 
+def test_path_arguments_are_made_absolute_and_an_empty_one_is_refused(tmp_path, monkeypatch):
+    import argparse
+    from pathlib import Path
+
+    from deepsea_gym.cli import resolve_paths
+
+    monkeypatch.chdir(tmp_path)
+    args = argparse.Namespace(out=Path("runs/x"), config=Path("ppo"), scenarios=[Path("a.toml")], seed=3)
+    resolve_paths(args, ["--out", "runs/x"])
+    assert args.out == tmp_path / "runs" / "x" and args.scenarios == [tmp_path / "a.toml"]
+    assert args.config == Path("ppo") and args.seed == 3, "a config's name stays a name"
+    for argv in (["evaluate", "--mode", "I", "--out", ""], ["evaluate", "--mode", "I", "--out="]):
+        proc = run_cli(*argv, cwd=tmp_path)
+        assert proc.returncode == 2 and "--out '': an empty path" in proc.stderr
+        assert not (tmp_path / "summary.json").exists(), "nothing written into the current folder"
+
+
 # -- nothing changed silently --------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("dt", [0.01, 0.25, 0.05, 1.05])

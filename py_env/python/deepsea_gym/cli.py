@@ -523,6 +523,28 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     return parser
 
 
+def resolve_paths(args: argparse.Namespace, argv: Sequence[str]) -> None:
+    """Every path argument made absolute against the folder the command was run from, before anything else
+    sees it (a Ray worker or a library that changes folder reads the same file); an empty one refused, as
+    argparse would take it for the current folder. A training config given by name stays a name."""
+    for i, word in enumerate(argv):
+        option, eq, value = word.partition("=")
+        if (eq and option.startswith("--") and not value) or (word == "" and i and argv[i - 1].startswith("--")):
+            given = option if eq else argv[i - 1]
+            raise ConfigError(f"{given} '': an empty path; give a folder or file ('.' for the current folder)")
+
+    def absolute(value):
+        return value.expanduser().absolute() if isinstance(value, Path) else value
+
+    for name, value in vars(args).items():
+        if name == "config" and isinstance(value, Path) and value.suffix != ".toml" and len(value.parts) == 1:
+            continue
+        if isinstance(value, list):
+            setattr(args, name, [absolute(v) for v in value])
+        else:
+            setattr(args, name, absolute(value))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     plugins = discover_commands()
@@ -532,6 +554,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     args = build_parser(plugins).parse_args(argv)
     try:
+        resolve_paths(args, argv)
         return args.func(args)
     except ConfigError as e:
         code, message = 2, str(e)
