@@ -6,6 +6,7 @@ import json
 import os
 import pickle
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -15,6 +16,8 @@ import deepsea_gym
 from conftest import run_cli
 from deepsea_gym.env import OBSERVATION_NAMES, REWARD_TERMS, DeepSeaMiningEnv
 from deepsea_gym.vector import DeepSeaMiningVecEnv, DeepSeaMiningVectorEnv
+
+ROOT = Path(__file__).resolve().parents[1]
 
 AHEAD = np.array([0.5, 0.5, 0.5, 0.0], np.float32)
 
@@ -148,6 +151,31 @@ def test_rgb_array_frames():
     assert render.frame(data, size=(960, 540)).shape == (540, 960, 3)
     with pytest.raises(ValueError, match="render size"):
         render.frame(data, size=(100, 100))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("size", [(640, 360), (1280, 720)])
+def test_each_frame_panel_stays_in_its_rectangle(size):
+    import importlib.util
+
+    from deepsea_gym import render
+
+    spec = importlib.util.spec_from_file_location("render_frames", ROOT / "docs" / "render_frames.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    width, height = size
+    split = int(width * 0.5)
+    for name, image in module.frames(size).items():
+        colours = lambda region: {tuple(c) for c in np.unique(region.reshape(-1, 3), axis=0)}  # noqa: E731
+        top, right = colours(image[:, : split - 1]), colours(image[:, split + 2 :])
+        # The top view's path (its green part done; its grey is anti-aliased text's too) never reaches the side
+        # view or the display, and the side
+        # view's hose, water and seafloor never the top view (the lift pipe's grey is also anti-aliased text's).
+        assert render.PATH_DONE in top or render.PATH in top, name
+        assert render.PATH_DONE not in right, name
+        assert not {render.HOSE, render.WATER, render.FLOOR} & top, name
+        # The labels of the ship and the buffer are not covered: their colours' text pixels are there.
+        assert render.SHIP in top and render.BUFFER in top, name
 
 
 @pytest.mark.slow
