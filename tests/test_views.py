@@ -186,6 +186,20 @@ def test_a_trained_controller_run_keeps_the_same_record(tmp_path):
     assert np.array_equal(data["path_xy_m"].shape, (201, 2))
 
 
+def test_the_page_keeps_its_parts_apart(run_dir, tmp_path):
+    from deepsea_gym.replay import page_figure
+
+    fig = page_figure(Replay.load(run_dir[0]))
+    # The legend above the plots (below them it sat on the "t, s" axis title), few ticks on each 3D axis and
+    # no axis squeezed flat (a narrow y span piled its tick labels), the state line off the screen.
+    assert fig.layout.legend.y >= 1.0 and fig.layout.legend.yanchor == "bottom"
+    scene = fig.layout.scene
+    assert all(axis.nticks <= 6 for axis in (scene.xaxis, scene.yaxis, scene.zaxis))
+    assert min(scene.aspectratio.x, scene.aspectratio.y) >= 0.25
+    page = write_page(Replay.load(run_dir[0]), tmp_path / "replay.html").read_text(encoding="utf-8")
+    assert 'id="replay-state" data-state="loading" aria-hidden="true" style="position:absolute;left:-10000px' in page
+
+
 def test_the_page_embeds_names_as_text(run_dir, tmp_path):
     replay = Replay.load(run_dir[0])
     replay.meta["path"] = '</script><script>window.replayErrors.push("ran")</script><a href="x">link</a>'

@@ -336,12 +336,15 @@ def page_figure(replay: Replay):
     lo, hi = np.min(np.vstack(everything), axis=0), np.max(np.vstack(everything), axis=0)
     pad = 0.05 * np.maximum(hi - lo, 10.0)
     horizontal = max(hi[0] - lo[0], hi[1] - lo[1]) + 2 * pad[0]
-    fig.update_scenes(xaxis={"title": "x, m", "range": [lo[0] - pad[0], hi[0] + pad[0]]},
-                      yaxis={"title": "y, m", "range": [lo[1] - pad[1], hi[1] + pad[1]]},
-                      zaxis={"title": "z, m", "range": [lo[2] - pad[2], hi[2] + pad[2]]},
+    # Few ticks on each axis, and no axis squeezed below a quarter of the widest: a narrow span of y (a
+    # straight tow) otherwise piles its tick labels on each other.
+    aspect = [max((hi[k] - lo[k] + 2 * pad[k]) / horizontal, 0.25) for k in (0, 1)] + [1.1]
+    ticks = [{"nticks": min(6, max(2, round(6 * a))), "tickfont": {"size": 10}} for a in aspect]
+    fig.update_scenes(xaxis={"title": "x, m", "range": [lo[0] - pad[0], hi[0] + pad[0]], **ticks[0]},
+                      yaxis={"title": "y, m", "range": [lo[1] - pad[1], hi[1] + pad[1]], **ticks[1]},
+                      zaxis={"title": "z, m", "range": [lo[2] - pad[2], hi[2] + pad[2]], **ticks[2]},
                       aspectmode="manual",
-                      aspectratio={"x": (hi[0] - lo[0] + 2 * pad[0]) / horizontal,
-                                   "y": (hi[1] - lo[1] + 2 * pad[1]) / horizontal, "z": 1.1},
+                      aspectratio={"x": aspect[0], "y": aspect[1], "z": aspect[2]},
                       camera={"eye": {"x": 1.5, "y": -1.5, "z": 0.5}})
     for row in (1, 2, 3):
         fig.update_xaxes(title_text="t, s" if row == 3 else None, range=[t_all[0], t_all[-1]], row=row, col=2)
@@ -358,10 +361,11 @@ def page_figure(replay: Replay):
     title = (f"{shown('path')} ({shown('controller')}): {shown('status')} in "
              f"{float(replay.meta.get('time_s') or f['t_s'][-1]):.0f} s; a frame every {interval:g} s")
     fig.update_layout(
-        title={"text": title, "x": 0.01},
+        title={"text": title, "x": 0.01, "y": 0.99, "yanchor": "top"},
         height=760,
-        margin={"l": 10, "r": 10, "t": 60, "b": 10},
-        legend={"orientation": "h", "y": -0.02, "x": 0.0},
+        # The legend above the plots, under the title: below them it sat on the "t, s" axis title.
+        margin={"l": 10, "r": 10, "t": 110, "b": 10},
+        legend={"orientation": "h", "y": 1.04, "yanchor": "bottom", "x": 0.0},
         template="plotly_white",
         sliders=[
             {
@@ -417,8 +421,9 @@ def write_page(replay: Replay, path: Path) -> Path:
     html = fig.to_html(full_html=True, include_plotlyjs=True, div_id="replay", auto_play=False,
                        post_script=_PAGE_SCRIPT, config={"displaylogo": False})
     html = html.replace("<head>", "<head>" + _PAGE_HEAD, 1)
-    html = html.replace("<body>", '<body>\n<div id="replay-state" data-state="loading" '
-                                  'style="font:12px sans-serif;color:#666">loading</div>', 1)
+    # The page's state for programs (the browser test reads it), not for the eye: kept off the screen.
+    html = html.replace("<body>", '<body>\n<div id="replay-state" data-state="loading" aria-hidden="true" '
+                                  'style="position:absolute;left:-10000px;top:0">loading</div>', 1)
     path = Path(path)
     if path.is_dir():
         path = path / PAGE_FILE
