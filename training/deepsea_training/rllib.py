@@ -34,7 +34,7 @@ ALGORITHM = "rllib_ppo"
 RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s",
               "train_batch_size_per_learner",
               "minibatch_size", "num_epochs", "lr", "gamma", "lambda_", "clip_param", "entropy_coeff", "vf_clip_param",
-              "fcnet_hiddens"}
+              "fcnet_hiddens", "use_kl_loss", "kl_coeff", "grad_clip", "vf_loss_coeff"}
 # The [policy] table: what SB3's run has and RLlib's PPO does not. log_std_init: the Gaussian policy's
 # initial log standard deviation (SB3's log_std_init; RLlib's starts near 0, a standard deviation of 1,
 # which in the residual task drives the full correction at random); reward_scale: the training rewards'
@@ -133,6 +133,9 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
                 and all(isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in value)
             ):
                 problems.append(f"rllib.fcnet_hiddens = {value!r}: must be a list of layer sizes > 0")
+        elif key == "use_kl_loss":
+            if not isinstance(value, bool):
+                problems.append(f"rllib.use_kl_loss = {value!r}: must be true or false")
         elif key in {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length",
                      "train_batch_size_per_learner", "minibatch_size", "num_epochs"}:
             whole(rl, key, "rllib.", 0 if key == "num_env_runners" else 1, 1)
@@ -197,8 +200,12 @@ def _ppo_config(cfg: RllibConfig):
 
         connectors["env_to_module_connector"] = lambda env, spaces=None, device=None: MeanStdFilter(
             clip_by_value=OBSERVATION_CLIP)
+    # RLlib's PPO loss beside SB3's: its KL penalty (use_kl_loss, kl_coeff 0.2 by default; SB3 has none),
+    # the gradient's clip (grad_clip; SB3 clips its norm at 0.5) and the value loss's weight (vf_loss_coeff,
+    # 1 against SB3's 0.5): each settable, to measure which makes RLlib's run differ from SB3's.
     training_keys = ("train_batch_size_per_learner", "minibatch_size", "num_epochs", "lr", "gamma", "lambda_",
-                     "clip_param", "entropy_coeff", "vf_clip_param")
+                     "clip_param", "entropy_coeff", "vf_clip_param", "use_kl_loss", "kl_coeff", "grad_clip",
+                     "vf_loss_coeff")
     return (
         PPOConfig()
         .environment(ENV_NAME, env_config=env_config)
