@@ -269,7 +269,7 @@ def test_vec_env_misuse_is_refused_at_the_call():
     assert any("more than this machine's" in str(w.message) for w in caught)
 
 
-def test_a_reset_refused_leaves_the_env_as_it_was_and_a_closed_env_refuses_calls():
+def test_a_reset_refused_leaves_the_env_as_it_was_and_a_closed_vector_env_refuses_calls():
     env = gym.make("deepsea_gym/DeepSeaMining-v0")
     env.reset(seed=np.int64(4))  # a numpy integer, as Python's (Gymnasium alone refuses it)
     obs, *_ = env.step(AHEAD)
@@ -280,8 +280,7 @@ def test_a_reset_refused_leaves_the_env_as_it_was_and_a_closed_env_refuses_calls
     twin.step(AHEAD)
     np.testing.assert_array_equal(env.step(AHEAD)[0], twin.step(AHEAD)[0])
     env.close()
-    with pytest.raises(RuntimeError, match="the env is closed"):
-        env.reset()
+    env.reset()  # a single env is reusable after close(), as Gymnasium's own are
     vector = gym.make_vec("deepsea_gym/DeepSeaMining-v0", num_envs=2, vectorization_mode="vector_entry_point")
     vector.reset(seed=np.int64(3))
     vector.close()

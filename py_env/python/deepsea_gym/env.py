@@ -296,10 +296,8 @@ class DeepSeaMiningEnv(gym.Env):
         self.reward_weights: dict[str, float] = self._core.env_config()["reward"]
         self._needs_reset = True
         self._window = None
-        self._closed = False
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        self._check_open()
         if isinstance(seed, np.integer) and not isinstance(seed, np.bool_):
             seed = int(seed)  # Gymnasium refuses numpy integers, after the core would have reset
         # The core checks the seed first, so a bad one is named by it.
@@ -309,7 +307,6 @@ class DeepSeaMiningEnv(gym.Env):
         return np.array(obs, dtype=np.float32), progress_info(self._core, 0)
 
     def step(self, action):
-        self._check_open()
         if self._needs_reset:
             raise RuntimeError("step() called before reset() or after the episode ended; call reset() first")
         a = as_actions(action, 1)
@@ -380,12 +377,9 @@ class DeepSeaMiningEnv(gym.Env):
         self._window[0].canvas.draw_idle()
         plt.pause(0.001)
 
-    def _check_open(self) -> None:
-        if self._closed:
-            raise RuntimeError("the env is closed: make a new one")
-
+    # Closing frees the window only: a single env resets and steps after close() as Gymnasium's own envs
+    # do (wrappers close and reuse them); the vector envs, which SB3 and Gymnasium never reuse, refuse.
     def close(self) -> None:
-        self._closed = True
         if self._window is not None:
             import matplotlib.pyplot as plt
 
