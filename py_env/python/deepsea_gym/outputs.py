@@ -79,6 +79,7 @@ class RunLock:
 
         check_out_folder(self.folder, self.name)
         path = self.folder / self.NAME
+        self.created = not self.folder.exists()
         try:
             # Made before any work: a folder that cannot be written is refused up front, not after the run.
             self.folder.mkdir(parents=True, exist_ok=True)
@@ -111,6 +112,10 @@ class RunLock:
             fcntl.flock(self.fd, fcntl.LOCK_UN)
             os.close(self.fd)
             self.fd = None
+            # A folder the lock made for a command that wrote nothing (refused before its work) is removed.
+            if self.created and [p.name for p in self.folder.iterdir()] == [self.NAME]:
+                (self.folder / self.NAME).unlink()
+                self.folder.rmdir()
 
 
 def _lock_holder(path: Path, default: str = "a process whose lock file says nothing") -> str:
