@@ -205,10 +205,10 @@ def test_path_arguments_are_made_absolute_and_an_empty_one_is_refused(tmp_path, 
     from deepsea_gym.cli import resolve_paths
 
     monkeypatch.chdir(tmp_path)
-    args = argparse.Namespace(out=Path("runs/x"), config=Path("ppo"), scenarios=[Path("a.toml")], seed=3)
-    resolve_paths(args, ["--out", "runs/x"])
+    args = argparse.Namespace(out=Path("runs/x"), config="ppo", scenarios=[Path("a.toml")], seed=3, why="")
+    resolve_paths(args, ["--out", "runs/x", "--why", ""])
     assert args.out == tmp_path / "runs" / "x" and args.scenarios == [tmp_path / "a.toml"]
-    assert args.config == Path("ppo") and args.seed == 3, "a config's name stays a name"
+    assert args.config == "ppo" and args.seed == 3 and args.why == "", "what is not a path stays as given"
     for argv in (["evaluate", "--mode", "I", "--out", ""], ["evaluate", "--mode", "I", "--out="]):
         proc = run_cli(*argv, cwd=tmp_path)
         assert proc.returncode == 2 and "--out '': an empty path" in proc.stderr

@@ -264,15 +264,9 @@ impl VecEnvCore {
         py: Python<'py>,
         seeds: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let given = match seeds {
-            None => None,
-            Some(list) => Some(list.try_iter()?.map(|s| int_arg("seed", &s?)).collect::<PyResult<Vec<i64>>>()?),
-        };
+        let seeds = seeds.map(seeds_arg).transpose()?;
         let inner = &mut self.inner;
-        detached(py, move || {
-            let seeds = given.map(|g| deepsea_core::io::env::seeds("seed", &g)).transpose()?;
-            inner.reset_all(seeds.as_deref())
-        })?;
+        detached(py, move || inner.reset_all(seeds.as_deref()))?;
         Ok(observations(py, &self.inner))
     }
 
@@ -321,9 +315,7 @@ impl VecEnvCore {
     /// Checks seeds as `reset` does, without resetting: SB3's `seed()` keeps them for the next reset and
     /// refuses a bad one at its call.
     fn check_seeds(&self, seeds: &Bound<'_, PyAny>) -> PyResult<()> {
-        let given = seeds.try_iter()?.map(|s| int_arg("seed", &s?)).collect::<PyResult<Vec<i64>>>()?;
-        deepsea_core::io::env::seeds("seed", &given).map_err(|e| to_py_err(e.into()))?;
-        Ok(())
+        seeds_arg(seeds).map(|_| ())
     }
 
     /// Starts every env on a planned sweep episode (the JSON text of each, one per env), each reset
@@ -475,4 +467,10 @@ impl VecEnvCore {
         }
         Ok(())
     }
+}
+
+/// A list of seeds as `reset` takes them: each converted here, all checked by the core's one seed rule.
+fn seeds_arg(list: &Bound<'_, PyAny>) -> PyResult<Vec<u64>> {
+    let given = list.try_iter()?.map(|s| int_arg("seed", &s?)).collect::<PyResult<Vec<i64>>>()?;
+    deepsea_core::io::env::seeds("seed", &given).map_err(|e| to_py_err(e.into()))
 }

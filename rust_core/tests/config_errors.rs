@@ -347,6 +347,11 @@ fn every_problem_of_a_scenario_file_is_reported_at_once() {
         &["duration_s: invalid type", "controls[0].t_s: invalid type", "controls[0].speed: unknown field"],
     );
     assert!(!message.contains("missing field"), "{message}");
+    // The scenario's own faults found before its system's name or an override's key is refused come with it.
+    let text = format!("colour = \"red\"\n{}", GOOD_SCENARIO.replace("\"paper\"", "\"nonexistent\""));
+    assert_mentions(&scenario_file_error(&text), &["2 problems", "colour: unknown field", "system = \"nonexistent\""]);
+    let text = format!("colour = \"red\"\n{GOOD_SCENARIO}\n[overrides]\n\"miner.wings\" = 1\n");
+    assert_mentions(&scenario_file_error(&text), &["2 problems", "colour: unknown field", "overrides.\"miner.wings\""]);
 }
 
 #[test]

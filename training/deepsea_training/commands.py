@@ -31,7 +31,9 @@ class Train:
     takes_config_dir = False
 
     def add_arguments(self, p: argparse.ArgumentParser) -> None:
-        p.add_argument("--config", type=Path, required=True, metavar="TRAIN.toml|NAME",
+        # A str, not a Path: a name is looked up below, a file made absolute here (the CLI makes Path arguments
+        # absolute, which would turn a name into a path).
+        p.add_argument("--config", required=True, metavar="TRAIN.toml|NAME",
                        help="a training config file, or the name of one in the configs' train/ folder (ppo, sac, demo)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
         p.add_argument("--seed", type=int, default=None, metavar="N", help="override the config's seed")
@@ -64,10 +66,12 @@ class Train:
 
         from deepsea_gym import default_config_dir
 
-        source = args.config
+        source = Path(args.config)
         if source.suffix != ".toml" and len(source.parts) == 1:
             # A name, as for systems and paths: found where the configs are (an installed package's own).
             source = default_config_dir() / "train" / f"{source}.toml"
+        else:
+            source = source.expanduser().absolute()
         cfg = config.load(source, timesteps=args.timesteps, seed=args.seed)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
         if cfg.algorithm == config.RLLIB_ALGORITHM:

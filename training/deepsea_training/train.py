@@ -202,10 +202,12 @@ def _save_model(model, venv, out: Path) -> None:
         save_set(model, venv, out / MODEL, out / NORMALIZATION,
                  out / REPLAY_BUFFER if hasattr(model, "replay_buffer") else None)
     except OSError as e:
+        from deepsea_gym import ConfigError
+
         try:
             _, _, steps = resume_source(out, type(model).__name__.lower())
             kept = f"the newest whole checkpoint, at {steps} steps, is in {out / 'checkpoints'} (--resume continues it)"
-        except Exception:
+        except ConfigError:  # resume_source's "nothing to resume from"
             kept = "no whole checkpoint is left"
         raise OSError(e.errno, f"deepsea train: cannot save the model into {out}: {e.strerror or e}; {kept}") from e
 

@@ -524,21 +524,23 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
 
 
 def resolve_paths(args: argparse.Namespace, argv: Sequence[str]) -> None:
-    """Every path argument made absolute against the folder the command was run from, before anything else
-    sees it (a Ray worker or a library that changes folder reads the same file); an empty one refused, as
-    argparse would take it for the current folder. A training config given by name stays a name."""
+    """Every path argument (a ``Path``-typed option) made absolute against the folder the command was run
+    from, before anything else sees it (a Ray worker or a library that changes folder reads the same file);
+    an empty one refused, as argparse would take it for the current folder."""
+    def is_path(option: str) -> bool:
+        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
+        return isinstance(value, Path) or (isinstance(value, list) and any(isinstance(v, Path) for v in value))
+
     for i, word in enumerate(argv):
         option, eq, value = word.partition("=")
-        if (eq and option.startswith("--") and not value) or (word == "" and i and argv[i - 1].startswith("--")):
-            given = option if eq else argv[i - 1]
+        given = option if eq else argv[i - 1] if i else ""
+        if given.startswith("--") and not (value if eq else word) and (eq or word == "") and is_path(given):
             raise ConfigError(f"{given} '': an empty path; give a folder or file ('.' for the current folder)")
 
     def absolute(value):
         return value.expanduser().absolute() if isinstance(value, Path) else value
 
     for name, value in vars(args).items():
-        if name == "config" and isinstance(value, Path) and value.suffix != ".toml" and len(value.parts) == 1:
-            continue
         if isinstance(value, list):
             setattr(args, name, [absolute(v) for v in value])
         else:

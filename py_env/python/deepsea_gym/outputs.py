@@ -107,15 +107,17 @@ class RunLock:
         import fcntl
 
         if self.fd is not None:
-            # The file stays (an empty one is a free folder): removing it could let two writers lock two files.
-            os.ftruncate(self.fd, 0)
-            fcntl.flock(self.fd, fcntl.LOCK_UN)
-            os.close(self.fd)
-            self.fd = None
-            # A folder the lock made for a command that wrote nothing (refused before its work) is removed.
+            # A folder the lock made for a command that wrote nothing (refused before its work) is removed,
+            # still locked. Otherwise the file stays (empty: a free folder): removing it once unlocked could
+            # let two writers lock two files.
             if self.created and [p.name for p in self.folder.iterdir()] == [self.NAME]:
                 (self.folder / self.NAME).unlink()
                 self.folder.rmdir()
+            else:
+                os.ftruncate(self.fd, 0)
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+            os.close(self.fd)
+            self.fd = None
 
 
 def _lock_holder(path: Path, default: str = "a process whose lock file says nothing") -> str:

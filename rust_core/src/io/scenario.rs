@@ -197,9 +197,24 @@ fn prepare_with(
     config_dir: Option<&Path>,
 ) -> Result<PreparedScenario> {
     let kind = check_spec(&spec).map_err(|found| problems.extend(found)).ok();
-    let (system_path, _) = system_file(&spec.system, base_dir, config_dir, source_name)?;
+    // An error of this scenario's own (its system's name, an override's key) comes with the problems found
+    // before it; one of another file is that file's.
+    let with_problems_so_far = |mut e: ConfigError, mut problems: Vec<Problem>| {
+        if e.source_name == source_name {
+            problems.append(&mut e.problems);
+            e.problems = problems;
+        }
+        e
+    };
+    let system_path = match system_file(&spec.system, base_dir, config_dir, source_name) {
+        Ok((path, _)) => path,
+        Err(e) => return Err(with_problems_so_far(e, problems).into()),
+    };
     let overrides = spec.dotted_overrides();
-    let (system, system_problems) = load_system_with_problems(&system_path, &overrides, source_name)?;
+    let (system, system_problems) = match load_system_with_problems(&system_path, &overrides, source_name) {
+        Ok(found) => found,
+        Err(e) => return Err(with_problems_so_far(e, problems).into()),
+    };
     if system_problems.iter().all(|p| overrides.iter().any(|(k, _)| *k == p.key)) {
         // The values this scenario's overrides set: its own problems.
         problems.extend(system_problems);
