@@ -42,6 +42,7 @@ nav:
       - DeepSeaPathFollowingYawRate-v0 (default): env/DeepSeaPathFollowingYawRate-v0.md
       - DeepSeaPathFollowing-v0: env/DeepSeaPathFollowing-v0.md
       - DeepSeaPathFollowingSteer-v0: env/DeepSeaPathFollowingSteer-v0.md
+      - DeepSeaPathFollowingHeading-v0: env/DeepSeaPathFollowingHeading-v0.md
       - DeepSeaMining-v0: env/DeepSeaMining-v0.md
       - DeepSeaMining-v1: env/DeepSeaMining-v1.md
       - DeepSeaMining-v2: env/DeepSeaMining-v2.md

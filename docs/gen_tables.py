@@ -272,6 +272,7 @@ def _action_rows(mode: str, config: dict) -> list[list[str]]:
     src = _rust("actions.rs")
     yaw_max = _rust_float(src, "YAW_RATE_DEMAND_MAX_RAD_S")
     yaw_band = _rust_float(src, "YAW_RATE_BAND_RAD_S")
+    heading_max = _rust_float(src, "HEADING_DEMAND_MAX_DEG")
     steer = _rust_const(src, "STEER_TURN_THRESHOLD")
     steer = "1/3" if steer == "1.0 / 3.0" else num(_rust_float(src, "STEER_TURN_THRESHOLD"))
     system = system_config()
@@ -338,6 +339,19 @@ def _action_rows(mode: str, config: dict) -> list[list[str]]:
                 f"{num(yaw_band)} rad/s short of it, the tracks take the relay's firm pair (the mean ∓ {num(pair)} "
                 "m/s) towards it, else they run equal",
                 f"× {num(yaw_max)} rad/s",
+            ],
+        ] + ship_correction
+    if mode == "heading":
+        band = system["controller"]["heading_deadband_deg"]
+        return [
+            ["0", "the tracks' mean speed", f"× `miner.drive.max_speed_m_s` ({num(track)} m/s)"],
+            [
+                "1",
+                "heading demand off the path's heading at the miner's projection (+ left), held by the baseline's "
+                f"heading relay: every 0.1 s, with the miner's heading more than {num(band)}° "
+                f"(`controller.heading_deadband_deg`) off it, the tracks take the relay's firm pair (the mean ∓ "
+                f"{num(pair)} m/s) towards it, else they run equal",
+                f"× {num(heading_max)}°",
             ],
         ] + ship_correction
     raise SystemExit(f"gen_tables: action mode {mode!r} (the core's) has no rows here")

@@ -408,3 +408,67 @@ fn a_yaw_rate_demand_turns_the_miner_at_about_that_rate_and_follows_mode_i() {
         r.progress.status, r.progress.path_s_m, r.progress.path_length_m, r.violations
     );
 }
+
+#[test]
+fn a_heading_demand_is_held_by_the_relay_and_the_baselines_guidance_through_it_drives_as_the_baseline() {
+    use deepsea_core::rl::HEADING_DEMAND_MAX_DEG;
+    let spec = |mode: ActionMode| EnvSpec {
+        system: paper_config(),
+        path: PathSource::Fixed(resolve_path("mode_I", 0, Some(&configs_dir())).unwrap()),
+        env: load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).unwrap(),
+        randomize: false,
+        action_mode: mode,
+    };
+    let band_deg = paper_config().controller.heading_deadband_deg;
+    // Held demands on mode I's straight start (after 30 s at cruise): 40 s later the miner's heading off the
+    // path's is the demand within the relay's dead band, plus one 0.1 s update of the firm pair's turn
+    // (about 0.1 rad/s, 0.6°) and its stick-slip: 1° beyond the band.
+    for demand in [-0.5f32, 0.2, 0.6] {
+        let mut core = VecEnvCore::new(spec(ActionMode::Heading), 1, 1, Autoreset::Disabled, None).unwrap();
+        for _ in 0..30 {
+            core.step(&[0.5, 0.0, 0.0, 0.0]).unwrap();
+        }
+        for _ in 0..40 {
+            core.step(&[0.3, demand, 0.0, 0.0]).unwrap();
+        }
+        let off_deg = core.episodes[0].heading_error_rad().to_degrees();
+        let wanted_deg = demand as f64 * HEADING_DEMAND_MAX_DEG;
+        assert!(
+            (off_deg - wanted_deg).abs() < band_deg + 1.0,
+            "demand {demand}: {off_deg:.2}° off the path, wanted {wanted_deg:.2}° within {band_deg}° + 1°"
+        );
+    }
+    // The baseline's guidance (its intercept and its heading 3 m ahead, its speeds, sampled once a control
+    // step) through the heading demand completes mode I about as the baseline does: the inner loop is the
+    // baseline's relay, so the action space costs no accuracy. The reference is the baseline itself
+    // (a zero residual action), run here.
+    let rms = |r: &[f64]| (r.iter().map(|e| e * e).sum::<f64>() / r.len() as f64).sqrt();
+    let run = |mode: ActionMode, act: &dyn Fn(&deepsea_core::system::Episode) -> [f32; ACT]| {
+        let mut core = VecEnvCore::new(spec(mode), 1, 1, Autoreset::Disabled, None).unwrap();
+        let mut cross_track = vec![];
+        let r = until_done(&mut core, |core| {
+            cross_track.push(core.episodes[0].at.cross_track_m);
+            act(&core.episodes[0])
+        });
+        (r, rms(&cross_track), core.episodes[0].system.elapsed_s())
+    };
+    let (base, base_rms, base_s) = run(ActionMode::Residual, &|_| [0.0; ACT]);
+    let (guided, guided_rms, guided_s) = run(ActionMode::Heading, &|e| {
+        let g = &paper_config().controller;
+        let cap = g.max_intercept_angle_deg.to_radians();
+        let intercept = -(g.cross_track_gain_per_m * e.at.cross_track_m).atan().clamp(-cap, cap);
+        let (_, ahead) = e.path.point_at(e.at.s_m + g.heading_lead_m);
+        let offset = deepsea_core::math::wrap_angle_rad(ahead - e.at.heading_rad) + intercept;
+        let turning = e.path.max_abs_curvature_between(e.at.s_m, e.at.s_m + g.turn_preview_m) > 0.0;
+        let remaining = e.path.length_m - e.at.s_m;
+        let ramp = (e.system.time_s / g.start_ramp_s).clamp(0.05, 1.0);
+        let speed =
+            if turning { g.turn_speed_m_s } else { g.cruise_speed_m_s }.min(0.05 + 0.2 * remaining.max(0.0)) * ramp;
+        [speed as f32, (offset / HEADING_DEMAND_MAX_DEG.to_radians()) as f32, 0.0, 0.0]
+    });
+    assert!(base.is_success && guided.is_success, "baseline {:?}, guided {:?}", base.violations, guided.violations);
+    assert!(
+        guided_rms < 1.5 * base_rms + 0.05 && guided_s < 1.05 * base_s,
+        "guided: {guided_rms:.3} m rms in {guided_s:.0} s; the baseline {base_rms:.3} m in {base_s:.0} s"
+    );
+}

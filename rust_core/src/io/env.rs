@@ -219,11 +219,12 @@ pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
         "residual" => Ok(ActionMode::Residual),
         "steer" => Ok(ActionMode::Steer),
         "yaw_rate" => Ok(ActionMode::YawRate),
+        "heading" => Ok(ActionMode::Heading),
         other => Err(ConfigError::single(
             ARGS,
             "action_mode",
             format!("\"{other}\""),
-            "must be \"direct\", \"residual\", \"steer\" or \"yaw_rate\"",
+            "must be \"direct\", \"residual\", \"steer\", \"yaw_rate\" or \"heading\"",
         )),
     }
 }
@@ -451,8 +452,9 @@ pub const ENV_ARGUMENTS: &[EnvArgument] = &[
         ArgumentDefault::Str(DEFAULT_ACTION_MODE),
         EVERY,
         "\"direct\" (the two track speeds and the ship's velocity), \"residual\" (corrections to the baseline \
-         controller's command), \"steer\" (the tracks' mean speed and a turn demand through the baseline's relay) \
-         or \"yaw_rate\" (their mean speed and a yaw-rate demand held by an inner loop); see Actions",
+         controller's command), \"steer\" (the tracks' mean speed and a turn demand through the baseline's relay), \
+         \"yaw_rate\" (their mean speed and a yaw-rate demand held by an inner loop) or \"heading\" (their mean \
+         speed and a heading off the path's, held by the baseline's heading relay); see Actions",
     ),
     arg(
         "residual",

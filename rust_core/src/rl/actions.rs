@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
 use crate::error::Problem;
+use crate::math::wrap_angle_rad;
 use crate::system::Episode;
 
 /// Action components: left track, right track, ship along the path, ship across it.
@@ -40,6 +41,15 @@ pub enum ActionMode {
     /// as the baseline does. Why: with the ship direct, a learnt ship that does not follow the miner round a
     /// turn lets the hose hold the miner in it (docs/benchmark.md).
     YawRate,
+    /// The tracks as a speed and heading demand with the baseline's heading relay as the inner loop: a[0]
+    /// their mean speed × the drive's top speed, a[1] a heading relative to the path's heading at the
+    /// miner's projection × [`HEADING_DEMAND_MAX_DEG`] (+ left). Every pipeline step, with the miner's
+    /// heading more than `controller.heading_deadband_deg` off the demand, the tracks take the relay's
+    /// firm pair towards it; within the band they run equal. Why: the yaw-rate loop's band (0.005 rad/s)
+    /// is narrower than the yaw rate's stick-slip, so a learnt policy's relay switched on the lanes too
+    /// and halved its speed there (docs/benchmark.md); a heading is what a lane holds still. The ship's
+    /// components are the yaw-rate mode's (a correction of the baseline's trailing law).
+    Heading,
 }
 
 /// The yaw rate a demand of 1 asks for, rad/s: about what the baseline relay's firm pair turns the miner at
@@ -47,6 +57,10 @@ pub enum ActionMode {
 pub const YAW_RATE_DEMAND_MAX_RAD_S: f64 = 0.1;
 /// How far the miner's yaw rate may fall short of the demand before the loop turns the tracks, rad/s.
 pub const YAW_RATE_BAND_RAD_S: f64 = 0.005;
+
+/// The heading off the path's a demand of 1 asks for, degrees: beyond the baseline's largest intercept
+/// (30°), so the policy can both return to the path and lead a turn.
+pub const HEADING_DEMAND_MAX_DEG: f64 = 45.0;
 
 /// The turn demand of a steering action beyond which the tracks switch to the turning pair.
 pub const STEER_TURN_THRESHOLD: f64 = 1.0 / 3.0;
@@ -105,8 +119,11 @@ pub(super) fn clip(a: &[f32; ACT]) -> ([f64; ACT], u32) {
 /// A clipped action turned into speeds, held for a control step.
 pub(super) struct Drive {
     mode: ActionMode,
-    /// YawRate: the demanded yaw rate, rad/s, and half the turning pair's difference, m/s.
+    /// YawRate: the demanded yaw rate, rad/s; Heading: the demanded heading off the path's, rad, and the
+    /// relay's dead band, rad; both: half the turning pair's difference, m/s.
     yaw_rate_demand_rad_s: f64,
+    heading_demand_rad: f64,
+    heading_band_rad: f64,
     turn_half_difference_m_s: f64,
     /// The tracks' part of the command (residual: a correction to add), m/s.
     tracks_m_s: [f64; 2],
@@ -138,7 +155,9 @@ impl Drive {
                 };
                 ([mean - half, mean + half], [max_ship_m_s, max_ship_m_s])
             }
-            ActionMode::YawRate => ([a[0] * max_track_m_s; 2], [residual.ship_along_m_s, residual.ship_across_m_s]),
+            ActionMode::YawRate | ActionMode::Heading => {
+                ([a[0] * max_track_m_s; 2], [residual.ship_along_m_s, residual.ship_across_m_s])
+            }
             ActionMode::Residual => {
                 let mean = 0.5 * (a[0] + a[1]) * residual.track_mean_m_s;
                 let half_difference = 0.5 * (a[1] - a[0]) * residual.track_difference_m_s;
@@ -148,6 +167,8 @@ impl Drive {
         Drive {
             mode,
             yaw_rate_demand_rad_s: a[1] * YAW_RATE_DEMAND_MAX_RAD_S,
+            heading_demand_rad: a[1] * HEADING_DEMAND_MAX_DEG.to_radians(),
+            heading_band_rad: system.controller.heading_deadband_deg.to_radians(),
             turn_half_difference_m_s: 0.5 * system.controller.turn_track_difference_m_s,
             tracks_m_s,
             ship_path_m_s: [a[2] * ship_scale[0], a[3] * ship_scale[1]],
@@ -175,14 +196,27 @@ impl Drive {
             };
             tracks = [tracks[0] - half, tracks[1] + half];
         }
-        if matches!(self.mode, ActionMode::Steer | ActionMode::YawRate) {
+        if self.mode == ActionMode::Heading {
+            let (_, _, yaw) = e.system.miner.state.orientation.euler_angles();
+            // > 0: the miner points left of the demand, so it turns right (left track faster).
+            let off_rad = wrap_angle_rad(yaw - heading - self.heading_demand_rad);
+            let half = if off_rad > self.heading_band_rad {
+                -self.turn_half_difference_m_s
+            } else if off_rad < -self.heading_band_rad {
+                self.turn_half_difference_m_s
+            } else {
+                0.0
+            };
+            tracks = [tracks[0] - half, tracks[1] + half];
+        }
+        if matches!(self.mode, ActionMode::Steer | ActionMode::YawRate | ActionMode::Heading) {
             for t in &mut tracks {
                 let wanted = *t;
                 *t = wanted.clamp(-self.max_track_m_s, self.max_track_m_s);
                 limited.tracks |= *t != wanted;
             }
         }
-        if self.mode == ActionMode::YawRate {
+        if matches!(self.mode, ActionMode::YawRate | ActionMode::Heading) {
             let base = e.baseline_command();
             ship = [base[2] + ship[0], base[3] + ship[1]];
         }

@@ -27,7 +27,9 @@ mod reward;
 mod termination;
 mod vec_env;
 
-pub use actions::{ActionMode, ResidualScale, ACT, YAW_RATE_BAND_RAD_S, YAW_RATE_DEMAND_MAX_RAD_S};
+pub use actions::{
+    ActionMode, ResidualScale, ACT, HEADING_DEMAND_MAX_DEG, YAW_RATE_BAND_RAD_S, YAW_RATE_DEMAND_MAX_RAD_S,
+};
 pub use config::{EnvConfig, EnvSpec, PathSource, TaskConfig, MAX_EPISODE_STEPS_ALLOWED};
 pub use cost::{CostConfig, CostTerms, COST_TERMS};
 pub use observation::{
