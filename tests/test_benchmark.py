@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 import pytest
 
@@ -75,8 +76,24 @@ def test_a_training_config_takes_a_variants_kwargs_under_its_own_env_table(tmp_p
         config.load(base)
 
 
+def _processes_naming(text: str) -> list[str]:
+    """The command lines of this machine's processes that contain ``text``."""
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            line = cmdline.read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:  # gone meanwhile
+            continue
+        if text in line:
+            found.append(line)
+    return found
+
+
 @pytest.mark.slow
-def test_ctrl_c_stops_the_set_with_nothing_unfinished_evaluated(tmp_path):
+@pytest.mark.parametrize("to", ["group", "set"])
+def test_a_signal_stops_the_set_with_nothing_unfinished_evaluated(tmp_path, to):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) or a SIGTERM to the set's process alone
+    (a scheduler's, `kill PID`), which it passes on: each stops the running training with its state saved."""
     import os
     import signal
     import subprocess
@@ -86,19 +103,22 @@ def test_ctrl_c_stops_the_set_with_nothing_unfinished_evaluated(tmp_path):
     out = tmp_path / "bench"
     cmd = [sys.executable, "-m", "deepsea_gym.cli", "benchmark", "--seeds", "2", "--algorithms", "ppo", "--timesteps",
            "200000", "--random-paths", "0", "--jobs", "1", "--out", str(out)]
-    # Its own process group, as a terminal gives it: Ctrl-C reaches the set and its running training.
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     first = out / "runs" / VARIANTS[0] / "ppo" / "seed_0"
     deadline = time.monotonic() + 120
     while not (first / "meta.json").is_file() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    time.sleep(2.0)  # into its learning loop, where SIGINT saves a resumable state
-    os.killpg(proc.pid, signal.SIGINT)
+    time.sleep(2.0)  # into its learning loop, where a signal saves a resumable state
+    if to == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=180)
     assert proc.returncode == 130, stdout + stderr
     assert "benchmark: stopped" in stderr and "run the same command to resume" in stderr
     meta = json.loads((first / "meta.json").read_text())
-    assert meta["finished"] is False and meta["interrupted"] == "SIGINT"
-    # Nothing unfinished was evaluated, and the second seed was never started.
+    assert meta["finished"] is False and meta["interrupted"] == ("SIGINT" if to == "group" else "SIGTERM")
+    # Nothing unfinished was evaluated, the second seed was never started, and no child outlived the set.
     assert not (first / "evaluation").exists() and not (out / "runs" / VARIANTS[0] / "ppo" / "seed_1").exists()
     assert not (out / "benchmark.json").exists()
+    assert not _processes_naming(str(out)), "a child of the set outlived it"

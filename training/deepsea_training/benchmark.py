@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import signal
 import subprocess
 import sys
 import threading
@@ -54,13 +55,43 @@ def run_folder(out: Path, variant: str, algorithm: str, seed: int) -> Path:
 INTERRUPTED = {130, 143, -2, -9, -15}
 
 
+class _Children:
+    """The set's running ``train`` and ``compare`` processes. A SIGTERM sent to ``deepsea benchmark`` alone
+    (a job scheduler's, ``kill PID``) is passed on to them, as a terminal's Ctrl-C reaches its whole process
+    group, so every run saves its resumable state and the set stops instead of leaving orphans training."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._running: set[subprocess.Popen] = set()
+        self.signalled = False
+
+    def run(self, cmd: list[str], logfile) -> int:
+        with self._lock:
+            if self.signalled:
+                return -signal.SIGTERM
+            proc = subprocess.Popen(cmd, stdout=logfile, stderr=subprocess.STDOUT)
+            self._running.add(proc)
+        try:
+            return proc.wait()
+        finally:
+            with self._lock:
+                self._running.discard(proc)
+
+    def forward(self, signum: int, _frame: Any) -> None:
+        with self._lock:
+            self.signalled = True
+            for proc in self._running:
+                proc.send_signal(signum)
+
+
+
 def _finished(run: Path) -> bool:
     meta = run / META
     return meta.is_file() and json.loads(meta.read_text()).get("finished") is True and (run / MODEL).is_file()
 
 
 def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | None, config_dir: Path | None,
-           log: Callable[[str], None]) -> dict[str, Any]:
+           log: Callable[[str], None], children: _Children) -> dict[str, Any]:
     """One run as its own ``deepsea train`` process (resumed when the folder holds an unfinished one)."""
     run = run_folder(out, variant, algorithm, seed)
     if _finished(run):
@@ -74,7 +105,7 @@ def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | 
     run.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     with open(run / "train.log", "a") as logfile:
-        code = subprocess.run(cmd, stdout=logfile, stderr=subprocess.STDOUT).returncode
+        code = children.run(cmd, logfile)
     wall = time.perf_counter() - start
     if code in INTERRUPTED:
         log(f"  {variant} {algorithm} seed {seed}: stopped by a signal after {wall:.0f} s, its state saved")
@@ -138,7 +169,7 @@ def _success_rate(per_path: list[dict[str, Any]]) -> float:
 
 
 def _evaluate(controller: str, folder: Path, random_paths: int, config_dir: Path | None,
-              log: Callable[[str], None]) -> dict[str, Any] | None:
+              log: Callable[[str], None], children: _Children) -> dict[str, Any] | None:
     """``controller`` (baseline, or a run's model.zip) on modes I, II and the random paths, by ``deepsea
     compare`` in its own process (so evaluations run beside each other and beside training): compare's
     table entry with the success rate. Kept in ``folder`` and reused while newer than the model."""
@@ -167,7 +198,7 @@ def _evaluate(controller: str, folder: Path, random_paths: int, config_dir: Path
         folder.mkdir(parents=True, exist_ok=True)
         start = time.perf_counter()
         with open(folder / "compare.log", "w") as logfile:
-            code = subprocess.run(cmd, stdout=logfile, stderr=subprocess.STDOUT).returncode
+            code = children.run(cmd, logfile)
         if code != 0:
             log(f"  evaluation of {controller} failed (exit {code}, see {folder / 'compare.log'})")
             return None
@@ -210,6 +241,7 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
     evaluations: dict[tuple[str, str, int], dict[str, Any] | None] = {}
 
     stopping = threading.Event()
+    children = _Children()
 
     def job(task: tuple[str, str, int]) -> dict[str, Any]:
         """Train (unless --evaluate-only) and evaluate one run: the final model, not the best one, since the
@@ -217,21 +249,29 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
         (Ctrl-C reaches every run), the set stops: no run is started or evaluated unfinished."""
         if stopping.is_set():
             return {"status": "interrupted"}
-        outcome = _train(*task, out, (timesteps or {}).get(task[1]), config_dir, log) if train else {"status": "kept"}
+        outcome = (_train(*task, out, (timesteps or {}).get(task[1]), config_dir, log, children) if train
+                   else {"status": "kept"})
         if outcome["status"] == "interrupted":
             stopping.set()
             return outcome
         run = run_folder(out, *task)
-        evaluations[task] = _evaluate(str(run / MODEL), run / "evaluation", random_paths, config_dir, log)
+        evaluations[task] = _evaluate(str(run / MODEL), run / "evaluation", random_paths, config_dir, log, children)
         return outcome
 
     log(f"{'training and evaluating' if train else 'evaluating'} {len(tasks)} runs ({jobs} at once) -> {out / 'runs'}; "
         f"each final model and the baseline on modes I, II and {random_paths} seeded random paths")
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        baseline_future = pool.submit(_evaluate, "baseline", out / "baseline", random_paths, config_dir, log)
-        outcomes = list(pool.map(job, tasks))
-        base_entry = baseline_future.result()
-    if stopping.is_set():
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, children.forward) if main else None
+    try:
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            baseline_future = pool.submit(_evaluate, "baseline", out / "baseline", random_paths, config_dir, log,
+                                          children)
+            outcomes = list(pool.map(job, tasks))
+            base_entry = baseline_future.result()
+    finally:
+        if main:
+            signal.signal(signal.SIGTERM, previous)
+    if stopping.is_set() or children.signalled:
         raise KeyboardInterrupt
     if base_entry is None:
         raise ConfigError(f"the baseline's evaluation failed: see {out / 'baseline' / 'compare.log'}")
