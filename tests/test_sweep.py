@@ -102,6 +102,17 @@ def test_the_table_has_a_row_per_episode_with_levels_values_and_summary(referenc
     assert reference[2]["current.surface_speed_m_s"] == "0.2"
     assert all(r["status"] == "completed" and r["path_completed"] == "true" for r in reference)
     assert all(150.0 < float(r["time_s"]) < 1000.0 for r in reference), [r["time_s"] for r in reference]
+    # The time is the steps' to the microsecond, not their product's last bit (754.4000000000001).
+    assert all(len(r["time_s"].partition(".")[2]) <= 6 for r in reference), [r["time_s"] for r in reference]
+    # A range's column holds the value the episode drew from it: a lane, a 90° corner of radius r (2r of
+    # straight replaced by a quarter circle) and a cross lane make the path's length.
+    import math
+
+    for r in reference:
+        lane, cross, radius = (float(r[k]) for k in ("path.lane_length_m", "path.cross_lane_length_m",
+                                                     "path.turn_radius_m"))
+        assert 30.0 <= lane < 40.0 and 20.0 <= cross < 30.0 and radius == 10.0, r
+        assert float(r["path_length_m"]) == pytest.approx(lane + cross - 2 * radius + math.pi * radius / 2, abs=1e-9)
     # Seeds draw the same path in every cell (common random numbers): same length, different runs.
     assert reference[0]["path_length_m"] == reference[2]["path_length_m"] == reference[4]["path_length_m"]
     assert reference[0]["lift_deflection_max_deg"] != reference[2]["lift_deflection_max_deg"]

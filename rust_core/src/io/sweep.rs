@@ -341,6 +341,7 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             let mut episode =
                 resolver.episode(episodes.len() as u64, seed, controller, levels.clone(), values, &what)?;
             fill_defaults(&mut episode, &value_keys);
+            show_draws(&mut episode);
             episodes.push(episode);
         }
         // The last axis fastest.
@@ -398,6 +399,26 @@ fn fill_defaults(episode: &mut SweepEpisode, value_keys: &[String]) {
         };
         if let Some(v) = found.and_then(|v| toml::Value::try_from(v).ok()) {
             episode.values.insert(key.clone(), v);
+        }
+    }
+}
+
+/// A generated path's keys set as ranges show what the episode's seed drew from them, so the row says
+/// which lane length (say) it ran, not the range it came from.
+fn show_draws(episode: &mut SweepEpisode) {
+    let EpisodePath::Generated { generator, seed } = &episode.path else { return };
+    let d = generator.draws(*seed);
+    let drawn = [
+        ("path.lanes", toml::Value::Integer(d.lanes.into())),
+        ("path.lane_length_m", toml::Value::Float(d.lane_length_m)),
+        ("path.lane_spacing_m", toml::Value::Float(d.lane_spacing_m)),
+        ("path.turn_radius_m", toml::Value::Float(d.turn_radius_m)),
+        ("path.heading_deg", toml::Value::Float(d.heading_deg)),
+        ("path.cross_lane_length_m", toml::Value::Float(d.cross_lane_length_m)),
+    ];
+    for (key, value) in drawn {
+        if let Some(v) = episode.values.get_mut(key) {
+            *v = value;
         }
     }
 }

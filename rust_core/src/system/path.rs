@@ -321,6 +321,19 @@ pub struct LaneGeneratorFile {
     pub random: LaneGeneratorSpec,
 }
 
+/// One pattern's values drawn from a [`LaneGeneratorSpec`]'s ranges (the sweep's table shows them).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LaneDraws {
+    pub lanes: u32,
+    pub lane_length_m: f64,
+    pub lane_spacing_m: f64,
+    pub turn_radius_m: f64,
+    pub heading_deg: f64,
+    pub cross_lane_length_m: f64,
+    /// The lanes step to the left of the first (else to its right).
+    pub left: bool,
+}
+
 impl LaneGeneratorSpec {
     /// `spec` with its ranges checked; `source` names where it came from in errors.
     pub fn checked(spec: LaneGeneratorSpec, source: &str) -> Result<Self, ConfigError> {
@@ -371,17 +384,26 @@ impl LaneGeneratorSpec {
 
     /// The pattern for `seed`, starting at `start_xy_m`: the same seed gives the same path on every machine
     /// (ChaCha8 is specified bit for bit).
-    pub fn generate(&self, seed: u64, start_xy_m: [f64; 2]) -> MiningPath {
+    /// What the pattern of `seed` draws from the ranges, in the order [`Self::generate`] lays it out.
+    pub fn draws(&self, seed: u64) -> LaneDraws {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut draw = |r: [f64; 2]| if r[1] > r[0] { rng.random_range(r[0]..r[1]) } else { r[0] };
-        let heading = draw(self.heading_deg).to_radians();
-        let lane = draw(self.lane_length_m);
-        let spacing = draw(self.lane_spacing_m);
-        let radius = draw([self.turn_radius_m[0], self.turn_radius_m[1].min(spacing / 2.0)]);
-        let cross = draw(self.cross_lane_length_m);
+        let heading_deg = draw(self.heading_deg);
+        let lane_length_m = draw(self.lane_length_m);
+        let lane_spacing_m = draw(self.lane_spacing_m);
+        let turn_radius_m = draw([self.turn_radius_m[0], self.turn_radius_m[1].min(lane_spacing_m / 2.0)]);
+        let cross_lane_length_m = draw(self.cross_lane_length_m);
         let lanes = rng.random_range(self.lanes[0]..=self.lanes[1]);
-        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let left = rng.random_bool(0.5);
+        LaneDraws { lanes, lane_length_m, lane_spacing_m, turn_radius_m, heading_deg, cross_lane_length_m, left }
+    }
+
+    pub fn generate(&self, seed: u64, start_xy_m: [f64; 2]) -> MiningPath {
+        let d = self.draws(seed);
+        let (heading, lane, spacing, radius, cross, lanes) =
+            (d.heading_deg.to_radians(), d.lane_length_m, d.lane_spacing_m, d.turn_radius_m, d.cross_lane_length_m, d.lanes);
+        let side = if d.left { 1.0 } else { -1.0 };
         // In the pattern's own frame: lanes along +x, stepping sideways to `side` (+y is left).
         let mut local = vec![[0.0, 0.0]];
         if lanes == 1 {
