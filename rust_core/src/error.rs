@@ -69,7 +69,7 @@ pub fn shown(value: &str) -> String {
 }
 
 /// `x` to 6 significant digits, trailing zeros dropped; in exponent form outside [1e-4, 1e6).
-fn significant(x: f64) -> String {
+pub fn significant(x: f64) -> String {
     let a = x.abs();
     if a != 0.0 && !(1e-4..1e6).contains(&a) {
         let s = format!("{x:.5e}");

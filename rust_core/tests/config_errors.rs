@@ -278,7 +278,8 @@ ship_vx_m_s = 0.1
         .and_then(|p| p.run(false))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("cannot reach"), "{err}");
+    // Refused before the run, naming the key (the static solve's "cannot reach" named none).
+    assert!(err.contains("hose_end = (500, 0): must be within 349.8"), "{err}");
 }
 
 #[test]
@@ -400,4 +401,38 @@ fn physically_absurd_values_are_refused_naming_the_key_and_the_range() {
         &scenario_error(&text),
         &["initial.yaw_deg = 1000000000: must be an angle in [-360, 360]", "current.profile[0].direction_deg = 1e308"],
     );
+}
+
+#[test]
+fn a_hose_end_out_of_the_hoses_reach_is_refused_before_the_run() {
+    // The paper's system: 1,000 m of water, an 800 m lift pipe, a 3 m buffer, a 400 m hose; an end 3 m above
+    // the seafloor is 194 m below the buffer, so the hose reaches sqrt(400² - 194²) = 349.8 m out.
+    let hose = |start_x: f64, track: &str| {
+        format!(
+            "system = \"paper\"\ncomponents = [\"ship\", \"lift_pipe\", \"buffer\", \"hose\"]\nduration_s = 300.0\n\
+             sample_interval_s = 1.0\n[hose_end]\nx_m = {start_x}\ny_m = 0.0\nheight_above_seafloor_m = 3.0\n{track}\
+             [[controls]]\nt_s = 0.0\nship_vx_m_s = 0.0\n"
+        )
+    };
+    // A start out of reach, a track point 5 km away at 250 s (the ship covers at most 250 m by then), and a
+    // leg faster than the miner's 1 m/s: all three at once.
+    let track = "[[hose_end.track]]\nt_s = 30.0\nx_m = 100.0\ny_m = 0.0\n\
+                 [[hose_end.track]]\nt_s = 250.0\nx_m = 5000.0\ny_m = 0.0\n";
+    let message = scenario_error(&hose(360.0, track));
+    assert_mentions(
+        &message,
+        &[
+            "hose_end = (360, 0): must be within 349.8",
+            "hose_end.track[1] = (5000, 0): must be within 599.8",
+            "hose_end.track[1] = (5000, 0) at t = 250 s: must be reached at most at miner.drive.max_speed_m_s = 1",
+        ],
+    );
+    // The same scenario within reach runs.
+    let ok = hose(50.0, "[[hose_end.track]]\nt_s = 30.0\nx_m = 50.0\ny_m = 0.0\n");
+    let spec = ScenarioSpec::from_toml_str(&ok, "s.toml").unwrap();
+    assert!(prepare(spec, "s.toml", &configs_dir().join("scenarios"), None).is_ok());
+    // A hose too short to reach the seafloor from the buffer, in the system itself.
+    let path = configs_dir().join("system").join("paper.toml");
+    let err = load_system(&path, &[("hose.length_m".to_string(), toml::Value::Float(150.0))], "s.toml").unwrap_err();
+    assert_mentions(&err.to_string(), &["hose.length_m = 150", "would not reach the seafloor from the buffer"]);
 }

@@ -528,6 +528,18 @@ impl SystemConfig {
                 ),
             );
         }
+        // The hose hangs from the buffer to the miner on the seafloor: shorter than that drop, no start exists.
+        let drop_m = w.depth_m - hanging_m;
+        if drop_m > 0.0 && self.hose.length_m <= drop_m && !c.problems.iter().any(|p| p.key == "hose.length_m") {
+            c.fail(
+                "hose.length_m",
+                self.hose.length_m,
+                format!(
+                    "must exceed water.depth_m - lift_pipe.length_m - buffer.height_m = {drop_m} m (the hose \
+                     would not reach the seafloor from the buffer)"
+                ),
+            );
+        }
         let b = &self.buffer;
         c.positive("buffer.mass_kg", b.mass_kg);
         c.physical("buffer.mass_kg", b.mass_kg, 0.0, 1.0e6, "a subsea buffer: the paper's 12 t");

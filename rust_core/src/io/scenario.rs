@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::config::SystemConfig;
-use crate::error::{ConfigError, Problem, Result};
+use crate::error::{significant, ConfigError, Problem, Result};
 use crate::io::system::load_system_with_problems;
 use crate::io::toml::{deserialize, deserialize_collecting, flatten_dotted, parse_table, read_text};
 use crate::io::{system_file, Override};
@@ -222,6 +222,9 @@ fn prepare_with(
         // A fault of the system file itself is that file's, reported under its name.
         return Err(ConfigError { source_name: system_path.display().to_string(), problems: system_problems }.into());
     }
+    if let (Some(system), Some(ScenarioKind::PipelineWithHose)) = (&system, kind) {
+        problems.extend(hose_reach_problems(&spec, system));
+    }
     let schedule =
         system.as_ref().and_then(|system| command_schedule(&spec, system).map_err(|found| problems.extend(found)).ok());
     let (Some(kind), Some(system), Some(schedule), true) = (kind, system, schedule, problems.is_empty()) else {
@@ -255,6 +258,71 @@ fn prepare_with(
         current,
         schedule,
     })
+}
+
+/// A hose end the hose cannot reach, found before the run: its start from the buffer hanging below the
+/// ship's start, each track point from there plus the ship's top speed × its time (the farthest the ship can
+/// have taken the buffer by then), and a track faster than the miner that carries the end can drive.
+fn hose_reach_problems(spec: &ScenarioSpec, system: &SystemConfig) -> Vec<Problem> {
+    let Some(end) = &spec.hose_end else { return Vec::new() };
+    let mut problems = Vec::new();
+    let hose_m = system.hose.length_m;
+    let drop_m =
+        system.water.depth_m - system.lift_pipe.length_m - system.buffer.height_m - end.height_above_seafloor_m;
+    let reach_m = (hose_m * hose_m - drop_m * drop_m).max(0.0).sqrt();
+    let ship = [spec.initial.ship_x_m, spec.initial.ship_y_m];
+    let from_ship = |x: f64, y: f64| (x - ship[0]).hypot(y - ship[1]);
+    let start_m = from_ship(end.x_m, end.y_m);
+    if start_m >= reach_m {
+        problems.push(Problem {
+            key: "hose_end".into(),
+            value: format!("({}, {})", significant(end.x_m), significant(end.y_m)),
+            allowed: format!(
+                "must be within {} m (horizontally) of the ship's start ({}, {}), which the hose ({hose_m} m, \
+                 {} m of it taken by the drop from the buffer) reaches; it is {} m away",
+                significant(reach_m),
+                significant(ship[0]),
+                significant(ship[1]),
+                significant(drop_m.max(0.0)),
+                significant(start_m)
+            ),
+        });
+    }
+    let max_ship = system.ship.max_speed_m_s;
+    let max_end = system.miner.drive.max_speed_m_s;
+    let mut previous = TrackPoint { t_s: 0.0, x_m: end.x_m, y_m: end.y_m };
+    for (i, p) in end.track.iter().enumerate() {
+        let within_m = reach_m + max_ship * p.t_s;
+        let away_m = from_ship(p.x_m, p.y_m);
+        if p.t_s.is_finite() && away_m >= within_m {
+            problems.push(Problem {
+                key: format!("hose_end.track[{i}]"),
+                value: format!("({}, {})", significant(p.x_m), significant(p.y_m)),
+                allowed: format!(
+                    "must be within {} m of the ship's start by t = {} s (the hose's reach plus the ship's top \
+                     speed {max_ship} m/s × t); it is {} m away",
+                    significant(within_m),
+                    significant(p.t_s),
+                    significant(away_m)
+                ),
+            });
+        }
+        let dt_s = p.t_s - previous.t_s;
+        let speed = (p.x_m - previous.x_m).hypot(p.y_m - previous.y_m) / dt_s;
+        if dt_s > 0.0 && speed > max_end {
+            problems.push(Problem {
+                key: format!("hose_end.track[{i}]"),
+                value: format!("({}, {}) at t = {} s", significant(p.x_m), significant(p.y_m), significant(p.t_s)),
+                allowed: format!(
+                    "must be reached at most at miner.drive.max_speed_m_s = {max_end} m/s from the point before \
+                     (the miner carries the hose's end); that is {} m/s",
+                    significant(speed)
+                ),
+            });
+        }
+        previous = *p;
+    }
+    problems
 }
 
 /// The scenario's own values, and what it simulates; every problem at once.

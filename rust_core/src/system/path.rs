@@ -401,8 +401,14 @@ impl LaneGeneratorSpec {
 
     pub fn generate(&self, seed: u64, start_xy_m: [f64; 2]) -> MiningPath {
         let d = self.draws(seed);
-        let (heading, lane, spacing, radius, cross, lanes) =
-            (d.heading_deg.to_radians(), d.lane_length_m, d.lane_spacing_m, d.turn_radius_m, d.cross_lane_length_m, d.lanes);
+        let (heading, lane, spacing, radius, cross, lanes) = (
+            d.heading_deg.to_radians(),
+            d.lane_length_m,
+            d.lane_spacing_m,
+            d.turn_radius_m,
+            d.cross_lane_length_m,
+            d.lanes,
+        );
         let side = if d.left { 1.0 } else { -1.0 };
         // In the pattern's own frame: lanes along +x, stepping sideways to `side` (+y is left).
         let mut local = vec![[0.0, 0.0]];
