@@ -7,6 +7,7 @@
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make lint    cargo fmt --check, cargo clippy (every target, warnings are errors) and ruff
 #   make test-quick  build, then the Rust unit tests and the Python tests not marked slow (about 30 s warm)
+#   make fuzz    build, then the fuzz groups (tests/test_fuzz.py) with today's seed and 5 times the cases
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
 #   make docs    build, then the docs' generated tables (docs/gen_tables.py) and the site into site/
 #   make bench   build, then the miner, pipeline, coupled-system and training benchmarks, and the hot functions
@@ -18,7 +19,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.deps-stamp
 
-.PHONY: venv build browser lint test test-quick demo docs bench clean
+.PHONY: venv build browser lint test test-quick fuzz demo docs bench clean
 
 venv: $(STAMP)
 
@@ -64,6 +65,9 @@ test: build browser lint
 test-quick: build
 	cargo test --release -p deepsea_core --lib
 	$(VPY) -m pytest -q -m "not slow"
+
+fuzz: build
+	DEEPSEA_FUZZ_SEED=$$(date -u +%Y%m%d) DEEPSEA_FUZZ_SCALE=5 $(VPY) -m pytest -q tests/test_fuzz.py
 
 demo: build
 	$(VENV)/bin/deepsea demo --out out

@@ -68,7 +68,7 @@ ENV_KWARGS = st.fixed_dictionaries(
         "control_dt_s": NUMBERS,
         "max_episode_steps": st.one_of(st.integers(-5, 2**70), st.floats(allow_nan=True), st.none()),
         "action_mode": st.one_of(
-            st.sampled_from(["direct", "residual", "Residual", "steer", "yaw_rate"]), st.text(max_size=5)
+            st.sampled_from(["direct", "residual", "Residual", "steer", "yaw_rate", "heading"]), st.text(max_size=5)
         ),
         "randomize": st.one_of(
             st.booleans(),
@@ -273,6 +273,83 @@ def group_vector(examples: int, at_seed: int) -> None:
     case()
 
 
+# -- misuse of the SB3 vector env: indices, seeds, shapes at step_async, calls after close -------------
+
+INDICES = st.one_of(st.none(), st.integers(-5, 5), st.lists(st.integers(-5, 5), max_size=3), st.sampled_from(
+    [2**70, -(2**70), 1.5, "0", [0, "x"], np.int64(1), np.int64(-1), (0, 1), range(2)]))
+SEEDS = st.one_of(st.none(), st.integers(-3, 2**64 + 3), st.sampled_from(
+    [2**70, -1, 1.5, "7", np.int64(3), np.uint64(2**63), True]))
+MISUSE = st.lists(st.one_of(
+    st.tuples(st.sampled_from(["get_attr", "set_attr", "env_method", "env_is_wrapped"]), INDICES),
+    st.tuples(st.just("seed"), SEEDS),
+    st.tuples(st.just("step_async"), st.sampled_from([(2, 4), (3, 4), (4,), (2, 3), (2, 4, 1), ()])),
+    st.tuples(st.sampled_from(["step_wait", "reset", "close"]), st.none()),
+), min_size=1, max_size=6)
+
+
+def _index_ok(i, n: int) -> bool:
+    return isinstance(i, (int, np.integer)) and not isinstance(i, bool) and -n <= int(i) < n
+
+
+def group_vector_misuse(examples: int, at_seed: int) -> None:
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(MISUSE)
+    def case(ops):
+        OUTCOMES["cases"] += 1
+        n = 2
+        venv = DeepSeaMiningVecEnv(n, seed=0)
+        venv.reset()
+        closed, pending = False, False
+        for op, arg in ops:
+            try:
+                if op in ("get_attr", "set_attr", "env_method", "env_is_wrapped"):
+                    given_ = (range(n) if arg is None else [arg] if isinstance(arg, (int, np.integer))
+                              else list(arg) if isinstance(arg, (list, tuple, range)) else [arg])
+                    valid = not closed and all(_index_ok(i, n) for i in given_)
+                    if op == "get_attr":
+                        venv.get_attr("render_mode", indices=arg)
+                    elif op == "set_attr":
+                        venv.set_attr("note", 1, indices=arg)
+                    elif op == "env_method":
+                        venv.env_method("progress", indices=arg)
+                    else:
+                        venv.env_is_wrapped(object, indices=arg)
+                elif op == "seed":
+                    big = isinstance(arg, (int, np.integer)) and not isinstance(arg, bool) and not (
+                        0 <= int(arg) and int(arg) + n - 1 < 2**63)
+                    valid = not closed and (arg is None or (isinstance(arg, (int, np.integer))
+                                                            and not isinstance(arg, bool) and not big))
+                    venv.seed(arg)
+                elif op == "step_async":
+                    valid = not closed and arg == (n, 4)
+                    venv.step_async(np.zeros(arg, np.float32))
+                    pending = True
+                elif op == "step_wait":
+                    valid = not closed and pending
+                    venv.step_wait()
+                    pending = False
+                elif op == "reset":
+                    valid = not closed
+                    venv.reset()
+                    pending = False
+                else:
+                    valid = True
+                    venv.close()
+                    closed = True
+            except (IndexError, ValueError, TypeError, RuntimeError) as e:
+                assert not valid, f"{op}({arg!r}) refused though valid: {type(e).__name__}: {e}"
+                expect_named(e, ["indices", "seed", "action", "closed", "step_async", "index", "integer"])
+                outcome(f"vector misuse: {op} refused")
+                continue
+            assert valid, f"{op}({arg!r}) accepted (closed={closed}, pending={pending})"
+            outcome(f"vector misuse: {op} worked")
+
+    case()
+
+
 # -- mutated scenario files ----------------------------------------------------------------------------
 
 BASE_SCENARIO = """\
@@ -351,7 +428,7 @@ def group_scenarios(examples: int, at_seed: int) -> None:
 
 
 GROUPS = {"env_kwargs": group_env_kwargs, "actions": group_actions, "call_order": group_call_order,
-          "vector": group_vector, "scenarios": group_scenarios}
+          "vector": group_vector, "vector_misuse": group_vector_misuse, "scenarios": group_scenarios}
 
 if __name__ == "__main__":
     name, examples, at_seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])

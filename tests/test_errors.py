@@ -257,7 +257,7 @@ def test_actions_that_are_not_real_numbers_are_refused(action):
     [
         ("num_envs", 2**40, "from 1 to 65536"),
         ("num_envs", 0, "from 1 to 65536"),
-        ("num_envs", 2**70, "fits in 64 bits"),
+        ("num_envs", 2**70, "a 64-bit integer"),
     ],
 )
 def test_env_counts_have_a_named_range(name, value, allowed):

@@ -22,7 +22,7 @@ pub fn int_arg(name: &str, value: &Bound<'_, PyAny>) -> PyResult<i64> {
     if !value.is_instance_of::<PyInt>() && !value.hasattr("__index__")? {
         return Err(wrong(name, value, "an integer"));
     }
-    value.extract::<i64>().map_err(|_| wrong(name, value, "an integer that fits in 64 bits"))
+    value.extract::<i64>().map_err(|_| wrong(name, value, "a 64-bit integer (-2^63 to 2^63 - 1)"))
 }
 
 /// A number (int or float, numpy ones too; not a bool).

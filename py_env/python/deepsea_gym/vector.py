@@ -113,7 +113,10 @@ class DeepSeaMiningVecEnv(_Batched, _SB3VecEnv):
         counted from the end as DummyVecEnv's list does."""
         self._check_open()
         n = self.num_envs
-        given = range(n) if indices is None else [indices] if _is_integer(indices) else list(indices)
+        try:
+            given = range(n) if indices is None else [indices] if _is_integer(indices) else list(indices)
+        except TypeError:  # neither an index nor an iterable of them (a float, say)
+            given = [indices]
         bad = [i for i in given if not _is_integer(i) or not -n <= i < n]
         if bad:
             raise IndexError(f"indices = {indices!r}: {bad[0]!r} is not an env index; there are {n} envs, "
