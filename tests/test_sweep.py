@@ -191,6 +191,16 @@ def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
     figure.write_text(file.read_text().replace('x = "time_s"', 'x = "time"'))
     with pytest.raises(ConfigError, match="figure.x = 'time'"):
         sweep.plan(figure, CONFIGS)
+    # Every problem of the file at once: the header's unknown key and wrong type, a table that is not one, an
+    # unknown table.
+    many = tmp_path / "many.toml"
+    many.write_text("settngs = 1\n" + file.read_text().replace('name = "small"', 'name = "small"\ncolour = 1\n'
+                                                                 'episodes_per_task = "3"').replace("episodes_per_task = 3\n", ""))
+    with pytest.raises(ConfigError) as e:
+        sweep.plan(many, CONFIGS)
+    message = str(e.value)
+    for part in ("3 problems", "sweep.colour: unknown field", "sweep.episodes_per_task: invalid type", "settngs"):
+        assert part in message, message
 
 
 @pytest.mark.slow

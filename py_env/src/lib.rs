@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
+use deepsea_core::io::scenario::{prepare_file, prepare_json};
 use deepsea_core::io::{find_config_dir, load_system as core_load_system, Override};
 use deepsea_core::{run::bench, Error};
 
@@ -153,9 +153,8 @@ fn run_prepared<T: Send>(
     let outcome = detached(py, || {
         let ScenarioSource { source, is_json, base_dir, config_dir } = scenario;
         let prepared = if is_json {
-            let spec = ScenarioSpec::from_json_str(&source, "<scenario>")?;
             let base = base_dir.unwrap_or_else(|| PathBuf::from("."));
-            prepare(spec, "<scenario>", &base, config_dir.as_deref())?
+            prepare_json(&source, "<scenario>", &base, config_dir.as_deref())?
         } else {
             prepare_file(Path::new(&source), config_dir.as_deref())?
         };

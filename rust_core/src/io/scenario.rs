@@ -175,6 +175,24 @@ pub fn prepare_file(path: &Path, config_dir: Option<&Path>) -> Result<PreparedSc
     prepare_with(spec, problems, &source_name, &base, config_dir)
 }
 
+/// Reads, checks and binds a scenario given as JSON text (a Python dict's): every problem at once, as for a
+/// file. Through a TOML value, the file's own path: a JSON null, which TOML has not, is refused as such.
+pub fn prepare_json(
+    text: &str,
+    source_name: &str,
+    base_dir: &Path,
+    config_dir: Option<&Path>,
+) -> Result<PreparedScenario> {
+    let not_a_table = |e: &dyn std::fmt::Display| {
+        ConfigError::single(source_name, "(scenario)", "", format!("is not a valid scenario table: {e}"))
+    };
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| not_a_table(&e))?;
+    let value = toml::Value::try_from(value).map_err(|e| not_a_table(&e))?;
+    let (spec, problems) = deserialize_collecting::<ScenarioSpec>(value, source_name);
+    let Some(spec) = spec else { return Err(ConfigError { source_name: source_name.to_string(), problems }.into()) };
+    prepare_with(spec, problems, source_name, base_dir, config_dir)
+}
+
 /// Checks a scenario and binds it to its system; `base_dir` resolves relative system paths. Four steps:
 /// the scenario's own values, the system it names, the command schedule against that system's drives,
 /// and the time grid.
@@ -555,14 +573,6 @@ fn command_schedule(
 impl ScenarioSpec {
     pub fn from_toml_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
         deserialize(toml::Value::Table(parse_table(text, source_name)?), source_name)
-    }
-
-    pub fn from_json_str(text: &str, source_name: &str) -> std::result::Result<Self, ConfigError> {
-        // Through a JSON value so errors carry key paths, not positions in text the caller never wrote.
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            ConfigError::single(source_name, "(scenario)", "", format!("is not a valid scenario table: {e}"))
-        })?;
-        deserialize(value, source_name)
     }
 
     /// The overrides as dotted keys, nested tables flattened, then what [waves] sets.

@@ -192,17 +192,24 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
     let mut problems = Vec::new();
     let bad = |key: &str, value: String, allowed: &str| Problem { key: key.into(), value, allowed: allowed.into() };
 
-    let header: Header = match table.remove("sweep") {
-        Some(v) => crate::io::toml::deserialize(v, &source).map_err(|e| prefix(e, "sweep"))?,
+    // Every problem of the file at once: the header's, the tables', the axes' and the draws'.
+    let header: Option<Header> = match table.remove("sweep") {
+        Some(v) => {
+            let (header, found) = crate::io::toml::deserialize_collecting::<Header>(v, &source);
+            problems.extend(prefix(ConfigError { source_name: source.clone(), problems: found }, "sweep").problems);
+            header
+        }
         None => {
-            return Err(ConfigError::single(&source, "sweep", "", "is missing: a [sweep] table with name and seeds"))
+            problems.push(bad("sweep", String::new(), "is missing: a [sweep] table with name and seeds"));
+            None
         }
     };
     let settings = match table.remove("settings") {
         None => toml::Table::new(),
         Some(toml::Value::Table(t)) => dotted(&t),
         Some(v) => {
-            return Err(ConfigError::single(&source, "settings", v.to_string(), "must be a table of dotted keys"))
+            problems.push(bad("settings", v.to_string(), "must be a table of dotted keys"));
+            toml::Table::new()
         }
     };
     let axes = parse_axes(table.remove("axes"), &mut problems);
@@ -211,12 +218,12 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
         None => None,
         Some(toml::Value::Table(t)) => Some(t),
         Some(v) => {
-            return Err(ConfigError::single(
-                &source,
+            problems.push(bad(
                 "figure",
                 v.to_string(),
                 "must be a table (x, y, color, marker: columns of the results)",
-            ))
+            ));
+            None
         }
     };
     for key in table.keys() {
@@ -226,6 +233,9 @@ pub fn plan_sweep(file: &Path, config_dir: Option<&Path>) -> Result<SweepPlan, C
             "is not a sweep key; the tables are sweep, settings, axes, sample, figure",
         ));
     }
+    let Some(header) = header else {
+        return Err(ConfigError { source_name: source, problems });
+    };
 
     let mut names = header.controllers.clone();
     names.sort();
