@@ -184,6 +184,11 @@ def test_every_problem_of_a_scenario_file_is_listed_at_once(tmp_path, write_scen
                  "sediment.phi_deg = -4", "set by [overrides]", "controls[0].left_track_m_s = 1.5")
     # --verbose: each problem on its own line, as the one-line message words it.
     assert "\n  colour: unknown field" in proc.stderr
+    # The same scenario given as a dict: the same four, through the same checks.
+    table = tomllib.loads(path.read_text())
+    table["system"] = str(CONFIGS / "system" / "paper.toml")
+    assert_names(config_error(deepsea_gym.simulate, table), "<scenario>: 4 problems", "colour: unknown field",
+                 "controls[1].t_s = 220", "sediment.phi_deg = -4", "controls[0].left_track_m_s = 1.5")
 
 
 def test_every_problem_of_the_env_arguments_is_listed_at_once():
