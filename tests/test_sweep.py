@@ -194,8 +194,9 @@ def test_bad_sweeps_and_arguments_get_one_clear_line(tmp_path):
     # Every problem of the file at once: the header's unknown key and wrong type, a table that is not one, an
     # unknown table.
     many = tmp_path / "many.toml"
-    many.write_text("settngs = 1\n" + file.read_text().replace('name = "small"', 'name = "small"\ncolour = 1\n'
-                                                                 'episodes_per_task = "3"').replace("episodes_per_task = 3\n", ""))
+    header = 'name = "small"\ncolour = 1\nepisodes_per_task = "3"'
+    many.write_text("settngs = 1\n" + file.read_text().replace("episodes_per_task = 3\n", "")
+                    .replace('name = "small"', header))
     with pytest.raises(ConfigError) as e:
         sweep.plan(many, CONFIGS)
     message = str(e.value)
