@@ -244,8 +244,10 @@ def test_a_trained_controller_runs_its_episodes_through_the_env_with_evaluates_f
     assert [r["controller"] for r in rows] == ["pretrained", "baseline"]
     # The same policy on the same path through the single Gymnasium env (deepsea evaluate's route).
     reference, _ = run(Controller("pretrained"), "mode_I", config_dir=CONFIGS)
-    for key in ("status", "time_s", "cross_track_rms_m", "lift_deflection_max_deg", "hose_force_long_min_n"):
+    for key in ("status", "cross_track_rms_m", "lift_deflection_max_deg", "hose_force_long_min_n"):
         assert rows[0][key] == sweep._cell(reference[key]), key
+    # The table's time is the run's to the microsecond.
+    assert rows[0]["time_s"] == sweep._cell(round(reference["time_s"], 6))
     assert rows[0]["time_s"] != rows[1]["time_s"], "the policy drives otherwise than the baseline"
     bad = tmp_path / "bad.toml"
     bad.write_text(file.read_text().replace('"pretrained"', '"no/such/model.zip"'))

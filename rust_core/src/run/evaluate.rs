@@ -232,8 +232,7 @@ pub fn episode_summary(episode: &Episode) -> Value {
         "status": episode.status.name(),
         "failure": failure,
         "path_completed": episode.status == Status::Completed,
-        // To the microsecond: steps × dt carries the product's last-bit error (754.4000000000001).
-        "time_s": (episode.system.elapsed_s() * 1e6).round() / 1e6,
+        "time_s": episode.system.elapsed_s(),
         "path_length_m": episode.path.length_m,
         "path_s_reached_m": episode.s_reached_m,
         "cross_track_rms_m": st.cross_track_rms_m(),

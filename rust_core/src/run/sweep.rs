@@ -152,7 +152,15 @@ fn row(episode: &SweepEpisode, summary: &Value) -> Value {
         row.insert(key.clone(), serde_json::to_value(value).unwrap_or(Value::Null));
     }
     for key in SUMMARY_COLUMNS {
-        row.insert(key.into(), summary.get(key).cloned().unwrap_or(Value::Null));
+        let mut value = summary.get(key).cloned().unwrap_or(Value::Null);
+        if key == "time_s" {
+            // The table's time to the microsecond: steps × dt carries the product's last-bit error
+            // (754.4000000000001), which the run's own files keep so that they agree with each other.
+            if let Some(t) = value.as_f64() {
+                value = json!((t * 1e6).round() / 1e6);
+            }
+        }
+        row.insert(key.into(), value);
     }
     Value::Object(row)
 }
