@@ -3,7 +3,7 @@
 #   make build   build the Rust extension (release) and install the package editable, with its test, views,
 #                ray, docs and sb3 extras (numpy, matplotlib, pytest, plotly, RLlib, MkDocs, ...)
 #   make test    build (and Debian's Chromium for the replay page's test), then the lint, the Rust tests and the
-#                Python tests, among them the quick validation report
+#                Python tests on two workers (pytest-xdist, a file to a worker), among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make lint    cargo fmt --check, cargo clippy (every target, warnings are errors) and ruff
 #   make test-quick  build, then the Rust unit tests and the Python tests not marked slow (about 30 s warm)
@@ -59,7 +59,7 @@ lint: build
 
 test: build browser lint
 	cargo test --release -p deepsea_core
-	DEEPSEA_REQUIRE_BROWSER=1 $(VPY) -m pytest -q
+	DEEPSEA_REQUIRE_BROWSER=1 $(VPY) -m pytest -q -n 2 --dist loadfile
 
 # The everyday loop: the Rust unit tests and the Python tests not marked slow (pyproject.toml's markers).
 test-quick: build
