@@ -6,7 +6,7 @@
 #                Python tests on two workers (pytest-xdist, a file to a worker), among them the quick validation report
 #                (tests/test_validate.py runs `deepsea validate --quick`: fails if any row leaves its tolerance)
 #   make lint    cargo fmt --check, cargo clippy (every target, warnings are errors) and ruff
-#   make test-quick  build, then the Rust unit tests and the Python tests not marked slow (about 30 s warm)
+#   make test-quick  build, then the Rust unit tests and the Python tests not marked slow (under a minute warm)
 #   make fuzz    build, then the fuzz groups (tests/test_fuzz.py) with today's seed and 5 times the cases
 #   make demo    build, then run every configs/scenarios/*.toml with plots into out/
 #   make docs    build, then the docs' generated tables (docs/gen_tables.py) and the site into site/
