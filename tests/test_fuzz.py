@@ -18,7 +18,7 @@ pytestmark = pytest.mark.slow
 
 pytest.importorskip("hypothesis")
 DRIVER = Path(__file__).with_name("fuzz_driver.py")
-# Cases per group: 1,900 in all, about 45 s here. `make test` fixes the seed so a failure reproduces;
+# Cases per group. `make test` fixes the seed so a failure reproduces;
 # `make fuzz` sets DEEPSEA_FUZZ_SEED to the day (YYYYMMDD) and DEEPSEA_FUZZ_SCALE to 5, so each day searches
 # cases no earlier day tried (a failure's message gives the seed that reproduces it).
 GROUPS = {"env_kwargs": 500, "actions": 500, "call_order": 200, "vector": 200, "vector_misuse": 100,

@@ -352,6 +352,12 @@ impl Checker {
 }
 
 impl SystemConfig {
+    /// How far the buffer hangs above the seafloor with the lift pipe straight down, m: the drop the hose
+    /// must span to the miner.
+    pub fn buffer_above_seafloor_m(&self) -> f64 {
+        self.water.depth_m - (self.lift_pipe.length_m + self.buffer.height_m)
+    }
+
     /// Range checks of every value, and of the relations between values that geometry needs.
     pub fn validate(&self) -> Vec<Problem> {
         let mut c = Checker { problems: Vec::new() };
@@ -529,7 +535,7 @@ impl SystemConfig {
             );
         }
         // The hose hangs from the buffer to the miner on the seafloor: shorter than that drop, no start exists.
-        let drop_m = w.depth_m - hanging_m;
+        let drop_m = self.buffer_above_seafloor_m();
         if drop_m > 0.0 && self.hose.length_m <= drop_m && !c.problems.iter().any(|p| p.key == "hose.length_m") {
             c.fail(
                 "hose.length_m",

@@ -285,8 +285,7 @@ fn hose_reach_problems(spec: &ScenarioSpec, system: &SystemConfig) -> Vec<Proble
     let Some(end) = &spec.hose_end else { return Vec::new() };
     let mut problems = Vec::new();
     let hose_m = system.hose.length_m;
-    let drop_m =
-        system.water.depth_m - system.lift_pipe.length_m - system.buffer.height_m - end.height_above_seafloor_m;
+    let drop_m = system.buffer_above_seafloor_m() - end.height_above_seafloor_m;
     let reach_m = (hose_m * hose_m - drop_m * drop_m).max(0.0).sqrt();
     let ship = [spec.initial.ship_x_m, spec.initial.ship_y_m];
     let from_ship = |x: f64, y: f64| (x - ship[0]).hypot(y - ship[1]);

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::SystemConfig;
 use crate::error::Problem;
 use crate::math::wrap_angle_rad;
-use crate::system::Episode;
+use crate::system::{relay_turn_m_s, Episode};
 
 /// Action components: left track, right track, ship along the path, ship across it.
 pub const ACT: usize = 4;
@@ -183,30 +183,21 @@ impl Drive {
         let [along, across] = self.ship_path_m_s;
         let mut ship = [along * heading.cos() - across * heading.sin(), along * heading.sin() + across * heading.cos()];
         let mut tracks = self.tracks_m_s;
-        if self.mode == ActionMode::YawRate {
-            let m = &e.system.miner.state;
-            let yaw_rate_rad_s = (m.orientation.to_rotation_matrix() * m.angular_velocity_rad_s).z;
-            let short_rad_s = self.yaw_rate_demand_rad_s - yaw_rate_rad_s;
-            let half = if short_rad_s > YAW_RATE_BAND_RAD_S {
-                self.turn_half_difference_m_s
-            } else if short_rad_s < -YAW_RATE_BAND_RAD_S {
-                -self.turn_half_difference_m_s
-            } else {
-                0.0
-            };
-            tracks = [tracks[0] - half, tracks[1] + half];
-        }
-        if self.mode == ActionMode::Heading {
-            let (_, _, yaw) = e.system.miner.state.orientation.euler_angles();
-            // > 0: the miner points left of the demand, so it turns right (left track faster).
-            let off_rad = wrap_angle_rad(yaw - heading - self.heading_demand_rad);
-            let half = if off_rad > self.heading_band_rad {
-                -self.turn_half_difference_m_s
-            } else if off_rad < -self.heading_band_rad {
-                self.turn_half_difference_m_s
-            } else {
-                0.0
-            };
+        // The inner loops: the baseline's relay on the yaw rate's excess over its demand, or the heading's.
+        let off = match self.mode {
+            ActionMode::YawRate => {
+                let m = &e.system.miner.state;
+                let yaw_rate_rad_s = (m.orientation.to_rotation_matrix() * m.angular_velocity_rad_s).z;
+                Some((yaw_rate_rad_s - self.yaw_rate_demand_rad_s, YAW_RATE_BAND_RAD_S))
+            }
+            ActionMode::Heading => {
+                let (_, _, yaw) = e.system.miner.state.orientation.euler_angles();
+                Some((wrap_angle_rad(yaw - heading - self.heading_demand_rad), self.heading_band_rad))
+            }
+            _ => None,
+        };
+        if let Some((error, band)) = off {
+            let half = relay_turn_m_s(error, band, self.turn_half_difference_m_s);
             tracks = [tracks[0] - half, tracks[1] + half];
         }
         if matches!(self.mode, ActionMode::Steer | ActionMode::YawRate | ActionMode::Heading) {

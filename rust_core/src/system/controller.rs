@@ -20,6 +20,20 @@ use crate::math::wrap_angle_rad;
 use crate::physics::CoupledSystem;
 use crate::system::{MiningPath, Projection};
 
+/// The relay that turns the miner, as the right track's share of the firm pair (the left takes the
+/// opposite): `error` > `band` means the miner is left of (or turning faster left than) what it should, so
+/// it turns right, -`half_m_s`; below -`band` it turns left, +`half_m_s`; within the band the tracks run
+/// equal. The baseline's heading law and the env's heading and yaw-rate actions all switch through it.
+pub fn relay_turn_m_s(error: f64, band: f64, half_m_s: f64) -> f64 {
+    if error > band {
+        -half_m_s
+    } else if error < -band {
+        half_m_s
+    } else {
+        0.0
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaselineController {
     pub gains: ControllerConfig,
@@ -100,16 +114,8 @@ impl BaselineController {
 
     fn tracks(&self, g: MinerGuidance) -> (f64, f64) {
         let k = &self.gains;
-        let band = k.heading_deadband_deg.to_radians();
-        let half = 0.5 * k.turn_track_difference_m_s;
-        // Heading error > 0: the miner points left of where it should, so turn right (left track faster).
-        let turn = if g.heading_error_rad > band {
-            -half
-        } else if g.heading_error_rad < -band {
-            half
-        } else {
-            0.0
-        };
+        let turn =
+            relay_turn_m_s(g.heading_error_rad, k.heading_deadband_deg.to_radians(), 0.5 * k.turn_track_difference_m_s);
         let clip = |v: f64| v.clamp(-self.max_track_m_s, self.max_track_m_s);
         (clip(g.mean_speed_m_s - turn), clip(g.mean_speed_m_s + turn))
     }

@@ -382,9 +382,7 @@ impl LaneGeneratorSpec {
         Ok(spec)
     }
 
-    /// The pattern for `seed`, starting at `start_xy_m`: the same seed gives the same path on every machine
-    /// (ChaCha8 is specified bit for bit).
-    /// What the pattern of `seed` draws from the ranges, in the order [`Self::generate`] lays it out.
+    /// What the pattern of `seed` draws from the ranges, the values [`Self::generate`] lays it out from.
     pub fn draws(&self, seed: u64) -> LaneDraws {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -399,6 +397,8 @@ impl LaneGeneratorSpec {
         LaneDraws { lanes, lane_length_m, lane_spacing_m, turn_radius_m, heading_deg, cross_lane_length_m, left }
     }
 
+    /// The pattern for `seed`, starting at `start_xy_m`: the same seed gives the same path on every machine
+    /// (ChaCha8 is specified bit for bit).
     pub fn generate(&self, seed: u64, start_xy_m: [f64; 2]) -> MiningPath {
         let d = self.draws(seed);
         let (heading, lane, spacing, radius, cross, lanes) = (
