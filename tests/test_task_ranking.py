@@ -68,3 +68,20 @@ def test_the_default_training_configs_are_the_benchmarks_of_the_default_task(alg
     assert {k: v for k, v in vars(named).items() if k != "source"} == {
         k: v for k, v in vars(bench).items() if k != "source"
     }
+
+
+@pytest.mark.parametrize("algorithm", ["ppo", "sac"])
+def test_the_heading_tasks_benchmark_configs_are_the_yaw_rate_tasks(algorithm):
+    # What docs/benchmark.md compares: one set of hyperparameters for the two inner loops.
+    from deepsea_gym import default_config_dir
+    from deepsea_training.config import load
+
+    bench = default_config_dir() / "train" / "benchmark"
+    heading = load(bench / f"DeepSeaPathFollowingHeading-v0_{algorithm}.toml")
+    yaw_rate = load(bench / f"DeepSeaPathFollowingYawRate-v0_{algorithm}.toml")
+    assert heading.variant == "DeepSeaPathFollowingHeading-v0"
+    # The variants' kwargs differ in the action mode alone; the hyperparameters not at all.
+    assert (heading.env.pop("action_mode"), yaw_rate.env.pop("action_mode")) == ("heading", "yaw_rate")
+    assert {k: v for k, v in vars(heading).items() if k not in ("source", "variant")} == {
+        k: v for k, v in vars(yaw_rate).items() if k not in ("source", "variant")
+    }
