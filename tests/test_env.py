@@ -344,6 +344,22 @@ def test_a_zero_residual_action_drives_like_the_baseline():
     assert baseline["time_s"] <= steps <= baseline["time_s"] + 1.0
 
 
+def test_the_baseline_action_is_zero_for_residual_the_command_for_direct_and_refused_for_yaw_rate():
+    from deepsea_gym.vector import DeepSeaMiningVectorEnv
+
+    residual = DeepSeaMiningEnv(path="mode_I", action_mode="residual")
+    residual.reset(seed=0)
+    assert residual.baseline_action().tolist() == [0.0] * 4
+    heading = DeepSeaMiningVectorEnv(num_envs=2, path="mode_I", action_mode="heading")
+    heading.reset(seed=0)
+    a = heading.baseline_actions()
+    # At the start: the start ramp's speed (a twentieth of cruise), the path's heading, the ship as it tows.
+    assert a.shape == (2, 4) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
+    assert np.all(a[:, 2:] == 0) and np.all(a[:, 0] > 0)
+    with pytest.raises(deepsea_gym.ConfigError, match="action_mode = \"yaw_rate\""):
+        DeepSeaMiningEnv(path="mode_I", action_mode="yaw_rate").baseline_action()
+
+
 @pytest.mark.slow
 def test_episodes_start_yawed_and_in_a_current():
     """The static shape every episode starts from is solved with the miner yawed and in a current (its

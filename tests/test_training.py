@@ -140,6 +140,33 @@ def test_init_fine_tunes_a_trained_model_with_the_config_s_hyperparameters(tmp_p
 
 
 @pytest.mark.slow
+def test_imitation_fits_the_baseline_before_ppo_and_keeps_the_warm_start_as_a_checkpoint(tmp_path):
+    from stable_baselines3 import PPO
+
+    run = tmp_path / "run"
+    config = tmp_path / "imitation.toml"
+    config.write_text((ROOT / "configs" / "train" / "ppo_heading_imitation.toml").read_text()
+                      .replace("steps = 65536", "steps = 8192"))
+    proc = run_cli("train", "--config", config, "--timesteps", "2048", "--out", run, "--no-progress-bar")
+    assert proc.returncode == 0, proc.stderr
+    meta = json.loads((run / "meta.json").read_text())
+    assert meta["imitation"]["transitions"] == 8192 and meta["imitation"]["noise"] == 0.1
+    # The fitted mean is the baseline's action to a few hundredths of the box; the spread is the config's.
+    assert meta["imitation"]["action_mse"] < 1e-3
+    warm = PPO.load(run / "checkpoints" / "ppo_0_steps.zip", device="cpu")
+    assert float(warm.policy.log_std.mean()) == pytest.approx(-2.0)
+    assert (run / "checkpoints" / "ppo_vecnormalize_0_steps.pkl").is_file()
+    # A warm start is one of PPO's and needs an action mode that has the baseline's action.
+    bad = tmp_path / "bad.toml"
+    bad.write_text(config.read_text().replace('variant = "DeepSeaPathFollowingHeading-v0"',
+                                              'variant = "DeepSeaPathFollowingYawRate-v0"')
+                   .replace("noise = 0.1", "noise = 3"))
+    proc = run_cli("train", "--config", bad, "--out", tmp_path / "r2")
+    assert proc.returncode == 2
+    assert "imitation.noise = 3: must be in [0, 1]" in proc.stderr and "action_mode 'yaw_rate'" in proc.stderr
+
+
+@pytest.mark.slow
 def test_the_bundled_policy_completes_mode_i():
     summary = deepsea_gym.evaluate("I", controller="pretrained")
     assert summary["path_completed"] is True

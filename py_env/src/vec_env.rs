@@ -298,6 +298,13 @@ impl VecEnvCore {
         step_record(py, &self.inner, &results)
     }
 
+    /// Every env's action that drives now as the baseline controller would (num_envs x 4, float32): the
+    /// target of an imitation of the baseline. A ConfigError for the action modes that have none.
+    fn baseline_actions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let actions = self.inner.baseline_actions().map_err(to_py_err)?;
+        Ok(rows(py, actions.into_iter(), ACT))
+    }
+
     /// Checks an action batch's shape as `step` does, without stepping: SB3's `step_async` refuses a wrong
     /// one at its call, not at `step_wait`'s.
     fn check_actions(&self, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {

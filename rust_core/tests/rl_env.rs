@@ -3,7 +3,7 @@
 
 use deepsea_core::io::env::{load_env_config, resolve_path, EnvArgs, LooseTable};
 use deepsea_core::rl::{
-    ActionMode, Autoreset, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION,
+    baseline_action, ActionMode, Autoreset, EnvConfig, EnvSpec, PathSource, RewardTerms, VecEnvCore, ACT, OBSERVATION,
     OBSERVATION_NAMES, REWARD_TERMS,
 };
 use deepsea_core::system::LaneGeneratorSpec;
@@ -438,10 +438,10 @@ fn a_heading_demand_is_held_by_the_relay_and_the_baselines_guidance_through_it_d
             "demand {demand}: {off_deg:.2}° off the path, wanted {wanted_deg:.2}° within {band_deg}° + 1°"
         );
     }
-    // The baseline's guidance (its intercept and its heading 3 m ahead, its speeds, sampled once a control
-    // step) through the heading demand completes mode I about as the baseline does: the inner loop is the
-    // baseline's relay, so the action space costs no accuracy. The reference is the baseline itself
-    // (a zero residual action), run here.
+    // The baseline's guidance (its intercept and its heading 3 m ahead, its speeds) as the heading action,
+    // sampled once a control step (`baseline_action`, the target `deepsea imitate` fits), completes mode I
+    // about as the baseline does: the inner loop is the baseline's relay, so the action space costs no
+    // accuracy. The reference is the baseline itself (a zero residual action), run here.
     let rms = |r: &[f64]| (r.iter().map(|e| e * e).sum::<f64>() / r.len() as f64).sqrt();
     let run = |mode: ActionMode, act: &dyn Fn(&deepsea_core::system::Episode) -> [f32; ACT]| {
         let mut core = VecEnvCore::new(spec(mode), 1, 1, Autoreset::Disabled, None).unwrap();
@@ -453,19 +453,24 @@ fn a_heading_demand_is_held_by_the_relay_and_the_baselines_guidance_through_it_d
         (r, rms(&cross_track), core.episodes[0].system.elapsed_s())
     };
     let (base, base_rms, base_s) = run(ActionMode::Residual, &|_| [0.0; ACT]);
-    let (guided, guided_rms, guided_s) = run(ActionMode::Heading, &|e| {
-        let g = &paper_config().controller;
-        let cap = g.max_intercept_angle_deg.to_radians();
-        let intercept = -(g.cross_track_gain_per_m * e.at.cross_track_m).atan().clamp(-cap, cap);
-        let (_, ahead) = e.path.point_at(e.at.s_m + g.heading_lead_m);
-        let offset = deepsea_core::math::wrap_angle_rad(ahead - e.at.heading_rad) + intercept;
-        let turning = e.path.max_abs_curvature_between(e.at.s_m, e.at.s_m + g.turn_preview_m) > 0.0;
-        let remaining = e.path.length_m - e.at.s_m;
-        let ramp = (e.system.time_s / g.start_ramp_s).clamp(0.05, 1.0);
-        let speed =
-            if turning { g.turn_speed_m_s } else { g.cruise_speed_m_s }.min(0.05 + 0.2 * remaining.max(0.0)) * ramp;
-        [speed as f32, (offset / HEADING_DEMAND_MAX_DEG.to_radians()) as f32, 0.0, 0.0]
-    });
+    let as_baseline =
+        |mode: ActionMode| move |e: &deepsea_core::system::Episode| baseline_action(mode, e).unwrap().map(|v| v as f32);
+    let (guided, guided_rms, guided_s) = run(ActionMode::Heading, &as_baseline(ActionMode::Heading));
+    // The direct action of the baseline's command is that command, but held for a control step (1 s) where
+    // the baseline recomputes it every 0.1 s: its relay switches ten times more coarsely, within the heading
+    // action's tolerance.
+    let (direct, direct_rms, direct_s) = run(ActionMode::Direct, &as_baseline(ActionMode::Direct));
+    assert!(direct.is_success, "direct: {:?}", direct.violations);
+    assert!(
+        direct_rms < 1.5 * base_rms + 0.05 && direct_s < 1.05 * base_s,
+        "direct through baseline_action: {direct_rms:.3} m rms in {direct_s:.0} s; the baseline {base_rms:.3} m in \
+         {base_s:.0} s"
+    );
+    assert!(baseline_action(
+        ActionMode::YawRate,
+        &VecEnvCore::new(spec(ActionMode::YawRate), 1, 1, Autoreset::Disabled, None).unwrap().episodes[0]
+    )
+    .is_none());
     assert!(base.is_success && guided.is_success, "baseline {:?}, guided {:?}", base.violations, guided.violations);
     assert!(
         guided_rms < 1.5 * base_rms + 0.05 && guided_s < 1.05 * base_s,

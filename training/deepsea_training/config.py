@@ -15,7 +15,7 @@ ALGORITHMS = ("ppo", "sac")
 # RLlib's PPO on a local Ray or a cluster (deepsea_training.rllib; its config's own keys).
 RLLIB_ALGORITHM = "rllib_ppo"
 _TOP = {"algorithm", "timesteps", "seed", "torch_threads", "num_envs", "env_threads", "variant", "env", "normalize",
-        "ppo", "sac", "checkpoints", "evaluation"}
+        "ppo", "sac", "checkpoints", "evaluation", "imitation"}
 # The [env] keys are the env's own keyword arguments (one owner: its signature), less the two a training run
 # sets itself.
 _ENV = set(inspect.signature(DeepSeaMiningEnv.__init__).parameters) - {"self", "render_mode", "config_dir"}
@@ -47,6 +47,8 @@ class TrainConfig:
     eval_paths: list[str] = field(default_factory=list)
     variant: str | None = None
     """A registered variant's id (configs/env/variants.toml, without the deepsea_gym/ namespace), or None."""
+    imitation: dict[str, Any] | None = None
+    """``[imitation]``: a warm start from the baseline before PPO (deepsea_training.imitate), or None."""
 
 
 def _unknown(problems: list[str], table: dict, allowed: set[str], where: str) -> None:
@@ -131,6 +133,20 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
     if not (isinstance(eval_paths, list) and eval_paths and all(isinstance(p, str) for p in eval_paths)):
         problems.append(f"evaluation.paths = {eval_paths!r}: must be a list of path names")
         eval_paths = ["mode_I"]
+    imitation = None
+    if "imitation" in raw:
+        from . import imitate
+
+        table = raw["imitation"]
+        if not isinstance(table, dict):
+            problems.append(f"imitation = {table!r}: must be a table")
+            table = {}
+        imitation = imitate.check(table, problems)
+        if algorithm != "ppo":
+            problems.append(f"imitation: only for ppo configs (this is {algorithm}): it fits PPO's policy and value")
+        if env.get("action_mode") not in ("direct", "residual", "heading"):
+            problems.append(f"imitation: env action_mode {env.get('action_mode')!r} has no action equal to the "
+                            "baseline's; must be direct, residual or heading")
     config = TrainConfig(
         source=str(path), algorithm=algorithm, timesteps=steps,
         seed=_int(problems, raw, "seed", "", 0), torch_threads=_int(problems, raw, "torch_threads", "", 1),
@@ -138,7 +154,7 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
         env=env, normalize=normalize, hyper=hyper,
         checkpoint_every=_int(problems, checkpoints, "every_steps", "checkpoints.", 1),
         eval_every=_int(problems, evaluation, "every_steps", "evaluation.", 1), eval_paths=eval_paths,
-        variant=variant,
+        variant=variant, imitation=imitation,
     )
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))

@@ -292,6 +292,15 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress_bar: bool, overwr
         venv, model, initialised_from = init_model(cfg, raw, init, tensorboard_log=str(out / "tb"))
     else:
         venv, model = new_model(cfg, raw, tensorboard_log=str(out / "tb"))
+    imitation = None
+    if cfg.imitation is not None and not resume and init is None:
+        from .imitate import imitate
+
+        imitation = imitate(model, venv, cfg.imitation, seed=cfg.seed, log=lambda line: print(line, flush=True))
+        # The warm start before any reinforcement learning, as a checkpoint at step 0: evaluable as a controller.
+        (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        save_set(model, venv, out / "checkpoints" / f"{cfg.algorithm}_0_steps.zip",
+                 out / "checkpoints" / f"{cfg.algorithm}_vecnormalize_0_steps.pkl", None)
     start_steps = int(model.num_timesteps)
     if resume and previous.get("finished") is False and previous.get("target_timesteps"):
         target = int(previous["target_timesteps"])
@@ -370,6 +379,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress_bar: bool, overwr
         "learning_curve_end": [],
         "resumed": resume,
         "initialised_from": initialised_from if init is not None else previous.get("initialised_from"),
+        "imitation": imitation if imitation is not None else previous.get("imitation"),
         "model_timesteps": previous.get("model_timesteps"),
         "finished": False,
         "interrupted": None,

@@ -343,6 +343,11 @@ class DeepSeaMiningEnv(gym.Env):
         self._core.max_episode_steps = steps
         self._kwargs["max_episode_steps"] = self._core.max_episode_steps
 
+    def baseline_action(self) -> np.ndarray:
+        """(4,) float32: the action that drives now as the baseline controller would (direct, residual and
+        heading action modes; a ConfigError for the others)."""
+        return self._core.baseline_actions()[0]
+
     def render_data(self) -> dict[str, Any]:
         """The state a frame is drawn from (``_core._RenderData``: miner, buffer, ship, pipe shape, time, path
         progress, deflection), also what an evaluation records per step."""

@@ -60,6 +60,13 @@ class _Batched:
                           "threads that share them (many times slower); threads=None takes the cores", stacklevel=3)
         return self._core.num_envs
 
+    def baseline_actions(self) -> np.ndarray:
+        """(num_envs, 4) float32: each env's action that drives now as the baseline controller would, for
+        the action modes that have one (direct, residual: zeros, heading); a ConfigError naming the others.
+        The target of an imitation of the baseline (``deepsea imitate``)."""
+        self._check_open()
+        return self._core.baseline_actions()
+
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError(f"{type(self).__name__} is closed: make a new one")

@@ -116,6 +116,36 @@ pub(super) fn clip(a: &[f32; ACT]) -> ([f64; ACT], u32) {
     (clipped, outside)
 }
 
+/// The action that, in `mode`, drives now as the baseline controller would: the target an imitation of
+/// the baseline learns (`deepsea imitate`). Direct: its command over the drives' top speeds (the ship in the
+/// path frame); residual: zero; heading: its speed and its wanted heading (the intercept on the path's
+/// heading a little ahead) off the path's at the projection, the ship as it tows. The yaw-rate and steer
+/// modes have no action equal to the relay's, so None.
+pub fn baseline_action(mode: ActionMode, e: &Episode) -> Option<[f64; ACT]> {
+    let (max_track_m_s, max_ship_m_s) = e.controller.max_speeds_m_s();
+    let heading = e.at.heading_rad;
+    match mode {
+        ActionMode::Residual => Some([0.0; ACT]),
+        ActionMode::Heading => {
+            if !e.is_running() {
+                return Some([0.0; ACT]);
+            }
+            let g = e.controller.guidance(&e.system, &e.path, &e.at);
+            let (_, _, yaw) = e.system.miner.state.orientation.euler_angles();
+            let wanted_off_path_rad = wrap_angle_rad(yaw - g.heading_error_rad - heading);
+            let demand = (wanted_off_path_rad / HEADING_DEMAND_MAX_DEG.to_radians()).clamp(-1.0, 1.0);
+            Some([g.mean_speed_m_s / max_track_m_s, demand, 0.0, 0.0])
+        }
+        ActionMode::Direct => {
+            let c = e.controller.command(&e.system, &e.path, &e.at, !e.is_running());
+            let along = c[2] * heading.cos() + c[3] * heading.sin();
+            let across = -c[2] * heading.sin() + c[3] * heading.cos();
+            Some([c[0] / max_track_m_s, c[1] / max_track_m_s, along / max_ship_m_s, across / max_ship_m_s])
+        }
+        ActionMode::Steer | ActionMode::YawRate => None,
+    }
+}
+
 /// A clipped action turned into speeds, held for a control step.
 pub(super) struct Drive {
     mode: ActionMode,

@@ -28,7 +28,8 @@ mod termination;
 mod vec_env;
 
 pub use actions::{
-    ActionMode, ResidualScale, ACT, HEADING_DEMAND_MAX_DEG, YAW_RATE_BAND_RAD_S, YAW_RATE_DEMAND_MAX_RAD_S,
+    baseline_action, ActionMode, ResidualScale, ACT, HEADING_DEMAND_MAX_DEG, YAW_RATE_BAND_RAD_S,
+    YAW_RATE_DEMAND_MAX_RAD_S,
 };
 pub use config::{EnvConfig, EnvSpec, PathSource, TaskConfig, MAX_EPISODE_STEPS_ALLOWED};
 pub use cost::{CostConfig, CostTerms, COST_TERMS};

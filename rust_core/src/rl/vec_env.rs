@@ -6,7 +6,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::actions::{clip, Drive, Limited, ACT};
+use super::actions::{baseline_action, clip, ActionMode, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
 
@@ -400,6 +400,27 @@ impl VecEnvCore {
             }
         }
         Ok(())
+    }
+
+    /// Every env's [`baseline_action`] now (what the baseline would do from the state the last observation
+    /// shows), or an error naming the action modes that have one.
+    pub fn baseline_actions(&self) -> Result<Vec<[f32; ACT]>> {
+        let mode = self.shared.spec.action_mode;
+        self.episodes
+            .iter()
+            .map(|e| {
+                baseline_action(mode, e).map(|a| a.map(|v| v as f32)).ok_or_else(|| {
+                    ConfigError::single(
+                        "<env kwargs>",
+                        "action_mode",
+                        if mode == ActionMode::YawRate { "\"yaw_rate\"" } else { "\"steer\"" },
+                        "baseline_actions needs an action mode with an action equal to the baseline's: \
+                         direct, residual or heading",
+                    )
+                    .into()
+                })
+            })
+            .collect()
     }
 
     pub fn path_seed(&self, i: usize) -> Option<u64> {

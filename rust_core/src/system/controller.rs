@@ -64,6 +64,11 @@ impl BaselineController {
         }
     }
 
+    /// The tracks' and the ship's top speeds, m/s (the system's drives).
+    pub fn max_speeds_m_s(&self) -> (f64, f64) {
+        (self.max_track_m_s, self.max_ship_m_s)
+    }
+
     /// The command in force at the system's current pipeline step: recomputed every `hold_steps` steps
     /// (a zero-order hold at `controller.update_interval_s`), and at once when the path is finished. The
     /// controller's rate is its own setting, so a smaller pipeline step refines the integration without
