@@ -427,8 +427,119 @@ def group_scenarios(examples: int, at_seed: int) -> None:
     case()
 
 
+# -- training faults ---------------------------------------------------------------------------------------
+
+FAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "train" / "demo.toml"
+
+
+def _train(run: Path, config: Path, *extra: str, wait: bool = True):
+    import subprocess
+
+    command = [sys.executable, "-m", "deepsea_gym.cli", "train", "--config", str(config), "--out", str(run),
+               "--no-progress-bar", *extra]
+    if wait:
+        return subprocess.run(command, capture_output=True, text=True, timeout=600)
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _checkpoint_steps(run: Path) -> list[int]:
+    return sorted(int(p.stem.split("_")[1]) for p in (run / "checkpoints").glob("ppo_*_steps.zip"))
+
+
+def _wait_for_new_checkpoint(run: Path, proc, before: list[int], timeout_s: float = 300.0) -> None:
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise AssertionError(f"training ended before its fault: {proc.communicate()[1][-2000:]}")
+        if [k for k in _checkpoint_steps(run) if k not in before]:
+            return
+        time.sleep(0.2)
+    raise AssertionError("no checkpoint in time")
+
+
+@st.composite
+def fault_plans(draw):
+    """What happens to a run: stopped while training (a signal, or killed outright) once or twice, a second
+    writer tried while it trains, then its newest files cut short or removed as a crash leaves them."""
+    rounds = draw(st.lists(st.sampled_from(["SIGINT", "SIGTERM", "SIGKILL"]), min_size=1, max_size=2))
+    second_writer = draw(st.booleans())
+    damage = draw(st.lists(st.sampled_from(["cut_checkpoint", "cut_statistics", "remove_model", "cut_model"]),
+                           max_size=3, unique=True))
+    fraction = draw(st.floats(0.0, 0.999))
+    return rounds, second_writer, damage, fraction
+
+
+def group_training_faults(examples: int, at_seed: int) -> None:
+    """``deepsea train`` in a subprocess under faults: whatever happened, ``--resume`` finishes the run with a
+    model that loads, or refuses naming why (nothing whole left); a second writer is refused naming the
+    first; no traceback reaches the user."""
+    import shutil
+    import signal
+
+    folder = Path(tempfile.mkdtemp(prefix="fuzz_training_"))
+    config = folder / "quick.toml"
+    # Checkpoints every 256 steps, evaluations rare: a run reaches its first checkpoint in seconds.
+    config.write_text(FAULT_CONFIG.read_text().replace("every_steps = 25000", "every_steps = 256")
+                      .replace("every_steps = 10000", "every_steps = 100000"))
+
+    @seed(at_seed)
+    @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(fault_plans())
+    def case(plan):
+        rounds, second_writer, damage, fraction = plan
+        OUTCOMES["cases"] += 1
+        run = folder / "run"
+        shutil.rmtree(run, ignore_errors=True)
+        for i, stop in enumerate(rounds):
+            before = _checkpoint_steps(run) if run.exists() else []
+            proc = _train(run, config, *(["--resume"] if i else ["--timesteps", "200000"]), wait=False)
+            _wait_for_new_checkpoint(run, proc, before)
+            if second_writer and i == 0:
+                other = _train(run, config, "--resume")
+                assert other.returncode == 2 and f"pid {proc.pid}" in other.stderr, other.stderr[-2000:]
+                outcome("training: a second writer refused, naming the first")
+            proc.send_signal(getattr(signal, stop))
+            _, err = proc.communicate(timeout=300)
+            assert "Traceback" not in err, err[-3000:]
+            outcome(f"training: stopped by {stop}")
+        steps = _checkpoint_steps(run)
+        newest = run / "checkpoints" / f"ppo_{steps[-1]}_steps.zip"
+        statistics = run / "checkpoints" / f"ppo_vecnormalize_{steps[-1]}_steps.pkl"
+        for d in damage:
+            target = {"cut_checkpoint": newest, "cut_statistics": statistics, "remove_model": None,
+                      "cut_model": run / "model.zip"}[d]
+            if d == "remove_model":
+                (run / "model.zip").unlink(missing_ok=True)
+            elif target.is_file():
+                data = target.read_bytes()
+                target.write_bytes(data[: int(len(data) * fraction)])
+            outcome(f"training: {d}")
+        meta = json.loads((run / "meta.json").read_text())
+        # The run's planned 200,000 steps shortened, as a user would not, to keep the case short.
+        meta.update(finished=False, target_timesteps=max(steps[-1], int(meta.get("timesteps") or 0)) + 256)
+        (run / "meta.json").write_text(json.dumps(meta))
+        proc = _train(run, config, "--resume")
+        assert "Traceback" not in proc.stderr, proc.stderr[-3000:]
+        if proc.returncode == 2:
+            assert "--resume" in proc.stderr and "whole" in proc.stderr, proc.stderr[-2000:]
+            outcome("training: resume refused, nothing whole left")
+            return
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        after = json.loads((run / "meta.json").read_text())
+        assert after["finished"] is True, after
+        from stable_baselines3 import PPO
+
+        PPO.load(run / "model.zip", device="cpu")
+        outcome("training: resumed to the end, the model loads")
+
+    case()
+
+
 GROUPS = {"env_kwargs": group_env_kwargs, "actions": group_actions, "call_order": group_call_order,
-          "vector": group_vector, "vector_misuse": group_vector_misuse, "scenarios": group_scenarios}
+          "vector": group_vector, "vector_misuse": group_vector_misuse, "scenarios": group_scenarios,
+          "training_faults": group_training_faults}
 
 if __name__ == "__main__":
     name, examples, at_seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])

@@ -1,5 +1,6 @@
 """Fuzzing in the tests: Hypothesis generates env keyword arguments, actions (dtypes,
-shapes, values), call orders, vector-env batches and mutated scenario files (tests/fuzz_driver.py), each
+shapes, values), call orders, vector-env batches, mutated scenario files and faults of training runs (signals,
+kills, a second writer, cut checkpoints and statistics) (tests/fuzz_driver.py), each
 group in its own process, so that a crash in native code shows as that process dying. Asserted for every
 case: no crash, no hang, the documented exception type, a one-line message naming the argument or key."""
 
@@ -21,8 +22,9 @@ DRIVER = Path(__file__).with_name("fuzz_driver.py")
 # Cases per group. `make test` fixes the seed so a failure reproduces;
 # `make fuzz` sets DEEPSEA_FUZZ_SEED to the day (YYYYMMDD) and DEEPSEA_FUZZ_SCALE to 5, so each day searches
 # cases no earlier day tried (a failure's message gives the seed that reproduces it).
+# training_faults: each case is several `deepsea train` processes stopped, killed and damaged (seconds each).
 GROUPS = {"env_kwargs": 500, "actions": 500, "call_order": 200, "vector": 200, "vector_misuse": 100,
-          "scenarios": 400}
+          "scenarios": 400, "training_faults": 2}
 SEED = int(os.environ.get("DEEPSEA_FUZZ_SEED", "20261215"))
 SCALE = float(os.environ.get("DEEPSEA_FUZZ_SCALE", "1"))
 

@@ -181,6 +181,24 @@ def test_a_checkpoint_cut_at_any_length_is_skipped_and_resume_finishes(config, t
         assert "ppo_512_steps.zip is not a whole model file" in proc.stderr
         after = json.loads((trial / "meta.json").read_text())
         assert after["finished"] is True and 256 < after["timesteps"] <= 768 + 8 * 64
+    # A whole checkpoint whose statistics were cut short (the fuzz's training_faults found this one raising
+    # UnpicklingError): skipped, naming them; and refused as a controller, naming the file.
+    trial = tmp_path / "run_statistics"
+    import shutil
+
+    shutil.copytree(run, trial)
+    (trial / "model.zip").unlink()
+    statistics = trial / "checkpoints" / "ppo_vecnormalize_512_steps.pkl"
+    statistics.write_bytes(statistics.read_bytes()[:200])
+    proc = run_cli("evaluate", "--mode", "I", "--controller", trial / "checkpoints" / "ppo_512_steps.zip",
+                   "--out", tmp_path / "eval", "--no-plot")
+    assert proc.returncode == 2 and "ppo_vecnormalize_512_steps.pkl (the model's statistics) does not load" in proc.stderr
+    meta = json.loads((trial / "meta.json").read_text())
+    meta.update(finished=False, target_timesteps=768)
+    (trial / "meta.json").write_text(json.dumps(meta))
+    proc = train_cli(config, trial, "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert "ppo_vecnormalize_512_steps.pkl (the statistics of ppo_512_steps.zip) does not load" in proc.stderr
 
 
 @pytest.mark.slow

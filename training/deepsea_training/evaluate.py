@@ -14,7 +14,7 @@ import numpy as np
 from deepsea_gym import ConfigError, SimulationResult
 
 from . import BUNDLED
-from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION
+from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION, whole_model, whole_statistics
 
 SERIES = ["t_s", "miner_x_m", "miner_y_m", "miner_z_m", "miner_yaw_deg", "ship_x_m", "ship_y_m", "ship_z_m",
           "buffer_x_m", "buffer_y_m", "buffer_z_m", "lift_deflection_deg", "hose_force_long_n", "hose_force_lat_n",
@@ -44,6 +44,10 @@ def locate_model(spec: str) -> tuple[Path, Path, Path | None]:
         norm = p.parent / f"{checkpoint['algo']}_vecnormalize_{checkpoint['steps']}_steps.pkl"
     if not norm.is_file():
         raise ConfigError(f"controller {spec!r}: no {norm.name} beside {p} (save the normalisation with the model)")
+    if not whole_model(p):
+        raise ConfigError(f"controller {spec!r}: {p} is not a whole model file (cut short?)")
+    if not whole_statistics(norm):
+        raise ConfigError(f"controller {spec!r}: {norm} (the model's statistics) does not load (cut short?)")
     metas = [d / META for d in (p.parent, p.parent.parent) if (d / META).is_file()]
     return p, norm, metas[0] if metas else None
 

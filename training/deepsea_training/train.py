@@ -14,7 +14,7 @@ import numpy as np
 
 from .config import TrainConfig
 from .curve import write_curve
-from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION, REPLAY_BUFFER
+from .run_files import CHECKPOINT, META, MODEL, NORMALIZATION, REPLAY_BUFFER, whole_model, whole_statistics
 
 
 def env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
@@ -108,9 +108,13 @@ def resume_source(out: Path, algorithm: str) -> tuple[Path, Path, int]:
     # SB3 writes its checkpoints in place: one a killed run was writing can be cut short. The newest whole
     # one is taken.
     for steps, model, norm in sorted(candidates, key=lambda c: c[0], reverse=True):
-        if whole_model(model) and norm.stat().st_size > 0:
+        if not whole_model(model):
+            print(f"deepsea train: --resume: {model} is not a whole model file (cut short?), skipped", file=sys.stderr)
+        elif not whole_statistics(norm):
+            print(f"deepsea train: --resume: {norm} (the statistics of {model.name}) does not load (cut short?), "
+                  "skipped", file=sys.stderr)
+        else:
             return model, norm, steps
-        print(f"deepsea train: --resume: {model} is not a whole model file (cut short?), skipped", file=sys.stderr)
     raise ConfigError(f"--resume: no whole model file in {str(out)!r} to resume from")
 
 
@@ -121,29 +125,6 @@ def replay_buffer_beside(model: Path) -> Path:
     if model.name == MODEL or not m:
         return model.parent / REPLAY_BUFFER
     return model.parent / f"{m['algo']}_replay_buffer_{m['steps']}_steps.pkl"
-
-
-def whole_model(path: Path) -> bool:
-    """Whether ``path`` is a whole SB3 model file: its archive opens with SB3's members (``data``, the
-    policy's ``policy.pth``), every member's checksum holds, ``data`` is JSON and each inner torch archive
-    is whole too. A file cut short can open as one of its inner archives, so opening it is not enough."""
-    import io
-    import zipfile
-
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
-            if not {"data", "policy.pth"} <= names or z.testzip() is not None:
-                return False
-            json.loads(z.read("data"))
-            for name in names:
-                if name.endswith(".pth"):
-                    with zipfile.ZipFile(io.BytesIO(z.read(name))) as inner:
-                        if inner.testzip() is not None:
-                            return False
-        return True
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError):
-        return False
 
 
 class StopRequests:
