@@ -363,3 +363,17 @@ def test_a_bad_value_given_as_an_env_keyword_is_named_under_the_arguments():
 
     message = config_error(DeepSeaMiningVecEnv, 2, randomize={"current_speed_m_s": [3.0, 3.0]})
     assert message.startswith("<env kwargs>: randomize.current_speed_m_s = [3.0, 3.0]"), message
+
+
+def test_randomised_ranges_are_checked_against_the_system_they_draw_into():
+    """A range whose end the system's own checks refuse (here φ = 0, with the paper's N_γ > 0) is refused
+    when the env is made, naming the range, the end and the system's rule; the same range passes on a
+    system where that end is allowed."""
+    from deepsea_gym.env import DeepSeaMiningEnv
+
+    with pytest.raises(deepsea_gym.ConfigError) as e:
+        DeepSeaMiningEnv(path="mode_I", randomize={"sediment_phi_deg": [0.0, 5.0]})
+    message = str(e.value)
+    assert message.startswith("<env kwargs>: randomize.sediment_phi_deg = [0, 5]: its end 0 sets sediment.phi_deg")
+    assert "sediment.n_gamma" in message and "\n" not in message
+    DeepSeaMiningEnv(path="mode_I", randomize={"sediment_phi_deg": [0.0, 5.0]}, overrides={"sediment.n_gamma": 0.0})

@@ -609,6 +609,14 @@ impl EnvArgs {
             let source = if self.termination.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
             return Err(ConfigError { source_name: source, problems: vec![problem] }.into());
         }
+        if self.randomize {
+            let problems = env.randomize.problems_with(&system);
+            if !problems.is_empty() {
+                let source =
+                    if self.randomize_ranges.is_some() { ARGS.to_string() } else { env_file.display().to_string() };
+                return Err(ConfigError { source_name: source, problems }.into());
+            }
+        }
         let path = path_source(&self.path, dir.as_deref())?;
         let action_mode = action_mode(&self.action_mode)?;
         Ok(EnvSpec { system, path, env, randomize: self.randomize, action_mode })

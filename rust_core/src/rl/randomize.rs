@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::check::check_range;
+use crate::config::SystemConfig;
 use crate::error::Problem;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -73,6 +74,49 @@ impl RandomizeRanges {
             CURRENT_TURN_WITH_DEPTH_DEG[0],
             CURRENT_TURN_WITH_DEPTH_DEG[1],
         );
+    }
+}
+
+/// A system value a range draws: the range's key, the system's key, and how a draw sets it.
+type Drawn = (&'static str, [f64; 2], &'static str, fn(&mut SystemConfig, f64));
+
+impl RandomizeRanges {
+    /// The ranges whose ends, drawn into `system`, break one of its own checks (`SystemConfig::validate`:
+    /// its physical ranges and the relations between values), one problem per range naming the end and
+    /// the system's rule: so that no episode is drawn outside what a system file may hold.
+    pub fn problems_with(&self, system: &SystemConfig) -> Vec<Problem> {
+        let drawn: [Drawn; 4] = [
+            ("randomize.sediment_phi_deg", self.sediment_phi_deg, "sediment.phi_deg", |c, v| c.sediment.phi_deg = v),
+            ("randomize.sediment_cohesion_pa", self.sediment_cohesion_pa, "sediment.cohesion_pa", |c, v| {
+                c.sediment.cohesion_pa = v
+            }),
+            ("randomize.sediment_k_phi_factor", self.sediment_k_phi_factor, "sediment.k_phi", |c, v| {
+                c.sediment.k_phi *= v
+            }),
+            ("randomize.heave_amplitude_m", self.heave_amplitude_m, "ship.heave_amplitude_m", |c, v| {
+                c.ship.heave_amplitude_m = v
+            }),
+        ];
+        let already: Vec<String> = system.validate().into_iter().map(|p| p.key).collect();
+        let mut problems = Vec::new();
+        for (key, range, system_key, apply) in drawn {
+            let broken = range.iter().find_map(|&end| {
+                let mut c = system.clone();
+                apply(&mut c, end);
+                c.validate().into_iter().find(|p| !already.contains(&p.key)).map(|p| (end, p))
+            });
+            if let Some((end, p)) = broken {
+                problems.push(Problem {
+                    key: key.into(),
+                    value: format!("[{}, {}]", range[0], range[1]),
+                    allowed: format!(
+                        "its end {end} sets {system_key} so that the system's {} = {}: {}",
+                        p.key, p.value, p.allowed
+                    ),
+                });
+            }
+        }
+        problems
     }
 }
 
