@@ -719,12 +719,115 @@ def gen_renamed() -> str:
     return table(["old", "new"], [[f"`{old}`", f"`{new}`"] for old, new in RENAMED.items()])
 
 
+# ---------------------------------------------------------------- a sweep's results (the study in sweeps.md)
+
+
+def _sweep_rows(name: str) -> list[dict]:
+    """The rows of a sweep's results.csv copied into docs/ (``deepsea sweep`` writes it), numbers as floats."""
+    import csv
+
+    with open(DOCS / name, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k, v in r.items():
+            try:
+                r[k] = float(v)
+            except (TypeError, ValueError):
+                pass
+    return rows
+
+
+def _median(values: list[float]) -> float:
+    import statistics
+
+    return statistics.median(values)
+
+
+def _mean(values: list[float]) -> float:
+    return sum(values) / len(values)
+
+
+def _fmt(x: float, digits: int) -> str:
+    return num(round(x, digits)) if digits else num(round(x))
+
+
+def gen_sweep_study(name: str) -> str:
+    """Per path family and tow strategy: episodes, completed, time, mining speed, deflection, hose, tracking."""
+    rows = _sweep_rows(name)
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["path_family"], r["tow_strategy"]), []).append(r)
+    header = ["path family, tow strategy", "episodes (completed, limit broken)", "completion time, median / mean",
+              "mining speed (path length over time), median", "deflection max: mean / largest",
+              "hose pull on the miner (long min): mean / largest", "lateral hose force (abs max): mean",
+              "cross-track rms, mean"]
+    body = []
+    for (family, tow), g in sorted(groups.items()):
+        done = [r for r in g if r["path_completed"] == "true"]
+        broken = sum(1 for r in g if r["limit_violated"] not in ("", None))
+        times = [r["time_s"] for r in done]
+        body.append([
+            f"{family.replace('_', ' ')}, {tow}",
+            f"{len(g)} ({len(done)}, {broken})",
+            f"{_fmt(_median(times), 0)} s / {_fmt(_mean(times), 0)} s",
+            f"{_fmt(_median([r['path_length_m'] / r['time_s'] for r in done]), 3)} m/s",
+            f"{_fmt(_mean([r['lift_deflection_max_deg'] for r in g]), 2)}° / "
+            f"{_fmt(max(r['lift_deflection_max_deg'] for r in g), 2)}°",
+            f"{_fmt(_mean([r['hose_force_long_min_n'] for r in g]) / 1000, 2)} kN / "
+            f"{_fmt(min(r['hose_force_long_min_n'] for r in g) / 1000, 2)} kN",
+            f"{_fmt(_mean([r['hose_force_lat_absmax_n'] for r in g]) / 1000, 2)} kN",
+            f"{_fmt(_mean([r['cross_track_rms_m'] for r in g]), 2)} m",
+        ])
+    return table(header, body)
+
+
+def gen_sweep_pairs(name: str) -> str:
+    """The two tow strategies paired on the same path, sediment, current and seed."""
+    rows = _sweep_rows(name)
+    strategies = sorted({r["tow_strategy"] for r in rows})
+    if len(strategies) != 2:
+        raise SystemExit(f"gen_tables: sweep-pairs:{name} needs two tow strategies, found {strategies}")
+    a, b = strategies
+    by_key: dict[tuple, dict[str, dict]] = {}
+    for r in rows:
+        by_key.setdefault((r["path_family"], r["sediment"], r["current"], r["seed"]), {})[r["tow_strategy"]] = r
+    pairs = [p for p in by_key.values() if len(p) == 2]
+    # Stuck: the turn that does not turn, an episode more than three times its family's median time.
+    families = {r["path_family"] for r in rows}
+    medians = {f: _median([r["time_s"] for r in rows if r["path_family"] == f]) for f in families}
+
+    def stuck(strategy: str) -> str:
+        hit = [r for r in rows if r["tow_strategy"] == strategy and r["time_s"] > 3 * medians[r["path_family"]]]
+        where = sorted({f"{r['path_family'].replace('_', ' ')}, {r['sediment']}, {r['current']}" for r in hit})
+        return f"{len(hit)}" + (f" ({'; '.join(where)})" if hit else "")
+
+    d_defl = [p[a]["lift_deflection_max_deg"] - p[b]["lift_deflection_max_deg"] for p in pairs]
+    d_time = [p[a]["time_s"] / p[b]["time_s"] - 1 for p in pairs]
+    d_xt = [p[a]["cross_track_rms_m"] / p[b]["cross_track_rms_m"] for p in pairs]
+    body = [
+        ["pairs (path family, sediment, current, seed)", str(len(pairs))],
+        [f"deflection max, {a} minus {b}: mean (range)",
+         f"{_fmt(_mean(d_defl), 2)}° ({_fmt(min(d_defl), 2)}° to {_fmt(max(d_defl), 2)}°)"],
+        [f"pairs where {a} deflects more", f"{sum(1 for x in d_defl if x > 0)} of {len(pairs)}"],
+        [f"completion time, {a} over {b}, minus 1: median", f"{_fmt(100 * _median(d_time), 1)} %"],
+        [f"pairs where {a} finishes sooner", f"{sum(1 for x in d_time if x < 0)} of {len(pairs)}"],
+        [f"cross-track rms, {a} over {b}: median", _fmt(_median(d_xt), 2)],
+        [f"episodes stuck in a turn (more than 3× the family's median time), {a}", stuck(a)],
+        [f"episodes stuck in a turn, {b}", stuck(b)],
+        ["hose peak tension over the study (min to max)",
+         f"{_fmt(min(r['hose_max_tension_n'] for r in rows) / 1000, 1)} to "
+         f"{_fmt(max(r['hose_max_tension_n'] for r in rows) / 1000, 1)} kN"],
+    ]
+    return table(["the strategies paired", "value"], body)
+
+
 GENERATORS = {
     "observation": gen_observation, "actions": gen_actions, "reward": gen_reward, "cost": gen_cost,
     "variants": gen_variants, "summary": gen_summary, "starting-state": gen_starting_state,
     "episode-end": gen_episode_end, "arguments": gen_arguments,
     "keyword-arguments": gen_keyword_arguments, "columns-miner": gen_columns_miner,
     "columns-pipeline": gen_columns_pipeline, "columns-coupled": gen_columns_coupled, "renamed": gen_renamed,
+    "sweep-study": gen_sweep_study, "sweep-pairs": gen_sweep_pairs,
 }
 PER_VARIANT = ("summary", "actions", "observation", "reward", "cost", "starting-state", "episode-end", "arguments")
 
