@@ -146,11 +146,13 @@ def test_imitation_fits_the_baseline_before_ppo_and_keeps_the_warm_start_as_a_ch
     run = tmp_path / "run"
     config = tmp_path / "imitation.toml"
     config.write_text((ROOT / "configs" / "train" / "ppo_heading_imitation.toml").read_text()
-                      .replace("steps = 65536", "steps = 8192"))
+                      .replace("steps = 65536", "steps = 4096").replace("rounds = 2", "rounds = 1"))
     proc = run_cli("train", "--config", config, "--timesteps", "2048", "--out", run, "--no-progress-bar")
     assert proc.returncode == 0, proc.stderr
     meta = json.loads((run / "meta.json").read_text())
-    assert meta["imitation"]["transitions"] == 8192 and meta["imitation"]["noise"] == 0.1
+    # The baseline's collection, then one the fitted policy drives (DAgger), each labelled by the baseline.
+    assert meta["imitation"]["transitions"] == 2 * 4096 and meta["imitation"]["noise"] == 0.1
+    assert [r["driver"] for r in meta["imitation"]["rounds_driven"]] == ["baseline", "policy"]
     # The fitted mean is the baseline's action to a few hundredths of the box; the spread is the config's.
     assert meta["imitation"]["action_mse"] < 1e-3
     warm = PPO.load(run / "checkpoints" / "ppo_0_steps.zip", device="cpu")
