@@ -821,13 +821,65 @@ def gen_sweep_pairs(name: str) -> str:
     return table(["the strategies paired", "value"], body)
 
 
+def gen_comparison(name: str) -> str:
+    """A ``deepsea compare`` comparison.csv copied into docs/: one column per controller, the baseline's first,
+    each other's figure with its ratio to the baseline's."""
+    rows = _sweep_rows(name)
+    base = next((r for r in rows if r["controller"] == "baseline"), None)
+    lines = [
+        ("completed / paths, limit violations", None, lambda r: f"{num(r['completed'])} / {num(r['paths'])}, "
+                                                               f"{num(r['limit_violations'])}"),
+        ("cross-track rms [m]", "cross_track_rms_m", lambda r: _fmt(r["cross_track_rms_m"], 3)),
+        ("cross-track max [m]", "cross_track_max_m", lambda r: _fmt(r["cross_track_max_m"], 2)),
+        ("deflection max [deg]", "lift_deflection_max_deg", lambda r: _fmt(r["lift_deflection_max_deg"], 2)),
+        ("hose long min (pull on the miner) [kN]", "hose_force_long_min_n",
+         lambda r: _fmt(r["hose_force_long_min_n"] / 1000, 2)),
+        ("hose lat abs max [kN]", "hose_force_lat_absmax_n", lambda r: _fmt(r["hose_force_lat_absmax_n"] / 1000, 2)),
+        ("completion time mean [s]", "time_s", lambda r: _fmt(r["time_s"], 0)),
+        ("steps with cost > 0 (mean share over paths)", None, lambda r: f"{_fmt(100 * r['cost_step_share'], 1)} %"),
+    ]
+    body = []
+    for label, key, show in lines:
+        cells = [label]
+        for r in rows:
+            cell = show(r)
+            if key and base is not None and r is not base and base[key]:
+                cell += f" ({_fmt(r[key] / base[key], 3)}×)"
+            cells.append(cell)
+        body.append(cells)
+    return table([""] + [r["controller"] for r in rows], body)
+
+
+def gen_comparison_rows(name: str) -> str:
+    """As ``comparison``, one row per controller (for many): each figure with its ratio to the baseline's."""
+    rows = _sweep_rows(name)
+    base = next(r for r in rows if r["controller"] == "baseline")
+    columns = [("cross-track rms [m]", "cross_track_rms_m", 1, 3),
+               ("deflection max [deg]", "lift_deflection_max_deg", 1, 2),
+               ("hose long min [kN]", "hose_force_long_min_n", 1000, 2),
+               ("hose lat abs max [kN]", "hose_force_lat_absmax_n", 1000, 2), ("time mean [s]", "time_s", 1, 0)]
+    body = []
+    for r in rows:
+        cells = [r["controller"], f"{num(r['completed'])} / {num(r['paths'])}, {num(r['limit_violations'])}"]
+        for _, key, scale, digits in columns:
+            cell = _fmt(r[key] / scale, digits)
+            if r is not base:
+                cell += f" ({_fmt(r[key] / base[key], 2)}×)"
+            cells.append(cell)
+        cells.append(f"{_fmt(100 * r['cost_step_share'], 1)} %")
+        body.append(cells)
+    return table(["controller", "completed / paths, limits broken"] + [c[0] for c in columns] + ["steps with cost > 0"],
+                 body)
+
+
 GENERATORS = {
     "observation": gen_observation, "actions": gen_actions, "reward": gen_reward, "cost": gen_cost,
     "variants": gen_variants, "summary": gen_summary, "starting-state": gen_starting_state,
     "episode-end": gen_episode_end, "arguments": gen_arguments,
     "keyword-arguments": gen_keyword_arguments, "columns-miner": gen_columns_miner,
     "columns-pipeline": gen_columns_pipeline, "columns-coupled": gen_columns_coupled, "renamed": gen_renamed,
-    "sweep-study": gen_sweep_study, "sweep-pairs": gen_sweep_pairs,
+    "sweep-study": gen_sweep_study, "sweep-pairs": gen_sweep_pairs, "comparison": gen_comparison,
+    "comparison-rows": gen_comparison_rows,
 }
 PER_VARIANT = ("summary", "actions", "observation", "reward", "cost", "starting-state", "episode-end", "arguments")
 

@@ -126,17 +126,17 @@ def test_init_fine_tunes_a_trained_model_with_the_config_s_hyperparameters(tmp_p
 
     run = tmp_path / "run"
     config = tmp_path / "finetune.toml"
-    config.write_text((ROOT / "configs" / "train" / "ppo_finetune_direct.toml").read_text()
-                      .replace("learning_rate = 0.0003", "learning_rate = 0.0001"))
+    # The bundled direct policy acts on the heading task (its model was trained at a learning rate of 5e-5).
+    config.write_text((ROOT / "configs" / "train" / "ppo_finetune_heading.toml").read_text())
     proc = run_cli("train", "--config", config, "--init", "pretrained-direct", "--timesteps", "4096",
                    "--out", run, "--no-progress-bar")
     assert proc.returncode == 0, proc.stderr
     meta = json.loads((run / "meta.json").read_text())
     assert meta["initialised_from"].endswith("pretrained_direct/model.zip") and meta["timesteps"] == 4096
-    assert PPO.load(run / "model.zip", device="cpu").learning_rate == 1e-4  # the config's, not the model's 3e-4
+    assert PPO.load(run / "model.zip", device="cpu").learning_rate == 1e-4  # the config's, not the model's 5e-5
     # A model that acts otherwise is refused, naming why.
-    proc = run_cli("train", "--config", "ppo_finetune_direct", "--init", "pretrained", "--out", tmp_path / "r2")
-    assert proc.returncode == 2 and "action_mode is 'residual', the config's 'yaw_rate'" in proc.stderr
+    proc = run_cli("train", "--config", "ppo_finetune_direct", "--init", "pretrained-direct", "--out", tmp_path / "r2")
+    assert proc.returncode == 2 and "action_mode is 'heading', the config's 'yaw_rate'" in proc.stderr
 
 
 @pytest.mark.slow

@@ -90,8 +90,11 @@ def imitate(model, venv, settings: dict[str, Any], seed: int, log=print) -> dict
     fitted policy (with the same noise), labels its states with the baseline's actions and fits again on
     all the data (DAgger: Ross, Gordon and Bagnell, 2011), so the policy learns the way back from the
     states its own errors lead to. Returns what it did, for the run's meta.json."""
+    import time
+
     import torch
 
+    start = time.perf_counter()
     n = venv.venv.num_envs
     t_len = max(1, settings["steps"] // n)
     rng = np.random.default_rng(seed)
@@ -153,7 +156,7 @@ def imitate(model, venv, settings: dict[str, Any], seed: int, log=print) -> dict
         policy.log_std.fill_(settings["log_std"])
     report = {**settings, "transitions": t_len * n * len(segments), "episodes_ended": rounds[0]["episodes_ended"],
               "episodes_completed": rounds[0]["episodes_completed"], "action_mse": action_loss,
-              "value_mse": value_loss, "rounds_driven": rounds}
+              "value_mse": value_loss, "rounds_driven": rounds, "wall_s": time.perf_counter() - start}
     for k, r in enumerate(rounds):
         log(f"imitation round {k} ({r['driver']} driving): {t_len * n} transitions, {r['episodes_completed']} of "
             f"{r['episodes_ended']} episodes ended completed; action mse after the fit {r['action_mse']:.5f}")
