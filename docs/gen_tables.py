@@ -853,7 +853,9 @@ def gen_comparison(name: str) -> str:
 def gen_comparison_rows(name: str) -> str:
     """As ``comparison``, one row per controller (for many): each figure with its ratio to the baseline's."""
     rows = _sweep_rows(name)
-    base = next(r for r in rows if r["controller"] == "baseline")
+    base = next((r for r in rows if r["controller"] == "baseline"), None)
+    if base is None:
+        raise SystemExit(f"gen_tables: comparison-rows:{name} needs a baseline row (controller = baseline)")
     columns = [("cross-track rms [m]", "cross_track_rms_m", 1, 3),
                ("deflection max [deg]", "lift_deflection_max_deg", 1, 2),
                ("hose long min [kN]", "hose_force_long_min_n", 1000, 2),

@@ -481,8 +481,11 @@ def group_training_faults(examples: int, at_seed: int) -> None:
     folder = Path(tempfile.mkdtemp(prefix="fuzz_training_"))
     config = folder / "quick.toml"
     # Checkpoints every 256 steps, evaluations rare: a run reaches its first checkpoint in seconds.
-    config.write_text(FAULT_CONFIG.read_text().replace("every_steps = 25000", "every_steps = 256")
+    text = FAULT_CONFIG.read_text()
+    assert "every_steps = 25000" in text and "every_steps = 10000" in text, f"{FAULT_CONFIG} changed its steps"
+    config.write_text(text.replace("every_steps = 25000", "every_steps = 256")
                       .replace("every_steps = 10000", "every_steps = 100000"))
+    running: list = []
 
     @seed(at_seed)
     @settings(max_examples=examples, deadline=None, database=None, suppress_health_check=list(HealthCheck))
@@ -495,6 +498,7 @@ def group_training_faults(examples: int, at_seed: int) -> None:
         for i, stop in enumerate(rounds):
             before = _checkpoint_steps(run) if run.exists() else []
             proc = _train(run, config, *(["--resume"] if i else ["--timesteps", "200000"]), wait=False)
+            running.append(proc)
             _wait_for_new_checkpoint(run, proc, before)
             if second_writer and i == 0:
                 other = _train(run, config, "--resume")
@@ -534,7 +538,15 @@ def group_training_faults(examples: int, at_seed: int) -> None:
         PPO.load(run / "model.zip", device="cpu")
         outcome("training: resumed to the end, the model loads")
 
-    case()
+    try:
+        case()
+    finally:
+        # A case that failed mid-run leaves no training behind it, nor its folder.
+        for proc in running:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 GROUPS = {"env_kwargs": group_env_kwargs, "actions": group_actions, "call_order": group_call_order,

@@ -32,8 +32,10 @@ SCALE = float(os.environ.get("DEEPSEA_FUZZ_SCALE", "1"))
 @pytest.mark.parametrize("group", list(GROUPS))
 def test_fuzzed_inputs_get_the_documented_errors(group, tmp_path):
     cases = max(1, round(GROUPS[group] * SCALE))
+    # A training-faults case runs several trainings (under a minute on a quiet machine, more beside a build).
+    per_group_s = 900 if group == "training_faults" else 300
     proc = subprocess.run([sys.executable, str(DRIVER), group, str(cases), str(SEED)], capture_output=True,
-                          text=True, timeout=300 * max(1.0, SCALE), cwd=tmp_path)
+                          text=True, timeout=per_group_s * max(1.0, SCALE), cwd=tmp_path)
     # A negative code is a signal: an abort or a segfault in native code.
     assert proc.returncode >= 0, (
         f"the {group} cases crashed the process (signal {-proc.returncode}): {proc.stderr[-3000:]}"

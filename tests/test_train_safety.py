@@ -192,7 +192,8 @@ def test_a_checkpoint_cut_at_any_length_is_skipped_and_resume_finishes(config, t
     statistics.write_bytes(statistics.read_bytes()[:200])
     proc = run_cli("evaluate", "--mode", "I", "--controller", trial / "checkpoints" / "ppo_512_steps.zip",
                    "--out", tmp_path / "eval", "--no-plot")
-    assert proc.returncode == 2 and "ppo_vecnormalize_512_steps.pkl (the model's statistics) does not load" in proc.stderr
+    assert proc.returncode == 2
+    assert "ppo_vecnormalize_512_steps.pkl (the model's statistics) does not load" in proc.stderr
     meta = json.loads((trial / "meta.json").read_text())
     meta.update(finished=False, target_timesteps=768)
     (trial / "meta.json").write_text(json.dumps(meta))

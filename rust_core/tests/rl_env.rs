@@ -439,7 +439,7 @@ fn a_heading_demand_is_held_by_the_relay_and_the_baselines_guidance_through_it_d
         );
     }
     // The baseline's guidance (its intercept and its heading 3 m ahead, its speeds) as the heading action,
-    // sampled once a control step (`baseline_action`, the target `deepsea imitate` fits), completes mode I
+    // sampled once a control step (`baseline_action`, the target a training config's `[imitation]` fits), completes mode I
     // about as the baseline does: the inner loop is the baseline's relay, so the action space costs no
     // accuracy. The reference is the baseline itself (a zero residual action), run here.
     let rms = |r: &[f64]| (r.iter().map(|e| e * e).sum::<f64>() / r.len() as f64).sqrt();

@@ -144,9 +144,13 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
         imitation = imitate.check(table, problems)
         if algorithm != "ppo":
             problems.append(f"imitation: only for ppo configs (this is {algorithm}): it fits PPO's policy and value")
-        if env.get("action_mode") not in ("direct", "residual", "heading"):
-            problems.append(f"imitation: env action_mode {env.get('action_mode')!r} has no action equal to the "
-                            "baseline's; must be direct, residual or heading")
+        # The env's own default when neither the variant nor [env] sets it (one owner: its signature).
+        mode = env.get("action_mode", inspect.signature(DeepSeaMiningEnv.__init__).parameters["action_mode"].default)
+        if mode not in ("direct", "residual", "heading"):
+            problems.append(f"imitation: env action_mode {mode!r} has no action equal to the baseline's; must be "
+                            "direct, residual or heading")
+        if "log_std_init" in raw.get("ppo", {}):
+            problems.append("imitation.log_std and ppo.log_std_init: give one (the warm start sets the spread)")
     config = TrainConfig(
         source=str(path), algorithm=algorithm, timesteps=steps,
         seed=_int(problems, raw, "seed", "", 0), torch_threads=_int(problems, raw, "torch_threads", "", 1),

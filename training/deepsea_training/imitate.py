@@ -136,7 +136,12 @@ def imitate(model, venv, settings: dict[str, Any], seed: int, log=print) -> dict
                 optimizer.zero_grad()
                 (action_loss + value_loss).backward()
                 optimizer.step()
-        return float(action_loss.detach()), float(value_loss.detach())
+        # The errors over all the data (the last minibatch alone can be a small remainder).
+        with torch.no_grad():
+            latent_pi, latent_vf = policy.mlp_extractor(policy.extract_features(obs))
+            action_mse = torch.mean((policy.action_net(latent_pi) - actions) ** 2)
+            value_mse = torch.mean((policy.value_net(latent_vf).squeeze(-1)[keep] - ret[keep]) ** 2)
+        return float(action_mse), float(value_mse)
 
     def policy_mean(raw_obs: np.ndarray, target: np.ndarray) -> np.ndarray:
         with torch.no_grad():

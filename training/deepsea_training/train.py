@@ -274,6 +274,9 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress_bar: bool, overwr
     else:
         venv, model = new_model(cfg, raw, tensorboard_log=str(out / "tb"))
     imitation = None
+    if cfg.imitation is not None and init is not None:
+        print(f"deepsea train: --init {init}: the config's [imitation] is skipped (the model given is the start)",
+              file=sys.stderr)
     if cfg.imitation is not None and not resume and init is None:
         from .imitate import imitate
 

@@ -63,7 +63,7 @@ class _Batched:
     def baseline_actions(self) -> np.ndarray:
         """(num_envs, 4) float32: each env's action that drives now as the baseline controller would, for
         the action modes that have one (direct, residual: zeros, heading); a ConfigError naming the others.
-        The target of an imitation of the baseline (``deepsea imitate``)."""
+        The target of an imitation of the baseline (a training config's ``[imitation]``)."""
         self._check_open()
         return self._core.baseline_actions()
 

@@ -117,7 +117,7 @@ pub(super) fn clip(a: &[f32; ACT]) -> ([f64; ACT], u32) {
 }
 
 /// The action that, in `mode`, drives now as the baseline controller would: the target an imitation of
-/// the baseline learns (`deepsea imitate`). Direct: its command over the drives' top speeds (the ship in the
+/// the baseline learns (a training config's `[imitation]`). Direct: its command over the drives' top speeds (the ship in the
 /// path frame); residual: zero; heading: its speed and its wanted heading (the intercept on the path's
 /// heading a little ahead) off the path's at the projection, the ship as it tows. The yaw-rate and steer
 /// modes have no action equal to the relay's, so None.
