@@ -195,7 +195,9 @@ impl Miner {
         let runaway = s.velocity_m_s.norm() > 50.0 || s.angular_velocity_rad_s.norm() > 10.0;
         if !finite || runaway {
             return Err(Error::Simulation(format!(
-                "miner state blew up (position {:?} m, velocity {:?} m/s, angular velocity {:?} rad/s)",
+                "miner state blew up (position {:?} m, velocity {:?} m/s, angular velocity {:?} rad/s); the inputs \
+                 that set it: [miner], [miner.drive], [sediment], solver.dt_s, the track commands and the hose's \
+                 force on the miner",
                 s.position_m.as_slice(),
                 s.velocity_m_s.as_slice(),
                 s.angular_velocity_rad_s.as_slice()

@@ -381,12 +381,14 @@ impl Chain {
             // A pipe element at 30 m/s or spinning at 50 rad/s has left the model's domain (squared: no
             // square roots for 121 bodies every step).
             if bad || v.norm_squared() > 30.0 * 30.0 || w.norm_squared() > 50.0 * 50.0 {
+                let part = self.bodies[i].part;
                 return Err(Error::Simulation(format!(
-                    "pipe body {i} ({:?}) blew up at t = {:.3} s: position {:?} m, velocity {:?} m/s",
-                    self.bodies[i].part,
+                    "pipe body {i} ({part:?}) blew up at t = {:.3} s: position {:?} m, velocity {:?} m/s; the \
+                     inputs that set it: {}",
                     self.time_s,
                     x.as_slice(),
-                    v.as_slice()
+                    v.as_slice(),
+                    part.inputs()
                 )));
             }
         }

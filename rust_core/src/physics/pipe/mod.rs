@@ -59,6 +59,19 @@ pub enum Part {
     Hose,
 }
 
+impl Part {
+    /// The system file's tables (and the commands) that set a part's motion, for an error that has to say
+    /// where to look when the part's state leaves the model's domain.
+    pub fn inputs(self) -> String {
+        let own = match self {
+            Part::LiftPipe => "[lift_pipe], [contents]",
+            Part::Buffer => "[buffer], [lift_pipe]",
+            Part::Hose => "[hose] and its buoyancy modules, [coupling], the miner's motion",
+        };
+        format!("{own}, solver.pipe_dt_s, [water], [pipe_contact], [ship] (its heave) and the ship's commands")
+    }
+}
+
 /// Hydrodynamic drag model of a body.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drag {

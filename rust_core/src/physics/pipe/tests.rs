@@ -378,3 +378,13 @@ fn partial_jacobian_rows_equal_the_full_ones() {
         }
     }
 }
+
+#[test]
+fn a_body_that_leaves_the_models_domain_is_named_with_the_inputs_that_set_it() {
+    let mut chain = short_hose();
+    assert!(chain.check_finite().is_ok());
+    chain.state.velocity_m_s[2] = Vector3::new(0.0, 40.0, 0.0);
+    let message = chain.check_finite().unwrap_err().to_string();
+    assert!(message.starts_with("pipe body 2 (Hose) blew up"), "{message}");
+    assert!(message.contains("[hose] and its buoyancy modules") && message.contains("solver.pipe_dt_s"), "{message}");
+}
