@@ -10,7 +10,7 @@ use pyo3::types::{PyDict, PyList};
 
 use deepsea_core::io::env::EnvArgs;
 use deepsea_core::rl::{
-    Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBS, OBSERVATION_BOUND, OBSERVATION_NAMES,
+    ActionMode, Progress, StepResult, VecEnvCore as Core, ACT, COST_TERMS, OBS, OBSERVATION_BOUND, OBSERVATION_NAMES,
     PENALTY_TERM_NAMES, REWARD_TERMS,
 };
 
@@ -296,6 +296,12 @@ impl VecEnvCore {
         let inner = &mut self.inner;
         let results = detached(py, move || inner.step(&flat))?;
         step_record(py, &self.inner, &results)
+    }
+
+    /// The action modes that have an action equal to the baseline's (what `baseline_actions` serves).
+    #[staticmethod]
+    fn baseline_action_modes() -> Vec<&'static str> {
+        ActionMode::NAMED.iter().filter(|(_, m)| m.has_baseline_action()).map(|(n, _)| *n).collect()
     }
 
     /// Every env's action that drives now as the baseline controller would (num_envs x 4, float32): the

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from deepsea_gym import ConfigError, load_toml
+from deepsea_gym import ConfigError, _core, load_toml
 from deepsea_gym.env import DeepSeaMiningEnv
 
 ALGORITHMS = ("ppo", "sac")
@@ -146,9 +146,10 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
             problems.append(f"imitation: only for ppo configs (this is {algorithm}): it fits PPO's policy and value")
         # The env's own default when neither the variant nor [env] sets it (one owner: its signature).
         mode = env.get("action_mode", inspect.signature(DeepSeaMiningEnv.__init__).parameters["action_mode"].default)
-        if mode not in ("direct", "residual", "heading"):
+        with_one = _core.VecEnvCore.baseline_action_modes()
+        if mode not in with_one:
             problems.append(f"imitation: env action_mode {mode!r} has no action equal to the baseline's; must be "
-                            "direct, residual or heading")
+                            f"{', '.join(with_one)}")
         if "log_std_init" in raw.get("ppo", {}):
             problems.append("imitation.log_std and ppo.log_std_init: give one (the warm start sets the spread)")
     config = TrainConfig(

@@ -370,6 +370,9 @@ class VecEnvCore:
     def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...
     def step(self, actions: npt.NDArray[np.float32]) -> _StepRecord:
         """``actions`` of shape (num_envs, 4)."""
+    @staticmethod
+    def baseline_action_modes() -> list[str]:
+        """The action modes ``baseline_actions`` serves."""
     def baseline_actions(self) -> npt.NDArray[np.float32]:
         """(num_envs, 4): each env's action that drives now as the baseline would (direct, residual and
         heading action modes; ConfigError for the others)."""

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{ConfigError, Problem, Result};
 use crate::io::toml::{deserialize, deserialize_collecting, read_table};
 use crate::io::{load_system, system_file, working_dir, Override};
-use crate::rl::{ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
+use crate::rl::{quoted_or, ActionMode, EnvConfig, EnvSpec, PathSource, VecEnvCore, MAX_EPISODE_STEPS_ALLOWED};
 use crate::system::{LaneGeneratorSpec, MiningPath};
 
 /// Where argument errors say they come from.
@@ -214,19 +214,14 @@ pub fn load_env_config(
 
 /// An action mode by name.
 pub fn action_mode(name: &str) -> std::result::Result<ActionMode, ConfigError> {
-    match name {
-        "direct" => Ok(ActionMode::Direct),
-        "residual" => Ok(ActionMode::Residual),
-        "steer" => Ok(ActionMode::Steer),
-        "yaw_rate" => Ok(ActionMode::YawRate),
-        "heading" => Ok(ActionMode::Heading),
-        other => Err(ConfigError::single(
+    ActionMode::NAMED.iter().find(|(n, _)| *n == name).map(|(_, m)| *m).ok_or_else(|| {
+        ConfigError::single(
             ARGS,
             "action_mode",
-            format!("\"{other}\""),
-            "must be \"direct\", \"residual\", \"steer\", \"yaw_rate\" or \"heading\"",
-        )),
-    }
+            format!("\"{name}\""),
+            format!("must be {}", quoted_or(ActionMode::NAMED.iter().map(|(n, _)| *n))),
+        )
+    })
 }
 
 /// The `autoreset_mode` argument: when an env whose episode ended starts the next ([`Autoreset`]).

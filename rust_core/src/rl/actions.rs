@@ -52,6 +52,37 @@ pub enum ActionMode {
     Heading,
 }
 
+impl ActionMode {
+    /// Every mode by the name the env's `action_mode` argument gives it.
+    pub const NAMED: [(&'static str, ActionMode); 5] = [
+        ("direct", ActionMode::Direct),
+        ("residual", ActionMode::Residual),
+        ("steer", ActionMode::Steer),
+        ("yaw_rate", ActionMode::YawRate),
+        ("heading", ActionMode::Heading),
+    ];
+
+    pub fn name(self) -> &'static str {
+        Self::NAMED.iter().find(|(_, m)| *m == self).map_or("?", |(n, _)| n)
+    }
+
+    /// Whether the mode has an action equal to the baseline's command ([`baseline_action`]): the yaw-rate
+    /// and steer modes switch their own relays, which no action makes the baseline's.
+    pub fn has_baseline_action(self) -> bool {
+        matches!(self, ActionMode::Direct | ActionMode::Residual | ActionMode::Heading)
+    }
+}
+
+/// `"a", "b" or "c"`: names as an error's list of what is allowed.
+pub fn quoted_or<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    let quoted: Vec<String> = names.map(|n| format!("\"{n}\"")).collect();
+    match quoted.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        Some((last, _)) => last.clone(),
+        None => String::new(),
+    }
+}
+
 /// The yaw rate a demand of 1 asks for, rad/s: about what the baseline relay's firm pair turns the miner at
 /// (a 3 m radius at 0.3 m/s), several times what the patterns' 15-25 m arcs need at cruise.
 pub const YAW_RATE_DEMAND_MAX_RAD_S: f64 = 0.1;
@@ -117,11 +148,14 @@ pub(super) fn clip(a: &[f32; ACT]) -> ([f64; ACT], u32) {
 }
 
 /// The action that, in `mode`, drives now as the baseline controller would: the target an imitation of
-/// the baseline learns (a training config's `[imitation]`). Direct: its command over the drives' top speeds (the ship in the
-/// path frame); residual: zero; heading: its speed and its wanted heading (the intercept on the path's
-/// heading a little ahead) off the path's at the projection, the ship as it tows. The yaw-rate and steer
-/// modes have no action equal to the relay's, so None.
+/// the baseline learns (a training config's `[imitation]`). Direct: its command over the drives' top
+/// speeds (the ship in the path frame); residual: zero; heading: its speed and its wanted heading (the
+/// intercept on the path's heading a little ahead) off the path's at the projection, the ship as it tows.
+/// None for the modes without one ([`ActionMode::has_baseline_action`]).
 pub fn baseline_action(mode: ActionMode, e: &Episode) -> Option<[f64; ACT]> {
+    if !mode.has_baseline_action() {
+        return None;
+    }
     let (max_track_m_s, max_ship_m_s) = e.controller.max_speeds_m_s();
     let heading = e.at.heading_rad;
     match mode {

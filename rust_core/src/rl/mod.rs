@@ -28,7 +28,7 @@ mod termination;
 mod vec_env;
 
 pub use actions::{
-    baseline_action, ActionMode, ResidualScale, ACT, HEADING_DEMAND_MAX_DEG, YAW_RATE_BAND_RAD_S,
+    baseline_action, quoted_or, ActionMode, ResidualScale, ACT, HEADING_DEMAND_MAX_DEG, YAW_RATE_BAND_RAD_S,
     YAW_RATE_DEMAND_MAX_RAD_S,
 };
 pub use config::{EnvConfig, EnvSpec, PathSource, TaskConfig, MAX_EPISODE_STEPS_ALLOWED};

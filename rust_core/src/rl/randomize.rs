@@ -97,13 +97,13 @@ impl RandomizeRanges {
                 c.ship.heave_amplitude_m = v
             }),
         ];
-        let already: Vec<String> = system.validate().into_iter().map(|p| p.key).collect();
         let mut problems = Vec::new();
         for (key, range, system_key, apply) in drawn {
             let broken = range.iter().find_map(|&end| {
                 let mut c = system.clone();
                 apply(&mut c, end);
-                c.validate().into_iter().find(|p| !already.contains(&p.key)).map(|p| (end, p))
+                // The system itself passed these checks when it was loaded: any problem is the end's.
+                c.validate().into_iter().next().map(|p| (end, p))
             });
             if let Some((end, p)) = broken {
                 problems.push(Problem {

@@ -6,7 +6,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::actions::{baseline_action, clip, ActionMode, Drive, Limited, ACT};
+use super::actions::{baseline_action, clip, quoted_or, ActionMode, Drive, Limited, ACT};
 use super::config::{EnvSpec, PathSource};
 use super::observation::{observe, Scales, OBS};
 
@@ -410,12 +410,15 @@ impl VecEnvCore {
             .iter()
             .map(|e| {
                 baseline_action(mode, e).map(|a| a.map(|v| v as f32)).ok_or_else(|| {
+                    let with_one = ActionMode::NAMED.iter().filter(|(_, m)| m.has_baseline_action());
                     ConfigError::single(
                         "<env kwargs>",
                         "action_mode",
-                        if mode == ActionMode::YawRate { "\"yaw_rate\"" } else { "\"steer\"" },
-                        "baseline_actions needs an action mode with an action equal to the baseline's: \
-                         direct, residual or heading",
+                        format!("\"{}\"", mode.name()),
+                        format!(
+                            "has no action equal to the baseline's; the modes with one: {}",
+                            quoted_or(with_one.map(|(n, _)| *n))
+                        ),
                     )
                     .into()
                 })
