@@ -32,7 +32,7 @@ SCALE = float(os.environ.get("DEEPSEA_FUZZ_SCALE", "1"))
 @pytest.mark.parametrize("group", list(GROUPS))
 def test_fuzzed_inputs_get_the_documented_errors(group, tmp_path):
     cases = max(1, round(GROUPS[group] * SCALE))
-    # A training-faults case runs several trainings (under a minute on a quiet machine, more beside a build).
+    # A training-faults case runs several trainings one after another.
     per_group_s = 900 if group == "training_faults" else 300
     proc = subprocess.run([sys.executable, str(DRIVER), group, str(cases), str(SEED)], capture_output=True,
                           text=True, timeout=per_group_s * max(1.0, SCALE), cwd=tmp_path)

@@ -5,6 +5,7 @@ checkpoint, and files are written whole."""
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import subprocess
 import sys
@@ -166,40 +167,38 @@ def test_a_checkpoint_cut_at_any_length_is_skipped_and_resume_finishes(config, t
     assert fooled_old_rule, "the cut lengths include some the old rule took for whole files"
     # Resumed with the newest checkpoint cut (at a length the old rule took, the shortest and the longest):
     # each skips it, naming it, and finishes from the one before.
-    for length in (fooled_old_rule[0], 100, len(whole) - 1):
-        trial = tmp_path / f"run_{length}"
-        import shutil
-
+    def resumed_past_the_cut(name: str, cut: str, data: bytes, skipped: str) -> None:
+        """A copy of the run killed before its model was saved, with `cut` (under the run) replaced by
+        `data`: --resume skips that checkpoint, naming it, and finishes from the one before."""
+        trial = tmp_path / name
         shutil.copytree(run, trial)
         (trial / "model.zip").unlink()
-        (trial / "checkpoints" / "ppo_512_steps.zip").write_bytes(whole[:length])
+        (trial / cut).write_bytes(data)
         meta = json.loads((trial / "meta.json").read_text())
         meta.update(finished=False, target_timesteps=768)
         (trial / "meta.json").write_text(json.dumps(meta))
         proc = train_cli(config, trial, "--resume")
         assert proc.returncode == 0, proc.stderr
-        assert "ppo_512_steps.zip is not a whole model file" in proc.stderr
+        assert skipped in proc.stderr
         after = json.loads((trial / "meta.json").read_text())
         assert after["finished"] is True and 256 < after["timesteps"] <= 768 + 8 * 64
-    # A whole checkpoint whose statistics were cut short (the fuzz's training_faults found this one raising
-    # UnpicklingError): skipped, naming them; and refused as a controller, naming the file.
-    trial = tmp_path / "run_statistics"
-    import shutil
 
-    shutil.copytree(run, trial)
-    (trial / "model.zip").unlink()
-    statistics = trial / "checkpoints" / "ppo_vecnormalize_512_steps.pkl"
-    statistics.write_bytes(statistics.read_bytes()[:200])
-    proc = run_cli("evaluate", "--mode", "I", "--controller", trial / "checkpoints" / "ppo_512_steps.zip",
+    for length in (fooled_old_rule[0], 100, len(whole) - 1):
+        resumed_past_the_cut(f"run_{length}", "checkpoints/ppo_512_steps.zip", whole[:length],
+                             "ppo_512_steps.zip is not a whole model file")
+    # A whole checkpoint whose statistics were cut short (they do not unpickle): refused as a controller,
+    # naming the file, and skipped by --resume, naming it.
+    statistics = run / "checkpoints" / "ppo_vecnormalize_512_steps.pkl"
+    controller = tmp_path / "cut_statistics"
+    controller.mkdir()
+    shutil.copy(run / "checkpoints" / "ppo_512_steps.zip", controller)
+    (controller / "ppo_vecnormalize_512_steps.pkl").write_bytes(statistics.read_bytes()[:200])
+    proc = run_cli("evaluate", "--mode", "I", "--controller", controller / "ppo_512_steps.zip",
                    "--out", tmp_path / "eval", "--no-plot")
     assert proc.returncode == 2
     assert "ppo_vecnormalize_512_steps.pkl (the model's statistics) does not load" in proc.stderr
-    meta = json.loads((trial / "meta.json").read_text())
-    meta.update(finished=False, target_timesteps=768)
-    (trial / "meta.json").write_text(json.dumps(meta))
-    proc = train_cli(config, trial, "--resume")
-    assert proc.returncode == 0, proc.stderr
-    assert "ppo_vecnormalize_512_steps.pkl (the statistics of ppo_512_steps.zip) does not load" in proc.stderr
+    resumed_past_the_cut("run_statistics", "checkpoints/ppo_vecnormalize_512_steps.pkl", statistics.read_bytes()[:200],
+                         "ppo_vecnormalize_512_steps.pkl (the statistics of ppo_512_steps.zip) does not load")
 
 
 @pytest.mark.slow
