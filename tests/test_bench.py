@@ -82,6 +82,17 @@ def test_bench_train_json():
     assert result["native_steps_per_s"] > 0 and result["trivial_steps_per_s"] > 0
     assert abs(result["native_over_trivial"] - result["native_steps_per_s"] / result["trivial_steps_per_s"]) < 1e-12
     assert abs(result["env_share_of_training_time"] - (1 - result["native_over_trivial"])) < 1e-12
+    # By default the default task's config, whose untrained policy turns the miner on most steps.
+    assert result["config"].endswith("ppo.toml") and result["variant"] == "DeepSeaPathFollowingYawRate-v0"
+
+
+@pytest.mark.slow
+def test_bench_train_takes_another_config_and_names_a_missing_one():
+    proc = run_cli("bench", "train", "--json", "--timesteps", "256", "--repeats", "1", "--train-config", "ppo_residual")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["config"].endswith("ppo_residual.toml")
+    proc = run_cli("bench", "train", "--train-config", "no_such_config")
+    assert proc.returncode == 2 and "no_such_config.toml" in proc.stderr
 
 
 @pytest.mark.slow

@@ -325,6 +325,8 @@ def test_bench_env_reports_native_and_dummy_throughput():
     assert [r["num_envs"] for r in report["native"]] == [1, 16, 64]
     assert report["dummy_vec_env_16_steps_per_s"] > 0 and report["ratio_16"] > 0
     assert report["native_16_random_actions_steps_per_s"] > 0
+    n16 = next(r["steps_per_s"] for r in report["native"] if r["num_envs"] == 16)
+    assert report["random_over_straight_16"] == report["native_16_random_actions_steps_per_s"] / n16
     assert report["render_ms_per_frame"] > 0
 
 

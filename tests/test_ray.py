@@ -185,6 +185,25 @@ def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
 
 
 @pytest.mark.slow
+def test_sb3_s_policy_network_separate_encoders_and_a_free_log_std(tmp_path):
+    from deepsea_gym import ConfigError
+
+    base = {"algorithm": "rllib_ppo", "timesteps": 128, "env": {"path": "mode_I"}}
+    with pytest.raises(ConfigError, match=r"rllib\.vf_share_layers = 0: must be true or false"):
+        rllib.load({**base, "rllib": {**SMALL, "vf_share_layers": 0}}, "t.toml", None, dict(base["env"]), [])
+    cfg = rllib.load({**base, "rllib": {**SMALL, "vf_share_layers": False, "free_log_std": True},
+                      "policy": {"log_std_init": -0.5}}, "t.toml", None, dict(base["env"]), [])
+    spec = rllib._ppo_config(cfg).get_rl_module_spec()
+    single = rllib.env_creator({"path": "mode_I"})
+    spec.observation_space, spec.action_space = single.observation_space, single.action_space
+    module = spec.build()
+    names = [n for n, _ in module.named_parameters()]
+    assert any(n.startswith("encoder.actor_encoder") for n in names)
+    assert any(n.startswith("encoder.critic_encoder") for n in names)
+    assert module.pi.log_std.tolist() == [-0.5] * 4
+
+
+@pytest.mark.slow
 def test_the_saved_observation_filter_standardises_as_rllib_s_own():
     from ray.rllib.utils.filter import MeanStdFilter, RunningStat
 

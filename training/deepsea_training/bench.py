@@ -3,8 +3,10 @@ VecEnv with the same spaces, in one command. The trivial env costs next to nothi
 the learner alone allows; the ratio of the two is the share of that rate the simulator leaves, and one
 minus it the share of training time the environment still costs.
 
-Both runs use the bundled training config (configs/train/ppo_residual.toml: its env, VecNormalize and PPO
-settings), torch on the config's one thread, and the fastest of ``repeats`` runs. Reached through the
+Both runs use one training config (by default configs/train/ppo.toml, the default task's, whose untrained
+policy turns the miner on most steps; ``ppo_residual`` is the residual task's, which drives as the baseline
+does): its env, VecNormalize and PPO settings, torch on the config's threads, and the fastest of
+``repeats`` runs. Reached through the
 ``deepsea.benchmarks`` entry point (training/pyproject.toml), like the package's commands."""
 
 from __future__ import annotations
@@ -80,7 +82,10 @@ def _ppo_rate(cfg: TrainConfig, venv_raw, timesteps: int) -> float:
     return model.num_timesteps / (time.perf_counter() - start)
 
 
-def run(*, timesteps: int, repeats: int, config_dir: Path) -> dict[str, Any]:
+DEFAULT_CONFIG = "ppo"
+
+
+def run(*, timesteps: int, repeats: int, config_dir: Path, config_spec: str | Path = DEFAULT_CONFIG) -> dict[str, Any]:
     """Both rates, fastest of ``repeats`` each (alternating, so drift in the machine's speed hits both)."""
     import torch
 
@@ -93,7 +98,7 @@ def run(*, timesteps: int, repeats: int, config_dir: Path) -> dict[str, Any]:
         raise ConfigError(f"--timesteps = {timesteps}: must be at least 1")
     if repeats < 1:
         raise ConfigError(f"--repeats = {repeats}: must be at least 1")
-    source = Path(config_dir) / "train" / "ppo_residual.toml"
+    source = config.locate(config_spec, config_dir)
     cfg = config.load(source)
     if cfg.algorithm != "ppo":
         raise ConfigError(f"{source}: algorithm = {cfg.algorithm!r}; the training benchmark runs PPO")
@@ -111,6 +116,7 @@ def run(*, timesteps: int, repeats: int, config_dir: Path) -> dict[str, Any]:
         "target": "train",
         "algorithm": "ppo",
         "config": str(source),
+        "variant": cfg.variant or "the config's [env]",
         "num_envs": cfg.num_envs,
         "env_threads": cfg.env_threads,
         "torch_threads": cfg.torch_threads,
@@ -126,7 +132,8 @@ def run(*, timesteps: int, repeats: int, config_dir: Path) -> dict[str, Any]:
 
 
 def line(result: dict[str, Any]) -> str:
-    return (f"train: PPO end to end, {result['num_envs']} native envs on {result['env_threads']} threads: "
+    return (f"train: PPO end to end ({Path(result['config']).name}, {result['variant']}), {result['num_envs']} native "
+            f"envs on {result['env_threads']} threads: "
             f"{result['native_steps_per_s']:.0f} steps/s; the same PPO on a trivial numpy VecEnv: "
             f"{result['trivial_steps_per_s']:.0f} steps/s; native / trivial = {result['native_over_trivial']:.2f} "
             f"(the env costs {100 * result['env_share_of_training_time']:.0f} % of training time; "

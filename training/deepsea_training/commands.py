@@ -64,14 +64,7 @@ class Train:
     def run(self, args: argparse.Namespace) -> int:
         from . import config, train
 
-        from deepsea_gym import default_config_dir
-
-        source = Path(args.config)
-        if source.suffix != ".toml" and len(source.parts) == 1:
-            # A name, as for systems and paths: found where the configs are (an installed package's own).
-            source = default_config_dir() / "train" / f"{source}.toml"
-        else:
-            source = source.expanduser().absolute()
+        source = config.locate(args.config)
         cfg = config.load(source, timesteps=args.timesteps, seed=args.seed)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
         if cfg.algorithm == config.RLLIB_ALGORITHM:

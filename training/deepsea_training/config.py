@@ -65,6 +65,17 @@ def _int(problems: list[str], table: dict, key: str, where: str, lo: int) -> int
     return v
 
 
+def locate(spec: str | Path, config_dir: str | Path | None = None) -> Path:
+    """A training config by name (``ppo``: ``train/ppo.toml`` where the configs are, an installed package's
+    own by default, as for systems and paths) or by file."""
+    source = Path(spec)
+    if source.suffix != ".toml" and len(source.parts) == 1:
+        from deepsea_gym import default_config_dir
+
+        return Path(config_dir if config_dir is not None else default_config_dir()) / "train" / f"{source}.toml"
+    return source.expanduser().absolute()
+
+
 def load(path: str | Path, timesteps: int | None = None, seed: int | None = None):
     path = Path(path)
     raw = load_toml(path, "training config")

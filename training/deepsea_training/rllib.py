@@ -34,7 +34,12 @@ ALGORITHM = "rllib_ppo"
 RLLIB_KEYS = {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s",
               "train_batch_size_per_learner",
               "minibatch_size", "num_epochs", "lr", "gamma", "lambda_", "clip_param", "entropy_coeff", "vf_clip_param",
-              "fcnet_hiddens", "use_kl_loss", "kl_coeff", "grad_clip", "vf_loss_coeff"}
+              "fcnet_hiddens", "vf_share_layers", "free_log_std", "use_kl_loss", "kl_coeff", "grad_clip",
+              "vf_loss_coeff"}
+# The [rllib] keys that go to the policy module's model_config (the rest to PPOConfig.env_runners/.training).
+# RLlib's defaults share the encoder between policy and value (vf_share_layers) and output the log std
+# from the network; SB3's MlpPolicy has separate networks and a free log std.
+MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 # The [policy] table: what SB3's run has and RLlib's PPO does not. log_std_init: the Gaussian policy's
 # initial log standard deviation (SB3's log_std_init; RLlib's starts near 0, a standard deviation of 1,
 # which in the residual task drives the full correction at random); reward_scale: the training rewards'
@@ -133,9 +138,9 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
                 and all(isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in value)
             ):
                 problems.append(f"rllib.fcnet_hiddens = {value!r}: must be a list of layer sizes > 0")
-        elif key == "use_kl_loss":
+        elif key in {"use_kl_loss", "vf_share_layers", "free_log_std"}:
             if not isinstance(value, bool):
-                problems.append(f"rllib.use_kl_loss = {value!r}: must be true or false")
+                problems.append(f"rllib.{key} = {value!r}: must be true or false")
         elif key in {"num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length",
                      "train_batch_size_per_learner", "minibatch_size", "num_epochs"}:
             whole(rl, key, "rllib.", 0 if key == "num_env_runners" else 1, 1)
@@ -187,7 +192,7 @@ def _ppo_config(cfg: RllibConfig):
     from .rllib_module import ResidualPPOModule
 
     rl = cfg.rllib
-    model_config = {"fcnet_hiddens": rl.get("fcnet_hiddens", [64, 64])}
+    model_config = {"fcnet_hiddens": [64, 64], **{k: rl[k] for k in MODEL_KEYS if k in rl}}
     if "log_std_init" in cfg.policy:
         model_config["log_std_init"] = cfg.policy["log_std_init"]
     env_config = dict(cfg.env)

@@ -14,8 +14,13 @@ class ResidualPPOModule(DefaultPPOTorchRLModule):
         super().setup()
         config = self.model_config if isinstance(self.model_config, dict) else {}
         log_std = config.get("log_std_init")
-        if log_std is not None:
-            # RLlib reads the policy head's second half as the Gaussian's log std.
-            last = [m for m in self.pi.modules() if isinstance(m, torch.nn.Linear)][-1]
-            with torch.no_grad():
+        if log_std is None:
+            return
+        with torch.no_grad():
+            if isinstance(getattr(self.pi, "log_std", None), torch.nn.Parameter):
+                # free_log_std: one parameter, SB3's state-independent log std.
+                self.pi.log_std.fill_(float(log_std))
+            else:
+                # RLlib reads the policy head's second half as the Gaussian's log std.
+                last = [m for m in self.pi.modules() if isinstance(m, torch.nn.Linear)][-1]
                 last.bias[last.out_features // 2:] = float(log_std)

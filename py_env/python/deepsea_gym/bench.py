@@ -17,7 +17,8 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     the single env at 16, in this one call, on mode I with the tracks and the ship at half speed ahead
     (a straight tow: no episode ends, so no reset is timed); and of the native env at 16 under uniform
     random actions (what an untrained direct-action policy sends: the tracks are never commanded alike,
-    so the miner takes its turning step throughout); each the fastest of 3 repeats."""
+    so the miner takes its turning step throughout) and its ratio to the straight tow at 16; each the
+    fastest of 3 repeats."""
     try:
         from stable_baselines3.common.vec_env import DummyVecEnv
     except ImportError:
@@ -59,6 +60,7 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None) -> 
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
     return {"target": "env", "native": native, "native_16_random_actions_steps_per_s": random_16,
+            "random_over_straight_16": random_16 / n16,
             "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
             "threads": threads, "control_dt_s": control_dt_s, "steps": steps,
             "render_ms_per_frame": _render_ms(kwargs)}

@@ -171,7 +171,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     config_dir = args.config_dir if args.config_dir is not None else default_config_dir()
     if args.component == "train":
         bench = discover_benchmark("train")
-        result = bench.run(timesteps=args.timesteps, repeats=args.repeats, config_dir=config_dir)
+        result = bench.run(timesteps=args.timesteps, repeats=args.repeats, config_dir=config_dir,
+                           config_spec=args.train_config)
         print(json.dumps(result) if args.json else bench.line(result))
         return 0
     if args.component == "soak":
@@ -216,7 +217,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
                 print(f"env: native vector env, {row['num_envs']:>2} envs on {result['threads']} threads: "
                       f"{row['steps_per_s']:7.0f} env-steps/s")
             print(f"env: native vector env, 16 envs on {result['threads']} threads, uniform random actions: "
-                  f"{result['native_16_random_actions_steps_per_s']:7.0f} env-steps/s (the miner turning throughout)")
+                  f"{result['native_16_random_actions_steps_per_s']:7.0f} env-steps/s (the miner turning throughout), "
+                  f"{result['random_over_straight_16']:.2f}x the straight tow's")
             print(f"env: SB3 DummyVecEnv over the single env, 16 envs: {result['dummy_vec_env_16_steps_per_s']:7.0f} "
                   f"env-steps/s; native / dummy at 16: {result['ratio_16']:.1f}x "
                   f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")
@@ -400,10 +402,10 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
         help="miner: the miner alone; pipe: ship + lift pipe + buffer + hose; system: all coupled, "
         "alone and in batches of 1, 8, 64 on 1 and 2 threads; env: the RL vector env against "
         "SB3's DummyVecEnv; static: the static start's convergence rate and time over random currents, "
-        "miner positions and yaws; train: PPO end to end on 16 native envs against a trivial numpy VecEnv "
-        "(needs the training package); soak: a randomised 16-env vector env for --steps env steps "
-        "(default 1e6): rate, memory slope, threads; sweep: --episodes of --sweep-file in this process "
-        "and on a local Ray, episodes/s of each and their ratio",
+        "miner positions and yaws; train: PPO end to end on a training config's native envs (--train-config) "
+        "against a trivial numpy VecEnv (needs the training package); soak: a randomised 16-env vector env for "
+        "--steps env steps (default 1e6): rate, memory slope, threads; sweep: --episodes of --sweep-file in this "
+        "process and on a local Ray, episodes/s of each and their ratio",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a line")
     p.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated seconds (default 600)")
@@ -413,6 +415,9 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
                    help="system: simulated seconds of each batch run (default 60)")
     p.add_argument("--timesteps", type=int, default=20480, metavar="N",
                    help="train: PPO steps per run (default 20480: five rollouts of 16 x 256)")
+    p.add_argument("--train-config", default="ppo", metavar="NAME|FILE",
+                   help="train: the training config whose env and PPO are timed (default ppo, the default task's; "
+                   "ppo_residual is the residual task's)")
     p.add_argument(
         "--repeats", type=int, default=3, metavar="N", help="train, sweep: runs of each, the fastest kept (default 3)"
     )
