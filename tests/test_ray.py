@@ -204,6 +204,23 @@ def test_sb3_s_policy_network_separate_encoders_and_a_free_log_std(tmp_path):
 
 
 @pytest.mark.slow
+def test_reward_normalization_divides_the_training_rewards_by_their_running_spread():
+    from gymnasium.wrappers.vector import NormalizeReward
+
+    from deepsea_gym import ConfigError
+
+    base = {"algorithm": "rllib_ppo", "timesteps": 128, "env": {"path": "mode_I"}, "rllib": {**SMALL, "gamma": 0.99}}
+    with pytest.raises(ConfigError, match="give one"):
+        rllib.load({**base, "policy": {"reward_normalization": True, "reward_scale": 0.1}}, "t.toml", None,
+                   dict(base["env"]), [])
+    cfg = rllib.load({**base, "policy": {"reward_normalization": True}}, "t.toml", None, dict(base["env"]), [])
+    env_config = rllib._ppo_config(cfg).env_config
+    assert env_config["reward_normalization_gamma"] == 0.99
+    env = rllib.env_creator({**env_config, "num_envs": 2})
+    assert isinstance(env, NormalizeReward) and env.gamma == 0.99
+
+
+@pytest.mark.slow
 def test_the_saved_observation_filter_standardises_as_rllib_s_own():
     from ray.rllib.utils.filter import MeanStdFilter, RunningStat
 

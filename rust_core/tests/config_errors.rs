@@ -436,3 +436,29 @@ fn a_hose_end_out_of_the_hoses_reach_is_refused_before_the_run() {
     let err = load_system(&path, &[("hose.length_m".to_string(), toml::Value::Float(150.0))], "s.toml").unwrap_err();
     assert_mentions(&err.to_string(), &["hose.length_m = 150", "would not reach the seafloor from the buffer"]);
 }
+
+#[test]
+fn an_irregular_sea_s_values_are_checked_together_naming_each_key() {
+    let text = paper_text()
+        .replace("spectrum = \"regular\"", "spectrum = \"jonswap\"")
+        .replace("tp_s = 8.0", "tp_s = 1.0")
+        .replace("gamma = 3.3 ", "gamma = 12.0 ")
+        .replace("components = 200", "components = 5")
+        .replace("phase_deg =       [0.0, 0.0,  0.0,", "phase_deg =       [0.0, 0.0,");
+    assert_mentions(
+        &system_error(&text),
+        &[
+            "ship.sea.tp_s = 1: must be in [3, 30]",
+            "ship.sea.gamma = 12: must be in [1, 7]",
+            "ship.sea.components = 5: must be from 16 to 4096",
+            "ship.heave_rao.phase_deg = 8 values: needs one value per ship.heave_rao.period_s (9)",
+        ],
+    );
+    let choppy = paper_text().replace("spectrum = \"regular\"", "spectrum = \"choppy\"");
+    assert_mentions(
+        &system_error(&choppy),
+        &["ship.sea.spectrum", "choppy", "regular", "pierson_moskowitz", "jonswap"],
+    );
+    let unordered = paper_text().replace("period_s =        [3.0, 4.0,", "period_s =        [3.0, 2.0,");
+    assert_mentions(&system_error(&unordered), &["ship.heave_rao.period_s[1] = 2: the periods must increase"]);
+}

@@ -46,7 +46,10 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 # factor (SB3's VecNormalize divides them by the running spread of the returns; the learning curve's
 # evaluation returns stay in the env's units); observation_filter: RLlib's MeanStdFilter connector on the
 # runners' observations (SB3's VecNormalize of the observations, clipped at the same 10 spreads).
-POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter"}
+# reward_normalization: the training rewards divided by the running spread of their discounted return
+# (gymnasium's NormalizeReward on each runner's batch, at the config's gamma), which is VecNormalize's
+# reward division, where reward_scale is a fixed factor; one of the two.
+POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization"}
 OBSERVATION_CLIP = 10.0
 # The filter's statistics as the policy last saw them, beside each checkpoint: plain JSON (mean, std,
 # clip, count), so that evaluation applies the same standardisation without RLlib's runner state.
@@ -78,6 +81,7 @@ def env_creator(context: Any):
     kwargs = dict(context)
     num_envs = kwargs.pop("num_envs", None)
     scale = kwargs.pop("reward_scale", None)
+    normalize_gamma = kwargs.pop("reward_normalization_gamma", None)
     if num_envs is None:
         env = DeepSeaMiningEnv(**kwargs)
         if scale is not None:
@@ -87,6 +91,10 @@ def env_creator(context: Any):
         return env
     # One runner is one Ray actor holding one CPU: its batch steps on one thread.
     env = DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs)
+    if normalize_gamma is not None:
+        from gymnasium.wrappers.vector import NormalizeReward
+
+        env = NormalizeReward(env, gamma=normalize_gamma)
     if scale is not None:
         from gymnasium.wrappers.vector import TransformReward as TransformVectorReward
 
@@ -149,13 +157,16 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
     policy = dict(raw.get("policy", {}))
     unknown(policy, POLICY_KEYS, "policy.")
     for key, value in policy.items():
-        if key == "observation_filter":
+        if key in ("observation_filter", "reward_normalization"):
             if not isinstance(value, bool):
-                problems.append(f"policy.observation_filter = {value!r}: must be true or false")
+                problems.append(f"policy.{key} = {value!r}: must be true or false")
             continue
         low, high = (-5.0, 1.0) if key == "log_std_init" else (1e-6, 1e3)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
             problems.append(f"policy.{key} = {value!r}: must be a number from {low:g} to {high:g}")
+    if policy.get("reward_normalization") and "reward_scale" in policy:
+        problems.append("policy.reward_normalization = true and policy.reward_scale: give one (a running or a fixed "
+                        "division of the rewards)")
     ray_table = dict(raw.get("ray", {}))
     unknown(ray_table, RAY_KEYS, "ray.")
     for key in ray_table:
@@ -198,6 +209,8 @@ def _ppo_config(cfg: RllibConfig):
     env_config = dict(cfg.env)
     if "reward_scale" in cfg.policy:
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
+    if cfg.policy.get("reward_normalization"):
+        env_config["reward_normalization_gamma"] = rl.get("gamma", 0.99)  # RLlib's own default gamma
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     connectors = {}
     if cfg.policy.get("observation_filter"):

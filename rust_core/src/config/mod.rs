@@ -161,7 +161,50 @@ pub struct ShipConfig {
     pub dp_time_constant_s: f64,
     pub max_speed_m_s: f64,
     pub max_acceleration_m_s2: f64,
+    /// The sea the ship heaves in: the regular sea of (16) above, or an irregular one.
+    pub sea: SeaConfig,
+    /// The heave per unit wave amplitude by wave period, for an irregular sea.
+    pub heave_rao: HeaveRaoConfig,
 }
+
+/// Which sea heaves the ship: the paper's regular sea (16), with `ship.heave_amplitude_m` and
+/// `ship.heave_period_s`, or an irregular sea of a spectrum with `hs_m`, `tp_s` (and `gamma`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SeaSpectrum {
+    Regular,
+    PiersonMoskowitz,
+    Jonswap,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeaConfig {
+    pub spectrum: SeaSpectrum,
+    /// Significant wave height, m.
+    pub hs_m: f64,
+    /// Spectral peak period, s.
+    pub tp_s: f64,
+    /// JONSWAP's peak enhancement factor (Pierson–Moskowitz is 1).
+    pub gamma: f64,
+    /// Harmonic components of the realisation.
+    pub components: usize,
+    /// Seed of the components' frequencies and phases.
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeaveRaoConfig {
+    pub period_s: Vec<f64>,
+    pub amplitude_ratio: Vec<f64>,
+    /// The heave's phase lead on the wave elevation, degrees.
+    pub phase_deg: Vec<f64>,
+}
+
+/// The most components an irregular sea may have (each costs a sine per heave evaluation).
+pub const MAX_SEA_COMPONENTS: usize = 4096;
+pub const MIN_SEA_COMPONENTS: usize = 16;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -567,6 +610,59 @@ impl SystemConfig {
             "ocean waves of 2-30 s; at least 10 pipeline steps (solver.pipe_dt_s) a period",
         );
         c.non_negative("ship.heave_ramp_s", sh.heave_ramp_s);
+        let sea = &sh.sea;
+        c.non_negative("ship.sea.hs_m", sea.hs_m);
+        c.physical("ship.sea.hs_m", sea.hs_m, 0.0, 20.0, "sea states 0-9; 20 m is beyond the largest recorded");
+        let shortest_tp = (30.0 * self.solver.pipe_dt_s).max(3.0);
+        c.positive("ship.sea.tp_s", sea.tp_s);
+        c.physical(
+            "ship.sea.tp_s",
+            sea.tp_s,
+            shortest_tp,
+            30.0,
+            "wind seas and swell of 3-30 s; at least 5 pipeline steps (solver.pipe_dt_s) in the period of the \
+             shortest component, tp_s / 6",
+        );
+        c.physical("ship.sea.gamma", sea.gamma, 1.0, 7.0, "DNV-RP-C205's range for JONSWAP's peak enhancement");
+        if !(MIN_SEA_COMPONENTS..=MAX_SEA_COMPONENTS).contains(&sea.components) {
+            c.fail(
+                "ship.sea.components",
+                sea.components,
+                format!("must be from {MIN_SEA_COMPONENTS} to {MAX_SEA_COMPONENTS}"),
+            );
+        }
+        let rao = &sh.heave_rao;
+        let n = rao.period_s.len();
+        if n < 2 {
+            c.fail("ship.heave_rao.period_s", format!("{n} periods"), "needs at least 2 periods");
+        }
+        for (key, len) in [
+            ("ship.heave_rao.amplitude_ratio", rao.amplitude_ratio.len()),
+            ("ship.heave_rao.phase_deg", rao.phase_deg.len()),
+        ] {
+            if len != n {
+                c.fail(key, format!("{len} values"), format!("needs one value per ship.heave_rao.period_s ({n})"));
+            }
+        }
+        for (i, p) in rao.period_s.iter().enumerate() {
+            c.positive(&format!("ship.heave_rao.period_s[{i}]"), *p);
+            if i > 0 && !(*p > rao.period_s[i - 1]) {
+                c.fail(&format!("ship.heave_rao.period_s[{i}]"), p, "the periods must increase");
+            }
+        }
+        for (i, r) in rao.amplitude_ratio.iter().enumerate() {
+            c.non_negative(&format!("ship.heave_rao.amplitude_ratio[{i}]"), *r);
+            c.physical(
+                &format!("ship.heave_rao.amplitude_ratio[{i}]"),
+                *r,
+                0.0,
+                5.0,
+                "a ship's heave per unit wave amplitude",
+            );
+        }
+        for (i, d) in rao.phase_deg.iter().enumerate() {
+            c.physical(&format!("ship.heave_rao.phase_deg[{i}]"), *d, -360.0, 360.0, "a phase in degrees");
+        }
         c.non_negative("ship.dp_time_constant_s", sh.dp_time_constant_s);
         c.positive("ship.max_speed_m_s", sh.max_speed_m_s);
         c.physical("ship.max_speed_m_s", sh.max_speed_m_s, 0.0, 10.0, "a ship towing a lift pipe");

@@ -126,6 +126,11 @@ pub fn load_env_config(
             return Err(ConfigError::single(&source, section, "", "is missing"));
         };
         let mut known: Vec<String> = target.keys().cloned().collect();
+        if section == "randomize" {
+            known.extend(
+                crate::rl::OPTIONAL_RANDOMIZE_KEYS.iter().filter(|k| !target.contains_key(**k)).map(|k| k.to_string()),
+            );
+        }
         known.sort();
         for (name, value) in given {
             if !known.contains(name) {

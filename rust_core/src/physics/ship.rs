@@ -1,14 +1,18 @@
-//! The mining ship (docs/model.md#mining-ship, the paper's §4): kinematic. Heave (16) z = z_a sin(2πt/T);
+//! The mining ship (docs/model.md#mining-ship, the paper's §4): kinematic. Heave (16) z = z_a sin(2πt/T), or
+//! that of an irregular sea through the ship's heave RAO ([`super::sea`], docs/model.md#irregular-seas);
 //! surge and sway follow the commanded horizontal velocity through the dynamic-positioning system, modelled
 //! as a first-order lag with speed and acceleration limits. Roll, pitch and yaw are not modelled.
 
 use nalgebra::Vector3;
 
-use crate::config::ShipConfig;
+use super::sea::{HeaveRao, IrregularSea, WaveSpectrum};
+use crate::config::{SeaSpectrum, ShipConfig};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ship {
     pub config: ShipConfig,
+    /// The irregular sea's realisation (None in the regular sea of (16)).
+    sea: Option<IrregularSea>,
     /// Horizontal position of the hang-off point (x, y), m.
     pub horizontal_m: [f64; 2],
     /// Horizontal velocity (x, y), m/s.
@@ -17,7 +21,21 @@ pub struct Ship {
 
 impl Ship {
     pub fn new(c: &ShipConfig, x_m: f64, y_m: f64) -> Self {
-        Ship { config: c.clone(), horizontal_m: [x_m, y_m], velocity_m_s: [0.0, 0.0] }
+        let sea = &c.sea;
+        let spectrum = match sea.spectrum {
+            SeaSpectrum::Regular => None,
+            SeaSpectrum::PiersonMoskowitz => Some(WaveSpectrum::PiersonMoskowitz { hs_m: sea.hs_m, tp_s: sea.tp_s }),
+            SeaSpectrum::Jonswap => Some(WaveSpectrum::Jonswap { hs_m: sea.hs_m, tp_s: sea.tp_s, gamma: sea.gamma }),
+        };
+        let sea = spectrum.map(|s| {
+            let rao = HeaveRao {
+                period_s: c.heave_rao.period_s.clone(),
+                amplitude_ratio: c.heave_rao.amplitude_ratio.clone(),
+                phase_rad: c.heave_rao.phase_deg.iter().map(|d| d.to_radians()).collect(),
+            };
+            IrregularSea::new(&s, &rao, sea.components, sea.seed)
+        });
+        Ship { config: c.clone(), sea, horizontal_m: [x_m, y_m], velocity_m_s: [0.0, 0.0] }
     }
 
     /// The ramp's envelope r(t) = (1 − cos(π t / T_r)) / 2 until T_r, then 1, and its rate. Starting the
@@ -32,12 +50,21 @@ impl Ship {
 
     pub fn heave_m(&self, t_s: f64) -> f64 {
         let (r, _) = self.ramp(t_s);
-        r * self.config.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.config.heave_period_s).sin()
+        match &self.sea {
+            Some(sea) => r * sea.heave(t_s).0,
+            None => {
+                r * self.config.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.config.heave_period_s).sin()
+            }
+        }
     }
 
     pub fn heave_rate_m_s(&self, t_s: f64) -> f64 {
-        let w = std::f64::consts::TAU / self.config.heave_period_s;
         let (r, dr) = self.ramp(t_s);
+        if let Some(sea) = &self.sea {
+            let (z, v) = sea.heave(t_s);
+            return dr * z + r * v;
+        }
+        let w = std::f64::consts::TAU / self.config.heave_period_s;
         self.config.heave_amplitude_m * (dr * (w * t_s).sin() + r * w * (w * t_s).cos())
     }
 
@@ -96,6 +123,34 @@ mod tests {
             let fd = (s.heave_m(t + h) - s.heave_m(t - h)) / (2.0 * h);
             assert!((fd - s.heave_rate_m_s(t)).abs() < 1e-6, "rate at {t}");
         }
+    }
+
+    #[test]
+    fn an_irregular_sea_heaves_the_ship_through_its_rao_after_the_ramp() {
+        let mut c = crate::test_support::paper_config().ship;
+        c.sea.spectrum = crate::config::SeaSpectrum::Jonswap;
+        c.sea.hs_m = 4.0;
+        let s = Ship::new(&c, 0.0, 0.0);
+        assert!(s.heave_m(0.0).abs() < 1e-12 && s.heave_rate_m_s(0.0).abs() < 1e-12, "starts at rest");
+        let rao = HeaveRao {
+            period_s: c.heave_rao.period_s.clone(),
+            amplitude_ratio: c.heave_rao.amplitude_ratio.clone(),
+            phase_rad: c.heave_rao.phase_deg.iter().map(|d| d.to_radians()).collect(),
+        };
+        let spectrum = WaveSpectrum::Jonswap { hs_m: 4.0, tp_s: c.sea.tp_s, gamma: c.sea.gamma };
+        let sea = IrregularSea::new(&spectrum, &rao, c.sea.components, c.sea.seed);
+        let h = 1e-6;
+        for t in [0.5 * c.heave_ramp_s, c.heave_ramp_s + 100.0, 5000.0] {
+            if t >= c.heave_ramp_s {
+                assert_eq!(s.heave_m(t), sea.heave(t).0);
+            }
+            let fd = (s.heave_m(t + h) - s.heave_m(t - h)) / (2.0 * h);
+            assert!((fd - s.heave_rate_m_s(t)).abs() < 1e-6, "rate at {t}");
+        }
+        // The regular sea is (16) whatever the sea's other keys hold.
+        let mut regular = c.clone();
+        regular.sea.spectrum = crate::config::SeaSpectrum::Regular;
+        assert_eq!(Ship::new(&regular, 0.0, 0.0).heave_m(100.0), ship().heave_m(100.0));
     }
 
     #[test]

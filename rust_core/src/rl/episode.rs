@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::{EnvSpec, PathSource};
 use super::randomize::draw;
+use crate::config::SeaSpectrum;
 use crate::error::Result;
 use crate::physics::CurrentProfile;
 use crate::system::Episode;
@@ -45,6 +46,16 @@ pub(super) fn draw_episode(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> Result<(Epis
         let bottom = draw(rng, r.current_bottom_speed_m_s);
         let from_heading_deg = draw(rng, r.current_direction_deg);
         let turn_deg = draw(rng, r.current_turn_with_depth_deg);
+        // Only in an irregular sea, so the regular sea's episodes keep their stream.
+        if config.ship.sea.spectrum != SeaSpectrum::Regular {
+            if let Some(hs) = r.sea_hs_m {
+                config.ship.sea.hs_m = draw(rng, hs);
+            }
+            if let Some(tp) = r.sea_tp_s {
+                config.ship.sea.tp_s = draw(rng, tp);
+            }
+            config.ship.sea.seed = rng.random::<u64>() & (u64::MAX >> 1);
+        }
         if speed > 0.0 || bottom > 0.0 {
             // The 50/50 `against` draw is the older along-or-against choice; a uniform direction
             // turned by 180 degrees half the time is still uniform.

@@ -39,7 +39,7 @@ pub use observation::{
 pub(crate) use randomize::draw;
 pub use randomize::{
     RandomizeRanges, CURRENT_DIRECTION_DEG, CURRENT_SPEED_M_S, CURRENT_TURN_WITH_DEPTH_DEG, INITIAL_CROSS_TRACK_M,
-    INITIAL_HEADING_DEG,
+    INITIAL_HEADING_DEG, OPTIONAL_RANDOMIZE_KEYS,
 };
 pub use reward::{HoseBand, RewardTerms, RewardWeights, PENALTY_TERM_NAMES, REWARD_TERMS};
 pub use termination::{TerminationConfig, OFF_PATH, STALL};

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::check::check_range;
-use crate::config::SystemConfig;
+use crate::config::{SeaSpectrum, SystemConfig};
 use crate::error::Problem;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -26,7 +26,17 @@ pub struct RandomizeRanges {
     pub current_direction_deg: [f64; 2],
     /// How far the direction turns from the surface to the seafloor, degrees.
     pub current_turn_with_depth_deg: [f64; 2],
+    /// An irregular sea's significant height and peak period (`ship.sea`, which must then be irregular);
+    /// absent, the system's. With an irregular sea each episode also draws its realisation's seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sea_hs_m: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sea_tp_s: Option<[f64; 2]>,
 }
+
+/// The ranges an env config's `[randomize]` may leave out (the system's value then stands), beside those
+/// it lists: the names a `randomize` argument may give.
+pub const OPTIONAL_RANDOMIZE_KEYS: [&str; 2] = ["sea_hs_m", "sea_tp_s"];
 
 /// The widest current and start the env's randomisation may draw and a sweep (io::sweep) may set:
 /// [min, max]. The static start is verified (deepsea bench static) for turns with depth up to 90 degrees.
@@ -74,6 +84,12 @@ impl RandomizeRanges {
             CURRENT_TURN_WITH_DEPTH_DEG[0],
             CURRENT_TURN_WITH_DEPTH_DEG[1],
         );
+        if let Some(hs) = r.sea_hs_m {
+            check_range(problems, "randomize.sea_hs_m", hs, 0.0, 20.0);
+        }
+        if let Some(tp) = r.sea_tp_s {
+            check_range(problems, "randomize.sea_tp_s", tp, 3.0, 30.0);
+        }
     }
 }
 
@@ -98,6 +114,27 @@ impl RandomizeRanges {
             }),
         ];
         let mut problems = Vec::new();
+        let mut drawn = drawn.to_vec();
+        let set_hs: fn(&mut SystemConfig, f64) = |c, v| c.ship.sea.hs_m = v;
+        let set_tp: fn(&mut SystemConfig, f64) = |c, v| c.ship.sea.tp_s = v;
+        let sea = [
+            ("randomize.sea_hs_m", self.sea_hs_m, "ship.sea.hs_m", set_hs),
+            ("randomize.sea_tp_s", self.sea_tp_s, "ship.sea.tp_s", set_tp),
+        ];
+        for (key, range, system_key, apply) in sea {
+            let Some(range) = range else { continue };
+            if system.ship.sea.spectrum == SeaSpectrum::Regular {
+                problems.push(Problem {
+                    key: key.into(),
+                    value: format!("[{}, {}]", range[0], range[1]),
+                    allowed: "draws an irregular sea's value, but the system's ship.sea.spectrum is \"regular\"; \
+                              set it to \"jonswap\" or \"pierson_moskowitz\", or drop this range"
+                        .into(),
+                });
+            } else {
+                drawn.push((key, range, system_key, apply));
+            }
+        }
         for (key, range, system_key, apply) in drawn {
             let broken = range.iter().find_map(|&end| {
                 let mut c = system.clone();
