@@ -348,6 +348,30 @@ fn load_system<'py>(
     to_py(py, &config)
 }
 
+/// The ship's heave and its rate at `times_s` in the system's sea (the regular (16) or its irregular sea),
+/// as the coupled runs prescribe it: what a peer code is driven by to compare the same input.
+#[pyfunction]
+#[pyo3(signature = (times_s, *, system = "paper".to_string(), overrides = None, config_dir = None))]
+fn ship_heave<'py>(
+    py: Python<'py>,
+    times_s: Vec<f64>,
+    system: String,
+    overrides: Option<&Bound<'py, PyAny>>,
+    config_dir: Option<PathBuf>,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let overrides = overrides.map(|v| args::table_arg("overrides", v)).transpose()?;
+    detached(py, move || {
+        let path = resolve(&system, config_dir.as_deref())?;
+        let overrides = parse_overrides(overrides.as_ref())?;
+        let config = core_load_system(&path, &overrides, "<overrides>")?;
+        let ship = deepsea_core::physics::Ship::new(&config.ship, 0.0, 0.0);
+        Ok((
+            times_s.iter().map(|&t| ship.heave_m(t)).collect(),
+            times_s.iter().map(|&t| ship.heave_rate_m_s(t)).collect(),
+        ))
+    })
+}
+
 /// Simulated seconds per wall-clock second of the miner alone, one thread.
 #[pyfunction]
 #[pyo3(signature = (*, sim_duration_s = 600.0, system = "paper".to_string(), config_dir = None))]
@@ -559,6 +583,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stream_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(load_system, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(ship_heave, m)?)?;
     m.add_function(wrap_pyfunction!(bench_miner, m)?)?;
     m.add_function(wrap_pyfunction!(bench_pipe, m)?)?;
     m.add_function(wrap_pyfunction!(bench_system, m)?)?;

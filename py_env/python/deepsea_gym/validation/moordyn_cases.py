@@ -9,7 +9,8 @@ diameter for buoyancy and drag, Cd/Ca, the buffer's and modules' masses, volumes
 MoorDyn segment per element of ours:
 
 1. heaving lift pipe with the buffer hanging free at its bottom (the ship heaves z_a sin(2 pi t / T),
-   ramped in as ours is): top tension mean and amplitude, buffer heave amplitude;
+   ramped in as ours is): top tension mean and amplitude, buffer heave amplitude; and (1b) the same pipe
+   in an irregular sea, MoorDyn's top point on our ship's heave series: the spreads of both;
 2. the same pipe towed: both hanging vertical at rest in still water, then the ship accelerates to a
    steady 0.5 m/s (MoorDyn's top point on the path our ship took): top tension, deflection, the lift
    pipe's lag and rise at the steady tow, and the transient's overshoot and rise time (the full set; the
@@ -408,6 +409,99 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
 
 
 # ---------------------------------------------------------------------------------------------------------
+# Case 1b: heave in an irregular sea
+
+# Sea state 5 (DNV-RP-C205's JONSWAP, gamma 3.3): about the worst in which a mining ship would operate.
+IRREGULAR_SEA = {"ship.sea.spectrum": "jonswap", "ship.sea.hs_m": 4.0, "ship.sea.tp_s": 10.0}
+
+
+def _case_irregular_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> list[dict]:
+    import deepsea_gym  # noqa: PLC0415
+    from deepsea_gym import _core  # noqa: PLC0415
+
+    duration_s = 150.0 if quick else 600.0
+    start_s = 30.0  # past the ramp (8 s) and the start's transient
+    scenario = {
+        "system": "paper",
+        "components": ["ship", "lift_pipe", "buffer"],
+        "duration_s": duration_s,
+        "sample_interval_s": SAMPLE_S,
+        "overrides": dict(IRREGULAR_SEA),
+    }
+    ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
+    system = ours.config["system"]
+    n_seg = _segments(system["lift_pipe"])
+    # MoorDyn's top point follows our ship's heave, taken from the core at every MoorDyn step: one input.
+    steps = int(round(duration_s / MOORDYN_DT_S))
+    times = [k * MOORDYN_DT_S for k in range(steps + 1)]
+    def heave(at: list[float]) -> tuple[list[float], list[float]]:
+        return _core.ship_heave(at, overrides=IRREGULAR_SEA, config_dir=None if config_dir is None else str(config_dir))
+
+    z, _ = heave(times)
+    every = int(round(SAMPLE_S / MOORDYN_DT_S))
+    h = 1e-4
+    samples = [(k + 1) * MOORDYN_DT_S for k in range(every - 1, steps, every)]
+    _, rate_after = heave([t + h for t in samples])
+    _, rate_before = heave([t - h for t in samples])
+    acceleration = {round(t / MOORDYN_DT_S): (a - b) / (2 * h) for t, a, b in zip(samples, rate_after, rate_before)}
+
+    md = _MoorDyn(_lift_moordyn_text(system, n_seg), [0.0, 0.0, 0.0])
+    m = md.md
+    buffer_pt = m.GetPoint(md.system, 2)
+    top_node_mass_kg = float(np.asarray(m.GetLineNodeM(m.GetLine(md.system, 1), n_seg))[2, 2])
+    t_md, tension_md, buffer_md = [], [], []
+    for k in range(steps):
+        t = k * MOORDYN_DT_S
+        f = m.Step(md.system, [0.0, 0.0, z[k]], [0.0, 0.0, (z[k + 1] - z[k]) / MOORDYN_DT_S], t, MOORDYN_DT_S)
+        if (k + 1) % every == 0:
+            # The top node's own inertia added back, as in case 1.
+            fz = f[2] - top_node_mass_kg * acceleration[k + 1]
+            t_md.append((k + 1) * MOORDYN_DT_S)
+            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + fz**2))
+            buffer_md.append(m.GetPointPos(buffer_pt)[2])
+    md.close()
+    t_md_a, tension_md_a, buffer_md_a = np.array(t_md), np.array(tension_md), np.array(buffer_md)
+    t_ours = ours["t_s"]
+    w_ours, w_md = t_ours > start_s + 1e-9, t_md_a > start_s + 1e-9
+
+    def spread(y: np.ndarray) -> float:
+        return float(np.std(y))
+
+    plot = "l2_irregular_heave_top_tension.png"
+    plt = _plt()
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    ax[0].plot(t_ours, ours["ship_z_m"], label="ship heave (both codes' input)")
+    ax[0].set_ylabel("ship heave (m)")
+    ax[1].plot(t_ours, ours["lift_top_tension_n"] / 1e3, label="ours")
+    ax[1].plot(t_md_a, tension_md_a / 1e3, "--", label=source_base)
+    ax[1].axvspan(start_s, duration_s, color="0.9", zorder=0, label="compared")
+    ax[1].set_ylabel("top tension (kN)")
+    ax[1].legend(loc="upper right")
+    ax[2].plot(t_ours, ours["buffer_z_m"] - ours["buffer_z_m"][0], label="ours")
+    ax[2].plot(t_md_a, buffer_md_a - buffer_md_a[0], "--", label="MoorDyn")
+    ax[2].set_ylabel("buffer heave (m)")
+    ax[2].set_xlabel("t (s)")
+    _save(plt, fig, out_dir / plot, "L2 case 1b: lift pipe + buffer in a JONSWAP sea, Hs 4 m, Tp 10 s")
+
+    case = "heaving lift pipe with the buffer, irregular sea"
+    source = (
+        f"{source_base}, {n_seg} segments, RK2 dtM {MOORDYN_DT_S * 1e3:g} ms, coupled top point on our ship's "
+        f"heave (JONSWAP Hs 4 m, Tp 10 s, gamma 3.3, through the heave RAO); standard deviation over "
+        f"{start_s:g}-{duration_s:g} s"
+    )
+    note = ("The input of case 1 made broadband: the heave's components have periods from 3 s (below it the "
+            "RAO is 0) to 20 s, all far longer than the axial mode's 0.84 s, so case 1's discretisation "
+            "differences apply (1.5 %); tolerance 2 %, 0.5 % more for the wider band (the axial mode amplifies "
+            "a 3 s component by 8.5 %, an 8 s one by 1.1 %).")
+    return [
+        _row(case, "top tension, standard deviation", "N", spread(tension_md_a[w_md]),
+             spread(ours["lift_top_tension_n"][w_ours]), "relative", 0.02, source, note, plot),
+        _row(case, "buffer heave, standard deviation", "m", spread(buffer_md_a[w_md]),
+             spread(ours["buffer_z_m"][w_ours]), "relative", 0.02, source, note, plot),
+    ]
+
+
+# ---------------------------------------------------------------------------------------------------------
 # Case 2: the towed lift pipe
 
 
@@ -774,6 +868,7 @@ def rows(quick: bool, out_dir: Path, *, config_dir: Any = None) -> list[dict]:
     out: list[dict] = []
     heave_rows, speed = _case_heave(quick, out_dir, base, config_dir)
     out += heave_rows
+    out += _case_irregular_heave(quick, out_dir, base, config_dir)
     out += _case_tow(quick, out_dir, base, config_dir)
     out += _case_hose(out_dir, base, on_joints=True, config_dir=config_dir)
     if not quick:
