@@ -781,6 +781,39 @@ def gen_sweep_study(name: str) -> str:
     return table(header, body)
 
 
+def gen_sweep_seas(name: str) -> str:
+    """Per path family, tow strategy and sea: episodes, time, deflection, hose pull and lateral force."""
+    rows = _sweep_rows(name)
+    groups: dict[tuple[str, str, float, str], list[dict]] = {}
+    for r in rows:
+        # The regular sea first within each Hs-ordered block: it has no Hs of its own (its key's value stands).
+        hs = -1.0 if r["ship.sea.spectrum"] == "regular" else r["ship.sea.hs_m"]
+        groups.setdefault((r["path_family"], r["tow_strategy"], hs, r["sea"]), []).append(r)
+    header = ["path family, tow strategy", "sea", "episodes (completed, limit broken)", "completion time, median",
+              "deflection max: mean / largest", "hose pull on the miner (long min): mean / largest",
+              "lateral hose force (abs max): mean / largest"]
+    body = []
+    for (family, tow, _, _), g in sorted(groups.items()):
+        done = [r for r in g if r["path_completed"] == "true"]
+        broken = sum(1 for r in g if r["limit_violated"] not in ("", None))
+        first = g[0]
+        label = ("regular (16), 1 m at 8 s" if first["ship.sea.spectrum"] == "regular"
+                 else f"JONSWAP Hs {_fmt(first['ship.sea.hs_m'], 3)} m, Tp {_fmt(first['ship.sea.tp_s'], 1)} s")
+        body.append([
+            f"{family.replace('_', ' ')}, {tow}",
+            label,
+            f"{len(g)} ({len(done)}, {broken})",
+            f"{_fmt(_median([r['time_s'] for r in done]), 0)} s" if done else "—",
+            f"{_fmt(_mean([r['lift_deflection_max_deg'] for r in g]), 2)}° / "
+            f"{_fmt(max(r['lift_deflection_max_deg'] for r in g), 2)}°",
+            f"{_fmt(_mean([r['hose_force_long_min_n'] for r in g]) / 1000, 2)} kN / "
+            f"{_fmt(min(r['hose_force_long_min_n'] for r in g) / 1000, 2)} kN",
+            f"{_fmt(_mean([r['hose_force_lat_absmax_n'] for r in g]) / 1000, 2)} kN / "
+            f"{_fmt(max(r['hose_force_lat_absmax_n'] for r in g) / 1000, 2)} kN",
+        ])
+    return table(header, body)
+
+
 def gen_sweep_pairs(name: str) -> str:
     """The two tow strategies paired on the same path, sediment, current and seed."""
     rows = _sweep_rows(name)
@@ -880,7 +913,8 @@ GENERATORS = {
     "episode-end": gen_episode_end, "arguments": gen_arguments,
     "keyword-arguments": gen_keyword_arguments, "columns-miner": gen_columns_miner,
     "columns-pipeline": gen_columns_pipeline, "columns-coupled": gen_columns_coupled, "renamed": gen_renamed,
-    "sweep-study": gen_sweep_study, "sweep-pairs": gen_sweep_pairs, "comparison": gen_comparison,
+    "sweep-study": gen_sweep_study, "sweep-pairs": gen_sweep_pairs, "sweep-seas": gen_sweep_seas,
+    "comparison": gen_comparison,
     "comparison-rows": gen_comparison_rows,
 }
 PER_VARIANT = ("summary", "actions", "observation", "reward", "cost", "starting-state", "episode-end", "arguments")

@@ -91,6 +91,10 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
     assert evaluated.returncode == 0, evaluated.stderr[-2000:]
     summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
     assert summary["controller"] == "rllib:run" and summary["time_s"] > 0
+    # Without the run's meta.json the checkpoint's env is unknown: said, not a traceback.
+    (out / "meta.json").unlink()
+    blind = run_cli("evaluate", "--mode", "I", "--controller", out, "--out", tmp_path / "eval2", "--no-plot")
+    assert blind.returncode == 2 and "meta.json" in blind.stderr and "Traceback" not in blind.stderr
     shutil.rmtree(out)
 
 

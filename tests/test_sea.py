@@ -59,3 +59,19 @@ def test_the_env_draws_each_episode_s_sea_state_and_refuses_it_in_a_regular_sea(
         DeepSeaMiningEnv(path="mode_I", randomize={"sea_hs_m": [1.0, 4.0]})
     with pytest.raises(ConfigError, match=r"randomize\.sea_tp_s = \[1\.0, 5\.0\]: must be \[min, max\] with 3"):
         DeepSeaMiningEnv(path="mode_I", randomize={"sea_tp_s": [1.0, 5.0]}, overrides={"ship.sea.spectrum": "jonswap"})
+
+
+def test_a_sweep_gives_each_seed_its_own_sea_and_keeps_the_regular_sea_as_it_is():
+    import json
+    from pathlib import Path
+
+    plan = json.loads(_core.plan_sweep(str(Path(__file__).parents[1] / "configs" / "sweeps" / "sea_states.toml")))
+    seas = {}
+    for e in plan["episodes"]:
+        sea = e["system"]["ship"]["sea"]
+        if sea["spectrum"] == "regular":
+            assert sea["seed"] == 0, "the regular sea's episodes are the system's own"
+        else:
+            assert sea["seed"] == e["seed"]
+            seas.setdefault(sea["hs_m"], set()).add(sea["seed"])
+    assert sorted(seas) == [0.875, 1.875, 3.25, 5.0] and all(len(s) == 10 for s in seas.values())

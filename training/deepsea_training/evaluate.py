@@ -76,6 +76,11 @@ class Controller:
         found = rllib.locate_checkpoint(spec) if spec not in BUNDLED else None
         if found is not None:
             checkpoint, meta_file = found
+            if meta_file is None:
+                from deepsea_gym import ConfigError
+
+                raise ConfigError(f"--controller {spec}: an RLlib checkpoint without its run's meta.json (which says "
+                                  "the env it acts in: action mode, observation); a run writes it at its start")
             self.meta = rllib.read_meta(meta_file)
             self.rllib_module = rllib.load_module(checkpoint)
             self.rllib_filter = rllib.load_filter(checkpoint)

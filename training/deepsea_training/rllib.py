@@ -371,6 +371,9 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
                             "ray_address": ray_address, "rllib": cfg.rllib}
     curve: list[dict[str, float]] = []
     steps, next_eval, next_checkpoint = 0, cfg.eval_every, cfg.checkpoint_every
+    # Written now and at each checkpoint too, so that a run killed midway still says which env its
+    # checkpoints act in (deepsea evaluate reads it).
+    write_json({**meta, "timesteps": 0, "interrupted": "not finished: written at the start"}, out / "meta.json")
     started = time.perf_counter()
     training_s = 0.0  # in algo.train() only: sampling and learning, not the evaluations or checkpoints
     try:
@@ -393,6 +396,9 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
                 next_eval += cfg.eval_every
             if steps >= next_checkpoint:
                 _save(algo, out / "checkpoints" / f"step_{steps}")
+                write_json({**meta, "timesteps": steps, "learning_curve_end": curve[-3:],
+                            "interrupted": f"not finished: written at the checkpoint of step {steps}"},
+                           out / "meta.json")
                 next_checkpoint += cfg.checkpoint_every
         _save(algo, out / CHECKPOINT)
     finally:
@@ -432,5 +438,5 @@ def load_module(checkpoint: Path):
     return RLModule.from_checkpoint(checkpoint / "learner_group" / "learner" / "rl_module" / "default_policy")
 
 
-def read_meta(meta_file: Path | None) -> dict[str, Any]:
-    return json.loads(meta_file.read_text()) if meta_file is not None else {"algorithm": ALGORITHM, "env": {}}
+def read_meta(meta_file: Path) -> dict[str, Any]:
+    return json.loads(meta_file.read_text())

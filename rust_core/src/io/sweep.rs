@@ -30,7 +30,8 @@
 //! ```
 //!
 //! Keys are a system key (dotted, as a scenario's `[overrides]`), or one of [`PATH_KEYS`],
-//! [`CURRENT_KEYS`] and [`INITIAL_KEYS`].
+//! [`CURRENT_KEYS`] and [`INITIAL_KEYS`]. In an irregular sea (`ship.sea.spectrum`), an episode's sea is
+//! realised from its seed unless the sweep sets `ship.sea.seed`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -39,7 +40,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::config::SystemConfig;
+use crate::config::{SeaSpectrum, SystemConfig};
 use crate::error::{ConfigError, Problem};
 use crate::io::toml::{read_table, Override};
 use crate::io::{load_system, system_file};
@@ -717,7 +718,7 @@ impl Resolver {
             return Err(ConfigError { source_name: what.to_string(), problems });
         }
         let overrides_key = format!("{overrides:?}");
-        let system = match self.systems.get(&overrides_key) {
+        let mut system = match self.systems.get(&overrides_key) {
             Some(s) => s.clone(),
             None => {
                 let s = load_system(&self.system_path, &overrides, what)?;
@@ -725,6 +726,10 @@ impl Resolver {
                 s
             }
         };
+        // In an irregular sea each seed sees its own realisation, unless the sweep sets one.
+        if system.ship.sea.spectrum != SeaSpectrum::Regular && !values.contains_key("ship.sea.seed") {
+            system.ship.sea.seed = seed;
+        }
         let path = self.path(path_values, seed, what)?;
         let path_length_m = match &path {
             EpisodePath::Fixed(spec) => crate::system::MiningPath::new(spec, what)?.length_m,
