@@ -149,6 +149,17 @@ pub struct BufferConfig {
     pub added_mass_coefficient: f64,
     /// Distance between the lift-pipe joint on top and the hose joint below, m.
     pub height_m: f64,
+    /// How the hose's top joins the buffer's bottom.
+    pub hose_joint: HoseJoint,
+}
+
+/// The hose's joint at the buffer: "clamped" carries the hose's bending stiffness EI/ℓ across it, as
+/// between its own elements; "pinned" carries no moment (a line end on a point, as in MoorDyn).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HoseJoint {
+    Clamped,
+    Pinned,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -847,7 +847,8 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
                      "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: "
                      "tolerance 750 N, the change of MoorDyn's own value when its EI goes to EI/100. Ours "
                      "pushes the ends apart slightly where MoorDyn pulls them together: our hose is stiffer "
-                     "in bending at its joints and clamp (MoorDyn's value moves towards ours as its EI grows).",
+                     "in bending at its joints (MoorDyn's value moves towards ours as its EI grows); not at "
+                     "the buffer's clamp: pinned (buffer.hose_joint) it moves by under 0.3 N.",
                      plot, exception))
     return rows
 

@@ -154,7 +154,14 @@ pub fn build_pipeline(
     if hose {
         let (n, l) = element_layout(&config.hose);
         hose_n = n;
-        connectors.push(pipe_connector(&config.hose, l));
+        let mut buffer_joint = pipe_connector(&config.hose, l);
+        if config.buffer.hose_joint == crate::config::HoseJoint::Pinned {
+            for k in [4, 5] {
+                buffer_joint.stiffness[k] = 0.0;
+                buffer_joint.damping[k] = 0.0;
+            }
+        }
+        connectors.push(buffer_joint);
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
         connectors.extend(std::iter::repeat_n(pipe_connector(&config.hose, l), n - 1));
     }

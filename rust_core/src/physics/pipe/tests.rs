@@ -388,3 +388,21 @@ fn a_body_that_leaves_the_models_domain_is_named_with_the_inputs_that_set_it() {
     assert!(message.starts_with("pipe body 2 (Hose) blew up"), "{message}");
     assert!(message.contains("[hose] and its buoyancy modules") && message.contains("solver.pipe_dt_s"), "{message}");
 }
+
+#[test]
+fn a_pinned_hose_joint_drops_the_bending_springs_at_the_buffer_alone() {
+    let mut config = crate::test_support::paper_config();
+    let (clamped, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), true);
+    config.buffer.hose_joint = crate::config::HoseJoint::Pinned;
+    let (pinned, _) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), true);
+    let at_buffer = layout.buffer_index;
+    for (i, (c, p)) in clamped.connectors.iter().zip(&pinned.connectors).enumerate() {
+        if i == at_buffer {
+            assert!(c.stiffness[4] > 0.0 && c.stiffness[5] > 0.0, "clamped: the hose's EI / l");
+            assert_eq!(&p.stiffness[..4], &c.stiffness[..4]);
+            assert_eq!([p.stiffness[4], p.stiffness[5], p.damping[4], p.damping[5]], [0.0; 4]);
+        } else {
+            assert_eq!(c, p, "connector {i}");
+        }
+    }
+}
