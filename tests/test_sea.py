@@ -51,14 +51,18 @@ def _heave_spread(env, seed: int, steps: int = 120) -> float:
 def test_the_env_draws_each_episode_s_sea_state_and_refuses_it_in_a_regular_sea():
     from deepsea_gym.env import DeepSeaMiningEnv
 
-    env = DeepSeaMiningEnv(path="mode_I", randomize={"sea_hs_m": [1.0, 5.0], "sea_tp_s": [6.0, 12.0]},
-                           overrides={"ship.sea.spectrum": "jonswap"})
+    irregular = {"ship.sea.spectrum": "jonswap"}
+    # The regular sea's heave amplitude sets nothing there: its range (mining.toml's [0.5, 1.25]) is refused.
+    with pytest.raises(ConfigError, match=r"randomize\.heave_amplitude_m = \[0\.5, 1\.25\]: .*pin it"):
+        DeepSeaMiningEnv(path="mode_I", randomize={"sea_hs_m": [1.0, 5.0]}, overrides=irregular)
+    env = DeepSeaMiningEnv(path="mode_I", overrides=irregular,
+                           randomize={"sea_hs_m": [1.0, 5.0], "sea_tp_s": [6.0, 12.0], "heave_amplitude_m": [1.0, 1.0]})
     spreads = [_heave_spread(env, seed) for seed in (0, 1, 0)]
     assert spreads[0] == spreads[2] and spreads[0] != spreads[1]
     with pytest.raises(ConfigError, match=r'randomize\.sea_hs_m = \[1, 4\]: .*ship\.sea\.spectrum is "regular"'):
         DeepSeaMiningEnv(path="mode_I", randomize={"sea_hs_m": [1.0, 4.0]})
     with pytest.raises(ConfigError, match=r"randomize\.sea_tp_s = \[1\.0, 5\.0\]: must be \[min, max\] with 3"):
-        DeepSeaMiningEnv(path="mode_I", randomize={"sea_tp_s": [1.0, 5.0]}, overrides={"ship.sea.spectrum": "jonswap"})
+        DeepSeaMiningEnv(path="mode_I", randomize={"sea_tp_s": [1.0, 5.0]}, overrides=irregular)
 
 
 def test_a_sweep_gives_each_seed_its_own_sea_and_keeps_the_regular_sea_as_it_is():
@@ -72,6 +76,7 @@ def test_a_sweep_gives_each_seed_its_own_sea_and_keeps_the_regular_sea_as_it_is(
         if sea["spectrum"] == "regular":
             assert sea["seed"] == 0, "the regular sea's episodes are the system's own"
         else:
-            assert sea["seed"] == e["seed"]
+            # Each seed its own sea, on a stream other than its path's (seeded by the episode's seed).
+            assert sea["seed"] != e["seed"]
             seas.setdefault(sea["hs_m"], set()).add(sea["seed"])
     assert sorted(seas) == [0.875, 1.875, 3.25, 5.0] and all(len(s) == 10 for s in seas.values())

@@ -210,7 +210,7 @@ def _ppo_config(cfg: RllibConfig):
     if "reward_scale" in cfg.policy:
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     if cfg.policy.get("reward_normalization"):
-        env_config["reward_normalization_gamma"] = rl.get("gamma", 0.99)  # RLlib's own default gamma
+        env_config["reward_normalization_gamma"] = rl.get("gamma", PPOConfig().gamma)
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     connectors = {}
     if cfg.policy.get("observation_filter"):

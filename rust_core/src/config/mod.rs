@@ -215,7 +215,12 @@ pub struct HeaveRaoConfig {
 
 /// The most components an irregular sea may have (each costs a sine per heave evaluation).
 pub const MAX_SEA_COMPONENTS: usize = 4096;
+/// The fewest: with fewer bands over 0.5-6 ωp the record's spectrum is too coarse to hold its Tp.
 pub const MIN_SEA_COMPONENTS: usize = 16;
+/// The significant heights and peak periods a system's irregular sea (and the env's draws of them) may
+/// take, m and s: sea states 0-9 (20 m is beyond the largest recorded), wind seas and swell.
+pub const SEA_HS_M: [f64; 2] = [0.0, 20.0];
+pub const SEA_TP_S: [f64; 2] = [3.0, 30.0];
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -623,14 +628,23 @@ impl SystemConfig {
         c.non_negative("ship.heave_ramp_s", sh.heave_ramp_s);
         let sea = &sh.sea;
         c.non_negative("ship.sea.hs_m", sea.hs_m);
-        c.physical("ship.sea.hs_m", sea.hs_m, 0.0, 20.0, "sea states 0-9; 20 m is beyond the largest recorded");
-        let shortest_tp = (30.0 * self.solver.pipe_dt_s).max(3.0);
+        c.physical(
+            "ship.sea.hs_m",
+            sea.hs_m,
+            SEA_HS_M[0],
+            SEA_HS_M[1],
+            "sea states 0-9; 20 m is beyond the largest recorded",
+        );
+        // 5 pipeline steps in the shortest component's period, where the regular sea asks 10 in its one: the
+        // shortest components carry a sliver of the energy (0.1 % above 6 ωp), and the RAO takes most of
+        // what is left (the default's 0 at 3 s).
+        let shortest_tp = (30.0 * self.solver.pipe_dt_s).max(SEA_TP_S[0]);
         c.positive("ship.sea.tp_s", sea.tp_s);
         c.physical(
             "ship.sea.tp_s",
             sea.tp_s,
             shortest_tp,
-            30.0,
+            SEA_TP_S[1],
             "wind seas and swell of 3-30 s; at least 5 pipeline steps (solver.pipe_dt_s) in the period of the \
              shortest component, tp_s / 6",
         );

@@ -31,7 +31,7 @@
 //!
 //! Keys are a system key (dotted, as a scenario's `[overrides]`), or one of [`PATH_KEYS`],
 //! [`CURRENT_KEYS`] and [`INITIAL_KEYS`]. In an irregular sea (`ship.sea.spectrum`), an episode's sea is
-//! realised from its seed unless the sweep sets `ship.sea.seed`.
+//! realised from its seed (hashed with the key) unless the sweep sets `ship.sea.seed`, over the system's.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -435,6 +435,9 @@ fn show_draws(episode: &mut SweepEpisode) {
 }
 
 /// FNV-1a of a key: a fixed, platform-independent hash (std's hasher is seeded per process).
+/// The system key of an irregular sea's seed, which a sweep sets from each episode's seed.
+const SEA_SEED_KEY: &str = "ship.sea.seed";
+
 fn key_hash(key: &str) -> u64 {
     key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
@@ -726,9 +729,10 @@ impl Resolver {
                 s
             }
         };
-        // In an irregular sea each seed sees its own realisation, unless the sweep sets one.
-        if system.ship.sea.spectrum != SeaSpectrum::Regular && !values.contains_key("ship.sea.seed") {
-            system.ship.sea.seed = seed;
+        // In an irregular sea each seed sees its own realisation, unless the sweep sets one; hashed with the
+        // key, so the sea shares no stream with the path generator (seeded by the episode's seed alone).
+        if system.ship.sea.spectrum != SeaSpectrum::Regular && !values.contains_key(SEA_SEED_KEY) {
+            system.ship.sea.seed = (seed ^ key_hash(SEA_SEED_KEY)) & (u64::MAX >> 1);
         }
         let path = self.path(path_values, seed, what)?;
         let path_length_m = match &path {

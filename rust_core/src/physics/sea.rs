@@ -49,7 +49,8 @@ impl WaveSpectrum {
 pub const BAND_OF_PEAK: [f64; 2] = [0.5, 6.0];
 
 /// A heave RAO: the ship's heave per unit wave amplitude and its phase lead, by wave period, interpolated
-/// linearly in the period and held at the table's ends.
+/// linearly in the period and held at the table's ends (so the phases must not wrap at ±180° between
+/// points).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeaveRao {
     pub period_s: Vec<f64>,
@@ -231,8 +232,20 @@ mod tests {
         for t in [0.0, 13.7, 1000.0] {
             assert_eq!(same.heave(t), same.elevation(t));
         }
-        // A constant ratio with a quarter period's lead: heave(t) = 0.5 elevation(t + T/4) for one harmonic;
-        // for the sum, the heave's rate is the derivative of its heave (checked by a central difference).
+        // A quarter period's lead on one harmonic: the heave is half the elevation a quarter period later.
+        let lead = HeaveRao {
+            period_s: vec![1.0, 100.0],
+            amplitude_ratio: vec![0.5, 0.5],
+            phase_rad: vec![std::f64::consts::FRAC_PI_2; 2],
+        };
+        let (one, one_plain) =
+            (IrregularSea::new(&spectrum, &lead, 1, 7), IrregularSea::new(&spectrum, &unit_rao(), 1, 7));
+        let quarter_s = std::f64::consts::FRAC_PI_2 / one.components[0].omega_rad_s;
+        for t in [0.0, 13.7, 1000.0] {
+            assert!((one.heave(t).0 - 0.5 * one_plain.elevation(t + quarter_s).0).abs() < 1e-9, "lead at {t}");
+        }
+        // A constant ratio: the heave is that times the elevation; the heave's rate is the derivative of
+        // its heave (checked by a central difference).
         let rao = HeaveRao { period_s: vec![1.0, 100.0], amplitude_ratio: vec![0.5, 0.5], phase_rad: vec![0.0, 0.0] };
         let half = IrregularSea::new(&spectrum, &rao, 64, 7);
         for t in [0.0, 13.7, 1000.0] {

@@ -70,9 +70,19 @@ impl Ship {
 
     /// Hang-off point at time `t_s` (the current horizontal position, heave at `t_s`).
     pub fn hang_off(&self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let p = Vector3::new(self.horizontal_m[0], self.horizontal_m[1], self.heave_m(t_s));
-        let v = Vector3::new(self.velocity_m_s[0], self.velocity_m_s[1], self.heave_rate_m_s(t_s));
-        (p, v)
+        let (z, vz) = match &self.sea {
+            // One sum of the components for both.
+            Some(sea) => {
+                let (r, dr) = self.ramp(t_s);
+                let (z, v) = sea.heave(t_s);
+                (r * z, dr * z + r * v)
+            }
+            None => (self.heave_m(t_s), self.heave_rate_m_s(t_s)),
+        };
+        (
+            Vector3::new(self.horizontal_m[0], self.horizontal_m[1], z),
+            Vector3::new(self.velocity_m_s[0], self.velocity_m_s[1], vz),
+        )
     }
 
     /// Moves the ship over `dt_s` towards the commanded velocity; returns whether the command was

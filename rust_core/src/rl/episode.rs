@@ -19,10 +19,15 @@ pub(super) fn draw_path(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> (crate::system:
     match &spec.path {
         PathSource::Fixed(p) => (p.clone(), None),
         PathSource::Random(g) => {
-            let seed = rng.random::<u64>() & (u64::MAX >> 1);
+            let seed = draw_seed(rng);
             (g.generate(seed, [0.0, 0.0]), Some(seed))
         }
     }
+}
+
+/// A seed for a generator of its own (a path's, a sea's), in 63 bits: see [`draw_path`].
+fn draw_seed(rng: &mut ChaCha8Rng) -> u64 {
+    rng.random::<u64>() & (u64::MAX >> 1)
 }
 
 /// Draws an episode's path and conditions from `rng` and builds its start; also the seed of a drawn
@@ -54,7 +59,7 @@ pub(super) fn draw_episode(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> Result<(Epis
             if let Some(tp) = r.sea_tp_s {
                 config.ship.sea.tp_s = draw(rng, tp);
             }
-            config.ship.sea.seed = rng.random::<u64>() & (u64::MAX >> 1);
+            config.ship.sea.seed = draw_seed(rng);
         }
         if speed > 0.0 || bottom > 0.0 {
             // The 50/50 `against` draw is the older along-or-against choice; a uniform direction

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::check::check_range;
-use crate::config::{SeaSpectrum, SystemConfig};
+use crate::config::{SeaSpectrum, SystemConfig, SEA_HS_M, SEA_TP_S};
 use crate::error::Problem;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -85,10 +85,10 @@ impl RandomizeRanges {
             CURRENT_TURN_WITH_DEPTH_DEG[1],
         );
         if let Some(hs) = r.sea_hs_m {
-            check_range(problems, "randomize.sea_hs_m", hs, 0.0, 20.0);
+            check_range(problems, "randomize.sea_hs_m", hs, SEA_HS_M[0], SEA_HS_M[1]);
         }
         if let Some(tp) = r.sea_tp_s {
-            check_range(problems, "randomize.sea_tp_s", tp, 3.0, 30.0);
+            check_range(problems, "randomize.sea_tp_s", tp, SEA_TP_S[0], SEA_TP_S[1]);
         }
     }
 }
@@ -121,6 +121,18 @@ impl RandomizeRanges {
             ("randomize.sea_hs_m", self.sea_hs_m, "ship.sea.hs_m", set_hs),
             ("randomize.sea_tp_s", self.sea_tp_s, "ship.sea.tp_s", set_tp),
         ];
+        // The regular sea's heave amplitude sets nothing in an irregular sea: a range drawing it there would
+        // randomise nothing, so it is refused (a pinned value draws nothing).
+        let heave = self.heave_amplitude_m;
+        if system.ship.sea.spectrum != SeaSpectrum::Regular && heave[1] > heave[0] {
+            problems.push(Problem {
+                key: "randomize.heave_amplitude_m".into(),
+                value: format!("[{}, {}]", heave[0], heave[1]),
+                allowed: "draws the regular sea's heave amplitude, which sets nothing in the system's irregular \
+                          sea (ship.sea.spectrum); pin it to one value ([a, a]) and draw randomize.sea_hs_m instead"
+                    .into(),
+            });
+        }
         for (key, range, system_key, apply) in sea {
             let Some(range) = range else { continue };
             if system.ship.sea.spectrum == SeaSpectrum::Regular {

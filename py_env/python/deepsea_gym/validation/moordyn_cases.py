@@ -411,7 +411,8 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
 # ---------------------------------------------------------------------------------------------------------
 # Case 1b: heave in an irregular sea
 
-# Sea state 5 (DNV-RP-C205's JONSWAP, gamma 3.3): about the worst in which a mining ship would operate.
+# Sea state 5 in DNV-RP-C205's JONSWAP with gamma 3.3 (the JONSWAP experiment's mean, the system's
+# default): about the worst in which a mining ship would operate.
 IRREGULAR_SEA = {"ship.sea.spectrum": "jonswap", "ship.sea.hs_m": 4.0, "ship.sea.tp_s": 10.0}
 
 
@@ -497,7 +498,10 @@ def _case_irregular_heave(quick: bool, out_dir: Path, source_base: str, config_d
         _row(case, "top tension, standard deviation", "N", spread(tension_md_a[w_md]),
              spread(ours["lift_top_tension_n"][w_ours]), "relative", 0.02, source, note, plot),
         _row(case, "buffer heave, standard deviation", "m", spread(buffer_md_a[w_md]),
-             spread(ours["buffer_z_m"][w_ours]), "relative", 0.02, source, note, plot),
+             spread(ours["buffer_z_m"][w_ours]), "relative", 0.01, source,
+             "The ship's heave carried down 800 m, times the axial mode's amplification: case 1's buffer row "
+             "allows 0.5 % (a third of the amplification at 8 s); 1 % here, as the amplification reaches "
+             "8.5 % at the shortest (3 s) components, which carry a small part of the heave.", plot),
     ]
 
 
