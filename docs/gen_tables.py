@@ -751,6 +751,21 @@ def _fmt(x: float, digits: int) -> str:
     return num(round(x, digits)) if digits else num(round(x))
 
 
+def _episode_cells(g: list[dict]) -> tuple[list[dict], str]:
+    """A group's completed episodes, and its "episodes (completed, limit broken)" cell."""
+    done = [r for r in g if r["path_completed"] == "true"]
+    broken = sum(1 for r in g if r["limit_violated"] not in ("", None))
+    return done, f"{len(g)} ({len(done)}, {broken})"
+
+
+def _extremes_cells(g: list[dict]) -> list[str]:
+    """A group's deflection max and hose pull on the miner: the mean and the largest of each."""
+    return [f"{_fmt(_mean([r['lift_deflection_max_deg'] for r in g]), 2)}° / "
+            f"{_fmt(max(r['lift_deflection_max_deg'] for r in g), 2)}°",
+            f"{_fmt(_mean([r['hose_force_long_min_n'] for r in g]) / 1000, 2)} kN / "
+            f"{_fmt(min(r['hose_force_long_min_n'] for r in g) / 1000, 2)} kN"]
+
+
 def gen_sweep_study(name: str) -> str:
     """Per path family and tow strategy: episodes, completed, time, mining speed, deflection, hose, tracking."""
     rows = _sweep_rows(name)
@@ -763,18 +778,14 @@ def gen_sweep_study(name: str) -> str:
               "cross-track rms, mean"]
     body = []
     for (family, tow), g in sorted(groups.items()):
-        done = [r for r in g if r["path_completed"] == "true"]
-        broken = sum(1 for r in g if r["limit_violated"] not in ("", None))
+        done, episodes = _episode_cells(g)
         times = [r["time_s"] for r in done]
         body.append([
             f"{family.replace('_', ' ')}, {tow}",
-            f"{len(g)} ({len(done)}, {broken})",
+            episodes,
             f"{_fmt(_median(times), 0)} s / {_fmt(_mean(times), 0)} s",
             f"{_fmt(_median([r['path_length_m'] / r['time_s'] for r in done]), 3)} m/s",
-            f"{_fmt(_mean([r['lift_deflection_max_deg'] for r in g]), 2)}° / "
-            f"{_fmt(max(r['lift_deflection_max_deg'] for r in g), 2)}°",
-            f"{_fmt(_mean([r['hose_force_long_min_n'] for r in g]) / 1000, 2)} kN / "
-            f"{_fmt(min(r['hose_force_long_min_n'] for r in g) / 1000, 2)} kN",
+            *_extremes_cells(g),
             f"{_fmt(_mean([r['hose_force_lat_absmax_n'] for r in g]) / 1000, 2)} kN",
             f"{_fmt(_mean([r['cross_track_rms_m'] for r in g]), 2)} m",
         ])
@@ -794,20 +805,16 @@ def gen_sweep_seas(name: str) -> str:
               "lateral hose force (abs max): mean / largest"]
     body = []
     for (family, tow, _, _), g in sorted(groups.items()):
-        done = [r for r in g if r["path_completed"] == "true"]
-        broken = sum(1 for r in g if r["limit_violated"] not in ("", None))
+        done, episodes = _episode_cells(g)
         first = g[0]
         label = ("regular (16), 1 m at 8 s" if first["ship.sea.spectrum"] == "regular"
                  else f"JONSWAP Hs {_fmt(first['ship.sea.hs_m'], 3)} m, Tp {_fmt(first['ship.sea.tp_s'], 1)} s")
         body.append([
             f"{family.replace('_', ' ')}, {tow}",
             label,
-            f"{len(g)} ({len(done)}, {broken})",
+            episodes,
             f"{_fmt(_median([r['time_s'] for r in done]), 0)} s" if done else "—",
-            f"{_fmt(_mean([r['lift_deflection_max_deg'] for r in g]), 2)}° / "
-            f"{_fmt(max(r['lift_deflection_max_deg'] for r in g), 2)}°",
-            f"{_fmt(_mean([r['hose_force_long_min_n'] for r in g]) / 1000, 2)} kN / "
-            f"{_fmt(min(r['hose_force_long_min_n'] for r in g) / 1000, 2)} kN",
+            *_extremes_cells(g),
             f"{_fmt(_mean([r['hose_force_lat_absmax_n'] for r in g]) / 1000, 2)} kN / "
             f"{_fmt(max(r['hose_force_lat_absmax_n'] for r in g) / 1000, 2)} kN",
         ])

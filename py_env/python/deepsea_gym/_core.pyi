@@ -1,7 +1,7 @@
 """Typed stubs of the pyo3 extension ``deepsea_gym._core`` (built from py_env/src by maturin)."""
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol, TypedDict
 
 import numpy as np
@@ -177,6 +177,13 @@ def stream_scenario(
 def load_system(
     system: str, *, overrides: dict[str, Any] | None = None, config_dir: str | None = None
 ) -> dict[str, Any]: ...
+def ship_heave(
+    times_s: Sequence[float], *, system: str = "paper", overrides: dict[str, Any] | None = None,
+    config_dir: str | None = None
+) -> tuple[list[float], list[float]]:
+    """The ship's heave (m) and its rate (m/s) at ``times_s`` in the system's sea, as the coupled runs
+    prescribe it (the regular (16) or the irregular sea of ``ship.sea``)."""
+    ...
 def bench_miner(
     *, sim_duration_s: float = 600.0, system: str = "paper", config_dir: str | None = None
 ) -> _BenchOutput: ...

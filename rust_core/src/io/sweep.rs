@@ -434,10 +434,10 @@ fn show_draws(episode: &mut SweepEpisode) {
     }
 }
 
-/// FNV-1a of a key: a fixed, platform-independent hash (std's hasher is seeded per process).
 /// The system key of an irregular sea's seed, which a sweep sets from each episode's seed.
 const SEA_SEED_KEY: &str = "ship.sea.seed";
 
+/// FNV-1a of a key: a fixed, platform-independent hash (std's hasher is seeded per process).
 fn key_hash(key: &str) -> u64 {
     key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }

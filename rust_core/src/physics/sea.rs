@@ -120,17 +120,20 @@ impl IrregularSea {
 
     /// The wave elevation at the ship, m, and its rate, m/s.
     pub fn elevation(&self, t_s: f64) -> (f64, f64) {
-        self.components.iter().fold((0.0, 0.0), |(z, v), c| {
-            let (s, co) = (c.omega_rad_s * t_s + c.phase_rad).sin_cos();
-            (z + c.amplitude_m * co, v - c.amplitude_m * c.omega_rad_s * s)
-        })
+        self.sum(t_s, |c| (c.amplitude_m, c.phase_rad))
     }
 
     /// The ship's heave, m, and its rate, m/s.
     pub fn heave(&self, t_s: f64) -> (f64, f64) {
+        self.sum(t_s, |c| (c.heave_amplitude_m, c.heave_phase_rad))
+    }
+
+    /// Σ a cos(ω t + φ) and its rate, with each component's (a, φ) as `pick` takes them.
+    fn sum(&self, t_s: f64, pick: impl Fn(&Component) -> (f64, f64)) -> (f64, f64) {
         self.components.iter().fold((0.0, 0.0), |(z, v), c| {
-            let (s, co) = (c.omega_rad_s * t_s + c.heave_phase_rad).sin_cos();
-            (z + c.heave_amplitude_m * co, v - c.heave_amplitude_m * c.omega_rad_s * s)
+            let (a, phase) = pick(c);
+            let (s, co) = (c.omega_rad_s * t_s + phase).sin_cos();
+            (z + a * co, v - a * c.omega_rad_s * s)
         })
     }
 }
@@ -153,14 +156,14 @@ mod tests {
         (0..steps).map(|i| lo + (i as f64 + 0.5) * h).map(|w| w.powi(n) * s.density_m2_s(w) * h).sum()
     }
 
-    /// The realised record's periodogram moments m₋₁, m₀, m₁ up to 7 ωp (past the components' 6 ωp), from
+    /// The realised record's periodogram moments m₋₁ and m₀ up to 7 ωp (past the components' 6 ωp), from
     /// samples every 0.4 s of a 3 h record (a plain DFT at the record's own frequency spacing).
-    fn record_moments(sea: &IrregularSea, wp: f64) -> [f64; 3] {
+    fn record_moments(sea: &IrregularSea, wp: f64) -> [f64; 2] {
         let dt = 0.4;
         let n = (THREE_HOURS_S / dt) as usize;
         let samples: Vec<f64> = (0..n).map(|k| sea.elevation(k as f64 * dt).0).collect();
         let d_omega = TAU / (n as f64 * dt);
-        let mut moments = [0.0; 3];
+        let mut moments = [0.0; 2];
         let bins = (7.0 * wp / d_omega) as usize;
         for j in 1..bins {
             let omega = j as f64 * d_omega;
@@ -176,7 +179,6 @@ mod tests {
             let power = 2.0 * (re * re + im * im) * dt / (n as f64 * TAU) * d_omega;
             moments[0] += power / omega;
             moments[1] += power;
-            moments[2] += power * omega;
         }
         moments
     }
@@ -210,7 +212,7 @@ mod tests {
         ] {
             let sea = IrregularSea::new(&spectrum, &unit_rao(), 200, seed);
             let wp = TAU / spectrum.peak_period_s();
-            let [m_1, m0, _] = record_moments(&sea, wp);
+            let [m_1, m0] = record_moments(&sea, wp);
             let (hs_in, tp_in) = match spectrum {
                 WaveSpectrum::PiersonMoskowitz { hs_m, tp_s } | WaveSpectrum::Jonswap { hs_m, tp_s, .. } => {
                     (hs_m, tp_s)

@@ -48,22 +48,26 @@ impl Ship {
         (0.5 * (1.0 - (a * t_s).cos()), 0.5 * a * (a * t_s).sin())
     }
 
+    /// The irregular sea's heave and its rate under the ramp: one sum of its components for both.
+    fn irregular_heave(&self, sea: &IrregularSea, t_s: f64) -> (f64, f64) {
+        let (r, dr) = self.ramp(t_s);
+        let (z, v) = sea.heave(t_s);
+        (r * z, dr * z + r * v)
+    }
+
     pub fn heave_m(&self, t_s: f64) -> f64 {
-        let (r, _) = self.ramp(t_s);
-        match &self.sea {
-            Some(sea) => r * sea.heave(t_s).0,
-            None => {
-                r * self.config.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.config.heave_period_s).sin()
-            }
+        if let Some(sea) = &self.sea {
+            return self.irregular_heave(sea, t_s).0;
         }
+        let (r, _) = self.ramp(t_s);
+        r * self.config.heave_amplitude_m * (std::f64::consts::TAU * t_s / self.config.heave_period_s).sin()
     }
 
     pub fn heave_rate_m_s(&self, t_s: f64) -> f64 {
-        let (r, dr) = self.ramp(t_s);
         if let Some(sea) = &self.sea {
-            let (z, v) = sea.heave(t_s);
-            return dr * z + r * v;
+            return self.irregular_heave(sea, t_s).1;
         }
+        let (r, dr) = self.ramp(t_s);
         let w = std::f64::consts::TAU / self.config.heave_period_s;
         self.config.heave_amplitude_m * (dr * (w * t_s).sin() + r * w * (w * t_s).cos())
     }
@@ -71,12 +75,7 @@ impl Ship {
     /// Hang-off point at time `t_s` (the current horizontal position, heave at `t_s`).
     pub fn hang_off(&self, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
         let (z, vz) = match &self.sea {
-            // One sum of the components for both.
-            Some(sea) => {
-                let (r, dr) = self.ramp(t_s);
-                let (z, v) = sea.heave(t_s);
-                (r * z, dr * z + r * v)
-            }
+            Some(sea) => self.irregular_heave(sea, t_s),
             None => (self.heave_m(t_s), self.heave_rate_m_s(t_s)),
         };
         (

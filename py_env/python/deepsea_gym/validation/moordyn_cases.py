@@ -279,6 +279,46 @@ def _lift_moordyn_text(system: dict, n_seg: int, extra_options: str = "") -> str
     return _input_file(system, [lift], points, [f"1 lift 2 1 {lp['length_m']!r} {n_seg} -"], extra_options)
 
 
+@dataclass
+class _HeavedRun:
+    """MoorDyn's lift pipe and buffer under a prescribed heave, sampled every SAMPLE_S."""
+
+    t_s: np.ndarray
+    top_tension_n: np.ndarray
+    buffer_z_m: np.ndarray
+    wall_s: float
+    init_wall_s: float
+
+
+def _heave_moordyn(system: dict, n_seg: int, steps: int, heave_pair: Any, acceleration: Any) -> _HeavedRun:
+    """Steps MoorDyn's lift pipe with the buffer ``steps`` times: in step k its top point goes from
+    ``heave_pair(k)[0]`` to ``heave_pair(k)[1]`` at the secant velocity. Every SAMPLE_S (after step k, at
+    index k + 1) the top tension, with the top node's inertia added back from ``acceleration(k + 1)``, and
+    the buffer's depth."""
+    md = _MoorDyn(_lift_moordyn_text(system, n_seg), [0.0, 0.0, 0.0])
+    m = md.md
+    buffer_pt = m.GetPoint(md.system, 2)
+    # MoorDyn's top node is moved kinematically and the force it returns is the node's net force without
+    # that node's own inertia (half a segment, 550 kg: 340 N at the heave's acceleration, 0.54 % of the
+    # amplitude; it halved with 160 segments, as a node's mass does). The ship holds that node too, so its
+    # m a is added back to compare the same force (our hang-off force carries the whole top element).
+    top_node_mass_kg = float(np.asarray(m.GetLineNodeM(m.GetLine(md.system, 1), n_seg))[2, 2])
+    every = int(round(SAMPLE_S / MOORDYN_DT_S))
+    t_md, tension_md, buffer_md = [], [], []
+    t0 = time.perf_counter()
+    for k in range(steps):
+        z0, z1 = heave_pair(k)
+        f = m.Step(md.system, [0.0, 0.0, z0], [0.0, 0.0, (z1 - z0) / MOORDYN_DT_S], k * MOORDYN_DT_S, MOORDYN_DT_S)
+        if (k + 1) % every == 0:
+            fz = f[2] - top_node_mass_kg * acceleration(k + 1)
+            t_md.append((k + 1) * MOORDYN_DT_S)
+            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + fz**2))
+            buffer_md.append(m.GetPointPos(buffer_pt)[2])
+    wall_s = time.perf_counter() - t0
+    md.close()
+    return _HeavedRun(np.array(t_md), np.array(tension_md), np.array(buffer_md), wall_s, md.init_wall_s)
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Case 1: heave
 
@@ -298,32 +338,12 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
     n_seg = _segments(system["lift_pipe"])
     assert ours["pipe_shape_m"].shape[1] == n_seg + 2, "lift pipe joints + the buffer's bottom"
 
-    md = _MoorDyn(_lift_moordyn_text(system, n_seg), [0.0, 0.0, 0.0])
-    m = md.md
-    buffer_pt = m.GetPoint(md.system, 2)
-    line = m.GetLine(md.system, 1)
-    # MoorDyn's top node is moved kinematically and the force it returns is the node's net force without
-    # that node's own inertia (half a segment, 550 kg: 340 N at the heave's acceleration, 0.54 % of the
-    # amplitude; it halved with 160 segments, as a node's mass does). The ship holds that node too, so its
-    # m a is added back to compare the same force (our hang-off force carries the whole top element).
-    top_node_mass_kg = float(np.asarray(m.GetLineNodeM(line, n_seg))[2, 2])
-    every = int(round(SAMPLE_S / MOORDYN_DT_S))
-    steps = int(round(duration_s / MOORDYN_DT_S))
-    t_md, tension_md, buffer_md = [], [], []
-    t0 = time.perf_counter()
-    for k in range(steps):
-        t = k * MOORDYN_DT_S
-        z0, z1 = _heave_m(t, ramp_s), _heave_m(t + MOORDYN_DT_S, ramp_s)
-        f = m.Step(md.system, [0.0, 0.0, z0], [0.0, 0.0, (z1 - z0) / MOORDYN_DT_S], t, MOORDYN_DT_S)
-        if (k + 1) % every == 0:
-            tn = (k + 1) * MOORDYN_DT_S
-            fz = f[2] - top_node_mass_kg * _heave_acceleration_m_s2(tn, ramp_s)
-            t_md.append(tn)
-            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + fz**2))
-            buffer_md.append(m.GetPointPos(buffer_pt)[2])
-    md_wall_s = time.perf_counter() - t0
-    md.close()
-    t_md_a, tension_md_a, buffer_md_a = np.array(t_md), np.array(tension_md), np.array(buffer_md)
+    run = _heave_moordyn(
+        system, n_seg, int(round(duration_s / MOORDYN_DT_S)),
+        lambda k: (_heave_m(k * MOORDYN_DT_S, ramp_s), _heave_m(k * MOORDYN_DT_S + MOORDYN_DT_S, ramp_s)),
+        lambda k: _heave_acceleration_m_s2(k * MOORDYN_DT_S, ramp_s),
+    )
+    t_md_a, tension_md_a, buffer_md_a = run.t_s, run.top_tension_n, run.buffer_z_m
 
     t_ours = ours["t_s"]
     w_ours = t_ours > duration_s - window_s + 1e-9
@@ -403,8 +423,8 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
             plot,
         ),
     ]
-    speed = {"sim_s": duration_s, "ours_wall_s": ours_wall_s, "moordyn_wall_s": md_wall_s,
-             "moordyn_init_wall_s": md.init_wall_s, "n_seg": n_seg, "ours_dt_s": ours.config["dt_s"]}
+    speed = {"sim_s": duration_s, "ours_wall_s": ours_wall_s, "moordyn_wall_s": run.wall_s,
+             "moordyn_init_wall_s": run.init_wall_s, "n_seg": n_seg, "ours_dt_s": ours.config["dt_s"]}
     return rows, speed
 
 
@@ -434,34 +454,18 @@ def _case_irregular_heave(quick: bool, out_dir: Path, source_base: str, config_d
     n_seg = _segments(system["lift_pipe"])
     # MoorDyn's top point follows our ship's heave, taken from the core at every MoorDyn step: one input.
     steps = int(round(duration_s / MOORDYN_DT_S))
-    times = [k * MOORDYN_DT_S for k in range(steps + 1)]
+
     def heave(at: list[float]) -> tuple[list[float], list[float]]:
         return _core.ship_heave(at, overrides=IRREGULAR_SEA, config_dir=None if config_dir is None else str(config_dir))
 
-    z, _ = heave(times)
-    every = int(round(SAMPLE_S / MOORDYN_DT_S))
-    h = 1e-4
-    samples = [(k + 1) * MOORDYN_DT_S for k in range(every - 1, steps, every)]
-    _, rate_after = heave([t + h for t in samples])
-    _, rate_before = heave([t - h for t in samples])
-    acceleration = {round(t / MOORDYN_DT_S): (a - b) / (2 * h) for t, a, b in zip(samples, rate_after, rate_before)}
-
-    md = _MoorDyn(_lift_moordyn_text(system, n_seg), [0.0, 0.0, 0.0])
-    m = md.md
-    buffer_pt = m.GetPoint(md.system, 2)
-    top_node_mass_kg = float(np.asarray(m.GetLineNodeM(m.GetLine(md.system, 1), n_seg))[2, 2])
-    t_md, tension_md, buffer_md = [], [], []
-    for k in range(steps):
-        t = k * MOORDYN_DT_S
-        f = m.Step(md.system, [0.0, 0.0, z[k]], [0.0, 0.0, (z[k + 1] - z[k]) / MOORDYN_DT_S], t, MOORDYN_DT_S)
-        if (k + 1) % every == 0:
-            # The top node's own inertia added back, as in case 1.
-            fz = f[2] - top_node_mass_kg * acceleration[k + 1]
-            t_md.append((k + 1) * MOORDYN_DT_S)
-            tension_md.append(math.sqrt(f[0] ** 2 + f[1] ** 2 + fz**2))
-            buffer_md.append(m.GetPointPos(buffer_pt)[2])
-    md.close()
-    t_md_a, tension_md_a, buffer_md_a = np.array(t_md), np.array(tension_md), np.array(buffer_md)
+    z, _ = heave([k * MOORDYN_DT_S for k in range(steps + 1)])
+    # The acceleration at the sampled steps only (every SAMPLE_S), by a central difference of the core's rate.
+    every, h = int(round(SAMPLE_S / MOORDYN_DT_S)), 1e-4
+    sampled = [k * MOORDYN_DT_S for k in range(every, steps + 1, every)]
+    (_, after), (_, before) = heave([t + h for t in sampled]), heave([t - h for t in sampled])
+    acceleration = [(a - b) / (2 * h) for a, b in zip(after, before)]
+    run = _heave_moordyn(system, n_seg, steps, lambda k: (z[k], z[k + 1]), lambda k: acceleration[k // every - 1])
+    t_md_a, tension_md_a, buffer_md_a = run.t_s, run.top_tension_n, run.buffer_z_m
     t_ours = ours["t_s"]
     w_ours, w_md = t_ours > start_s + 1e-9, t_md_a > start_s + 1e-9
 
