@@ -208,6 +208,37 @@ def test_sb3_s_policy_network_separate_encoders_and_a_free_log_std(tmp_path):
 
 
 @pytest.mark.slow
+def test_orthogonal_init_starts_every_observation_near_a_zero_mean_action():
+    import torch
+
+    from deepsea_gym import ConfigError
+
+    base = {"algorithm": "rllib_ppo", "timesteps": 128, "env": {"path": "mode_I"}, "rllib": SMALL}
+    with pytest.raises(ConfigError, match=r"policy\.orthogonal_init = 1: must be true or false"):
+        rllib.load({**base, "policy": {"orthogonal_init": 1}}, "t.toml", None, dict(base["env"]), [])
+    single = rllib.env_creator({"path": "mode_I"})
+    obs = torch.as_tensor(np.random.default_rng(0).normal(size=(64, *single.observation_space.shape)),
+                          dtype=torch.float32)
+    means = {}
+    for orthogonal in (False, True):
+        torch.manual_seed(0)
+        cfg = rllib.load({**base, "policy": {"log_std_init": -0.5, "orthogonal_init": orthogonal}}, "t.toml", None,
+                         dict(base["env"]), [])
+        spec = rllib._ppo_config(cfg).get_rl_module_spec()
+        spec.observation_space, spec.action_space = single.observation_space, single.action_space
+        module = spec.build()
+        inputs = module.forward_inference({"obs": obs})["action_dist_inputs"]
+        means[orthogonal] = inputs[:, :4].abs().max().item()
+        if orthogonal:
+            assert torch.allclose(inputs[:, 4:], torch.full_like(inputs[:, 4:], -0.5), atol=0.05)
+            first = [m for m in module.encoder.modules() if isinstance(m, torch.nn.Linear)][0].weight
+            rows = first @ first.T  # 64 rows of a wider matrix: orthogonal rows of norm sqrt(2)
+            assert torch.allclose(rows, 2.0 * torch.eye(rows.shape[0]), atol=1e-4)
+    # SB3's gain of 0.01 at the policy's output against torch's default uniform.
+    assert means[True] < 0.1 and means[False] > 3 * means[True], means
+
+
+@pytest.mark.slow
 def test_reward_normalization_divides_the_training_rewards_by_their_running_spread():
     from gymnasium.wrappers.vector import NormalizeReward
 

@@ -48,8 +48,9 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 # runners' observations (SB3's VecNormalize of the observations, clipped at the same 10 spreads).
 # reward_normalization: the training rewards divided by the running spread of their discounted return
 # (gymnasium's NormalizeReward on each runner's batch, at the config's gamma), which is VecNormalize's
-# reward division, where reward_scale is a fixed factor; one of the two.
-POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization"}
+# reward division, where reward_scale is a fixed factor; one of the two. orthogonal_init: the layers
+# initialised as SB3's (orthogonal, the policy's output at a gain of 0.01; deepsea_training/rllib_module.py).
+POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization", "orthogonal_init"}
 OBSERVATION_CLIP = 10.0
 # The filter's statistics as the policy last saw them, beside each checkpoint: plain JSON (mean, std,
 # clip, count), so that evaluation applies the same standardisation without RLlib's runner state.
@@ -157,7 +158,7 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
     policy = dict(raw.get("policy", {}))
     unknown(policy, POLICY_KEYS, "policy.")
     for key, value in policy.items():
-        if key in ("observation_filter", "reward_normalization"):
+        if key in ("observation_filter", "reward_normalization", "orthogonal_init"):
             if not isinstance(value, bool):
                 problems.append(f"policy.{key} = {value!r}: must be true or false")
             continue
@@ -204,8 +205,9 @@ def _ppo_config(cfg: RllibConfig):
 
     rl = cfg.rllib
     model_config = {"fcnet_hiddens": [64, 64], **{k: rl[k] for k in MODEL_KEYS if k in rl}}
-    if "log_std_init" in cfg.policy:
-        model_config["log_std_init"] = cfg.policy["log_std_init"]
+    for key in ("log_std_init", "orthogonal_init"):
+        if key in cfg.policy:
+            model_config[key] = cfg.policy[key]
     env_config = dict(cfg.env)
     if "reward_scale" in cfg.policy:
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs

@@ -1,7 +1,8 @@
 """The RLlib policy module of ``deepsea train`` with ``algorithm = "rllib_ppo"``: RLlib's default PPO module
 with its log standard deviation started at ``log_std_init`` (from its model_config; SB3's setting of the
-same name). A module of its own because it imports Ray, which the rest of the training package does not
-need, and because a checkpoint names its class by this import path."""
+same name) and, with ``orthogonal_init``, its layers initialised as SB3's ActorCriticPolicy does. A module
+of its own because it imports Ray, which the rest of the training package does not need, and because a
+checkpoint names its class by this import path."""
 
 from __future__ import annotations
 
@@ -9,10 +10,30 @@ import torch
 from ray.rllib.algorithms.ppo.torch.default_ppo_torch_rl_module import DefaultPPOTorchRLModule
 
 
+# SB3's ActorCriticPolicy gains (Andrychowicz et al. 2021, "What matters in on-policy RL"): the hidden
+# layers sqrt(2), the value's output 1 and the policy's output 0.01, so every observation starts from a
+# mean action near zero (RLlib's default, torch's uniform, starts each from its own of about +-0.3).
+HIDDEN_GAIN = 2.0 ** 0.5
+POLICY_OUTPUT_GAIN = 0.01
+VALUE_OUTPUT_GAIN = 1.0
+
+
+def _orthogonal(module: torch.nn.Module, output_gain: float) -> None:
+    linears = [m for m in module.modules() if isinstance(m, torch.nn.Linear)]
+    for i, layer in enumerate(linears):
+        torch.nn.init.orthogonal_(layer.weight, gain=output_gain if i == len(linears) - 1 else HIDDEN_GAIN)
+        torch.nn.init.zeros_(layer.bias)
+
+
 class ResidualPPOModule(DefaultPPOTorchRLModule):
     def setup(self):
         super().setup()
         config = self.model_config if isinstance(self.model_config, dict) else {}
+        if config.get("orthogonal_init"):
+            with torch.no_grad():
+                _orthogonal(self.encoder, HIDDEN_GAIN)  # the encoder's layers are all hidden ones
+                _orthogonal(self.pi, POLICY_OUTPUT_GAIN)
+                _orthogonal(self.vf, VALUE_OUTPUT_GAIN)
         log_std = config.get("log_std_init")
         if log_std is None:
             return
