@@ -462,3 +462,59 @@ fn an_irregular_sea_s_values_are_checked_together_naming_each_key() {
     let unordered = paper_text().replace("period_s =        [3.0, 4.0,", "period_s =        [3.0, 2.0,");
     assert_mentions(&system_error(&unordered), &["ship.heave_rao.period_s[1] = 2: the periods must increase"]);
 }
+
+#[test]
+fn a_module_too_near_a_joint_is_refused_naming_it_and_both_ways_out() {
+    // 134 m -> 3 m: a 3 m element at the buffer; 267 m -> 396 m: 4 m from the miner's end. Both at once.
+    let text = paper_text()
+        .replace("arc_length_m = 134.0", "arc_length_m = 3.0")
+        .replace("arc_length_m = 267.0", "arc_length_m = 396.0");
+    let message = system_error(&text);
+    assert_mentions(
+        &message,
+        &[
+            "hose.buoyancy_modules[0].arc_length_m = 3",
+            "is 3 m from the next joint",
+            "hose.buoyancy_modules[1].arc_length_m = 396",
+            "is 4 m from the next joint",
+            "at least 5 m (0.5 x hose.element_length_m = 10)",
+            "or give a shorter hose.element_length_m",
+        ],
+    );
+    // At an end, or sharing another module's joint, is allowed: no element is cut shorter.
+    let at_ends = paper_text()
+        .replace("arc_length_m = 134.0", "arc_length_m = 0.0")
+        .replace("arc_length_m = 267.0", "arc_length_m = 400.0");
+    let c = SystemConfig::from_toml_str(&at_ends, "ends.toml").unwrap();
+    assert_eq!(c.hose.element_lengths_m(), vec![10.0; 40]);
+    assert_eq!(c.hose.module_element(0.0), (0, -5.0));
+    assert_eq!(c.hose.module_element(400.0), (39, 5.0));
+    let shared = paper_text().replace("arc_length_m = 267.0", "arc_length_m = 134.0");
+    let c = SystemConfig::from_toml_str(&shared, "shared.toml").unwrap();
+    assert_eq!(c.hose.element_runs().len(), 2);
+}
+
+#[test]
+fn every_module_gets_a_joint_and_elements_stay_within_half_and_one_and_a_half_nominal() {
+    let c = SystemConfig::from_toml_str(&paper_text(), "paper.toml").unwrap();
+    let runs = c.hose.element_runs();
+    let counts: Vec<usize> = runs.iter().map(|r| r.count).collect();
+    assert_eq!(counts, vec![13, 13, 13]);
+    assert_eq!(runs[1].start_m, 134.0);
+    assert_eq!(runs[2].start_m, 267.0);
+    assert_eq!(c.hose.module_element(134.0), (13, -0.5 * (133.0 / 13.0)));
+    let lengths = c.hose.element_lengths_m();
+    assert!((lengths.iter().sum::<f64>() - 400.0).abs() < 1e-9);
+    // A worst case of the rounding: spans of 0.5, 1.49 and 2.5 nominal lengths.
+    let mut hose = c.hose.clone();
+    hose.length_m = 44.9;
+    hose.buoyancy_modules[0].arc_length_m = 5.0;
+    hose.buoyancy_modules[1].arc_length_m = 19.9;
+    for l in hose.element_lengths_m() {
+        assert!((5.0..=15.0).contains(&l), "{l} m against a nominal 10 m");
+    }
+    // Without modules: round(L / l0) equal elements, as before modules had joints.
+    hose.buoyancy_modules.clear();
+    assert_eq!(hose.element_lengths_m(), vec![44.9 / 4.0; 4]);
+    assert_eq!(c.lift_pipe.element_lengths_m(), vec![10.0; 80]);
+}
