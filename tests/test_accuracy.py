@@ -31,13 +31,6 @@ FLOORS = {
 }
 
 
-# Mode I's first turn is bistable, and from the unperturbed start the default steps' turn spins (1,436 s)
-# where the reference's does not (1,328 s): over 13 starts within 1 cm both spin from about a quarter, on
-# different starts (rust_core/tests/coupled_system.rs holds the steps to that). A spin shows in the
-# completion time and in the hose's least vertical pull, which mode I is therefore not compared on here.
-SPIN_FIGURES = {"I": {"hose_force_vert_min_n"}, "II": set()}
-
-
 @pytest.mark.parametrize("mode", ["I", "II"])
 def test_default_steps_match_the_converged_reference(mode):
     default = deepsea_gym.evaluate(mode, plot=False)
@@ -45,12 +38,9 @@ def test_default_steps_match_the_converged_reference(mode):
     assert default["path_completed"] and reference["path_completed"]
     outside = {}
     for key, floor in FLOORS.items():
-        if key in SPIN_FIGURES[mode]:
-            continue
         allowed = max(0.03 * abs(reference[key]), floor)
         if abs(default[key] - reference[key]) > allowed:
             outside[key] = (default[key], reference[key], allowed)
     assert not outside, f"mode {mode}: (default, reference, allowed) {outside}"
     # Completion is not a tolerance of the issue, but a relay that switched differently shows here first.
-    if mode != "I":
-        assert abs(default["time_s"] - reference["time_s"]) < 0.01 * reference["time_s"]
+    assert abs(default["time_s"] - reference["time_s"]) < 0.01 * reference["time_s"]

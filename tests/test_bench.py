@@ -45,8 +45,7 @@ def test_bench_pipe_json():
     result = json.loads(proc.stdout)
     assert result["target"] == "pipe"
     assert result["threads"] == 1 and result["dt_s"] > 0
-    # 800 m in 10 m elements; 400 m with a joint at each module (134 and 267 m): 13 + 13 + 13
-    assert result["lift_pipe_elements"] == 80 and result["hose_elements"] == 39
+    assert result["lift_pipe_elements"] == 80 and result["hose_elements"] == 40  # 800 m and 400 m in 10 m
     assert result["sim_s_per_wall_s"] > 0 and result["explicit_baseline_sim_s_per_wall_s"] > 0
     assert result["static_solve_s"] > 0
 

@@ -6,10 +6,7 @@
 //!   cargo run --release -p deepsea_core --example mode_i_sensitivity -- 0.01:0.05:0.1:0:0 0.001:0.001:0.01:0:0.001
 //! Each argument: solver.dt_s : solver.miner_cruise_dt_s : solver.pipe_dt_s : solver.miner_step_tolerance_m_s :
 //! the miner's lateral start offset (m). Without the offset, the twelve offsets of OFFSETS_M and a count of
-//! those that spun. Before each buoyancy module had a joint of its own, `-- 0.01:0.05:0.1:0` (fixed 0.01 s
-//! steps) gave 5 of 12 and `-- 0.01:0.05:0.1:3e-5` 0; since, the latter gives 2 of 12 (-0.5 and -1 mm)
-//! and the unperturbed start spins (1,436 s against the converged reference's 1,328 s), while the
-//! reference itself (`-- 0.001:0.001:0.01:0`) spins from 3 of 12 (0.5, 1 and 2 mm) and not from 0.
+//! those that spun: `-- 0.01:0.05:0.1:0` (fixed 0.01 s steps) gives 5 of 12, `-- 0.01:0.05:0.1:3e-5` 0.
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::system::Episode;
 use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch, SPIN_S};

@@ -104,9 +104,7 @@ pub struct PipeConfig {
     pub density_kg_m3: f64,
     pub youngs_modulus_pa: f64,
     pub shear_modulus_pa: f64,
-    /// Nominal element length: between consecutive joints the layout must have (the ends and each
-    /// buoyancy module) the pipe is cut into round(span / element_length) equal elements
-    /// ([`PipeConfig::element_runs`]).
+    /// Target element length; the pipe is cut into round(length / element_length) equal elements.
     pub element_length_m: f64,
     pub cd_normal: f64,
     /// Tangential drag coefficient, on the wetted perimeter π D.
@@ -119,70 +117,6 @@ pub struct PipeConfig {
     pub connector_shear: ConnectorShear,
     #[serde(default)]
     pub buoyancy_modules: Vec<BuoyancyModuleConfig>,
-}
-
-/// The shortest element the layout may cut, as a fraction of `element_length_m`: a module nearer than this
-/// to an end of its pipe, or to another module, would leave an element that short (stiff, and far from
-/// the length the connector's springs are written for).
-pub const MIN_ELEMENT_FRACTION: f64 = 0.5;
-
-/// Equal elements between two joints the layout must have: `count` elements of `length_m` from
-/// `start_m` along the pipe (from its top; the buffer, for the hose).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ElementRun {
-    pub start_m: f64,
-    pub count: usize,
-    pub length_m: f64,
-}
-
-impl PipeConfig {
-    /// The module arc lengths strictly inside the pipe, sorted, each once: the joints the layout must have
-    /// besides the ends (a module at an end rides on the end joint).
-    fn module_joints_m(&self) -> Vec<f64> {
-        let mut joints: Vec<f64> =
-            self.buoyancy_modules.iter().map(|m| m.arc_length_m).filter(|&s| s > 0.0 && s < self.length_m).collect();
-        joints.sort_by(f64::total_cmp);
-        joints.dedup();
-        joints
-    }
-
-    /// The pipe's elements, top first, in runs between the joints it must have: a joint at each buoyancy
-    /// module (as MoorDyn and OrcaFlex put a node at each attachment), and between consecutive joints
-    /// round(span / element_length_m) equal elements, at least one. Without modules: round(length /
-    /// element_length) equal elements. The checks of [`SystemConfig::validate`] hold every element within
-    /// [`MIN_ELEMENT_FRACTION`] and 1.5 times `element_length_m`.
-    pub fn element_runs(&self) -> Vec<ElementRun> {
-        let mut runs = Vec::new();
-        let mut start = 0.0;
-        for end in self.module_joints_m().into_iter().chain([self.length_m]) {
-            let span = end - start;
-            let count = ((span / self.element_length_m).round() as usize).max(1);
-            runs.push(ElementRun { start_m: start, count, length_m: span / count as f64 });
-            start = end;
-        }
-        runs
-    }
-
-    /// The element lengths of [`PipeConfig::element_runs`], top first, m.
-    pub fn element_lengths_m(&self) -> Vec<f64> {
-        self.element_runs().iter().flat_map(|r| std::iter::repeat_n(r.length_m, r.count)).collect()
-    }
-
-    /// The element a module at `arc_length_m` rides on and its offset from that element's centre, m: the
-    /// element that starts at the module's joint (the last one, at its far end, for a module at the
-    /// bottom end).
-    pub fn module_element(&self, arc_length_m: f64) -> (usize, f64) {
-        let runs = self.element_runs();
-        let mut first = 0;
-        for r in &runs {
-            if arc_length_m <= r.start_m {
-                return (first, -0.5 * r.length_m);
-            }
-            first += r.count;
-        }
-        let last = runs.last().expect("a pipe has at least one run");
-        (first - 1, 0.5 * last.length_m)
-    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -414,55 +348,8 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
             p.element_length_m,
             format!("must not exceed {name}.length_m = {}", p.length_m),
         );
-    }
-    let layout_checkable = p.length_m > 0.0
-        && p.element_length_m > 0.0
-        && p.element_length_m <= p.length_m
-        && p.buoyancy_modules.iter().all(|m| (0.0..=p.length_m).contains(&m.arc_length_m));
-    if layout_checkable {
-        let joints = p.module_joints_m();
-        let elements: f64 = joints
-            .iter()
-            .chain([&p.length_m])
-            .scan(0.0, |start, &end| {
-                let span = end - *start;
-                *start = end;
-                Some((span / p.element_length_m).round().max(1.0))
-            })
-            .sum();
-        if elements > MAX_PIPE_ELEMENTS as f64 {
-            c.fail(
-                &key("element_length_m"),
-                p.element_length_m,
-                format!("gives more than {MAX_PIPE_ELEMENTS} elements ({elements} with a joint at each module)"),
-            );
-        }
-        let shortest = MIN_ELEMENT_FRACTION * p.element_length_m;
-        for (i, m) in p.buoyancy_modules.iter().enumerate() {
-            let s = m.arc_length_m;
-            if s <= 0.0 || s >= p.length_m {
-                continue;
-            }
-            let nearest = joints
-                .iter()
-                .filter(|&&j| j != s)
-                .chain([&0.0, &p.length_m])
-                .map(|&j| (j - s).abs())
-                .fold(f64::INFINITY, f64::min);
-            if nearest < shortest {
-                c.fail(
-                    &format!("{name}.buoyancy_modules[{i}].arc_length_m"),
-                    s,
-                    format!(
-                        "is {nearest} m from the next joint (an end of the {name} or another module); each module \
-                         sits on a joint of its own, so it must be at an end, at another module's arc length, or at \
-                         least {shortest} m ({MIN_ELEMENT_FRACTION} x {name}.element_length_m = {}) from both: move it, \
-                         or give a shorter {name}.element_length_m",
-                        p.element_length_m
-                    ),
-                );
-            }
-        }
+    } else if p.element_length_m > 0.0 && (p.length_m / p.element_length_m).round() > MAX_PIPE_ELEMENTS as f64 {
+        c.fail(&key("element_length_m"), p.element_length_m, format!("gives more than {MAX_PIPE_ELEMENTS} elements"));
     }
     c.non_negative(&key("cd_normal"), p.cd_normal);
     c.non_negative(&key("cd_tangential"), p.cd_tangential);

@@ -141,18 +141,8 @@ def _line_type(name: str, pipe: dict, contents_density: float) -> _LineType:
 
 
 def _input_file(system: dict, line_types: list[_LineType], points: list[str], lines: list[str],
-                extra_options: str = "", rod_types: list[str] = (), rods: list[str] = ()) -> str:
+                extra_options: str = "") -> str:
     water = system["water"]
-    rod_sections = [
-        "---------------------- ROD TYPES ------------------------------------",
-        "TypeName Diam Mass/m Cd Ca CdEnd CaEnd",
-        "(name) (m) (kg/m) (-) (-) (-) (-)",
-        *rod_types,
-        "---------------------- RODS ----------------------------------------",
-        "ID RodType Attachment Xa Ya Za Xb Yb Zb NumSegs RodOutputs",
-        "(#) (name) (word/ID) (m) (m) (m) (m) (m) (m) (-) (-)",
-        *rods,
-    ] if rods else []
     return "\n".join([
         "--------------------- MoorDyn Input File ------------------------------------",
         "deepsea-gym validation (L2), written from the resolved system configuration",
@@ -160,7 +150,6 @@ def _input_file(system: dict, line_types: list[_LineType], points: list[str], li
         "TypeName Diam Mass/m EA BA/-zeta EI Cd Ca CdAx CaAx",
         "(name) (m) (kg/m) (N) (N-s/-) (N-m^2) (-) (-) (-) (-)",
         *[t.row() for t in line_types],
-        *rod_sections,
         "---------------------- POINTS ---------------------------------------",
         "ID Attachment X Y Z Mass Volume CdA Ca",
         "(#) (word/ID) (m) (m) (m) (kg) (m^3) (m^2) (-)",
@@ -271,11 +260,10 @@ def _lift_scenario(duration_s: float, heave_m: float, hose: bool = False) -> dic
     return s
 
 
-def _element_lengths(resolved: dict, part: str) -> np.ndarray:
-    """Our element lengths of a pipe ("lift_pipe" or "hose") as the core's builder laid them out (a joint at
-    each module, equal elements between; the run's resolved config carries them); MoorDyn gets as many
-    segments. Each case checks the count against the shape our run reports."""
-    return np.asarray(resolved["element_lengths_m"][part], dtype=float)
+def _segments(pipe: dict) -> int:
+    """Our element count for a pipe (the core's `element_layout`: round(length / element length), at least
+    one); MoorDyn gets as many. Each case checks it against the shape our run reports."""
+    return max(1, int(round(pipe["length_m"] / pipe["element_length_m"])))
 
 
 def _lift_moordyn_text(system: dict, n_seg: int, extra_options: str = "") -> str:
@@ -347,7 +335,7 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
     ours_wall_s = time.perf_counter() - t0
     system = ours.config["system"]
     ramp_s = system["ship"]["heave_ramp_s"]
-    n_seg = len(_element_lengths(ours.config, "lift_pipe"))
+    n_seg = _segments(system["lift_pipe"])
     assert ours["pipe_shape_m"].shape[1] == n_seg + 2, "lift pipe joints + the buffer's bottom"
 
     run = _heave_moordyn(
@@ -463,7 +451,7 @@ def _case_irregular_heave(quick: bool, out_dir: Path, source_base: str, config_d
     }
     ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
     system = ours.config["system"]
-    n_seg = len(_element_lengths(ours.config, "lift_pipe"))
+    n_seg = _segments(system["lift_pipe"])
     # MoorDyn's top point follows our ship's heave, taken from the core at every MoorDyn step: one input.
     steps = int(round(duration_s / MOORDYN_DT_S))
 
@@ -564,7 +552,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
     if abs(ours.config["dt_s"] - SAMPLE_S) > 1e-12:
         raise RuntimeError(f"the tow's ship path is read from samples that must be steps: dt_s {ours.config['dt_s']}")
     system = ours.config["system"]
-    n_seg = len(_element_lengths(ours.config, "lift_pipe"))
+    n_seg = _segments(system["lift_pipe"])
     t_o = ours["t_s"]
     shape = ours["pipe_shape_m"]  # joints from the hang-off down; index n_seg is the buffer's top
     top_o, next_o, bottom_o = shape[:, 0], shape[:, 1], shape[:, n_seg]
@@ -751,11 +739,17 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
 # Case 3: the buoyed hose's static shape
 
 
+def _along(points: np.ndarray, arc_m: float, element_m: float) -> np.ndarray:
+    """The point at arc length arc_m along a chain of straight elements of element_m between its joints."""
+    k = min(int(arc_m // element_m), len(points) - 2)
+    f = (arc_m - k * element_m) / element_m
+    return points[k] + f * (points[k + 1] - points[k])
+
+
 def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any) -> list[dict]:
-    """The static hose. ``on_joints`` moves the modules to 130 m and 270 m, where the nominal 10 m elements
-    have joints anyway (ours then has 40 equal elements); otherwise the paper's 134 m and 267 m, where our
-    builder cuts the hose so that each module has a joint of its own (39 elements of 10.2-10.3 m). Both are
-    matched discretisations: MoorDyn's segments per line are our elements between the modules' joints."""
+    """The static hose. ``on_joints`` moves the modules to the nearest element joints (130 m and 270 m) in
+    both codes, the matched discretisation; otherwise the paper's 134 m and 267 m, which ours places inside
+    rigid elements (see the tolerances' comment)."""
     import deepsea_gym  # noqa: PLC0415
 
     scenario = _lift_scenario(SAMPLE_S, 0.0, hose=True)
@@ -769,18 +763,14 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
     ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
     system = ours.config["system"]
     hose = system["hose"]
-    n_lift = len(_element_lengths(ours.config, "lift_pipe"))
-    hose_lengths = _element_lengths(ours.config, "hose")
-    n_hose = len(hose_lengths)
+    n_lift = _segments(system["lift_pipe"])
+    n_hose = _segments(hose)
     joints = ours["pipe_shape_m"][0]  # the static shape, at t = 0
     hose_joints = joints[n_lift + 1:]
     assert len(hose_joints) == n_hose + 1
-    arcs_of_joints = np.concatenate([[0.0], np.cumsum(hose_lengths)])
+    el = hose["length_m"] / n_hose
     modules = sorted(hose["buoyancy_modules"], key=lambda b: b["arc_length_m"])
-    # Each module on a joint of ours (the builder puts one there), which is MoorDyn's point between lines.
-    module_joints = [int(np.argmin(np.abs(arcs_of_joints - b["arc_length_m"]))) for b in modules]
-    assert all(abs(arcs_of_joints[j] - b["arc_length_m"]) < 1e-6 for j, b in zip(module_joints, modules))
-    ours_modules = [hose_joints[j] for j in module_joints]
+    ours_modules = [_along(hose_joints, b["arc_length_m"], el) for b in modules]
 
     # MoorDyn: the hose as lines between the fixed buffer joint, a free point per module and the fixed
     # miner attachment, the segments split among the lines as near our 10 m as whole numbers allow.
@@ -795,7 +785,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
                       f"{_num(b['cd'] * b['drag_area_m2'])} {_num(b['added_mass_kg'] / (rho * volume))}")
     points.append(f"{len(modules) + 2} Fixed {_num(end[0])} {_num(end[1])} {_num(end[2])} 0 0 0 0")
     arcs = [0.0] + [b["arc_length_m"] for b in modules] + [hose["length_m"]]
-    cuts = [0] + module_joints + [n_hose]
+    cuts = [0] + [int(round(a / el)) for a in arcs[1:-1]] + [n_hose]
     lines = [f"{i + 1} hose {i + 1} {i + 2} {_num(arcs[i + 1] - arcs[i])} {cuts[i + 1] - cuts[i]} -"
              for i in range(len(arcs) - 1)]
     # MoorDyn's stationary IC solver stalled here (300 N left on the module points after 1000 s); its
@@ -842,30 +832,32 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
     # (EI/100). The horizontal force exists only through bending in a pinned-pinned hose and the codes bend
     # differently (ours through rotational springs at 10 m joints and clamped to the buffer, MoorDyn by
     # nodal curvature and pinned at both ends), so it is held to the size of its bending part, 750 N.
-    # Both placements are the matched comparison: a module sits on a joint of ours
-    # (docs/model.md#element-layout) as on MoorDyn's point. Before the builder put a joint at each module,
-    # the paper's placement held them 4 m and 7 m along rigid 10 m elements spanning the arch's crest:
-    # module 1 was 1.9 m off and the vertical force 8.5 % off, and these rows were explained exceptions.
+    # With the modules on joints that is the matched comparison. At the paper's 134 m and 267 m ours puts a
+    # module 4 m and 7 m along a rigid 10 m element that must then span the sharp turn at the arch's crest;
+    # MoorDyn turns at the module's node. MoorDyn's miner force moves by 1 % between the two placements,
+    # ours by 7 %: a genuine discretisation difference of ours, reported as such, not widened away.
+    exception = (None if on_joints else "Paper placement: ours puts the module inside a rigid element spanning the "
+                 "arch's sharp turn (MoorDyn at a node); where it leaves the tolerance that is this genuine "
+                 "discretisation difference of ours (ours moves 7 % between placements, MoorDyn 1 %); see the "
+                 "matched rows with the modules on joints.")
     rows = []
     for i, (b, p, q) in enumerate(zip(modules, ours_modules, md_modules)):
         rows.append(_row(case, f"module {i + 1} depth (z at {b['arc_length_m']:g} m from the buffer)", "m",
                          float(q[2]), float(p[2]), "absolute", 1.0, source,
                          "Tolerance 1 m: 2.5 times MoorDyn's own spread with segments and bending (0.4 m).",
-                         plot))
+                         plot, exception))
     vert_o, long_o = float(ours["hose_force_vert_n"][0]), float(ours["hose_force_long_n"][0])
     rows.append(_row(case, "force on the miner, vertical (up)", "N", float(miner_force[2]), vert_o, "relative", 0.02,
                      source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
-                     "0.9 % spread.", plot))
+                     "0.9 % spread.", plot, exception))
     rows.append(_row(case, "force on the miner, horizontal (along +x, the heading)", "N", float(miner_force[0]),
                      long_o, "absolute", 750.0, source,
-                     "Small (under 2 % of the vertical; the hose arrives nearly vertical) and set by bending: "
+                     "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: "
                      "tolerance 750 N, the change of MoorDyn's own value when its EI goes to EI/100. Ours "
-                     "pushes the ends apart slightly where MoorDyn pulls them together: MoorDyn's lines meet "
-                     "at the modules' free points, pinned, where ours bends continuously through the "
-                     "module's joint. With each module a free rod that the lines are cantilevered to, "
-                     "MoorDyn pushes too, +18 to +118 N (python docs/study_moordyn_module_continuity.py). "
-                     "Not the buffer's clamp: pinned (buffer.hose_joint) ours moves by under 0.1 N.",
-                     plot))
+                     "pushes the ends apart slightly where MoorDyn pulls them together: our hose is stiffer "
+                     "in bending at its joints (MoorDyn's value moves towards ours as its EI grows); not at "
+                     "the buffer's clamp: pinned (buffer.hose_joint) it moves by under 0.3 N.",
+                     plot, exception))
     return rows
 
 

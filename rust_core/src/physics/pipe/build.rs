@@ -28,11 +28,10 @@ impl PipeSection {
     }
 }
 
-/// The connector of (14) between elements of lengths `above_m` and `below_m`: its springs span the
-/// distance between the two elements' centres, (above + below) / 2 (the element's own length between
-/// equal elements, as the paper's (14) has it).
-pub fn connector_between(p: &PipeConfig, above_m: f64, below_m: f64) -> Connector {
-    pipe_connector(p, 0.5 * (above_m + below_m))
+/// Element count and length of a pipe: round(length / element length) equal elements, at least one.
+pub fn element_layout(p: &PipeConfig) -> (usize, f64) {
+    let n = ((p.length_m / p.element_length_m).round() as usize).max(1);
+    (n, p.length_m / n as f64)
 }
 
 /// The connector of (14) for elements of length `l_m`, with damping β K.
@@ -50,46 +49,41 @@ pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
     Connector { stiffness, damping }
 }
 
-/// The elements of a pipe, top to bottom ([`PipeConfig::element_runs`]), with its buoyancy modules attached
-/// at their joints.
+/// The elements of a pipe, top to bottom, with its buoyancy modules attached where they sit.
 pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Ocean) -> Vec<Body> {
     let s = PipeSection::new(p);
+    let (n, l) = element_layout(p);
     let rho_w = water.density_kg_m3;
-    let mut bodies: Vec<Body> = p
-        .element_lengths_m()
-        .into_iter()
-        .map(|l| {
-            let mass = (p.density_kg_m3 * s.wall_area_m2 + contents_density * s.bore_area_m2) * l;
-            let displaced = rho_w * s.outer_area_m2 * l;
-            let added_normal = p.ca_normal * rho_w * s.outer_area_m2 * l;
-            // Torsion: wall and contents turn together (assumption; only the torsional modes' speed
-            // depends on it).
-            let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4
-                + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0)
-                * l;
-            let inertia_transverse = (mass + added_normal) * l * l / 12.0 + 0.5 * inertia_axial;
-            Body {
-                part,
-                length_m: l,
-                mass_kg: mass,
-                added_mass_normal_kg: added_normal,
-                added_mass_axial_kg: 0.0,
-                inertia_axial_kg_m2: inertia_axial,
-                inertia_transverse_kg_m2: inertia_transverse,
-                net_weight_n: (mass - displaced) * water.gravity_m_s2,
-                drag: Drag::Cylinder {
-                    diameter_m: p.outer_diameter_m,
-                    cd_normal: p.cd_normal,
-                    cd_tangential: p.cd_tangential,
-                },
-                attachments: Vec::new(),
-                contact_radius_m: 0.5 * p.outer_diameter_m,
-            }
+    let mass = (p.density_kg_m3 * s.wall_area_m2 + contents_density * s.bore_area_m2) * l;
+    let displaced = rho_w * s.outer_area_m2 * l;
+    let added_normal = p.ca_normal * rho_w * s.outer_area_m2 * l;
+    // Torsion: wall and contents turn together (assumption; only the torsional modes' speed depends on it).
+    let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4
+        + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0)
+        * l;
+    let inertia_transverse = (mass + added_normal) * l * l / 12.0 + 0.5 * inertia_axial;
+    let mut bodies: Vec<Body> = (0..n)
+        .map(|_| Body {
+            part,
+            length_m: l,
+            mass_kg: mass,
+            added_mass_normal_kg: added_normal,
+            added_mass_axial_kg: 0.0,
+            inertia_axial_kg_m2: inertia_axial,
+            inertia_transverse_kg_m2: inertia_transverse,
+            net_weight_n: (mass - displaced) * water.gravity_m_s2,
+            drag: Drag::Cylinder {
+                diameter_m: p.outer_diameter_m,
+                cd_normal: p.cd_normal,
+                cd_tangential: p.cd_tangential,
+            },
+            attachments: Vec::new(),
+            contact_radius_m: 0.5 * p.outer_diameter_m,
         })
         .collect();
-    // Each module on its own joint (PipeConfig::element_runs), carried by the element that starts there.
     for m in &p.buoyancy_modules {
-        let (index, offset) = p.module_element(m.arc_length_m);
+        let index = ((m.arc_length_m / l).floor() as usize).min(n - 1);
+        let offset = m.arc_length_m - (index as f64 + 0.5) * l;
         let b = &mut bodies[index];
         // The module's mass rides with the element; its weight is inside its net buoyancy.
         b.mass_kg += m.mass_kg;
@@ -134,16 +128,9 @@ pub fn build_pipeline(
     };
     let contents = config.contents.density_kg_m3;
     let mut bodies = pipe_bodies(&config.lift_pipe, Part::LiftPipe, contents, &ocean);
-    let lift_lengths = config.lift_pipe.element_lengths_m();
-    let lift_n = lift_lengths.len();
-    // Between the lift pipe's elements, then its last element's own length at the buffer.
-    let mut connectors: Vec<Connector> = (0..lift_n)
-        .map(|k| {
-            let below = lift_lengths.get(k + 1).copied().unwrap_or(lift_lengths[k]);
-            connector_between(&config.lift_pipe, lift_lengths[k], below)
-        })
-        .collect();
-    let lift_connector = pipe_connector(&config.lift_pipe, lift_lengths[0]);
+    let (lift_n, lift_l) = element_layout(&config.lift_pipe);
+    let lift_connector = pipe_connector(&config.lift_pipe, lift_l);
+    let mut connectors = vec![lift_connector; lift_n];
     let b = &config.buffer;
     let rho = ocean.density_kg_m3;
     let radius = (b.volume_m3 / (std::f64::consts::PI * b.height_m)).sqrt();
@@ -165,9 +152,9 @@ pub fn build_pipeline(
     let buffer_index = lift_n;
     let mut hose_n = 0;
     if hose {
-        let lengths = config.hose.element_lengths_m();
-        hose_n = lengths.len();
-        let mut buffer_joint = pipe_connector(&config.hose, lengths[0]);
+        let (n, l) = element_layout(&config.hose);
+        hose_n = n;
+        let mut buffer_joint = pipe_connector(&config.hose, l);
         if config.buffer.hose_joint == crate::config::HoseJoint::Pinned {
             for k in [4, 5] {
                 buffer_joint.stiffness[k] = 0.0;
@@ -176,7 +163,7 @@ pub fn build_pipeline(
         }
         connectors.push(buffer_joint);
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
-        connectors.extend(lengths.windows(2).map(|w| connector_between(&config.hose, w[0], w[1])));
+        connectors.extend(std::iter::repeat_n(pipe_connector(&config.hose, l), n - 1));
     }
     // The hang-off's translational spring stands for the first element's elasticity (so N springs for N
     // elements); it carries no damper, as the ship's gimbal is rigid and undamped.
@@ -234,32 +221,24 @@ pub fn attach_hose_end(
     config: &SystemConfig,
     anchor_m: Vector3<f64>,
 ) -> Result<()> {
-    let lengths = config.hose.element_lengths_m();
-    let n = lengths.len();
+    let (n, l) = element_layout(&config.hose);
     let first = layout.buffer_index + 1;
     let weight_per_m = chain.bodies[first..first + n]
         .iter()
         .filter(|b| b.attachments.is_empty())
         .map(|b| b.net_weight_n / b.length_m)
         .next()
-        .unwrap_or(chain.bodies[first].net_weight_n / lengths[0]);
+        .unwrap_or(chain.bodies[first].net_weight_n / l);
     let lifts: Vec<(f64, f64)> =
         config.hose.buoyancy_modules.iter().map(|m| (m.arc_length_m, m.net_buoyancy_n)).collect();
-    let joints_m: Vec<f64> = std::iter::once(0.0)
-        .chain(lengths.iter().scan(0.0, |arc, l| {
-            *arc += l;
-            Some(*arc)
-        }))
-        .collect();
     let top = chain.bottom_point(layout.buffer_index);
-    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, &joints_m)?;
+    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, n)?;
     let points = &shape.points;
     // Re-hang the lift pipe and buffer with the hose's pull at the buffer, so their springs start stretched.
     prestretch_hanging(chain, layout.buffer_index + 1, shape.top_tension_n.z.min(0.0).abs());
     let top = chain.bottom_point(layout.buffer_index);
     let offset = top - points[0];
-    // The end joint's springs: the last element's own, as the buffer's are the first's.
-    let connector = pipe_connector(&config.hose, lengths[n - 1]);
+    let connector = pipe_connector(&config.hose, l);
     // Walk the shape: each element starts where the last one ended and points at the next shape point,
     // so no joint starts open (at the modules' kinks, chords would leave metres of gap in 3.5e6 N/m
     // springs). Its frame is parallel-transported down the hose, so the start carries no torsion. The
@@ -272,8 +251,8 @@ pub fn attach_hose_end(
             UnitQuaternion::rotation_between(&axis(&previous), &direction).unwrap_or_else(UnitQuaternion::identity);
         let q = turn * previous;
         chain.state.orientation[first + k] = q;
-        chain.state.position_m[first + k] = joint + direction * (0.5 * lengths[k]);
-        joint += direction * lengths[k];
+        chain.state.position_m[first + k] = joint + direction * (0.5 * l);
+        joint += direction * l;
         previous = q;
     }
     chain.bottom = Some(EndJoint {

@@ -39,7 +39,7 @@ mod statics;
 mod tests;
 
 pub use self::build::{
-    attach_hose_end, build_pipeline, connector_between, hanging_orientation, pipe_bodies, pipe_connector,
+    attach_hose_end, build_pipeline, element_layout, hanging_orientation, pipe_bodies, pipe_connector,
     prestretch_hanging, PipeSection, PipelineLayout,
 };
 pub use self::loads::rotational_spring_moment;

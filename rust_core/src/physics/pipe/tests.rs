@@ -1,10 +1,9 @@
 use super::integrator::perturb;
 use super::*;
 
-/// 50 m of the paper's hose (anisotropic connectors: torsion 1.56e4, bending 2.3e4 N m/rad) with a
-/// 5 kN module at 23 m, so elements of two lengths (2 of 11.5 m, 3 of 9 m) and connectors between
-/// unequal elements, hanging from a top joint, the bottom held by a joint with torsion and (to exercise
-/// it too) bending springs, in still water.
+/// Five 10 m elements of the paper's hose (anisotropic connectors: torsion 1.56e4, bending
+/// 2.3e4 N m/rad) with a 5 kN module on the third, hanging from a top joint, the bottom held by a
+/// joint with torsion and (to exercise it too) bending springs, in still water.
 fn short_hose() -> Chain {
     let mut config = crate::test_support::paper_config();
     config.hose.length_m = 50.0;
@@ -13,11 +12,8 @@ fn short_hose() -> Chain {
     config.hose.buoyancy_modules[0].net_buoyancy_n = 5e3;
     let ocean = Ocean { density_kg_m3: 1025.0, gravity_m_s2: 9.81, depth_m: 1e4, current: CurrentProfile::still() };
     let bodies = pipe_bodies(&config.hose, Part::Hose, 1200.0, &ocean);
-    let lengths = config.hose.element_lengths_m();
-    let n = lengths.len();
-    assert_eq!(lengths, vec![11.5, 11.5, 9.0, 9.0, 9.0]);
-    let c = pipe_connector(&config.hose, lengths[0]);
-    let connectors = lengths.windows(2).map(|w| connector_between(&config.hose, w[0], w[1])).collect();
+    let (n, l) = element_layout(&config.hose);
+    let c = pipe_connector(&config.hose, l);
     assert!(c.stiffness[3] != c.stiffness[4], "the test needs anisotropic rotational springs");
     let top = EndJoint {
         stiffness_n_m: c.stiffness[0],
@@ -30,7 +26,7 @@ fn short_hose() -> Chain {
         velocity_m_s: Vector3::zeros(),
     };
     let contact = ContactModel { stiffness_n_m2: 0.0, friction_coefficient: 0.0, friction_speed_scale_m_s: 0.01 };
-    let mut chain = Chain::hanging(bodies, connectors, top, ocean, contact);
+    let mut chain = Chain::hanging(bodies, vec![c; n - 1], top, ocean, contact);
     let mut bottom = top;
     bottom.bending_n_m_rad = 0.3 * c.stiffness[4];
     bottom.point_m = chain.bottom_point(n - 1);
