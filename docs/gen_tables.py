@@ -793,7 +793,8 @@ def gen_sweep_study(name: str) -> str:
 
 
 def gen_sweep_seas(name: str) -> str:
-    """Per path family, tow strategy and sea: episodes, time, deflection, hose pull and lateral force."""
+    """Per path family, tow strategy and sea: episodes, time, deflection, hose pull, lateral force and the lift
+    pipe's top tension."""
     rows = _sweep_rows(name)
     groups: dict[tuple[str, str, float, str], list[dict]] = {}
     for r in rows:
@@ -802,7 +803,7 @@ def gen_sweep_seas(name: str) -> str:
         groups.setdefault((r["path_family"], r["tow_strategy"], hs, r["sea"]), []).append(r)
     header = ["path family, tow strategy", "sea", "episodes (completed, limit broken)", "completion time, median",
               "deflection max: mean / largest", "hose pull on the miner (long min): mean / largest",
-              "lateral hose force (abs max): mean / largest"]
+              "lateral hose force (abs max): mean / largest", "lift-pipe top tension: least / largest"]
     body = []
     for (family, tow, _, _), g in sorted(groups.items()):
         done, episodes = _episode_cells(g)
@@ -817,6 +818,8 @@ def gen_sweep_seas(name: str) -> str:
             *_extremes_cells(g),
             f"{_fmt(_mean([r['hose_force_lat_absmax_n'] for r in g]) / 1000, 2)} kN / "
             f"{_fmt(max(r['hose_force_lat_absmax_n'] for r in g) / 1000, 2)} kN",
+            f"{_fmt(min(r['lift_top_tension_min_n'] for r in g) / 1000, 1)} kN / "
+            f"{_fmt(max(r['lift_top_tension_max_n'] for r in g) / 1000, 1)} kN",
         ])
     return table(header, body)
 

@@ -1,6 +1,7 @@
-"""The docs' figure of the sea-state study: completion time, the lift pipe's peak deflection and the hose's
-peak pull and lateral force on the miner against the significant wave height, per path family and tow
-strategy (the mean over the seeds and the range), the paper's regular sea beside them at its 2.5 m.
+"""The docs' figure of the sea-state study: completion time, the lift pipe's peak deflection, the hose's
+peak pull and lateral force on the miner and the lift pipe's least and largest top tension against the
+significant wave height, per path family and tow strategy (the mean over the seeds and the range), the
+paper's regular sea beside them at its 2.5 m.
 
     deepsea sweep configs/sweeps/sea_states.toml --out out/sweep_sea_states
     python docs/sweep_sea_states.py out/sweep_sea_states  # -> docs/sweep_sea_states.png, _results.csv
@@ -16,7 +17,9 @@ from pathlib import Path
 DOCS = Path(__file__).resolve().parent
 PANELS = [("time_s", "completion time (s)", 1.0), ("lift_deflection_max_deg", "lift-pipe deflection max (deg)", 1.0),
           ("hose_force_long_min_n", "hose pull on the miner, long min (kN)", 1e-3),
-          ("hose_force_lat_absmax_n", "lateral hose force, abs max (kN)", 1e-3)]
+          ("hose_force_lat_absmax_n", "lateral hose force, abs max (kN)", 1e-3),
+          ("lift_top_tension_max_n", "lift-pipe top tension, largest (kN)", 1e-3),
+          ("lift_top_tension_min_n", "lift-pipe top tension, least (kN)", 1e-3)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,9 +31,9 @@ def main(argv: list[str] | None = None) -> int:
 
     with open(args.run / "results.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    fig = Figure(figsize=(11, 7.5))
+    fig = Figure(figsize=(15, 7.5))
     FigureCanvasAgg(fig)
-    axes = fig.subplots(2, 2).ravel()
+    axes = fig.subplots(2, 3).ravel()
     groups = sorted({(r["path_family"], r["tow_strategy"]) for r in rows})
     for k, (family, tow) in enumerate(groups):
         color = f"C{k}"

@@ -56,6 +56,11 @@ def test_the_time_series_carries_path_and_hose_columns_consistent_with_the_summa
     assert float(np.max(np.abs(res["cross_track_m"]))) <= mode_i["cross_track_max_m"] + 1e-12
     assert float(np.max(res["lift_deflection_deg"])) <= mode_i["lift_deflection_max_deg"] + 1e-12
     assert float(np.min(res["hose_force_long_n"])) >= mode_i["hose_force_long_min_n"] - 1e-9
+    top = res["lift_top_tension_n"]
+    assert mode_i["lift_top_tension_min_n"] - 1e-9 <= float(np.min(top))
+    assert float(np.max(top)) <= mode_i["lift_top_tension_max_n"] + 1e-9
+    # The ship's heave (1 m at 8 s) swings the hang-off's tension by kilonewtons around the pipe's weight.
+    assert mode_i["lift_top_tension_max_n"] - mode_i["lift_top_tension_min_n"] > 1e3
     assert res["pipe_shape_m"].shape[0] == res.samples
 
 

@@ -70,7 +70,7 @@ pub const INITIAL_KEYS: [&str; 2] = ["initial.cross_track_m", "initial.heading_d
 
 /// The summary figures a row holds, in its column order after the episode's id, seed, controller, levels
 /// and values.
-pub const SUMMARY_COLUMNS: [&str; 22] = [
+pub const SUMMARY_COLUMNS: [&str; 24] = [
     "status",
     "path_completed",
     "time_s",
@@ -88,6 +88,8 @@ pub const SUMMARY_COLUMNS: [&str; 22] = [
     "hose_force_vert_min_n",
     "hose_force_vert_max_n",
     "hose_max_tension_n",
+    "lift_top_tension_min_n",
+    "lift_top_tension_max_n",
     "buffer_clearance_min_m",
     "miner_unconverged_steps",
     "miner_commands_clipped_steps",

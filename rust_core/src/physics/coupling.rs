@@ -39,6 +39,7 @@ pub struct CoupledSystem {
     /// The largest tension in the hose (its connectors and its lower end) at the current state, N.
     hose_max_tension_n: f64,
     hose_top_tension_n: f64,
+    lift_top_tension_n: f64,
     miner_substeps: usize,
     /// Miner steps per pipeline step while it cruises (`solver.miner_cruise_dt_s`).
     cruise_substeps: usize,
@@ -92,6 +93,7 @@ impl CoupledSystem {
             hose_force_n: Vector3::zeros(),
             hose_max_tension_n: 0.0,
             hose_top_tension_n: 0.0,
+            lift_top_tension_n: 0.0,
             miner_substeps,
             cruise_substeps,
             pipe_dt_s,
@@ -120,6 +122,11 @@ impl CoupledSystem {
         self.hose_top_tension_n
     }
 
+    /// The lift pipe's tension at the ship's hang-off (the top joint's force), N.
+    pub fn lift_top_tension_n(&self) -> f64 {
+        self.lift_top_tension_n
+    }
+
     /// The largest tension in the hose: its connectors and its lower end, N.
     pub fn hose_max_tension_n(&self) -> f64 {
         self.hose_max_tension_n
@@ -138,6 +145,7 @@ impl CoupledSystem {
         self.hose_max_tension_n =
             loads.connector_tension_n[first_hose_connector..].iter().copied().fold(self.hose_force_n.norm(), f64::max);
         self.hose_top_tension_n = loads.connector_tension_n[first_hose_connector];
+        self.lift_top_tension_n = loads.joints.top_on_ship_n.norm();
         self.miner.external =
             Some(PointLoad { force_world_n: self.hose_force_n, point_body_m: self.attachment_body_m });
     }

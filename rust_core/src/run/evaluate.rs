@@ -247,6 +247,8 @@ pub fn episode_summary(episode: &Episode) -> Value {
         "hose_force_vert_min_n": st.hose_force_min_n[2],
         "hose_force_vert_max_n": st.hose_force_max_n[2],
         "hose_max_tension_n": st.hose_max_tension_n,
+        "lift_top_tension_min_n": st.lift_top_tension_min_n,
+        "lift_top_tension_max_n": st.lift_top_tension_max_n,
         "buffer_clearance_min_m": st.buffer_clearance_min_m,
         "miner_unconverged_steps": st.miner_unconverged_steps,
         "miner_commands_clipped_steps": st.miner_commands_clipped,

@@ -51,6 +51,9 @@ pub struct EpisodeStats {
     pub hose_force_max_n: [f64; 3],
     pub hose_force_sum_n: [f64; 3],
     pub hose_max_tension_n: f64,
+    /// The lift pipe's tension at the hang-off: extremes, N (what a sea's heave changes most).
+    pub lift_top_tension_min_n: f64,
+    pub lift_top_tension_max_n: f64,
     pub buffer_clearance_min_m: f64,
     pub miner_unconverged_steps: usize,
     pub miner_commands_clipped: usize,
@@ -69,6 +72,8 @@ impl Default for EpisodeStats {
             hose_force_max_n: [f64::NEG_INFINITY; 3],
             hose_force_sum_n: [0.0; 3],
             hose_max_tension_n: 0.0,
+            lift_top_tension_min_n: f64::INFINITY,
+            lift_top_tension_max_n: f64::NEG_INFINITY,
             buffer_clearance_min_m: f64::INFINITY,
             miner_unconverged_steps: 0,
             miner_commands_clipped: 0,
@@ -254,6 +259,9 @@ impl Episode {
             st.hose_force_sum_n[k] += f[k];
         }
         st.hose_max_tension_n = st.hose_max_tension_n.max(self.reading.hose_max_tension_n);
+        let top = self.system.lift_top_tension_n();
+        st.lift_top_tension_min_n = st.lift_top_tension_min_n.min(top);
+        st.lift_top_tension_max_n = st.lift_top_tension_max_n.max(top);
         st.buffer_clearance_min_m = st.buffer_clearance_min_m.min(self.reading.buffer_clearance_m);
         st.miner_unconverged_steps += tally.unconverged;
         st.miner_commands_clipped += usize::from(tally.clipped);
