@@ -36,8 +36,8 @@ pub(super) fn perturb(s: &mut ChainState, i: usize, dof: usize, eps: f64, veloci
 }
 
 impl Chain {
-    /// Tangent stiffness ∂F/∂x at the current state by central differences: the static solvers' and the
-    /// reference the closed-form blocks are tested against.
+    /// Tangent stiffness ∂F/∂x at the current state by central differences: the reference the closed-form
+    /// blocks (which the static solvers and the time step factor) are tested against.
     pub fn stiffness_matrix(&self) -> BlockTridiagonal {
         self.finite_difference_jacobian(false)
     }

@@ -318,7 +318,9 @@ impl Chain {
         let mut last_size = f64::INFINITY;
         for iteration in 1..=max_iterations {
             self.assemble(&self.state, &mut f);
-            let k = self.finite_difference_jacobian(false);
+            // The closed-form ∂F/∂x the time step factors (tested against central differences): a quarter
+            // fewer instructions per static start than the 36 load evaluations of the differences.
+            let (k, _) = self.tangent_jacobians();
             let factors =
                 k.factor().ok_or_else(|| Error::Simulation("pipe: the static stiffness matrix is singular".into()))?;
             let mut dx: Vec<Vector6<f64>> = f.iter().map(|v| -v).collect();
@@ -375,13 +377,11 @@ impl Chain {
             c
         };
         // The stiffness and its factors at the present state, remade after each accepted step only: a
-        // rejected step returns to the same state. Forward differences (half the evaluations of
-        // central ones): the pseudo step needs a matrix close to the stiffness, and the convergence
-        // test a correction of the right size, not Newton's quadratic rate.
+        // rejected step returns to the same state. The closed-form ∂F/∂x, as in solve_static.
         let mut at_state: Option<(BlockTridiagonal, bool)> = None;
         for iteration in 1..=max_iterations {
             if at_state.is_none() {
-                let mut stiffness = self.difference_jacobian(false, false);
+                let (mut stiffness, _) = self.tangent_jacobians();
                 for i in 0..n {
                     stiffness.diag[i] = -stiffness.diag[i];
                     stiffness.lower[i] = -stiffness.lower[i];
