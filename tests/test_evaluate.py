@@ -59,8 +59,18 @@ def test_the_time_series_carries_path_and_hose_columns_consistent_with_the_summa
     top = res["lift_top_tension_n"]
     assert mode_i["lift_top_tension_min_n"] - 1e-9 <= float(np.min(top))
     assert float(np.max(top)) <= mode_i["lift_top_tension_max_n"] + 1e-9
-    # The ship's heave (1 m at 8 s) swings the hang-off's tension by kilonewtons around the pipe's weight.
-    assert mode_i["lift_top_tension_max_n"] - mode_i["lift_top_tension_min_n"] > 1e3
+    # The ship's heave a sin(w t) swings the hang-off's tension by at least the inertia of what hangs from it,
+    # m a w^2 (the lift pipe with its contents and the buffer with its added mass; the lift pipe has no axial
+    # added mass), both ways; drag, the hose and the tow add to it, 1.5 times allows them.
+    system = deepsea_gym.load_system("paper")
+    lp, b, ship = system["lift_pipe"], system["buffer"], system["ship"]
+    wall_m2 = np.pi / 4 * (lp["outer_diameter_m"] ** 2 - lp["inner_diameter_m"] ** 2)
+    bore_m2 = np.pi / 4 * lp["inner_diameter_m"] ** 2
+    mass_kg = ((lp["density_kg_m3"] * wall_m2 + system["contents"]["density_kg_m3"] * bore_m2) * lp["length_m"]
+               + b["mass_kg"] + b["added_mass_coefficient"] * system["water"]["density_kg_m3"] * b["volume_m3"])
+    inertia_n = mass_kg * ship["heave_amplitude_m"] * (2 * np.pi / ship["heave_period_s"]) ** 2
+    swing_n = mode_i["lift_top_tension_max_n"] - mode_i["lift_top_tension_min_n"]
+    assert 2 * inertia_n <= swing_n <= 1.5 * 2 * inertia_n, (swing_n, inertia_n)
     assert res["pipe_shape_m"].shape[0] == res.samples
 
 

@@ -12,7 +12,7 @@ from ray.rllib.algorithms.ppo.torch.default_ppo_torch_rl_module import DefaultPP
 
 # SB3's ActorCriticPolicy gains (Andrychowicz et al. 2021, "What matters in on-policy RL"): the hidden
 # layers sqrt(2), the value's output 1 and the policy's output 0.01, so every observation starts from a
-# mean action near zero (RLlib's default, torch's uniform, starts each from its own of about +-0.3).
+# mean action near zero (RLlib's default, torch's uniform, starts each from a mean of its own).
 HIDDEN_GAIN = 2.0 ** 0.5
 POLICY_OUTPUT_GAIN = 0.01
 VALUE_OUTPUT_GAIN = 1.0

@@ -318,8 +318,8 @@ impl Chain {
         let mut last_size = f64::INFINITY;
         for iteration in 1..=max_iterations {
             self.assemble(&self.state, &mut f);
-            // The closed-form ∂F/∂x the time step factors (tested against central differences): a quarter
-            // fewer instructions per static start than the 36 load evaluations of the differences.
+            // The closed-form ∂F/∂x the time step factors (tested against central differences), in place
+            // of a difference Jacobian's 36 load evaluations (docs/performance.md#the-static-solves-stiffness).
             let (k, _) = self.tangent_jacobians();
             let factors =
                 k.factor().ok_or_else(|| Error::Simulation("pipe: the static stiffness matrix is singular".into()))?;
