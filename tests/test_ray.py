@@ -43,10 +43,31 @@ def _config(tmp_path: Path, **rl) -> rllib.RllibConfig:
 @pytest.mark.slow
 def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset():
     env = rllib.env_creator({"num_envs": 3, "path": "mode_I"})
-    assert isinstance(env, DeepSeaMiningVectorEnv) and env.num_envs == 3
+    assert isinstance(env.unwrapped, DeepSeaMiningVectorEnv) and env.num_envs == 3
     assert env.metadata["autoreset_mode"].value == "NextStep"
     single = rllib.env_creator({"path": "mode_I"})
     assert single.observation_space == env.single_observation_space
+
+
+@pytest.mark.slow
+def test_no_two_env_runners_drive_the_same_paths():
+    # RLlib resets runner k's env with the config's seed + k (ray/rllib/env/env_runner.py); with seed + i
+    # for env i, runner 1's env 1 drove runner 2's env 0's paths. Here every env's first path differs, and
+    # their next ones too (each env draws them from its own stream).
+    # The turn observation (the distance to the next turn, its angle) tells one random path from another.
+    task = {"path": "random", "task": {"turn_observation": True}}
+    runners = [rllib.env_creator({"num_envs": 4, **task}) for _ in range(2)]
+    first = np.concatenate([env.reset(seed=seed)[0] for env, seed in zip(runners, (1, 2))])
+    assert len({row.tobytes() for row in first}) == 8
+    actions = np.zeros((4, 4), np.float32)
+    for env in runners:
+        for _ in range(3):
+            env.step(actions)
+    assert len({row.tobytes() for env in runners for row in env.reset()[0]}) == 8
+    # Given seeds are kept: the list form seeds env i with the i-th.
+    obs, _ = runners[0].reset(seed=[5, 6, 7, 8])
+    plain = DeepSeaMiningVectorEnv(num_envs=4, **task)
+    assert np.array_equal(obs, plain.reset(seed=5)[0])
 
 
 @pytest.mark.slow

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from deepsea_gym import ConfigError
@@ -91,7 +92,7 @@ def env_creator(context: Any):
             env = TransformReward(env, lambda r: scale * r)
         return env
     # One runner is one Ray actor holding one CPU: its batch steps on one thread.
-    env = DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs)
+    env = _RunnerSeeds(DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs))
     if normalize_gamma is not None:
         from gymnasium.wrappers.vector import NormalizeReward
 
@@ -101,6 +102,17 @@ def env_creator(context: Any):
 
         env = TransformVectorReward(env, lambda r: scale * r)
     return env
+
+
+class _RunnerSeeds(gym.vector.VectorWrapper):
+    """RLlib resets runner k's env with seed + k, and the vector env seeds its env i with seed + i, so
+    runner 1's env i + 1 would draw the same paths as runner 2's env i (9 distinct path streams in 16
+    envs). A reset with seed s seeds env i with s * num_envs + i instead: no two runners share one."""
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None and not isinstance(seed, (list, tuple)):
+            seed = [int(seed) * self.num_envs + i for i in range(self.num_envs)]
+        return self.env.reset(seed=seed, options=options)
 
 
 @dataclass
