@@ -127,7 +127,94 @@ fn experiment_start() {
     }
 }
 
+/// The vertical hose force on the miner through mode II (RINGING_PATH: another of configs/paths) under the
+/// baseline, its relay's switches as steps
+/// and as ramps (`controller.track_rate_limit_m_s2`, the rates in RINGING_RATES, m/s², 0 the relay's
+/// steps): the completion, the ripple (rms change from one 1 s sample to the next, and the rms of the force
+/// less its 10 s running mean, both as % of the mean vertical force) in and near the turns (20 m after a
+/// curve to 10 m before one) and on the straights, and the largest pull, lateral force and deflection.
+/// Then, for each rate, its first turn replayed at the default step and at 1 ms explicit (the converged
+/// reference): whether the ripple that remains is the model's or the integrator's.
+fn experiment_smooth_baseline() {
+    let rates: Vec<f64> = std::env::var("RINGING_RATES")
+        .unwrap_or_else(|_| "0,0.4,0.2,0.1,0.05".into())
+        .split(',')
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    let name = std::env::var("RINGING_PATH").unwrap_or_else(|_| "mode_II".into());
+    let path = MiningPath::from_file(&configs_dir().join("paths").join(format!("{name}.toml"))).unwrap();
+    println!(
+        "rate_m_s2,status,time_s,turn_1s_change_pct,straight_1s_change_pct,turn_highpass_pct,straight_highpass_pct,\
+         hose_long_min_n,hose_lat_abs_max_n,deflection_max_deg,cross_track_rms_m,turn_replay_vs_1ms_pct"
+    );
+    for rate in rates {
+        let mut config = paper_config();
+        config.controller.track_rate_limit_m_s2 = rate;
+        let mut e = Episode::new(&config, path.clone(), CurrentProfile::still()).unwrap();
+        let (mut vertical, mut in_turn) = (Vec::new(), Vec::new());
+        while e.is_running() {
+            let c = e.baseline_command();
+            e.step(c).unwrap();
+            vertical.push(e.system.hose_force_body_n().z);
+            in_turn.push(path.max_abs_curvature_between(e.at.s_m - 20.0, e.at.s_m + 10.0) > 0.0);
+        }
+        let mean = vertical.iter().sum::<f64>() / vertical.len() as f64;
+        let per_s = (1.0 / e.system.dt_s()).round() as usize;
+        // The 1 s samples and the change from each to the next, kept where both lie in (or out of) a turn.
+        let mut changes = [Vec::new(), Vec::new()];
+        for i in (per_s..vertical.len()).step_by(per_s) {
+            if in_turn[i] == in_turn[i - per_s] {
+                changes[usize::from(!in_turn[i])].push(vertical[i] - vertical[i - per_s]);
+            }
+        }
+        let half = 5 * per_s;
+        let mut highpass = [Vec::new(), Vec::new()];
+        for i in half..vertical.len().saturating_sub(half) {
+            let running = vertical[i - half..=i + half].iter().sum::<f64>() / (2 * half + 1) as f64;
+            highpass[usize::from(!in_turn[i])].push(vertical[i] - running);
+        }
+        let rms_pct =
+            |v: &[f64]| 100.0 * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt() / mean.abs();
+        let st = &e.stats;
+        let lat = st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs());
+        // The first U-turn replayed: 200 s from 10 m before it, default step against 1 ms explicit.
+        let replay_pct = {
+            let turn_m = path.first_turn_start_m();
+            let mut r = Episode::new(&config, path.clone(), CurrentProfile::still()).unwrap();
+            while r.at.s_m < turn_m - 10.0 {
+                let c = r.baseline_command();
+                r.step(c).unwrap();
+            }
+            let start = r.system.clone();
+            let (mut commands, mut ours) = (Vec::new(), Vec::new());
+            for _ in 0..2000 {
+                let c = r.baseline_command();
+                r.step(c).unwrap();
+                commands.push(c);
+                ours.push(r.system.hose_force_body_n().into());
+            }
+            let fine = replay(&start, &commands, 1e-3, Some(Integrator::Explicit));
+            let fine_mean = (fine.iter().map(|f: &[f64; 3]| f[2]).sum::<f64>() / fine.len() as f64).abs();
+            100.0 * rms_difference(&ours, &fine, 2) / fine_mean
+        };
+        println!(
+            "{rate},{},{:.1},{:.2},{:.2},{:.2},{:.2},{:.0},{:.0},{:.2},{:.3},{replay_pct:.2}",
+            e.status.name(),
+            e.time_s(),
+            rms_pct(&changes[0]),
+            rms_pct(&changes[1]),
+            rms_pct(&highpass[0]),
+            rms_pct(&highpass[1]),
+            st.hose_force_min_n[0],
+            lat,
+            st.lift_deflection_max_deg,
+            st.cross_track_rms_m(),
+        );
+    }
+}
+
 const STUDIES: &[(&str, fn())] = &[
+    ("smooth_baseline", experiment_smooth_baseline),
     ("write_series", experiment_write_series),
     ("fine_reference", experiment_fine_reference),
     ("start", experiment_start),

@@ -291,6 +291,12 @@ fn controller_interval_must_be_whole_pipeline_steps() {
 }
 
 #[test]
+fn track_rate_limit_must_not_be_negative() {
+    let text = paper_text().replace("track_rate_limit_m_s2 = 0.0", "track_rate_limit_m_s2 = -0.2");
+    assert_mentions(&system_error(&text), &["controller.track_rate_limit_m_s2", "-0.2"]);
+}
+
+#[test]
 fn cruise_step_must_not_be_shorter_than_the_miner_step() {
     let text = paper_text().replace("miner_cruise_dt_s = 0.05", "miner_cruise_dt_s = 0.005");
     assert_mentions(&system_error(&text), &["solver.miner_cruise_dt_s", "0.005", "solver.dt_s = 0.01"]);

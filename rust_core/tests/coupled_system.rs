@@ -118,6 +118,37 @@ fn controller_command_is_held_for_its_update_interval() {
     );
 }
 
+/// `controller.track_rate_limit_m_s2` turns the relay's switches into ramps: no track command moves by
+/// more than the rate times the 0.1 s update, where the relay's switches move it by half the turning
+/// pair's difference at once; and the ramped miner still turns through mode I to its end.
+#[test]
+fn rate_limited_tracks_ramp_the_relay_s_switches_and_still_complete_mode_i() {
+    let path = MiningPath::from_file(&configs_dir().join("paths").join("mode_I.toml")).unwrap();
+    let largest_change = |rate: f64| {
+        let mut config = paper_config();
+        config.controller.track_rate_limit_m_s2 = rate;
+        let mut e = Episode::new(&config, path.clone(), CurrentProfile::still()).unwrap();
+        let (mut last, mut largest) = (None::<[f64; 4]>, 0.0f64);
+        while e.is_running() {
+            let c = e.baseline_command();
+            if let Some(l) = last {
+                largest = largest.max((c[0] - l[0]).abs()).max((c[1] - l[1]).abs());
+            }
+            last = Some(c);
+            e.step(c).unwrap();
+        }
+        (largest, e.status.name(), e.time_s())
+    };
+    let config = paper_config();
+    let (relay_change, relay_status, relay_time_s) = largest_change(0.0);
+    let (ramp_change, ramp_status, ramp_time_s) = largest_change(0.2);
+    let half_difference = 0.5 * config.controller.turn_track_difference_m_s;
+    assert!(relay_change >= half_difference - 1e-9, "the relay's largest switch {relay_change} m/s");
+    assert!(ramp_change <= 0.2 * config.solver.pipe_dt_s + 1e-12, "ramped: a change of {ramp_change} m/s");
+    assert_eq!((relay_status, ramp_status), ("completed", "completed"));
+    assert!((ramp_time_s / relay_time_s - 1.0).abs() < 0.05, "{ramp_time_s} s against the relay's {relay_time_s} s");
+}
+
 /// Mode I from `lateral_m` beside its start to the end: its completion time and its longest stretch of
 /// a track slipping over 50 %.
 fn completion_and_spin(config: &deepsea_core::config::SystemConfig, lateral_m: f64) -> (f64, SpinWatch) {

@@ -62,6 +62,10 @@ pub struct ControllerConfig {
     pub ship_position_gain_per_s: f64,
     /// The command is recomputed this often and held in between, s: a whole number of pipeline steps.
     pub update_interval_s: f64,
+    /// The most each track's command may change per second, m/s²: the relay's switches become ramps.
+    /// 0 (the default when the key is absent) switches at once, as the relay always did.
+    #[serde(default)]
+    pub track_rate_limit_m_s2: f64,
 }
 
 /// Operating limits: checked every pipeline step; breaking one ends a run.
@@ -735,6 +739,7 @@ impl SystemConfig {
                 format!("must be a whole number of pipeline steps (solver.pipe_dt_s = {} s)", self.solver.pipe_dt_s),
             );
         }
+        c.non_negative("controller.track_rate_limit_m_s2", k.track_rate_limit_m_s2);
         c.positive("controller.completion_tolerance_m", k.completion_tolerance_m);
         c.positive("controller.completion_cross_track_m", k.completion_cross_track_m);
         c.non_negative("controller.buffer_trail_distance_m", k.buffer_trail_distance_m);

@@ -41,6 +41,7 @@ pub struct BaselineController {
     max_ship_m_s: f64,
     /// Pipeline steps a command is held: `update_interval_s` over the step (a whole number, checked).
     hold_steps: u64,
+    pipe_dt_s: f64,
     /// The command in force and the pipeline step it was computed at.
     held: Option<([f64; 4], u64)>,
 }
@@ -60,6 +61,7 @@ impl BaselineController {
             max_track_m_s: config.miner.drive.max_speed_m_s,
             max_ship_m_s: config.ship.max_speed_m_s,
             hold_steps: ((config.controller.update_interval_s / config.solver.pipe_dt_s).round() as u64).max(1),
+            pipe_dt_s: config.solver.pipe_dt_s,
             held: None,
         }
     }
@@ -72,7 +74,8 @@ impl BaselineController {
     /// The command in force at the system's current pipeline step: recomputed every `hold_steps` steps
     /// (a zero-order hold at `controller.update_interval_s`), and at once when the path is finished. The
     /// controller's rate is its own setting, so a smaller pipeline step refines the integration without
-    /// making the relay switch more often.
+    /// making the relay switch more often. With `track_rate_limit_m_s2` each track's command moves from
+    /// the last one by at most that rate times the time since.
     pub fn command_held(
         &mut self,
         system: &CoupledSystem,
@@ -85,7 +88,16 @@ impl BaselineController {
                 return command;
             }
         }
-        let command = self.command(system, path, at, finished);
+        let mut command = self.command(system, path, at, finished);
+        let rate = self.gains.track_rate_limit_m_s2;
+        if let (true, Some((previous, since))) = (rate > 0.0, self.held) {
+            if system.steps >= since {
+                let max_change_m_s = rate * (system.steps - since) as f64 * self.pipe_dt_s;
+                for k in 0..2 {
+                    command[k] = command[k].clamp(previous[k] - max_change_m_s, previous[k] + max_change_m_s);
+                }
+            }
+        }
         self.held = Some((command, system.steps));
         command
     }
