@@ -98,6 +98,11 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
         list(rows[0]) == ["timesteps", "eval_return_mean", "eval_length_mean", "eval_success_rate"]
         and int(rows[-1]["timesteps"]) >= 256
     )
+    with open(out / rllib.TRAINING_LOG) as f:
+        log = list(csv.DictReader(f))
+    # One row an iteration (128 steps each), the learner's terms filled in.
+    assert list(log[0]) == rllib.TRAINING_LOG_COLUMNS and len(log) >= 2
+    assert all(float(row["entropy"]) > 0 and row["vf_explained_var"] != "" for row in log)
     assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
     # The config standardises observations: the filter's statistics, of every step sampled, beside the checkpoint.
     saved = json.loads((out / "checkpoint" / rllib.OBSERVATION_FILTER_FILE).read_text())

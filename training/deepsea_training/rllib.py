@@ -15,6 +15,7 @@ as SB3's EvalCallback gives), then ``checkpoint/`` (the last) and
 
 from __future__ import annotations
 
+import csv
 import json
 import shutil
 import time
@@ -344,7 +345,24 @@ def evaluate_module(module, env_kwargs: dict[str, Any], paths: list[str], config
     return float(np.mean(returns)), float(np.mean(lengths)), float(np.mean(successes))
 
 
-RUN_FILES = ("meta.json", "train_config.toml", "learning_curve.csv", CHECKPOINT, "checkpoints")
+# One row per training iteration, RLlib's own metric names: the runners' episodes (their returns in the
+# training rewards' units, after reward_scale or reward_normalization) and the learner's loss terms, to
+# watch a run and to set its dynamics beside SB3's TensorBoard scalars.
+TRAINING_LOG = "training_log.csv"
+TRAINING_LOG_COLUMNS = ["timesteps", "episode_return_mean", "episode_len_mean", "num_episodes", "entropy",
+                        "mean_kl_loss", "curr_kl_coeff", "policy_loss", "vf_loss", "vf_explained_var"]
+RUN_FILES = ("meta.json", "train_config.toml", "learning_curve.csv", TRAINING_LOG, CHECKPOINT, "checkpoints")
+
+
+def _log_row(result: dict[str, Any], steps: int) -> dict[str, Any]:
+    runners = result.get("env_runners", {})
+    learner = result.get("learners", {}).get("default_policy", {})
+    row: dict[str, Any] = {"timesteps": steps}
+    for key in TRAINING_LOG_COLUMNS[1:4]:
+        row[key] = runners.get(key)
+    for key in TRAINING_LOG_COLUMNS[4:]:
+        row[key] = learner.get(key)
+    return {k: (float(v) if isinstance(v, (int, float, np.floating, np.integer)) else None) for k, v in row.items()}
 
 
 def train(cfg: RllibConfig, out: Path, ray_address: str | None = None, overwrite: bool = False,
@@ -390,12 +408,17 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
     write_json({**meta, "timesteps": 0, "interrupted": "not finished: written at the start"}, out / "meta.json")
     started = time.perf_counter()
     training_s = 0.0  # in algo.train() only: sampling and learning, not the evaluations or checkpoints
+    log_file = open(out / TRAINING_LOG, "w", newline="")
+    log_rows = csv.DictWriter(log_file, fieldnames=TRAINING_LOG_COLUMNS)
+    log_rows.writeheader()
     try:
         while steps < cfg.timesteps:
             t = time.perf_counter()
             result = algo.train()
             training_s += time.perf_counter() - t
             steps = int(result["env_runners"]["num_env_steps_sampled_lifetime"])
+            log_rows.writerow(_log_row(result, steps))
+            log_file.flush()
             if steps >= next_eval or steps >= cfg.timesteps:
                 ret, length, success = evaluate_module(algo.get_module(), cfg.env, cfg.eval_paths,
                                                        obs_filter=observation_filter(algo))
@@ -417,6 +440,7 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
         _save(algo, out / CHECKPOINT)
     finally:
         wall_s = time.perf_counter() - started
+        log_file.close()
         algo.stop()
     meta.update({"timesteps": steps, "wall_s": wall_s, "training_s": training_s,
                  "env_steps_per_s": steps / max(training_s, 1e-9),
