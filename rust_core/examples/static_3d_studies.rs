@@ -334,7 +334,49 @@ fn diagnose_hose_end_force() {
     }
 }
 
+/// A digest of the static start's every number over STATIC_DRAWS draws of the bench's ranges (its own
+/// seed, not the bench's draws): a change that claims to move no number prints the same line before and
+/// after. Each draw's outcome bits (every body's position and orientation, or the error) go into one
+/// running FNV-1a hash.
+fn diagnose_static_digest() {
+    use rand::{Rng, SeedableRng};
+    let config = deepsea_core::test_support::paper_config();
+    let draws: usize = std::env::var("STATIC_DRAWS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
+    let ranges = deepsea_core::run::bench::static_draw_ranges();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut pick = |r: [f64; 2]| r[0] + (r[1] - r[0]) * rng.random::<f64>();
+    let mut hash = 0xcbf29ce484222325u64;
+    let mut mix = |bits: u64| {
+        for byte in bits.to_le_bytes() {
+            hash = (hash ^ byte as u64).wrapping_mul(0x100000001b3);
+        }
+    };
+    let mut converged = 0;
+    for _ in 0..draws {
+        let (surface, bottom) = (pick(ranges.surface_speed_m_s), pick(ranges.bottom_speed_m_s));
+        let (direction, turn) = (pick(ranges.surface_direction_deg), pick(ranges.turn_with_depth_deg));
+        let (distance, bearing, yaw) = (pick(ranges.ship_to_miner_m), pick(ranges.bearing_deg), pick(ranges.yaw_deg));
+        let current = CurrentProfile::linear_in_depth(surface, bottom, direction, turn, config.water.depth_m);
+        let b = bearing.to_radians();
+        match CoupledSystem::new(&config, [distance * b.cos(), distance * b.sin()], yaw.to_radians(), [0.0; 2], current)
+        {
+            Ok(system) => {
+                converged += 1;
+                let state = &system.chain.state;
+                for (p, q) in state.position_m.iter().zip(&state.orientation) {
+                    for v in p.iter().chain(q.coords.iter()) {
+                        mix(v.to_bits());
+                    }
+                }
+            }
+            Err(e) => e.to_string().bytes().for_each(|c| mix(c as u64)),
+        }
+    }
+    println!("static digest over {draws} draws: {hash:016x}, {converged} converged");
+}
+
 const STUDIES: &[(&str, fn())] = &[
+    ("static_digest", diagnose_static_digest),
     ("static_stiffness", diagnose_static_stiffness),
     ("cross_current", diagnose_cross_current),
     ("indefinite_directions", diagnose_indefinite_directions),

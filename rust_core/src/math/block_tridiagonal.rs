@@ -70,13 +70,33 @@ impl BlockTridiagonal {
     pub fn factor_with_inertia(&self) -> Option<(BlockFactorization, usize)> {
         let factors = self.factor()?;
         // The inverse of a pivot block has the same inertia as the block.
-        let negatives = factors
-            .inv
-            .iter()
-            .map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count())
-            .sum();
+        let negatives = factors.inv.iter().map(|d| negative_eigenvalues(&((d + d.transpose()) * 0.5))).sum();
         Some((factors, negatives))
     }
+}
+
+/// How many eigenvalues of the symmetric `m` are negative: by Sylvester's law, as many as an unpivoted
+/// LDLᵀ has negative pivots (about 70 multiplications, where the eigenvalues take the static solves'
+/// largest share: docs/performance.md). Where a pivot is under 1e-6 of the largest entry its sign is not
+/// to be trusted, and the eigenvalues decide.
+fn negative_eigenvalues(m: &Matrix6<f64>) -> usize {
+    let scale = m.amax();
+    let mut a = *m;
+    let mut negatives = 0;
+    for k in 0..6 {
+        let pivot = a[(k, k)];
+        if !(pivot.abs() > 1e-6 * scale) {
+            return m.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count();
+        }
+        negatives += usize::from(pivot < 0.0);
+        for i in k + 1..6 {
+            let l = a[(i, k)] / pivot;
+            for j in k + 1..=i {
+                a[(i, j)] -= l * a[(j, k)];
+            }
+        }
+    }
+    negatives
 }
 
 /// A pivot block's inverse: from its 3×3 blocks where they are well conditioned, else nalgebra's
@@ -171,6 +191,35 @@ impl BlockFactorization {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The pivots' signs count the negative eigenvalues as the eigenvalues themselves do, on random
+    /// symmetric matrices of every inertia and of widely spread scales (as the pipeline's pivots,
+    /// translations four orders stiffer than rotations), and the near-singular ones go to the eigenvalues.
+    #[test]
+    fn ldlt_pivot_signs_count_the_negative_eigenvalues() {
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..2000 {
+            let q = Matrix6::from_fn(|_, _| uniform()).qr().q();
+            let eigen = Vector6::from_fn(|i, _| {
+                let magnitude = 10f64.powf(4.0 * uniform()) * if i < 3 { 1e4 } else { 1.0 };
+                if uniform() < (case % 7) as f64 / 6.0 - 0.5 {
+                    -magnitude
+                } else {
+                    magnitude
+                }
+            });
+            let m = q * Matrix6::from_diagonal(&eigen) * q.transpose();
+            let m = (m + m.transpose()) * 0.5;
+            let expected = m.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count();
+            assert_eq!(negative_eigenvalues(&m), expected, "case {case}: eigenvalues {eigen:?}");
+        }
+        let singular = Matrix6::from_diagonal(&Vector6::new(1.0, 0.0, -1.0, 2.0, 3.0, -4.0));
+        assert_eq!(negative_eigenvalues(&singular), 2);
+    }
 
     /// The inverse by blocks against nalgebra's pivoted LU, on matrices shaped as the pipeline's pivots
     /// (a stiff, positive translational block; rotational rows four orders softer; coupling between them)

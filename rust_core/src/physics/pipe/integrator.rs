@@ -113,7 +113,7 @@ impl Chain {
             }
         }
         let JacobianScratch { stiffness, damping, system } = &mut scratch;
-        self.analytic_jacobians_into(&self.state, first, stiffness, damping);
+        self.analytic_jacobians_into(&self.state, first, stiffness, Some(damping));
         let (h, h2) = (theta * dt_s, theta * theta * dt_s * dt_s);
         for i in first..n {
             system.diag[i] = self.mass_block(i) - damping.diag[i] * h - stiffness.diag[i] * h2;

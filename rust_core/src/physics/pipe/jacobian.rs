@@ -86,7 +86,8 @@ struct Columns {
 /// The blocks being assembled: rows [force (world); moment (world, about the centre)] until `finish`.
 struct Assembly<'a> {
     stiffness: &'a mut BlockTridiagonal,
-    damping: &'a mut BlockTridiagonal,
+    /// None where only the stiffness is wanted (the static solves): the velocity blocks are skipped.
+    damping: Option<&'a mut BlockTridiagonal>,
 }
 
 impl Assembly<'_> {
@@ -104,7 +105,11 @@ impl Assembly<'_> {
     /// Adds ∂(force or moment, `moment_rows`) of body `row` with respect to body `column`'s coordinates
     /// (`velocity` = false) or velocities.
     fn add(&mut self, row: usize, moment_rows: bool, column: usize, velocity: bool, d: &Columns) {
-        let jac = if velocity { &mut *self.damping } else { &mut *self.stiffness };
+        let jac = match (velocity, self.damping.as_deref_mut()) {
+            (false, _) => &mut *self.stiffness,
+            (true, Some(damping)) => damping,
+            (true, None) => return,
+        };
         let block = Self::block(jac, row, column);
         let r = if moment_rows { 3 } else { 0 };
         let mut t = block.fixed_view_mut::<3, 3>(r, 0);
@@ -157,25 +162,26 @@ impl Chain {
     ) -> (BlockTridiagonal, BlockTridiagonal) {
         let n = self.len();
         let (mut stiffness, mut damping) = (BlockTridiagonal::zeros(n), BlockTridiagonal::zeros(n));
-        self.analytic_jacobians_into(state, first, &mut stiffness, &mut damping);
+        self.analytic_jacobians_into(state, first, &mut stiffness, Some(&mut damping));
         (stiffness, damping)
     }
 
     /// As [`Self::analytic_jacobians_from`], into matrices of the chain's size that the caller keeps
     /// (the time step's, remade every few steps: allocating two fresh 104 kB matrices each time was a
     /// visible share of a coupled step, docs/performance.md#pipeline-buffers-and-the-load-cache). The rows
-    /// from `first` − 1 on are cleared first, those above are left as they are.
+    /// from `first` − 1 on are cleared first, those above are left as they are. Without `damping` only
+    /// ∂F/∂x is made, with the same bits.
     pub(super) fn analytic_jacobians_into(
         &self,
         state: &ChainState,
         first: usize,
         stiffness: &mut BlockTridiagonal,
-        damping: &mut BlockTridiagonal,
+        mut damping: Option<&mut BlockTridiagonal>,
     ) {
         let n = self.len();
         let rho = self.ocean.density_kg_m3;
         let rotations: Vec<Matrix3<f64>> = state.orientation.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
-        for jac in [&mut *stiffness, &mut *damping] {
+        for jac in std::iter::once(&mut *stiffness).chain(damping.as_deref_mut()) {
             debug_assert_eq!(jac.len(), n);
             // The connector above `first` writes into row `first` − 1 too (unread, but kept bounded).
             let from = first.saturating_sub(1);
@@ -297,10 +303,10 @@ impl Chain {
         }
 
         // Moments into the body frame, and the gyroscopic term.
-        let Assembly { stiffness, damping } = jac;
+        let Assembly { stiffness, mut damping } = jac;
         for i in first..n {
             let rt = rotations[i].transpose();
-            for jac in [&mut *stiffness, &mut *damping] {
+            for jac in std::iter::once(&mut *stiffness).chain(damping.as_deref_mut()) {
                 let rows: [Option<&mut Matrix6<f64>>; 3] = {
                     let (d, l, u) = (&mut jac.diag[i], &mut jac.lower[i], &mut jac.upper[i]);
                     [Some(d), (i > 0).then_some(l), (i + 1 < n).then_some(u)]
@@ -319,8 +325,10 @@ impl Chain {
                 b.inertia_transverse_kg_m2,
                 b.inertia_transverse_kg_m2,
             ));
-            let mut gyro = damping.diag[i].fixed_view_mut::<3, 3>(3, 3);
-            gyro += skew(&(inertia * w)) - skew(&w) * inertia;
+            if let Some(damping) = damping.as_deref_mut() {
+                let mut gyro = damping.diag[i].fixed_view_mut::<3, 3>(3, 3);
+                gyro += skew(&(inertia * w)) - skew(&w) * inertia;
+            }
         }
     }
 

@@ -316,11 +316,13 @@ impl Chain {
         let mut f = vec![Vector6::zeros(); n];
         let mut lambda: f64 = 1.0;
         let mut last_size = f64::INFINITY;
+        // Kept across the iterations: fresh matrices each time were a twentieth of the solve.
+        let mut k = BlockTridiagonal::zeros(n);
         for iteration in 1..=max_iterations {
             self.assemble(&self.state, &mut f);
             // The closed-form ∂F/∂x the time step factors (tested against central differences), in place
             // of a difference Jacobian's 36 load evaluations (docs/performance.md#the-static-solves-stiffness).
-            let (k, _) = self.tangent_jacobians();
+            self.analytic_jacobians_into(&self.state, 0, &mut k, None);
             let factors =
                 k.factor().ok_or_else(|| Error::Simulation("pipe: the static stiffness matrix is singular".into()))?;
             let mut dx: Vec<Vector6<f64>> = f.iter().map(|v| -v).collect();
@@ -378,10 +380,11 @@ impl Chain {
         };
         // The stiffness and its factors at the present state, remade after each accepted step only: a
         // rejected step returns to the same state. The closed-form ∂F/∂x, as in solve_static.
-        let mut at_state: Option<(BlockTridiagonal, bool)> = None;
+        let mut at_state: Option<bool> = None;
+        let (mut stiffness, mut a) = (BlockTridiagonal::zeros(n), BlockTridiagonal::zeros(n));
         for iteration in 1..=max_iterations {
             if at_state.is_none() {
-                let (mut stiffness, _) = self.tangent_jacobians();
+                self.analytic_jacobians_into(&self.state, 0, &mut stiffness, None);
                 for i in 0..n {
                     stiffness.diag[i] = -stiffness.diag[i];
                     stiffness.lower[i] = -stiffness.lower[i];
@@ -396,12 +399,13 @@ impl Chain {
                         return Ok(iteration);
                     }
                 }
-                at_state = Some((stiffness, definite));
+                at_state = Some(definite);
             }
-            let (stiffness, definite) = at_state.as_ref().expect("made above");
-            let definite = *definite;
+            let definite = at_state.expect("made above");
             let factors = loop {
-                let mut a = stiffness.clone();
+                a.diag.copy_from_slice(&stiffness.diag);
+                a.lower.copy_from_slice(&stiffness.lower);
+                a.upper.copy_from_slice(&stiffness.upper);
                 for i in shifted_from..n {
                     a.diag[i] += self.mass_block(i) / tau;
                 }
