@@ -308,7 +308,8 @@ fn diagnose_in_plane_stability() {
 fn diagnose_bench_static() {
     let config = deepsea_core::test_support::paper_config();
     let draws = std::env::var("STATIC_DRAWS").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
-    let r = deepsea_core::run::bench::bench_static(&config, draws, 0).unwrap();
+    let seed = std::env::var("STATIC_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
+    let r = deepsea_core::run::bench::bench_static(&config, draws, seed).unwrap();
     println!(
         "converged {} / {}, median {:.4} s, p95 {:.4} s, max {:.4} s",
         r.converged_count, r.draws, r.median_solve_s, r.p95_solve_s, r.max_solve_s

@@ -243,8 +243,10 @@ fn static_pipeline_unnamed(
     Ok((chain, layout))
 }
 
-/// Iterations allowed to each stage of the 3D static solve from the in-plane shape.
-pub(super) const STATIC_3D_ITERATIONS: usize = 1500;
+/// Iterations allowed to each stage of the 3D static solve from the in-plane shape. Near-still water
+/// with the miner under the ship walks slowly off the in-plane saddle: one of `deepsea bench static`'s
+/// 1,000 draws (20.7 m, 0.06 m/s) needed more than 1,500; a draw that fails now fails in about 2 s.
+pub(super) const STATIC_3D_ITERATIONS: usize = 6000;
 
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
 /// equal moves, Newton's method after each (seafloor contact off meanwhile). Returns the iterations used.
@@ -428,8 +430,10 @@ impl Chain {
             // The next pseudo step with the same matrix as the merit. Off a stable shape (S indefinite)
             // it may grow (walking off the saddle), to at most twice this step; where S is definite
             // it must shrink (else the linearisation no longer holds: back, and a quarter of τ).
+            // A step into non-finite loads (a joint torn apart) is refused like a growing one: the
+            // comparison is written so that NaN fails it.
             let growth = if definite { 1.0 } else { 2.0 };
-            if size(&solve(&factors, &trial)) > growth * d_size {
+            if !(size(&solve(&factors, &trial)) <= growth * d_size) {
                 self.state = start;
                 tau *= 0.25;
             } else {
