@@ -52,19 +52,21 @@ def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset()
 @pytest.mark.slow
 def test_no_two_env_runners_drive_the_same_paths():
     # RLlib resets runner k's env with the config's seed + k (ray/rllib/env/env_runner.py); with seed + i
-    # for env i, runner 1's env 1 drove runner 2's env 0's paths. Here every env's first path differs, and
-    # their next ones too (each env draws them from its own stream).
+    # for env i, runner 1's env 1 drove runner 2's env 0's paths. Here the runners of runs seeded 0 and 1
+    # (runner seeds 1, 2 and 2, 3) start on 12 distinct paths, and their next ones differ too (each env
+    # draws them from its own stream).
     # The turn observation (the distance to the next turn, its angle) tells one random path from another.
     task = {"path": "random", "task": {"turn_observation": True}}
-    runners = [rllib.env_creator({"num_envs": 4, **task}) for _ in range(2)]
-    first = np.concatenate([env.reset(seed=seed)[0] for env, seed in zip(runners, (1, 2))])
-    assert len({row.tobytes() for row in first}) == 8
+    runners = [rllib.env_creator({"num_envs": 4, **task}) for _ in range(3)]
+    first = np.concatenate([env.reset(seed=seed)[0] for env, seed in zip(runners, (1, 2, 3))])
+    assert len({row.tobytes() for row in first}) == 12
     actions = np.zeros((4, 4), np.float32)
     for env in runners:
         for _ in range(3):
             env.step(actions)
-    assert len({row.tobytes() for env in runners for row in env.reset()[0]}) == 8
+    assert len({row.tobytes() for env in runners for row in env.reset()[0]}) == 12
     # Given seeds are kept: the list form seeds env i with the i-th.
+    assert np.array_equal(runners[0].reset(seed=np.int64(1))[0], runners[1].reset(seed=1)[0])
     obs, _ = runners[0].reset(seed=[5, 6, 7, 8])
     plain = DeepSeaMiningVectorEnv(num_envs=4, **task)
     assert np.array_equal(obs, plain.reset(seed=5)[0])
@@ -102,7 +104,8 @@ def test_deepsea_train_runs_rllib_and_evaluate_takes_its_checkpoint(tmp_path):
         log = list(csv.DictReader(f))
     # One row an iteration (128 steps each), the learner's terms filled in.
     assert list(log[0]) == rllib.TRAINING_LOG_COLUMNS and len(log) >= 2
-    assert all(float(row["entropy"]) > 0 and row["vf_explained_var"] != "" for row in log)
+    # The learner's terms every iteration (the runners' episode columns fill once an episode has ended).
+    assert all(row[k] != "" for row in log for k in ("entropy", "policy_loss", "vf_loss", "vf_explained_var"))
     assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
     # The config standardises observations: the filter's statistics, of every step sampled, beside the checkpoint.
     saved = json.loads((out / "checkpoint" / rllib.OBSERVATION_FILTER_FILE).read_text())

@@ -159,24 +159,25 @@ fn experiment_smooth_baseline() {
             in_turn.push(path.max_abs_curvature_between(e.at.s_m - 20.0, e.at.s_m + 10.0) > 0.0);
         }
         let mean = vertical.iter().sum::<f64>() / vertical.len() as f64;
-        let per_s = (1.0 / e.system.dt_s()).round() as usize;
+        let steps_per_s = (1.0 / e.system.dt_s()).round() as usize;
         // The 1 s samples and the change from each to the next, kept where both lie in (or out of) a turn.
         let mut changes = [Vec::new(), Vec::new()];
-        for i in (per_s..vertical.len()).step_by(per_s) {
-            if in_turn[i] == in_turn[i - per_s] {
-                changes[usize::from(!in_turn[i])].push(vertical[i] - vertical[i - per_s]);
+        for i in (steps_per_s..vertical.len()).step_by(steps_per_s) {
+            if in_turn[i] == in_turn[i - steps_per_s] {
+                changes[usize::from(!in_turn[i])].push(vertical[i] - vertical[i - steps_per_s]);
             }
         }
-        let half = 5 * per_s;
+        let half_window_steps = 5 * steps_per_s;
         let mut highpass = [Vec::new(), Vec::new()];
-        for i in half..vertical.len().saturating_sub(half) {
-            let running = vertical[i - half..=i + half].iter().sum::<f64>() / (2 * half + 1) as f64;
+        for i in half_window_steps..vertical.len().saturating_sub(half_window_steps) {
+            let running = vertical[i - half_window_steps..=i + half_window_steps].iter().sum::<f64>()
+                / (2 * half_window_steps + 1) as f64;
             highpass[usize::from(!in_turn[i])].push(vertical[i] - running);
         }
         let rms_pct =
             |v: &[f64]| 100.0 * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt() / mean.abs();
         let st = &e.stats;
-        let lat = st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs());
+        let lat_abs_max_n = st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs());
         // The first U-turn replayed: 200 s from 10 m before it, default step against 1 ms explicit.
         let replay_pct = {
             let turn_m = path.first_turn_start_m();
@@ -206,7 +207,7 @@ fn experiment_smooth_baseline() {
             rms_pct(&highpass[0]),
             rms_pct(&highpass[1]),
             st.hose_force_min_n[0],
-            lat,
+            lat_abs_max_n,
             st.lift_deflection_max_deg,
             st.cross_track_rms_m(),
         );

@@ -128,7 +128,8 @@ fn rate_limited_tracks_ramp_the_relay_s_switches_and_still_complete_mode_i() {
         let mut config = paper_config();
         config.controller.track_rate_limit_m_s2 = rate;
         let mut e = Episode::new(&config, path.clone(), CurrentProfile::still()).unwrap();
-        let (mut last, mut largest) = (None::<[f64; 4]>, 0.0f64);
+        // From rest: the first command counts as a change from the still miner's zero.
+        let (mut last, mut largest) = (Some([0.0f64; 4]), 0.0f64);
         while e.is_running() {
             let c = e.baseline_command();
             if let Some(l) = last {
@@ -140,11 +141,12 @@ fn rate_limited_tracks_ramp_the_relay_s_switches_and_still_complete_mode_i() {
         (largest, e.status.name(), e.time_s())
     };
     let config = paper_config();
-    let (relay_change, relay_status, relay_time_s) = largest_change(0.0);
-    let (ramp_change, ramp_status, ramp_time_s) = largest_change(0.2);
+    let (relay_change_m_s, relay_status, relay_time_s) = largest_change(0.0);
+    let (ramp_change_m_s, ramp_status, ramp_time_s) = largest_change(0.2);
     let half_difference = 0.5 * config.controller.turn_track_difference_m_s;
-    assert!(relay_change >= half_difference - 1e-9, "the relay's largest switch {relay_change} m/s");
-    assert!(ramp_change <= 0.2 * config.solver.pipe_dt_s + 1e-12, "ramped: a change of {ramp_change} m/s");
+    assert_eq!(config.controller.update_interval_s, config.solver.pipe_dt_s, "one command per step here");
+    assert!(relay_change_m_s >= half_difference - 1e-9, "the relay's largest switch {relay_change_m_s} m/s");
+    assert!(ramp_change_m_s <= 0.2 * config.controller.update_interval_s + 1e-12, "ramped: {ramp_change_m_s} m/s");
     assert_eq!((relay_status, ramp_status), ("completed", "completed"));
     assert!((ramp_time_s / relay_time_s - 1.0).abs() < 0.05, "{ramp_time_s} s against the relay's {relay_time_s} s");
 }

@@ -106,13 +106,15 @@ def env_creator(context: Any):
 
 
 class _RunnerSeeds(gym.vector.VectorWrapper):
-    """RLlib resets runner k's env with seed + k, and the vector env seeds its env i with seed + i, so
-    runner 1's env i + 1 would draw the same paths as runner 2's env i (9 distinct path streams in 16
-    envs). A reset with seed s seeds env i with s * num_envs + i instead: no two runners share one."""
+    """RLlib resets runner k's env with the config's seed + k, and the vector env seeds its env i with
+    seed + i, so runner 1's env i + 1 would draw the same paths as runner 2's env i. A reset with one seed
+    s seeds the envs with numpy's SeedSequence(s) instead (63-bit seeds): no two runners, nor two runs of
+    neighbouring seeds, share a path stream. A list of seeds is passed on as given."""
 
     def reset(self, *, seed=None, options=None):
-        if seed is not None and not isinstance(seed, (list, tuple)):
-            seed = [int(seed) * self.num_envs + i for i in range(self.num_envs)]
+        if seed is not None and not isinstance(seed, (list, tuple, np.ndarray)):
+            state = np.random.SeedSequence(int(seed)).generate_state(self.num_envs, np.uint64)
+            seed = [int(x >> np.uint64(1)) for x in state]
         return self.env.reset(seed=seed, options=options)
 
 
@@ -362,7 +364,9 @@ def _log_row(result: dict[str, Any], steps: int) -> dict[str, Any]:
         row[key] = runners.get(key)
     for key in TRAINING_LOG_COLUMNS[4:]:
         row[key] = learner.get(key)
-    return {k: (float(v) if isinstance(v, (int, float, np.floating, np.integer)) else None) for k, v in row.items()}
+    counts = ("timesteps", "num_episodes")
+    return {k: None if not isinstance(v, (int, float, np.floating, np.integer)) else int(v) if k in counts else float(v)
+            for k, v in row.items()}
 
 
 def train(cfg: RllibConfig, out: Path, ray_address: str | None = None, overwrite: bool = False,
@@ -408,10 +412,11 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
     write_json({**meta, "timesteps": 0, "interrupted": "not finished: written at the start"}, out / "meta.json")
     started = time.perf_counter()
     training_s = 0.0  # in algo.train() only: sampling and learning, not the evaluations or checkpoints
-    log_file = open(out / TRAINING_LOG, "w", newline="")
-    log_rows = csv.DictWriter(log_file, fieldnames=TRAINING_LOG_COLUMNS)
-    log_rows.writeheader()
+    log_file = None
     try:
+        log_file = open(out / TRAINING_LOG, "w", newline="")
+        log_rows = csv.DictWriter(log_file, fieldnames=TRAINING_LOG_COLUMNS)
+        log_rows.writeheader()
         while steps < cfg.timesteps:
             t = time.perf_counter()
             result = algo.train()
@@ -440,7 +445,8 @@ def _train(cfg: RllibConfig, out: Path, ray_address: str | None, log) -> dict[st
         _save(algo, out / CHECKPOINT)
     finally:
         wall_s = time.perf_counter() - started
-        log_file.close()
+        if log_file is not None:
+            log_file.close()
         algo.stop()
     meta.update({"timesteps": steps, "wall_s": wall_s, "training_s": training_s,
                  "env_steps_per_s": steps / max(training_s, 1e-9),

@@ -63,7 +63,7 @@ pub struct ControllerConfig {
     /// The command is recomputed this often and held in between, s: a whole number of pipeline steps.
     pub update_interval_s: f64,
     /// The most each track's command may change per second, m/s²: the relay's switches become ramps.
-    /// 0 (the default when the key is absent) switches at once, as the relay always did.
+    /// 0 (the default when the key is absent) switches at once.
     #[serde(default)]
     pub track_rate_limit_m_s2: f64,
 }

@@ -75,18 +75,23 @@ impl BlockTridiagonal {
     }
 }
 
-/// How many eigenvalues of the symmetric `m` are negative: by Sylvester's law, as many as an unpivoted
-/// LDLᵀ has negative pivots (about 70 multiplications, where the eigenvalues take the static solves'
-/// largest share: docs/performance.md). Where a pivot is under 1e-6 of the largest entry its sign is not
-/// to be trusted, and the eigenvalues decide.
+/// How many eigenvalues of the symmetric `m` are negative: the signs of an unpivoted LDLᵀ's pivots where
+/// their signs can be trusted (Sylvester's law of inertia), else the eigenvalues, which cost far more.
 fn negative_eigenvalues(m: &Matrix6<f64>) -> usize {
-    let scale = m.amax();
+    ldlt_negative_pivots(m).unwrap_or_else(|| m.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count())
+}
+
+/// The negative pivots of an unpivoted LDLᵀ of the symmetric `m` (its lower triangle read), or None where
+/// a pivot is under 1e-6 of the largest entry left in its Schur complement, so its sign may be noise.
+fn ldlt_negative_pivots(m: &Matrix6<f64>) -> Option<usize> {
     let mut a = *m;
     let mut negatives = 0;
     for k in 0..6 {
+        let remaining =
+            (k..6).flat_map(|i| (k..=i).map(move |j| (i, j))).fold(0.0f64, |x, (i, j)| x.max(a[(i, j)].abs()));
         let pivot = a[(k, k)];
-        if !(pivot.abs() > 1e-6 * scale) {
-            return m.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count();
+        if !(pivot.abs() > 1e-6 * remaining) {
+            return None;
         }
         negatives += usize::from(pivot < 0.0);
         for i in k + 1..6 {
@@ -96,7 +101,7 @@ fn negative_eigenvalues(m: &Matrix6<f64>) -> usize {
             }
         }
     }
-    negatives
+    Some(negatives)
 }
 
 /// A pivot block's inverse: from its 3×3 blocks where they are well conditioned, else nalgebra's
@@ -192,9 +197,10 @@ impl BlockFactorization {
 mod tests {
     use super::*;
 
-    /// The pivots' signs count the negative eigenvalues as the eigenvalues themselves do, on random
-    /// symmetric matrices of every inertia and of widely spread scales (as the pipeline's pivots,
-    /// translations four orders stiffer than rotations), and the near-singular ones go to the eigenvalues.
+    /// The LDLᵀ pivots' signs count the negative eigenvalues as the eigenvalues do, on random symmetric
+    /// matrices shaped as the static solves' pivots (a stiff translational block, rotations four to eight
+    /// orders softer, a weak coupling; every inertia), and most of them take the LDLᵀ path, not the
+    /// fallback; on fully mixed ones of widely spread scales the answer is the same whichever path.
     #[test]
     fn ldlt_pivot_signs_count_the_negative_eigenvalues() {
         let mut seed = 12345u64;
@@ -202,6 +208,34 @@ mod tests {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
+        let eigen_count = |m: &Matrix6<f64>| m.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count();
+        let mut on_ldlt = 0;
+        for case in 0..2000 {
+            let mut block = |scale: f64| {
+                let q = Matrix3::from_fn(|_, _| uniform()).qr().q();
+                let d = nalgebra::Vector3::from_fn(|_, _| {
+                    let magnitude = scale * 10f64.powf(2.0 * uniform());
+                    if uniform() < (case % 5) as f64 / 4.0 - 0.5 {
+                        -magnitude
+                    } else {
+                        magnitude
+                    }
+                });
+                q * Matrix3::from_diagonal(&d) * q.transpose()
+            };
+            let (a, d) = (block(1e6), block(1.0));
+            let coupling = Matrix3::from_fn(|_, _| uniform()) * 10.0;
+            let mut m = Matrix6::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
+            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&d);
+            m.fixed_view_mut::<3, 3>(0, 3).copy_from(&coupling);
+            m.fixed_view_mut::<3, 3>(3, 0).copy_from(&coupling.transpose());
+            if let Some(n) = ldlt_negative_pivots(&m) {
+                on_ldlt += 1;
+                assert_eq!(n, eigen_count(&m), "case {case}");
+            }
+        }
+        assert!(on_ldlt >= 1800, "only {on_ldlt} of 2000 took the LDLᵀ path");
         for case in 0..2000 {
             let q = Matrix6::from_fn(|_, _| uniform()).qr().q();
             let eigen = Vector6::from_fn(|i, _| {
@@ -214,10 +248,10 @@ mod tests {
             });
             let m = q * Matrix6::from_diagonal(&eigen) * q.transpose();
             let m = (m + m.transpose()) * 0.5;
-            let expected = m.symmetric_eigenvalues().iter().filter(|l| **l < 0.0).count();
-            assert_eq!(negative_eigenvalues(&m), expected, "case {case}: eigenvalues {eigen:?}");
+            assert_eq!(negative_eigenvalues(&m), eigen_count(&m), "mixed case {case}");
         }
         let singular = Matrix6::from_diagonal(&Vector6::new(1.0, 0.0, -1.0, 2.0, 3.0, -4.0));
+        assert_eq!(ldlt_negative_pivots(&singular), None);
         assert_eq!(negative_eigenvalues(&singular), 2);
     }
 

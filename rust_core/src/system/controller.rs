@@ -75,7 +75,7 @@ impl BaselineController {
     /// (a zero-order hold at `controller.update_interval_s`), and at once when the path is finished. The
     /// controller's rate is its own setting, so a smaller pipeline step refines the integration without
     /// making the relay switch more often. With `track_rate_limit_m_s2` each track's command moves from
-    /// the last one by at most that rate times the time since.
+    /// the last one (from rest at the first) by at most that rate times the time since.
     pub fn command_held(
         &mut self,
         system: &CoupledSystem,
@@ -89,11 +89,17 @@ impl BaselineController {
             }
         }
         let mut command = self.command(system, path, at, finished);
-        let rate = self.gains.track_rate_limit_m_s2;
-        if let (true, Some((previous, since))) = (rate > 0.0, self.held) {
-            if system.steps >= since {
-                let max_change_m_s = rate * (system.steps - since) as f64 * self.pipe_dt_s;
-                for k in 0..2 {
+        let rate_m_s2 = self.gains.track_rate_limit_m_s2;
+        let ramp_from = match self.held {
+            Some((previous, since)) if system.steps >= since => Some((previous, system.steps - since)),
+            Some(_) => None,
+            // A run's first command ramps from rest: the miner starts still.
+            None => Some(([0.0; 4], self.hold_steps)),
+        };
+        if let (true, Some((previous, steps))) = (rate_m_s2 > 0.0, ramp_from) {
+            let max_change_m_s = rate_m_s2 * steps as f64 * self.pipe_dt_s;
+            for k in 0..2 {
+                if previous[k].is_finite() {
                     command[k] = command[k].clamp(previous[k] - max_change_m_s, previous[k] + max_change_m_s);
                 }
             }

@@ -243,9 +243,8 @@ fn static_pipeline_unnamed(
     Ok((chain, layout))
 }
 
-/// Iterations allowed to each stage of the 3D static solve from the in-plane shape. Near-still water
-/// with the miner under the ship walks slowly off the in-plane saddle: one of `deepsea bench static`'s
-/// 1,000 draws (20.7 m, 0.06 m/s) needed more than 1,500; a draw that fails now fails in about 2 s.
+/// Iterations allowed to each stage of the 3D static solve from the in-plane shape: near-still water with
+/// the miner under the ship walks slowly off the in-plane saddle (docs/performance.md).
 pub(super) const STATIC_3D_ITERATIONS: usize = 6000;
 
 /// Static shape with the bottom joint moved from where the laid-out hose ends to `anchor_m` in `steps`
@@ -318,7 +317,7 @@ impl Chain {
         let mut f = vec![Vector6::zeros(); n];
         let mut lambda: f64 = 1.0;
         let mut last_size = f64::INFINITY;
-        // Kept across the iterations: fresh matrices each time were a twentieth of the solve.
+        // Kept across the iterations: fresh matrices each time cost their zeroing (docs/performance.md).
         let mut k = BlockTridiagonal::zeros(n);
         for iteration in 1..=max_iterations {
             self.assemble(&self.state, &mut f);
@@ -436,6 +435,11 @@ impl Chain {
             if !(size(&solve(&factors, &trial)) <= growth * d_size) {
                 self.state = start;
                 tau *= 0.25;
+                if tau < 1e-8 {
+                    return Err(Error::Simulation(format!(
+                        "pipe: the 3D static solve found no step that reduces its merit (last Newton correction {last_size:.3e} m)"
+                    )));
+                }
             } else {
                 f = trial;
                 at_state = None;
