@@ -437,7 +437,7 @@ impl Chain {
                 tau *= 0.25;
                 if tau < 1e-8 {
                     return Err(Error::Simulation(format!(
-                        "pipe: the 3D static solve found no step that reduces its merit (last Newton correction {last_size:.3e} m)"
+                        "pipe: the 3D static shape did not converge: no step reduces its merit (last Newton correction {last_size:.3e} m)"
                     )));
                 }
             } else {
