@@ -51,22 +51,24 @@ def test_the_env_creator_gives_rllib_one_native_batch_with_next_step_autoreset()
 
 @pytest.mark.slow
 def test_no_two_env_runners_drive_the_same_paths():
-    # RLlib resets runner k's env with the config's seed + k (ray/rllib/env/env_runner.py); with seed + i
-    # for env i, runner 1's env 1 drove runner 2's env 0's paths. Here the runners of runs seeded 0 and 1
-    # (runner seeds 1, 2 and 2, 3) start on 12 distinct paths, and their next ones differ too (each env
-    # draws them from its own stream).
+    # RLlib resets runner k's env with the run's seed + k (ray/rllib/env/env_runner.py); with seed + i for
+    # env i, runner 1's env 1 drove runner 2's env 0's paths, and runs of neighbouring seeds shared runners'
+    # seeds. Here the two runners of runs seeded 0 and 1 (RLlib's seeds 1, 2 and 2, 3) start on 16
+    # distinct paths, and their next ones differ too (each env draws them from its own stream).
     # The turn observation (the distance to the next turn, its angle) tells one random path from another.
     task = {"path": "random", "task": {"turn_observation": True}}
-    runners = [rllib.env_creator({"num_envs": 4, **task}) for _ in range(3)]
-    first = np.concatenate([env.reset(seed=seed)[0] for env, seed in zip(runners, (1, 2, 3))])
-    assert len({row.tobytes() for row in first}) == 12
+    runs = [(run_seed, run_seed + k) for run_seed in (0, 1) for k in (1, 2)]
+    runners = [rllib.env_creator({"num_envs": 4, "run_seed": run_seed, **task}) for run_seed, _ in runs]
+    first = np.concatenate([env.reset(seed=seed)[0] for env, (_, seed) in zip(runners, runs)])
+    assert len({row.tobytes() for row in first}) == 16
     actions = np.zeros((4, 4), np.float32)
     for env in runners:
         for _ in range(3):
             env.step(actions)
-    assert len({row.tobytes() for env in runners for row in env.reset()[0]}) == 12
+    assert len({row.tobytes() for env in runners for row in env.reset()[0]}) == 16
+    # A numpy integer seed is a seed as an int is.
+    assert np.array_equal(runners[0].reset(seed=np.int64(1))[0], runners[0].reset(seed=1)[0])
     # Given seeds are kept: the list form seeds env i with the i-th.
-    assert np.array_equal(runners[0].reset(seed=np.int64(1))[0], runners[1].reset(seed=1)[0])
     obs, _ = runners[0].reset(seed=[5, 6, 7, 8])
     plain = DeepSeaMiningVectorEnv(num_envs=4, **task)
     assert np.array_equal(obs, plain.reset(seed=5)[0])

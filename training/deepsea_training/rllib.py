@@ -85,6 +85,7 @@ def env_creator(context: Any):
     num_envs = kwargs.pop("num_envs", None)
     scale = kwargs.pop("reward_scale", None)
     normalize_gamma = kwargs.pop("reward_normalization_gamma", None)
+    run_seed = kwargs.pop("run_seed", None)
     if num_envs is None:
         env = DeepSeaMiningEnv(**kwargs)
         if scale is not None:
@@ -93,7 +94,8 @@ def env_creator(context: Any):
             env = TransformReward(env, lambda r: scale * r)
         return env
     # One runner is one Ray actor holding one CPU: its batch steps on one thread.
-    env = _RunnerSeeds(DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs))
+    env = _RunnerSeeds(DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs),
+                       run_seed)
     if normalize_gamma is not None:
         from gymnasium.wrappers.vector import NormalizeReward
 
@@ -106,14 +108,21 @@ def env_creator(context: Any):
 
 
 class _RunnerSeeds(gym.vector.VectorWrapper):
-    """RLlib resets runner k's env with the config's seed + k, and the vector env seeds its env i with
-    seed + i, so runner 1's env i + 1 would draw the same paths as runner 2's env i. A reset with one seed
-    s seeds the envs with numpy's SeedSequence(s) instead (63-bit seeds): no two runners, nor two runs of
-    neighbouring seeds, share a path stream. A list of seeds is passed on as given."""
+    """RLlib resets runner k's env with the run's seed + k, and the vector env seeds its env i with
+    seed + i, so runner 1's env i + 1 would draw runner 2's env i's paths, and runs of neighbouring seeds
+    would share runners' seeds. With the run's seed known (``run_seed`` in the env config), a reset with
+    RLlib's seed s seeds the envs from numpy's SeedSequence([run_seed, s - run_seed]), the run and the
+    runner's index (63-bit seeds): no two runners of any two runs share a path stream. Without it,
+    SeedSequence(s). A list of seeds is passed on as given."""
+
+    def __init__(self, env, run_seed: int | None = None):
+        super().__init__(env)
+        self.run_seed = run_seed
 
     def reset(self, *, seed=None, options=None):
         if seed is not None and not isinstance(seed, (list, tuple, np.ndarray)):
-            state = np.random.SeedSequence(int(seed)).generate_state(self.num_envs, np.uint64)
+            entropy = int(seed) if self.run_seed is None else [self.run_seed, int(seed) - self.run_seed]
+            state = np.random.SeedSequence(entropy).generate_state(self.num_envs, np.uint64)
             seed = [int(x >> np.uint64(1)) for x in state]
         return self.env.reset(seed=seed, options=options)
 
@@ -223,7 +232,7 @@ def _ppo_config(cfg: RllibConfig):
     for key in ("log_std_init", "orthogonal_init"):
         if key in cfg.policy:
             model_config[key] = cfg.policy[key]
-    env_config = dict(cfg.env)
+    env_config = dict(cfg.env, run_seed=cfg.seed)  # env_creator seeds each runner's envs from it
     if "reward_scale" in cfg.policy:
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     if cfg.policy.get("reward_normalization"):
@@ -351,19 +360,17 @@ def evaluate_module(module, env_kwargs: dict[str, Any], paths: list[str], config
 # training rewards' units, after reward_scale or reward_normalization) and the learner's loss terms, to
 # watch a run and to set its dynamics beside SB3's TensorBoard scalars.
 TRAINING_LOG = "training_log.csv"
-TRAINING_LOG_COLUMNS = ["timesteps", "episode_return_mean", "episode_len_mean", "num_episodes", "entropy",
-                        "mean_kl_loss", "curr_kl_coeff", "policy_loss", "vf_loss", "vf_explained_var"]
+RUNNER_LOG_KEYS = ("episode_return_mean", "episode_len_mean", "num_episodes")
+LEARNER_LOG_KEYS = ("entropy", "mean_kl_loss", "curr_kl_coeff", "policy_loss", "vf_loss", "vf_explained_var")
+TRAINING_LOG_COLUMNS = ["timesteps", *RUNNER_LOG_KEYS, *LEARNER_LOG_KEYS]
 RUN_FILES = ("meta.json", "train_config.toml", "learning_curve.csv", TRAINING_LOG, CHECKPOINT, "checkpoints")
 
 
 def _log_row(result: dict[str, Any], steps: int) -> dict[str, Any]:
     runners = result.get("env_runners", {})
     learner = result.get("learners", {}).get("default_policy", {})
-    row: dict[str, Any] = {"timesteps": steps}
-    for key in TRAINING_LOG_COLUMNS[1:4]:
-        row[key] = runners.get(key)
-    for key in TRAINING_LOG_COLUMNS[4:]:
-        row[key] = learner.get(key)
+    row: dict[str, Any] = {"timesteps": steps, **{k: runners.get(k) for k in RUNNER_LOG_KEYS},
+                           **{k: learner.get(k) for k in LEARNER_LOG_KEYS}}
     counts = ("timesteps", "num_episodes")
     return {k: None if not isinstance(v, (int, float, np.floating, np.integer)) else int(v) if k in counts else float(v)
             for k, v in row.items()}
