@@ -180,20 +180,7 @@ fn experiment_smooth_baseline() {
         let lat_abs_max_n = st.hose_force_min_n[1].abs().max(st.hose_force_max_n[1].abs());
         // The first U-turn replayed: 200 s from 10 m before it, default step against 1 ms explicit.
         let replay_pct = {
-            let turn_m = path.first_turn_start_m();
-            let mut r = Episode::new(&config, path.clone(), CurrentProfile::still()).unwrap();
-            while r.at.s_m < turn_m - 10.0 {
-                let c = r.baseline_command();
-                r.step(c).unwrap();
-            }
-            let start = r.system.clone();
-            let (mut commands, mut ours) = (Vec::new(), Vec::new());
-            for _ in 0..2000 {
-                let c = r.baseline_command();
-                r.step(c).unwrap();
-                commands.push(c);
-                ours.push(r.system.hose_force_body_n().into());
-            }
+            let (start, commands, ours) = first_turn(&config, path.clone(), 10.0, 200.0);
             let fine = replay(&start, &commands, 1e-3, Some(Integrator::Explicit));
             let fine_mean = (fine.iter().map(|f: &[f64; 3]| f[2]).sum::<f64>() / fine.len() as f64).abs();
             100.0 * rms_difference(&ours, &fine, 2) / fine_mean

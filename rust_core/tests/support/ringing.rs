@@ -1,6 +1,7 @@
 //! The hose force over a mode II turn, replayed: shared by the test against a converged small-step run
 //! (tests/hose_force_ringing.rs) and its studies (examples/hose_force_studies.rs).
 
+use deepsea_core::config::SystemConfig;
 use deepsea_core::physics::{CoupledSystem, CurrentProfile, Integrator};
 use deepsea_core::system::{Episode, MiningPath};
 use deepsea_core::test_support::{configs_dir, paper_config};
@@ -9,8 +10,18 @@ use deepsea_core::test_support::{configs_dir, paper_config};
 /// controller, and the baseline's commands (one per 0.1 s pipeline step) over the next `duration_s`.
 pub fn mode_ii_turn(before_turn_m: f64, duration_s: f64) -> (CoupledSystem, Vec<[f64; 4]>, Vec<[f64; 3]>) {
     let path = MiningPath::from_file(&configs_dir().join("paths").join("mode_II.toml")).unwrap();
+    first_turn(&paper_config(), path, before_turn_m, duration_s)
+}
+
+/// As [`mode_ii_turn`], for any system config and path.
+pub fn first_turn(
+    config: &SystemConfig,
+    path: MiningPath,
+    before_turn_m: f64,
+    duration_s: f64,
+) -> (CoupledSystem, Vec<[f64; 4]>, Vec<[f64; 3]>) {
     let turn_m = path.first_turn_start_m();
-    let mut e = Episode::new(&paper_config(), path, CurrentProfile::still()).unwrap();
+    let mut e = Episode::new(config, path, CurrentProfile::still()).unwrap();
     while e.at.s_m < turn_m - before_turn_m {
         let c = e.baseline_command();
         e.step(c).unwrap();

@@ -167,8 +167,8 @@ impl Chain {
     }
 
     /// As [`Self::analytic_jacobians_from`], into matrices of the chain's size that the caller keeps
-    /// (the time step's, remade every few steps: allocating two fresh 104 kB matrices each time was a
-    /// visible share of a coupled step, docs/performance.md#pipeline-buffers-and-the-load-cache). The rows
+    /// (the time step's, remade every few steps, so not allocated anew each time:
+    /// docs/performance.md#pipeline-buffers-and-the-load-cache). The rows
     /// from `first` − 1 on are cleared first, those above are left as they are. Without `damping` only
     /// ∂F/∂x is made, with the same bits.
     pub(super) fn analytic_jacobians_into(
