@@ -268,6 +268,56 @@ def test_sb3_s_reward_clip_adam_epsilon_and_minibatch_advantages(monkeypatch):
 
 
 @pytest.mark.slow
+def test_shuffle_first_epoch_draws_the_first_minibatches_at_random(monkeypatch):
+    """RLlib's minibatch iterator runs its first epoch over the batch in the order given (whole episodes, as
+    sampled) and shuffles only when it wraps round; with shuffle_first_epoch the first minibatch is a random
+    draw of the whole batch, as each of SB3's are, and every row is still used once an epoch."""
+    from deepsea_gym import ConfigError
+    from ray.rllib.algorithms.ppo.torch.ppo_torch_learner import PPOTorchLearner
+    from ray.rllib.core.columns import Columns
+    from ray.rllib.policy.sample_batch import MultiAgentBatch, SampleBatch
+    from ray.rllib.utils.metrics import NUM_ENV_STEPS_SAMPLED_LIFETIME
+
+    seen: list[np.ndarray] = []
+
+    def recording_loss(self, *, module_id, config, batch, fwd_out):
+        seen.append(batch[Columns.OBS][:, 0].numpy().copy())
+        return fwd_out[Columns.ACTION_DIST_INPUTS].sum() * 0.0
+
+    monkeypatch.setattr(PPOTorchLearner, "compute_loss_for_module", recording_loss)
+    env = rllib.env_creator({"path": "mode_I"})
+    rows, minibatch = 256, 64
+    obs = np.zeros((rows, env.observation_space.shape[0]), np.float32)
+    obs[:, 0] = np.arange(rows)  # each row names itself
+
+    def first_epoch(policy):
+        base = {"algorithm": "rllib_ppo", "timesteps": 128, "env": {"path": "mode_I"}, "rllib": SMALL,
+                "policy": policy}
+        config = rllib._ppo_config(rllib.load(base, "t.toml", None, dict(base["env"]), []))
+        learner = config.build_learner(env=env)
+        batch = SampleBatch({Columns.OBS: obs, Columns.ACTIONS: np.zeros((rows, 4), np.float32),
+                             Columns.ACTION_LOGP: np.zeros(rows, np.float32),
+                             Columns.ACTION_DIST_INPUTS: np.zeros((rows, 8), np.float32),
+                             "advantages": np.ones(rows, np.float32), "value_targets": np.ones(rows, np.float32)})
+        seen.clear()
+        learner.update(batch=MultiAgentBatch({"default_policy": batch}, env_steps=rows),
+                       timesteps={NUM_ENV_STEPS_SAMPLED_LIFETIME: 0}, num_epochs=1, minibatch_size=minibatch,
+                       shuffle_batch_per_epoch=True)
+        return [m.astype(int) for m in seen]
+
+    plain = first_epoch({"adam_epsilon": 1e-5})
+    assert [m.tolist() for m in plain] == [list(range(i, i + minibatch)) for i in range(0, rows, minibatch)], (
+        "RLlib now shuffles its first epoch itself: shuffle_first_epoch may be dropped")
+    shuffled = first_epoch({"adam_epsilon": 1e-5, "shuffle_first_epoch": True})
+    assert sorted(np.concatenate(shuffled).tolist()) == list(range(rows))
+    assert shuffled[0].tolist() != list(range(minibatch))
+    # A random draw of the batch: its rows spread over the whole of it, not one run of it.
+    assert shuffled[0].max() - shuffled[0].min() > rows // 2
+    with pytest.raises(ConfigError, match=r"policy\.shuffle_first_epoch = 1: must be true or false"):
+        rllib.load({"algorithm": "rllib_ppo", "policy": {"shuffle_first_epoch": 1}}, "t.toml", None, {}, [])
+
+
+@pytest.mark.slow
 def test_sb3_s_policy_network_separate_encoders_and_a_free_log_std(tmp_path):
     from deepsea_gym import ConfigError
 

@@ -55,9 +55,14 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 # reward_clip: the normalised rewards clipped at ± this (VecNormalize's clip_reward, 10 by default).
 # adam_epsilon: Adam's eps (SB3's 1e-5; RLlib's torch default 1e-8). minibatch_advantage_normalization: the
 # advantages standardised in each minibatch, as SB3 does, not once over the batch as RLlib does.
+# shuffle_first_epoch: the train batch shuffled before the first epoch too, as SB3 shuffles every epoch (RLlib
+# shuffles only between epochs, so its first epoch's minibatches are runs of a few envs' episodes).
 POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization", "orthogonal_init",
-               "reward_clip", "adam_epsilon", "minibatch_advantage_normalization"}
-POLICY_FLAGS = ("observation_filter", "reward_normalization", "orthogonal_init", "minibatch_advantage_normalization")
+               "reward_clip", "adam_epsilon", "minibatch_advantage_normalization", "shuffle_first_epoch"}
+POLICY_FLAGS = ("observation_filter", "reward_normalization", "orthogonal_init", "minibatch_advantage_normalization",
+                "shuffle_first_epoch")
+# The [policy] keys that go to SB3LikePPOLearner's learner_config_dict.
+LEARNER_KEYS = ("adam_epsilon", "minibatch_advantage_normalization", "shuffle_first_epoch")
 # The numbers of [policy]: their allowed ranges.
 POLICY_RANGES = {"log_std_init": (-5.0, 1.0), "adam_epsilon": (1e-12, 1e-2)}
 OBSERVATION_CLIP = 10.0
@@ -252,8 +257,7 @@ def _ppo_config(cfg: RllibConfig):
         env_config["reward_normalization_gamma"] = rl.get("gamma", PPOConfig().gamma)
         if "reward_clip" in cfg.policy:
             env_config["reward_clip"] = cfg.policy["reward_clip"]
-    learner_config = {k: cfg.policy[k] for k in ("adam_epsilon", "minibatch_advantage_normalization")
-                      if k in cfg.policy}
+    learner_config = {k: cfg.policy[k] for k in LEARNER_KEYS if k in cfg.policy}
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     connectors = {}
     if cfg.policy.get("observation_filter"):

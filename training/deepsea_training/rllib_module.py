@@ -1,8 +1,9 @@
 """The RLlib policy module and learner of ``deepsea train`` with ``algorithm = "rllib_ppo"``: RLlib's default
 PPO module with its log standard deviation started at ``log_std_init`` (from its model_config; SB3's setting
 of the same name) and, with ``orthogonal_init``, its layers initialised as SB3's ActorCriticPolicy does; and
-RLlib's PPO learner with, optionally, two more of SB3's PPO's ways (``adam_epsilon``,
-``minibatch_advantage_normalization`` in the learner's config dict). A module of its own because it imports
+RLlib's PPO learner with, optionally, three more of SB3's PPO's ways (``adam_epsilon``,
+``minibatch_advantage_normalization`` and ``shuffle_first_epoch`` in the learner's config dict). A module of its
+own because it imports
 Ray, which the rest of the training package does not need, and because a checkpoint names its classes by
 this import path."""
 
@@ -53,10 +54,23 @@ class ResidualPPOModule(DefaultPPOTorchRLModule):
 
 
 class SB3LikePPOLearner(PPOTorchLearner):
-    """RLlib's PPO learner, with two of SB3's PPO's ways when its config's learner_config_dict asks:
-    ``adam_epsilon`` (SB3 builds Adam with eps 1e-5, RLlib with torch's 1e-8) and
+    """RLlib's PPO learner, with three of SB3's PPO's ways when its config's learner_config_dict asks:
+    ``adam_epsilon`` (SB3 builds Adam with eps 1e-5, RLlib with torch's 1e-8),
     ``minibatch_advantage_normalization`` (SB3 standardises the advantages in each minibatch; RLlib once over
-    the whole batch, so each minibatch's advantages keep the batch's mean and spread)."""
+    the whole batch, so each minibatch's advantages keep the batch's mean and spread) and
+    ``shuffle_first_epoch`` (SB3 draws every epoch's minibatches at random; RLlib's MiniBatchCyclicIterator
+    shuffles only when it wraps round, so its first epoch's minibatches are runs of whole episodes of a few
+    envs, in the order they were sampled)."""
+
+    def _make_batch_if_necessary(self, training_data):
+        # The hook between the learner connector (GAE) and the minibatch iterator: the one place that sees the
+        # whole train batch before its first minibatch. Private in RLlib 2.61; tests/test_ray.py watches it.
+        batch = super()._make_batch_if_necessary(training_data)
+        if self.config.learner_config_dict.get("shuffle_first_epoch"):
+            for module_batch in batch.policy_batches.values():
+                if len(module_batch):
+                    module_batch.shuffle()
+        return batch
 
     def configure_optimizers_for_module(self, module_id, config=None):
         eps = self.config.learner_config_dict.get("adam_epsilon")
