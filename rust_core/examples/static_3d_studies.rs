@@ -239,10 +239,25 @@ fn diagnose_continuation() {
 /// the generalized eigenproblem (-K, M) at it (K symmetric there now), for the default 10 m hose
 /// elements and for 5 m ones (a discretisation artefact would not survive the refinement); then the
 /// dynamic model run from it with a 1 mm sideways offset of the hose and no current.
+/// STABILITY_MODULES=joints moves the modules to their nearest 10 m joints (130 m and 270 m); =hinged also
+/// hinges the hose there (`hose.module_joints`, the structure of MoorDyn's hose in the L2 comparison).
 fn diagnose_in_plane_stability() {
+    let modules = std::env::var("STABILITY_MODULES").unwrap_or_default();
     for element in [10.0, 5.0] {
         let mut config = deepsea_core::test_support::paper_config();
         config.hose.element_length_m = element;
+        match modules.as_str() {
+            "" => {}
+            "joints" | "hinged" => {
+                for m in &mut config.hose.buoyancy_modules {
+                    m.arc_length_m = 10.0 * (m.arc_length_m / 10.0).round();
+                }
+                if modules == "hinged" {
+                    config.hose.module_joints = deepsea_core::config::ModuleJoints::Hinged;
+                }
+            }
+            other => panic!("STABILITY_MODULES={other}: not joints or hinged"),
+        }
         let anchor = default_anchor(&config);
         let (mut chain, layout) =
             static_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), Some(anchor)).unwrap();

@@ -312,6 +312,29 @@ fn the_speed_after_the_first_turn_must_be_a_track_speed() {
 }
 
 #[test]
+fn hinged_module_joints_need_every_module_on_a_joint() {
+    // The paper's modules sit at 134 m and 267 m, inside 10 m elements: hinged, both are named at once.
+    let text = paper_text().replace("module_joints = \"continuous\"", "module_joints = \"hinged\"");
+    assert_mentions(
+        &system_error(&text),
+        &[
+            "hose.buoyancy_modules[0].arc_length_m",
+            "134",
+            "hose.buoyancy_modules[1].arc_length_m",
+            "267",
+            "hose.module_joints = \"hinged\"",
+            "the nearest 130 m and 140 m",
+        ],
+    );
+    let on_joints = text
+        .replace("arc_length_m = 134.0", "arc_length_m = 130.0")
+        .replace("arc_length_m = 267.0", "arc_length_m = 270.0");
+    assert!(SystemConfig::from_toml_str(&on_joints, "hinged.toml").is_ok());
+    let unknown = paper_text().replace("module_joints = \"continuous\"", "module_joints = \"welded\"");
+    assert_mentions(&system_error(&unknown), &["module_joints", "welded"]);
+}
+
+#[test]
 fn cruise_step_must_not_be_shorter_than_the_miner_step() {
     let text = paper_text().replace("miner_cruise_dt_s = 0.05", "miner_cruise_dt_s = 0.005");
     assert_mentions(&system_error(&text), &["solver.miner_cruise_dt_s", "0.005", "solver.dt_s = 0.01"]);

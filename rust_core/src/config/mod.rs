@@ -126,6 +126,22 @@ pub struct PipeConfig {
     pub connector_shear: ConnectorShear,
     #[serde(default)]
     pub buoyancy_modules: Vec<BuoyancyModuleConfig>,
+    /// The joints the buoyancy modules sit on: "continuous" (the default) bends through them as through
+    /// any joint; "hinged" carries no bending moment across them, as where two MoorDyn lines meet at a point.
+    #[serde(default)]
+    pub module_joints: ModuleJoints,
+}
+
+/// How a pipe bends at the joints its buoyancy modules sit on. A clamp-on module leaves the hose continuous
+/// ("continuous"); "hinged" drops the bending springs there, the model of a peer code that joins two lines
+/// at the module's point (docs/validation.md#the-buoyed-hose-against-moordyn). "hinged" needs every module
+/// on an element joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModuleJoints {
+    #[default]
+    Continuous,
+    Hinged,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -374,6 +390,23 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         c.non_negative(&mk("added_mass_kg"), m.added_mass_kg);
         c.non_negative(&mk("cd"), m.cd);
         c.non_negative(&mk("drag_area_m2"), m.drag_area_m2);
+        if p.module_joints == ModuleJoints::Hinged && p.length_m > 0.0 && p.element_length_m > 0.0 {
+            let n = ((p.length_m / p.element_length_m).round() as usize).max(1);
+            let l = p.length_m / n as f64;
+            let joint = (m.arc_length_m / l).round();
+            if !(joint >= 1.0 && joint < n as f64 && (m.arc_length_m - joint * l).abs() <= 1e-6 * l) {
+                let below = ((m.arc_length_m / l).floor().clamp(1.0, (n - 1).max(1) as f64)) * l;
+                c.fail(
+                    &mk("arc_length_m"),
+                    m.arc_length_m,
+                    format!(
+                        "must sit on an element joint between the ends when {name}.module_joints = \"hinged\" \
+                         (joints every {l} m; the nearest {below} m and {} m)",
+                        below + l
+                    ),
+                );
+            }
+        }
     }
 }
 

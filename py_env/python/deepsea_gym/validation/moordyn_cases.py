@@ -746,20 +746,38 @@ def _along(points: np.ndarray, arc_m: float, element_m: float) -> np.ndarray:
     return points[k] + f * (points[k + 1] - points[k])
 
 
-def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any) -> list[dict]:
-    """The static hose. ``on_joints`` moves the modules to the nearest element joints (130 m and 270 m) in
-    both codes, the matched discretisation; otherwise the paper's 134 m and 267 m, which ours places inside
-    rigid elements (see the tolerances' comment)."""
+# The hose cases: where the modules sit and how ours bends at them. MoorDyn's hose is three lines joined at
+# a Free point per module, and a point carries no moment, so MoorDyn's hose is hinged at its modules; ours
+# bends through a clamp-on module as anywhere else ("continuous") unless hose.module_joints = "hinged".
+HOSE_PLACEMENTS = {
+    "joints": "modules on element joints",
+    "hinged": "modules on element joints, the hose hinged there in both codes",
+    "paper": "paper placement",
+}
+
+
+def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
+               overrides: dict | None = None) -> list[dict]:
+    """The static hose. ``placement`` "joints" moves the modules to the nearest element joints (130 m and 270
+    m) in both codes, the matched discretisation; "hinged" also drops our bending springs at those joints,
+    the matched structure (MoorDyn's lines meet at the modules' points); "paper" keeps the paper's 134 m and
+    267 m, which ours places inside rigid elements (see the tolerances' comment). ``overrides`` go to our
+    system as well (and so to MoorDyn's, built from it): docs/hose_moordyn_refinement.py's element lengths."""
     import deepsea_gym  # noqa: PLC0415
 
     scenario = _lift_scenario(SAMPLE_S, 0.0, hose=True)
-    label = "paper placement"
-    if on_joints:
+    label = HOSE_PLACEMENTS[placement]
+    moved_overrides: dict[str, Any] = dict(overrides or {})
+    if placement != "paper":
         paper = deepsea_gym.load_system("paper", config_dir=config_dir)["hose"]
+        # The default elements' joints (130 m and 270 m), which shorter elements that divide them keep.
         step = paper["element_length_m"]
         moved = [dict(b, arc_length_m=step * round(b["arc_length_m"] / step)) for b in paper["buoyancy_modules"]]
-        scenario["overrides"] = {"hose.buoyancy_modules": moved}
-        label = "modules on element joints"
+        moved_overrides["hose.buoyancy_modules"] = moved
+        if placement == "hinged":
+            moved_overrides["hose.module_joints"] = "hinged"
+    if moved_overrides:
+        scenario["overrides"] = moved_overrides
     ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
     system = ours.config["system"]
     hose = system["hose"]
@@ -802,7 +820,7 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
                 for i in range(len(lines))]
     md.close()
 
-    plot = f"l2_hose_static_shape_{'joints' if on_joints else 'paper'}.png"
+    plot = f"l2_hose_static_shape_{placement}.png"
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 6))
     ax.plot(hose_joints[:, 0], hose_joints[:, 2], "-", label="ours")
@@ -829,17 +847,18 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
     # Tolerances, from MoorDyn's own spread (measured on both placements, MoorDyn alone, before these rows
     # existed: 40 -> 80 segments, EI -> EI/2, EI -> EI/100): module depths moved by at most 0.4 m, the
     # vertical force by at most 0.9 %, the horizontal force by 60 N (segments), 310 N (EI/2) and 750 N
-    # (EI/100). The horizontal force exists only through bending in a pinned-pinned hose and the codes bend
-    # differently (ours through rotational springs at 10 m joints and clamped to the buffer, MoorDyn by
-    # nodal curvature and pinned at both ends), so it is held to the size of its bending part, 750 N.
-    # With the modules on joints that is the matched comparison. At the paper's 134 m and 267 m ours puts a
-    # module 4 m and 7 m along a rigid 10 m element that must then span the sharp turn at the arch's crest;
-    # MoorDyn turns at the module's node. MoorDyn's miner force moves by 1 % between the two placements,
-    # ours by 7 %: a genuine discretisation difference of ours, reported as such, not widened away.
-    exception = (None if on_joints else "Paper placement: ours puts the module inside a rigid element spanning the "
-                 "arch's sharp turn (MoorDyn at a node); where it leaves the tolerance that is this genuine "
-                 "discretisation difference of ours (ours moves 7 % between placements, MoorDyn 1 %); see the "
-                 "matched rows with the modules on joints.")
+    # (EI/100). The horizontal force exists only through bending in a pinned-pinned hose, so where the two
+    # hoses differ in structure ("joints": MoorDyn's hinged at the modules' points, ours continuous) it is
+    # held to the size of its bending part, 750 N. With the hose hinged at the modules in both ("hinged", the
+    # matched structure) it is held to twice MoorDyn's own change from 40 to 80 segments there (62 N,
+    # measured before that row existed): 125 N. At the paper's 134 m and 267 m ours puts a module 4 m and 7 m
+    # along a rigid 10 m element that must then span the sharp turn at the arch's crest; MoorDyn turns at the
+    # module's node. MoorDyn's miner force moves by 1 % between the two placements, ours by 7 %: a genuine
+    # discretisation difference of ours, reported as such, not widened away.
+    exception = (None if placement != "paper" else "Paper placement: ours puts the module inside a rigid element "
+                 "spanning the arch's sharp turn (MoorDyn at a node); where it leaves the tolerance that is this "
+                 "genuine discretisation difference of ours (ours moves 7 % between placements, MoorDyn 1 %); see "
+                 "the matched rows with the modules on joints.")
     rows = []
     for i, (b, p, q) in enumerate(zip(modules, ours_modules, md_modules)):
         rows.append(_row(case, f"module {i + 1} depth (z at {b['arc_length_m']:g} m from the buffer)", "m",
@@ -850,14 +869,21 @@ def _case_hose(out_dir: Path, source_base: str, on_joints: bool, config_dir: Any
     rows.append(_row(case, "force on the miner, vertical (up)", "N", float(miner_force[2]), vert_o, "relative", 0.02,
                      source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
                      "0.9 % spread.", plot, exception))
+    if placement == "hinged":
+        horizontal_tolerance, horizontal_note = 125.0, (
+            "Small (1.3 % of the vertical; the hose arrives nearly vertical) and set by bending. Both hoses "
+            "hinged at the modules, the same structure: tolerance 125 N, twice MoorDyn's own change from 40 to 80 "
+            "segments here (62 N). Both pull the miner towards the buffer.")
+    else:
+        horizontal_tolerance, horizontal_note = 750.0, (
+            "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: tolerance 750 N, "
+            "the change of MoorDyn's own value when its EI goes to EI/100. Ours pushes the ends apart slightly "
+            "where MoorDyn pulls them together: MoorDyn's lines meet at the modules' points, which carry no "
+            "moment, so its hose is hinged there, where ours bends through the clamp-on modules. Hinged there "
+            "too (hose.module_joints = \"hinged\", the rows 'hinged there in both codes') ours pulls as "
+            "MoorDyn's does. Not the buffer's clamp: pinned (buffer.hose_joint) it moves by under 0.3 N.")
     rows.append(_row(case, "force on the miner, horizontal (along +x, the heading)", "N", float(miner_force[0]),
-                     long_o, "absolute", 750.0, source,
-                     "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: "
-                     "tolerance 750 N, the change of MoorDyn's own value when its EI goes to EI/100. Ours "
-                     "pushes the ends apart slightly where MoorDyn pulls them together: our hose is stiffer "
-                     "in bending at its joints (MoorDyn's value moves towards ours as its EI grows); not at "
-                     "the buffer's clamp: pinned (buffer.hose_joint) it moves by under 0.3 N.",
-                     plot, exception))
+                     long_o, "absolute", horizontal_tolerance, source, horizontal_note, plot, exception))
     return rows
 
 
@@ -879,9 +905,10 @@ def rows(quick: bool, out_dir: Path, *, config_dir: Any = None) -> list[dict]:
     out += heave_rows
     out += _case_irregular_heave(quick, out_dir, base, config_dir)
     out += _case_tow(quick, out_dir, base, config_dir)
-    out += _case_hose(out_dir, base, on_joints=True, config_dir=config_dir)
+    out += _case_hose(out_dir, base, "joints", config_dir)
+    out += _case_hose(out_dir, base, "hinged", config_dir)
     if not quick:
-        out += _case_hose(out_dir, base, on_joints=False, config_dir=config_dir)
+        out += _case_hose(out_dir, base, "paper", config_dir)
     ours_speed = speed["sim_s"] / speed["ours_wall_s"]
     md_speed = speed["sim_s"] / speed["moordyn_wall_s"]
     out.append(_row(

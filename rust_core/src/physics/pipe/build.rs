@@ -34,6 +34,24 @@ pub fn element_layout(p: &PipeConfig) -> (usize, f64) {
     (n, p.length_m / n as f64)
 }
 
+/// With `module_joints = "hinged"`, drops the bending springs and dampers of the joints the pipe's modules
+/// sit on. `inner` holds the pipe's connectors between its own elements: `inner[k]` joins elements k and
+/// k + 1, the joint at (k + 1) l. The config check has put every module on one.
+fn hinge_module_joints(p: &PipeConfig, l_m: f64, inner: &mut [Connector]) {
+    if p.module_joints != crate::config::ModuleJoints::Hinged {
+        return;
+    }
+    for m in &p.buoyancy_modules {
+        let joint = (m.arc_length_m / l_m).round() as usize;
+        if let Some(c) = joint.checked_sub(1).and_then(|k| inner.get_mut(k)) {
+            for k in [4, 5] {
+                c.stiffness[k] = 0.0;
+                c.damping[k] = 0.0;
+            }
+        }
+    }
+}
+
 /// The connector of (14) for elements of length `l_m`, with damping β K.
 pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
     let s = PipeSection::new(p);
@@ -131,6 +149,7 @@ pub fn build_pipeline(
     let (lift_n, lift_l) = element_layout(&config.lift_pipe);
     let lift_connector = pipe_connector(&config.lift_pipe, lift_l);
     let mut connectors = vec![lift_connector; lift_n];
+    hinge_module_joints(&config.lift_pipe, lift_l, &mut connectors[..lift_n - 1]);
     let b = &config.buffer;
     let rho = ocean.density_kg_m3;
     let radius = (b.volume_m3 / (std::f64::consts::PI * b.height_m)).sqrt();
@@ -163,7 +182,9 @@ pub fn build_pipeline(
         }
         connectors.push(buffer_joint);
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
+        let first_inner = connectors.len();
         connectors.extend(std::iter::repeat_n(pipe_connector(&config.hose, l), n - 1));
+        hinge_module_joints(&config.hose, l, &mut connectors[first_inner..]);
     }
     // The hang-off's translational spring stands for the first element's elasticity (so N springs for N
     // elements); it carries no damper, as the ship's gimbal is rigid and undamped.

@@ -406,3 +406,29 @@ fn a_pinned_hose_joint_drops_the_bending_springs_at_the_buffer_alone() {
         }
     }
 }
+
+#[test]
+fn hinged_module_joints_drop_the_bending_springs_at_the_modules_alone() {
+    let mut config = crate::test_support::paper_config();
+    config.hose.buoyancy_modules[0].arc_length_m = 130.0;
+    config.hose.buoyancy_modules[1].arc_length_m = 270.0;
+    let (continuous, layout) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), true);
+    config.hose.module_joints = crate::config::ModuleJoints::Hinged;
+    let (hinged, _) = build_pipeline(&config, Vector3::zeros(), CurrentProfile::still(), true);
+    // Hose connector k (after the buffer's) joins hose elements k and k + 1: the joint at (k + 1) x 10 m.
+    let at_modules = [layout.buffer_index + 13, layout.buffer_index + 27];
+    for (i, (c, h)) in continuous.connectors.iter().zip(&hinged.connectors).enumerate() {
+        if at_modules.contains(&i) {
+            assert!(c.stiffness[4] > 0.0 && c.stiffness[5] > 0.0, "continuous: the hose's EI / l");
+            assert_eq!(&h.stiffness[..4], &c.stiffness[..4]);
+            assert_eq!([h.stiffness[4], h.stiffness[5], h.damping[4], h.damping[5]], [0.0; 4]);
+        } else {
+            assert_eq!(c, h, "connector {i}");
+        }
+    }
+    // The modules hang on the element below each hinge, at its top end: at the hinge itself.
+    for (arc, body) in [(130.0, layout.buffer_index + 14), (270.0, layout.buffer_index + 28)] {
+        let a = &hinged.bodies[body].attachments;
+        assert!(a.len() == 1 && (a[0].offset_m + 5.0).abs() < 1e-9, "the module at {arc} m");
+    }
+}
