@@ -268,6 +268,49 @@ def test_sb3_s_reward_clip_adam_epsilon_and_minibatch_advantages(monkeypatch):
 
 
 @pytest.mark.slow
+def test_sb3_s_return_rule_gives_vecnormalize_s_rewards():
+    """reward_normalization_return = "sb3" divides the rewards as SB3's VecNormalize does (its returns restart
+    from zero after each episode): the same env, seed and actions, SB3's VecNormalize over the same-step SB3
+    env against the wrapper over the next-step Gymnasium one (its reset steps left out), through several
+    stall endings. Gymnasium's NormalizeReward, which carries the terminal reward into the next episode,
+    divides by a different spread."""
+    from deepsea_gym.vector import DeepSeaMiningVecEnv
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from deepsea_training import config as training_config
+
+    # The default task's endings (a stall ends an episode within a minute of random driving).
+    kwargs = dict(training_config.load(CONFIGS / "train" / "ppo.toml", timesteps=None).env, path="mode_I")
+    rng = np.random.default_rng(0)
+    actions = np.clip(rng.normal(0.0, 0.6, (700, 1, 4)), -1, 1).astype(np.float32)
+    sb3 = VecNormalize(DeepSeaMiningVecEnv(1, seed=5, threads=1, **kwargs), norm_obs=False, norm_reward=True,
+                       gamma=0.999, clip_reward=1e9)
+    sb3.reset()
+    expected, ends = [], 0
+    for a in actions:
+        _, reward, done, _ = sb3.step(a)
+        expected.append(float(reward[0]))
+        ends += int(done[0])
+    assert ends >= 3, "the test needs several episode ends"
+    got = {}
+    for rule in ("sb3", "gymnasium"):
+        env = rllib.env_creator({"num_envs": 1, "reward_normalization_gamma": 0.999,
+                                 "reward_normalization_return": rule, **kwargs})
+        env.reset(seed=[5])
+        rewards, resetting = [], False
+        step = 0
+        while step < len(actions):
+            _, reward, terminated, truncated, _ = env.step(actions[step] if not resetting else actions[step] * 0)
+            if not resetting:
+                rewards.append(float(reward[0]))
+                step += 1
+            resetting = bool(terminated[0] or truncated[0])
+        got[rule] = np.array(rewards)
+    np.testing.assert_allclose(got["sb3"], expected, rtol=1e-6, atol=1e-9)
+    assert not np.allclose(got["gymnasium"], expected, rtol=1e-3)
+
+
+@pytest.mark.slow
 def test_shuffle_first_epoch_draws_the_first_minibatches_at_random(monkeypatch):
     """RLlib's minibatch iterator runs its first epoch over the batch in the order given (whole episodes, as
     sampled) and shuffles only when it wraps round; with shuffle_first_epoch the first minibatch is a random

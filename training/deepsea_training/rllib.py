@@ -57,8 +57,14 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 # advantages standardised in each minibatch, as SB3 does, not once over the batch as RLlib does.
 # shuffle_first_epoch: the train batch shuffled before the first epoch too, as SB3 shuffles every epoch (RLlib
 # shuffles only between epochs, so its first epoch's minibatches are runs of a few envs' episodes).
+# reward_normalization_return: whose running return the rewards are divided by the spread of: "gymnasium"
+# (the default; its NormalizeReward restarts the return from the terminal reward at a termination, carries
+# that into the next episode and runs on through a truncation) or "sb3" (VecNormalize's: the return restarts
+# from zero after every episode's end).
 POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization", "orthogonal_init",
-               "reward_clip", "adam_epsilon", "minibatch_advantage_normalization", "shuffle_first_epoch"}
+               "reward_clip", "adam_epsilon", "minibatch_advantage_normalization", "shuffle_first_epoch",
+               "reward_normalization_return"}
+RETURN_RULES = ("gymnasium", "sb3")
 POLICY_FLAGS = ("observation_filter", "reward_normalization", "orthogonal_init", "minibatch_advantage_normalization",
                 "shuffle_first_epoch")
 # The [policy] keys that go to SB3LikePPOLearner's learner_config_dict.
@@ -97,6 +103,7 @@ def env_creator(context: Any):
     num_envs = kwargs.pop("num_envs", None)
     scale = kwargs.pop("reward_scale", None)
     normalize_gamma = kwargs.pop("reward_normalization_gamma", None)
+    return_rule = kwargs.pop("reward_normalization_return", "gymnasium")
     reward_clip = kwargs.pop("reward_clip", None)
     run_seed = kwargs.pop("run_seed", None)
     if num_envs is None:
@@ -114,12 +121,50 @@ def env_creator(context: Any):
     if normalize_gamma is not None:
         from gymnasium.wrappers.vector import NormalizeReward
 
-        env = NormalizeReward(env, gamma=normalize_gamma)
+        env = (NormalizeReward(env, gamma=normalize_gamma) if return_rule == "gymnasium"
+               else EpisodeReturnNormalizeReward(env, gamma=normalize_gamma))
         if reward_clip is not None:
             env = TransformVectorReward(env, lambda r: np.clip(r, -reward_clip, reward_clip))
     if scale is not None:
         env = TransformVectorReward(env, lambda r: scale * r)
     return env
+
+
+class EpisodeReturnNormalizeReward(gym.vector.VectorWrapper):
+    """The rewards divided by the running spread of each env's discounted return, which restarts from zero after
+    every episode's end (terminated or truncated): SB3's VecNormalize reward rule (its epsilon 1e-8 too).
+    Gymnasium's NormalizeReward instead restarts the return from the terminal reward and carries it into the
+    next episode, which with short, penalised episodes and gamma near 1 widens the spread it divides by. For
+    a next-step autoreset env: the step that resets an env is no step of an episode and updates nothing, as
+    SB3 (resetting in the same step) has no such step."""
+
+    def __init__(self, env, gamma: float, epsilon: float = 1e-8):
+        from gymnasium.vector import AutoresetMode
+        from gymnasium.wrappers.utils import RunningMeanStd
+
+        super().__init__(env)
+        if env.metadata.get("autoreset_mode") != AutoresetMode.NEXT_STEP:
+            raise ValueError("EpisodeReturnNormalizeReward needs a next-step autoreset vector env")
+        self.return_rms = RunningMeanStd(shape=())
+        self.returns = np.zeros(self.num_envs)
+        self.resetting = np.zeros(self.num_envs, bool)
+        self.gamma, self.epsilon = gamma, epsilon
+
+    def reset(self, *, seed=None, options=None):
+        self.returns[:] = 0.0
+        self.resetting[:] = False
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.env.step(actions)
+        stepping = ~self.resetting
+        self.returns[stepping] = self.returns[stepping] * self.gamma + reward[stepping]
+        if stepping.any():
+            self.return_rms.update(self.returns[stepping])
+        normalized = reward / np.sqrt(self.return_rms.var + self.epsilon)
+        self.resetting = np.logical_or(terminated, truncated)
+        self.returns[self.resetting] = 0.0
+        return obs, normalized, terminated, truncated, info
 
 
 class _RunnerSeeds(gym.vector.VectorWrapper):
@@ -197,6 +242,11 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
     policy = dict(raw.get("policy", {}))
     unknown(policy, POLICY_KEYS, "policy.")
     for key, value in policy.items():
+        if key == "reward_normalization_return":
+            if value not in RETURN_RULES:
+                problems.append(f"policy.reward_normalization_return = {value!r}: must be one of "
+                                f"{', '.join(repr(r) for r in RETURN_RULES)}")
+            continue
         if key in POLICY_FLAGS:
             if not isinstance(value, bool):
                 problems.append(f"policy.{key} = {value!r}: must be true or false")
@@ -207,6 +257,9 @@ def load(raw: dict[str, Any], source: str, timesteps: int | None, env: dict[str,
     if policy.get("reward_normalization") and "reward_scale" in policy:
         problems.append("policy.reward_normalization = true and policy.reward_scale: give one (a running or a fixed "
                         "division of the rewards)")
+    if "reward_normalization_return" in policy and not policy.get("reward_normalization"):
+        problems.append("policy.reward_normalization_return needs policy.reward_normalization = true (it says which "
+                        "running return the rewards are normalised by)")
     if "reward_clip" in policy and not policy.get("reward_normalization"):
         problems.append("policy.reward_clip needs policy.reward_normalization = true (it clips the normalised "
                         "rewards, as VecNormalize's clip_reward does)")
@@ -255,6 +308,7 @@ def _ppo_config(cfg: RllibConfig):
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     if cfg.policy.get("reward_normalization"):
         env_config["reward_normalization_gamma"] = rl.get("gamma", PPOConfig().gamma)
+        env_config["reward_normalization_return"] = cfg.policy.get("reward_normalization_return", "gymnasium")
         if "reward_clip" in cfg.policy:
             env_config["reward_clip"] = cfg.policy["reward_clip"]
     learner_config = {k: cfg.policy[k] for k in LEARNER_KEYS if k in cfg.policy}
