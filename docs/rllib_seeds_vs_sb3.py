@@ -1,12 +1,9 @@
 """The docs' figure and table of RLlib's PPO with SB3's settings over seeds, beside SB3's PPO: the success rate
 on the training evaluation (modes I, II, random:1000-1007) against env steps. SB3's three seeds come from
 ``docs/path_following_learning_curves.csv`` (``deepsea benchmark``); RLlib's from the learning curves copied
-into docs/ from each run folder (``deepsea train --config rllib_ppo_sb3_all``, ``rllib_ppo_sb3_exact`` or
-``rllib_ppo_sb3_shuffled`` with ``--timesteps 610000`` and the seed set in a copy of the config):
-
-- ``rllib_ppo_sb3_all_learning_curve.csv`` (seed 0) and ``rllib_ppo_sb3_all_seed<N>_learning_curve.csv``;
-- ``rllib_ppo_sb3_exact_seed<N>_learning_curve.csv``;
-- ``rllib_ppo_sb3_shuffled_seed<N>_learning_curve.csv``.
+into docs/ from each run folder (``deepsea train --config rllib_ppo_<name>`` with ``--timesteps 610000`` or
+less and the seed set in a copy of the config), for the configs in ``CONFIGS``:
+``rllib_ppo_sb3_all_learning_curve.csv`` (seed 0) and ``rllib_ppo_<name>_seed<N>_learning_curve.csv``.
 
     python docs/rllib_seeds_vs_sb3.py    # -> docs/rllib_seeds_vs_sb3.png, and the table printed as Markdown
     python docs/rllib_seeds_vs_sb3.py --spread SB3_RUN RLLIB_RUN ...
@@ -23,6 +20,8 @@ from pathlib import Path
 DOCS = Path(__file__).resolve().parent
 # The training evaluations every run shares (each within a few hundred steps of these).
 CHECKPOINTS = (100_000, 200_000, 300_000, 400_000, 500_000, 600_000)
+# The configs (configs/train/rllib_ppo_<name>.toml) in the order they were run, and their figure colours.
+CONFIGS = {"sb3_all": "C3", "sb3_exact": "C2", "sb3_shuffled": "C1", "sb3_returns": "C4", "sb3_one_runner": "C5"}
 # The default task's action box has four entries (deepsea_gym's action space for DeepSeaPathFollowingYawRate-v0).
 ACTION_DIMS = 4
 
@@ -40,13 +39,13 @@ def _at(rows: list[dict[str, str]], steps: int, key: str) -> float | None:
 
 def rllib_runs() -> dict[str, dict[int, list[dict[str, str]]]]:
     """{config: {seed: learning curve rows}} for the RLlib runs kept in docs/."""
-    runs: dict[str, dict[int, list[dict[str, str]]]] = {"sb3_all": {}, "sb3_exact": {}, "sb3_shuffled": {}}
+    runs: dict[str, dict[int, list[dict[str, str]]]] = {config: {} for config in CONFIGS}
     runs["sb3_all"][0] = _rows(DOCS / "rllib_ppo_sb3_all_learning_curve.csv")
     for path in sorted(DOCS.glob("rllib_ppo_sb3_*_seed*_learning_curve.csv")):
-        m = re.fullmatch(r"rllib_ppo_(sb3_all|sb3_exact|sb3_shuffled)_seed(\d+)_learning_curve\.csv", path.name)
-        if m:
+        m = re.fullmatch(r"rllib_ppo_(sb3_[a-z_]+)_seed(\d+)_learning_curve\.csv", path.name)
+        if m and m.group(1) in runs:
             runs[m.group(1)][int(m.group(2))] = _rows(path)
-    return runs
+    return {config: seeds for config, seeds in runs.items() if seeds}
 
 
 def sb3_curve() -> list[dict[str, str]]:
@@ -124,10 +123,10 @@ def main() -> int:
                     [100 * float(r["eval_success_rate_max"]) for r in sb3], color="C0", alpha=0.2,
                     label="SB3 PPO, 3 seeds: min-max")
     ax.plot(steps, [100 * float(r["eval_success_rate_mean"]) for r in sb3], color="C0", lw=2, label="SB3 PPO: mean")
-    for color, (config, seeds) in zip(("C3", "C2", "C1"), rllib_runs().items()):
+    for config, seeds in rllib_runs().items():
         for k, (_seed, rows) in enumerate(sorted(seeds.items())):
             ax.plot([float(r["timesteps"]) for r in rows], [100 * float(r["eval_success_rate"]) for r in rows],
-                    color=color, lw=2 if config == "sb3_shuffled" else 1, alpha=0.8, marker="o", ms=3,
+                    color=CONFIGS[config], lw=2 if config == "sb3_one_runner" else 1, alpha=0.8, marker="o", ms=3,
                     label=f"RLlib {config}, {len(seeds)} seeds" if k == 0 else None)
     ax.set_xlabel("env steps")
     ax.set_ylabel("success rate, training evaluation [%]")

@@ -187,6 +187,39 @@ def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp
 
 
 @pytest.mark.slow
+def test_every_runner_acts_behind_the_filter_the_evaluation_applies(local_ray, tmp_path):
+    """After each training iteration the two remote runners' observation filters hold the local runner's
+    statistics, which observation_filter() reads for the evaluation and the checkpoints: the policy is
+    evaluated behind the standardisation it was trained behind."""
+    from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
+    from ray.rllib.utils.filter import RunningStat
+
+    cfg = _config(tmp_path)
+    cfg.policy["observation_filter"] = True
+    algo = rllib._ppo_config(cfg).build_algo()
+
+    def stats(state):
+        agent = state[COMPONENT_ENV_TO_MODULE_CONNECTOR]["MeanStdFilter"][None]
+        return RunningStat.from_state(agent["running_stats"][0])
+
+    try:
+        for _ in range(2):
+            steps = algo.train()["env_runners"]["num_env_steps_sampled_lifetime"]
+            frozen = rllib.observation_filter(algo)
+            assert frozen.count >= steps
+            remote = algo.env_runner_group.foreach_env_runner(
+                lambda runner: runner.get_state(components=COMPONENT_ENV_TO_MODULE_CONNECTOR), local_env_runner=False)
+            assert len(remote) == 2
+            for state in remote:
+                s = stats(state)
+                assert s.num_pushes == frozen.count
+                np.testing.assert_array_equal(np.asarray(s.mean), frozen.mean)
+                np.testing.assert_array_equal(np.asarray(s.std), frozen.std)
+    finally:
+        algo.stop()
+
+
+@pytest.mark.slow
 def test_the_policy_table_is_checked_and_starts_the_policy_s_spread(tmp_path):
     from deepsea_gym import ConfigError
 
