@@ -187,14 +187,15 @@ def test_a_two_runner_ppo_iteration_samples_the_native_vector_env(local_ray, tmp
 
 
 @pytest.mark.slow
-def test_every_runner_acts_behind_the_filter_the_evaluation_applies(local_ray, tmp_path):
+def test_every_runner_acts_behind_the_filter_and_weights_the_evaluation_applies(local_ray, tmp_path):
     """After each training iteration the two remote runners' observation filters hold the local runner's
-    statistics, which observation_filter() reads for the evaluation and the checkpoints: the policy is
-    evaluated behind the standardisation it was trained behind."""
+    statistics, which observation_filter() reads for the evaluation and the checkpoints, and every runner's
+    policy weights (the inference-only module: no critic) are the learner's, free log std included: the
+    policy is evaluated as it was trained and sampled."""
     from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
     from ray.rllib.utils.filter import RunningStat
 
-    cfg = _config(tmp_path)
+    cfg = _config(tmp_path, vf_share_layers=False, free_log_std=True)  # SB3's network, as the configs run it
     cfg.policy["observation_filter"] = True
     algo = rllib._ppo_config(cfg).build_algo()
 
@@ -215,6 +216,17 @@ def test_every_runner_acts_behind_the_filter_the_evaluation_applies(local_ray, t
                 assert s.num_pushes == frozen.count
                 np.testing.assert_array_equal(np.asarray(s.mean), frozen.mean)
                 np.testing.assert_array_equal(np.asarray(s.std), frozen.std)
+            learner = {k: v.detach().numpy() for k, v in algo.learner_group._learner.module["default_policy"]
+                       .state_dict().items()}
+            runners = [{k: v.detach().numpy() for k, v in algo.get_module().state_dict().items()}]
+            # A remote runner holds the single-agent module itself.
+            runners += algo.env_runner_group.foreach_env_runner(
+                lambda runner: {k: v.detach().numpy().copy() for k, v in runner.module.state_dict().items()},
+                local_env_runner=False)
+            for weights in runners:
+                assert "pi.log_std" in weights and weights.keys() <= learner.keys()
+                for key, value in weights.items():
+                    np.testing.assert_array_equal(value, learner[key], err_msg=key)
     finally:
         algo.stop()
 
