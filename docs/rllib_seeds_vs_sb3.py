@@ -9,6 +9,8 @@ less and the seed set in a copy of the config), for the configs in ``CONFIGS``:
     python docs/rllib_seeds_vs_sb3.py --spread SB3_RUN RLLIB_RUN ...
         # the policies' mean standard deviation at 100k-600k: SB3's from its checkpoints' log_std, RLlib's
         # from its training log's entropy (a diagonal Gaussian: H = sum of 0.5 ln(2 pi e) + log sigma)
+    python docs/rllib_seeds_vs_sb3.py --episodes RLLIB_RUN ...
+        # whether the episode metrics add up: episodes an iteration x their mean length, 50k-300k
 """
 
 from __future__ import annotations
@@ -105,11 +107,28 @@ def spread(sb3_run: Path, rllib_runs: list[Path]) -> str:
     return "\n".join(lines)
 
 
+def episodes(rllib_runs: list[Path], first: int = 50_000, last: int = 300_000) -> str:
+    """Whether a run's episode metrics add up: over its iterations from ``first`` to ``last`` steps, the mean of
+    (episodes completed in the iteration x their mean length), against the steps an iteration samples."""
+    lines = []
+    for run in rllib_runs:
+        rows = [r for r in _rows(run / "training_log.csv")
+                if first < float(r["timesteps"]) < last and r["num_episodes"] and r["episode_len_mean"]]
+        steps = [float(r["num_episodes"]) * float(r["episode_len_mean"]) for r in rows]
+        counts = [float(r["num_episodes"]) for r in rows]
+        lines.append(f"RLlib {run}: {len(rows)} iterations, episodes x mean length {sum(steps) / len(steps):,.0f} "
+                     f"steps an iteration, {sum(counts) / len(counts):.2f} episodes an iteration")
+    return "\n".join(lines)
+
+
 def main() -> int:
     import sys
 
     if len(sys.argv) > 2 and sys.argv[1] == "--spread":
         print(spread(Path(sys.argv[2]), [Path(p) for p in sys.argv[3:]]))
+        return 0
+    if len(sys.argv) > 2 and sys.argv[1] == "--episodes":
+        print(episodes([Path(p) for p in sys.argv[2:]]))
         return 0
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
