@@ -242,9 +242,11 @@ def main() -> int:
     within = [cosine(a["dmean"], b["dmean"]) for a, b in itertools.combinations(runs["sb3"], 2)]
     across = [cosine(a["dmean"], b["dmean"]) for a in runs["sb3"] for b in runs["rllib"]]
     within_rl = [cosine(a["dmean"], b["dmean"]) for a, b in itertools.combinations(runs["rllib"], 2)]
+    shuffled = [cosine(a["dmean"], b["dmean"]) for a in runs["sb3"] for b in runs["rllib_shuffled"]]
     print(f"cosine of the mean-action changes: SB3 vs SB3 {np.mean(within):.3f} ({min(within):.3f}-{max(within):.3f}), "
           f"RLlib vs RLlib {np.mean(within_rl):.3f}, RLlib vs SB3 {np.mean(across):.3f} "
-          f"({min(across):.3f}-{max(across):.3f})")
+          f"({min(across):.3f}-{max(across):.3f}), RLlib shuffled vs SB3 {np.mean(shuffled):.3f} "
+          f"({min(shuffled):.3f}-{max(shuffled):.3f})")
     return 0
 
 

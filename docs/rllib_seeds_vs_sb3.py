@@ -107,13 +107,17 @@ def spread(sb3_run: Path, rllib_runs: list[Path]) -> str:
     return "\n".join(lines)
 
 
-def episodes(rllib_runs: list[Path], first: int = 50_000, last: int = 300_000) -> str:
-    """Whether a run's episode metrics add up: over its iterations from ``first`` to ``last`` steps, the mean of
-    (episodes completed in the iteration x their mean length), against the steps an iteration samples."""
+def episodes(rllib_runs: list[Path], first_steps: int = 50_000, last_steps: int = 300_000) -> str:
+    """Whether a run's episode metrics add up: over its iterations between ``first_steps`` and ``last_steps``,
+    the mean of (episodes completed in the iteration x their mean length), against the steps an iteration
+    samples."""
     lines = []
     for run in rllib_runs:
         rows = [r for r in _rows(run / "training_log.csv")
-                if first < float(r["timesteps"]) < last and r["num_episodes"] and r["episode_len_mean"]]
+                if first_steps < float(r["timesteps"]) < last_steps and r["num_episodes"] and r["episode_len_mean"]]
+        if not rows:
+            lines.append(f"RLlib {run}: no iterations with episodes between {first_steps} and {last_steps} steps")
+            continue
         steps = [float(r["num_episodes"]) * float(r["episode_len_mean"]) for r in rows]
         counts = [float(r["num_episodes"]) for r in rows]
         lines.append(f"RLlib {run}: {len(rows)} iterations, episodes x mean length {sum(steps) / len(steps):,.0f} "

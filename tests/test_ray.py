@@ -318,7 +318,8 @@ def test_sb3_s_return_rule_gives_vecnormalize_s_rewards():
     from zero after each episode): the same env, seed and actions, SB3's VecNormalize over the same-step SB3
     env against the wrapper over the next-step Gymnasium one (its reset steps left out), through several
     stall endings. Gymnasium's NormalizeReward, which carries the terminal reward into the next episode,
-    divides by a different spread."""
+    divides by a different spread. One env: with more, a next-step env's reset steps shift each env's updates
+    against SB3's same-step ones, and the running statistics agree only in distribution."""
     from deepsea_gym.vector import DeepSeaMiningVecEnv
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -369,7 +370,10 @@ def test_shuffle_first_epoch_draws_the_first_minibatches_at_random(monkeypatch):
     seen: list[np.ndarray] = []
 
     def recording_loss(self, *, module_id, config, batch, fwd_out):
-        seen.append(batch[Columns.OBS][:, 0].numpy().copy())
+        names = batch[Columns.OBS][:, 0].numpy().astype(int)
+        # The loss mask travels with its row (every third row masked below).
+        assert (batch[Columns.LOSS_MASK].numpy() == (names % 3 != 0)).all()
+        seen.append(names.copy())
         return fwd_out[Columns.ACTION_DIST_INPUTS].sum() * 0.0
 
     monkeypatch.setattr(PPOTorchLearner, "compute_loss_for_module", recording_loss)
@@ -386,12 +390,15 @@ def test_shuffle_first_epoch_draws_the_first_minibatches_at_random(monkeypatch):
         batch = SampleBatch({Columns.OBS: obs, Columns.ACTIONS: np.zeros((rows, 4), np.float32),
                              Columns.ACTION_LOGP: np.zeros(rows, np.float32),
                              Columns.ACTION_DIST_INPUTS: np.zeros((rows, 8), np.float32),
+                             Columns.LOSS_MASK: np.arange(rows) % 3 != 0,
                              "advantages": np.ones(rows, np.float32), "value_targets": np.ones(rows, np.float32)})
         seen.clear()
+        # Two epochs, as PPO runs more than one (RLlib shuffles only then); the first epoch's minibatches are read.
         learner.update(batch=MultiAgentBatch({"default_policy": batch}, env_steps=rows),
-                       timesteps={NUM_ENV_STEPS_SAMPLED_LIFETIME: 0}, num_epochs=1, minibatch_size=minibatch,
+                       timesteps={NUM_ENV_STEPS_SAMPLED_LIFETIME: 0}, num_epochs=2, minibatch_size=minibatch,
                        shuffle_batch_per_epoch=True)
-        return [m.astype(int) for m in seen]
+        assert len(seen) == 2 * rows // minibatch
+        return seen[: rows // minibatch]
 
     plain = first_epoch({"adam_epsilon": 1e-5})
     assert [m.tolist() for m in plain] == [list(range(i, i + minibatch)) for i in range(0, rows, minibatch)], (

@@ -64,7 +64,7 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization", "orthogonal_init",
                "reward_clip", "adam_epsilon", "minibatch_advantage_normalization", "shuffle_first_epoch",
                "reward_normalization_return"}
-RETURN_RULES = ("gymnasium", "sb3")
+RETURN_RULES = ("gymnasium", "sb3")  # the first is the default
 POLICY_FLAGS = ("observation_filter", "reward_normalization", "orthogonal_init", "minibatch_advantage_normalization",
                 "shuffle_first_epoch")
 # The [policy] keys that go to SB3LikePPOLearner's learner_config_dict.
@@ -103,7 +103,7 @@ def env_creator(context: Any):
     num_envs = kwargs.pop("num_envs", None)
     scale = kwargs.pop("reward_scale", None)
     normalize_gamma = kwargs.pop("reward_normalization_gamma", None)
-    return_rule = kwargs.pop("reward_normalization_return", "gymnasium")
+    return_rule = kwargs.pop("reward_normalization_return", RETURN_RULES[0])
     reward_clip = kwargs.pop("reward_clip", None)
     run_seed = kwargs.pop("run_seed", None)
     if num_envs is None:
@@ -121,8 +121,11 @@ def env_creator(context: Any):
     if normalize_gamma is not None:
         from gymnasium.wrappers.vector import NormalizeReward
 
-        env = (NormalizeReward(env, gamma=normalize_gamma) if return_rule == "gymnasium"
-               else EpisodeReturnNormalizeReward(env, gamma=normalize_gamma))
+        rules = {"gymnasium": NormalizeReward, "sb3": EpisodeReturnNormalizeReward}
+        if return_rule not in rules:  # load() checks the config's; this is the env config's own key
+            raise ConfigError(f"reward_normalization_return = {return_rule!r}: must be one of "
+                              f"{', '.join(repr(r) for r in RETURN_RULES)}")
+        env = rules[return_rule](env, gamma=normalize_gamma)
         if reward_clip is not None:
             env = TransformVectorReward(env, lambda r: np.clip(r, -reward_clip, reward_clip))
     if scale is not None:
@@ -308,7 +311,7 @@ def _ppo_config(cfg: RllibConfig):
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     if cfg.policy.get("reward_normalization"):
         env_config["reward_normalization_gamma"] = rl.get("gamma", PPOConfig().gamma)
-        env_config["reward_normalization_return"] = cfg.policy.get("reward_normalization_return", "gymnasium")
+        env_config["reward_normalization_return"] = cfg.policy.get("reward_normalization_return", RETURN_RULES[0])
         if "reward_clip" in cfg.policy:
             env_config["reward_clip"] = cfg.policy["reward_clip"]
     learner_config = {k: cfg.policy[k] for k in LEARNER_KEYS if k in cfg.policy}

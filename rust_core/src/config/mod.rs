@@ -132,6 +132,14 @@ pub struct PipeConfig {
     pub module_joints: ModuleJoints,
 }
 
+impl PipeConfig {
+    /// Element count and length: round(length / element length) equal elements, at least one.
+    pub fn element_layout(&self) -> (usize, f64) {
+        let n = ((self.length_m / self.element_length_m).round() as usize).max(1);
+        (n, self.length_m / n as f64)
+    }
+}
+
 /// How a pipe bends at the joints its buoyancy modules sit on. A clamp-on module leaves the hose continuous
 /// ("continuous"); "hinged" drops the bending springs there, the model of a peer code that joins two lines
 /// at the module's point (docs/validation.md#the-buoyed-hose-against-moordyn). "hinged" needs every module
@@ -390,20 +398,32 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         c.non_negative(&mk("added_mass_kg"), m.added_mass_kg);
         c.non_negative(&mk("cd"), m.cd);
         c.non_negative(&mk("drag_area_m2"), m.drag_area_m2);
-        if p.module_joints == ModuleJoints::Hinged && p.length_m > 0.0 && p.element_length_m > 0.0 {
-            let n = ((p.length_m / p.element_length_m).round() as usize).max(1);
-            let l = p.length_m / n as f64;
-            let joint = (m.arc_length_m / l).round();
-            if !(joint >= 1.0 && joint < n as f64 && (m.arc_length_m - joint * l).abs() <= 1e-6 * l) {
-                let below = ((m.arc_length_m / l).floor().clamp(1.0, (n - 1).max(1) as f64)) * l;
+        // Only a module within the pipe (checked above) can be on one of its joints.
+        let on_pipe = (0.0..=p.length_m).contains(&m.arc_length_m);
+        if p.module_joints == ModuleJoints::Hinged && p.element_length_m > 0.0 && on_pipe {
+            let (n, element_m) = p.element_layout();
+            let joint = (m.arc_length_m / element_m).round();
+            let on_joint = joint >= 1.0 && joint < n as f64;
+            if !(on_joint && (m.arc_length_m - joint * element_m).abs() <= 1e-6 * element_m) {
+                let nearest = if n < 2 {
+                    format!("{name} is one element, with no joint between its ends")
+                } else {
+                    let below = (m.arc_length_m / element_m).floor().clamp(1.0, (n - 1) as f64);
+                    let above = (below + 1.0).min((n - 1) as f64);
+                    if above > below {
+                        format!(
+                            "joints every {element_m} m; the nearest {} m and {} m",
+                            below * element_m,
+                            above * element_m
+                        )
+                    } else {
+                        format!("joints every {element_m} m; the nearest {} m", below * element_m)
+                    }
+                };
                 c.fail(
                     &mk("arc_length_m"),
                     m.arc_length_m,
-                    format!(
-                        "must sit on an element joint between the ends when {name}.module_joints = \"hinged\" \
-                         (joints every {l} m; the nearest {below} m and {} m)",
-                        below + l
-                    ),
+                    format!("must sit on an element joint between the ends when {name}.module_joints = \"hinged\" ({nearest})"),
                 );
             }
         }

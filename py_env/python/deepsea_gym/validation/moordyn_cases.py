@@ -870,12 +870,12 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
                      source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
                      "0.9 % spread.", plot, exception))
     if placement == "hinged":
-        horizontal_tolerance, horizontal_note = 125.0, (
+        horizontal_tolerance_n, horizontal_note = 125.0, (
             "Small (1.3 % of the vertical; the hose arrives nearly vertical) and set by bending. Both hoses "
             "hinged at the modules, the same structure: tolerance 125 N, twice MoorDyn's own change from 40 to 80 "
-            "segments here (62 N). Both pull the miner towards the buffer.")
+            "segments here (62 N).")
     else:
-        horizontal_tolerance, horizontal_note = 750.0, (
+        horizontal_tolerance_n, horizontal_note = 750.0, (
             "Small (1.7 % of the vertical; the hose arrives nearly vertical) and set by bending: tolerance 750 N, "
             "the change of MoorDyn's own value when its EI goes to EI/100. Ours pushes the ends apart slightly "
             "where MoorDyn pulls them together: MoorDyn's lines meet at the modules' points, which carry no "
@@ -883,7 +883,7 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
             "too (hose.module_joints = \"hinged\", the rows 'hinged there in both codes') ours pulls as "
             "MoorDyn's does. Not the buffer's clamp: pinned (buffer.hose_joint) it moves by under 0.3 N.")
     rows.append(_row(case, "force on the miner, horizontal (along +x, the heading)", "N", float(miner_force[0]),
-                     long_o, "absolute", horizontal_tolerance, source, horizontal_note, plot, exception))
+                     long_o, "absolute", horizontal_tolerance_n, source, horizontal_note, plot, exception))
     return rows
 
 

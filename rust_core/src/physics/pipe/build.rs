@@ -30,8 +30,7 @@ impl PipeSection {
 
 /// Element count and length of a pipe: round(length / element length) equal elements, at least one.
 pub fn element_layout(p: &PipeConfig) -> (usize, f64) {
-    let n = ((p.length_m / p.element_length_m).round() as usize).max(1);
-    (n, p.length_m / n as f64)
+    p.element_layout()
 }
 
 /// With `module_joints = "hinged"`, drops the bending springs and dampers of the joints the pipe's modules
