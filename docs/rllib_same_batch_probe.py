@@ -117,7 +117,9 @@ def rllib_learner(rl_cfg, env, start_state):
 
 
 def gradient_check(model, rl_cfg, env, batch, start_state, rows: int) -> str:
-    """Both losses and their gradients on the batch's first ``rows`` rows, from the same weights."""
+    """Both losses and their gradients on the batch's first ``rows`` rows, from the same weights. SB3 has no
+    loss function of its own to call: its loss is written here as ``PPO.train()`` writes it (clipped
+    surrogate on standardised advantages plus vf_coef times the value's mean squared error, no entropy)."""
     from ray.rllib.core import DEFAULT_MODULE_ID
     from ray.rllib.core.columns import Columns
     from ray.rllib.evaluation.postprocessing import Postprocessing

@@ -193,16 +193,10 @@ def test_every_runner_acts_behind_the_filter_and_weights_the_evaluation_applies(
     policy weights (the inference-only module: no critic) are the learner's, free log std included: the
     policy is evaluated as it was trained and sampled."""
     from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
-    from ray.rllib.utils.filter import RunningStat
 
     cfg = _config(tmp_path, vf_share_layers=False, free_log_std=True)  # SB3's network, as the configs run it
     cfg.policy["observation_filter"] = True
     algo = rllib._ppo_config(cfg).build_algo()
-
-    def stats(state):
-        agent = state[COMPONENT_ENV_TO_MODULE_CONNECTOR]["MeanStdFilter"][None]
-        return RunningStat.from_state(agent["running_stats"][0])
-
     try:
         for _ in range(2):
             steps = algo.train()["env_runners"]["num_env_steps_sampled_lifetime"]
@@ -212,10 +206,10 @@ def test_every_runner_acts_behind_the_filter_and_weights_the_evaluation_applies(
                 lambda runner: runner.get_state(components=COMPONENT_ENV_TO_MODULE_CONNECTOR), local_env_runner=False)
             assert len(remote) == 2
             for state in remote:
-                s = stats(state)
-                assert s.num_pushes == frozen.count
-                np.testing.assert_array_equal(np.asarray(s.mean), frozen.mean)
-                np.testing.assert_array_equal(np.asarray(s.std), frozen.std)
+                theirs = rllib.runner_filter(state)
+                assert theirs.count == frozen.count
+                np.testing.assert_array_equal(theirs.mean, frozen.mean)
+                np.testing.assert_array_equal(theirs.std, frozen.std)
             learner = {k: v.detach().numpy() for k, v in algo.learner_group._learner.module["default_policy"]
                        .state_dict().items()}
             runners = [{k: v.detach().numpy() for k, v in algo.get_module().state_dict().items()}]

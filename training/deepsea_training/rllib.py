@@ -64,7 +64,6 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 POLICY_KEYS = {"log_std_init", "reward_scale", "observation_filter", "reward_normalization", "orthogonal_init",
                "reward_clip", "adam_epsilon", "minibatch_advantage_normalization", "shuffle_first_epoch",
                "reward_normalization_return"}
-RETURN_RULES = ("gymnasium", "sb3")  # the first is the default
 POLICY_FLAGS = ("observation_filter", "reward_normalization", "orthogonal_init", "minibatch_advantage_normalization",
                 "shuffle_first_epoch")
 # The [policy] keys that go to SB3LikePPOLearner's learner_config_dict.
@@ -103,7 +102,7 @@ def env_creator(context: Any):
     num_envs = kwargs.pop("num_envs", None)
     scale = kwargs.pop("reward_scale", None)
     normalize_gamma = kwargs.pop("reward_normalization_gamma", None)
-    return_rule = kwargs.pop("reward_normalization_return", RETURN_RULES[0])
+    return_rule = kwargs.pop("reward_normalization_return", DEFAULT_RETURN_RULE)
     reward_clip = kwargs.pop("reward_clip", None)
     run_seed = kwargs.pop("run_seed", None)
     if num_envs is None:
@@ -119,13 +118,7 @@ def env_creator(context: Any):
     env = _RunnerSeeds(DeepSeaMiningVectorEnv(num_envs=num_envs, threads=1, autoreset_mode="next_step", **kwargs),
                        run_seed)
     if normalize_gamma is not None:
-        from gymnasium.wrappers.vector import NormalizeReward
-
-        rules = {"gymnasium": NormalizeReward, "sb3": EpisodeReturnNormalizeReward}
-        if return_rule not in rules:  # load() checks the config's; this is the env config's own key
-            raise ConfigError(f"reward_normalization_return = {return_rule!r}: must be one of "
-                              f"{', '.join(repr(r) for r in RETURN_RULES)}")
-        env = rules[return_rule](env, gamma=normalize_gamma)
+        env = RETURN_RULES[return_rule](env, gamma=normalize_gamma)
         if reward_clip is not None:
             env = TransformVectorReward(env, lambda r: np.clip(r, -reward_clip, reward_clip))
     if scale is not None:
@@ -168,6 +161,11 @@ class EpisodeReturnNormalizeReward(gym.vector.VectorWrapper):
         self.resetting = np.logical_or(terminated, truncated)
         self.returns[self.resetting] = 0.0
         return obs, normalized, terminated, truncated, info
+
+
+# [policy] reward_normalization_return's values (load() checks them) and the wrappers they name.
+RETURN_RULES = {"gymnasium": gym.wrappers.vector.NormalizeReward, "sb3": EpisodeReturnNormalizeReward}
+DEFAULT_RETURN_RULE = "gymnasium"
 
 
 class _RunnerSeeds(gym.vector.VectorWrapper):
@@ -311,7 +309,7 @@ def _ppo_config(cfg: RllibConfig):
         env_config["reward_scale"] = cfg.policy["reward_scale"]  # env_creator applies it to the training envs
     if cfg.policy.get("reward_normalization"):
         env_config["reward_normalization_gamma"] = rl.get("gamma", PPOConfig().gamma)
-        env_config["reward_normalization_return"] = cfg.policy.get("reward_normalization_return", RETURN_RULES[0])
+        env_config["reward_normalization_return"] = cfg.policy.get("reward_normalization_return", DEFAULT_RETURN_RULE)
         if "reward_clip" in cfg.policy:
             env_config["reward_clip"] = cfg.policy["reward_clip"]
     learner_config = {k: cfg.policy[k] for k in LEARNER_KEYS if k in cfg.policy}
@@ -378,12 +376,19 @@ class ObservationFilter:
 def observation_filter(algo) -> ObservationFilter | None:
     """The algorithm's observation filter as its runners last merged it, or None without one."""
     from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
-    from ray.rllib.utils.filter import RunningStat
 
     runner = algo.env_runner
     if runner is None:
         return None
-    state = runner.get_state(components=COMPONENT_ENV_TO_MODULE_CONNECTOR).get(COMPONENT_ENV_TO_MODULE_CONNECTOR, {})
+    return runner_filter(runner.get_state(components=COMPONENT_ENV_TO_MODULE_CONNECTOR))
+
+
+def runner_filter(runner_state: dict[str, Any]) -> ObservationFilter | None:
+    """The observation filter in an env runner's state (its env-to-module connector's), or None without one."""
+    from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
+    from ray.rllib.utils.filter import RunningStat
+
+    state = runner_state.get(COMPONENT_ENV_TO_MODULE_CONNECTOR, {})
     if "MeanStdFilter" not in state:
         return None
     agent = state["MeanStdFilter"][None]

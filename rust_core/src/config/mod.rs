@@ -138,6 +138,15 @@ impl PipeConfig {
         let n = ((self.length_m / self.element_length_m).round() as usize).max(1);
         (n, self.length_m / n as f64)
     }
+
+    /// The joint between two elements that `arc_length_m` sits on (joint k ends element k - 1, at k l), or
+    /// None: off every joint (by more than a millionth of an element) or at an end.
+    pub fn joint_at(&self, arc_length_m: f64) -> Option<usize> {
+        let (n, element_m) = self.element_layout();
+        let joint = (arc_length_m / element_m).round();
+        let on_joint = joint >= 1.0 && joint < n as f64 && (arc_length_m - joint * element_m).abs() <= 1e-6 * element_m;
+        on_joint.then_some(joint as usize)
+    }
 }
 
 /// How a pipe bends at the joints its buoyancy modules sit on. A clamp-on module leaves the hose continuous
@@ -400,32 +409,31 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         c.non_negative(&mk("drag_area_m2"), m.drag_area_m2);
         // Only a module within the pipe (checked above) can be on one of its joints.
         let on_pipe = (0.0..=p.length_m).contains(&m.arc_length_m);
-        if p.module_joints == ModuleJoints::Hinged && p.element_length_m > 0.0 && on_pipe {
+        let layout_valid = p.length_m > 0.0 && p.element_length_m > 0.0;
+        if p.module_joints == ModuleJoints::Hinged && layout_valid && on_pipe && p.joint_at(m.arc_length_m).is_none() {
             let (n, element_m) = p.element_layout();
-            let joint = (m.arc_length_m / element_m).round();
-            let on_joint = joint >= 1.0 && joint < n as f64;
-            if !(on_joint && (m.arc_length_m - joint * element_m).abs() <= 1e-6 * element_m) {
-                let nearest = if n < 2 {
-                    format!("{name} is one element, with no joint between its ends")
+            let nearest = if n < 2 {
+                format!("{name} is one element, with no joint between its ends")
+            } else {
+                let below = (m.arc_length_m / element_m).floor().clamp(1.0, (n - 1) as f64);
+                let above = (below + 1.0).min((n - 1) as f64);
+                if above > below {
+                    format!(
+                        "joints every {element_m} m; the nearest {} m and {} m",
+                        below * element_m,
+                        above * element_m
+                    )
                 } else {
-                    let below = (m.arc_length_m / element_m).floor().clamp(1.0, (n - 1) as f64);
-                    let above = (below + 1.0).min((n - 1) as f64);
-                    if above > below {
-                        format!(
-                            "joints every {element_m} m; the nearest {} m and {} m",
-                            below * element_m,
-                            above * element_m
-                        )
-                    } else {
-                        format!("joints every {element_m} m; the nearest {} m", below * element_m)
-                    }
-                };
-                c.fail(
-                    &mk("arc_length_m"),
-                    m.arc_length_m,
-                    format!("must sit on an element joint between the ends when {name}.module_joints = \"hinged\" ({nearest})"),
-                );
-            }
+                    format!("joints every {element_m} m; the nearest {} m", below * element_m)
+                }
+            };
+            c.fail(
+                &mk("arc_length_m"),
+                m.arc_length_m,
+                format!(
+                    "must sit on an element joint between the ends when {name}.module_joints = \"hinged\" ({nearest})"
+                ),
+            );
         }
     }
 }

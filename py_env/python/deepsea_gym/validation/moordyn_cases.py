@@ -871,7 +871,7 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
                      "0.9 % spread.", plot, exception))
     if placement == "hinged":
         horizontal_tolerance_n, horizontal_note = 125.0, (
-            "Small (1.3 % of the vertical; the hose arrives nearly vertical) and set by bending. Both hoses "
+            "Small (the hose arrives nearly vertical) and set by bending. Both hoses "
             "hinged at the modules, the same structure: tolerance 125 N, twice MoorDyn's own change from 40 to 80 "
             "segments here (62 N).")
     else:

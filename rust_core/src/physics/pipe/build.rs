@@ -28,21 +28,15 @@ impl PipeSection {
     }
 }
 
-/// Element count and length of a pipe: round(length / element length) equal elements, at least one.
-pub fn element_layout(p: &PipeConfig) -> (usize, f64) {
-    p.element_layout()
-}
-
 /// With `module_joints = "hinged"`, drops the bending springs and dampers of the joints the pipe's modules
 /// sit on. `inner` holds the pipe's connectors between its own elements: `inner[k]` joins elements k and
-/// k + 1, the joint at (k + 1) l. The config check has put every module on one.
-fn hinge_module_joints(p: &PipeConfig, l_m: f64, inner: &mut [Connector]) {
+/// k + 1, joint k + 1. The config check has put every module on one.
+fn hinge_module_joints(p: &PipeConfig, inner: &mut [Connector]) {
     if p.module_joints != crate::config::ModuleJoints::Hinged {
         return;
     }
     for m in &p.buoyancy_modules {
-        let joint = (m.arc_length_m / l_m).round() as usize;
-        if let Some(c) = joint.checked_sub(1).and_then(|k| inner.get_mut(k)) {
+        if let Some(c) = p.joint_at(m.arc_length_m).and_then(|joint| inner.get_mut(joint - 1)) {
             for k in [4, 5] {
                 c.stiffness[k] = 0.0;
                 c.damping[k] = 0.0;
@@ -69,7 +63,7 @@ pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
 /// The elements of a pipe, top to bottom, with its buoyancy modules attached where they sit.
 pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Ocean) -> Vec<Body> {
     let s = PipeSection::new(p);
-    let (n, l) = element_layout(p);
+    let (n, l) = p.element_layout();
     let rho_w = water.density_kg_m3;
     let mass = (p.density_kg_m3 * s.wall_area_m2 + contents_density * s.bore_area_m2) * l;
     let displaced = rho_w * s.outer_area_m2 * l;
@@ -145,10 +139,10 @@ pub fn build_pipeline(
     };
     let contents = config.contents.density_kg_m3;
     let mut bodies = pipe_bodies(&config.lift_pipe, Part::LiftPipe, contents, &ocean);
-    let (lift_n, lift_l) = element_layout(&config.lift_pipe);
+    let (lift_n, lift_l) = config.lift_pipe.element_layout();
     let lift_connector = pipe_connector(&config.lift_pipe, lift_l);
     let mut connectors = vec![lift_connector; lift_n];
-    hinge_module_joints(&config.lift_pipe, lift_l, &mut connectors[..lift_n - 1]);
+    hinge_module_joints(&config.lift_pipe, &mut connectors[..lift_n - 1]);
     let b = &config.buffer;
     let rho = ocean.density_kg_m3;
     let radius = (b.volume_m3 / (std::f64::consts::PI * b.height_m)).sqrt();
@@ -170,7 +164,7 @@ pub fn build_pipeline(
     let buffer_index = lift_n;
     let mut hose_n = 0;
     if hose {
-        let (n, l) = element_layout(&config.hose);
+        let (n, l) = config.hose.element_layout();
         hose_n = n;
         let mut buffer_joint = pipe_connector(&config.hose, l);
         if config.buffer.hose_joint == crate::config::HoseJoint::Pinned {
@@ -183,7 +177,7 @@ pub fn build_pipeline(
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
         let first_inner = connectors.len();
         connectors.extend(std::iter::repeat_n(pipe_connector(&config.hose, l), n - 1));
-        hinge_module_joints(&config.hose, l, &mut connectors[first_inner..]);
+        hinge_module_joints(&config.hose, &mut connectors[first_inner..]);
     }
     // The hang-off's translational spring stands for the first element's elasticity (so N springs for N
     // elements); it carries no damper, as the ship's gimbal is rigid and undamped.
@@ -241,7 +235,7 @@ pub fn attach_hose_end(
     config: &SystemConfig,
     anchor_m: Vector3<f64>,
 ) -> Result<()> {
-    let (n, l) = element_layout(&config.hose);
+    let (n, l) = config.hose.element_layout();
     let first = layout.buffer_index + 1;
     let weight_per_m = chain.bodies[first..first + n]
         .iter()

@@ -39,8 +39,8 @@ mod statics;
 mod tests;
 
 pub use self::build::{
-    attach_hose_end, build_pipeline, element_layout, hanging_orientation, pipe_bodies, pipe_connector,
-    prestretch_hanging, PipeSection, PipelineLayout,
+    attach_hose_end, build_pipeline, hanging_orientation, pipe_bodies, pipe_connector, prestretch_hanging, PipeSection,
+    PipelineLayout,
 };
 pub use self::loads::rotational_spring_moment;
 pub use self::statics::{cable_shape, solve_static_to_anchor, static_pipeline, CableShape};

@@ -12,7 +12,7 @@ fn short_hose() -> Chain {
     config.hose.buoyancy_modules[0].net_buoyancy_n = 5e3;
     let ocean = Ocean { density_kg_m3: 1025.0, gravity_m_s2: 9.81, depth_m: 1e4, current: CurrentProfile::still() };
     let bodies = pipe_bodies(&config.hose, Part::Hose, 1200.0, &ocean);
-    let (n, l) = element_layout(&config.hose);
+    let (n, l) = config.hose.element_layout();
     let c = pipe_connector(&config.hose, l);
     assert!(c.stiffness[3] != c.stiffness[4], "the test needs anisotropic rotational springs");
     let top = EndJoint {
