@@ -487,3 +487,48 @@ def test_the_saved_observation_filter_standardises_as_rllib_s_own():
     for o in obs:
         assert np.allclose(frozen(o), own(o, update=False), rtol=1e-6, atol=1e-6)
     assert frozen(obs[0])[2] == 10.0  # 500 spreads out: clipped, as RLlib clips
+
+
+def _sync_cycles(filter_class, rng, iterations=6, pushes=400):
+    """Two runners' filters and the local one through RLlib's sync: each runner pushes its new observations,
+    the local filter merges the runners' states, and the merged state goes back to every filter."""
+    import gymnasium as gym
+
+    space = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
+    local, *runners = (filter_class(clip_by_value=10.0) for _ in range(3))
+    for f in (local, *runners):
+        f.input_observation_space = space  # as the runner's pipeline sets it (given at construction it fails)
+    seen = []
+    for _ in range(iterations):
+        for runner in runners:
+            runner.get_state()  # builds its filters
+            for x in rng.normal([0.99, 3.6, -2.0], [0.02, 2.0, 0.5], size=(pushes, 3)):
+                runner._filters[None](x)
+                seen.append(x)
+        merged = local.merge_states([runner.get_state() for runner in runners])
+        for f in (local, *runners):
+            f.set_state(merged)
+    from ray.rllib.core import COMPONENT_ENV_TO_MODULE_CONNECTOR
+
+    stats = rllib.runner_filter({COMPONENT_ENV_TO_MODULE_CONNECTOR: {type(local).__name__: local.get_state()}})
+    return stats, np.array(seen)
+
+
+@pytest.mark.slow
+def test_the_merged_observation_filter_is_the_statistics_of_every_runner_s_observations():
+    """The filter merged from two runners over six syncs has the mean and spread (n - 1) of all the
+    observations they pushed, to rounding; RLlib's own merge pulls the mean towards zero (the canary says when
+    RLlib mends it, and the subclass can go)."""
+    from ray.rllib.connectors.env_to_module import MeanStdFilter
+
+    from deepsea_training.rllib_module import RunnerMergedMeanStdFilter
+
+    mended, seen = _sync_cycles(RunnerMergedMeanStdFilter, np.random.default_rng(0))
+    assert mended.count == len(seen)
+    np.testing.assert_allclose(mended.mean, seen.mean(axis=0), rtol=1e-10)
+    np.testing.assert_allclose(mended.std, seen.std(axis=0, ddof=1), rtol=1e-6)  # RLlib's std is float32
+    theirs, _ = _sync_cycles(MeanStdFilter, np.random.default_rng(0))
+    assert theirs.count == len(seen)
+    assert abs(theirs.mean[0] - 0.99) > 0.3, (
+        f"RLlib's MeanStdFilter now merges its runners' means right ({theirs.mean[0]:.4f} for 0.99): "
+        "RunnerMergedMeanStdFilter can go")

@@ -47,7 +47,8 @@ MODEL_KEYS = ("fcnet_hiddens", "vf_share_layers", "free_log_std")
 # which in the residual task drives the full correction at random); reward_scale: the training rewards'
 # factor (SB3's VecNormalize divides them by the running spread of the returns; the learning curve's
 # evaluation returns stay in the env's units); observation_filter: RLlib's MeanStdFilter connector on the
-# runners' observations (SB3's VecNormalize of the observations, clipped at the same 10 spreads).
+# runners' observations (SB3's VecNormalize of the observations, clipped at the same 10 spreads), with its
+# merge of the remote runners' statistics mended (rllib_module.RunnerMergedMeanStdFilter).
 # reward_normalization: the training rewards divided by the running spread of their discounted return
 # (gymnasium's NormalizeReward on each runner's batch, at the config's gamma), which is VecNormalize's
 # reward division, where reward_scale is a fixed factor; one of the two. orthogonal_init: the layers
@@ -316,9 +317,9 @@ def _ppo_config(cfg: RllibConfig):
     runner_keys = ("num_env_runners", "num_envs_per_env_runner", "rollout_fragment_length", "sample_timeout_s")
     connectors = {}
     if cfg.policy.get("observation_filter"):
-        from ray.rllib.connectors.env_to_module import MeanStdFilter
+        from .rllib_module import RunnerMergedMeanStdFilter
 
-        connectors["env_to_module_connector"] = lambda env, spaces=None, device=None: MeanStdFilter(
+        connectors["env_to_module_connector"] = lambda env, spaces=None, device=None: RunnerMergedMeanStdFilter(
             clip_by_value=OBSERVATION_CLIP)
     # RLlib's PPO loss beside SB3's: its KL penalty (use_kl_loss, kl_coeff 0.2 by default; SB3 has none),
     # the gradient's clip (grad_clip; SB3 clips its norm at 0.5) and the value loss's weight (vf_loss_coeff,
@@ -389,9 +390,11 @@ def runner_filter(runner_state: dict[str, Any]) -> ObservationFilter | None:
     from ray.rllib.utils.filter import RunningStat
 
     state = runner_state.get(COMPONENT_ENV_TO_MODULE_CONNECTOR, {})
-    if "MeanStdFilter" not in state:
+    # A pipeline keys each connector's state by its class's name.
+    name = next((n for n in ("RunnerMergedMeanStdFilter", "MeanStdFilter") if n in state), None)
+    if name is None:
         return None
-    agent = state["MeanStdFilter"][None]
+    agent = state[name][None]
     stats = RunningStat.from_state(agent["running_stats"][0])
     return ObservationFilter(np.asarray(stats.mean, np.float64), np.asarray(stats.std, np.float64),
                              float(agent["clip_by_value"]), int(stats.num_pushes))

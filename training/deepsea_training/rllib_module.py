@@ -5,11 +5,14 @@ RLlib's PPO learner with, optionally, three more of SB3's PPO's ways (``adam_eps
 ``minibatch_advantage_normalization`` and ``shuffle_first_epoch`` in the learner's config dict). A module of its
 own because it imports
 Ray, which the rest of the training package does not need, and because a checkpoint names its classes by
-this import path."""
+this import path. It also holds ``RunnerMergedMeanStdFilter``, RLlib's observation filter with the merge of
+its remote runners' statistics mended."""
 
 from __future__ import annotations
 
+import numpy as np
 import torch
+from ray.rllib.connectors.env_to_module import MeanStdFilter
 from ray.rllib.algorithms.ppo.torch.default_ppo_torch_rl_module import DefaultPPOTorchRLModule
 from ray.rllib.algorithms.ppo.torch.ppo_torch_learner import PPOTorchLearner
 from ray.rllib.core.columns import Columns
@@ -91,3 +94,46 @@ class SB3LikePPOLearner(PPOTorchLearner):
                 batch = dict(batch)
                 batch[Postprocessing.ADVANTAGES] = (advantages - valid.mean()) / (valid.std() + 1e-8)
         return super().compute_loss_for_module(module_id=module_id, config=config, batch=batch, fwd_out=fwd_out)
+
+
+class RunnerMergedMeanStdFilter(MeanStdFilter):
+    """RLlib's MeanStdFilter connector, whose merge of the remote runners' statistics is mended.
+
+    Between two merges each runner pushes its new observations into its RunningStat. The merge then reads the
+    ``*_delta`` fields as the new observations' own count, mean and sum of squares. But ``push`` adds to
+    ``mean_delta_array`` how much the whole running mean moved, not the new observations' mean. So every merge
+    pulls the merged mean towards zero by the new share, and the merged spread grows by the lost mean
+    (RLlib 2.61; the delta merge came with ray-project/ray#53484). After 600k steps on two runners, a feature
+    whose every value is about 0.99 was standardised with a mean of 0.018 and a std of 0.93.
+
+    Each runner starts from the merged state with zero deltas, so its state gives back its new observations'
+    statistics exactly: with n pushes in all, n2 of them new, and the running mean M moved by dM since the
+    merge, their mean is ``M - dM + dM * n / n2``. Their own sum of squares is the sum-of-squares delta less
+    the between-group term of Chan's formula. Each state is rewritten to those figures, then merged by
+    RLlib's own code. With one runner there is no merge, and the filter is RLlib's."""
+
+    def merge_states(self, states):
+        return super().merge_states([_new_observations_as_deltas(state) for state in states])
+
+
+def _new_observations_as_deltas(state: dict) -> dict:
+    from ray.rllib.utils.filter import RunningStat
+
+    fixed = {}
+    for agent, agent_state in state.items():
+        stats = []
+        for raw in agent_state["running_stats"]:
+            rs = RunningStat.from_state(raw)
+            new = rs.num_pushes_delta
+            if new > 0:
+                total, before = float(rs.num_pushes), float(rs.num_pushes - new)
+                mean_before = rs.mean_array - rs.mean_delta_array
+                mean_new = mean_before + rs.mean_delta_array * (total / new)
+                # Chan et al.: S = S_before + S_new + n_before * n_new / n * (mean_before - mean_new)^2.
+                gap = mean_before - mean_new
+                rs.mean_delta_array = mean_new
+                rs.sum_sq_diff_delta_array = np.maximum(
+                    rs.sum_sq_diff_delta_array - gap * gap * (before * new / total), 0.0)
+            stats.append(rs.to_state())
+        fixed[agent] = {**agent_state, "running_stats": stats}
+    return fixed
