@@ -3,7 +3,7 @@ log-probability ratio of the batch's actions, under the module being trained aga
 the runners stored, must be exactly 1 (docs/training.md#rllib-past-one-machine). Three training iterations
 of a config, with RUNNERS remote env runners (0: the local one) sharing its 16 envs.
 
-    python docs/rllib_on_policy_probe.py configs/train/rllib_ppo.toml 2
+    python docs/rllib_on_policy_probe.py configs/train/rllib_ppo_rllib_defaults.toml 2
 """
 
 from __future__ import annotations

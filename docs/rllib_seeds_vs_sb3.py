@@ -11,6 +11,9 @@ less and the seed set in a copy of the config), for the configs in ``CONFIGS``:
         # from its training log's entropy (a diagonal Gaussian: H = sum of 0.5 ln(2 pi e) + log sigma)
     python docs/rllib_seeds_vs_sb3.py --episodes RLLIB_RUN ...
         # whether the episode metrics add up: episodes an iteration x their mean length, 50k-300k
+    python docs/rllib_seeds_vs_sb3.py --filter RLLIB_RUN_OR_CHECKPOINT ...
+        # the observation filter a run saved (its last checkpoint's, or the one named): its count, and its mean
+        # and std of the entries in FILTER_ENTRIES, whose values are known (heading_error_cos about 0.99)
 """
 
 from __future__ import annotations
@@ -23,9 +26,16 @@ DOCS = Path(__file__).resolve().parent
 # The training evaluations every run shares (each within a few hundred steps of these).
 CHECKPOINTS = (100_000, 200_000, 300_000, 400_000, 500_000, 600_000)
 # The configs (configs/train/rllib_ppo_<name>.toml) in the order they were run, and their figure colours.
-CONFIGS = {"sb3_all": "C3", "sb3_exact": "C2", "sb3_shuffled": "C1", "sb3_returns": "C4", "sb3_one_runner": "C5"}
+CONFIGS = {"sb3_all": "C3", "sb3_exact": "C2", "sb3_shuffled": "C1", "sb3_returns": "C4", "sb3_one_runner": "C5",
+           "sb3_shuffled_mended": "C6"}
+# The configs whose runs learnt (the right-hand panel): one runner, or the runners' filter merge mended.
+LEARNT = ("sb3_one_runner", "sb3_shuffled_mended")
 # The default task's action box has four entries (deepsea_gym's action space for DeepSeaPathFollowingYawRate-v0).
 ACTION_DIMS = 4
+# Observation entries whose standardisation shows a filter's state at a glance: the heading error's cosine
+# (about 0.99 on any run that follows its path), a preview's along-path distance, the hose's top tension,
+# the progress and the metres left (deepsea_gym.env.ALL_OBSERVATION_NAMES).
+FILTER_ENTRIES = ("heading_error_cos", "preview_5m_ahead", "hose_top_tension", "progress", "path_remaining")
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -125,11 +135,34 @@ def episodes(rllib_runs: list[Path], first_steps: int = 50_000, last_steps: int 
     return "\n".join(lines)
 
 
+def filters(runs: list[Path]) -> str:
+    """Each run's saved observation filter (``observation_filter.json``), for the entries in FILTER_ENTRIES."""
+    import json
+
+    from deepsea_gym.env import ALL_OBSERVATION_NAMES
+
+    at = [ALL_OBSERVATION_NAMES.index(name) for name in FILTER_ENTRIES]
+    lines = []
+    for run in runs:
+        f = next((q / "observation_filter.json" for q in (run / "checkpoint", run)
+                  if (q / "observation_filter.json").is_file()), None)
+        if f is None:
+            lines.append(f"{run}: no observation_filter.json")
+            continue
+        d = json.loads(f.read_text())
+        cells = ", ".join(f"{name} {d['mean'][i]:.3f} ± {d['std'][i]:.3f}" for name, i in zip(FILTER_ENTRIES, at))
+        lines.append(f"{f.parent}: count {d['count']:,}; mean ± std: {cells}")
+    return "\n".join(lines)
+
+
 def main() -> int:
     import sys
 
     if len(sys.argv) > 2 and sys.argv[1] == "--spread":
         print(spread(Path(sys.argv[2]), [Path(p) for p in sys.argv[3:]]))
+        return 0
+    if len(sys.argv) > 2 and sys.argv[1] == "--filter":
+        print(filters([Path(p) for p in sys.argv[2:]]))
         return 0
     if len(sys.argv) > 2 and sys.argv[1] == "--episodes":
         print(episodes([Path(p) for p in sys.argv[2:]]))
@@ -137,26 +170,32 @@ def main() -> int:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8, 4.5), layout="constrained")
+    fig = Figure(figsize=(12, 4.5), layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.subplots()
+    axes = fig.subplots(1, 2, sharey=True)
     sb3 = [r for r in sb3_curve() if float(r["timesteps"]) <= 650_000]
     steps = [float(r["timesteps"]) for r in sb3]
-    ax.fill_between(steps, [100 * float(r["eval_success_rate_min"]) for r in sb3],
-                    [100 * float(r["eval_success_rate_max"]) for r in sb3], color="C0", alpha=0.2,
-                    label="SB3 PPO, 3 seeds: min-max")
-    ax.plot(steps, [100 * float(r["eval_success_rate_mean"]) for r in sb3], color="C0", lw=2, label="SB3 PPO: mean")
-    for config, seeds in rllib_runs().items():
-        for k, (_seed, rows) in enumerate(sorted(seeds.items())):
-            ax.plot([float(r["timesteps"]) for r in rows], [100 * float(r["eval_success_rate"]) for r in rows],
-                    color=CONFIGS[config], lw=2 if config == "sb3_one_runner" else 1, alpha=0.8, marker="o", ms=3,
-                    label=f"RLlib {config}, {len(seeds)} seeds" if k == 0 else None)
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("success rate, training evaluation [%]")
-    ax.set_xlim(0, 650_000)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("RLlib's PPO with SB3's settings, per seed, beside SB3's PPO")
+    runs = rllib_runs()
+    panels = ((axes[0], [c for c in runs if c not in LEARNT], "two remote runners, RLlib's filter merge"),
+              (axes[1], [c for c in runs if c in LEARNT], "one local runner; two remote runners, the merge mended"))
+    for ax, configs, title in panels:
+        ax.fill_between(steps, [100 * float(r["eval_success_rate_min"]) for r in sb3],
+                        [100 * float(r["eval_success_rate_max"]) for r in sb3], color="C0", alpha=0.2,
+                        label="SB3 PPO, 3 seeds: min-max")
+        ax.plot(steps, [100 * float(r["eval_success_rate_mean"]) for r in sb3], color="C0", lw=2, label="SB3 PPO: mean")
+        for config in configs:
+            for k, (_seed, rows) in enumerate(sorted(runs[config].items())):
+                rows = [r for r in rows if float(r["timesteps"]) <= 650_000]
+                ax.plot([float(r["timesteps"]) for r in rows], [100 * float(r["eval_success_rate"]) for r in rows],
+                        color=CONFIGS[config], lw=1.2, alpha=0.8, marker="o", ms=3,
+                        label=f"RLlib {config}, {len(runs[config])} seeds" if k == 0 else None)
+        ax.set_xlabel("env steps")
+        ax.set_xlim(0, 650_000)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(title, fontsize=10)
+    axes[0].set_ylabel("success rate, training evaluation [%]")
+    fig.suptitle("RLlib's PPO with SB3's settings, per seed, beside SB3's PPO")
     fig.savefig(DOCS / "rllib_seeds_vs_sb3.png", dpi=120)
     print(table())
     return 0

@@ -1,7 +1,9 @@
 """The docs' figure of RLlib's PPO beside SB3's on the default task: the success rate and the return on the
 training evaluation (modes I, II, random:1000-1007) against env steps, SB3's as the mean and min-max of its
-three seeds (``docs/path_following_learning_curves.csv``, written by ``deepsea benchmark``), RLlib's one run
-(its ``learning_curve.csv``, written by ``deepsea train --config rllib_ppo``).
+three seeds (``docs/path_following_learning_curves.csv``, written by ``deepsea benchmark``), RLlib's run (its
+``learning_curve.csv``, written by ``deepsea train --config rllib_ppo``), and for reference the 2M-step run of
+RLlib's own settings before the observation filter's merge was mended
+(``docs/rllib_ppo_rllib_defaults_learning_curve.csv``, ``rllib_ppo_rllib_defaults.toml``).
 
     python docs/rllib_vs_sb3.py RLLIB_RUN_DIR    # -> docs/rllib_vs_sb3.png, docs/rllib_ppo_learning_curve.csv
 """
@@ -33,6 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     rllib = _rows(args.run / "learning_curve.csv")
     seed = json.loads((args.run / "meta.json").read_text()).get("seed", "?")
     shutil.copyfile(args.run / "learning_curve.csv", DOCS / "rllib_ppo_learning_curve.csv")
+    before = _rows(DOCS / "rllib_ppo_rllib_defaults_learning_curve.csv")
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, 2)
@@ -43,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         ax.fill_between(steps, [scale * float(r[f"{key}_min"]) for r in sb3],
                         [scale * float(r[f"{key}_max"]) for r in sb3], color="C0", alpha=0.2, label="SB3 min-max")
         column = key if key == "eval_success_rate" else "eval_return_mean"
+        ax.plot([int(r["timesteps"]) / 1e6 for r in before], [scale * float(r[column]) for r in before], "-",
+                color="0.6", lw=1, label="RLlib's own settings, filter merge unmended, seed 0")
         ax.plot([int(r["timesteps"]) / 1e6 for r in rllib], [scale * float(r[column]) for r in rllib], "C3-s", ms=3,
                 label=f"RLlib PPO, seed {seed}")
         ax.set_xlabel("env steps [millions]")
