@@ -4,7 +4,8 @@
 //! observation's and reward's bits. For instruction counts:
 //!   valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*measured_env_steps*' \
 //!     target/release/examples/env_random_steps 60
-//! Build: `cargo build --release -p deepsea_core --example env_random_steps`.
+//! Build: `cargo build --release -p deepsea_core --example env_random_steps`. A second argument sets
+//! `solver.miner_integrator` ("backward_euler", the default, or "tr_bdf2").
 
 use deepsea_core::io::env::{load_env_config, resolve_path};
 use deepsea_core::rl::{ActionMode, Autoreset, EnvSpec, PathSource, VecEnvCore, ACT};
@@ -40,10 +41,14 @@ fn measured_env_steps(core: &mut VecEnvCore, steps: usize, hash: &mut u64) -> us
 
 fn main() {
     let steps: usize = std::env::args().nth(1).map_or(120, |s| s.parse().expect("STEPS is a count"));
+    let mut system = paper_config();
+    if let Some(name) = std::env::args().nth(2) {
+        system.solver.miner_integrator = deepsea_core::test_support::miner_integrator(&name);
+    }
     let env =
         load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).expect("mining.toml loads");
     let spec = EnvSpec {
-        system: paper_config(),
+        system,
         path: PathSource::Fixed(resolve_path("mode_I", 0, Some(&configs_dir())).expect("mode I resolves")),
         env,
         randomize: false,

@@ -8,7 +8,8 @@
 //! the miner's lateral start offset (m). Without the offset, the twelve offsets of OFFSETS_M and a count of
 //! those that spun: `-- 0.01:0.05:0.1:0` (fixed 0.01 s steps) gives 5 of 12, `-- 0.01:0.05:0.1:3e-5` 0.
 //! SENSITIVITY_HOSE_DAMPING_S and SENSITIVITY_PIPE_THETA, if set, override `hose.structural_damping_s` and
-//! `solver.pipe_theta` in every run (docs/model.md#structural-damping).
+//! `solver.pipe_theta` in every run (docs/model.md#structural-damping); SENSITIVITY_MINER_INTEGRATOR
+//! ("tr_bdf2") sets `solver.miner_integrator`, and SENSITIVITY_MINER_MIN_DT_S `solver.miner_min_dt_s`.
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::system::Episode;
 use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch, SPIN_S};
@@ -49,6 +50,12 @@ fn main() {
         }
         if let Some(theta) = from_env("SENSITIVITY_PIPE_THETA") {
             config.solver.pipe_theta = theta;
+        }
+        if let Ok(name) = std::env::var("SENSITIVITY_MINER_INTEGRATOR") {
+            config.solver.miner_integrator = deepsea_core::test_support::miner_integrator(&name);
+        }
+        if let Some(min_dt_s) = from_env("SENSITIVITY_MINER_MIN_DT_S") {
+            config.solver.miner_min_dt_s = Some(min_dt_s);
         }
         let path = deepsea_core::io::env::resolve_path(&mode, 0, Some(&configs_dir())).expect("the mode resolves");
         let mut e =

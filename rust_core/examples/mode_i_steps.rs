@@ -4,7 +4,8 @@
 //! counters. For instruction counts, which other load on the machine leaves alone (wall times do not):
 //!   valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*measured_steps_outer*' \
 //!     target/release/examples/mode_i_steps 100
-//! Build: `cargo build --release -p deepsea_core --example mode_i_steps`.
+//! Build: `cargo build --release -p deepsea_core --example mode_i_steps`. A second argument sets
+//! `solver.miner_integrator` ("backward_euler", the default, or "tr_bdf2").
 
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::run::bench::SYSTEM_WARM_UP_S;
@@ -24,7 +25,10 @@ fn measured_steps(episode: &mut Episode, steps: u64) -> u64 {
 
 fn main() {
     let seconds: f64 = std::env::args().nth(1).map_or(600.0, |s| s.parse().expect("SECONDS is a number"));
-    let config = paper_config();
+    let mut config = paper_config();
+    if let Some(name) = std::env::args().nth(2) {
+        config.solver.miner_integrator = deepsea_core::test_support::miner_integrator(&name);
+    }
     let path = deepsea_core::io::env::resolve_path("I", 0, Some(&configs_dir())).expect("mode I resolves");
     let mut episode = Episode::new(&config, path, CurrentProfile::still()).expect("the start converges");
     let dt = episode.system.dt_s();

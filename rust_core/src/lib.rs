@@ -62,6 +62,12 @@ pub mod test_support {
         }
     }
 
+    /// A `solver.miner_integrator` by its name in the config ("backward_euler", "tr_bdf2"), for the studies'
+    /// command lines.
+    pub fn miner_integrator(name: &str) -> crate::config::MinerIntegrator {
+        toml::Value::String(name.to_string()).try_into().unwrap_or_else(|e| panic!("a miner integrator: {e}"))
+    }
+
     /// `configs/system/paper.toml`, loaded and checked.
     pub fn paper_config() -> SystemConfig {
         SystemConfig::from_file(&configs_dir().join("system").join("paper.toml")).expect("paper.toml loads")

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use deepsea_core::config::SystemConfig;
+use deepsea_core::config::{MinerIntegrator, SystemConfig};
 use deepsea_core::io::load_system;
 use deepsea_core::io::scenario::{prepare, prepare_file, ScenarioSpec};
 use deepsea_core::test_support::configs_dir;
@@ -348,6 +348,42 @@ fn adaptive_miner_steps_are_checked() {
     assert_mentions(&system_error(&text), &["solver.miner_min_dt_s", "0", "(0, "]);
     let text = paper_text().replace("miner_step_tolerance_m_s = 3e-5", "miner_step_tolerance_m_s = -1e-5");
     assert_mentions(&system_error(&text), &["solver.miner_step_tolerance_m_s", "-0.00001", ">= 0"]);
+}
+
+#[test]
+fn the_miner_integrator_is_one_of_the_known_methods() {
+    let with = |value: &str| {
+        paper_text().replace("miner_integrator = \"backward_euler\"", &format!("miner_integrator = {value}"))
+    };
+    assert_eq!(
+        SystemConfig::from_toml_str(&with("\"tr_bdf2\""), "tr.toml").unwrap().solver.miner_integrator,
+        MinerIntegrator::TrBdf2
+    );
+    assert_eq!(
+        SystemConfig::from_toml_str(&paper_text(), "paper.toml").unwrap().solver.miner_integrator,
+        MinerIntegrator::BackwardEuler
+    );
+    assert_mentions(&system_error(&with("\"rk4\"")), &["miner_integrator", "rk4", "backward_euler", "tr_bdf2"]);
+    // The longest adaptive step: 0.1 s for TR-BDF2 only, and never below the shortest.
+    let longest = |method: &str, max: &str| {
+        with(method).replace("miner_min_dt_s = 0.001", &format!("miner_min_dt_s = 0.001\nminer_max_dt_s = {max}"))
+    };
+    assert_eq!(
+        SystemConfig::from_toml_str(&longest("\"tr_bdf2\"", "0.1"), "tr.toml").unwrap().solver.miner_max_dt_s,
+        Some(0.1)
+    );
+    assert_mentions(
+        &system_error(&longest("\"backward_euler\"", "0.1")),
+        &["solver.miner_max_dt_s", "0.1", "0.05]", "backward_euler"],
+    );
+    assert_mentions(
+        &system_error(&longest("\"tr_bdf2\"", "0.2")),
+        &["solver.miner_max_dt_s", "0.2", "0.1]", "tr_bdf2"],
+    );
+    assert_mentions(
+        &system_error(&longest("\"tr_bdf2\"", "0.0005")),
+        &["solver.miner_max_dt_s", "0.0005", "[the shortest adaptive step 0.001"],
+    );
 }
 
 fn scenario_file_error(text: &str) -> String {

@@ -309,3 +309,92 @@ fn adaptive_steps_agree_with_a_converged_small_step_run() {
         assert!(yaw_deg < yaw_tolerance_deg, "{name}: yaw {yaw_deg} deg");
     }
 }
+
+/// `solver.miner_integrator = "tr_bdf2"`'s adaptive steps (the paper's tolerance, 1 ms to 0.1 s, one 0.1 s
+/// pipeline step at a time as the coupling calls them) against a converged fixed 0.5 ms backward-Euler run,
+/// sampled each second: a straight run from rest, a steady turn and a counter-rotating pivot in the
+/// paper's sediment, a softer one (3 kPa, 4 deg) and a weak one (300 Pa), and random held commands. The
+/// bars are the existing integrator tests': 0.05 m and 0.1 deg, 500 N of thrust, and 0.01 of slip where
+/// the belt runs at 0.05 m/s or more; under random commands position and yaw alone, 0.05 m and 0.5 deg,
+/// as for the backward-Euler adaptive steps (a track past the traction peak leaves the reference's thrust
+/// unconverged by kN, and a belt skidding at a slip of 3.6 magnifies the slip's error: the default steps
+/// miss 0.01 there too). The reference is first checked against 0.25 ms to a tenth of each bar.
+#[test]
+fn tr_bdf2_steps_agree_with_a_converged_small_step_run() {
+    use deepsea_core::config::MinerIntegrator;
+    let mut uniform = Uniform(0x9e3779b97f4a7c15);
+    let random: Vec<[f64; 2]> = (0..120).map(|_| [0.6 * uniform.sample(), 0.6 * uniform.sample()]).collect();
+    let straight = vec![[0.5, 0.5]; 40];
+    let turn: Vec<[f64; 2]> = std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([0.3, 0.5], 60)).collect();
+    let pivot: Vec<[f64; 2]> =
+        std::iter::repeat_n([0.5, 0.5], 10).chain(std::iter::repeat_n([-0.3, 0.3], 60)).collect();
+    // (x, y, yaw, slip left, slip right, thrust left, thrust right, belt left, belt right) after each command.
+    let trajectory = |c: &SystemConfig, commands: &[[f64; 2]], fixed_dt: Option<f64>| {
+        let f = floor(c);
+        let mut miner = Miner::new(c);
+        let mut control = AdaptiveStep::from_solver(&c.solver).expect("the default adapts");
+        control.max_dt_s = 0.1;
+        miner.integrator = MinerIntegrator::TrBdf2;
+        let mut tally = StepTally::default();
+        commands
+            .iter()
+            .map(|command| {
+                match fixed_dt {
+                    Some(dt) => run(&mut miner, &f, *command, 1.0, dt),
+                    None => (0..10).for_each(|_| miner.advance(&f, *command, 0.1, &control, &mut tally).unwrap()),
+                }
+                let s = miner.state;
+                let t = miner.loads().tracks;
+                [
+                    s.position_m.x,
+                    s.position_m.y,
+                    s.orientation.euler_angles().2,
+                    t[LEFT].slip,
+                    t[RIGHT].slip,
+                    t[LEFT].thrust_n,
+                    t[RIGHT].thrust_n,
+                    s.track_speed_m_s[LEFT],
+                    s.track_speed_m_s[RIGHT],
+                ]
+            })
+            .collect::<Vec<_>>()
+    };
+    // Worst position (m), yaw (deg), slip and thrust (N).
+    let worst = |a: &[[f64; 9]], r: &[[f64; 9]]| {
+        let mut w = [0.0f64; 4];
+        for (a, r) in a.iter().zip(r) {
+            w[0] = w[0].max((a[0] - r[0]).hypot(a[1] - r[1]));
+            let turn = (a[2] - r[2]).rem_euclid(std::f64::consts::TAU);
+            w[1] = w[1].max(turn.min(std::f64::consts::TAU - turn).to_degrees());
+            for k in 0..2 {
+                if r[7 + k].abs() >= 0.05 {
+                    w[2] = w[2].max((a[3 + k] - r[3 + k]).abs());
+                }
+                w[3] = w[3].max((a[5 + k] - r[5 + k]).abs());
+            }
+        }
+        w
+    };
+    for (sediment, cohesion_pa, phi_deg) in [("paper", 4000.0, 5.0), ("soft", 3000.0, 4.0), ("weak", 300.0, 5.0)] {
+        let mut c = paper_config();
+        c.sediment.cohesion_pa = cohesion_pa;
+        c.sediment.phi_deg = phi_deg;
+        for (case, commands, bars) in [
+            ("straight", &straight, [0.05, 0.1, 0.01, 500.0]),
+            ("turn", &turn, [0.05, 0.1, 0.01, 500.0]),
+            ("pivot", &pivot, [0.05, 0.1, 0.01, 500.0]),
+            ("random", &random, [0.05, 0.5, f64::INFINITY, f64::INFINITY]),
+        ] {
+            let reference = trajectory(&c, commands, Some(0.0005));
+            let converged = worst(&reference, &trajectory(&c, commands, Some(0.00025)));
+            for k in 0..4 {
+                assert!(converged[k] < 0.1 * bars[k], "{case}, {sediment}: reference unconverged {converged:?}");
+            }
+            let error = worst(&trajectory(&c, commands, None), &reference);
+            println!("{case}, {sediment}: TR-BDF2 against 0.5 ms: position {:.5} m, yaw {:.4} deg, slip {:.5}, thrust {:.1} N", error[0], error[1], error[2], error[3]);
+            for k in 0..4 {
+                assert!(error[k] < bars[k], "{case}, {sediment}: {error:?} against bars {bars:?}");
+            }
+        }
+    }
+}

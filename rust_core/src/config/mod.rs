@@ -161,6 +161,17 @@ pub enum ModuleJoints {
     Hinged,
 }
 
+/// How the coupled miner's adaptive steps integrate (`solver.miner_integrator`): "backward_euler", first
+/// order with its error estimated from the previous step's extrapolation, or "tr_bdf2", second order and
+/// L-stable with an embedded estimate (physics/miner/tr_bdf2.rs). Fixed and cruising steps are backward Euler.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MinerIntegrator {
+    #[default]
+    BackwardEuler,
+    TrBdf2,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ConnectorShear {
@@ -297,6 +308,13 @@ pub struct SolverConfig {
     /// The shortest adaptive miner step, s: at most `miner_cruise_dt_s` (absent: `dt_s`).
     #[serde(default)]
     pub miner_min_dt_s: Option<f64>,
+    /// The method of the coupled miner's adaptive steps (absent: backward Euler).
+    #[serde(default)]
+    pub miner_integrator: MinerIntegrator,
+    /// The longest adaptive miner step, s (absent: `miner_cruise_dt_s`): up to `MAX_DT_S`, or
+    /// `MAX_TR_BDF2_DT_S` with `miner_integrator = "tr_bdf2"`.
+    #[serde(default)]
+    pub miner_max_dt_s: Option<f64>,
     /// Pipeline (ship, lift pipe, buffer, hose) step, s.
     pub pipe_dt_s: f64,
     /// How often the pipeline's Jacobian is recomputed and refactored, s of simulated time.
@@ -360,6 +378,10 @@ pub struct SedimentConfig {
 pub const MAX_ELEMENTS_PER_TRACK: u32 = 10_000;
 /// Largest miner step accepted; the soil's heave/pitch modes (about 12 rad/s) are not resolved beyond it.
 pub const MAX_DT_S: f64 = 0.05;
+
+/// Largest adaptive TR-BDF2 miner step accepted: its embedded estimate covers the heave and pitch
+/// velocities, so the longer step is taken only where they are resolved; one pipeline step.
+pub const MAX_TR_BDF2_DT_S: f64 = 0.1;
 
 /// Largest pipeline step accepted; beyond it the heave (8 s) and pendulum motions lose accuracy.
 pub const MAX_PIPE_DT_S: f64 = 0.5;
@@ -522,6 +544,20 @@ impl SystemConfig {
                         "must be in (0, solver.miner_cruise_dt_s = {}] s (the longest adaptive step)",
                         self.solver.miner_cruise_dt_s
                     ),
+                );
+            }
+        }
+        if let Some(max) = self.solver.miner_max_dt_s {
+            let min = self.solver.miner_min_dt_s.unwrap_or(self.solver.dt_s);
+            let (limit, why) = match self.solver.miner_integrator {
+                MinerIntegrator::BackwardEuler => (MAX_DT_S, "with solver.miner_integrator = \"backward_euler\""),
+                MinerIntegrator::TrBdf2 => (MAX_TR_BDF2_DT_S, "with solver.miner_integrator = \"tr_bdf2\""),
+            };
+            if !(max >= min && max <= limit) {
+                c.fail(
+                    "solver.miner_max_dt_s",
+                    max,
+                    format!("must be in [the shortest adaptive step {min}, {limit}] s {why}"),
                 );
             }
         }

@@ -5,6 +5,7 @@ use nalgebra::Vector6;
 
 use super::assembly::add_point_force;
 use super::{generalized_velocity, Miner, PointLoad, StepTally};
+use crate::config::MinerIntegrator;
 use crate::error::Result;
 use crate::physics::Seafloor;
 
@@ -25,7 +26,7 @@ impl AdaptiveStep {
     pub fn from_solver(solver: &crate::config::SolverConfig) -> Option<Self> {
         (solver.miner_step_tolerance_m_s > 0.0).then_some(AdaptiveStep {
             min_dt_s: solver.miner_min_dt_s.unwrap_or(solver.dt_s),
-            max_dt_s: solver.miner_cruise_dt_s,
+            max_dt_s: solver.miner_max_dt_s.unwrap_or(solver.miner_cruise_dt_s),
             tolerance_m_s: solver.miner_step_tolerance_m_s,
         })
     }
@@ -33,7 +34,7 @@ impl AdaptiveStep {
 
 /// The lever that turns an angular velocity error into a point velocity error in the adaptive step's
 /// measure, m: about the distance from the mass centre to a track's edge.
-const ADAPTIVE_LEVER_M: f64 = 2.0;
+pub(super) const ADAPTIVE_LEVER_M: f64 = 2.0;
 
 /// The last accepted step of [`Miner::advance`]: what the next one's error estimate extrapolates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,6 +70,9 @@ impl Miner {
         control: &AdaptiveStep,
         tally: &mut StepTally,
     ) -> Result<()> {
+        if self.integrator == MinerIntegrator::TrBdf2 {
+            return self.advance_tr_bdf2(floor, command_m_s, duration_s, control, tally);
+        }
         let mut elapsed = 0.0;
         let end = duration_s * (1.0 - 1e-12);
         while elapsed < end {

@@ -18,7 +18,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
-use crate::config::SystemConfig;
+use crate::config::{MinerIntegrator, SystemConfig};
 use crate::physics::Seafloor;
 
 mod adaptive;
@@ -31,6 +31,7 @@ mod params;
 mod pose;
 #[cfg(test)]
 mod tests;
+mod tr_bdf2;
 
 pub use self::adaptive::AdaptiveStep;
 pub use self::loads::{ElementLoad, MinerLoads, TrackLoad};
@@ -128,6 +129,14 @@ pub struct Miner {
     /// Steps [`Miner::advance`] took and redid (for benchmarks and tuning).
     pub adaptive_steps_accepted: u64,
     pub adaptive_steps_rejected: u64,
+    /// The method of [`Miner::advance`]'s steps (`solver.miner_integrator`); [`Miner::step`] is backward Euler.
+    pub integrator: MinerIntegrator,
+    /// Implicit solves (Newton iterations' assemblies aside) and assemblies [`Miner::advance`]'s TR-BDF2
+    /// steps made, rejected steps included (for benchmarks and tuning).
+    pub tr_bdf2_solves: u64,
+    pub tr_bdf2_assemblies: u64,
+    /// The last TR-BDF2 step's end, the next one's first stage.
+    tr_bdf2_end: Option<tr_bdf2::TrBdf2End>,
 }
 
 impl Miner {
@@ -153,6 +162,10 @@ impl Miner {
             next_dt_s: 0.0,
             adaptive_steps_accepted: 0,
             adaptive_steps_rejected: 0,
+            integrator: config.solver.miner_integrator,
+            tr_bdf2_solves: 0,
+            tr_bdf2_assemblies: 0,
+            tr_bdf2_end: None,
         };
         miner.place_at_rest(&Seafloor::flat_at_depth(config.water.depth_m), 0.0, 0.0, 0.0);
         miner
