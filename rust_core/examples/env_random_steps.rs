@@ -5,7 +5,7 @@
 //!   valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*measured_env_steps*' \
 //!     target/release/examples/env_random_steps 60
 //! Build: `cargo build --release -p deepsea_core --example env_random_steps`. A second argument sets
-//! `solver.miner_integrator` ("backward_euler", the default, or "tr_bdf2").
+//! `solver.miner_integrator` ("backward_euler", the default, or "tr_bdf2"), a third `solver.miner_max_dt_s`.
 
 use deepsea_core::io::env::{load_env_config, resolve_path};
 use deepsea_core::rl::{ActionMode, Autoreset, EnvSpec, PathSource, VecEnvCore, ACT};
@@ -44,6 +44,9 @@ fn main() {
     let mut system = paper_config();
     if let Some(name) = std::env::args().nth(2) {
         system.solver.miner_integrator = deepsea_core::test_support::miner_integrator(&name);
+    }
+    if let Some(max_dt_s) = std::env::args().nth(3) {
+        system.solver.miner_max_dt_s = Some(max_dt_s.parse().expect("MAX_DT_S is a number"));
     }
     let env =
         load_env_config(&configs_dir().join("env").join("mining.toml"), &[], None, None).expect("mining.toml loads");

@@ -21,6 +21,8 @@ struct Run {
     steps: u64,
     solves: u64,
     assemblies: u64,
+    start_assemblies: u64,
+    iterations: u64,
     wall_s: f64,
 }
 
@@ -71,6 +73,8 @@ fn run(c: &SystemConfig, commands: &[[f64; 2]], stepping: &Stepping) -> Run {
         steps: m.adaptive_steps_accepted + m.adaptive_steps_rejected,
         solves: m.tr_bdf2_solves,
         assemblies: m.tr_bdf2_assemblies,
+        start_assemblies: m.tr_bdf2_start_assemblies,
+        iterations: m.tr_bdf2_iterations,
         wall_s: clock.elapsed().as_secs_f64(),
     }
 }
@@ -142,7 +146,7 @@ fn main() {
     // STUDY_ONLY="turn paper" (a case and a sediment) runs that one alone.
     let only = std::env::var("STUDY_ONLY").ok();
     let picked = |case: &str, sediment: &str| only.as_ref().is_none_or(|o| *o == format!("{case} {sediment}"));
-    println!("case     sediment stepping            pos_m    yaw_deg  slip     thrust_N  slip_m_s steps/0.1s solves/0.1s asm/0.1s wall_s");
+    println!("case     sediment stepping            pos_m    yaw_deg  slip     thrust_N  slip_m_s steps/0.1s solves/0.1s asm/0.1s (starts) newton/0.1s wall_s");
     for (sediment, cohesion_pa, phi_deg) in sediments {
         let mut c = paper_config();
         c.sediment.cohesion_pa = cohesion_pa;
@@ -162,7 +166,7 @@ fn main() {
                 let r = run(&c, commands, stepping);
                 let w = worst(&r.samples, &reference.samples);
                 println!(
-                    "{case:8} {sediment:8} {name:19} {:8.5} {:8.5} {:8.6} {:9.2} {:8.6}  {:9.2} {:11.2} {:8.2} {:6.2}",
+                    "{case:8} {sediment:8} {name:19} {:8.5} {:8.5} {:8.6} {:9.2} {:8.6}  {:9.2} {:11.2} {:8.2} ({:6.2}) {:10.2} {:6.2}",
                     w[0],
                     w[1],
                     w[2],
@@ -171,6 +175,8 @@ fn main() {
                     r.steps as f64 / per_0_1_s,
                     r.solves as f64 / per_0_1_s,
                     r.assemblies as f64 / per_0_1_s,
+                    r.start_assemblies as f64 / per_0_1_s,
+                    r.iterations as f64 / per_0_1_s,
                     r.wall_s
                 );
             }

@@ -9,7 +9,8 @@
 //! those that spun: `-- 0.01:0.05:0.1:0` (fixed 0.01 s steps) gives 5 of 12, `-- 0.01:0.05:0.1:3e-5` 0.
 //! SENSITIVITY_HOSE_DAMPING_S and SENSITIVITY_PIPE_THETA, if set, override `hose.structural_damping_s` and
 //! `solver.pipe_theta` in every run (docs/model.md#structural-damping); SENSITIVITY_MINER_INTEGRATOR
-//! ("tr_bdf2") sets `solver.miner_integrator`, and SENSITIVITY_MINER_MIN_DT_S `solver.miner_min_dt_s`.
+//! ("tr_bdf2") sets `solver.miner_integrator`, SENSITIVITY_MINER_MIN_DT_S `solver.miner_min_dt_s` and
+//! SENSITIVITY_MINER_MAX_DT_S `solver.miner_max_dt_s`.
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::system::Episode;
 use deepsea_core::test_support::{configs_dir, paper_config, SpinWatch, SPIN_S};
@@ -56,6 +57,9 @@ fn main() {
         }
         if let Some(min_dt_s) = from_env("SENSITIVITY_MINER_MIN_DT_S") {
             config.solver.miner_min_dt_s = Some(min_dt_s);
+        }
+        if let Some(max_dt_s) = from_env("SENSITIVITY_MINER_MAX_DT_S") {
+            config.solver.miner_max_dt_s = Some(max_dt_s);
         }
         let path = deepsea_core::io::env::resolve_path(&mode, 0, Some(&configs_dir())).expect("the mode resolves");
         let mut e =

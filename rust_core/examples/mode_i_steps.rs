@@ -5,7 +5,7 @@
 //!   valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*measured_steps_outer*' \
 //!     target/release/examples/mode_i_steps 100
 //! Build: `cargo build --release -p deepsea_core --example mode_i_steps`. A second argument sets
-//! `solver.miner_integrator` ("backward_euler", the default, or "tr_bdf2").
+//! `solver.miner_integrator` ("backward_euler", the default, or "tr_bdf2"), a third `solver.miner_max_dt_s`.
 
 use deepsea_core::physics::CurrentProfile;
 use deepsea_core::run::bench::SYSTEM_WARM_UP_S;
@@ -28,6 +28,9 @@ fn main() {
     let mut config = paper_config();
     if let Some(name) = std::env::args().nth(2) {
         config.solver.miner_integrator = deepsea_core::test_support::miner_integrator(&name);
+    }
+    if let Some(max_dt_s) = std::env::args().nth(3) {
+        config.solver.miner_max_dt_s = Some(max_dt_s.parse().expect("MAX_DT_S is a number"));
     }
     let path = deepsea_core::io::env::resolve_path("I", 0, Some(&configs_dir())).expect("mode I resolves");
     let mut episode = Episode::new(&config, path, CurrentProfile::still()).expect("the start converges");

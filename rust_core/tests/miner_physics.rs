@@ -398,3 +398,37 @@ fn tr_bdf2_steps_agree_with_a_converged_small_step_run() {
         }
     }
 }
+
+/// TR-BDF2 with the pose formed from its stages is second order as a whole: at fixed steps (a tolerance
+/// no step fails) halving the step cuts the error of position and yaw after a turn by about four, where a
+/// first-order scheme would halve it. The error is measured against the same scheme at a quarter of the
+/// shorter step (its own error a 16th of that step's); a ratio over 3 is asked, from 0.02 to 0.01 s: from
+/// 0.04 to 0.02 s the yaw's ratio is 2.8, not yet in the asymptotic range (5.0 for position).
+#[test]
+fn tr_bdf2_fixed_steps_converge_at_second_order() {
+    use deepsea_core::config::MinerIntegrator;
+    let c = paper_config();
+    let f = floor(&c);
+    let end = |dt_s: f64| {
+        let mut miner = Miner::new(&c);
+        miner.integrator = MinerIntegrator::TrBdf2;
+        let control = AdaptiveStep { min_dt_s: dt_s, max_dt_s: dt_s, tolerance_m_s: 1e9 };
+        let mut tally = StepTally::default();
+        for (command, seconds) in [([0.5, 0.5], 10), ([0.3, 0.5], 20)] {
+            for _ in 0..seconds * 10 {
+                miner.advance(&f, command, 0.1, &control, &mut tally).unwrap();
+            }
+        }
+        let s = miner.state;
+        (s.position_m.xy(), s.orientation.euler_angles().2)
+    };
+    let reference = end(0.0025);
+    let error = |dt_s: f64| {
+        let (p, yaw) = end(dt_s);
+        ((p - reference.0).norm(), (yaw - reference.1).abs())
+    };
+    let (coarse, fine) = (error(0.02), error(0.01));
+    println!("TR-BDF2 fixed steps, 0.02 s: {coarse:?}, 0.01 s: {fine:?} (position m, yaw rad)");
+    assert!(coarse.0 / fine.0 > 3.0, "position: {coarse:?} against {fine:?}");
+    assert!(coarse.1 / fine.1 > 3.0, "yaw: {coarse:?} against {fine:?}");
+}

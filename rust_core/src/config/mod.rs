@@ -163,7 +163,8 @@ pub enum ModuleJoints {
 
 /// How the coupled miner's adaptive steps integrate (`solver.miner_integrator`): "backward_euler", first
 /// order with its error estimated from the previous step's extrapolation, or "tr_bdf2", second order and
-/// L-stable with an embedded estimate (physics/miner/tr_bdf2.rs). Fixed and cruising steps are backward Euler.
+/// L-stable with an embedded estimate (physics/miner/tr_bdf2.rs), which the coupled miner then takes while
+/// it cruises too. Fixed steps (`miner_step_tolerance_m_s = 0`) and the miner alone's `step` are backward Euler.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MinerIntegrator {

@@ -10,7 +10,7 @@
 
 use nalgebra::Vector3;
 
-use crate::config::SystemConfig;
+use crate::config::{MinerIntegrator, SystemConfig};
 use crate::error::Result;
 use crate::physics::CurrentProfile;
 use crate::physics::Seafloor;
@@ -192,7 +192,9 @@ impl CoupledSystem {
         let miner_dt = self.pipe_dt_s / substeps as f64;
         let mut tally = StepTally::default();
         match self.adaptive {
-            Some(control) if !cruising => {
+            // TR-BDF2 adapts while cruising too: its steps grow to the longest there by themselves, and a
+            // first-order cruise would leave the turn that follows to start from a first-order state.
+            Some(control) if !cruising || self.miner.integrator == MinerIntegrator::TrBdf2 => {
                 self.miner.advance(&self.floor, track_command_m_s, self.pipe_dt_s, &control, &mut tally)?
             }
             _ => {

@@ -17,7 +17,7 @@ const NEWTON_RESIDUAL_ACCEPT_M_S: f64 = 1e-5;
 const MAX_NEWTON_ITERATIONS: usize = 12;
 /// An extrapolated Newton start ([`Miner::advance`]) whose residual is below this in every component, m/s
 /// (rad/s for turn rates), is taken alone: ten Newton tolerances, where the other starts are rarely closer.
-pub(super) const TRUSTED_HINT_RESIDUAL_M_S: f64 = 1e-4;
+const TRUSTED_HINT_RESIDUAL_M_S: f64 = 1e-4;
 const MIN_LINE_SEARCH_FRACTION: f64 = 1.0 / 64.0;
 const MAX_STEP_HALVINGS: u32 = 4;
 

@@ -135,6 +135,9 @@ pub struct Miner {
     /// steps made, rejected steps included (for benchmarks and tuning).
     pub tr_bdf2_solves: u64,
     pub tr_bdf2_assemblies: u64,
+    /// Of those assemblies, the Newton starts'; and the Newton iterations (each a Jacobian and an LU).
+    pub tr_bdf2_start_assemblies: u64,
+    pub tr_bdf2_iterations: u64,
     /// The last TR-BDF2 step's end, the next one's first stage.
     tr_bdf2_end: Option<tr_bdf2::TrBdf2End>,
 }
@@ -165,6 +168,8 @@ impl Miner {
             integrator: config.solver.miner_integrator,
             tr_bdf2_solves: 0,
             tr_bdf2_assemblies: 0,
+            tr_bdf2_start_assemblies: 0,
+            tr_bdf2_iterations: 0,
             tr_bdf2_end: None,
         };
         miner.place_at_rest(&Seafloor::flat_at_depth(config.water.depth_m), 0.0, 0.0, 0.0);

@@ -13,7 +13,6 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6, LU, U6};
 
 use super::adaptive::{AdaptiveStep, ADAPTIVE_LEVER_M};
 use super::assembly::{add_point_force, Assembly};
-use super::integrator::TRUSTED_HINT_RESIDUAL_M_S;
 use super::loads::MinerLoads;
 use super::pose::PoseTerms;
 use super::{
@@ -36,6 +35,10 @@ const ERROR_WEIGHTS: [f64; 3] = [(4.0 * W - 1.0) / 3.0, -1.0 / 3.0, 2.0 * D / 3.
 const NEWTON_TOLERANCE_FRACTION: f64 = 0.2;
 /// A stage whose residual is above this many Newton tolerances after the last iteration has not converged.
 const RESIDUAL_ACCEPT_FACTOR: f64 = 0.5;
+/// A stage's first Newton start whose residual is below this in every component, m/s (rad/s), is taken
+/// alone: ten times backward Euler's `TRUSTED_HINT_RESIDUAL_M_S`, as a longer stage starts further off and
+/// Newton from there still converges in its usual iterations, where the other starts cost an assembly each.
+const TRUSTED_START_RESIDUAL_M_S: f64 = 1e-3;
 const MAX_NEWTON_ITERATIONS: usize = 12;
 const MIN_LINE_SEARCH_FRACTION: f64 = 1.0 / 64.0;
 /// Largest growth of the step from one step to the next, and largest cut after a rejection.
@@ -181,6 +184,8 @@ impl Miner {
         // Trapezoidal stage to t + γh.
         let track_speed_start = self.state.track_speed_m_s;
         let mut info = self.advance_drive(command_m_s, GAMMA * dt_s);
+        // Explicit Euler from the start: in these runs a closer first start than the last step's velocity
+        // change extrapolated.
         let predicted_gamma = u0 + k0 * (GAMMA * dt_s);
         let drive_guess = self.drive_guess(&start, &u0, track_speed_start);
         self.set_pose(&start, &(u0 + predicted_gamma), D * dt_s);
@@ -254,7 +259,7 @@ impl Miner {
 
     /// Solves u − `base` − `dh_s` M⁻¹ (F(u) + gyroscopic(u)) = 0 at the state's pose and drive speeds by
     /// Newton's method with a backtracking line search from the best of `starts` (the first taken alone
-    /// where its residual is under `TRUSTED_HINT_RESIDUAL_M_S` throughout); `loads` ends with the loads of
+    /// where its residual is under `TRUSTED_START_RESIDUAL_M_S` throughout); `loads` ends with the loads of
     /// the last evaluation, that of the solution up to its last correction.
     fn tr_bdf2_stage(
         &mut self,
@@ -305,7 +310,8 @@ impl Miner {
                 _ => &mut spare_b,
             };
             let (assembly, slope, g) = evaluate(self, start, slot);
-            let trusted = i == 0 && g.iter().all(|r| r.abs() < TRUSTED_HINT_RESIDUAL_M_S);
+            self.tr_bdf2_start_assemblies += 1;
+            let trusted = i == 0 && g.iter().all(|r| r.abs() < TRUSTED_START_RESIDUAL_M_S);
             if best.as_ref().is_none_or(|b| g.norm() < b.3.norm()) {
                 best = Some((*start, assembly, slope, g));
                 best_slot = i;
@@ -327,6 +333,7 @@ impl Miner {
         let mut lu = None;
         while iterations < MAX_NEWTON_ITERATIONS {
             iterations += 1;
+            self.tr_bdf2_iterations += 1;
             let mut jacobian: Matrix6<f64> = assembly.stiffness.jacobian(pose);
             jacobian.fixed_view_mut::<3, 3>(3, 3).add_assign(&gyro_slope);
             let mut system = -jacobian * dh_s;
