@@ -432,3 +432,35 @@ fn tr_bdf2_fixed_steps_converge_at_second_order() {
     assert!(coarse.0 / fine.0 > 3.0, "position: {coarse:?} against {fine:?}");
     assert!(coarse.1 / fine.1 > 3.0, "yaw: {coarse:?} against {fine:?}");
 }
+
+/// TR-BDF2's steps keep the model's mirror symmetry: swapping the tracks' commands mirrors a turn to
+/// round-off, as backward Euler's fixed steps do (`skid_steer_turn_has_right_sign_radius_and_mirror`).
+#[test]
+fn tr_bdf2_steps_mirror_when_the_tracks_swap() {
+    use deepsea_core::config::MinerIntegrator;
+    let c = paper_config();
+    let f = floor(&c);
+    let mut control = AdaptiveStep::from_solver(&c.solver).expect("the default adapts");
+    control.max_dt_s = 0.1;
+    let turn = |left: f64, right: f64| {
+        let mut miner = Miner::new(&c);
+        miner.integrator = MinerIntegrator::TrBdf2;
+        let mut tally = StepTally::default();
+        for (command, seconds) in [([0.5, 0.5], 10), ([left, right], 60)] {
+            for _ in 0..seconds * 10 {
+                miner.advance(&f, command, 0.1, &control, &mut tally).unwrap();
+            }
+        }
+        let s = miner.state;
+        [s.position_m.x, s.position_m.y, s.orientation.euler_angles().2, s.angular_velocity_rad_s.z]
+    };
+    let (left, right) = (turn(0.3, 0.5), turn(0.5, 0.3));
+    let mirror = [
+        (left[0] - right[0]).abs(),
+        (left[1] + right[1]).abs(),
+        (left[2] + right[2]).abs(),
+        (left[3] + right[3]).abs(),
+    ];
+    println!("TR-BDF2 mirror differences {mirror:?}");
+    assert!(mirror.iter().all(|d| *d <= 1e-12), "swapping the tracks mirrors the trajectory: {mirror:?}");
+}
