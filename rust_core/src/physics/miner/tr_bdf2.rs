@@ -31,7 +31,8 @@ const W: f64 = SQRT_2 / 4.0;
 /// (3w + 1)/3, d/3) is Hosea and Shampine's third-order companion, so the difference is O(h³).
 const ERROR_WEIGHTS: [f64; 3] = [(4.0 * W - 1.0) / 3.0, -1.0 / 3.0, 2.0 * D / 3.0];
 /// Newton's stopping correction as a fraction of the step's error tolerance: the solve's error must stay
-/// below the estimate it feeds.
+/// below the estimate it feeds, and the thrust moves by about 3e7 N per m/s of slip velocity (so at the
+/// full tolerance, backward Euler's choice, a straight run's thrust leaves the 500 N of the tests).
 const NEWTON_TOLERANCE_FRACTION: f64 = 0.2;
 /// A stage whose residual is above this many Newton tolerances after the last iteration has not converged.
 const RESIDUAL_ACCEPT_FACTOR: f64 = 0.5;
