@@ -185,7 +185,7 @@ impl Miner {
         Ok(info)
     }
 
-    fn check_finite(&self) -> Result<()> {
+    pub(super) fn check_finite(&self) -> Result<()> {
         let s = &self.state;
         let finite = s.position_m.iter().all(|v| v.is_finite())
             && s.velocity_m_s.iter().all(|v| v.is_finite())
