@@ -5,7 +5,8 @@ three seeds (``docs/path_following_learning_curves.csv``, written by ``deepsea b
 RLlib's own settings before the observation filter's merge was mended
 (``docs/rllib_ppo_rllib_defaults_learning_curve.csv``, ``rllib_ppo_rllib_defaults.toml``).
 
-    python docs/rllib_vs_sb3.py RLLIB_RUN_DIR    # -> docs/rllib_vs_sb3.png, docs/rllib_ppo_learning_curve.csv
+    python docs/rllib_vs_sb3.py RLLIB_RUN_DIR_OR_CURVE_CSV    # -> docs/rllib_vs_sb3.png
+    python docs/rllib_vs_sb3.py docs/rllib_ppo_sb3_shuffled_mended_seed0_learning_curve.csv    # the docs' figure
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import shutil
+import re
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
@@ -26,15 +27,18 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("run", type=Path, help="the RLlib run folder (holds learning_curve.csv)")
+    ap.add_argument("run", type=Path, help="the RLlib run folder (holds learning_curve.csv), or a learning curve's CSV")
     args = ap.parse_args(argv)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     sb3 = [r for r in _rows(DOCS / "path_following_learning_curves.csv") if r["algorithm"] == "ppo"]
-    rllib = _rows(args.run / "learning_curve.csv")
-    seed = json.loads((args.run / "meta.json").read_text()).get("seed", "?")
-    shutil.copyfile(args.run / "learning_curve.csv", DOCS / "rllib_ppo_learning_curve.csv")
+    if args.run.is_dir():
+        rllib = _rows(args.run / "learning_curve.csv")
+        seed = json.loads((args.run / "meta.json").read_text()).get("seed", "?")
+    else:
+        rllib = _rows(args.run)
+        seed = next(iter(re.findall(r"seed(\d+)", args.run.name)), "?")
     before = _rows(DOCS / "rllib_ppo_rllib_defaults_learning_curve.csv")
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     FigureCanvasAgg(fig)
@@ -49,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
         ax.plot([int(r["timesteps"]) / 1e6 for r in before], [scale * float(r[column]) for r in before], "-",
                 color="0.6", lw=1, label="RLlib's own settings, filter merge unmended, seed 0")
         ax.plot([int(r["timesteps"]) / 1e6 for r in rllib], [scale * float(r[column]) for r in rllib], "C3-s", ms=3,
-                label=f"RLlib PPO, seed {seed}")
+                label=f"RLlib PPO (rllib_ppo.toml), seed {seed}")
         ax.set_xlabel("env steps [millions]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
@@ -57,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     axes[0].legend(loc="lower right", fontsize="small")
     fig.suptitle("DeepSeaPathFollowingYawRate-v0: training evaluation (modes I, II, random:1000-1007)")
     fig.savefig(DOCS / "rllib_vs_sb3.png", dpi=110)
-    print(f"-> {DOCS / 'rllib_vs_sb3.png'}, {DOCS / 'rllib_ppo_learning_curve.csv'}")
+    print(f"-> {DOCS / 'rllib_vs_sb3.png'}")
     return 0
 
 
