@@ -390,8 +390,10 @@ def runner_filter(runner_state: dict[str, Any]) -> ObservationFilter | None:
     from ray.rllib.utils.filter import RunningStat
 
     state = runner_state.get(COMPONENT_ENV_TO_MODULE_CONNECTOR, {})
-    # A pipeline keys each connector's state by its class's name.
-    name = next((n for n in ("RunnerMergedMeanStdFilter", "MeanStdFilter") if n in state), None)
+    from .rllib_module import RunnerMergedMeanStdFilter
+
+    # A pipeline keys each connector's state by its class's name (RLlib's own in runs from before the mend).
+    name = next((n for n in (RunnerMergedMeanStdFilter.__name__, "MeanStdFilter") if n in state), None)
     if name is None:
         return None
     agent = state[name][None]

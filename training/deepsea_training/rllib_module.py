@@ -103,8 +103,7 @@ class RunnerMergedMeanStdFilter(MeanStdFilter):
     ``*_delta`` fields as the new observations' own count, mean and sum of squares. But ``push`` adds to
     ``mean_delta_array`` how much the whole running mean moved, not the new observations' mean. So every merge
     pulls the merged mean towards zero by the new share, and the merged spread grows by the lost mean
-    (RLlib 2.61; the delta merge came with ray-project/ray#53484). After 600k steps on two runners, a feature
-    whose every value is about 0.99 was standardised with a mean of 0.018 and a std of 0.93.
+    (RLlib 2.61; what it did to the runs: docs/training.md#rllib-past-one-machine).
 
     Each runner starts from the merged state with zero deltas, so its state gives back its new observations'
     statistics exactly: with n pushes in all, n2 of them new, and the running mean M moved by dM since the

@@ -4,7 +4,7 @@
 use nalgebra::Vector6;
 
 use super::assembly::add_point_force;
-use super::{generalized_velocity, Miner, PointLoad, StepTally};
+use super::{generalized_velocity, Miner, MinerState, PointLoad, StepTally};
 use crate::config::MinerIntegrator;
 use crate::error::Result;
 use crate::physics::Seafloor;
@@ -50,7 +50,27 @@ pub(super) struct StepHistory {
     external: Option<PointLoad>,
 }
 
+/// The step for what is left of an interval: equal steps over it, none longer than `planned_s`, so the last
+/// one is not a sliver.
+pub(super) fn equal_step(remaining_s: f64, planned_s: f64) -> f64 {
+    remaining_s / (remaining_s / planned_s - 1e-9).ceil().max(1.0)
+}
+
 impl Miner {
+    /// The generalized force of the external load now less that of `previous` (the hose's force changes
+    /// between pipeline steps), at `at`'s attitude: an exact jump in acceleration, not an integration error.
+    pub(super) fn external_load_change(&self, at: &MinerState, previous: &Option<PointLoad>) -> Vector6<f64> {
+        let mut jump = Vector6::zeros();
+        let rotation = *at.orientation.to_rotation_matrix().matrix();
+        if let Some(e) = &self.external {
+            add_point_force(&mut jump, &rotation, &e.point_body_m, &e.force_world_n);
+        }
+        if let Some(e) = previous {
+            add_point_force(&mut jump, &rotation, &e.point_body_m, &(-e.force_world_n));
+        }
+        jump
+    }
+
     /// Advances by `duration_s` in backward-Euler steps (each as [`Self::step`]) of between
     /// `control.min_dt_s` and `control.max_dt_s`, each kept within `control.tolerance_m_s` of local
     /// error; the steps end exactly at `duration_s`. A step whose estimate is over the tolerance is redone
@@ -83,22 +103,13 @@ impl Miner {
             } else {
                 control.min_dt_s
             };
-            // Equal steps over what is left, none longer than planned, so the last one is not a sliver.
-            let remaining = duration_s - elapsed;
-            let dt = remaining / (remaining / planned - 1e-9).ceil().max(1.0);
+            let dt = equal_step(duration_s - elapsed, planned);
             let before = self.state;
             let predicted = history.map(|h| {
-                let mut jump = Vector6::zeros();
-                let rotation = *before.orientation.to_rotation_matrix().matrix();
-                if let Some(e) = &self.external {
-                    add_point_force(&mut jump, &rotation, &e.point_body_m, &e.force_world_n);
-                }
-                if let Some(e) = &h.external {
-                    add_point_force(&mut jump, &rotation, &e.point_body_m, &(-e.force_world_n));
-                }
                 start_velocity
                     + h.velocity_change * (dt / h.dt_s)
-                    + jump.component_div(&self.params.generalized_mass()) * dt
+                    + self.external_load_change(&before, &h.external).component_div(&self.params.generalized_mass())
+                        * dt
             });
             self.newton_hint = predicted;
             let outcome = self.step(floor, command_m_s, dt);

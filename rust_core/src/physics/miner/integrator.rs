@@ -99,20 +99,7 @@ impl Miner {
                 let mut best_loads = &mut start_loads;
                 // Where the drive changed speed, a body that keeps its slip follows it: start Newton there if
                 // that is closer, so it begins on the rising side of the traction hump rather than past the peak.
-                let change = [
-                    self.state.track_speed_m_s[LEFT] - track_speed_before[LEFT],
-                    self.state.track_speed_m_s[RIGHT] - track_speed_before[RIGHT],
-                ];
-                if change != [0.0, 0.0] {
-                    let rotation = start.orientation.to_rotation_matrix();
-                    let forward = rotation * Vector3::x();
-                    let spacing = self.params.track_y_m[LEFT] - self.params.track_y_m[RIGHT];
-                    let mut guess = u_start;
-                    let dv = forward * (0.5 * (change[LEFT] + change[RIGHT]));
-                    guess[0] += dv.x;
-                    guess[1] += dv.y;
-                    guess[2] += dv.z;
-                    guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
+                if let Some(guess) = self.drive_guess(&start, &u_start, track_speed_before) {
                     set_generalized_velocity(&mut self.state, &guess);
                     let guess_assembly = self.assemble(&pose, &mut guess_loads);
                     let guess_g = residual(&guess, &guess_assembly);
@@ -183,6 +170,24 @@ impl Miner {
         s.position_m += s.velocity_m_s * dt_s;
         s.orientation = crate::math::turned_by(&s.orientation, &(s.angular_velocity_rad_s * dt_s));
         Ok(info)
+    }
+
+    /// Where the drive changed speed since `before_m_s`, the velocities of a body at `at` that keeps its slip
+    /// from `u`: a Newton start on the rising side of the traction hump rather than past its peak.
+    pub(super) fn drive_guess(&self, at: &MinerState, u: &Vector6<f64>, before_m_s: [f64; 2]) -> Option<Vector6<f64>> {
+        let now = self.state.track_speed_m_s;
+        let change = [now[LEFT] - before_m_s[LEFT], now[RIGHT] - before_m_s[RIGHT]];
+        (change != [0.0, 0.0]).then(|| {
+            let forward = at.orientation.to_rotation_matrix() * Vector3::x();
+            let spacing = self.params.track_y_m[LEFT] - self.params.track_y_m[RIGHT];
+            let dv = forward * (0.5 * (change[LEFT] + change[RIGHT]));
+            let mut guess = *u;
+            guess[0] += dv.x;
+            guess[1] += dv.y;
+            guess[2] += dv.z;
+            guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
+            guess
+        })
     }
 
     pub(super) fn check_finite(&self) -> Result<()> {

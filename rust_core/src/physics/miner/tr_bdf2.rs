@@ -11,13 +11,11 @@ use std::ops::AddAssign;
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6, LU, U6};
 
-use super::adaptive::{AdaptiveStep, ADAPTIVE_LEVER_M};
-use super::assembly::{add_point_force, Assembly};
+use super::adaptive::{equal_step, AdaptiveStep, ADAPTIVE_LEVER_M};
+use super::assembly::Assembly;
 use super::loads::MinerLoads;
 use super::pose::PoseTerms;
-use super::{
-    generalized_velocity, set_generalized_velocity, Miner, MinerState, PointLoad, StepInfo, StepTally, LEFT, RIGHT,
-};
+use super::{generalized_velocity, set_generalized_velocity, Miner, MinerState, PointLoad, StepInfo, StepTally};
 use crate::error::{Error, Result};
 use crate::physics::Seafloor;
 
@@ -31,8 +29,8 @@ const W: f64 = SQRT_2 / 4.0;
 /// (3w + 1)/3, d/3) is Hosea and Shampine's third-order companion, so the difference is O(h³).
 const ERROR_WEIGHTS: [f64; 3] = [(4.0 * W - 1.0) / 3.0, -1.0 / 3.0, 2.0 * D / 3.0];
 /// Newton's stopping correction as a fraction of the step's error tolerance: the solve's error must stay
-/// below the estimate it feeds, and the thrust moves by about 3e7 N per m/s of slip velocity (so at the
-/// full tolerance, backward Euler's choice, a straight run's thrust leaves the 500 N of the tests).
+/// below the estimate it feeds, and the thrust is steep in the slip velocity (docs/performance.md, "The
+/// miner's TR-BDF2 steps").
 const NEWTON_TOLERANCE_FRACTION: f64 = 0.2;
 /// A stage whose residual is above this many Newton tolerances after the last iteration has not converged.
 const RESIDUAL_ACCEPT_FACTOR: f64 = 0.5;
@@ -105,9 +103,7 @@ impl Miner {
         let end = duration_s * (1.0 - 1e-12);
         while elapsed < end {
             let planned = if self.next_dt_s > 0.0 { self.next_dt_s.clamp(min_dt, max_dt) } else { min_dt };
-            // Equal steps over what is left, none longer than planned, so the last one is not a sliver.
-            let remaining = duration_s - elapsed;
-            let dt = remaining / (remaining / planned - 1e-9).ceil().max(1.0);
+            let dt = equal_step(duration_s - elapsed, planned);
             let before = self.state;
             let (info, error_m_s, end_acceleration) =
                 self.tr_bdf2_step(floor, command_m_s, dt, newton_tolerance_m_s)?;
@@ -161,17 +157,7 @@ impl Miner {
         // where this one starts from its end (the pose it was evaluated at is off by d h times its
         // extrapolation's error, O(h³)), with the external load's change since added.
         let k0 = match self.tr_bdf2_end.filter(|end| end.state == start && end.current_m_s == self.current_m_s) {
-            Some(end) => {
-                let mut jump = Vector6::zeros();
-                let rotation = *start.orientation.to_rotation_matrix().matrix();
-                if let Some(e) = &self.external {
-                    add_point_force(&mut jump, &rotation, &e.point_body_m, &e.force_world_n);
-                }
-                if let Some(e) = &end.external {
-                    add_point_force(&mut jump, &rotation, &e.point_body_m, &(-e.force_world_n));
-                }
-                end.acceleration + jump.component_div(&mass)
-            }
+            Some(end) => end.acceleration + self.external_load_change(&start, &end.external).component_div(&mass),
             None => {
                 let buffer = std::mem::take(&mut self.pose_buffer);
                 let pose = self.pose_terms(floor, buffer);
@@ -185,8 +171,8 @@ impl Miner {
         // Trapezoidal stage to t + γh.
         let track_speed_start = self.state.track_speed_m_s;
         let mut info = self.advance_drive(command_m_s, GAMMA * dt_s);
-        // Explicit Euler from the start: in these runs a closer first start than the last step's velocity
-        // change extrapolated.
+        // Explicit Euler from the start: a closer first start than the last step's velocity change
+        // extrapolated (docs/performance.md).
         let predicted_gamma = u0 + k0 * (GAMMA * dt_s);
         let drive_guess = self.drive_guess(&start, &u0, track_speed_start);
         self.set_pose(&start, &(u0 + predicted_gamma), D * dt_s);
@@ -238,24 +224,6 @@ impl Miner {
         let s = &mut self.state;
         s.position_m = start.position_m + mean_u.fixed_rows::<3>(0) * dt_s;
         s.orientation = crate::math::turned_by(&start.orientation, &(mean_u.fixed_rows::<3>(3) * dt_s));
-    }
-
-    /// Where the drive changed speed since `before_m_s`, the velocities of a body that keeps its slip: a
-    /// Newton start on the rising side of the traction hump ([`Miner::step`]'s too).
-    fn drive_guess(&self, at: &MinerState, u: &Vector6<f64>, before_m_s: [f64; 2]) -> Option<Vector6<f64>> {
-        let now = self.state.track_speed_m_s;
-        let change = [now[LEFT] - before_m_s[LEFT], now[RIGHT] - before_m_s[RIGHT]];
-        (change != [0.0, 0.0]).then(|| {
-            let forward = at.orientation * Vector3::x();
-            let spacing = self.params.track_y_m[LEFT] - self.params.track_y_m[RIGHT];
-            let dv = forward * (0.5 * (change[LEFT] + change[RIGHT]));
-            let mut guess = *u;
-            guess[0] += dv.x;
-            guess[1] += dv.y;
-            guess[2] += dv.z;
-            guess[5] += (change[RIGHT] - change[LEFT]) / spacing;
-            guess
-        })
     }
 
     /// Solves u − `base` − `dh_s` M⁻¹ (F(u) + gyroscopic(u)) = 0 at the state's pose and drive speeds by
