@@ -76,6 +76,23 @@ def test_a_training_config_takes_a_variants_kwargs_under_its_own_env_table(tmp_p
         config.load(base)
 
 
+def test_env_threads_are_overridden_by_the_rule_of_the_key_and_shared_out_by_the_benchmark(tmp_path, monkeypatch):
+    from deepsea_training import benchmark, config
+
+    base = tmp_path / "c.toml"
+    base.write_text('algorithm = "ppo"\ntimesteps = 10\nseed = 0\ntorch_threads = 1\nnum_envs = 1\nenv_threads = 1\n'
+                    '[checkpoints]\nevery_steps = 10\n[evaluation]\nevery_steps = 10\n')
+    assert config.load(base, env_threads=2).env_threads == 2
+    with pytest.raises(ConfigError, match="env_threads = 0: must be an integer >= 1"):
+        config.load(base, env_threads=0)
+    rllib = tmp_path / "r.toml"
+    rllib.write_text('algorithm = "rllib_ppo"\ntimesteps = 10\n')
+    with pytest.raises(ConfigError, match="--env-threads 2: only for SB3 configs"):
+        config.load(rllib, env_threads=2)
+    monkeypatch.setattr(benchmark.os, "sched_getaffinity", lambda pid: {0, 1})
+    assert [benchmark.env_threads_per_run(j) for j in (1, 2, 3)] == [2, 1, 1]
+
+
 def _processes_naming(text: str) -> list[str]:
     """The command lines of this machine's processes that contain ``text``."""
     found = []

@@ -101,6 +101,39 @@ fn seeded_random_environments_give_the_same_bits_on_one_and_two_threads() {
     assert_eq!(o1, o2);
 }
 
+/// A reset onto a new lane pattern in still water reuses the static shape its env solved before
+/// (physics::StaticStarts): the episode it starts has the bits of the same seed's reset in a fresh env,
+/// whatever that env ran before.
+#[test]
+fn a_reset_that_reuses_a_static_shape_starts_the_fresh_env_s_episode() {
+    let spec = EnvSpec {
+        system: paper_config(),
+        path: PathSource::Random(
+            LaneGeneratorSpec::from_file(&configs_dir().join("paths").join("random.toml")).unwrap(),
+        ),
+        env: env_config("{}"),
+        randomize: false,
+        action_mode: ActionMode::Direct,
+    };
+    let mut used = VecEnvCore::new(spec.clone(), 1, 1, Autoreset::Disabled, Some(3)).unwrap();
+    for _ in 0..5 {
+        used.step(&[0.8, 0.3, 0.1, -0.2]).unwrap();
+    }
+    used.reset_one(0, Some(11)).unwrap();
+    // Its first reset, from the same stream, solves the shape.
+    let mut fresh = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, Some(11)).unwrap();
+    assert_eq!(used.observations, fresh.observations);
+    let (a, b) = (&used.episodes[0].system, &fresh.episodes[0].system);
+    assert_eq!(a.chain.state.position_m, b.chain.state.position_m);
+    assert_eq!(a.chain.state.orientation, b.chain.state.orientation);
+    assert_eq!(a.miner.state.position_m, b.miner.state.position_m);
+    for _ in 0..3 {
+        used.step(&[0.5, -0.5, 0.0, 0.0]).unwrap();
+        fresh.step(&[0.5, -0.5, 0.0, 0.0]).unwrap();
+    }
+    assert_eq!(used.observations, fresh.observations);
+}
+
 #[test]
 fn next_step_autoreset_ends_with_the_last_observation_and_resets_in_the_following_step() {
     let mut spec = mode_i_core("{}").spec().clone();

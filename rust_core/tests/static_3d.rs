@@ -95,6 +95,29 @@ fn cross_current_shape_turns_with_the_problem() {
     }
 }
 
+/// An env's resets on new lane patterns in still water solve one in-plane problem, turned and moved: the
+/// shape kept from the first serves the others with the bits that solving each afresh gives (that the
+/// shape itself turns with the problem is the test above).
+#[test]
+fn a_kept_in_plane_shape_has_the_bits_of_a_fresh_solve() {
+    let config = deepsea_core::test_support::paper_config();
+    let depth = config.water.depth_m;
+    let mut starts = StaticStarts::default();
+    for (angle_deg, ship_x_m, ship_y_m) in [(0.0f64, 0.0, 0.0), (37.0, 120.5, -3.25), (200.0, -40.0, 77.0)] {
+        let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), angle_deg.to_radians());
+        let ship = Vector3::new(ship_x_m, ship_y_m, 0.0);
+        let end = ship + turn * Vector3::new(50.0, 0.0, -depth + 3.0);
+        let (kept, _) =
+            static_pipeline_reusing(&config, ship, CurrentProfile::still(), Some(end), &mut starts).unwrap();
+        let (fresh, _) = static_pipeline(&config, ship, CurrentProfile::still(), Some(end)).unwrap();
+        assert_eq!(kept.state.position_m, fresh.state.position_m, "turned by {angle_deg} deg");
+        assert_eq!(kept.state.orientation, fresh.state.orientation, "turned by {angle_deg} deg");
+        assert_eq!(kept.top.point_m, ship);
+        assert_eq!(kept.bottom.as_ref().map(|b| b.point_m), Some(end));
+    }
+    assert_eq!(starts.len(), 1, "the three starts are one in-plane problem");
+}
+
 /// Dynamic-relaxation reference: the static shape in a cross current and in a turning one, every hose
 /// body pushed 0.5 m further across (a smooth bump along the hose, so no joint opens), run by the
 /// dynamic model in the same current with extra damping (velocities relaxed at 0.05 1/s each step,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -90,14 +91,20 @@ def _finished(run: Path) -> bool:
     return meta.is_file() and json.loads(meta.read_text()).get("finished") is True and (run / MODEL).is_file()
 
 
+def env_threads_per_run(jobs: int) -> int:
+    """The env threads of each of ``jobs`` runs at once: the cores this process may use, shared out, so that
+    runs side by side do not oversubscribe them (a config's own env_threads is what one run alone uses)."""
+    return max(1, len(os.sched_getaffinity(0)) // jobs)
+
+
 def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | None, config_dir: Path | None,
-           log: Callable[[str], None], children: _Children) -> dict[str, Any]:
+           log: Callable[[str], None], children: _Children, env_threads: int) -> dict[str, Any]:
     """One run as its own ``deepsea train`` process (resumed when the folder holds an unfinished one)."""
     run = run_folder(out, variant, algorithm, seed)
     if _finished(run):
         return {"run": str(run), "status": "kept"}
     cmd = [sys.executable, "-m", "deepsea_gym", "train", "--config", str(config_file(variant, algorithm, config_dir)),
-           "--out", str(run), "--seed", str(seed), "--no-progress-bar"]
+           "--out", str(run), "--seed", str(seed), "--env-threads", str(env_threads), "--no-progress-bar"]
     if (run / META).is_file():
         cmd.append("--resume")
     elif timesteps is not None:
@@ -249,7 +256,8 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
         (Ctrl-C reaches every run), the set stops: no run is started or evaluated unfinished."""
         if stopping.is_set():
             return {"status": "interrupted"}
-        outcome = (_train(*task, out, (timesteps or {}).get(task[1]), config_dir, log, children) if train
+        outcome = (_train(*task, out, (timesteps or {}).get(task[1]), config_dir, log, children,
+                          env_threads_per_run(jobs)) if train
                    else {"status": "kept"})
         if outcome["status"] == "interrupted":
             stopping.set()

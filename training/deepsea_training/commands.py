@@ -37,6 +37,9 @@ class Train:
                        help="a training config file, or the name of one in the configs' train/ folder (ppo, sac, demo)")
         p.add_argument("--timesteps", type=int, default=None, metavar="N", help="override the config's timesteps")
         p.add_argument("--seed", type=int, default=None, metavar="N", help="override the config's seed")
+        p.add_argument("--env-threads", type=int, default=None, metavar="N",
+                       help="override the config's env_threads (SB3 configs; the trajectories are the same bits on "
+                            "any count)")
         p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run folder (default runs/<config name>)")
         p.add_argument("--resume", action="store_true",
                        help="continue the run in --out: an unfinished one to its planned steps (from its model.zip, "
@@ -65,7 +68,7 @@ class Train:
         from . import config, train
 
         source = config.locate(args.config)
-        cfg = config.load(source, timesteps=args.timesteps, seed=args.seed)
+        cfg = config.load(source, timesteps=args.timesteps, seed=args.seed, env_threads=args.env_threads)
         out = args.out if args.out is not None else Path("runs") / Path(args.config).stem
         if cfg.algorithm == config.RLLIB_ALGORITHM:
             from . import rllib

@@ -76,12 +76,18 @@ def locate(spec: str | Path, config_dir: str | Path | None = None) -> Path:
     return source.expanduser().absolute()
 
 
-def load(path: str | Path, timesteps: int | None = None, seed: int | None = None):
+def load(path: str | Path, timesteps: int | None = None, seed: int | None = None, env_threads: int | None = None):
     path = Path(path)
     raw = load_toml(path, "training config")
     if seed is not None:
         # --seed: the config's seed replaced, checked by the same rule.
         raw["seed"] = seed
+    if env_threads is not None:
+        if raw.get("algorithm") == RLLIB_ALGORITHM:
+            raise ConfigError(f"--env-threads {env_threads}: only for SB3 configs ({path} is rllib_ppo's, whose "
+                              "runners step their envs on one thread each)")
+        # --env-threads (how `deepsea benchmark` shares the cores among its runs): the same rule as the key's.
+        raw["env_threads"] = env_threads
     problems: list[str] = []
     env = dict(raw.get("env", {}))
     _unknown(problems, env, _ENV, "env.")

@@ -15,7 +15,7 @@ use crate::error::Result;
 use crate::physics::CurrentProfile;
 use crate::physics::Seafloor;
 use crate::physics::Ship;
-use crate::physics::{static_pipeline, Chain, Integrator, PipelineLayout};
+use crate::physics::{static_pipeline_reusing, Chain, Integrator, PipelineLayout, StaticStarts};
 use crate::physics::{AdaptiveStep, Miner, PointLoad, StepTally};
 
 #[derive(Debug, Clone)]
@@ -68,6 +68,19 @@ impl CoupledSystem {
         ship_xy_m: [f64; 2],
         current: CurrentProfile,
     ) -> Result<Self> {
+        Self::new_reusing(config, miner_xy_m, yaw_rad, ship_xy_m, current, &mut StaticStarts::default())
+    }
+
+    /// As [`CoupledSystem::new`], the pipeline's in-plane static shape taken from `starts` when solved
+    /// before ([`StaticStarts`]).
+    pub fn new_reusing(
+        config: &SystemConfig,
+        miner_xy_m: [f64; 2],
+        yaw_rad: f64,
+        ship_xy_m: [f64; 2],
+        current: CurrentProfile,
+        starts: &mut StaticStarts,
+    ) -> Result<Self> {
         let attachment_body_m = Vector3::from(config.coupling.attachment_body_m);
         let floor = Seafloor::flat_at_depth(config.water.depth_m);
         let mut miner = Miner::new(config);
@@ -76,7 +89,7 @@ impl CoupledSystem {
         let anchor = miner.state.position_m + miner.state.orientation * attachment_body_m;
         let ship = Ship::new(&config.ship, ship_xy_m[0], ship_xy_m[1]);
         let (top, _) = ship.hang_off(0.0);
-        let (chain, layout) = static_pipeline(config, top, current, Some(anchor))?;
+        let (chain, layout) = static_pipeline_reusing(config, top, current, Some(anchor), starts)?;
         let pipe_dt_s = config.solver.pipe_dt_s;
         let miner_substeps = substeps(pipe_dt_s, config.solver.dt_s);
         let cruise_substeps = substeps(pipe_dt_s, config.solver.miner_cruise_dt_s);

@@ -8,7 +8,7 @@ use super::config::{EnvSpec, PathSource};
 use super::randomize::draw;
 use crate::config::SeaSpectrum;
 use crate::error::Result;
-use crate::physics::CurrentProfile;
+use crate::physics::{CurrentProfile, StaticStarts};
 use crate::system::Episode;
 
 /// An episode's path: the fixed one, or one the lane generator makes from a seed drawn from `rng`, with
@@ -32,7 +32,11 @@ fn draw_seed(rng: &mut ChaCha8Rng) -> u64 {
 
 /// Draws an episode's path and conditions from `rng` and builds its start; also the seed of a drawn
 /// path (None for a fixed one).
-pub(super) fn draw_episode(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> Result<(Episode, Option<u64>)> {
+pub(super) fn draw_episode(
+    spec: &EnvSpec,
+    rng: &mut ChaCha8Rng,
+    starts: &mut StaticStarts,
+) -> Result<(Episode, Option<u64>)> {
     let (path, path_seed) = draw_path(spec, rng);
     let mut config = spec.system.clone();
     let (mut lateral, mut heading_offset, mut current) = (0.0, 0.0, CurrentProfile::still());
@@ -69,5 +73,5 @@ pub(super) fn draw_episode(spec: &EnvSpec, rng: &mut ChaCha8Rng) -> Result<(Epis
             current = CurrentProfile::linear_in_depth(speed, bottom, direction, turn_deg, config.water.depth_m);
         }
     }
-    Ok((Episode::with_offset(&config, path, current, lateral, heading_offset)?, path_seed))
+    Ok((Episode::with_offset_reusing(&config, path, current, lateral, heading_offset, starts)?, path_seed))
 }

@@ -15,7 +15,7 @@ use super::episode::{draw_episode, draw_path};
 use super::reward::{reward, RewardInputs, RewardTerms};
 use super::termination::StallWindow;
 use crate::error::{ConfigError, Error, Result};
-use crate::physics::CurrentProfile;
+use crate::physics::{CurrentProfile, StaticStarts};
 use crate::system::WorkerPool;
 use crate::system::{Episode, Status};
 
@@ -59,6 +59,9 @@ struct Slot {
     reset_pending: bool,
     /// A start given from outside (a sweep's episode), which every reset of this env returns to.
     fixed: Option<Box<Episode>>,
+    /// The static shapes this env's resets solved, which the next resets reuse when their start is the
+    /// same one turned (a new lane pattern in still water).
+    static_starts: StaticStarts,
 }
 
 /// Where an environment's episode stands (the progress keys of the env's info).
@@ -193,6 +196,7 @@ impl VecEnvCore {
                     reset_redraw_reason: String::new(),
                     reset_pending: false,
                     fixed: None,
+                    static_starts: StaticStarts::default(),
                 }
             })
             .collect();
@@ -455,7 +459,7 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
         slot.reset_redraws = 0;
         slot.reset_redraw_reason.clear();
         loop {
-            match draw_episode(spec, &mut slot.rng) {
+            match draw_episode(spec, &mut slot.rng, &mut slot.static_starts) {
                 Err(Error::Simulation(msg)) if spec.randomize && slot.reset_redraws + 1 < MAX_RESET_DRAWS => {
                     slot.reset_redraws += 1;
                     slot.reset_redraw_reason = msg;
@@ -468,7 +472,14 @@ fn reset_slot(shared: &Shared, slot: &mut Slot) -> Result<(Episode, [f32; OBS])>
                         format!("{MAX_RESET_DRAWS} randomised starts failed, started unrandomised; the last: {msg}");
                     let (path, path_seed) = draw_path(spec, &mut slot.rng);
                     slot.episode_seed_path = path_seed;
-                    break Episode::new(&spec.system, path, CurrentProfile::still())?;
+                    break Episode::with_offset_reusing(
+                        &spec.system,
+                        path,
+                        CurrentProfile::still(),
+                        0.0,
+                        0.0,
+                        &mut slot.static_starts,
+                    )?;
                 }
                 other => {
                     let (e, path_seed) = other?;

@@ -4,9 +4,9 @@
 use crate::config::SystemConfig;
 use crate::error::{Error, Result};
 use crate::math::{unwrap_rad, wrap_angle_rad};
-use crate::physics::CoupledSystem;
 use crate::physics::CurrentProfile;
 use crate::physics::StepTally;
+use crate::physics::{CoupledSystem, StaticStarts};
 use crate::system::BaselineController;
 use crate::system::{read_limits, LimitMonitor, LimitReading, Violation};
 use crate::system::{MiningPath, Projection};
@@ -139,6 +139,19 @@ impl Episode {
         lateral_m: f64,
         heading_offset_rad: f64,
     ) -> Result<Self> {
+        Self::with_offset_reusing(config, path, current, lateral_m, heading_offset_rad, &mut StaticStarts::default())
+    }
+
+    /// As [`Episode::with_offset`], the pipeline's in-plane static shape taken from `starts` when solved
+    /// before (an env's resets keep theirs).
+    pub fn with_offset_reusing(
+        config: &SystemConfig,
+        path: MiningPath,
+        current: CurrentProfile,
+        lateral_m: f64,
+        heading_offset_rad: f64,
+        starts: &mut StaticStarts,
+    ) -> Result<Self> {
         let (start, heading) = path.point_at(0.0);
         let miner_xy = [start[0] - lateral_m * heading.sin(), start[1] + lateral_m * heading.cos()];
         let trail = config.controller.buffer_trail_distance_m;
@@ -146,7 +159,7 @@ impl Episode {
         // vertical plane: the static solver converges only in such a plane (static_pipeline).
         let miner_heading = heading + heading_offset_rad;
         let ship = [miner_xy[0] - trail * miner_heading.cos(), miner_xy[1] - trail * miner_heading.sin()];
-        let system = CoupledSystem::new(config, miner_xy, heading + heading_offset_rad, ship, current)?;
+        let system = CoupledSystem::new_reusing(config, miner_xy, heading + heading_offset_rad, ship, current, starts)?;
         let first_turn_s_m = path.first_turn_start_m();
         let mut episode = Episode {
             at: path.project_within(start, 0.0, PROJECTION_WINDOW_M),

@@ -43,7 +43,9 @@ pub use self::build::{
     PipelineLayout,
 };
 pub use self::loads::rotational_spring_moment;
-pub use self::statics::{cable_shape, solve_static_to_anchor, static_pipeline, CableShape};
+pub use self::statics::{
+    cable_shape, solve_static_to_anchor, static_pipeline, static_pipeline_reusing, CableShape, StaticStarts,
+};
 pub use crate::math::rotation_vector;
 
 /// A body's axis, its local x, in the world frame: from its top joint towards its bottom.
@@ -339,6 +341,17 @@ impl Chain {
             joint.reference = turn * joint.reference;
         }
         self.ocean.current = self.ocean.current.turned(angle_rad);
+        self.invalidate_jacobian();
+    }
+
+    /// Moves the whole chain, its end joints with it, by the horizontal `shift_m` (its z is ignored): the
+    /// loads depend on height (the current, the seafloor) but not on where in the plane the chain is.
+    pub fn shift_horizontally(&mut self, shift_m: Vector3<f64>) {
+        let shift = Vector3::new(shift_m.x, shift_m.y, 0.0);
+        self.state.position_m.iter_mut().for_each(|p| *p += shift);
+        for joint in std::iter::once(&mut self.top).chain(self.bottom.as_mut()) {
+            joint.point_m += shift;
+        }
         self.invalidate_jacobian();
     }
 

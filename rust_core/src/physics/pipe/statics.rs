@@ -149,8 +149,20 @@ pub fn static_pipeline(
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
 ) -> Result<(Chain, PipelineLayout)> {
+    static_pipeline_reusing(config, ship_point, current, hose_end, &mut StaticStarts::default())
+}
+
+/// As [`static_pipeline`], taking the in-plane shape from `starts` when it holds one for the same inputs,
+/// and keeping a new one there.
+pub fn static_pipeline_reusing(
+    config: &SystemConfig,
+    ship_point: Vector3<f64>,
+    current: CurrentProfile,
+    hose_end: Option<Vector3<f64>>,
+    starts: &mut StaticStarts,
+) -> Result<(Chain, PipelineLayout)> {
     // Formatted only on failure: every reset of a randomised env comes through here.
-    static_pipeline_unnamed(config, ship_point, current.clone(), hose_end).map_err(|e| match e {
+    static_pipeline_unnamed(config, ship_point, current.clone(), hose_end, starts).map_err(|e| match e {
         Error::Simulation(message) => {
             Error::Simulation(format!("{message}; with {}", static_inputs(config, ship_point, &current, hose_end)))
         }
@@ -185,11 +197,78 @@ fn static_inputs(
     text
 }
 
+/// The grid, m, that the in-plane problem's span (the hose end's distance from the ship and its drop) is
+/// rounded to before it is solved: the same start turned to another heading differs in the last bits of
+/// its span, and rounded it is one problem, solved once ([`StaticStarts`]). A millionth of a micrometre
+/// is far below anything the static shape or the joints' springs resolve.
+const IN_PLANE_SPAN_GRID_M: f64 = 1e-9;
+
+/// How many in-plane shapes [`StaticStarts`] keeps: an env in still water needs one; more only serve
+/// envs whose starts move (randomised offsets and sediments), which rarely repeat.
+const MAX_STATIC_STARTS: usize = 4;
+
+/// The inputs that fix an in-plane static shape, which is solved with the ship at the origin.
+#[derive(Debug, Clone, PartialEq)]
+struct InPlaneProblem {
+    config: SystemConfig,
+    ship_z_m: f64,
+    span_m: f64,
+    drop_m: f64,
+    current: CurrentProfile,
+}
+
+/// In-plane static shapes already solved, by the inputs that fix them. Every reset of an env in still
+/// water on a new lane pattern solves the same shape turned to the path's heading; kept here, it is solved
+/// once. The shape is always solved from the problem alone (at the origin, from the rounded span), so a
+/// shape taken from here has the bits that solving it again would give: results never depend on what was
+/// solved before.
+#[derive(Debug, Clone, Default)]
+pub struct StaticStarts {
+    solved: std::collections::VecDeque<(InPlaneProblem, Chain, PipelineLayout)>,
+}
+
+impl StaticStarts {
+    /// How many shapes are kept.
+    pub fn len(&self) -> usize {
+        self.solved.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.solved.is_empty()
+    }
+
+    fn solved(&mut self, problem: &InPlaneProblem) -> Option<(Chain, PipelineLayout)> {
+        self.solved.iter().find(|(p, _, _)| p == problem).map(|(_, c, l)| (c.clone(), *l))
+    }
+
+    fn keep(&mut self, problem: InPlaneProblem, chain: &Chain, layout: PipelineLayout) {
+        if self.solved.len() == MAX_STATIC_STARTS {
+            self.solved.pop_front();
+        }
+        self.solved.push_back((problem, chain.clone(), layout));
+    }
+}
+
+/// The in-plane static shape: the pipeline hanging from `ship_point` with the hose's end held at `anchor`,
+/// in the plane of world x through the ship, under `current` (its components along that plane).
+fn solve_in_plane(
+    config: &SystemConfig,
+    ship_point: Vector3<f64>,
+    anchor: Vector3<f64>,
+    current: &CurrentProfile,
+) -> Result<(Chain, PipelineLayout)> {
+    let (mut chain, layout) = build_pipeline(config, ship_point, current.projected_xz(), true);
+    attach_hose_end(&mut chain, &layout, config, anchor)?;
+    solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
+    Ok((chain, layout))
+}
+
 fn static_pipeline_unnamed(
     config: &SystemConfig,
     ship_point: Vector3<f64>,
     current: CurrentProfile,
     hose_end: Option<Vector3<f64>>,
+    starts: &mut StaticStarts,
 ) -> Result<(Chain, PipelineLayout)> {
     // The in-plane problem first: the shape in the vertical plane through ship and hose end under the
     // current's components along that plane, solved with the end put exactly in the plane of world x
@@ -198,29 +277,58 @@ fn static_pipeline_unnamed(
     // continuation: the in-plane shape is an equilibrium but not a stable one (a lateral swing of the
     // hose's arch grows at 0.12 1/s: the in_plane_stability study of rust_core/examples/
     // static_3d_studies.rs), so plain Newton from it wanders.
-    let (azimuth_rad, anchor_in_plane) = match hose_end {
+    match hose_end {
         Some(end) => {
             let d = end - ship_point;
             let horizontal = d.x.hypot(d.y);
-            let azimuth = if horizontal > 1e-9 { d.y.atan2(d.x) } else { 0.0 };
-            (azimuth, Some(ship_point + Vector3::new(horizontal, 0.0, d.z)))
-        }
-        None => (0.0, None),
-    };
-    let in_plane = current.turned(-azimuth_rad);
-    let crosses = in_plane.crosses_xz();
-    let (mut chain, layout) = build_pipeline(config, ship_point, in_plane.projected_xz(), hose_end.is_some());
-    match (hose_end, anchor_in_plane) {
-        (Some(end), Some(anchor)) => {
-            attach_hose_end(&mut chain, &layout, config, anchor)?;
-            solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
-            if azimuth_rad != 0.0 {
-                chain.turn_about_vertical(ship_point, azimuth_rad);
-                // The end where it was asked to be (the turn leaves it a rounding error away).
+            let azimuth_rad = if horizontal > 1e-9 { d.y.atan2(d.x) } else { 0.0 };
+            let in_plane = current.turned(-azimuth_rad);
+            let crosses = in_plane.crosses_xz();
+            let (mut chain, layout) = if crosses {
+                // The 3D solve that follows starts from this shape, and near the ship it can depend on
+                // the shape's last bits (the hard starts of tests/static_3d.rs): solved where it stands,
+                // as before, and not kept.
+                let anchor = ship_point + Vector3::new(horizontal, 0.0, d.z);
+                let (mut chain, layout) = solve_in_plane(config, ship_point, anchor, &in_plane)?;
+                if azimuth_rad != 0.0 {
+                    chain.turn_about_vertical(ship_point, azimuth_rad);
+                    // The end where it was asked to be (the turn leaves it a rounding error away).
+                    if let Some(b) = chain.bottom.as_mut() {
+                        b.point_m = end;
+                    }
+                }
+                (chain, layout)
+            } else {
+                let on_grid = |x: f64| (x / IN_PLANE_SPAN_GRID_M).round() * IN_PLANE_SPAN_GRID_M;
+                let problem = InPlaneProblem {
+                    config: config.clone(),
+                    ship_z_m: ship_point.z,
+                    span_m: on_grid(horizontal),
+                    drop_m: on_grid(-d.z),
+                    current: in_plane,
+                };
+                let origin = Vector3::new(0.0, 0.0, ship_point.z);
+                let (mut chain, layout) = match starts.solved(&problem) {
+                    Some(solved) => solved,
+                    None => {
+                        let anchor = origin + Vector3::new(problem.span_m, 0.0, -problem.drop_m);
+                        let solved = solve_in_plane(config, origin, anchor, &problem.current)?;
+                        starts.keep(problem, &solved.0, solved.1);
+                        solved
+                    }
+                };
+                if azimuth_rad != 0.0 {
+                    chain.turn_about_vertical(origin, azimuth_rad);
+                }
+                chain.shift_horizontally(ship_point - origin);
+                // The ends where they were asked to be (the turn, the shift and the span's grid leave them
+                // a rounding error away).
+                chain.top.point_m = ship_point;
                 if let Some(b) = chain.bottom.as_mut() {
                     b.point_m = end;
                 }
-            }
+                (chain, layout)
+            };
             // The current as given (the turn gives back the in-plane one, up to rounding).
             chain.ocean.current = current.clone();
             if crosses {
@@ -249,14 +357,16 @@ fn static_pipeline_unnamed(
                 chain.contact = contact;
                 outcome?;
             }
+            Ok((chain, layout))
         }
-        _ => {
+        None => {
+            let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(0.0).projected_xz(), false);
             chain.ocean.current = current;
             prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
             chain.solve_static(50)?;
+            Ok((chain, layout))
         }
     }
-    Ok((chain, layout))
 }
 
 /// Iterations allowed to each stage of the 3D static solve from the in-plane shape: near-still water with
