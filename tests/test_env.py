@@ -318,10 +318,15 @@ def test_gymnasium_vector_env_same_step_autoreset():
 
 
 @pytest.mark.slow
-def test_bench_env_reports_native_and_dummy_throughput():
-    proc = run_cli("bench", "env", "--json", "--steps", "2")
+def test_bench_env_reports_native_and_dummy_throughput(tmp_path):
+    # On another system file, whose miner integrator the report names.
+    paper = (deepsea_gym.default_config_dir() / "system" / "paper.toml").read_text()
+    system = tmp_path / "paper_tr_bdf2.toml"
+    system.write_text(paper.replace('miner_integrator = "backward_euler"', 'miner_integrator = "tr_bdf2"'))
+    proc = run_cli("bench", "env", "--json", "--steps", "2", "--system", system)
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
+    assert report["system"] == str(system) and report["miner_integrator"] == "tr_bdf2"
     assert [r["num_envs"] for r in report["native"]] == [1, 16, 64]
     assert report["dummy_vec_env_16_steps_per_s"] > 0 and report["ratio_16"] > 0
     assert report["native_16_random_actions_steps_per_s"] > 0

@@ -122,6 +122,7 @@ def test_bench_system_reports_single_and_batch_throughput():
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
     assert report["sim_s_per_wall_s"] > 0 and report["threads"] == 1
+    assert report["miner_integrator"] == "backward_euler"
     assert [(row["n"], row["threads"]) for row in report["batch"]] == [(1, 1), (1, 2), (8, 1), (8, 2), (64, 1), (64, 2)]
     assert all(row["system_s_per_wall_s"] > 0 for row in report["batch"])
     by_round = report["batch_64_on_2_threads_over_batch_64_on_1_thread_by_round"]

@@ -257,6 +257,11 @@ impl VecEnvCore {
         Ok(pythonize::pythonize(py, &self.inner.spec().env)?)
     }
 
+    /// The resolved system config the envs run, overrides applied, as a dict.
+    fn system_config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pythonize::pythonize(py, &self.inner.spec().system)?)
+    }
+
     /// Resets every env (with one seed per env, or continuing their streams); returns the observations.
     #[pyo3(signature = (seeds = None))]
     fn reset<'py>(

@@ -86,6 +86,7 @@ class _SystemBenchOutput(TypedDict):
     miner_cruise_dt_s: float
     miner_step_tolerance_m_s: float
     miner_min_dt_s: float
+    miner_integrator: str
     miner_cruising_share: float
     warm_up_s: float
     repeats: int
@@ -372,6 +373,9 @@ class VecEnvCore:
     def env_config(self) -> dict[str, Any]:
         """The resolved env config (control_dt_s, max_episode_steps, reward, hose_band, randomize,
         residual, cost, termination, task), the keys of configs/env/mining.toml."""
+    def system_config(self) -> dict[str, Any]:
+        """The resolved system config the envs run (the sections of configs/system/paper.toml), overrides
+        applied."""
     def reset(self, seeds: list[int] | None = None) -> npt.NDArray[np.float32]:
         """Shape (num_envs, observations)."""
     def reset_one(self, index: int, seed: int | None = None) -> npt.NDArray[np.float32]: ...

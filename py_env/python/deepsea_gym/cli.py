@@ -209,7 +209,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.component == "env":
         from .bench import bench_env
 
-        result = bench_env(steps=args.steps if args.steps is not None else 100, config_dir=config_dir)
+        result = bench_env(steps=args.steps if args.steps is not None else 100, config_dir=config_dir,
+                           system=args.system)
         if args.json:
             print(json.dumps(result))
         else:
@@ -218,7 +219,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
                       f"{row['steps_per_s']:7.0f} env-steps/s")
             print(f"env: native vector env, 16 envs on {result['threads']} threads, uniform random actions: "
                   f"{result['native_16_random_actions_steps_per_s']:7.0f} env-steps/s (the miner turning throughout), "
-                  f"{result['random_over_straight_16']:.2f}x the straight tow's")
+                  f"{result['random_over_straight_16']:.2f}x the straight tow's (system {result['system']}, miner "
+                  f"integrator {result['miner_integrator']})")
             print(f"env: SB3 DummyVecEnv over the single env, 16 envs: {result['dummy_vec_env_16_steps_per_s']:7.0f} "
                   f"env-steps/s; native / dummy at 16: {result['ratio_16']:.1f}x "
                   f"(control step {result['control_dt_s']:g} s, {result['steps']} steps)")
@@ -253,7 +255,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             print(
                 f"system: {result['sim_s_per_wall_s']:.0f} sim-s per wall-s ({result['components']}, "
                 f"path {result['path']} from t = {result['warm_up_s']:.0f} s for {result['sim_duration_s']:.0f} s, "
-                f"pipe dt {result['pipe_dt_s']:g} s, miner {miner_steps} "
+                f"pipe dt {result['pipe_dt_s']:g} s, miner {miner_steps}, {result['miner_integrator']} "
                 f"({result['miner_cruise_dt_s']:g} s cruising, {100 * result['miner_cruising_share']:.0f} % of "
                 "steps), 1 thread)"
             )
@@ -428,7 +430,8 @@ def build_parser(plugins: dict[str, Any] | None = None) -> argparse.ArgumentPars
     p.add_argument(
         "--episodes", type=int, default=48, metavar="N", help="sweep: episodes run by each engine (default 48)"
     )
-    p.add_argument("--system", default="paper", help="system config name (default paper)")
+    p.add_argument("--system", default="paper",
+                   help="miner, pipe, system, env, static: the system config, a name or a file (default paper)")
     p.add_argument("--config-dir", type=Path, default=None, metavar="D", help=config_help)
     p.set_defaults(func=cmd_bench)
 

@@ -167,6 +167,8 @@ pub struct SystemBenchReport {
     /// steps; both 0 with fixed `miner_dt_s` steps.
     pub miner_step_tolerance_m_s: f64,
     pub miner_min_dt_s: f64,
+    /// `solver.miner_integrator`: "backward_euler" or "tr_bdf2".
+    pub miner_integrator: crate::config::MinerIntegrator,
     /// The share of the timed pipeline steps in which the miner cruised.
     pub miner_cruising_share: f64,
     /// Simulated time run untimed first, past the start ramp and the first Jacobians.
@@ -331,6 +333,7 @@ pub fn bench_system(
         miner_cruise_dt_s: config.solver.miner_cruise_dt_s,
         miner_step_tolerance_m_s: adaptive.map_or(0.0, |a| a.tolerance_m_s),
         miner_min_dt_s: adaptive.map_or(0.0, |a| a.min_dt_s),
+        miner_integrator: config.solver.miner_integrator,
         miner_cruising_share: cruising as f64 / taken.max(1) as f64,
         warm_up_s: warm.time_s(),
         repeats: REPEATS,
