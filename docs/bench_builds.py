@@ -54,13 +54,16 @@ def one_run(build: str, baseline: Path, timesteps: int, train_config: str | Path
                          env=env, capture_output=True, text=True, check=False)
     if out.returncode != 0:
         sys.exit(f"{build} run failed:\n{out.stderr[-3000:]}")
-    result = json.loads(out.stdout.strip().splitlines()[-1])
-    expected = baseline / "src" if build == "baseline" else None
+    lines = out.stdout.strip().splitlines()
+    if not lines:
+        sys.exit(f"{build} run printed nothing:\n{out.stderr[-3000:]}")
+    result = json.loads(lines[-1])
+    # Each build's own package, or the ratio compares the wrong builds: the baseline's from its folder,
+    # this checkout's from its own source tree (an editable install), not a wheel left in site-packages.
+    expected = baseline / "src" if build == "baseline" else REPO / "py_env" / "python"
     loaded = Path(result["deepsea_gym_file"]).resolve()
-    if expected is not None and expected.resolve() not in loaded.parents:
-        sys.exit(f"the baseline run loaded {loaded}, not the package under {expected}")
-    if expected is None and (baseline / "src").resolve() in loaded.parents:
-        sys.exit(f"this checkout's run loaded the baseline's package {loaded}")
+    if expected.resolve() not in loaded.parents:
+        sys.exit(f"the {build} run loaded {loaded}, not the package under {expected}")
     return result
 
 

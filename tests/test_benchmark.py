@@ -89,8 +89,9 @@ def test_env_threads_are_overridden_by_the_rule_of_the_key_and_shared_out_by_the
     rllib.write_text('algorithm = "rllib_ppo"\ntimesteps = 10\n')
     with pytest.raises(ConfigError, match="--env-threads 2: only for SB3 configs"):
         config.load(rllib, env_threads=2)
-    monkeypatch.setattr(benchmark.os, "sched_getaffinity", lambda pid: {0, 1})
-    assert [benchmark.env_threads_per_run(j) for j in (1, 2, 3)] == [2, 1, 1]
+    monkeypatch.setattr(benchmark.os, "sched_getaffinity", lambda pid: set(range(8)), raising=False)
+    assert [benchmark.env_threads_per_run(j, 16) for j in (1, 2, 3, 9)] == [8, 4, 2, 1]
+    assert benchmark.env_threads_per_run(1, 4) == 4
 
 
 def _processes_naming(text: str) -> list[str]:

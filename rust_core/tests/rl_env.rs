@@ -120,6 +120,7 @@ fn a_reset_that_reuses_a_static_shape_starts_the_fresh_env_s_episode() {
         used.step(&[0.8, 0.3, 0.1, -0.2]).unwrap();
     }
     used.reset_one(0, Some(11)).unwrap();
+    assert_eq!(used.static_shapes_kept(0), 1, "the second reset reused the first one's shape");
     // Its first reset, from the same stream, solves the shape.
     let mut fresh = VecEnvCore::new(spec, 1, 1, Autoreset::Disabled, Some(11)).unwrap();
     assert_eq!(used.observations, fresh.observations);

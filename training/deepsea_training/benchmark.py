@@ -91,19 +91,23 @@ def _finished(run: Path) -> bool:
     return meta.is_file() and json.loads(meta.read_text()).get("finished") is True and (run / MODEL).is_file()
 
 
-def env_threads_per_run(jobs: int) -> int:
+def env_threads_per_run(jobs: int, num_envs: int) -> int:
     """The env threads of each of ``jobs`` runs at once: the cores this process may use, shared out, so that
-    runs side by side do not oversubscribe them (a config's own env_threads is what one run alone uses)."""
-    return max(1, len(os.sched_getaffinity(0)) // jobs)
+    runs side by side do not oversubscribe them (a config's own env_threads is what one run alone uses), and
+    no more than the run's envs."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(num_envs, cores // jobs))
 
 
 def _train(variant: str, algorithm: str, seed: int, out: Path, timesteps: int | None, config_dir: Path | None,
-           log: Callable[[str], None], children: _Children, env_threads: int) -> dict[str, Any]:
+           log: Callable[[str], None], children: _Children, jobs: int) -> dict[str, Any]:
     """One run as its own ``deepsea train`` process (resumed when the folder holds an unfinished one)."""
     run = run_folder(out, variant, algorithm, seed)
     if _finished(run):
         return {"run": str(run), "status": "kept"}
-    cmd = [sys.executable, "-m", "deepsea_gym", "train", "--config", str(config_file(variant, algorithm, config_dir)),
+    config = config_file(variant, algorithm, config_dir)
+    env_threads = env_threads_per_run(jobs, load_config(config).num_envs)
+    cmd = [sys.executable, "-m", "deepsea_gym", "train", "--config", str(config),
            "--out", str(run), "--seed", str(seed), "--env-threads", str(env_threads), "--no-progress-bar"]
     if (run / META).is_file():
         cmd.append("--resume")
@@ -257,7 +261,7 @@ def run_benchmark(out: Path, variants_: list[str] | None = None, algorithms: lis
         if stopping.is_set():
             return {"status": "interrupted"}
         outcome = (_train(*task, out, (timesteps or {}).get(task[1]), config_dir, log, children,
-                          env_threads_per_run(jobs)) if train
+                          min(jobs, len(tasks))) if train
                    else {"status": "kept"})
         if outcome["status"] == "interrupted":
             stopping.set()

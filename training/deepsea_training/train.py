@@ -360,6 +360,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress_bar: bool, overwr
         "num_envs": cfg.num_envs,
         "seed": cfg.seed,
         "torch_threads": cfg.torch_threads,
+        "env_threads": cfg.env_threads,
         "learning_curve_end": [],
         "resumed": resume,
         "initialised_from": initialised_from if init is not None else previous.get("initialised_from"),

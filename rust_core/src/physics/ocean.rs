@@ -83,6 +83,14 @@ impl CurrentProfile {
         self.points.iter().any(|(_, v)| v.y.abs() > 1e-12 * v.norm())
     }
 
+    /// Every depth and velocity the same to the bit (-0.0 is not 0.0): whether a solve from `other` is a
+    /// solve from `self`.
+    pub fn same_bits(&self, other: &Self) -> bool {
+        let bits = |(d, v): &(f64, Vector3<f64>)| [d.to_bits(), v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+        self.points.len() == other.points.len()
+            && self.points.iter().zip(&other.points).all(|(a, b)| bits(a) == bits(b))
+    }
+
     pub fn is_still(&self) -> bool {
         self.points.iter().all(|(_, v)| *v == Vector3::zeros())
     }

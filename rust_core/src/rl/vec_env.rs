@@ -430,6 +430,11 @@ impl VecEnvCore {
             .collect()
     }
 
+    /// How many static shapes env `i` keeps for its resets to reuse.
+    pub fn static_shapes_kept(&self, i: usize) -> usize {
+        self.slots[i].static_starts.len()
+    }
+
     pub fn path_seed(&self, i: usize) -> Option<u64> {
         self.slots[i].episode_seed_path
     }

@@ -203,18 +203,30 @@ fn static_inputs(
 /// is far below anything the static shape or the joints' springs resolve.
 const IN_PLANE_SPAN_GRID_M: f64 = 1e-9;
 
-/// How many in-plane shapes [`StaticStarts`] keeps: an env in still water needs one; more only serve
-/// envs whose starts move (randomised offsets and sediments), which rarely repeat.
+/// How many in-plane shapes [`StaticStarts`] keeps: an env in still water needs one. A randomised env's
+/// draws (sediment, heave, current) change the problem at every reset, so more would seldom be used.
 const MAX_STATIC_STARTS: usize = 4;
 
 /// The inputs that fix an in-plane static shape, which is solved with the ship at the origin.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 struct InPlaneProblem {
     config: SystemConfig,
     ship_z_m: f64,
     span_m: f64,
     drop_m: f64,
+    /// The current's components along the plane (what the solve reads).
     current: CurrentProfile,
+}
+
+impl InPlaneProblem {
+    /// The same problem: the numbers to the bit, so that a kept shape is what this problem's solve gives
+    /// (the config by its values: one env's config is one value).
+    fn is(&self, other: &Self) -> bool {
+        [self.ship_z_m, self.span_m, self.drop_m].map(f64::to_bits)
+            == [other.ship_z_m, other.span_m, other.drop_m].map(f64::to_bits)
+            && self.current.same_bits(&other.current)
+            && self.config == other.config
+    }
 }
 
 /// In-plane static shapes already solved, by the inputs that fix them. Every reset of an env in still
@@ -238,7 +250,7 @@ impl StaticStarts {
     }
 
     fn solved(&mut self, problem: &InPlaneProblem) -> Option<(Chain, PipelineLayout)> {
-        self.solved.iter().find(|(p, _, _)| p == problem).map(|(_, c, l)| (c.clone(), *l))
+        self.solved.iter().find(|(p, _, _)| p.is(problem)).map(|(_, c, l)| (c.clone(), *l))
     }
 
     fn keep(&mut self, problem: InPlaneProblem, chain: &Chain, layout: PipelineLayout) {
@@ -250,14 +262,14 @@ impl StaticStarts {
 }
 
 /// The in-plane static shape: the pipeline hanging from `ship_point` with the hose's end held at `anchor`,
-/// in the plane of world x through the ship, under `current` (its components along that plane).
+/// in the plane of world x through the ship, under `along_plane` (a current with no component across it).
 fn solve_in_plane(
     config: &SystemConfig,
     ship_point: Vector3<f64>,
     anchor: Vector3<f64>,
-    current: &CurrentProfile,
+    along_plane: CurrentProfile,
 ) -> Result<(Chain, PipelineLayout)> {
-    let (mut chain, layout) = build_pipeline(config, ship_point, current.projected_xz(), true);
+    let (mut chain, layout) = build_pipeline(config, ship_point, along_plane, true);
     attach_hose_end(&mut chain, &layout, config, anchor)?;
     solve_static_to_anchor(&mut chain, anchor, 4, 80)?;
     Ok((chain, layout))
@@ -289,7 +301,7 @@ fn static_pipeline_unnamed(
                 // the shape's last bits (the hard starts of tests/static_3d.rs): solved where it stands,
                 // as before, and not kept.
                 let anchor = ship_point + Vector3::new(horizontal, 0.0, d.z);
-                let (mut chain, layout) = solve_in_plane(config, ship_point, anchor, &in_plane)?;
+                let (mut chain, layout) = solve_in_plane(config, ship_point, anchor, in_plane.projected_xz())?;
                 if azimuth_rad != 0.0 {
                     chain.turn_about_vertical(ship_point, azimuth_rad);
                     // The end where it was asked to be (the turn leaves it a rounding error away).
@@ -305,14 +317,14 @@ fn static_pipeline_unnamed(
                     ship_z_m: ship_point.z,
                     span_m: on_grid(horizontal),
                     drop_m: on_grid(-d.z),
-                    current: in_plane,
+                    current: in_plane.projected_xz(),
                 };
                 let origin = Vector3::new(0.0, 0.0, ship_point.z);
                 let (mut chain, layout) = match starts.solved(&problem) {
                     Some(solved) => solved,
                     None => {
                         let anchor = origin + Vector3::new(problem.span_m, 0.0, -problem.drop_m);
-                        let solved = solve_in_plane(config, origin, anchor, &problem.current)?;
+                        let solved = solve_in_plane(config, origin, anchor, problem.current.clone())?;
                         starts.keep(problem, &solved.0, solved.1);
                         solved
                     }
@@ -360,7 +372,9 @@ fn static_pipeline_unnamed(
             Ok((chain, layout))
         }
         None => {
-            let (mut chain, layout) = build_pipeline(config, ship_point, current.turned(0.0).projected_xz(), false);
+            // The current given to the build is replaced below (the bodies read only the water's density
+            // and gravity).
+            let (mut chain, layout) = build_pipeline(config, ship_point, current.projected_xz(), false);
             chain.ocean.current = current;
             prestretch_hanging(&mut chain, layout.buffer_index + 1, 0.0);
             chain.solve_static(50)?;
