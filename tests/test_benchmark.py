@@ -83,7 +83,7 @@ def test_env_threads_are_overridden_by_the_rule_of_the_key_and_shared_out_by_the
     base.write_text('algorithm = "ppo"\ntimesteps = 10\nseed = 0\ntorch_threads = 1\nnum_envs = 1\nenv_threads = 1\n'
                     '[checkpoints]\nevery_steps = 10\n[evaluation]\nevery_steps = 10\n')
     assert config.load(base, env_threads=2).env_threads == 2
-    with pytest.raises(ConfigError, match="env_threads = 0: must be an integer >= 1"):
+    with pytest.raises(ConfigError, match="--env-threads 0: must be an integer >= 1"):
         config.load(base, env_threads=0)
     rllib = tmp_path / "r.toml"
     rllib.write_text('algorithm = "rllib_ppo"\ntimesteps = 10\n')

@@ -82,13 +82,16 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
     if seed is not None:
         # --seed: the config's seed replaced, checked by the same rule.
         raw["seed"] = seed
+    problems: list[str] = []
     if env_threads is not None:
+        # --env-threads (how `deepsea benchmark` shares the cores among its runs): the key's rule, the flag named.
         if raw.get("algorithm") == RLLIB_ALGORITHM:
             raise ConfigError(f"--env-threads {env_threads}: only for SB3 configs ({path} is rllib_ppo's, whose "
                               "runners step their envs on one thread each)")
-        # --env-threads (how `deepsea benchmark` shares the cores among its runs): the same rule as the key's.
-        raw["env_threads"] = env_threads
-    problems: list[str] = []
+        if isinstance(env_threads, bool) or not isinstance(env_threads, int) or env_threads < 1:
+            problems.append(f"--env-threads {env_threads}: must be an integer >= 1")
+        else:
+            raw["env_threads"] = env_threads
     env = dict(raw.get("env", {}))
     _unknown(problems, env, _ENV, "env.")
     variant = raw.get("variant")
