@@ -114,6 +114,17 @@ fn a_kept_in_plane_shape_has_the_bits_of_a_fresh_solve() {
         assert_eq!(kept.state.orientation, fresh.state.orientation, "turned by {angle_deg} deg");
         assert_eq!(kept.top.point_m, ship);
         assert_eq!(kept.bottom.as_ref().map(|b| b.point_m), Some(end));
+        // Turned and moved, it is still at rest: the dynamic model started from it stays put. Its slowest
+        // growing mode (0.12 1/s, the in-plane saddle) multiplies a rounding error's offset by 3 in 10 s,
+        // so 1 mm is a million times what an equilibrium leaves and far below a shape that is not one.
+        let start = kept.state.position_m.clone();
+        let mut moving = kept;
+        let integrator = Integrator::from_solver(&config.solver);
+        for _ in 0..100 {
+            moving.step(config.solver.pipe_dt_s, integrator).unwrap();
+        }
+        let drift_m = start.iter().zip(&moving.state.position_m).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        assert!(drift_m < 1e-3, "turned by {angle_deg} deg: a body moved {drift_m:.2e} m in 10 s");
     }
     assert_eq!(starts.len(), 1, "the three starts are one in-plane problem");
 }
