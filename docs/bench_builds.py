@@ -1,7 +1,7 @@
 """PPO end to end on two builds in one script: this checkout's and a named earlier one's, alternating, each
 run being ``deepsea bench train``'s function (training/deepsea_training/bench.py, this checkout's) over that
-build's ``deepsea_gym``. On this shared machine the same work's wall time moves by up to 40 % between runs,
-so a speed-up is only read as the ratio of runs made side by side (docs/performance.md).
+build's ``deepsea_gym``. The same work's wall time moves between runs on a shared machine, so a speed-up is
+only read as the ratio of runs made side by side (docs/performance.md).
 
 The earlier build is a folder holding its ``deepsea_gym`` package with its compiled extension, and its
 ``configs`` beside (the env reads its own variants and system there). To make one, for commit C:

@@ -114,9 +114,9 @@ fn a_kept_in_plane_shape_has_the_bits_of_a_fresh_solve() {
         assert_eq!(kept.state.orientation, fresh.state.orientation, "turned by {angle_deg} deg");
         assert_eq!(kept.top.point_m, ship);
         assert_eq!(kept.bottom.as_ref().map(|b| b.point_m), Some(end));
-        // Turned and moved, it is still at rest: the dynamic model started from it stays put. Its slowest
-        // growing mode (0.12 1/s, the in-plane saddle) multiplies a rounding error's offset by 3 in 10 s,
-        // so 1 mm is a million times what an equilibrium leaves and far below a shape that is not one.
+        // Turned and moved, it is still at rest: the dynamic model started from it stays put. The in-plane
+        // saddle's growth (0.12 1/s) only triples a rounding error in 10 s, so 1 mm is far above what an
+        // equilibrium leaves and far below what a misplaced end does (1 cm of end gives 1 cm).
         let start = kept.state.position_m.clone();
         let mut moving = kept;
         let integrator = Integrator::from_solver(&config.solver);

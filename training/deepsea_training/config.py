@@ -57,9 +57,14 @@ def _unknown(problems: list[str], table: dict, allowed: set[str], where: str) ->
             problems.append(f"{where}{key}: not a key here; known: {', '.join(sorted(allowed))}")
 
 
+def _is_whole_from(v: Any, lo: int) -> bool:
+    """The rule of every whole-number setting: an int (not a bool) of at least ``lo``."""
+    return not isinstance(v, bool) and isinstance(v, int) and v >= lo
+
+
 def _int(problems: list[str], table: dict, key: str, where: str, lo: int) -> int:
     v = table.get(key)
-    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+    if not _is_whole_from(v, lo):
         problems.append(f"{where}{key} = {v!r}: must be an integer >= {lo}")
         return lo
     return v
@@ -86,9 +91,9 @@ def load(path: str | Path, timesteps: int | None = None, seed: int | None = None
     if env_threads is not None:
         # --env-threads (how `deepsea benchmark` shares the cores among its runs): the key's rule, the flag named.
         if raw.get("algorithm") == RLLIB_ALGORITHM:
-            raise ConfigError(f"--env-threads {env_threads}: only for SB3 configs ({path} is rllib_ppo's, whose "
-                              "runners step their envs on one thread each)")
-        if isinstance(env_threads, bool) or not isinstance(env_threads, int) or env_threads < 1:
+            problems.append(f"--env-threads {env_threads}: only for SB3 configs (this is rllib_ppo's, whose "
+                            "runners step their envs on one thread each)")
+        elif not _is_whole_from(env_threads, 1):
             problems.append(f"--env-threads {env_threads}: must be an integer >= 1")
         else:
             raw["env_threads"] = env_threads

@@ -12,13 +12,15 @@ import numpy as np
 from . import ConfigError
 
 
-def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None, system: str = "paper") -> dict[str, Any]:
+def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None,
+              system: str | None = None) -> dict[str, Any]:
     """Env-steps per second of the native vector env at 1, 16 and 64 envs, and of SB3's DummyVecEnv over
     the single env at 16, in this one call, on mode I with the tracks and the ship at half speed ahead
     (a straight tow: no episode ends, so no reset is timed); and of the native env at 16 under uniform
     random actions (what an untrained direct-action policy sends: the tracks are never commanded alike,
     so the miner takes its turning step throughout) and its ratio to the straight tow at 16; each the
-    fastest of 3 repeats. ``system``: a system config name or file (its miner integrator is reported)."""
+    fastest of 3 repeats. ``system``: a system config name or file (None: the env's default); the report
+    names its miner integrator."""
     try:
         from stable_baselines3.common.vec_env import DummyVecEnv
     except ImportError:
@@ -30,7 +32,7 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None, sys
 
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ConfigError(f"steps = {steps!r}: must be an integer >= 1")
-    kwargs = {"path": "mode_I", "config_dir": config_dir, "system": system}
+    kwargs = {"path": "mode_I", "config_dir": config_dir, **({"system": system} if system is not None else {})}
 
     def timed(venv, n: int, random_actions: bool = False) -> float:
         # The fastest of 3 repeats from the same reset, as `bench system`: wall times vary with other load.
@@ -55,16 +57,17 @@ def bench_env(steps: int = 100, config_dir: str | os.PathLike | None = None, sys
     for n in (1, 16, 64):
         venv = DeepSeaMiningVecEnv(n, seed=0, **kwargs)
         control_dt_s, threads = venv.control_dt_s, venv._core.threads
-        solver = venv._core.system_config()["solver"]
         native.append({"num_envs": n, "steps_per_s": timed(venv, n)})
-    random_16 = timed(DeepSeaMiningVecEnv(16, seed=0, **kwargs), 16, random_actions=True)
+    random_venv = DeepSeaMiningVecEnv(16, seed=0, **kwargs)
+    miner_integrator = random_venv._core.system_config()["solver"]["miner_integrator"]
+    random_16 = timed(random_venv, 16, random_actions=True)
     dummy = timed(DummyVecEnv([lambda: DeepSeaMiningEnv(**kwargs) for _ in range(16)]), 16)
     n16 = next(r["steps_per_s"] for r in native if r["num_envs"] == 16)
     return {"target": "env", "native": native, "native_16_random_actions_steps_per_s": random_16,
             "random_over_straight_16": random_16 / n16,
             "dummy_vec_env_16_steps_per_s": dummy, "ratio_16": n16 / dummy,
             "threads": threads, "control_dt_s": control_dt_s, "steps": steps, "system": system,
-            "miner_integrator": solver["miner_integrator"],
+            "miner_integrator": miner_integrator,
             "render_ms_per_frame": _render_ms(kwargs)}
 
 

@@ -199,8 +199,8 @@ fn static_inputs(
 
 /// The grid, m, that the in-plane problem's span (the hose end's distance from the ship and its drop) is
 /// rounded to before it is solved: the same start turned to another heading differs in the last bits of
-/// its span, and rounded it is one problem, solved once ([`StaticStarts`]). A millionth of a micrometre
-/// is far below anything the static shape or the joints' springs resolve.
+/// its span, and rounded it is one problem, solved once ([`StaticStarts`]). A nanometre is far below
+/// anything the static shape or the joints' springs resolve.
 const IN_PLANE_SPAN_GRID_M: f64 = 1e-9;
 
 /// How many in-plane shapes [`StaticStarts`] keeps: an env in still water needs one. A randomised env's
@@ -249,7 +249,7 @@ impl StaticStarts {
         self.solved.is_empty()
     }
 
-    fn solved(&mut self, problem: &InPlaneProblem) -> Option<(Chain, PipelineLayout)> {
+    fn solved(&self, problem: &InPlaneProblem) -> Option<(Chain, PipelineLayout)> {
         self.solved.iter().find(|(p, _, _)| p.is(problem)).map(|(_, c, l)| (c.clone(), *l))
     }
 
