@@ -335,6 +335,32 @@ fn hinged_module_joints_need_every_module_on_a_joint() {
 }
 
 #[test]
+fn a_joint_at_each_module_needs_room_for_each_element() {
+    let layout = paper_text().replace("element_layout = \"uniform\"", "element_layout = \"joint_at_each_module\"");
+    // At the paper's 134 m and 267 m there is room, hinged too: every module is on a joint.
+    assert!(SystemConfig::from_toml_str(&layout, "layout.toml").is_ok());
+    let hinged = layout.replace("module_joints = \"continuous\"", "module_joints = \"hinged\"");
+    assert!(SystemConfig::from_toml_str(&hinged, "hinged.toml").is_ok());
+    // 2 m from the buffer and 3 m from the other module: both too close for elements of at least 5 m, both named.
+    let crowded = layout
+        .replace("arc_length_m = 134.0", "arc_length_m = 2.0")
+        .replace("arc_length_m = 267.0", "arc_length_m = 5.0");
+    assert_mentions(
+        &system_error(&crowded),
+        &[
+            "hose.buoyancy_modules[0].arc_length_m",
+            "is 2 m from the next joint",
+            "hose.buoyancy_modules[1].arc_length_m",
+            "is 3 m from the next joint",
+            "at least 5 m",
+            "element_layout = \"uniform\"",
+        ],
+    );
+    let unknown = paper_text().replace("element_layout = \"uniform\"", "element_layout = \"graded\"");
+    assert_mentions(&system_error(&unknown), &["element_layout", "graded"]);
+}
+
+#[test]
 fn cruise_step_must_not_be_shorter_than_the_miner_step() {
     let text = paper_text().replace("miner_cruise_dt_s = 0.05", "miner_cruise_dt_s = 0.005");
     assert_mentions(&system_error(&text), &["solver.miner_cruise_dt_s", "0.005", "solver.dt_s = 0.01"]);

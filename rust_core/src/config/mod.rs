@@ -113,7 +113,8 @@ pub struct PipeConfig {
     pub density_kg_m3: f64,
     pub youngs_modulus_pa: f64,
     pub shear_modulus_pa: f64,
-    /// Target element length; the pipe is cut into round(length / element_length) equal elements.
+    /// Nominal element length: the pipe, or each span between the joints `element_layout` asks for, is cut
+    /// into round(span / element_length) equal elements ([`PipeConfig::element_runs`]).
     pub element_length_m: f64,
     pub cd_normal: f64,
     /// Tangential drag coefficient, on the wetted perimeter π D.
@@ -130,23 +131,109 @@ pub struct PipeConfig {
     /// any joint; "hinged" carries no bending moment across them, as where two MoorDyn lines meet at a point.
     #[serde(default)]
     pub module_joints: ModuleJoints,
+    /// Where the elements' joints are: "uniform" (the default) cuts the pipe into equal elements and the
+    /// modules ride wherever they fall; "joint_at_each_module" puts a joint at every module, as MoorDyn and
+    /// OrcaFlex put a node at each attachment.
+    #[serde(default)]
+    pub element_layout: ElementLayout,
+}
+
+/// The shortest element `element_layout = "joint_at_each_module"` may cut, as a fraction of
+/// `element_length_m`: a module nearer than this to an end of its pipe or to another module would leave an
+/// element that short (stiff, and far from the length its connectors' springs are written for).
+pub const MIN_ELEMENT_FRACTION: f64 = 0.5;
+
+/// Equal elements between two joints the layout must have: `count` elements of `length_m` from `start_m`
+/// along the pipe (from its top; the buffer, for the hose).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementRun {
+    pub start_m: f64,
+    pub count: usize,
+    pub length_m: f64,
 }
 
 impl PipeConfig {
-    /// Element count and length: round(length / element length) equal elements, at least one.
-    pub fn element_layout(&self) -> (usize, f64) {
-        let n = ((self.length_m / self.element_length_m).round() as usize).max(1);
-        (n, self.length_m / n as f64)
+    /// The module arc lengths strictly inside the pipe, sorted, each once: the joints
+    /// "joint_at_each_module" adds to the ends (a module at an end rides on the end joint).
+    fn module_arcs_inside_m(&self) -> Vec<f64> {
+        let mut arcs: Vec<f64> =
+            self.buoyancy_modules.iter().map(|m| m.arc_length_m).filter(|&s| s > 0.0 && s < self.length_m).collect();
+        arcs.sort_by(f64::total_cmp);
+        arcs.dedup();
+        arcs
     }
 
-    /// The joint between two elements that `arc_length_m` sits on (joint k ends element k - 1, at k l), or
-    /// None: off every joint (by more than a millionth of an element) or at an end.
-    pub fn joint_at(&self, arc_length_m: f64) -> Option<usize> {
-        let (n, element_m) = self.element_layout();
-        let joint = (arc_length_m / element_m).round();
-        let on_joint = joint >= 1.0 && joint < n as f64 && (arc_length_m - joint * element_m).abs() <= 1e-6 * element_m;
-        on_joint.then_some(joint as usize)
+    /// The pipe's elements, top first, in runs of equal elements between the joints its layout must have:
+    /// the ends, and with "joint_at_each_module" every module; round(span / element_length_m) elements a
+    /// run, at least one. The one owner of the layout rule: the builder, the config's checks and the
+    /// outputs' `element_lengths_m` all read it.
+    pub fn element_runs(&self) -> Vec<ElementRun> {
+        let ends = match self.element_layout {
+            ElementLayout::Uniform => Vec::new(),
+            ElementLayout::JointAtEachModule => self.module_arcs_inside_m(),
+        };
+        let mut runs = Vec::new();
+        let mut start_m = 0.0;
+        for end_m in ends.into_iter().chain([self.length_m]) {
+            let span_m = end_m - start_m;
+            let count = ((span_m / self.element_length_m).round() as usize).max(1);
+            runs.push(ElementRun { start_m, count, length_m: span_m / count as f64 });
+            start_m = end_m;
+        }
+        runs
     }
+
+    /// The element lengths of [`PipeConfig::element_runs`], top first, m.
+    pub fn element_lengths_m(&self) -> Vec<f64> {
+        self.element_runs().iter().flat_map(|r| std::iter::repeat_n(r.length_m, r.count)).collect()
+    }
+
+    /// The joints' arc lengths from the top, the two ends included (0, ..., length), m.
+    pub fn joint_arcs_m(&self) -> Vec<f64> {
+        let mut arcs = vec![0.0];
+        for run in self.element_runs() {
+            arcs.extend((1..=run.count).map(|k| run.start_m + k as f64 * run.length_m));
+        }
+        arcs
+    }
+
+    /// The joint between two elements that `arc_length_m` sits on (joint k ends element k - 1), or None:
+    /// off every joint (by more than a millionth of an element) or at an end.
+    pub fn joint_at(&self, arc_length_m: f64) -> Option<usize> {
+        let arcs = self.joint_arcs_m();
+        let tolerance_m = 1e-6 * self.element_length_m;
+        (1..arcs.len() - 1).find(|&k| (arcs[k] - arc_length_m).abs() <= tolerance_m)
+    }
+
+    /// The element a module at `arc_length_m` rides on and its offset from that element's centre, m: the
+    /// element it falls in (uniform), or the one that starts at its joint (the last, at its far end, for a
+    /// module at the bottom end).
+    pub fn module_element(&self, arc_length_m: f64) -> (usize, f64) {
+        let runs = self.element_runs();
+        if self.element_layout == ElementLayout::Uniform {
+            let (n, l) = (runs[0].count, runs[0].length_m);
+            let index = ((arc_length_m / l).floor() as usize).min(n - 1);
+            return (index, arc_length_m - (index as f64 + 0.5) * l);
+        }
+        let mut first = 0;
+        for r in &runs {
+            if arc_length_m <= r.start_m {
+                return (first, -0.5 * r.length_m);
+            }
+            first += r.count;
+        }
+        let last = runs.last().expect("a pipe has at least one run");
+        (first - 1, 0.5 * last.length_m)
+    }
+}
+
+/// Where a pipe's element joints are (`element_layout`): "uniform" or "joint_at_each_module".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ElementLayout {
+    #[default]
+    Uniform,
+    JointAtEachModule,
 }
 
 /// How a pipe bends at the joints its buoyancy modules sit on. A clamp-on module leaves the hose continuous
@@ -413,8 +500,56 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
             p.element_length_m,
             format!("must not exceed {name}.length_m = {}", p.length_m),
         );
-    } else if p.element_length_m > 0.0 && (p.length_m / p.element_length_m).round() > MAX_PIPE_ELEMENTS as f64 {
-        c.fail(&key("element_length_m"), p.element_length_m, format!("gives more than {MAX_PIPE_ELEMENTS} elements"));
+    }
+    // The layout is only made from lengths that are themselves valid (modules off the pipe make no joint).
+    let layout_valid = p.length_m > 0.0 && p.element_length_m > 0.0 && p.element_length_m <= p.length_m;
+    if layout_valid {
+        // Counted per run without making them: a tiny element length must be refused, not laid out.
+        let mut start_m = 0.0;
+        let mut elements = 0.0;
+        let ends = match p.element_layout {
+            ElementLayout::Uniform => Vec::new(),
+            ElementLayout::JointAtEachModule => p.module_arcs_inside_m(),
+        };
+        for end_m in ends.iter().copied().chain([p.length_m]) {
+            elements += ((end_m - start_m) / p.element_length_m).round().max(1.0);
+            start_m = end_m;
+        }
+        if elements > MAX_PIPE_ELEMENTS as f64 {
+            c.fail(
+                &key("element_length_m"),
+                p.element_length_m,
+                format!("gives more than {MAX_PIPE_ELEMENTS} elements"),
+            );
+        }
+        if p.element_layout == ElementLayout::JointAtEachModule {
+            let shortest_m = MIN_ELEMENT_FRACTION * p.element_length_m;
+            for (i, m) in p.buoyancy_modules.iter().enumerate() {
+                let s_m = m.arc_length_m;
+                if s_m <= 0.0 || s_m >= p.length_m {
+                    continue;
+                }
+                let nearest_m = ends
+                    .iter()
+                    .filter(|&&j| j != s_m)
+                    .chain([&0.0, &p.length_m])
+                    .map(|&j| (j - s_m).abs())
+                    .fold(f64::INFINITY, f64::min);
+                if nearest_m < shortest_m {
+                    c.fail(
+                        &format!("{name}.buoyancy_modules[{i}].arc_length_m"),
+                        s_m,
+                        format!(
+                            "is {nearest_m} m from the next joint (an end of the {name} or another module); with \
+                             {name}.element_layout = \"joint_at_each_module\" each module has a joint of its own, so it \
+                             must be at an end, at another module's arc length, or at least {shortest_m} m \
+                             ({MIN_ELEMENT_FRACTION} x {name}.element_length_m) from both: move it, give a shorter \
+                             {name}.element_length_m, or use element_layout = \"uniform\""
+                        ),
+                    );
+                }
+            }
+        }
     }
     c.non_negative(&key("cd_normal"), p.cd_normal);
     c.non_negative(&key("cd_tangential"), p.cd_tangential);
@@ -430,25 +565,22 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         c.non_negative(&mk("added_mass_kg"), m.added_mass_kg);
         c.non_negative(&mk("cd"), m.cd);
         c.non_negative(&mk("drag_area_m2"), m.drag_area_m2);
-        // Only a module within the pipe (checked above) can be on one of its joints.
+        // Only a module within the pipe (checked above) can be on one of its joints, of a valid layout.
         let on_pipe = (0.0..=p.length_m).contains(&m.arc_length_m);
-        let layout_valid = p.length_m > 0.0 && p.element_length_m > 0.0;
         if p.module_joints == ModuleJoints::Hinged && layout_valid && on_pipe && p.joint_at(m.arc_length_m).is_none() {
-            let (n, element_m) = p.element_layout();
-            let nearest = if n < 2 {
+            let arcs = p.joint_arcs_m();
+            let inner = &arcs[1..arcs.len() - 1];
+            let nearest = if inner.is_empty() {
                 format!("{name} is one element, with no joint between its ends")
             } else {
-                let below = (m.arc_length_m / element_m).floor().clamp(1.0, (n - 1) as f64);
-                let above = (below + 1.0).min((n - 1) as f64);
-                if above > below {
-                    format!(
-                        "joints every {element_m} m; the nearest {} m and {} m",
-                        below * element_m,
-                        above * element_m
-                    )
-                } else {
-                    format!("joints every {element_m} m; the nearest {} m", below * element_m)
-                }
+                let below = inner.iter().copied().rfind(|&a| a < m.arc_length_m);
+                let above = inner.iter().copied().find(|&a| a > m.arc_length_m);
+                let around: Vec<String> = below.into_iter().chain(above).map(|a| format!("{a} m")).collect();
+                let spacing = match p.element_layout {
+                    ElementLayout::Uniform => format!("joints every {} m", arcs[1]),
+                    ElementLayout::JointAtEachModule => "joints at the modules and between them".to_string(),
+                };
+                format!("{spacing}; the nearest {}", around.join(" and "))
             };
             c.fail(
                 &mk("arc_length_m"),

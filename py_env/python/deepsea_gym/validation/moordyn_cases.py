@@ -739,10 +739,11 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
 # Case 3: the buoyed hose's static shape
 
 
-def _along(points: np.ndarray, arc_m: float, element_m: float) -> np.ndarray:
-    """The point at arc length arc_m along a chain of straight elements of element_m between its joints."""
-    k = min(int(arc_m // element_m), len(points) - 2)
-    f = (arc_m - k * element_m) / element_m
+def _along(points: np.ndarray, arc_m: float, joint_arcs_m: np.ndarray) -> np.ndarray:
+    """The point at arc length arc_m along a chain of straight elements whose joints, ``points``, sit at the
+    arc lengths ``joint_arcs_m``."""
+    k = min(int(np.searchsorted(joint_arcs_m, arc_m, side="right")) - 1, len(points) - 2)
+    f = (arc_m - joint_arcs_m[k]) / (joint_arcs_m[k + 1] - joint_arcs_m[k])
     return points[k] + f * (points[k + 1] - points[k])
 
 
@@ -753,7 +754,11 @@ HOSE_PLACEMENTS = {
     "joints": "modules on element joints",
     "hinged": "modules on element joints, the hose hinged there in both codes",
     "paper": "paper placement",
+    "paper_joint_at_each_module": "paper placement, our hose with a joint at each module",
+    "paper_joint_at_each_module_hinged": "paper placement, a joint at each module, the hose hinged there in both codes",
 }
+# The placements whose hose has the same structure in both codes (hinged at the modules' points).
+HINGED_PLACEMENTS = ("hinged", "paper_joint_at_each_module_hinged")
 
 
 def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
@@ -761,14 +766,20 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
     """The static hose. ``placement`` "joints" moves the modules to the nearest element joints (130 m and 270
     m) in both codes, the matched discretisation; "hinged" also drops our bending springs at those joints,
     the matched structure (MoorDyn's lines meet at the modules' points); "paper" keeps the paper's 134 m and
-    267 m, which ours places inside rigid elements (see the tolerances' comment). ``overrides`` go to our
+    267 m, which ours places inside rigid elements (see the tolerances' comment); the two
+    "paper_joint_at_each_module" placements keep them and give ours a joint at each (hose.element_layout),
+    continuous or, "_hinged", hinged there as MoorDyn's. ``overrides`` go to our
     system as well (and so to MoorDyn's, built from it): docs/hose_moordyn_refinement.py's element lengths."""
     import deepsea_gym  # noqa: PLC0415
 
     scenario = _lift_scenario(SAMPLE_S, 0.0, hose=True)
     label = HOSE_PLACEMENTS[placement]
     moved_overrides: dict[str, Any] = dict(overrides or {})
-    if placement != "paper":
+    if placement.startswith("paper_joint_at_each_module"):
+        moved_overrides["hose.element_layout"] = "joint_at_each_module"
+        if placement in HINGED_PLACEMENTS:
+            moved_overrides["hose.module_joints"] = "hinged"
+    elif placement != "paper":
         paper = deepsea_gym.load_system("paper", config_dir=config_dir)["hose"]
         # The default elements' joints (130 m and 270 m), which shorter elements that divide them keep.
         step = paper["element_length_m"]
@@ -781,14 +792,15 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
     ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
     system = ours.config["system"]
     hose = system["hose"]
-    n_lift = _segments(system["lift_pipe"])
-    n_hose = _segments(hose)
+    # Our layout as the builder made it (a joint at each module, or equal elements).
+    lengths = ours.config["element_lengths_m"]
+    n_lift, n_hose = len(lengths["lift_pipe"]), len(lengths["hose"])
+    joint_arcs = np.concatenate([[0.0], np.cumsum(lengths["hose"])])
     joints = ours["pipe_shape_m"][0]  # the static shape, at t = 0
     hose_joints = joints[n_lift + 1:]
     assert len(hose_joints) == n_hose + 1
-    el = hose["length_m"] / n_hose
     modules = sorted(hose["buoyancy_modules"], key=lambda b: b["arc_length_m"])
-    ours_modules = [_along(hose_joints, b["arc_length_m"], el) for b in modules]
+    ours_modules = [_along(hose_joints, b["arc_length_m"], joint_arcs) for b in modules]
 
     # MoorDyn: the hose as lines between the fixed buffer joint, a free point per module and the fixed
     # miner attachment, the segments split among the lines as near our 10 m as whole numbers allow.
@@ -803,7 +815,8 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
                       f"{_num(b['cd'] * b['drag_area_m2'])} {_num(b['added_mass_kg'] / (rho * volume))}")
     points.append(f"{len(modules) + 2} Fixed {_num(end[0])} {_num(end[1])} {_num(end[2])} 0 0 0 0")
     arcs = [0.0] + [b["arc_length_m"] for b in modules] + [hose["length_m"]]
-    cuts = [0] + [int(round(a / el)) for a in arcs[1:-1]] + [n_hose]
+    # MoorDyn's segments per line: as many as our elements up to the joint nearest each module.
+    cuts = [0] + [int(np.argmin(np.abs(joint_arcs - a))) for a in arcs[1:-1]] + [n_hose]
     lines = [f"{i + 1} hose {i + 1} {i + 2} {_num(arcs[i + 1] - arcs[i])} {cuts[i + 1] - cuts[i]} -"
              for i in range(len(arcs) - 1)]
     # MoorDyn's stationary IC solver stalled here (300 N left on the module points after 1000 s); its
@@ -858,7 +871,8 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
     exception = (None if placement != "paper" else "Paper placement: ours puts the module inside a rigid element "
                  "spanning the arch's sharp turn (MoorDyn at a node); where it leaves the tolerance that is this "
                  "genuine discretisation difference of ours (ours moves 7 % between placements, MoorDyn 1 %); see "
-                 "the matched rows with the modules on joints.")
+                 "the matched rows with the modules on joints, and the rows with a joint at each module "
+                 "(hose.element_layout = \"joint_at_each_module\") at this placement, which pass.")
     rows = []
     for i, (b, p, q) in enumerate(zip(modules, ours_modules, md_modules)):
         rows.append(_row(case, f"module {i + 1} depth (z at {b['arc_length_m']:g} m from the buffer)", "m",
@@ -869,7 +883,7 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
     rows.append(_row(case, "force on the miner, vertical (up)", "N", float(miner_force[2]), vert_o, "relative", 0.02,
                      source, "The hose's pull on its lower end's attachment. Tolerance 2 %: twice MoorDyn's own "
                      "0.9 % spread.", plot, exception))
-    if placement == "hinged":
+    if placement in HINGED_PLACEMENTS:
         horizontal_tolerance_n, horizontal_note = 125.0, (
             "Small (the hose arrives nearly vertical) and set by bending. Both hoses "
             "hinged at the modules, the same structure: tolerance 125 N, twice MoorDyn's own change from 40 to 80 "
@@ -909,6 +923,8 @@ def rows(quick: bool, out_dir: Path, *, config_dir: Any = None) -> list[dict]:
     out += _case_hose(out_dir, base, "hinged", config_dir)
     if not quick:
         out += _case_hose(out_dir, base, "paper", config_dir)
+        out += _case_hose(out_dir, base, "paper_joint_at_each_module", config_dir)
+        out += _case_hose(out_dir, base, "paper_joint_at_each_module_hinged", config_dir)
     ours_speed = speed["sim_s"] / speed["ours_wall_s"]
     md_speed = speed["sim_s"] / speed["moordyn_wall_s"]
     out.append(_row(

@@ -45,6 +45,21 @@ fn hinge_module_joints(p: &PipeConfig, inner: &mut [Connector]) {
     }
 }
 
+/// The connector of (14) between elements of lengths `above_m` and `below_m`: its springs span the distance
+/// between the two elements' centres, (above + below) / 2 (the element's own length between equal
+/// elements, as the paper's (14) has it).
+pub fn connector_between(p: &PipeConfig, above_m: f64, below_m: f64) -> Connector {
+    pipe_connector(p, 0.5 * (above_m + below_m))
+}
+
+/// The pipe's connectors between its own elements (`inner[k]` joins elements k and k + 1), from the
+/// layout's element lengths, modules' joints hinged where the config asks.
+fn inner_connectors(p: &PipeConfig, lengths_m: &[f64]) -> Vec<Connector> {
+    let mut inner: Vec<Connector> = lengths_m.windows(2).map(|w| connector_between(p, w[0], w[1])).collect();
+    hinge_module_joints(p, &mut inner);
+    inner
+}
+
 /// The connector of (14) for elements of length `l_m`, with damping β K.
 pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
     let s = PipeSection::new(p);
@@ -60,21 +75,21 @@ pub fn pipe_connector(p: &PipeConfig, l_m: f64) -> Connector {
     Connector { stiffness, damping }
 }
 
-/// The elements of a pipe, top to bottom, with its buoyancy modules attached where they sit.
+/// The elements of a pipe, top to bottom ([`PipeConfig::element_runs`]), with its buoyancy modules attached
+/// where they sit ([`PipeConfig::module_element`]).
 pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Ocean) -> Vec<Body> {
     let s = PipeSection::new(p);
-    let (n, l) = p.element_layout();
     let rho_w = water.density_kg_m3;
-    let mass = (p.density_kg_m3 * s.wall_area_m2 + contents_density * s.bore_area_m2) * l;
-    let displaced = rho_w * s.outer_area_m2 * l;
-    let added_normal = p.ca_normal * rho_w * s.outer_area_m2 * l;
-    // Torsion: wall and contents turn together (assumption; only the torsional modes' speed depends on it).
-    let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4
-        + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0)
-        * l;
-    let inertia_transverse = (mass + added_normal) * l * l / 12.0 + 0.5 * inertia_axial;
-    let mut bodies: Vec<Body> = (0..n)
-        .map(|_| Body {
+    let element = |l: f64| {
+        let mass = (p.density_kg_m3 * s.wall_area_m2 + contents_density * s.bore_area_m2) * l;
+        let displaced = rho_w * s.outer_area_m2 * l;
+        let added_normal = p.ca_normal * rho_w * s.outer_area_m2 * l;
+        // Torsion: wall and contents turn together (assumption; only the torsional modes' speed depends on it).
+        let inertia_axial = (p.density_kg_m3 * s.polar_moment_m4
+            + contents_density * s.bore_area_m2 * p.inner_diameter_m.powi(2) / 8.0)
+            * l;
+        let inertia_transverse = (mass + added_normal) * l * l / 12.0 + 0.5 * inertia_axial;
+        Body {
             part,
             length_m: l,
             mass_kg: mass,
@@ -90,11 +105,11 @@ pub fn pipe_bodies(p: &PipeConfig, part: Part, contents_density: f64, water: &Oc
             },
             attachments: Vec::new(),
             contact_radius_m: 0.5 * p.outer_diameter_m,
-        })
-        .collect();
+        }
+    };
+    let mut bodies: Vec<Body> = p.element_lengths_m().into_iter().map(element).collect();
     for m in &p.buoyancy_modules {
-        let index = ((m.arc_length_m / l).floor() as usize).min(n - 1);
-        let offset = m.arc_length_m - (index as f64 + 0.5) * l;
+        let (index, offset) = p.module_element(m.arc_length_m);
         let b = &mut bodies[index];
         // The module's mass rides with the element; its weight is inside its net buoyancy.
         b.mass_kg += m.mass_kg;
@@ -139,10 +154,12 @@ pub fn build_pipeline(
     };
     let contents = config.contents.density_kg_m3;
     let mut bodies = pipe_bodies(&config.lift_pipe, Part::LiftPipe, contents, &ocean);
-    let (lift_n, lift_l) = config.lift_pipe.element_layout();
-    let lift_connector = pipe_connector(&config.lift_pipe, lift_l);
-    let mut connectors = vec![lift_connector; lift_n];
-    hinge_module_joints(&config.lift_pipe, &mut connectors[..lift_n - 1]);
+    let lift_lengths_m = config.lift_pipe.element_lengths_m();
+    let lift_n = lift_lengths_m.len();
+    let lift_connector = pipe_connector(&config.lift_pipe, lift_lengths_m[0]);
+    let mut connectors = inner_connectors(&config.lift_pipe, &lift_lengths_m);
+    // To the buffer: the lift pipe's last element's own.
+    connectors.push(pipe_connector(&config.lift_pipe, lift_lengths_m[lift_n - 1]));
     let b = &config.buffer;
     let rho = ocean.density_kg_m3;
     let radius = (b.volume_m3 / (std::f64::consts::PI * b.height_m)).sqrt();
@@ -164,9 +181,9 @@ pub fn build_pipeline(
     let buffer_index = lift_n;
     let mut hose_n = 0;
     if hose {
-        let (n, l) = config.hose.element_layout();
-        hose_n = n;
-        let mut buffer_joint = pipe_connector(&config.hose, l);
+        let lengths_m = config.hose.element_lengths_m();
+        hose_n = lengths_m.len();
+        let mut buffer_joint = pipe_connector(&config.hose, lengths_m[0]);
         if config.buffer.hose_joint == crate::config::HoseJoint::Pinned {
             for k in [4, 5] {
                 buffer_joint.stiffness[k] = 0.0;
@@ -175,9 +192,7 @@ pub fn build_pipeline(
         }
         connectors.push(buffer_joint);
         bodies.extend(pipe_bodies(&config.hose, Part::Hose, contents, &ocean));
-        let first_inner = connectors.len();
-        connectors.extend(std::iter::repeat_n(pipe_connector(&config.hose, l), n - 1));
-        hinge_module_joints(&config.hose, &mut connectors[first_inner..]);
+        connectors.extend(inner_connectors(&config.hose, &lengths_m));
     }
     // The hang-off's translational spring stands for the first element's elasticity (so N springs for N
     // elements); it carries no damper, as the ship's gimbal is rigid and undamped.
@@ -235,24 +250,26 @@ pub fn attach_hose_end(
     config: &SystemConfig,
     anchor_m: Vector3<f64>,
 ) -> Result<()> {
-    let (n, l) = config.hose.element_layout();
+    let lengths_m = config.hose.element_lengths_m();
+    let n = lengths_m.len();
     let first = layout.buffer_index + 1;
     let weight_per_m = chain.bodies[first..first + n]
         .iter()
         .filter(|b| b.attachments.is_empty())
         .map(|b| b.net_weight_n / b.length_m)
         .next()
-        .unwrap_or(chain.bodies[first].net_weight_n / l);
+        .unwrap_or(chain.bodies[first].net_weight_n / lengths_m[0]);
     let lifts: Vec<(f64, f64)> =
         config.hose.buoyancy_modules.iter().map(|m| (m.arc_length_m, m.net_buoyancy_n)).collect();
     let top = chain.bottom_point(layout.buffer_index);
-    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, n)?;
+    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, &config.hose.joint_arcs_m())?;
     let points = &shape.points;
     // Re-hang the lift pipe and buffer with the hose's pull at the buffer, so their springs start stretched.
     prestretch_hanging(chain, layout.buffer_index + 1, shape.top_tension_n.z.min(0.0).abs());
     let top = chain.bottom_point(layout.buffer_index);
     let offset = top - points[0];
-    let connector = pipe_connector(&config.hose, l);
+    // The end joint's springs: the last element's own, as the buffer's are the first's.
+    let connector = pipe_connector(&config.hose, lengths_m[n - 1]);
     // Walk the shape: each element starts where the last one ended and points at the next shape point,
     // so no joint starts open (at the modules' kinks, chords would leave metres of gap in 3.5e6 N/m
     // springs). Its frame is parallel-transported down the hose, so the start carries no torsion. The
@@ -265,8 +282,8 @@ pub fn attach_hose_end(
             UnitQuaternion::rotation_between(&axis(&previous), &direction).unwrap_or_else(UnitQuaternion::identity);
         let q = turn * previous;
         chain.state.orientation[first + k] = q;
-        chain.state.position_m[first + k] = joint + direction * (0.5 * l);
-        joint += direction * l;
+        chain.state.position_m[first + k] = joint + direction * (0.5 * lengths_m[k]);
+        joint += direction * lengths_m[k];
         previous = q;
     }
     chain.bottom = Some(EndJoint {

@@ -12,8 +12,9 @@ fn short_hose() -> Chain {
     config.hose.buoyancy_modules[0].net_buoyancy_n = 5e3;
     let ocean = Ocean { density_kg_m3: 1025.0, gravity_m_s2: 9.81, depth_m: 1e4, current: CurrentProfile::still() };
     let bodies = pipe_bodies(&config.hose, Part::Hose, 1200.0, &ocean);
-    let (n, l) = config.hose.element_layout();
-    let c = pipe_connector(&config.hose, l);
+    let lengths_m = config.hose.element_lengths_m();
+    let n = lengths_m.len();
+    let c = pipe_connector(&config.hose, lengths_m[0]);
     assert!(c.stiffness[3] != c.stiffness[4], "the test needs anisotropic rotational springs");
     let top = EndJoint {
         stiffness_n_m: c.stiffness[0],
