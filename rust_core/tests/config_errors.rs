@@ -349,9 +349,9 @@ fn a_joint_at_each_module_needs_room_for_each_element() {
         &system_error(&crowded),
         &[
             "hose.buoyancy_modules[0].arc_length_m",
-            "is 2 m from the next joint",
+            "is 2 m from the top of the hose",
             "hose.buoyancy_modules[1].arc_length_m",
-            "is 3 m from the next joint",
+            "is 3 m from buoyancy_modules[0] at 2 m",
             "at least 5 m",
             "element_layout = \"uniform\"",
         ],

@@ -28,9 +28,10 @@ fn each_module_sits_on_a_joint_of_nearly_nominal_elements() {
     assert_eq!(lengths_m.len(), 39);
     let total_m: f64 = lengths_m.iter().sum();
     assert!((total_m - hose.length_m).abs() < 1e-9, "the elements add up to {total_m} m");
-    for l in &lengths_m {
-        assert!((0.5..=1.5).contains(&(l / hose.element_length_m)), "an element of {l} m");
-    }
+    // 134 m in 13, then 133 m in 13 twice.
+    let (shortest_m, longest_m) = lengths_m.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
+    assert!((shortest_m - 133.0 / 13.0).abs() < 1e-12 && (longest_m - 134.0 / 13.0).abs() < 1e-12);
+    assert!(shortest_m > 10.23 && longest_m < 10.31, "{shortest_m} to {longest_m} m");
     let ocean = Ocean { density_kg_m3: 1025.0, gravity_m_s2: 9.81, depth_m: 5000.0, current: CurrentProfile::still() };
     let bodies = pipe_bodies(hose, Part::Hose, config.contents.density_kg_m3, &ocean);
     let arcs_m = hose.joint_arcs_m();
@@ -50,7 +51,8 @@ fn each_module_sits_on_a_joint_of_nearly_nominal_elements() {
 /// every hose body moved 1 mm sideways (a half sine along the hose, so no joint opens), the pipeline alone
 /// at the default step stays within 0.1 m of the start for 300 s. With a joint at each module and the hose
 /// hinged there it does; the default hose (uniform, continuous through its modules) starts on a saddle
-/// and falls to one side (the test checks that too, so it tells the two apart).
+/// and falls to one side, as does the continuous hose with a joint at each module (the test checks both, so
+/// it tells the structures apart).
 #[test]
 fn hinged_at_its_modules_the_still_water_start_is_stable() {
     let drift = |config: &SystemConfig| {
@@ -83,5 +85,6 @@ fn hinged_at_its_modules_the_still_water_start_is_stable() {
          {continuous_m:.2e} m, the default hose {default_m:.2e} m"
     );
     assert!(hinged_m < 0.1, "hinged at the modules' joints: a body moved {hinged_m:.3} m in 300 s");
+    assert!(continuous_m > 0.1, "continuous through the modules' joints: a body moved only {continuous_m:.3} m");
     assert!(default_m > 0.1, "the default hose's start: a body moved only {default_m:.3} m in 300 s");
 }

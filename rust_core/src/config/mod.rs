@@ -163,24 +163,39 @@ impl PipeConfig {
         arcs
     }
 
-    /// The pipe's elements, top first, in runs of equal elements between the joints its layout must have:
-    /// the ends, and with "joint_at_each_module" every module; round(span / element_length_m) elements a
-    /// run, at least one. The one owner of the layout rule: the builder, the config's checks and the
-    /// outputs' `element_lengths_m` all read it.
-    pub fn element_runs(&self) -> Vec<ElementRun> {
-        let ends = match self.element_layout {
+    /// The spans between the joints the layout must have, top first, (start, end) m: the whole pipe
+    /// (uniform), or cut at every module strictly inside it ("joint_at_each_module").
+    fn spans_m(&self) -> Vec<(f64, f64)> {
+        let cuts = match self.element_layout {
             ElementLayout::Uniform => Vec::new(),
             ElementLayout::JointAtEachModule => self.module_arcs_inside_m(),
         };
-        let mut runs = Vec::new();
-        let mut start_m = 0.0;
-        for end_m in ends.into_iter().chain([self.length_m]) {
-            let span_m = end_m - start_m;
-            let count = ((span_m / self.element_length_m).round() as usize).max(1);
-            runs.push(ElementRun { start_m, count, length_m: span_m / count as f64 });
-            start_m = end_m;
-        }
-        runs
+        let starts = std::iter::once(0.0).chain(cuts.iter().copied());
+        starts.zip(cuts.iter().copied().chain([self.length_m])).collect()
+    }
+
+    /// The equal elements a span of `span_m` is cut into, round(span / element_length_m), at least one; a
+    /// float, so a count past any allocation is refused by the checks before anything is laid out.
+    fn elements_in(&self, span_m: f64) -> f64 {
+        (span_m / self.element_length_m).round().max(1.0)
+    }
+
+    /// The layout's element count, without laying it out.
+    pub fn element_count(&self) -> f64 {
+        self.spans_m().iter().map(|&(start, end)| self.elements_in(end - start)).sum()
+    }
+
+    /// The pipe's elements, top first, in runs of equal elements between the joints its layout must have
+    /// ([`Self::spans_m`], [`Self::elements_in`]): the one owner of the layout rule, which the builder, the
+    /// config's checks and the outputs' `element_lengths_m` read.
+    pub fn element_runs(&self) -> Vec<ElementRun> {
+        self.spans_m()
+            .into_iter()
+            .map(|(start_m, end_m)| {
+                let count = self.elements_in(end_m - start_m) as usize;
+                ElementRun { start_m, count, length_m: (end_m - start_m) / count as f64 }
+            })
+            .collect()
     }
 
     /// The element lengths of [`PipeConfig::element_runs`], top first, m.
@@ -198,10 +213,11 @@ impl PipeConfig {
     }
 
     /// The joint between two elements that `arc_length_m` sits on (joint k ends element k - 1), or None:
-    /// off every joint (by more than a millionth of an element) or at an end.
+    /// off every joint (by more than a millionth of the shortest element) or at an end.
     pub fn joint_at(&self, arc_length_m: f64) -> Option<usize> {
         let arcs = self.joint_arcs_m();
-        let tolerance_m = 1e-6 * self.element_length_m;
+        let shortest_m = self.element_runs().iter().map(|r| r.length_m).fold(f64::INFINITY, f64::min);
+        let tolerance_m = 1e-6 * shortest_m;
         (1..arcs.len() - 1).find(|&k| (arcs[k] - arc_length_m).abs() <= tolerance_m)
     }
 
@@ -503,19 +519,10 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
     }
     // The layout is only made from lengths that are themselves valid (modules off the pipe make no joint).
     let layout_valid = p.length_m > 0.0 && p.element_length_m > 0.0 && p.element_length_m <= p.length_m;
+    // Counted without laying it out: a tiny element length must be refused, not allocated.
+    let count_valid = layout_valid && p.element_count() <= MAX_PIPE_ELEMENTS as f64;
     if layout_valid {
-        // Counted per run without making them: a tiny element length must be refused, not laid out.
-        let mut start_m = 0.0;
-        let mut elements = 0.0;
-        let ends = match p.element_layout {
-            ElementLayout::Uniform => Vec::new(),
-            ElementLayout::JointAtEachModule => p.module_arcs_inside_m(),
-        };
-        for end_m in ends.iter().copied().chain([p.length_m]) {
-            elements += ((end_m - start_m) / p.element_length_m).round().max(1.0);
-            start_m = end_m;
-        }
-        if elements > MAX_PIPE_ELEMENTS as f64 {
+        if !count_valid {
             c.fail(
                 &key("element_length_m"),
                 p.element_length_m,
@@ -524,27 +531,41 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         }
         if p.element_layout == ElementLayout::JointAtEachModule {
             let shortest_m = MIN_ELEMENT_FRACTION * p.element_length_m;
+            let metres = |x: f64| (x * 1e6).round() / 1e6;
             for (i, m) in p.buoyancy_modules.iter().enumerate() {
                 let s_m = m.arc_length_m;
-                if s_m <= 0.0 || s_m >= p.length_m {
+                if !(s_m > 0.0 && s_m < p.length_m) {
                     continue;
                 }
-                let nearest_m = ends
-                    .iter()
-                    .filter(|&&j| j != s_m)
-                    .chain([&0.0, &p.length_m])
-                    .map(|&j| (j - s_m).abs())
-                    .fold(f64::INFINITY, f64::min);
-                if nearest_m < shortest_m {
+                // The nearest other joint: an end, or another module's (at another arc length).
+                let ends = [(0.0, format!("the top of the {name}")), (p.length_m, format!("the bottom of the {name}"))];
+                let others = p.buoyancy_modules.iter().enumerate().filter(|(j, o)| {
+                    *j != i && o.arc_length_m != s_m && o.arc_length_m > 0.0 && o.arc_length_m < p.length_m
+                });
+                let nearest = ends
+                    .into_iter()
+                    .chain(
+                        others.map(|(j, o)| (o.arc_length_m, format!("buoyancy_modules[{j}] at {} m", o.arc_length_m))),
+                    )
+                    .map(|(arc, what)| ((arc - s_m).abs(), what))
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                if let Some((distance_m, what)) = nearest.filter(|(d, _)| *d < shortest_m) {
+                    let hinged = p.module_joints == ModuleJoints::Hinged;
                     c.fail(
                         &format!("{name}.buoyancy_modules[{i}].arc_length_m"),
                         s_m,
                         format!(
-                            "is {nearest_m} m from the next joint (an end of the {name} or another module); with \
-                             {name}.element_layout = \"joint_at_each_module\" each module has a joint of its own, so it \
-                             must be at an end, at another module's arc length, or at least {shortest_m} m \
-                             ({MIN_ELEMENT_FRACTION} x {name}.element_length_m) from both: move it, give a shorter \
-                             {name}.element_length_m, or use element_layout = \"uniform\""
+                            "is {} m from {what}; with {name}.element_layout = \"joint_at_each_module\" each module \
+                             has a joint of its own, and the elements between must be at least {} m \
+                             ({MIN_ELEMENT_FRACTION} x {name}.element_length_m): move it{}, give a shorter \
+                             {name}.element_length_m, or use element_layout = \"uniform\"",
+                            metres(distance_m),
+                            metres(shortest_m),
+                            if hinged {
+                                " (to another module's arc length, or that far away)"
+                            } else {
+                                " (to an end, to another module's arc length, or that far away)"
+                            },
                         ),
                     );
                 }
@@ -567,7 +588,7 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         c.non_negative(&mk("drag_area_m2"), m.drag_area_m2);
         // Only a module within the pipe (checked above) can be on one of its joints, of a valid layout.
         let on_pipe = (0.0..=p.length_m).contains(&m.arc_length_m);
-        if p.module_joints == ModuleJoints::Hinged && layout_valid && on_pipe && p.joint_at(m.arc_length_m).is_none() {
+        if p.module_joints == ModuleJoints::Hinged && count_valid && on_pipe && p.joint_at(m.arc_length_m).is_none() {
             let arcs = p.joint_arcs_m();
             let inner = &arcs[1..arcs.len() - 1];
             let nearest = if inner.is_empty() {

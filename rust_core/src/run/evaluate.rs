@@ -179,7 +179,14 @@ pub fn evaluate_with_progress(
     if let (Value::Object(m), Value::Object(x)) = (&mut summary, extra) {
         m.extend(x);
     }
-    let resolved_json = json!({"system": config, "system_file": system_path.display().to_string(), "path": request.path, "seed": request.seed}).to_string();
+    let resolved_json = json!({
+        "system": config,
+        "system_file": system_path.display().to_string(),
+        "path": request.path,
+        "seed": request.seed,
+        "element_lengths_m": crate::run::element_lengths_json(&config),
+    })
+    .to_string();
     Ok(Evaluation {
         output: RunOutput {
             columns,

@@ -7,3 +7,12 @@ pub mod evaluate;
 pub mod scenario;
 pub mod sweep;
 pub mod validation;
+
+/// Each pipe's element lengths as the builder lays them out (`PipeConfig::element_runs`), for a run's
+/// resolved config, so no reader repeats the layout rule.
+pub(crate) fn element_lengths_json(system: &crate::config::SystemConfig) -> serde_json::Value {
+    serde_json::json!({
+        "lift_pipe": system.lift_pipe.element_lengths_m(),
+        "hose": system.hose.element_lengths_m(),
+    })
+}

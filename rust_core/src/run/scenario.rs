@@ -24,11 +24,7 @@ impl PreparedScenario {
             "system_file": self.system_path.display().to_string(),
             "system": self.system,
             "dt_s": self.dt_s,
-            // The builder's layout (PipeConfig::element_runs), so no reader repeats its rule.
-            "element_lengths_m": {
-                "lift_pipe": self.system.lift_pipe.element_lengths_m(),
-                "hose": self.system.hose.element_lengths_m(),
-            },
+            "element_lengths_m": crate::run::element_lengths_json(&self.system),
         })
         .to_string()
     }

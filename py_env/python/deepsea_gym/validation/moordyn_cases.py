@@ -260,10 +260,10 @@ def _lift_scenario(duration_s: float, heave_m: float, hose: bool = False) -> dic
     return s
 
 
-def _segments(pipe: dict) -> int:
-    """Our element count for a pipe (the core's `element_layout`: round(length / element length), at least
-    one); MoorDyn gets as many. Each case checks it against the shape our run reports."""
-    return max(1, int(round(pipe["length_m"] / pipe["element_length_m"])))
+def _segments(ours: Any) -> int:
+    """Our lift pipe's element count, as the builder laid it out (the run's resolved ``element_lengths_m``);
+    MoorDyn gets as many. Each case checks it against the shape our run reports."""
+    return len(ours.config["element_lengths_m"]["lift_pipe"])
 
 
 def _lift_moordyn_text(system: dict, n_seg: int, extra_options: str = "") -> str:
@@ -335,7 +335,7 @@ def _case_heave(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -
     ours_wall_s = time.perf_counter() - t0
     system = ours.config["system"]
     ramp_s = system["ship"]["heave_ramp_s"]
-    n_seg = _segments(system["lift_pipe"])
+    n_seg = _segments(ours)
     assert ours["pipe_shape_m"].shape[1] == n_seg + 2, "lift pipe joints + the buffer's bottom"
 
     run = _heave_moordyn(
@@ -451,7 +451,7 @@ def _case_irregular_heave(quick: bool, out_dir: Path, source_base: str, config_d
     }
     ours = deepsea_gym.simulate(scenario, config_dir=config_dir)
     system = ours.config["system"]
-    n_seg = _segments(system["lift_pipe"])
+    n_seg = _segments(ours)
     # MoorDyn's top point follows our ship's heave, taken from the core at every MoorDyn step: one input.
     steps = int(round(duration_s / MOORDYN_DT_S))
 
@@ -552,7 +552,7 @@ def _case_tow(quick: bool, out_dir: Path, source_base: str, config_dir: Any) -> 
     if abs(ours.config["dt_s"] - SAMPLE_S) > 1e-12:
         raise RuntimeError(f"the tow's ship path is read from samples that must be steps: dt_s {ours.config['dt_s']}")
     system = ours.config["system"]
-    n_seg = _segments(system["lift_pipe"])
+    n_seg = _segments(ours)
     t_o = ours["t_s"]
     shape = ours["pipe_shape_m"]  # joints from the hang-off down; index n_seg is the buffer's top
     top_o, next_o, bottom_o = shape[:, 0], shape[:, 1], shape[:, n_seg]
@@ -815,7 +815,8 @@ def _case_hose(out_dir: Path, source_base: str, placement: str, config_dir: Any,
                       f"{_num(b['cd'] * b['drag_area_m2'])} {_num(b['added_mass_kg'] / (rho * volume))}")
     points.append(f"{len(modules) + 2} Fixed {_num(end[0])} {_num(end[1])} {_num(end[2])} 0 0 0 0")
     arcs = [0.0] + [b["arc_length_m"] for b in modules] + [hose["length_m"]]
-    # MoorDyn's segments per line: as many as our elements up to the joint nearest each module.
+    # MoorDyn's segments per line: as many as our elements up to the joint nearest each module (a module
+    # exactly half-way between two joints takes the upper one).
     cuts = [0] + [int(np.argmin(np.abs(joint_arcs - a))) for a in arcs[1:-1]] + [n_hose]
     lines = [f"{i + 1} hose {i + 1} {i + 2} {_num(arcs[i + 1] - arcs[i])} {cuts[i + 1] - cuts[i]} -"
              for i in range(len(arcs) - 1)]

@@ -262,7 +262,12 @@ pub fn attach_hose_end(
     let lifts: Vec<(f64, f64)> =
         config.hose.buoyancy_modules.iter().map(|m| (m.arc_length_m, m.net_buoyancy_n)).collect();
     let top = chain.bottom_point(layout.buffer_index);
-    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, &config.hose.joint_arcs_m())?;
+    let joint_arcs_m = config.hose.joint_arcs_m();
+    let joints = match config.hose.element_layout {
+        crate::config::ElementLayout::Uniform => CableJoints::Equal { segments: n },
+        crate::config::ElementLayout::JointAtEachModule => CableJoints::At(&joint_arcs_m),
+    };
+    let shape = cable_shape(top, anchor_m, config.hose.length_m, weight_per_m, &lifts, joints)?;
     let points = &shape.points;
     // Re-hang the lift pipe and buffer with the hose's pull at the buffer, so their springs start stretched.
     prestretch_hanging(chain, layout.buffer_index + 1, shape.top_tension_n.z.min(0.0).abs());

@@ -44,7 +44,8 @@ pub use self::build::{
 };
 pub use self::loads::rotational_spring_moment;
 pub use self::statics::{
-    cable_shape, solve_static_to_anchor, static_pipeline, static_pipeline_reusing, CableShape, StaticStarts,
+    cable_shape, solve_static_to_anchor, static_pipeline, static_pipeline_reusing, CableJoints, CableShape,
+    StaticStarts,
 };
 pub use crate::math::rotation_vector;
 

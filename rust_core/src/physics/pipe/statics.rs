@@ -9,17 +9,19 @@ pub(super) const PTC_MAX_TAU_S2: f64 = 1e6;
 
 /// Shape of an inextensible, bending-free cable of weight `w_n_m` per metre (positive down) with point
 /// forces `lifts` = (arc length from the top, upward force) hanging from `top` to `bottom`: the starting
-/// guess for the hose's static solve. Returns its points at the arc lengths `joints_m` from the top (the
-/// element joints, 0 to L).
+/// guess for the hose's static solve. Returns its points at the element joints `joints`, from the top.
 pub fn cable_shape(
     top: Vector3<f64>,
     bottom: Vector3<f64>,
     length_m: f64,
     w_n_m: f64,
     lifts: &[(f64, f64)],
-    joints_m: &[f64],
+    joints: CableJoints,
 ) -> Result<CableShape> {
-    let segments = joints_m.len().saturating_sub(1);
+    let segments = match joints {
+        CableJoints::Equal { segments } => segments,
+        CableJoints::At(arcs_m) => arcs_m.len().saturating_sub(1),
+    };
     let span = bottom - top;
     let horizontal = Vector3::new(span.x, span.y, 0.0);
     let h_dist = horizontal.norm();
@@ -119,23 +121,27 @@ pub fn cable_shape(
         )));
     }
     // Points at arc lengths from the top; the path runs from the bottom towards the top, along -e_h.
-    // A joint on the integration grid (every joint of equal elements) takes its grid point; one between grid
-    // points (joints cut at modules) the chord's between the two.
-    let points = joints_m
-        .iter()
-        .map(|&arc_m| {
-            let t = ((length_m - arc_m) / ds).clamp(0.0, steps as f64);
-            let (x, z) = if (t - t.round()).abs() < 1e-9 {
-                let (x, z, _) = path[t.round() as usize];
-                (x, z)
-            } else {
+    let point = |x: f64, z: f64| bottom - e_h * x + Vector3::z() * z;
+    let points = match joints {
+        // Equal elements: each joint at the grid point nearest its arc length.
+        CableJoints::Equal { segments } => (0..=segments)
+            .map(|k| {
+                let s_from_bottom = length_m * (1.0 - k as f64 / segments as f64);
+                let (x, z, _) = path[((s_from_bottom / ds).round() as usize).min(steps)];
+                point(x, z)
+            })
+            .collect(),
+        // Joints cut at the modules fall between grid points: each on the chord between the two around it.
+        CableJoints::At(arcs_m) => arcs_m
+            .iter()
+            .map(|&arc_m| {
+                let t = ((length_m - arc_m) / ds).clamp(0.0, steps as f64);
                 let (k, f) = (t.floor() as usize, t - t.floor());
                 let ((x0, z0, _), (x1, z1, _)) = (path[k], path[(k + 1).min(steps)]);
-                (x0 + f * (x1 - x0), z0 + f * (z1 - z0))
-            };
-            bottom - e_h * x + Vector3::z() * z
-        })
-        .collect();
+                point(x0 + f * (x1 - x0), z0 + f * (z1 - z0))
+            })
+            .collect(),
+    };
     let top_direction = {
         let (x0, z0, _) = path[steps - 1];
         let (x1, z1, _) = path[steps];
@@ -145,8 +151,16 @@ pub fn cable_shape(
     Ok(CableShape { points, top_tension_n })
 }
 
-/// A cable's static shape: points from the top at the arc lengths asked for, and the force the cable puts on
-/// its top support.
+/// Where [`cable_shape`] gives its points: at `segments` equal elements' joints, or at the arc lengths
+/// from the top of elements of any lengths (0 to L).
+#[derive(Debug, Clone, Copy)]
+pub enum CableJoints<'a> {
+    Equal { segments: usize },
+    At(&'a [f64]),
+}
+
+/// A cable's static shape: points from the top at its joints, and the force the cable puts on its top
+/// support.
 #[derive(Debug, Clone)]
 pub struct CableShape {
     pub points: Vec<Vector3<f64>>,
