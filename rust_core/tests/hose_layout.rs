@@ -47,7 +47,7 @@ fn each_module_sits_on_a_joint_of_nearly_nominal_elements() {
     assert_eq!(paper_config().hose.joint_at(134.0), None);
 }
 
-/// Issue 37's stability criterion: from the still-water static start with the miner 50 m from the ship,
+/// The stability criterion: from the still-water static start with the miner 50 m from the ship,
 /// every hose body moved 1 mm sideways (a half sine along the hose, so no joint opens), the pipeline alone
 /// at the default step stays within 0.1 m of the start for 300 s. With a joint at each module and the hose
 /// hinged there it does; the default hose (uniform, continuous through its modules) starts on a saddle

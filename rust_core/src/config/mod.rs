@@ -153,11 +153,17 @@ pub struct ElementRun {
 }
 
 impl PipeConfig {
+    /// Whether `arc_length_m` is strictly inside the pipe: where a module needs a joint of its own (one at an
+    /// end rides on the end joint).
+    fn is_inside(&self, arc_length_m: f64) -> bool {
+        arc_length_m > 0.0 && arc_length_m < self.length_m
+    }
+
     /// The module arc lengths strictly inside the pipe, sorted, each once: the joints
-    /// "joint_at_each_module" adds to the ends (a module at an end rides on the end joint).
+    /// "joint_at_each_module" adds to the ends.
     fn module_arcs_inside_m(&self) -> Vec<f64> {
         let mut arcs: Vec<f64> =
-            self.buoyancy_modules.iter().map(|m| m.arc_length_m).filter(|&s| s > 0.0 && s < self.length_m).collect();
+            self.buoyancy_modules.iter().map(|m| m.arc_length_m).filter(|&s| self.is_inside(s)).collect();
         arcs.sort_by(f64::total_cmp);
         arcs.dedup();
         arcs
@@ -517,6 +523,8 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
             format!("must not exceed {name}.length_m = {}", p.length_m),
         );
     }
+    // Lengths in messages, to the micrometre: a joint's arc length is a sum of divided lengths.
+    let metres = |x: f64| (x * 1e6).round() / 1e6;
     // The layout is only made from lengths that are themselves valid (modules off the pipe make no joint).
     let layout_valid = p.length_m > 0.0 && p.element_length_m > 0.0 && p.element_length_m <= p.length_m;
     // Counted without laying it out: a tiny element length must be refused, not allocated.
@@ -531,17 +539,18 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
         }
         if p.element_layout == ElementLayout::JointAtEachModule {
             let shortest_m = MIN_ELEMENT_FRACTION * p.element_length_m;
-            let metres = |x: f64| (x * 1e6).round() / 1e6;
             for (i, m) in p.buoyancy_modules.iter().enumerate() {
                 let s_m = m.arc_length_m;
-                if !(s_m > 0.0 && s_m < p.length_m) {
+                if !p.is_inside(s_m) {
                     continue;
                 }
                 // The nearest other joint: an end, or another module's (at another arc length).
                 let ends = [(0.0, format!("the top of the {name}")), (p.length_m, format!("the bottom of the {name}"))];
-                let others = p.buoyancy_modules.iter().enumerate().filter(|(j, o)| {
-                    *j != i && o.arc_length_m != s_m && o.arc_length_m > 0.0 && o.arc_length_m < p.length_m
-                });
+                let others = p
+                    .buoyancy_modules
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, o)| *j != i && o.arc_length_m != s_m && p.is_inside(o.arc_length_m));
                 let nearest = ends
                     .into_iter()
                     .chain(
@@ -596,9 +605,9 @@ fn check_pipe(c: &mut Checker, name: &str, p: &PipeConfig) {
             } else {
                 let below = inner.iter().copied().rfind(|&a| a < m.arc_length_m);
                 let above = inner.iter().copied().find(|&a| a > m.arc_length_m);
-                let around: Vec<String> = below.into_iter().chain(above).map(|a| format!("{a} m")).collect();
+                let around: Vec<String> = below.into_iter().chain(above).map(|a| format!("{} m", metres(a))).collect();
                 let spacing = match p.element_layout {
-                    ElementLayout::Uniform => format!("joints every {} m", arcs[1]),
+                    ElementLayout::Uniform => format!("joints every {} m", metres(arcs[1])),
                     ElementLayout::JointAtEachModule => "joints at the modules and between them".to_string(),
                 };
                 format!("{spacing}; the nearest {}", around.join(" and "))

@@ -48,7 +48,7 @@ fn hinge_module_joints(p: &PipeConfig, inner: &mut [Connector]) {
 /// The connector of (14) between elements of lengths `above_m` and `below_m`: its springs span the distance
 /// between the two elements' centres, (above + below) / 2 (the element's own length between equal
 /// elements, as the paper's (14) has it).
-pub fn connector_between(p: &PipeConfig, above_m: f64, below_m: f64) -> Connector {
+fn connector_between(p: &PipeConfig, above_m: f64, below_m: f64) -> Connector {
     pipe_connector(p, 0.5 * (above_m + below_m))
 }
 
